@@ -1,0 +1,19 @@
+# Per-target warnings and sanitizers (never global CMAKE_CXX_FLAGS).
+function(meshpost_set_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+  if(MESHPOST_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(MESHPOST_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=${MESHPOST_SANITIZE} -fno-omit-frame-pointer
+                                             -fno-sanitize-recover=all)
+    target_link_options(${target} PRIVATE -fsanitize=${MESHPOST_SANITIZE})
+  endif()
+endfunction()
+
+# OpenMesh's headers trip -Wmaybe-uninitialized under g++ 12 (STYLE.md §3); only the
+# files that include OpenMesh get this.
+function(meshpost_openmesh_sources)
+  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS
+    "-Wno-maybe-uninitialized;-Wno-error=maybe-uninitialized;-Wno-shadow;-Wno-pedantic")
+endfunction()

@@ -1,0 +1,90 @@
+// meshpost — reading and writing scenes.
+//
+// Format is detected from content first (gzip and Draco magic bytes, "#VRML",
+// "#X3D", "<?xml"/"<X3D", glTF JSON or GLB header, PLY/OFF/STL/OBJ cues), then from
+// the file extension. Every writer writes to a temporary file in the target's
+// directory and renames it, so a failed write never leaves a partial file.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "meshpost/result.h"
+#include "meshpost/scene.h"
+
+namespace meshpost {
+
+enum class Format : std::uint8_t {
+    Auto,
+    Obj, Ply, Off, Stl,   ///< simple mesh formats (via Draco / OpenMesh)
+    Drc,                  ///< raw Draco
+    Gltf, Glb,            ///< glTF 2.0, JSON + .bin or binary
+    Vrml,                 ///< VRML97 .wrl
+    X3d,                  ///< X3D XML .x3d
+    X3dv,                 ///< X3D classic .x3dv
+};
+
+/// Short lower-case name ("obj", "glb", "vrml", ...).
+const char* to_string(Format format) noexcept;
+/// From an extension or name such as "glb", ".wrl", "x3dv" (case-insensitive);
+/// Auto if unknown. Knows .wrz/.wrl.gz/.x3dz/.x3dv.gz as their text format.
+Format format_from_extension(std::string_view path_or_extension) noexcept;
+/// From the first bytes of a file (after gzip inflation); Auto if unknown.
+Format sniff_format(std::span<const std::uint8_t> head) noexcept;
+
+/// Resource limits, checked before allocation. Every limit error names the
+/// limit, the value requested and the option that raises it.
+struct Limits {
+    std::uint64_t max_input_bytes = 256ull << 20;     ///< --max-input-bytes
+    std::uint64_t max_inflated_bytes = 512ull << 20;  ///< --max-inflated-bytes
+    std::uint64_t max_vertices = 10'000'000;          ///< --max-vertices (per mesh)
+    std::uint64_t max_faces = 10'000'000;             ///< --max-faces (per mesh, input)
+    std::uint32_t max_depth = 256;                    ///< --max-depth (nesting)
+    std::uint32_t max_polygon_size = 8192;            ///< vertices of one polygon
+};
+
+struct ReadOptions {
+    Format format = Format::Auto;
+    Limits limits;
+};
+
+struct WriteOptions {
+    Format format = Format::Auto;  ///< Auto: from the output extension
+    /// Draco compression for glTF/GLB output (KHR_draco_mesh_compression) and .drc.
+    bool draco = false;
+    int draco_position_bits = 14;
+    int draco_normal_bits = 10;
+    int draco_texcoord_bits = 12;
+    int draco_color_bits = 8;
+    int draco_generic_bits = 12;
+    int draco_compression_level = 7;  ///< 0 (fast) .. 10 (small)
+    std::string generator = "meshpost";
+};
+
+/// A decoded file with what the reader repaired or could not carry.
+struct Decoded {
+    Scene scene;
+    Diagnostics diagnostics;
+};
+
+/// Reads a file (gzip layer applied transparently).
+Result<Decoded> read_scene(const std::filesystem::path& file, const ReadOptions& options = {});
+/// Reads from memory; `name` is used in messages and to resolve relative URIs.
+Result<Decoded> read_scene(std::span<const std::uint8_t> bytes, const std::string& name,
+                           const ReadOptions& options = {});
+
+/// Encodes a scene into bytes of one format (options.format must not be Auto).
+/// Formats with side files (.gltf + .bin) return only the main file; use
+/// write_scene for those.
+Result<std::vector<std::uint8_t>> encode_scene(const Scene& scene, const WriteOptions& options,
+                                               Diagnostics& diagnostics);
+
+/// Writes a scene atomically. Returns the diagnostics (what could not be carried).
+Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path& file,
+                                const WriteOptions& options = {});
+
+}  // namespace meshpost

@@ -1,0 +1,109 @@
+// meshpost — the indexed triangle mesh.
+//
+// Flat arrays with 32-bit indices: positions, three vertex indices per triangle
+// (counter-clockwise = front), and any number of attribute channels, each bound
+// per vertex, per face or per corner (face-varying, with its own index per corner,
+// as VRML's texCoordIndex and OpenSubdiv's face-varying channels).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "meshpost/result.h"
+
+namespace meshpost {
+
+struct Vec3f {
+    float x = 0, y = 0, z = 0;
+    friend bool operator==(const Vec3f&, const Vec3f&) = default;
+};
+
+inline constexpr std::uint32_t kInvalidIndex = ~std::uint32_t{0};
+
+/// What an attribute channel means; decides how the refiner treats it.
+enum class AttributeKind : std::uint8_t {
+    Normal,    ///< unit vectors; recomputed (or renormalised) after refinement
+    TexCoord,  ///< interpolated linearly along edges, never across a seam
+    Color,     ///< interpolated linearly, stays within the input's range
+    Tangent,   ///< xyzw; regenerated or interpolated+renormalised
+    Joints,    ///< skin joint indices (carried from the nearer endpoint)
+    Weights,   ///< skin weights, interpolated and renormalised to sum 1
+    Generic,   ///< anything else: interpolated linearly
+};
+
+/// How the values of a channel are attached to the mesh.
+enum class Binding : std::uint8_t {
+    PerVertex,  ///< values[v * components]; `indices` is empty
+    PerFace,    ///< indices[f] selects a value for face f
+    PerCorner,  ///< indices[3 * f + k] selects the value at corner k of face f
+};
+
+/// One attribute stream.
+struct AttributeChannel {
+    std::string name;  ///< e.g. "NORMAL", "TEXCOORD_0", "COLOR_0", "_CUSTOM"
+    AttributeKind kind = AttributeKind::Generic;
+    Binding binding = Binding::PerVertex;
+    std::uint8_t components = 3;  ///< 1..4
+    std::vector<float> values;    ///< value_count() * components floats
+    std::vector<std::uint32_t> indices;  ///< see Binding
+
+    std::size_t value_count() const noexcept {
+        return components == 0 ? 0 : values.size() / components;
+    }
+    std::span<const float> value(std::size_t i) const noexcept {
+        return {values.data() + i * components, components};
+    }
+};
+
+/// An indexed triangle mesh.
+///
+/// Invariants checked by validate(): indices.size() % 3 == 0, every index <
+/// positions.size(), every attribute channel consistent with its binding.
+struct Mesh {
+    std::vector<Vec3f> positions;
+    std::vector<std::uint32_t> indices;  ///< 3 per triangle, counter-clockwise
+    std::vector<AttributeChannel> attributes;
+
+    std::size_t vertex_count() const noexcept { return positions.size(); }
+    std::size_t face_count() const noexcept { return indices.size() / 3; }
+    std::array<std::uint32_t, 3> face(std::size_t f) const noexcept {
+        return {indices[3 * f], indices[3 * f + 1], indices[3 * f + 2]};
+    }
+
+    /// The first channel of a kind, or nullptr.
+    const AttributeChannel* find(AttributeKind kind) const noexcept;
+    AttributeChannel* find(AttributeKind kind) noexcept;
+    /// The channel with this name, or nullptr.
+    const AttributeChannel* find(std::string_view name) const noexcept;
+};
+
+/// Axis-aligned bounding box of a point set (empty mesh: min = max = 0).
+struct Bounds {
+    Vec3f min, max;
+    double diagonal() const noexcept;
+};
+Bounds bounds(std::span<const Vec3f> points) noexcept;
+
+/// Checks the invariants above and that every coordinate is finite.
+/// \return an InvalidMesh error naming the first offending element.
+Status validate(const Mesh& mesh);
+
+/// Removes faces with a repeated vertex index (a a b); returns how many.
+/// Attribute channels bound per face or corner are compacted with them.
+std::size_t drop_index_degenerate_faces(Mesh& mesh);
+
+/// Area-weighted per-vertex normals of the geometry (unit length; zero-area
+/// neighbourhoods give (0,0,1)).
+std::vector<Vec3f> vertex_normals(const Mesh& mesh);
+
+/// Recomputes every Normal channel of the mesh from its geometry, in the
+/// channel's own binding. Corners whose faces meet at more than
+/// `crease_angle` radians around a vertex get separate normals when the channel
+/// is per corner.
+void recompute_normals(Mesh& mesh, float crease_angle = 3.14159265f);
+
+}  // namespace meshpost

@@ -1,0 +1,90 @@
+// meshpost — adaptive modified-butterfly refinement (Cheang, Dong, Li, Kuo 2000).
+//
+// Positions follow SPEC.md §2 (modified butterfly, Zorin-Schröder-Sweldens 1996),
+// §3 (selective subdivision of rough edges, neighbour dilation, 1→2/1→3/1→4 splits)
+// and §4 (tension factor). Old vertices are never moved. Attribute channels are
+// interpolated on their own connectivity (SPEC §5): never across a seam.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "meshpost/mesh.h"
+#include "meshpost/result.h"
+
+namespace meshpost {
+
+/// Tension factor parameters (SPEC §4): t_E = 1 if b_E <= a, else C * alpha^(-b_E).
+struct Tension {
+    bool enabled = true;
+    double a = 0.2;
+    double c = 0.8;
+    double alpha = 5.0;
+
+    /// The "sharp" preset: keeps sharp features sharper (smaller a, larger alpha).
+    static Tension sharp() noexcept { return Tension{true, 0.05, 0.8, 20.0}; }
+    static Tension off() noexcept { return Tension{false, 0.2, 0.8, 5.0}; }
+};
+
+struct RefineOptions {
+    /// Number of subdivision levels.
+    int levels = 2;
+    /// Per-level flatness thresholds: an edge with n1·n2 > t is flat and not split.
+    /// A level past the end reuses the last value. Ignored when `uniform`.
+    std::vector<double> thresholds{0.75, 0.85, 0.90};
+    /// Split every edge (plain modified butterfly, 1→4 per level).
+    bool uniform = false;
+    /// Mark every edge of the faces next to a marked edge (paper §4.1). One pass.
+    bool dilate = true;
+    /// The 10-point stencil parameter w (0 = classic 8-point butterfly).
+    double w = 0.0;
+    Tension tension;
+    /// Stencils at vertices of higher valence use the averaged fallback (valence
+    /// rule at the other endpoint or the edge midpoint) and are reported.
+    std::uint32_t max_stencil_valence = 4096;
+    /// Checked before each level is allocated (uniform growth is 4^L).
+    std::uint64_t max_output_faces = 20'000'000;
+    /// Recompute normal channels from the refined geometry (else interpolate and
+    /// renormalise the input's normals).
+    bool recompute_normals = true;
+    /// Crease angle (radians) used when normals are recomputed per corner.
+    float crease_angle = 3.14159265f;
+};
+
+/// What one level did.
+struct LevelStats {
+    int level = 0;
+    double threshold = 0;            ///< >1 for uniform
+    std::size_t edges = 0;           ///< edges of the level's input
+    std::size_t edges_marked = 0;    ///< rough edges (tau <= threshold)
+    std::size_t edges_dilated = 0;   ///< added by neighbour dilation
+    std::size_t faces_kept = 0;      ///< faces with no split edge
+    std::size_t faces_1to2 = 0, faces_1to3 = 0, faces_1to4 = 0;
+    std::size_t vertices_in = 0, vertices_out = 0;
+    std::size_t faces_in = 0, faces_out = 0;
+    std::size_t boundary_edges = 0;      ///< incl. non-manifold and orientation cuts
+    std::size_t nonmanifold_edges = 0;   ///< edges with 3+ faces or opposing faces
+    std::size_t tension_edges = 0;       ///< edges where the tension factor acted
+    std::size_t fallback_edges = 0;      ///< edges computed with a documented fallback
+    double seconds = 0;
+};
+
+struct RefineStats {
+    std::vector<LevelStats> levels;
+    Diagnostics diagnostics;  ///< repairs and notes (non-manifold cuts, fallbacks)
+};
+
+struct Refined {
+    Mesh mesh;
+    RefineStats stats;
+};
+
+/// Refines a triangle mesh.
+/// \pre validate(mesh) succeeds (indices in range, finite coordinates).
+/// \return InvalidMesh if the precondition fails, LimitExceeded if a level would
+///         exceed options.max_output_faces, Usage for bad options.
+/// Complexity: O(F) time and memory per level.
+Result<Refined> refine(const Mesh& mesh, const RefineOptions& options = {});
+
+}  // namespace meshpost

@@ -1,0 +1,155 @@
+#include "core/atomic_file.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+namespace meshpost::detail {
+namespace {
+
+Error io_error(const std::filesystem::path& p, const std::string& what) {
+    return make_error(ErrorCode::Io, what + ": " + std::strerror(errno),
+                      SourceLocation{p.string(), 0, 0, 0, false});
+}
+
+// Test hook: MESHPOST_FAIL_WRITE_AFTER=N makes a write fail after N bytes.
+long long fail_after() {
+    const char* v = std::getenv("MESHPOST_FAIL_WRITE_AFTER");
+    return v ? std::atoll(v) : -1;
+}
+
+struct Temp {
+    std::string path;
+    int fd = -1;
+};
+
+Result<Temp> write_temp(const PendingFile& f) {
+    const std::filesystem::path dir =
+        f.target.has_parent_path() ? f.target.parent_path() : std::filesystem::path(".");
+    std::string tmpl = (dir / ("." + f.target.filename().string() + ".tmp.XXXXXX")).string();
+    const int fd = mkstemp(tmpl.data());
+    if (fd < 0) return io_error(f.target, "cannot create a temporary file in " + dir.string());
+    Temp t{tmpl, fd};
+    std::size_t done = 0;
+    const long long limit = fail_after();
+    while (done < f.bytes.size()) {
+        std::size_t chunk = std::min<std::size_t>(f.bytes.size() - done, 1 << 20);
+        if (limit >= 0 && done + chunk > static_cast<std::size_t>(limit)) {
+            if (done >= static_cast<std::size_t>(limit)) {
+                errno = EIO;
+                ::close(fd);
+                ::unlink(tmpl.c_str());
+                return io_error(f.target, "write failed (MESHPOST_FAIL_WRITE_AFTER)");
+            }
+            chunk = static_cast<std::size_t>(limit) - done;
+        }
+        const ssize_t n = ::write(fd, f.bytes.data() + done, chunk);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            const Error e = io_error(f.target, "write failed");
+            ::close(fd);
+            ::unlink(tmpl.c_str());
+            return e;
+        }
+        done += static_cast<std::size_t>(n);
+    }
+    if (::fchmod(fd, 0644) != 0 || ::fsync(fd) != 0) {
+        const Error e = io_error(f.target, "cannot flush");
+        ::close(fd);
+        ::unlink(tmpl.c_str());
+        return e;
+    }
+    if (::close(fd) != 0) {
+        const Error e = io_error(f.target, "close failed");
+        ::unlink(tmpl.c_str());
+        return e;
+    }
+    t.fd = -1;
+    return t;
+}
+
+}  // namespace
+
+Status write_files_atomically(std::span<const PendingFile> files) {
+    std::vector<Temp> temps;
+    for (const PendingFile& f : files) {
+        auto t = write_temp(f);
+        if (!t) {
+            for (const Temp& done : temps) ::unlink(done.path.c_str());
+            return std::move(t).error();
+        }
+        temps.push_back(std::move(t).value());
+    }
+    for (std::size_t i = 0; i < files.size(); ++i) {
+        if (::rename(temps[i].path.c_str(), files[i].target.c_str()) != 0) {
+            const Error e = io_error(files[i].target, "cannot rename the temporary file");
+            for (std::size_t j = i; j < temps.size(); ++j) ::unlink(temps[j].path.c_str());
+            return e;
+        }
+    }
+    if (!files.empty()) {
+        const std::filesystem::path dir = files.back().target.has_parent_path()
+                                              ? files.back().target.parent_path()
+                                              : std::filesystem::path(".");
+        const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+        if (dfd >= 0) {
+            ::fsync(dfd);
+            ::close(dfd);
+        }
+    }
+    return Ok{};
+}
+
+Result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path,
+                                            std::uint64_t max_bytes) {
+    const int fd = ::open(path.c_str(), O_RDONLY);
+    if (fd < 0) return io_error(path, "cannot open");
+    struct stat st {};
+    if (::fstat(fd, &st) != 0) {
+        const Error e = io_error(path, "cannot stat");
+        ::close(fd);
+        return e;
+    }
+    if (S_ISDIR(st.st_mode)) {
+        ::close(fd);
+        return make_error(ErrorCode::Io, "is a directory", SourceLocation{path.string()});
+    }
+    if (S_ISREG(st.st_mode) && static_cast<std::uint64_t>(st.st_size) > max_bytes) {
+        ::close(fd);
+        return make_error(ErrorCode::LimitExceeded,
+                          "input is " + std::to_string(st.st_size) +
+                              " bytes, over the limit of " + std::to_string(max_bytes) +
+                              " (raise it with --max-input-bytes)",
+                          SourceLocation{path.string()});
+    }
+    std::vector<std::uint8_t> data;
+    if (S_ISREG(st.st_mode)) data.reserve(static_cast<std::size_t>(st.st_size));
+    std::uint8_t buf[1 << 16];
+    for (;;) {
+        const ssize_t n = ::read(fd, buf, sizeof buf);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            const Error e = io_error(path, "read failed");
+            ::close(fd);
+            return e;
+        }
+        if (n == 0) break;
+        if (data.size() + static_cast<std::size_t>(n) > max_bytes) {
+            ::close(fd);
+            return make_error(ErrorCode::LimitExceeded,
+                              "input is over the limit of " + std::to_string(max_bytes) +
+                                  " bytes (raise it with --max-input-bytes)",
+                              SourceLocation{path.string()});
+        }
+        data.insert(data.end(), buf, buf + n);
+    }
+    ::close(fd);
+    return data;
+}
+
+}  // namespace meshpost::detail

@@ -1,0 +1,229 @@
+// Mesh utilities: validation, degenerate-face removal, normals.
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "meshpost/mesh.h"
+
+namespace meshpost {
+
+const AttributeChannel* Mesh::find(AttributeKind kind) const noexcept {
+    for (const auto& a : attributes)
+        if (a.kind == kind) return &a;
+    return nullptr;
+}
+AttributeChannel* Mesh::find(AttributeKind kind) noexcept {
+    for (auto& a : attributes)
+        if (a.kind == kind) return &a;
+    return nullptr;
+}
+const AttributeChannel* Mesh::find(std::string_view name) const noexcept {
+    for (const auto& a : attributes)
+        if (a.name == name) return &a;
+    return nullptr;
+}
+
+double Bounds::diagonal() const noexcept {
+    const double dx = double(max.x) - min.x, dy = double(max.y) - min.y,
+                 dz = double(max.z) - min.z;
+    return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+Bounds bounds(std::span<const Vec3f> points) noexcept {
+    Bounds b;
+    if (points.empty()) return b;
+    b.min = b.max = points[0];
+    for (const Vec3f& p : points) {
+        b.min.x = std::min(b.min.x, p.x);
+        b.min.y = std::min(b.min.y, p.y);
+        b.min.z = std::min(b.min.z, p.z);
+        b.max.x = std::max(b.max.x, p.x);
+        b.max.y = std::max(b.max.y, p.y);
+        b.max.z = std::max(b.max.z, p.z);
+    }
+    return b;
+}
+
+Status validate(const Mesh& mesh) {
+    if (mesh.indices.size() % 3 != 0)
+        return make_error(ErrorCode::InvalidMesh,
+                          "index count " + std::to_string(mesh.indices.size()) +
+                              " is not a multiple of 3");
+    const std::size_t n = mesh.positions.size();
+    for (std::size_t i = 0; i < mesh.indices.size(); ++i)
+        if (mesh.indices[i] >= n)
+            return make_error(ErrorCode::InvalidMesh,
+                              "face " + std::to_string(i / 3) + " corner " +
+                                  std::to_string(i % 3) + " index " +
+                                  std::to_string(mesh.indices[i]) + " is past the " +
+                                  std::to_string(n) + " vertices");
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vec3f& p = mesh.positions[i];
+        if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+            return make_error(ErrorCode::InvalidMesh,
+                              "position " + std::to_string(i) + " is not finite");
+    }
+    const std::size_t faces = mesh.face_count();
+    for (const AttributeChannel& a : mesh.attributes) {
+        if (a.components < 1 || a.components > 4 || a.values.size() % a.components != 0)
+            return make_error(ErrorCode::InvalidMesh,
+                              "attribute " + a.name + " has a bad component count");
+        const std::size_t values = a.value_count();
+        std::size_t expected_indices = 0;
+        switch (a.binding) {
+            case Binding::PerVertex:
+                if (values != n)
+                    return make_error(ErrorCode::InvalidMesh,
+                                      "per-vertex attribute " + a.name + " has " +
+                                          std::to_string(values) + " values for " +
+                                          std::to_string(n) + " vertices");
+                break;
+            case Binding::PerFace: expected_indices = faces; break;
+            case Binding::PerCorner: expected_indices = 3 * faces; break;
+        }
+        if (a.binding != Binding::PerVertex) {
+            if (a.indices.size() != expected_indices)
+                return make_error(ErrorCode::InvalidMesh,
+                                  "attribute " + a.name + " has " +
+                                      std::to_string(a.indices.size()) + " indices, expected " +
+                                      std::to_string(expected_indices));
+            for (std::size_t i = 0; i < a.indices.size(); ++i)
+                if (a.indices[i] >= values)
+                    return make_error(ErrorCode::InvalidMesh,
+                                      "attribute " + a.name + " index " + std::to_string(i) +
+                                          " = " + std::to_string(a.indices[i]) +
+                                          " is past its " + std::to_string(values) + " values");
+        }
+        for (std::size_t i = 0; i < a.values.size(); ++i)
+            if (!std::isfinite(a.values[i]))
+                return make_error(ErrorCode::InvalidMesh, "attribute " + a.name + " value " +
+                                                              std::to_string(i / a.components) +
+                                                              " is not finite");
+    }
+    return Ok{};
+}
+
+std::size_t drop_index_degenerate_faces(Mesh& mesh) {
+    const std::size_t faces = mesh.face_count();
+    std::size_t kept = 0;
+    for (std::size_t f = 0; f < faces; ++f) {
+        const auto [a, b, c] = mesh.face(f);
+        if (a == b || b == c || c == a) continue;
+        for (int k = 0; k < 3; ++k) mesh.indices[3 * kept + k] = mesh.indices[3 * f + k];
+        for (AttributeChannel& ch : mesh.attributes) {
+            if (ch.binding == Binding::PerFace) ch.indices[kept] = ch.indices[f];
+            if (ch.binding == Binding::PerCorner)
+                for (int k = 0; k < 3; ++k) ch.indices[3 * kept + k] = ch.indices[3 * f + k];
+        }
+        ++kept;
+    }
+    mesh.indices.resize(3 * kept);
+    for (AttributeChannel& ch : mesh.attributes) {
+        if (ch.binding == Binding::PerFace) ch.indices.resize(kept);
+        if (ch.binding == Binding::PerCorner) ch.indices.resize(3 * kept);
+    }
+    return faces - kept;
+}
+
+namespace {
+struct D3 {
+    double x, y, z;
+};
+D3 sub(const Vec3f& a, const Vec3f& b) { return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z}; }
+D3 cross(const D3& a, const D3& b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+Vec3f unit_or_z(const D3& v) {
+    const double l = std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
+    if (!(l > 0) || !std::isfinite(l)) return {0, 0, 1};
+    return {float(v.x / l), float(v.y / l), float(v.z / l)};
+}
+D3 face_area_normal(const Mesh& m, std::size_t f) {
+    const auto [a, b, c] = m.face(f);
+    return cross(sub(m.positions[b], m.positions[a]), sub(m.positions[c], m.positions[a]));
+}
+}  // namespace
+
+std::vector<Vec3f> vertex_normals(const Mesh& mesh) {
+    std::vector<D3> acc(mesh.positions.size(), D3{0, 0, 0});
+    for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+        const D3 n = face_area_normal(mesh, f);
+        for (int k = 0; k < 3; ++k) {
+            D3& a = acc[mesh.indices[3 * f + k]];
+            a.x += n.x;
+            a.y += n.y;
+            a.z += n.z;
+        }
+    }
+    std::vector<Vec3f> out(acc.size());
+    for (std::size_t i = 0; i < acc.size(); ++i) out[i] = unit_or_z(acc[i]);
+    return out;
+}
+
+void recompute_normals(Mesh& mesh, float crease_angle) {
+    for (AttributeChannel& ch : mesh.attributes) {
+        if (ch.kind != AttributeKind::Normal) continue;
+        ch.components = 3;
+        const std::size_t faces = mesh.face_count();
+        if (ch.binding == Binding::PerVertex) {
+            const std::vector<Vec3f> n = vertex_normals(mesh);
+            ch.values.resize(3 * n.size());
+            for (std::size_t i = 0; i < n.size(); ++i) {
+                ch.values[3 * i] = n[i].x;
+                ch.values[3 * i + 1] = n[i].y;
+                ch.values[3 * i + 2] = n[i].z;
+            }
+        } else if (ch.binding == Binding::PerFace) {
+            ch.values.resize(3 * faces);
+            ch.indices.resize(faces);
+            for (std::size_t f = 0; f < faces; ++f) {
+                const Vec3f n = unit_or_z(face_area_normal(mesh, f));
+                ch.values[3 * f] = n.x;
+                ch.values[3 * f + 1] = n.y;
+                ch.values[3 * f + 2] = n.z;
+                ch.indices[f] = static_cast<std::uint32_t>(f);
+            }
+        } else {
+            // Per corner: smooth over the faces around a vertex whose normals are within
+            // crease_angle of this face's normal (VRML creaseAngle semantics).
+            std::vector<Vec3f> fn(faces);
+            std::vector<D3> fa(faces);
+            for (std::size_t f = 0; f < faces; ++f) {
+                fa[f] = face_area_normal(mesh, f);
+                fn[f] = unit_or_z(fa[f]);
+            }
+            const std::size_t nv = mesh.positions.size();
+            std::vector<std::uint32_t> offset(nv + 1, 0), ring(3 * faces);
+            for (std::uint32_t v : mesh.indices) ++offset[v + 1];
+            for (std::size_t v = 0; v < nv; ++v) offset[v + 1] += offset[v];
+            std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
+            for (std::size_t c = 0; c < 3 * faces; ++c)
+                ring[fill[mesh.indices[c]]++] = static_cast<std::uint32_t>(c / 3);
+            const double cos_limit = std::cos(double(crease_angle));
+            ch.values.resize(9 * faces);
+            ch.indices.resize(3 * faces);
+            for (std::size_t c = 0; c < 3 * faces; ++c) {
+                const std::size_t f = c / 3;
+                const std::uint32_t v = mesh.indices[c];
+                D3 sum{0, 0, 0};
+                for (std::uint32_t k = offset[v]; k < offset[v + 1]; ++k) {
+                    const std::uint32_t g = ring[k];
+                    const double d = double(fn[f].x) * fn[g].x + double(fn[f].y) * fn[g].y +
+                                     double(fn[f].z) * fn[g].z;
+                    if (g == f || d >= cos_limit - 1e-12) {
+                        sum.x += fa[g].x;
+                        sum.y += fa[g].y;
+                        sum.z += fa[g].z;
+                    }
+                }
+                const Vec3f n = unit_or_z(sum);
+                ch.values[3 * c] = n.x;
+                ch.values[3 * c + 1] = n.y;
+                ch.values[3 * c + 2] = n.z;
+                ch.indices[c] = static_cast<std::uint32_t>(c);
+            }
+        }
+    }
+}
+
+}  // namespace meshpost

@@ -1,0 +1,212 @@
+// read_scene / write_scene: format detection (content first, extension second),
+// the gzip layer, dispatch to the per-format readers and writers, atomic output.
+#include <algorithm>
+#include <cctype>
+#include <cstring>
+#include <string>
+
+#include "core/atomic_file.h"
+#include "io/formats.h"
+#include "meshpost/io.h"
+
+namespace meshpost {
+
+const char* to_string(Format format) noexcept {
+    switch (format) {
+        case Format::Auto: return "auto";
+        case Format::Obj: return "obj";
+        case Format::Ply: return "ply";
+        case Format::Off: return "off";
+        case Format::Stl: return "stl";
+        case Format::Drc: return "drc";
+        case Format::Gltf: return "gltf";
+        case Format::Glb: return "glb";
+        case Format::Vrml: return "vrml";
+        case Format::X3d: return "x3d";
+        case Format::X3dv: return "x3dv";
+    }
+    return "auto";
+}
+
+Format format_from_extension(std::string_view path) noexcept {
+    std::string s(path);
+    std::transform(s.begin(), s.end(), s.begin(),
+                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    auto ends = [&](std::string_view suffix) {
+        return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+    };
+    if (ends(".gz")) s.resize(s.size() - 3);
+    struct Entry {
+        const char* ext;
+        Format format;
+    };
+    static constexpr Entry kTable[] = {
+        {"obj", Format::Obj},   {"ply", Format::Ply},   {"off", Format::Off},
+        {"stl", Format::Stl},   {"drc", Format::Drc},   {"gltf", Format::Gltf},
+        {"glb", Format::Glb},   {"wrl", Format::Vrml},  {"wrz", Format::Vrml},
+        {"vrml", Format::Vrml}, {"x3d", Format::X3d},   {"x3dz", Format::X3d},
+        {"x3dv", Format::X3dv}, {"x3dvz", Format::X3dv},
+    };
+    const auto dot = s.rfind('.');
+    const std::string ext = dot == std::string::npos ? s : s.substr(dot + 1);
+    for (const Entry& e : kTable)
+        if (ext == e.ext) return e.format;
+    return Format::Auto;
+}
+
+Format sniff_format(std::span<const std::uint8_t> head) noexcept {
+    auto starts = [&](const char* magic) {
+        const std::size_t n = std::strlen(magic);
+        return head.size() >= n && std::memcmp(head.data(), magic, n) == 0;
+    };
+    std::size_t skip = 0;
+    if (starts("\xEF\xBB\xBF")) skip = 3;  // UTF-8 BOM
+    const std::span<const std::uint8_t> h = head.subspan(std::min(skip, head.size()));
+    auto hstarts = [&](const char* magic) {
+        const std::size_t n = std::strlen(magic);
+        return h.size() >= n && std::memcmp(h.data(), magic, n) == 0;
+    };
+    if (starts("DRACO")) return Format::Drc;
+    if (starts("glTF")) return Format::Glb;
+    if (hstarts("#VRML")) return Format::Vrml;
+    if (hstarts("#X3D")) return Format::X3dv;
+    if (hstarts("ply\n") || hstarts("ply\r")) return Format::Ply;
+    if (hstarts("solid ") && head.size() > 84) {
+        // ASCII STL starts "solid name"; a binary STL may too, so look for "facet".
+        const std::string_view text(reinterpret_cast<const char*>(h.data()),
+                                    std::min<std::size_t>(h.size(), 512));
+        if (text.find("facet") != std::string_view::npos) return Format::Stl;
+    }
+    // Skip white space for the text formats that may start with it.
+    std::size_t i = 0;
+    while (i < h.size() && std::isspace(h[i])) ++i;
+    const std::string_view rest(reinterpret_cast<const char*>(h.data()) + i,
+                                std::min<std::size_t>(h.size() - i, 4096));
+    if (rest.starts_with("<?xml") || rest.starts_with("<X3D") || rest.starts_with("<!DOCTYPE X3D"))
+        return Format::X3d;
+    if (rest.starts_with("{")) {
+        if (rest.find("\"asset\"") != std::string_view::npos || rest.find("\"scene") != std::string_view::npos ||
+            rest.find("\"meshes\"") != std::string_view::npos || rest.find("\"buffers\"") != std::string_view::npos)
+            return Format::Gltf;
+    }
+    if (rest.starts_with("OFF") || rest.starts_with("COFF") || rest.starts_with("NOFF") ||
+        rest.starts_with("STOFF"))
+        return Format::Off;
+    return Format::Auto;
+}
+
+namespace {
+
+bool is_simple(Format f) {
+    return f == Format::Obj || f == Format::Ply || f == Format::Off || f == Format::Stl;
+}
+
+Result<Decoded> decode(std::span<const std::uint8_t> bytes, const std::string& name,
+                       const std::filesystem::path& base_dir, const ReadOptions& options) {
+    Decoded out;
+    detail::ReadContext ctx{name, base_dir, &options, &out.diagnostics};
+    std::vector<std::uint8_t> inflated;
+    if (detail::is_gzip(bytes)) {
+        MESHPOST_ASSIGN_OR_RETURN(inflated, detail::gunzip(bytes, options.limits.max_inflated_bytes, ctx));
+        bytes = inflated;
+        if (detail::is_gzip(bytes))
+            return make_error(ErrorCode::Parse, "gzip inside gzip is not accepted", ctx.at());
+    }
+    Format format = options.format;
+    if (format == Format::Auto) format = sniff_format(bytes.subspan(0, std::min<std::size_t>(bytes.size(), 4096)));
+    if (format == Format::Auto) format = format_from_extension(name);
+    if (format == Format::Auto)
+        return make_error(ErrorCode::Unsupported,
+                          "cannot tell the format from the content or the extension", ctx.at());
+    Result<Scene> scene = [&]() -> Result<Scene> {
+        if (is_simple(format)) return detail::read_simple_mesh(bytes, format, ctx);
+        switch (format) {
+            case Format::Drc: return detail::read_drc(bytes, ctx);
+            case Format::Gltf:
+            case Format::Glb: return detail::read_gltf(bytes, ctx);
+            case Format::Vrml:
+            case Format::X3dv: return detail::read_vrml(bytes, format, ctx);
+            case Format::X3d: return detail::read_x3d_xml(bytes, ctx);
+            default: break;
+        }
+        return make_error(ErrorCode::Unsupported, "no reader for this format", ctx.at());
+    }();
+    if (!scene) return std::move(scene).error();
+    out.scene = std::move(scene).value();
+    out.scene.source_format = to_string(format);
+    return out;
+}
+
+Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene, const WriteOptions& options,
+                                                      const std::string& main_name,
+                                                      Diagnostics& diagnostics) {
+    const Format f = options.format;
+    if (is_simple(f)) return detail::write_simple_mesh(scene, f, options, main_name, diagnostics);
+    switch (f) {
+        case Format::Drc: return detail::write_drc(scene, options, main_name, diagnostics);
+        case Format::Gltf:
+        case Format::Glb: return detail::write_gltf(scene, f, options, main_name, diagnostics);
+        case Format::Vrml:
+        case Format::X3d:
+        case Format::X3dv: return detail::write_vrml(scene, f, options, main_name, diagnostics);
+        default: break;
+    }
+    return make_error(ErrorCode::Usage, "no output format given");
+}
+
+}  // namespace
+
+Result<Decoded> read_scene(const std::filesystem::path& file, const ReadOptions& options) {
+    MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> bytes,
+                              detail::read_file(file, options.limits.max_input_bytes));
+    return decode(bytes, file.string(), file.parent_path().empty() ? "." : file.parent_path(),
+                  options);
+}
+
+Result<Decoded> read_scene(std::span<const std::uint8_t> bytes, const std::string& name,
+                           const ReadOptions& options) {
+    if (bytes.size() > options.limits.max_input_bytes)
+        return make_error(ErrorCode::LimitExceeded,
+                          "input is " + std::to_string(bytes.size()) + " bytes, over the limit of " +
+                              std::to_string(options.limits.max_input_bytes) +
+                              " (raise it with --max-input-bytes)",
+                          SourceLocation{name});
+    return decode(bytes, name, {}, options);
+}
+
+Result<std::vector<std::uint8_t>> encode_scene(const Scene& scene, const WriteOptions& options,
+                                               Diagnostics& diagnostics) {
+    WriteOptions o = options;
+    if (o.format == Format::Gltf) o.format = Format::Glb;  // one file: embed the buffer
+    MESHPOST_ASSIGN_OR_RETURN(auto files, encode_files(scene, o, "-", diagnostics));
+    for (auto& f : files)
+        if (f.side_name.empty()) return std::move(f.bytes);
+    return make_error(ErrorCode::Internal, "writer produced no main file");
+}
+
+Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path& file,
+                                const WriteOptions& options) {
+    WriteOptions o = options;
+    if (o.format == Format::Auto) o.format = format_from_extension(file.string());
+    if (o.format == Format::Auto)
+        return make_error(ErrorCode::Usage, "cannot tell the output format from the extension",
+                          SourceLocation{file.string()});
+    Diagnostics diagnostics;
+    MESHPOST_ASSIGN_OR_RETURN(auto files,
+                              encode_files(scene, o, file.filename().string(), diagnostics));
+    std::vector<detail::PendingFile> pending;
+    const detail::EncodedFile* main = nullptr;
+    for (const auto& f : files) {
+        if (f.side_name.empty()) {
+            main = &f;
+            continue;
+        }
+        pending.push_back({file.parent_path() / f.side_name, f.bytes});
+    }
+    if (!main) return make_error(ErrorCode::Internal, "writer produced no main file");
+    pending.push_back({file, main->bytes});
+    MESHPOST_TRY(detail::write_files_atomically(pending));
+    return diagnostics;
+}
+
+}  // namespace meshpost

@@ -1,0 +1,65 @@
+// Corner-table connectivity of a triangle mesh, built in linear time.
+//
+// Half-edge h is corner h = 3f + k: it runs from indices[h] to indices[next(h)].
+// twin[h] is the opposite half-edge of a manifold, consistently oriented edge, or
+// kInvalidIndex where the mesh has a boundary, a non-manifold edge (3+ faces) or
+// two faces of opposite orientation; the last two are "cut" edges (SPEC §2.5).
+// Every unordered vertex pair that bounds a face gets one edge id.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "meshpost/mesh.h"
+
+namespace meshpost::detail {
+
+inline constexpr std::uint32_t next_corner(std::uint32_t h) noexcept { return h % 3 == 2 ? h - 2 : h + 1; }
+inline constexpr std::uint32_t prev_corner(std::uint32_t h) noexcept { return h % 3 == 0 ? h + 2 : h - 1; }
+
+enum class VertexKind : std::uint8_t {
+    Isolated,     ///< in no face
+    Interior,     ///< one closed fan of manifold edges
+    Boundary,     ///< one open fan
+    NonManifold,  ///< several fans, or a fan touching a cut edge
+};
+
+enum EdgeFlag : std::uint8_t {
+    kEdgeBoundary = 1,     ///< one face
+    kEdgeNonManifold = 2,  ///< 3+ faces, or two faces of opposite orientation
+};
+
+struct Connectivity {
+    std::uint32_t vertex_count = 0;
+    std::uint32_t face_count = 0;
+    std::uint32_t edge_count = 0;
+    std::vector<std::uint32_t> twin;     ///< per half-edge
+    std::vector<std::uint32_t> edge_of;  ///< per half-edge: edge id
+    std::vector<std::uint32_t> edge_half;  ///< per edge: its first half-edge
+    std::vector<std::uint8_t> edge_flags;  ///< per edge: EdgeFlag bits
+    std::vector<VertexKind> vertex_kind;
+    /// Interior: any outgoing half-edge. Boundary: the outgoing half-edge that
+    /// starts the fan (rotating with twin(prev(h)) visits the whole fan).
+    std::vector<std::uint32_t> vertex_out;
+    /// Interior: number of ring vertices (= faces). Boundary: faces + 1.
+    std::vector<std::uint32_t> valence;
+    /// Per vertex: the other endpoints of its boundary/cut edges (first two), and
+    /// how many such edges it has.
+    std::vector<std::uint32_t> boundary_next;  ///< 2 per vertex
+    std::vector<std::uint8_t> boundary_degree;
+    std::uint32_t boundary_edges = 0;
+    std::uint32_t nonmanifold_edges = 0;
+    std::uint32_t nonmanifold_vertices = 0;
+
+    std::uint32_t origin(const Mesh& m, std::uint32_t h) const noexcept { return m.indices[h]; }
+    /// Next outgoing half-edge around origin(h), counter-clockwise; kInvalid at a boundary.
+    std::uint32_t rotate(std::uint32_t h) const noexcept {
+        return twin[prev_corner(h)];
+    }
+};
+
+/// Builds the connectivity. O(V + F) time, a fixed number of flat arrays.
+/// \pre indices in range (validate()).
+Connectivity build_connectivity(const Mesh& mesh);
+
+}  // namespace meshpost::detail

@@ -1,0 +1,399 @@
+// The refinement driver: per level, connectivity -> flatness marks (SPEC §3) ->
+// neighbour dilation (paper §4.1) -> edge points (SPEC §2, §4) -> 1→2/1→3/1→4
+// splits (paper Fig. 2) -> attributes on their own connectivity (SPEC §5).
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <string>
+
+#include "meshpost/refine.h"
+#include "refine/connectivity.h"
+#include "refine/stencil.h"
+
+namespace meshpost {
+namespace {
+
+using detail::Connectivity;
+using detail::D3;
+using detail::next_corner;
+using detail::prev_corner;
+
+D3 sub(const Vec3f& a, const Vec3f& b) { return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z}; }
+double dot(const D3& a, const D3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+
+std::vector<D3> unit_face_normals(const Mesh& m) {
+    const std::size_t nf = m.face_count();
+    std::vector<D3> n(nf);
+    for (std::size_t f = 0; f < nf; ++f) {
+        const D3 u = sub(m.positions[m.indices[3 * f + 1]], m.positions[m.indices[3 * f]]);
+        const D3 v = sub(m.positions[m.indices[3 * f + 2]], m.positions[m.indices[3 * f]]);
+        D3 c{u.y * v.z - u.z * v.y, u.z * v.x - u.x * v.z, u.x * v.y - u.y * v.x};
+        const double l = std::sqrt(dot(c, c));
+        n[f] = l > 0 && std::isfinite(l) ? D3{c.x / l, c.y / l, c.z / l} : D3{0, 0, 0};
+    }
+    return n;
+}
+
+// Flatness of every edge (SPEC §3): interior: n1·n2; boundary/cut: the smaller
+// cosine of the turning angle to its neighbouring boundary edges.
+void mark_rough_edges(const Mesh& m, const Connectivity& c, std::span<const D3> fn, double threshold,
+                      std::vector<std::uint8_t>& marked) {
+    const std::uint32_t* idx = m.indices.data();
+    auto dir = [&](std::uint32_t from, std::uint32_t to) {
+        D3 d = sub(m.positions[to], m.positions[from]);
+        const double l = std::sqrt(dot(d, d));
+        return l > 0 ? D3{d.x / l, d.y / l, d.z / l} : D3{0, 0, 0};
+    };
+    for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+        const std::uint32_t h = c.edge_half[e];
+        double tau;
+        if (c.edge_flags[e] == 0) {
+            tau = dot(fn[h / 3], fn[c.twin[h] / 3]);
+        } else {
+            const std::uint32_t a = idx[h], b = idx[next_corner(h)];
+            const D3 d = dir(a, b);
+            tau = 1.0;
+            if (c.boundary_degree[a] == 2) {
+                const std::uint32_t n0 = c.boundary_next[2 * std::size_t(a)];
+                const std::uint32_t n = n0 == b ? c.boundary_next[2 * std::size_t(a) + 1] : n0;
+                if (n != kInvalidIndex && n != b) tau = std::min(tau, dot(dir(n, a), d));
+            }
+            if (c.boundary_degree[b] == 2) {
+                const std::uint32_t n0 = c.boundary_next[2 * std::size_t(b)];
+                const std::uint32_t n = n0 == a ? c.boundary_next[2 * std::size_t(b) + 1] : n0;
+                if (n != kInvalidIndex && n != a) tau = std::min(tau, dot(d, dir(b, n)));
+            }
+        }
+        marked[e] = !(tau > threshold);
+    }
+}
+
+// Child faces of a parent are described by codes: 0..2 = parent corner k,
+// 3..5 = the new vertex on the parent's half-edge k-3 (from corner k-3 to k-2).
+struct Child {
+    std::uint8_t c[3];
+};
+
+// pattern = mask of split half-edges (bits 0..2) | 8 if the 1→3 quad is cut
+// along its second diagonal. Writes up to 4 children; returns their count.
+inline int children_of(std::uint8_t pattern, Child* out) {
+    const int mask = pattern & 7;
+    switch (mask) {
+        case 0: out[0] = {{0, 1, 2}}; return 1;
+        case 7:
+            out[0] = {{0, 3, 5}};
+            out[1] = {{3, 1, 4}};
+            out[2] = {{5, 4, 2}};
+            out[3] = {{3, 4, 5}};
+            return 4;
+        case 1: case 2: case 4: {
+            const std::uint8_t i = mask == 1 ? 0 : mask == 2 ? 1 : 2;
+            const std::uint8_t a = i, b = (i + 1) % 3, cc = (i + 2) % 3, m = 3 + i;
+            out[0] = {{a, m, cc}};
+            out[1] = {{m, b, cc}};
+            return 2;
+        }
+        default: {
+            // Two split edges; i = the unsplit half-edge, from corner i to i+1.
+            const std::uint8_t i = mask == 6 ? 0 : mask == 5 ? 1 : 2;
+            // Rotate so that the unsplit edge is (c -> a): a = i+1, b = i+2, c = i.
+            const std::uint8_t a = (i + 1) % 3, b = (i + 2) % 3, cc = i;
+            const std::uint8_t m0 = 3 + a, m1 = 3 + b;  // on a->b and b->c
+            out[0] = {{m0, b, m1}};
+            if (pattern & 8) {
+                out[1] = {{a, m0, cc}};
+                out[2] = {{m0, m1, cc}};
+            } else {
+                out[1] = {{a, m0, m1}};
+                out[2] = {{a, m1, cc}};
+            }
+            return 3;
+        }
+    }
+}
+
+void average_into(const AttributeChannel& ch, std::uint32_t i, std::uint32_t j, float* out) {
+    const std::uint8_t n = ch.components;
+    const float* a = ch.values.data() + std::size_t(i) * n;
+    const float* b = ch.values.data() + std::size_t(j) * n;
+    switch (ch.kind) {
+        case AttributeKind::Joints:
+        case AttributeKind::Weights:
+            // Joint sets cannot be blended index-wise: the pair is carried from the
+            // first endpoint, so JOINTS_n and WEIGHTS_n stay consistent.
+            for (int k = 0; k < n; ++k) out[k] = a[k];
+            return;
+        default: break;
+    }
+    for (int k = 0; k < n; ++k) out[k] = 0.5f * (a[k] + b[k]);
+    if (ch.kind == AttributeKind::Normal || ch.kind == AttributeKind::Tangent) {
+        const int m = std::min<int>(n, 3);
+        double l = 0;
+        for (int k = 0; k < m; ++k) l += double(out[k]) * out[k];
+        l = std::sqrt(l);
+        if (l > 0)
+            for (int k = 0; k < m; ++k) out[k] = float(out[k] / l);
+    }
+}
+
+struct LevelResult {
+    Mesh mesh;
+    LevelStats stats;
+};
+
+Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, int level,
+                                 Diagnostics& diagnostics) {
+    using clock = std::chrono::steady_clock;
+    const auto t0 = clock::now();
+    LevelStats st;
+    st.level = level;
+    st.vertices_in = in.vertex_count();
+    st.faces_in = in.face_count();
+
+    const Connectivity c = detail::build_connectivity(in);
+    st.edges = c.edge_count;
+    st.boundary_edges = c.boundary_edges;
+    st.nonmanifold_edges = c.nonmanifold_edges;
+    const std::vector<D3> fn = unit_face_normals(in);
+
+    // Marks.
+    std::vector<std::uint8_t> marked(c.edge_count, 1);
+    if (options.uniform) {
+        st.threshold = 2.0;
+        st.edges_marked = c.edge_count;
+    } else {
+        const std::size_t ti = std::min<std::size_t>(level - 1, options.thresholds.size() - 1);
+        st.threshold = options.thresholds[ti];
+        mark_rough_edges(in, c, fn, st.threshold, marked);
+        for (std::uint8_t m : marked) st.edges_marked += m;
+        if (options.dilate && st.threshold <= 1.0) {
+            std::vector<std::uint8_t> grown = marked;
+            const std::uint32_t nh = static_cast<std::uint32_t>(in.indices.size());
+            for (std::uint32_t h = 0; h < nh; ++h) {
+                if (!marked[c.edge_of[h]]) continue;
+                grown[c.edge_of[next_corner(h)]] = 1;
+                grown[c.edge_of[prev_corner(h)]] = 1;
+            }
+            for (std::uint32_t e = 0; e < c.edge_count; ++e) st.edges_dilated += grown[e] && !marked[e];
+            marked.swap(grown);
+        }
+    }
+
+    // Predicted size, checked before allocating the level.
+    const std::size_t nf = in.face_count();
+    std::uint64_t out_faces = 0;
+    for (std::size_t f = 0; f < nf; ++f) {
+        const int k = marked[c.edge_of[3 * f]] + marked[c.edge_of[3 * f + 1]] + marked[c.edge_of[3 * f + 2]];
+        out_faces += std::uint64_t(k) + 1;
+    }
+    std::uint64_t new_vertices = 0;
+    for (std::uint8_t m : marked) new_vertices += m;
+    if (out_faces > options.max_output_faces)
+        return make_error(ErrorCode::LimitExceeded,
+                          "level " + std::to_string(level) + " would make " +
+                              std::to_string(out_faces) + " faces, over the limit of " +
+                              std::to_string(options.max_output_faces) +
+                              " (raise it with --max-output-faces)");
+    if (in.vertex_count() + new_vertices >= kInvalidIndex || 3 * out_faces >= kInvalidIndex)
+        return make_error(ErrorCode::LimitExceeded,
+                          "level " + std::to_string(level) + " would pass 32-bit indices");
+
+    // Edge points.
+    Mesh out;
+    const std::uint32_t nv = static_cast<std::uint32_t>(in.vertex_count());
+    std::vector<std::uint32_t> edge_vertex(c.edge_count, kInvalidIndex);
+    out.positions.reserve(nv + new_vertices);
+    out.positions.assign(in.positions.begin(), in.positions.end());
+    const detail::StencilEvaluator eval(in, c, options, fn);
+    std::size_t high_valence = 0;
+    for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+        if (!marked[e]) continue;
+        detail::StencilRule rule;
+        bool tension = false;
+        const D3 q = eval.edge_point(e, rule, tension);
+        const Vec3f v{float(q.x), float(q.y), float(q.z)};
+        if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
+            return make_error(ErrorCode::InvalidMesh,
+                              "NUMERIC_OVERFLOW: level " + std::to_string(level) + " edge " +
+                                  std::to_string(e) + " gives a non-finite point");
+        edge_vertex[e] = static_cast<std::uint32_t>(out.positions.size());
+        out.positions.push_back(v);
+        st.tension_edges += tension;
+        if (rule == detail::StencilRule::Fallback) ++st.fallback_edges;
+        const std::uint32_t h = c.edge_half[e];
+        const std::uint32_t a = in.indices[h], b = in.indices[next_corner(h)];
+        if (c.vertex_kind[a] == detail::VertexKind::Interior && c.valence[a] > options.max_stencil_valence)
+            ++high_valence;
+        else if (c.vertex_kind[b] == detail::VertexKind::Interior && c.valence[b] > options.max_stencil_valence)
+            ++high_valence;
+    }
+    if (high_valence)
+        diagnostics.push_back({Diagnostic::Kind::Note,
+                               "level " + std::to_string(level) + ": " + std::to_string(high_valence) +
+                                   " edges at vertices of valence over " +
+                                   std::to_string(options.max_stencil_valence) +
+                                   " used the other endpoint's rule or the 8-point fallback",
+                               {}});
+
+    // Face patterns and geometry.
+    std::vector<std::uint8_t> pattern(nf);
+    out.indices.reserve(3 * out_faces);
+    Child ch[4];
+    for (std::size_t f = 0; f < nf; ++f) {
+        const std::uint32_t* corner = in.indices.data() + 3 * f;
+        const std::uint32_t* edges = c.edge_of.data() + 3 * f;
+        std::uint8_t p = 0;
+        for (int k = 0; k < 3; ++k) p |= std::uint8_t(marked[edges[k]] << k);
+        const int count = (p & 1) + ((p >> 1) & 1) + ((p >> 2) & 1);
+        if (count == 2) {
+            const int i = p == 6 ? 0 : p == 5 ? 1 : 2;
+            const int a = (i + 1) % 3, b = (i + 2) % 3;
+            const Vec3f& pa = in.positions[corner[a]];
+            const Vec3f& pc = in.positions[corner[i]];
+            const Vec3f& m0 = out.positions[edge_vertex[edges[a]]];
+            const Vec3f& m1 = out.positions[edge_vertex[edges[b]]];
+            const D3 d1 = sub(pa, m1), d2 = sub(m0, pc);
+            if (dot(d2, d2) < dot(d1, d1)) p |= 8;  // shorter diagonal; ties keep a–m1
+        }
+        pattern[f] = p;
+        const int n = children_of(p, ch);
+        for (int k = 0; k < n; ++k)
+            for (int j = 0; j < 3; ++j) {
+                const std::uint8_t code = ch[k].c[j];
+                out.indices.push_back(code < 3 ? corner[code] : edge_vertex[edges[code - 3]]);
+            }
+        switch (count) {
+            case 0: ++st.faces_kept; break;
+            case 1: ++st.faces_1to2; break;
+            case 2: ++st.faces_1to3; break;
+            default: ++st.faces_1to4; break;
+        }
+    }
+
+    // Attributes, each on its own connectivity.
+    for (const AttributeChannel& a : in.attributes) {
+        AttributeChannel o;
+        o.name = a.name;
+        o.kind = a.kind;
+        o.binding = a.binding;
+        o.components = a.components;
+        const std::uint8_t n = a.components;
+        if (a.binding == Binding::PerVertex) {
+            o.values.resize((std::size_t(nv) + new_vertices) * n);
+            std::copy(a.values.begin(), a.values.end(), o.values.begin());
+            for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+                if (!marked[e]) continue;
+                const std::uint32_t h = c.edge_half[e];
+                average_into(a, in.indices[h], in.indices[next_corner(h)],
+                             o.values.data() + std::size_t(edge_vertex[e]) * n);
+            }
+        } else if (a.binding == Binding::PerFace) {
+            o.values = a.values;
+            o.indices.reserve(out_faces);
+            for (std::size_t f = 0; f < nf; ++f) {
+                const int cnt = children_of(pattern[f], ch);
+                for (int k = 0; k < cnt; ++k) o.indices.push_back(a.indices[f]);
+            }
+        } else {
+            // Per corner: one new value per side of a split edge, shared when both
+            // sides carry the same pair of values (no seam there), none when both
+            // endpoints of the side share a value (constant along the edge).
+            o.values = a.values;
+            const std::uint32_t nh = static_cast<std::uint32_t>(in.indices.size());
+            std::vector<std::uint32_t> side_value(nh, kInvalidIndex);
+            for (std::uint32_t h = 0; h < nh; ++h) {
+                if (!marked[c.edge_of[h]]) continue;
+                const std::uint32_t i0 = a.indices[h], i1 = a.indices[next_corner(h)];
+                if (i0 == i1) {
+                    side_value[h] = i0;
+                    continue;
+                }
+                const std::uint32_t t = c.twin[h];
+                if (t != kInvalidIndex && t < h && a.indices[t] == i1 &&
+                    a.indices[next_corner(t)] == i0) {
+                    side_value[h] = side_value[t];
+                    continue;
+                }
+                const std::size_t at = o.values.size();
+                o.values.resize(at + n);
+                average_into(a, i0, i1, o.values.data() + at);
+                side_value[h] = static_cast<std::uint32_t>(at / n);
+            }
+            o.indices.reserve(3 * out_faces);
+            for (std::size_t f = 0; f < nf; ++f) {
+                const int cnt = children_of(pattern[f], ch);
+                for (int k = 0; k < cnt; ++k)
+                    for (int j = 0; j < 3; ++j) {
+                        const std::uint8_t code = ch[k].c[j];
+                        o.indices.push_back(code < 3 ? a.indices[3 * f + code]
+                                                     : side_value[3 * f + code - 3]);
+                    }
+            }
+        }
+        out.attributes.push_back(std::move(o));
+    }
+
+    st.vertices_out = out.vertex_count();
+    st.faces_out = out.face_count();
+    st.seconds = std::chrono::duration<double>(clock::now() - t0).count();
+    return LevelResult{std::move(out), st};
+}
+
+}  // namespace
+
+Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
+    if (options.levels < 0 || options.levels > 8)
+        return make_error(ErrorCode::Usage, "levels must be between 0 and 8, not " +
+                                                std::to_string(options.levels));
+    if (!options.uniform && options.thresholds.empty())
+        return make_error(ErrorCode::Usage, "adaptive refinement needs at least one threshold");
+    if (options.tension.enabled && !(options.tension.alpha > 0))
+        return make_error(ErrorCode::Usage, "tension alpha must be positive");
+    MESHPOST_TRY(validate(mesh));
+    Refined r;
+    r.mesh = mesh;
+    if (mesh.face_count() > 0) {
+        const detail::Connectivity c = detail::build_connectivity(mesh);
+        if (c.nonmanifold_edges)
+            r.stats.diagnostics.push_back(
+                {Diagnostic::Kind::Repair,
+                 std::to_string(c.nonmanifold_edges) +
+                     " non-manifold or inconsistently oriented edges are refined as boundaries (the "
+                     "mesh is cut there)",
+                 {}});
+        if (c.nonmanifold_vertices)
+            r.stats.diagnostics.push_back(
+                {Diagnostic::Kind::Note,
+                 std::to_string(c.nonmanifold_vertices) +
+                     " non-manifold vertices use the boundary or fallback rules",
+                 {}});
+        std::size_t isolated = 0;
+        for (auto k : c.vertex_kind) isolated += k == detail::VertexKind::Isolated;
+        if (isolated)
+            r.stats.diagnostics.push_back({Diagnostic::Kind::Note,
+                                           std::to_string(isolated) +
+                                               " isolated vertices are kept unchanged",
+                                           {}});
+        std::size_t degenerate = 0;
+        for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+            const auto [x, y, z] = mesh.face(f);
+            degenerate += x == y || y == z || z == x;
+        }
+        if (degenerate)
+            r.stats.diagnostics.push_back(
+                {Diagnostic::Kind::Note,
+                 std::to_string(degenerate) +
+                     " faces with a repeated vertex are refined as cut (they stay degenerate)",
+                 {}});
+    }
+    for (int level = 1; level <= options.levels && r.mesh.face_count() > 0; ++level) {
+        MESHPOST_ASSIGN_OR_RETURN(LevelResult lr,
+                                  refine_level(r.mesh, options, level, r.stats.diagnostics));
+        r.mesh = std::move(lr.mesh);
+        r.stats.levels.push_back(lr.stats);
+    }
+    if (options.recompute_normals && options.levels > 0) recompute_normals(r.mesh, options.crease_angle);
+    return r;
+}
+
+}  // namespace meshpost

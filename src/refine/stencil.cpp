@@ -1,0 +1,207 @@
+// Edge-point rules. SPEC.md §2 (rules 1-4 and fallbacks) and §4 (tension).
+#include "refine/stencil.h"
+
+#include <cmath>
+
+namespace meshpost::detail {
+namespace {
+
+inline D3 operator+(D3 a, D3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+inline D3 operator-(D3 a, D3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+inline D3 operator*(double s, D3 a) { return {s * a.x, s * a.y, s * a.z}; }
+inline double dot(D3 a, D3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+inline double norm(D3 a) { return std::sqrt(dot(a, a)); }
+
+constexpr std::uint32_t kPrecomputed = 64;
+
+}  // namespace
+
+void valence_weights(std::uint32_t k, std::span<double> s) noexcept {
+    if (k == 3) {
+        s[0] = 5.0 / 12;
+        s[1] = s[2] = -1.0 / 12;
+    } else if (k == 4) {
+        s[0] = 3.0 / 8;
+        s[1] = s[3] = 0;
+        s[2] = -1.0 / 8;
+    } else {
+        const double inv = 1.0 / k;
+        for (std::uint32_t j = 0; j < k; ++j) {
+            const double t = 2.0 * M_PI * j * inv;
+            s[j] = (0.25 + std::cos(t) + 0.5 * std::cos(2 * t)) * inv;
+        }
+    }
+}
+
+StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
+                                   const RefineOptions& options, std::span<const D3> face_normals)
+    : mesh_(mesh), conn_(conn), options_(options), face_normals_(face_normals) {
+    weights_.resize(kPrecomputed);
+    for (std::uint32_t k = 3; k < kPrecomputed; ++k) {
+        weights_[k].resize(k);
+        valence_weights(k, weights_[k]);
+    }
+}
+
+bool StencilEvaluator::stencil_capable(std::uint32_t v) const noexcept {
+    return conn_.vertex_kind[v] == VertexKind::Interior && conn_.valence[v] >= 3 &&
+           conn_.valence[v] <= options_.max_stencil_valence;
+}
+
+D3 StencilEvaluator::valence_rule(std::uint32_t h, const double* n_e, double l1, double l2) const {
+    const std::uint32_t a = mesh_.indices[h];
+    const std::uint32_t k = conn_.valence[a];
+    thread_local std::vector<double> big;
+    const double* s;
+    if (k < kPrecomputed) {
+        s = weights_[k].data();
+    } else {
+        big.resize(k);
+        valence_weights(k, big);
+        s = big.data();
+    }
+    const D3 pa = p(a);
+    double sum_w = 0.75;
+    D3 acc = 0.75 * pa;
+    std::uint32_t g = h;
+    const D3 ne = n_e ? D3{n_e[0], n_e[1], n_e[2]} : D3{};
+    const double inv_l = (l1 + l2) > 0 ? 2.0 / (l1 + l2) : 0.0;
+    for (std::uint32_t j = 0; j < k; ++j) {
+        const std::uint32_t e = mesh_.indices[next_corner(g)];
+        const D3 pe = p(e);
+        double w = s[j];
+        if (n_e && j != 0) {
+            const double b = std::fabs(dot(ne, pe - pa)) * inv_l;
+            if (b > options_.tension.a) w *= options_.tension.c * std::pow(options_.tension.alpha, -b);
+        }
+        acc = acc + w * pe;
+        sum_w += w;
+        g = conn_.rotate(g);
+        if (g == kInvalidIndex) break;  // cannot happen for interior vertices
+    }
+    return (1.0 / sum_w) * acc;
+}
+
+bool StencilEvaluator::tension_needed(std::uint32_t h, const D3& n_e, double l1, double l2) const {
+    const std::uint32_t a = mesh_.indices[h];
+    const std::uint32_t k = conn_.valence[a];
+    const D3 pa = p(a);
+    const double inv_l = (l1 + l2) > 0 ? 2.0 / (l1 + l2) : 0.0;
+    std::uint32_t g = conn_.rotate(h);
+    for (std::uint32_t j = 1; j < k && g != kInvalidIndex; ++j, g = conn_.rotate(g)) {
+        const D3 pe = p(mesh_.indices[next_corner(g)]);
+        if (std::fabs(dot(n_e, pe - pa)) * inv_l > options_.tension.a) return true;
+    }
+    return false;
+}
+
+D3 StencilEvaluator::eight_point(std::uint32_t h) const {
+    // h: a -> b in face (a, b, x); t: b -> a in face (b, a, y). Missing vertices
+    // across boundary edges are reflected (OpenMesh's rule), which keeps the
+    // stencil exact on linear data.
+    const std::uint32_t t = conn_.twin[h];
+    const std::uint32_t* idx = mesh_.indices.data();
+    const D3 a = p(idx[h]), b = p(idx[next_corner(h)]);
+    const D3 x = p(idx[prev_corner(h)]), y = p(idx[prev_corner(t)]);
+    auto across = [&](std::uint32_t g, D3 e0, D3 e1, D3 opposite) {
+        const std::uint32_t tw = conn_.twin[g];
+        if (tw != kInvalidIndex) return p(idx[prev_corner(tw)]);
+        return e0 + e1 - opposite;
+    };
+    const D3 c0 = across(next_corner(h), b, x, a);
+    const D3 c1 = across(prev_corner(h), x, a, b);
+    const D3 c2 = across(next_corner(t), a, y, b);
+    const D3 c3 = across(prev_corner(t), y, b, a);
+    const double w = options_.w;
+    D3 r = (0.5 - w) * (a + b) + (0.125 + 2 * w) * (x + y) + (-0.0625 - w) * (c0 + c1 + c2 + c3);
+    if (w != 0) {
+        // d0, d1: ring vertices opposite the edge (3 steps around each endpoint).
+        auto opposite_ring = [&](std::uint32_t g) {
+            for (int s = 0; s < 3; ++s) g = conn_.rotate(g);
+            return p(idx[next_corner(g)]);
+        };
+        r = r + w * (opposite_ring(h) + opposite_ring(t));
+    }
+    return r;
+}
+
+D3 StencilEvaluator::boundary_point(std::uint32_t a, std::uint32_t b) const {
+    // 4-point rule; a neighbour along the boundary curve exists when the vertex has
+    // exactly two boundary/cut edges, else it is reflected (2a - b).
+    auto along = [&](std::uint32_t v, std::uint32_t other) {
+        if (conn_.boundary_degree[v] == 2) {
+            const std::uint32_t n0 = conn_.boundary_next[2 * std::size_t(v)];
+            const std::uint32_t n1 = conn_.boundary_next[2 * std::size_t(v) + 1];
+            const std::uint32_t n = n0 == other ? n1 : n0;
+            if (n != other && n != kInvalidIndex) return p(n);
+        }
+        return 2.0 * p(v) - p(other);
+    };
+    const D3 pm = along(a, b), p2 = along(b, a);
+    return (9.0 / 16) * (p(a) + p(b)) - (1.0 / 16) * (pm + p2);
+}
+
+D3 StencilEvaluator::edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const {
+    tension_acted = false;
+    const std::uint32_t h = conn_.edge_half[e];
+    const std::uint32_t* idx = mesh_.indices.data();
+    const std::uint32_t a = idx[h], b = idx[next_corner(h)];
+    const std::uint32_t t = conn_.twin[h];
+    if (conn_.edge_flags[e] != 0 || t == kInvalidIndex) {
+        rule = StencilRule::Boundary;
+        if (a == b) return p(a);
+        return boundary_point(a, b);
+    }
+    const bool ca = stencil_capable(a), cb = stencil_capable(b);
+    if (!ca && !cb) {
+        rule = StencilRule::Fallback;
+        return eight_point(h);
+    }
+    const bool ra = ca && conn_.valence[a] == 6, rb = cb && conn_.valence[b] == 6;
+    if (options_.tension.enabled) {
+        // Faces ACB (n1) and ADC (n2) with A = a, C = b; B, D the opposite vertices.
+        const D3 n1 = face_normals_[h / 3], n2 = face_normals_[t / 3];
+        D3 ne = n1 + n2;
+        const double len = norm(ne);
+        if (len > 1e-300) {
+            ne = (1.0 / len) * ne;
+            const D3 pb = p(idx[prev_corner(h)]), pd = p(idx[prev_corner(t)]);
+            const double la1 = norm(pb - p(a)), la2 = norm(pd - p(a));
+            const double lb1 = norm(pb - p(b)), lb2 = norm(pd - p(b));
+            const bool ta = ca && tension_needed(h, ne, la1, la2);
+            const bool tb = cb && tension_needed(t, ne, lb1, lb2);
+            if (ta || tb) {
+                tension_acted = true;
+                const double nev[3] = {ne.x, ne.y, ne.z};
+                if (ca && cb) {
+                    rule = StencilRule::Average;
+                    return 0.5 * (valence_rule(h, nev, la1, la2) + valence_rule(t, nev, lb1, lb2));
+                }
+                rule = StencilRule::OneExtraordinary;
+                return ca ? valence_rule(h, nev, la1, la2) : valence_rule(t, nev, lb1, lb2);
+            }
+        }
+    }
+    if (ra && rb) {
+        rule = StencilRule::TenPoint;
+        return eight_point(h);
+    }
+    if (ca && cb) {
+        if (ra) {
+            rule = StencilRule::OneExtraordinary;
+            return valence_rule(t, nullptr, 0, 0);
+        }
+        if (rb) {
+            rule = StencilRule::OneExtraordinary;
+            return valence_rule(h, nullptr, 0, 0);
+        }
+        rule = StencilRule::Average;
+        return 0.5 * (valence_rule(h, nullptr, 0, 0) + valence_rule(t, nullptr, 0, 0));
+    }
+    // One endpoint on a boundary (or not capable): the interior endpoint's rule,
+    // K = 6 included (SPEC §2.4).
+    rule = StencilRule::OneExtraordinary;
+    return ca ? valence_rule(h, nullptr, 0, 0) : valence_rule(t, nullptr, 0, 0);
+}
+
+}  // namespace meshpost::detail

@@ -1,0 +1,63 @@
+// Modified butterfly edge points (SPEC §2) with the tension factor (SPEC §4).
+//
+// This work is based on:
+//   D. Zorin, P. Schröder, W. Sweldens. Interpolating subdivision for meshes with
+//   arbitrary topology. SIGGRAPH 1996 (the modified butterfly, rules 1-4).
+//   B. Cheang, Y. Dong, Y. Li, C.-C. J. Kuo. Postprocessing of compressed 3D
+//   graphic data. JVCIR 11, 2000, §4.2-4.3 (tension factor, sharp features).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "meshpost/refine.h"
+#include "refine/connectivity.h"
+
+namespace meshpost::detail {
+
+struct D3 {
+    double x = 0, y = 0, z = 0;
+};
+
+/// Which rule produced an edge point (for statistics and tests).
+enum class StencilRule : std::uint8_t {
+    TenPoint,        ///< both endpoints regular (rule 1)
+    OneExtraordinary,  ///< rule 2 at one endpoint
+    Average,         ///< rule 3 (both extraordinary, or tension at both)
+    Boundary,        ///< rule 4, 4-point along the boundary
+    Fallback,        ///< 8-point with reflected missing vertices (documented fallback)
+};
+
+/// Valence-K weights s_0..s_{K-1} of rule 2 (q = 3/4 is implicit).
+void valence_weights(std::uint32_t k, std::span<double> s) noexcept;
+
+class StencilEvaluator {
+public:
+    StencilEvaluator(const Mesh& mesh, const Connectivity& conn, const RefineOptions& options,
+                     std::span<const D3> face_normals);
+
+    /// The new point on edge e; sets `rule` and `tension_acted`.
+    D3 edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const;
+
+private:
+    bool stencil_capable(std::uint32_t v) const noexcept;
+    /// Rule 2 at endpoint (origin of h), with the ring starting at dest(h).
+    /// With tension, ring weights are scaled by t_E and renormalised.
+    D3 valence_rule(std::uint32_t h, const double* tension_normal, double l1, double l2) const;
+    bool tension_needed(std::uint32_t h, const D3& n_e, double l1, double l2) const;
+    D3 eight_point(std::uint32_t h) const;
+    D3 boundary_point(std::uint32_t a, std::uint32_t b) const;
+    D3 p(std::uint32_t v) const noexcept {
+        const Vec3f& q = mesh_.positions[v];
+        return {q.x, q.y, q.z};
+    }
+
+    const Mesh& mesh_;
+    const Connectivity& conn_;
+    const RefineOptions& options_;
+    std::span<const D3> face_normals_;
+    std::vector<std::vector<double>> weights_;  ///< per valence, precomputed up to a bound
+};
+
+}  // namespace meshpost::detail

@@ -1,0 +1,20 @@
+# One test executable; every tests/*_test.cpp is a suite. ctest discovers each test.
+file(GLOB MESHPOST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_executable(meshpost_tests ${MESHPOST_TEST_SOURCES})
+target_include_directories(meshpost_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(meshpost_tests PRIVATE meshpost_lib GTest::gtest_main OpenMeshCore OpenMeshTools
+                      draco::draco Eigen3::Eigen nlohmann_json::nlohmann_json pugixml::pugixml ZLIB::ZLIB)
+target_compile_definitions(meshpost_tests PRIVATE
+  MESHPOST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  MESHPOST_FIXTURES_DIR="${PROJECT_SOURCE_DIR}/fixtures"
+  MESHPOST_SHARED_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models"
+  MESHPOST_NODE_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools/node"
+  MESHPOST_CLI="$<TARGET_FILE:meshpost>"
+  _USE_MATH_DEFINES)
+meshpost_set_warnings(meshpost_tests)
+file(GLOB MESHPOST_TEST_OPENMESH_TUS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*openmesh*.cpp)
+meshpost_openmesh_sources(${MESHPOST_TEST_OPENMESH_TUS})
+add_dependencies(meshpost_tests meshpost)
+include(GoogleTest)
+gtest_discover_tests(meshpost_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 600)
