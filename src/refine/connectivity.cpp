@@ -12,14 +12,19 @@ Connectivity build_connectivity(const Mesh& mesh) {
     c.vertex_count = nv;
     c.face_count = nh / 3;
 
-    // CSR: outgoing half-edges per vertex, in half-edge order (deterministic).
+    // CSR lists of outgoing and incoming half-edges per vertex, in half-edge order
+    // (deterministic). An edge's half-edges are found from its endpoint of lower
+    // degree, so a vertex of valence k costs O(k), not O(k^2).
     std::vector<std::uint32_t> offset(nv + 1, 0);
     for (std::uint32_t h = 0; h < nh; ++h) ++offset[idx[h] + 1];
     for (std::uint32_t v = 0; v < nv; ++v) offset[v + 1] += offset[v];
-    std::vector<std::uint32_t> out(nh);
+    std::vector<std::uint32_t> out(nh), in(nh);
     {
         std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
         for (std::uint32_t h = 0; h < nh; ++h) out[fill[idx[h]]++] = h;
+        // Every vertex has as many incoming as outgoing half-edges (faces are cycles).
+        fill.assign(offset.begin(), offset.end() - 1);
+        for (std::uint32_t h = 0; h < nh; ++h) in[fill[idx[next_corner(h)]]++] = h;
     }
 
     c.twin.assign(nh, kInvalidIndex);
@@ -29,25 +34,30 @@ Connectivity build_connectivity(const Mesh& mesh) {
     for (std::uint32_t h = 0; h < nh; ++h) {
         if (c.edge_of[h] != kInvalidIndex) continue;
         const std::uint32_t a = idx[h], b = idx[next_corner(h)];
-        // All half-edges a->b and b->a.
-        std::uint32_t same = 0, opposite = 0, the_opposite = kInvalidIndex;
         const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
-        for (std::uint32_t k = offset[a]; k < offset[a + 1]; ++k) {
-            const std::uint32_t g = out[k];
-            if (idx[next_corner(g)] == b) {
+        std::uint32_t same = 0, opposite = 0, the_opposite = kInvalidIndex;
+        auto visit = [&](std::uint32_t g, bool is_same) {
+            c.edge_of[g] = e;
+            if (is_same) {
                 ++same;
-                c.edge_of[g] = e;
+            } else {
+                ++opposite;
+                the_opposite = g;
             }
-        }
-        if (a != b) {
-            for (std::uint32_t k = offset[b]; k < offset[b + 1]; ++k) {
-                const std::uint32_t g = out[k];
-                if (idx[next_corner(g)] == a) {
-                    ++opposite;
-                    the_opposite = g;
-                    c.edge_of[g] = e;
-                }
-            }
+        };
+        if (a == b) {
+            for (std::uint32_t k = offset[a]; k < offset[a + 1]; ++k)
+                if (idx[next_corner(out[k])] == a) visit(out[k], true);
+        } else if (offset[a + 1] - offset[a] <= offset[b + 1] - offset[b]) {
+            for (std::uint32_t k = offset[a]; k < offset[a + 1]; ++k)
+                if (idx[next_corner(out[k])] == b) visit(out[k], true);
+            for (std::uint32_t k = offset[a]; k < offset[a + 1]; ++k)
+                if (idx[in[k]] == b) visit(in[k], false);
+        } else {
+            for (std::uint32_t k = offset[b]; k < offset[b + 1]; ++k)
+                if (idx[in[k]] == a) visit(in[k], true);
+            for (std::uint32_t k = offset[b]; k < offset[b + 1]; ++k)
+                if (idx[next_corner(out[k])] == a) visit(out[k], false);
         }
         std::uint8_t flags = 0;
         if (same == 1 && opposite == 1 && a != b) {

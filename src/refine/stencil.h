@@ -40,6 +40,9 @@ public:
     /// The new point on edge e; sets `rule` and `tension_acted`.
     D3 edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const;
 
+    /// Rule 2 (valence rule) at the origin of half-edge h, without tension (for tests).
+    D3 valence_point(std::uint32_t h) const { return valence_rule(h, nullptr, 0, 0); }
+
 private:
     bool stencil_capable(std::uint32_t v) const noexcept;
     /// Rule 2 at endpoint (origin of h), with the ring starting at dest(h).

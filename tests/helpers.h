@@ -1,0 +1,43 @@
+// Test shapes with exact counts, and helpers shared by the suites.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "meshpost/mesh.h"
+
+namespace meshpost::test {
+
+Mesh tetrahedron();
+Mesh octahedron();
+Mesh icosahedron();
+/// Icosahedron subdivided `levels` times (midpoints projected to the unit sphere).
+Mesh icosphere(int levels);
+/// Torus of radii R, r with m x n quads split into triangles (all valence 6).
+Mesh torus(int m, int n, float R = 1.0f, float r = 0.35f);
+/// Unit cube, 8 vertices, 12 triangles: every edge a 90° crease or a diagonal.
+Mesh cube();
+/// Open cylinder (no caps) with `rings` rows of `segments` quads: two rim boundaries.
+Mesh open_cylinder(int segments, int rings);
+/// Flat n x n grid in the z = 0 plane (boundary all around).
+Mesh grid(int n);
+/// A grid folded 90° along x = 0: a sharp edge between two flat halves.
+Mesh folded_grid(int n);
+/// A bipyramid whose two apexes have valence k (equator vertices valence 4).
+Mesh bipyramid(int k);
+/// A random closed mesh: an icosphere with jittered radii.
+Mesh bumpy_sphere(int levels, unsigned seed);
+
+/// Signed volume (positive for outward-oriented closed meshes).
+double signed_volume(const Mesh& m);
+/// V - E + F.
+long euler_characteristic(const Mesh& m);
+/// Edges with exactly one face, and edges with faces not in opposite orientation.
+std::size_t count_boundary_edges(const Mesh& m);
+std::size_t count_bad_edges(const Mesh& m);
+
+/// ../shared/models/<rel>, or "" if the shared models are absent.
+std::filesystem::path shared_model(const std::string& rel);
+
+}  // namespace meshpost::test

@@ -1,0 +1,527 @@
+// SPEC §6 properties of the refiner, on the generated shape catalogue.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <functional>
+#include <random>
+
+#include "helpers.h"
+#include "meshpost/refine.h"
+#include "refine/connectivity.h"
+#include "refine/stencil.h"
+
+using namespace meshpost;
+using namespace meshpost::test;
+
+namespace {
+
+struct Named {
+    const char* name;
+    std::function<Mesh()> make;
+    bool closed;
+};
+
+std::vector<Named> catalogue() {
+    return {
+        {"tetrahedron", tetrahedron, true},
+        {"octahedron", octahedron, true},
+        {"icosahedron", icosahedron, true},
+        {"icosphere2", [] { return icosphere(2); }, true},
+        {"torus", [] { return torus(12, 8); }, true},
+        {"cube", cube, true},
+        {"bipyramid7", [] { return bipyramid(7); }, true},
+        {"bipyramid8", [] { return bipyramid(8); }, true},
+        {"bipyramid12", [] { return bipyramid(12); }, true},
+        {"bumpy", [] { return bumpy_sphere(2, 7); }, true},
+        {"open_cylinder", [] { return open_cylinder(12, 4); }, false},
+        {"grid", [] { return grid(6); }, false},
+        {"folded_grid", [] { return folded_grid(8); }, false},
+    };
+}
+
+RefineOptions uniform_plain(int levels) {
+    RefineOptions o;
+    o.levels = levels;
+    o.uniform = true;
+    o.tension = Tension::off();
+    return o;
+}
+
+RefineOptions adaptive(int levels, bool tension = true) {
+    RefineOptions o;
+    o.levels = levels;
+    o.tension = tension ? Tension{} : Tension::off();
+    return o;
+}
+
+std::size_t edge_count(const Mesh& m) { return detail::build_connectivity(m).edge_count; }
+
+}  // namespace
+
+TEST(Refine, UniformLevelMultipliesFacesByFourAndAddsOneVertexPerEdge) {
+    for (const auto& s : catalogue()) {
+        SCOPED_TRACE(s.name);
+        const Mesh m = s.make();
+        auto r = refine(m, uniform_plain(1));
+        ASSERT_TRUE(r) << r.error().to_string();
+        EXPECT_EQ(r->mesh.face_count(), 4 * m.face_count());
+        EXPECT_EQ(r->mesh.vertex_count(), m.vertex_count() + edge_count(m));
+        auto r2 = refine(m, uniform_plain(2));
+        ASSERT_TRUE(r2);
+        EXPECT_EQ(r2->mesh.face_count(), 16 * m.face_count());
+        ASSERT_EQ(r2->stats.levels.size(), 2u);
+        EXPECT_EQ(r2->stats.levels[1].faces_1to4, 4 * m.face_count());
+    }
+}
+
+TEST(Refine, OldVerticesAreBitIdentical) {
+    for (const auto& s : catalogue()) {
+        for (const RefineOptions& o : {uniform_plain(2), adaptive(2), adaptive(3, false)}) {
+            SCOPED_TRACE(s.name);
+            const Mesh m = s.make();
+            auto r = refine(m, o);
+            ASSERT_TRUE(r);
+            for (std::size_t i = 0; i < m.vertex_count(); ++i) {
+                EXPECT_EQ(std::memcmp(&m.positions[i], &r->mesh.positions[i], sizeof(Vec3f)), 0);
+            }
+        }
+    }
+}
+
+TEST(Refine, ClosedOrientedManifoldStaysClosedOrientedWithSameEuler) {
+    for (const auto& s : catalogue()) {
+        if (!s.closed) continue;
+        for (const RefineOptions& o : {uniform_plain(2), adaptive(3), adaptive(2, false)}) {
+            SCOPED_TRACE(s.name);
+            const Mesh m = s.make();
+            auto r = refine(m, o);
+            ASSERT_TRUE(r);
+            EXPECT_EQ(count_boundary_edges(r->mesh), 0u);
+            EXPECT_EQ(count_bad_edges(r->mesh), 0u) << "T-junction, duplicate or flipped face";
+            EXPECT_EQ(euler_characteristic(r->mesh), euler_characteristic(m));
+            EXPECT_GT(signed_volume(r->mesh) * signed_volume(m), 0.0);
+        }
+    }
+}
+
+TEST(Refine, OpenMeshesKeepTheirBoundaryWithoutTJunctions) {
+    for (const auto& s : catalogue()) {
+        if (s.closed) continue;
+        SCOPED_TRACE(s.name);
+        const Mesh m = s.make();
+        for (const RefineOptions& o : {uniform_plain(1), adaptive(2)}) {
+            auto r = refine(m, o);
+            ASSERT_TRUE(r);
+            EXPECT_EQ(count_bad_edges(r->mesh), 0u);
+            EXPECT_EQ(euler_characteristic(r->mesh), euler_characteristic(m));
+            EXPECT_GE(count_boundary_edges(r->mesh), count_boundary_edges(m));
+        }
+    }
+}
+
+TEST(Refine, EveryChildFaceFacesLikeItsParentOnAConvexShape) {
+    const Mesh m = icosphere(1);
+    for (const RefineOptions& o : {uniform_plain(2), adaptive(3), adaptive(3, false)}) {
+        auto r = refine(m, o);
+        ASSERT_TRUE(r);
+        for (std::size_t f = 0; f < r->mesh.face_count(); ++f) {
+            const auto [a, b, c] = r->mesh.face(f);
+            const Vec3f &p = r->mesh.positions[a], &q = r->mesh.positions[b], &s = r->mesh.positions[c];
+            const double ux = q.x - p.x, uy = q.y - p.y, uz = q.z - p.z;
+            const double vx = s.x - p.x, vy = s.y - p.y, vz = s.z - p.z;
+            const double nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
+            const double cx = p.x + q.x + s.x, cy = p.y + q.y + s.y, cz = p.z + q.z + s.z;
+            EXPECT_GT(nx * cx + ny * cy + nz * cz, 0.0) << "face " << f;
+        }
+    }
+}
+
+TEST(Refine, PlanarMeshStaysPlanarAndLinearDataStaysLinear) {
+    // z = 0.3x - 0.2y + 0.1 over a grid: every rule (interior, boundary, fallback,
+    // tension) has weights summing to 1, so linear functions are reproduced.
+    Mesh m = grid(7);
+    for (auto& p : m.positions) p.z = 0.3f * p.x - 0.2f * p.y + 0.1f;
+    for (const RefineOptions& o : {uniform_plain(3), adaptive(3), adaptive(2, false)}) {
+        RefineOptions oo = o;
+        if (!oo.uniform) oo.thresholds = {2.0};  // flat mesh: force marking
+        auto r = refine(m, oo);
+        ASSERT_TRUE(r);
+        EXPECT_GT(r->mesh.vertex_count(), m.vertex_count());
+        for (const Vec3f& p : r->mesh.positions)
+            EXPECT_NEAR(p.z, 0.3f * p.x - 0.2f * p.y + 0.1f, 1e-5);
+    }
+}
+
+TEST(Refine, FlatMeshIsRefinedOnlyAtItsBoundaryCorners) {
+    // Interior edges of a plane have tau = 1; only the 8 boundary edges at the four
+    // 90-degree corners of the grid's rim are rough (SPEC §3, boundary tau).
+    auto r = refine(grid(6), adaptive(1));
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->stats.levels[0].edges_marked, 8u);
+    EXPECT_LT(r->mesh.face_count(), 2 * grid(6).face_count());
+}
+
+TEST(Refine, AffineInvarianceWithoutTension) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> d(-1, 1);
+    float A[9], t[3];
+    for (float& x : A) x = d(rng);
+    A[0] += 2, A[4] += 2, A[8] += 2;
+    for (float& x : t) x = d(rng);
+    auto apply = [&](Vec3f p) {
+        return Vec3f{A[0] * p.x + A[1] * p.y + A[2] * p.z + t[0], A[3] * p.x + A[4] * p.y + A[5] * p.z + t[1],
+                     A[6] * p.x + A[7] * p.y + A[8] * p.z + t[2]};
+    };
+    for (const auto& s : catalogue()) {
+        SCOPED_TRACE(s.name);
+        const Mesh m = s.make();
+        Mesh mt = m;
+        for (auto& p : mt.positions) p = apply(p);
+        RefineOptions o = uniform_plain(2);
+        auto a = refine(mt, o);
+        auto b = refine(m, o);
+        ASSERT_TRUE(a && b);
+        ASSERT_EQ(a->mesh.vertex_count(), b->mesh.vertex_count());
+        ASSERT_EQ(a->mesh.indices, b->mesh.indices);
+        const double diag = bounds(a->mesh.positions).diagonal();
+        for (std::size_t i = 0; i < a->mesh.vertex_count(); ++i) {
+            const Vec3f q = apply(b->mesh.positions[i]);
+            EXPECT_NEAR(a->mesh.positions[i].x, q.x, 1e-5 * diag);
+            EXPECT_NEAR(a->mesh.positions[i].y, q.y, 1e-5 * diag);
+            EXPECT_NEAR(a->mesh.positions[i].z, q.z, 1e-5 * diag);
+        }
+    }
+}
+
+TEST(Refine, SimilarityInvarianceWithTensionAndAdaptiveMarks) {
+    // Tension and flatness use angles and length ratios: invariant under rotation,
+    // uniform scale and translation (not under general affine maps).
+    // A quarter turn and a scale by 2 are exact in floating point, so flatness ties
+    // break the same way and the face structure must be identical.
+    auto apply = [&](Vec3f p) { return Vec3f{-2 * p.y, 2 * p.x, 2 * p.z}; };
+    for (const auto& sh : catalogue()) {
+        SCOPED_TRACE(sh.name);
+        const Mesh m = sh.make();
+        Mesh mt = m;
+        for (auto& p : mt.positions) p = apply(p);
+        auto a = refine(mt, adaptive(2));
+        auto b = refine(m, adaptive(2));
+        ASSERT_TRUE(a && b);
+        ASSERT_EQ(a->mesh.indices, b->mesh.indices);
+        const double diag = bounds(a->mesh.positions).diagonal();
+        for (std::size_t i = 0; i < a->mesh.vertex_count(); ++i) {
+            const Vec3f q = apply(b->mesh.positions[i]);
+            EXPECT_NEAR(a->mesh.positions[i].x, q.x, 1e-5 * diag);
+            EXPECT_NEAR(a->mesh.positions[i].z, q.z, 1e-5 * diag);
+        }
+    }
+}
+
+TEST(Refine, AdaptiveNeverMakesMoreFacesThanUniformAndSkipsFlatFaces) {
+    for (const auto& s : catalogue()) {
+        SCOPED_TRACE(s.name);
+        const Mesh m = s.make();
+        auto u = refine(m, uniform_plain(3));
+        auto a = refine(m, adaptive(3));
+        ASSERT_TRUE(u && a);
+        EXPECT_LE(a->mesh.face_count(), u->mesh.face_count());
+    }
+    // A finely tessellated sphere is flat at the default thresholds after a level or two.
+    auto u = refine(icosphere(3), uniform_plain(3));
+    auto a = refine(icosphere(3), adaptive(3));
+    ASSERT_TRUE(u && a);
+    EXPECT_LT(a->mesh.face_count(), u->mesh.face_count() / 2);
+}
+
+TEST(Refine, TensionLowersOvershootAtASharpEdge) {
+    // folded_grid: two flat halves meeting at 90°; the surface is z = 0 (x <= 0.5)
+    // and x = 0.5 (z >= 0). Distance of new vertices from it, with and without tension.
+    auto distance = [](const Vec3f& p) {
+        const double d1 = p.x <= 0.5 ? std::fabs(p.z) : std::hypot(p.x - 0.5, p.z);
+        const double d2 = p.z >= 0 ? std::fabs(p.x - 0.5) : std::hypot(p.x - 0.5, p.z);
+        return std::min(d1, d2);
+    };
+    const Mesh m = folded_grid(8);
+    auto max_dev = [&](const Tension& t) {
+        RefineOptions o;
+        o.levels = 2;
+        o.uniform = true;
+        o.tension = t;
+        auto r = refine(m, o);
+        EXPECT_TRUE(r);
+        double worst = 0;
+        for (const Vec3f& p : r->mesh.positions) worst = std::max(worst, distance(p));
+        return worst;
+    };
+    const double plain = max_dev(Tension::off());
+    const double with = max_dev(Tension{});
+    const double sharp = max_dev(Tension::sharp());
+    EXPECT_GT(plain, 0.0);
+    EXPECT_LT(with, plain);
+    EXPECT_LE(sharp, with);
+    // And on the cube, whose every edge is a crease.
+    auto cube_dev = [&](const Tension& t) {
+        RefineOptions o;
+        o.levels = 2;
+        o.uniform = true;
+        o.tension = t;
+        auto r = refine(cube(), o);
+        double worst = 0;
+        for (const Vec3f& p : r->mesh.positions) {
+            // distance outside/inside the unit cube surface
+            const double dx = std::min(std::fabs(p.x), std::fabs(p.x - 1));
+            const double dy = std::min(std::fabs(p.y), std::fabs(p.y - 1));
+            const double dz = std::min(std::fabs(p.z), std::fabs(p.z - 1));
+            worst = std::max(worst, std::min({dx, dy, dz}));
+        }
+        return worst;
+    };
+    EXPECT_LT(cube_dev(Tension{}), cube_dev(Tension::off()));
+}
+
+TEST(Refine, DeterministicOutput) {
+    const Mesh m = bumpy_sphere(2, 11);
+    auto a = refine(m, adaptive(3));
+    auto b = refine(m, adaptive(3));
+    ASSERT_TRUE(a && b);
+    EXPECT_EQ(a->mesh.indices, b->mesh.indices);
+    ASSERT_EQ(a->mesh.positions.size(), b->mesh.positions.size());
+    EXPECT_EQ(std::memcmp(a->mesh.positions.data(), b->mesh.positions.data(),
+                          a->mesh.positions.size() * sizeof(Vec3f)),
+              0);
+}
+
+TEST(Refine, StatsAddUp) {
+    auto r = refine(bumpy_sphere(1, 5), adaptive(2));
+    ASSERT_TRUE(r);
+    for (const LevelStats& l : r->stats.levels) {
+        EXPECT_EQ(l.faces_kept + l.faces_1to2 + l.faces_1to3 + l.faces_1to4, l.faces_in);
+        EXPECT_EQ(l.faces_kept + 2 * l.faces_1to2 + 3 * l.faces_1to3 + 4 * l.faces_1to4, l.faces_out);
+        EXPECT_LE(l.edges_marked + l.edges_dilated, l.edges);
+        EXPECT_EQ(l.vertices_out - l.vertices_in, l.edges_marked + l.edges_dilated);
+    }
+}
+
+TEST(Refine, RejectsTooManyPredictedFacesBeforeAllocating) {
+    RefineOptions o = uniform_plain(4);
+    o.max_output_faces = 1000;
+    auto r = refine(icosphere(1), o);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::LimitExceeded);
+    EXPECT_NE(r.error().message.find("--max-output-faces"), std::string::npos);
+}
+
+TEST(Refine, RejectsInvalidMeshAndOptions) {
+    Mesh m = tetrahedron();
+    m.indices[4] = 99;
+    EXPECT_EQ(refine(m).error().code, ErrorCode::InvalidMesh);
+    Mesh n = tetrahedron();
+    n.positions[1].y = std::nanf("");
+    EXPECT_EQ(refine(n).error().code, ErrorCode::InvalidMesh);
+    RefineOptions o;
+    o.levels = 99;
+    EXPECT_EQ(refine(tetrahedron(), o).error().code, ErrorCode::Usage);
+}
+
+// --- Torture inputs: refine without crashing and say what was done.
+
+TEST(Refine, NonManifoldEdgeIsCutAndReported) {
+    Mesh m = grid(2);
+    // A fin: a third face on the edge (0,1) of the grid.
+    m.positions.push_back({0.25f, 0, 1});
+    m.indices.insert(m.indices.end(), {0, 1, static_cast<std::uint32_t>(m.positions.size() - 1)});
+    auto r = refine(m, uniform_plain(2));
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->mesh.face_count(), 16 * m.face_count());
+    EXPECT_TRUE(validate(r->mesh));
+    ASSERT_FALSE(r->stats.diagnostics.empty());
+    EXPECT_GT(r->stats.levels[0].nonmanifold_edges, 0u);
+}
+
+TEST(Refine, FlippedFaceIsCutAndReported) {
+    Mesh m = octahedron();
+    std::swap(m.indices[1], m.indices[2]);
+    auto r = refine(m, adaptive(2));
+    ASSERT_TRUE(r);
+    EXPECT_TRUE(validate(r->mesh));
+    EXPECT_EQ(r->stats.levels[0].nonmanifold_edges, 3u);
+    EXPECT_FALSE(r->stats.diagnostics.empty());
+}
+
+TEST(Refine, DegenerateAndIsolatedInputsRefine) {
+    Mesh m = octahedron();
+    m.positions.push_back({5, 5, 5});                 // isolated
+    m.indices.insert(m.indices.end(), {0, 0, 2});     // repeated index
+    m.positions.push_back({0.5f, 0, 0});
+    m.indices.insert(m.indices.end(), {0, 1, 7});     // collinear, zero area
+    for (const RefineOptions& o : {uniform_plain(2), adaptive(2)}) {
+        auto r = refine(m, o);
+        ASSERT_TRUE(r) << r.error().to_string();
+        EXPECT_TRUE(validate(r->mesh));
+        EXPECT_EQ(r->mesh.positions[6], (Vec3f{5, 5, 5}));
+        EXPECT_GE(r->stats.diagnostics.size(), 2u);
+        for (const Vec3f& p : r->mesh.positions) EXPECT_TRUE(std::isfinite(p.x + p.y + p.z));
+    }
+}
+
+TEST(Refine, HighValenceFanUsesFallbackWithinBudget) {
+    // A 100 000-valence fan (disk): the stencil cost is bounded by max_stencil_valence.
+    Mesh m;
+    const int k = 100000;
+    m.positions.push_back({0, 0, 0.1f});
+    for (int j = 0; j < k; ++j) {
+        const float a = 2 * float(M_PI) * j / k;
+        m.positions.push_back({std::cos(a), std::sin(a), 0});
+    }
+    for (int j = 0; j < k; ++j)
+        m.indices.insert(m.indices.end(), {0u, std::uint32_t(1 + j), std::uint32_t(1 + (j + 1) % k)});
+    auto r = refine(m, uniform_plain(1));
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->mesh.face_count(), 4u * k);
+}
+
+// --- Stencils
+
+TEST(Stencil, ValenceSixRuleAveragedEqualsTenPointWithWMinusOneOver48) {
+    const Mesh m = torus(10, 8);
+    const auto c = detail::build_connectivity(m);
+    RefineOptions o = uniform_plain(1);
+    o.w = -1.0 / 48;
+    std::vector<detail::D3> fn(m.face_count());
+    const detail::StencilEvaluator eval(m, c, o, fn);
+    for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+        detail::StencilRule rule;
+        bool tension;
+        const detail::D3 ten = eval.edge_point(e, rule, tension);
+        ASSERT_EQ(rule, detail::StencilRule::TenPoint);
+        const std::uint32_t h = c.edge_half[e];
+        const detail::D3 a = eval.valence_point(h), b = eval.valence_point(c.twin[h]);
+        EXPECT_NEAR(ten.x, 0.5 * (a.x + b.x), 1e-12);
+        EXPECT_NEAR(ten.y, 0.5 * (a.y + b.y), 1e-12);
+        EXPECT_NEAR(ten.z, 0.5 * (a.z + b.z), 1e-12);
+    }
+}
+
+TEST(Stencil, ValenceWeightsSumToOneQuarter) {
+    for (std::uint32_t k = 3; k < 40; ++k) {
+        std::vector<double> s(k);
+        detail::valence_weights(k, s);
+        double sum = 0;
+        for (double x : s) sum += x;
+        EXPECT_NEAR(sum, 0.25, 1e-12) << "K = " << k;
+    }
+}
+
+TEST(Stencil, BoundaryEdgesUseTheFourPointRule) {
+    // On an open cylinder's rim, the new point is -1/16, 9/16, 9/16, -1/16 of four
+    // consecutive rim vertices.
+    const Mesh m = open_cylinder(8, 1);
+    auto r = refine(m, uniform_plain(1));
+    ASSERT_TRUE(r);
+    const auto c = detail::build_connectivity(m);
+    std::size_t checked = 0;
+    for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+        if (!(c.edge_flags[e] & detail::kEdgeBoundary)) continue;
+        const std::uint32_t h = c.edge_half[e];
+        const std::uint32_t a = m.indices[h], b = m.indices[detail::next_corner(h)];
+        // Rim vertices are consecutive on a ring of 8 within their row.
+        const std::uint32_t row = a / 8;
+        auto at = [&](int j) { return m.positions[row * 8 + (j + 8) % 8]; };
+        const int ja = int(a % 8), jb = int(b % 8);
+        const int dir = (jb - ja + 8) % 8 == 1 ? 1 : -1;
+        const Vec3f p0 = at(ja - dir), p1 = at(ja), p2 = at(jb), p3 = at(jb + dir);
+        const double ex = (-p0.x + 9 * p1.x + 9 * p2.x - p3.x) / 16;
+        const Vec3f got = r->mesh.positions[m.vertex_count() + e];
+        EXPECT_NEAR(got.x, ex, 1e-6);
+        ++checked;
+    }
+    EXPECT_EQ(checked, 16u);
+}
+
+// --- Attributes
+
+TEST(RefineAttributes, PerVertexColoursAreInterpolatedLinearly) {
+    Mesh m = icosphere(1);
+    AttributeChannel col{"COLOR_0", AttributeKind::Color, Binding::PerVertex, 3, {}, {}};
+    for (const Vec3f& p : m.positions) col.values.insert(col.values.end(), {p.x * 0.5f + 0.5f, 0.2f, 1.0f});
+    m.attributes.push_back(col);
+    auto r = refine(m, uniform_plain(1));
+    ASSERT_TRUE(r);
+    const AttributeChannel* out = r->mesh.find(AttributeKind::Color);
+    ASSERT_NE(out, nullptr);
+    ASSERT_EQ(out->value_count(), r->mesh.vertex_count());
+    const auto c = detail::build_connectivity(m);
+    for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+        const std::uint32_t h = c.edge_half[e];
+        const std::uint32_t a = m.indices[h], b = m.indices[detail::next_corner(h)];
+        const auto v = out->value(m.vertex_count() + e);
+        EXPECT_FLOAT_EQ(v[0], 0.5f * (col.values[3 * a] + col.values[3 * b]));
+        EXPECT_FLOAT_EQ(v[1], 0.2f);
+    }
+}
+
+TEST(RefineAttributes, PerCornerUVsStayInTheirChartAcrossSeams) {
+    // A cube with one UV chart per face (24 UVs): every edge is a seam.
+    Mesh m = cube();
+    AttributeChannel uv{"TEXCOORD_0", AttributeKind::TexCoord, Binding::PerCorner, 2, {}, {}};
+    for (std::size_t f = 0; f < m.face_count(); ++f) {
+        const float u0 = float(f / 2);  // chart offset per quad
+        const float tri_uv[2][6] = {{0, 0, 1, 0, 1, 1}, {0, 0, 1, 1, 0, 1}};
+        for (int k = 0; k < 3; ++k) {
+            uv.indices.push_back(static_cast<std::uint32_t>(uv.values.size() / 2));
+            uv.values.push_back(u0 + 0.1f + 0.8f * tri_uv[f % 2][2 * k]);
+            uv.values.push_back(0.1f + 0.8f * tri_uv[f % 2][2 * k + 1]);
+        }
+    }
+    m.attributes.push_back(uv);
+    auto r = refine(m, uniform_plain(2));
+    ASSERT_TRUE(r);
+    ASSERT_TRUE(validate(r->mesh));
+    const AttributeChannel* out = r->mesh.find(AttributeKind::TexCoord);
+    ASSERT_NE(out, nullptr);
+    // Children of quad q (faces 2q, 2q+1) come out in order: 16 children per face.
+    for (std::size_t f = 0; f < r->mesh.face_count(); ++f) {
+        const float u0 = float(f / 32);
+        for (int k = 0; k < 3; ++k) {
+            const auto v = out->value(out->indices[3 * f + k]);
+            EXPECT_GE(v[0], u0 + 0.1f - 1e-6f) << "face " << f;
+            EXPECT_LE(v[0], u0 + 0.9f + 1e-6f) << "face " << f;
+            EXPECT_GE(v[1], 0.1f - 1e-6f);
+            EXPECT_LE(v[1], 0.9f + 1e-6f);
+        }
+    }
+}
+
+TEST(RefineAttributes, PerFaceValuesAreInheritedByChildren) {
+    Mesh m = octahedron();
+    AttributeChannel col{"COLOR_0", AttributeKind::Color, Binding::PerFace, 3, {}, {}};
+    for (std::size_t f = 0; f < m.face_count(); ++f) {
+        col.values.insert(col.values.end(), {float(f) / 8, 0, 0});
+        col.indices.push_back(static_cast<std::uint32_t>(f));
+    }
+    m.attributes.push_back(col);
+    auto r = refine(m, uniform_plain(1));
+    ASSERT_TRUE(r);
+    const AttributeChannel* out = r->mesh.find(AttributeKind::Color);
+    ASSERT_EQ(out->indices.size(), r->mesh.face_count());
+    for (std::size_t f = 0; f < r->mesh.face_count(); ++f) EXPECT_EQ(out->indices[f], f / 4);
+}
+
+TEST(RefineAttributes, NormalsAreRecomputedFromRefinedGeometry) {
+    Mesh m = icosphere(1);
+    AttributeChannel n{"NORMAL", AttributeKind::Normal, Binding::PerVertex, 3, {}, {}};
+    for (const Vec3f& p : m.positions) n.values.insert(n.values.end(), {p.x, p.y, p.z});
+    m.attributes.push_back(n);
+    auto r = refine(m, uniform_plain(1));
+    ASSERT_TRUE(r);
+    const AttributeChannel* out = r->mesh.find(AttributeKind::Normal);
+    ASSERT_EQ(out->value_count(), r->mesh.vertex_count());
+    for (std::size_t i = 0; i < r->mesh.vertex_count(); ++i) {
+        const auto v = out->value(i);
+        const Vec3f& p = r->mesh.positions[i];
+        const double l = std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
+        EXPECT_GT((v[0] * p.x + v[1] * p.y + v[2] * p.z) / l, 0.95);
+        EXPECT_NEAR(v[0] * v[0] + v[1] * v[1] + v[2] * v[2], 1.0, 1e-5);
+    }
+}
