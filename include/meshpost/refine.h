@@ -12,6 +12,7 @@
 
 #include "meshpost/mesh.h"
 #include "meshpost/result.h"
+#include "meshpost/scene.h"
 
 namespace meshpost {
 
@@ -86,5 +87,26 @@ struct Refined {
 ///         exceed options.max_output_faces, Usage for bad options.
 /// Complexity: O(F) time and memory per level.
 Result<Refined> refine(const Mesh& mesh, const RefineOptions& options = {});
+
+/// Per-shape outcome of refining a scene.
+struct ShapeRefineReport {
+    std::size_t shape = 0;
+    bool refined = false;     ///< false for non-triangle shapes (passed through)
+    std::size_t faces_in = 0, faces_out = 0, vertices_in = 0, vertices_out = 0;
+    RefineStats stats;
+};
+
+struct SceneRefined {
+    Scene scene;
+    std::vector<ShapeRefineReport> shapes;
+};
+
+/// Refines every triangle shape of a scene (each once, however often it is
+/// referenced); other shapes pass through unchanged with a note. Shapes run on up
+/// to `threads` threads (0 = hardware concurrency); the result does not depend on
+/// the thread count. A shape's creaseAngle, when present, is used for its normals.
+///
+/// \return the first shape's error (by shape order) if any shape fails.
+Result<SceneRefined> refine(const Scene& scene, const RefineOptions& options, unsigned threads = 1);
 
 }  // namespace meshpost

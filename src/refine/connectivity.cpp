@@ -1,8 +1,19 @@
-// Linear-time connectivity: a CSR list of outgoing half-edges per vertex gives
-// each half-edge its opposite by scanning the (short) list of its destination.
+// Linear-time connectivity: CSR lists of half-edges per vertex pair each
+// half-edge with its opposite and give each vertex its fan.
 #include "refine/connectivity.h"
 
+#include <algorithm>
+
 namespace meshpost::detail {
+namespace {
+struct OutEntry {
+    std::uint32_t dest, third, h;
+};
+struct InEntry {
+    std::uint32_t origin, h;
+};
+constexpr std::uint32_t kShortList = 64;
+}  // namespace
 
 Connectivity build_connectivity(const Mesh& mesh) {
     Connectivity c;
@@ -12,65 +23,95 @@ Connectivity build_connectivity(const Mesh& mesh) {
     c.vertex_count = nv;
     c.face_count = nh / 3;
 
-    // CSR lists of outgoing and incoming half-edges per vertex, in half-edge order
-    // (deterministic). An edge's half-edges are found from its endpoint of lower
-    // degree, so a vertex of valence k costs O(k), not O(k^2).
+    // CSR list of outgoing half-edges per vertex, each with its destination and the
+    // third vertex of its face inline, so that pairing half-edges and walking a
+    // vertex's fan read contiguous memory. Vertices of high degree also get a list
+    // of incoming half-edges, so that an edge is always searched from its endpoint
+    // of lower degree: valence k costs O(k), not O(k^2).
     std::vector<std::uint32_t> offset(nv + 1, 0);
     for (std::uint32_t h = 0; h < nh; ++h) ++offset[idx[h] + 1];
-    for (std::uint32_t v = 0; v < nv; ++v) offset[v + 1] += offset[v];
-    std::vector<std::uint32_t> out(nh), in(nh);
+    std::uint32_t max_degree = 0;
+    for (std::uint32_t v = 0; v < nv; ++v) {
+        max_degree = std::max(max_degree, offset[v + 1]);
+        offset[v + 1] += offset[v];
+    }
+    std::vector<OutEntry> out(nh);
+    std::vector<InEntry> in;
     {
         std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
-        for (std::uint32_t h = 0; h < nh; ++h) out[fill[idx[h]]++] = h;
-        // Every vertex has as many incoming as outgoing half-edges (faces are cycles).
-        fill.assign(offset.begin(), offset.end() - 1);
-        for (std::uint32_t h = 0; h < nh; ++h) in[fill[idx[next_corner(h)]]++] = h;
+        for (std::uint32_t f = 0; f < c.face_count; ++f) {
+            const std::uint32_t a = idx[3 * f], b = idx[3 * f + 1], cc = idx[3 * f + 2];
+            out[fill[a]++] = {b, cc, 3 * f};
+            out[fill[b]++] = {cc, a, 3 * f + 1};
+            out[fill[cc]++] = {a, b, 3 * f + 2};
+        }
+        if (max_degree > kShortList) {
+            // Every vertex has as many incoming as outgoing half-edges (faces are cycles).
+            in.resize(nh);
+            fill.assign(offset.begin(), offset.end() - 1);
+            for (std::uint32_t h = 0; h < nh; ++h) in[fill[idx[next_corner(h)]]++] = {idx[h], h};
+        }
     }
+    auto degree = [&](std::uint32_t v) { return offset[v + 1] - offset[v]; };
+    // Calls f(h) for every half-edge v -> w.
+    auto each = [&](std::uint32_t v, std::uint32_t w, auto&& f) {
+        if (in.empty() || degree(v) <= degree(w)) {
+            for (std::uint32_t k = offset[v]; k < offset[v + 1]; ++k)
+                if (out[k].dest == w) f(out[k].h);
+        } else {
+            for (std::uint32_t k = offset[w]; k < offset[w + 1]; ++k)
+                if (in[k].origin == v) f(in[k].h);
+        }
+    };
 
     c.twin.assign(nh, kInvalidIndex);
     c.edge_of.assign(nh, kInvalidIndex);
     c.edge_half.reserve(nh / 2 + 16);
     c.edge_flags.reserve(nh / 2 + 16);
-    for (std::uint32_t h = 0; h < nh; ++h) {
-        if (c.edge_of[h] != kInvalidIndex) continue;
-        const std::uint32_t a = idx[h], b = idx[next_corner(h)];
+    auto add_edge = [&](std::uint32_t a, std::uint32_t b, std::uint32_t first) {
         const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
-        std::uint32_t same = 0, opposite = 0, the_opposite = kInvalidIndex;
-        auto visit = [&](std::uint32_t g, bool is_same) {
+        std::uint32_t same = 0, opposite = 0, the_same = kInvalidIndex, the_opposite = kInvalidIndex;
+        each(a, b, [&](std::uint32_t g) {
             c.edge_of[g] = e;
-            if (is_same) {
-                ++same;
-            } else {
+            ++same;
+            the_same = g;
+        });
+        if (a != b)
+            each(b, a, [&](std::uint32_t g) {
+                c.edge_of[g] = e;
                 ++opposite;
                 the_opposite = g;
-            }
-        };
-        if (a == b) {
-            for (std::uint32_t k = offset[a]; k < offset[a + 1]; ++k)
-                if (idx[next_corner(out[k])] == a) visit(out[k], true);
-        } else if (offset[a + 1] - offset[a] <= offset[b + 1] - offset[b]) {
-            for (std::uint32_t k = offset[a]; k < offset[a + 1]; ++k)
-                if (idx[next_corner(out[k])] == b) visit(out[k], true);
-            for (std::uint32_t k = offset[a]; k < offset[a + 1]; ++k)
-                if (idx[in[k]] == b) visit(in[k], false);
-        } else {
-            for (std::uint32_t k = offset[b]; k < offset[b + 1]; ++k)
-                if (idx[in[k]] == a) visit(in[k], true);
-            for (std::uint32_t k = offset[b]; k < offset[b + 1]; ++k)
-                if (idx[next_corner(out[k])] == a) visit(out[k], false);
-        }
+            });
         std::uint8_t flags = 0;
         if (same == 1 && opposite == 1 && a != b) {
-            c.twin[h] = the_opposite;
-            c.twin[the_opposite] = h;
+            c.twin[the_same] = the_opposite;
+            c.twin[the_opposite] = the_same;
         } else if (same + opposite == 1) {
             flags = kEdgeBoundary;
         } else {
             flags = kEdgeNonManifold;
         }
-        c.edge_half.push_back(h);
+        c.edge_half.push_back(first);
         c.edge_flags.push_back(flags);
+    };
+    // Pass 1: every edge with a half-edge a -> b, a < b, from a's list (the first
+    // such entry in the list stands for the edge).
+    for (std::uint32_t a = 0; a < nv; ++a) {
+        for (std::uint32_t k = offset[a]; k < offset[a + 1]; ++k) {
+            const std::uint32_t b = out[k].dest;
+            if (b <= a) continue;
+            bool seen = false;
+            if (degree(a) <= kShortList) {
+                for (std::uint32_t j = offset[a]; j < k && !seen; ++j) seen = out[j].dest == b;
+            } else {
+                seen = c.edge_of[out[k].h] != kInvalidIndex;  // paired with an earlier a -> b
+            }
+            if (!seen) add_edge(a, b, out[k].h);
+        }
     }
+    // Pass 2 (sequential): half-edges a -> b with a >= b and no b -> a.
+    for (std::uint32_t h = 0; h < nh; ++h)
+        if (c.edge_of[h] == kInvalidIndex) add_edge(idx[h], idx[next_corner(h)], h);
     c.edge_count = static_cast<std::uint32_t>(c.edge_half.size());
 
     // Boundary/cut neighbours per vertex (for the 4-point rule).
@@ -90,53 +131,82 @@ Connectivity build_connectivity(const Mesh& mesh) {
         }
     }
 
-    // Vertex fans.
+    // Vertex fans: one walk counter-clockwise (rotate = twin(prev(h))) from the
+    // fan's start, bounded by the vertex degree. The start is any half-edge when
+    // the vertex has no boundary/cut edge, else its outgoing half-edge without a
+    // twin. Short lists are walked inside the CSR slice: the edge (v, y) is
+    // manifold iff the slice holds exactly one v -> y (dest) and one y -> v (third).
     c.vertex_kind.assign(nv, VertexKind::Isolated);
     c.vertex_out.assign(nv, kInvalidIndex);
     c.valence.assign(nv, 0);
     for (std::uint32_t v = 0; v < nv; ++v) {
-        const std::uint32_t degree = offset[v + 1] - offset[v];
-        if (degree == 0) continue;
-        std::uint32_t start = out[offset[v]];
-        // Rotate clockwise (next(twin(h))) to the start of an open fan; bounded by degree.
-        std::uint32_t steps = 0;
-        bool closed = false;
-        for (std::uint32_t h = start; steps <= degree; ++steps) {
-            const std::uint32_t t = c.twin[h];
-            if (t == kInvalidIndex) {
-                start = h;
-                break;
-            }
-            h = next_corner(t);
-            if (h == out[offset[v]]) {
-                closed = true;
-                break;
-            }
-        }
-        // Count the fan counter-clockwise from start.
-        std::uint32_t faces = 0;
-        std::uint32_t h = start;
+        const std::uint32_t d = degree(v);
+        if (d == 0) continue;
+        const std::uint8_t bd = c.boundary_degree[v];
+        std::uint32_t start = out[offset[v]].h;
+        std::uint32_t open_starts = 0, faces = 0;
         bool reached_end = false;
-        for (; faces <= degree;) {
-            ++faces;
-            const std::uint32_t r = c.rotate(h);
-            if (r == kInvalidIndex) {
-                reached_end = true;
-                break;
+        if (d <= kShortList) {
+            const OutEntry* sl = out.data() + offset[v];
+            // Index in the slice of the manifold partner across edge (v, y), or d.
+            auto across = [&](std::uint32_t y) {
+                std::uint32_t hit = d, n_dest = 0, n_third = 0;
+                for (std::uint32_t k = 0; k < d; ++k) {
+                    if (sl[k].dest == y) {
+                        ++n_dest;
+                        hit = k;
+                    }
+                    n_third += sl[k].third == y;
+                }
+                return n_dest == 1 && n_third == 1 ? hit : d;
+            };
+            std::uint32_t s0 = 0;
+            if (bd != 0) {
+                for (std::uint32_t k = 0; k < d; ++k) {
+                    // No twin for v -> dest: edge (v, dest) is not manifold.
+                    std::uint32_t n_dest = 0, n_third = 0;
+                    for (std::uint32_t j = 0; j < d; ++j) {
+                        n_dest += sl[j].dest == sl[k].dest;
+                        n_third += sl[j].third == sl[k].dest;
+                    }
+                    if (!(n_dest == 1 && n_third == 1) && open_starts++ == 0) s0 = k;
+                }
             }
-            if (r == start) break;
-            h = r;
+            start = sl[s0].h;
+            for (std::uint32_t k = s0; faces <= d;) {
+                ++faces;
+                const std::uint32_t r = across(sl[k].third);
+                if (r == d) {
+                    reached_end = true;
+                    break;
+                }
+                if (r == s0) break;
+                k = r;
+            }
+        } else {
+            if (bd != 0)
+                for (std::uint32_t k = offset[v]; k < offset[v + 1]; ++k)
+                    if (c.twin[out[k].h] == kInvalidIndex && open_starts++ == 0) start = out[k].h;
+            for (std::uint32_t h = start; faces <= d;) {
+                ++faces;
+                const std::uint32_t r = c.rotate(h);
+                if (r == kInvalidIndex) {
+                    reached_end = true;
+                    break;
+                }
+                if (r == start) break;
+                h = r;
+            }
         }
-        const bool touches_cut = c.boundary_degree[v] > 2;
-        if (faces == degree && closed && !reached_end && !touches_cut) {
+        if (bd == 0 && faces == d && !reached_end) {
             c.vertex_kind[v] = VertexKind::Interior;
-            c.valence[v] = degree;
-        } else if (faces == degree && reached_end && !touches_cut) {
+            c.valence[v] = d;
+        } else if (bd == 2 && open_starts == 1 && faces == d && reached_end) {
             c.vertex_kind[v] = VertexKind::Boundary;
-            c.valence[v] = degree + 1;
+            c.valence[v] = d + 1;
         } else {
             c.vertex_kind[v] = VertexKind::NonManifold;
-            c.valence[v] = degree;
+            c.valence[v] = d;
             ++c.nonmanifold_vertices;
         }
         c.vertex_out[v] = start;

@@ -136,6 +136,31 @@ void average_into(const AttributeChannel& ch, std::uint32_t i, std::uint32_t j, 
     }
 }
 
+// What the input holds that the refiner treats specially (reported once).
+void report_input(const Mesh& mesh, const Connectivity& c, Diagnostics& diagnostics) {
+    auto note = [&](Diagnostic::Kind kind, std::string text) {
+        diagnostics.push_back({kind, std::move(text), {}});
+    };
+    if (c.nonmanifold_edges)
+        note(Diagnostic::Kind::Repair, std::to_string(c.nonmanifold_edges) +
+                                           " non-manifold or inconsistently oriented edges are refined as "
+                                           "boundaries (the mesh is cut there)");
+    if (c.nonmanifold_vertices)
+        note(Diagnostic::Kind::Note,
+             std::to_string(c.nonmanifold_vertices) + " non-manifold vertices use the boundary or fallback rules");
+    std::size_t isolated = 0;
+    for (auto k : c.vertex_kind) isolated += k == detail::VertexKind::Isolated;
+    if (isolated) note(Diagnostic::Kind::Note, std::to_string(isolated) + " isolated vertices are kept unchanged");
+    std::size_t degenerate = 0;
+    for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+        const auto [x, y, z] = mesh.face(f);
+        degenerate += x == y || y == z || z == x;
+    }
+    if (degenerate)
+        note(Diagnostic::Kind::Note,
+             std::to_string(degenerate) + " faces with a repeated vertex are refined as cut (they stay degenerate)");
+}
+
 struct LevelResult {
     Mesh mesh;
     LevelStats stats;
@@ -154,7 +179,10 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     st.edges = c.edge_count;
     st.boundary_edges = c.boundary_edges;
     st.nonmanifold_edges = c.nonmanifold_edges;
-    const std::vector<D3> fn = unit_face_normals(in);
+    if (level == 1) report_input(in, c, diagnostics);
+    // Face normals serve the flatness test and the tension factor only.
+    const std::vector<D3> fn = options.uniform && !options.tension.enabled ? std::vector<D3>(in.face_count())
+                                                                           : unit_face_normals(in);
 
     // Marks.
     std::vector<std::uint8_t> marked(c.edge_count, 1);
@@ -351,47 +379,15 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
         return make_error(ErrorCode::Usage, "tension alpha must be positive");
     MESHPOST_TRY(validate(mesh));
     Refined r;
-    r.mesh = mesh;
-    if (mesh.face_count() > 0) {
-        const detail::Connectivity c = detail::build_connectivity(mesh);
-        if (c.nonmanifold_edges)
-            r.stats.diagnostics.push_back(
-                {Diagnostic::Kind::Repair,
-                 std::to_string(c.nonmanifold_edges) +
-                     " non-manifold or inconsistently oriented edges are refined as boundaries (the "
-                     "mesh is cut there)",
-                 {}});
-        if (c.nonmanifold_vertices)
-            r.stats.diagnostics.push_back(
-                {Diagnostic::Kind::Note,
-                 std::to_string(c.nonmanifold_vertices) +
-                     " non-manifold vertices use the boundary or fallback rules",
-                 {}});
-        std::size_t isolated = 0;
-        for (auto k : c.vertex_kind) isolated += k == detail::VertexKind::Isolated;
-        if (isolated)
-            r.stats.diagnostics.push_back({Diagnostic::Kind::Note,
-                                           std::to_string(isolated) +
-                                               " isolated vertices are kept unchanged",
-                                           {}});
-        std::size_t degenerate = 0;
-        for (std::size_t f = 0; f < mesh.face_count(); ++f) {
-            const auto [x, y, z] = mesh.face(f);
-            degenerate += x == y || y == z || z == x;
-        }
-        if (degenerate)
-            r.stats.diagnostics.push_back(
-                {Diagnostic::Kind::Note,
-                 std::to_string(degenerate) +
-                     " faces with a repeated vertex are refined as cut (they stay degenerate)",
-                 {}});
-    }
-    for (int level = 1; level <= options.levels && r.mesh.face_count() > 0; ++level) {
+    const Mesh* current = &mesh;  // level 1 reads the caller's mesh without a copy
+    for (int level = 1; level <= options.levels && current->face_count() > 0; ++level) {
         MESHPOST_ASSIGN_OR_RETURN(LevelResult lr,
-                                  refine_level(r.mesh, options, level, r.stats.diagnostics));
+                                  refine_level(*current, options, level, r.stats.diagnostics));
         r.mesh = std::move(lr.mesh);
+        current = &r.mesh;
         r.stats.levels.push_back(lr.stats);
     }
+    if (current == &mesh) r.mesh = mesh;
     if (options.recompute_normals && options.levels > 0) recompute_normals(r.mesh, options.crease_angle);
     return r;
 }

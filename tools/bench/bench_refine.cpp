@@ -1,1 +1,152 @@
-int main() { return 0; }
+// meshpost vs OpenMesh's ModifiedButterflyT on the same meshes in the same run.
+// Reports time (best of several runs) and peak memory of each job (measured in a
+// forked child: VmHWM minus the resident size after loading), and their ratios.
+//
+// Usage: meshpost_bench [MESH.obj|.off|.ply] [--quick]
+//   default mesh: ../shared/models/common-3d-test-models/stanford-bunny.obj
+// Cases: the mesh (~70k faces) and the mesh after 2 uniform levels (~1.1M faces),
+// uniform levels 1, 2, 3 (only 1 for the large mesh) and adaptive (default schedule).
+#include <OpenMesh/Core/IO/MeshIO.hh>
+#include <OpenMesh/Tools/Subdivider/Uniform/ModifiedButterFlyT.hh>
+#include <malloc.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <string>
+
+#include "meshpost/openmesh_bridge.h"
+#include "meshpost/refine.h"
+
+using namespace meshpost;
+using clock_type = std::chrono::steady_clock;
+
+namespace {
+
+long status_kib(const char* key) {
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    while (std::getline(in, line))
+        if (line.rfind(key, 0) == 0) return std::atol(line.c_str() + std::strlen(key));
+    return 0;
+}
+
+// Runs job() in a child; returns (peak - resident before the job) in MiB.
+double child_peak_mib(const std::function<void()>& prepare, const std::function<void()>& job) {
+    int fds[2];
+    if (pipe(fds) != 0) return -1;
+    const pid_t pid = fork();
+    if (pid == 0) {
+        close(fds[0]);
+        prepare();
+        const long before = status_kib("VmRSS:");
+        job();
+        const long peak = status_kib("VmHWM:");
+        const double mib = double(peak - before) / 1024.0;
+        if (write(fds[1], &mib, sizeof mib) != sizeof mib) _exit(1);
+        _exit(0);
+    }
+    close(fds[1]);
+    double mib = -1;
+    if (read(fds[0], &mib, sizeof mib) != sizeof mib) mib = -1;
+    close(fds[0]);
+    int st = 0;
+    waitpid(pid, &st, 0);
+    return mib;
+}
+
+double best_seconds(int runs, const std::function<void()>& job) {
+    double best = 1e30;
+    for (int i = 0; i < runs; ++i) {
+        const auto t0 = clock_type::now();
+        job();
+        best = std::min(best, std::chrono::duration<double>(clock_type::now() - t0).count());
+    }
+    return best;
+}
+
+RefineOptions options(int levels, bool uniform) {
+    RefineOptions o;
+    o.levels = levels;
+    o.uniform = uniform;
+    if (uniform) o.tension = Tension::off();  // the same rules as OpenMesh's
+    o.recompute_normals = false;
+    o.max_output_faces = 200'000'000;
+    return o;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    // Page faults on first touch cost ~10 us each on this machine's VMs; keep freed
+    // memory in the heap so that repeated runs measure the algorithms, not the
+    // kernel. Applies to both peers alike.
+    mallopt(M_MMAP_THRESHOLD, 1 << 30);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    std::string path = std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
+    bool quick = false;
+    for (int i = 1; i < argc; ++i) {
+        if (std::strcmp(argv[i], "--quick") == 0) quick = true;
+        else path = argv[i];
+    }
+    OpenMeshTriMesh loaded;
+    if (!OpenMesh::IO::read_mesh(loaded, path)) {
+        std::fprintf(stderr, "meshpost_bench: cannot read %s (is ../shared/models there?)\n", path.c_str());
+        return 1;
+    }
+    const Mesh small = from_openmesh(loaded);
+    auto big_r = refine(small, options(2, true));
+    if (!big_r) return 1;
+    const Mesh big = std::move(big_r->mesh);
+
+    struct Case {
+        const char* name;
+        const Mesh* mesh;
+        int levels;
+        bool uniform;
+    };
+    std::vector<Case> cases = {{"bunny", &small, 1, true}, {"bunny", &small, 2, true},
+                               {"bunny", &small, 3, true}, {"bunny", &small, 3, false},
+                               {"bunny-1.1M", &big, 1, true}, {"bunny-1.1M", &big, 2, false}};
+    if (quick) cases.resize(2);
+    std::printf("mesh: %s (%zu vertices, %zu faces); large: %zu faces\n", path.c_str(), small.vertex_count(),
+                small.face_count(), big.face_count());
+    std::printf("| mesh | faces in | levels | mode | faces out | meshpost s | OpenMesh s | speed-up | "
+                "meshpost MiB | OpenMesh MiB | memory ratio |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (const Case& c : cases) {
+        const RefineOptions o = options(c.levels, c.uniform);
+        std::size_t faces_out = 0;
+        const int runs = c.mesh->face_count() > 500000 ? 3 : 5;
+        const double ours = best_seconds(runs, [&] {
+            auto r = refine(*c.mesh, o);
+            faces_out = r ? r->mesh.face_count() : 0;
+        });
+        // OpenMesh: uniform with the same number of levels (it has no adaptive mode).
+        OpenMeshTriMesh om_in = to_openmesh(*c.mesh);
+        const double theirs = best_seconds(c.mesh->face_count() > 500000 ? 1 : 2, [&] {
+            OpenMeshTriMesh om = om_in;
+            OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
+            mbs.attach(om);
+            mbs(static_cast<std::size_t>(c.levels));
+            mbs.detach();
+        });
+        const double ours_mib = child_peak_mib([] {}, [&] { auto r = refine(*c.mesh, o); });
+        const double theirs_mib = child_peak_mib([] {}, [&] {
+            OpenMeshTriMesh om = om_in;
+            OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
+            mbs.attach(om);
+            mbs(static_cast<std::size_t>(c.levels));
+            mbs.detach();
+        });
+        std::printf("| %s | %zu | %d | %s | %zu | %.3f | %.3f | %.1fx | %.0f | %.0f | %.2f |\n", c.name,
+                    c.mesh->face_count(), c.levels, c.uniform ? "uniform" : "adaptive (vs OM uniform)",
+                    faces_out, ours, theirs, theirs / ours, ours_mib, theirs_mib,
+                    theirs_mib > 0 ? ours_mib / theirs_mib : 0.0);
+        std::fflush(stdout);
+    }
+    return 0;
+}

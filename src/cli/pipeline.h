@@ -1,0 +1,44 @@
+// The CLI's work, independent of argument parsing: expand inputs, run
+// read -> refine -> write per file (files in parallel), summarise and report.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "meshpost/io.h"
+#include "meshpost/refine.h"
+
+namespace meshpost::cli {
+
+struct JobOptions {
+    bool refine = true;                  ///< false: convert only
+    std::vector<std::string> inputs;     ///< files, directories, @lists, or "-"
+    std::string output;                  ///< -o (single input), "-" = stdout
+    std::string out_dir;                 ///< --out-dir (batch)
+    std::string to;                      ///< --to: output format for --out-dir
+    std::string format;                  ///< --format: output format override
+    std::string input_format;            ///< --input-format override
+    RefineOptions refine_options;
+    ReadOptions read_options;
+    WriteOptions write_options;
+    unsigned jobs = 0;                   ///< -j, 0 = cores
+    unsigned shard_index = 0, shard_count = 1;
+    int verbosity = 0;                   ///< -1 quiet, 0 summary, 1 -v, 2 -vv
+    bool stats = false;                  ///< --stats: per-level table
+    bool strict = false;
+    std::string report;                  ///< --report FILE.json
+    std::string command_line;
+};
+
+/// Runs the jobs and returns the exit code.
+int run_jobs(const JobOptions& options);
+
+/// `meshpost info`: what is in a file.
+int run_info(const std::string& input, const ReadOptions& read, bool json, double threshold);
+
+/// Maps an error to its exit code (reading vs writing decides Io's code).
+int exit_code_for(const Error& e, bool writing);
+
+}  // namespace meshpost::cli
