@@ -4,13 +4,6 @@
 
 namespace meshpost::detail {
 
-Result<Scene> read_simple_mesh(std::span<const std::uint8_t>, Format, const ReadContext& ctx) {
-    return make_error(ErrorCode::Unsupported, "OBJ/PLY/OFF/STL input is not built yet", ctx.at());
-}
-Result<std::vector<EncodedFile>> write_simple_mesh(const Scene&, Format, const WriteOptions&,
-                                                   const std::string&, Diagnostics&) {
-    return make_error(ErrorCode::Unsupported, "OBJ/PLY/OFF/STL output is not built yet");
-}
 Result<Scene> read_drc(std::span<const std::uint8_t>, const ReadContext& ctx) {
     return make_error(ErrorCode::Unsupported, "Draco input is not built yet", ctx.at());
 }

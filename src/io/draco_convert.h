@@ -1,0 +1,59 @@
+// Internal: draco::Mesh <-> meshpost::Mesh, shared by the .drc, glTF and simple
+// mesh (OBJ/PLY/STL) adapters.
+//
+// Draco stores a mesh as points (one per unique combination of attribute values)
+// and per-attribute value tables with a point -> value mapping. meshpost welds by
+// position: a meshpost vertex is a position *value*, so points that Draco split at
+// a UV or normal seam become one vertex, and the other attributes become per-corner
+// channels where their mapping disagrees with the positions'.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "io/formats.h"
+#include "meshpost/mesh.h"
+
+namespace draco {
+class Mesh;
+}
+
+namespace meshpost::detail {
+
+struct FromDracoOptions {
+    /// Merge position values that are bit-identical (Draco seam points in a .drc,
+    /// STL triangle soup) so that connectivity sees one vertex; reported as a Repair.
+    bool weld_duplicate_positions = false;
+    /// Report a weld as a Repair diagnostic (off when the caller reports it itself).
+    bool report_weld = true;
+    /// Words used in messages, e.g. "Draco", "STL".
+    std::string what = "Draco";
+};
+
+/// Converts a decoded Draco mesh. Positions and other attributes are read through
+/// Draco's ConvertValue (dequantized/normalized to float). Attributes with more than
+/// 4 components are reported as a Loss. Counts are checked against ctx's limits.
+/// \return Parse error if there is no POSITION attribute or an index is out of range.
+Result<Mesh> mesh_from_draco(const draco::Mesh& in, const ReadContext& ctx,
+                             const FromDracoOptions& options = {});
+
+struct ToDracoOptions {
+    /// Emit a point for every vertex no face uses (OBJ/PLY keep them; Draco's mesh
+    /// coder drops them anyway).
+    bool keep_unreferenced_vertices = true;
+};
+
+/// Converts a meshpost mesh for Draco's encoders. Each corner becomes the point of
+/// its unique (position, attribute indices...) combination, numbered by vertex (a
+/// mesh without seams gets point i = vertex i); per-vertex channels
+/// share the positions' mapping. Channels map to NORMAL, TEX_COORD, COLOR, TANGENT,
+/// JOINTS, WEIGHTS or GENERIC (with a "name" metadata entry), all float32.
+/// \return InvalidMesh if validate(mesh) fails.
+Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
+                                                   const ToDracoOptions& options = {});
+
+/// The number of vertices no face references.
+std::size_t count_unreferenced_vertices(const Mesh& mesh);
+
+}  // namespace meshpost::detail

@@ -1,0 +1,167 @@
+// OBJ, PLY, STL through Draco's decoders/encoders; OFF through OpenMesh
+// (off_openmesh.cpp). No hand-written parsers: these adapters convert only.
+#include <draco/core/decoder_buffer.h>
+#include <draco/core/encoder_buffer.h>
+#include <draco/io/obj_decoder.h>
+#include <draco/io/obj_encoder.h>
+#include <draco/io/ply_decoder.h>
+#include <draco/io/ply_encoder.h>
+#include <draco/io/stl_decoder.h>
+#include <draco/io/stl_encoder.h>
+#include <draco/mesh/mesh.h>
+
+#include <memory>
+#include <string>
+
+#include "io/draco_convert.h"
+#include "io/flatten.h"
+#include "io/formats.h"
+#include "io/off_openmesh.h"
+
+namespace meshpost::detail {
+namespace {
+
+const char* upper_name(Format f) {
+    switch (f) {
+        case Format::Obj:
+            return "OBJ";
+        case Format::Ply:
+            return "PLY";
+        case Format::Stl:
+            return "STL";
+        case Format::Off:
+            return "OFF";
+        default:
+            return "mesh";
+    }
+}
+
+Error draco_error(const char* what, const draco::Status& st, const ReadContext& ctx) {
+    return make_error(ErrorCode::Parse,
+                      std::string(what) + " decoder (Draco): " + st.error_msg_string(), ctx.at());
+}
+
+Result<Mesh> decode_with_draco(std::span<const std::uint8_t> bytes, Format format,
+                               const ReadContext& ctx) {
+    draco::DecoderBuffer buffer;
+    buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    const char* what = upper_name(format);
+    std::unique_ptr<draco::Mesh> dm;
+    if (format == Format::Obj) {
+        dm = std::make_unique<draco::Mesh>();
+        draco::ObjDecoder dec;
+        dec.set_deduplicate_input_values(false);  // keep the file's vertices (no silent weld)
+        const draco::Status st = dec.DecodeFromBuffer(&buffer, dm.get());
+        if (!st.ok()) return draco_error(what, st, ctx);
+    } else if (format == Format::Ply) {
+        dm = std::make_unique<draco::Mesh>();
+        draco::PlyDecoder dec;
+        const draco::Status st = dec.DecodeFromBuffer(&buffer, dm.get());
+        if (!st.ok()) return draco_error(what, st, ctx);
+    } else {
+        draco::StlDecoder dec;
+        auto r = dec.DecodeFromBuffer(&buffer);
+        if (!r.ok()) return draco_error(what, r.status(), ctx);
+        dm = std::move(r).value();
+    }
+    FromDracoOptions opt;
+    opt.what = what;
+    // STL is a triangle soup: identical corner positions are one vertex.
+    opt.weld_duplicate_positions = format == Format::Stl;
+    opt.report_weld = false;
+    const std::uint64_t faces = dm->num_faces();
+    MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, mesh_from_draco(*dm, ctx, opt));
+    if (format == Format::Stl && 3 * faces > mesh.vertex_count())
+        ctx.report(Diagnostic::Kind::Repair, "welded the STL triangle soup (" +
+                                                 std::to_string(3 * faces) + " corners) into " +
+                                                 std::to_string(mesh.vertex_count()) +
+                                                 " vertices by identical position");
+    return mesh;
+}
+
+}  // namespace
+
+Result<Scene> read_simple_mesh(std::span<const std::uint8_t> bytes, Format format,
+                               const ReadContext& ctx) {
+    try {
+        Result<Mesh> mesh = format == Format::Off ? read_off_openmesh(bytes, ctx)
+                                                  : decode_with_draco(bytes, format, ctx);
+        if (!mesh) return std::move(mesh).error();
+        std::string stem = std::filesystem::path(ctx.name).stem().string();
+        Scene scene = Scene::from_mesh(std::move(mesh).value(), stem);
+        scene.shapes[0].source_node = upper_name(format);
+        return scene;
+    } catch (const std::bad_alloc&) {
+        return make_error(ErrorCode::LimitExceeded, "out of memory while decoding", ctx.at());
+    } catch (const std::exception& e) {
+        return make_error(ErrorCode::Internal, std::string("decoder threw: ") + e.what(), ctx.at());
+    }
+}
+
+Result<std::vector<EncodedFile>> write_simple_mesh(const Scene& scene, Format format,
+                                                   const WriteOptions& /*options*/,
+                                                   const std::string& main_name,
+                                                   Diagnostics& diagnostics) {
+    const char* what = upper_name(format);
+    try {
+        MESHPOST_ASSIGN_OR_RETURN(const Mesh mesh, flatten_scene(scene, what, diagnostics));
+        if (format == Format::Off) {
+            MESHPOST_ASSIGN_OR_RETURN(auto bytes, write_off_openmesh(mesh, diagnostics));
+            return std::vector<EncodedFile>{EncodedFile{"", std::move(bytes)}};
+        }
+        // Which channels each Draco encoder writes.
+        for (const AttributeChannel& ch : mesh.attributes) {
+            bool kept = false;
+            if (format == Format::Obj)
+                kept = (ch.kind == AttributeKind::Normal && ch.components == 3) ||
+                       (ch.kind == AttributeKind::TexCoord && ch.components == 2);
+            else if (format == Format::Ply)
+                kept = ch.kind == AttributeKind::Normal && ch.components == 3;
+            if (!kept)
+                diagnostics.push_back(Diagnostic{
+                    Diagnostic::Kind::Loss,
+                    std::string(what) + " output: attribute " + ch.name + " is not written",
+                    {main_name}});
+        }
+        Mesh trimmed = mesh;
+        std::erase_if(trimmed.attributes, [&](const AttributeChannel& ch) {
+            if (format == Format::Obj)
+                return !((ch.kind == AttributeKind::Normal && ch.components == 3) ||
+                         (ch.kind == AttributeKind::TexCoord && ch.components == 2));
+            if (format == Format::Ply)
+                return !(ch.kind == AttributeKind::Normal && ch.components == 3);
+            return true;
+        });
+        MESHPOST_ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> dm, mesh_to_draco(trimmed));
+        draco::EncoderBuffer out;
+        bool ok = false;
+        std::string message;
+        if (format == Format::Obj) {
+            draco::ObjEncoder enc;
+            ok = enc.EncodeToBuffer(*dm, &out);
+        } else if (format == Format::Ply) {
+            draco::PlyEncoder enc;
+            ok = enc.EncodeToBuffer(*dm, &out);
+        } else if (format == Format::Stl) {
+            draco::StlEncoder enc;
+            const draco::Status st = enc.EncodeToBuffer(*dm, &out);
+            ok = st.ok();
+            message = st.error_msg_string();
+        }
+        if (!ok)
+            return make_error(ErrorCode::Internal,
+                              std::string("Draco's ") + what + " encoder failed" +
+                                  (message.empty() ? std::string() : ": " + message),
+                              SourceLocation{main_name});
+        std::vector<std::uint8_t> bytes(out.data(), out.data() + out.size());
+        return std::vector<EncodedFile>{EncodedFile{"", std::move(bytes)}};
+    } catch (const std::bad_alloc&) {
+        return make_error(ErrorCode::LimitExceeded, "out of memory while encoding",
+                          SourceLocation{main_name});
+    } catch (const std::exception& e) {
+        return make_error(ErrorCode::Internal, std::string("encoder threw: ") + e.what(),
+                          SourceLocation{main_name});
+    }
+}
+
+}  // namespace meshpost::detail

@@ -1,0 +1,23 @@
+// Internal: OFF through OpenMesh's reader and writer (the only io TU with OpenMesh).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "io/formats.h"
+#include "meshpost/mesh.h"
+
+namespace meshpost::detail {
+
+/// Reads OFF (ASCII or binary, with optional vertex normals/colours) into a
+/// polygon mesh and fan-triangulates it (v0, vi, vi+1), keeping the winding.
+/// Vertex normals/colours become per-vertex NORMAL / COLOR_0 channels.
+Result<Mesh> read_off_openmesh(std::span<const std::uint8_t> bytes, const ReadContext& ctx);
+
+/// Writes ASCII OFF with 9 significant digits (float32 round trip). Faces OpenMesh
+/// refuses (non-manifold) are written with their own copies of the vertices, and
+/// reported.
+Result<std::vector<std::uint8_t>> write_off_openmesh(const Mesh& mesh, Diagnostics& diagnostics);
+
+}  // namespace meshpost::detail
