@@ -4,13 +4,6 @@
 
 namespace meshpost::detail {
 
-Result<Scene> read_drc(std::span<const std::uint8_t>, const ReadContext& ctx) {
-    return make_error(ErrorCode::Unsupported, "Draco input is not built yet", ctx.at());
-}
-Result<std::vector<EncodedFile>> write_drc(const Scene&, const WriteOptions&, const std::string&,
-                                           Diagnostics&) {
-    return make_error(ErrorCode::Unsupported, "Draco output is not built yet");
-}
 Result<Scene> read_gltf(std::span<const std::uint8_t>, const ReadContext& ctx) {
     return make_error(ErrorCode::Unsupported, "glTF input is not built yet", ctx.at());
 }

@@ -6,11 +6,13 @@
 #include <draco/io/obj_encoder.h>
 #include <draco/io/ply_decoder.h>
 #include <draco/io/ply_encoder.h>
+#include <draco/io/ply_reader.h>
 #include <draco/io/stl_decoder.h>
 #include <draco/io/stl_encoder.h>
 #include <draco/mesh/mesh.h>
 
 #include <memory>
+#include <set>
 #include <string>
 
 #include "io/draco_convert.h"
@@ -41,6 +43,49 @@ Error draco_error(const char* what, const draco::Status& st, const ReadContext& 
                       std::string(what) + " decoder (Draco): " + st.error_msg_string(), ctx.at());
 }
 
+// Draco's PLY decoder merges identical vertices and skips properties it does not
+// know; say so (PlyReader is Draco's own PLY parser).
+void report_ply_gaps(std::span<const std::uint8_t> bytes, const draco::Mesh& dm,
+                     const ReadContext& ctx) {
+    draco::DecoderBuffer buffer;
+    buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    draco::PlyReader reader;
+    if (!reader.Read(&buffer).ok()) return;
+    static const std::set<std::string> kVertexProps = {"x",  "y",   "z",     "nx",   "ny",
+                                                       "nz", "red", "green", "blue", "alpha"};
+    std::string unread;
+    const draco::PlyElement* vertex = reader.GetElementByName("vertex");
+    const draco::PlyElement* face = reader.GetElementByName("face");
+    int other = 0;
+    for (int e = 0; e < reader.num_elements(); ++e) {
+        const draco::PlyElement& el = reader.element(e);
+        if (&el != vertex && &el != face) {
+            ++other;
+            continue;
+        }
+        for (int p = 0; p < el.num_properties(); ++p) {
+            const std::string& name = el.property(p).name();
+            const bool known = &el == vertex ? kVertexProps.count(name) > 0
+                                             : (name == "vertex_indices" || name == "vertex_index");
+            if (!known)
+                unread += (unread.empty() ? "" : ", ") +
+                          std::string(&el == vertex ? "vertex." : "face.") + name;
+        }
+    }
+    if (other > 0)
+        unread += (unread.empty() ? "" : ", ") + std::to_string(other) + " other element(s)";
+    if (!unread.empty()) ctx.report(Diagnostic::Kind::Loss, "PLY properties not read: " + unread);
+    const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+    if (vertex != nullptr && pos != nullptr &&
+        pos->size() < static_cast<std::size_t>(vertex->num_entries()))
+        ctx.report(
+            Diagnostic::Kind::Repair,
+            "Draco's PLY decoder merged " +
+                std::to_string(static_cast<std::size_t>(vertex->num_entries()) - pos->size()) +
+                " of " + std::to_string(vertex->num_entries()) +
+                " vertices whose position equals another's");
+}
+
 Result<Mesh> decode_with_draco(std::span<const std::uint8_t> bytes, Format format,
                                const ReadContext& ctx) {
     draco::DecoderBuffer buffer;
@@ -58,6 +103,7 @@ Result<Mesh> decode_with_draco(std::span<const std::uint8_t> bytes, Format forma
         draco::PlyDecoder dec;
         const draco::Status st = dec.DecodeFromBuffer(&buffer, dm.get());
         if (!st.ok()) return draco_error(what, st, ctx);
+        report_ply_gaps(bytes, *dm, ctx);
     } else {
         draco::StlDecoder dec;
         auto r = dec.DecodeFromBuffer(&buffer);
