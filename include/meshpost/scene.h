@@ -55,6 +55,9 @@ struct Shape {
     std::optional<float> crease_angle;  ///< VRML/X3D creaseAngle in radians, if given
     std::string source_node;          ///< "IndexedFaceSet", "TriangleSet", "glTF primitive", ...
     std::string extras_json;          ///< format-specific data carried verbatim
+    /// DEF name of the VRML/X3D Coordinate node the mesh came from (""), re-emitted
+    /// by the VRML/X3D writers so that passthrough nodes which USE it stay valid.
+    std::string coord_name;
 };
 
 /// A transform. VRML: T * C * R * SR * S * -SR * -C. glTF: matrix, or T * R * S.
@@ -85,6 +88,11 @@ struct Node {
     std::string verbatim;
     std::string verbatim_format;      ///< "vrml", "x3d", "x3dv" or "" if none
     std::string extras_json;          ///< glTF node extras/extensions, verbatim
+    /// Fields of an interpreted grouping node that meshpost does not use itself
+    /// (Switch whichChoice, LOD range, Anchor url, Billboard axisOfRotation,
+    /// Collision collide/proxy), as source text in `verbatim_format`; writers of
+    /// that format re-emit them, others report them as lost. `verbatim` stays empty.
+    std::string extra_fields;
 };
 
 /// A whole decoded file.
