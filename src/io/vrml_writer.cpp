@@ -441,6 +441,9 @@ private:
                 indent(depth + 1);
                 put(n.extra_fields);
                 put("\n");
+            } else if (xml_ && n.verbatim_format == "x3d" && type == n.kind) {
+                put(" ");
+                put(n.extra_fields);
             } else {
                 loss(n.kind + " " + n.name + " fields '" + n.extra_fields.substr(0, 60) +
                      "' cannot be written as " + to_string(format_));
@@ -480,7 +483,9 @@ private:
         if (k == "Group" || k == "StaticGroup") return identity ? "Group" : "Transform";
         if (k == "Collision" || k == "Anchor" || k == "Billboard" || k == "Switch" || k == "LOD") {
             if (!identity) return "Transform";
-            const bool fields_ok = n.extra_fields.empty() || (!xml_ && is_classic_verbatim(n.verbatim_format));
+            const bool fields_ok = n.extra_fields.empty() ||
+                                   (!xml_ && is_classic_verbatim(n.verbatim_format)) ||
+                                   (xml_ && n.verbatim_format == "x3d");
             return fields_ok ? k : "Group";
         }
         return "Transform";
