@@ -5,6 +5,7 @@
 #include <OpenMesh/Tools/Subdivider/Uniform/ModifiedButterFlyT.hh>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "helpers.h"
 #include "meshpost/io.h"
@@ -94,6 +95,13 @@ TEST(OracleOpenMesh, UniformMatchesOnSharedModels) {
         ASSERT_TRUE(d) << d.error().to_string();
         ASSERT_FALSE(d->scene.shapes.empty());
         SCOPED_TRACE(rel);
+        std::size_t rejected = 0;
+        (void)to_openmesh(d->scene.shapes[0].mesh, &rejected);
+        if (rejected) {
+            std::printf("note: %s has %zu faces OpenMesh cannot hold (non-manifold); not an oracle case\n",
+                        rel, rejected);
+            continue;
+        }
         check(d->scene.shapes[0].mesh, 1);
         ++ran;
     }
