@@ -44,8 +44,8 @@ Mesh octahedron() {
 Mesh icosahedron() {
     Mesh m;
     const float t = (1.0f + std::sqrt(5.0f)) / 2.0f;
-    m.positions = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                   {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
+    m.positions = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                   {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
     for (auto& p : m.positions) p = normalize(p);
     const std::uint32_t f[20][3] = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
                                     {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
@@ -86,8 +86,8 @@ Mesh torus(int mm, int n, float R, float r) {
     for (int i = 0; i < mm; ++i)
         for (int j = 0; j < n; ++j) {
             const float u = 2 * float(M_PI) * i / mm, v = 2 * float(M_PI) * j / n;
-            m.positions.push_back(
-                {(R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
+            m.positions.push_back({(R + r * std::cos(v)) * std::cos(u),
+                                   (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
         }
     auto id = [&](int i, int j) { return std::uint32_t(((i + mm) % mm) * n + (j + n) % n); };
     for (int i = 0; i < mm; ++i)

@@ -60,8 +60,10 @@ void check(const Mesh& m, int levels) {
     const Mesh theirs = openmesh_butterfly(m, levels);
     EXPECT_EQ(ours->mesh.face_count(), theirs.face_count());
     // Old vertices keep their indices in both.
-    for (std::size_t i = 0; i < m.vertex_count(); ++i) EXPECT_EQ(ours->mesh.positions[i], theirs.positions[i]);
-    expect_same_points(ours->mesh.positions, theirs.positions, 1e-5 * bounds(m.positions).diagonal());
+    for (std::size_t i = 0; i < m.vertex_count(); ++i)
+        EXPECT_EQ(ours->mesh.positions[i], theirs.positions[i]);
+    expect_same_points(ours->mesh.positions, theirs.positions,
+                       1e-5 * bounds(m.positions).diagonal());
 }
 
 }  // namespace
@@ -84,22 +86,25 @@ TEST(OracleOpenMesh, UniformMatchesModifiedButterflyOnClosedShapes) {
 
 TEST(OracleOpenMesh, UniformMatchesOnSharedModels) {
     const char* models[] = {"common-3d-test-models/cow.obj", "common-3d-test-models/spot.obj",
-                            "libigl-tutorial-data/3holes.off", "libigl-tutorial-data/decimated-knight.off",
+                            "libigl-tutorial-data/3holes.off",
+                            "libigl-tutorial-data/decimated-knight.off",
                             "common-3d-test-models/fandisk.obj"};
     int ran = 0;
     for (const char* rel : models) {
         const auto path = shared_model(rel);
         if (path.empty()) continue;
         auto d = read_scene(path);
-        if (!d && d.error().code == ErrorCode::Unsupported) GTEST_SKIP() << "OBJ/OFF reader not built";
+        if (!d && d.error().code == ErrorCode::Unsupported)
+            GTEST_SKIP() << "OBJ/OFF reader not built";
         ASSERT_TRUE(d) << d.error().to_string();
         ASSERT_FALSE(d->scene.shapes.empty());
         SCOPED_TRACE(rel);
         std::size_t rejected = 0;
         (void)to_openmesh(d->scene.shapes[0].mesh, &rejected);
         if (rejected) {
-            std::printf("note: %s has %zu faces OpenMesh cannot hold (non-manifold); not an oracle case\n",
-                        rel, rejected);
+            std::printf(
+                "note: %s has %zu faces OpenMesh cannot hold (non-manifold); not an oracle case\n",
+                rel, rejected);
             continue;
         }
         check(d->scene.shapes[0].mesh, 1);

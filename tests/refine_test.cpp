@@ -1,4 +1,6 @@
 // SPEC §6 properties of the refiner, on the generated shape catalogue.
+#include "meshpost/refine.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,7 +9,6 @@
 #include <random>
 
 #include "helpers.h"
-#include "meshpost/refine.h"
 #include "refine/connectivity.h"
 #include "refine/stencil.h"
 
@@ -127,7 +128,8 @@ TEST(Refine, EveryChildFaceFacesLikeItsParentOnAConvexShape) {
         ASSERT_TRUE(r);
         for (std::size_t f = 0; f < r->mesh.face_count(); ++f) {
             const auto [a, b, c] = r->mesh.face(f);
-            const Vec3f &p = r->mesh.positions[a], &q = r->mesh.positions[b], &s = r->mesh.positions[c];
+            const Vec3f &p = r->mesh.positions[a], &q = r->mesh.positions[b],
+                        &s = r->mesh.positions[c];
             const double ux = q.x - p.x, uy = q.y - p.y, uz = q.z - p.z;
             const double vx = s.x - p.x, vy = s.y - p.y, vz = s.z - p.z;
             const double nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
@@ -170,7 +172,8 @@ TEST(Refine, AffineInvarianceWithoutTension) {
     A[0] += 2, A[4] += 2, A[8] += 2;
     for (float& x : t) x = d(rng);
     auto apply = [&](Vec3f p) {
-        return Vec3f{A[0] * p.x + A[1] * p.y + A[2] * p.z + t[0], A[3] * p.x + A[4] * p.y + A[5] * p.z + t[1],
+        return Vec3f{A[0] * p.x + A[1] * p.y + A[2] * p.z + t[0],
+                     A[3] * p.x + A[4] * p.y + A[5] * p.z + t[1],
                      A[6] * p.x + A[7] * p.y + A[8] * p.z + t[2]};
     };
     for (const auto& s : catalogue()) {
@@ -297,7 +300,8 @@ TEST(Refine, StatsAddUp) {
     ASSERT_TRUE(r);
     for (const LevelStats& l : r->stats.levels) {
         EXPECT_EQ(l.faces_kept + l.faces_1to2 + l.faces_1to3 + l.faces_1to4, l.faces_in);
-        EXPECT_EQ(l.faces_kept + 2 * l.faces_1to2 + 3 * l.faces_1to3 + 4 * l.faces_1to4, l.faces_out);
+        EXPECT_EQ(l.faces_kept + 2 * l.faces_1to2 + 3 * l.faces_1to3 + 4 * l.faces_1to4,
+                  l.faces_out);
         EXPECT_LE(l.edges_marked + l.edges_dilated, l.edges);
         EXPECT_EQ(l.vertices_out - l.vertices_in, l.edges_marked + l.edges_dilated);
     }
@@ -351,10 +355,10 @@ TEST(Refine, FlippedFaceIsCutAndReported) {
 
 TEST(Refine, DegenerateAndIsolatedInputsRefine) {
     Mesh m = octahedron();
-    m.positions.push_back({5, 5, 5});                 // isolated
-    m.indices.insert(m.indices.end(), {0, 0, 2});     // repeated index
+    m.positions.push_back({5, 5, 5});              // isolated
+    m.indices.insert(m.indices.end(), {0, 0, 2});  // repeated index
     m.positions.push_back({0.5f, 0, 0});
-    m.indices.insert(m.indices.end(), {0, 1, 7});     // collinear, zero area
+    m.indices.insert(m.indices.end(), {0, 1, 7});  // collinear, zero area
     for (const RefineOptions& o : {uniform_plain(2), adaptive(2)}) {
         auto r = refine(m, o);
         ASSERT_TRUE(r) << r.error().to_string();
@@ -375,7 +379,8 @@ TEST(Refine, HighValenceFanUsesFallbackWithinBudget) {
         m.positions.push_back({std::cos(a), std::sin(a), 0});
     }
     for (int j = 0; j < k; ++j)
-        m.indices.insert(m.indices.end(), {0u, std::uint32_t(1 + j), std::uint32_t(1 + (j + 1) % k)});
+        m.indices.insert(m.indices.end(),
+                         {0u, std::uint32_t(1 + j), std::uint32_t(1 + (j + 1) % k)});
     auto r = refine(m, uniform_plain(1));
     ASSERT_TRUE(r);
     EXPECT_EQ(r->mesh.face_count(), 4u * k);
@@ -444,7 +449,8 @@ TEST(Stencil, BoundaryEdgesUseTheFourPointRule) {
 TEST(RefineAttributes, PerVertexColoursAreInterpolatedLinearly) {
     Mesh m = icosphere(1);
     AttributeChannel col{"COLOR_0", AttributeKind::Color, Binding::PerVertex, 3, {}, {}};
-    for (const Vec3f& p : m.positions) col.values.insert(col.values.end(), {p.x * 0.5f + 0.5f, 0.2f, 1.0f});
+    for (const Vec3f& p : m.positions)
+        col.values.insert(col.values.end(), {p.x * 0.5f + 0.5f, 0.2f, 1.0f});
     m.attributes.push_back(col);
     auto r = refine(m, uniform_plain(1));
     ASSERT_TRUE(r);

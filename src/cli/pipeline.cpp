@@ -30,13 +30,19 @@ namespace meshpost::cli {
 
 int exit_code_for(const Error& e, bool writing) {
     switch (e.code) {
-        case ErrorCode::Io: return writing ? kExitOutput : kExitInput;
+        case ErrorCode::Io:
+            return writing ? kExitOutput : kExitInput;
         case ErrorCode::Parse:
-        case ErrorCode::InvalidMesh: return kExitInput;
-        case ErrorCode::Unsupported: return kExitUnsupported;
-        case ErrorCode::LimitExceeded: return kExitLimit;
-        case ErrorCode::Usage: return kExitUsage;
-        case ErrorCode::Internal: return kExitInternal;
+        case ErrorCode::InvalidMesh:
+            return kExitInput;
+        case ErrorCode::Unsupported:
+            return kExitUnsupported;
+        case ErrorCode::LimitExceeded:
+            return kExitLimit;
+        case ErrorCode::Usage:
+            return kExitUsage;
+        case ErrorCode::Internal:
+            return kExitInternal;
     }
     return kExitInternal;
 }
@@ -45,26 +51,36 @@ namespace {
 
 std::string human_bytes(std::uint64_t b) {
     char buf[32];
-    if (b < 1000) std::snprintf(buf, sizeof buf, "%llu B", static_cast<unsigned long long>(b));
-    else if (b < 1000 * 1000) std::snprintf(buf, sizeof buf, "%.1f kB", b / 1e3);
-    else if (b < 1000ull * 1000 * 1000) std::snprintf(buf, sizeof buf, "%.1f MB", b / 1e6);
-    else std::snprintf(buf, sizeof buf, "%.2f GB", b / 1e9);
+    if (b < 1000)
+        std::snprintf(buf, sizeof buf, "%llu B", static_cast<unsigned long long>(b));
+    else if (b < 1000 * 1000)
+        std::snprintf(buf, sizeof buf, "%.1f kB", b / 1e3);
+    else if (b < 1000ull * 1000 * 1000)
+        std::snprintf(buf, sizeof buf, "%.1f MB", b / 1e6);
+    else
+        std::snprintf(buf, sizeof buf, "%.2f GB", b / 1e9);
     return buf;
 }
 
 std::string human_count(std::size_t n) {
     char buf[32];
-    if (n < 10000) std::snprintf(buf, sizeof buf, "%zu", n);
-    else if (n < 10'000'000) std::snprintf(buf, sizeof buf, "%.0fk", n / 1e3);
-    else std::snprintf(buf, sizeof buf, "%.1fM", n / 1e6);
+    if (n < 10000)
+        std::snprintf(buf, sizeof buf, "%zu", n);
+    else if (n < 10'000'000)
+        std::snprintf(buf, sizeof buf, "%.0fk", n / 1e3);
+    else
+        std::snprintf(buf, sizeof buf, "%.1fM", n / 1e6);
     return buf;
 }
 
 const char* kind_name(Diagnostic::Kind k) {
     switch (k) {
-        case Diagnostic::Kind::Repair: return "repair";
-        case Diagnostic::Kind::Loss: return "loss";
-        case Diagnostic::Kind::Note: return "note";
+        case Diagnostic::Kind::Repair:
+            return "repair";
+        case Diagnostic::Kind::Loss:
+            return "loss";
+        case Diagnostic::Kind::Note:
+            return "note";
     }
     return "note";
 }
@@ -88,8 +104,10 @@ Format parse_format(const std::string& s) {
 
 const char* extension_for(Format f) {
     switch (f) {
-        case Format::Vrml: return "wrl";
-        default: return to_string(f);
+        case Format::Vrml:
+            return "wrl";
+        default:
+            return to_string(f);
     }
 }
 
@@ -101,19 +119,23 @@ Result<std::vector<std::string>> expand_inputs(const std::vector<std::string>& a
             out.push_back(a);
         } else if (a.size() > 1 && a[0] == '@') {
             std::ifstream in(a.substr(1));
-            if (!in) return make_error(ErrorCode::Io, "cannot read the list file", SourceLocation{a.substr(1)});
+            if (!in)
+                return make_error(ErrorCode::Io, "cannot read the list file",
+                                  SourceLocation{a.substr(1)});
             std::string line;
             while (std::getline(in, line)) {
-                while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+                while (!line.empty() && (line.back() == '\r' || line.back() == ' '))
+                    line.pop_back();
                 if (line.empty() || line[0] == '#') continue;
                 out.push_back(line);
             }
         } else if (fs::is_directory(a)) {
             std::vector<std::string> found;
             std::error_code ec;
-            for (auto it = fs::recursive_directory_iterator(a, ec); !ec && it != fs::recursive_directory_iterator();
-                 it.increment(ec)) {
-                if (it->is_regular_file() && format_from_extension(it->path().string()) != Format::Auto)
+            for (auto it = fs::recursive_directory_iterator(a, ec);
+                 !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+                if (it->is_regular_file() &&
+                    format_from_extension(it->path().string()) != Format::Auto)
                     found.push_back(it->path().string());
             }
             std::sort(found.begin(), found.end());
@@ -144,7 +166,8 @@ Result<std::vector<std::uint8_t>> read_stdin(std::uint64_t max) {
     std::uint8_t buf[1 << 16];
     for (;;) {
         const ssize_t n = ::read(0, buf, sizeof buf);
-        if (n < 0) return make_error(ErrorCode::Io, "cannot read standard input", SourceLocation{"-"});
+        if (n < 0)
+            return make_error(ErrorCode::Io, "cannot read standard input", SourceLocation{"-"});
         if (n == 0) break;
         if (data.size() + std::size_t(n) > max)
             return make_error(ErrorCode::LimitExceeded,
@@ -193,17 +216,20 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         if (s.mode == PrimitiveMode::Triangles) r.faces_in += s.mesh.face_count();
         r.vertices_in += s.mesh.vertex_count();
         if (s.mesh.face_count() > ro.limits.max_faces)
-            return fail(make_error(ErrorCode::LimitExceeded,
-                                   "shape \"" + s.name + "\" has " + std::to_string(s.mesh.face_count()) +
-                                       " faces, over the limit of " + std::to_string(ro.limits.max_faces) +
-                                       " (raise it with --max-faces)"),
-                        false);
+            return fail(
+                make_error(ErrorCode::LimitExceeded,
+                           "shape \"" + s.name + "\" has " + std::to_string(s.mesh.face_count()) +
+                               " faces, over the limit of " + std::to_string(ro.limits.max_faces) +
+                               " (raise it with --max-faces)"),
+                false);
         if (s.mesh.vertex_count() > ro.limits.max_vertices)
-            return fail(make_error(ErrorCode::LimitExceeded,
-                                   "shape \"" + s.name + "\" has " + std::to_string(s.mesh.vertex_count()) +
-                                       " vertices, over the limit of " +
-                                       std::to_string(ro.limits.max_vertices) + " (raise it with --max-vertices)"),
-                        false);
+            return fail(
+                make_error(ErrorCode::LimitExceeded, "shape \"" + s.name + "\" has " +
+                                                         std::to_string(s.mesh.vertex_count()) +
+                                                         " vertices, over the limit of " +
+                                                         std::to_string(ro.limits.max_vertices) +
+                                                         " (raise it with --max-vertices)"),
+                false);
     }
     if (o.refine) {
         auto refined = refine(scene, o.refine_options, shape_threads);
@@ -225,9 +251,11 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
     if (o.strict) {
         for (const Diagnostic& d : r.diagnostics) {
             if (d.kind == Diagnostic::Kind::Note) continue;
-            return fail(make_error(d.kind == Diagnostic::Kind::Loss ? ErrorCode::Unsupported : ErrorCode::Parse,
-                                   std::string("--strict: ") + kind_name(d.kind) + ": " + d.message, d.where),
-                        false);
+            return fail(
+                make_error(
+                    d.kind == Diagnostic::Kind::Loss ? ErrorCode::Unsupported : ErrorCode::Parse,
+                    std::string("--strict: ") + kind_name(d.kind) + ": " + d.message, d.where),
+                false);
         }
     }
     WriteOptions wo = o.write_options;
@@ -252,7 +280,9 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         for (const Diagnostic& d : r.diagnostics)
             if (d.kind == Diagnostic::Kind::Loss) {
                 if (output != "-") fs::remove(output);
-                return fail(make_error(ErrorCode::Unsupported, "--strict: loss: " + d.message, d.where), true);
+                return fail(
+                    make_error(ErrorCode::Unsupported, "--strict: loss: " + d.message, d.where),
+                    true);
             }
     }
     r.write_seconds = std::chrono::duration<double>(clock::now() - t2).count();
@@ -278,8 +308,8 @@ std::string summary_line(const FileResult& r) {
     };
     char secs[32];
     std::snprintf(secs, sizeof secs, "%.2f", r.seconds);
-    s << r.input << " " << part(r.input_bytes, r.shapes, r.faces_in, true) << " \u2192 " << r.output << " "
-      << part(r.output_bytes, r.shapes, r.faces_out, false) << " in " << secs << " s";
+    s << r.input << " " << part(r.input_bytes, r.shapes, r.faces_in, true) << " \u2192 " << r.output
+      << " " << part(r.output_bytes, r.shapes, r.faces_out, false) << " in " << secs << " s";
     return s.str();
 }
 
@@ -288,16 +318,20 @@ void print_stats_table(const FileResult& r, std::ostream& os) {
         os << "shape " << sr.shape;
         if (sr.shape < r.shape_names.size() && !r.shape_names[sr.shape].empty())
             os << " \"" << r.shape_names[sr.shape] << "\"";
-        os << ": " << sr.faces_in << " -> " << sr.faces_out << " faces, " << sr.vertices_in << " -> "
-           << sr.vertices_out << " vertices" << (sr.refined ? "" : " (not refined)") << "\n";
+        os << ": " << sr.faces_in << " -> " << sr.faces_out << " faces, " << sr.vertices_in
+           << " -> " << sr.vertices_out << " vertices" << (sr.refined ? "" : " (not refined)")
+           << "\n";
         if (sr.stats.levels.empty()) continue;
-        os << "  level threshold  edges  marked dilated  kept  1->2  1->3  1->4  tension fallback  faces_out    ms\n";
+        os << "  level threshold  edges  marked dilated  kept  1->2  1->3  1->4  tension fallback  "
+              "faces_out    ms\n";
         for (const LevelStats& l : sr.stats.levels) {
             char line[256];
-            std::snprintf(line, sizeof line, "  %5d %9s %6zu %7zu %7zu %5zu %5zu %5zu %5zu %8zu %8zu %10zu %5.0f\n",
-                          l.level, l.threshold > 1 ? "uniform" : std::to_string(l.threshold).substr(0, 4).c_str(),
-                          l.edges, l.edges_marked, l.edges_dilated, l.faces_kept, l.faces_1to2, l.faces_1to3,
-                          l.faces_1to4, l.tension_edges, l.fallback_edges, l.faces_out, l.seconds * 1e3);
+            std::snprintf(
+                line, sizeof line,
+                "  %5d %9s %6zu %7zu %7zu %5zu %5zu %5zu %5zu %8zu %8zu %10zu %5.0f\n", l.level,
+                l.threshold > 1 ? "uniform" : std::to_string(l.threshold).substr(0, 4).c_str(),
+                l.edges, l.edges_marked, l.edges_dilated, l.faces_kept, l.faces_1to2, l.faces_1to3,
+                l.faces_1to4, l.tension_edges, l.fallback_edges, l.faces_out, l.seconds * 1e3);
             os << line;
         }
     }
@@ -316,7 +350,9 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
     opts["thresholds"] = ro.thresholds;
     opts["dilate"] = ro.dilate;
     opts["w"] = ro.w;
-    opts["tension"] = {{"enabled", ro.tension.enabled}, {"a", ro.tension.a}, {"C", ro.tension.c},
+    opts["tension"] = {{"enabled", ro.tension.enabled},
+                       {"a", ro.tension.a},
+                       {"C", ro.tension.c},
                        {"alpha", ro.tension.alpha}};
     j["options"] = opts;
     json files = json::array();
@@ -327,8 +363,10 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
         f["ok"] = r.ok;
         f["exit_code"] = r.exit_code;
         if (r.error) {
-            f["error"] = {{"code", to_string(r.error->code)}, {"message", r.error->message},
-                          {"location", location_json(r.error->where)}, {"text", r.error->to_string()}};
+            f["error"] = {{"code", to_string(r.error->code)},
+                          {"message", r.error->message},
+                          {"location", location_json(r.error->where)},
+                          {"text", r.error->to_string()}};
         }
         f["input_bytes"] = r.input_bytes;
         f["output_bytes"] = r.output_bytes;
@@ -336,7 +374,9 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
         f["faces_out"] = r.faces_out;
         f["vertices_in"] = r.vertices_in;
         f["vertices_out"] = r.vertices_out;
-        f["timings"] = {{"read", r.read_seconds}, {"refine", r.refine_seconds}, {"write", r.write_seconds},
+        f["timings"] = {{"read", r.read_seconds},
+                        {"refine", r.refine_seconds},
+                        {"write", r.write_seconds},
                         {"total", r.seconds}};
         json shapes = json::array();
         for (const ShapeRefineReport& sr : r.shape_reports) {
@@ -350,24 +390,25 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
             s["vertices_out"] = sr.vertices_out;
             json levels = json::array();
             for (const LevelStats& l : sr.stats.levels) {
-                levels.push_back({{"level", l.level},
-                                  {"threshold", l.threshold > 1 ? json(nullptr) : json(l.threshold)},
-                                  {"edges", l.edges},
-                                  {"edges_marked", l.edges_marked},
-                                  {"edges_dilated", l.edges_dilated},
-                                  {"faces_kept", l.faces_kept},
-                                  {"faces_1to2", l.faces_1to2},
-                                  {"faces_1to3", l.faces_1to3},
-                                  {"faces_1to4", l.faces_1to4},
-                                  {"boundary_edges", l.boundary_edges},
-                                  {"nonmanifold_edges", l.nonmanifold_edges},
-                                  {"tension_edges", l.tension_edges},
-                                  {"fallback_edges", l.fallback_edges},
-                                  {"vertices_in", l.vertices_in},
-                                  {"vertices_out", l.vertices_out},
-                                  {"faces_in", l.faces_in},
-                                  {"faces_out", l.faces_out},
-                                  {"seconds", l.seconds}});
+                levels.push_back(
+                    {{"level", l.level},
+                     {"threshold", l.threshold > 1 ? json(nullptr) : json(l.threshold)},
+                     {"edges", l.edges},
+                     {"edges_marked", l.edges_marked},
+                     {"edges_dilated", l.edges_dilated},
+                     {"faces_kept", l.faces_kept},
+                     {"faces_1to2", l.faces_1to2},
+                     {"faces_1to3", l.faces_1to3},
+                     {"faces_1to4", l.faces_1to4},
+                     {"boundary_edges", l.boundary_edges},
+                     {"nonmanifold_edges", l.nonmanifold_edges},
+                     {"tension_edges", l.tension_edges},
+                     {"fallback_edges", l.fallback_edges},
+                     {"vertices_in", l.vertices_in},
+                     {"vertices_out", l.vertices_out},
+                     {"faces_in", l.faces_in},
+                     {"faces_out", l.faces_out},
+                     {"seconds", l.seconds}});
             }
             s["levels"] = levels;
             shapes.push_back(s);
@@ -375,7 +416,9 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
         f["shapes"] = shapes;
         json diags = json::array();
         for (const Diagnostic& d : r.diagnostics)
-            diags.push_back({{"kind", kind_name(d.kind)}, {"message", d.message}, {"location", location_json(d.where)}});
+            diags.push_back({{"kind", kind_name(d.kind)},
+                             {"message", d.message},
+                             {"location", location_json(d.where)}});
         f["diagnostics"] = diags;
         files.push_back(f);
     }
@@ -410,8 +453,8 @@ private:
             const std::size_t d = done_;
             const int width = 30;
             const int fill = total_ ? int(width * d / total_) : 0;
-            std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu files", fill, "##############################", width - fill,
-                         "", d, total_);
+            std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu files", fill,
+                         "##############################", width - fill, "", d, total_);
             std::fflush(stderr);
             shown_ = true;
             cv_.wait_for(lock, std::chrono::milliseconds(200), [this] { return stop_; });
@@ -450,7 +493,8 @@ int run_jobs(const JobOptions& o) {
         return kExitUsage;
     }
     if (!batch && o.output.empty()) {
-        std::cerr << "meshpost: error: no output: give -o FILE (or - for standard output) or --out-dir DIR\n";
+        std::cerr << "meshpost: error: no output: give -o FILE (or - for standard output) or "
+                     "--out-dir DIR\n";
         return kExitUsage;
     }
     std::vector<std::string> outputs;
@@ -458,8 +502,9 @@ int run_jobs(const JobOptions& o) {
         std::error_code ec;
         fs::create_directories(o.out_dir, ec);
         if (ec) {
-            std::cerr << "meshpost: " << o.out_dir << ": error[IO]: cannot create the output directory: "
-                      << ec.message() << "\n";
+            std::cerr << "meshpost: " << o.out_dir
+                      << ": error[IO]: cannot create the output directory: " << ec.message()
+                      << "\n";
             return kExitOutput;
         }
         std::map<std::string, int> seen;
@@ -480,7 +525,8 @@ int run_jobs(const JobOptions& o) {
             }
             stem = fs::path(stem).stem().string();
             std::string name = stem + "." + extension_for(f);
-            if (int& n = seen[name]; n++ > 0) name = stem + "-" + std::to_string(n) + "." + extension_for(f);
+            if (int& n = seen[name]; n++ > 0)
+                name = stem + "-" + std::to_string(n) + "." + extension_for(f);
             outputs.push_back((fs::path(o.out_dir) / name).string());
         }
     } else {
@@ -502,12 +548,14 @@ int run_jobs(const JobOptions& o) {
                 } catch (const std::bad_alloc&) {
                     results[i].input = inputs[i];
                     results[i].output = outputs[i];
-                    results[i].error = make_error(ErrorCode::LimitExceeded, "out of memory", SourceLocation{inputs[i]});
+                    results[i].error = make_error(ErrorCode::LimitExceeded, "out of memory",
+                                                  SourceLocation{inputs[i]});
                     results[i].exit_code = kExitLimit;
                 } catch (const std::exception& e) {
                     results[i].input = inputs[i];
                     results[i].output = outputs[i];
-                    results[i].error = make_error(ErrorCode::Internal, e.what(), SourceLocation{inputs[i]});
+                    results[i].error =
+                        make_error(ErrorCode::Internal, e.what(), SourceLocation{inputs[i]});
                     results[i].exit_code = kExitInternal;
                 }
                 progress.tick();
@@ -591,7 +639,9 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
         sj["index"] = i;
         sj["name"] = s.name;
         sj["source_node"] = s.source_node;
-        sj["mode"] = s.mode == PrimitiveMode::Triangles ? "triangles" : s.mode == PrimitiveMode::Lines ? "lines" : "points";
+        sj["mode"] = s.mode == PrimitiveMode::Triangles ? "triangles"
+                     : s.mode == PrimitiveMode::Lines   ? "lines"
+                                                        : "points";
         sj["vertices"] = m.vertex_count();
         sj["faces"] = m.face_count();
         json attrs = json::array();
@@ -605,7 +655,8 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
         }
         sj["attributes"] = attrs;
         const Bounds b = bounds(m.positions);
-        sj["bbox"] = {{"min", {b.min.x, b.min.y, b.min.z}}, {"max", {b.max.x, b.max.y, b.max.z}},
+        sj["bbox"] = {{"min", {b.min.x, b.min.y, b.min.z}},
+                      {"max", {b.max.x, b.max.y, b.max.z}},
                       {"diagonal", b.diagonal()}};
         if (m.face_count() > 0 && validate(m)) {
             const auto c = detail::build_connectivity(m);
@@ -633,7 +684,8 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
                 if (c.edge_flags[e]) continue;
                 const std::uint32_t h = c.edge_half[e];
                 auto normal = [&](std::uint32_t f) {
-                    const Vec3f &p = m.positions[m.indices[3 * f]], &q = m.positions[m.indices[3 * f + 1]],
+                    const Vec3f &p = m.positions[m.indices[3 * f]],
+                                &q = m.positions[m.indices[3 * f + 1]],
                                 &r = m.positions[m.indices[3 * f + 2]];
                     const double ux = q.x - p.x, uy = q.y - p.y, uz = q.z - p.z, vx = r.x - p.x,
                                  vy = r.y - p.y, vz = r.z - p.z;
@@ -648,8 +700,11 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
                 rough += !(tau > threshold);
                 bins[std::min<std::size_t>(9, std::size_t(std::max(0.0, (tau + 1) * 5)))]++;
             }
-            sj["flatness"] = {{"threshold", threshold}, {"interior_edges", interior}, {"rough_edges", rough},
-                              {"histogram_bins", "10 bins of n1.n2 over [-1, 1]"}, {"histogram", bins}};
+            sj["flatness"] = {{"threshold", threshold},
+                              {"interior_edges", interior},
+                              {"rough_edges", rough},
+                              {"histogram_bins", "10 bins of n1.n2 over [-1, 1]"},
+                              {"histogram", bins}};
         }
         shapes.push_back(sj);
     }
@@ -661,26 +716,29 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
         std::cout << j.dump(2) << "\n";
         return kExitOk;
     }
-    std::cout << input << ": " << d->scene.source_format << ", " << d->scene.shapes.size() << " shapes, "
-              << d->scene.nodes.size() << " nodes, " << d->scene.materials.size() << " materials, "
-              << d->scene.textures.size() << " textures\n";
+    std::cout << input << ": " << d->scene.source_format << ", " << d->scene.shapes.size()
+              << " shapes, " << d->scene.nodes.size() << " nodes, " << d->scene.materials.size()
+              << " materials, " << d->scene.textures.size() << " textures\n";
     for (const auto& sj : j["shapes"]) {
-        std::cout << "shape " << sj["index"].get<int>() << " \"" << sj["name"].get<std::string>() << "\" ("
-                  << sj["mode"].get<std::string>() << "): " << sj["vertices"] << " vertices, " << sj["faces"]
-                  << " faces\n";
+        std::cout << "shape " << sj["index"].get<int>() << " \"" << sj["name"].get<std::string>()
+                  << "\" (" << sj["mode"].get<std::string>() << "): " << sj["vertices"]
+                  << " vertices, " << sj["faces"] << " faces\n";
         for (const auto& a : sj["attributes"])
-            std::cout << "  attribute " << a["name"].get<std::string>() << ": " << a["components"] << " x "
-                      << a["values"] << " " << a["binding"].get<std::string>() << "\n";
+            std::cout << "  attribute " << a["name"].get<std::string>() << ": " << a["components"]
+                      << " x " << a["values"] << " " << a["binding"].get<std::string>() << "\n";
         std::cout << "  bbox " << sj["bbox"]["min"].dump() << " .. " << sj["bbox"]["max"].dump()
                   << ", diagonal " << sj["bbox"]["diagonal"] << "\n";
         if (sj.contains("edges")) {
-            std::cout << "  edges " << sj["edges"] << ", boundary " << sj["boundary_edges"] << ", non-manifold "
-                      << sj["nonmanifold_edges"] << ", non-manifold vertices " << sj["nonmanifold_vertices"]
-                      << ", isolated vertices " << sj["isolated_vertices"] << "\n";
+            std::cout << "  edges " << sj["edges"] << ", boundary " << sj["boundary_edges"]
+                      << ", non-manifold " << sj["nonmanifold_edges"] << ", non-manifold vertices "
+                      << sj["nonmanifold_vertices"] << ", isolated vertices "
+                      << sj["isolated_vertices"] << "\n";
             std::cout << "  valence";
-            for (const auto& [k, n] : sj["valence_histogram"].items()) std::cout << " " << k << ":" << n;
+            for (const auto& [k, n] : sj["valence_histogram"].items())
+                std::cout << " " << k << ":" << n;
             std::cout << "\n  flatness: " << sj["flatness"]["rough_edges"] << " of "
-                      << sj["flatness"]["interior_edges"] << " interior edges rough at n1.n2 <= " << threshold
+                      << sj["flatness"]["interior_edges"]
+                      << " interior edges rough at n1.n2 <= " << threshold
                       << "; histogram over [-1,1]: " << sj["flatness"]["histogram"].dump() << "\n";
         }
     }

@@ -13,22 +13,22 @@
 namespace meshpost::cli {
 
 struct JobOptions {
-    bool refine = true;                  ///< false: convert only
-    std::vector<std::string> inputs;     ///< files, directories, @lists, or "-"
-    std::string output;                  ///< -o (single input), "-" = stdout
-    std::string out_dir;                 ///< --out-dir (batch)
-    std::string to;                      ///< --to: output format for --out-dir
-    std::string format;                  ///< --format: output format override
-    std::string input_format;            ///< --input-format override
+    bool refine = true;               ///< false: convert only
+    std::vector<std::string> inputs;  ///< files, directories, @lists, or "-"
+    std::string output;               ///< -o (single input), "-" = stdout
+    std::string out_dir;              ///< --out-dir (batch)
+    std::string to;                   ///< --to: output format for --out-dir
+    std::string format;               ///< --format: output format override
+    std::string input_format;         ///< --input-format override
     RefineOptions refine_options;
     ReadOptions read_options;
     WriteOptions write_options;
-    unsigned jobs = 0;                   ///< -j, 0 = cores
+    unsigned jobs = 0;  ///< -j, 0 = cores
     unsigned shard_index = 0, shard_count = 1;
-    int verbosity = 0;                   ///< -1 quiet, 0 summary, 1 -v, 2 -vv
-    bool stats = false;                  ///< --stats: per-level table
+    int verbosity = 0;   ///< -1 quiet, 0 summary, 1 -v, 2 -vv
+    bool stats = false;  ///< --stats: per-level table
     bool strict = false;
-    std::string report;                  ///< --report FILE.json
+    std::string report;  ///< --report FILE.json
     std::string command_line;
 };
 

@@ -122,9 +122,8 @@ Result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path,
     if (S_ISREG(st.st_mode) && static_cast<std::uint64_t>(st.st_size) > max_bytes) {
         ::close(fd);
         return make_error(ErrorCode::LimitExceeded,
-                          "input is " + std::to_string(st.st_size) +
-                              " bytes, over the limit of " + std::to_string(max_bytes) +
-                              " (raise it with --max-input-bytes)",
+                          "input is " + std::to_string(st.st_size) + " bytes, over the limit of " +
+                              std::to_string(max_bytes) + " (raise it with --max-input-bytes)",
                           SourceLocation{path.string()});
     }
     std::vector<std::uint8_t> data;

@@ -1,9 +1,9 @@
 // Mesh utilities: validation, degenerate-face removal, normals.
+#include "meshpost/mesh.h"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
-
-#include "meshpost/mesh.h"
 
 namespace meshpost {
 
@@ -24,8 +24,7 @@ const AttributeChannel* Mesh::find(std::string_view name) const noexcept {
 }
 
 double Bounds::diagonal() const noexcept {
-    const double dx = double(max.x) - min.x, dy = double(max.y) - min.y,
-                 dz = double(max.z) - min.z;
+    const double dx = double(max.x) - min.x, dy = double(max.y) - min.y, dz = double(max.z) - min.z;
     return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
@@ -46,16 +45,15 @@ Bounds bounds(std::span<const Vec3f> points) noexcept {
 
 Status validate(const Mesh& mesh) {
     if (mesh.indices.size() % 3 != 0)
-        return make_error(ErrorCode::InvalidMesh,
-                          "index count " + std::to_string(mesh.indices.size()) +
-                              " is not a multiple of 3");
+        return make_error(
+            ErrorCode::InvalidMesh,
+            "index count " + std::to_string(mesh.indices.size()) + " is not a multiple of 3");
     const std::size_t n = mesh.positions.size();
     for (std::size_t i = 0; i < mesh.indices.size(); ++i)
         if (mesh.indices[i] >= n)
             return make_error(ErrorCode::InvalidMesh,
-                              "face " + std::to_string(i / 3) + " corner " +
-                                  std::to_string(i % 3) + " index " +
-                                  std::to_string(mesh.indices[i]) + " is past the " +
+                              "face " + std::to_string(i / 3) + " corner " + std::to_string(i % 3) +
+                                  " index " + std::to_string(mesh.indices[i]) + " is past the " +
                                   std::to_string(n) + " vertices");
     for (std::size_t i = 0; i < n; ++i) {
         const Vec3f& p = mesh.positions[i];
@@ -73,26 +71,30 @@ Status validate(const Mesh& mesh) {
         switch (a.binding) {
             case Binding::PerVertex:
                 if (values != n)
-                    return make_error(ErrorCode::InvalidMesh,
-                                      "per-vertex attribute " + a.name + " has " +
-                                          std::to_string(values) + " values for " +
-                                          std::to_string(n) + " vertices");
+                    return make_error(ErrorCode::InvalidMesh, "per-vertex attribute " + a.name +
+                                                                  " has " + std::to_string(values) +
+                                                                  " values for " +
+                                                                  std::to_string(n) + " vertices");
                 break;
-            case Binding::PerFace: expected_indices = faces; break;
-            case Binding::PerCorner: expected_indices = 3 * faces; break;
+            case Binding::PerFace:
+                expected_indices = faces;
+                break;
+            case Binding::PerCorner:
+                expected_indices = 3 * faces;
+                break;
         }
         if (a.binding != Binding::PerVertex) {
             if (a.indices.size() != expected_indices)
-                return make_error(ErrorCode::InvalidMesh,
-                                  "attribute " + a.name + " has " +
-                                      std::to_string(a.indices.size()) + " indices, expected " +
-                                      std::to_string(expected_indices));
+                return make_error(ErrorCode::InvalidMesh, "attribute " + a.name + " has " +
+                                                              std::to_string(a.indices.size()) +
+                                                              " indices, expected " +
+                                                              std::to_string(expected_indices));
             for (std::size_t i = 0; i < a.indices.size(); ++i)
                 if (a.indices[i] >= values)
                     return make_error(ErrorCode::InvalidMesh,
                                       "attribute " + a.name + " index " + std::to_string(i) +
-                                          " = " + std::to_string(a.indices[i]) +
-                                          " is past its " + std::to_string(values) + " values");
+                                          " = " + std::to_string(a.indices[i]) + " is past its " +
+                                          std::to_string(values) + " values");
         }
         for (std::size_t i = 0; i < a.values.size(); ++i)
             if (!std::isfinite(a.values[i]))
@@ -129,7 +131,9 @@ namespace {
 struct D3 {
     double x, y, z;
 };
-D3 sub(const Vec3f& a, const Vec3f& b) { return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z}; }
+D3 sub(const Vec3f& a, const Vec3f& b) {
+    return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z};
+}
 D3 cross(const D3& a, const D3& b) {
     return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }

@@ -4,13 +4,20 @@ namespace meshpost {
 
 const char* to_string(ErrorCode code) noexcept {
     switch (code) {
-        case ErrorCode::Io: return "IO";
-        case ErrorCode::Parse: return "PARSE";
-        case ErrorCode::Unsupported: return "UNSUPPORTED";
-        case ErrorCode::InvalidMesh: return "INVALID_MESH";
-        case ErrorCode::LimitExceeded: return "LIMIT";
-        case ErrorCode::Usage: return "USAGE";
-        case ErrorCode::Internal: return "INTERNAL";
+        case ErrorCode::Io:
+            return "IO";
+        case ErrorCode::Parse:
+            return "PARSE";
+        case ErrorCode::Unsupported:
+            return "UNSUPPORTED";
+        case ErrorCode::InvalidMesh:
+            return "INVALID_MESH";
+        case ErrorCode::LimitExceeded:
+            return "LIMIT";
+        case ErrorCode::Usage:
+            return "USAGE";
+        case ErrorCode::Internal:
+            return "INTERNAL";
     }
     return "INTERNAL";
 }
@@ -45,9 +52,15 @@ std::string Diagnostic::to_string() const {
     std::string out = where.to_string();
     if (!out.empty()) out += ": ";
     switch (kind) {
-        case Kind::Repair: out += "repair: "; break;
-        case Kind::Loss: out += "warning: "; break;
-        case Kind::Note: out += "note: "; break;
+        case Kind::Repair:
+            out += "repair: ";
+            break;
+        case Kind::Loss:
+            out += "warning: ";
+            break;
+        case Kind::Note:
+            out += "note: ";
+            break;
     }
     out += message;
     return out;

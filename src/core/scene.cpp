@@ -1,6 +1,6 @@
-#include <cmath>
-
 #include "meshpost/scene.h"
+
+#include <cmath>
 
 namespace meshpost {
 namespace {

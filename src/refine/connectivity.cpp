@@ -70,7 +70,8 @@ Connectivity build_connectivity(const Mesh& mesh) {
     c.edge_flags.reserve(nh / 2 + 16);
     auto add_edge = [&](std::uint32_t a, std::uint32_t b, std::uint32_t first) {
         const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
-        std::uint32_t same = 0, opposite = 0, the_same = kInvalidIndex, the_opposite = kInvalidIndex;
+        std::uint32_t same = 0, opposite = 0, the_same = kInvalidIndex,
+                      the_opposite = kInvalidIndex;
         each(a, b, [&](std::uint32_t g) {
             c.edge_of[g] = e;
             ++same;

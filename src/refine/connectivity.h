@@ -14,8 +14,12 @@
 
 namespace meshpost::detail {
 
-inline constexpr std::uint32_t next_corner(std::uint32_t h) noexcept { return h % 3 == 2 ? h - 2 : h + 1; }
-inline constexpr std::uint32_t prev_corner(std::uint32_t h) noexcept { return h % 3 == 0 ? h + 2 : h - 1; }
+inline constexpr std::uint32_t next_corner(std::uint32_t h) noexcept {
+    return h % 3 == 2 ? h - 2 : h + 1;
+}
+inline constexpr std::uint32_t prev_corner(std::uint32_t h) noexcept {
+    return h % 3 == 0 ? h + 2 : h - 1;
+}
 
 enum class VertexKind : std::uint8_t {
     Isolated,     ///< in no face
@@ -33,8 +37,8 @@ struct Connectivity {
     std::uint32_t vertex_count = 0;
     std::uint32_t face_count = 0;
     std::uint32_t edge_count = 0;
-    std::vector<std::uint32_t> twin;     ///< per half-edge
-    std::vector<std::uint32_t> edge_of;  ///< per half-edge: edge id
+    std::vector<std::uint32_t> twin;       ///< per half-edge
+    std::vector<std::uint32_t> edge_of;    ///< per half-edge: edge id
     std::vector<std::uint32_t> edge_half;  ///< per edge: its first half-edge
     std::vector<std::uint8_t> edge_flags;  ///< per edge: EdgeFlag bits
     std::vector<VertexKind> vertex_kind;
@@ -53,9 +57,7 @@ struct Connectivity {
 
     std::uint32_t origin(const Mesh& m, std::uint32_t h) const noexcept { return m.indices[h]; }
     /// Next outgoing half-edge around origin(h), counter-clockwise; kInvalid at a boundary.
-    std::uint32_t rotate(std::uint32_t h) const noexcept {
-        return twin[prev_corner(h)];
-    }
+    std::uint32_t rotate(std::uint32_t h) const noexcept { return twin[prev_corner(h)]; }
 };
 
 /// Builds the connectivity. O(V + F) time, a fixed number of flat arrays.

@@ -1,12 +1,13 @@
 // The refinement driver: per level, connectivity -> flatness marks (SPEC §3) ->
 // neighbour dilation (paper §4.1) -> edge points (SPEC §2, §4) -> 1→2/1→3/1→4
 // splits (paper Fig. 2) -> attributes on their own connectivity (SPEC §5).
+#include "meshpost/refine.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <string>
 
-#include "meshpost/refine.h"
 #include "refine/connectivity.h"
 #include "refine/stencil.h"
 
@@ -18,7 +19,9 @@ using detail::D3;
 using detail::next_corner;
 using detail::prev_corner;
 
-D3 sub(const Vec3f& a, const Vec3f& b) { return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z}; }
+D3 sub(const Vec3f& a, const Vec3f& b) {
+    return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z};
+}
 double dot(const D3& a, const D3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
 
 std::vector<D3> unit_face_normals(const Mesh& m) {
@@ -36,8 +39,8 @@ std::vector<D3> unit_face_normals(const Mesh& m) {
 
 // Flatness of every edge (SPEC §3): interior: n1·n2; boundary/cut: the smaller
 // cosine of the turning angle to its neighbouring boundary edges.
-void mark_rough_edges(const Mesh& m, const Connectivity& c, std::span<const D3> fn, double threshold,
-                      std::vector<std::uint8_t>& marked) {
+void mark_rough_edges(const Mesh& m, const Connectivity& c, std::span<const D3> fn,
+                      double threshold, std::vector<std::uint8_t>& marked) {
     const std::uint32_t* idx = m.indices.data();
     auto dir = [&](std::uint32_t from, std::uint32_t to) {
         D3 d = sub(m.positions[to], m.positions[from]);
@@ -79,14 +82,18 @@ struct Child {
 inline int children_of(std::uint8_t pattern, Child* out) {
     const int mask = pattern & 7;
     switch (mask) {
-        case 0: out[0] = {{0, 1, 2}}; return 1;
+        case 0:
+            out[0] = {{0, 1, 2}};
+            return 1;
         case 7:
             out[0] = {{0, 3, 5}};
             out[1] = {{3, 1, 4}};
             out[2] = {{5, 4, 2}};
             out[3] = {{3, 4, 5}};
             return 4;
-        case 1: case 2: case 4: {
+        case 1:
+        case 2:
+        case 4: {
             const std::uint8_t i = mask == 1 ? 0 : mask == 2 ? 1 : 2;
             const std::uint8_t a = i, b = (i + 1) % 3, cc = (i + 2) % 3, m = 3 + i;
             out[0] = {{a, m, cc}};
@@ -123,7 +130,8 @@ void average_into(const AttributeChannel& ch, std::uint32_t i, std::uint32_t j, 
             // first endpoint, so JOINTS_n and WEIGHTS_n stay consistent.
             for (int k = 0; k < n; ++k) out[k] = a[k];
             return;
-        default: break;
+        default:
+            break;
     }
     for (int k = 0; k < n; ++k) out[k] = 0.5f * (a[k] + b[k]);
     if (ch.kind == AttributeKind::Normal || ch.kind == AttributeKind::Tangent) {
@@ -142,15 +150,19 @@ void report_input(const Mesh& mesh, const Connectivity& c, Diagnostics& diagnost
         diagnostics.push_back({kind, std::move(text), {}});
     };
     if (c.nonmanifold_edges)
-        note(Diagnostic::Kind::Repair, std::to_string(c.nonmanifold_edges) +
-                                           " non-manifold or inconsistently oriented edges are refined as "
-                                           "boundaries (the mesh is cut there)");
+        note(Diagnostic::Kind::Repair,
+             std::to_string(c.nonmanifold_edges) +
+                 " non-manifold or inconsistently oriented edges are refined as "
+                 "boundaries (the mesh is cut there)");
     if (c.nonmanifold_vertices)
         note(Diagnostic::Kind::Note,
-             std::to_string(c.nonmanifold_vertices) + " non-manifold vertices use the boundary or fallback rules");
+             std::to_string(c.nonmanifold_vertices) +
+                 " non-manifold vertices use the boundary or fallback rules");
     std::size_t isolated = 0;
     for (auto k : c.vertex_kind) isolated += k == detail::VertexKind::Isolated;
-    if (isolated) note(Diagnostic::Kind::Note, std::to_string(isolated) + " isolated vertices are kept unchanged");
+    if (isolated)
+        note(Diagnostic::Kind::Note,
+             std::to_string(isolated) + " isolated vertices are kept unchanged");
     std::size_t degenerate = 0;
     for (std::size_t f = 0; f < mesh.face_count(); ++f) {
         const auto [x, y, z] = mesh.face(f);
@@ -158,7 +170,8 @@ void report_input(const Mesh& mesh, const Connectivity& c, Diagnostics& diagnost
     }
     if (degenerate)
         note(Diagnostic::Kind::Note,
-             std::to_string(degenerate) + " faces with a repeated vertex are refined as cut (they stay degenerate)");
+             std::to_string(degenerate) +
+                 " faces with a repeated vertex are refined as cut (they stay degenerate)");
 }
 
 struct LevelResult {
@@ -181,8 +194,9 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     st.nonmanifold_edges = c.nonmanifold_edges;
     if (level == 1) report_input(in, c, diagnostics);
     // Face normals serve the flatness test and the tension factor only.
-    const std::vector<D3> fn = options.uniform && !options.tension.enabled ? std::vector<D3>(in.face_count())
-                                                                           : unit_face_normals(in);
+    const std::vector<D3> fn = options.uniform && !options.tension.enabled
+                                   ? std::vector<D3>(in.face_count())
+                                   : unit_face_normals(in);
 
     // Marks.
     std::vector<std::uint8_t> marked(c.edge_count, 1);
@@ -202,7 +216,8 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
                 grown[c.edge_of[next_corner(h)]] = 1;
                 grown[c.edge_of[prev_corner(h)]] = 1;
             }
-            for (std::uint32_t e = 0; e < c.edge_count; ++e) st.edges_dilated += grown[e] && !marked[e];
+            for (std::uint32_t e = 0; e < c.edge_count; ++e)
+                st.edges_dilated += grown[e] && !marked[e];
             marked.swap(grown);
         }
     }
@@ -211,17 +226,18 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     const std::size_t nf = in.face_count();
     std::uint64_t out_faces = 0;
     for (std::size_t f = 0; f < nf; ++f) {
-        const int k = marked[c.edge_of[3 * f]] + marked[c.edge_of[3 * f + 1]] + marked[c.edge_of[3 * f + 2]];
+        const int k =
+            marked[c.edge_of[3 * f]] + marked[c.edge_of[3 * f + 1]] + marked[c.edge_of[3 * f + 2]];
         out_faces += std::uint64_t(k) + 1;
     }
     std::uint64_t new_vertices = 0;
     for (std::uint8_t m : marked) new_vertices += m;
     if (out_faces > options.max_output_faces)
-        return make_error(ErrorCode::LimitExceeded,
-                          "level " + std::to_string(level) + " would make " +
-                              std::to_string(out_faces) + " faces, over the limit of " +
-                              std::to_string(options.max_output_faces) +
-                              " (raise it with --max-output-faces)");
+        return make_error(ErrorCode::LimitExceeded, "level " + std::to_string(level) +
+                                                        " would make " + std::to_string(out_faces) +
+                                                        " faces, over the limit of " +
+                                                        std::to_string(options.max_output_faces) +
+                                                        " (raise it with --max-output-faces)");
     if (in.vertex_count() + new_vertices >= kInvalidIndex || 3 * out_faces >= kInvalidIndex)
         return make_error(ErrorCode::LimitExceeded,
                           "level " + std::to_string(level) + " would pass 32-bit indices");
@@ -250,14 +266,17 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
         if (rule == detail::StencilRule::Fallback) ++st.fallback_edges;
         const std::uint32_t h = c.edge_half[e];
         const std::uint32_t a = in.indices[h], b = in.indices[next_corner(h)];
-        if (c.vertex_kind[a] == detail::VertexKind::Interior && c.valence[a] > options.max_stencil_valence)
+        if (c.vertex_kind[a] == detail::VertexKind::Interior &&
+            c.valence[a] > options.max_stencil_valence)
             ++high_valence;
-        else if (c.vertex_kind[b] == detail::VertexKind::Interior && c.valence[b] > options.max_stencil_valence)
+        else if (c.vertex_kind[b] == detail::VertexKind::Interior &&
+                 c.valence[b] > options.max_stencil_valence)
             ++high_valence;
     }
     if (high_valence)
         diagnostics.push_back({Diagnostic::Kind::Note,
-                               "level " + std::to_string(level) + ": " + std::to_string(high_valence) +
+                               "level " + std::to_string(level) + ": " +
+                                   std::to_string(high_valence) +
                                    " edges at vertices of valence over " +
                                    std::to_string(options.max_stencil_valence) +
                                    " used the other endpoint's rule or the 8-point fallback",
@@ -291,10 +310,18 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
                 out.indices.push_back(code < 3 ? corner[code] : edge_vertex[edges[code - 3]]);
             }
         switch (count) {
-            case 0: ++st.faces_kept; break;
-            case 1: ++st.faces_1to2; break;
-            case 2: ++st.faces_1to3; break;
-            default: ++st.faces_1to4; break;
+            case 0:
+                ++st.faces_kept;
+                break;
+            case 1:
+                ++st.faces_1to2;
+                break;
+            case 2:
+                ++st.faces_1to3;
+                break;
+            default:
+                ++st.faces_1to4;
+                break;
         }
     }
 
@@ -371,8 +398,8 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
 
 Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
     if (options.levels < 0 || options.levels > 8)
-        return make_error(ErrorCode::Usage, "levels must be between 0 and 8, not " +
-                                                std::to_string(options.levels));
+        return make_error(ErrorCode::Usage,
+                          "levels must be between 0 and 8, not " + std::to_string(options.levels));
     if (!options.uniform && options.thresholds.empty())
         return make_error(ErrorCode::Usage, "adaptive refinement needs at least one threshold");
     if (options.tension.enabled && !(options.tension.alpha > 0))
@@ -388,7 +415,8 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
         r.stats.levels.push_back(lr.stats);
     }
     if (current == &mesh) r.mesh = mesh;
-    if (options.recompute_normals && options.levels > 0) recompute_normals(r.mesh, options.crease_angle);
+    if (options.recompute_normals && options.levels > 0)
+        recompute_normals(r.mesh, options.crease_angle);
     return r;
 }
 

@@ -72,7 +72,8 @@ D3 StencilEvaluator::valence_rule(std::uint32_t h, const double* n_e, double l1,
         double w = s[j];
         if (n_e && j != 0) {
             const double b = std::fabs(dot(ne, pe - pa)) * inv_l;
-            if (b > options_.tension.a) w *= options_.tension.c * std::pow(options_.tension.alpha, -b);
+            if (b > options_.tension.a)
+                w *= options_.tension.c * std::pow(options_.tension.alpha, -b);
         }
         acc = acc + w * pe;
         sum_w += w;

@@ -22,11 +22,11 @@ struct D3 {
 
 /// Which rule produced an edge point (for statistics and tests).
 enum class StencilRule : std::uint8_t {
-    TenPoint,        ///< both endpoints regular (rule 1)
+    TenPoint,          ///< both endpoints regular (rule 1)
     OneExtraordinary,  ///< rule 2 at one endpoint
-    Average,         ///< rule 3 (both extraordinary, or tension at both)
-    Boundary,        ///< rule 4, 4-point along the boundary
-    Fallback,        ///< 8-point with reflected missing vertices (documented fallback)
+    Average,           ///< rule 3 (both extraordinary, or tension at both)
+    Boundary,          ///< rule 4, 4-point along the boundary
+    Fallback,          ///< 8-point with reflected missing vertices (documented fallback)
 };
 
 /// Valence-K weights s_0..s_{K-1} of rule 2 (q = 3/4 is implicit).

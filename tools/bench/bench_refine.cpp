@@ -6,12 +6,12 @@
 //   default mesh: ../shared/models/common-3d-test-models/stanford-bunny.obj
 // Cases: the mesh (~70k faces) and the mesh after 2 uniform levels (~1.1M faces),
 // uniform levels 1, 2, 3 (only 1 for the large mesh) and adaptive (default schedule).
-#include <OpenMesh/Core/IO/MeshIO.hh>
-#include <OpenMesh/Tools/Subdivider/Uniform/ModifiedButterFlyT.hh>
 #include <malloc.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <OpenMesh/Core/IO/MeshIO.hh>
+#include <OpenMesh/Tools/Subdivider/Uniform/ModifiedButterFlyT.hh>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -87,15 +87,19 @@ int main(int argc, char** argv) {
     // kernel. Applies to both peers alike.
     mallopt(M_MMAP_THRESHOLD, 1 << 30);
     mallopt(M_TRIM_THRESHOLD, 1 << 30);
-    std::string path = std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
+    std::string path =
+        std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
     bool quick = false;
     for (int i = 1; i < argc; ++i) {
-        if (std::strcmp(argv[i], "--quick") == 0) quick = true;
-        else path = argv[i];
+        if (std::strcmp(argv[i], "--quick") == 0)
+            quick = true;
+        else
+            path = argv[i];
     }
     OpenMeshTriMesh loaded;
     if (!OpenMesh::IO::read_mesh(loaded, path)) {
-        std::fprintf(stderr, "meshpost_bench: cannot read %s (is ../shared/models there?)\n", path.c_str());
+        std::fprintf(stderr, "meshpost_bench: cannot read %s (is ../shared/models there?)\n",
+                     path.c_str());
         return 1;
     }
     const Mesh small = from_openmesh(loaded);
@@ -109,14 +113,16 @@ int main(int argc, char** argv) {
         int levels;
         bool uniform;
     };
-    std::vector<Case> cases = {{"bunny", &small, 1, true}, {"bunny", &small, 2, true},
-                               {"bunny", &small, 3, true}, {"bunny", &small, 3, false},
+    std::vector<Case> cases = {{"bunny", &small, 1, true},    {"bunny", &small, 2, true},
+                               {"bunny", &small, 3, true},    {"bunny", &small, 3, false},
                                {"bunny-1.1M", &big, 1, true}, {"bunny-1.1M", &big, 2, false}};
     if (quick) cases.resize(2);
-    std::printf("mesh: %s (%zu vertices, %zu faces); large: %zu faces\n", path.c_str(), small.vertex_count(),
-                small.face_count(), big.face_count());
-    std::printf("| mesh | faces in | levels | mode | faces out | meshpost s | OpenMesh s | speed-up | "
-                "meshpost MiB | OpenMesh MiB | memory ratio |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("mesh: %s (%zu vertices, %zu faces); large: %zu faces\n", path.c_str(),
+                small.vertex_count(), small.face_count(), big.face_count());
+    std::printf(
+        "| mesh | faces in | levels | mode | faces out | meshpost s | OpenMesh s | speed-up | "
+        "meshpost MiB | OpenMesh MiB | memory ratio "
+        "|\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const Case& c : cases) {
         const RefineOptions o = options(c.levels, c.uniform);
         std::size_t faces_out = 0;
@@ -135,16 +141,19 @@ int main(int argc, char** argv) {
             mbs.detach();
         });
         const double ours_mib = child_peak_mib([] {}, [&] { auto r = refine(*c.mesh, o); });
-        const double theirs_mib = child_peak_mib([] {}, [&] {
-            OpenMeshTriMesh om = om_in;
-            OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
-            mbs.attach(om);
-            mbs(static_cast<std::size_t>(c.levels));
-            mbs.detach();
-        });
-        std::printf("| %s | %zu | %d | %s | %zu | %.3f | %.3f | %.1fx | %.0f | %.0f | %.2f |\n", c.name,
-                    c.mesh->face_count(), c.levels, c.uniform ? "uniform" : "adaptive (vs OM uniform)",
-                    faces_out, ours, theirs, theirs / ours, ours_mib, theirs_mib,
+        const double theirs_mib = child_peak_mib(
+            [] {},
+            [&] {
+                OpenMeshTriMesh om = om_in;
+                OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
+                mbs.attach(om);
+                mbs(static_cast<std::size_t>(c.levels));
+                mbs.detach();
+            });
+        std::printf("| %s | %zu | %d | %s | %zu | %.3f | %.3f | %.1fx | %.0f | %.0f | %.2f |\n",
+                    c.name, c.mesh->face_count(), c.levels,
+                    c.uniform ? "uniform" : "adaptive (vs OM uniform)", faces_out, ours, theirs,
+                    theirs / ours, ours_mib, theirs_mib,
                     theirs_mib > 0 ? ours_mib / theirs_mib : 0.0);
         std::fflush(stdout);
     }
