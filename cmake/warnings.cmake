@@ -1,6 +1,11 @@
 # Per-target warnings and sanitizers (never global CMAKE_CXX_FLAGS).
 function(meshpost_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    # GCC 12 reports std::string operator+ at -O2/-O3 as overlapping memcpy (GCC PR 105651,
+    # a false positive fixed in GCC 13).
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
   if(MESHPOST_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
