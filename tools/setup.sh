@@ -32,8 +32,12 @@ if ! command -v npm >/dev/null 2>&1; then
 fi
 if [ "${1:-}" != "--no-npm" ]; then
   node_dir="$here/node"
-  if [ ! -d "$node_dir/node_modules/gltf-validator" ] || [ ! -d "$node_dir/node_modules/draco3d" ]; then
-    echo "setup: installing npm gltf-validator and draco3d into tools/node"
+  need_npm=0
+  for m in $(node -e 'console.log(Object.keys(require(process.argv[1]).dependencies).join(" "))' "$node_dir/package.json"); do
+    [ -d "$node_dir/node_modules/$m" ] || need_npm=1
+  done
+  if [ "$need_npm" = 1 ]; then
+    echo "setup: installing the npm checkers (tools/node/package.json) into tools/node"
     (cd "$node_dir" && npm install --no-audit --no-fund --silent >/dev/null)
   fi
 fi

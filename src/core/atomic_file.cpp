@@ -5,6 +5,8 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdint>
+#include <ctime>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -28,13 +30,28 @@ struct Temp {
     int fd = -1;
 };
 
+// The bytes go to an unnamed O_TMPFILE in the target's directory, which is given
+// a (hidden, temporary) name only once complete: a run killed while writing leaves
+// nothing behind. Where O_TMPFILE is unsupported, a mkstemp file is used instead.
 Result<Temp> write_temp(const PendingFile& f) {
     const std::filesystem::path dir =
         f.target.has_parent_path() ? f.target.parent_path() : std::filesystem::path(".");
     std::string tmpl = (dir / ("." + f.target.filename().string() + ".tmp.XXXXXX")).string();
-    const int fd = mkstemp(tmpl.data());
-    if (fd < 0) return io_error(f.target, "cannot create a temporary file in " + dir.string());
-    Temp t{tmpl, fd};
+    bool unnamed = true;
+    int fd = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0644);
+    if (fd < 0) {
+        if (errno == ENOENT || errno == ENOTDIR || errno == EACCES || errno == EROFS)
+            return io_error(f.target, "cannot create a file in " + dir.string());
+        unnamed = false;
+        fd = mkstemp(tmpl.data());
+        if (fd < 0) return io_error(f.target, "cannot create a temporary file in " + dir.string());
+    }
+    auto fail = [&](const std::string& what) {
+        const Error e = io_error(f.target, what);
+        ::close(fd);
+        if (!unnamed) ::unlink(tmpl.c_str());
+        return e;
+    };
     std::size_t done = 0;
     const long long limit = fail_after();
     while (done < f.bytes.size()) {
@@ -42,35 +59,44 @@ Result<Temp> write_temp(const PendingFile& f) {
         if (limit >= 0 && done + chunk > static_cast<std::size_t>(limit)) {
             if (done >= static_cast<std::size_t>(limit)) {
                 errno = EIO;
-                ::close(fd);
-                ::unlink(tmpl.c_str());
-                return io_error(f.target, "write failed (MESHPOST_FAIL_WRITE_AFTER)");
+                return fail("write failed (MESHPOST_FAIL_WRITE_AFTER)");
             }
             chunk = static_cast<std::size_t>(limit) - done;
         }
         const ssize_t n = ::write(fd, f.bytes.data() + done, chunk);
         if (n < 0) {
             if (errno == EINTR) continue;
-            const Error e = io_error(f.target, "write failed");
-            ::close(fd);
-            ::unlink(tmpl.c_str());
-            return e;
+            return fail("write failed");
         }
         done += static_cast<std::size_t>(n);
     }
-    if (::fchmod(fd, 0644) != 0 || ::fsync(fd) != 0) {
-        const Error e = io_error(f.target, "cannot flush");
-        ::close(fd);
-        ::unlink(tmpl.c_str());
-        return e;
+    if (::fchmod(fd, 0644) != 0 || ::fsync(fd) != 0) return fail("cannot flush");
+    if (unnamed) {
+        // Name the finished file: a fresh temporary name, then rename over the target.
+        const std::string proc = "/proc/self/fd/" + std::to_string(fd);
+        for (int attempt = 0;; ++attempt) {
+            std::string name = tmpl;
+            static constexpr char kChars[] = "abcdefghijklmnopqrstuvwxyz0123456789";
+            unsigned long long seed = (static_cast<unsigned long long>(::getpid()) << 20) ^
+                                      reinterpret_cast<std::uintptr_t>(&name) ^ (attempt * 7919ull) ^
+                                      static_cast<unsigned long long>(::time(nullptr));
+            for (std::size_t i = name.size() - 6; i < name.size(); ++i) {
+                seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+                name[i] = kChars[(seed >> 33) % 36];
+            }
+            if (::linkat(AT_FDCWD, proc.c_str(), AT_FDCWD, name.c_str(), AT_SYMLINK_FOLLOW) == 0) {
+                tmpl = name;
+                break;
+            }
+            if (errno != EEXIST || attempt > 100) return fail("cannot name the temporary file");
+        }
     }
     if (::close(fd) != 0) {
         const Error e = io_error(f.target, "close failed");
         ::unlink(tmpl.c_str());
         return e;
     }
-    t.fd = -1;
-    return t;
+    return Temp{tmpl, -1};
 }
 
 }  // namespace

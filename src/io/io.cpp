@@ -92,6 +92,18 @@ Format sniff_format(std::span<const std::uint8_t> head) noexcept {
     if (rest.starts_with("OFF") || rest.starts_with("COFF") || rest.starts_with("NOFF") ||
         rest.starts_with("STOFF"))
         return Format::Off;
+    // OBJ has no magic: the first statement that is not a comment must be an OBJ keyword.
+    std::size_t pos = 0;
+    while (pos < rest.size()) {
+        const std::size_t eol = std::min(rest.find('\n', pos), rest.size());
+        std::string_view line = rest.substr(pos, eol - pos);
+        while (!line.empty() && std::isspace(static_cast<unsigned char>(line.front()))) line.remove_prefix(1);
+        pos = eol + 1;
+        if (line.empty() || line.front() == '#') continue;
+        for (const char* kw : {"v ", "vn ", "vt ", "f ", "o ", "g ", "s ", "mtllib ", "usemtl ", "v\t", "f\t"})
+            if (line.starts_with(kw)) return Format::Obj;
+        break;
+    }
     return Format::Auto;
 }
 
@@ -114,6 +126,12 @@ Result<Decoded> decode(std::span<const std::uint8_t> bytes, const std::string& n
     }
     Format format = options.format;
     if (format == Format::Auto) format = sniff_format(bytes.subspan(0, std::min<std::size_t>(bytes.size(), 4096)));
+    if (format == Format::Auto && bytes.size() >= 84) {
+        // Binary STL: an 80-byte header, a triangle count, 50 bytes per triangle.
+        std::uint32_t n = 0;
+        std::memcpy(&n, bytes.data() + 80, 4);
+        if (84 + 50 * std::uint64_t(n) == bytes.size()) format = Format::Stl;
+    }
     if (format == Format::Auto) format = format_from_extension(name);
     if (format == Format::Auto)
         return make_error(ErrorCode::Unsupported,
