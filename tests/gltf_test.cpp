@@ -1,0 +1,334 @@
+// glTF 2.0 / GLB input and output, with KHR_draco_mesh_compression; output checked
+// by the Khronos glTF-Validator and npm draco3d.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "io/glb.h"
+#include "io_helpers.h"
+
+using namespace meshpost;
+using namespace meshpost::test;
+using json = nlohmann::json;
+
+namespace {
+
+const fs::path kSamples = kModels / "glTF-Sample-Assets";
+
+std::size_t count_kind(const Diagnostics& d, Diagnostic::Kind k) {
+    std::size_t n = 0;
+    for (const auto& x : d) n += x.kind == k ? 1 : 0;
+    return n;
+}
+
+// A scene with two nodes instancing one textured sphere, a second material-less
+// shape under a child node, two materials and a PNG texture.
+Scene sample_scene() {
+    Scene s;
+    s.name = "sample";
+    Shape a;
+    a.name = "sphere";
+    a.mesh = uv_sphere(8, 12);
+    a.material = 0;
+    s.shapes.push_back(a);
+    Shape b;
+    b.name = "small";
+    b.mesh = uv_sphere(4, 6, 0.5f);
+    b.mesh.attributes.pop_back();  // no UVs
+    b.material = 1;
+    s.shapes.push_back(b);
+    Material m0;
+    m0.name = "textured";
+    m0.base_color = {1, 0.5f, 0.25f, 1};
+    m0.metallic = 0.1f;
+    m0.roughness = 0.7f;
+    m0.base_color_texture = 0;
+    m0.double_sided = true;
+    s.materials.push_back(m0);
+    Material m1;
+    m1.name = "blend";
+    m1.alpha_mode = "BLEND";
+    m1.base_color = {0, 1, 0, 0.5f};
+    s.materials.push_back(m1);
+    Texture t;
+    t.name = "checker";
+    t.mime_type = "image/png";
+    // A 1x1 PNG.
+    t.data = {0x89, 0x50, 0x4E, 0x47, 0x0D, 0x0A, 0x1A, 0x0A, 0x00, 0x00, 0x00, 0x0D, 0x49, 0x48,
+              0x44, 0x52, 0x00, 0x00, 0x00, 0x01, 0x00, 0x00, 0x00, 0x01, 0x08, 0x02, 0x00, 0x00,
+              0x00, 0x90, 0x77, 0x53, 0xDE, 0x00, 0x00, 0x00, 0x0C, 0x49, 0x44, 0x41, 0x54, 0x08,
+              0xD7, 0x63, 0xF8, 0xCF, 0xC0, 0x00, 0x00, 0x03, 0x01, 0x01, 0x00, 0x18, 0xDD, 0x8D,
+              0xB0, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4E, 0x44, 0xAE, 0x42, 0x60, 0x82};
+    s.textures.push_back(t);
+    Node root;
+    root.name = "root";
+    root.children = {1, 2};
+    Node left;
+    left.name = "left";
+    left.transform.translation = {-3, 0, 0};
+    left.shapes = {0};
+    Node right;
+    right.name = "right";
+    right.transform.translation = {3, 0, 0};
+    right.transform.rotation = {0, 0, 0.7071067811865476, 0.7071067811865476};
+    right.shapes = {0};
+    right.children = {3};
+    Node child;
+    child.name = "child";
+    child.transform.scale = {2, 2, 2};
+    child.shapes = {1};
+    s.nodes = {root, left, right, child};
+    s.roots = {0};
+    return s;
+}
+
+// Runs tools/validate-gltf.mjs; returns the parsed JSON summary.
+json validate(const fs::path& file) {
+    const auto r = run_node("validate-gltf.mjs", quote(file));
+    EXPECT_EQ(r.status, 0) << r.out;
+    try {
+        return json::parse(r.out);
+    } catch (const std::exception& e) {
+        ADD_FAILURE() << "validator output is not JSON: " << r.out;
+        return json::object();
+    }
+}
+
+}  // namespace
+
+TEST(GltfRead, DracoBoxGltfWithExternalBin) {
+    const fs::path p = kSamples / "Box/glTF-Draco/Box.gltf";
+    MESHPOST_SKIP_WITHOUT(p);
+    auto r = read_scene(p);
+    ASSERT_TRUE(r) << r.error().to_string();
+    const Scene& s = r->scene;
+    ASSERT_EQ(s.shapes.size(), 1u);
+    EXPECT_EQ(s.shapes[0].mesh.face_count(), 12u);
+    EXPECT_EQ(s.shapes[0].mesh.vertex_count(), 8u);
+    EXPECT_NE(s.shapes[0].mesh.find(AttributeKind::Normal), nullptr);
+    EXPECT_EQ(s.nodes.size(), 2u);
+    ASSERT_EQ(s.roots.size(), 1u);
+    EXPECT_EQ(s.nodes[s.roots[0]].children.size(), 1u);
+    ASSERT_TRUE(s.nodes[s.roots[0]].transform.matrix.has_value());  // Y-up -> Z-up matrix
+    EXPECT_EQ(s.materials.size(), 1u);
+}
+
+TEST(GltfRead, DuckKeepsTextureMaterialAndReportsCamera) {
+    const fs::path p = kSamples / "Duck/glTF-Draco/Duck.gltf";
+    MESHPOST_SKIP_WITHOUT(p);
+    auto r = read_scene(p);
+    ASSERT_TRUE(r) << r.error().to_string();
+    const Scene& s = r->scene;
+    ASSERT_EQ(s.shapes.size(), 1u);
+    EXPECT_EQ(s.shapes[0].mesh.face_count(), 4212u);
+    ASSERT_EQ(s.textures.size(), 1u);
+    EXPECT_EQ(s.textures[0].mime_type, "image/png");
+    EXPECT_GT(s.textures[0].data.size(), 1000u);
+    EXPECT_EQ(s.textures[0].uri, "DuckCM.png");
+    ASSERT_EQ(s.materials.size(), 1u);
+    EXPECT_EQ(s.materials[0].base_color_texture, 0);
+    EXPECT_NE(s.shapes[0].mesh.find(AttributeKind::TexCoord), nullptr);
+    EXPECT_TRUE(has_diagnostic(r->diagnostics, Diagnostic::Kind::Loss, "cameras"));
+}
+
+TEST(GltfRead, CesiumMilkTruckKeepsHierarchyMaterialsTexture) {
+    const fs::path p = kSamples / "CesiumMilkTruck/glTF-Draco/CesiumMilkTruck.gltf";
+    MESHPOST_SKIP_WITHOUT(p);
+    auto r = read_scene(p);
+    ASSERT_TRUE(r) << r.error().to_string();
+    const Scene& s = r->scene;
+    EXPECT_EQ(s.shapes.size(), 4u);
+    EXPECT_EQ(s.face_count(), 2856u);
+    EXPECT_EQ(s.nodes.size(), 6u);
+    EXPECT_EQ(s.materials.size(), 4u);
+    ASSERT_EQ(s.textures.size(), 1u);
+    EXPECT_EQ(s.textures[0].mime_type, "image/jpeg");
+    // Two wheel nodes share one mesh: instancing kept.
+    std::size_t instanced = 0;
+    std::vector<int> uses(s.shapes.size(), 0);
+    for (const Node& n : s.nodes)
+        for (const auto sh : n.shapes) ++uses[sh];
+    for (const int u : uses) instanced += u > 1 ? 1 : 0;
+    EXPECT_GE(instanced, 1u);
+    EXPECT_TRUE(has_diagnostic(r->diagnostics, Diagnostic::Kind::Loss, "animations"));
+    std::size_t named = 0;
+    for (const Node& n : s.nodes) named += n.name.empty() ? 0 : 1;
+    EXPECT_GT(named, 0u);
+}
+
+TEST(GltfRead, BoxDracoGlb) {
+    const fs::path p = kModels / "draco-testdata/Box_Draco.glb";
+    MESHPOST_SKIP_WITHOUT(p);
+    auto r = read_scene(p);
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->scene.face_count(), 12u);
+    // From memory too (GLB is self-contained).
+    const auto bytes = read_bytes(p);
+    auto m = read_scene(bytes, "Box_Draco.glb");
+    ASSERT_TRUE(m) << m.error().to_string();
+    EXPECT_EQ(m->scene.face_count(), 12u);
+}
+
+TEST(GltfRead, TwoCylinderEngineDraco2017) {
+    const fs::path p =
+        kModels / "gltf-test-draco2017/2CylinderEngine/glTF-Draco/2CylinderEngine.gltf";
+    MESHPOST_SKIP_WITHOUT(p);
+    auto r = read_scene(p);
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->scene.shapes.size(), 34u);
+    EXPECT_EQ(r->scene.face_count(), 65317u);
+    EXPECT_EQ(r->scene.nodes.size(), 82u);
+}
+
+TEST(GltfRead, MorphTargetsAndSkinsAreReportedNotFatal) {
+    for (const char* f : {"MorphPrimitivesTest/glTF-Draco/MorphPrimitivesTest.gltf",
+                          "RiggedSimple/glTF-Draco/RiggedSimple.gltf"}) {
+        const fs::path p = kSamples / f;
+        MESHPOST_SKIP_WITHOUT(p);
+        auto r = read_scene(p);
+        ASSERT_TRUE(r) << r.error().to_string();
+        EXPECT_GT(r->scene.face_count(), 0u);
+        EXPECT_GE(count_kind(r->diagnostics, Diagnostic::Kind::Loss), 1u) << f;
+    }
+}
+
+TEST(GltfRejects, MissingBinNamingTheFile) {
+    const fs::path p = kSamples / "Box/glTF-Draco/Box.gltf";
+    MESHPOST_SKIP_WITHOUT(p);
+    TempDir tmp;
+    fs::copy_file(p, tmp.path / "Box.gltf");
+    auto r = read_scene(tmp.path / "Box.gltf");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::Io);
+    EXPECT_NE(r.error().message.find("Box.bin"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("/buffers/0/uri"), std::string::npos) << r.error().message;
+    EXPECT_EQ(r.error().where.file, (tmp.path / "Box.gltf").string());
+}
+
+TEST(GltfRejects, UriEscapingTheInputDirectory) {
+    const std::string doc =
+        R"({"asset":{"version":"2.0"},"buffers":[{"uri":"../../etc/passwd","byteLength":4}]})";
+    TempDir tmp;
+    write_bytes(tmp.path / "evil.gltf", as_bytes(doc));
+    auto r = read_scene(tmp.path / "evil.gltf");
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("/buffers/0/uri"), std::string::npos) << r.error().message;
+}
+
+TEST(GltfRejects, GlbWithWrongChunkLength) {
+    const fs::path p = kModels / "draco-testdata/Box_Draco.glb";
+    MESHPOST_SKIP_WITHOUT(p);
+    auto bytes = read_bytes(p);
+    ASSERT_GT(bytes.size(), 20u);
+    const std::uint32_t bad = 0x7fffff00u;
+    std::memcpy(bytes.data() + 12, &bad, 4);  // JSON chunk length
+    auto r = read_scene(bytes, "bad_chunk.glb");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::Parse);
+    EXPECT_NE(r.error().message.find("GLB_CHUNK_LENGTH_MISMATCH"), std::string::npos)
+        << r.error().message;
+    EXPECT_TRUE(r.error().where.has_byte_offset);
+    EXPECT_EQ(r.error().where.file, "bad_chunk.glb");
+    // Declared total length wrong.
+    auto bytes2 = read_bytes(p);
+    const std::uint32_t total = static_cast<std::uint32_t>(bytes2.size() + 100);
+    std::memcpy(bytes2.data() + 8, &total, 4);
+    auto r2 = read_scene(bytes2, "bad_length.glb");
+    ASSERT_FALSE(r2);
+    EXPECT_NE(r2.error().message.find("GLB_LENGTH_MISMATCH"), std::string::npos)
+        << r2.error().message;
+}
+
+TEST(GltfRejects, TruncatedGlb) {
+    const fs::path p = kModels / "draco-testdata/Box_Draco.glb";
+    MESHPOST_SKIP_WITHOUT(p);
+    auto bytes = read_bytes(p);
+    bytes.resize(bytes.size() - 40);
+    auto r = read_scene(bytes, "cut.glb");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().where.file, "cut.glb");
+}
+
+TEST(GltfRejects, AccessorOutOfRange) {
+    // One triangle, but the POSITION accessor claims 30 vertices in a 36-byte view.
+    std::vector<std::uint8_t> bin(36 + 6 + 2, 0);
+    const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    std::memcpy(bin.data(), pos, sizeof pos);
+    const std::uint16_t idx[3] = {0, 1, 2};
+    std::memcpy(bin.data() + 36, idx, sizeof idx);
+    json j = {{"asset", {{"version", "2.0"}}},
+              {"buffers", {{{"byteLength", bin.size()}}}},
+              {"bufferViews",
+               {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
+                {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 6}}}},
+              {"accessors",
+               {{{"bufferView", 0},
+                 {"componentType", 5126},
+                 {"count", 30},
+                 {"type", "VEC3"},
+                 {"min", {0, 0, 0}},
+                 {"max", {1, 1, 0}}},
+                {{"bufferView", 1}, {"componentType", 5123}, {"count", 3}, {"type", "SCALAR"}}}},
+              {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}}}}}}},
+              {"nodes", {{{"mesh", 0}}}},
+              {"scenes", {{{"nodes", {0}}}}},
+              {"scene", 0}};
+    const auto glb = detail::build_glb(j.dump(), bin);
+    auto r = read_scene(glb, "oob.glb");
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("/accessors/0"), std::string::npos) << r.error().message;
+    EXPECT_NE(r.error().message.find("ACCESSOR_TOO_LONG"), std::string::npos) << r.error().message;
+    // The same file with a valid count decodes.
+    j["accessors"][0]["count"] = 3;
+    auto ok = read_scene(detail::build_glb(j.dump(), bin), "ok.glb");
+    ASSERT_TRUE(ok) << ok.error().to_string();
+    EXPECT_EQ(ok->scene.face_count(), 1u);
+}
+
+TEST(GltfRejects, IndexPastVertexCount) {
+    std::vector<std::uint8_t> bin(36 + 6 + 2, 0);
+    const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    std::memcpy(bin.data(), pos, sizeof pos);
+    const std::uint16_t idx[3] = {0, 1, 7};
+    std::memcpy(bin.data() + 36, idx, sizeof idx);
+    json j = {{"asset", {{"version", "2.0"}}},
+              {"buffers", {{{"byteLength", bin.size()}}}},
+              {"bufferViews",
+               {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
+                {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 6}}}},
+              {"accessors",
+               {{{"bufferView", 0},
+                 {"componentType", 5126},
+                 {"count", 3},
+                 {"type", "VEC3"},
+                 {"min", {0, 0, 0}},
+                 {"max", {1, 1, 0}}},
+                {{"bufferView", 1}, {"componentType", 5123}, {"count", 3}, {"type", "SCALAR"}}}},
+              {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}}}}}}},
+              {"nodes", {{{"mesh", 0}}}},
+              {"scenes", {{{"nodes", {0}}}}},
+              {"scene", 0}};
+    auto r = read_scene(detail::build_glb(j.dump(), bin), "badindex.glb");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().where.file, "badindex.glb");
+}
+
+TEST(GltfRejects, NodeCycle) {
+    const std::string doc =
+        R"({"asset":{"version":"2.0"},"nodes":[{"children":[1]},{"children":[0]}],"scenes":[{"nodes":[0]}]})";
+    auto r = read_scene(as_bytes(doc), "cycle.gltf");
+    ASSERT_FALSE(r);
+    EXPECT_NE(r.error().message.find("NODE_LOOP"), std::string::npos) << r.error().message;
+}
+
+TEST(GltfRejects, DeepJson) {
+    std::string doc = R"({"asset":{"version":"2.0"},"extras":)";
+    for (int i = 0; i < 200; ++i) doc += "[";
+    for (int i = 0; i < 200; ++i) doc += "]";
+    doc += "}";
+    auto r = read_scene(as_bytes(doc), "deep.gltf");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::LimitExceeded);
+}
