@@ -1,11 +1,14 @@
 // glTF 2.0 / GLB input and output, with KHR_draco_mesh_compression; output checked
 // by the Khronos glTF-Validator and npm draco3d.
+#include <draco/mesh/mesh.h>
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 
+#include "io/draco_convert.h"
 #include "io/glb.h"
 #include "io_helpers.h"
 
@@ -331,4 +334,180 @@ TEST(GltfRejects, DeepJson) {
     auto r = read_scene(as_bytes(doc), "deep.gltf");
     ASSERT_FALSE(r);
     EXPECT_EQ(r.error().code, ErrorCode::LimitExceeded);
+}
+
+TEST(GltfWrite, GlbAndGltfPassTheValidator) {
+    const std::string missing = node_tools_missing("gltf-validator");
+    if (!missing.empty()) FAIL() << missing;
+    TempDir tmp;
+    const Scene s = sample_scene();
+    for (const char* name : {"out.glb", "out.gltf"}) {
+        SCOPED_TRACE(name);
+        WriteOptions wo;
+        wo.generator = "meshpost-test";
+        auto w = write_scene(s, tmp.path / name, wo);
+        ASSERT_TRUE(w) << w.error().to_string();
+        const json v = validate(tmp.path / name);
+        EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
+        EXPECT_EQ(v.value("generator", std::string()), "meshpost-test");
+        EXPECT_EQ(v.value("triangles", 0), static_cast<int>(s.face_count()));
+        // One glTF vertex per unique (position, uv) combination: the sphere's seam only.
+        std::size_t expect_vertices = 0;
+        for (const Shape& sh : s.shapes) {
+            auto dm = detail::mesh_to_draco(sh.mesh);
+            ASSERT_TRUE(dm);
+            expect_vertices += (*dm)->num_points();
+        }
+        EXPECT_EQ(v.value("vertices", 0), static_cast<int>(expect_vertices));
+    }
+    EXPECT_TRUE(fs::exists(tmp.path / "out.bin"));
+}
+
+TEST(GltfWrite, RoundTripKeepsStructure) {
+    TempDir tmp;
+    const Scene s = sample_scene();
+    for (const char* name : {"rt.glb", "rt.gltf"}) {
+        SCOPED_TRACE(name);
+        auto w = write_scene(s, tmp.path / name);
+        ASSERT_TRUE(w) << w.error().to_string();
+        auto r = read_scene(tmp.path / name);
+        ASSERT_TRUE(r) << r.error().to_string();
+        const Scene& o = r->scene;
+        EXPECT_EQ(o.nodes.size(), s.nodes.size());
+        EXPECT_EQ(o.shapes.size(), s.shapes.size());
+        EXPECT_EQ(o.materials.size(), s.materials.size());
+        ASSERT_EQ(o.textures.size(), 1u);
+        EXPECT_EQ(o.textures[0].data.size(), s.textures[0].data.size());
+        EXPECT_EQ(o.textures[0].data, s.textures[0].data);
+        EXPECT_EQ(o.face_count(), s.face_count());
+        std::set<std::string> shape_names;
+        for (const Shape& sh : o.shapes) shape_names.insert(sh.name);
+        EXPECT_TRUE(shape_names.count("sphere")) << "glTF mesh names come from the shapes";
+        std::set<std::string> names;
+        for (const Node& n : o.nodes) names.insert(n.name);
+        for (const Node& n : s.nodes) EXPECT_TRUE(names.count(n.name)) << n.name;
+        // Materials and transforms.
+        bool found_blend = false;
+        for (const Material& m : o.materials)
+            found_blend = found_blend || (m.name == "blend" && m.alpha_mode == "BLEND");
+        EXPECT_TRUE(found_blend);
+        for (const Node& n : o.nodes)
+            if (n.name == "left") {
+                EXPECT_DOUBLE_EQ(n.transform.to_matrix()[12], -3.0);
+            }
+        // Instancing: 'left' and 'right' share their shape.
+        std::vector<std::uint32_t> left, right;
+        for (const Node& n : o.nodes) {
+            if (n.name == "left") left = n.shapes;
+            if (n.name == "right") right = n.shapes;
+        }
+        EXPECT_EQ(left, right);
+        EXPECT_FALSE(left.empty());
+        // Geometry: the sphere comes back with the same positions per corner.
+        const Mesh& a = s.shapes[0].mesh;
+        const Mesh& b = o.shapes[left[0]].mesh;
+        ASSERT_EQ(a.face_count(), b.face_count());
+        expect_same_orientation(a, b);
+    }
+}
+
+TEST(GltfWrite, DracoCompressedPassesValidatorAndDecodesToOurCounts) {
+    std::string missing = node_tools_missing("gltf-validator");
+    if (missing.empty()) missing = node_tools_missing("draco3d");
+    if (!missing.empty()) FAIL() << missing;
+    TempDir tmp;
+    const Scene s = sample_scene();
+    WriteOptions wo;
+    wo.draco = true;
+    wo.draco_position_bits = 12;
+    auto w = write_scene(s, tmp.path / "d.glb", wo);
+    ASSERT_TRUE(w) << w.error().to_string();
+    const json v = validate(tmp.path / "d.glb");
+    EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
+    // extensionsUsed and extensionsRequired both name KHR_draco_mesh_compression.
+    const auto bytes = read_bytes(tmp.path / "d.glb");
+    detail::ReadContext ctx{"d.glb", {}, nullptr, nullptr};
+    auto parts = detail::parse_glb(bytes, ctx);
+    ASSERT_TRUE(parts);
+    const json j = json::parse(parts->json);
+    ASSERT_TRUE(j.contains("extensionsRequired"));
+    EXPECT_NE(std::find(j["extensionsRequired"].begin(), j["extensionsRequired"].end(),
+                        "KHR_draco_mesh_compression"),
+              j["extensionsRequired"].end());
+    EXPECT_NE(std::find(j["extensionsUsed"].begin(), j["extensionsUsed"].end(),
+                        "KHR_draco_mesh_compression"),
+              j["extensionsUsed"].end());
+    // Each Draco payload, decoded by draco3d, has the faces and points we meant.
+    ASSERT_EQ(j["meshes"].size(), 2u);
+    std::size_t checked = 0;
+    for (const auto& m : j["meshes"])
+        for (const auto& p : m["primitives"]) {
+            const auto& ext = p["extensions"]["KHR_draco_mesh_compression"];
+            const auto& bv = j["bufferViews"][ext["bufferView"].get<std::size_t>()];
+            const std::size_t off = bv.value("byteOffset", 0u),
+                              len = bv["byteLength"].get<std::size_t>();
+            const fs::path drc = tmp.path / ("p" + std::to_string(checked) + ".drc");
+            write_bytes(drc, parts->bin.subspan(off, len));
+            const auto res = run_node("draco-decode.mjs", quote(drc));
+            ASSERT_EQ(res.status, 0) << res.out;
+            const json d = json::parse(res.out);
+            const std::size_t idx_count =
+                j["accessors"][p["indices"].get<std::size_t>()]["count"].get<std::size_t>();
+            EXPECT_EQ(d["faces"].get<std::size_t>() * 3, idx_count);
+            const std::size_t pos_count =
+                j["accessors"][p["attributes"]["POSITION"].get<std::size_t>()]["count"]
+                    .get<std::size_t>();
+            EXPECT_EQ(d["points"].get<std::size_t>(), pos_count);
+            ++checked;
+        }
+    EXPECT_EQ(checked, 2u);
+    // Our reader gets the scene back.
+    auto r = read_scene(tmp.path / "d.glb");
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->scene.face_count(), s.face_count());
+}
+
+TEST(GltfWrite, ConvertsSharedSamplesToValidOutput) {
+    const std::string missing = node_tools_missing("gltf-validator");
+    if (!missing.empty()) FAIL() << missing;
+    std::vector<fs::path> inputs;
+    for (const char* f : {"glTF-Sample-Assets/CesiumMilkTruck/glTF-Draco/CesiumMilkTruck.gltf",
+                          "glTF-Sample-Assets/Duck/glTF-Draco/Duck.gltf",
+                          "gltf-test-draco2017/2CylinderEngine/glTF-Draco/2CylinderEngine.gltf",
+                          "draco-testdata/Box_Draco.glb"})
+        if (fs::exists(kModels / f)) inputs.push_back(kModels / f);
+    if (inputs.empty()) GTEST_SKIP() << "shared glTF models absent";
+    TempDir tmp;
+    for (const fs::path& in : inputs) {
+        SCOPED_TRACE(in.string());
+        auto r = read_scene(in);
+        ASSERT_TRUE(r) << r.error().to_string();
+        for (const bool draco : {false, true}) {
+            WriteOptions wo;
+            wo.draco = draco;
+            const fs::path out = tmp.path / (in.stem().string() + (draco ? "_draco.glb" : ".gltf"));
+            auto w = write_scene(r->scene, out, wo);
+            ASSERT_TRUE(w) << w.error().to_string();
+            const json v = validate(out);
+            EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
+            auto back = read_scene(out);
+            ASSERT_TRUE(back) << back.error().to_string();
+            EXPECT_EQ(back->scene.nodes.size(), r->scene.nodes.size());
+            EXPECT_EQ(back->scene.materials.size(), r->scene.materials.size());
+            EXPECT_EQ(back->scene.textures.size(), r->scene.textures.size());
+            if (!draco) {
+                EXPECT_EQ(back->scene.face_count(), r->scene.face_count());
+            }
+        }
+    }
+}
+
+TEST(GltfWrite, FailedWriteLeavesNoFile) {
+    TempDir tmp;
+    WriteOptions wo;
+    wo.draco = true;
+    wo.draco_position_bits = 0;
+    auto w = write_scene(sample_scene(), tmp.path / "x.glb", wo);
+    ASSERT_FALSE(w);
+    EXPECT_FALSE(fs::exists(tmp.path / "x.glb"));
 }

@@ -1,0 +1,378 @@
+// glTF 2.0 / GLB output (plain or KHR_draco_mesh_compression) through
+// draco::GltfEncoder and a draco::Scene built from the meshpost scene. The GLB it
+// produces is then finished with nlohmann_json: asset.generator from
+// WriteOptions (Draco hard-wires "draco_decoder"), copyright, bufferView targets,
+// and, for .gltf, the BIN chunk moved to the side file "<stem>.bin".
+//
+// Per-corner channels are split into glTF vertices by mesh_to_draco: one vertex
+// per unique (position, attribute indices) combination, no more.
+#include <draco/core/encoder_buffer.h>
+#include <draco/io/gltf_encoder.h>
+#include <draco/material/material.h>
+#include <draco/mesh/mesh.h>
+#include <draco/metadata/geometry_metadata.h>
+#include <draco/scene/scene.h>
+#include <draco/texture/texture.h>
+#include <draco/texture/texture_map.h>
+
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "io/draco_convert.h"
+#include "io/draco_options.h"
+#include "io/formats.h"
+#include "io/glb.h"
+
+namespace meshpost::detail {
+namespace {
+
+using json = nlohmann::json;
+
+std::string num(std::uint64_t v) { return std::to_string(v); }
+
+void loss(Diagnostics& d, const std::string& main_name, std::string msg) {
+    d.push_back(Diagnostic{Diagnostic::Kind::Loss, "glTF output: " + std::move(msg),
+                           SourceLocation{main_name}});
+}
+
+draco::TextureMap::AxisWrappingMode wrap(bool repeat) {
+    return repeat ? draco::TextureMap::REPEAT : draco::TextureMap::CLAMP_TO_EDGE;
+}
+
+bool is_default_trs(const Transform& t) {
+    return t.center == std::array<double, 3>{0, 0, 0} &&
+           t.scale_orientation == std::array<double, 4>{0, 0, 0, 1};
+}
+
+struct Built {
+    draco::Scene scene;
+    std::size_t triangle_meshes = 0;
+    std::vector<std::string> group_names;    ///< glTF mesh names, in mesh group order
+    std::vector<std::size_t> texture_sizes;  ///< embedded image sizes, in texture order
+};
+
+Status build_materials(const Scene& in, draco::Scene& ds, std::vector<std::size_t>& sizes,
+                       const std::string& main_name, Diagnostics& diags) {
+    draco::MaterialLibrary& lib = ds.GetMaterialLibrary();
+    std::vector<draco::Texture*> textures(in.textures.size(), nullptr);
+    for (std::size_t i = 0; i < in.textures.size(); ++i) {
+        const Texture& t = in.textures[i];
+        if (t.data.empty()) {
+            loss(diags, main_name,
+                 "texture " + num(i) + " ('" + (t.uri.empty() ? t.name : t.uri) +
+                     "') has no image bytes to embed; materials using it are written without it");
+            continue;
+        }
+        auto dt = std::make_unique<draco::Texture>();
+        dt->source_image().MutableEncodedData() = t.data;
+        dt->source_image().set_mime_type(t.mime_type.empty() ? std::string("image/png")
+                                                             : t.mime_type);
+        const std::string fname = !t.uri.empty() ? t.uri : t.name;
+        if (!fname.empty()) dt->source_image().set_filename(fname);
+        textures[i] = dt.get();
+        sizes.push_back(t.data.size());
+        lib.MutableTextureLibrary().PushTexture(std::move(dt));
+    }
+    for (std::size_t i = 0; i < in.materials.size(); ++i) {
+        const Material& m = in.materials[i];
+        draco::Material* dm = lib.MutableMaterial(static_cast<int>(i));
+        dm->SetName(m.name);
+        dm->SetColorFactor(
+            draco::Vector4f(m.base_color[0], m.base_color[1], m.base_color[2], m.base_color[3]));
+        dm->SetEmissiveFactor(draco::Vector3f(m.emissive[0], m.emissive[1], m.emissive[2]));
+        dm->SetMetallicFactor(m.metallic);
+        dm->SetRoughnessFactor(m.roughness);
+        dm->SetDoubleSided(m.double_sided);
+        dm->SetAlphaCutoff(m.alpha_cutoff);
+        dm->SetTransparencyMode(m.alpha_mode == "BLEND"  ? draco::Material::TRANSPARENCY_BLEND
+                                : m.alpha_mode == "MASK" ? draco::Material::TRANSPARENCY_MASK
+                                                         : draco::Material::TRANSPARENCY_OPAQUE);
+        if (m.base_color_texture >= 0 &&
+            static_cast<std::size_t>(m.base_color_texture) < textures.size() &&
+            textures[static_cast<std::size_t>(m.base_color_texture)] != nullptr) {
+            const Texture& t = in.textures[static_cast<std::size_t>(m.base_color_texture)];
+            const draco::Status st = dm->SetTextureMap(
+                textures[static_cast<std::size_t>(m.base_color_texture)], draco::TextureMap::COLOR,
+                draco::TextureMap::WrappingMode(wrap(t.repeat_s), wrap(t.repeat_t)),
+                static_cast<int>(m.base_color_texcoord));
+            if (!st.ok())
+                return make_error(ErrorCode::Internal,
+                                  "Draco material texture: " + st.error_msg_string(),
+                                  SourceLocation{main_name});
+        }
+        if (m.texture_transform)
+            loss(diags, main_name, "material '" + m.name + "' texture transform is not written");
+    }
+    return Ok{};
+}
+
+Result<Built> build_scene(const Scene& in, const WriteOptions& options,
+                          const std::string& main_name, Diagnostics& diags) {
+    Built b;
+    draco::Scene& ds = b.scene;
+    MESHPOST_TRY(build_materials(in, ds, b.texture_sizes, main_name, diags));
+    const int default_material = static_cast<int>(in.materials.size());
+    bool need_default = false;
+    // Meshes: one per shape.
+    std::size_t non_triangle = 0;
+    for (std::size_t i = 0; i < in.shapes.size(); ++i) {
+        const Shape& s = in.shapes[i];
+        if (s.mode != PrimitiveMode::Triangles) ++non_triangle;
+        MESHPOST_ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> dm, mesh_to_draco(s.mesh));
+        dm->SetName(s.name);
+        for (int a = 0; a < dm->num_attributes(); ++a) {
+            const draco::PointAttribute* att = dm->attribute(a);
+            if (att->attribute_type() != draco::GeometryAttribute::GENERIC) continue;
+            const draco::AttributeMetadata* md = dm->GetAttributeMetadataByAttributeId(a);
+            std::string name;
+            if (md && md->GetEntryString("name", &name)) {
+                // glTF custom attributes must start with "_".
+                if (!name.starts_with("_")) name = "_" + name;
+                auto nmd = std::make_unique<draco::AttributeMetadata>();
+                nmd->AddEntryString("name", name);
+                nmd->AddEntryString(draco::GltfEncoder::kDracoMetadataGltfAttributeName, name);
+                dm->metadata()->DeleteAttributeMetadataByUniqueId(
+                    static_cast<std::int32_t>(att->unique_id()));
+                dm->AddAttributeMetadata(a, std::move(nmd));
+            }
+        }
+        if (options.draco && s.mode == PrimitiveMode::Triangles && s.mesh.face_count() > 0) {
+            draco::DracoCompressionOptions co;
+            co.compression_level = options.draco_compression_level;
+            co.quantization_position.SetQuantizationBits(options.draco_position_bits);
+            co.quantization_bits_normal = options.draco_normal_bits;
+            co.quantization_bits_tex_coord = options.draco_texcoord_bits;
+            co.quantization_bits_color = options.draco_color_bits;
+            co.quantization_bits_generic = options.draco_generic_bits;
+            co.quantization_bits_tangent = options.draco_normal_bits;
+            co.quantization_bits_weight = options.draco_generic_bits;
+            dm->SetCompressionEnabled(true);
+            dm->SetCompressionOptions(co);
+        }
+        if (s.mode == PrimitiveMode::Triangles) ++b.triangle_meshes;
+        ds.AddMesh(std::move(dm));
+    }
+    if (non_triangle > 0)
+        loss(diags, main_name, num(non_triangle) + " point/line shapes are written as points");
+    // Mesh groups: one per distinct shape list (nodes sharing a list share the glTF mesh).
+    std::map<std::vector<std::uint32_t>, draco::MeshGroupIndex> groups;
+    auto group_for = [&](const std::vector<std::uint32_t>& shapes,
+                         const std::string& name) -> Result<draco::MeshGroupIndex> {
+        if (const auto it = groups.find(shapes); it != groups.end()) return it->second;
+        const draco::MeshGroupIndex gi = ds.AddMeshGroup();
+        draco::MeshGroup* g = ds.GetMeshGroup(gi);
+        g->SetName(name);
+        b.group_names.push_back(name);
+        for (const std::uint32_t s : shapes) {
+            if (s >= in.shapes.size())
+                return make_error(ErrorCode::InvalidMesh,
+                                  "a node uses shape " + num(s) + " of " + num(in.shapes.size()),
+                                  SourceLocation{main_name});
+            int mat = in.shapes[s].material;
+            if (mat < 0 || mat >= default_material) {
+                mat = default_material;
+                need_default = true;
+            }
+            g->AddMeshInstance(draco::MeshGroup::MeshInstance(draco::MeshIndex(s), mat));
+        }
+        groups.emplace(shapes, gi);
+        return gi;
+    };
+    // Nodes.
+    std::vector<bool> placed(in.shapes.size(), false);
+    std::vector<int> parents(in.nodes.size(), 0);
+    for (const Node& n : in.nodes)
+        for (const std::uint32_t c : n.children) {
+            if (c >= in.nodes.size())
+                return make_error(ErrorCode::InvalidMesh,
+                                  "node child " + num(c) + " of " + num(in.nodes.size()),
+                                  SourceLocation{main_name});
+            ++parents[c];
+        }
+    for (std::size_t i = 0; i < in.nodes.size(); ++i)
+        if (parents[i] > 1)
+            return make_error(ErrorCode::InvalidMesh,
+                              "node " + num(i) + " has " + num(parents[i]) +
+                                  " parents; glTF nodes have one (share the shapes instead)",
+                              SourceLocation{main_name});
+    std::size_t verbatim = 0;
+    for (std::size_t i = 0; i < in.nodes.size(); ++i) {
+        const Node& n = in.nodes[i];
+        const draco::SceneNodeIndex ni = ds.AddNode();
+        draco::SceneNode* dn = ds.GetNode(ni);
+        dn->SetName(n.name);
+        if (!n.verbatim.empty()) ++verbatim;
+        draco::TrsMatrix trs;
+        const Transform& t = n.transform;
+        if (t.matrix || !is_default_trs(t)) {
+            const auto m = t.to_matrix();
+            Eigen::Matrix4d e;
+            for (int c = 0; c < 4; ++c)
+                for (int r = 0; r < 4; ++r) e(r, c) = m[static_cast<std::size_t>(c * 4 + r)];
+            if (!t.is_identity()) trs.SetMatrix(e);
+        } else {
+            if (t.translation != std::array<double, 3>{0, 0, 0})
+                trs.SetTranslation(
+                    Eigen::Vector3d(t.translation[0], t.translation[1], t.translation[2]));
+            if (t.rotation != std::array<double, 4>{0, 0, 0, 1})
+                trs.SetRotation(
+                    Eigen::Quaterniond(t.rotation[3], t.rotation[0], t.rotation[1], t.rotation[2]));
+            if (t.scale != std::array<double, 3>{1, 1, 1})
+                trs.SetScale(Eigen::Vector3d(t.scale[0], t.scale[1], t.scale[2]));
+        }
+        dn->SetTrsMatrix(trs);
+        if (!n.shapes.empty()) {
+            const std::uint32_t s0 = n.shapes[0];
+            const std::string mesh_name =
+                s0 < in.shapes.size() && !in.shapes[s0].name.empty() ? in.shapes[s0].name : n.name;
+            MESHPOST_ASSIGN_OR_RETURN(const draco::MeshGroupIndex gi,
+                                      group_for(n.shapes, mesh_name));
+            dn->SetMeshGroupIndex(gi);
+            for (const std::uint32_t s : n.shapes) placed[s] = true;
+        }
+    }
+    for (std::size_t i = 0; i < in.nodes.size(); ++i)
+        for (const std::uint32_t c : in.nodes[i].children) {
+            ds.GetNode(draco::SceneNodeIndex(static_cast<std::uint32_t>(i)))
+                ->AddChildIndex(draco::SceneNodeIndex(c));
+            ds.GetNode(draco::SceneNodeIndex(c))
+                ->AddParentIndex(draco::SceneNodeIndex(static_cast<std::uint32_t>(i)));
+        }
+    for (const std::uint32_t r : in.roots) {
+        if (r >= in.nodes.size())
+            return make_error(ErrorCode::InvalidMesh,
+                              "root node " + num(r) + " of " + num(in.nodes.size()),
+                              SourceLocation{main_name});
+        ds.AddRootNodeIndex(draco::SceneNodeIndex(r));
+    }
+    // Shapes no node places (e.g. a scene of bare shapes) hang under one extra root.
+    std::vector<std::uint32_t> unplaced;
+    for (std::uint32_t s = 0; s < in.shapes.size(); ++s)
+        if (!placed[s]) unplaced.push_back(s);
+    if (!unplaced.empty()) {
+        const draco::SceneNodeIndex ni = ds.AddNode();
+        ds.GetNode(ni)->SetName(in.nodes.empty() ? in.name : std::string("unplaced"));
+        MESHPOST_ASSIGN_OR_RETURN(const draco::MeshGroupIndex gi,
+                                  group_for(unplaced, in.shapes[unplaced[0]].name));
+        ds.GetNode(ni)->SetMeshGroupIndex(gi);
+        ds.AddRootNodeIndex(ni);
+        if (!in.nodes.empty())
+            diags.push_back({Diagnostic::Kind::Note,
+                             "glTF output: " + num(unplaced.size()) +
+                                 " shapes no node uses are placed under a root node 'unplaced'",
+                             SourceLocation{main_name}});
+    }
+    if (need_default) {
+        draco::Material* dm = ds.GetMaterialLibrary().MutableMaterial(default_material);
+        dm->SetName("default");
+        dm->SetColorFactor(draco::Vector4f(0.8f, 0.8f, 0.8f, 1.0f));
+        dm->SetMetallicFactor(0.0f);
+        dm->SetRoughnessFactor(1.0f);
+    }
+    if (verbatim > 0)
+        loss(
+            diags, main_name,
+            num(verbatim) + " nodes carried only as source text of another format are not written");
+    return b;
+}
+
+}  // namespace
+
+Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
+                                            const WriteOptions& options,
+                                            const std::string& main_name,
+                                            Diagnostics& diagnostics) {
+    try {
+        if (options.draco) MESHPOST_TRY(check_draco_options(options));
+        if (options.draco && options.draco_position_bits == 0)
+            return make_error(ErrorCode::Usage,
+                              "KHR_draco_mesh_compression needs position quantization bits 1..30",
+                              SourceLocation{main_name});
+        MESHPOST_ASSIGN_OR_RETURN(Built built, build_scene(scene, options, main_name, diagnostics));
+        draco::GltfEncoder encoder;
+        draco::EncoderBuffer buffer;
+        const draco::Status st = encoder.EncodeToBuffer(built.scene, &buffer);
+        if (!st.ok())
+            return make_error(ErrorCode::Internal,
+                              "Draco glTF encoder failed: " + st.error_msg_string(),
+                              SourceLocation{main_name});
+        const std::span<const std::uint8_t> glb(
+            reinterpret_cast<const std::uint8_t*>(buffer.data()), buffer.size());
+        const ReadContext ctx{main_name, {}, nullptr, nullptr};
+        MESHPOST_ASSIGN_OR_RETURN(const GlbParts parts, parse_glb(glb, ctx));
+        json j = json::parse(parts.json);
+        j["asset"]["generator"] = options.generator;
+        j["asset"]["version"] = "2.0";
+        if (!scene.header_comment.empty()) j["asset"]["copyright"] = scene.header_comment;
+        if (!scene.name.empty() && j.contains("scenes") && j["scenes"].is_array() &&
+            !j["scenes"].empty())
+            j["scenes"][0]["name"] = scene.name;
+        // Mesh names (Draco keeps them on the mesh group only) and exact image sizes
+        // (Draco pads an image's bufferView to 4 bytes).
+        if (j.contains("meshes") && j["meshes"].size() == built.group_names.size())
+            for (std::size_t i = 0; i < built.group_names.size(); ++i)
+                if (!built.group_names[i].empty()) j["meshes"][i]["name"] = built.group_names[i];
+        if (j.contains("images") && j["images"].size() == built.texture_sizes.size())
+            for (std::size_t i = 0; i < built.texture_sizes.size(); ++i) {
+                const json& im = j["images"][i];
+                if (!im.contains("bufferView")) continue;
+                json& bv = j["bufferViews"][im["bufferView"].get<std::size_t>()];
+                const std::size_t len = bv.value("byteLength", std::size_t{0});
+                if (len >= built.texture_sizes[i] && len - built.texture_sizes[i] < 4)
+                    bv["byteLength"] = built.texture_sizes[i];
+            }
+        // bufferView targets: vertex attributes 34962, indices 34963 (not for images or Draco
+        // data).
+        if (j.contains("meshes") && j.contains("accessors") && j.contains("bufferViews")) {
+            auto target = [&](const json& acc_index, int value) {
+                if (!acc_index.is_number_unsigned()) return;
+                const auto& acc = j["accessors"][acc_index.get<std::size_t>()];
+                if (!acc.contains("bufferView")) return;
+                auto& bv = j["bufferViews"][acc["bufferView"].get<std::size_t>()];
+                if (!bv.contains("target")) bv["target"] = value;
+            };
+            for (const auto& m : j["meshes"])
+                for (const auto& p : m["primitives"]) {
+                    if (p.contains("extensions") &&
+                        p["extensions"].contains("KHR_draco_mesh_compression"))
+                        continue;
+                    if (p.contains("indices")) target(p["indices"], 34963);
+                    if (p.contains("attributes"))
+                        for (const auto& [name, a] : p["attributes"].items()) target(a, 34962);
+                }
+        }
+        const std::string text = j.dump();
+        std::vector<EncodedFile> files;
+        if (format == Format::Glb) {
+            const std::uint64_t total = 28 + text.size() + parts.bin.size() + 6;
+            if (total > 0xffffffffull)
+                return make_error(ErrorCode::LimitExceeded,
+                                  "GLB output would be over 4 GiB (its length field is 32-bit)",
+                                  SourceLocation{main_name});
+            files.push_back({"", build_glb(text, parts.bin, parts.has_bin)});
+        } else {
+            const std::string stem = std::filesystem::path(main_name).stem().string();
+            const std::string bin_name =
+                (stem.empty() || stem == "-" ? std::string("scene") : stem) + ".bin";
+            if (parts.has_bin && j.contains("buffers") && j["buffers"].is_array() &&
+                !j["buffers"].empty()) {
+                j["buffers"][0]["uri"] = bin_name;
+                files.push_back(
+                    {bin_name, std::vector<std::uint8_t>(parts.bin.begin(), parts.bin.end())});
+            }
+            const std::string out = j.dump(1, ' ');
+            files.insert(files.begin(),
+                         EncodedFile{"", std::vector<std::uint8_t>(out.begin(), out.end())});
+        }
+        return files;
+    } catch (const std::bad_alloc&) {
+        return make_error(ErrorCode::LimitExceeded, "out of memory while encoding glTF",
+                          SourceLocation{main_name});
+    } catch (const std::exception& e) {
+        return make_error(ErrorCode::Internal, std::string("glTF writer failed: ") + e.what(),
+                          SourceLocation{main_name});
+    }
+}
+
+}  // namespace meshpost::detail
