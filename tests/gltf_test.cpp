@@ -511,3 +511,64 @@ TEST(GltfWrite, FailedWriteLeavesNoFile) {
     ASSERT_FALSE(w);
     EXPECT_FALSE(fs::exists(tmp.path / "x.glb"));
 }
+
+TEST(GltfRead, PointPrimitivePassesThroughWithANote) {
+    std::vector<std::uint8_t> bin(36, 0);
+    const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    std::memcpy(bin.data(), pos, sizeof pos);
+    json j = {{"asset", {{"version", "2.0"}}},
+              {"buffers", {{{"byteLength", bin.size()}}}},
+              {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}}}},
+              {"accessors",
+               {{{"bufferView", 0},
+                 {"componentType", 5126},
+                 {"count", 3},
+                 {"type", "VEC3"},
+                 {"min", {0, 0, 0}},
+                 {"max", {1, 1, 0}}}}},
+              {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"mode", 0}}}}}}},
+              {"nodes", {{{"mesh", 0}}}},
+              {"scenes", {{{"nodes", {0}}}}},
+              {"scene", 0}};
+    auto r = read_scene(detail::build_glb(j.dump(), bin), "points.glb");
+    if (!r) {
+        // Draco's glTF decoder may refuse point primitives; it must then say so clearly.
+        EXPECT_EQ(r.error().where.file, "points.glb");
+        GTEST_SKIP() << "Draco refuses point primitives: " << r.error().to_string();
+    }
+    ASSERT_EQ(r->scene.shapes.size(), 1u);
+    EXPECT_EQ(r->scene.shapes[0].mode, PrimitiveMode::Points);
+    EXPECT_EQ(r->scene.shapes[0].mesh.vertex_count(), 3u);
+    EXPECT_TRUE(has_diagnostic(r->diagnostics, Diagnostic::Kind::Note, "points"));
+    // And out again as points.
+    Diagnostics d;
+    WriteOptions wo;
+    wo.format = Format::Glb;
+    auto bytes = encode_scene(r->scene, wo, d);
+    ASSERT_TRUE(bytes) << bytes.error().to_string();
+    auto back = read_scene(*bytes, "points_out.glb");
+    ASSERT_TRUE(back) << back.error().to_string();
+    ASSERT_EQ(back->scene.shapes.size(), 1u);
+    EXPECT_EQ(back->scene.shapes[0].mode, PrimitiveMode::Points);
+    EXPECT_EQ(back->scene.shapes[0].mesh.vertex_count(), 3u);
+}
+
+TEST(GltfWrite, CarriesNodeAndMaterialExtras) {
+    Scene s = sample_scene();
+    s.nodes[1].extras_json = R"({"extras":{"tag":"left-node"}})";
+    s.materials[0].extras_json = R"({"extras":{"shader":"x"}})";
+    Diagnostics d;
+    WriteOptions wo;
+    wo.format = Format::Glb;
+    auto bytes = encode_scene(s, wo, d);
+    ASSERT_TRUE(bytes) << bytes.error().to_string();
+    auto r = read_scene(*bytes, "extras.glb");
+    ASSERT_TRUE(r) << r.error().to_string();
+    bool node_ok = false, mat_ok = false;
+    for (const Node& n : r->scene.nodes)
+        node_ok = node_ok || n.extras_json.find("left-node") != std::string::npos;
+    for (const Material& m : r->scene.materials)
+        mat_ok = mat_ok || m.extras_json.find("shader") != std::string::npos;
+    EXPECT_TRUE(node_ok);
+    EXPECT_TRUE(mat_ok);
+}

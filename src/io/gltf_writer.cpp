@@ -118,7 +118,7 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
     std::size_t non_triangle = 0;
     for (std::size_t i = 0; i < in.shapes.size(); ++i) {
         const Shape& s = in.shapes[i];
-        if (s.mode != PrimitiveMode::Triangles) ++non_triangle;
+        if (s.mode == PrimitiveMode::Lines) ++non_triangle;
         MESHPOST_ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> dm, mesh_to_draco(s.mesh));
         dm->SetName(s.name);
         for (int a = 0; a < dm->num_attributes(); ++a) {
@@ -322,6 +322,26 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
                 if (len >= built.texture_sizes[i] && len - built.texture_sizes[i] < 4)
                     bv["byteLength"] = built.texture_sizes[i];
             }
+        // "extras" of nodes and materials, matched by index and name (extensions are
+        // not carried: they may reference objects that are not written).
+        auto carry_extras = [&](const char* key, std::size_t count, auto&& name_of,
+                                auto&& extras_of) {
+            if (!j.contains(key) || !j[key].is_array() || j[key].size() < count) return;
+            for (std::size_t i = 0; i < count; ++i) {
+                const std::string& e = extras_of(i);
+                if (e.empty() || j[key][i].value("name", std::string()) != name_of(i)) continue;
+                const json src = json::parse(e, nullptr, false);
+                if (src.is_object() && src.contains("extras")) j[key][i]["extras"] = src["extras"];
+            }
+        };
+        carry_extras(
+            "nodes", scene.nodes.size(),
+            [&](std::size_t i) -> const std::string& { return scene.nodes[i].name; },
+            [&](std::size_t i) -> const std::string& { return scene.nodes[i].extras_json; });
+        carry_extras(
+            "materials", scene.materials.size(),
+            [&](std::size_t i) -> const std::string& { return scene.materials[i].name; },
+            [&](std::size_t i) -> const std::string& { return scene.materials[i].extras_json; });
         // bufferView targets: vertex attributes 34962, indices 34963 (not for images or Draco
         // data).
         if (j.contains("meshes") && j.contains("accessors") && j.contains("bufferViews")) {
