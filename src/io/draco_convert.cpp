@@ -86,6 +86,18 @@ struct BitKeyHash {
     }
 };
 
+struct ValueKey {
+    std::array<std::uint32_t, 4> bits;
+    friend bool operator==(const ValueKey&, const ValueKey&) = default;
+};
+struct ValueKeyHash {
+    std::size_t operator()(const ValueKey& k) const noexcept {
+        std::uint64_t h = 1469598103934665603ull;
+        for (const std::uint32_t b : k.bits) h = (h ^ b) * 1099511628211ull;
+        return static_cast<std::size_t>(h);
+    }
+};
+
 }  // namespace
 
 std::size_t count_unreferenced_vertices(const Mesh& mesh) {
@@ -202,27 +214,56 @@ Result<Mesh> mesh_from_draco(const draco::Mesh& in, const ReadContext& ctx,
         }
         MESHPOST_ASSIGN_OR_RETURN(std::vector<float> values,
                                   read_values(*att, comps, options.what + " " + sem.name, ctx));
-        const std::size_t nvals = att->size();
         AttributeChannel ch;
         ch.name = std::move(sem.name);
         ch.kind = sem.kind;
         ch.components = static_cast<std::uint8_t>(comps);
 
+        // Identical values become one (Draco's decoders do not deduplicate them, so
+        // one normal can appear under many value indices around a vertex).
+        const std::size_t raw_values = att->size();
+        std::vector<std::uint32_t> canon(raw_values);
+        {
+            std::vector<float> unique;
+            unique.reserve(values.size());
+            std::unordered_map<ValueKey, std::uint32_t, ValueKeyHash> first;
+            first.reserve(raw_values);
+            for (std::size_t i = 0; i < raw_values; ++i) {
+                ValueKey key{};
+                for (int c = 0; c < comps; ++c)
+                    key.bits[static_cast<std::size_t>(c)] =
+                        std::bit_cast<std::uint32_t>(values[i * comps + c]);
+                const auto [it, inserted] =
+                    first.emplace(key, static_cast<std::uint32_t>(unique.size() / comps));
+                if (inserted)
+                    unique.insert(unique.end(),
+                                  values.begin() + static_cast<std::ptrdiff_t>(i * comps),
+                                  values.begin() + static_cast<std::ptrdiff_t>((i + 1) * comps));
+                canon[i] = it->second;
+            }
+            values = std::move(unique);
+        }
+        const std::size_t nvals = values.size() / static_cast<std::size_t>(comps);
+        std::vector<std::uint32_t> point_value(num_points);
+        for (std::uint64_t p = 0; p < num_points; ++p) {
+            const std::uint32_t val =
+                att->mapped_index(PointIndex(static_cast<std::uint32_t>(p))).value();
+            if (val >= raw_values)
+                return make_error(ErrorCode::Parse,
+                                  options.what + " " + ch.name + ": point " + num(p) +
+                                      " maps to value " + num(val) + " of " + num(raw_values),
+                                  ctx.at());
+            point_value[p] = canon[val];
+        }
+
         // Per vertex if every point of a vertex uses the same value.
         std::vector<std::uint32_t> value_of_vertex(out.positions.size(), kInvalidIndex);
         bool per_vertex = true;
         for (std::uint64_t p = 0; p < num_points && per_vertex; ++p) {
-            const std::uint32_t val =
-                att->mapped_index(PointIndex(static_cast<std::uint32_t>(p))).value();
-            if (val >= nvals)
-                return make_error(ErrorCode::Parse,
-                                  options.what + " " + ch.name + ": point " + num(p) +
-                                      " maps to value " + num(val) + " of " + num(nvals),
-                                  ctx.at());
             std::uint32_t& slot = value_of_vertex[vertex_of_point[p]];
             if (slot == kInvalidIndex)
-                slot = val;
-            else if (slot != val)
+                slot = point_value[p];
+            else if (slot != point_value[p])
                 per_vertex = false;
         }
         if (per_vertex) {
@@ -248,8 +289,7 @@ Result<Mesh> mesh_from_draco(const draco::Mesh& in, const ReadContext& ctx,
             for (std::uint64_t f = 0; f < num_faces; ++f) {
                 const draco::Mesh::Face& face =
                     in.face(draco::FaceIndex(static_cast<std::uint32_t>(f)));
-                for (int k = 0; k < 3; ++k)
-                    ch.indices[3 * f + k] = att->mapped_index(face[k]).value();
+                for (int k = 0; k < 3; ++k) ch.indices[3 * f + k] = point_value[face[k].value()];
             }
         }
         out.attributes.push_back(std::move(ch));
