@@ -35,6 +35,13 @@ if(MESHPOST_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 
+if(MESHPOST_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MESHPOST_BUILD_FUZZERS needs clang (cmake --preset fuzz)")
+  endif()
+  add_subdirectory(tests/fuzz)
+endif()
+
 if(MESHPOST_BUILD_BENCH)
   find_package(benchmark QUIET)
   add_subdirectory(tools/bench)

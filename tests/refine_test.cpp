@@ -531,3 +531,35 @@ TEST(RefineAttributes, NormalsAreRecomputedFromRefinedGeometry) {
         EXPECT_NEAR(v[0] * v[0] + v[1] * v[1] + v[2] * v[2], 1.0, 1e-5);
     }
 }
+
+TEST(RefineAttributes, SkinWeightsAreBlendedAndRenormalised) {
+    Mesh m = octahedron();
+    AttributeChannel joints{"JOINTS_0", AttributeKind::Joints, Binding::PerVertex, 4, {}, {}};
+    AttributeChannel weights{"WEIGHTS_0", AttributeKind::Weights, Binding::PerVertex, 4, {}, {}};
+    for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+        joints.values.insert(joints.values.end(), {float(v), float(v + 1), 0, 0});
+        weights.values.insert(weights.values.end(), {0.75f, 0.25f, 0, 0});
+    }
+    m.attributes = {joints, weights};
+    auto r = refine(m, uniform_plain(1));
+    ASSERT_TRUE(r);
+    const AttributeChannel* j = r->mesh.find("JOINTS_0");
+    const AttributeChannel* w = r->mesh.find("WEIGHTS_0");
+    ASSERT_TRUE(j && w);
+    const auto c = detail::build_connectivity(m);
+    for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+        const auto jv = j->value(m.vertex_count() + e);
+        const auto wv = w->value(m.vertex_count() + e);
+        EXPECT_NEAR(wv[0] + wv[1] + wv[2] + wv[3], 1.0f, 1e-6f);
+        const std::uint32_t h = c.edge_half[e];
+        const std::uint32_t a = m.indices[h], b = m.indices[detail::next_corner(h)];
+        // Joint a (or b) carries 0.75/2 of the weight from its own vertex.
+        const float top = jv[0];
+        EXPECT_TRUE(top == float(a) || top == float(b) || top == float(std::min(a, b) + 1));
+        for (int k = 0; k < 4; ++k)
+            if (wv[k] > 0) {
+                const float joint = jv[k];
+                EXPECT_TRUE(joint == float(a) || joint == float(a + 1) || joint == float(b) || joint == float(b + 1));
+            }
+    }
+}

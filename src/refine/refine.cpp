@@ -174,6 +174,60 @@ void report_input(const Mesh& mesh, const Connectivity& c, Diagnostics& diagnost
                  " faces with a repeated vertex are refined as cut (they stay degenerate)");
 }
 
+// Skinning (glTF JOINTS_n / WEIGHTS_n, per vertex): the new vertex on edge (a, b)
+// gets the union of both endpoints' joints with averaged weights, the four
+// largest kept (ties: lower joint id) and renormalised to sum 1.
+void blend_skin_weights(const Mesh& in, const Connectivity& c, const std::vector<std::uint8_t>& marked,
+                        const std::vector<std::uint32_t>& edge_vertex, Mesh& out) {
+    for (std::size_t ji = 0; ji < in.attributes.size(); ++ji) {
+        const AttributeChannel& jin = in.attributes[ji];
+        if (jin.kind != AttributeKind::Joints || jin.binding != Binding::PerVertex) continue;
+        const std::string suffix = jin.name.substr(std::min(jin.name.size(), jin.name.rfind('_') + 1));
+        for (std::size_t wi = 0; wi < in.attributes.size(); ++wi) {
+            const AttributeChannel& win = in.attributes[wi];
+            if (win.kind != AttributeKind::Weights || win.binding != Binding::PerVertex ||
+                win.components != jin.components ||
+                win.name.substr(std::min(win.name.size(), win.name.rfind('_') + 1)) != suffix)
+                continue;
+            const int n = jin.components;
+            AttributeChannel& jo = out.attributes[ji];
+            AttributeChannel& wo = out.attributes[wi];
+            for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+                if (!marked[e]) continue;
+                const std::uint32_t h = c.edge_half[e];
+                const std::uint32_t v[2] = {in.indices[h], in.indices[next_corner(h)]};
+                std::pair<float, float> cand[8];  // (joint, weight)
+                int m = 0;
+                for (std::uint32_t vv : v)
+                    for (int k = 0; k < n; ++k) {
+                        const float joint = jin.values[std::size_t(vv) * n + k];
+                        const float weight = 0.5f * win.values[std::size_t(vv) * n + k];
+                        int at = 0;
+                        while (at < m && cand[at].first != joint) ++at;
+                        if (at == m) cand[m++] = {joint, 0.0f};
+                        cand[at].second += weight;
+                    }
+                for (int i = 1; i < m; ++i)  // insertion sort: at most 8 candidates
+                    for (int k = i; k > 0; --k) {
+                        const auto& x = cand[k];
+                        const auto& y = cand[k - 1];
+                        if (!(x.second > y.second || (x.second == y.second && x.first < y.first))) break;
+                        std::swap(cand[k], cand[k - 1]);
+                    }
+                float sum = 0;
+                for (int k = 0; k < std::min(m, n); ++k) sum += cand[k].second;
+                const std::size_t at = std::size_t(edge_vertex[e]) * n;
+                for (int k = 0; k < n; ++k) {
+                    const bool used = k < m && sum > 0;
+                    jo.values[at + k] = used ? cand[k].first : 0.0f;
+                    wo.values[at + k] = used ? cand[k].second / sum : 0.0f;
+                }
+            }
+            break;
+        }
+    }
+}
+
 struct LevelResult {
     Mesh mesh;
     LevelStats stats;
@@ -387,6 +441,7 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
         }
         out.attributes.push_back(std::move(o));
     }
+    blend_skin_weights(in, c, marked, edge_vertex, out);
 
     st.vertices_out = out.vertex_count();
     st.faces_out = out.face_count();

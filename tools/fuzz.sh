@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang, ASan+UBSan) and runs each for a fixed time,
+# two at a time; fails on any finding. Seeds are made from fixtures/ and from the
+# bundled example converted to every format. Crashes go to build/fuzz/findings/.
+# Usage: tools/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     (default 60 s, all targets)
+#        tools/fuzz.sh long        (3600 s per target, corpus kept in build/fuzz/corpus)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+secs=${1:-60}
+[ "$secs" = long ] && secs=3600
+shift || true
+targets=("$@")
+[ ${#targets[@]} -eq 0 ] && targets=(vrml x3dv x3d gzip drc gltf obj ply off stl refine pipeline)
+cmake --preset fuzz >/dev/null
+cmake --build --preset fuzz
+fz=build/fuzz
+mkdir -p "$fz/corpus" "$fz/findings" "$fz/seeds"
+# Seeds: our fixtures and the example in each format (written by a release build if there is one).
+cli=""
+for c in build/release/src/meshpost "$fz/src/meshpost"; do [ -x "$c" ] && cli=$c && break; done
+if [ -n "$cli" ]; then
+  for f in obj ply off stl wrl x3d x3dv glb drc; do
+    "$cli" convert fixtures/examples/knot.obj -o "$fz/seeds/knot.$f" -q 2>/dev/null || true
+  done
+  gzip -kf "$fz/seeds/knot.wrl" 2>/dev/null || true
+fi
+seed_dirs() {
+  case "$1" in
+    vrml|x3dv) echo "fixtures/wrl fixtures/x3d fixtures/bad" ;;
+    x3d) echo "fixtures/x3d fixtures/bad" ;;
+    *) echo "fixtures" ;;
+  esac
+}
+seed_glob() {
+  case "$1" in
+    vrml) echo "*.wrl" ;; x3dv) echo "*.x3dv" ;; x3d) echo "*.x3d" ;; gzip) echo "*.gz *.wrz" ;;
+    drc) echo "*.drc" ;; gltf) echo "*.glb *.gltf" ;; obj) echo "*.obj" ;; ply) echo "*.ply" ;;
+    off) echo "*.off" ;; stl) echo "*.stl" ;; refine) echo "*.off" ;; pipeline) echo "*" ;;
+  esac
+}
+run_one() {
+  local t=$1 corpus="$fz/corpus/$1"
+  mkdir -p "$corpus"
+  for g in $(seed_glob "$t"); do
+    for d in $(seed_dirs "$t") "$fz/seeds"; do
+      [ -d "$d" ] && find "$d" -maxdepth 2 -type f -name "$g" -size -1M -exec cp -n {} "$corpus/" \; 2>/dev/null || true
+    done
+  done
+  local dict=()
+  [ -f "tests/fuzz/$t.dict" ] && dict=(-dict="tests/fuzz/$t.dict")
+  local log="$fz/findings/$t.log"
+  if "$fz/tests/fuzz/fuzz_$t" "$corpus" "${dict[@]}" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
+       -malloc_limit_mb=1024 -max_len=65536 -artifact_prefix="$fz/findings/$t-" -print_final_stats=1 \
+       >"$log" 2>&1; then
+    echo "fuzz_$t: ok, $(grep -m1 'stat::number_of_executed_units' "$log" | awk '{print $2}') executions in ${secs} s"
+  else
+    echo "fuzz_$t: FINDING (see $log)"; tail -30 "$log"; return 1
+  fi
+}
+status=0
+pids=()
+for t in "${targets[@]}"; do
+  run_one "$t" & pids+=($!)
+  if [ ${#pids[@]} -ge 2 ]; then
+    wait "${pids[0]}" || status=1
+    pids=("${pids[@]:1}")
+  fi
+done
+for p in "${pids[@]}"; do wait "$p" || status=1; done
+exit $status
