@@ -563,3 +563,47 @@ TEST(RefineAttributes, SkinWeightsAreBlendedAndRenormalised) {
             }
     }
 }
+
+TEST(Refine, KeepCreasesKeepsACubeACube) {
+    RefineOptions o = uniform_plain(3);
+    o.keep_creases = true;
+    o.crease_angle = float(M_PI / 4);
+    auto r = refine(cube(), o);
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->mesh.face_count(), 12u * 64u);
+    for (const Vec3f& p : r->mesh.positions) {
+        const double d = std::min({std::fabs(p.x), std::fabs(p.x - 1), std::fabs(p.y), std::fabs(p.y - 1),
+                                   std::fabs(p.z), std::fabs(p.z - 1)});
+        EXPECT_LT(d, 1e-6) << p.x << " " << p.y << " " << p.z;
+        EXPECT_GE(std::min({p.x, p.y, p.z}), -1e-6f);
+        EXPECT_LE(std::max({p.x, p.y, p.z}), 1 + 1e-6f);
+    }
+    // Without the option the cube rounds off (and overshoots).
+    auto plain = refine(cube(), uniform_plain(3));
+    double worst = 0;
+    for (const Vec3f& p : plain->mesh.positions)
+        worst = std::max<double>(worst, std::min({std::fabs(p.x), std::fabs(p.x - 1), std::fabs(p.y), std::fabs(p.y - 1),
+                                          std::fabs(p.z), std::fabs(p.z - 1)}));
+    EXPECT_GT(worst, 0.01);
+}
+
+TEST(Refine, KeepCreasesFollowsNormalSeams) {
+    // A folded grid whose per-corner normals have a seam along the fold: with
+    // keep_creases (and no angle criterion) the fold stays straight.
+    Mesh m = folded_grid(8);
+    AttributeChannel n{"NORMAL", AttributeKind::Normal, Binding::PerCorner, 3, {0, 0, 1, -1, 0, 0}, {}};
+    for (std::size_t f = 0; f < m.face_count(); ++f) {
+        float cx = 0;
+        for (int k = 0; k < 3; ++k) cx += m.positions[m.indices[3 * f + k]].z;
+        for (int k = 0; k < 3; ++k) n.indices.push_back(cx > 0 ? 1u : 0u);
+    }
+    m.attributes.push_back(n);
+    RefineOptions o = uniform_plain(2);
+    o.keep_creases = true;
+    auto r = refine(m, o);
+    ASSERT_TRUE(r);
+    for (const Vec3f& p : r->mesh.positions) {
+        const double d = p.x <= 0.5f ? std::fabs(p.z) : std::fabs(p.x - 0.5);
+        EXPECT_LT(std::min(d, p.z >= 0 ? std::fabs(p.x - 0.5) : 1.0), 1e-6);
+    }
+}

@@ -49,8 +49,13 @@ struct RefineOptions {
     /// Recompute normal channels from the refined geometry (else interpolate and
     /// renormalise the input's normals).
     bool recompute_normals = true;
-    /// Crease angle (radians) used when normals are recomputed per corner.
+    /// Crease angle (radians) used when normals are recomputed per corner, and by
+    /// keep_creases. A shape's own creaseAngle (VRML/X3D) overrides it.
     float crease_angle = 3.14159265f;
+    /// Refine crease edges like boundaries, with the 4-point rule on each side, so
+    /// that a crease stays a crease. Crease edges: dihedral angle above crease_angle,
+    /// or a seam of a per-corner Normal channel. They are always split.
+    bool keep_creases = false;
 };
 
 /// What one level did.

@@ -3,6 +3,7 @@
 #include "cli/cli.h"
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 #include <sstream>
@@ -96,6 +97,11 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds, s
     cmd.add_flag("--stats", o.stats, "Print the per-level statistics table");
     cmd.add_flag_callback("--keep-normals", [&r] { r.recompute_normals = false; },
                           "Interpolate the input's normals instead of recomputing them");
+    cmd.add_flag("--keep-creases", r.keep_creases,
+                 "Refine crease edges (dihedral above --crease-angle, or normal seams) with the boundary rule");
+    cmd.add_option_function<double>(
+        "--crease-angle", [&r](double deg) { r.crease_angle = float(deg * M_PI / 180.0); },
+        "Crease angle in degrees for generated normals and --keep-creases (default: the input's, else 180)");
     cmd.add_option("--max-output-faces", r.max_output_faces, "Limit on faces a level may produce")
         ->default_val(r.max_output_faces);
 }

@@ -15,7 +15,7 @@ struct InEntry {
 constexpr std::uint32_t kShortList = 64;
 }  // namespace
 
-Connectivity build_connectivity(const Mesh& mesh) {
+Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
     Connectivity c;
     const std::uint32_t nv = static_cast<std::uint32_t>(mesh.positions.size());
     const std::uint32_t nh = static_cast<std::uint32_t>(mesh.indices.size());
@@ -85,8 +85,12 @@ Connectivity build_connectivity(const Mesh& mesh) {
             });
         std::uint8_t flags = 0;
         if (same == 1 && opposite == 1 && a != b) {
-            c.twin[the_same] = the_opposite;
-            c.twin[the_opposite] = the_same;
+            if (crease && crease(the_same, the_opposite)) {
+                flags = kEdgeCrease;
+            } else {
+                c.twin[the_same] = the_opposite;
+                c.twin[the_opposite] = the_same;
+            }
         } else if (same + opposite == 1) {
             flags = kEdgeBoundary;
         } else {
@@ -147,7 +151,7 @@ Connectivity build_connectivity(const Mesh& mesh) {
         std::uint32_t start = out[offset[v]].h;
         std::uint32_t open_starts = 0, faces = 0;
         bool reached_end = false;
-        if (d <= kShortList) {
+        if (d <= kShortList && !crease) {
             const OutEntry* sl = out.data() + offset[v];
             // Index in the slice of the manifold partner across edge (v, y), or d.
             auto across = [&](std::uint32_t y) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "meshpost/mesh.h"
@@ -31,7 +32,11 @@ enum class VertexKind : std::uint8_t {
 enum EdgeFlag : std::uint8_t {
     kEdgeBoundary = 1,     ///< one face
     kEdgeNonManifold = 2,  ///< 3+ faces, or two faces of opposite orientation
+    kEdgeCrease = 4,       ///< a manifold edge cut on purpose (RefineOptions::keep_creases)
 };
+
+/// Decides whether the manifold edge between half-edges h and t is a crease.
+using CreaseTest = std::function<bool(std::uint32_t h, std::uint32_t t)>;
 
 struct Connectivity {
     std::uint32_t vertex_count = 0;
@@ -62,6 +67,7 @@ struct Connectivity {
 
 /// Builds the connectivity. O(V + F) time, a fixed number of flat arrays.
 /// \pre indices in range (validate()).
-Connectivity build_connectivity(const Mesh& mesh);
+/// Edges for which `crease` returns true are cut like boundaries (kEdgeCrease).
+Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease = {});
 
 }  // namespace meshpost::detail

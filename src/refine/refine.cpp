@@ -52,6 +52,8 @@ void mark_rough_edges(const Mesh& m, const Connectivity& c, std::span<const D3> 
         double tau;
         if (c.edge_flags[e] == 0) {
             tau = dot(fn[h / 3], fn[c.twin[h] / 3]);
+        } else if (c.edge_flags[e] & detail::kEdgeCrease) {
+            tau = -1;  // creases are always refined
         } else {
             const std::uint32_t a = idx[h], b = idx[next_corner(h)];
             const D3 d = dir(a, b);
@@ -242,7 +244,24 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     st.vertices_in = in.vertex_count();
     st.faces_in = in.face_count();
 
-    const Connectivity c = detail::build_connectivity(in);
+    detail::CreaseTest crease;
+    std::vector<D3> crease_normals;
+    const AttributeChannel* corner_normals = nullptr;
+    if (options.keep_creases) {
+        crease_normals = unit_face_normals(in);
+        for (const AttributeChannel& a : in.attributes)
+            if (a.kind == AttributeKind::Normal && a.binding == Binding::PerCorner) corner_normals = &a;
+        const double cos_limit = std::cos(double(options.crease_angle));
+        crease = [&, cos_limit](std::uint32_t h, std::uint32_t t) {
+            if (dot(crease_normals[h / 3], crease_normals[t / 3]) < cos_limit) return true;
+            if (corner_normals) {
+                const auto& ix = corner_normals->indices;
+                return ix[h] != ix[next_corner(t)] || ix[next_corner(h)] != ix[t];
+            }
+            return false;
+        };
+    }
+    const Connectivity c = detail::build_connectivity(in, crease);
     st.edges = c.edge_count;
     st.boundary_edges = c.boundary_edges;
     st.nonmanifold_edges = c.nonmanifold_edges;
