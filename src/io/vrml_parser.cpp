@@ -159,6 +159,18 @@ private:
 
     // ---- field values -------------------------------------------------------
 
+    static bool ends_list(const Token& t) {
+        return t.kind == TokenKind::End || t.kind == TokenKind::RBrace || t.kind == TokenKind::LBrace;
+    }
+    // An MF list cut short: reported at its '[' (ROBUSTNESS.md V3).
+    Error unclosed(const Token& open, const char* field) const {
+        return make_error(ErrorCode::Parse,
+                          std::string("'[' of field ") + field + " is never closed (found " +
+                              describe(cur()) + " at " + std::to_string(cur().line) + ":" +
+                              std::to_string(cur().column) + ")",
+                          where(open));
+    }
+
     Result<bool> parse_bool() {
         if (cur().is("TRUE") || cur().is("FALSE")) {
             const bool v = cur().is("TRUE");
@@ -209,10 +221,7 @@ private:
         if (cur().kind == TokenKind::LBracket) {
             MESHPOST_TRY(tok_.advance());
             while (cur().kind != TokenKind::RBracket) {
-                if (cur().kind == TokenKind::End)
-                    return make_error(ErrorCode::Parse,
-                                      std::string("'[' of field ") + field + " is never closed",
-                                      where(open));
+                if (ends_list(cur())) return unclosed(open, field);
                 MESHPOST_ASSIGN_OR_RETURN(const float v, to_float(cur(), tok_));
                 if (out.size() >= max_values())
                     return make_error(ErrorCode::LimitExceeded,
@@ -245,10 +254,7 @@ private:
         if (cur().kind == TokenKind::LBracket) {
             MESHPOST_TRY(tok_.advance());
             while (cur().kind != TokenKind::RBracket) {
-                if (cur().kind == TokenKind::End)
-                    return make_error(ErrorCode::Parse,
-                                      std::string("'[' of field ") + field + " is never closed",
-                                      where(open));
+                if (ends_list(cur())) return unclosed(open, field);
                 MESHPOST_ASSIGN_OR_RETURN(const std::int32_t v, to_int32(cur(), tok_));
                 if (out.size() >= max_values())
                     return make_error(ErrorCode::LimitExceeded,
@@ -275,10 +281,9 @@ private:
         }
         MESHPOST_TRY(expect(TokenKind::LBracket, "a string or '['"));
         while (cur().kind != TokenKind::RBracket) {
+            if (ends_list(cur())) return unclosed(open, "(strings)");
             if (cur().kind != TokenKind::String)
-                return cur().kind == TokenKind::End
-                           ? make_error(ErrorCode::Parse, "'[' is never closed", where(open))
-                           : error_here("expected a string, got " + describe(cur()));
+                return error_here("expected a string, got " + describe(cur()));
             out.push_back(decode_string(cur()));
             MESHPOST_TRY(tok_.advance());
         }
@@ -655,11 +660,7 @@ private:
             const Token open = cur();
             MESHPOST_TRY(tok_.advance());
             while (cur().kind != TokenKind::RBracket) {
-                if (cur().kind == TokenKind::End)
-                    return make_error(ErrorCode::Parse,
-                                      "'[' of field " + std::string(field.text) + " opened at line " +
-                                          std::to_string(open.line) + " is never closed",
-                                      where(open));
+                if (ends_list(cur())) return unclosed(open, std::string(field.text).c_str());
                 MESHPOST_TRY(parse_statement(children, false));
             }
             MESHPOST_TRY(tok_.advance());

@@ -182,7 +182,11 @@ std::string describe(const Token& token) {
     }
     std::string_view t = token.text;
     if (t.size() > 40) t = t.substr(0, 40);
-    return "'" + std::string(t) + "'";
+    // Built by append: GCC 12 gives a false -Wrestrict on "'" + std::string(t).
+    std::string out(1, '\'');
+    out.append(t);
+    out.push_back('\'');
+    return out;
 }
 
 const char* describe(NumberError error) noexcept {
@@ -260,9 +264,7 @@ Result<T> convert(const Token& token, const Tokenizer& tok, F parse, const char*
     T v{};
     const NumberError e = parse(token.text, v);
     if (e != NumberError::None)
-        return make_error(ErrorCode::Parse,
-                          std::string(what) + " " + describe(token) + " " + describe(e),
-                          tok.where(token));
+        return make_error(ErrorCode::Parse, describe(token) + " " + describe(e), tok.where(token));
     return v;
 }
 }  // namespace

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "io/formats.h"
+#include "io/vrml_tokenizer.h"
 
 namespace meshpost::detail {
 namespace {
@@ -56,6 +57,91 @@ std::array<double, 4> quaternion_to_axis_angle(const std::array<double, 4>& q) {
 
 bool is_identity_rotation(const std::array<double, 4>& q) {
     return q[0] == 0 && q[1] == 0 && q[2] == 0;
+}
+
+// three.js's VRMLLoader fails on a Background with groundColor but no groundAngle
+// (ECOSYSTEM.md 4), which VRML97 allows for one colour. Add the angles: one colour
+// becomes the same colour twice with groundAngle [ pi/2 ], n colours get n-1 evenly
+// spaced angles. Returns the text unchanged if nothing needs doing.
+std::string fix_background(const std::string& text, bool& changed) {
+    changed = false;
+    const ReadContext ctx{"verbatim", {}, nullptr, nullptr};
+    Tokenizer tok(text, ctx);
+    int depth = 0;
+    bool has_angle = false;
+    std::size_t color_begin = 0, color_end = 0;
+    std::vector<std::string> numbers;
+    bool found = false;
+    while (tok.advance() && tok.current().kind != TokenKind::End) {
+        const Token t = tok.current();
+        if (t.kind == TokenKind::LBrace || t.kind == TokenKind::LBracket) ++depth;
+        else if (t.kind == TokenKind::RBrace || t.kind == TokenKind::RBracket) --depth;
+        else if (depth == 1 && t.is("groundAngle")) has_angle = true;
+        else if (depth == 1 && t.is("groundColor") && !found) {
+            found = true;
+            color_begin = t.offset;
+            if (!tok.advance()) return text;
+            if (tok.current().kind == TokenKind::LBracket) {
+                while (tok.advance() && tok.current().kind == TokenKind::Number)
+                    numbers.emplace_back(tok.current().text);
+                if (tok.current().kind != TokenKind::RBracket) return text;
+                color_end = tok.current().end();
+            } else {
+                for (int k = 0; k < 3 && tok.current().kind == TokenKind::Number; ++k) {
+                    numbers.emplace_back(tok.current().text);
+                    color_end = tok.current().end();
+                    if (k < 2 && !tok.advance()) return text;
+                }
+            }
+        }
+    }
+    const std::size_t colors = numbers.size() / 3;
+    if (!found || has_angle || colors == 0 || numbers.size() % 3 != 0) return text;
+    std::string field = "groundColor [ ";
+    for (std::size_t i = 0; i < numbers.size(); ++i) field += numbers[i] + ((i % 3 == 2) ? ", " : " ");
+    std::string angles = "groundAngle [ ";
+    if (colors == 1) {
+        field += numbers[0] + " " + numbers[1] + " " + numbers[2] + " ";
+        angles += "1.5707964 ";
+    } else {
+        for (std::size_t k = 1; k < colors; ++k) {
+            char buf[32];
+            const auto r = std::to_chars(buf, buf + sizeof buf, float(1.5707963267948966 * double(k) / double(colors - 1)));
+            angles.append(buf, r.ptr);
+            angles += ' ';
+        }
+    }
+    field += "] " + angles + "]";
+    changed = true;
+    return text.substr(0, color_begin) + field + text.substr(color_end);
+}
+
+// VRML97 and X3D classic name the interface declarations of PROTO, EXTERNPROTO and
+// Script differently; everything else a passthrough node holds is left alone.
+std::string convert_interface_keywords(const std::string& text, bool to_x3d) {
+    static const std::pair<std::string_view, std::string_view> kMap[] = {
+        {"eventIn", "inputOnly"},
+        {"eventOut", "outputOnly"},
+        {"field", "initializeOnly"},
+        {"exposedField", "inputOutput"},
+    };
+    const ReadContext ctx{"verbatim", {}, nullptr, nullptr};
+    Tokenizer tok(text, ctx);
+    std::string out;
+    std::size_t copied = 0;
+    while (tok.advance() && tok.current().kind != TokenKind::End) {
+        const Token& t = tok.current();
+        if (t.kind != TokenKind::Identifier) continue;
+        for (const auto& [vrml, x3d] : kMap) {
+            if (t.text != (to_x3d ? vrml : x3d)) continue;
+            out.append(text, copied, t.offset - copied);
+            out.append(to_x3d ? x3d : vrml);
+            copied = t.end();
+            break;
+        }
+    }
+    out.append(text, copied, std::string::npos);
+    return out;
 }
 
 class Writer {
@@ -418,7 +504,19 @@ private:
                 return Ok{};
             }
             indent(depth);
-            put(n.verbatim);
+            if (!xml_ && (n.kind == "Background" || n.kind == "TextureBackground")) {
+                bool changed = false;
+                put(fix_background(n.verbatim, changed));
+                if (changed)
+                    diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Repair,
+                                                      n.kind + " groundColor without groundAngle: angles added "
+                                                               "(three.js VRMLLoader needs them)",
+                                                      {}});
+            } else if (!xml_ && n.verbatim_format != (x3d_ ? "x3dv" : "vrml")) {
+                put(convert_interface_keywords(n.verbatim, x3d_));
+            } else {
+                put(n.verbatim);
+            }
             put("\n");
             return Ok{};
         }

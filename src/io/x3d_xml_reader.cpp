@@ -79,7 +79,7 @@ public:
                 if (v.find("<!ENTITY") != std::string_view::npos)
                     return make_error(ErrorCode::Parse,
                                       "X3D_DTD_ENTITY: entity declarations in the DOCTYPE are not accepted",
-                                      where(n));
+                                      location_of(n.value() + v.find("<!ENTITY")));
             }
         }
         const pugi::xml_node x3d = doc_.document_element();

@@ -1,0 +1,162 @@
+// Helpers shared by vrml_test.cpp, x3d_test.cpp and gzip_test.cpp.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "meshpost/io.h"
+
+namespace vrmltest {
+
+namespace fs = std::filesystem;
+using namespace meshpost;
+
+inline std::vector<std::uint8_t> bytes_of(std::string_view s) {
+    return {reinterpret_cast<const std::uint8_t*>(s.data()),
+            reinterpret_cast<const std::uint8_t*>(s.data()) + s.size()};
+}
+
+inline std::string read_file(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+inline fs::path fixture(const std::string& rel) { return fs::path(MESHPOST_FIXTURES_DIR) / rel; }
+
+/// Reads text through read_scene (gzip layer and sniffing included).
+inline Result<Decoded> read_text(std::string_view text, const std::string& name,
+                                 const ReadOptions& options = {}) {
+    const auto b = bytes_of(text);
+    return read_scene(std::span<const std::uint8_t>(b), name, options);
+}
+
+/// Reads a fixture by bytes, named by its file name (so messages say "x.wrl:l:c").
+inline Result<Decoded> read_fixture(const std::string& rel, const ReadOptions& options = {}) {
+    const std::string text = read_file(fixture(rel));
+    return read_text(text, fs::path(rel).filename().string(), options);
+}
+
+inline std::string extension(Format f) {
+    return f == Format::Vrml ? ".wrl" : f == Format::X3d ? ".x3d" : ".x3dv";
+}
+
+inline Result<std::string> encode(const Scene& scene, Format format, Diagnostics* diagnostics = nullptr) {
+    WriteOptions o;
+    o.format = format;
+    Diagnostics d;
+    auto bytes = encode_scene(scene, o, d);
+    if (!bytes) return std::move(bytes).error();
+    if (diagnostics) *diagnostics = d;
+    return std::string(bytes->begin(), bytes->end());
+}
+
+/// write -> read in `format`.
+inline Result<Decoded> round_trip(const Scene& scene, Format format) {
+    auto text = encode(scene, format);
+    if (!text) return std::move(text).error();
+    return read_text(*text, "roundtrip" + extension(format));
+}
+
+inline bool bits_equal(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+inline void expect_same_mesh(const Mesh& a, const Mesh& b, const std::string& what) {
+    ASSERT_EQ(a.positions.size(), b.positions.size()) << what;
+    ASSERT_EQ(a.indices, b.indices) << what;
+    for (std::size_t i = 0; i < a.positions.size(); ++i) {
+        ASSERT_TRUE(bits_equal(a.positions[i].x, b.positions[i].x) &&
+                    bits_equal(a.positions[i].y, b.positions[i].y) &&
+                    bits_equal(a.positions[i].z, b.positions[i].z))
+            << what << " position " << i;
+    }
+    ASSERT_EQ(a.attributes.size(), b.attributes.size()) << what;
+    for (std::size_t k = 0; k < a.attributes.size(); ++k) {
+        const AttributeChannel& x = a.attributes[k];
+        const AttributeChannel& y = b.attributes[k];
+        EXPECT_EQ(x.name, y.name) << what;
+        EXPECT_EQ(x.kind, y.kind) << what << " " << x.name;
+        EXPECT_EQ(x.binding, y.binding) << what << " " << x.name;
+        EXPECT_EQ(x.components, y.components) << what << " " << x.name;
+        EXPECT_EQ(x.indices, y.indices) << what << " " << x.name;
+        ASSERT_EQ(x.values.size(), y.values.size()) << what << " " << x.name;
+        for (std::size_t i = 0; i < x.values.size(); ++i)
+            ASSERT_TRUE(bits_equal(x.values[i], y.values[i])) << what << " " << x.name << " value " << i;
+    }
+}
+
+/// Same shapes (count, meshes bit-exact, solid, creaseAngle, material colours).
+inline void expect_same_shapes(const Scene& a, const Scene& b, const std::string& what) {
+    ASSERT_EQ(a.shapes.size(), b.shapes.size()) << what;
+    for (std::size_t s = 0; s < a.shapes.size(); ++s) {
+        const Shape& x = a.shapes[s];
+        const Shape& y = b.shapes[s];
+        const std::string w = what + " shape " + std::to_string(s);
+        expect_same_mesh(x.mesh, y.mesh, w);
+        EXPECT_EQ(x.solid, y.solid) << w;
+        EXPECT_EQ(x.crease_angle, y.crease_angle) << w;
+        EXPECT_EQ(x.name, y.name) << w;
+        if (x.material >= 0 && y.material >= 0) {
+            const Material& m = a.materials[static_cast<std::size_t>(x.material)];
+            const Material& n = b.materials[static_cast<std::size_t>(y.material)];
+            EXPECT_EQ(m.base_color, n.base_color) << w;
+            EXPECT_EQ(m.emissive, n.emissive) << w;
+            EXPECT_EQ(m.specular, n.specular) << w;
+        }
+    }
+}
+
+inline bool have_program(const char* name) {
+    const std::string cmd = std::string("command -v ") + name + " >/dev/null 2>&1";
+    return std::system(cmd.c_str()) == 0;
+}
+
+/// Runs tovrmlx3d on a file; returns its stderr (it exits 0 even on errors).
+inline std::string tovrmlx3d_stderr(const fs::path& file) {
+    const fs::path err = file.string() + ".stderr";
+    const std::string cmd = "tovrmlx3d '" + file.string() + "' > /dev/null 2> '" + err.string() + "'";
+    const int rc = std::system(cmd.c_str());
+    std::string text = read_file(err);
+    if (rc != 0) text += "\n(exit status " + std::to_string(rc) + ")";
+    return text;
+}
+
+/// The VRML/X3D files of ../shared/models (empty if absent).
+inline std::vector<fs::path> shared_models() {
+    std::vector<fs::path> out;
+    const fs::path root(MESHPOST_SHARED_MODELS_DIR);
+    std::error_code ec;
+    for (const char* dir : {"castle-engine-demo-models", "assimp-testmodels/WRL"}) {
+        if (!fs::is_directory(root / dir, ec)) continue;
+        for (auto it = fs::recursive_directory_iterator(root / dir, ec); it != fs::recursive_directory_iterator();
+             it.increment(ec)) {
+            const std::string n = it->path().filename().string();
+            auto ends = [&](const char* s) {
+                const std::size_t k = std::strlen(s);
+                return n.size() >= k && n.compare(n.size() - k, k, s) == 0;
+            };
+            if (ends(".wrl") || ends(".x3d") || ends(".x3d.gz") || ends(".x3dv") || ends(".wrz") ||
+                ends(".wrl.gz") || ends(".x3dv.gz"))
+                out.push_back(it->path());
+        }
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+}
+
+/// Every fixture that must parse.
+inline std::vector<std::string> good_fixtures() {
+    return {"wrl/all_fields.wrl", "wrl/tetra.wrl",  "wrl/ccw_false.wrl",       "wrl/ccw_true_twin.wrl",
+            "wrl/concave.wrl",    "wrl/def_use.wrl", "wrl/passthrough.wrl",    "wrl/lod.wrl", "x3d/all_fields.x3dv",
+            "x3d/triangle_sets.x3dv", "x3d/all_fields.x3d", "x3d/triangle_sets.x3d"};
+}
+
+}  // namespace vrmltest
