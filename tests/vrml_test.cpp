@@ -363,6 +363,15 @@ TEST(VrmlParser, DropsFacesWithFewerThanThreeVerticesAndReportsIt) {
     EXPECT_TRUE(repaired);
 }
 
+TEST(VrmlParser, ReportsDuplicateFieldAndUsesTheLastValue) {
+    const auto r = read_text(std::string(kHeader) + "Transform { translation 1 1 1\n translation 2 2 2 }", "dup.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->scene.nodes[0].transform.translation, (std::array<double, 3>{2, 2, 2}));
+    ASSERT_EQ(r->diagnostics.size(), 1u);
+    EXPECT_EQ(r->diagnostics[0].where.line, 3u);
+    EXPECT_EQ(r->diagnostics[0].where.column, 2u);
+}
+
 TEST(VrmlParser, ProtoNeverFailsTheParse) {
     const auto r = read_text(std::string(kHeader) +
                                  "PROTO P [ field SFNode n NULL eventIn SFBool go ] { Group { children IS n } }\n"
@@ -712,4 +721,40 @@ TEST(VrmlExternal, TovrmlX3dReadsOurOutputWithoutWarnings) {
     }
     std::error_code ec;
     fs::remove_all(dir, ec);
+}
+
+// ---- robustness ------------------------------------------------------------------
+
+TEST(VrmlRobustness, MutatedFixturesNeverCrashAndErrorsHaveLocations) {
+    // Byte flips, truncations and duplications of every good fixture: each read
+    // either succeeds or fails with a located error (run under ASan/UBSan in CI).
+    std::mt19937 rng(12345);
+    const char* noise = "{}[]\"#,-.0123456789eE \nDEFUSE";
+    for (const std::string& f : good_fixtures()) {
+        const std::string base = read_file(fixture(f));
+        for (int k = 0; k < 300; ++k) {
+            std::string text = base;
+            const int edits = 1 + static_cast<int>(rng() % 4);
+            for (int e = 0; e < edits && !text.empty(); ++e) {
+                const std::size_t at = rng() % text.size();
+                switch (rng() % 4) {
+                    case 0: text[at] = noise[rng() % std::strlen(noise)]; break;
+                    case 1: text.resize(at); break;
+                    case 2: text.insert(at, text.substr(at, rng() % 64)); break;
+                    default: text.erase(at, rng() % 16); break;
+                }
+            }
+            const auto r = read_text(text, fs::path(f).filename().string());
+            if (r) {
+                for (const Shape& s : r->scene.shapes) EXPECT_TRUE(validate(s.mesh)) << f << " mutation " << k;
+                const auto out = encode(r->scene, Format::X3d);
+                EXPECT_TRUE(out) << f << " mutation " << k;
+            } else {
+                EXPECT_FALSE(r.error().where.file.empty()) << f << " mutation " << k;
+                EXPECT_TRUE(r.error().where.line > 0 || r.error().where.has_byte_offset ||
+                            r.error().code == ErrorCode::Unsupported)
+                    << f << " mutation " << k << ": " << r.error().to_string();
+            }
+        }
+    }
 }

@@ -637,11 +637,19 @@ private:
     // false for an unknown name.
     template <class F>
     Status parse_fields(const Token& open, const std::string& type, F&& field) {
+        std::vector<std::string_view> seen;
         while (cur().kind != TokenKind::RBrace) {
             MESHPOST_TRY(end_of_node(open, type));
             const Token name = cur();
             if (name.kind != TokenKind::Identifier)
                 return error_here("expected a field name or '}' in " + type + ", got " + describe(name));
+            // ROBUSTNESS.md V14: the last value wins (children lists are concatenated).
+            if (std::find(seen.begin(), seen.end(), name.text) != seen.end())
+                ctx_.report(Diagnostic::Kind::Repair,
+                            "field '" + std::string(name.text) + "' of " + type + " is given twice",
+                            where(name));
+            else
+                seen.push_back(name.text);
             MESHPOST_TRY(tok_.advance());
             MESHPOST_ASSIGN_OR_RETURN(const bool known, field(name));
             if (!known) return unknown_field(name, type);
