@@ -128,17 +128,17 @@ private:
     SourceLocation here() const { return tok_.where(cur()); }
     const char* verbatim_format() const { return format_ == Format::X3dv ? "x3dv" : "vrml"; }
 
-    Error error_here(std::string message) const {
+    [[gnu::noinline]] Error error_here(std::string message) const {
         return make_error(ErrorCode::Parse, std::move(message), here());
     }
 
-    Status expect(TokenKind kind, const char* what) {
+    [[gnu::noinline]] Status expect(TokenKind kind, const char* what) {
         if (cur().kind != kind)
             return error_here(std::string("expected ") + what + ", got " + describe(cur()));
         return tok_.advance();
     }
 
-    Result<std::string> expect_identifier(const char* what) {
+    [[gnu::noinline]] Result<std::string> expect_identifier(const char* what) {
         if (cur().kind != TokenKind::Identifier)
             return error_here(std::string("expected ") + what + ", got " + describe(cur()));
         std::string s(cur().text);
@@ -146,7 +146,7 @@ private:
         return s;
     }
 
-    void note_passthrough(const std::string& type, Diagnostic::Kind kind, std::string what,
+    [[gnu::noinline]] void note_passthrough(const std::string& type, Diagnostic::Kind kind, std::string what,
                           const SourceLocation& at) {
         auto [it, inserted] = passthrough_.try_emplace(type);
         if (inserted) {
@@ -163,7 +163,7 @@ private:
         return t.kind == TokenKind::End || t.kind == TokenKind::RBrace || t.kind == TokenKind::LBrace;
     }
     // An MF list cut short: reported at its '[' (ROBUSTNESS.md V3).
-    Error unclosed(const Token& open, const char* field) const {
+    [[gnu::noinline]] Error unclosed(const Token& open, const char* field) const {
         return make_error(ErrorCode::Parse,
                           std::string("'[' of field ") + field + " is never closed (found " +
                               describe(cur()) + " at " + std::to_string(cur().line) + ":" +
@@ -215,7 +215,7 @@ private:
     }
 
     // MFFloat / MFVec2f / MFVec3f / MFColor: `[ ... ]` or one value.
-    Status parse_mf_floats(std::vector<float>& out, std::size_t components, const char* field) {
+    [[gnu::noinline]] Status parse_mf_floats(std::vector<float>& out, std::size_t components, const char* field) {
         out.clear();
         const Token open = cur();
         if (cur().kind == TokenKind::LBracket) {
@@ -246,7 +246,7 @@ private:
         return Ok{};
     }
 
-    Status parse_mf_int32(std::vector<std::int32_t>& out, const char* field,
+    [[gnu::noinline]] Status parse_mf_int32(std::vector<std::int32_t>& out, const char* field,
                           FieldStart* start = nullptr) {
         out.clear();
         const Token open = cur();
@@ -271,7 +271,7 @@ private:
         return tok_.advance();
     }
 
-    Result<std::vector<std::string>> parse_mf_string() {
+    [[gnu::noinline]] Result<std::vector<std::string>> parse_mf_string() {
         std::vector<std::string> out;
         const Token open = cur();
         if (cur().kind == TokenKind::String) {
@@ -293,7 +293,7 @@ private:
 
     // Skips `{ ... }` or `[ ... ]` balanced, iteratively. DEF names inside are
     // registered as passthrough names (so a later USE finds them) unless in a PROTO.
-    Status skip_balanced(bool register_defs, const std::string& node_type) {
+    [[gnu::noinline]] Status skip_balanced(bool register_defs, const std::string& node_type) {
         std::vector<Token> open;
         do {
             const Token t = cur();
@@ -345,7 +345,7 @@ private:
 
     // A field value of a type meshpost does not interpret: numbers, strings,
     // booleans, a bracketed list, or a node.
-    Status skip_value() {
+    [[gnu::noinline]] Status skip_value() {
         const Token t = cur();
         if (t.kind == TokenKind::LBracket) return skip_balanced(true, "a field value");
         if (t.is("TRUE") || t.is("FALSE")) return tok_.advance();
@@ -388,7 +388,7 @@ private:
         return add_child(p, into, t);
     }
 
-    Status add_child(const Parsed& p, std::vector<std::uint32_t>& into, const Token& at) {
+    [[gnu::noinline]] Status add_child(const Parsed& p, std::vector<std::uint32_t>& into, const Token& at) {
         switch (p.kind) {
             case DefKind::Null: return Ok{};
             case DefKind::SceneNode:
@@ -413,7 +413,7 @@ private:
         return static_cast<std::uint32_t>(scene_.nodes.size() - 1);
     }
 
-    std::uint32_t add_verbatim(const std::string& type, const std::string& name, std::size_t begin,
+    [[gnu::noinline]] std::uint32_t add_verbatim(const std::string& type, const std::string& name, std::size_t begin,
                                std::size_t end) {
         Node node;
         node.kind = type;
@@ -423,7 +423,7 @@ private:
         return add_node(std::move(node));
     }
 
-    Status parse_proto(std::vector<std::uint32_t>& into) {
+    [[gnu::noinline]] Status parse_proto(std::vector<std::uint32_t>& into) {
         const Token start = cur();
         const bool external = start.is("EXTERNPROTO");
         MESHPOST_TRY(tok_.advance());
@@ -447,7 +447,7 @@ private:
         return Ok{};
     }
 
-    Status parse_route(std::vector<std::uint32_t>& into) {
+    [[gnu::noinline]] Status parse_route(std::vector<std::uint32_t>& into) {
         const Token start = cur();
         MESHPOST_TRY(tok_.advance());
         for (int side = 0; side < 2; ++side) {
@@ -464,7 +464,7 @@ private:
         return Ok{};
     }
 
-    Status parse_import_export(std::vector<std::uint32_t>& into) {
+    [[gnu::noinline]] Status parse_import_export(std::vector<std::uint32_t>& into) {
         const Token start = cur();
         const bool import = start.is("IMPORT");
         MESHPOST_TRY(tok_.advance());
@@ -483,7 +483,7 @@ private:
         return Ok{};
     }
 
-    Status parse_x3d_header_statement(std::vector<std::uint32_t>& into) {
+    [[gnu::noinline]] Status parse_x3d_header_statement(std::vector<std::uint32_t>& into) {
         const Token start = cur();
         if (format_ != Format::X3dv)
             return error_here(std::string(start.text) + " is an X3D statement, not VRML97");
@@ -505,61 +505,82 @@ private:
 
     // ---- nodes ----------------------------------------------------------------
 
+    // USE name: the same node (grouping), a new Node for the same shape, or passthrough text.
+    [[gnu::noinline]] Result<Parsed> parse_use(const Token start, bool as_child) {
+        MESHPOST_TRY(tok_.advance());
+        const Token name_token = cur();
+        MESHPOST_ASSIGN_OR_RETURN(const std::string name, expect_identifier("a name after USE"));
+        if (open_defs_.count(name))
+            return make_error(ErrorCode::Parse,
+                              "USE " + name + " inside the node DEF " + name +
+                                  " makes a DEF/USE cycle",
+                              where(name_token));
+        const auto it = defs_.find(name);
+        if (it == defs_.end())
+            return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'",
+                              where(name_token));
+        Parsed p = it->second;
+        if (p.kind == DefKind::Verbatim && as_child)
+            p.index = add_verbatim(p.type.empty() ? "USE" : p.type, "", start.offset,
+                                   tok_.previous_end());
+        return p;
+    }
+
     // A node, DEF/USE or NULL. `as_child`: create scene nodes for passthrough
     // nodes (children lists) rather than only skipping them (other fields).
-    Result<Parsed> parse_node(bool as_child) {
-        const Token start = cur();
-        if (start.is("NULL")) {
+    struct NodeHead {
+        Token start, type_token;
+        std::string def_name, type;
+    };
+
+    // `[DEF name] Type {` up to the brace, with the depth check.
+    [[gnu::noinline]] Status parse_node_head(NodeHead& h) {
+        h.start = cur();
+        if (h.start.is("DEF")) {
             MESHPOST_TRY(tok_.advance());
-            return Parsed{};
+            MESHPOST_ASSIGN_OR_RETURN(h.def_name, expect_identifier("a name after DEF"));
         }
-        if (start.is("USE")) {
-            MESHPOST_TRY(tok_.advance());
-            const Token name_token = cur();
-            MESHPOST_ASSIGN_OR_RETURN(const std::string name, expect_identifier("a name after USE"));
-            if (open_defs_.count(name))
-                return make_error(ErrorCode::Parse,
-                                  "USE " + name + " inside the node DEF " + name +
-                                      " makes a DEF/USE cycle",
-                                  where(name_token));
-            const auto it = defs_.find(name);
-            if (it == defs_.end())
-                return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'",
-                                  where(name_token));
-            Parsed p = it->second;
-            if (p.kind == DefKind::Verbatim && as_child)
-                p.index = add_verbatim(p.type.empty() ? "USE" : p.type, "", start.offset,
-                                       tok_.previous_end());
-            return p;
-        }
-        std::string def_name;
-        if (start.is("DEF")) {
-            MESHPOST_TRY(tok_.advance());
-            MESHPOST_ASSIGN_OR_RETURN(def_name, expect_identifier("a name after DEF"));
-        }
-        const Token type_token = cur();
-        MESHPOST_ASSIGN_OR_RETURN(const std::string type, expect_identifier("a node type"));
+        h.type_token = cur();
+        MESHPOST_ASSIGN_OR_RETURN(h.type, expect_identifier("a node type"));
         if (cur().kind != TokenKind::LBrace)
-            return error_here("expected '{' after " + type + ", got " + describe(cur()));
+            return error_here("expected '{' after " + h.type + ", got " + describe(cur()));
         if (depth_ + 1 > limits_.max_depth)
             return make_error(ErrorCode::LimitExceeded,
                               "nodes nested deeper than " + std::to_string(limits_.max_depth) +
                                   " (raise it with --max-depth)",
-                              where(type_token));
-        ++depth_;
-        if (!def_name.empty()) open_defs_.insert(def_name);
-        Result<Parsed> r = parse_node_body(type, def_name, start, type_token, as_child);
-        if (!def_name.empty()) open_defs_.erase(def_name);
-        --depth_;
-        if (!r) return r;
+                              where(h.type_token));
+        return Ok{};
+    }
+
+    [[gnu::noinline]] Result<Parsed> finish_node(Result<Parsed>&& r, const NodeHead& h) {
+        if (!r) return std::move(r).error();
         Parsed p = std::move(r).value();
-        p.type = type;
-        p.name = def_name;
-        if (!def_name.empty()) defs_[def_name] = p;
+        p.type = h.type;
+        p.name = h.def_name;
+        if (!h.def_name.empty()) defs_[h.def_name] = p;
         return p;
     }
 
-    Result<Parsed> parse_node_body(const std::string& type, const std::string& def_name,
+    [[gnu::noinline]] Result<Parsed> parse_null() {
+        MESHPOST_TRY(tok_.advance());
+        return Parsed{};
+    }
+
+    // The recursive step: kept small (ROBUSTNESS.md V7), the work is out of line.
+    Result<Parsed> parse_node(bool as_child) {
+        if (cur().is("NULL")) return parse_null();
+        if (cur().is("USE")) return parse_use(cur(), as_child);
+        NodeHead h;
+        MESHPOST_TRY(parse_node_head(h));
+        ++depth_;
+        if (!h.def_name.empty()) open_defs_.insert(h.def_name);
+        Result<Parsed> r = parse_node_body(h.type, h.def_name, h.start, h.type_token, as_child);
+        if (!h.def_name.empty()) open_defs_.erase(h.def_name);
+        --depth_;
+        return finish_node(std::move(r), h);
+    }
+
+    [[gnu::noinline]] Result<Parsed> parse_node_body(const std::string& type, const std::string& def_name,
                                    const Token& start, const Token& type_token, bool as_child) {
         const Token open = cur();
         const bool interpreted = is_grouping(type) || type == "Shape" || type == "Appearance" ||
@@ -580,7 +601,7 @@ private:
         return parse_vectors(type, def_name, open);
     }
 
-    Result<Parsed> parse_passthrough(const std::string& type, const std::string& def_name,
+    [[gnu::noinline]] Result<Parsed> parse_passthrough(const std::string& type, const std::string& def_name,
                                      const Token& start, const Token& open, bool as_child) {
         MESHPOST_TRY(skip_balanced(true, type));
         const std::size_t end = tok_.previous_end();
@@ -619,12 +640,12 @@ private:
         return p;
     }
 
-    Error unknown_field(const Token& field, const std::string& type) const {
+    [[gnu::noinline]] Error unknown_field(const Token& field, const std::string& type) const {
         return make_error(ErrorCode::Parse,
                           "unknown field '" + std::string(field.text) + "' in " + type, where(field));
     }
 
-    Status end_of_node(const Token& open, const std::string& type) {
+    [[gnu::noinline]] Status end_of_node(const Token& open, const std::string& type) {
         if (cur().kind == TokenKind::End)
             return make_error(ErrorCode::Parse,
                               "end of file inside " + type + ": '{' opened at line " +
@@ -641,19 +662,25 @@ private:
         while (cur().kind != TokenKind::RBrace) {
             MESHPOST_TRY(end_of_node(open, type));
             const Token name = cur();
-            if (name.kind != TokenKind::Identifier)
-                return error_here("expected a field name or '}' in " + type + ", got " + describe(name));
-            // ROBUSTNESS.md V14: the last value wins (children lists are concatenated).
-            if (std::find(seen.begin(), seen.end(), name.text) != seen.end())
-                ctx_.report(Diagnostic::Kind::Repair,
-                            "field '" + std::string(name.text) + "' of " + type + " is given twice",
-                            where(name));
-            else
-                seen.push_back(name.text);
-            MESHPOST_TRY(tok_.advance());
+            MESHPOST_TRY(field_name(name, type, seen));
             MESHPOST_ASSIGN_OR_RETURN(const bool known, field(name));
             if (!known) return unknown_field(name, type);
         }
+        return tok_.advance();
+    }
+
+    // Checks and consumes a field name (ROBUSTNESS.md V14: a repeated field is
+    // reported; the last value wins, children lists are concatenated).
+    [[gnu::noinline]] Status field_name(const Token& name, const std::string& type,
+                                        std::vector<std::string_view>& seen) {
+        if (name.kind != TokenKind::Identifier)
+            return error_here("expected a field name or '}' in " + type + ", got " + describe(name));
+        if (std::find(seen.begin(), seen.end(), name.text) != seen.end())
+            ctx_.report(Diagnostic::Kind::Repair,
+                        "field '" + std::string(name.text) + "' of " + type + " is given twice",
+                        where(name));
+        else
+            seen.push_back(name.text);
         return tok_.advance();
     }
 
@@ -662,7 +689,7 @@ private:
                f == "bboxDisplay";
     }
 
-    Status parse_children(std::uint32_t node_index, const Token& field) {
+    [[gnu::noinline]] Status parse_children(std::uint32_t node_index, const Token& field) {
         std::vector<std::uint32_t> children;
         if (cur().kind == TokenKind::LBracket) {
             const Token open = cur();
@@ -680,77 +707,104 @@ private:
         return Ok{};
     }
 
-    Result<Parsed> parse_grouping(const std::string& type, const std::string& def_name,
-                                  const Token& open) {
-        Node node;
-        node.kind = type;
-        node.name = def_name;
-        const std::uint32_t index = add_node(std::move(node));
+    struct GroupState {
+        std::uint32_t index = 0;
         std::array<double, 4> rotation{0, 0, 1, 0}, scale_orientation{0, 0, 1, 0};
         bool has_rotation = false, has_so = false;
         std::string extra;
-        auto on_field = [&](const Token& f) -> Result<bool> {
-            Transform& tr = scene_.nodes[index].transform;
-            if (f.is("children") || (type == "Switch" && f.is("choice")) ||
-                (type == "LOD" && f.is("level"))) {
-                MESHPOST_TRY(parse_children(index, f));
-                return true;
-            }
-            if (is_common_ignored(f.text) || f.is("addChildren") || f.is("removeChildren")) {
-                MESHPOST_TRY(skip_value());
-                return true;
-            }
-            if (type == "Transform") {
-                if (f.is("translation")) {
-                    MESHPOST_ASSIGN_OR_RETURN(tr.translation, parse_doubles<3>());
-                    return true;
-                }
-                if (f.is("center")) {
-                    MESHPOST_ASSIGN_OR_RETURN(tr.center, parse_doubles<3>());
-                    return true;
-                }
-                if (f.is("scale")) {
-                    MESHPOST_ASSIGN_OR_RETURN(tr.scale, parse_doubles<3>());
-                    return true;
-                }
-                if (f.is("rotation")) {
-                    MESHPOST_ASSIGN_OR_RETURN(rotation, parse_doubles<4>());
-                    has_rotation = true;
-                    return true;
-                }
-                if (f.is("scaleOrientation")) {
-                    MESHPOST_ASSIGN_OR_RETURN(scale_orientation, parse_doubles<4>());
-                    has_so = true;
-                    return true;
-                }
-                return false;
-            }
-            static const std::map<std::string_view, std::set<std::string_view>> kExtra = {
-                {"Collision", {"collide", "proxy", "enabled"}},
-                {"Anchor", {"url", "description", "parameter", "autoRefresh", "autoRefreshTimeLimit", "load"}},
-                {"Billboard", {"axisOfRotation"}},
-                {"Switch", {"whichChoice"}},
-                {"LOD", {"center", "range", "forceTransitions"}},
-            };
-            const auto it = kExtra.find(type);
-            if (it == kExtra.end() || !it->second.count(f.text)) return false;
-            MESHPOST_TRY(skip_value());
-            if (!extra.empty()) extra += ' ';
-            extra += std::string(text_.substr(f.offset, tok_.previous_end() - f.offset));
-            return true;
-        };
-        MESHPOST_TRY(parse_fields(open, type, on_field));
-        Node& n = scene_.nodes[index];
-        if (has_rotation) n.transform.rotation = axis_angle_to_quaternion(rotation);
-        if (has_so) n.transform.scale_orientation = axis_angle_to_quaternion(scale_orientation);
-        if (!extra.empty()) {
-            n.extra_fields = std::move(extra);
-            n.verbatim_format = verbatim_format();
-        }
-        return Parsed{DefKind::SceneNode, index, type, def_name};
+    };
+
+    [[gnu::noinline]] std::uint32_t new_group_node(const std::string& type, const std::string& name) {
+        scene_.nodes.emplace_back();
+        scene_.nodes.back().kind = type;
+        scene_.nodes.back().name = name;
+        return static_cast<std::uint32_t>(scene_.nodes.size() - 1);
     }
 
-    Result<Parsed> parse_shape(const std::string& def_name, const Token& start, const Token& open,
+    static bool is_children_field(const std::string& type, const Token& f) {
+        return f.is("children") || (type == "Switch" && f.is("choice")) || (type == "LOD" && f.is("level"));
+    }
+
+    // Grouping nodes recurse through `children` only; every other field is read in
+    // grouping_field, out of line, so each nesting level costs a small stack frame.
+    [[gnu::noinline]] Result<Parsed> parse_grouping(const std::string& type, const std::string& def_name,
+                                                    const Token& open) {
+        GroupState g;
+        g.index = new_group_node(type, def_name);
+        std::vector<std::string_view> seen;
+        while (cur().kind != TokenKind::RBrace) {
+            MESHPOST_TRY(end_of_node(open, type));
+            const Token f = cur();
+            MESHPOST_TRY(field_name(f, type, seen));
+            if (is_children_field(type, f)) {
+                MESHPOST_TRY(parse_children(g.index, f));
+                continue;
+            }
+            MESHPOST_TRY(grouping_field(type, f, g));
+        }
+        MESHPOST_TRY(tok_.advance());
+        Node& n = scene_.nodes[g.index];
+        if (g.has_rotation) n.transform.rotation = axis_angle_to_quaternion(g.rotation);
+        if (g.has_so) n.transform.scale_orientation = axis_angle_to_quaternion(g.scale_orientation);
+        if (!g.extra.empty()) {
+            n.extra_fields = std::move(g.extra);
+            n.verbatim_format = verbatim_format();
+        }
+        return Parsed{DefKind::SceneNode, g.index, type, def_name};
+    }
+
+    [[gnu::noinline]] Status grouping_field(const std::string& type, const Token& f, GroupState& g) {
+        auto known = [&]() -> Result<bool> {
+        Transform& tr = scene_.nodes[g.index].transform;
+        if (is_common_ignored(f.text) || f.is("addChildren") || f.is("removeChildren")) {
+            MESHPOST_TRY(skip_value());
+            return true;
+        }
+        if (type == "Transform") {
+            if (f.is("translation")) {
+                MESHPOST_ASSIGN_OR_RETURN(tr.translation, parse_doubles<3>());
+                return true;
+            }
+            if (f.is("center")) {
+                MESHPOST_ASSIGN_OR_RETURN(tr.center, parse_doubles<3>());
+                return true;
+            }
+            if (f.is("scale")) {
+                MESHPOST_ASSIGN_OR_RETURN(tr.scale, parse_doubles<3>());
+                return true;
+            }
+            if (f.is("rotation")) {
+                MESHPOST_ASSIGN_OR_RETURN(g.rotation, parse_doubles<4>());
+                g.has_rotation = true;
+                return true;
+            }
+            if (f.is("scaleOrientation")) {
+                MESHPOST_ASSIGN_OR_RETURN(g.scale_orientation, parse_doubles<4>());
+                g.has_so = true;
+                return true;
+            }
+            return false;
+        }
+        static const std::map<std::string_view, std::set<std::string_view>> kExtra = {
+            {"Collision", {"collide", "proxy", "enabled"}},
+            {"Anchor", {"url", "description", "parameter", "autoRefresh", "autoRefreshTimeLimit", "load"}},
+            {"Billboard", {"axisOfRotation"}},
+            {"Switch", {"whichChoice"}},
+            {"LOD", {"center", "range", "forceTransitions"}},
+        };
+        const auto it = kExtra.find(type);
+        if (it == kExtra.end() || !it->second.count(f.text)) return false;
+        MESHPOST_TRY(skip_value());
+        if (!g.extra.empty()) g.extra += ' ';
+        g.extra += std::string(text_.substr(f.offset, tok_.previous_end() - f.offset));
+        return true;
+        };
+        MESHPOST_ASSIGN_OR_RETURN(const bool ok, known());
+        if (!ok) return unknown_field(f, type);
+        return Ok{};
+    }
+
+    [[gnu::noinline]] Result<Parsed> parse_shape(const std::string& def_name, const Token& start, const Token& open,
                                bool as_child) {
         std::int32_t material = -1;
         std::optional<Parsed> geometry;
@@ -819,7 +873,7 @@ private:
                       "Shape", def_name};
     }
 
-    Result<Parsed> parse_appearance(const Token& open) {
+    [[gnu::noinline]] Result<Parsed> parse_appearance(const Token& open) {
         std::int32_t material_node = -1, texture = -1;
         std::optional<std::array<float, 9>> transform;
         auto on_field = [&](const Token& f) -> Result<bool> {
@@ -873,7 +927,7 @@ private:
         return Parsed{DefKind::Appearance, static_cast<std::uint32_t>(appearances_.size() - 1), "Appearance", {}};
     }
 
-    Result<Parsed> parse_material(const std::string& def_name, const Token& open) {
+    [[gnu::noinline]] Result<Parsed> parse_material(const std::string& def_name, const Token& open) {
         Material m;
         m.name = def_name;
         m.base_color = {0.8f, 0.8f, 0.8f, 1.0f};
@@ -905,7 +959,7 @@ private:
         return Parsed{DefKind::Material, static_cast<std::uint32_t>(material_nodes_.size() - 1), "Material", def_name};
     }
 
-    Result<Parsed> parse_image_texture(const std::string& def_name, const Token& open) {
+    [[gnu::noinline]] Result<Parsed> parse_image_texture(const std::string& def_name, const Token& open) {
         Texture t;
         t.name = def_name;
         auto on_field = [&](const Token& f) -> Result<bool> {
@@ -932,7 +986,7 @@ private:
         return Parsed{DefKind::Texture, static_cast<std::uint32_t>(scene_.textures.size() - 1), "ImageTexture", def_name};
     }
 
-    Result<Parsed> parse_texture_transform(const Token& open) {
+    [[gnu::noinline]] Result<Parsed> parse_texture_transform(const Token& open) {
         std::array<double, 2> center{0, 0}, scale{1, 1}, translation{0, 0};
         double rotation = 0;
         auto on_field = [&](const Token& f) -> Result<bool> {
@@ -966,7 +1020,7 @@ private:
                       static_cast<std::uint32_t>(texture_transforms_.size() - 1), "TextureTransform", {}};
     }
 
-    Result<Parsed> parse_vectors(const std::string& type, const std::string& def_name,
+    [[gnu::noinline]] Result<Parsed> parse_vectors(const std::string& type, const std::string& def_name,
                                  const Token& open) {
         Vectors v;
         v.type = type;
@@ -1001,7 +1055,7 @@ private:
         return Parsed{kind, static_cast<std::uint32_t>(vectors_.size() - 1), type, def_name};
     }
 
-    Result<Parsed> parse_geometry(const std::string& type, const Token& open, const Token& type_token) {
+    [[gnu::noinline]] Result<Parsed> parse_geometry(const std::string& type, const Token& open, const Token& type_token) {
         IfsInput in;
         in.node_type = type;
         in.where = where(type_token);
@@ -1142,7 +1196,7 @@ private:
 
     // X3D triangle sets -> IFS coordIndex with -1 separators (X3D 11.3.x); per-face
     // colours/normals then apply per triangle, as X3D defines for these nodes.
-    Status convert_triangle_set(const std::string& type, IfsInput& in,
+    [[gnu::noinline]] Status convert_triangle_set(const std::string& type, IfsInput& in,
                                 const std::vector<std::int32_t>& index,
                                 const std::vector<std::int32_t>& counts, const Token& at,
                                 std::vector<std::size_t>& index_map) {
