@@ -511,6 +511,24 @@ TEST(VrmlWriter, GivesEveryShapeAnAppearanceAndMaterial) {
     EXPECT_NE(before.rfind("material Material"), std::string::npos);
 }
 
+TEST(VrmlWriter, GivesPassthroughShapesAMaterialToo) {
+    const auto r = read_text(std::string(kHeader) +
+                                 "Shape { geometry Box { } }\n"
+                                 "Shape { appearance Appearance { texture ImageTexture { url \"a.png\" } } geometry Sphere { } }\n"
+                                 "Shape { appearance Appearance { material Material { diffuseColor 1 0 0 } } geometry Cone { } }\n",
+                             "prims.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    Diagnostics d;
+    const auto text = encode(r->scene, Format::Vrml, &d);
+    ASSERT_TRUE(text);
+    EXPECT_NE(text->find("Shape { appearance Appearance { material Material { } } geometry Box { } }"), std::string::npos)
+        << *text;
+    EXPECT_NE(text->find("Appearance { material Material { } texture ImageTexture"), std::string::npos) << *text;
+    EXPECT_NE(text->find("Appearance { material Material { diffuseColor 1 0 0 } }"), std::string::npos) << *text;
+    EXPECT_EQ(d.size(), 2u);
+    ASSERT_TRUE(read_text(*text, "prims2.wrl"));
+}
+
 TEST(VrmlWriter, WritesCcwTrueAndKeepsSolidAndCreaseAngle) {
     const auto r = read_fixture("wrl/ccw_false.wrl");
     ASSERT_TRUE(r);

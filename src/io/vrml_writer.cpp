@@ -144,6 +144,52 @@ std::string convert_interface_keywords(const std::string& text, bool to_x3d) {
     return out;
 }
 
+// A passthrough Shape (Box, Text, ...) without a Material is drawn unlit, as a
+// flat silhouette (ECOSYSTEM.md 4): give it `appearance Appearance { material
+// Material { } }`, or a Material inside its Appearance.
+std::string add_default_material(const std::string& text, bool& changed) {
+    changed = false;
+    const ReadContext ctx{"verbatim", {}, nullptr, nullptr};
+    Tokenizer tok(text, ctx);
+    int depth = 0;
+    std::size_t shape_open = std::string::npos, appearance_open = std::string::npos;
+    bool has_appearance = false, has_material = false, appearance_node = false;
+    int after_appearance = 0;  // tokens since `appearance` at depth 1
+    while (tok.advance() && tok.current().kind != TokenKind::End) {
+        const Token t = tok.current();
+        if (after_appearance == 1) {
+            after_appearance = 0;
+            appearance_node = t.is("Appearance");
+            if (!appearance_node) return text;  // USE, DEF or NULL: leave it alone
+            if (!tok.advance() || tok.current().kind != TokenKind::LBrace) return text;
+            appearance_open = tok.current().end();
+            ++depth;
+            continue;
+        }
+        if (t.kind == TokenKind::LBrace || t.kind == TokenKind::LBracket) {
+            if (++depth == 1 && shape_open == std::string::npos) shape_open = t.end();
+        } else if (t.kind == TokenKind::RBrace || t.kind == TokenKind::RBracket) {
+            --depth;
+        } else if (depth == 1 && t.is("appearance")) {
+            has_appearance = true;
+            after_appearance = 1;
+        } else if (depth == 2 && appearance_open != std::string::npos && t.is("material")) {
+            has_material = true;
+        }
+    }
+    if (shape_open == std::string::npos) return text;  // USE
+    if (!has_appearance) {
+        changed = true;
+        return text.substr(0, shape_open) + " appearance Appearance { material Material { } }" +
+               text.substr(shape_open);
+    }
+    if (appearance_node && !has_material && appearance_open != std::string::npos) {
+        changed = true;
+        return text.substr(0, appearance_open) + " material Material { }" + text.substr(appearance_open);
+    }
+    return text;
+}
+
 class Writer {
 public:
     Writer(const Scene& scene, Format format, const WriteOptions& options, Diagnostics& diagnostics)
@@ -504,18 +550,29 @@ private:
                 return Ok{};
             }
             indent(depth);
-            if (!xml_ && (n.kind == "Background" || n.kind == "TextureBackground")) {
-                bool changed = false;
-                put(fix_background(n.verbatim, changed));
-                if (changed)
-                    diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Repair,
-                                                      n.kind + " groundColor without groundAngle: angles added "
-                                                               "(three.js VRMLLoader needs them)",
-                                                      {}});
-            } else if (!xml_ && n.verbatim_format != (x3d_ ? "x3dv" : "vrml")) {
-                put(convert_interface_keywords(n.verbatim, x3d_));
-            } else {
+            if (xml_) {
                 put(n.verbatim);
+            } else {
+                std::string text = n.verbatim_format != (x3d_ ? "x3dv" : "vrml")
+                                       ? convert_interface_keywords(n.verbatim, x3d_)
+                                       : n.verbatim;
+                bool changed = false;
+                if (n.kind == "Background" || n.kind == "TextureBackground") {
+                    text = fix_background(text, changed);
+                    if (changed)
+                        diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Repair,
+                                                          n.kind + " groundColor without groundAngle: angles "
+                                                                   "added (three.js VRMLLoader needs them)",
+                                                          {}});
+                } else if (n.kind == "Shape") {
+                    text = add_default_material(text, changed);
+                    if (changed)
+                        diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Repair,
+                                                          "a passthrough Shape without Material got a default "
+                                                          "one (viewers draw it unlit otherwise)",
+                                                          {}});
+                }
+                put(text);
             }
             put("\n");
             return Ok{};
@@ -543,7 +600,7 @@ private:
                 put(" ");
                 put(n.extra_fields);
             } else {
-                loss(n.kind + " " + n.name + " fields '" + n.extra_fields.substr(0, 60) +
+                loss(n.kind + (n.name.empty() ? "" : " " + n.name) + " fields '" + n.extra_fields.substr(0, 60) +
                      "' cannot be written as " + to_string(format_));
             }
         }
