@@ -636,6 +636,102 @@ TEST(VrmlWriter, SanitizesNamesThatAreNotVrmlIdentifiers) {
     EXPECT_EQ(back->scene.shapes.size(), 1u);
 }
 
+namespace {
+// A scene as a glTF reader would build it: a node with two shapes, a matrix
+// transform, PerFace texture coordinates, RGBA colours, a shape shared by two
+// nodes, a textured material, and line and point shapes.
+Scene built_scene() {
+    Scene s;
+    Mesh quad;
+    quad.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+    quad.indices = {0, 1, 2, 0, 2, 3};
+    AttributeChannel uv{"TEXCOORD_0", AttributeKind::TexCoord, Binding::PerFace, 2, {0, 0, 1, 1}, {0, 1}};
+    AttributeChannel rgba{"COLOR_0", AttributeKind::Color, Binding::PerVertex, 4,
+                          {1, 0, 0, 1, 0, 1, 0, 0.5f, 0, 0, 1, 1, 1, 1, 1, 1}, {}};
+    AttributeChannel nrm{"NORMAL", AttributeKind::Normal, Binding::PerVertex, 3,
+                         {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1}, {}};
+    quad.attributes = {nrm, rgba, uv};
+    Shape a;
+    a.name = "quad";
+    a.mesh = quad;
+    a.material = 0;
+    a.solid = false;
+    Shape b = a;
+    b.name = "";
+    b.mesh.attributes.clear();
+    b.material = -1;
+    Shape lines;
+    lines.mesh.positions = {{0, 0, 0}, {0, 0, 1}};
+    lines.mesh.indices = {0, 1};
+    lines.mode = PrimitiveMode::Lines;
+    Shape points;
+    points.mesh.positions = {{2, 0, 0}};
+    points.mode = PrimitiveMode::Points;
+    s.shapes = {a, b, lines, points};
+    Material m;
+    m.name = "mat 1";
+    m.base_color = {0.5f, 0.25f, 1, 0.5f};
+    m.base_color_texture = 0;
+    s.materials.push_back(m);
+    Texture t;
+    t.uri = "images/albedo.png";
+    s.textures.push_back(t);
+    Node root;
+    root.name = "root";
+    root.transform.matrix = std::array<double, 16>{0, 2, 0, 0, -2, 0, 0, 0, 0, 0, 2, 0, 1, 2, 3, 1};
+    root.shapes = {0, 1};
+    root.children = {1, 2};
+    Node child;
+    child.name = "child";
+    child.transform.translation = {5, 0, 0};
+    child.shapes = {0};  // shares shape 0 with root
+    Node rest;
+    rest.shapes = {2, 3};
+    s.nodes = {root, child, rest};
+    s.roots = {0};
+    return s;
+}
+}  // namespace
+
+TEST(VrmlWriter, WritesSceneBuiltInCodeInEveryFormat) {
+    const Scene s = built_scene();
+    for (const Format f : {Format::Vrml, Format::X3dv, Format::X3d}) {
+        Diagnostics d;
+        const auto text = encode(s, f, &d);
+        ASSERT_TRUE(text) << text.error().to_string();
+        const auto back = read_text(*text, "built" + extension(f));
+        ASSERT_TRUE(back) << to_string(f) << ": " << back.error().to_string() << "\n" << *text;
+        const Scene& r = back->scene;
+        // Lines and points come back as passthrough shapes; the two meshes are refined shapes.
+        ASSERT_EQ(r.shapes.size(), 2u) << *text;
+        expect_same_mesh(r.shapes[1].mesh, s.shapes[1].mesh, "plain quad");
+        const Mesh& q = r.shapes[0].mesh;
+        EXPECT_EQ(q.positions, s.shapes[0].mesh.positions);
+        const AttributeChannel* uv = q.find(AttributeKind::TexCoord);
+        ASSERT_NE(uv, nullptr);
+        EXPECT_EQ(uv->binding, Binding::PerCorner);  // PerFace texture coordinates are expanded
+        EXPECT_EQ(uv->indices, (std::vector<std::uint32_t>{0, 0, 0, 1, 1, 1}));
+        EXPECT_EQ(q.find(AttributeKind::Color)->components, f == Format::Vrml ? 3 : 4);
+        const Material& m = r.materials[static_cast<std::size_t>(r.shapes[0].material)];
+        EXPECT_EQ(m.base_color, (std::array<float, 4>{0.5f, 0.25f, 1, 0.5f}));
+        EXPECT_EQ(r.textures.at(0).uri, "images/albedo.png");
+        const Node* root = nullptr;
+        for (const Node& n : r.nodes)
+            if (n.name == "root") root = &n;
+        ASSERT_NE(root, nullptr);
+        const auto a = s.nodes[0].transform.to_matrix(), b = root->transform.to_matrix();
+        for (int i = 0; i < 16; ++i) EXPECT_NEAR(a[i], b[i], 1e-12) << i;
+        if (have_program("tovrmlx3d")) {
+            const fs::path file = fs::temp_directory_path() / ("meshpost_built_" + std::to_string(::getpid()) + extension(f));
+            std::ofstream(file, std::ios::binary) << *text;
+            EXPECT_EQ(tovrmlx3d_stderr(file), "") << *text;
+            std::error_code ec;
+            fs::remove(file, ec);
+            fs::remove(file.string() + ".stderr", ec);
+        }
+    }
+}
+
 // ---- round trips -----------------------------------------------------------------
 
 namespace {
