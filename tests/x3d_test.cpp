@@ -1,6 +1,8 @@
 // X3D XML reader (pugixml) and the XML writer.
 #include <gtest/gtest.h>
 
+#include <pthread.h>
+
 #include <cmath>
 
 #include "vrml_test_helpers.h"
@@ -183,4 +185,36 @@ TEST(X3dXml, AcceptsCommasAndBareUrl) {
     ASSERT_EQ(r->scene.shapes.size(), 1u);
     EXPECT_EQ(r->scene.shapes[0].mesh.indices, (std::vector<std::uint32_t>{0, 1, 2}));
     EXPECT_EQ(r->scene.textures[0].uri, "plain.png");
+}
+
+TEST(X3dXml, MaximumNestingFitsInASmallThreadStack) {
+    std::string text = kOpen;
+    for (int i = 0; i < 250; ++i) text += "<Transform>\n";
+    text += "<Shape><IndexedFaceSet coordIndex='0 1 2'><Coordinate point='0 0 0 1 0 0 0 1 0'/></IndexedFaceSet></Shape>\n";
+    for (int i = 0; i < 250; ++i) text += "</Transform>\n";
+    text += kClose;
+    struct Job {
+        std::string* text;
+        bool ok;
+        std::string why;
+    } job{&text, false, {}};
+    pthread_attr_t attr;
+    pthread_attr_init(&attr);
+#if defined(__SANITIZE_ADDRESS__)
+    pthread_attr_setstacksize(&attr, 8u << 20);
+#else
+    pthread_attr_setstacksize(&attr, 1u << 20);
+#endif
+    pthread_t thread;
+    auto run = [](void* p) -> void* {
+        Job* j = static_cast<Job*>(p);
+        const auto r = read_text(*j->text, "deep_ok.x3d");
+        j->ok = r.has_value() && r->scene.shapes.size() == 1 && encode(r->scene, Format::X3d).has_value();
+        if (!r) j->why = r.error().to_string();
+        return nullptr;
+    };
+    ASSERT_EQ(pthread_create(&thread, &attr, run, &job), 0);
+    pthread_join(thread, nullptr);
+    pthread_attr_destroy(&attr);
+    EXPECT_TRUE(job.ok) << job.why;
 }

@@ -298,64 +298,84 @@ private:
         return add_node(std::move(node));
     }
 
+    // The recursive step over child elements; the rest is out of line so that each
+    // nesting level costs a small stack frame (ROBUSTNESS.md X3).
     Status children(pugi::xml_node parent, std::vector<std::uint32_t>& into, std::uint32_t depth) {
         for (pugi::xml_node c = parent.first_child(); c; c = c.next_sibling()) {
-            if (c.type() != pugi::node_element) continue;
-            const std::string_view type = c.name();
-            if (type.starts_with("Metadata")) continue;
-            const std::string_view container = c.attribute("containerField").value();
-            if (!container.empty() && container != "children" && parent.name() != std::string_view("Scene")) {
-                note(std::string(type) + " containerField='" + std::string(container) + "'",
-                     Diagnostic::Kind::Loss, "in a grouping node is not carried", where(c));
-                continue;
-            }
+            if (!is_child_element(parent, c)) continue;
             MESHPOST_ASSIGN_OR_RETURN(const Parsed p, element(c, true, depth));
-            switch (p.kind) {
-                case Kind::Null: break;
-                case Kind::SceneNode:
-                case Kind::Verbatim: into.push_back(p.index); break;
-                case Kind::ShapeNode: {
-                    Node node;
-                    node.kind = "Shape";
-                    node.name = p.name;
-                    node.shapes.push_back(p.index);
-                    into.push_back(add_node(std::move(node)));
-                    break;
-                }
-                default:
-                    ctx_.report(Diagnostic::Kind::Loss, p.type + " is not a child node; dropped", where(c));
-            }
+            add_child(p, c, into);
         }
         return Ok{};
     }
 
-    Result<Parsed> element(pugi::xml_node n, bool as_child, std::uint32_t depth) {
-        const std::string type = n.name();
-        if (depth > limits_.max_depth)
-            return make_error(ErrorCode::LimitExceeded,
-                              "elements nested deeper than " + std::to_string(limits_.max_depth) +
-                                  " (raise it with --max-depth)",
-                              where(n));
-        if (const pugi::xml_attribute use = n.attribute("USE")) {
-            const std::string name = use.value();
-            if (open_defs_.count(name))
-                return make_error(ErrorCode::Parse,
-                                  "USE='" + name + "' inside the node DEF='" + name + "' makes a DEF/USE cycle",
-                                  where(use));
-            const auto it = defs_.find(name);
-            if (it == defs_.end())
-                return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'", where(use));
-            Parsed p = it->second;
-            if (p.kind == Kind::Verbatim && as_child) p.index = add_verbatim(n, type, "");
-            return p;
+    [[gnu::noinline]] bool is_child_element(pugi::xml_node parent, pugi::xml_node c) {
+        if (c.type() != pugi::node_element) return false;
+        const std::string_view type = c.name();
+        if (type.starts_with("Metadata")) return false;
+        const std::string_view container = c.attribute("containerField").value();
+        if (!container.empty() && container != "children" && parent.name() != std::string_view("Scene")) {
+            note(std::string(type) + " containerField='" + std::string(container) + "'", Diagnostic::Kind::Loss,
+                 "in a grouping node is not carried", where(c));
+            return false;
         }
+        return true;
+    }
+
+    [[gnu::noinline]] void add_child(const Parsed& p, pugi::xml_node c, std::vector<std::uint32_t>& into) {
+        switch (p.kind) {
+            case Kind::Null: break;
+            case Kind::SceneNode:
+            case Kind::Verbatim: into.push_back(p.index); break;
+            case Kind::ShapeNode: {
+                Node node;
+                node.kind = "Shape";
+                node.name = p.name;
+                node.shapes.push_back(p.index);
+                into.push_back(add_node(std::move(node)));
+                break;
+            }
+            default: ctx_.report(Diagnostic::Kind::Loss, p.type + " is not a child node; dropped", where(c));
+        }
+    }
+
+    // The recursive step: structure only; checks, USE and DEF bookkeeping out of line.
+    Result<Parsed> element(pugi::xml_node n, bool as_child, std::uint32_t depth) {
+        if (depth > limits_.max_depth) return depth_error(n);
+        if (n.attribute("USE")) return use(n, as_child);
         const std::string def = n.attribute("DEF").value();
         if (!def.empty()) open_defs_.insert(def);
-        Result<Parsed> r = element_body(n, type, def, as_child, depth);
+        Result<Parsed> r = element_body(n, n.name(), def, as_child, depth);
         if (!def.empty()) open_defs_.erase(def);
-        if (!r) return r;
+        return finish(std::move(r), n, def);
+    }
+
+    [[gnu::noinline]] Error depth_error(pugi::xml_node n) const {
+        return make_error(ErrorCode::LimitExceeded,
+                          "elements nested deeper than " + std::to_string(limits_.max_depth) +
+                              " (raise it with --max-depth)",
+                          where(n));
+    }
+
+    [[gnu::noinline]] Result<Parsed> use(pugi::xml_node n, bool as_child) {
+        const pugi::xml_attribute attr = n.attribute("USE");
+        const std::string name = attr.value();
+        if (open_defs_.count(name))
+            return make_error(ErrorCode::Parse,
+                              "USE='" + name + "' inside the node DEF='" + name + "' makes a DEF/USE cycle",
+                              where(attr));
+        const auto it = defs_.find(name);
+        if (it == defs_.end())
+            return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'", where(attr));
+        Parsed p = it->second;
+        if (p.kind == Kind::Verbatim && as_child) p.index = add_verbatim(n, n.name(), "");
+        return p;
+    }
+
+    [[gnu::noinline]] Result<Parsed> finish(Result<Parsed>&& r, pugi::xml_node n, const std::string& def) {
+        if (!r) return std::move(r).error();
         Parsed p = std::move(r).value();
-        p.type = type;
+        p.type = n.name();
         p.name = def;
         if (!def.empty()) {
             if (defs_.count(def))
@@ -382,7 +402,7 @@ private:
         }
     }
 
-    Result<Parsed> element_body(pugi::xml_node n, const std::string& type, const std::string& def,
+    [[gnu::noinline]] Result<Parsed> element_body(pugi::xml_node n, const std::string& type, const std::string& def,
                                 bool as_child, std::uint32_t depth) {
         if (is_grouping(type)) return grouping(n, type, def, depth);
         if (type == "Shape") return shape(n, def, as_child, depth);
@@ -394,6 +414,11 @@ private:
             type == "ColorRGBA" || type == "TextureCoordinate")
             return vectors(n, type, def);
         if (is_mesh_geometry(type)) return geometry(n, type, depth);
+        return passthrough(n, type, def, as_child, depth);
+    }
+
+    [[gnu::noinline]] Result<Parsed> passthrough(pugi::xml_node n, const std::string& type, const std::string& def,
+                                                 bool as_child, std::uint32_t depth) {
         // Passthrough. Bound the depth of what we keep too (pugixml itself is iterative).
         MESHPOST_TRY(check_depth(n, depth));
         if (def.empty() || type != "ProtoDeclare") register_inner_defs(n);
@@ -441,8 +466,8 @@ private:
                a == "bboxDisplay" || a.starts_with("xmlns") || a.starts_with("xsd:");
     }
 
-    Result<Parsed> grouping(pugi::xml_node n, const std::string& type, const std::string& def,
-                            std::uint32_t depth) {
+    [[gnu::noinline]] Result<std::uint32_t> grouping_node(pugi::xml_node n, const std::string& type,
+                                                          const std::string& def) {
         Node node;
         node.kind = type;
         node.name = def;
@@ -498,14 +523,19 @@ private:
             node.extra_fields = std::move(extra);
             node.verbatim_format = "x3d";
         }
-        const std::uint32_t index = add_node(std::move(node));
+        return add_node(std::move(node));
+    }
+
+    Result<Parsed> grouping(pugi::xml_node n, const std::string& type, const std::string& def,
+                            std::uint32_t depth) {
+        MESHPOST_ASSIGN_OR_RETURN(const std::uint32_t index, grouping_node(n, type, def));
         std::vector<std::uint32_t> kids;
         MESHPOST_TRY(children(n, kids, depth + 1));
         scene_.nodes[index].children = std::move(kids);
         return Parsed{Kind::SceneNode, index, type, def};
     }
 
-    Result<Parsed> shape(pugi::xml_node n, const std::string& def, bool as_child, std::uint32_t depth) {
+    [[gnu::noinline]] Result<Parsed> shape(pugi::xml_node n, const std::string& def, bool as_child, std::uint32_t depth) {
         std::int32_t material_index = -1;
         std::optional<Parsed> geom;
         bool geometry_is_use = false;
@@ -560,7 +590,7 @@ private:
         return Parsed{Kind::ShapeNode, static_cast<std::uint32_t>(scene_.shapes.size() - 1), "Shape", def};
     }
 
-    Result<Parsed> appearance(pugi::xml_node n, std::uint32_t depth) {
+    [[gnu::noinline]] Result<Parsed> appearance(pugi::xml_node n, std::uint32_t depth) {
         std::int32_t material_node = -1, texture = -1;
         std::optional<std::array<float, 9>> transform;
         for (pugi::xml_node c = n.first_child(); c; c = c.next_sibling()) {
@@ -593,7 +623,7 @@ private:
         return Parsed{Kind::Appearance, static_cast<std::uint32_t>(appearances_.size() - 1), "Appearance", {}};
     }
 
-    Result<Parsed> material(pugi::xml_node n, const std::string& def) {
+    [[gnu::noinline]] Result<Parsed> material(pugi::xml_node n, const std::string& def) {
         Material m;
         m.name = def;
         m.base_color = {0.8f, 0.8f, 0.8f, 1.0f};
@@ -634,7 +664,7 @@ private:
         return std::array<float, 3>{v[0], v[1], v[2]};
     }
 
-    Result<Parsed> image_texture(pugi::xml_node n, const std::string& def) {
+    [[gnu::noinline]] Result<Parsed> image_texture(pugi::xml_node n, const std::string& def) {
         Texture t;
         t.name = def;
         for (pugi::xml_attribute a = n.first_attribute(); a; a = a.next_attribute()) {
@@ -659,7 +689,7 @@ private:
         return Parsed{Kind::Texture, static_cast<std::uint32_t>(scene_.textures.size() - 1), "ImageTexture", def};
     }
 
-    Result<Parsed> texture_transform(pugi::xml_node n) {
+    [[gnu::noinline]] Result<Parsed> texture_transform(pugi::xml_node n) {
         std::array<double, 2> center{0, 0}, scale{1, 1}, translation{0, 0};
         double rotation = 0;
         for (pugi::xml_attribute a = n.first_attribute(); a; a = a.next_attribute()) {
@@ -688,7 +718,7 @@ private:
                       "TextureTransform", {}};
     }
 
-    Result<Parsed> vectors(pugi::xml_node n, const std::string& type, const std::string& def) {
+    [[gnu::noinline]] Result<Parsed> vectors(pugi::xml_node n, const std::string& type, const std::string& def) {
         Vectors v;
         v.type = type;
         v.name = def;
@@ -719,7 +749,7 @@ private:
         std::optional<float> crease_angle;
     };
 
-    Result<Parsed> geometry(pugi::xml_node n, const std::string& type, std::uint32_t depth) {
+    [[gnu::noinline]] Result<Parsed> geometry(pugi::xml_node n, const std::string& type, std::uint32_t depth) {
         IfsInput in;
         in.node_type = type;
         in.where = where(n);
