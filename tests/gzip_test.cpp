@@ -109,14 +109,16 @@ TEST(GzipVrml, RejectsTrailingGarbage) {
 
 TEST(GzipVrml, RejectsGzipInsideGzip) {
     const auto inner = gzip(read_file(fixture("wrl/tetra.wrl")));
-    const auto outer = gzip(std::string_view(reinterpret_cast<const char*>(inner.data()), inner.size()));
+    const auto outer =
+        gzip(std::string_view(reinterpret_cast<const char*>(inner.data()), inner.size()));
     const auto r = read_bytes(outer, "double.wrz");
     ASSERT_FALSE(r);
     EXPECT_EQ(r.error().code, ErrorCode::Parse);
 }
 
 TEST(GzipVrml, ReadsTheSharedGzippedX3d) {
-    const fs::path p = fs::path(MESHPOST_SHARED_MODELS_DIR) / "castle-engine-demo-models/x3d/axis.x3d.gz";
+    const fs::path p =
+        fs::path(MESHPOST_SHARED_MODELS_DIR) / "castle-engine-demo-models/x3d/axis.x3d.gz";
     if (!fs::exists(p)) GTEST_SKIP() << p << " absent";
     const auto r = read_scene(p);
     ASSERT_TRUE(r) << r.error().to_string();

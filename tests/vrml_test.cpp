@@ -1,6 +1,5 @@
 // VRML97 / X3D classic: tokenizer, parser, writer, round trips, external check.
 #include <gtest/gtest.h>
-
 #include <pthread.h>
 #include <unistd.h>
 
@@ -18,7 +17,8 @@ namespace {
 
 const char* kHeader = "#VRML V2.0 utf8\n";
 
-void expect_error_at(const Result<Decoded>& r, ErrorCode code, std::uint32_t line, std::uint32_t column) {
+void expect_error_at(const Result<Decoded>& r, ErrorCode code, std::uint32_t line,
+                     std::uint32_t column) {
     ASSERT_FALSE(r.has_value()) << "expected an error";
     EXPECT_EQ(r.error().code, code) << r.error().to_string();
     EXPECT_EQ(r.error().where.line, line) << r.error().to_string();
@@ -46,7 +46,9 @@ std::vector<detail::Token> tokens(std::string_view text, Status* status = nullpt
     return out;
 }
 
-detail::NumberError int_of(std::string_view s, std::int32_t& v) { return detail::parse_int32(s, v); }
+detail::NumberError int_of(std::string_view s, std::int32_t& v) {
+    return detail::parse_int32(s, v);
+}
 
 const Node* find_node(const Scene& s, std::string_view kind, std::string_view name = {}) {
     for (const Node& n : s.nodes)
@@ -68,11 +70,13 @@ void expect_all_fields_body(const Scene& scene) {
     ASSERT_EQ(m.positions.size(), 5u);
     EXPECT_EQ(m.positions[4], (Vec3f{0.5f, 0.5f, 1.0f}));
     // Quad 0 3 2 1 fanned, then four triangles; the missing final -1 is fine.
-    EXPECT_EQ(m.indices, (std::vector<std::uint32_t>{0, 3, 2, 0, 2, 1, 0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4}));
+    EXPECT_EQ(m.indices,
+              (std::vector<std::uint32_t>{0, 3, 2, 0, 2, 1, 0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4}));
     const AttributeChannel* n = m.find(AttributeKind::Normal);
     ASSERT_NE(n, nullptr);
     EXPECT_EQ(n->binding, Binding::PerCorner);
-    EXPECT_EQ(n->indices, (std::vector<std::uint32_t>{0, 0, 0, 0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 4, 4, 4}));
+    EXPECT_EQ(n->indices,
+              (std::vector<std::uint32_t>{0, 0, 0, 0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3, 4, 4, 4}));
     EXPECT_EQ(n->values.size(), 15u);
     const AttributeChannel* c = m.find(AttributeKind::Color);
     ASSERT_NE(c, nullptr);
@@ -82,7 +86,8 @@ void expect_all_fields_body(const Scene& scene) {
     ASSERT_NE(t, nullptr);
     EXPECT_EQ(t->binding, Binding::PerCorner);
     EXPECT_EQ(t->components, 2);
-    EXPECT_EQ(t->indices, (std::vector<std::uint32_t>{0, 3, 2, 0, 2, 1, 0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4}));
+    EXPECT_EQ(t->indices,
+              (std::vector<std::uint32_t>{0, 3, 2, 0, 2, 1, 0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4}));
     ASSERT_GE(s.material, 0);
     const Material& mat = scene.materials[static_cast<std::size_t>(s.material)];
     EXPECT_EQ(mat.name, "Red");
@@ -190,14 +195,16 @@ TEST(VrmlTokenizer, RejectsNanAndInfinity) {
     EXPECT_EQ(detail::parse_float("+.5", f), detail::NumberError::None);
     EXPECT_EQ(f, 0.5f);
     // nan as a field value is an identifier, not a number.
-    const auto r = read_text(std::string(kHeader) +
-                                 "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 nan 0 ] } } }",
-                             "nan.wrl");
+    const auto r = read_text(
+        std::string(kHeader) +
+            "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 nan 0 ] } } }",
+        "nan.wrl");
     expect_error_at(r, ErrorCode::Parse, 2, 64);
 }
 
 TEST(VrmlTokenizer, RejectsOverlongNumber) {
-    const std::string text = std::string(kHeader) + "Transform { translation " + std::string(300, '1') + " 0 0 }";
+    const std::string text =
+        std::string(kHeader) + "Transform { translation " + std::string(300, '1') + " 0 0 }";
     const auto r = read_text(text, "long.wrl");
     expect_error_at(r, ErrorCode::LimitExceeded, 2, 25);
 }
@@ -206,7 +213,8 @@ TEST(VrmlTokenizer, NumbersIgnoreTheLocale) {
     // from_chars never reads the locale; a German locale must not change "0.5".
     const char* old = std::setlocale(LC_NUMERIC, nullptr);
     const std::string saved = old ? old : "C";
-    if (!std::setlocale(LC_NUMERIC, "de_DE.UTF-8")) GTEST_SKIP() << "de_DE.UTF-8 locale not installed";
+    if (!std::setlocale(LC_NUMERIC, "de_DE.UTF-8"))
+        GTEST_SKIP() << "de_DE.UTF-8 locale not installed";
     float f = 0;
     const auto e = detail::parse_float("0.5", f);
     std::setlocale(LC_NUMERIC, saved.c_str());
@@ -224,7 +232,8 @@ TEST(VrmlParser, ReadsEveryFieldOfAllFieldsFixture) {
     EXPECT_EQ(r->scene.source_format, "vrml");
     ASSERT_EQ(r->scene.roots.size(), 6u);  // WorldInfo Viewpoint PROTO Root ROUTE ROUTE
     EXPECT_EQ(r->scene.nodes[r->scene.roots[2]].kind, "PROTO");
-    EXPECT_EQ(r->scene.nodes[r->scene.roots[4]].verbatim, "ROUTE Clock.fraction_changed TO Mover.set_fraction");
+    EXPECT_EQ(r->scene.nodes[r->scene.roots[4]].verbatim,
+              "ROUTE Clock.fraction_changed TO Mover.set_fraction");
     const Node* proto_instance = find_node(r->scene, "Thing");
     ASSERT_NE(proto_instance, nullptr);
     EXPECT_EQ(proto_instance->verbatim, "Thing { c 0 1 0 }");
@@ -256,9 +265,12 @@ TEST(VrmlParser, CcwFalseEqualsHandReversedTwin) {
     for (std::size_t f = 0; f < m.face_count(); ++f) {
         const auto [i, j, k] = m.face(f);
         const Vec3f p = m.positions[i], q = m.positions[j], r = m.positions[k];
-        const double nx = (double(q.y) - p.y) * (double(r.z) - p.z) - (double(q.z) - p.z) * (double(r.y) - p.y);
-        const double ny = (double(q.z) - p.z) * (double(r.x) - p.x) - (double(q.x) - p.x) * (double(r.z) - p.z);
-        const double nz = (double(q.x) - p.x) * (double(r.y) - p.y) - (double(q.y) - p.y) * (double(r.x) - p.x);
+        const double nx =
+            (double(q.y) - p.y) * (double(r.z) - p.z) - (double(q.z) - p.z) * (double(r.y) - p.y);
+        const double ny =
+            (double(q.z) - p.z) * (double(r.x) - p.x) - (double(q.x) - p.x) * (double(r.z) - p.z);
+        const double nz =
+            (double(q.x) - p.x) * (double(r.y) - p.y) - (double(q.y) - p.y) * (double(r.x) - p.x);
         const double cx = (p.x + q.x + r.x) / 3.0 - 0.5, cy = (p.y + q.y + r.y) / 3.0 - 0.5,
                      cz = (p.z + q.z + r.z) / 3.0 - 0.3;
         EXPECT_GT(nx * cx + ny * cy + nz * cz, 0) << "face " << f;
@@ -274,7 +286,8 @@ TEST(VrmlParser, EarClipsConcavePolygons) {
     for (std::size_t f = 0; f < m.face_count(); ++f) {
         const auto [i, j, k] = m.face(f);
         const Vec3f p = m.positions[i], q = m.positions[j], s = m.positions[k];
-        const double a = 0.5 * ((double(q.x) - p.x) * (double(s.y) - p.y) - (double(q.y) - p.y) * (double(s.x) - p.x));
+        const double a = 0.5 * ((double(q.x) - p.x) * (double(s.y) - p.y) -
+                                (double(q.y) - p.y) * (double(s.x) - p.x));
         EXPECT_GT(a, 0) << "face " << f << " is flipped or degenerate";
         area += a;
     }
@@ -353,10 +366,11 @@ TEST(VrmlParser, ReadsTriangleSets) {
 }
 
 TEST(VrmlParser, DropsFacesWithFewerThanThreeVerticesAndReportsIt) {
-    const auto r = read_text(std::string(kHeader) +
-                                 "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }"
-                                 " coordIndex [ 0 1 -1 -1 0 1 2 -1 2 ] } }",
-                             "drop.wrl");
+    const auto r = read_text(
+        std::string(kHeader) +
+            "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }"
+            " coordIndex [ 0 1 -1 -1 0 1 2 -1 2 ] } }",
+        "drop.wrl");
     ASSERT_TRUE(r) << r.error().to_string();
     EXPECT_EQ(r->scene.shapes[0].mesh.face_count(), 1u);
     bool repaired = false;
@@ -365,7 +379,8 @@ TEST(VrmlParser, DropsFacesWithFewerThanThreeVerticesAndReportsIt) {
 }
 
 TEST(VrmlParser, ReportsDuplicateFieldAndUsesTheLastValue) {
-    const auto r = read_text(std::string(kHeader) + "Transform { translation 1 1 1\n translation 2 2 2 }", "dup.wrl");
+    const auto r = read_text(
+        std::string(kHeader) + "Transform { translation 1 1 1\n translation 2 2 2 }", "dup.wrl");
     ASSERT_TRUE(r) << r.error().to_string();
     EXPECT_EQ(r->scene.nodes[0].transform.translation, (std::array<double, 3>{2, 2, 2}));
     ASSERT_EQ(r->diagnostics.size(), 1u);
@@ -374,10 +389,11 @@ TEST(VrmlParser, ReportsDuplicateFieldAndUsesTheLastValue) {
 }
 
 TEST(VrmlParser, ProtoNeverFailsTheParse) {
-    const auto r = read_text(std::string(kHeader) +
-                                 "PROTO P [ field SFNode n NULL eventIn SFBool go ] { Group { children IS n } }\n"
-                                 "P { n Shape { } }\nDEF X P { }\nGroup { children [ USE X ] }",
-                             "proto.wrl");
+    const auto r = read_text(
+        std::string(kHeader) +
+            "PROTO P [ field SFNode n NULL eventIn SFBool go ] { Group { children IS n } }\n"
+            "P { n Shape { } }\nDEF X P { }\nGroup { children [ USE X ] }",
+        "proto.wrl");
     ASSERT_TRUE(r) << r.error().to_string();
     EXPECT_EQ(r->scene.roots.size(), 4u);
 }
@@ -407,7 +423,9 @@ TEST(VrmlParser, RejectsIndexPastCoordCount) {
     EXPECT_EQ(r.error().message, "coordIndex[6] = 7 is past the 3 points of Coordinate \"body\"");
 }
 
-TEST(VrmlParser, RejectsBadNumber) { expect_error_at(read_fixture("bad/bad_number.wrl"), ErrorCode::Parse, 4, 48); }
+TEST(VrmlParser, RejectsBadNumber) {
+    expect_error_at(read_fixture("bad/bad_number.wrl"), ErrorCode::Parse, 4, 48);
+}
 
 TEST(VrmlParser, RejectsFractionInMFInt32) {
     expect_error_at(read_fixture("bad/fraction_in_index.wrl"), ErrorCode::Parse, 5, 20);
@@ -445,23 +463,27 @@ TEST(VrmlParser, RejectsUnknownFieldOfKnownNode) {
 
 TEST(VrmlParser, RejectsNegativeIndexOtherThanMinusOne) {
     const auto r = read_text(std::string(kHeader) +
-                                 "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0 ] } coordIndex [ 0 -2 0 ] } }",
+                                 "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 "
+                                 "0 ] } coordIndex [ 0 -2 0 ] } }",
                              "neg.wrl");
     expect_error_at(r, ErrorCode::Parse, 2, 87);
 }
 
 TEST(VrmlParser, RejectsTooFewPerFaceColors) {
-    const auto r = read_text(std::string(kHeader) +
-                                 "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
-                                 " coordIndex [ 0 1 2 -1 0 2 1 ] colorPerVertex FALSE color Color { color [ 1 0 0 ] } } }",
-                             "colors.wrl");
+    const auto r = read_text(
+        std::string(kHeader) +
+            "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+            " coordIndex [ 0 1 2 -1 0 2 1 ] colorPerVertex FALSE color Color { color [ 1 0 0 ] } } "
+            "}",
+        "colors.wrl");
     ASSERT_FALSE(r);
     EXPECT_EQ(r.error().code, ErrorCode::Parse);
     EXPECT_EQ(r.error().where.line, 2u);
 }
 
 TEST(VrmlParser, RejectsTrailingGarbage) {
-    expect_error_at(read_text(std::string(kHeader) + "Group { }\n}\n", "trail.wrl"), ErrorCode::Parse, 3, 1);
+    expect_error_at(read_text(std::string(kHeader) + "Group { }\n}\n", "trail.wrl"),
+                    ErrorCode::Parse, 3, 1);
 }
 
 TEST(VrmlParser, RejectsMissingHeader) {
@@ -514,17 +536,25 @@ TEST(VrmlWriter, GivesEveryShapeAnAppearanceAndMaterial) {
 TEST(VrmlWriter, GivesPassthroughShapesAMaterialToo) {
     const auto r = read_text(std::string(kHeader) +
                                  "Shape { geometry Box { } }\n"
-                                 "Shape { appearance Appearance { texture ImageTexture { url \"a.png\" } } geometry Sphere { } }\n"
-                                 "Shape { appearance Appearance { material Material { diffuseColor 1 0 0 } } geometry Cone { } }\n",
+                                 "Shape { appearance Appearance { texture ImageTexture { url "
+                                 "\"a.png\" } } geometry Sphere { } }\n"
+                                 "Shape { appearance Appearance { material Material { diffuseColor "
+                                 "1 0 0 } } geometry Cone { } }\n",
                              "prims.wrl");
     ASSERT_TRUE(r) << r.error().to_string();
     Diagnostics d;
     const auto text = encode(r->scene, Format::Vrml, &d);
     ASSERT_TRUE(text);
-    EXPECT_NE(text->find("Shape { appearance Appearance { material Material { } } geometry Box { } }"), std::string::npos)
+    EXPECT_NE(
+        text->find("Shape { appearance Appearance { material Material { } } geometry Box { } }"),
+        std::string::npos)
         << *text;
-    EXPECT_NE(text->find("Appearance { material Material { } texture ImageTexture"), std::string::npos) << *text;
-    EXPECT_NE(text->find("Appearance { material Material { diffuseColor 1 0 0 } }"), std::string::npos) << *text;
+    EXPECT_NE(text->find("Appearance { material Material { } texture ImageTexture"),
+              std::string::npos)
+        << *text;
+    EXPECT_NE(text->find("Appearance { material Material { diffuseColor 1 0 0 } }"),
+              std::string::npos)
+        << *text;
     EXPECT_EQ(d.size(), 2u);
     ASSERT_TRUE(read_text(*text, "prims2.wrl"));
 }
@@ -561,7 +591,8 @@ TEST(VrmlWriter, NumbersRoundTripBitExact) {
         }
         m.positions.push_back({v[0], v[1], v[2]});
     }
-    for (std::uint32_t i = 0; i + 2 < 3000; i += 3) m.indices.insert(m.indices.end(), {i, i + 1, i + 2});
+    for (std::uint32_t i = 0; i + 2 < 3000; i += 3)
+        m.indices.insert(m.indices.end(), {i, i + 1, i + 2});
     const Scene scene = Scene::from_mesh(m, "random");
     for (const Format f : {Format::Vrml, Format::X3dv, Format::X3d}) {
         const auto back = round_trip(scene, f);
@@ -577,8 +608,10 @@ TEST(VrmlWriter, ReemitsVerbatimNodesForClassicOutput) {
         Diagnostics d;
         const auto text = encode(r->scene, f, &d);
         ASSERT_TRUE(text);
-        EXPECT_NE(text->find("Viewpoint { position 0 0 10 description \"front\" }"), std::string::npos);
-        EXPECT_NE(text->find("ROUTE Mover.value_changed TO Root.set_translation"), std::string::npos);
+        EXPECT_NE(text->find("Viewpoint { position 0 0 10 description \"front\" }"),
+                  std::string::npos);
+        EXPECT_NE(text->find("ROUTE Mover.value_changed TO Root.set_translation"),
+                  std::string::npos);
         EXPECT_NE(text->find("PROTO Thing"), std::string::npos);
         EXPECT_NE(text->find("whichChoice 0"), std::string::npos);
         EXPECT_NE(text->find(f == Format::Vrml ? "choice [" : "children ["), std::string::npos);
@@ -593,7 +626,9 @@ TEST(VrmlWriter, ReportsVerbatimNodesLostInXmlOutput) {
     const auto text = encode(r->scene, Format::X3d, &d);
     ASSERT_TRUE(text);
     bool viewpoint = false;
-    for (const Diagnostic& x : d) viewpoint |= x.kind == Diagnostic::Kind::Loss && x.message.find("Viewpoint") != std::string::npos;
+    for (const Diagnostic& x : d)
+        viewpoint |=
+            x.kind == Diagnostic::Kind::Loss && x.message.find("Viewpoint") != std::string::npos;
     EXPECT_TRUE(viewpoint);
 }
 
@@ -610,8 +645,9 @@ TEST(VrmlWriter, KeepsDefUseForSharedShapesAndNodes) {
 }
 
 TEST(VrmlWriter, NeverWritesBackgroundGroundColorWithoutGroundAngle) {
-    const auto r = read_text(std::string(kHeader) + "Background {\n groundColor 0.1 0.2 0.4\n skyColor 0.1 0.2 0.4\n}\n",
-                             "bg.wrl");
+    const auto r = read_text(
+        std::string(kHeader) + "Background {\n groundColor 0.1 0.2 0.4\n skyColor 0.1 0.2 0.4\n}\n",
+        "bg.wrl");
     ASSERT_TRUE(r) << r.error().to_string();
     Diagnostics d;
     const auto text = encode(r->scene, Format::Vrml, &d);
@@ -645,11 +681,20 @@ Scene built_scene() {
     Mesh quad;
     quad.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
     quad.indices = {0, 1, 2, 0, 2, 3};
-    AttributeChannel uv{"TEXCOORD_0", AttributeKind::TexCoord, Binding::PerFace, 2, {0, 0, 1, 1}, {0, 1}};
-    AttributeChannel rgba{"COLOR_0", AttributeKind::Color, Binding::PerVertex, 4,
-                          {1, 0, 0, 1, 0, 1, 0, 0.5f, 0, 0, 1, 1, 1, 1, 1, 1}, {}};
-    AttributeChannel nrm{"NORMAL", AttributeKind::Normal, Binding::PerVertex, 3,
-                         {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1}, {}};
+    AttributeChannel uv{"TEXCOORD_0", AttributeKind::TexCoord, Binding::PerFace, 2, {0, 0, 1, 1},
+                        {0, 1}};
+    AttributeChannel rgba{"COLOR_0",
+                          AttributeKind::Color,
+                          Binding::PerVertex,
+                          4,
+                          {1, 0, 0, 1, 0, 1, 0, 0.5f, 0, 0, 1, 1, 1, 1, 1, 1},
+                          {}};
+    AttributeChannel nrm{"NORMAL",
+                         AttributeKind::Normal,
+                         Binding::PerVertex,
+                         3,
+                         {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1},
+                         {}};
     quad.attributes = {nrm, rgba, uv};
     Shape a;
     a.name = "quad";
@@ -722,7 +767,8 @@ TEST(VrmlWriter, WritesSceneBuiltInCodeInEveryFormat) {
         const auto a = s.nodes[0].transform.to_matrix(), b = root->transform.to_matrix();
         for (int i = 0; i < 16; ++i) EXPECT_NEAR(a[i], b[i], 1e-12) << i;
         if (have_program("tovrmlx3d")) {
-            const fs::path file = fs::temp_directory_path() / ("meshpost_built_" + std::to_string(::getpid()) + extension(f));
+            const fs::path file = fs::temp_directory_path() /
+                                  ("meshpost_built_" + std::to_string(::getpid()) + extension(f));
             std::ofstream(file, std::ios::binary) << *text;
             EXPECT_EQ(tovrmlx3d_stderr(file), "") << *text;
             std::error_code ec;
@@ -742,7 +788,8 @@ Scene comparable(Scene s, Format out) {
         for (AttributeChannel& a : shape.mesh.attributes) {
             if (a.kind != AttributeKind::Color || a.components != 4) continue;
             std::vector<float> rgb;
-            for (std::size_t i = 0; i + 3 < a.values.size(); i += 4) rgb.insert(rgb.end(), {a.values[i], a.values[i + 1], a.values[i + 2]});
+            for (std::size_t i = 0; i + 3 < a.values.size(); i += 4)
+                rgb.insert(rgb.end(), {a.values[i], a.values[i + 1], a.values[i + 2]});
             a.values = std::move(rgb);
             a.components = 3;
         }
@@ -775,8 +822,10 @@ TEST(VrmlRoundTrip, SharedModelsParseAndRoundTrip) {
         EXPECT_GT(r->scene.face_count(), 0u) << path;
         for (const Format out : {Format::Vrml, Format::X3dv, Format::X3d}) {
             const auto back = round_trip(r->scene, out);
-            ASSERT_TRUE(back) << path << " -> " << to_string(out) << ": " << back.error().to_string();
-            expect_same_shapes(comparable(r->scene, out), back->scene, path.string() + " -> " + to_string(out));
+            ASSERT_TRUE(back) << path << " -> " << to_string(out) << ": "
+                              << back.error().to_string();
+            expect_same_shapes(comparable(r->scene, out), back->scene,
+                               path.string() + " -> " + to_string(out));
         }
     }
 }
@@ -805,8 +854,10 @@ TEST(VrmlRoundTrip, SharedModelFaceCountsMatchTheManifest) {
 
 TEST(VrmlExternal, TovrmlX3dReadsOurOutputWithoutWarnings) {
     if (!have_program("tovrmlx3d"))
-        GTEST_SKIP() << "tovrmlx3d not installed (Debian package view3dscene; tools/setup.sh installs it)";
-    const fs::path dir = fs::temp_directory_path() / ("meshpost_vrml_" + std::to_string(::getpid()));
+        GTEST_SKIP()
+            << "tovrmlx3d not installed (Debian package view3dscene; tools/setup.sh installs it)";
+    const fs::path dir =
+        fs::temp_directory_path() / ("meshpost_vrml_" + std::to_string(::getpid()));
     fs::create_directories(dir);
     std::vector<std::pair<std::string, Scene>> inputs;
     for (const std::string& f : good_fixtures()) {
@@ -831,7 +882,8 @@ TEST(VrmlExternal, TovrmlX3dReadsOurOutputWithoutWarnings) {
             const fs::path file = dir / (std::to_string(n++) + extension(out));
             std::ofstream(file, std::ios::binary) << *text;
             const std::string err = tovrmlx3d_stderr(file);
-            EXPECT_TRUE(err.empty()) << name << " -> " << to_string(out) << " (" << file << "):\n" << err;
+            EXPECT_TRUE(err.empty()) << name << " -> " << to_string(out) << " (" << file << "):\n"
+                                     << err;
         }
     }
     std::error_code ec;
@@ -853,15 +905,24 @@ TEST(VrmlRobustness, MutatedFixturesNeverCrashAndErrorsHaveLocations) {
             for (int e = 0; e < edits && !text.empty(); ++e) {
                 const std::size_t at = rng() % text.size();
                 switch (rng() % 4) {
-                    case 0: text[at] = noise[rng() % std::strlen(noise)]; break;
-                    case 1: text.resize(at); break;
-                    case 2: text.insert(at, text.substr(at, rng() % 64)); break;
-                    default: text.erase(at, rng() % 16); break;
+                    case 0:
+                        text[at] = noise[rng() % std::strlen(noise)];
+                        break;
+                    case 1:
+                        text.resize(at);
+                        break;
+                    case 2:
+                        text.insert(at, text.substr(at, rng() % 64));
+                        break;
+                    default:
+                        text.erase(at, rng() % 16);
+                        break;
                 }
             }
             const auto r = read_text(text, fs::path(f).filename().string());
             if (r) {
-                for (const Shape& s : r->scene.shapes) EXPECT_TRUE(validate(s.mesh)) << f << " mutation " << k;
+                for (const Shape& s : r->scene.shapes)
+                    EXPECT_TRUE(validate(s.mesh)) << f << " mutation " << k;
                 const auto out = encode(r->scene, Format::X3d);
                 EXPECT_TRUE(out) << f << " mutation " << k;
             } else {
@@ -879,7 +940,9 @@ TEST(VrmlRobustness, MaximumNestingFitsInASmallThreadStack) {
     // Shape, its geometry and Coordinate) must not need a big stack.
     std::string text = kHeader;
     for (int i = 0; i < 250; ++i) text += "Transform { children [\n";
-    text += "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] } coordIndex [ 0 1 2 ] } }\n";
+    text +=
+        "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] } "
+        "coordIndex [ 0 1 2 ] } }\n";
     for (int i = 0; i < 250; ++i) text += "] }\n";
     struct Job {
         std::string* text;

@@ -51,7 +51,8 @@ inline std::string extension(Format f) {
     return f == Format::Vrml ? ".wrl" : f == Format::X3d ? ".x3d" : ".x3dv";
 }
 
-inline Result<std::string> encode(const Scene& scene, Format format, Diagnostics* diagnostics = nullptr) {
+inline Result<std::string> encode(const Scene& scene, Format format,
+                                  Diagnostics* diagnostics = nullptr) {
     WriteOptions o;
     o.format = format;
     Diagnostics d;
@@ -90,7 +91,8 @@ inline void expect_same_mesh(const Mesh& a, const Mesh& b, const std::string& wh
         EXPECT_EQ(x.indices, y.indices) << what << " " << x.name;
         ASSERT_EQ(x.values.size(), y.values.size()) << what << " " << x.name;
         for (std::size_t i = 0; i < x.values.size(); ++i)
-            ASSERT_TRUE(bits_equal(x.values[i], y.values[i])) << what << " " << x.name << " value " << i;
+            ASSERT_TRUE(bits_equal(x.values[i], y.values[i]))
+                << what << " " << x.name << " value " << i;
     }
 }
 
@@ -123,7 +125,8 @@ inline bool have_program(const char* name) {
 /// Runs tovrmlx3d on a file; returns its stderr (it exits 0 even on errors).
 inline std::string tovrmlx3d_stderr(const fs::path& file) {
     const fs::path err = file.string() + ".stderr";
-    const std::string cmd = "tovrmlx3d '" + file.string() + "' > /dev/null 2> '" + err.string() + "'";
+    const std::string cmd =
+        "tovrmlx3d '" + file.string() + "' > /dev/null 2> '" + err.string() + "'";
     const int rc = std::system(cmd.c_str());
     std::string text = read_file(err);
     if (rc != 0) text += "\n(exit status " + std::to_string(rc) + ")";
@@ -137,8 +140,8 @@ inline std::vector<fs::path> shared_models() {
     std::error_code ec;
     for (const char* dir : {"castle-engine-demo-models", "assimp-testmodels/WRL"}) {
         if (!fs::is_directory(root / dir, ec)) continue;
-        for (auto it = fs::recursive_directory_iterator(root / dir, ec); it != fs::recursive_directory_iterator();
-             it.increment(ec)) {
+        for (auto it = fs::recursive_directory_iterator(root / dir, ec);
+             it != fs::recursive_directory_iterator(); it.increment(ec)) {
             const std::string n = it->path().filename().string();
             auto ends = [&](const char* s) {
                 const std::size_t k = std::strlen(s);
@@ -155,8 +158,9 @@ inline std::vector<fs::path> shared_models() {
 
 /// Every fixture that must parse.
 inline std::vector<std::string> good_fixtures() {
-    return {"wrl/all_fields.wrl", "wrl/tetra.wrl",  "wrl/ccw_false.wrl",       "wrl/ccw_true_twin.wrl",
-            "wrl/concave.wrl",    "wrl/def_use.wrl", "wrl/passthrough.wrl",    "wrl/lod.wrl", "x3d/all_fields.x3dv",
+    return {"wrl/all_fields.wrl",     "wrl/tetra.wrl",      "wrl/ccw_false.wrl",
+            "wrl/ccw_true_twin.wrl",  "wrl/concave.wrl",    "wrl/def_use.wrl",
+            "wrl/passthrough.wrl",    "wrl/lod.wrl",        "x3d/all_fields.x3dv",
             "x3d/triangle_sets.x3dv", "x3d/all_fields.x3d", "x3d/triangle_sets.x3d"};
 }
 

@@ -1,6 +1,5 @@
 // X3D XML reader (pugixml) and the XML writer.
 #include <gtest/gtest.h>
-
 #include <pthread.h>
 
 #include <cmath>
@@ -12,14 +11,16 @@ using namespace vrmltest;
 
 namespace {
 
-void expect_error_at(const Result<Decoded>& r, ErrorCode code, std::uint32_t line, std::uint32_t column) {
+void expect_error_at(const Result<Decoded>& r, ErrorCode code, std::uint32_t line,
+                     std::uint32_t column) {
     ASSERT_FALSE(r.has_value()) << "expected an error";
     EXPECT_EQ(r.error().code, code) << r.error().to_string();
     EXPECT_EQ(r.error().where.line, line) << r.error().to_string();
     EXPECT_EQ(r.error().where.column, column) << r.error().to_string();
 }
 
-const char* kOpen = "<?xml version=\"1.0\"?>\n<X3D profile=\"Interchange\" version=\"3.3\">\n<Scene>\n";
+const char* kOpen =
+    "<?xml version=\"1.0\"?>\n<X3D profile=\"Interchange\" version=\"3.3\">\n<Scene>\n";
 const char* kClose = "</Scene>\n</X3D>\n";
 
 }  // namespace
@@ -105,17 +106,22 @@ TEST(X3dXml, AcceptsDoctypeWithoutFetchingIt) {
     ASSERT_TRUE(r) << r.error().to_string();
 }
 
-TEST(X3dXml, RejectsMalformedXml) { expect_error_at(read_fixture("bad/malformed.x3d"), ErrorCode::Parse, 5, 5); }
+TEST(X3dXml, RejectsMalformedXml) {
+    expect_error_at(read_fixture("bad/malformed.x3d"), ErrorCode::Parse, 5, 5);
+}
 
-TEST(X3dXml, RejectsTwoScenes) { expect_error_at(read_fixture("bad/two_scenes.x3d"), ErrorCode::Parse, 4, 3); }
+TEST(X3dXml, RejectsTwoScenes) {
+    expect_error_at(read_fixture("bad/two_scenes.x3d"), ErrorCode::Parse, 4, 3);
+}
 
 TEST(X3dXml, RejectsMissingScene) {
-    expect_error_at(read_text("<?xml version=\"1.0\"?>\n<X3D>\n<head/>\n</X3D>\n", "noscene.x3d"), ErrorCode::Parse,
-                    2, 1);
+    expect_error_at(read_text("<?xml version=\"1.0\"?>\n<X3D>\n<head/>\n</X3D>\n", "noscene.x3d"),
+                    ErrorCode::Parse, 2, 1);
 }
 
 TEST(X3dXml, RejectsRootOtherThanX3d) {
-    expect_error_at(read_text("<?xml version=\"1.0\"?>\n<html/>\n", "html.x3d"), ErrorCode::Parse, 2, 1);
+    expect_error_at(read_text("<?xml version=\"1.0\"?>\n<html/>\n", "html.x3d"), ErrorCode::Parse,
+                    2, 1);
 }
 
 TEST(X3dXml, RejectsEntityDeclarations) {
@@ -129,18 +135,19 @@ TEST(X3dXml, RejectsIndexPastCoordCount) {
 }
 
 TEST(X3dXml, RejectsBadNumberInAttribute) {
-    const std::string text = std::string(kOpen) +
-                             "<Transform translation=\"1 2 x3\"/>\n" + kClose;
+    const std::string text = std::string(kOpen) + "<Transform translation=\"1 2 x3\"/>\n" + kClose;
     expect_error_at(read_text(text, "num.x3d"), ErrorCode::Parse, 4, 29);
 }
 
 TEST(X3dXml, RejectsUseOfUndefinedName) {
-    const std::string text = std::string(kOpen) + "<Group>\n  <Shape USE=\"Nope\"/>\n</Group>\n" + kClose;
+    const std::string text =
+        std::string(kOpen) + "<Group>\n  <Shape USE=\"Nope\"/>\n</Group>\n" + kClose;
     expect_error_at(read_text(text, "use.x3d"), ErrorCode::Parse, 5, 15);
 }
 
 TEST(X3dXml, RejectsDefUseCycle) {
-    const std::string text = std::string(kOpen) + "<Group DEF=\"A\">\n  <Group USE=\"A\"/>\n</Group>\n" + kClose;
+    const std::string text =
+        std::string(kOpen) + "<Group DEF=\"A\">\n  <Group USE=\"A\"/>\n</Group>\n" + kClose;
     expect_error_at(read_text(text, "cycle.x3d"), ErrorCode::Parse, 5, 15);
 }
 
@@ -175,11 +182,12 @@ TEST(X3dXml, SniffsXmlEvenWithAnotherExtension) {
 }
 
 TEST(X3dXml, AcceptsCommasAndBareUrl) {
-    const std::string text = std::string(kOpen) +
-                             "<Shape><Appearance><ImageTexture url=\"plain.png\"/></Appearance>"
-                             "<IndexedFaceSet coordIndex=\"0,1,2,-1\"><Coordinate point=\"0 0 0,1 0 0 ,0 1 0\"/>"
-                             "</IndexedFaceSet></Shape>\n" +
-                             kClose;
+    const std::string text =
+        std::string(kOpen) +
+        "<Shape><Appearance><ImageTexture url=\"plain.png\"/></Appearance>"
+        "<IndexedFaceSet coordIndex=\"0,1,2,-1\"><Coordinate point=\"0 0 0,1 0 0 ,0 1 0\"/>"
+        "</IndexedFaceSet></Shape>\n" +
+        kClose;
     const auto r = read_text(text, "commas.x3d");
     ASSERT_TRUE(r) << r.error().to_string();
     ASSERT_EQ(r->scene.shapes.size(), 1u);
@@ -190,7 +198,9 @@ TEST(X3dXml, AcceptsCommasAndBareUrl) {
 TEST(X3dXml, MaximumNestingFitsInASmallThreadStack) {
     std::string text = kOpen;
     for (int i = 0; i < 250; ++i) text += "<Transform>\n";
-    text += "<Shape><IndexedFaceSet coordIndex='0 1 2'><Coordinate point='0 0 0 1 0 0 0 1 0'/></IndexedFaceSet></Shape>\n";
+    text +=
+        "<Shape><IndexedFaceSet coordIndex='0 1 2'><Coordinate point='0 0 0 1 0 0 0 1 "
+        "0'/></IndexedFaceSet></Shape>\n";
     for (int i = 0; i < 250; ++i) text += "</Transform>\n";
     text += kClose;
     struct Job {
@@ -209,7 +219,8 @@ TEST(X3dXml, MaximumNestingFitsInASmallThreadStack) {
     auto run = [](void* p) -> void* {
         Job* j = static_cast<Job*>(p);
         const auto r = read_text(*j->text, "deep_ok.x3d");
-        j->ok = r.has_value() && r->scene.shapes.size() == 1 && encode(r->scene, Format::X3d).has_value();
+        j->ok = r.has_value() && r->scene.shapes.size() == 1 &&
+                encode(r->scene, Format::X3d).has_value();
         if (!r) j->why = r.error().to_string();
         return nullptr;
     };

@@ -48,7 +48,8 @@ Status check_channel(const IfsInput& in, const IfsChannel& ch, const std::vector
                 if (i >= ch.index.size()) {
                     if (separator) continue;
                     return make_error(ErrorCode::Parse,
-                                      std::string(field) + " has " + std::to_string(ch.index.size()) +
+                                      std::string(field) + " has " +
+                                          std::to_string(ch.index.size()) +
                                           " entries, fewer than the " +
                                           std::to_string(in.coord_index.size()) + " of coordIndex",
                                       locate(in, field, ch.index.size() - 1));
@@ -57,8 +58,8 @@ Status check_channel(const IfsInput& in, const IfsChannel& ch, const std::vector
                 if (separator) {
                     if (v != -1)
                         return make_error(ErrorCode::Parse,
-                                          std::string(field) + "[" + std::to_string(i) + "] = " +
-                                              std::to_string(v) +
+                                          std::string(field) + "[" + std::to_string(i) +
+                                              "] = " + std::to_string(v) +
                                               " where coordIndex ends a face with -1 (the face "
                                               "structures of the two fields differ)",
                                           locate(in, field, i));
@@ -71,9 +72,10 @@ Status check_channel(const IfsInput& in, const IfsChannel& ch, const std::vector
                                       locate(in, field, i));
                 if (static_cast<std::size_t>(v) >= count)
                     return make_error(ErrorCode::Parse,
-                                      std::string(field) + "[" + std::to_string(i) + "] = " +
-                                          std::to_string(v) + " is past the " + std::to_string(count) +
-                                          " " + value_word(ch, in) + " of " + node,
+                                      std::string(field) + "[" + std::to_string(i) +
+                                          "] = " + std::to_string(v) + " is past the " +
+                                          std::to_string(count) + " " + value_word(ch, in) +
+                                          " of " + node,
                                       locate(in, field, i));
             }
         } else if (count < in.points.size()) {
@@ -82,10 +84,11 @@ Status check_channel(const IfsInput& in, const IfsChannel& ch, const std::vector
                 for (std::size_t i = p.begin; i < p.end; ++i)
                     if (static_cast<std::size_t>(in.coord_index[i]) >= count)
                         return make_error(ErrorCode::Parse,
-                                          "coordIndex[" + std::to_string(i) + "] = " +
-                                              std::to_string(in.coord_index[i]) + " is past the " +
-                                              std::to_string(count) + " " + value_word(ch, in) +
-                                              " of " + node + " (used per vertex without " + field + ")",
+                                          "coordIndex[" + std::to_string(i) +
+                                              "] = " + std::to_string(in.coord_index[i]) +
+                                              " is past the " + std::to_string(count) + " " +
+                                              value_word(ch, in) + " of " + node +
+                                              " (used per vertex without " + field + ")",
                                           locate(in, "coordIndex", i));
         }
     } else {
@@ -100,16 +103,17 @@ Status check_channel(const IfsInput& in, const IfsChannel& ch, const std::vector
                 const std::int32_t v = ch.index[f];
                 if (v < 0 || static_cast<std::size_t>(v) >= count)
                     return make_error(ErrorCode::Parse,
-                                      std::string(field) + "[" + std::to_string(f) + "] = " +
-                                          std::to_string(v) + " is past the " + std::to_string(count) +
-                                          " " + value_word(ch, in) + " of " + node + " (per face)",
+                                      std::string(field) + "[" + std::to_string(f) +
+                                          "] = " + std::to_string(v) + " is past the " +
+                                          std::to_string(count) + " " + value_word(ch, in) +
+                                          " of " + node + " (per face)",
                                       locate(in, field, f));
             }
         } else if (count < polygon_count) {
             return make_error(ErrorCode::Parse,
                               node + " has " + std::to_string(count) + " " + value_word(ch, in) +
-                                  " for " + std::to_string(polygon_count) + " faces (per face, no " +
-                                  field + ")",
+                                  " for " + std::to_string(polygon_count) +
+                                  " faces (per face, no " + field + ")",
                               in.where);
         }
     }
@@ -120,8 +124,9 @@ double cross2(double ax, double ay, double bx, double by) { return ax * by - ay 
 
 }  // namespace
 
-bool triangulate_polygon(const std::vector<Vec3f>& points, const std::vector<std::uint32_t>& corners,
-                         bool convex, std::vector<std::uint32_t>& out) {
+bool triangulate_polygon(const std::vector<Vec3f>& points,
+                         const std::vector<std::uint32_t>& corners, bool convex,
+                         std::vector<std::uint32_t>& out) {
     const std::size_t n = corners.size();
     auto fan = [&](const std::vector<std::uint32_t>& ring) {
         for (std::size_t k = 1; k + 1 < ring.size(); ++k) {
@@ -153,9 +158,12 @@ bool triangulate_polygon(const std::vector<Vec3f>& points, const std::vector<std
     std::vector<double> u(n), v(n);
     for (std::size_t k = 0; k < n; ++k) {
         const Vec3f& p = points[corners[k]];
-        if (az >= ax && az >= ay) u[k] = p.x, v[k] = p.y;
-        else if (ax >= ay) u[k] = p.y, v[k] = p.z;
-        else u[k] = p.z, v[k] = p.x;
+        if (az >= ax && az >= ay)
+            u[k] = p.x, v[k] = p.y;
+        else if (ax >= ay)
+            u[k] = p.y, v[k] = p.z;
+        else
+            u[k] = p.z, v[k] = p.x;
     }
     double area = 0;
     for (std::size_t k = 0; k < n; ++k) area += cross2(u[k], v[k], u[(k + 1) % n], v[(k + 1) % n]);
@@ -199,7 +207,8 @@ bool triangulate_polygon(const std::vector<Vec3f>& points, const std::vector<std
         if (++misses > m) {
             // Self-intersecting or degenerate remainder: fan it, and say so.
             clean = false;
-            std::rotate(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(i % m), ring.end());
+            std::rotate(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(i % m),
+                        ring.end());
             fan(ring);
             return clean;
         }
@@ -305,7 +314,8 @@ Result<Mesh> build_ifs_mesh(const IfsInput& in, const ReadContext& ctx) {
     Mesh mesh;
     mesh.positions = in.points;
     mesh.indices.reserve(corner_of.size());
-    for (const std::size_t c : corner_of) mesh.indices.push_back(static_cast<std::uint32_t>(in.coord_index[c]));
+    for (const std::size_t c : corner_of)
+        mesh.indices.push_back(static_cast<std::uint32_t>(in.coord_index[c]));
 
     auto add_channel = [&](const IfsChannel& ch, const char* name, AttributeKind kind) {
         AttributeChannel out;
@@ -318,11 +328,13 @@ Result<Mesh> build_ifs_mesh(const IfsInput& in, const ReadContext& ctx) {
             out.binding = Binding::PerFace;
             out.indices.reserve(face_polygon.size());
             for (const std::uint32_t f : face_polygon)
-                out.indices.push_back(ch.index.empty() ? f : static_cast<std::uint32_t>(ch.index[f]));
+                out.indices.push_back(ch.index.empty() ? f
+                                                       : static_cast<std::uint32_t>(ch.index[f]));
         } else if (!ch.index.empty()) {
             out.binding = Binding::PerCorner;
             out.indices.reserve(corner_of.size());
-            for (const std::size_t c : corner_of) out.indices.push_back(static_cast<std::uint32_t>(ch.index[c]));
+            for (const std::size_t c : corner_of)
+                out.indices.push_back(static_cast<std::uint32_t>(ch.index[c]));
         } else if (count == point_count) {
             out.binding = Binding::PerVertex;
         } else {

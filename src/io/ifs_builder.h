@@ -19,8 +19,8 @@ namespace meshpost::detail {
 /// One of normal / color / texCoord with its index field and per-vertex flag.
 struct IfsChannel {
     bool present = false;
-    std::string node_type;        ///< "Normal", "Color", "ColorRGBA", "TextureCoordinate"
-    std::string node_name;        ///< DEF name, for messages
+    std::string node_type;  ///< "Normal", "Color", "ColorRGBA", "TextureCoordinate"
+    std::string node_name;  ///< DEF name, for messages
     std::uint8_t components = 3;
     std::vector<float> values;
     std::vector<std::int32_t> index;  ///< normalIndex / colorIndex / texCoordIndex
@@ -52,7 +52,8 @@ Result<Mesh> build_ifs_mesh(const IfsInput& in, const ReadContext& ctx);
 /// Triangulates one polygon given by `corners` (indices into `points`), appending
 /// triangles of positions 0..corners.size()-1 to `out`. Fan if `convex`, else ear
 /// clipping; returns false if ear clipping had to fall back to a fan.
-bool triangulate_polygon(const std::vector<Vec3f>& points, const std::vector<std::uint32_t>& corners,
-                         bool convex, std::vector<std::uint32_t>& out);
+bool triangulate_polygon(const std::vector<Vec3f>& points,
+                         const std::vector<std::uint32_t>& corners, bool convex,
+                         std::vector<std::uint32_t>& out);
 
 }  // namespace meshpost::detail

@@ -76,18 +76,61 @@ bool is_mesh_geometry(std::string_view t) {
 
 // Standard node types passed through without a "unknown node" loss.
 bool is_standard_passthrough(std::string_view t) {
-    static const std::unordered_set<std::string_view> kKnown = {
-        "Viewpoint", "OrthoViewpoint", "NavigationInfo", "Background", "TextureBackground", "Fog",
-        "DirectionalLight", "PointLight", "SpotLight", "WorldInfo", "Script", "Sound", "AudioClip",
-        "TimeSensor", "TouchSensor", "PlaneSensor", "SphereSensor", "CylinderSensor",
-        "ProximitySensor", "VisibilitySensor", "KeySensor", "StringSensor",
-        "PositionInterpolator", "OrientationInterpolator", "ScalarInterpolator",
-        "ColorInterpolator", "CoordinateInterpolator", "NormalInterpolator", "Inline",
-        "Box", "Sphere", "Cone", "Cylinder", "Text", "FontStyle", "ElevationGrid", "Extrusion",
-        "IndexedLineSet", "LineSet", "PointSet", "Shape", "MovieTexture", "PixelTexture",
-        "MultiTexture", "ViewpointGroup", "BooleanFilter", "BooleanToggle", "BooleanTrigger",
-        "IntegerSequencer", "BooleanSequencer", "MetadataString", "MetadataFloat",
-        "MetadataInteger", "MetadataDouble", "MetadataSet"};
+    static const std::unordered_set<std::string_view> kKnown = {"Viewpoint",
+                                                                "OrthoViewpoint",
+                                                                "NavigationInfo",
+                                                                "Background",
+                                                                "TextureBackground",
+                                                                "Fog",
+                                                                "DirectionalLight",
+                                                                "PointLight",
+                                                                "SpotLight",
+                                                                "WorldInfo",
+                                                                "Script",
+                                                                "Sound",
+                                                                "AudioClip",
+                                                                "TimeSensor",
+                                                                "TouchSensor",
+                                                                "PlaneSensor",
+                                                                "SphereSensor",
+                                                                "CylinderSensor",
+                                                                "ProximitySensor",
+                                                                "VisibilitySensor",
+                                                                "KeySensor",
+                                                                "StringSensor",
+                                                                "PositionInterpolator",
+                                                                "OrientationInterpolator",
+                                                                "ScalarInterpolator",
+                                                                "ColorInterpolator",
+                                                                "CoordinateInterpolator",
+                                                                "NormalInterpolator",
+                                                                "Inline",
+                                                                "Box",
+                                                                "Sphere",
+                                                                "Cone",
+                                                                "Cylinder",
+                                                                "Text",
+                                                                "FontStyle",
+                                                                "ElevationGrid",
+                                                                "Extrusion",
+                                                                "IndexedLineSet",
+                                                                "LineSet",
+                                                                "PointSet",
+                                                                "Shape",
+                                                                "MovieTexture",
+                                                                "PixelTexture",
+                                                                "MultiTexture",
+                                                                "ViewpointGroup",
+                                                                "BooleanFilter",
+                                                                "BooleanToggle",
+                                                                "BooleanTrigger",
+                                                                "IntegerSequencer",
+                                                                "BooleanSequencer",
+                                                                "MetadataString",
+                                                                "MetadataFloat",
+                                                                "MetadataInteger",
+                                                                "MetadataDouble",
+                                                                "MetadataSet"};
     return kKnown.count(t) != 0;
 }
 
@@ -107,7 +150,10 @@ std::array<double, 4> axis_angle_to_quaternion(const std::array<double, 4>& r) {
 class Parser {
 public:
     Parser(std::string_view text, Format format, const ReadContext& ctx, std::size_t start)
-        : text_(text), format_(format), ctx_(ctx), tok_(text, ctx, start),
+        : text_(text),
+          format_(format),
+          ctx_(ctx),
+          tok_(text, ctx, start),
           limits_(ctx.options ? ctx.options->limits : Limits{}) {}
 
     Result<Scene> run() {
@@ -116,8 +162,7 @@ public:
             MESHPOST_TRY(parse_statement(scene_.roots, true));
         }
         for (const auto& [type, entry] : passthrough_)
-            ctx_.report(entry.kind,
-                        std::to_string(entry.count) + "x " + type + " " + entry.what,
+            ctx_.report(entry.kind, std::to_string(entry.count) + "x " + type + " " + entry.what,
                         entry.where);
         return std::move(scene_);
     }
@@ -146,8 +191,8 @@ private:
         return s;
     }
 
-    [[gnu::noinline]] void note_passthrough(const std::string& type, Diagnostic::Kind kind, std::string what,
-                          const SourceLocation& at) {
+    [[gnu::noinline]] void note_passthrough(const std::string& type, Diagnostic::Kind kind,
+                                            std::string what, const SourceLocation& at) {
         auto [it, inserted] = passthrough_.try_emplace(type);
         if (inserted) {
             it->second.kind = kind;
@@ -160,7 +205,8 @@ private:
     // ---- field values -------------------------------------------------------
 
     static bool ends_list(const Token& t) {
-        return t.kind == TokenKind::End || t.kind == TokenKind::RBrace || t.kind == TokenKind::LBrace;
+        return t.kind == TokenKind::End || t.kind == TokenKind::RBrace ||
+               t.kind == TokenKind::LBrace;
     }
     // An MF list cut short: reported at its '[' (ROBUSTNESS.md V3).
     [[gnu::noinline]] Error unclosed(const Token& open, const char* field) const {
@@ -215,7 +261,8 @@ private:
     }
 
     // MFFloat / MFVec2f / MFVec3f / MFColor: `[ ... ]` or one value.
-    [[gnu::noinline]] Status parse_mf_floats(std::vector<float>& out, std::size_t components, const char* field) {
+    [[gnu::noinline]] Status parse_mf_floats(std::vector<float>& out, std::size_t components,
+                                             const char* field) {
         out.clear();
         const Token open = cur();
         if (cur().kind == TokenKind::LBracket) {
@@ -247,7 +294,7 @@ private:
     }
 
     [[gnu::noinline]] Status parse_mf_int32(std::vector<std::int32_t>& out, const char* field,
-                          FieldStart* start = nullptr) {
+                                            FieldStart* start = nullptr) {
         out.clear();
         const Token open = cur();
         if (start) *start = FieldStart{open.offset, open.line, open.column};
@@ -302,7 +349,8 @@ private:
                 case TokenKind::LBracket:
                     if (open.size() + depth_ >= limits_.max_depth)
                         return make_error(ErrorCode::LimitExceeded,
-                                          "nesting deeper than " + std::to_string(limits_.max_depth) +
+                                          "nesting deeper than " +
+                                              std::to_string(limits_.max_depth) +
                                               " (raise it with --max-depth)",
                                           where(t));
                     open.push_back(t);
@@ -310,7 +358,8 @@ private:
                 case TokenKind::RBrace:
                 case TokenKind::RBracket: {
                     if (open.empty()) return error_here("unexpected " + describe(t));
-                    const bool match = (t.kind == TokenKind::RBrace) == (open.back().kind == TokenKind::LBrace);
+                    const bool match =
+                        (t.kind == TokenKind::RBrace) == (open.back().kind == TokenKind::LBrace);
                     if (!match)
                         return error_here(describe(t) + " closes the " + describe(open.back()) +
                                           " opened at line " + std::to_string(open.back().line));
@@ -336,7 +385,8 @@ private:
                         defs_[p.name] = p;
                     }
                     break;
-                default: break;
+                default:
+                    break;
             }
             MESHPOST_TRY(tok_.advance());
         } while (!open.empty());
@@ -366,7 +416,8 @@ private:
     SourceLocation locate_index(const FieldStart& start, std::size_t i) const {
         Tokenizer t(text_, ctx_, start.offset, start.line, start.column);
         if (!t.advance()) return ctx_.at(start.line, start.column);
-        if (t.current().kind == TokenKind::LBracket && !t.advance()) return ctx_.at(start.line, start.column);
+        if (t.current().kind == TokenKind::LBracket && !t.advance())
+            return ctx_.at(start.line, start.column);
         for (std::size_t k = 0; k < i; ++k)
             if (!t.advance() || t.current().kind != TokenKind::Number) break;
         return t.where(t.current());
@@ -388,11 +439,15 @@ private:
         return add_child(p, into, t);
     }
 
-    [[gnu::noinline]] Status add_child(const Parsed& p, std::vector<std::uint32_t>& into, const Token& at) {
+    [[gnu::noinline]] Status add_child(const Parsed& p, std::vector<std::uint32_t>& into,
+                                       const Token& at) {
         switch (p.kind) {
-            case DefKind::Null: return Ok{};
+            case DefKind::Null:
+                return Ok{};
             case DefKind::SceneNode:
-            case DefKind::Verbatim: into.push_back(p.index); return Ok{};
+            case DefKind::Verbatim:
+                into.push_back(p.index);
+                return Ok{};
             case DefKind::ShapeNode: {
                 Node node;
                 node.kind = "Shape";
@@ -402,8 +457,8 @@ private:
                 return Ok{};
             }
             default:
-                ctx_.report(Diagnostic::Kind::Loss,
-                            p.type + " is not a child node; dropped", where(at));
+                ctx_.report(Diagnostic::Kind::Loss, p.type + " is not a child node; dropped",
+                            where(at));
                 return Ok{};
         }
     }
@@ -413,8 +468,8 @@ private:
         return static_cast<std::uint32_t>(scene_.nodes.size() - 1);
     }
 
-    [[gnu::noinline]] std::uint32_t add_verbatim(const std::string& type, const std::string& name, std::size_t begin,
-                               std::size_t end) {
+    [[gnu::noinline]] std::uint32_t add_verbatim(const std::string& type, const std::string& name,
+                                                 std::size_t begin, std::size_t end) {
         Node node;
         node.kind = type;
         node.name = name;
@@ -439,7 +494,8 @@ private:
             MESHPOST_TRY(skip_balanced(false, "PROTO " + name));
         }
         protos_.insert(name);
-        into.push_back(add_verbatim(std::string(start.text), name, start.offset, tok_.previous_end()));
+        into.push_back(
+            add_verbatim(std::string(start.text), name, start.offset, tok_.previous_end()));
         note_passthrough(std::string(start.text), Diagnostic::Kind::Note,
                          external ? "passed through verbatim (url not fetched)"
                                   : "passed through verbatim (not expanded)",
@@ -455,7 +511,8 @@ private:
             MESHPOST_TRY(expect(TokenKind::Period, "'.' in ROUTE"));
             MESHPOST_TRY(discard(expect_identifier("a field name in ROUTE")));
             if (side == 0) {
-                if (!cur().is("TO")) return error_here("expected TO in ROUTE, got " + describe(cur()));
+                if (!cur().is("TO"))
+                    return error_here("expected TO in ROUTE, got " + describe(cur()));
                 MESHPOST_TRY(tok_.advance());
             }
         }
@@ -477,7 +534,8 @@ private:
             MESHPOST_TRY(tok_.advance());
             MESHPOST_TRY(discard(expect_identifier("a name after AS")));
         }
-        into.push_back(add_verbatim(std::string(start.text), "", start.offset, tok_.previous_end()));
+        into.push_back(
+            add_verbatim(std::string(start.text), "", start.offset, tok_.previous_end()));
         note_passthrough(std::string(start.text), Diagnostic::Kind::Note, "passed through verbatim",
                          where(start));
         return Ok{};
@@ -499,7 +557,8 @@ private:
             MESHPOST_TRY(discard(expect_identifier("a unit name")));
             MESHPOST_TRY(discard(parse_double()));
         }
-        into.push_back(add_verbatim(std::string(start.text), "", start.offset, tok_.previous_end()));
+        into.push_back(
+            add_verbatim(std::string(start.text), "", start.offset, tok_.previous_end()));
         return Ok{};
     }
 
@@ -511,10 +570,10 @@ private:
         const Token name_token = cur();
         MESHPOST_ASSIGN_OR_RETURN(const std::string name, expect_identifier("a name after USE"));
         if (open_defs_.count(name))
-            return make_error(ErrorCode::Parse,
-                              "USE " + name + " inside the node DEF " + name +
-                                  " makes a DEF/USE cycle",
-                              where(name_token));
+            return make_error(
+                ErrorCode::Parse,
+                "USE " + name + " inside the node DEF " + name + " makes a DEF/USE cycle",
+                where(name_token));
         const auto it = defs_.find(name);
         if (it == defs_.end())
             return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'",
@@ -580,15 +639,16 @@ private:
         return finish_node(std::move(r), h);
     }
 
-    [[gnu::noinline]] Result<Parsed> parse_node_body(const std::string& type, const std::string& def_name,
-                                   const Token& start, const Token& type_token, bool as_child) {
+    [[gnu::noinline]] Result<Parsed> parse_node_body(const std::string& type,
+                                                     const std::string& def_name,
+                                                     const Token& start, const Token& type_token,
+                                                     bool as_child) {
         const Token open = cur();
-        const bool interpreted = is_grouping(type) || type == "Shape" || type == "Appearance" ||
-                                 type == "Material" || type == "ImageTexture" ||
-                                 type == "TextureTransform" || type == "Coordinate" ||
-                                 type == "CoordinateDouble" || type == "Normal" || type == "Color" ||
-                                 type == "ColorRGBA" || type == "TextureCoordinate" ||
-                                 is_mesh_geometry(type);
+        const bool interpreted =
+            is_grouping(type) || type == "Shape" || type == "Appearance" || type == "Material" ||
+            type == "ImageTexture" || type == "TextureTransform" || type == "Coordinate" ||
+            type == "CoordinateDouble" || type == "Normal" || type == "Color" ||
+            type == "ColorRGBA" || type == "TextureCoordinate" || is_mesh_geometry(type);
         if (!interpreted) return parse_passthrough(type, def_name, start, open, as_child);
         MESHPOST_TRY(tok_.advance());  // '{'
         if (is_grouping(type)) return parse_grouping(type, def_name, open);
@@ -601,8 +661,10 @@ private:
         return parse_vectors(type, def_name, open);
     }
 
-    [[gnu::noinline]] Result<Parsed> parse_passthrough(const std::string& type, const std::string& def_name,
-                                     const Token& start, const Token& open, bool as_child) {
+    [[gnu::noinline]] Result<Parsed> parse_passthrough(const std::string& type,
+                                                       const std::string& def_name,
+                                                       const Token& start, const Token& open,
+                                                       bool as_child) {
         MESHPOST_TRY(skip_balanced(true, type));
         const std::size_t end = tok_.previous_end();
         if (type == "WorldInfo" && scene_.header_comment.empty()) {
@@ -623,18 +685,18 @@ private:
         p.type = type;
         if (as_child) p.index = add_verbatim(type, def_name, start.offset, end);
         if (type == "Inline")
-            note_passthrough(type, Diagnostic::Kind::Note, "passed through verbatim (url not followed)",
-                             where(start));
+            note_passthrough(type, Diagnostic::Kind::Note,
+                             "passed through verbatim (url not followed)", where(start));
         else if (protos_.count(type))
             note_passthrough(type, Diagnostic::Kind::Note,
-                             "(PROTO instances) passed through verbatim, not expanded", where(start));
+                             "(PROTO instances) passed through verbatim, not expanded",
+                             where(start));
         else if (is_standard_passthrough(type) || type == "WorldInfo") {
             // Inside other fields the caller reports what it could not use.
             if (as_child)
                 note_passthrough(type, Diagnostic::Kind::Note,
                                  "passed through verbatim (not interpreted)", where(start));
-        }
-        else
+        } else
             note_passthrough(type, Diagnostic::Kind::Loss,
                              "of unknown type passed through verbatim", where(start));
         return p;
@@ -642,7 +704,8 @@ private:
 
     [[gnu::noinline]] Error unknown_field(const Token& field, const std::string& type) const {
         return make_error(ErrorCode::Parse,
-                          "unknown field '" + std::string(field.text) + "' in " + type, where(field));
+                          "unknown field '" + std::string(field.text) + "' in " + type,
+                          where(field));
     }
 
     [[gnu::noinline]] Status end_of_node(const Token& open, const std::string& type) {
@@ -674,7 +737,8 @@ private:
     [[gnu::noinline]] Status field_name(const Token& name, const std::string& type,
                                         std::vector<std::string_view>& seen) {
         if (name.kind != TokenKind::Identifier)
-            return error_here("expected a field name or '}' in " + type + ", got " + describe(name));
+            return error_here("expected a field name or '}' in " + type + ", got " +
+                              describe(name));
         if (std::find(seen.begin(), seen.end(), name.text) != seen.end())
             ctx_.report(Diagnostic::Kind::Repair,
                         "field '" + std::string(name.text) + "' of " + type + " is given twice",
@@ -714,7 +778,8 @@ private:
         std::string extra;
     };
 
-    [[gnu::noinline]] std::uint32_t new_group_node(const std::string& type, const std::string& name) {
+    [[gnu::noinline]] std::uint32_t new_group_node(const std::string& type,
+                                                   const std::string& name) {
         scene_.nodes.emplace_back();
         scene_.nodes.back().kind = type;
         scene_.nodes.back().name = name;
@@ -722,12 +787,14 @@ private:
     }
 
     static bool is_children_field(const std::string& type, const Token& f) {
-        return f.is("children") || (type == "Switch" && f.is("choice")) || (type == "LOD" && f.is("level"));
+        return f.is("children") || (type == "Switch" && f.is("choice")) ||
+               (type == "LOD" && f.is("level"));
     }
 
     // Grouping nodes recurse through `children` only; every other field is read in
     // grouping_field, out of line, so each nesting level costs a small stack frame.
-    [[gnu::noinline]] Result<Parsed> parse_grouping(const std::string& type, const std::string& def_name,
+    [[gnu::noinline]] Result<Parsed> parse_grouping(const std::string& type,
+                                                    const std::string& def_name,
                                                     const Token& open) {
         GroupState g;
         g.index = new_group_node(type, def_name);
@@ -753,59 +820,62 @@ private:
         return Parsed{DefKind::SceneNode, g.index, type, def_name};
     }
 
-    [[gnu::noinline]] Status grouping_field(const std::string& type, const Token& f, GroupState& g) {
+    [[gnu::noinline]] Status grouping_field(const std::string& type, const Token& f,
+                                            GroupState& g) {
         auto known = [&]() -> Result<bool> {
-        Transform& tr = scene_.nodes[g.index].transform;
-        if (is_common_ignored(f.text) || f.is("addChildren") || f.is("removeChildren")) {
+            Transform& tr = scene_.nodes[g.index].transform;
+            if (is_common_ignored(f.text) || f.is("addChildren") || f.is("removeChildren")) {
+                MESHPOST_TRY(skip_value());
+                return true;
+            }
+            if (type == "Transform") {
+                if (f.is("translation")) {
+                    MESHPOST_ASSIGN_OR_RETURN(tr.translation, parse_doubles<3>());
+                    return true;
+                }
+                if (f.is("center")) {
+                    MESHPOST_ASSIGN_OR_RETURN(tr.center, parse_doubles<3>());
+                    return true;
+                }
+                if (f.is("scale")) {
+                    MESHPOST_ASSIGN_OR_RETURN(tr.scale, parse_doubles<3>());
+                    return true;
+                }
+                if (f.is("rotation")) {
+                    MESHPOST_ASSIGN_OR_RETURN(g.rotation, parse_doubles<4>());
+                    g.has_rotation = true;
+                    return true;
+                }
+                if (f.is("scaleOrientation")) {
+                    MESHPOST_ASSIGN_OR_RETURN(g.scale_orientation, parse_doubles<4>());
+                    g.has_so = true;
+                    return true;
+                }
+                return false;
+            }
+            static const std::map<std::string_view, std::set<std::string_view>> kExtra = {
+                {"Collision", {"collide", "proxy", "enabled"}},
+                {"Anchor",
+                 {"url", "description", "parameter", "autoRefresh", "autoRefreshTimeLimit",
+                  "load"}},
+                {"Billboard", {"axisOfRotation"}},
+                {"Switch", {"whichChoice"}},
+                {"LOD", {"center", "range", "forceTransitions"}},
+            };
+            const auto it = kExtra.find(type);
+            if (it == kExtra.end() || !it->second.count(f.text)) return false;
             MESHPOST_TRY(skip_value());
+            if (!g.extra.empty()) g.extra += ' ';
+            g.extra += std::string(text_.substr(f.offset, tok_.previous_end() - f.offset));
             return true;
-        }
-        if (type == "Transform") {
-            if (f.is("translation")) {
-                MESHPOST_ASSIGN_OR_RETURN(tr.translation, parse_doubles<3>());
-                return true;
-            }
-            if (f.is("center")) {
-                MESHPOST_ASSIGN_OR_RETURN(tr.center, parse_doubles<3>());
-                return true;
-            }
-            if (f.is("scale")) {
-                MESHPOST_ASSIGN_OR_RETURN(tr.scale, parse_doubles<3>());
-                return true;
-            }
-            if (f.is("rotation")) {
-                MESHPOST_ASSIGN_OR_RETURN(g.rotation, parse_doubles<4>());
-                g.has_rotation = true;
-                return true;
-            }
-            if (f.is("scaleOrientation")) {
-                MESHPOST_ASSIGN_OR_RETURN(g.scale_orientation, parse_doubles<4>());
-                g.has_so = true;
-                return true;
-            }
-            return false;
-        }
-        static const std::map<std::string_view, std::set<std::string_view>> kExtra = {
-            {"Collision", {"collide", "proxy", "enabled"}},
-            {"Anchor", {"url", "description", "parameter", "autoRefresh", "autoRefreshTimeLimit", "load"}},
-            {"Billboard", {"axisOfRotation"}},
-            {"Switch", {"whichChoice"}},
-            {"LOD", {"center", "range", "forceTransitions"}},
-        };
-        const auto it = kExtra.find(type);
-        if (it == kExtra.end() || !it->second.count(f.text)) return false;
-        MESHPOST_TRY(skip_value());
-        if (!g.extra.empty()) g.extra += ' ';
-        g.extra += std::string(text_.substr(f.offset, tok_.previous_end() - f.offset));
-        return true;
         };
         MESHPOST_ASSIGN_OR_RETURN(const bool ok, known());
         if (!ok) return unknown_field(f, type);
         return Ok{};
     }
 
-    [[gnu::noinline]] Result<Parsed> parse_shape(const std::string& def_name, const Token& start, const Token& open,
-                               bool as_child) {
+    [[gnu::noinline]] Result<Parsed> parse_shape(const std::string& def_name, const Token& start,
+                                                 const Token& open, bool as_child) {
         std::int32_t material = -1;
         std::optional<Parsed> geometry;
         std::string geometry_type;
@@ -818,7 +888,8 @@ private:
                     material = appearances_[p.index];
                 } else if (p.kind != DefKind::Null) {
                     ctx_.report(Diagnostic::Kind::Loss,
-                                "appearance " + p.type + " is not an Appearance; ignored", where(at));
+                                "appearance " + p.type + " is not an Appearance; ignored",
+                                where(at));
                 }
                 return true;
             }
@@ -835,21 +906,22 @@ private:
             return false;
         };
         MESHPOST_TRY(parse_fields(open, "Shape", on_field));
-        const bool ok = geometry && geometry->kind == DefKind::Geometry &&
-                        geometries_[geometry->index].ok;
+        const bool ok =
+            geometry && geometry->kind == DefKind::Geometry && geometries_[geometry->index].ok;
         if (!ok) {
             // Not a mesh we refine (Box, Text, IndexedLineSet, no geometry...): keep it whole.
-            std::string why = !geometry || geometry->kind == DefKind::Null
-                                  ? std::string("without geometry")
-                                  : geometry->kind == DefKind::Geometry
-                                        ? geometries_[geometry->index].why
-                                        : "with " + (geometry_type.empty() ? std::string("unsupported")
-                                                                           : geometry_type) +
-                                              " geometry";
+            std::string why =
+                !geometry || geometry->kind == DefKind::Null ? std::string("without geometry")
+                : geometry->kind == DefKind::Geometry
+                    ? geometries_[geometry->index].why
+                    : "with " +
+                          (geometry_type.empty() ? std::string("unsupported") : geometry_type) +
+                          " geometry";
             Parsed p;
             p.kind = DefKind::Verbatim;
             p.type = "Shape";
-            if (as_child) p.index = add_verbatim("Shape", def_name, start.offset, tok_.previous_end());
+            if (as_child)
+                p.index = add_verbatim("Shape", def_name, start.offset, tok_.previous_end());
             note_passthrough("Shape " + why, Diagnostic::Kind::Note,
                              "passed through verbatim (not refined)", where(start));
             return p;
@@ -911,23 +983,29 @@ private:
         if (material_node >= 0 && texture < 0 && !transform) {
             auto& cached = material_scene_index_[static_cast<std::size_t>(material_node)];
             if (cached < 0) {
-                scene_.materials.push_back(material_nodes_[static_cast<std::size_t>(material_node)]);
+                scene_.materials.push_back(
+                    material_nodes_[static_cast<std::size_t>(material_node)]);
                 cached = static_cast<std::int32_t>(scene_.materials.size() - 1);
             }
             scene_material = cached;
         } else if (material_node >= 0 || texture >= 0 || transform) {
-            Material m = material_node >= 0 ? material_nodes_[static_cast<std::size_t>(material_node)]
-                                            : Material{};
+            Material m = material_node >= 0
+                             ? material_nodes_[static_cast<std::size_t>(material_node)]
+                             : Material{};
             m.base_color_texture = texture;
             m.texture_transform = transform;
             scene_.materials.push_back(std::move(m));
             scene_material = static_cast<std::int32_t>(scene_.materials.size() - 1);
         }
         appearances_.push_back(scene_material);
-        return Parsed{DefKind::Appearance, static_cast<std::uint32_t>(appearances_.size() - 1), "Appearance", {}};
+        return Parsed{DefKind::Appearance,
+                      static_cast<std::uint32_t>(appearances_.size() - 1),
+                      "Appearance",
+                      {}};
     }
 
-    [[gnu::noinline]] Result<Parsed> parse_material(const std::string& def_name, const Token& open) {
+    [[gnu::noinline]] Result<Parsed> parse_material(const std::string& def_name,
+                                                    const Token& open) {
         Material m;
         m.name = def_name;
         m.base_color = {0.8f, 0.8f, 0.8f, 1.0f};
@@ -956,10 +1034,12 @@ private:
         MESHPOST_TRY(parse_fields(open, "Material", on_field));
         material_nodes_.push_back(std::move(m));
         material_scene_index_.push_back(-1);
-        return Parsed{DefKind::Material, static_cast<std::uint32_t>(material_nodes_.size() - 1), "Material", def_name};
+        return Parsed{DefKind::Material, static_cast<std::uint32_t>(material_nodes_.size() - 1),
+                      "Material", def_name};
     }
 
-    [[gnu::noinline]] Result<Parsed> parse_image_texture(const std::string& def_name, const Token& open) {
+    [[gnu::noinline]] Result<Parsed> parse_image_texture(const std::string& def_name,
+                                                         const Token& open) {
         Texture t;
         t.name = def_name;
         auto on_field = [&](const Token& f) -> Result<bool> {
@@ -967,9 +1047,10 @@ private:
                 MESHPOST_ASSIGN_OR_RETURN(const auto urls, parse_mf_string());
                 if (!urls.empty()) t.uri = urls[0];
                 if (urls.size() > 1)
-                    ctx_.report(Diagnostic::Kind::Loss,
-                                "ImageTexture keeps only its first url of " + std::to_string(urls.size()),
-                                where(f));
+                    ctx_.report(
+                        Diagnostic::Kind::Loss,
+                        "ImageTexture keeps only its first url of " + std::to_string(urls.size()),
+                        where(f));
             } else if (f.is("repeatS")) {
                 MESHPOST_ASSIGN_OR_RETURN(t.repeat_s, parse_bool());
             } else if (f.is("repeatT")) {
@@ -983,7 +1064,8 @@ private:
         };
         MESHPOST_TRY(parse_fields(open, "ImageTexture", on_field));
         scene_.textures.push_back(std::move(t));
-        return Parsed{DefKind::Texture, static_cast<std::uint32_t>(scene_.textures.size() - 1), "ImageTexture", def_name};
+        return Parsed{DefKind::Texture, static_cast<std::uint32_t>(scene_.textures.size() - 1),
+                      "ImageTexture", def_name};
     }
 
     [[gnu::noinline]] Result<Parsed> parse_texture_transform(const Token& open) {
@@ -1009,35 +1091,39 @@ private:
         // VRML97 6.53: Tc' = -C * S * R * C * T * Tc, as a 3x3 column-major matrix.
         const double c = std::cos(rotation), s = std::sin(rotation);
         // L = S * R
-        const double l00 = scale[0] * c, l01 = -scale[0] * s, l10 = scale[1] * s, l11 = scale[1] * c;
+        const double l00 = scale[0] * c, l01 = -scale[0] * s, l10 = scale[1] * s,
+                     l11 = scale[1] * c;
         // translation part: -C + L * (C + T)
         const double px = center[0] + translation[0], py = center[1] + translation[1];
         const double tx = -center[0] + l00 * px + l01 * py;
         const double ty = -center[1] + l10 * px + l11 * py;
-        texture_transforms_.push_back({float(l00), float(l10), 0, float(l01), float(l11), 0,
-                                       float(tx), float(ty), 1});
+        texture_transforms_.push_back(
+            {float(l00), float(l10), 0, float(l01), float(l11), 0, float(tx), float(ty), 1});
         return Parsed{DefKind::TextureTransform,
-                      static_cast<std::uint32_t>(texture_transforms_.size() - 1), "TextureTransform", {}};
+                      static_cast<std::uint32_t>(texture_transforms_.size() - 1),
+                      "TextureTransform",
+                      {}};
     }
 
-    [[gnu::noinline]] Result<Parsed> parse_vectors(const std::string& type, const std::string& def_name,
-                                 const Token& open) {
+    [[gnu::noinline]] Result<Parsed> parse_vectors(const std::string& type,
+                                                   const std::string& def_name, const Token& open) {
         Vectors v;
         v.type = type;
         v.name = def_name;
         v.components = type == "ColorRGBA" ? 4 : type == "TextureCoordinate" ? 2 : 3;
-        const char* field = type == "Normal" ? "vector"
+        const char* field = type == "Normal"                           ? "vector"
                             : (type == "Color" || type == "ColorRGBA") ? "color"
                                                                        : "point";
         auto on_field = [&](const Token& f) -> Result<bool> {
             if (f.is(field)) {
                 MESHPOST_TRY(parse_mf_floats(v.values, v.components, field));
                 if (v.values.size() / v.components > limits_.max_vertices)
-                    return make_error(ErrorCode::LimitExceeded,
-                                      type + " has " + std::to_string(v.values.size() / v.components) +
-                                          " values, over the limit of " +
-                                          std::to_string(limits_.max_vertices) + " (--max-vertices)",
-                                      where(f));
+                    return make_error(
+                        ErrorCode::LimitExceeded,
+                        type + " has " + std::to_string(v.values.size() / v.components) +
+                            " values, over the limit of " + std::to_string(limits_.max_vertices) +
+                            " (--max-vertices)",
+                        where(f));
                 return true;
             }
             if (f.is("metadata")) {
@@ -1048,14 +1134,15 @@ private:
         };
         MESHPOST_TRY(parse_fields(open, type, on_field));
         vectors_.push_back(std::move(v));
-        const DefKind kind = type == "Normal"                          ? DefKind::Normal
+        const DefKind kind = type == "Normal"                           ? DefKind::Normal
                              : (type == "Color" || type == "ColorRGBA") ? DefKind::Color
-                             : type == "TextureCoordinate"             ? DefKind::TexCoord
-                                                                       : DefKind::Coordinate;
+                             : type == "TextureCoordinate"              ? DefKind::TexCoord
+                                                                        : DefKind::Coordinate;
         return Parsed{kind, static_cast<std::uint32_t>(vectors_.size() - 1), type, def_name};
     }
 
-    [[gnu::noinline]] Result<Parsed> parse_geometry(const std::string& type, const Token& open, const Token& type_token) {
+    [[gnu::noinline]] Result<Parsed> parse_geometry(const std::string& type, const Token& open,
+                                                    const Token& type_token) {
         IfsInput in;
         in.node_type = type;
         in.where = where(type_token);
@@ -1084,7 +1171,8 @@ private:
                                                      : DefKind::TexCoord;
                 if (p.kind != want) {
                     ctx_.report(Diagnostic::Kind::Loss,
-                                type + " " + std::string(n) + " " + p.type + " is not carried", where(at));
+                                type + " " + std::string(n) + " " + p.type + " is not carried",
+                                where(at));
                     return true;
                 }
                 if (n == "coord") {
@@ -1093,7 +1181,8 @@ private:
                     in.coord_name = v.name;
                     in.points.resize(v.values.size() / 3);
                     for (std::size_t i = 0; i < in.points.size(); ++i)
-                        in.points[i] = Vec3f{v.values[3 * i], v.values[3 * i + 1], v.values[3 * i + 2]};
+                        in.points[i] =
+                            Vec3f{v.values[3 * i], v.values[3 * i + 1], v.values[3 * i + 2]};
                 } else {
                     attach(n == "normal" ? in.normal : n == "color" ? in.color : in.texcoord, p);
                 }
@@ -1162,9 +1251,10 @@ private:
         };
         MESHPOST_TRY(parse_fields(open, type, on_field));
         std::vector<std::size_t> index_map;
-        if (!ifs) MESHPOST_TRY(convert_triangle_set(type, in, index, counts, type_token, index_map));
-        in.locate = [this, starts, type, map = std::move(index_map)](std::string_view field,
-                                                                   std::size_t i) -> SourceLocation {
+        if (!ifs)
+            MESHPOST_TRY(convert_triangle_set(type, in, index, counts, type_token, index_map));
+        in.locate = [this, starts, type, map = std::move(index_map)](
+                        std::string_view field, std::size_t i) -> SourceLocation {
             // Non-IFS nodes were converted: their own index field is what the user wrote.
             std::string key(field);
             if (type != "IndexedFaceSet") key = type.starts_with("Indexed") ? "index" : "";
@@ -1191,19 +1281,22 @@ private:
             g.coord_name = in.coord_name;
         }
         geometries_.push_back(std::move(g));
-        return Parsed{DefKind::Geometry, static_cast<std::uint32_t>(geometries_.size() - 1), type, {}};
+        return Parsed{
+            DefKind::Geometry, static_cast<std::uint32_t>(geometries_.size() - 1), type, {}};
     }
 
     // X3D triangle sets -> IFS coordIndex with -1 separators (X3D 11.3.x); per-face
     // colours/normals then apply per triangle, as X3D defines for these nodes.
     [[gnu::noinline]] Status convert_triangle_set(const std::string& type, IfsInput& in,
-                                const std::vector<std::int32_t>& index,
-                                const std::vector<std::int32_t>& counts, const Token& at,
-                                std::vector<std::size_t>& index_map) {
+                                                  const std::vector<std::int32_t>& index,
+                                                  const std::vector<std::int32_t>& counts,
+                                                  const Token& at,
+                                                  std::vector<std::size_t>& index_map) {
         std::vector<std::int32_t>& out = in.coord_index;
         out.clear();
         const std::size_t n_points = in.points.size();
-        auto tri = [&](std::size_t a, std::size_t b, std::size_t c, const std::vector<std::int32_t>* src) {
+        auto tri = [&](std::size_t a, std::size_t b, std::size_t c,
+                       const std::vector<std::int32_t>* src) {
             for (const std::size_t k : {a, b, c}) {
                 out.push_back(src ? (*src)[k] : static_cast<std::int32_t>(k));
                 index_map.push_back(k);
@@ -1226,9 +1319,12 @@ private:
             for (std::size_t k = 0; k <= index.size(); ++k) {
                 if (k < index.size() && index[k] != -1) continue;
                 for (std::size_t j = begin; j + 2 < k; ++j) {
-                    if (fan) tri(begin, j + 1, j + 2, &index);
-                    else if ((j - begin) % 2 == 0) tri(j, j + 1, j + 2, &index);
-                    else tri(j + 1, j, j + 2, &index);
+                    if (fan)
+                        tri(begin, j + 1, j + 2, &index);
+                    else if ((j - begin) % 2 == 0)
+                        tri(j, j + 1, j + 2, &index);
+                    else
+                        tri(j + 1, j, j + 2, &index);
                 }
                 begin = k + 1;
             }
@@ -1238,15 +1334,18 @@ private:
             for (const std::int32_t c : counts) {
                 if (c < 3 || begin + static_cast<std::size_t>(c) > n_points)
                     return make_error(ErrorCode::Parse,
-                                      type + (fan ? " fanCount " : " stripCount ") + std::to_string(c) +
-                                          " is below 3 or past the " + std::to_string(n_points) +
-                                          " points",
+                                      type + (fan ? " fanCount " : " stripCount ") +
+                                          std::to_string(c) + " is below 3 or past the " +
+                                          std::to_string(n_points) + " points",
                                       where(at));
                 const std::size_t end = begin + static_cast<std::size_t>(c);
                 for (std::size_t j = begin; j + 2 < end; ++j) {
-                    if (fan) tri(begin, j + 1, j + 2, nullptr);
-                    else if ((j - begin) % 2 == 0) tri(j, j + 1, j + 2, nullptr);
-                    else tri(j + 1, j, j + 2, nullptr);
+                    if (fan)
+                        tri(begin, j + 1, j + 2, nullptr);
+                    else if ((j - begin) % 2 == 0)
+                        tri(j, j + 1, j + 2, nullptr);
+                    else
+                        tri(j + 1, j, j + 2, nullptr);
                 }
                 begin = end;
             }
@@ -1301,7 +1400,8 @@ Result<Format> check_header(std::string_view text, Format format, const ReadCont
     }
     (void)format;
     return make_error(ErrorCode::Parse,
-                      "missing header: expected '#VRML V2.0 utf8' or '#X3D V3.x utf8'", ctx.at(1, 1));
+                      "missing header: expected '#VRML V2.0 utf8' or '#X3D V3.x utf8'",
+                      ctx.at(1, 1));
 }
 
 }  // namespace
@@ -1320,7 +1420,8 @@ Result<Scene> parse_vrml(std::string_view text, Format format, const ReadContext
     }
 }
 
-Result<Scene> read_vrml(std::span<const std::uint8_t> bytes, Format format, const ReadContext& ctx) {
+Result<Scene> read_vrml(std::span<const std::uint8_t> bytes, Format format,
+                        const ReadContext& ctx) {
     const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
     return parse_vrml(text, format, ctx);
 }

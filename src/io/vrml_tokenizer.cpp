@@ -82,11 +82,16 @@ Status Tokenizer::scan() {
         return Status(Ok{});
     };
     switch (c) {
-        case '{': return single(TokenKind::LBrace);
-        case '}': return single(TokenKind::RBrace);
-        case '[': return single(TokenKind::LBracket);
-        case ']': return single(TokenKind::RBracket);
-        default: break;
+        case '{':
+            return single(TokenKind::LBrace);
+        case '}':
+            return single(TokenKind::RBrace);
+        case '[':
+            return single(TokenKind::LBracket);
+        case ']':
+            return single(TokenKind::RBracket);
+        default:
+            break;
     }
     if (c == 0)
         return make_error(ErrorCode::Parse, "NUL byte in the text", ctx_.at(line_, column_));
@@ -110,9 +115,10 @@ Status Tokenizer::scan() {
             ++p;
             ++column;
             if (p - pos_ > kMaxStringBytes)
-                return make_error(ErrorCode::LimitExceeded,
-                                  "string longer than " + std::to_string(kMaxStringBytes) + " bytes",
-                                  ctx_.at(t.line, t.column));
+                return make_error(
+                    ErrorCode::LimitExceeded,
+                    "string longer than " + std::to_string(kMaxStringBytes) + " bytes",
+                    ctx_.at(t.line, t.column));
         }
         if (p >= text_.size())
             return make_error(ErrorCode::Parse, "unterminated string", ctx_.at(t.line, t.column));
@@ -124,9 +130,9 @@ Status Tokenizer::scan() {
         current_ = t;
         return Ok{};
     }
-    const bool starts_number =
-        is_digit(c) || c == '+' || c == '-' ||
-        (c == '.' && pos_ + 1 < text_.size() && is_digit(static_cast<unsigned char>(text_[pos_ + 1])));
+    const bool starts_number = is_digit(c) || c == '+' || c == '-' ||
+                               (c == '.' && pos_ + 1 < text_.size() &&
+                                is_digit(static_cast<unsigned char>(text_[pos_ + 1])));
     if (c == '.' && !starts_number) return single(TokenKind::Period);
     if (c == '\'' || c == '\\')
         return make_error(ErrorCode::Parse, std::string("unexpected character '") + char(c) + "'",
@@ -139,19 +145,20 @@ Status Tokenizer::scan() {
             if (d != '.' && is_delimiter(d)) break;
             ++p;
             if (p - pos_ > kMaxNumberBytes)
-                return make_error(ErrorCode::LimitExceeded,
-                                  "number longer than " + std::to_string(kMaxNumberBytes) + " bytes",
-                                  ctx_.at(t.line, t.column));
+                return make_error(
+                    ErrorCode::LimitExceeded,
+                    "number longer than " + std::to_string(kMaxNumberBytes) + " bytes",
+                    ctx_.at(t.line, t.column));
         }
         t.kind = TokenKind::Number;
     } else {
         while (p < text_.size() && !is_delimiter(static_cast<unsigned char>(text_[p]))) {
             ++p;
             if (p - pos_ > kMaxIdentifierBytes)
-                return make_error(ErrorCode::LimitExceeded,
-                                  "identifier longer than " + std::to_string(kMaxIdentifierBytes) +
-                                      " bytes",
-                                  ctx_.at(t.line, t.column));
+                return make_error(
+                    ErrorCode::LimitExceeded,
+                    "identifier longer than " + std::to_string(kMaxIdentifierBytes) + " bytes",
+                    ctx_.at(t.line, t.column));
         }
         t.kind = TokenKind::Identifier;
     }
@@ -164,8 +171,8 @@ Status Tokenizer::scan() {
 
 std::string decode_string(const Token& token) {
     std::string out;
-    const std::string_view s = token.text.size() >= 2 ? token.text.substr(1, token.text.size() - 2)
-                                                      : std::string_view{};
+    const std::string_view s =
+        token.text.size() >= 2 ? token.text.substr(1, token.text.size() - 2) : std::string_view{};
     out.reserve(s.size());
     for (std::size_t i = 0; i < s.size(); ++i) {
         if (s[i] == '\\' && i + 1 < s.size()) ++i;
@@ -176,9 +183,12 @@ std::string decode_string(const Token& token) {
 
 std::string describe(const Token& token) {
     switch (token.kind) {
-        case TokenKind::End: return "end of file";
-        case TokenKind::String: return "a string";
-        default: break;
+        case TokenKind::End:
+            return "end of file";
+        case TokenKind::String:
+            return "a string";
+        default:
+            break;
     }
     std::string_view t = token.text;
     if (t.size() > 40) t = t.substr(0, 40);
@@ -191,11 +201,16 @@ std::string describe(const Token& token) {
 
 const char* describe(NumberError error) noexcept {
     switch (error) {
-        case NumberError::None: return "is fine";
-        case NumberError::Malformed: return "is not a number";
-        case NumberError::NotFinite: return "is not finite";
-        case NumberError::OutOfRange: return "is out of range";
-        case NumberError::NotInteger: return "is not an integer";
+        case NumberError::None:
+            return "is fine";
+        case NumberError::Malformed:
+            return "is not a number";
+        case NumberError::NotFinite:
+            return "is not finite";
+        case NumberError::OutOfRange:
+            return "is out of range";
+        case NumberError::NotInteger:
+            return "is not an integer";
     }
     return "is not a number";
 }
@@ -241,7 +256,7 @@ NumberError parse_int32(std::string_view text, std::int32_t& out) noexcept {
         double d = 0;
         const auto r = std::from_chars(text.data(), text.data() + text.size(), d);
         return (r.ec == std::errc{} && r.ptr == text.data() + text.size()) ? NumberError::NotInteger
-                                                                          : NumberError::Malformed;
+                                                                           : NumberError::Malformed;
     }
     const std::uint64_t limit = negative ? std::uint64_t{1} << 31 : (std::uint64_t{1} << 31) - 1;
     // Hex values up to 0xFFFFFFFF are bit patterns (SFImage pixels, colours).
@@ -259,7 +274,8 @@ namespace {
 template <class T, class F>
 Result<T> convert(const Token& token, const Tokenizer& tok, F parse, const char* what) {
     if (token.kind != TokenKind::Number)
-        return make_error(ErrorCode::Parse, std::string("expected ") + what + ", got " + describe(token),
+        return make_error(ErrorCode::Parse,
+                          std::string("expected ") + what + ", got " + describe(token),
                           tok.where(token));
     T v{};
     const NumberError e = parse(token.text, v);

@@ -24,7 +24,7 @@ enum class TokenKind : std::uint8_t {
     RBrace,
     LBracket,
     RBracket,
-    Period,      ///< '.' in ROUTE and IMPORT statements
+    Period,  ///< '.' in ROUTE and IMPORT statements
 };
 
 struct Token {

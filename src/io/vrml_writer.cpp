@@ -38,9 +38,11 @@ std::string vrml_name(std::string_view in) {
         if ((c >= '0' && c <= '9') || c == '+' || c == '-') out.insert(out.begin(), '_');
     }
     static const std::unordered_set<std::string_view> kReserved = {
-        "DEF", "USE", "NULL", "TRUE", "FALSE", "PROTO", "EXTERNPROTO", "ROUTE", "TO", "IS",
-        "eventIn", "eventOut", "field", "exposedField", "inputOnly", "outputOnly",
-        "initializeOnly", "inputOutput", "IMPORT", "EXPORT", "AS", "PROFILE", "COMPONENT", "META", "UNIT"};
+        "DEF",         "USE",          "NULL",      "TRUE",       "FALSE",          "PROTO",
+        "EXTERNPROTO", "ROUTE",        "TO",        "IS",         "eventIn",        "eventOut",
+        "field",       "exposedField", "inputOnly", "outputOnly", "initializeOnly", "inputOutput",
+        "IMPORT",      "EXPORT",       "AS",        "PROFILE",    "COMPONENT",      "META",
+        "UNIT"};
     if (kReserved.count(out)) out.insert(out.begin(), '_');
     return out;
 }
@@ -74,9 +76,12 @@ std::string fix_background(const std::string& text, bool& changed) {
     bool found = false;
     while (tok.advance() && tok.current().kind != TokenKind::End) {
         const Token t = tok.current();
-        if (t.kind == TokenKind::LBrace || t.kind == TokenKind::LBracket) ++depth;
-        else if (t.kind == TokenKind::RBrace || t.kind == TokenKind::RBracket) --depth;
-        else if (depth == 1 && t.is("groundAngle")) has_angle = true;
+        if (t.kind == TokenKind::LBrace || t.kind == TokenKind::LBracket)
+            ++depth;
+        else if (t.kind == TokenKind::RBrace || t.kind == TokenKind::RBracket)
+            --depth;
+        else if (depth == 1 && t.is("groundAngle"))
+            has_angle = true;
         else if (depth == 1 && t.is("groundColor") && !found) {
             found = true;
             color_begin = t.offset;
@@ -98,7 +103,8 @@ std::string fix_background(const std::string& text, bool& changed) {
     const std::size_t colors = numbers.size() / 3;
     if (!found || has_angle || colors == 0 || numbers.size() % 3 != 0) return text;
     std::string field = "groundColor [ ";
-    for (std::size_t i = 0; i < numbers.size(); ++i) field += numbers[i] + ((i % 3 == 2) ? ", " : " ");
+    for (std::size_t i = 0; i < numbers.size(); ++i)
+        field += numbers[i] + ((i % 3 == 2) ? ", " : " ");
     std::string angles = "groundAngle [ ";
     if (colors == 1) {
         field += numbers[0] + " " + numbers[1] + " " + numbers[2] + " ";
@@ -106,7 +112,8 @@ std::string fix_background(const std::string& text, bool& changed) {
     } else {
         for (std::size_t k = 1; k < colors; ++k) {
             char buf[32];
-            const auto r = std::to_chars(buf, buf + sizeof buf, float(1.5707963267948966 * double(k) / double(colors - 1)));
+            const auto r = std::to_chars(
+                buf, buf + sizeof buf, float(1.5707963267948966 * double(k) / double(colors - 1)));
             angles.append(buf, r.ptr);
             angles += ' ';
         }
@@ -185,7 +192,8 @@ std::string add_default_material(const std::string& text, bool& changed) {
     }
     if (appearance_node && !has_material && appearance_open != std::string::npos) {
         changed = true;
-        return text.substr(0, appearance_open) + " material Material { }" + text.substr(appearance_open);
+        return text.substr(0, appearance_open) + " material Material { }" +
+               text.substr(appearance_open);
     }
     return text;
 }
@@ -193,8 +201,12 @@ std::string add_default_material(const std::string& text, bool& changed) {
 class Writer {
 public:
     Writer(const Scene& scene, Format format, const WriteOptions& options, Diagnostics& diagnostics)
-        : scene_(scene), format_(format), xml_(format == Format::X3d),
-          x3d_(format != Format::Vrml), options_(options), diagnostics_(diagnostics) {}
+        : scene_(scene),
+          format_(format),
+          xml_(format == Format::X3d),
+          x3d_(format != Format::Vrml),
+          options_(options),
+          diagnostics_(diagnostics) {}
 
     Result<std::string> run() {
         count_references();
@@ -243,12 +255,23 @@ private:
     void put_xml_escaped(std::string_view s) {
         for (const char c : s) {
             switch (c) {
-                case '&': put("&amp;"); break;
-                case '<': put("&lt;"); break;
-                case '>': put("&gt;"); break;
-                case '"': put("&quot;"); break;
-                case '\'': put("&apos;"); break;
-                default: out_.push_back(c);
+                case '&':
+                    put("&amp;");
+                    break;
+                case '<':
+                    put("&lt;");
+                    break;
+                case '>':
+                    put("&gt;");
+                    break;
+                case '"':
+                    put("&quot;");
+                    break;
+                case '\'':
+                    put("&apos;");
+                    break;
+                default:
+                    out_.push_back(c);
             }
         }
     }
@@ -391,8 +414,8 @@ private:
         });
     }
     // One index list per face, each ended by -1.
-    void mf_face_indices(std::string_view name, std::uint32_t depth, const std::vector<std::uint32_t>& idx,
-                         std::size_t per_face) {
+    void mf_face_indices(std::string_view name, std::uint32_t depth,
+                         const std::vector<std::uint32_t>& idx, std::size_t per_face) {
         const std::size_t rows = per_face ? idx.size() / per_face : 0;
         if (xml_) {
             put(" ");
@@ -424,7 +447,8 @@ private:
         put("]\n");
     }
     // Index list without separators (per-face colorIndex / normalIndex).
-    void mf_plain_indices(std::string_view name, std::uint32_t depth, const std::vector<std::uint32_t>& idx) {
+    void mf_plain_indices(std::string_view name, std::uint32_t depth,
+                          const std::vector<std::uint32_t>& idx) {
         if (xml_) {
             put(" ");
             put(name);
@@ -520,7 +544,8 @@ private:
     }
 
     // A DEF name; shared things get one that is unique in this file.
-    std::string def_name(const std::string& name, bool shared, const char* prefix, std::size_t index) {
+    std::string def_name(const std::string& name, bool shared, const char* prefix,
+                         std::size_t index) {
         std::string n = vrml_name(name);
         if (shared) {
             if (n.empty()) n = std::string("meshpost_") + prefix + std::to_string(index);
@@ -533,17 +558,20 @@ private:
 
     Status node(std::uint32_t index, std::uint32_t depth) {
         if (index >= scene_.nodes.size())
-            return make_error(ErrorCode::Internal, "node index " + std::to_string(index) + " is out of range");
+            return make_error(ErrorCode::Internal,
+                              "node index " + std::to_string(index) + " is out of range");
         if (depth > kMaxWriteDepth)
             return make_error(ErrorCode::LimitExceeded,
                               "scene nesting deeper than " + std::to_string(kMaxWriteDepth));
         const Node& n = scene_.nodes[index];
         if (node_open_[index])
-            return make_error(ErrorCode::InvalidMesh, "node " + n.name + " contains itself (a cycle)");
+            return make_error(ErrorCode::InvalidMesh,
+                              "node " + n.name + " contains itself (a cycle)");
         if (!n.verbatim.empty()) {
-            const bool same = xml_ ? n.verbatim_format == "x3d" : is_classic_verbatim(n.verbatim_format);
-            const bool x3d_statement = n.kind == "COMPONENT" || n.kind == "META" || n.kind == "UNIT" ||
-                                       n.kind == "IMPORT" || n.kind == "EXPORT";
+            const bool same =
+                xml_ ? n.verbatim_format == "x3d" : is_classic_verbatim(n.verbatim_format);
+            const bool x3d_statement = n.kind == "COMPONENT" || n.kind == "META" ||
+                                       n.kind == "UNIT" || n.kind == "IMPORT" || n.kind == "EXPORT";
             if (!same || (x3d_statement && !x3d_)) {
                 loss(n.kind + (n.name.empty() ? "" : " " + n.name) + " (" + n.verbatim_format +
                      " source) cannot be written as " + to_string(format_) + "; dropped");
@@ -560,17 +588,19 @@ private:
                 if (n.kind == "Background" || n.kind == "TextureBackground") {
                     text = fix_background(text, changed);
                     if (changed)
-                        diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Repair,
-                                                          n.kind + " groundColor without groundAngle: angles "
-                                                                   "added (three.js VRMLLoader needs them)",
-                                                          {}});
+                        diagnostics_.push_back(
+                            Diagnostic{Diagnostic::Kind::Repair,
+                                       n.kind + " groundColor without groundAngle: angles "
+                                                "added (three.js VRMLLoader needs them)",
+                                       {}});
                 } else if (n.kind == "Shape") {
                     text = add_default_material(text, changed);
                     if (changed)
-                        diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Repair,
-                                                          "a passthrough Shape without Material got a default "
-                                                          "one (viewers draw it unlit otherwise)",
-                                                          {}});
+                        diagnostics_.push_back(
+                            Diagnostic{Diagnostic::Kind::Repair,
+                                       "a passthrough Shape without Material got a default "
+                                       "one (viewers draw it unlit otherwise)",
+                                       {}});
                 }
                 put(text);
             }
@@ -582,7 +612,8 @@ private:
             return Ok{};
         }
         // A lone Shape node stands for its shape (DEF/USE decided per shape).
-        if (n.kind == "Shape" && n.shapes.size() == 1 && n.children.empty() && n.transform.is_identity()) {
+        if (n.kind == "Shape" && n.shapes.size() == 1 && n.children.empty() &&
+            n.transform.is_identity()) {
             shape(n.shapes[0], depth);
             return Ok{};
         }
@@ -600,8 +631,8 @@ private:
                 put(" ");
                 put(n.extra_fields);
             } else {
-                loss(n.kind + (n.name.empty() ? "" : " " + n.name) + " fields '" + n.extra_fields.substr(0, 60) +
-                     "' cannot be written as " + to_string(format_));
+                loss(n.kind + (n.name.empty() ? "" : " " + n.name) + " fields '" +
+                     n.extra_fields.substr(0, 60) + "' cannot be written as " + to_string(format_));
             }
         }
         const bool content = !n.shapes.empty() || !n.children.empty();
@@ -655,12 +686,14 @@ private:
             const auto aa = quaternion_to_axis_angle(tr.rotation);
             field_doubles("rotation", depth, aa.data(), 4);
         }
-        if (tr.scale != std::array<double, 3>{1, 1, 1}) field_doubles("scale", depth, tr.scale.data(), 3);
+        if (tr.scale != std::array<double, 3>{1, 1, 1})
+            field_doubles("scale", depth, tr.scale.data(), 3);
         if (!is_identity_rotation(tr.scale_orientation)) {
             const auto aa = quaternion_to_axis_angle(tr.scale_orientation);
             field_doubles("scaleOrientation", depth, aa.data(), 4);
         }
-        if (tr.center != std::array<double, 3>{0, 0, 0}) field_doubles("center", depth, tr.center.data(), 3);
+        if (tr.center != std::array<double, 3>{0, 0, 0})
+            field_doubles("center", depth, tr.center.data(), 3);
     }
 
     // T * R * S from a column-major matrix (no shear); reports what does not fit.
@@ -669,9 +702,10 @@ private:
         t.translation = {m[12], m[13], m[14]};
         double s[3];
         for (int c = 0; c < 3; ++c)
-            s[c] = std::sqrt(m[4 * c] * m[4 * c] + m[4 * c + 1] * m[4 * c + 1] + m[4 * c + 2] * m[4 * c + 2]);
-        const double det = m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2]) +
-                           m[8] * (m[1] * m[6] - m[5] * m[2]);
+            s[c] = std::sqrt(m[4 * c] * m[4 * c] + m[4 * c + 1] * m[4 * c + 1] +
+                             m[4 * c + 2] * m[4 * c + 2]);
+        const double det = m[0] * (m[5] * m[10] - m[9] * m[6]) -
+                           m[4] * (m[1] * m[10] - m[9] * m[2]) + m[8] * (m[1] * m[6] - m[5] * m[2]);
         if (det < 0) s[0] = -s[0];
         t.scale = {s[0], s[1], s[2]};
         if (s[0] == 0 || s[1] == 0 || s[2] == 0) {
@@ -700,8 +734,10 @@ private:
         t.rotation = {x, y, z, w};
         const auto back = t.to_matrix();
         double err = 0, mag = 0;
-        for (int i = 0; i < 16; ++i) err = std::max(err, std::abs(back[i] - m[i])), mag = std::max(mag, std::abs(m[i]));
-        if (err > 1e-6 * std::max(1.0, mag)) loss("a sheared transform matrix is approximated by translation, rotation and scale");
+        for (int i = 0; i < 16; ++i)
+            err = std::max(err, std::abs(back[i] - m[i])), mag = std::max(mag, std::abs(m[i]));
+        if (err > 1e-6 * std::max(1.0, mag))
+            loss("a sheared transform matrix is approximated by translation, rotation and scale");
         return t;
     }
 
@@ -723,19 +759,22 @@ private:
     }
 
     bool same_vrml_material(const Material& a, const Material& b) const {
-        return a.base_color == b.base_color && a.emissive == b.emissive && a.specular == b.specular &&
-               a.ambient_intensity == b.ambient_intensity && a.shininess == b.shininess;
+        return a.base_color == b.base_color && a.emissive == b.emissive &&
+               a.specular == b.specular && a.ambient_intensity == b.ambient_intensity &&
+               a.shininess == b.shininess;
     }
 
     void appearance(const Shape& s, std::uint32_t depth) {
         open_node("Appearance", {}, depth, "appearance");
         begin_content();
         static const Material kDefault{};
-        const bool has = s.material >= 0 && static_cast<std::size_t>(s.material) < scene_.materials.size();
+        const bool has =
+            s.material >= 0 && static_cast<std::size_t>(s.material) < scene_.materials.size();
         const std::size_t mi = has ? static_cast<std::size_t>(s.material) : 0;
         const Material& m = has ? scene_.materials[mi] : kDefault;
         material(m, has ? static_cast<std::int64_t>(mi) : -1, depth + 1);
-        if (m.base_color_texture >= 0 && static_cast<std::size_t>(m.base_color_texture) < scene_.textures.size())
+        if (m.base_color_texture >= 0 &&
+            static_cast<std::size_t>(m.base_color_texture) < scene_.textures.size())
             texture(static_cast<std::size_t>(m.base_color_texture), depth + 1);
         if (m.texture_transform) texture_transform(*m.texture_transform, depth + 1);
         close_node("Appearance", depth, true);
@@ -752,26 +791,32 @@ private:
             const std::string name = vrml_name(m.name);
             if (!name.empty()) {
                 const auto it = material_by_name_.find(name);
-                if (it != material_by_name_.end() && same_vrml_material(scene_.materials[it->second], m)) {
+                if (it != material_by_name_.end() &&
+                    same_vrml_material(scene_.materials[it->second], m)) {
                     use_node("Material", material_names_[it->second], depth, "material");
                     return;
                 }
             }
             material_emitted_[i] = true;
             const bool first = name.empty() || !material_by_name_.count(name);
-            material_names_[i] = first ? def_name(m.name, material_refs_[i] > 1, "material", i) : std::string();
+            material_names_[i] =
+                first ? def_name(m.name, material_refs_[i] > 1, "material", i) : std::string();
             if (first && !material_names_[i].empty()) material_by_name_[material_names_[i]] = i;
         }
-        open_node("Material", index >= 0 ? material_names_[static_cast<std::size_t>(index)] : std::string(),
+        open_node("Material",
+                  index >= 0 ? material_names_[static_cast<std::size_t>(index)] : std::string(),
                   depth, "material");
         field_floats("diffuseColor", depth + 1, m.base_color.data(), 3);
         if (m.base_color[3] != 1.0f) {
             const float t = 1.0f - m.base_color[3];
             field_floats("transparency", depth + 1, &t, 1);
         }
-        if (m.emissive != std::array<float, 3>{0, 0, 0}) field_floats("emissiveColor", depth + 1, m.emissive.data(), 3);
-        if (m.specular != std::array<float, 3>{0, 0, 0}) field_floats("specularColor", depth + 1, m.specular.data(), 3);
-        if (m.ambient_intensity != 0.2f) field_floats("ambientIntensity", depth + 1, &m.ambient_intensity, 1);
+        if (m.emissive != std::array<float, 3>{0, 0, 0})
+            field_floats("emissiveColor", depth + 1, m.emissive.data(), 3);
+        if (m.specular != std::array<float, 3>{0, 0, 0})
+            field_floats("specularColor", depth + 1, m.specular.data(), 3);
+        if (m.ambient_intensity != 0.2f)
+            field_floats("ambientIntensity", depth + 1, &m.ambient_intensity, 1);
         if (m.shininess != 0.2f) field_floats("shininess", depth + 1, &m.shininess, 1);
         close_node("Material", depth, false);
     }
@@ -792,8 +837,10 @@ private:
         open_node("ImageTexture", texture_names_[index], depth, "texture");
         field("url", depth + 1, [&] {
             put("\"");
-            if (xml_) put_xml_escaped(t.uri);
-            else put_escaped_string(t.uri);
+            if (xml_)
+                put_xml_escaped(t.uri);
+            else
+                put_escaped_string(t.uri);
             put("\"");
         });
         if (!t.repeat_s) field("repeatS", depth + 1, [&] { put_bool(false); });
@@ -860,7 +907,8 @@ private:
             begin_content();
             coordinate(s, depth + 1);
             close_node("PointSet", depth, true);
-            if (!mesh.attributes.empty()) loss("attributes of point shape " + s.name + " are not written");
+            if (!mesh.attributes.empty())
+                loss("attributes of point shape " + s.name + " are not written");
             return;
         }
         if (s.mode == PrimitiveMode::Lines) {
@@ -869,7 +917,8 @@ private:
             begin_content();
             coordinate(s, depth + 1);
             close_node("IndexedLineSet", depth, true);
-            if (!mesh.attributes.empty()) loss("attributes of line shape " + s.name + " are not written");
+            if (!mesh.attributes.empty())
+                loss("attributes of line shape " + s.name + " are not written");
             return;
         }
         open_node("IndexedFaceSet", {}, depth, "geometry");
@@ -880,25 +929,37 @@ private:
         const AttributeChannel* color = nullptr;
         const AttributeChannel* texcoord = nullptr;
         for (const AttributeChannel& a : mesh.attributes) {
-            if (a.kind == AttributeKind::Normal && !normal && a.components == 3) normal = &a;
-            else if (a.kind == AttributeKind::Color && !color && (a.components == 3 || a.components == 4)) color = &a;
-            else if (a.kind == AttributeKind::TexCoord && !texcoord && a.components == 2) texcoord = &a;
-            else loss("attribute " + a.name + " of shape " + s.name + " has no place in " + to_string(format_));
+            if (a.kind == AttributeKind::Normal && !normal && a.components == 3)
+                normal = &a;
+            else if (a.kind == AttributeKind::Color && !color &&
+                     (a.components == 3 || a.components == 4))
+                color = &a;
+            else if (a.kind == AttributeKind::TexCoord && !texcoord && a.components == 2)
+                texcoord = &a;
+            else
+                loss("attribute " + a.name + " of shape " + s.name + " has no place in " +
+                     to_string(format_));
         }
         // In XML the index fields are attributes: write them before the child elements.
         std::vector<std::uint32_t> expanded;
         if (texcoord && texcoord->binding == Binding::PerFace) {
             expanded.reserve(3 * texcoord->indices.size());
-            for (const std::uint32_t v : texcoord->indices) expanded.insert(expanded.end(), {v, v, v});
+            for (const std::uint32_t v : texcoord->indices)
+                expanded.insert(expanded.end(), {v, v, v});
         }
-        auto index_fields = [&](const AttributeChannel* a, const char* index_name, const char* per_vertex_name) {
+        auto index_fields = [&](const AttributeChannel* a, const char* index_name,
+                                const char* per_vertex_name) {
             if (!a) return;
             if (per_vertex_name)
-                field(per_vertex_name, depth + 1, [&] { put_bool(a->binding != Binding::PerFace); });
-            if (a->binding == Binding::PerCorner) mf_face_indices(index_name, depth + 1, a->indices, 3);
+                field(per_vertex_name, depth + 1,
+                      [&] { put_bool(a->binding != Binding::PerFace); });
+            if (a->binding == Binding::PerCorner)
+                mf_face_indices(index_name, depth + 1, a->indices, 3);
             else if (a->binding == Binding::PerFace) {
-                if (per_vertex_name) mf_plain_indices(index_name, depth + 1, a->indices);
-                else mf_face_indices(index_name, depth + 1, expanded, 3);
+                if (per_vertex_name)
+                    mf_plain_indices(index_name, depth + 1, a->indices);
+                else
+                    mf_face_indices(index_name, depth + 1, expanded, 3);
             }
         };
         if (xml_) {
@@ -922,7 +983,8 @@ private:
         }
         if (color) {
             const bool rgba = color->components == 4 && x3d_;
-            if (color->components == 4 && !x3d_) loss("colour alpha of shape " + s.name + " is not written in VRML97");
+            if (color->components == 4 && !x3d_)
+                loss("colour alpha of shape " + s.name + " is not written in VRML97");
             open_node(rgba ? "ColorRGBA" : "Color", {}, depth + 1, "color");
             mf_values("color", depth + 2, color->values, color->components, rgba ? 4 : 3);
             close_node(rgba ? "ColorRGBA" : "Color", depth + 1, false);
@@ -944,7 +1006,8 @@ private:
     std::vector<std::uint32_t> loose_shapes_;
     std::vector<std::uint32_t> node_refs_, shape_refs_, material_refs_;
     std::vector<std::string> node_names_, shape_names_, material_names_, texture_names_;
-    std::vector<bool> node_emitted_, node_open_, shape_emitted_, material_emitted_, texture_emitted_;
+    std::vector<bool> node_emitted_, node_open_, shape_emitted_, material_emitted_,
+        texture_emitted_;
     std::set<std::string> used_names_;
     std::map<std::string, std::size_t> material_by_name_;
     std::map<std::string, const std::vector<Vec3f>*> coord_by_name_;
@@ -953,7 +1016,8 @@ private:
 }  // namespace
 
 Result<std::vector<EncodedFile>> write_vrml(const Scene& scene, Format format,
-                                            const WriteOptions& options, const std::string& main_name,
+                                            const WriteOptions& options,
+                                            const std::string& main_name,
                                             Diagnostics& diagnostics) {
     (void)main_name;
     if (format != Format::Vrml && format != Format::X3d && format != Format::X3dv)

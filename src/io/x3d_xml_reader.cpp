@@ -3,12 +3,11 @@
 // fetched; entity declarations are rejected (ROBUSTNESS.md X1/X2). The document
 // is parsed in place in our own copy so that every element and attribute pointer
 // gives its byte offset, turned into line:column only when an error needs it.
-#include <pugixml.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <optional>
+#include <pugixml.hpp>
 #include <sstream>
 #include <string>
 #include <unordered_map>
@@ -23,8 +22,19 @@ namespace meshpost::detail {
 namespace {
 
 enum class Kind : std::uint8_t {
-    Null, SceneNode, ShapeNode, Verbatim, Appearance, Material, Texture, TextureTransform,
-    Coordinate, Normal, Color, TexCoord, Geometry,
+    Null,
+    SceneNode,
+    ShapeNode,
+    Verbatim,
+    Appearance,
+    Material,
+    Texture,
+    TextureTransform,
+    Coordinate,
+    Normal,
+    Color,
+    TexCoord,
+    Geometry,
 };
 
 struct Parsed {
@@ -63,7 +73,8 @@ std::array<double, 4> axis_angle_to_quaternion(const std::array<double, 4>& r) {
 class XmlReader {
 public:
     XmlReader(std::span<const std::uint8_t> bytes, const ReadContext& ctx)
-        : buffer_(bytes.begin(), bytes.end()), ctx_(ctx),
+        : buffer_(bytes.begin(), bytes.end()),
+          ctx_(ctx),
           limits_(ctx.options ? ctx.options->limits : Limits{}) {}
 
     Result<Scene> run() {
@@ -72,20 +83,23 @@ public:
             doc_.load_buffer_inplace(buffer_.data(), buffer_.size(), options, pugi::encoding_auto);
         if (!r)
             return make_error(ErrorCode::Parse, std::string("XML: ") + r.description(),
-                              location_of_offset(static_cast<std::size_t>(std::max<std::ptrdiff_t>(r.offset, 0))));
+                              location_of_offset(
+                                  static_cast<std::size_t>(std::max<std::ptrdiff_t>(r.offset, 0))));
         for (pugi::xml_node n = doc_.first_child(); n; n = n.next_sibling()) {
             if (n.type() == pugi::node_doctype) {
                 const std::string_view v = n.value();
                 if (v.find("<!ENTITY") != std::string_view::npos)
-                    return make_error(ErrorCode::Parse,
-                                      "X3D_DTD_ENTITY: entity declarations in the DOCTYPE are not accepted",
-                                      location_of(n.value() + v.find("<!ENTITY")));
+                    return make_error(
+                        ErrorCode::Parse,
+                        "X3D_DTD_ENTITY: entity declarations in the DOCTYPE are not accepted",
+                        location_of(n.value() + v.find("<!ENTITY")));
             }
         }
         const pugi::xml_node x3d = doc_.document_element();
         if (std::string_view(x3d.name()) != "X3D")
             return make_error(ErrorCode::Parse,
-                              "the root element is <" + std::string(x3d.name()) + ">, not <X3D>", where(x3d));
+                              "the root element is <" + std::string(x3d.name()) + ">, not <X3D>",
+                              where(x3d));
         pugi::xml_node scene_el;
         int scenes = 0;
         for (pugi::xml_node c = x3d.first_child(); c; c = c.next_sibling()) {
@@ -93,8 +107,8 @@ public:
             const std::string_view name = c.name();
             if (name == "Scene") {
                 if (++scenes == 2)
-                    return make_error(ErrorCode::Parse, "a second <Scene> element (only one is allowed)",
-                                      where(c));
+                    return make_error(ErrorCode::Parse,
+                                      "a second <Scene> element (only one is allowed)", where(c));
                 scene_el = c;
             } else if (name == "head") {
                 for (pugi::xml_node m = c.child("meta"); m; m = m.next_sibling("meta")) {
@@ -104,7 +118,8 @@ public:
                 }
             }
         }
-        if (scenes == 0) return make_error(ErrorCode::Parse, "no <Scene> element in <X3D>", where(x3d));
+        if (scenes == 0)
+            return make_error(ErrorCode::Parse, "no <Scene> element in <X3D>", where(x3d));
         MESHPOST_TRY(children(scene_el, scene_.roots, 1));
         for (const auto& [type, e] : notes_)
             ctx_.report(e.kind, std::to_string(e.count) + "x " + type + " " + e.what, e.where);
@@ -128,7 +143,8 @@ private:
     }
     SourceLocation location_of(const char* p) const {
         const char* b = buffer_.data();
-        if (p >= b && p < b + buffer_.size()) return location_of_offset(static_cast<std::size_t>(p - b));
+        if (p >= b && p < b + buffer_.size())
+            return location_of_offset(static_cast<std::size_t>(p - b));
         return ctx_.at();
     }
     SourceLocation where(pugi::xml_node n) const {
@@ -164,7 +180,8 @@ private:
         return Ok{};
     }
 
-    Error bad_number(pugi::xml_attribute a, std::string_view text, const char* at, NumberError e) const {
+    Error bad_number(pugi::xml_attribute a, std::string_view text, const char* at,
+                     NumberError e) const {
         std::string t(text.substr(0, 40));
         return make_error(ErrorCode::Parse,
                           std::string("attribute ") + a.name() + ": '" + t + "' " + describe(e),
@@ -191,8 +208,9 @@ private:
         }));
         if (out.size() % components != 0)
             return make_error(ErrorCode::Parse,
-                              std::string("attribute ") + a.name() + " has " + std::to_string(out.size()) +
-                                  " numbers, not a multiple of " + std::to_string(components),
+                              std::string("attribute ") + a.name() + " has " +
+                                  std::to_string(out.size()) + " numbers, not a multiple of " +
+                                  std::to_string(components),
                               where(a));
         return Ok{};
     }
@@ -253,8 +271,8 @@ private:
         if (t == "true" || t == "TRUE") return true;
         if (t == "false" || t == "FALSE") return false;
         return make_error(ErrorCode::Parse,
-                          std::string("attribute ") + a.name() + ": '" + std::string(t.substr(0, 40)) +
-                              "' is not true or false",
+                          std::string("attribute ") + a.name() + ": '" +
+                              std::string(t.substr(0, 40)) + "' is not true or false",
                           where(a));
     }
 
@@ -314,19 +332,24 @@ private:
         const std::string_view type = c.name();
         if (type.starts_with("Metadata")) return false;
         const std::string_view container = c.attribute("containerField").value();
-        if (!container.empty() && container != "children" && parent.name() != std::string_view("Scene")) {
-            note(std::string(type) + " containerField='" + std::string(container) + "'", Diagnostic::Kind::Loss,
-                 "in a grouping node is not carried", where(c));
+        if (!container.empty() && container != "children" &&
+            parent.name() != std::string_view("Scene")) {
+            note(std::string(type) + " containerField='" + std::string(container) + "'",
+                 Diagnostic::Kind::Loss, "in a grouping node is not carried", where(c));
             return false;
         }
         return true;
     }
 
-    [[gnu::noinline]] void add_child(const Parsed& p, pugi::xml_node c, std::vector<std::uint32_t>& into) {
+    [[gnu::noinline]] void add_child(const Parsed& p, pugi::xml_node c,
+                                     std::vector<std::uint32_t>& into) {
         switch (p.kind) {
-            case Kind::Null: break;
+            case Kind::Null:
+                break;
             case Kind::SceneNode:
-            case Kind::Verbatim: into.push_back(p.index); break;
+            case Kind::Verbatim:
+                into.push_back(p.index);
+                break;
             case Kind::ShapeNode: {
                 Node node;
                 node.kind = "Shape";
@@ -335,7 +358,9 @@ private:
                 into.push_back(add_node(std::move(node)));
                 break;
             }
-            default: ctx_.report(Diagnostic::Kind::Loss, p.type + " is not a child node; dropped", where(c));
+            default:
+                ctx_.report(Diagnostic::Kind::Loss, p.type + " is not a child node; dropped",
+                            where(c));
         }
     }
 
@@ -361,26 +386,29 @@ private:
         const pugi::xml_attribute attr = n.attribute("USE");
         const std::string name = attr.value();
         if (open_defs_.count(name))
-            return make_error(ErrorCode::Parse,
-                              "USE='" + name + "' inside the node DEF='" + name + "' makes a DEF/USE cycle",
-                              where(attr));
+            return make_error(
+                ErrorCode::Parse,
+                "USE='" + name + "' inside the node DEF='" + name + "' makes a DEF/USE cycle",
+                where(attr));
         const auto it = defs_.find(name);
         if (it == defs_.end())
-            return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'", where(attr));
+            return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'",
+                              where(attr));
         Parsed p = it->second;
         if (p.kind == Kind::Verbatim && as_child) p.index = add_verbatim(n, n.name(), "");
         return p;
     }
 
-    [[gnu::noinline]] Result<Parsed> finish(Result<Parsed>&& r, pugi::xml_node n, const std::string& def) {
+    [[gnu::noinline]] Result<Parsed> finish(Result<Parsed>&& r, pugi::xml_node n,
+                                            const std::string& def) {
         if (!r) return std::move(r).error();
         Parsed p = std::move(r).value();
         p.type = n.name();
         p.name = def;
         if (!def.empty()) {
             if (defs_.count(def))
-                ctx_.report(Diagnostic::Kind::Note, "DEF='" + def + "' is defined again; the later one is used",
-                            where(n));
+                ctx_.report(Diagnostic::Kind::Note,
+                            "DEF='" + def + "' is defined again; the later one is used", where(n));
             defs_[def] = p;
         }
         return p;
@@ -402,23 +430,25 @@ private:
         }
     }
 
-    [[gnu::noinline]] Result<Parsed> element_body(pugi::xml_node n, const std::string& type, const std::string& def,
-                                bool as_child, std::uint32_t depth) {
+    [[gnu::noinline]] Result<Parsed> element_body(pugi::xml_node n, const std::string& type,
+                                                  const std::string& def, bool as_child,
+                                                  std::uint32_t depth) {
         if (is_grouping(type)) return grouping(n, type, def, depth);
         if (type == "Shape") return shape(n, def, as_child, depth);
         if (type == "Appearance") return appearance(n, depth);
         if (type == "Material") return material(n, def);
         if (type == "ImageTexture") return image_texture(n, def);
         if (type == "TextureTransform") return texture_transform(n);
-        if (type == "Coordinate" || type == "CoordinateDouble" || type == "Normal" || type == "Color" ||
-            type == "ColorRGBA" || type == "TextureCoordinate")
+        if (type == "Coordinate" || type == "CoordinateDouble" || type == "Normal" ||
+            type == "Color" || type == "ColorRGBA" || type == "TextureCoordinate")
             return vectors(n, type, def);
         if (is_mesh_geometry(type)) return geometry(n, type, depth);
         return passthrough(n, type, def, as_child, depth);
     }
 
-    [[gnu::noinline]] Result<Parsed> passthrough(pugi::xml_node n, const std::string& type, const std::string& def,
-                                                 bool as_child, std::uint32_t depth) {
+    [[gnu::noinline]] Result<Parsed> passthrough(pugi::xml_node n, const std::string& type,
+                                                 const std::string& def, bool as_child,
+                                                 std::uint32_t depth) {
         // Passthrough. Bound the depth of what we keep too (pugixml itself is iterative).
         MESHPOST_TRY(check_depth(n, depth));
         if (def.empty() || type != "ProtoDeclare") register_inner_defs(n);
@@ -429,11 +459,12 @@ private:
         p.type = type;
         if (as_child) {
             p.index = add_verbatim(n, type, def);
-            const bool proto = type == "ProtoDeclare" || type == "ExternProtoDeclare" || type == "ProtoInstance";
+            const bool proto =
+                type == "ProtoDeclare" || type == "ExternProtoDeclare" || type == "ProtoInstance";
             note(type, Diagnostic::Kind::Note,
-                 type == "Inline"             ? "passed through verbatim (url not followed)"
-                 : proto                      ? "passed through verbatim (not expanded)"
-                                              : "passed through verbatim (not interpreted)",
+                 type == "Inline" ? "passed through verbatim (url not followed)"
+                 : proto          ? "passed through verbatim (not expanded)"
+                                  : "passed through verbatim (not interpreted)",
                  where(n));
         }
         return p;
@@ -447,7 +478,8 @@ private:
             stack.pop_back();
             if (d > limits_.max_depth)
                 return make_error(ErrorCode::LimitExceeded,
-                                  "elements nested deeper than " + std::to_string(limits_.max_depth) +
+                                  "elements nested deeper than " +
+                                      std::to_string(limits_.max_depth) +
                                       " (raise it with --max-depth)",
                                   where(e));
             for (pugi::xml_node c = e.first_child(); c; c = c.next_sibling())
@@ -457,7 +489,8 @@ private:
     }
 
     void unknown_attribute(pugi::xml_attribute a, const std::string& type) {
-        note(type + " attribute " + a.name(), Diagnostic::Kind::Loss, "ignored (not carried)", where(a));
+        note(type + " attribute " + a.name(), Diagnostic::Kind::Loss, "ignored (not carried)",
+             where(a));
     }
 
     static bool is_common_attribute(std::string_view a) {
@@ -474,7 +507,8 @@ private:
         std::string extra;
         static const std::map<std::string_view, std::vector<std::string_view>> kExtra = {
             {"Collision", {"collide", "enabled"}},
-            {"Anchor", {"url", "description", "parameter", "autoRefresh", "autoRefreshTimeLimit", "load"}},
+            {"Anchor",
+             {"url", "description", "parameter", "autoRefresh", "autoRefreshTimeLimit", "load"}},
             {"Billboard", {"axisOfRotation"}},
             {"Switch", {"whichChoice"}},
             {"LOD", {"center", "range", "forceTransitions"}},
@@ -498,19 +532,25 @@ private:
                 }
                 if (name == "rotation" || name == "scaleOrientation") {
                     MESHPOST_ASSIGN_OR_RETURN(const auto r, doubles<4>(a));
-                    (name == "rotation" ? t.rotation : t.scale_orientation) = axis_angle_to_quaternion(r);
+                    (name == "rotation" ? t.rotation : t.scale_orientation) =
+                        axis_angle_to_quaternion(r);
                     continue;
                 }
             }
             const auto it = kExtra.find(type);
-            if (it != kExtra.end() && std::find(it->second.begin(), it->second.end(), name) != it->second.end()) {
+            if (it != kExtra.end() &&
+                std::find(it->second.begin(), it->second.end(), name) != it->second.end()) {
                 std::ostringstream s;
                 s << name << "='";
                 for (const char* p = a.value(); *p; ++p) {
-                    if (*p == '\'') s << "&apos;";
-                    else if (*p == '&') s << "&amp;";
-                    else if (*p == '<') s << "&lt;";
-                    else s << *p;
+                    if (*p == '\'')
+                        s << "&apos;";
+                    else if (*p == '&')
+                        s << "&amp;";
+                    else if (*p == '<')
+                        s << "&lt;";
+                    else
+                        s << *p;
                 }
                 s << "'";
                 if (!extra.empty()) extra += ' ';
@@ -535,7 +575,8 @@ private:
         return Parsed{Kind::SceneNode, index, type, def};
     }
 
-    [[gnu::noinline]] Result<Parsed> shape(pugi::xml_node n, const std::string& def, bool as_child, std::uint32_t depth) {
+    [[gnu::noinline]] Result<Parsed> shape(pugi::xml_node n, const std::string& def, bool as_child,
+                                           std::uint32_t depth) {
         std::int32_t material_index = -1;
         std::optional<Parsed> geom;
         bool geometry_is_use = false;
@@ -547,14 +588,17 @@ private:
             const std::string_view container = c.attribute("containerField").value();
             if (t == "Appearance" || container == "appearance") {
                 MESHPOST_ASSIGN_OR_RETURN(const Parsed p, element(c, false, depth + 1));
-                if (p.kind == Kind::Appearance) material_index = appearances_[p.index];
+                if (p.kind == Kind::Appearance)
+                    material_index = appearances_[p.index];
                 else if (p.kind != Kind::Null)
-                    ctx_.report(Diagnostic::Kind::Loss, "appearance " + p.type + " is not carried", where(c));
+                    ctx_.report(Diagnostic::Kind::Loss, "appearance " + p.type + " is not carried",
+                                where(c));
                 continue;
             }
             if (geom) {
                 ctx_.report(Diagnostic::Kind::Loss,
-                            "Shape has a second geometry <" + std::string(t) + ">; ignored", where(c));
+                            "Shape has a second geometry <" + std::string(t) + ">; ignored",
+                            where(c));
                 continue;
             }
             geometry_is_use = static_cast<bool>(c.attribute("USE"));
@@ -564,13 +608,15 @@ private:
         const bool ok = geom && geom->kind == Kind::Geometry && geometries_[geom->index].ok;
         if (!ok) {
             const std::string why = !geom ? std::string("without geometry")
-                                          : geom->kind == Kind::Geometry ? geometries_[geom->index].why
-                                                                         : "with " + geometry_type + " geometry";
+                                    : geom->kind == Kind::Geometry
+                                        ? geometries_[geom->index].why
+                                        : "with " + geometry_type + " geometry";
             Parsed p;
             p.kind = Kind::Verbatim;
             p.type = "Shape";
             if (as_child) p.index = add_verbatim(n, "Shape", def);
-            note("Shape " + why, Diagnostic::Kind::Note, "passed through verbatim (not refined)", where(n));
+            note("Shape " + why, Diagnostic::Kind::Note, "passed through verbatim (not refined)",
+                 where(n));
             return p;
         }
         Geometry& g = geometries_[geom->index];
@@ -584,10 +630,12 @@ private:
         const bool shared = geometry_is_use || !geom->name.empty();
         if (geometry_is_use)
             ctx_.report(Diagnostic::Kind::Note,
-                        "geometry USE='" + geom->name + "' is copied into a separate shape", where(n));
+                        "geometry USE='" + geom->name + "' is copied into a separate shape",
+                        where(n));
         s.mesh = shared ? g.mesh : std::move(g.mesh);
         scene_.shapes.push_back(std::move(s));
-        return Parsed{Kind::ShapeNode, static_cast<std::uint32_t>(scene_.shapes.size() - 1), "Shape", def};
+        return Parsed{Kind::ShapeNode, static_cast<std::uint32_t>(scene_.shapes.size() - 1),
+                      "Shape", def};
     }
 
     [[gnu::noinline]] Result<Parsed> appearance(pugi::xml_node n, std::uint32_t depth) {
@@ -598,29 +646,39 @@ private:
             const std::string_view t = c.name();
             if (t.starts_with("Metadata")) continue;
             MESHPOST_ASSIGN_OR_RETURN(const Parsed p, element(c, false, depth + 1));
-            if (p.kind == Kind::Material) material_node = static_cast<std::int32_t>(p.index);
-            else if (p.kind == Kind::Texture) texture = static_cast<std::int32_t>(p.index);
-            else if (p.kind == Kind::TextureTransform) transform = texture_transforms_[p.index];
+            if (p.kind == Kind::Material)
+                material_node = static_cast<std::int32_t>(p.index);
+            else if (p.kind == Kind::Texture)
+                texture = static_cast<std::int32_t>(p.index);
+            else if (p.kind == Kind::TextureTransform)
+                transform = texture_transforms_[p.index];
             else if (p.kind != Kind::Null)
-                ctx_.report(Diagnostic::Kind::Loss, "Appearance " + std::string(t) + " is not carried", where(c));
+                ctx_.report(Diagnostic::Kind::Loss,
+                            "Appearance " + std::string(t) + " is not carried", where(c));
         }
         std::int32_t scene_material = -1;
         if (material_node >= 0 && texture < 0 && !transform) {
             auto& cached = material_scene_index_[static_cast<std::size_t>(material_node)];
             if (cached < 0) {
-                scene_.materials.push_back(material_nodes_[static_cast<std::size_t>(material_node)]);
+                scene_.materials.push_back(
+                    material_nodes_[static_cast<std::size_t>(material_node)]);
                 cached = static_cast<std::int32_t>(scene_.materials.size() - 1);
             }
             scene_material = cached;
         } else if (material_node >= 0 || texture >= 0 || transform) {
-            Material m = material_node >= 0 ? material_nodes_[static_cast<std::size_t>(material_node)] : Material{};
+            Material m = material_node >= 0
+                             ? material_nodes_[static_cast<std::size_t>(material_node)]
+                             : Material{};
             m.base_color_texture = texture;
             m.texture_transform = transform;
             scene_.materials.push_back(std::move(m));
             scene_material = static_cast<std::int32_t>(scene_.materials.size() - 1);
         }
         appearances_.push_back(scene_material);
-        return Parsed{Kind::Appearance, static_cast<std::uint32_t>(appearances_.size() - 1), "Appearance", {}};
+        return Parsed{Kind::Appearance,
+                      static_cast<std::uint32_t>(appearances_.size() - 1),
+                      "Appearance",
+                      {}};
     }
 
     [[gnu::noinline]] Result<Parsed> material(pugi::xml_node n, const std::string& def) {
@@ -650,7 +708,8 @@ private:
         }
         material_nodes_.push_back(std::move(m));
         material_scene_index_.push_back(-1);
-        return Parsed{Kind::Material, static_cast<std::uint32_t>(material_nodes_.size() - 1), "Material", def};
+        return Parsed{Kind::Material, static_cast<std::uint32_t>(material_nodes_.size() - 1),
+                      "Material", def};
     }
 
     Result<std::array<float, 3>> color3(pugi::xml_attribute a) {
@@ -658,8 +717,8 @@ private:
         MESHPOST_TRY(floats(a, v, 3));
         if (v.size() != 3)
             return make_error(ErrorCode::Parse,
-                              std::string("attribute ") + a.name() + " has " + std::to_string(v.size()) +
-                                  " numbers, expected 3",
+                              std::string("attribute ") + a.name() + " has " +
+                                  std::to_string(v.size()) + " numbers, expected 3",
                               where(a));
         return std::array<float, 3>{v[0], v[1], v[2]};
     }
@@ -674,9 +733,10 @@ private:
                 const auto urls = strings(a);
                 if (!urls.empty()) t.uri = urls[0];
                 if (urls.size() > 1)
-                    ctx_.report(Diagnostic::Kind::Loss,
-                                "ImageTexture keeps only its first url of " + std::to_string(urls.size()),
-                                where(a));
+                    ctx_.report(
+                        Diagnostic::Kind::Loss,
+                        "ImageTexture keeps only its first url of " + std::to_string(urls.size()),
+                        where(a));
             } else if (name == "repeatS") {
                 MESHPOST_ASSIGN_OR_RETURN(t.repeat_s, boolean(a));
             } else if (name == "repeatT") {
@@ -686,7 +746,8 @@ private:
             }
         }
         scene_.textures.push_back(std::move(t));
-        return Parsed{Kind::Texture, static_cast<std::uint32_t>(scene_.textures.size() - 1), "ImageTexture", def};
+        return Parsed{Kind::Texture, static_cast<std::uint32_t>(scene_.textures.size() - 1),
+                      "ImageTexture", def};
     }
 
     [[gnu::noinline]] Result<Parsed> texture_transform(pugi::xml_node n) {
@@ -709,21 +770,28 @@ private:
             }
         }
         const double c = std::cos(rotation), s = std::sin(rotation);
-        const double l00 = scale[0] * c, l01 = -scale[0] * s, l10 = scale[1] * s, l11 = scale[1] * c;
+        const double l00 = scale[0] * c, l01 = -scale[0] * s, l10 = scale[1] * s,
+                     l11 = scale[1] * c;
         const double px = center[0] + translation[0], py = center[1] + translation[1];
         const double tx = -center[0] + l00 * px + l01 * py;
         const double ty = -center[1] + l10 * px + l11 * py;
-        texture_transforms_.push_back({float(l00), float(l10), 0, float(l01), float(l11), 0, float(tx), float(ty), 1});
-        return Parsed{Kind::TextureTransform, static_cast<std::uint32_t>(texture_transforms_.size() - 1),
-                      "TextureTransform", {}};
+        texture_transforms_.push_back(
+            {float(l00), float(l10), 0, float(l01), float(l11), 0, float(tx), float(ty), 1});
+        return Parsed{Kind::TextureTransform,
+                      static_cast<std::uint32_t>(texture_transforms_.size() - 1),
+                      "TextureTransform",
+                      {}};
     }
 
-    [[gnu::noinline]] Result<Parsed> vectors(pugi::xml_node n, const std::string& type, const std::string& def) {
+    [[gnu::noinline]] Result<Parsed> vectors(pugi::xml_node n, const std::string& type,
+                                             const std::string& def) {
         Vectors v;
         v.type = type;
         v.name = def;
         v.components = type == "ColorRGBA" ? 4 : type == "TextureCoordinate" ? 2 : 3;
-        const char* field = type == "Normal" ? "vector" : (type == "Color" || type == "ColorRGBA") ? "color" : "point";
+        const char* field = type == "Normal"                           ? "vector"
+                            : (type == "Color" || type == "ColorRGBA") ? "color"
+                                                                       : "point";
         for (pugi::xml_attribute a = n.first_attribute(); a; a = a.next_attribute()) {
             const std::string_view name = a.name();
             if (is_common_attribute(name)) continue;
@@ -734,10 +802,10 @@ private:
             }
         }
         vectors_.push_back(std::move(v));
-        const Kind kind = type == "Normal" ? Kind::Normal
+        const Kind kind = type == "Normal"                           ? Kind::Normal
                           : (type == "Color" || type == "ColorRGBA") ? Kind::Color
-                          : type == "TextureCoordinate" ? Kind::TexCoord
-                                                        : Kind::Coordinate;
+                          : type == "TextureCoordinate"              ? Kind::TexCoord
+                                                                     : Kind::Coordinate;
         return Parsed{kind, static_cast<std::uint32_t>(vectors_.size() - 1), type, def};
     }
 
@@ -749,7 +817,8 @@ private:
         std::optional<float> crease_angle;
     };
 
-    [[gnu::noinline]] Result<Parsed> geometry(pugi::xml_node n, const std::string& type, std::uint32_t depth) {
+    [[gnu::noinline]] Result<Parsed> geometry(pugi::xml_node n, const std::string& type,
+                                              std::uint32_t depth) {
         IfsInput in;
         in.node_type = type;
         in.where = where(n);
@@ -774,8 +843,8 @@ private:
             } else if (ifs && name == "creaseAngle") {
                 MESHPOST_ASSIGN_OR_RETURN(const float c, single_float(a));
                 g.crease_angle = c;
-            } else if (ifs && (name == "coordIndex" || name == "normalIndex" || name == "colorIndex" ||
-                               name == "texCoordIndex")) {
+            } else if (ifs && (name == "coordIndex" || name == "normalIndex" ||
+                               name == "colorIndex" || name == "texCoordIndex")) {
                 auto& dst = name == "coordIndex"    ? in.coord_index
                             : name == "normalIndex" ? in.normal.index
                             : name == "colorIndex"  ? in.color.index
@@ -804,8 +873,11 @@ private:
                 in.points.resize(v.values.size() / 3);
                 for (std::size_t i = 0; i < in.points.size(); ++i)
                     in.points[i] = Vec3f{v.values[3 * i], v.values[3 * i + 1], v.values[3 * i + 2]};
-            } else if (p.kind == Kind::Normal || p.kind == Kind::Color || p.kind == Kind::TexCoord) {
-                IfsChannel& ch = p.kind == Kind::Normal ? in.normal : p.kind == Kind::Color ? in.color : in.texcoord;
+            } else if (p.kind == Kind::Normal || p.kind == Kind::Color ||
+                       p.kind == Kind::TexCoord) {
+                IfsChannel& ch = p.kind == Kind::Normal  ? in.normal
+                                 : p.kind == Kind::Color ? in.color
+                                                         : in.texcoord;
                 const Vectors& v = vectors_[p.index];
                 ch.present = true;
                 ch.node_type = v.type;
@@ -813,14 +885,14 @@ private:
                 ch.components = v.components;
                 ch.values = v.values;
             } else if (p.kind != Kind::Null) {
-                ctx_.report(Diagnostic::Kind::Loss, type + " child <" + std::string(t) + "> is not carried",
-                            where(c));
+                ctx_.report(Diagnostic::Kind::Loss,
+                            type + " child <" + std::string(t) + "> is not carried", where(c));
             }
         }
         std::vector<std::size_t> map;
         if (!ifs) MESHPOST_TRY(convert(type, in, index, counts, n, map));
-        in.locate = [this, index_attrs, ifs, map = std::move(map)](std::string_view field,
-                                                                   std::size_t i) -> SourceLocation {
+        in.locate = [this, index_attrs, ifs, map = std::move(map)](
+                        std::string_view field, std::size_t i) -> SourceLocation {
             const auto it = index_attrs.find(ifs ? field : std::string_view("index"));
             if (it == index_attrs.end()) return SourceLocation{};
             const std::size_t element_i = ifs ? i : (i < map.size() ? map[i] : 0);
@@ -854,11 +926,13 @@ private:
 
     // X3D triangle sets -> IFS coordIndex (same rules as the classic reader).
     Status convert(const std::string& type, IfsInput& in, const std::vector<std::int32_t>& index,
-                   const std::vector<std::int32_t>& counts, pugi::xml_node n, std::vector<std::size_t>& map) {
+                   const std::vector<std::int32_t>& counts, pugi::xml_node n,
+                   std::vector<std::size_t>& map) {
         std::vector<std::int32_t>& out = in.coord_index;
         out.clear();
         const std::size_t n_points = in.points.size();
-        auto tri = [&](std::size_t a, std::size_t b, std::size_t c, const std::vector<std::int32_t>* src) {
+        auto tri = [&](std::size_t a, std::size_t b, std::size_t c,
+                       const std::vector<std::int32_t>* src) {
             for (const std::size_t k : {a, b, c}) {
                 out.push_back(src ? (*src)[k] : static_cast<std::int32_t>(k));
                 map.push_back(k);
@@ -876,9 +950,12 @@ private:
             for (std::size_t k = 0; k <= index.size(); ++k) {
                 if (k < index.size() && index[k] != -1) continue;
                 for (std::size_t j = begin; j + 2 < k; ++j) {
-                    if (fan) tri(begin, j + 1, j + 2, &index);
-                    else if ((j - begin) % 2 == 0) tri(j, j + 1, j + 2, &index);
-                    else tri(j + 1, j, j + 2, &index);
+                    if (fan)
+                        tri(begin, j + 1, j + 2, &index);
+                    else if ((j - begin) % 2 == 0)
+                        tri(j, j + 1, j + 2, &index);
+                    else
+                        tri(j + 1, j, j + 2, &index);
                 }
                 begin = k + 1;
             }
@@ -888,14 +965,18 @@ private:
             for (const std::int32_t c : counts) {
                 if (c < 3 || begin + static_cast<std::size_t>(c) > n_points)
                     return make_error(ErrorCode::Parse,
-                                      type + (fan ? " fanCount " : " stripCount ") + std::to_string(c) +
-                                          " is below 3 or past the " + std::to_string(n_points) + " points",
+                                      type + (fan ? " fanCount " : " stripCount ") +
+                                          std::to_string(c) + " is below 3 or past the " +
+                                          std::to_string(n_points) + " points",
                                       where(n));
                 const std::size_t end = begin + static_cast<std::size_t>(c);
                 for (std::size_t j = begin; j + 2 < end; ++j) {
-                    if (fan) tri(begin, j + 1, j + 2, nullptr);
-                    else if ((j - begin) % 2 == 0) tri(j, j + 1, j + 2, nullptr);
-                    else tri(j + 1, j, j + 2, nullptr);
+                    if (fan)
+                        tri(begin, j + 1, j + 2, nullptr);
+                    else if ((j - begin) % 2 == 0)
+                        tri(j, j + 1, j + 2, nullptr);
+                    else
+                        tri(j + 1, j, j + 2, nullptr);
                 }
                 begin = end;
             }
@@ -932,9 +1013,11 @@ Result<Scene> read_x3d_xml(std::span<const std::uint8_t> bytes, const ReadContex
         XmlReader reader(bytes, ctx);
         return reader.run();
     } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while reading X3D XML", ctx.at());
+        return make_error(ErrorCode::LimitExceeded, "out of memory while reading X3D XML",
+                          ctx.at());
     } catch (const std::exception& e) {
-        return make_error(ErrorCode::Internal, std::string("X3D XML reader failed: ") + e.what(), ctx.at());
+        return make_error(ErrorCode::Internal, std::string("X3D XML reader failed: ") + e.what(),
+                          ctx.at());
     }
 }
 
