@@ -619,17 +619,27 @@ TEST(VrmlWriter, ReemitsVerbatimNodesForClassicOutput) {
     }
 }
 
-TEST(VrmlWriter, ReportsVerbatimNodesLostInXmlOutput) {
+TEST(VrmlWriter, ConvertsPassthroughNodesToXmlOrReportsThem) {
     const auto r = read_fixture("wrl/all_fields.wrl");
     ASSERT_TRUE(r);
     Diagnostics d;
     const auto text = encode(r->scene, Format::X3d, &d);
     ASSERT_TRUE(text);
-    bool viewpoint = false;
-    for (const Diagnostic& x : d)
-        viewpoint |=
-            x.kind == Diagnostic::Kind::Loss && x.message.find("Viewpoint") != std::string::npos;
-    EXPECT_TRUE(viewpoint);
+    EXPECT_NE(text->find("<Viewpoint position='0 0 10' description='front'/>"), std::string::npos)
+        << *text;
+    EXPECT_NE(text->find("<ROUTE fromNode='Mover' fromField='value_changed' toNode='Root' "
+                         "toField='set_translation'/>"),
+              std::string::npos);
+    EXPECT_NE(text->find("<Switch whichChoice='0'>"), std::string::npos);
+    // PROTO and its instance have no sure XML form: reported, not written.
+    bool proto = false, instance = false;
+    for (const Diagnostic& x : d) {
+        proto |= x.kind == Diagnostic::Kind::Loss && x.message.starts_with("PROTO Thing");
+        instance |= x.kind == Diagnostic::Kind::Loss && x.message.starts_with("Thing");
+    }
+    EXPECT_TRUE(proto);
+    EXPECT_TRUE(instance);
+    EXPECT_EQ(text->find("<Thing"), std::string::npos);
 }
 
 TEST(VrmlWriter, KeepsDefUseForSharedShapesAndNodes) {

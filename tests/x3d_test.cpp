@@ -90,14 +90,28 @@ TEST(X3dXml, XmlOutputKeepsXmlPassthroughNodes) {
     expect_same_shapes(x->scene, back->scene, "x3d -> x3d");
 }
 
-TEST(X3dXml, ReportsXmlPassthroughLostInClassicOutput) {
+TEST(X3dXml, ConvertsXmlPassthroughNodesToClassic) {
     const auto x = read_fixture("x3d/all_fields.x3d");
     ASSERT_TRUE(x);
-    Diagnostics d;
-    ASSERT_TRUE(encode(x->scene, Format::Vrml, &d));
-    int lost = 0;
-    for (const Diagnostic& e : d) lost += e.kind == Diagnostic::Kind::Loss;
-    EXPECT_GE(lost, 4);  // Viewpoint, TimeSensor, PositionInterpolator, 2 ROUTEs, whichChoice
+    for (const Format f : {Format::Vrml, Format::X3dv}) {
+        Diagnostics d;
+        const auto text = encode(x->scene, f, &d);
+        ASSERT_TRUE(text);
+        EXPECT_TRUE(d.empty()) << d.front().to_string();
+        EXPECT_NE(text->find("Viewpoint { position 0 0 10 description \"front\" }"),
+                  std::string::npos)
+            << *text;
+        EXPECT_NE(text->find("ROUTE Clock.fraction_changed TO Mover.set_fraction"),
+                  std::string::npos);
+        EXPECT_NE(
+            text->find("DEF Mover PositionInterpolator { key [ 0 1 ] keyValue [ 1 2 3  1 3 3 ] }"),
+            std::string::npos)
+            << *text;
+        EXPECT_NE(text->find("whichChoice 0"), std::string::npos);
+        const auto back = read_text(*text, "back" + extension(f));
+        ASSERT_TRUE(back) << back.error().to_string();
+        expect_same_shapes(x->scene, back->scene, "x3d -> classic");
+    }
 }
 
 TEST(X3dXml, AcceptsDoctypeWithoutFetchingIt) {

@@ -7,12 +7,14 @@
 #include <charconv>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <set>
 #include <string>
 #include <unordered_set>
 #include <vector>
 
 #include "io/formats.h"
+#include "io/vrml_passthrough.h"
 #include "io/vrml_tokenizer.h"
 
 namespace meshpost::detail {
@@ -572,16 +574,24 @@ private:
                 xml_ ? n.verbatim_format == "x3d" : is_classic_verbatim(n.verbatim_format);
             const bool x3d_statement = n.kind == "COMPONENT" || n.kind == "META" ||
                                        n.kind == "UNIT" || n.kind == "IMPORT" || n.kind == "EXPORT";
-            if (!same || (x3d_statement && !x3d_)) {
+            std::optional<std::string> converted;
+            if (!same && !x3d_statement) {
+                if (xml_ && is_classic_verbatim(n.verbatim_format))
+                    converted = classic_to_xml(n.verbatim);
+                if (!xml_ && n.verbatim_format == "x3d")
+                    converted = xml_to_classic(n.verbatim, !x3d_);
+            }
+            if ((!same && !converted) || (x3d_statement && !x3d_)) {
                 loss(n.kind + (n.name.empty() ? "" : " " + n.name) + " (" + n.verbatim_format +
                      " source) cannot be written as " + to_string(format_) + "; dropped");
                 return Ok{};
             }
             indent(depth);
             if (xml_) {
-                put(n.verbatim);
+                put(converted ? *converted : n.verbatim);
             } else {
-                std::string text = n.verbatim_format != (x3d_ ? "x3dv" : "vrml")
+                std::string text = converted ? *converted
+                                   : n.verbatim_format != (x3d_ ? "x3dv" : "vrml")
                                        ? convert_interface_keywords(n.verbatim, x3d_)
                                        : n.verbatim;
                 bool changed = false;
@@ -630,6 +640,10 @@ private:
             } else if (xml_ && n.verbatim_format == "x3d" && type == n.kind) {
                 put(" ");
                 put(n.extra_fields);
+            } else if (const auto moved = convert_extra_fields(n, type); moved && type == n.kind) {
+                if (!xml_) indent(depth + 1);
+                put(*moved);
+                if (!xml_) put("\n");
             } else {
                 loss(n.kind + (n.name.empty() ? "" : " " + n.name) + " fields '" +
                      n.extra_fields.substr(0, 60) + "' cannot be written as " + to_string(format_));
@@ -663,15 +677,30 @@ private:
         return Ok{};
     }
 
+    // Extra fields in the other encoding, converted through a one-node document.
+    std::optional<std::string> convert_extra_fields(const Node& n, const std::string& type) const {
+        if (xml_ && is_classic_verbatim(n.verbatim_format)) {
+            const auto x = classic_to_xml(type + " { " + n.extra_fields + " }");
+            if (!x || !x->ends_with("/>") || x->size() < type.size() + 3) return std::nullopt;
+            return x->substr(type.size() + 1, x->size() - type.size() - 3);  // " a='v' ..."
+        }
+        if (!xml_ && n.verbatim_format == "x3d") {
+            const auto c = xml_to_classic("<" + type + " " + n.extra_fields + "/>", !x3d_);
+            if (!c || !c->ends_with(" }") || c->size() < type.size() + 4) return std::nullopt;
+            return c->substr(type.size() + 3, c->size() - type.size() - 5);  // "a v ..."
+        }
+        return std::nullopt;
+    }
+
     std::string node_type(const Node& n) const {
         const std::string& k = n.kind;
         const bool identity = n.transform.is_identity();
         if (k == "Group" || k == "StaticGroup") return identity ? "Group" : "Transform";
         if (k == "Collision" || k == "Anchor" || k == "Billboard" || k == "Switch" || k == "LOD") {
             if (!identity) return "Transform";
-            const bool fields_ok = n.extra_fields.empty() ||
-                                   (!xml_ && is_classic_verbatim(n.verbatim_format)) ||
-                                   (xml_ && n.verbatim_format == "x3d");
+            const bool fields_ok =
+                n.extra_fields.empty() || (!xml_ && is_classic_verbatim(n.verbatim_format)) ||
+                (xml_ && n.verbatim_format == "x3d") || convert_extra_fields(n, k).has_value();
             return fields_ok ? k : "Group";
         }
         return "Transform";
