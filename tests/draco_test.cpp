@@ -311,3 +311,42 @@ TEST(DracoDraco3d, DecodesOurOutputToTheCountsWeMeant) {
         EXPECT_EQ(j["attributes"].size(), 3u);
     }
 }
+
+// Issue #3: mesh -> Draco (qp 11) -> decode -> refine -> glTF, with counts,
+// orientation and bounds as expected, and the GLB valid.
+TEST(DracoPipeline, DecodeRefineAndEmitValidGlb) {
+    const std::string missing = node_tools_missing("gltf-validator");
+    if (!missing.empty()) FAIL() << missing;
+    TempDir tmp;
+    const Mesh in = uv_sphere(10, 16);
+    WriteOptions wo;
+    wo.draco_position_bits = 11;
+    ASSERT_TRUE(write_scene(Scene::from_mesh(in, "sphere"), tmp.path / "s.drc", wo));
+    auto decoded = read_scene(tmp.path / "s.drc");
+    ASSERT_TRUE(decoded) << decoded.error().to_string();
+    const Mesh& d = decoded->scene.shapes.at(0).mesh;
+    ASSERT_EQ(d.face_count(), in.face_count());
+    RefineOptions ro;
+    ro.levels = 1;
+    ro.uniform = true;
+    auto refined = refine(d, ro);
+    ASSERT_TRUE(refined) << refined.error().to_string();
+    const Mesh& r = refined->mesh;
+    EXPECT_EQ(r.face_count(), 4 * in.face_count());
+    expect_same_orientation(in, r);
+    const Bounds a = bounds(in.positions), b = bounds(r.positions);
+    EXPECT_NEAR(a.min.x, b.min.x, 0.05);
+    EXPECT_NEAR(a.max.z, b.max.z, 0.05);
+    WriteOptions go;
+    auto w = write_scene(Scene::from_mesh(r, "refined"), tmp.path / "refined.glb", go);
+    ASSERT_TRUE(w) << w.error().to_string();
+    const auto res = run_node("validate-gltf.mjs", quote(tmp.path / "refined.glb"));
+    EXPECT_EQ(res.status, 0) << res.out;
+    const auto v = nlohmann::json::parse(res.out);
+    EXPECT_EQ(v["errors"].get<int>(), 0) << res.out;
+    EXPECT_EQ(v["triangles"].get<std::size_t>(), r.face_count());
+    auto back = read_scene(tmp.path / "refined.glb");
+    ASSERT_TRUE(back) << back.error().to_string();
+    EXPECT_EQ(back->scene.face_count(), r.face_count());
+    expect_same_orientation(r, back->scene.shapes.at(0).mesh);
+}
