@@ -265,3 +265,31 @@ TEST(MeshFormats, FlattensTransformedInstancesForSingleMeshOutput) {
     EXPECT_EQ(m.face_count(), 16u);
     EXPECT_FLOAT_EQ(bounds(m.positions).max.x, 11.0f);
 }
+
+TEST(MeshFormats, ObjOutputSaysWhenDracoRoundsCoordinates) {
+    Mesh m = octahedron();
+    m.positions[0].x = 1e-7f;
+    Diagnostics diags;
+    WriteOptions wo;
+    wo.format = Format::Obj;
+    auto bytes = encode_scene(Scene::from_mesh(m, "m"), wo, diags);
+    ASSERT_TRUE(bytes);
+    EXPECT_TRUE(has_diag(diags, Diagnostic::Kind::Loss, "rounded"));
+    Diagnostics none;
+    ASSERT_TRUE(encode_scene(Scene::from_mesh(octahedron(), "m"), wo, none));
+    EXPECT_FALSE(has_diag(none, Diagnostic::Kind::Loss, "rounded"));
+}
+
+TEST(MeshFormats, ReadsAsciiStl) {
+    const std::string text =
+        "solid t\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n   vertex 0 "
+        "1 0\n"
+        "  endloop\n endfacet\n facet normal 0 0 1\n  outer loop\n   vertex 1 0 0\n   vertex 1 1 "
+        "0\n"
+        "   vertex 0 1 0\n  endloop\n endfacet\nendsolid t\n";
+    auto r = read_scene(std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()),
+                        "t.stl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->scene.shapes.at(0).mesh.face_count(), 2u);
+    EXPECT_EQ(r->scene.shapes.at(0).mesh.vertex_count(), 4u);
+}

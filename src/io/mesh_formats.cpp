@@ -11,6 +11,9 @@
 #include <draco/io/stl_encoder.h>
 #include <draco/mesh/mesh.h>
 
+#include <charconv>
+#include <cstdio>
+#include <cstring>
 #include <memory>
 #include <set>
 #include <string>
@@ -125,12 +128,39 @@ Result<Mesh> decode_with_draco(std::span<const std::uint8_t> bytes, Format forma
     return mesh;
 }
 
+// Draco's OBJ encoder prints floats with "%f" (6 decimals): say how many
+// coordinates that changes, so that nobody expects a lossless OBJ.
+void report_obj_rounding(const Mesh& mesh, const std::string& main_name, Diagnostics& diagnostics) {
+    std::size_t changed = 0;
+    char buf[64];
+    for (const Vec3f& p : mesh.positions)
+        for (const float v : {p.x, p.y, p.z}) {
+            std::snprintf(buf, sizeof buf, "%f", static_cast<double>(v));
+            float back = 0;
+            const auto r = std::from_chars(buf, buf + std::strlen(buf), back);
+            if (r.ec != std::errc() || back != v) ++changed;
+        }
+    if (changed > 0)
+        diagnostics.push_back(Diagnostic{
+            Diagnostic::Kind::Loss,
+            "OBJ output: Draco's OBJ encoder writes 6 decimal places; " + std::to_string(changed) +
+                " position coordinates are rounded (PLY, STL, OFF and glTF keep "
+                "them exactly)",
+            {main_name}});
+}
+
 }  // namespace
 
 Result<Scene> read_simple_mesh(std::span<const std::uint8_t> bytes, Format format,
                                const ReadContext& ctx) {
     try {
+        // Draco reads binary STL only; ASCII STL ("solid" and a "facet") goes to OpenMesh.
+        const std::string_view head(reinterpret_cast<const char*>(bytes.data()),
+                                    std::min<std::size_t>(bytes.size(), 512));
+        const bool ascii_stl = format == Format::Stl && head.starts_with("solid") &&
+                               head.find("facet") != std::string_view::npos;
         Result<Mesh> mesh = format == Format::Off ? read_off_openmesh(bytes, ctx)
+                            : ascii_stl           ? read_ascii_stl_openmesh(bytes, ctx)
                                                   : decode_with_draco(bytes, format, ctx);
         if (!mesh) return std::move(mesh).error();
         std::string stem = std::filesystem::path(ctx.name).stem().string();
@@ -178,6 +208,7 @@ Result<std::vector<EncodedFile>> write_simple_mesh(const Scene& scene, Format fo
                 return !(ch.kind == AttributeKind::Normal && ch.components == 3);
             return true;
         });
+        if (format == Format::Obj) report_obj_rounding(trimmed, main_name, diagnostics);
         MESHPOST_ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> dm, mesh_to_draco(trimmed));
         draco::EncoderBuffer out;
         bool ok = false;

@@ -14,7 +14,10 @@ using PolyMesh = OpenMesh::PolyMesh_ArrayKernelT<>;
 
 }  // namespace
 
-Result<Mesh> read_off_openmesh(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
+namespace {
+
+Result<Mesh> read_with_openmesh(std::span<const std::uint8_t> bytes, const char* ext,
+                                const char* what, const ReadContext& ctx) {
     try {
         PolyMesh pm;
         pm.request_vertex_normals();
@@ -24,12 +27,14 @@ Result<Mesh> read_off_openmesh(std::span<const std::uint8_t> bytes, const ReadCo
             std::ios::in | std::ios::binary);
         OpenMesh::IO::Options opt =
             OpenMesh::IO::Options::VertexNormal | OpenMesh::IO::Options::VertexColor;
-        if (!OpenMesh::IO::read_mesh(pm, in, ".off", opt))
-            return make_error(ErrorCode::Parse, "OpenMesh could not read this OFF file", ctx.at());
+        if (!OpenMesh::IO::read_mesh(pm, in, ext, opt))
+            return make_error(ErrorCode::Parse,
+                              std::string("OpenMesh could not read this ") + what + " file",
+                              ctx.at());
         const std::uint64_t nv = pm.n_vertices();
         if (ctx.options != nullptr && nv > ctx.options->limits.max_vertices)
             return make_error(ErrorCode::LimitExceeded,
-                              "OFF mesh has " + std::to_string(nv) +
+                              std::string(what) + " mesh has " + std::to_string(nv) +
                                   " vertices, over the limit of " +
                                   std::to_string(ctx.options->limits.max_vertices) +
                                   " (raise it with --max-vertices)",
@@ -48,8 +53,8 @@ Result<Mesh> read_off_openmesh(std::span<const std::uint8_t> bytes, const ReadCo
             if (poly.size() > 3) ++polygons;
             if (ctx.options != nullptr && poly.size() > ctx.options->limits.max_polygon_size)
                 return make_error(ErrorCode::LimitExceeded,
-                                  "OFF face " + std::to_string(fh.idx()) + " has " +
-                                      std::to_string(poly.size()) +
+                                  std::string(what) + " face " + std::to_string(fh.idx()) +
+                                      " has " + std::to_string(poly.size()) +
                                       " vertices, over the limit of " +
                                       std::to_string(ctx.options->limits.max_polygon_size),
                                   ctx.at());
@@ -58,7 +63,7 @@ Result<Mesh> read_off_openmesh(std::span<const std::uint8_t> bytes, const ReadCo
         }
         if (ctx.options != nullptr && out.face_count() > ctx.options->limits.max_faces)
             return make_error(ErrorCode::LimitExceeded,
-                              "OFF mesh has " + std::to_string(out.face_count()) +
+                              std::string(what) + " mesh has " + std::to_string(out.face_count()) +
                                   " triangles, over the limit of " +
                                   std::to_string(ctx.options->limits.max_faces) +
                                   " (raise it with --max-faces)",
@@ -85,9 +90,27 @@ Result<Mesh> read_off_openmesh(std::span<const std::uint8_t> bytes, const ReadCo
         }
         return out;
     } catch (const std::exception& e) {
-        return make_error(ErrorCode::Parse, std::string("OpenMesh OFF reader failed: ") + e.what(),
+        return make_error(ErrorCode::Parse,
+                          std::string("OpenMesh ") + what + " reader failed: " + e.what(),
                           ctx.at());
     }
+}
+
+}  // namespace
+
+Result<Mesh> read_off_openmesh(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
+    return read_with_openmesh(bytes, ".off", "OFF", ctx);
+}
+
+Result<Mesh> read_ascii_stl_openmesh(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
+    MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, read_with_openmesh(bytes, ".stl", "ASCII STL", ctx));
+    mesh.attributes.clear();  // OpenMesh's STL reader has no vertex data beyond positions
+    if (3 * mesh.face_count() > mesh.vertex_count())
+        ctx.report(Diagnostic::Kind::Repair,
+                   "welded the STL triangle soup (" + std::to_string(3 * mesh.face_count()) +
+                       " corners) into " + std::to_string(mesh.vertex_count()) +
+                       " vertices by identical position");
+    return mesh;
 }
 
 Result<std::vector<std::uint8_t>> write_off_openmesh(const Mesh& mesh, Diagnostics& diagnostics) {

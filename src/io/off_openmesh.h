@@ -1,4 +1,5 @@
-// Internal: OFF through OpenMesh's reader and writer (the only io TU with OpenMesh).
+// Internal: OFF (and ASCII STL, which Draco cannot read) through OpenMesh's
+// readers and writer (the only io TU with OpenMesh).
 #pragma once
 
 #include <cstdint>
@@ -14,6 +15,10 @@ namespace meshpost::detail {
 /// polygon mesh and fan-triangulates it (v0, vi, vi+1), keeping the winding.
 /// Vertex normals/colours become per-vertex NORMAL / COLOR_0 channels.
 Result<Mesh> read_off_openmesh(std::span<const std::uint8_t> bytes, const ReadContext& ctx);
+
+/// Reads ASCII STL with OpenMesh (which merges identical positions; reported as a
+/// Repair like Draco's binary STL path).
+Result<Mesh> read_ascii_stl_openmesh(std::span<const std::uint8_t> bytes, const ReadContext& ctx);
 
 /// Writes ASCII OFF with 9 significant digits (float32 round trip). Faces OpenMesh
 /// refuses (non-manifold) are written with their own copies of the vertices, and
