@@ -572,3 +572,25 @@ TEST(GltfWrite, CarriesNodeAndMaterialExtras) {
     EXPECT_TRUE(node_ok);
     EXPECT_TRUE(mat_ok);
 }
+
+TEST(GltfWrite, TextureTransformRoundTrips) {
+    Scene s = sample_scene();
+    const double r = 0.5, c = std::cos(r), sn = std::sin(r), sx = 2, sy = 3;
+    s.materials[0].texture_transform = std::array<float, 9>{
+        float(c * sx), float(sn * sx), 0, float(-sn * sy), float(c * sy), 0, 0.25f, 0.5f, 1};
+    Diagnostics d;
+    WriteOptions wo;
+    wo.format = Format::Glb;
+    auto bytes = encode_scene(s, wo, d);
+    ASSERT_TRUE(bytes) << bytes.error().to_string();
+    EXPECT_FALSE(has_diagnostic(d, Diagnostic::Kind::Loss, "texture transform"));
+    auto back = read_scene(*bytes, "tt.glb");
+    ASSERT_TRUE(back) << back.error().to_string();
+    const Material* m = nullptr;
+    for (const Material& x : back->scene.materials)
+        if (x.name == "textured") m = &x;
+    ASSERT_NE(m, nullptr);
+    ASSERT_TRUE(m->texture_transform.has_value());
+    for (int i = 0; i < 9; ++i)
+        EXPECT_NEAR((*m->texture_transform)[i], (*s.materials[0].texture_transform)[i], 1e-5) << i;
+}

@@ -536,13 +536,14 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
 }
 
 std::array<float, 9> uv_matrix(const draco::TextureTransform& t) {
-    // KHR_texture_transform: T * R * S, column-major 3x3.
+    // KHR_texture_transform: T * R * S with R = mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1)
+    // (GLSL, column-major), stored column-major.
     const double c = std::cos(t.rotation()), s = std::sin(t.rotation());
     const double sx = t.IsScaleSet() ? t.scale()[0] : 1, sy = t.IsScaleSet() ? t.scale()[1] : 1;
     const double tx = t.IsOffsetSet() ? t.offset()[0] : 0, ty = t.IsOffsetSet() ? t.offset()[1] : 0;
-    return {static_cast<float>(c * sx), static_cast<float>(-s * sx), 0.0f,
-            static_cast<float>(s * sy), static_cast<float>(c * sy),  0.0f,
-            static_cast<float>(tx),     static_cast<float>(ty),      1.0f};
+    return {static_cast<float>(c * sx),  static_cast<float>(s * sx), 0.0f,
+            static_cast<float>(-s * sy), static_cast<float>(c * sy), 0.0f,
+            static_cast<float>(tx),      static_cast<float>(ty),     1.0f};
 }
 
 std::string extras_of(const json& obj) {

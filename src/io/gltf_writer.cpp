@@ -14,7 +14,9 @@
 #include <draco/scene/scene.h>
 #include <draco/texture/texture.h>
 #include <draco/texture/texture_map.h>
+#include <draco/texture/texture_transform.h>
 
+#include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -101,8 +103,25 @@ Status build_materials(const Scene& in, draco::Scene& ds, std::vector<std::size_
                                   "Draco material texture: " + st.error_msg_string(),
                                   SourceLocation{main_name});
         }
-        if (m.texture_transform)
-            loss(diags, main_name, "material '" + m.name + "' texture transform is not written");
+        if (m.texture_transform) {
+            // Column-major T * R * S of KHR_texture_transform (see uv_matrix in gltf_reader.cpp),
+            // R = mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1); a shear cannot be expressed.
+            const auto& t = *m.texture_transform;
+            const double sx = std::hypot(t[0], t[1]), sy = std::hypot(t[3], t[4]);
+            const double shear = sx > 0 && sy > 0 ? (t[0] * t[3] + t[1] * t[4]) / (sx * sy) : 1.0;
+            draco::TextureMap* tm = dm->GetTextureMapByType(draco::TextureMap::COLOR);
+            if (tm == nullptr || sx == 0 || sy == 0 || std::abs(shear) > 1e-6) {
+                loss(diags, main_name,
+                     "material '" + m.name +
+                         "' texture transform is not written (no texture, or shear)");
+            } else {
+                draco::TextureTransform tt;
+                tt.set_offset({t[6], t[7]});
+                tt.set_rotation(std::atan2(t[1] / sx, t[0] / sx));
+                tt.set_scale({sx, sy});
+                tm->SetTransform(tt);
+            }
+        }
     }
     return Ok{};
 }
