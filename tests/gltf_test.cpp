@@ -349,6 +349,7 @@ TEST(GltfWrite, GlbAndGltfPassTheValidator) {
         ASSERT_TRUE(w) << w.error().to_string();
         const json v = validate(tmp.path / name);
         EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
+        EXPECT_EQ(v.value("warnings", -1), 0) << v.dump(1);
         EXPECT_EQ(v.value("generator", std::string()), "meshpost-test");
         EXPECT_EQ(v.value("triangles", 0), static_cast<int>(s.face_count()));
         // One glTF vertex per unique (position, uv) combination: the sphere's seam only.
@@ -424,6 +425,7 @@ TEST(GltfWrite, DracoCompressedPassesValidatorAndDecodesToOurCounts) {
     ASSERT_TRUE(w) << w.error().to_string();
     const json v = validate(tmp.path / "d.glb");
     EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
+    EXPECT_EQ(v.value("warnings", -1), 0) << v.dump(1);
     // extensionsUsed and extensionsRequired both name KHR_draco_mesh_compression.
     const auto bytes = read_bytes(tmp.path / "d.glb");
     detail::ReadContext ctx{"d.glb", {}, nullptr, nullptr};
