@@ -596,3 +596,17 @@ TEST(GltfWrite, TextureTransformRoundTrips) {
     for (int i = 0; i < 9; ++i)
         EXPECT_NEAR((*m->texture_transform)[i], (*s.materials[0].texture_transform)[i], 1e-5) << i;
 }
+
+TEST(GltfWrite, EmptyShapeIsSkippedWithANoteAndOutputStaysValid) {
+    const std::string missing = node_tools_missing("gltf-validator");
+    if (!missing.empty()) FAIL() << missing;
+    Scene s = sample_scene();
+    s.shapes.push_back(Shape{});
+    s.nodes[3].shapes.push_back(static_cast<std::uint32_t>(s.shapes.size() - 1));
+    TempDir tmp;
+    auto w = write_scene(s, tmp.path / "e.glb");
+    ASSERT_TRUE(w) << w.error().to_string();
+    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Note, "empty shapes"));
+    const json v = validate(tmp.path / "e.glb");
+    EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
+}

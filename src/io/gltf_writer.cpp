@@ -134,9 +134,14 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
     const int default_material = static_cast<int>(in.materials.size());
     bool need_default = false;
     // Meshes: one per shape.
-    std::size_t non_triangle = 0;
+    std::size_t non_triangle = 0, empty = 0;
+    std::vector<std::uint32_t> mesh_of(in.shapes.size(), kInvalidIndex);  // shape -> Draco mesh
     for (std::size_t i = 0; i < in.shapes.size(); ++i) {
         const Shape& s = in.shapes[i];
+        if (s.mesh.vertex_count() == 0) {  // a glTF accessor needs count >= 1
+            ++empty;
+            continue;
+        }
         if (s.mode == PrimitiveMode::Lines) ++non_triangle;
         MESHPOST_ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> dm, mesh_to_draco(s.mesh));
         dm->SetName(s.name);
@@ -170,15 +175,25 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
             dm->SetCompressionOptions(co);
         }
         if (s.mode == PrimitiveMode::Triangles) ++b.triangle_meshes;
-        ds.AddMesh(std::move(dm));
+        mesh_of[i] = ds.AddMesh(std::move(dm)).value();
     }
+    if (empty > 0)
+        diags.push_back(
+            {Diagnostic::Kind::Note,
+             "glTF output: " + num(empty) + " empty shapes (no vertices) are not written",
+             SourceLocation{main_name}});
     if (non_triangle > 0)
-        loss(diags, main_name, num(non_triangle) + " point/line shapes are written as points");
+        loss(diags, main_name,
+             num(non_triangle) + " line shapes are written as points (their vertices only)");
     // Mesh groups: one per distinct shape list (nodes sharing a list share the glTF mesh).
     std::map<std::vector<std::uint32_t>, draco::MeshGroupIndex> groups;
     auto group_for = [&](const std::vector<std::uint32_t>& shapes,
                          const std::string& name) -> Result<draco::MeshGroupIndex> {
         if (const auto it = groups.find(shapes); it != groups.end()) return it->second;
+        bool any = false;
+        for (const std::uint32_t s : shapes)
+            any = any || (s < in.shapes.size() && mesh_of[s] != kInvalidIndex);
+        if (!any) return draco::kInvalidMeshGroupIndex;
         const draco::MeshGroupIndex gi = ds.AddMeshGroup();
         draco::MeshGroup* g = ds.GetMeshGroup(gi);
         g->SetName(name);
@@ -188,12 +203,13 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
                 return make_error(ErrorCode::InvalidMesh,
                                   "a node uses shape " + num(s) + " of " + num(in.shapes.size()),
                                   SourceLocation{main_name});
+            if (mesh_of[s] == kInvalidIndex) continue;
             int mat = in.shapes[s].material;
             if (mat < 0 || mat >= default_material) {
                 mat = default_material;
                 need_default = true;
             }
-            g->AddMeshInstance(draco::MeshGroup::MeshInstance(draco::MeshIndex(s), mat));
+            g->AddMeshInstance(draco::MeshGroup::MeshInstance(draco::MeshIndex(mesh_of[s]), mat));
         }
         groups.emplace(shapes, gi);
         return gi;
@@ -247,7 +263,7 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
                 s0 < in.shapes.size() && !in.shapes[s0].name.empty() ? in.shapes[s0].name : n.name;
             MESHPOST_ASSIGN_OR_RETURN(const draco::MeshGroupIndex gi,
                                       group_for(n.shapes, mesh_name));
-            dn->SetMeshGroupIndex(gi);
+            if (gi != draco::kInvalidMeshGroupIndex) dn->SetMeshGroupIndex(gi);
             for (const std::uint32_t s : n.shapes) placed[s] = true;
         }
     }
@@ -268,7 +284,7 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
     // Shapes no node places (e.g. a scene of bare shapes) hang under one extra root.
     std::vector<std::uint32_t> unplaced;
     for (std::uint32_t s = 0; s < in.shapes.size(); ++s)
-        if (!placed[s]) unplaced.push_back(s);
+        if (!placed[s] && mesh_of[s] != kInvalidIndex) unplaced.push_back(s);
     if (!unplaced.empty()) {
         const draco::SceneNodeIndex ni = ds.AddNode();
         ds.GetNode(ni)->SetName(in.nodes.empty() ? in.name : std::string("unplaced"));
