@@ -349,6 +349,7 @@ TEST(GltfWrite, GlbAndGltfPassTheValidator) {
         ASSERT_TRUE(w) << w.error().to_string();
         const json v = validate(tmp.path / name);
         EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
+        EXPECT_EQ(v.value("warnings", -1), 0) << v.dump(1);
         EXPECT_EQ(v.value("generator", std::string()), "meshpost-test");
         EXPECT_EQ(v.value("triangles", 0), static_cast<int>(s.face_count()));
         // One glTF vertex per unique (position, uv) combination: the sphere's seam only.
@@ -424,6 +425,7 @@ TEST(GltfWrite, DracoCompressedPassesValidatorAndDecodesToOurCounts) {
     ASSERT_TRUE(w) << w.error().to_string();
     const json v = validate(tmp.path / "d.glb");
     EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
+    EXPECT_EQ(v.value("warnings", -1), 0) << v.dump(1);
     // extensionsUsed and extensionsRequired both name KHR_draco_mesh_compression.
     const auto bytes = read_bytes(tmp.path / "d.glb");
     detail::ReadContext ctx{"d.glb", {}, nullptr, nullptr};
@@ -571,4 +573,40 @@ TEST(GltfWrite, CarriesNodeAndMaterialExtras) {
         mat_ok = mat_ok || m.extras_json.find("shader") != std::string::npos;
     EXPECT_TRUE(node_ok);
     EXPECT_TRUE(mat_ok);
+}
+
+TEST(GltfWrite, TextureTransformRoundTrips) {
+    Scene s = sample_scene();
+    const double r = 0.5, c = std::cos(r), sn = std::sin(r), sx = 2, sy = 3;
+    s.materials[0].texture_transform = std::array<float, 9>{
+        float(c * sx), float(sn * sx), 0, float(-sn * sy), float(c * sy), 0, 0.25f, 0.5f, 1};
+    Diagnostics d;
+    WriteOptions wo;
+    wo.format = Format::Glb;
+    auto bytes = encode_scene(s, wo, d);
+    ASSERT_TRUE(bytes) << bytes.error().to_string();
+    EXPECT_FALSE(has_diagnostic(d, Diagnostic::Kind::Loss, "texture transform"));
+    auto back = read_scene(*bytes, "tt.glb");
+    ASSERT_TRUE(back) << back.error().to_string();
+    const Material* m = nullptr;
+    for (const Material& x : back->scene.materials)
+        if (x.name == "textured") m = &x;
+    ASSERT_NE(m, nullptr);
+    ASSERT_TRUE(m->texture_transform.has_value());
+    for (int i = 0; i < 9; ++i)
+        EXPECT_NEAR((*m->texture_transform)[i], (*s.materials[0].texture_transform)[i], 1e-5) << i;
+}
+
+TEST(GltfWrite, EmptyShapeIsSkippedWithANoteAndOutputStaysValid) {
+    const std::string missing = node_tools_missing("gltf-validator");
+    if (!missing.empty()) FAIL() << missing;
+    Scene s = sample_scene();
+    s.shapes.push_back(Shape{});
+    s.nodes[3].shapes.push_back(static_cast<std::uint32_t>(s.shapes.size() - 1));
+    TempDir tmp;
+    auto w = write_scene(s, tmp.path / "e.glb");
+    ASSERT_TRUE(w) << w.error().to_string();
+    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Note, "empty shapes"));
+    const json v = validate(tmp.path / "e.glb");
+    EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
 }
