@@ -1,0 +1,305 @@
+// Surface distance by dense sampling and exact closest points (see quality.h).
+//
+// Sampling is deterministic and independent of the thread count: the N area
+// samples are allotted to faces systematically (face f gets
+// floor(N * A(<=f) / A) - floor(N * A(<f) / A) samples, A(<=f) the running area),
+// each face draws its points from its own generator seeded by (seed, f), and the
+// work is cut into fixed chunks whose partial sums are combined in chunk order.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <string>
+#include <thread>
+
+#include "meshpost/quality.h"
+#include "quality/bvh.h"
+
+namespace meshpost {
+namespace {
+
+using detail::Vec3d;
+
+constexpr std::size_t kChunkFaces = 2048;
+constexpr std::size_t kChunkVertices = 8192;
+constexpr double kRadToDeg = 57.29577951308232;
+
+/// splitmix64 (Steele, Lea, Flood 2014): small, fast and good enough to place samples.
+struct SplitMix64 {
+    std::uint64_t state;
+    std::uint64_t next() noexcept {
+        std::uint64_t z = (state += 0x9e3779b97f4a7c15ull);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+        return z ^ (z >> 31);
+    }
+    double uniform() noexcept { return double(next() >> 11) * 0x1.0p-53; }
+};
+
+struct Partial {
+    double max = 0;
+    double sum = 0, sum2 = 0;
+    double normal_sum = 0, normal_max = 0;
+    std::size_t count = 0, normal_count = 0, vertex_count = 0;
+};
+
+struct Surface {
+    const Mesh* mesh = nullptr;
+    std::vector<double> running_area;  // running_area[f] = area of faces < f; size F + 1
+    std::vector<Vec3d> normal;         // unit face normals, 0 for zero-area faces
+};
+
+Surface make_surface(const Mesh& m) {
+    Surface s;
+    s.mesh = &m;
+    const std::size_t n = m.face_count();
+    s.running_area.resize(n + 1);
+    s.normal.resize(n);
+    double total = 0;
+    for (std::size_t f = 0; f < n; ++f) {
+        const auto [i0, i1, i2] = m.face(f);
+        const Vec3d a = detail::to_d(m.positions[i0]);
+        const Vec3d c = cross(detail::to_d(m.positions[i1]) - a, detail::to_d(m.positions[i2]) - a);
+        const double len = std::sqrt(dot(c, c));
+        s.running_area[f] = total;
+        total += 0.5 * len;
+        s.normal[f] = len > 0 ? c * (1.0 / len) : Vec3d{};
+    }
+    s.running_area[n] = total;
+    return s;
+}
+
+std::size_t samples_before(const Surface& s, std::size_t f, std::size_t n) {
+    const double total = s.running_area.back();
+    if (f >= s.mesh->face_count()) return n;
+    return static_cast<std::size_t>(std::floor(double(n) * (s.running_area[f] / total)));
+}
+
+void add_sample(Partial& p, double d, const Vec3d& sample_normal, const Vec3d& hit_normal) {
+    p.max = std::max(p.max, d);
+    p.sum += d;
+    p.sum2 += d * d;
+    ++p.count;
+    if (dot(hit_normal, hit_normal) > 0 && dot(sample_normal, sample_normal) > 0) {
+        const double angle = std::acos(std::clamp(dot(sample_normal, hit_normal), -1.0, 1.0)) * kRadToDeg;
+        p.normal_sum += angle;
+        p.normal_max = std::max(p.normal_max, angle);
+        ++p.normal_count;
+    }
+}
+
+Partial sample_faces(const Surface& from, const Surface& to, const detail::TriangleBvh& bvh,
+                     std::size_t begin, std::size_t end, std::size_t n, std::uint64_t seed) {
+    Partial p;
+    const Mesh& m = *from.mesh;
+    std::uint32_t hint = kInvalidIndex;
+    std::size_t before = samples_before(from, begin, n);
+    for (std::size_t f = begin; f < end; ++f) {
+        const std::size_t after = samples_before(from, f + 1, n);
+        const std::size_t k = after - before;
+        before = after;
+        if (k == 0) continue;
+        SplitMix64 rng{seed ^ (0x632be59bd9b4e019ull * (f + 1))};
+        const auto [i0, i1, i2] = m.face(f);
+        const Vec3d a = detail::to_d(m.positions[i0]);
+        const Vec3d b = detail::to_d(m.positions[i1]);
+        const Vec3d c = detail::to_d(m.positions[i2]);
+        for (std::size_t s = 0; s < k; ++s) {
+            // Uniform on the triangle: Osada et al. 2002, P = (1 - sqrt r1) A + sqrt r1 (1 - r2) B + sqrt r1 r2 C.
+            const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
+            const Vec3d q = a * (1 - r1) + b * (r1 * (1 - r2)) + c * (r1 * r2);
+            const auto hit = bvh.closest(q, hint);
+            hint = hit.face;
+            add_sample(p, std::sqrt(hit.distance2), from.normal[f], to.normal[hit.face]);
+        }
+    }
+    return p;
+}
+
+Partial sample_vertices(const Mesh& m, const std::vector<bool>& used, const detail::TriangleBvh& bvh,
+                        std::size_t begin, std::size_t end) {
+    Partial p;
+    std::uint32_t hint = kInvalidIndex;
+    for (std::size_t v = begin; v < end; ++v) {
+        if (!used[v]) continue;
+        const auto hit = bvh.closest(detail::to_d(m.positions[v]), hint);
+        hint = hit.face;
+        p.max = std::max(p.max, std::sqrt(hit.distance2));
+        ++p.vertex_count;
+    }
+    return p;
+}
+
+DirectedDistance directed(const Surface& from, const Surface& to, const detail::TriangleBvh& bvh,
+                          const QualityOptions& options, unsigned threads) {
+    const Mesh& m = *from.mesh;
+    const std::size_t faces = m.face_count();
+    const std::size_t n = options.samples > 0
+                              ? options.samples
+                              : std::clamp<std::size_t>(10 * faces, 200'000, 2'000'000);
+    std::vector<bool> used;
+    if (options.sample_vertices) {
+        used.assign(m.vertex_count(), false);
+        for (const std::uint32_t i : m.indices) used[i] = true;
+    }
+    const std::size_t face_chunks = (faces + kChunkFaces - 1) / kChunkFaces;
+    const std::size_t vertex_chunks =
+        options.sample_vertices ? (m.vertex_count() + kChunkVertices - 1) / kChunkVertices : 0;
+    const std::size_t items = face_chunks + vertex_chunks;
+    std::vector<Partial> partial(items);
+    std::atomic<std::size_t> next{0};
+    auto work = [&] {
+        for (std::size_t i = next++; i < items; i = next++) {
+            if (i < face_chunks) {
+                partial[i] = sample_faces(from, to, bvh, i * kChunkFaces,
+                                          std::min(faces, (i + 1) * kChunkFaces), n, options.seed);
+            } else {
+                const std::size_t j = i - face_chunks;
+                partial[i] = sample_vertices(m, used, bvh, j * kChunkVertices,
+                                             std::min(m.vertex_count(), (j + 1) * kChunkVertices));
+            }
+        }
+    };
+    const unsigned t = std::max(1u, std::min<unsigned>(threads, static_cast<unsigned>(items)));
+    std::vector<std::thread> pool;
+    for (unsigned k = 1; k < t; ++k) pool.emplace_back(work);
+    work();
+    for (auto& th : pool) th.join();
+
+    Partial total;
+    for (const Partial& p : partial) {
+        total.max = std::max(total.max, p.max);
+        total.sum += p.sum;
+        total.sum2 += p.sum2;
+        total.count += p.count;
+        total.normal_sum += p.normal_sum;
+        total.normal_max = std::max(total.normal_max, p.normal_max);
+        total.normal_count += p.normal_count;
+        total.vertex_count += p.vertex_count;
+    }
+    DirectedDistance d;
+    d.max = total.max;
+    d.area_samples = total.count;
+    d.vertex_samples = total.vertex_count;
+    if (total.count > 0) {
+        d.mean = total.sum / double(total.count);
+        d.rms = std::sqrt(total.sum2 / double(total.count));
+    }
+    if (total.normal_count > 0) d.normal_mean_deg = total.normal_sum / double(total.normal_count);
+    d.normal_max_deg = total.normal_max;
+    return d;
+}
+
+Status check(const Mesh& m, const char* which) {
+    const Status s = validate(m);
+    if (!s) return make_error(ErrorCode::InvalidMesh, std::string("mesh ") + which + ": " + s.error().message);
+    if (m.face_count() == 0) return make_error(ErrorCode::InvalidMesh, std::string("mesh ") + which + " has no faces");
+    return Ok{};
+}
+
+// 4x4 column-major matrices (Transform::to_matrix).
+using M4 = std::array<double, 16>;
+M4 mul(const M4& a, const M4& b) {
+    M4 r{};
+    for (int c = 0; c < 4; ++c)
+        for (int row = 0; row < 4; ++row) {
+            double s = 0;
+            for (int k = 0; k < 4; ++k) s += a[k * 4 + row] * b[c * 4 + k];
+            r[c * 4 + row] = s;
+        }
+    return r;
+}
+
+void append_instance(Mesh& out, const Mesh& m, const M4& t) {
+    const auto base = static_cast<std::uint32_t>(out.positions.size());
+    out.positions.reserve(out.positions.size() + m.positions.size());
+    for (const Vec3f& p : m.positions) {
+        const double x = p.x, y = p.y, z = p.z;
+        double w = t[3] * x + t[7] * y + t[11] * z + t[15];
+        if (w == 0) w = 1;
+        out.positions.push_back({float((t[0] * x + t[4] * y + t[8] * z + t[12]) / w),
+                                 float((t[1] * x + t[5] * y + t[9] * z + t[13]) / w),
+                                 float((t[2] * x + t[6] * y + t[10] * z + t[14]) / w)});
+    }
+    // A mirroring transform turns faces inside out; keep them counter-clockwise.
+    const double det = t[0] * (t[5] * t[10] - t[9] * t[6]) - t[4] * (t[1] * t[10] - t[9] * t[2]) +
+                       t[8] * (t[1] * t[6] - t[5] * t[2]);
+    out.indices.reserve(out.indices.size() + m.indices.size());
+    for (std::size_t f = 0; f < m.face_count(); ++f) {
+        const auto [a, b, c] = m.face(f);
+        if (det < 0) out.indices.insert(out.indices.end(), {base + a, base + c, base + b});
+        else out.indices.insert(out.indices.end(), {base + a, base + b, base + c});
+    }
+}
+
+}  // namespace
+
+Mesh flatten_triangles(const Scene& scene) {
+    Mesh out;
+    std::vector<bool> reached(scene.shapes.size(), false);
+    constexpr M4 kIdentity{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    struct Item {
+        std::uint32_t node;
+        M4 parent;
+        std::uint32_t depth;
+    };
+    std::vector<Item> stack;
+    for (auto it = scene.roots.rbegin(); it != scene.roots.rend(); ++it) stack.push_back({*it, kIdentity, 0});
+    while (!stack.empty()) {
+        const Item item = stack.back();
+        stack.pop_back();
+        // Depth cap: a malformed graph with a cycle must not loop forever.
+        if (item.node >= scene.nodes.size() || item.depth > 1024) continue;
+        const Node& node = scene.nodes[item.node];
+        const M4 world = mul(item.parent, node.transform.to_matrix());
+        for (const std::uint32_t s : node.shapes) {
+            if (s >= scene.shapes.size() || scene.shapes[s].mode != PrimitiveMode::Triangles) continue;
+            reached[s] = true;
+            append_instance(out, scene.shapes[s].mesh, world);
+        }
+        for (auto it = node.children.rbegin(); it != node.children.rend(); ++it)
+            stack.push_back({*it, world, item.depth + 1});
+    }
+    for (std::size_t s = 0; s < scene.shapes.size(); ++s)
+        if (!reached[s] && scene.shapes[s].mode == PrimitiveMode::Triangles)
+            append_instance(out, scene.shapes[s].mesh, kIdentity);
+    return out;
+}
+
+Result<QualityReport> compare(const Mesh& a, const Mesh& b, const QualityOptions& options) {
+    const auto start = std::chrono::steady_clock::now();
+    MESHPOST_TRY(check(a, "A"));
+    MESHPOST_TRY(check(b, "B"));
+    const Surface sa = make_surface(a), sb = make_surface(b);
+    if (!(sa.running_area.back() > 0)) return make_error(ErrorCode::InvalidMesh, "mesh A has zero area");
+    if (!(sb.running_area.back() > 0)) return make_error(ErrorCode::InvalidMesh, "mesh B has zero area");
+    const unsigned threads = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+
+    QualityReport r;
+    r.vertices_a = a.vertex_count();
+    r.faces_a = a.face_count();
+    r.vertices_b = b.vertex_count();
+    r.faces_b = b.face_count();
+    r.diagonal = bounds(a.positions).diagonal();
+    {
+        const detail::TriangleBvh bvh_b(b);
+        r.a_to_b = directed(sa, sb, bvh_b, options, threads);
+    }
+    {
+        const detail::TriangleBvh bvh_a(a);
+        r.b_to_a = directed(sb, sa, bvh_a, options, threads);
+    }
+    r.hausdorff = std::max(r.a_to_b.max, r.b_to_a.max);
+    r.mean = 0.5 * (r.a_to_b.mean + r.b_to_a.mean);
+    r.rms = std::sqrt(0.5 * (r.a_to_b.rms * r.a_to_b.rms + r.b_to_a.rms * r.b_to_a.rms));
+    r.normal_mean_deg = 0.5 * (r.a_to_b.normal_mean_deg + r.b_to_a.normal_mean_deg);
+    r.normal_max_deg = std::max(r.a_to_b.normal_max_deg, r.b_to_a.normal_max_deg);
+    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return r;
+}
+
+Result<QualityReport> compare(const Scene& a, const Scene& b, const QualityOptions& options) {
+    return compare(flatten_triangles(a), flatten_triangles(b), options);
+}
+
+}  // namespace meshpost
