@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "cli/pipeline.h"
+#include "cli/quality_cmds.h"
 #include "meshpost/version.h"
 
 namespace meshpost::cli {
@@ -129,6 +130,9 @@ int run(int argc, char** argv) {
     info_cmd->add_flag("--json", info_json, "JSON output");
     info_cmd->add_option("--threshold", info_threshold, "Flatness threshold for the histogram")->default_val(0.75);
 
+    // compare, render, roundtrip (cli/quality_cmds.cpp)
+    const auto quality_cmds = add_quality_commands(app);
+
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
@@ -137,6 +141,7 @@ int run(int argc, char** argv) {
     }
     try {
         if (*info_cmd) return run_info(info_input, info_read, info_json, info_threshold);
+        if (const auto rc = run_quality_commands(*quality_cmds)) return *rc;
         JobOptions& o = *refine_cmd ? refine_opts : convert_opts;
         if (*refine_cmd) {
             if (!thresholds.empty()) o.refine_options.thresholds = parse_list(thresholds, "--thresholds");

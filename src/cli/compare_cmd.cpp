@@ -1,0 +1,97 @@
+// `meshpost compare A B`: surface distance between two files of any readable
+// format (quality.h), as a text summary or JSON.
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "cli/cli.h"
+#include "cli/pipeline.h"
+#include "cli/quality_cmds.h"
+
+namespace meshpost::cli {
+namespace {
+
+using json = nlohmann::ordered_json;
+
+json directed_json(const DirectedDistance& d, double diag) {
+    return {{"max", d.max},
+            {"mean", d.mean},
+            {"rms", d.rms},
+            {"max_rel", diag > 0 ? d.max / diag : 0},
+            {"mean_rel", diag > 0 ? d.mean / diag : 0},
+            {"rms_rel", diag > 0 ? d.rms / diag : 0},
+            {"normal_mean_deg", d.normal_mean_deg},
+            {"normal_max_deg", d.normal_max_deg},
+            {"area_samples", d.area_samples},
+            {"vertex_samples", d.vertex_samples}};
+}
+
+}  // namespace
+
+Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read) {
+    MESHPOST_ASSIGN_OR_RETURN(const Decoded d, read_scene(std::filesystem::path(file), read));
+    Mesh m = flatten_triangles(d.scene);
+    if (m.face_count() == 0)
+        return make_error(ErrorCode::InvalidMesh, "no triangles in the file", SourceLocation{.file = file});
+    return m;
+}
+
+int run_compare(const CompareArgs& args) {
+    Mesh mesh[2];
+    const std::string* names[2] = {&args.a, &args.b};
+    for (int i = 0; i < 2; ++i) {
+        auto m = read_flat_mesh(*names[i], args.read);
+        if (!m) {
+            std::cerr << "meshpost: " << m.error().to_string() << "\n";
+            return exit_code_for(m.error(), false);
+        }
+        mesh[i] = std::move(m).value();
+    }
+    auto r = compare(mesh[0], mesh[1], args.quality);
+    if (!r) {
+        Error e = std::move(r).error();
+        e.message += " (comparing " + args.a + " with " + args.b + ")";
+        std::cerr << "meshpost: " << e.to_string() << "\n";
+        return exit_code_for(e, false);
+    }
+    const QualityReport& q = *r;
+    if (args.json) {
+        json j;
+        j["a"] = {{"file", args.a}, {"vertices", q.vertices_a}, {"faces", q.faces_a}};
+        j["b"] = {{"file", args.b}, {"vertices", q.vertices_b}, {"faces", q.faces_b}};
+        j["bbox_diagonal_a"] = q.diagonal;
+        j["hausdorff"] = q.hausdorff;
+        j["hausdorff_rel"] = q.rel(q.hausdorff);
+        j["mean"] = q.mean;
+        j["mean_rel"] = q.rel(q.mean);
+        j["rms"] = q.rms;
+        j["rms_rel"] = q.rel(q.rms);
+        j["normal_mean_deg"] = q.normal_mean_deg;
+        j["normal_max_deg"] = q.normal_max_deg;
+        j["a_to_b"] = directed_json(q.a_to_b, q.diagonal);
+        j["b_to_a"] = directed_json(q.b_to_a, q.diagonal);
+        j["seconds"] = q.seconds;
+        std::cout << j.dump(2) << "\n";
+        return kExitOk;
+    }
+    std::printf("A: %s  %zu vertices, %zu faces\n", args.a.c_str(), q.vertices_a, q.faces_a);
+    std::printf("B: %s  %zu vertices, %zu faces\n", args.b.c_str(), q.vertices_b, q.faces_b);
+    std::printf("bounding-box diagonal of A: %.6g (unit of the %% columns)\n\n", q.diagonal);
+    std::printf("%-12s %12s %12s %12s   %12s %12s %12s\n", "", "max", "mean", "rms", "max %diag",
+                "mean %diag", "rms %diag");
+    auto row = [&](const char* name, double mx, double mean, double rms) {
+        std::printf("%-12s %12.6g %12.6g %12.6g   %11.5f%% %11.5f%% %11.5f%%\n", name, mx, mean, rms,
+                    100 * q.rel(mx), 100 * q.rel(mean), 100 * q.rel(rms));
+    };
+    row("A -> B", q.a_to_b.max, q.a_to_b.mean, q.a_to_b.rms);
+    row("B -> A", q.b_to_a.max, q.b_to_a.mean, q.b_to_a.rms);
+    row("symmetric", q.hausdorff, q.mean, q.rms);
+    std::printf("\nHausdorff distance: %.6g (%.5f%% of the diagonal)\n", q.hausdorff, 100 * q.rel(q.hausdorff));
+    std::printf("normal deviation:   mean %.3f deg, max %.3f deg\n", q.normal_mean_deg, q.normal_max_deg);
+    std::printf("samples:            %zu + %zu vertices on A, %zu + %zu vertices on B (%.2f s)\n",
+                q.a_to_b.area_samples, q.a_to_b.vertex_samples, q.b_to_a.area_samples,
+                q.b_to_a.vertex_samples, q.seconds);
+    return kExitOk;
+}
+
+}  // namespace meshpost::cli

@@ -1,0 +1,69 @@
+// The quality subcommands of the meshpost tool: compare, render, roundtrip.
+// cli.cpp registers them with add_quality_commands() and, after parsing, hands
+// over to run_quality_commands(); the work is in compare_cmd.cpp, render_cmd.cpp
+// and roundtrip_cmd.cpp.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "meshpost/io.h"
+#include "meshpost/quality.h"
+#include "meshpost/render.h"
+#include "meshpost/result.h"
+
+namespace CLI {
+class App;
+}
+
+namespace meshpost::cli {
+
+struct CompareArgs {
+    std::string a, b;
+    QualityOptions quality;
+    bool json = false;
+    ReadOptions read;
+};
+
+struct RenderArgs {
+    std::string input;
+    std::string output;
+    RenderOptions render;
+    ReadOptions read;
+};
+
+struct RoundtripArgs {
+    std::string original;
+    double ratio = 0;            ///< --ratio: faces(original) / faces(simplified)
+    std::size_t faces = 0;       ///< --faces: target face count (overrides ratio)
+    int qp = 11;                 ///< --qp: Draco position bits (0 = skip Draco)
+    std::vector<double> thresholds{0.75, 0.85, 0.90};
+    int levels = 2;
+    std::string markdown, json;  ///< output files ("" = none)
+    bool sweep = false;
+    std::string plot;            ///< --plot FILE.svg
+    std::string images;          ///< --images DIR
+    std::size_t samples = 0;     ///< compare samples (0 = automatic)
+    ReadOptions read;
+};
+
+struct QualityCommands;
+
+/// Adds `compare`, `render` and `roundtrip` to the app; keep the returned object
+/// alive until run_quality_commands().
+std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app);
+
+/// If one of the quality subcommands was given, runs it and returns its exit code.
+std::optional<int> run_quality_commands(const QualityCommands& commands);
+
+int run_compare(const CompareArgs& args);
+int run_render(const RenderArgs& args);
+int run_roundtrip(const RoundtripArgs& args);
+
+/// Reads a file and flattens its triangle shapes (node transforms applied).
+Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read);
+
+}  // namespace meshpost::cli

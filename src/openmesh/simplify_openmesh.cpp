@@ -1,0 +1,66 @@
+// simplify(): OpenMesh's quadric decimater behind meshpost's API (simplify.h).
+// In src/openmesh/ so that it gets OpenMesh's warning suppressions (cmake/warnings.cmake).
+#include <OpenMesh/Tools/Decimater/DecimaterT.hh>
+#include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
+#include <algorithm>
+#include <chrono>
+#include <numeric>
+
+#include "meshpost/openmesh_bridge.h"
+#include "meshpost/simplify.h"
+
+namespace meshpost {
+namespace {
+
+/// Positions and faces with bit-identical positions merged; faces that collapse
+/// to a repeated index are dropped.
+Mesh welded(const Mesh& in, std::size_t& merged) {
+    const std::size_t n = in.vertex_count();
+    std::vector<std::uint32_t> order(n);
+    std::iota(order.begin(), order.end(), 0u);
+    auto key = [&](std::uint32_t v) {
+        const Vec3f& p = in.positions[v];
+        return std::tuple(p.x, p.y, p.z);
+    };
+    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+    std::vector<std::uint32_t> remap(n);
+    Mesh out;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (i == 0 || key(order[i]) != key(order[i - 1])) out.positions.push_back(in.positions[order[i]]);
+        remap[order[i]] = static_cast<std::uint32_t>(out.positions.size() - 1);
+    }
+    merged = n - out.positions.size();
+    for (std::size_t f = 0; f < in.face_count(); ++f) {
+        const auto [a, b, c] = in.face(f);
+        const std::uint32_t x = remap[a], y = remap[b], z = remap[c];
+        if (x != y && y != z && z != x) out.indices.insert(out.indices.end(), {x, y, z});
+    }
+    return out;
+}
+
+}  // namespace
+
+Result<Simplified> simplify(const Mesh& mesh, const SimplifyOptions& options) {
+    const auto start = std::chrono::steady_clock::now();
+    MESHPOST_TRY(validate(mesh));
+    Simplified s;
+    const Mesh input = options.weld ? welded(mesh, s.welded_vertices) : Mesh{mesh.positions, mesh.indices, {}};
+    OpenMeshTriMesh om = to_openmesh(input, &s.refused_faces);
+    if (om.n_faces() == 0)
+        return make_error(ErrorCode::InvalidMesh, "simplify: OpenMesh refused every face of the mesh");
+    using Decimater = OpenMesh::Decimater::DecimaterT<OpenMeshTriMesh>;
+    using Quadric = OpenMesh::Decimater::ModQuadricT<OpenMeshTriMesh>;
+    Decimater decimater(om);
+    Quadric::Handle quadric;
+    decimater.add(quadric);
+    decimater.module(quadric).unset_max_err();
+    if (!decimater.initialize())
+        return make_error(ErrorCode::Internal, "simplify: OpenMesh's decimater did not initialise");
+    if (om.n_faces() > options.target_faces) decimater.decimate_to_faces(0, options.target_faces);
+    om.garbage_collection();
+    s.mesh = from_openmesh(om);
+    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return s;
+}
+
+}  // namespace meshpost

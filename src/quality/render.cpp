@@ -1,0 +1,183 @@
+// Software rasterizer and PNG encoder (see render.h).
+//
+// Half-space (edge function) rasterization of each triangle over its pixel
+// bounding box with pixel centres at +0.5, a float z-buffer, flat Lambert shading
+// from a light at the camera. The wireframe is decided per fragment: a covered
+// pixel within wire_width/2 of one of its triangle's edges (edge function divided
+// by the edge's length = distance in pixels) takes the wire colour, so hidden
+// edges stay hidden without a second pass.
+#include "meshpost/render.h"
+
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/atomic_file.h"
+
+namespace meshpost {
+namespace {
+
+struct V3 {
+    double x, y, z;
+};
+V3 sub(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
+double dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+V3 cross(V3 a, V3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+double norm(V3 a) { return std::sqrt(dot(a, a)); }
+V3 scale(V3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
+
+void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
+    for (int s = 24; s >= 0; s -= 8) out.push_back(static_cast<std::uint8_t>(v >> s));
+}
+
+void put_chunk(std::vector<std::uint8_t>& out, const char (&type)[5], std::span<const std::uint8_t> data) {
+    put_u32(out, static_cast<std::uint32_t>(data.size()));
+    const std::size_t start = out.size();
+    out.insert(out.end(), type, type + 4);
+    out.insert(out.end(), data.begin(), data.end());
+    const auto crc = crc32(0L, out.data() + start, static_cast<uInt>(out.size() - start));
+    put_u32(out, static_cast<std::uint32_t>(crc));
+}
+
+}  // namespace
+
+Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
+    if (o.width == 0 || o.height == 0 || o.width > 16384 || o.height > 16384)
+        return make_error(ErrorCode::Usage, "render: image size must be 1..16384 pixels per side");
+    MESHPOST_TRY(validate(mesh));
+    V3 view{o.view[0], o.view[1], o.view[2]};
+    if (!(norm(view) > 0)) return make_error(ErrorCode::Usage, "render: the view direction is zero");
+    view = scale(view, 1 / norm(view));
+    V3 right = cross({o.up[0], o.up[1], o.up[2]}, view);
+    if (!(norm(right) > 1e-9 * norm({o.up[0], o.up[1], o.up[2]})))
+        return make_error(ErrorCode::Usage, "render: the view direction is parallel to up");
+    right = scale(right, 1 / norm(right));
+    const V3 up = cross(view, right);
+
+    Image img;
+    img.width = o.width;
+    img.height = o.height;
+    img.rgb.resize(std::size_t{o.width} * o.height * 3);
+    for (std::size_t i = 0; i < img.rgb.size(); i += 3)
+        std::copy(o.background.begin(), o.background.end(), img.rgb.begin() + static_cast<std::ptrdiff_t>(i));
+    if (mesh.face_count() == 0) return img;
+
+    // Fit the bounding sphere of the bounding box into the image.
+    const Bounds b = bounds(mesh.positions);
+    const V3 centre{0.5 * (double(b.min.x) + b.max.x), 0.5 * (double(b.min.y) + b.max.y),
+                    0.5 * (double(b.min.z) + b.max.z)};
+    const double radius = std::max(0.5 * b.diagonal(), 1e-30);
+    const double px_per_unit = 0.5 * std::min(o.width, o.height) * (1 - 2 * std::clamp(o.margin, 0.0, 0.45)) / radius;
+
+    std::vector<double> sx(mesh.vertex_count()), sy(mesh.vertex_count()), sz(mesh.vertex_count());
+    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+        const Vec3f& p = mesh.positions[v];
+        const V3 d = sub({p.x, p.y, p.z}, centre);
+        sx[v] = 0.5 * o.width + dot(d, right) * px_per_unit;
+        sy[v] = 0.5 * o.height - dot(d, up) * px_per_unit;
+        sz[v] = dot(d, view);  // larger = nearer the camera
+    }
+    std::vector<float> depth(std::size_t{o.width} * o.height, -std::numeric_limits<float>::infinity());
+    const double half_wire = 0.5 * o.wire_width;
+
+    for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+        const auto [i0, i1, i2] = mesh.face(f);
+        const Vec3f &p0 = mesh.positions[i0], &p1 = mesh.positions[i1], &p2 = mesh.positions[i2];
+        const V3 n = cross(sub({p1.x, p1.y, p1.z}, {p0.x, p0.y, p0.z}), sub({p2.x, p2.y, p2.z}, {p0.x, p0.y, p0.z}));
+        const double nl = norm(n);
+        if (!(nl > 0)) continue;
+        const double light = 0.15 + 0.85 * std::abs(dot(n, view)) / nl;
+        std::array<std::uint8_t, 3> shade;
+        for (int k = 0; k < 3; ++k) shade[k] = static_cast<std::uint8_t>(std::lround(o.surface[k] * light));
+
+        const double x0 = sx[i0], y0 = sy[i0], x1 = sx[i1], y1 = sy[i1], x2 = sx[i2], y2 = sy[i2];
+        const double area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0);
+        if (area == 0) continue;  // seen edge-on
+        const double len0 = std::hypot(x2 - x1, y2 - y1), len1 = std::hypot(x0 - x2, y0 - y2),
+                     len2 = std::hypot(x1 - x0, y1 - y0);
+        const auto lo_x = static_cast<long>(std::max(0.0, std::floor(std::min({x0, x1, x2}))));
+        const auto hi_x = static_cast<long>(std::min(double(o.width) - 1, std::ceil(std::max({x0, x1, x2}))));
+        const auto lo_y = static_cast<long>(std::max(0.0, std::floor(std::min({y0, y1, y2}))));
+        const auto hi_y = static_cast<long>(std::min(double(o.height) - 1, std::ceil(std::max({y0, y1, y2}))));
+        for (long y = lo_y; y <= hi_y; ++y) {
+            const double py = y + 0.5;
+            for (long x = lo_x; x <= hi_x; ++x) {
+                const double px = x + 0.5;
+                // Edge functions with the sign of the area: all >= 0 inside.
+                const double w0 = ((x2 - x1) * (py - y1) - (y2 - y1) * (px - x1)) / area;
+                const double w1 = ((x0 - x2) * (py - y2) - (y0 - y2) * (px - x2)) / area;
+                const double w2 = 1 - w0 - w1;
+                if (w0 < 0 || w1 < 0 || w2 < 0) continue;
+                const auto z = static_cast<float>(w0 * sz[i0] + w1 * sz[i1] + w2 * sz[i2]);
+                const std::size_t pi = static_cast<std::size_t>(y) * o.width + static_cast<std::size_t>(x);
+                if (z <= depth[pi]) continue;
+                depth[pi] = z;
+                bool on_wire = false;
+                if (o.wireframe) {
+                    const double a = std::abs(area);
+                    on_wire = w0 * a / len0 < half_wire || w1 * a / len1 < half_wire || w2 * a / len2 < half_wire;
+                }
+                const auto& c = on_wire ? o.wire : shade;
+                std::copy(c.begin(), c.end(), img.rgb.begin() + static_cast<std::ptrdiff_t>(3 * pi));
+            }
+        }
+    }
+    return img;
+}
+
+Image side_by_side(std::span<const Image> images, std::uint32_t gap, std::array<std::uint8_t, 3> background) {
+    Image out;
+    for (std::size_t i = 0; i < images.size(); ++i) {
+        out.width += images[i].width + (i ? gap : 0);
+        out.height = std::max(out.height, images[i].height);
+    }
+    out.rgb.resize(std::size_t{out.width} * out.height * 3);
+    for (std::size_t i = 0; i < out.rgb.size(); i += 3)
+        std::copy(background.begin(), background.end(), out.rgb.begin() + static_cast<std::ptrdiff_t>(i));
+    std::uint32_t x0 = 0;
+    for (const Image& im : images) {
+        for (std::uint32_t y = 0; y < im.height; ++y)
+            std::copy_n(im.rgb.begin() + static_cast<std::ptrdiff_t>(std::size_t{y} * im.width * 3), std::size_t{im.width} * 3,
+                        out.rgb.begin() + static_cast<std::ptrdiff_t>((std::size_t{y} * out.width + x0) * 3));
+        x0 += im.width + gap;
+    }
+    return out;
+}
+
+Result<std::vector<std::uint8_t>> encode_png(const Image& image) {
+    if (image.width == 0 || image.height == 0 || image.rgb.size() != std::size_t{image.width} * image.height * 3)
+        return make_error(ErrorCode::Usage, "encode_png: image size and pixel buffer disagree");
+    const std::size_t row = std::size_t{image.width} * 3;
+    std::vector<std::uint8_t> raw;
+    raw.reserve((row + 1) * image.height);
+    for (std::uint32_t y = 0; y < image.height; ++y) {
+        raw.push_back(0);  // filter type None
+        raw.insert(raw.end(), image.rgb.begin() + static_cast<std::ptrdiff_t>(y * row),
+                   image.rgb.begin() + static_cast<std::ptrdiff_t>((y + 1) * row));
+    }
+    uLongf zlen = compressBound(static_cast<uLong>(raw.size()));
+    std::vector<std::uint8_t> z(zlen);
+    if (compress2(z.data(), &zlen, raw.data(), static_cast<uLong>(raw.size()), 6) != Z_OK)
+        return make_error(ErrorCode::Internal, "encode_png: zlib compress2 failed");
+    z.resize(zlen);
+
+    std::vector<std::uint8_t> out{0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    std::vector<std::uint8_t> ihdr;
+    put_u32(ihdr, image.width);
+    put_u32(ihdr, image.height);
+    ihdr.insert(ihdr.end(), {8, 2, 0, 0, 0});  // 8 bits, RGB, deflate, filter 0, no interlace
+    put_chunk(out, "IHDR", ihdr);
+    put_chunk(out, "IDAT", z);
+    put_chunk(out, "IEND", {});
+    return out;
+}
+
+Status write_png(const Image& image, const std::filesystem::path& file) {
+    MESHPOST_ASSIGN_OR_RETURN(const auto bytes, encode_png(image));
+    const detail::PendingFile pending{file, bytes};
+    return detail::write_files_atomically(std::span(&pending, 1));
+}
+
+}  // namespace meshpost
