@@ -19,7 +19,7 @@ struct SimplifyOptions {
 };
 
 struct Simplified {
-    Mesh mesh;                      ///< positions and triangles only (attributes dropped)
+    Mesh mesh;  ///< positions and triangles only (attributes and unreferenced vertices dropped)
     std::size_t refused_faces = 0;  ///< non-manifold faces OpenMesh could not hold (dropped)
     std::size_t welded_vertices = 0;
     double seconds = 0;

@@ -366,10 +366,11 @@ int run_roundtrip(const RoundtripArgs& a) {
         std::filesystem::create_directories(a.images, ec);
         RenderOptions ro;
         ro.width = ro.height = 480;
-        ro.wireframe = true;
         std::vector<Image> pics;
         for (const Mesh* m : {&original, static_cast<const Mesh*>(&base), static_cast<const Mesh*>(&last_uniform),
                               static_cast<const Mesh*>(&last_adaptive)}) {
+            // A wireframe denser than about one edge per 20 pixels is just black.
+            ro.wireframe = m->face_count() * 20 < std::size_t{ro.width} * ro.height;
             auto im = render(*m, ro);
             if (!im) return fail(im.error(), false);
             pics.push_back(std::move(im).value());

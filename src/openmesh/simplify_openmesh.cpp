@@ -4,7 +4,7 @@
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 #include <algorithm>
 #include <chrono>
-#include <numeric>
+#include <tuple>
 
 #include "meshpost/openmesh_bridge.h"
 #include "meshpost/simplify.h"
@@ -12,24 +12,30 @@
 namespace meshpost {
 namespace {
 
-/// Positions and faces with bit-identical positions merged; faces that collapse
-/// to a repeated index are dropped.
-Mesh welded(const Mesh& in, std::size_t& merged) {
+/// Positions and faces with bit-identical positions merged (if `weld`) and
+/// unreferenced vertices dropped; faces that collapse to a repeated index are
+/// dropped.
+Mesh compacted(const Mesh& in, bool weld, std::size_t& merged) {
     const std::size_t n = in.vertex_count();
-    std::vector<std::uint32_t> order(n);
-    std::iota(order.begin(), order.end(), 0u);
+    std::vector<bool> used(n, false);
+    for (const std::uint32_t i : in.indices) used[i] = true;
+    std::vector<std::uint32_t> order;
+    for (std::uint32_t v = 0; v < n; ++v)
+        if (used[v]) order.push_back(v);
+    const std::size_t referenced = order.size();
     auto key = [&](std::uint32_t v) {
         const Vec3f& p = in.positions[v];
         return std::tuple(p.x, p.y, p.z);
     };
-    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
-    std::vector<std::uint32_t> remap(n);
+    if (weld)
+        std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+    std::vector<std::uint32_t> remap(n, kInvalidIndex);
     Mesh out;
-    for (std::size_t i = 0; i < n; ++i) {
-        if (i == 0 || key(order[i]) != key(order[i - 1])) out.positions.push_back(in.positions[order[i]]);
+    for (std::size_t i = 0; i < referenced; ++i) {
+        if (i == 0 || !weld || key(order[i]) != key(order[i - 1])) out.positions.push_back(in.positions[order[i]]);
         remap[order[i]] = static_cast<std::uint32_t>(out.positions.size() - 1);
     }
-    merged = n - out.positions.size();
+    merged = referenced - out.positions.size();
     for (std::size_t f = 0; f < in.face_count(); ++f) {
         const auto [a, b, c] = in.face(f);
         const std::uint32_t x = remap[a], y = remap[b], z = remap[c];
@@ -44,7 +50,7 @@ Result<Simplified> simplify(const Mesh& mesh, const SimplifyOptions& options) {
     const auto start = std::chrono::steady_clock::now();
     MESHPOST_TRY(validate(mesh));
     Simplified s;
-    const Mesh input = options.weld ? welded(mesh, s.welded_vertices) : Mesh{mesh.positions, mesh.indices, {}};
+    const Mesh input = compacted(mesh, options.weld, s.welded_vertices);
     OpenMeshTriMesh om = to_openmesh(input, &s.refused_faces);
     if (om.n_faces() == 0)
         return make_error(ErrorCode::InvalidMesh, "simplify: OpenMesh refused every face of the mesh");
