@@ -171,3 +171,24 @@ TEST(Quality, SceneAppliesNodeTransforms) {
 
 }  // namespace
 }  // namespace meshpost
+
+namespace meshpost {
+namespace {
+
+TEST(Quality, LocalSearchFindsTheMaximumBetweenSamples) {
+    // A long sliver from x = 0 to 2; B: two small triangles at its ends. The
+    // farthest point of A from B is its apex (1, 0.01), 0.9067 from B.
+    Mesh a;
+    a.positions = {{0, 0, 0}, {2, 0, 0}, {1, 0.01f, 0}};
+    a.indices = {0, 1, 2};
+    Mesh b;
+    b.positions = {{-0.1f, -0.1f, 0}, {0.1f, -0.1f, 0}, {0, 0.1f, 0}, {1.9f, -0.1f, 0}, {2.1f, -0.1f, 0}, {2, 0.1f, 0}};
+    b.indices = {0, 1, 2, 3, 4, 5};
+    // Seven samples: far too few to land on the middle by chance.
+    const QualityReport r = compare(a, b, {.samples = 7, .sample_vertices = false, .sample_edges = false}).value();
+    EXPECT_NEAR(r.a_to_b.max, std::sqrt(0.81 + 0.0121), 1e-3);  // apex (1, 0.01) to (0.1, -0.1)
+    EXPECT_GE(r.a_to_b.max_refinement, 0.0);
+}
+
+}  // namespace
+}  // namespace meshpost

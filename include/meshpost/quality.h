@@ -25,6 +25,10 @@ struct QualityOptions {
     /// MeshLab's SampleVert). Vertex samples count for the maximum only; mean, RMS
     /// and normal deviation stay area-weighted.
     bool sample_vertices = true;
+    /// Also place samples/4 points evenly along the face edges, by length (as
+    /// MeshLab's SampleEdge; shared edges are walked once per face). For the
+    /// maximum only, like vertex samples.
+    bool sample_edges = true;
     /// Seed of the sampling; the same seed gives the same numbers, whatever the
     /// thread count.
     std::uint64_t seed = 1;
@@ -44,6 +48,10 @@ struct DirectedDistance {
     double normal_max_deg = 0;
     std::size_t area_samples = 0;    ///< area-uniform samples used
     std::size_t vertex_samples = 0;  ///< vertex samples used (max only)
+    std::size_t edge_samples = 0;    ///< edge samples used (max only)
+    /// How much the local search around the farthest samples added to `max`
+    /// (hill climbing on the surface from the 32 farthest area/edge samples).
+    double max_refinement = 0;
 };
 
 /// The comparison of A (the reference) with B.

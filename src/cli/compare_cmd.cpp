@@ -23,7 +23,8 @@ json directed_json(const DirectedDistance& d, double diag) {
             {"normal_mean_deg", d.normal_mean_deg},
             {"normal_max_deg", d.normal_max_deg},
             {"area_samples", d.area_samples},
-            {"vertex_samples", d.vertex_samples}};
+            {"vertex_samples", d.vertex_samples},
+            {"edge_samples", d.edge_samples}};
 }
 
 }  // namespace
@@ -88,9 +89,9 @@ int run_compare(const CompareArgs& args) {
     row("symmetric", q.hausdorff, q.mean, q.rms);
     std::printf("\nHausdorff distance: %.6g (%.5f%% of the diagonal)\n", q.hausdorff, 100 * q.rel(q.hausdorff));
     std::printf("normal deviation:   mean %.3f deg, max %.3f deg\n", q.normal_mean_deg, q.normal_max_deg);
-    std::printf("samples:            %zu + %zu vertices on A, %zu + %zu vertices on B (%.2f s)\n",
-                q.a_to_b.area_samples, q.a_to_b.vertex_samples, q.b_to_a.area_samples,
-                q.b_to_a.vertex_samples, q.seconds);
+    std::printf("samples:            A: %zu area + %zu edge + %zu vertex; B: %zu + %zu + %zu (%.2f s)\n",
+                q.a_to_b.area_samples, q.a_to_b.edge_samples, q.a_to_b.vertex_samples, q.b_to_a.area_samples,
+                q.b_to_a.edge_samples, q.b_to_a.vertex_samples, q.seconds);
     return kExitOk;
 }
 

@@ -9,6 +9,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <tuple>
 #include <string>
 #include <thread>
 
@@ -36,17 +37,36 @@ struct SplitMix64 {
     double uniform() noexcept { return double(next() >> 11) * 0x1.0p-53; }
 };
 
+/// A sample among the farthest of its chunk, kept for local refinement: the
+/// parameters place it on its face (barycentric u, v of corners 1 and 2) or on a
+/// face edge (t along edge 3f + k), `step` is the sample spacing there.
+struct Candidate {
+    double d = 0;
+    bool on_edge = false;
+    std::size_t element = 0;  // face, or face edge 3f + k
+    double u = 0, v = 0, step = 0;
+};
+
+constexpr std::size_t kCandidates = 32;
+
+bool farther(const Candidate& a, const Candidate& b) {
+    return std::tie(a.d, b.on_edge, b.element, b.u, b.v) > std::tie(b.d, a.on_edge, a.element, a.u, a.v);
+}
+
 struct Partial {
     double max = 0;
+    std::vector<Candidate> top;  // the kCandidates farthest area and edge samples
+    std::size_t nearest = 0;     // index of the nearest of `top` once it is full
     double sum = 0, sum2 = 0;
     double normal_sum = 0, normal_max = 0;
-    std::size_t count = 0, normal_count = 0, vertex_count = 0;
+    std::size_t count = 0, normal_count = 0, vertex_count = 0, edge_count = 0;
 };
 
 struct Surface {
     const Mesh* mesh = nullptr;
     std::vector<double> running_area;  // running_area[f] = area of faces < f; size F + 1
     std::vector<Vec3d> normal;         // unit face normals, 0 for zero-area faces
+    std::vector<double> running_length;  // over the 3F face edges (3f + k: corner k to k+1); size 3F + 1
 };
 
 Surface make_surface(const Mesh& m) {
@@ -66,6 +86,17 @@ Surface make_surface(const Mesh& m) {
         s.normal[f] = len > 0 ? c * (1.0 / len) : Vec3d{};
     }
     s.running_area[n] = total;
+    s.running_length.resize(3 * n + 1);
+    double length = 0;
+    for (std::size_t f = 0; f < n; ++f) {
+        const auto idx = m.face(f);
+        for (int k = 0; k < 3; ++k) {
+            const Vec3d d = detail::to_d(m.positions[idx[(k + 1) % 3]]) - detail::to_d(m.positions[idx[k]]);
+            s.running_length[3 * f + k] = length;
+            length += std::sqrt(dot(d, d));
+        }
+    }
+    s.running_length[3 * n] = length;
     return s;
 }
 
@@ -73,6 +104,20 @@ std::size_t samples_before(const Surface& s, std::size_t f, std::size_t n) {
     const double total = s.running_area.back();
     if (f >= s.mesh->face_count()) return n;
     return static_cast<std::size_t>(std::floor(double(n) * (s.running_area[f] / total)));
+}
+
+/// Keeps the kCandidates farthest samples; O(1) for a sample nearer than all of
+/// them, O(kCandidates) when one is replaced.
+void keep(Partial& p, const Candidate& c) {
+    if (p.top.size() < kCandidates) {
+        p.top.push_back(c);
+        if (p.top.size() == kCandidates)
+            p.nearest = static_cast<std::size_t>(std::max_element(p.top.begin(), p.top.end(), farther) - p.top.begin());
+        return;
+    }
+    if (!farther(c, p.top[p.nearest])) return;
+    p.top[p.nearest] = c;
+    p.nearest = static_cast<std::size_t>(std::max_element(p.top.begin(), p.top.end(), farther) - p.top.begin());
 }
 
 void add_sample(Partial& p, double d, const Vec3d& sample_normal, const Vec3d& hit_normal) {
@@ -88,8 +133,15 @@ void add_sample(Partial& p, double d, const Vec3d& sample_normal, const Vec3d& h
     }
 }
 
+std::size_t edge_samples_before(const Surface& s, std::size_t e, std::size_t n) {
+    const double total = s.running_length.back();
+    if (e + 1 >= s.running_length.size()) return n;
+    if (!(total > 0)) return 0;
+    return static_cast<std::size_t>(std::floor(double(n) * (s.running_length[e] / total)));
+}
+
 Partial sample_faces(const Surface& from, const Surface& to, const detail::TriangleBvh& bvh,
-                     std::size_t begin, std::size_t end, std::size_t n, std::uint64_t seed) {
+                     std::size_t begin, std::size_t end, std::size_t n, std::size_t n_edge, std::uint64_t seed) {
     Partial p;
     const Mesh& m = *from.mesh;
     std::uint32_t hint = kInvalidIndex;
@@ -110,7 +162,32 @@ Partial sample_faces(const Surface& from, const Surface& to, const detail::Trian
             const Vec3d q = a * (1 - r1) + b * (r1 * (1 - r2)) + c * (r1 * r2);
             const auto hit = bvh.closest(q, hint);
             hint = hit.face;
-            add_sample(p, std::sqrt(hit.distance2), from.normal[f], to.normal[hit.face]);
+            const double d = std::sqrt(hit.distance2);
+            add_sample(p, d, from.normal[f], to.normal[hit.face]);
+            keep(p, {d, false, f, r1 * (1 - r2), r1 * r2, 1 / std::sqrt(double(k))});
+        }
+    }
+    // Edge samples (max only), evenly spaced: the farthest point of a surface is
+    // often on an edge (a boundary across a hole, a crease), where area samples
+    // thin out.
+    if (n_edge > 0) {
+        std::size_t e_before = edge_samples_before(from, 3 * begin, n_edge);
+        for (std::size_t e = 3 * begin; e < 3 * end; ++e) {
+            const std::size_t e_after = edge_samples_before(from, e + 1, n_edge);
+            const std::size_t k = e_after - e_before;
+            e_before = e_after;
+            const auto idx = m.face(e / 3);
+            const Vec3d a = detail::to_d(m.positions[idx[e % 3]]);
+            const Vec3d d = detail::to_d(m.positions[idx[(e % 3 + 1) % 3]]) - a;
+            for (std::size_t i = 0; i < k; ++i) {
+                const double t = (double(i) + 0.5) / double(k);
+                const auto hit = bvh.closest(a + d * t, hint);
+                hint = hit.face;
+                const double dist = std::sqrt(hit.distance2);
+                p.max = std::max(p.max, dist);
+                keep(p, {dist, true, e, t, 0, 1 / double(k)});
+            }
+            p.edge_count += k;
         }
     }
     return p;
@@ -130,6 +207,49 @@ Partial sample_vertices(const Mesh& m, const std::vector<bool>& used, const deta
     return p;
 }
 
+/// Hill-climbs a candidate's parameters (pattern search, halving the step when no
+/// neighbour is farther) to sharpen the maximum between samples. Every point
+/// tried lies on the sampled surface, so the result never exceeds the true
+/// one-sided Hausdorff distance.
+double climb(const Mesh& m, const detail::TriangleBvh& bvh, const Candidate& c) {
+    const std::size_t f = c.on_edge ? c.element / 3 : c.element;
+    const auto idx = m.face(f);
+    Vec3d a, b, d2;
+    if (c.on_edge) {
+        a = detail::to_d(m.positions[idx[c.element % 3]]);
+        b = detail::to_d(m.positions[idx[(c.element % 3 + 1) % 3]]) - a;
+    } else {
+        a = detail::to_d(m.positions[idx[0]]);
+        b = detail::to_d(m.positions[idx[1]]) - a;
+        d2 = detail::to_d(m.positions[idx[2]]) - a;
+    }
+    std::uint32_t hint = kInvalidIndex;
+    auto distance = [&](double u, double v) {
+        const Vec3d q = c.on_edge ? a + b * u : a + b * u + d2 * v;
+        const auto hit = bvh.closest(q, hint);
+        hint = hit.face;
+        return std::sqrt(hit.distance2);
+    };
+    static constexpr double kMoves[6][2] = {{1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, -1}, {-1, 1}};
+    double best = c.d, u = c.u, v = c.v, step = c.step;
+    for (int it = 0; it < 24; ++it) {
+        bool moved = false;
+        for (int k = 0; k < (c.on_edge ? 2 : 6); ++k) {
+            const double nu = u + kMoves[k][0] * step, nv = c.on_edge ? 0 : v + kMoves[k][1] * step;
+            if (nu < 0 || nv < 0 || nu > 1 || nu + nv > 1) continue;
+            const double dn = distance(nu, nv);
+            if (dn > best) {
+                best = dn;
+                u = nu;
+                v = nv;
+                moved = true;
+            }
+        }
+        if (!moved) step *= 0.5;
+    }
+    return best;
+}
+
 DirectedDistance directed(const Surface& from, const Surface& to, const detail::TriangleBvh& bvh,
                           const QualityOptions& options, unsigned threads) {
     const Mesh& m = *from.mesh;
@@ -137,6 +257,7 @@ DirectedDistance directed(const Surface& from, const Surface& to, const detail::
     const std::size_t n = options.samples > 0
                               ? options.samples
                               : std::clamp<std::size_t>(10 * faces, 200'000, 2'000'000);
+    const std::size_t n_edge = options.sample_edges ? n / 4 : 0;
     std::vector<bool> used;
     if (options.sample_vertices) {
         used.assign(m.vertex_count(), false);
@@ -152,7 +273,7 @@ DirectedDistance directed(const Surface& from, const Surface& to, const detail::
         for (std::size_t i = next++; i < items; i = next++) {
             if (i < face_chunks) {
                 partial[i] = sample_faces(from, to, bvh, i * kChunkFaces,
-                                          std::min(faces, (i + 1) * kChunkFaces), n, options.seed);
+                                          std::min(faces, (i + 1) * kChunkFaces), n, n_edge, options.seed);
             } else {
                 const std::size_t j = i - face_chunks;
                 partial[i] = sample_vertices(m, used, bvh, j * kChunkVertices,
@@ -176,11 +297,20 @@ DirectedDistance directed(const Surface& from, const Surface& to, const detail::
         total.normal_max = std::max(total.normal_max, p.normal_max);
         total.normal_count += p.normal_count;
         total.vertex_count += p.vertex_count;
+        total.edge_count += p.edge_count;
     }
+    for (const Partial& p : partial) total.top.insert(total.top.end(), p.top.begin(), p.top.end());
+    std::sort(total.top.begin(), total.top.end(), farther);
+    if (total.top.size() > kCandidates) total.top.resize(kCandidates);
+    double refined = 0;
+    for (const Candidate& c : total.top) refined = std::max(refined, climb(m, bvh, c));
+
     DirectedDistance d;
-    d.max = total.max;
+    d.max = std::max(total.max, refined);
+    d.max_refinement = d.max - total.max;
     d.area_samples = total.count;
     d.vertex_samples = total.vertex_count;
+    d.edge_samples = total.edge_count;
     if (total.count > 0) {
         d.mean = total.sum / double(total.count);
         d.rms = std::sqrt(total.sum2 / double(total.count));
