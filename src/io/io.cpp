@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstring>
+#include <functional>
 #include <string>
 
 #include "core/atomic_file.h"
@@ -155,10 +156,54 @@ Result<Decoded> decode(std::span<const std::uint8_t> bytes, const std::string& n
     return out;
 }
 
+// glTF needs a forest: a node may have one parent only, and a root none. VRML's
+// DEF/USE of a grouping node shares a node between parents; such nodes are copied
+// (their shapes stay shared, as glTF mesh instancing).
+Scene as_node_forest(const Scene& in) {
+    Scene out = in;
+    out.nodes.clear();
+    out.roots.clear();
+    std::function<std::uint32_t(std::uint32_t, int)> copy = [&](std::uint32_t n, int depth) -> std::uint32_t {
+        const std::uint32_t id = static_cast<std::uint32_t>(out.nodes.size());
+        out.nodes.push_back(in.nodes[n]);
+        out.nodes[id].children.clear();
+        if (depth < 1024) {
+            for (std::uint32_t c : in.nodes[n].children) {
+                if (c >= in.nodes.size()) continue;
+                const std::uint32_t child = copy(c, depth + 1);
+                out.nodes[id].children.push_back(child);
+            }
+        }
+        return id;
+    };
+    for (std::uint32_t r : in.roots)
+        if (r < in.nodes.size()) out.roots.push_back(copy(r, 0));
+    return out;
+}
+
+bool is_forest(const Scene& s) {
+    std::vector<std::uint32_t> parents(s.nodes.size(), 0);
+    for (const Node& n : s.nodes)
+        for (std::uint32_t c : n.children)
+            if (c < parents.size()) ++parents[c];
+    for (std::uint32_t r : s.roots)
+        if (r < parents.size()) ++parents[r];
+    for (std::uint32_t p : parents)
+        if (p > 1) return false;
+    return true;
+}
+
 Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene, const WriteOptions& options,
                                                       const std::string& main_name,
                                                       Diagnostics& diagnostics) {
     const Format f = options.format;
+    if ((f == Format::Gltf || f == Format::Glb) && !is_forest(scene)) {
+        diagnostics.push_back({Diagnostic::Kind::Note,
+                               "nodes shared between parents (DEF/USE) are copied for glTF, which "
+                               "allows one parent per node; meshes stay shared",
+                               {}});
+        return detail::write_gltf(as_node_forest(scene), f, options, main_name, diagnostics);
+    }
     if (is_simple(f)) return detail::write_simple_mesh(scene, f, options, main_name, diagnostics);
     switch (f) {
         case Format::Drc: return detail::write_drc(scene, options, main_name, diagnostics);
