@@ -43,6 +43,13 @@ double child_peak_mib(const std::function<void()>& prepare, const std::function<
     if (pid == 0) {
         close(fds[0]);
         prepare();
+        // Return the heap kept by mallopt to the kernel and reset the peak, so the
+        // job's own allocations are what VmHWM sees.
+        malloc_trim(0);
+        if (FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
+            std::fputs("5", f);
+            std::fclose(f);
+        }
         const long before = status_kib("VmRSS:");
         job();
         const long peak = status_kib("VmHWM:");
