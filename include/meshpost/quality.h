@@ -19,7 +19,7 @@ namespace meshpost {
 
 struct QualityOptions {
     /// Area-uniform samples on the sampled surface, per direction. 0 = automatic:
-    /// clamp(10 x faces of the sampled mesh, 200'000, 2'000'000).
+    /// clamp(10 x faces of the sampled mesh, 200'000, 1'000'000).
     std::size_t samples = 0;
     /// Also use every referenced vertex of the sampled mesh as a sample (as
     /// MeshLab's SampleVert). Vertex samples count for the maximum only; mean, RMS

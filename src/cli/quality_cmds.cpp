@@ -45,7 +45,7 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
         ->required();
     q->compare->add_option("b", c.b, "Mesh compared with it")->required();
     q->compare->add_option("--samples", c.quality.samples,
-                           "Area samples per direction (0 = clamp(10 x faces, 200000, 2000000))")
+                           "Area samples per direction (0 = clamp(10 x faces, 200000, 1000000))")
         ->default_val(0);
     q->compare->add_option("--seed", c.quality.seed, "Sampling seed")->default_val(1);
     q->compare->add_option("-j,--jobs", c.quality.threads, "Query threads, 0 = number of cores")->default_val(0);

@@ -24,7 +24,9 @@ double distance2(Vec3d a, Vec3d b) noexcept {
 
 }  // namespace
 
-Vec3d closest_point_on_triangle(Vec3d p, Vec3d a, Vec3d b, Vec3d c) noexcept {
+namespace {
+// Inlined into the query loop (it is most of the query's work).
+[[gnu::always_inline]] inline Vec3d closest_point_impl(Vec3d p, Vec3d a, Vec3d b, Vec3d c) noexcept {
     // Ericson §5.1.5: classify p against the Voronoi regions of the vertices,
     // edges and face. Every division is guarded so a zero-area triangle falls
     // through to the closest of its edges.
@@ -61,22 +63,33 @@ Vec3d closest_point_on_triangle(Vec3d p, Vec3d a, Vec3d b, Vec3d c) noexcept {
     }
     return best;
 }
+}  // namespace
+
+Vec3d closest_point_on_triangle(Vec3d p, Vec3d a, Vec3d b, Vec3d c) noexcept {
+    return closest_point_impl(p, a, b, c);
+}
 
 TriangleBvh::TriangleBvh(const Mesh& mesh) {
     const auto n = static_cast<std::uint32_t>(mesh.face_count());
-    order_.resize(n);
-    std::vector<std::array<float, 3>> centroid(n);
+    // Items carry their centroid so that partitioning moves contiguous data
+    // instead of chasing indices (the build is memory-bound on large meshes).
+    struct Item {
+        float c[3];
+        std::uint32_t face;
+    };
+    std::vector<Item> items(n);
     std::vector<std::array<float, 6>> box(n);  // lo xyz, hi xyz per face
     for (std::uint32_t f = 0; f < n; ++f) {
-        order_[f] = f;
         const auto [i0, i1, i2] = mesh.face(f);
         const Vec3f& a = mesh.positions[i0];
         const Vec3f& b = mesh.positions[i1];
         const Vec3f& c = mesh.positions[i2];
         box[f] = {std::min({a.x, b.x, c.x}), std::min({a.y, b.y, c.y}), std::min({a.z, b.z, c.z}),
                   std::max({a.x, b.x, c.x}), std::max({a.y, b.y, c.y}), std::max({a.z, b.z, c.z})};
-        for (int k = 0; k < 3; ++k) centroid[f][k] = 0.5f * (box[f][k] + box[f][k + 3]);
+        items[f].face = f;
+        for (int k = 0; k < 3; ++k) items[f].c[k] = 0.5f * (box[f][k] + box[f][k + 3]);
     }
+    order_.resize(n);
     if (n == 0) return;
 
     struct Task {
@@ -91,41 +104,62 @@ TriangleBvh::TriangleBvh(const Mesh& mesh) {
         const auto index = static_cast<std::uint32_t>(nodes_.size());
         if (t.parent != kInvalidIndex) nodes_[t.parent].right_or_first = index;
         Node node{};
-        float clo[3], chi[3];
-        for (int k = 0; k < 3; ++k) {
-            node.lo[k] = clo[k] = std::numeric_limits<float>::infinity();
-            node.hi[k] = chi[k] = -std::numeric_limits<float>::infinity();
-        }
-        for (std::uint32_t i = t.begin; i < t.end; ++i) {
-            const std::uint32_t f = order_[i];
-            for (int k = 0; k < 3; ++k) {
-                node.lo[k] = std::min(node.lo[k], box[f][k]);
-                node.hi[k] = std::max(node.hi[k], box[f][k + 3]);
-                clo[k] = std::min(clo[k], centroid[f][k]);
-                chi[k] = std::max(chi[k], centroid[f][k]);
-            }
-        }
         if (t.end - t.begin <= kLeafSize) {
             node.right_or_first = t.begin;
             node.count = t.end - t.begin;
             nodes_.push_back(node);
             continue;
         }
+        // Node boxes are filled in bottom-up below; here only the centroids'
+        // bounds are needed, to pick the split axis.
+        float clo[3], chi[3];
+        for (int k = 0; k < 3; ++k) {
+            clo[k] = std::numeric_limits<float>::infinity();
+            chi[k] = -std::numeric_limits<float>::infinity();
+        }
+        for (std::uint32_t i = t.begin; i < t.end; ++i) {
+            for (int k = 0; k < 3; ++k) {
+                clo[k] = std::min(clo[k], items[i].c[k]);
+                chi[k] = std::max(chi[k], items[i].c[k]);
+            }
+        }
         int axis = 0;
         for (int k = 1; k < 3; ++k)
             if (chi[k] - clo[k] > chi[axis] - clo[axis]) axis = k;
         const std::uint32_t mid = t.begin + (t.end - t.begin) / 2;
-        // Ties broken by face index so the tree does not depend on the library's
-        // nth_element details beyond the partition itself.
-        std::nth_element(order_.begin() + t.begin, order_.begin() + mid, order_.begin() + t.end,
-                         [&](std::uint32_t x, std::uint32_t y) {
-                             return centroid[x][axis] < centroid[y][axis] ||
-                                    (centroid[x][axis] == centroid[y][axis] && x < y);
+        // Ties broken by face index: the partition is fully determined.
+        std::nth_element(items.begin() + t.begin, items.begin() + mid, items.begin() + t.end,
+                         [axis](const Item& x, const Item& y) {
+                             return x.c[axis] < y.c[axis] || (x.c[axis] == y.c[axis] && x.face < y.face);
                          });
         node.count = 0;
         nodes_.push_back(node);
         stack.push_back({mid, t.end, index});
         stack.push_back({t.begin, mid, kInvalidIndex});
+    }
+    for (std::uint32_t i = 0; i < n; ++i) order_[i] = items[i].face;
+
+    // Children come after their parent (depth-first order), so a reverse sweep
+    // sees both children of a node before the node.
+    for (std::size_t i = nodes_.size(); i-- > 0;) {
+        Node& node = nodes_[i];
+        for (int k = 0; k < 3; ++k) {
+            node.lo[k] = std::numeric_limits<float>::infinity();
+            node.hi[k] = -std::numeric_limits<float>::infinity();
+        }
+        auto grow = [&node](const float* lo, const float* hi) {
+            for (int k = 0; k < 3; ++k) {
+                node.lo[k] = std::min(node.lo[k], lo[k]);
+                node.hi[k] = std::max(node.hi[k], hi[k]);
+            }
+        };
+        if (node.count > 0) {
+            for (std::uint32_t j = node.right_or_first; j < node.right_or_first + node.count; ++j)
+                grow(&box[order_[j]][0], &box[order_[j]][3]);
+        } else {
+            grow(nodes_[i + 1].lo, nodes_[i + 1].hi);
+            grow(nodes_[node.right_or_first].lo, nodes_[node.right_or_first].hi);
+        }
     }
 
     slot_.resize(n);
@@ -143,20 +177,17 @@ TriangleBvh::TriangleBvh(const Mesh& mesh) {
     }
 }
 
-double TriangleBvh::box_distance2(const Node& n, Vec3d p) const noexcept {
-    const double q[3] = {p.x, p.y, p.z};
-    double d2 = 0;
-    for (int k = 0; k < 3; ++k) {
-        const double d = std::max({0.0, double(n.lo[k]) - q[k], q[k] - double(n.hi[k])});
-        d2 += d * d;
-    }
-    return d2;
+[[gnu::always_inline]] inline double TriangleBvh::box_distance2(const Node& n, Vec3d p) const noexcept {
+    // In double: float boxes, but the point and the running best are double.
+    const double dx = std::max({0.0, double(n.lo[0]) - p.x, p.x - double(n.hi[0])});
+    const double dy = std::max({0.0, double(n.lo[1]) - p.y, p.y - double(n.hi[1])});
+    const double dz = std::max({0.0, double(n.lo[2]) - p.z, p.z - double(n.hi[2])});
+    return dx * dx + dy * dy + dz * dz;
 }
 
-void TriangleBvh::test_triangle(std::uint32_t slot, Vec3d p, Hit& best) const noexcept {
+[[gnu::always_inline]] inline void TriangleBvh::test_triangle(std::uint32_t slot, Vec3d p, Hit& best) const noexcept {
     const float* t = &tris_[9 * std::size_t{slot}];
-    const Vec3d q = closest_point_on_triangle(p, {t[0], t[1], t[2]}, {t[3], t[4], t[5]},
-                                              {t[6], t[7], t[8]});
+    const Vec3d q = closest_point_impl(p, {t[0], t[1], t[2]}, {t[3], t[4], t[5]}, {t[6], t[7], t[8]});
     const double d2 = distance2(p, q);
     // Ties go to the lower face index, so the answer does not depend on the hint.
     if (d2 < best.distance2 || (d2 == best.distance2 && order_[slot] < best.face)) {

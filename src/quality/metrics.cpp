@@ -9,6 +9,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <optional>
+#include <span>
 #include <tuple>
 #include <string>
 #include <thread>
@@ -140,65 +142,92 @@ std::size_t edge_samples_before(const Surface& s, std::size_t e, std::size_t n) 
     return static_cast<std::size_t>(std::floor(double(n) * (s.running_length[e] / total)));
 }
 
+/// Spreads the low 21 bits of x to every third bit.
+std::uint64_t spread3(std::uint64_t x) {
+    x &= 0x1fffff;
+    x = (x | x << 32) & 0x1f00000000ffffull;
+    x = (x | x << 16) & 0x1f0000ff0000ffull;
+    x = (x | x << 8) & 0x100f00f00f00f00full;
+    x = (x | x << 4) & 0x10c30c30c30c30c3ull;
+    x = (x | x << 2) & 0x1249249249249249ull;
+    return x;
+}
+
+/// The given ids sorted along a Morton (Z-order) curve of their points: queries
+/// made in this order walk the same parts of the tree one after another (cache
+/// locality, good hints). Ties keep id order, so the order is deterministic.
+std::vector<std::uint32_t> morton_order(std::vector<std::uint32_t> ids, const std::vector<Vec3f>& points) {
+    const Bounds b = bounds(points);
+    const double ext[3] = {double(b.max.x) - b.min.x, double(b.max.y) - b.min.y, double(b.max.z) - b.min.z};
+    auto cell = [&](float v, float lo, double e) {
+        return e > 0 ? static_cast<std::uint64_t>(std::clamp((double(v) - lo) / e, 0.0, 1.0) * 2097151.0) : 0;
+    };
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
+    keyed.reserve(ids.size());
+    for (const std::uint32_t i : ids) {
+        const Vec3f& p = points[i];
+        keyed.emplace_back(spread3(cell(p.x, b.min.x, ext[0])) | spread3(cell(p.y, b.min.y, ext[1])) << 1 |
+                               spread3(cell(p.z, b.min.z, ext[2])) << 2,
+                           i);
+    }
+    std::sort(keyed.begin(), keyed.end());
+    for (std::size_t k = 0; k < ids.size(); ++k) ids[k] = keyed[k].second;
+    return ids;
+}
+
+/// Area samples, then edge samples, of the given faces.
 Partial sample_faces(const Surface& from, const Surface& to, const detail::TriangleBvh& bvh,
-                     std::size_t begin, std::size_t end, std::size_t n, std::size_t n_edge, std::uint64_t seed) {
+                     std::span<const std::uint32_t> faces, std::size_t n, std::size_t n_edge, std::uint64_t seed) {
     Partial p;
     const Mesh& m = *from.mesh;
     std::uint32_t hint = kInvalidIndex;
-    std::size_t before = samples_before(from, begin, n);
-    for (std::size_t f = begin; f < end; ++f) {
-        const std::size_t after = samples_before(from, f + 1, n);
-        const std::size_t k = after - before;
-        before = after;
-        if (k == 0) continue;
-        SplitMix64 rng{seed ^ (0x632be59bd9b4e019ull * (f + 1))};
-        const auto [i0, i1, i2] = m.face(f);
-        const Vec3d a = detail::to_d(m.positions[i0]);
-        const Vec3d b = detail::to_d(m.positions[i1]);
-        const Vec3d c = detail::to_d(m.positions[i2]);
-        for (std::size_t s = 0; s < k; ++s) {
-            // Uniform on the triangle: Osada et al. 2002, P = (1 - sqrt r1) A + sqrt r1 (1 - r2) B + sqrt r1 r2 C.
-            const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
-            const Vec3d q = a * (1 - r1) + b * (r1 * (1 - r2)) + c * (r1 * r2);
-            const auto hit = bvh.closest(q, hint);
-            hint = hit.face;
-            const double d = std::sqrt(hit.distance2);
-            add_sample(p, d, from.normal[f], to.normal[hit.face]);
-            keep(p, {d, false, f, r1 * (1 - r2), r1 * r2, 1 / std::sqrt(double(k))});
+    for (const std::uint32_t f : faces) {
+        const std::size_t k = samples_before(from, f + 1, n) - samples_before(from, f, n);
+        const auto idx = m.face(f);
+        const Vec3d a = detail::to_d(m.positions[idx[0]]);
+        const Vec3d b = detail::to_d(m.positions[idx[1]]);
+        const Vec3d c = detail::to_d(m.positions[idx[2]]);
+        if (k > 0) {
+            SplitMix64 rng{seed ^ (0x632be59bd9b4e019ull * (std::uint64_t{f} + 1))};
+            for (std::size_t s = 0; s < k; ++s) {
+                // Uniform on the triangle (Osada et al. 2002):
+                // P = (1 - sqrt r1) A + sqrt r1 (1 - r2) B + sqrt r1 r2 C.
+                const double r1 = std::sqrt(rng.uniform()), r2 = rng.uniform();
+                const Vec3d q = a * (1 - r1) + b * (r1 * (1 - r2)) + c * (r1 * r2);
+                const auto hit = bvh.closest(q, hint);
+                hint = hit.face;
+                const double d = std::sqrt(hit.distance2);
+                add_sample(p, d, from.normal[f], to.normal[hit.face]);
+                keep(p, {d, false, f, r1 * (1 - r2), r1 * r2, 1 / std::sqrt(double(k))});
+            }
         }
-    }
-    // Edge samples (max only), evenly spaced: the farthest point of a surface is
-    // often on an edge (a boundary across a hole, a crease), where area samples
-    // thin out.
-    if (n_edge > 0) {
-        std::size_t e_before = edge_samples_before(from, 3 * begin, n_edge);
-        for (std::size_t e = 3 * begin; e < 3 * end; ++e) {
-            const std::size_t e_after = edge_samples_before(from, e + 1, n_edge);
-            const std::size_t k = e_after - e_before;
-            e_before = e_after;
-            const auto idx = m.face(e / 3);
-            const Vec3d a = detail::to_d(m.positions[idx[e % 3]]);
-            const Vec3d d = detail::to_d(m.positions[idx[(e % 3 + 1) % 3]]) - a;
-            for (std::size_t i = 0; i < k; ++i) {
-                const double t = (double(i) + 0.5) / double(k);
-                const auto hit = bvh.closest(a + d * t, hint);
+        // Edge samples (max only), evenly spaced: the farthest point of a surface
+        // is often on an edge (a boundary across a hole, a crease), where area
+        // samples thin out.
+        if (n_edge == 0) continue;
+        for (std::size_t j = 0; j < 3; ++j) {
+            const std::size_t e = 3 * std::size_t{f} + j;
+            const std::size_t ke = edge_samples_before(from, e + 1, n_edge) - edge_samples_before(from, e, n_edge);
+            const Vec3d e0 = j == 0 ? a : j == 1 ? b : c;
+            const Vec3d d = (j == 0 ? b : j == 1 ? c : a) - e0;
+            for (std::size_t i = 0; i < ke; ++i) {
+                const double t = (double(i) + 0.5) / double(ke);
+                const auto hit = bvh.closest(e0 + d * t, hint);
                 hint = hit.face;
                 const double dist = std::sqrt(hit.distance2);
                 p.max = std::max(p.max, dist);
-                keep(p, {dist, true, e, t, 0, 1 / double(k)});
+                keep(p, {dist, true, e, t, 0, 1 / double(ke)});
             }
-            p.edge_count += k;
+            p.edge_count += ke;
         }
     }
     return p;
 }
 
-Partial sample_vertices(const Mesh& m, const std::vector<bool>& used, const detail::TriangleBvh& bvh,
-                        std::size_t begin, std::size_t end) {
+Partial sample_vertices(const Mesh& m, std::span<const std::uint32_t> vertices, const detail::TriangleBvh& bvh) {
     Partial p;
     std::uint32_t hint = kInvalidIndex;
-    for (std::size_t v = begin; v < end; ++v) {
-        if (!used[v]) continue;
+    for (const std::uint32_t v : vertices) {
         const auto hit = bvh.closest(detail::to_d(m.positions[v]), hint);
         hint = hit.face;
         p.max = std::max(p.max, std::sqrt(hit.distance2));
@@ -256,28 +285,42 @@ DirectedDistance directed(const Surface& from, const Surface& to, const detail::
     const std::size_t faces = m.face_count();
     const std::size_t n = options.samples > 0
                               ? options.samples
-                              : std::clamp<std::size_t>(10 * faces, 200'000, 2'000'000);
+                              : std::clamp<std::size_t>(10 * faces, 200'000, 1'000'000);
     const std::size_t n_edge = options.sample_edges ? n / 4 : 0;
-    std::vector<bool> used;
+    // Faces by centroid and referenced vertices, each along a Morton curve.
+    std::vector<Vec3f> centroid(faces);
+    for (std::size_t f = 0; f < faces; ++f) {
+        const auto [i0, i1, i2] = m.face(f);
+        const Vec3f &a = m.positions[i0], &b = m.positions[i1], &c = m.positions[i2];
+        centroid[f] = {(a.x + b.x + c.x) / 3, (a.y + b.y + c.y) / 3, (a.z + b.z + c.z) / 3};
+    }
+    std::vector<std::uint32_t> ids(faces);
+    for (std::size_t f = 0; f < faces; ++f) ids[f] = static_cast<std::uint32_t>(f);
+    const std::vector<std::uint32_t> face_order = morton_order(std::move(ids), centroid);
+    std::vector<std::uint32_t> vertex_order;
     if (options.sample_vertices) {
-        used.assign(m.vertex_count(), false);
+        std::vector<bool> used(m.vertex_count(), false);
         for (const std::uint32_t i : m.indices) used[i] = true;
+        std::vector<std::uint32_t> referenced;
+        for (std::uint32_t v = 0; v < m.vertex_count(); ++v)
+            if (used[v]) referenced.push_back(v);
+        vertex_order = morton_order(std::move(referenced), m.positions);
     }
     const std::size_t face_chunks = (faces + kChunkFaces - 1) / kChunkFaces;
-    const std::size_t vertex_chunks =
-        options.sample_vertices ? (m.vertex_count() + kChunkVertices - 1) / kChunkVertices : 0;
+    const std::size_t vertex_chunks = (vertex_order.size() + kChunkVertices - 1) / kChunkVertices;
     const std::size_t items = face_chunks + vertex_chunks;
     std::vector<Partial> partial(items);
     std::atomic<std::size_t> next{0};
     auto work = [&] {
         for (std::size_t i = next++; i < items; i = next++) {
             if (i < face_chunks) {
-                partial[i] = sample_faces(from, to, bvh, i * kChunkFaces,
-                                          std::min(faces, (i + 1) * kChunkFaces), n, n_edge, options.seed);
+                const std::size_t begin = i * kChunkFaces, end = std::min(faces, begin + kChunkFaces);
+                partial[i] = sample_faces(from, to, bvh, std::span(face_order).subspan(begin, end - begin), n,
+                                          n_edge, options.seed);
             } else {
-                const std::size_t j = i - face_chunks;
-                partial[i] = sample_vertices(m, used, bvh, j * kChunkVertices,
-                                             std::min(m.vertex_count(), (j + 1) * kChunkVertices));
+                const std::size_t begin = (i - face_chunks) * kChunkVertices;
+                const std::size_t end = std::min(vertex_order.size(), begin + kChunkVertices);
+                partial[i] = sample_vertices(m, std::span(vertex_order).subspan(begin, end - begin), bvh);
             }
         }
     };
@@ -411,14 +454,18 @@ Result<QualityReport> compare(const Mesh& a, const Mesh& b, const QualityOptions
     r.vertices_b = b.vertex_count();
     r.faces_b = b.face_count();
     r.diagonal = bounds(a.positions).diagonal();
-    {
-        const detail::TriangleBvh bvh_b(b);
-        r.a_to_b = directed(sa, sb, bvh_b, options, threads);
+    // Both trees are built at once when there is a second thread.
+    std::optional<detail::TriangleBvh> bvh_a, bvh_b;
+    if (threads > 1) {
+        std::thread other([&] { bvh_a.emplace(a); });
+        bvh_b.emplace(b);
+        other.join();
+    } else {
+        bvh_a.emplace(a);
+        bvh_b.emplace(b);
     }
-    {
-        const detail::TriangleBvh bvh_a(a);
-        r.b_to_a = directed(sb, sa, bvh_a, options, threads);
-    }
+    r.a_to_b = directed(sa, sb, *bvh_b, options, threads);
+    r.b_to_a = directed(sb, sa, *bvh_a, options, threads);
     r.hausdorff = std::max(r.a_to_b.max, r.b_to_a.max);
     r.mean = 0.5 * (r.a_to_b.mean + r.b_to_a.mean);
     r.rms = std::sqrt(0.5 * (r.a_to_b.rms * r.a_to_b.rms + r.b_to_a.rms * r.b_to_a.rms));
