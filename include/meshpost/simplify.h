@@ -16,6 +16,13 @@ struct SimplifyOptions {
     /// Merge vertices with bit-identical positions first, so that seams of a
     /// file's attributes do not become holes the decimater must keep.
     bool weld = true;
+    /// Refuse a collapse that turns a face's normal by more than this (degrees);
+    /// 0 = no limit (faces may flip). OpenMesh ModNormalFlippingT.
+    double max_normal_deviation_deg = 60;
+    /// Refuse a collapse that leaves a triangle with an aspect ratio (longest
+    /// edge over height, roughly) above this; 0 = no limit. OpenMesh
+    /// ModAspectRatioT. Slivers make butterfly subdivision ripple.
+    double min_aspect_ratio = 0;
 };
 
 struct Simplified {

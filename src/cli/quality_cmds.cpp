@@ -103,6 +103,22 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
     q->roundtrip->add_option("--plot", t.plot, "With --sweep: SVG plot of error against face count");
     q->roundtrip->add_option("--images", t.images, "Write original | simplified | uniform | adaptive PNGs here");
     q->roundtrip->add_option("--samples", t.samples, "Compare samples per direction (0 = automatic)")->default_val(0);
+    q->roundtrip->add_option("--max-normal-deviation", t.max_normal_deviation_deg,
+                             "Simplify: refuse collapses that turn a face more (degrees, 0 = off)")
+        ->default_val(t.max_normal_deviation_deg);
+    q->roundtrip->add_option("--aspect", t.min_aspect_ratio,
+                             "Simplify: refuse collapses that leave slivers above this aspect ratio (0 = off)")
+        ->default_val(t.min_aspect_ratio);
+    q->roundtrip->add_option_function<std::string>(
+                     "--view",
+                     [&t](const std::string& s) {
+                         const auto v = numbers(s, ',', "--view");
+                         if (v.size() != 3) throw CLI::ValidationError("--view", "expects x,y,z");
+                         t.view = {v[0], v[1], v[2]};
+                     },
+                     "With --images: direction from the model towards the camera")
+        ->type_name("X,Y,Z")
+        ->default_str("0,0,1");
     return q;
 }
 

@@ -4,6 +4,7 @@
 // and roundtrip_cmd.cpp.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <memory>
 #include <optional>
@@ -47,6 +48,9 @@ struct RoundtripArgs {
     std::string plot;            ///< --plot FILE.svg
     std::string images;          ///< --images DIR
     std::size_t samples = 0;     ///< compare samples (0 = automatic)
+    double max_normal_deviation_deg = 60;  ///< --max-normal-deviation (simplify)
+    double min_aspect_ratio = 0;           ///< --aspect (simplify), 0 = off
+    std::array<double, 3> view{0, 0, 1};   ///< --view for --images
     ReadOptions read;
 };
 

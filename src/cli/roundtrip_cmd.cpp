@@ -73,17 +73,23 @@ std::string command_of(const RoundtripArgs& a) {
     s << " --qp " << a.qp << " --thresholds " << schedule(a.thresholds, static_cast<int>(a.thresholds.size()))
       << " --levels " << a.levels;
     if (a.samples) s << " --samples " << a.samples;
+    if (a.max_normal_deviation_deg != 60) s << " --max-normal-deviation " << a.max_normal_deviation_deg;
+    if (a.min_aspect_ratio > 0) s << " --aspect " << a.min_aspect_ratio;
     if (a.sweep) s << " --sweep";
     return s.str();
 }
 
-std::string markdown(const RoundtripArgs& a, const std::vector<Row>& rows, double diag) {
+std::string markdown(const RoundtripArgs& a, const std::vector<Row>& rows, double diag, std::size_t target,
+                     std::size_t refused) {
     std::ostringstream s;
     s << "Round trip of `" << std::filesystem::path(a.original).filename().string() << "`: `" << command_of(a)
       << "`\n\nErrors are symmetric (both directions) against the original, relative to the original's "
          "bounding-box diagonal ("
       << fmt("%.6g", diag) << "); normal deviation is the mean / max angle between a sample's face and its "
-                              "closest face. Time is the step's own time (simplify, encode+decode, refine).\n\n";
+                              "closest face. Time is the step's own time (read, simplify, encode+decode, refine). Simplification: OpenMesh "
+                              "quadric decimater to "
+      << target << " faces; " << refused << " non-manifold faces refused by OpenMesh (dropped). Uniform MBS is "
+                                             "plain modified butterfly (no tension).\n\n";
     s << "| Step | Levels | Thresholds | Tension | Vertices | Faces | Faces vs uniform | Hausdorff (% diag) | "
          "RMS (% diag) | Normal dev. mean / max (deg) | Time (s) |\n";
     s << "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
@@ -243,7 +249,11 @@ int run_roundtrip(const RoundtripArgs& a) {
     orig.step_seconds = read_seconds;
     rows.push_back(orig);
 
-    auto simplified_r = simplify(original, SimplifyOptions{.target_faces = target});
+    SimplifyOptions so;
+    so.target_faces = target;
+    so.max_normal_deviation_deg = a.max_normal_deviation_deg;
+    so.min_aspect_ratio = a.min_aspect_ratio;
+    auto simplified_r = simplify(original, so);
     if (!simplified_r) {
         Error e = std::move(simplified_r).error();
         e.where.file = a.original;
@@ -323,7 +333,7 @@ int run_roundtrip(const RoundtripArgs& a) {
     }
 
     const double diag = rows.size() > 1 ? rows[1].q.diagonal : bounds(original.positions).diagonal();
-    const std::string md = markdown(a, rows, diag);
+    const std::string md = markdown(a, rows, diag, target, simplified.refused_faces);
     std::cout << md;
     if (a.sweep) {
         std::cout << "\nSweep (" << a.levels << " levels, one threshold for every level):\n\n"
@@ -366,6 +376,8 @@ int run_roundtrip(const RoundtripArgs& a) {
         std::filesystem::create_directories(a.images, ec);
         RenderOptions ro;
         ro.width = ro.height = 480;
+        ro.view = a.view;
+        if (std::abs(a.view[0]) < 1e-9 && std::abs(a.view[2]) < 1e-9) ro.up = {0, 0, -1};
         std::vector<Image> pics;
         for (const Mesh* m : {&original, static_cast<const Mesh*>(&base), static_cast<const Mesh*>(&last_uniform),
                               static_cast<const Mesh*>(&last_adaptive)}) {

@@ -1,6 +1,8 @@
 // simplify(): OpenMesh's quadric decimater behind meshpost's API (simplify.h).
 // In src/openmesh/ so that it gets OpenMesh's warning suppressions (cmake/warnings.cmake).
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>
+#include <OpenMesh/Tools/Decimater/ModAspectRatioT.hh>
+#include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 #include <algorithm>
 #include <chrono>
@@ -60,6 +62,18 @@ Result<Simplified> simplify(const Mesh& mesh, const SimplifyOptions& options) {
     Quadric::Handle quadric;
     decimater.add(quadric);
     decimater.module(quadric).unset_max_err();
+    // Binary modules: forbid collapses that tilt a face too far (or flip it), and
+    // ones that leave slivers thinner than the aspect limit.
+    OpenMesh::Decimater::ModNormalFlippingT<OpenMeshTriMesh>::Handle flipping;
+    if (options.max_normal_deviation_deg > 0) {
+        decimater.add(flipping);
+        decimater.module(flipping).set_max_normal_deviation(options.max_normal_deviation_deg);
+    }
+    OpenMesh::Decimater::ModAspectRatioT<OpenMeshTriMesh>::Handle aspect;
+    if (options.min_aspect_ratio > 0) {
+        decimater.add(aspect);
+        decimater.module(aspect).set_aspect_ratio(static_cast<float>(options.min_aspect_ratio));
+    }
     if (!decimater.initialize())
         return make_error(ErrorCode::Internal, "simplify: OpenMesh's decimater did not initialise");
     if (om.n_faces() > options.target_faces) decimater.decimate_to_faces(0, options.target_faces);

@@ -97,10 +97,12 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
         if (area == 0) continue;  // seen edge-on
         const double len0 = std::hypot(x2 - x1, y2 - y1), len1 = std::hypot(x0 - x2, y0 - y2),
                      len2 = std::hypot(x1 - x0, y1 - y0);
-        const auto lo_x = static_cast<long>(std::max(0.0, std::floor(std::min({x0, x1, x2}))));
-        const auto hi_x = static_cast<long>(std::min(double(o.width) - 1, std::ceil(std::max({x0, x1, x2}))));
-        const auto lo_y = static_cast<long>(std::max(0.0, std::floor(std::min({y0, y1, y2}))));
-        const auto hi_y = static_cast<long>(std::min(double(o.height) - 1, std::ceil(std::max({y0, y1, y2}))));
+        // Clamped before the conversion so that no value can overflow a long.
+        const double wmax = double(o.width) - 1, hmax = double(o.height) - 1;
+        const auto lo_x = static_cast<long>(std::clamp(std::floor(std::min({x0, x1, x2})), 0.0, wmax));
+        const auto hi_x = static_cast<long>(std::clamp(std::ceil(std::max({x0, x1, x2})), 0.0, wmax));
+        const auto lo_y = static_cast<long>(std::clamp(std::floor(std::min({y0, y1, y2})), 0.0, hmax));
+        const auto hi_y = static_cast<long>(std::clamp(std::ceil(std::max({y0, y1, y2})), 0.0, hmax));
         for (long y = lo_y; y <= hi_y; ++y) {
             const double py = y + 0.5;
             for (long x = lo_x; x <= hi_x; ++x) {
