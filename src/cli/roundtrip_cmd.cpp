@@ -174,8 +174,8 @@ std::string svg_plot(const std::vector<SweepPoint>& pts, const std::string& titl
     };
     const Series series[] = {{true, false, "#1f77b4", "uniform MBS, RMS"},
                              {true, true, "#1f77b4", "uniform MBS, Hausdorff"},
-                             {false, false, "#d62728", "adaptive, RMS"},
-                             {false, true, "#d62728", "adaptive, Hausdorff"}};
+                             {false, false, "#d62728", "adaptive (tension), RMS"},
+                             {false, true, "#d62728", "adaptive (tension), Hausdorff"}};
     int legend = 0;
     for (const Series& se : series) {
         std::vector<SweepPoint> p;
@@ -333,16 +333,19 @@ int run_roundtrip(const RoundtripArgs& a) {
     }
 
     const double diag = rows.size() > 1 ? rows[1].q.diagonal : bounds(original.positions).diagonal();
-    const std::string md = markdown(a, rows, diag, target, simplified.refused_faces);
-    std::cout << md;
+    std::string md = markdown(a, rows, diag, target, simplified.refused_faces);
     if (a.sweep) {
-        std::cout << "\nSweep (" << a.levels << " levels, one threshold for every level):\n\n"
-                  << "| Refinement | Threshold | Faces | Hausdorff (% diag) | RMS (% diag) |\n|---|---:|---:|---:|---:|\n";
+        std::ostringstream sw;
+        sw << "\nSweep: uniform MBS per level, and adaptive with tension at " << a.levels
+           << " levels with one threshold for every level:\n\n"
+           << "| Refinement | Threshold | Faces | Hausdorff (% diag) | RMS (% diag) |\n|---|---:|---:|---:|---:|\n";
         for (const auto& p : sweep)
-            std::cout << "| " << (p.uniform ? "uniform" : "adaptive") << " | " << (p.uniform ? "" : fmt("%g", p.threshold))
-                      << " | " << p.faces << " | " << fmt("%.4f", 100 * p.hausdorff_rel) << " | "
-                      << fmt("%.4f", 100 * p.rms_rel) << " |\n";
+            sw << "| " << (p.uniform ? "uniform" : "adaptive") << " | " << (p.uniform ? "" : fmt("%g", p.threshold))
+               << " | " << p.faces << " | " << fmt("%.4f", 100 * p.hausdorff_rel) << " | "
+               << fmt("%.4f", 100 * p.rms_rel) << " |\n";
+        md += sw.str();
     }
+    std::cout << md;
     if (!a.markdown.empty())
         if (const Status s = write_text(a.markdown, md); !s) return fail(s.error(), true);
     if (!a.json.empty()) {
