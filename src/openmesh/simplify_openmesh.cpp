@@ -56,6 +56,10 @@ Result<Simplified> simplify(const Mesh& mesh, const SimplifyOptions& options) {
     OpenMeshTriMesh om = to_openmesh(input, &s.refused_faces);
     if (om.n_faces() == 0)
         return make_error(ErrorCode::InvalidMesh, "simplify: OpenMesh refused every face of the mesh");
+    // ModNormalFlippingT needs face normals; without them OpenMesh computes them
+    // itself and says so on stderr (the library never prints).
+    om.request_face_normals();
+    om.update_face_normals();
     using Decimater = OpenMesh::Decimater::DecimaterT<OpenMeshTriMesh>;
     using Quadric = OpenMesh::Decimater::ModQuadricT<OpenMeshTriMesh>;
     Decimater decimater(om);
