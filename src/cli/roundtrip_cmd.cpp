@@ -73,17 +73,23 @@ std::string command_of(const RoundtripArgs& a) {
     s << " --qp " << a.qp << " --thresholds " << schedule(a.thresholds, static_cast<int>(a.thresholds.size()))
       << " --levels " << a.levels;
     if (a.samples) s << " --samples " << a.samples;
+    if (a.max_normal_deviation_deg != 60) s << " --max-normal-deviation " << a.max_normal_deviation_deg;
+    if (a.min_aspect_ratio > 0) s << " --aspect " << a.min_aspect_ratio;
     if (a.sweep) s << " --sweep";
     return s.str();
 }
 
-std::string markdown(const RoundtripArgs& a, const std::vector<Row>& rows, double diag) {
+std::string markdown(const RoundtripArgs& a, const std::vector<Row>& rows, double diag, std::size_t target,
+                     std::size_t refused) {
     std::ostringstream s;
     s << "Round trip of `" << std::filesystem::path(a.original).filename().string() << "`: `" << command_of(a)
       << "`\n\nErrors are symmetric (both directions) against the original, relative to the original's "
          "bounding-box diagonal ("
       << fmt("%.6g", diag) << "); normal deviation is the mean / max angle between a sample's face and its "
-                              "closest face. Time is the step's own time (simplify, encode+decode, refine).\n\n";
+                              "closest face. Time is the step's own time (read, simplify, encode+decode, refine). Simplification: OpenMesh "
+                              "quadric decimater to "
+      << target << " faces; " << refused << " non-manifold faces refused by OpenMesh (dropped). Uniform MBS is "
+                                             "plain modified butterfly (no tension).\n\n";
     s << "| Step | Levels | Thresholds | Tension | Vertices | Faces | Faces vs uniform | Hausdorff (% diag) | "
          "RMS (% diag) | Normal dev. mean / max (deg) | Time (s) |\n";
     s << "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
@@ -168,8 +174,8 @@ std::string svg_plot(const std::vector<SweepPoint>& pts, const std::string& titl
     };
     const Series series[] = {{true, false, "#1f77b4", "uniform MBS, RMS"},
                              {true, true, "#1f77b4", "uniform MBS, Hausdorff"},
-                             {false, false, "#d62728", "adaptive, RMS"},
-                             {false, true, "#d62728", "adaptive, Hausdorff"}};
+                             {false, false, "#d62728", "adaptive (tension), RMS"},
+                             {false, true, "#d62728", "adaptive (tension), Hausdorff"}};
     int legend = 0;
     for (const Series& se : series) {
         std::vector<SweepPoint> p;
@@ -243,7 +249,11 @@ int run_roundtrip(const RoundtripArgs& a) {
     orig.step_seconds = read_seconds;
     rows.push_back(orig);
 
-    auto simplified_r = simplify(original, SimplifyOptions{.target_faces = target});
+    SimplifyOptions so;
+    so.target_faces = target;
+    so.max_normal_deviation_deg = a.max_normal_deviation_deg;
+    so.min_aspect_ratio = a.min_aspect_ratio;
+    auto simplified_r = simplify(original, so);
     if (!simplified_r) {
         Error e = std::move(simplified_r).error();
         e.where.file = a.original;
@@ -323,16 +333,19 @@ int run_roundtrip(const RoundtripArgs& a) {
     }
 
     const double diag = rows.size() > 1 ? rows[1].q.diagonal : bounds(original.positions).diagonal();
-    const std::string md = markdown(a, rows, diag);
-    std::cout << md;
+    std::string md = markdown(a, rows, diag, target, simplified.refused_faces);
     if (a.sweep) {
-        std::cout << "\nSweep (" << a.levels << " levels, one threshold for every level):\n\n"
-                  << "| Refinement | Threshold | Faces | Hausdorff (% diag) | RMS (% diag) |\n|---|---:|---:|---:|---:|\n";
+        std::ostringstream sw;
+        sw << "\nSweep: uniform MBS per level, and adaptive with tension at " << a.levels
+           << " levels with one threshold for every level:\n\n"
+           << "| Refinement | Threshold | Faces | Hausdorff (% diag) | RMS (% diag) |\n|---|---:|---:|---:|---:|\n";
         for (const auto& p : sweep)
-            std::cout << "| " << (p.uniform ? "uniform" : "adaptive") << " | " << (p.uniform ? "" : fmt("%g", p.threshold))
-                      << " | " << p.faces << " | " << fmt("%.4f", 100 * p.hausdorff_rel) << " | "
-                      << fmt("%.4f", 100 * p.rms_rel) << " |\n";
+            sw << "| " << (p.uniform ? "uniform" : "adaptive") << " | " << (p.uniform ? "" : fmt("%g", p.threshold))
+               << " | " << p.faces << " | " << fmt("%.4f", 100 * p.hausdorff_rel) << " | "
+               << fmt("%.4f", 100 * p.rms_rel) << " |\n";
+        md += sw.str();
     }
+    std::cout << md;
     if (!a.markdown.empty())
         if (const Status s = write_text(a.markdown, md); !s) return fail(s.error(), true);
     if (!a.json.empty()) {
@@ -366,6 +379,8 @@ int run_roundtrip(const RoundtripArgs& a) {
         std::filesystem::create_directories(a.images, ec);
         RenderOptions ro;
         ro.width = ro.height = 480;
+        ro.view = a.view;
+        if (std::abs(a.view[0]) < 1e-9 && std::abs(a.view[2]) < 1e-9) ro.up = {0, 0, -1};
         std::vector<Image> pics;
         for (const Mesh* m : {&original, static_cast<const Mesh*>(&base), static_cast<const Mesh*>(&last_uniform),
                               static_cast<const Mesh*>(&last_adaptive)}) {
