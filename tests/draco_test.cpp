@@ -350,3 +350,54 @@ TEST(DracoPipeline, DecodeRefineAndEmitValidGlb) {
     EXPECT_EQ(back->scene.face_count(), r.face_count());
     expect_same_orientation(r, back->scene.shapes.at(0).mesh);
 }
+
+// Every truncation and a fixed set of byte flips of small Draco and GLB inputs
+// either decode or fail with an error naming the input; never crash (run under
+// ASan/UBSan in CI).
+TEST(DracoRejects, TruncationsAndByteFlipsFailCleanly) {
+    std::vector<std::pair<std::string, std::vector<std::uint8_t>>> inputs;
+    WriteOptions wo;
+    for (const int level : {0, 7}) {
+        wo.draco_compression_level = level;
+        auto b = encode(uv_sphere(3, 4), wo);
+        ASSERT_TRUE(b);
+        inputs.emplace_back("gen" + std::to_string(level) + ".drc", *b);
+    }
+    {
+        Scene sc = Scene::from_mesh(uv_sphere(3, 4), "s");
+        Diagnostics d;
+        WriteOptions g;
+        g.format = Format::Glb;
+        auto glb = encode_scene(sc, g, d);
+        ASSERT_TRUE(glb);
+        inputs.emplace_back("plain.glb", *glb);
+        g.draco = true;
+        auto dglb = encode_scene(sc, g, d);
+        ASSERT_TRUE(dglb);
+        inputs.emplace_back("draco.glb", *dglb);
+    }
+    for (const char* f : {"draco-testdata/cube_att.drc", "draco-testdata/Box_Draco.glb",
+                          "draco-testdata/octagon_preserved.drc"})
+        if (fs::exists(kModels / f))
+            inputs.emplace_back(fs::path(f).filename().string(), read_bytes(kModels / f));
+    std::mt19937 rng(12345);
+    for (const auto& [name, bytes] : inputs) {
+        SCOPED_TRACE(name);
+        for (std::size_t n = 0; n < bytes.size(); ++n) {
+            std::vector<std::uint8_t> cut(bytes.begin(),
+                                          bytes.begin() + static_cast<std::ptrdiff_t>(n));
+            auto r = read_scene(cut, name);
+            if (!r) {
+                EXPECT_EQ(r.error().where.file, name);
+            }
+        }
+        for (int i = 0; i < 1500; ++i) {
+            std::vector<std::uint8_t> bad = bytes;
+            bad[rng() % bad.size()] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
+            auto r = read_scene(bad, name);
+            if (!r) {
+                EXPECT_EQ(r.error().where.file, name);
+            }
+        }
+    }
+}

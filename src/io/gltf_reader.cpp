@@ -14,6 +14,8 @@
 // cycles (G10), and Loss reports for what the scene model cannot carry
 // (animations, skins, cameras, morph targets, unknown extensions). Morph targets
 // are removed there, because Draco refuses them.
+#include <draco/compression/decode.h>
+#include <draco/core/decoder_buffer.h>
 #include <draco/io/scene_io.h>
 #include <draco/material/material.h>
 #include <draco/mesh/mesh.h>
@@ -35,6 +37,7 @@
 
 #include "core/atomic_file.h"
 #include "io/draco_convert.h"
+#include "io/drc_header.h"
 #include "io/formats.h"
 #include "io/glb.h"
 
@@ -380,13 +383,16 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                     ptr + "/count",
                     "count " + num(count) + " is over the limits (--max-faces/--max-vertices)",
                     ErrorCode::LimitExceeded);
+            if (!a.contains("type") || !a["type"].is_string() || !a.contains("componentType"))
+                return perr(ptr, "type and componentType are required");
+            const std::uint64_t elem = component_size(get_u64(a, "componentType")) *
+                                       type_components(a["type"].get<std::string>());
+            if (elem == 0) return perr(ptr, "unknown componentType or type");
+            if (count == 0) return perr(ptr + "/count", "must be at least 1");
             if (!a.contains("bufferView")) continue;  // zeros, or Draco-compressed
             const std::uint64_t view = get_u64(a, "bufferView", ~0ull);
             if (view >= view_len.size())
                 return perr(ptr + "/bufferView", "bufferView index out of range");
-            const std::uint64_t elem = component_size(get_u64(a, "componentType")) *
-                                       type_components(a.value("type", std::string()));
-            if (elem == 0) return perr(ptr, "unknown componentType or type");
             const auto& bv = j["bufferViews"][view];
             const std::uint64_t stride = std::max(get_u64(bv, "byteStride"), elem);
             const std::uint64_t off = get_u64(a, "byteOffset");
@@ -479,6 +485,174 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
             }
         }
     }
+    // Object references in range (tinygltf and Draco index with them unchecked).
+    {
+        auto size_of = [&](const char* key) -> std::uint64_t {
+            return j.contains(key) && j[key].is_array() ? j[key].size() : 0;
+        };
+        const std::uint64_t n_nodes = size_of("nodes"), n_meshes = size_of("meshes"),
+                            n_accessors = size_of("accessors"), n_views = size_of("bufferViews"),
+                            n_materials = size_of("materials"), n_textures = size_of("textures"),
+                            n_images = size_of("images"), n_samplers = size_of("samplers"),
+                            n_skins = size_of("skins"), n_cameras = size_of("cameras"),
+                            n_scenes = size_of("scenes");
+        std::string bad;
+        auto ref = [&](const json& obj, const char* key, std::uint64_t limit,
+                       const std::string& ptr) {
+            if (!bad.empty() || !obj.is_object() || !obj.contains(key)) return;
+            const json& v = obj[key];
+            if (!v.is_number_unsigned() || v.get<std::uint64_t>() >= limit)
+                bad = ptr + "/" + key + ": index " + v.dump() + " is out of range (" + num(limit) +
+                      " available)";
+        };
+        auto each = [&](const char* key, auto&& fn) {
+            if (!j.contains(key) || !j[key].is_array()) return;
+            for (std::size_t i = 0; i < j[key].size(); ++i)
+                fn(j[key][i], "/" + std::string(key) + "/" + num(i));
+        };
+        ref(j, "scene", n_scenes, "");
+        each("scenes", [&](const json& sc, const std::string& ptr) {
+            if (sc.is_object() && sc.contains("nodes") && sc["nodes"].is_array())
+                for (std::size_t k = 0; k < sc["nodes"].size(); ++k)
+                    if (bad.empty() && (!sc["nodes"][k].is_number_unsigned() ||
+                                        sc["nodes"][k].get<std::uint64_t>() >= n_nodes))
+                        bad = ptr + "/nodes/" + num(k) + ": node index out of range";
+        });
+        each("nodes", [&](const json& n, const std::string& ptr) {
+            ref(n, "mesh", n_meshes, ptr);
+            ref(n, "skin", n_skins, ptr);
+            ref(n, "camera", n_cameras, ptr);
+        });
+        each("meshes", [&](const json& m, const std::string& ptr) {
+            if (!m.is_object() || !m.contains("primitives") || !m["primitives"].is_array() ||
+                m["primitives"].empty()) {
+                if (bad.empty()) bad = ptr + "/primitives: missing or empty";
+                return;
+            }
+            for (std::size_t k = 0; k < m["primitives"].size(); ++k) {
+                const json& p = m["primitives"][k];
+                const std::string pp = ptr + "/primitives/" + num(k);
+                ref(p, "material", n_materials, pp);
+                ref(p, "indices", n_accessors, pp);
+                if (p.is_object() && p.contains("attributes") && p["attributes"].is_object())
+                    for (const auto& [name, a] : p["attributes"].items())
+                        ref(p["attributes"], name.c_str(), n_accessors, pp + "/attributes");
+                else if (bad.empty())
+                    bad = pp + "/attributes: missing";
+                if (p.is_object() && p.contains("extensions") && p["extensions"].is_object() &&
+                    p["extensions"].contains("KHR_draco_mesh_compression")) {
+                    const json& d = p["extensions"]["KHR_draco_mesh_compression"];
+                    ref(d, "bufferView", n_views, pp + "/extensions/KHR_draco_mesh_compression");
+                    if (bad.empty() && (!d.is_object() || !d.contains("bufferView")))
+                        bad = pp + "/extensions/KHR_draco_mesh_compression: no bufferView";
+                }
+            }
+        });
+        each("accessors", [&](const json& a, const std::string& ptr) {
+            if (a.is_object() && a.contains("sparse") && bad.empty())
+                bad = ptr + "/sparse: sparse accessors are not supported";
+        });
+        each("textures", [&](const json& t, const std::string& ptr) {
+            ref(t, "source", n_images, ptr);
+            ref(t, "sampler", n_samplers, ptr);
+        });
+        each("materials", [&](const json& m, const std::string& ptr) {
+            if (!m.is_object()) return;
+            for (const char* k : {"normalTexture", "occlusionTexture", "emissiveTexture"})
+                if (m.contains(k)) ref(m[k], "index", n_textures, ptr + "/" + k);
+            if (m.contains("pbrMetallicRoughness") && m["pbrMetallicRoughness"].is_object())
+                for (const char* k : {"baseColorTexture", "metallicRoughnessTexture"})
+                    if (m["pbrMetallicRoughness"].contains(k))
+                        ref(m["pbrMetallicRoughness"][k], "index", n_textures,
+                            ptr + "/pbrMetallicRoughness/" + k);
+        });
+        each("skins", [&](const json& sk, const std::string& ptr) {
+            ref(sk, "inverseBindMatrices", n_accessors, ptr);
+            ref(sk, "skeleton", n_nodes, ptr);
+            if (sk.is_object() && sk.contains("joints") && sk["joints"].is_array())
+                for (std::size_t k = 0; k < sk["joints"].size(); ++k)
+                    if (bad.empty() && (!sk["joints"][k].is_number_unsigned() ||
+                                        sk["joints"][k].get<std::uint64_t>() >= n_nodes))
+                        bad = ptr + "/joints/" + num(k) + ": node index out of range";
+        });
+        each("animations", [&](const json& an, const std::string& ptr) {
+            if (!an.is_object()) return;
+            const std::uint64_t n_anim_samplers =
+                an.contains("samplers") && an["samplers"].is_array() ? an["samplers"].size() : 0;
+            if (an.contains("samplers") && an["samplers"].is_array())
+                for (std::size_t k = 0; k < an["samplers"].size(); ++k) {
+                    ref(an["samplers"][k], "input", n_accessors, ptr + "/samplers/" + num(k));
+                    ref(an["samplers"][k], "output", n_accessors, ptr + "/samplers/" + num(k));
+                }
+            if (an.contains("channels") && an["channels"].is_array())
+                for (std::size_t k = 0; k < an["channels"].size(); ++k) {
+                    const json& c = an["channels"][k];
+                    ref(c, "sampler", n_anim_samplers, ptr + "/channels/" + num(k));
+                    if (c.is_object() && c.contains("target"))
+                        ref(c["target"], "node", n_nodes, ptr + "/channels/" + num(k) + "/target");
+                }
+        });
+        if (!bad.empty()) return make_error(ErrorCode::Parse, bad, ctx.at());
+    }
+    // KHR_draco_mesh_compression payloads: decode each once with draco::Decoder and
+    // check it against the primitive before tinygltf and Draco's scene decoder use it
+    // unchecked: every attribute id must be in the payload (D10; tinygltf crashes
+    // otherwise). Accessor counts that differ from the decoded counts (D11) are
+    // reported, not fatal: Draco-2017-era files (2CylinderEngine) have them, and the
+    // decoded counts are what is used.
+    std::size_t count_mismatches = 0;
+    if (j.contains("meshes") && j["meshes"].is_array()) {
+        const auto& meshes = j["meshes"];
+        for (std::size_t m = 0; m < meshes.size(); ++m)
+            for (std::size_t k = 0; k < meshes[m]["primitives"].size(); ++k) {
+                const json& p = meshes[m]["primitives"][k];
+                if (!p.contains("extensions") || !p["extensions"].is_object() ||
+                    !p["extensions"].contains("KHR_draco_mesh_compression"))
+                    continue;
+                const std::string ptr = "/meshes/" + num(m) + "/primitives/" + num(k) +
+                                        "/extensions/KHR_draco_mesh_compression";
+                const json& d = p["extensions"]["KHR_draco_mesh_compression"];
+                const json& bv = j["bufferViews"][d["bufferView"].get<std::size_t>()];
+                const std::uint64_t buf = get_u64(bv, "buffer"), off = get_u64(bv, "byteOffset"),
+                                    len = get_u64(bv, "byteLength");
+                if (buf >= buffer_data.size() || off + len > buffer_data[buf].size())
+                    return perr(ptr, "Draco bufferView data is missing");
+                const std::span<const std::uint8_t> payload(buffer_data[buf].data() + off,
+                                                            static_cast<std::size_t>(len));
+                MESHPOST_TRY(check_draco_header(payload, ctx));
+                draco::DecoderBuffer db;
+                db.Init(reinterpret_cast<const char*>(payload.data()), payload.size());
+                draco::Decoder decoder;
+                auto decoded = decoder.DecodeMeshFromBuffer(&db);
+                if (!decoded.ok())
+                    return perr(ptr, "Draco decode failed: " + decoded.status().error_msg_string());
+                const draco::Mesh& dm = *decoded.value();
+                if (p.contains("indices")) {
+                    const std::uint64_t count =
+                        get_u64(j["accessors"][p["indices"].get<std::size_t>()], "count");
+                    if (count != 3ull * dm.num_faces()) ++count_mismatches;
+                }
+                if (!d.contains("attributes") || !d["attributes"].is_object())
+                    return perr(ptr + "/attributes", "missing");
+                for (const auto& [name, id] : d["attributes"].items()) {
+                    if (!id.is_number_unsigned() ||
+                        dm.GetAttributeByUniqueId(id.get<std::uint32_t>()) == nullptr)
+                        return perr(ptr + "/attributes/" + name,
+                                    "attribute id " + id.dump() + " is not in the Draco payload");
+                    if (!p["attributes"].contains(name))
+                        return perr(ptr + "/attributes/" + name,
+                                    "not among the primitive's attributes");
+                    const std::uint64_t count =
+                        get_u64(j["accessors"][p["attributes"][name].get<std::size_t>()], "count");
+                    if (count != dm.num_points()) ++count_mismatches;
+                }
+            }
+    }
+    if (count_mismatches > 0)
+        ctx.report(Diagnostic::Kind::Note,
+                   num(count_mismatches) +
+                       " KHR_draco_mesh_compression accessor counts differ from the decoded "
+                       "Draco data (spec: must match); the decoded data is used");
     // Morph targets: Draco refuses them; drop and say so.
     if (j.contains("meshes") && j["meshes"].is_array()) {
         std::size_t targets = 0;
