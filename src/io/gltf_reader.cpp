@@ -627,6 +627,13 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                 if (!decoded.ok())
                     return perr(ptr, "Draco decode failed: " + decoded.status().error_msg_string());
                 const draco::Mesh& dm = *decoded.value();
+                // D4: Draco's sequential decoder does not check face indices.
+                for (std::uint32_t f = 0; f < dm.num_faces(); ++f)
+                    for (int c = 0; c < 3; ++c)
+                        if (dm.face(draco::FaceIndex(f))[c].value() >= dm.num_points())
+                            return perr(ptr, "DRACO_INDEX_RANGE: face " + num(f) + " uses point " +
+                                                 num(dm.face(draco::FaceIndex(f))[c].value()) +
+                                                 " of " + num(dm.num_points()));
                 if (p.contains("indices")) {
                     const std::uint64_t count =
                         get_u64(j["accessors"][p["indices"].get<std::size_t>()], "count");
