@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <random>
 #include <string>
 
 #include "io/draco_convert.h"
@@ -292,4 +293,58 @@ TEST(MeshFormats, ReadsAsciiStl) {
     ASSERT_TRUE(r) << r.error().to_string();
     EXPECT_EQ(r->scene.shapes.at(0).mesh.face_count(), 2u);
     EXPECT_EQ(r->scene.shapes.at(0).mesh.vertex_count(), 4u);
+}
+
+TEST(MeshFormats, RejectsOffFaceIndexPastVertexCount) {
+    const std::string text = "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n";
+    auto r = read_scene(std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()),
+                        "bad.off");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().where.file, "bad.off");
+    EXPECT_EQ(r.error().where.line, 6u);
+    EXPECT_NE(r.error().message.find("index 7"), std::string::npos) << r.error().message;
+}
+
+TEST(MeshFormats, RejectsOffWithFewerVerticesThanFacesUseInsteadOfHanging) {
+    // OpenMesh's reader loops forever on this (vertex lines read as faces).
+    const std::string text =
+        "OFF\n2 8 0\n1 0 0\n-1 0 0\n0 1 0\n0 -1 0\n0 0 1\n0 0 -1\n3 0 2 4\n3 2 1 4\n"
+        "3 1 3 4\n3 3 0 4\n3 2 0 5\n3 1 2 5\n3 3 1 5\n3 0 3 5\n";
+    auto r = read_scene(std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()),
+                        "short.off");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::Parse);
+}
+
+TEST(MeshFormats, TruncationsAndByteFlipsFailCleanly) {
+    Mesh m = octahedron();
+    AttributeChannel n{"NORMAL", AttributeKind::Normal, Binding::PerVertex, 3, {}, {}};
+    for (const Vec3f& p : m.positions) n.values.insert(n.values.end(), {p.x, p.y, p.z});
+    m.attributes.push_back(n);
+    std::mt19937 rng(777);
+    for (const Format f : {Format::Obj, Format::Ply, Format::Off, Format::Stl}) {
+        Diagnostics d;
+        WriteOptions wo;
+        wo.format = f;
+        auto bytes = encode_scene(Scene::from_mesh(m, "m"), wo, d);
+        ASSERT_TRUE(bytes);
+        const std::string name = std::string("x.") + to_string(f);
+        SCOPED_TRACE(name);
+        for (std::size_t k = 0; k < bytes->size(); ++k) {
+            std::vector<std::uint8_t> cut(bytes->begin(),
+                                          bytes->begin() + static_cast<std::ptrdiff_t>(k));
+            auto r = read_scene(cut, name);
+            if (!r) {
+                EXPECT_EQ(r.error().where.file, name);
+            }
+        }
+        for (int i = 0; i < 600; ++i) {
+            std::vector<std::uint8_t> bad = *bytes;
+            bad[rng() % bad.size()] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
+            auto r = read_scene(bad, name);
+            if (!r) {
+                EXPECT_EQ(r.error().where.file, name);
+            }
+        }
+    }
 }

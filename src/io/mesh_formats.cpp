@@ -108,6 +108,28 @@ Result<Mesh> decode_with_draco(std::span<const std::uint8_t> bytes, Format forma
         if (!st.ok()) return draco_error(what, st, ctx);
         report_ply_gaps(bytes, *dm, ctx);
     } else {
+        // Binary STL framing (80-byte header, uint32 count, 50 bytes per triangle),
+        // checked first: Draco's StlDecoder reads past short buffers.
+        if (bytes.size() < 84)
+            return make_error(ErrorCode::Parse,
+                              "truncated binary STL: " + std::to_string(bytes.size()) +
+                                  " bytes, the header needs 84",
+                              ctx.at_byte(bytes.size()));
+        std::uint32_t count = 0;
+        std::memcpy(&count, bytes.data() + 80, 4);
+        const std::uint64_t need = 84 + 50ull * count;
+        if (ctx.options != nullptr && count > ctx.options->limits.max_faces)
+            return make_error(
+                ErrorCode::LimitExceeded,
+                "binary STL declares " + std::to_string(count) + " triangles, over the limit of " +
+                    std::to_string(ctx.options->limits.max_faces) + " (raise it with --max-faces)",
+                ctx.at_byte(80));
+        if (need > bytes.size())
+            return make_error(ErrorCode::Parse,
+                              "truncated binary STL: " + std::to_string(count) +
+                                  " triangles need " + std::to_string(need) +
+                                  " bytes, the file has " + std::to_string(bytes.size()),
+                              ctx.at_byte(bytes.size()));
         draco::StlDecoder dec;
         auto r = dec.DecodeFromBuffer(&buffer);
         if (!r.ok()) return draco_error(what, r.status(), ctx);

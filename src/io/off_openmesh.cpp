@@ -3,8 +3,12 @@
 
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>
+#include <algorithm>
+#include <cctype>
+#include <charconv>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace meshpost::detail {
@@ -98,7 +102,111 @@ Result<Mesh> read_with_openmesh(std::span<const std::uint8_t> bytes, const char*
 
 }  // namespace
 
+// A line-level check of ASCII OFF structure before OpenMesh reads it. OpenMesh's
+// OFF reader loops forever on some malformed face lists (found by the byte-flip
+// test) and silently skips faces with an index past the vertex count; this pass
+// turns both into errors with the line number. It reads only the counts and face
+// index lists; OpenMesh does the actual reading.
+static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
+    const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    std::size_t pos = 0;
+    std::uint32_t line_no = 0;
+    auto next_line = [&](std::string_view& out) {
+        while (pos < text.size()) {
+            const std::size_t end = std::min(text.find('\n', pos), text.size());
+            std::string_view l = text.substr(pos, end - pos);
+            pos = end + 1;
+            ++line_no;
+            if (const auto hash = l.find('#'); hash != std::string_view::npos)
+                l = l.substr(0, hash);
+            while (!l.empty() && std::isspace(static_cast<unsigned char>(l.front())))
+                l.remove_prefix(1);
+            while (!l.empty() && std::isspace(static_cast<unsigned char>(l.back())))
+                l.remove_suffix(1);
+            if (!l.empty()) {
+                out = l;
+                return true;
+            }
+        }
+        return false;
+    };
+    auto ints = [](std::string_view l, std::vector<std::int64_t>& out, std::size_t max) {
+        out.clear();
+        while (!l.empty() && out.size() < max) {
+            while (!l.empty() && std::isspace(static_cast<unsigned char>(l.front())))
+                l.remove_prefix(1);
+            if (l.empty()) break;
+            std::int64_t v = 0;
+            const auto r = std::from_chars(l.data(), l.data() + l.size(), v);
+            if (r.ec != std::errc() ||
+                (r.ptr != l.data() + l.size() && !std::isspace(static_cast<unsigned char>(*r.ptr))))
+                return false;
+            out.push_back(v);
+            l.remove_prefix(static_cast<std::size_t>(r.ptr - l.data()));
+        }
+        return true;
+    };
+    auto err = [&](const std::string& msg) {
+        return make_error(ErrorCode::Parse, "OFF: " + msg, ctx.at(line_no));
+    };
+    std::string_view l;
+    if (!next_line(l)) return err("empty file");
+    const auto key_end = l.find_first_of(" \t");
+    const std::string_view key = l.substr(0, key_end);
+    if (key.find("OFF") == std::string_view::npos) return err("missing OFF header");
+    if (l.find("BINARY") != std::string_view::npos) return Ok{};  // binary OFF: OpenMesh alone
+    const bool dim4 = key.find('4') != std::string_view::npos || key.starts_with("n");
+    if (dim4) return Ok{};  // rare variants (4OFF, nOFF): OpenMesh alone
+    std::string_view counts =
+        key_end == std::string_view::npos ? std::string_view() : l.substr(key_end);
+    std::vector<std::int64_t> v;
+    if (!ints(counts, v, 3) || v.empty()) {
+        if (!next_line(l) || !ints(l, v, 3)) return err("bad vertex/face counts");
+    }
+    if (v.size() < 2 || v[0] < 0 || v[1] < 0) return err("bad vertex/face counts");
+    const Limits lim = ctx.options ? ctx.options->limits : Limits{};
+    const auto nv = static_cast<std::uint64_t>(v[0]), nf = static_cast<std::uint64_t>(v[1]);
+    if (nv > lim.max_vertices)
+        return make_error(ErrorCode::LimitExceeded,
+                          "OFF declares " + std::to_string(nv) + " vertices, over the limit of " +
+                              std::to_string(lim.max_vertices) + " (raise it with --max-vertices)",
+                          ctx.at(line_no));
+    if (nf > lim.max_faces)
+        return make_error(ErrorCode::LimitExceeded,
+                          "OFF declares " + std::to_string(nf) + " faces, over the limit of " +
+                              std::to_string(lim.max_faces) + " (raise it with --max-faces)",
+                          ctx.at(line_no));
+    for (std::uint64_t i = 0; i < nv; ++i)
+        if (!next_line(l))
+            return err("truncated: " + std::to_string(i) + " of " + std::to_string(nv) +
+                       " vertices");
+    for (std::uint64_t f = 0; f < nf; ++f) {
+        if (!next_line(l))
+            return err("truncated: " + std::to_string(f) + " of " + std::to_string(nf) + " faces");
+        std::vector<std::int64_t> head;
+        if (!ints(l, head, 1) || head.empty())
+            return err("face " + std::to_string(f) + ": no vertex count");
+        const std::int64_t n = head[0];
+        if (n < 3 || static_cast<std::uint64_t>(n) > lim.max_polygon_size)
+            return err("face " + std::to_string(f) + " has " + std::to_string(n) +
+                       " vertices (3.." + std::to_string(lim.max_polygon_size) + " allowed)");
+        std::vector<std::int64_t> all;
+        // Only the count and its indices must be integers; colours may follow.
+        std::string_view rest = l;
+        if (!ints(rest, all, static_cast<std::size_t>(n) + 1) ||
+            all.size() < static_cast<std::size_t>(n) + 1)
+            return err("face " + std::to_string(f) + " lists fewer than " + std::to_string(n) +
+                       " vertex indices");
+        for (std::size_t k = 1; k < all.size(); ++k)
+            if (all[k] < 0 || static_cast<std::uint64_t>(all[k]) >= nv)
+                return err("face " + std::to_string(f) + " index " + std::to_string(all[k]) +
+                           " is past the " + std::to_string(nv) + " vertices");
+    }
+    return Ok{};
+}
+
 Result<Mesh> read_off_openmesh(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
+    MESHPOST_TRY(lint_ascii_off(bytes, ctx));
     return read_with_openmesh(bytes, ".off", "OFF", ctx);
 }
 
