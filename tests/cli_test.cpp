@@ -31,7 +31,8 @@ struct CliRun {
 CliRun sh(const std::string& cmdline) {
     static int counter = 0;
     const fs::path dir = fs::temp_directory_path();
-    const std::string base = "meshpost_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
+    const std::string base =
+        "meshpost_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
     const fs::path out = dir / (base + ".out"), err = dir / (base + ".err");
     std::string cmd = cmdline;
     for (std::size_t p = 0; (p = cmd.find("meshpost ", p)) != std::string::npos;) {
@@ -42,8 +43,8 @@ CliRun sh(const std::string& cmdline) {
         cmd.replace(p, 8, MESHPOST_CLI);
         p += std::strlen(MESHPOST_CLI);
     }
-    const std::string full = "cd " + std::string(MESHPOST_SOURCE_DIR) + " && (" + cmd + ") >" + out.string() + " 2>" +
-                             err.string();
+    const std::string full = "cd " + std::string(MESHPOST_SOURCE_DIR) + " && (" + cmd + ") >" +
+                             out.string() + " 2>" + err.string();
     const int st = std::system(full.c_str());
     CliRun r;
     r.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
@@ -62,7 +63,8 @@ struct TempDir {
     fs::path path;
     TempDir() {
         static int n = 0;
-        path = fs::temp_directory_path() / ("meshpost_cli_dir_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
+        path = fs::temp_directory_path() /
+               ("meshpost_cli_dir_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
         fs::remove_all(path);
         fs::create_directories(path);
     }
@@ -70,7 +72,7 @@ struct TempDir {
     std::string operator/(const std::string& name) const { return (path / name).string(); }
 };
 
-const std::string kKnot = "fixtures/examples/knot.obj";
+const std::string kKnot = std::string(MESHPOST_SOURCE_DIR) + "/fixtures/examples/knot.obj";
 
 std::size_t faces_of(const std::string& path) {
     auto d = read_scene(fs::path(path));
@@ -132,8 +134,8 @@ TEST(Cli, UnsupportedContentExitsThree) {
 TEST(Cli, ParseErrorExitsOneWithLocationAndKeepsExistingOutput) {
     TempDir d;
     std::ofstream(d / "bad.wrl") << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet {\n"
-                                     "  coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
-                                     "  coordIndex [ 0 1 7 -1 ] } }\n";
+                                    "  coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+                                    "  coordIndex [ 0 1 7 -1 ] } }\n";
     std::ofstream(d / "out.obj") << "previous content\n";
     CliRun r = sh("meshpost refine " + (d / "bad.wrl") + " -o " + (d / "out.obj"));
     EXPECT_EQ(r.code, 1) << r.err;
@@ -147,7 +149,8 @@ TEST(Cli, LimitExitsFiveNamingTheOption) {
     CliRun r = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") + " --max-faces 100");
     EXPECT_EQ(r.code, 5);
     EXPECT_NE(r.err.find("--max-faces"), std::string::npos) << r.err;
-    CliRun r2 = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") + " --uniform -l 6 --max-output-faces 100000");
+    CliRun r2 = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") +
+                   " --uniform -l 6 --max-output-faces 100000");
     EXPECT_EQ(r2.code, 5);
     EXPECT_NE(r2.err.find("--max-output-faces"), std::string::npos) << r2.err;
     EXPECT_FALSE(fs::exists(d / "o.obj"));
@@ -157,7 +160,8 @@ TEST(Cli, WriteFailureExitsFourWithoutPartialFile) {
     TempDir d;
     CliRun r = sh("meshpost refine " + kKnot + " -o " + (d / "missing-dir/out.obj"));
     EXPECT_EQ(r.code, 4) << r.err;
-    CliRun f = sh("MESHPOST_FAIL_WRITE_AFTER=4096 meshpost refine " + kKnot + " -o " + (d / "out.ply"));
+    CliRun f =
+        sh("MESHPOST_FAIL_WRITE_AFTER=4096 meshpost refine " + kKnot + " -o " + (d / "out.ply"));
     EXPECT_EQ(f.code, 4) << f.err;
     EXPECT_FALSE(fs::exists(d / "out.ply"));
     EXPECT_EQ(files_in(d.path), 0u);
@@ -170,7 +174,7 @@ TEST(Cli, SummaryLineOnStderrAndQuietMode) {
     EXPECT_TRUE(r.out.empty());
     EXPECT_NE(r.err.find("1536 faces"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("\u2192"), std::string::npos);
-    CliRun q = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") + " -q");
+    CliRun q = sh("meshpost refine " + kKnot + " -o " + (d / "o.ply") + " -q");
     EXPECT_EQ(q.code, 0);
     EXPECT_TRUE(q.err.empty()) << q.err;
     CliRun s = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") + " --stats");
@@ -187,7 +191,8 @@ TEST(Cli, StdinToStdoutForEachTextAndBinaryFormat) {
         ASSERT_EQ(r.code, 0) << r.err;
         EXPECT_EQ(faces_of(out), expected);
         // And back in through stdin, detected from content.
-        CliRun back = sh("cat " + out + " | meshpost refine - -o - --format obj -l 1 --uniform > " + (d / "back.obj"));
+        CliRun back = sh("cat " + out + " | meshpost refine - -o - --format obj -l 1 --uniform > " +
+                         (d / "back.obj"));
         ASSERT_EQ(back.code, 0) << back.err;
         EXPECT_EQ(faces_of(d / "back.obj"), 4 * expected);
     }
@@ -203,8 +208,14 @@ TEST(Cli, SameBytesOnEveryRunAndForAnyJobCount) {
     // Batch: the same files whatever -j is.
     TempDir in;
     for (int i = 0; i < 4; ++i) fs::copy_file(kKnot, in / ("k" + std::to_string(i) + ".obj"));
-    ASSERT_EQ(sh("meshpost refine " + in.path.string() + " --out-dir " + (d / "j1") + " --to ply -j 1").code, 0);
-    ASSERT_EQ(sh("meshpost refine " + in.path.string() + " --out-dir " + (d / "j2") + " --to ply -j 2").code, 0);
+    ASSERT_EQ(
+        sh("meshpost refine " + in.path.string() + " --out-dir " + (d / "j1") + " --to ply -j 1")
+            .code,
+        0);
+    ASSERT_EQ(
+        sh("meshpost refine " + in.path.string() + " --out-dir " + (d / "j2") + " --to ply -j 2")
+            .code,
+        0);
     for (int i = 0; i < 4; ++i) {
         const std::string n = "k" + std::to_string(i) + ".ply";
         EXPECT_EQ(slurp(d / ("j1/" + n)), slurp(d / ("j2/" + n)));
@@ -214,10 +225,11 @@ TEST(Cli, SameBytesOnEveryRunAndForAnyJobCount) {
 TEST(Cli, BatchReportsABadFileAndFinishesTheOthers) {
     TempDir in, out;
     fs::copy_file(kKnot, in / "a.obj");
-    std::ofstream(in / "b.wrl") << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coordIndex [ 0 1 2 ";
+    std::ofstream(in / "b.wrl")
+        << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coordIndex [ 0 1 2 ";
     fs::copy_file(kKnot, in / "c.obj");
-    CliRun r = sh("meshpost refine " + (in / "a.obj") + " " + (in / "b.wrl") + " " + (in / "c.obj") + " --out-dir " +
-               out.path.string() + " --to glb");
+    CliRun r = sh("meshpost refine " + (in / "a.obj") + " " + (in / "b.wrl") + " " +
+                  (in / "c.obj") + " --out-dir " + out.path.string() + " --to glb");
     EXPECT_EQ(r.code, 1) << r.err;
     EXPECT_NE(r.err.find("b.wrl"), std::string::npos);
     EXPECT_TRUE(fs::exists(out / "a.glb"));
@@ -235,8 +247,8 @@ TEST(Cli, ShardsCoverEveryInputExactlyOnce) {
     std::multiset<std::string> seen;
     for (int s = 0; s < 3; ++s) {
         const std::string dir = out / ("s" + std::to_string(s));
-        CliRun r = sh("meshpost convert @" + (in / "list.txt") + " --out-dir " + dir + " --to ply --shard " +
-                   std::to_string(s) + "/3 -q");
+        CliRun r = sh("meshpost convert @" + (in / "list.txt") + " --out-dir " + dir +
+                      " --to ply --shard " + std::to_string(s) + "/3 -q");
         ASSERT_EQ(r.code, 0) << r.err;
         for (const auto& e : fs::directory_iterator(dir)) seen.insert(e.path().filename().string());
     }
@@ -246,9 +258,10 @@ TEST(Cli, ShardsCoverEveryInputExactlyOnce) {
 
 TEST(Cli, ReportValidatesAgainstItsSchema) {
     TempDir d;
-    std::ofstream(d / "bad.wrl") << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coordIndex [ 0 1 2 ";
-    CliRun r = sh("meshpost refine " + kKnot + " " + (d / "bad.wrl") + " --out-dir " + (d / "o") + " --report " +
-               (d / "report.json") + " -q");
+    std::ofstream(d / "bad.wrl")
+        << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coordIndex [ 0 1 2 ";
+    CliRun r = sh("meshpost refine " + kKnot + " " + (d / "bad.wrl") + " --out-dir " + (d / "o") +
+                  " --report " + (d / "report.json") + " -q");
     EXPECT_NE(r.code, 0);
     const auto j = nlohmann::json::parse(slurp(d / "report.json"));
     EXPECT_EQ(j["schema"], "meshpost-report");
@@ -259,8 +272,9 @@ TEST(Cli, ReportValidatesAgainstItsSchema) {
     const fs::path node_dir = MESHPOST_NODE_TOOLS_DIR;
     ASSERT_TRUE(fs::exists(node_dir / "node_modules/ajv"))
         << "npm checkers missing: run tools/setup.sh (installs ajv into tools/node)";
-    CliRun v = sh("cd " + node_dir.string() + " && node ../validate-json-schema.mjs ../../docs/report-schema.json " +
-               (d / "report.json"));
+    CliRun v = sh("cd " + node_dir.string() +
+                  " && node ../validate-json-schema.mjs ../../docs/report-schema.json " +
+                  (d / "report.json"));
     EXPECT_EQ(v.code, 0) << v.err;
 }
 
@@ -286,8 +300,8 @@ TEST(Cli, KilledRunLeavesNoPartialFile) {
         const pid_t pid = fork();
         if (pid == 0) {
             const std::string cli = MESHPOST_CLI;
-            execl(cli.c_str(), cli.c_str(), "refine", (std::string(MESHPOST_SOURCE_DIR) + "/" + kKnot).c_str(), "-o",
-                  target.c_str(), "--uniform", "-l", "6", "-q", static_cast<char*>(nullptr));
+            execl(cli.c_str(), cli.c_str(), "refine", kKnot.c_str(), "-o", target.c_str(),
+                  "--uniform", "-l", "6", "-q", static_cast<char*>(nullptr));
             _exit(127);
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
@@ -300,7 +314,8 @@ TEST(Cli, KilledRunLeavesNoPartialFile) {
             EXPECT_EQ(faces_of(target), 1536u * 4096u);
             fs::remove(target);
         } else {
-            EXPECT_FALSE(fs::exists(target)) << "partial output after SIGKILL at " << delay_ms << " ms";
+            EXPECT_FALSE(fs::exists(target))
+                << "partial output after SIGKILL at " << delay_ms << " ms";
         }
         for (const auto& e : fs::directory_iterator(d.path))
             EXPECT_EQ(e.path().filename().string().find(".big.ply.tmp"), std::string::npos)

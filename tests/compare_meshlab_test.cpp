@@ -21,9 +21,13 @@ namespace {
 void write_ascii_ply(const Mesh& m, const std::filesystem::path& file) {
     FILE* f = std::fopen(file.string().c_str(), "w");
     ASSERT_NE(f, nullptr);
-    std::fprintf(f, "ply\nformat ascii 1.0\ncomment meshpost test\nelement vertex %zu\nproperty float x\n"
-                    "property float y\nproperty float z\nelement face %zu\nproperty list uchar int vertex_indices\n"
-                    "end_header\n", m.vertex_count(), m.face_count());
+    std::fprintf(
+        f,
+        "ply\nformat ascii 1.0\ncomment meshpost test\nelement vertex %zu\nproperty float x\n"
+        "property float y\nproperty float z\nelement face %zu\nproperty list uchar int "
+        "vertex_indices\n"
+        "end_header\n",
+        m.vertex_count(), m.face_count());
     for (const Vec3f& p : m.positions) std::fprintf(f, "%.9g %.9g %.9g\n", p.x, p.y, p.z);
     for (std::size_t i = 0; i < m.face_count(); ++i) {
         const auto [a, b, c] = m.face(i);
@@ -33,19 +37,23 @@ void write_ascii_ply(const Mesh& m, const std::filesystem::path& file) {
 }
 
 bool have_meshlab() {
-    return test::run("command -v meshlabserver >/dev/null 2>&1 && command -v xvfb-run >/dev/null 2>&1").status == 0;
+    return test::run(
+               "command -v meshlabserver >/dev/null 2>&1 && command -v xvfb-run >/dev/null 2>&1")
+               .status == 0;
 }
 
 void expect_within(const char* what, double ours, double meshlab, double tolerance) {
-    EXPECT_NEAR(ours, meshlab, tolerance * std::abs(meshlab)) << what << ": meshpost " << ours << ", MeshLab " << meshlab;
+    EXPECT_NEAR(ours, meshlab, tolerance * std::abs(meshlab))
+        << what << ": meshpost " << ours << ", MeshLab " << meshlab;
     std::printf("  %-16s meshpost %.6g  MeshLab %.6g  diff %+.3f %%\n", what, ours, meshlab,
                 meshlab != 0 ? 100 * (ours - meshlab) / meshlab : 0.0);
 }
 
 nlohmann::json meshlab(const test::TempDir& dir, const char* mode, int samples) {
-    const auto r = test::run(test::quote(test::kToolsDir / "meshlab-hausdorff.sh") + " " +
-                             test::quote(dir.path / "a.ply") + " " + test::quote(dir.path / "b.ply") + " " +
-                             std::to_string(samples) + " " + mode);
+    const auto r =
+        test::run(test::quote(test::kToolsDir / "meshlab-hausdorff.sh") + " " +
+                  test::quote(dir.path / "a.ply") + " " + test::quote(dir.path / "b.ply") + " " +
+                  std::to_string(samples) + " " + mode);
     EXPECT_EQ(r.status, 0) << "meshlab-hausdorff.sh failed: " << r.out;
     return r.status == 0 ? nlohmann::json::parse(r.out) : nlohmann::json();
 }
@@ -82,27 +90,32 @@ Mesh scaled(Mesh m, float s) {
 
 TEST(CompareMeshlab, AgreesWithinOnePercentOnGeneratedPairs) {
     if (!have_meshlab())
-        GTEST_SKIP() << "meshlabserver/xvfb-run not installed: apt-get install -y --no-install-recommends meshlab "
+        GTEST_SKIP() << "meshlabserver/xvfb-run not installed: apt-get install -y "
+                        "--no-install-recommends meshlab "
                         "xvfb xauth";
     check_pair("bumpy sphere vs icosphere", test::bumpy_sphere(4, 3), test::icosphere(4));
     const Mesh torus = test::torus(96, 48);
-    check_pair("torus vs its 600-face simplification", torus, simplify(torus, {.target_faces = 600}).value().mesh);
+    check_pair("torus vs its 600-face simplification", torus,
+               simplify(torus, {.target_faces = 600}).value().mesh);
 }
 
 TEST(CompareMeshlab, AgreesWithinOnePercentOnTheBunny) {
     if (!have_meshlab())
-        GTEST_SKIP() << "meshlabserver/xvfb-run not installed: apt-get install -y --no-install-recommends meshlab "
+        GTEST_SKIP() << "meshlabserver/xvfb-run not installed: apt-get install -y "
+                        "--no-install-recommends meshlab "
                         "xvfb xauth";
     const auto file = test::shared_model("common-3d-test-models/stanford-bunny.obj");
     if (file.empty()) GTEST_SKIP() << "../shared/models is absent";
     // MeshLab samples unreferenced vertices too (the bunny has 1113); meshpost
     // does not, so compare on the faces' own vertices. x100 so MeshLab's 6
     // printed decimals resolve the distances.
-    const Mesh bunny = scaled(simplify(flatten_triangles(read_scene(file).value().scene), {.target_faces = 70000})
-                                  .value()
-                                  .mesh,
-                              100);
-    check_pair("bunny vs 1000-face simplification", bunny, simplify(bunny, {.target_faces = 1000}).value().mesh);
+    const Mesh bunny =
+        scaled(simplify(flatten_triangles(read_scene(file).value().scene), {.target_faces = 70000})
+                   .value()
+                   .mesh,
+               100);
+    check_pair("bunny vs 1000-face simplification", bunny,
+               simplify(bunny, {.target_faces = 1000}).value().mesh);
 }
 
 }  // namespace

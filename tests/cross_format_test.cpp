@@ -58,12 +58,14 @@ TEST(CrossFormat, VrmlAndX3dScenesBecomeValidGltf) {
             for (const bool draco : {false, true}) {
                 WriteOptions w;
                 w.draco = draco;
-                const fs::path out = dir / (e.path().stem().string() + (draco ? "-draco" : "") + ".glb");
+                const fs::path out =
+                    dir / (e.path().stem().string() + (draco ? "-draco" : "") + ".glb");
                 auto wr = write_scene(s, out, w);
                 ASSERT_TRUE(wr) << wr.error().to_string();
                 int code = -1;
-                const std::string text =
-                    capture("cd " + node_dir.string() + " && node ../validate-gltf.mjs " + out.string(), code);
+                const std::string text = capture(
+                    "cd " + node_dir.string() + " && node ../validate-gltf.mjs " + out.string(),
+                    code);
                 EXPECT_EQ(code, 0) << text;
                 EXPECT_NE(text.find("\"errors\":0"), std::string::npos) << text;
                 ++n;
@@ -80,7 +82,8 @@ TEST(CrossFormat, GltfScenesBecomeVrmlAndX3dThatTovrmlx3dReads) {
     const fs::path models = MESHPOST_SHARED_MODELS_DIR;
     if (!fs::exists(models)) GTEST_SKIP() << "../shared/models is absent";
     const fs::path dir = scratch();
-    for (const char* rel : {"glTF-Sample-Assets/Box/glTF-Draco/Box.gltf", "glTF-Sample-Assets/Duck/glTF-Draco/Duck.gltf",
+    for (const char* rel : {"glTF-Sample-Assets/Box/glTF-Draco/Box.gltf",
+                            "glTF-Sample-Assets/Duck/glTF-Draco/Duck.gltf",
                             "glTF-Sample-Assets/CesiumMilkTruck/glTF-Draco/CesiumMilkTruck.gltf",
                             "draco-testdata/Box_Draco.glb"}) {
         SCOPED_TRACE(rel);

@@ -34,11 +34,12 @@ TEST(ExternalThree, VrmlLoaderReadsOurOutputWithTheSameTriangleCounts) {
     const fs::path node_dir = MESHPOST_NODE_TOOLS_DIR;
     ASSERT_TRUE(fs::exists(node_dir / "node_modules/three"))
         << "npm `three` missing: run tools/setup.sh (installs it into tools/node)";
-    const fs::path dir = fs::temp_directory_path() / ("meshpost_three_" + std::to_string(::getpid()));
+    const fs::path dir =
+        fs::temp_directory_path() / ("meshpost_three_" + std::to_string(::getpid()));
     fs::create_directories(dir);
-    const std::string inputs[] = {"fixtures/examples/knot.obj", "fixtures/wrl/tetra.wrl", "fixtures/wrl/ccw_false.wrl",
-                                  "fixtures/wrl/def_use.wrl", "fixtures/wrl/concave.wrl",
-                                  "fixtures/x3d/triangle_sets.x3d"};
+    const std::string inputs[] = {"fixtures/examples/knot.obj", "fixtures/wrl/tetra.wrl",
+                                  "fixtures/wrl/ccw_false.wrl", "fixtures/wrl/def_use.wrl",
+                                  "fixtures/wrl/concave.wrl",   "fixtures/x3d/triangle_sets.x3d"};
     for (const std::string& in : inputs) {
         SCOPED_TRACE(in);
         auto d = read_scene(fs::path(MESHPOST_SOURCE_DIR) / in);
@@ -54,16 +55,19 @@ TEST(ExternalThree, VrmlLoaderReadsOurOutputWithTheSameTriangleCounts) {
         auto back = read_scene(out);
         ASSERT_TRUE(back);
         int code = -1;
-        const std::string text = run("cd " + node_dir.string() + " && node ../three-parse.mjs " + out.string(), code);
+        const std::string text =
+            run("cd " + node_dir.string() + " && node ../three-parse.mjs " + out.string(), code);
         ASSERT_EQ(code, 0) << text;
         const auto j = nlohmann::json::parse(text);
         // Count each shape once per path from a root (three.js expands USE).
         const Scene& sc = back->scene;
-        std::function<std::size_t(std::uint32_t, int)> count = [&](std::uint32_t n, int depth) -> std::size_t {
+        std::function<std::size_t(std::uint32_t, int)> count = [&](std::uint32_t n,
+                                                                   int depth) -> std::size_t {
             if (depth > 64) return 0;
             std::size_t t = 0;
             for (std::uint32_t s : sc.nodes[n].shapes)
-                if (sc.shapes[s].mode == PrimitiveMode::Triangles) t += sc.shapes[s].mesh.face_count();
+                if (sc.shapes[s].mode == PrimitiveMode::Triangles)
+                    t += sc.shapes[s].mesh.face_count();
             for (std::uint32_t c : sc.nodes[n].children) t += count(c, depth + 1);
             return t;
         };

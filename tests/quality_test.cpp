@@ -1,10 +1,11 @@
 // compare(): surface distances on pairs with known answers.
+#include "meshpost/quality.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 
 #include "helpers.h"
-#include "meshpost/quality.h"
 #include "meshpost/scene.h"
 #include "quality/bvh.h"
 
@@ -30,7 +31,9 @@ QualityReport must_compare(const Mesh& a, const Mesh& b, QualityOptions o = {}) 
 TEST(QualityBvh, ClosestPointOnTriangleRegions) {
     using detail::Vec3d;
     const Vec3d a{0, 0, 0}, b{1, 0, 0}, c{0, 1, 0};
-    auto near = [](Vec3d p, Vec3d q) { return std::abs(p.x - q.x) + std::abs(p.y - q.y) + std::abs(p.z - q.z) < 1e-12; };
+    auto near = [](Vec3d p, Vec3d q) {
+        return std::abs(p.x - q.x) + std::abs(p.y - q.y) + std::abs(p.z - q.z) < 1e-12;
+    };
     EXPECT_TRUE(near(detail::closest_point_on_triangle({0.2, 0.2, 3}, a, b, c), {0.2, 0.2, 0}));
     EXPECT_TRUE(near(detail::closest_point_on_triangle({-1, -1, 0}, a, b, c), a));
     EXPECT_TRUE(near(detail::closest_point_on_triangle({2, -1, 0}, a, b, c), b));
@@ -60,7 +63,8 @@ TEST(QualityBvh, MatchesBruteForce) {
             best = std::min(best, detail::dot(p - q, p - q));
         }
         EXPECT_DOUBLE_EQ(bvh.closest(p).distance2, best);
-        EXPECT_DOUBLE_EQ(bvh.closest(p, static_cast<std::uint32_t>(i % m.face_count())).distance2, best);
+        EXPECT_DOUBLE_EQ(bvh.closest(p, static_cast<std::uint32_t>(i % m.face_count())).distance2,
+                         best);
     }
 }
 
@@ -121,7 +125,8 @@ TEST(Quality, ParallelPlanesAtDistanceD) {
 TEST(Quality, FlippedFacesShowAsNormalDeviation) {
     Mesh a = test::icosphere(2);
     Mesh b = a;
-    for (std::size_t f = 0; f < b.face_count(); ++f) std::swap(b.indices[3 * f + 1], b.indices[3 * f + 2]);
+    for (std::size_t f = 0; f < b.face_count(); ++f)
+        std::swap(b.indices[3 * f + 1], b.indices[3 * f + 2]);
     const QualityReport r = must_compare(a, b);
     EXPECT_LT(r.hausdorff, 1e-6);
     EXPECT_NEAR(r.normal_mean_deg, 180, 1);
@@ -182,10 +187,12 @@ TEST(Quality, LocalSearchFindsTheMaximumBetweenSamples) {
     a.positions = {{0, 0, 0}, {2, 0, 0}, {1, 0.01f, 0}};
     a.indices = {0, 1, 2};
     Mesh b;
-    b.positions = {{-0.1f, -0.1f, 0}, {0.1f, -0.1f, 0}, {0, 0.1f, 0}, {1.9f, -0.1f, 0}, {2.1f, -0.1f, 0}, {2, 0.1f, 0}};
+    b.positions = {{-0.1f, -0.1f, 0}, {0.1f, -0.1f, 0}, {0, 0.1f, 0},
+                   {1.9f, -0.1f, 0},  {2.1f, -0.1f, 0}, {2, 0.1f, 0}};
     b.indices = {0, 1, 2, 3, 4, 5};
     // Seven samples: far too few to land on the middle by chance.
-    const QualityReport r = compare(a, b, {.samples = 7, .sample_vertices = false, .sample_edges = false}).value();
+    const QualityReport r =
+        compare(a, b, {.samples = 7, .sample_vertices = false, .sample_edges = false}).value();
     EXPECT_NEAR(r.a_to_b.max, std::sqrt(0.81 + 0.0121), 1e-3);  // apex (1, 0.01) to (0.1, -0.1)
     EXPECT_GE(r.a_to_b.max_refinement, 0.0);
 }

@@ -559,7 +559,8 @@ TEST(RefineAttributes, SkinWeightsAreBlendedAndRenormalised) {
         for (int k = 0; k < 4; ++k)
             if (wv[k] > 0) {
                 const float joint = jv[k];
-                EXPECT_TRUE(joint == float(a) || joint == float(a + 1) || joint == float(b) || joint == float(b + 1));
+                EXPECT_TRUE(joint == float(a) || joint == float(a + 1) || joint == float(b) ||
+                            joint == float(b + 1));
             }
     }
 }
@@ -572,8 +573,8 @@ TEST(Refine, KeepCreasesKeepsACubeACube) {
     ASSERT_TRUE(r);
     EXPECT_EQ(r->mesh.face_count(), 12u * 64u);
     for (const Vec3f& p : r->mesh.positions) {
-        const double d = std::min({std::fabs(p.x), std::fabs(p.x - 1), std::fabs(p.y), std::fabs(p.y - 1),
-                                   std::fabs(p.z), std::fabs(p.z - 1)});
+        const double d = std::min({std::fabs(p.x), std::fabs(p.x - 1), std::fabs(p.y),
+                                   std::fabs(p.y - 1), std::fabs(p.z), std::fabs(p.z - 1)});
         EXPECT_LT(d, 1e-6) << p.x << " " << p.y << " " << p.z;
         EXPECT_GE(std::min({p.x, p.y, p.z}), -1e-6f);
         EXPECT_LE(std::max({p.x, p.y, p.z}), 1 + 1e-6f);
@@ -582,8 +583,9 @@ TEST(Refine, KeepCreasesKeepsACubeACube) {
     auto plain = refine(cube(), uniform_plain(3));
     double worst = 0;
     for (const Vec3f& p : plain->mesh.positions)
-        worst = std::max<double>(worst, std::min({std::fabs(p.x), std::fabs(p.x - 1), std::fabs(p.y), std::fabs(p.y - 1),
-                                          std::fabs(p.z), std::fabs(p.z - 1)}));
+        worst = std::max<double>(
+            worst, std::min({std::fabs(p.x), std::fabs(p.x - 1), std::fabs(p.y), std::fabs(p.y - 1),
+                             std::fabs(p.z), std::fabs(p.z - 1)}));
     EXPECT_GT(worst, 0.01);
 }
 
@@ -591,7 +593,8 @@ TEST(Refine, KeepCreasesFollowsNormalSeams) {
     // A folded grid whose per-corner normals have a seam along the fold: with
     // keep_creases (and no angle criterion) the fold stays straight.
     Mesh m = folded_grid(8);
-    AttributeChannel n{"NORMAL", AttributeKind::Normal, Binding::PerCorner, 3, {0, 0, 1, -1, 0, 0}, {}};
+    AttributeChannel n{"NORMAL", AttributeKind::Normal, Binding::PerCorner,
+                       3,        {0, 0, 1, -1, 0, 0},   {}};
     for (std::size_t f = 0; f < m.face_count(); ++f) {
         float cx = 0;
         for (int k = 0; k < 3; ++k) cx += m.positions[m.indices[3 * f + k]].z;

@@ -1,4 +1,6 @@
 // render() and the PNG encoder: right size, decodable, not all background.
+#include "meshpost/render.h"
+
 #include <gtest/gtest.h>
 #include <zlib.h>
 
@@ -6,13 +8,13 @@
 
 #include "helpers.h"
 #include "io_helpers.h"
-#include "meshpost/render.h"
 
 namespace meshpost {
 namespace {
 
 std::uint32_t be32(const std::uint8_t* p) {
-    return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | p[3];
+    return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
+           p[3];
 }
 
 /// Decodes what encode_png writes (one IDAT, filter 0 rows), checking every CRC.
@@ -95,8 +97,9 @@ TEST(Render, WireframeDrawsEdges) {
 TEST(Render, HiddenSurfacesAreHidden) {
     // A small quad in front of a big one: the front one's shade wins where both are.
     Mesh m;
-    m.positions = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0},
-                   {-0.2f, -0.2f, 0.5f}, {0.2f, -0.2f, 0.5f}, {0.2f, 0.2f, 0.5f}, {-0.2f, 0.2f, 0.5f}};
+    m.positions = {{-1, -1, 0},        {1, -1, 0},           {1, 1, 0},
+                   {-1, 1, 0},         {-0.2f, -0.2f, 0.5f}, {0.2f, -0.2f, 0.5f},
+                   {0.2f, 0.2f, 0.5f}, {-0.2f, 0.2f, 0.5f}};
     // The front quad tilted so that it shades differently.
     m.positions[6].z = m.positions[7].z = 0.9f;
     m.indices = {4, 5, 6, 4, 6, 7, 0, 1, 2, 0, 2, 3};
@@ -135,8 +138,9 @@ TEST(Render, SideBySideAndWritePng) {
 TEST(RenderCli, WritesThePng) {
     test::TempDir dir;
     ASSERT_TRUE(write_scene(Scene::from_mesh(test::torus(16, 8)), dir.path / "t.off").has_value());
-    const auto r = test::run(std::string(MESHPOST_CLI) + " render " + test::quote(dir.path / "t.off") + " -o " +
-                             test::quote(dir.path / "t.png") + " --wireframe --view 0,1,1 --size 90x70");
+    const auto r = test::run(
+        std::string(MESHPOST_CLI) + " render " + test::quote(dir.path / "t.off") + " -o " +
+        test::quote(dir.path / "t.png") + " --wireframe --view 0,1,1 --size 90x70");
     ASSERT_EQ(r.status, 0);
     const Image back = decode_own_png(test::read_bytes(dir.path / "t.png"));
     EXPECT_EQ(back.width, 90u);

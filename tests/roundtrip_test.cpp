@@ -45,11 +45,12 @@ TEST(Roundtrip, RunsEndToEndOnASmallGeneratedMesh) {
     test::TempDir dir;
     const auto in = dir.path / "bumpy.off";
     ASSERT_TRUE(write_scene(Scene::from_mesh(test::bumpy_sphere(4, 2)), in).has_value());
-    const std::string cmd = std::string(MESHPOST_CLI) + " roundtrip " + test::quote(in) +
-                            " --ratio 10 --qp 12 --thresholds 0.75,0.85 --levels 2 --samples 20000 --sweep" +
-                            " --json " + test::quote(dir.path / "t.json") + " --markdown " +
-                            test::quote(dir.path / "t.md") + " --plot " + test::quote(dir.path / "t.svg") +
-                            " --images " + test::quote(dir.path / "img");
+    const std::string cmd =
+        std::string(MESHPOST_CLI) + " roundtrip " + test::quote(in) +
+        " --ratio 10 --qp 12 --thresholds 0.75,0.85 --levels 2 --samples 20000 --sweep" +
+        " --json " + test::quote(dir.path / "t.json") + " --markdown " +
+        test::quote(dir.path / "t.md") + " --plot " + test::quote(dir.path / "t.svg") +
+        " --images " + test::quote(dir.path / "img");
     const auto r = test::run(cmd);
     ASSERT_EQ(r.status, 0) << r.out;
     EXPECT_NE(r.out.find("| Uniform MBS | 2 |"), std::string::npos) << r.out;
@@ -71,11 +72,13 @@ TEST(Roundtrip, RunsEndToEndOnASmallGeneratedMesh) {
     }
     for (const std::size_t i : {4u, 5u, 7u, 8u}) {
         EXPECT_EQ(rows[i]["step"], "Adaptive");
-        EXPECT_LE(rows[i]["faces"].get<std::size_t>(), rows[i - 1 - (i == 5 || i == 8)]["faces"].get<std::size_t>());
+        EXPECT_LE(rows[i]["faces"].get<std::size_t>(),
+                  rows[i - 1 - (i == 5 || i == 8)]["faces"].get<std::size_t>());
     }
     EXPECT_EQ(j["sweep"].size(), 2u + 9u);
     const auto md = test::read_bytes(dir.path / "t.md");
-    EXPECT_NE(std::string(md.begin(), md.end()).find("| Adaptive | 2 | 0.75,0.85 | on |"), std::string::npos);
+    EXPECT_NE(std::string(md.begin(), md.end()).find("| Adaptive | 2 | 0.75,0.85 | on |"),
+              std::string::npos);
     const auto svg = test::read_bytes(dir.path / "t.svg");
     EXPECT_NE(std::string(svg.begin(), svg.end()).find("<polyline"), std::string::npos);
     EXPECT_TRUE(std::filesystem::exists(dir.path / "img" / "bumpy-roundtrip.png"));
@@ -88,8 +91,9 @@ TEST(CompareCli, JsonAgreesWithTheLibrary) {
     for (auto& p : b.positions) p = {p.x * 1.02f, p.y * 1.02f, p.z * 1.02f};
     ASSERT_TRUE(write_scene(Scene::from_mesh(a), dir.path / "a.off").has_value());
     ASSERT_TRUE(write_scene(Scene::from_mesh(b), dir.path / "b.ply").has_value());
-    const auto r = test::run(std::string(MESHPOST_CLI) + " compare " + test::quote(dir.path / "a.off") + " " +
-                             test::quote(dir.path / "b.ply") + " --json --samples 30000");
+    const auto r =
+        test::run(std::string(MESHPOST_CLI) + " compare " + test::quote(dir.path / "a.off") + " " +
+                  test::quote(dir.path / "b.ply") + " --json --samples 30000");
     ASSERT_EQ(r.status, 0);
     const json j = json::parse(r.out);
     const QualityReport q = compare(a, b, {.samples = 30000}).value();
@@ -98,14 +102,16 @@ TEST(CompareCli, JsonAgreesWithTheLibrary) {
     EXPECT_NEAR(j["hausdorff"].get<double>(), 0.02, 2e-4);
     EXPECT_EQ(j["a"]["faces"], a.face_count());
 
-    const auto text = test::run(std::string(MESHPOST_CLI) + " compare " + test::quote(dir.path / "a.off") + " " +
-                                test::quote(dir.path / "b.ply") + " --samples 30000");
+    const auto text =
+        test::run(std::string(MESHPOST_CLI) + " compare " + test::quote(dir.path / "a.off") + " " +
+                  test::quote(dir.path / "b.ply") + " --samples 30000");
     EXPECT_EQ(text.status, 0);
     EXPECT_NE(text.out.find("Hausdorff distance"), std::string::npos);
 }
 
 TEST(CompareCli, MissingFileIsAnInputError) {
-    const auto r = test::run(std::string(MESHPOST_CLI) + " compare /nonexistent/a.off /nonexistent/b.off 2>&1");
+    const auto r = test::run(std::string(MESHPOST_CLI) +
+                             " compare /nonexistent/a.off /nonexistent/b.off 2>&1");
     EXPECT_EQ(WEXITSTATUS(r.status), 1);
     EXPECT_NE(r.out.find("/nonexistent/a.off"), std::string::npos) << r.out;
 }

@@ -14,7 +14,7 @@ packages=(
   libopenmesh-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   zlib1g-dev libpugixml-dev nlohmann-json3-dev libcli11-dev
-  view3dscene
+  view3dscene meshlab xvfb xauth
 )
 missing=()
 for p in "${packages[@]}"; do

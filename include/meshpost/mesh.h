@@ -47,8 +47,8 @@ struct AttributeChannel {
     std::string name;  ///< e.g. "NORMAL", "TEXCOORD_0", "COLOR_0", "_CUSTOM"
     AttributeKind kind = AttributeKind::Generic;
     Binding binding = Binding::PerVertex;
-    std::uint8_t components = 3;  ///< 1..4
-    std::vector<float> values;    ///< value_count() * components floats
+    std::uint8_t components = 3;         ///< 1..4
+    std::vector<float> values;           ///< value_count() * components floats
     std::vector<std::uint32_t> indices;  ///< see Binding
 
     std::size_t value_count() const noexcept {

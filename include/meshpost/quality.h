@@ -38,9 +38,9 @@ struct QualityOptions {
 
 /// Distances from the samples of one surface to the other surface.
 struct DirectedDistance {
-    double max = 0;    ///< one-sided Hausdorff distance (model units)
-    double mean = 0;   ///< area-weighted mean distance
-    double rms = 0;    ///< area-weighted root mean square distance
+    double max = 0;   ///< one-sided Hausdorff distance (model units)
+    double mean = 0;  ///< area-weighted mean distance
+    double rms = 0;   ///< area-weighted root mean square distance
     /// Angle (degrees) between the sample's face normal and the normal of the
     /// face its closest point lies on (oriented: a flipped face gives 180).
     /// Samples whose closest face is degenerate are left out.
@@ -60,11 +60,11 @@ struct QualityReport {
     std::size_t vertices_b = 0, faces_b = 0;
     /// Bounding-box diagonal of A: the unit of every `*_rel` value.
     double diagonal = 0;
-    DirectedDistance a_to_b;  ///< samples on A, closest points on B
-    DirectedDistance b_to_a;  ///< samples on B, closest points on A
-    double hausdorff = 0;     ///< max(a_to_b.max, b_to_a.max)
-    double mean = 0;          ///< average of the two directed means
-    double rms = 0;           ///< sqrt of the average of the two directed mean squares
+    DirectedDistance a_to_b;     ///< samples on A, closest points on B
+    DirectedDistance b_to_a;     ///< samples on B, closest points on A
+    double hausdorff = 0;        ///< max(a_to_b.max, b_to_a.max)
+    double mean = 0;             ///< average of the two directed means
+    double rms = 0;              ///< sqrt of the average of the two directed mean squares
     double normal_mean_deg = 0;  ///< average of the two directions
     double normal_max_deg = 0;   ///< max of the two directions
     double seconds = 0;          ///< wall time of compare()

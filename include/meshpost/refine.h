@@ -61,18 +61,18 @@ struct RefineOptions {
 /// What one level did.
 struct LevelStats {
     int level = 0;
-    double threshold = 0;            ///< >1 for uniform
-    std::size_t edges = 0;           ///< edges of the level's input
-    std::size_t edges_marked = 0;    ///< rough edges (tau <= threshold)
-    std::size_t edges_dilated = 0;   ///< added by neighbour dilation
-    std::size_t faces_kept = 0;      ///< faces with no split edge
+    double threshold = 0;           ///< >1 for uniform
+    std::size_t edges = 0;          ///< edges of the level's input
+    std::size_t edges_marked = 0;   ///< rough edges (tau <= threshold)
+    std::size_t edges_dilated = 0;  ///< added by neighbour dilation
+    std::size_t faces_kept = 0;     ///< faces with no split edge
     std::size_t faces_1to2 = 0, faces_1to3 = 0, faces_1to4 = 0;
     std::size_t vertices_in = 0, vertices_out = 0;
     std::size_t faces_in = 0, faces_out = 0;
-    std::size_t boundary_edges = 0;      ///< incl. non-manifold and orientation cuts
-    std::size_t nonmanifold_edges = 0;   ///< edges with 3+ faces or opposing faces
-    std::size_t tension_edges = 0;       ///< edges where the tension factor acted
-    std::size_t fallback_edges = 0;      ///< edges computed with a documented fallback
+    std::size_t boundary_edges = 0;     ///< incl. non-manifold and orientation cuts
+    std::size_t nonmanifold_edges = 0;  ///< edges with 3+ faces or opposing faces
+    std::size_t tension_edges = 0;      ///< edges where the tension factor acted
+    std::size_t fallback_edges = 0;     ///< edges computed with a documented fallback
     double seconds = 0;
 };
 
@@ -96,7 +96,7 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options = {});
 /// Per-shape outcome of refining a scene.
 struct ShapeRefineReport {
     std::size_t shape = 0;
-    bool refined = false;     ///< false for non-triangle shapes (passed through)
+    bool refined = false;  ///< false for non-triangle shapes (passed through)
     std::size_t faces_in = 0, faces_out = 0, vertices_in = 0, vertices_out = 0;
     RefineStats stats;
 };

@@ -72,7 +72,7 @@ inline Error make_error(ErrorCode code, std::string message, SourceLocation wher
 template <class T>
 class [[nodiscard]] Result {
 public:
-    Result(T value) : state_(std::in_place_index<0>, std::move(value)) {}  // NOLINT
+    Result(T value) : state_(std::in_place_index<0>, std::move(value)) {}      // NOLINT
     Result(Error error) : state_(std::in_place_index<1>, std::move(error)) {}  // NOLINT
 
     bool has_value() const noexcept { return state_.index() == 0; }
@@ -100,12 +100,12 @@ using Status = Result<Ok>;
 }  // namespace meshpost
 
 /// Propagate an error: `MESHPOST_TRY(status_expr);`
-#define MESHPOST_TRY(expr)                                   \
-    do {                                                     \
-        auto meshpost_try_result_ = (expr);                  \
-        if (!meshpost_try_result_) {                         \
-            return std::move(meshpost_try_result_).error();  \
-        }                                                    \
+#define MESHPOST_TRY(expr)                                  \
+    do {                                                    \
+        auto meshpost_try_result_ = (expr);                 \
+        if (!meshpost_try_result_) {                        \
+            return std::move(meshpost_try_result_).error(); \
+        }                                                   \
     } while (false)
 
 #define MESHPOST_CONCAT_INNER_(a, b) a##b

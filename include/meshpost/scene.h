@@ -20,8 +20,8 @@ enum class PrimitiveMode : std::uint8_t { Triangles, Points, Lines };
 /// A texture image: the file it came from, and/or its bytes.
 struct Texture {
     std::string name;
-    std::string uri;          ///< relative URI as found in the input ("" if embedded)
-    std::string mime_type;    ///< "image/png", "image/jpeg", ...
+    std::string uri;                 ///< relative URI as found in the input ("" if embedded)
+    std::string mime_type;           ///< "image/png", "image/jpeg", ...
     std::vector<std::uint8_t> data;  ///< embedded bytes (GLB, data: URI), may be empty
     bool repeat_s = true, repeat_t = true;
 };
@@ -29,15 +29,16 @@ struct Texture {
 /// A material, the common ground of VRML Material and glTF PBR metallic-roughness.
 struct Material {
     std::string name;
-    std::array<float, 4> base_color{0.8f, 0.8f, 0.8f, 1.0f};  ///< VRML diffuseColor + 1-transparency
+    std::array<float, 4> base_color{0.8f, 0.8f, 0.8f,
+                                    1.0f};  ///< VRML diffuseColor + 1-transparency
     std::array<float, 3> emissive{0, 0, 0};
-    std::array<float, 3> specular{0, 0, 0};  ///< VRML specularColor
-    float ambient_intensity = 0.2f;           ///< VRML
-    float shininess = 0.2f;                   ///< VRML
-    float metallic = 0.0f;                    ///< glTF
-    float roughness = 1.0f;                   ///< glTF
-    std::int32_t base_color_texture = -1;     ///< index into Scene::textures
-    std::uint32_t base_color_texcoord = 0;    ///< TEXCOORD_n set used by that texture
+    std::array<float, 3> specular{0, 0, 0};                 ///< VRML specularColor
+    float ambient_intensity = 0.2f;                         ///< VRML
+    float shininess = 0.2f;                                 ///< VRML
+    float metallic = 0.0f;                                  ///< glTF
+    float roughness = 1.0f;                                 ///< glTF
+    std::int32_t base_color_texture = -1;                   ///< index into Scene::textures
+    std::uint32_t base_color_texcoord = 0;                  ///< TEXCOORD_n set used by that texture
     std::optional<std::array<float, 9>> texture_transform;  ///< 3x3 column-major UV transform
     bool double_sided = false;
     std::string alpha_mode = "OPAQUE";
@@ -47,14 +48,14 @@ struct Material {
 
 /// A mesh with its appearance: a VRML Shape, or a glTF primitive.
 struct Shape {
-    std::string name;                 ///< DEF name / glTF mesh name
+    std::string name;  ///< DEF name / glTF mesh name
     Mesh mesh;
     PrimitiveMode mode = PrimitiveMode::Triangles;
-    std::int32_t material = -1;       ///< index into Scene::materials, -1: default
-    bool solid = true;                ///< VRML solid (back-face culling); glTF !doubleSided
+    std::int32_t material = -1;         ///< index into Scene::materials, -1: default
+    bool solid = true;                  ///< VRML solid (back-face culling); glTF !doubleSided
     std::optional<float> crease_angle;  ///< VRML/X3D creaseAngle in radians, if given
-    std::string source_node;          ///< "IndexedFaceSet", "TriangleSet", "glTF primitive", ...
-    std::string extras_json;          ///< format-specific data carried verbatim
+    std::string source_node;            ///< "IndexedFaceSet", "TriangleSet", "glTF primitive", ...
+    std::string extras_json;            ///< format-specific data carried verbatim
     /// DEF name of the VRML/X3D Coordinate node the mesh came from (""), re-emitted
     /// by the VRML/X3D writers so that passthrough nodes which USE it stay valid.
     std::string coord_name;
@@ -78,16 +79,16 @@ struct Transform {
 /// with several primitives, a VRML Group of Shapes); the same shape may be
 /// referenced by several nodes (DEF/USE, glTF mesh instancing), and stays shared.
 struct Node {
-    std::string name;                  ///< DEF name / glTF node name
-    std::string kind = "Transform";    ///< "Transform", "Group", "Shape", or a passthrough node type
+    std::string name;                ///< DEF name / glTF node name
+    std::string kind = "Transform";  ///< "Transform", "Group", "Shape", or a passthrough node type
     Transform transform;
     std::vector<std::uint32_t> children;  ///< indices into Scene::nodes
     std::vector<std::uint32_t> shapes;    ///< indices into Scene::shapes
     /// A node meshpost does not interpret (Viewpoint, lights, Script, PROTO, ...),
     /// kept as source text in `verbatim_format` for writers of that format.
     std::string verbatim;
-    std::string verbatim_format;      ///< "vrml", "x3d", "x3dv" or "" if none
-    std::string extras_json;          ///< glTF node extras/extensions, verbatim
+    std::string verbatim_format;  ///< "vrml", "x3d", "x3dv" or "" if none
+    std::string extras_json;      ///< glTF node extras/extensions, verbatim
     /// Fields of an interpreted grouping node that meshpost does not use itself
     /// (Switch whichChoice, LOD range, Anchor url, Billboard axisOfRotation,
     /// Collision collide/proxy), as source text in `verbatim_format`; writers of
@@ -99,13 +100,13 @@ struct Node {
 struct Scene {
     std::string name;
     std::vector<Node> nodes;
-    std::vector<std::uint32_t> roots;   ///< top-level nodes, in order
+    std::vector<std::uint32_t> roots;  ///< top-level nodes, in order
     std::vector<Shape> shapes;
     std::vector<Material> materials;
     std::vector<Texture> textures;
-    std::string source_format;          ///< Format name of the input ("vrml", "glb", ...)
-    std::string header_comment;         ///< e.g. WorldInfo title, glTF asset.copyright
-    std::string extras_json;            ///< format-level data carried verbatim
+    std::string source_format;   ///< Format name of the input ("vrml", "glb", ...)
+    std::string header_comment;  ///< e.g. WorldInfo title, glTF asset.copyright
+    std::string extras_json;     ///< format-level data carried verbatim
 
     /// Total triangle count over shapes (each shape once, however often referenced).
     std::size_t face_count() const noexcept;

@@ -35,12 +35,17 @@ void add_io_options(CLI::App& cmd, JobOptions& o) {
     cmd.add_option("inputs", o.inputs,
                    "Input files, directories (searched recursively), @list files, or - for stdin")
         ->required();
-    cmd.add_option("-o,--output", o.output, "Output file (format from its extension), or - for stdout");
+    cmd.add_option("-o,--output", o.output,
+                   "Output file (format from its extension), or - for stdout");
     cmd.add_option("--out-dir", o.out_dir, "Write one output per input into this directory");
-    cmd.add_option("--to", o.to, "Output format with --out-dir: glb, gltf, drc, wrl, x3d, x3dv, obj, ply, off, stl");
-    cmd.add_option("--format", o.format, "Output format, overriding the extension (needed for -o -)");
+    cmd.add_option(
+        "--to", o.to,
+        "Output format with --out-dir: glb, gltf, drc, wrl, x3d, x3dv, obj, ply, off, stl");
+    cmd.add_option("--format", o.format,
+                   "Output format, overriding the extension (needed for -o -)");
     cmd.add_option("--input-format", o.input_format, "Input format, overriding detection");
-    cmd.add_option("-j,--jobs", o.jobs, "Files (or shapes) processed in parallel; 0 = number of cores")
+    cmd.add_option("-j,--jobs", o.jobs,
+                   "Files (or shapes) processed in parallel; 0 = number of cores")
         ->default_val(0);
     cmd.add_option_function<std::string>(
            "--shard",
@@ -56,53 +61,77 @@ void add_io_options(CLI::App& cmd, JobOptions& o) {
            "Process only inputs whose position k (0-based, after expansion) has k % N == I")
         ->type_name("I/N");
     cmd.add_flag("-v,--verbose", o.verbosity, "Per-shape and per-level detail (repeat for more)");
-    cmd.add_flag_callback("-q,--quiet", [&o] { o.verbosity = -1; }, "No summary line");
+    cmd.add_flag_callback(
+        "-q,--quiet", [&o] { o.verbosity = -1; }, "No summary line");
     cmd.add_option("--report", o.report, "Write a JSON report (schema: docs/report-schema.json)");
     cmd.add_flag("--strict", o.strict, "Turn repairs and losses into errors");
     Limits& l = o.read_options.limits;
-    cmd.add_option("--max-input-bytes", l.max_input_bytes, "Limit on input size")->default_val(l.max_input_bytes);
+    cmd.add_option("--max-input-bytes", l.max_input_bytes, "Limit on input size")
+        ->default_val(l.max_input_bytes);
     cmd.add_option("--max-inflated-bytes", l.max_inflated_bytes, "Limit on gzip-inflated size")
         ->default_val(l.max_inflated_bytes);
-    cmd.add_option("--max-faces", l.max_faces, "Limit on faces per input mesh")->default_val(l.max_faces);
-    cmd.add_option("--max-vertices", l.max_vertices, "Limit on vertices per input mesh")->default_val(l.max_vertices);
-    cmd.add_option("--max-depth", l.max_depth, "Limit on node nesting depth")->default_val(l.max_depth);
+    cmd.add_option("--max-faces", l.max_faces, "Limit on faces per input mesh")
+        ->default_val(l.max_faces);
+    cmd.add_option("--max-vertices", l.max_vertices, "Limit on vertices per input mesh")
+        ->default_val(l.max_vertices);
+    cmd.add_option("--max-depth", l.max_depth, "Limit on node nesting depth")
+        ->default_val(l.max_depth);
     WriteOptions& w = o.write_options;
     cmd.add_flag("--draco", w.draco, "Draco-compress glTF/GLB output (KHR_draco_mesh_compression)");
-    cmd.add_option("--qp,--quantize-position", w.draco_position_bits, "Draco position quantization bits")
-        ->default_val(w.draco_position_bits)->check(CLI::Range(1, 30));
+    cmd.add_option("--qp,--quantize-position", w.draco_position_bits,
+                   "Draco position quantization bits")
+        ->default_val(w.draco_position_bits)
+        ->check(CLI::Range(1, 30));
     cmd.add_option("--qn,--quantize-normal", w.draco_normal_bits, "Draco normal quantization bits")
-        ->default_val(w.draco_normal_bits)->check(CLI::Range(1, 30));
-    cmd.add_option("--qt,--quantize-texcoord", w.draco_texcoord_bits, "Draco texture coordinate bits")
-        ->default_val(w.draco_texcoord_bits)->check(CLI::Range(1, 30));
+        ->default_val(w.draco_normal_bits)
+        ->check(CLI::Range(1, 30));
+    cmd.add_option("--qt,--quantize-texcoord", w.draco_texcoord_bits,
+                   "Draco texture coordinate bits")
+        ->default_val(w.draco_texcoord_bits)
+        ->check(CLI::Range(1, 30));
     cmd.add_option("--qc,--quantize-color", w.draco_color_bits, "Draco colour quantization bits")
-        ->default_val(w.draco_color_bits)->check(CLI::Range(1, 30));
+        ->default_val(w.draco_color_bits)
+        ->check(CLI::Range(1, 30));
     cmd.add_option("--qg,--quantize-generic", w.draco_generic_bits, "Draco generic attribute bits")
-        ->default_val(w.draco_generic_bits)->check(CLI::Range(1, 30));
-    cmd.add_option("--cl,--compression-level", w.draco_compression_level, "Draco compression level 0-10")
-        ->default_val(w.draco_compression_level)->check(CLI::Range(0, 10));
+        ->default_val(w.draco_generic_bits)
+        ->check(CLI::Range(1, 30));
+    cmd.add_option("--cl,--compression-level", w.draco_compression_level,
+                   "Draco compression level 0-10")
+        ->default_val(w.draco_compression_level)
+        ->check(CLI::Range(0, 10));
 }
 
-void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds, std::string& tension) {
+void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
+                        std::string& tension) {
     RefineOptions& r = o.refine_options;
-    cmd.add_option("-l,--levels", r.levels, "Subdivision levels")->default_val(2)->check(CLI::Range(0, 8));
-    cmd.add_option("-t,--thresholds", thresholds,
-                   "Flatness thresholds per level, comma-separated (an edge with n1.n2 > t is not split)")
+    cmd.add_option("-l,--levels", r.levels, "Subdivision levels")
+        ->default_val(2)
+        ->check(CLI::Range(0, 8));
+    cmd.add_option(
+           "-t,--thresholds", thresholds,
+           "Flatness thresholds per level, comma-separated (an edge with n1.n2 > t is not split)")
         ->default_str("0.75,0.85,0.90");
     cmd.add_flag("--uniform", r.uniform, "Split every edge (plain modified butterfly, 1->4)");
-    cmd.add_flag_callback("--no-dilate", [&r] { r.dilate = false; }, "Do not mark the neighbours of rough edges");
-    cmd.add_flag_callback("--no-tension", [&r] { r.tension.enabled = false; }, "Turn the tension factor off");
+    cmd.add_flag_callback(
+        "--no-dilate", [&r] { r.dilate = false; }, "Do not mark the neighbours of rough edges");
+    cmd.add_flag_callback(
+        "--no-tension", [&r] { r.tension.enabled = false; }, "Turn the tension factor off");
     cmd.add_option("--tension", tension, "Tension parameters a,C,alpha")->default_str("0.2,0.8,5");
-    cmd.add_flag_callback("--sharp", [&r] { r.tension = Tension::sharp(); },
-                          "Sharp-feature preset (a=0.05, C=0.8, alpha=20)");
+    cmd.add_flag_callback(
+        "--sharp", [&r] { r.tension = Tension::sharp(); },
+        "Sharp-feature preset (a=0.05, C=0.8, alpha=20)");
     cmd.add_option("-w,--butterfly-w", r.w, "10-point stencil parameter w")->default_val(0.0);
     cmd.add_flag("--stats", o.stats, "Print the per-level statistics table");
-    cmd.add_flag_callback("--keep-normals", [&r] { r.recompute_normals = false; },
-                          "Interpolate the input's normals instead of recomputing them");
+    cmd.add_flag_callback(
+        "--keep-normals", [&r] { r.recompute_normals = false; },
+        "Interpolate the input's normals instead of recomputing them");
     cmd.add_flag("--keep-creases", r.keep_creases,
-                 "Refine crease edges (dihedral above --crease-angle, or normal seams) with the boundary rule");
+                 "Refine crease edges (dihedral above --crease-angle, or normal seams) with the "
+                 "boundary rule");
     cmd.add_option_function<double>(
         "--crease-angle", [&r](double deg) { r.crease_angle = float(deg * M_PI / 180.0); },
-        "Crease angle in degrees for generated normals and --keep-creases (default: the input's, else 180)");
+        "Crease angle in degrees for generated normals and --keep-creases (default: the input's, "
+        "else 180)");
     cmd.add_option("--max-output-faces", r.max_output_faces, "Limit on faces a level may produce")
         ->default_val(r.max_output_faces);
 }
@@ -110,10 +139,11 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds, s
 }  // namespace
 
 int run(int argc, char** argv) {
-    CLI::App app{"meshpost: decode a compressed mesh, refine it with adaptive modified butterfly "
-                 "subdivision, and re-emit it.\nExit codes: 0 done, 1 input unreadable, 2 usage, "
-                 "3 unsupported content, 4 output not written, 5 limit hit.",
-                 "meshpost"};
+    CLI::App app{
+        "meshpost: decode a compressed mesh, refine it with adaptive modified butterfly "
+        "subdivision, and re-emit it.\nExit codes: 0 done, 1 input unreadable, 2 usage, "
+        "3 unsupported content, 4 output not written, 5 limit hit.",
+        "meshpost"};
     app.set_version_flag("-V,--version", std::string("meshpost ") + kVersion);
     app.require_subcommand(1);
 
@@ -134,7 +164,8 @@ int run(int argc, char** argv) {
     CLI::App* info_cmd = app.add_subcommand("info", "What is in a file");
     info_cmd->add_option("input", info_input, "Input file or -")->required();
     info_cmd->add_flag("--json", info_json, "JSON output");
-    info_cmd->add_option("--threshold", info_threshold, "Flatness threshold for the histogram")->default_val(0.75);
+    info_cmd->add_option("--threshold", info_threshold, "Flatness threshold for the histogram")
+        ->default_val(0.75);
 
     // compare, render, roundtrip (cli/quality_cmds.cpp)
     const auto quality_cmds = add_quality_commands(app);
@@ -150,7 +181,8 @@ int run(int argc, char** argv) {
         if (const auto rc = run_quality_commands(*quality_cmds)) return *rc;
         JobOptions& o = *refine_cmd ? refine_opts : convert_opts;
         if (*refine_cmd) {
-            if (!thresholds.empty()) o.refine_options.thresholds = parse_list(thresholds, "--thresholds");
+            if (!thresholds.empty())
+                o.refine_options.thresholds = parse_list(thresholds, "--thresholds");
             if (!tension.empty()) {
                 const auto t = parse_list(tension, "--tension");
                 if (t.size() != 3 || !(t[2] > 0))

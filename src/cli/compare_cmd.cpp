@@ -33,7 +33,8 @@ Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read) {
     MESHPOST_ASSIGN_OR_RETURN(const Decoded d, read_scene(std::filesystem::path(file), read));
     Mesh m = flatten_triangles(d.scene);
     if (m.face_count() == 0)
-        return make_error(ErrorCode::InvalidMesh, "no triangles in the file", SourceLocation{.file = file});
+        return make_error(ErrorCode::InvalidMesh, "no triangles in the file",
+                          SourceLocation{.file = file});
     return m;
 }
 
@@ -81,17 +82,20 @@ int run_compare(const CompareArgs& args) {
     std::printf("%-12s %12s %12s %12s   %12s %12s %12s\n", "", "max", "mean", "rms", "max %diag",
                 "mean %diag", "rms %diag");
     auto row = [&](const char* name, double mx, double mean, double rms) {
-        std::printf("%-12s %12.6g %12.6g %12.6g   %11.5f%% %11.5f%% %11.5f%%\n", name, mx, mean, rms,
-                    100 * q.rel(mx), 100 * q.rel(mean), 100 * q.rel(rms));
+        std::printf("%-12s %12.6g %12.6g %12.6g   %11.5f%% %11.5f%% %11.5f%%\n", name, mx, mean,
+                    rms, 100 * q.rel(mx), 100 * q.rel(mean), 100 * q.rel(rms));
     };
     row("A -> B", q.a_to_b.max, q.a_to_b.mean, q.a_to_b.rms);
     row("B -> A", q.b_to_a.max, q.b_to_a.mean, q.b_to_a.rms);
     row("symmetric", q.hausdorff, q.mean, q.rms);
-    std::printf("\nHausdorff distance: %.6g (%.5f%% of the diagonal)\n", q.hausdorff, 100 * q.rel(q.hausdorff));
-    std::printf("normal deviation:   mean %.3f deg, max %.3f deg\n", q.normal_mean_deg, q.normal_max_deg);
-    std::printf("samples:            A: %zu area + %zu edge + %zu vertex; B: %zu + %zu + %zu (%.2f s)\n",
-                q.a_to_b.area_samples, q.a_to_b.edge_samples, q.a_to_b.vertex_samples, q.b_to_a.area_samples,
-                q.b_to_a.edge_samples, q.b_to_a.vertex_samples, q.seconds);
+    std::printf("\nHausdorff distance: %.6g (%.5f%% of the diagonal)\n", q.hausdorff,
+                100 * q.rel(q.hausdorff));
+    std::printf("normal deviation:   mean %.3f deg, max %.3f deg\n", q.normal_mean_deg,
+                q.normal_max_deg);
+    std::printf(
+        "samples:            A: %zu area + %zu edge + %zu vertex; B: %zu + %zu + %zu (%.2f s)\n",
+        q.a_to_b.area_samples, q.a_to_b.edge_samples, q.a_to_b.vertex_samples,
+        q.b_to_a.area_samples, q.b_to_a.edge_samples, q.b_to_a.vertex_samples, q.seconds);
     return kExitOk;
 }
 

@@ -1,8 +1,8 @@
 // Registration of the quality subcommands (compare, render, roundtrip) with CLI11.
+#include "cli/quality_cmds.h"
+
 #include <CLI/CLI.hpp>
 #include <sstream>
-
-#include "cli/quality_cmds.h"
 
 namespace meshpost::cli {
 
@@ -39,84 +39,107 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
     auto q = std::make_shared<QualityCommands>();
 
     CompareArgs& c = q->compare_args;
-    q->compare = app.add_subcommand(
-        "compare", "Surface distance between two meshes: Hausdorff, mean, RMS (both directions), normal deviation");
-    q->compare->add_option("a", c.a, "Reference mesh (its bounding-box diagonal is the unit of the relative values)")
+    q->compare = app.add_subcommand("compare",
+                                    "Surface distance between two meshes: Hausdorff, mean, RMS "
+                                    "(both directions), normal deviation");
+    q->compare
+        ->add_option(
+            "a", c.a,
+            "Reference mesh (its bounding-box diagonal is the unit of the relative values)")
         ->required();
     q->compare->add_option("b", c.b, "Mesh compared with it")->required();
-    q->compare->add_option("--samples", c.quality.samples,
-                           "Area samples per direction (0 = clamp(10 x faces, 200000, 1000000))")
+    q->compare
+        ->add_option("--samples", c.quality.samples,
+                     "Area samples per direction (0 = clamp(10 x faces, 200000, 1000000))")
         ->default_val(0);
     q->compare->add_option("--seed", c.quality.seed, "Sampling seed")->default_val(1);
-    q->compare->add_option("-j,--jobs", c.quality.threads, "Query threads, 0 = number of cores")->default_val(0);
-    q->compare->add_flag_callback("--no-vertex-samples", [&c] { c.quality.sample_vertices = false; },
-                                  "Do not add the vertices to the samples");
+    q->compare->add_option("-j,--jobs", c.quality.threads, "Query threads, 0 = number of cores")
+        ->default_val(0);
+    q->compare->add_flag_callback(
+        "--no-vertex-samples", [&c] { c.quality.sample_vertices = false; },
+        "Do not add the vertices to the samples");
     q->compare->add_flag("--json", c.json, "JSON output");
 
     RenderArgs& r = q->render_args;
-    q->render = app.add_subcommand("render", "Flat-shaded PNG picture of a mesh (software rasterizer)");
+    q->render =
+        app.add_subcommand("render", "Flat-shaded PNG picture of a mesh (software rasterizer)");
     q->render->add_option("input", r.input, "Input file")->required();
     q->render->add_option("-o,--output", r.output, "Output PNG")->required();
     q->render->add_flag("--wireframe", r.render.wireframe, "Draw the triangle edges");
-    q->render->add_option_function<std::string>(
-                  "--view",
-                  [&r](const std::string& s) {
-                      const auto v = numbers(s, ',', "--view");
-                      if (v.size() != 3) throw CLI::ValidationError("--view", "expects x,y,z");
-                      r.render.view = {v[0], v[1], v[2]};
-                      if (std::abs(v[0]) < 1e-9 && std::abs(v[2]) < 1e-9) r.render.up = {0, 0, -1};
-                  },
-                  "Direction from the model towards the camera")
+    q->render
+        ->add_option_function<std::string>(
+            "--view",
+            [&r](const std::string& s) {
+                const auto v = numbers(s, ',', "--view");
+                if (v.size() != 3) throw CLI::ValidationError("--view", "expects x,y,z");
+                r.render.view = {v[0], v[1], v[2]};
+                if (std::abs(v[0]) < 1e-9 && std::abs(v[2]) < 1e-9) r.render.up = {0, 0, -1};
+            },
+            "Direction from the model towards the camera")
         ->type_name("X,Y,Z")
         ->default_str("0,0,1");
-    q->render->add_option_function<std::string>(
-                  "--size",
-                  [&r](const std::string& s) {
-                      const auto v = numbers(s, 'x', "--size");
-                      if (v.size() != 2 || v[0] < 1 || v[1] < 1 || v[0] > 16384 || v[1] > 16384)
-                          throw CLI::ValidationError("--size", "expects WxH, each 1..16384");
-                      r.render.width = static_cast<std::uint32_t>(v[0]);
-                      r.render.height = static_cast<std::uint32_t>(v[1]);
-                  },
-                  "Image size")
+    q->render
+        ->add_option_function<std::string>(
+            "--size",
+            [&r](const std::string& s) {
+                const auto v = numbers(s, 'x', "--size");
+                if (v.size() != 2 || v[0] < 1 || v[1] < 1 || v[0] > 16384 || v[1] > 16384)
+                    throw CLI::ValidationError("--size", "expects WxH, each 1..16384");
+                r.render.width = static_cast<std::uint32_t>(v[0]);
+                r.render.height = static_cast<std::uint32_t>(v[1]);
+            },
+            "Image size")
         ->type_name("WxH")
         ->default_str("800x600");
 
     RoundtripArgs& t = q->roundtrip_args;
-    q->roundtrip = app.add_subcommand(
-        "roundtrip", "Simplify, Draco-compress, decode, refine (uniform and adaptive), compare with the original");
+    q->roundtrip = app.add_subcommand("roundtrip",
+                                      "Simplify, Draco-compress, decode, refine (uniform and "
+                                      "adaptive), compare with the original");
     q->roundtrip->add_option("original", t.original, "The original mesh")->required();
     q->roundtrip->add_option("--ratio", t.ratio, "Simplify to faces/R faces")->default_val(20);
     q->roundtrip->add_option("--faces", t.faces, "Simplify to this many faces (overrides --ratio)");
     q->roundtrip->add_option("--qp", t.qp, "Draco position quantization bits (0 = no Draco step)")
         ->default_val(t.qp)
         ->check(CLI::Range(0, 30));
-    q->roundtrip->add_option_function<std::string>(
-                     "-t,--thresholds",
-                     [&t](const std::string& s) { t.thresholds = numbers(s, ',', "--thresholds"); },
-                     "Adaptive flatness thresholds per level")
+    q->roundtrip
+        ->add_option_function<std::string>(
+            "-t,--thresholds",
+            [&t](const std::string& s) { t.thresholds = numbers(s, ',', "--thresholds"); },
+            "Adaptive flatness thresholds per level")
         ->default_str("0.75,0.85,0.90");
-    q->roundtrip->add_option("-l,--levels", t.levels, "Subdivision levels")->default_val(t.levels)->check(CLI::Range(1, 6));
+    q->roundtrip->add_option("-l,--levels", t.levels, "Subdivision levels")
+        ->default_val(t.levels)
+        ->check(CLI::Range(1, 6));
     q->roundtrip->add_option("--markdown", t.markdown, "Write the table as Markdown");
     q->roundtrip->add_option("--json", t.json, "Write the table as JSON");
-    q->roundtrip->add_flag("--sweep", t.sweep, "Also run a range of thresholds (error against face count)");
-    q->roundtrip->add_option("--plot", t.plot, "With --sweep: SVG plot of error against face count");
-    q->roundtrip->add_option("--images", t.images, "Write original | simplified | uniform | adaptive PNGs here");
-    q->roundtrip->add_option("--samples", t.samples, "Compare samples per direction (0 = automatic)")->default_val(0);
-    q->roundtrip->add_option("--max-normal-deviation", t.max_normal_deviation_deg,
-                             "Simplify: refuse collapses that turn a face more (degrees, 0 = off)")
+    q->roundtrip->add_flag("--sweep", t.sweep,
+                           "Also run a range of thresholds (error against face count)");
+    q->roundtrip->add_option("--plot", t.plot,
+                             "With --sweep: SVG plot of error against face count");
+    q->roundtrip->add_option("--images", t.images,
+                             "Write original | simplified | uniform | adaptive PNGs here");
+    q->roundtrip
+        ->add_option("--samples", t.samples, "Compare samples per direction (0 = automatic)")
+        ->default_val(0);
+    q->roundtrip
+        ->add_option("--max-normal-deviation", t.max_normal_deviation_deg,
+                     "Simplify: refuse collapses that turn a face more (degrees, 0 = off)")
         ->default_val(t.max_normal_deviation_deg);
-    q->roundtrip->add_option("--aspect", t.min_aspect_ratio,
-                             "Simplify: refuse collapses that leave slivers above this aspect ratio (0 = off)")
+    q->roundtrip
+        ->add_option(
+            "--aspect", t.min_aspect_ratio,
+            "Simplify: refuse collapses that leave slivers above this aspect ratio (0 = off)")
         ->default_val(t.min_aspect_ratio);
-    q->roundtrip->add_option_function<std::string>(
-                     "--view",
-                     [&t](const std::string& s) {
-                         const auto v = numbers(s, ',', "--view");
-                         if (v.size() != 3) throw CLI::ValidationError("--view", "expects x,y,z");
-                         t.view = {v[0], v[1], v[2]};
-                     },
-                     "With --images: direction from the model towards the camera")
+    q->roundtrip
+        ->add_option_function<std::string>(
+            "--view",
+            [&t](const std::string& s) {
+                const auto v = numbers(s, ',', "--view");
+                if (v.size() != 3) throw CLI::ValidationError("--view", "expects x,y,z");
+                t.view = {v[0], v[1], v[2]};
+            },
+            "With --images: direction from the model towards the camera")
         ->type_name("X,Y,Z")
         ->default_str("0,0,1");
     return q;

@@ -38,16 +38,16 @@ struct RenderArgs {
 
 struct RoundtripArgs {
     std::string original;
-    double ratio = 0;            ///< --ratio: faces(original) / faces(simplified)
-    std::size_t faces = 0;       ///< --faces: target face count (overrides ratio)
-    int qp = 11;                 ///< --qp: Draco position bits (0 = skip Draco)
+    double ratio = 0;       ///< --ratio: faces(original) / faces(simplified)
+    std::size_t faces = 0;  ///< --faces: target face count (overrides ratio)
+    int qp = 11;            ///< --qp: Draco position bits (0 = skip Draco)
     std::vector<double> thresholds{0.75, 0.85, 0.90};
     int levels = 2;
     std::string markdown, json;  ///< output files ("" = none)
     bool sweep = false;
-    std::string plot;            ///< --plot FILE.svg
-    std::string images;          ///< --images DIR
-    std::size_t samples = 0;     ///< compare samples (0 = automatic)
+    std::string plot;                      ///< --plot FILE.svg
+    std::string images;                    ///< --images DIR
+    std::size_t samples = 0;               ///< compare samples (0 = automatic)
     double max_normal_deviation_deg = 60;  ///< --max-normal-deviation (simplify)
     double min_aspect_ratio = 0;           ///< --aspect (simplify), 0 = off
     std::array<double, 3> view{0, 0, 1};   ///< --view for --images

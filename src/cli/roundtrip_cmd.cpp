@@ -25,10 +25,12 @@ namespace {
 using json = nlohmann::ordered_json;
 using Clock = std::chrono::steady_clock;
 
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 struct Row {
-    std::string step;        ///< "Original", "Simplified", "Uniform MBS", "Adaptive", ...
+    std::string step;  ///< "Original", "Simplified", "Uniform MBS", "Adaptive", ...
     int levels = 0;
     std::string thresholds;  ///< "" or "0.75,0.85"
     bool tension = false;
@@ -51,7 +53,8 @@ Row make_row(std::string step, int levels = 0, std::string thresholds = {}, bool
 std::string schedule(const std::vector<double>& t, int levels) {
     std::string s;
     for (int l = 0; l < levels; ++l) {
-        const double v = t.empty() ? 0.75 : t[std::min<std::size_t>(static_cast<std::size_t>(l), t.size() - 1)];
+        const double v =
+            t.empty() ? 0.75 : t[std::min<std::size_t>(static_cast<std::size_t>(l), t.size() - 1)];
         char buf[32];
         std::snprintf(buf, sizeof buf, "%s%g", l ? "," : "", v);
         s += buf;
@@ -68,38 +71,51 @@ std::string fmt(const char* f, double v) {
 std::string command_of(const RoundtripArgs& a) {
     std::ostringstream s;
     s << "meshpost roundtrip " << a.original;
-    if (a.faces) s << " --faces " << a.faces;
-    else s << " --ratio " << a.ratio;
-    s << " --qp " << a.qp << " --thresholds " << schedule(a.thresholds, static_cast<int>(a.thresholds.size()))
-      << " --levels " << a.levels;
+    if (a.faces)
+        s << " --faces " << a.faces;
+    else
+        s << " --ratio " << a.ratio;
+    s << " --qp " << a.qp << " --thresholds "
+      << schedule(a.thresholds, static_cast<int>(a.thresholds.size())) << " --levels " << a.levels;
     if (a.samples) s << " --samples " << a.samples;
-    if (a.max_normal_deviation_deg != 60) s << " --max-normal-deviation " << a.max_normal_deviation_deg;
+    if (a.max_normal_deviation_deg != 60)
+        s << " --max-normal-deviation " << a.max_normal_deviation_deg;
     if (a.min_aspect_ratio > 0) s << " --aspect " << a.min_aspect_ratio;
     if (a.sweep) s << " --sweep";
     return s.str();
 }
 
-std::string markdown(const RoundtripArgs& a, const std::vector<Row>& rows, double diag, std::size_t target,
-                     std::size_t refused) {
+std::string markdown(const RoundtripArgs& a, const std::vector<Row>& rows, double diag,
+                     std::size_t target, std::size_t refused) {
     std::ostringstream s;
-    s << "Round trip of `" << std::filesystem::path(a.original).filename().string() << "`: `" << command_of(a)
-      << "`\n\nErrors are symmetric (both directions) against the original, relative to the original's "
+    s << "Round trip of `" << std::filesystem::path(a.original).filename().string() << "`: `"
+      << command_of(a)
+      << "`\n\nErrors are symmetric (both directions) against the original, relative to the "
+         "original's "
          "bounding-box diagonal ("
-      << fmt("%.6g", diag) << "); normal deviation is the mean / max angle between a sample's face and its "
-                              "closest face. Time is the step's own time (read, simplify, encode+decode, refine). Simplification: OpenMesh "
-                              "quadric decimater to "
-      << target << " faces; " << refused << " non-manifold faces refused by OpenMesh (dropped). Uniform MBS is "
-                                             "plain modified butterfly (no tension).\n\n";
-    s << "| Step | Levels | Thresholds | Tension | Vertices | Faces | Faces vs uniform | Hausdorff (% diag) | "
+      << fmt("%.6g", diag)
+      << "); normal deviation is the mean / max angle between a sample's face and its "
+         "closest face. Time is the step's own time (read, simplify, encode+decode, refine). "
+         "Simplification: OpenMesh "
+         "quadric decimater to "
+      << target << " faces; " << refused
+      << " non-manifold faces refused by OpenMesh (dropped). Uniform MBS is "
+         "plain modified butterfly (no tension).\n\n";
+    s << "| Step | Levels | Thresholds | Tension | Vertices | Faces | Faces vs uniform | Hausdorff "
+         "(% diag) | "
          "RMS (% diag) | Normal dev. mean / max (deg) | Time (s) |\n";
     s << "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n";
     for (const Row& r : rows) {
-        s << "| " << r.step << " | " << (r.levels ? std::to_string(r.levels) : "") << " | " << r.thresholds << " | "
-          << (r.levels ? (r.tension ? "on" : "off") : "") << " | " << r.vertices << " | " << r.faces << " | "
-          << (r.uniform_faces ? fmt("%.1f %%", 100.0 * double(r.faces) / double(r.uniform_faces)) : "") << " | ";
+        s << "| " << r.step << " | " << (r.levels ? std::to_string(r.levels) : "") << " | "
+          << r.thresholds << " | " << (r.levels ? (r.tension ? "on" : "off") : "") << " | "
+          << r.vertices << " | " << r.faces << " | "
+          << (r.uniform_faces ? fmt("%.1f %%", 100.0 * double(r.faces) / double(r.uniform_faces))
+                              : "")
+          << " | ";
         if (r.compared) {
-            s << fmt("%.4f", 100 * r.q.rel(r.q.hausdorff)) << " | " << fmt("%.4f", 100 * r.q.rel(r.q.rms)) << " | "
-              << fmt("%.2f", r.q.normal_mean_deg) << " / " << fmt("%.1f", r.q.normal_max_deg);
+            s << fmt("%.4f", 100 * r.q.rel(r.q.hausdorff)) << " | "
+              << fmt("%.4f", 100 * r.q.rel(r.q.rms)) << " | " << fmt("%.2f", r.q.normal_mean_deg)
+              << " / " << fmt("%.1f", r.q.normal_max_deg);
         } else {
             s << " |  | ";
         }
@@ -150,20 +166,23 @@ std::string svg_plot(const std::vector<SweepPoint>& pts, const std::string& titl
     auto Y = [&](double v) { return h - b - (h - t - b) * v / ymax; };
     std::ostringstream s;
     s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h
-      << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-    s << "<text x=\"" << w / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">" << title << "</text>\n";
+      << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" "
+         "fill=\"white\"/>\n";
+    s << "<text x=\"" << w / 2 << "\" y=\"22\" text-anchor=\"middle\" font-size=\"14\">" << title
+      << "</text>\n";
     s << "<line x1=\"" << l << "\" y1=\"" << h - b << "\" x2=\"" << w - r << "\" y2=\"" << h - b
-      << "\" stroke=\"black\"/>\n<line x1=\"" << l << "\" y1=\"" << t << "\" x2=\"" << l << "\" y2=\"" << h - b
-      << "\" stroke=\"black\"/>\n";
+      << "\" stroke=\"black\"/>\n<line x1=\"" << l << "\" y1=\"" << t << "\" x2=\"" << l
+      << "\" y2=\"" << h - b << "\" stroke=\"black\"/>\n";
     for (int i = 0; i <= 5; ++i) {
         const double xv = xmax * i / 5, yv = ymax * i / 5;
         s << "<text x=\"" << X(xv) << "\" y=\"" << h - b + 18 << "\" text-anchor=\"middle\">"
           << static_cast<long long>(xv) << "</text>\n";
-        s << "<text x=\"" << l - 6 << "\" y=\"" << Y(yv) + 4 << "\" text-anchor=\"end\">" << fmt("%.3g", yv)
-          << "</text>\n<line x1=\"" << l << "\" y1=\"" << Y(yv) << "\" x2=\"" << w - r << "\" y2=\"" << Y(yv)
-          << "\" stroke=\"#ddd\"/>\n";
+        s << "<text x=\"" << l - 6 << "\" y=\"" << Y(yv) + 4 << "\" text-anchor=\"end\">"
+          << fmt("%.3g", yv) << "</text>\n<line x1=\"" << l << "\" y1=\"" << Y(yv) << "\" x2=\""
+          << w - r << "\" y2=\"" << Y(yv) << "\" stroke=\"#ddd\"/>\n";
     }
-    s << "<text x=\"" << (l + w - r) / 2 << "\" y=\"" << h - 15 << "\" text-anchor=\"middle\">faces</text>\n";
+    s << "<text x=\"" << (l + w - r) / 2 << "\" y=\"" << h - 15
+      << "\" text-anchor=\"middle\">faces</text>\n";
     s << "<text transform=\"translate(20," << (t + h - b) / 2
       << ") rotate(-90)\" text-anchor=\"middle\">error, % of bounding-box diagonal</text>\n";
     struct Series {
@@ -181,30 +200,37 @@ std::string svg_plot(const std::vector<SweepPoint>& pts, const std::string& titl
         std::vector<SweepPoint> p;
         for (const auto& q : pts)
             if (q.uniform == se.uniform) p.push_back(q);
-        std::sort(p.begin(), p.end(), [](const SweepPoint& a, const SweepPoint& c) { return a.faces < c.faces; });
+        std::sort(p.begin(), p.end(),
+                  [](const SweepPoint& a, const SweepPoint& c) { return a.faces < c.faces; });
         if (p.empty()) continue;
         s << "<polyline fill=\"none\" stroke=\"" << se.colour << "\" stroke-width=\"2\""
           << (se.hausdorff ? " stroke-dasharray=\"6,4\"" : "") << " points=\"";
-        for (const auto& q : p) s << X(double(q.faces)) << "," << Y(100 * (se.hausdorff ? q.hausdorff_rel : q.rms_rel)) << " ";
+        for (const auto& q : p)
+            s << X(double(q.faces)) << "," << Y(100 * (se.hausdorff ? q.hausdorff_rel : q.rms_rel))
+              << " ";
         s << "\"/>\n";
         for (const auto& q : p) {
             const double y = Y(100 * (se.hausdorff ? q.hausdorff_rel : q.rms_rel));
-            s << "<circle cx=\"" << X(double(q.faces)) << "\" cy=\"" << y << "\" r=\"3\" fill=\"" << se.colour << "\"/>\n";
+            s << "<circle cx=\"" << X(double(q.faces)) << "\" cy=\"" << y << "\" r=\"3\" fill=\""
+              << se.colour << "\"/>\n";
             if (!se.uniform && !se.hausdorff)
-                s << "<text x=\"" << X(double(q.faces)) + 4 << "\" y=\"" << y + 14 << "\" font-size=\"10\" fill=\""
-                  << se.colour << "\">" << fmt("%g", q.threshold) << "</text>\n";
+                s << "<text x=\"" << X(double(q.faces)) + 4 << "\" y=\"" << y + 14
+                  << "\" font-size=\"10\" fill=\"" << se.colour << "\">" << fmt("%g", q.threshold)
+                  << "</text>\n";
         }
         const double ly = t + 10 + 16 * legend++;
-        s << "<line x1=\"" << w - r - 200 << "\" y1=\"" << ly << "\" x2=\"" << w - r - 170 << "\" y2=\"" << ly
-          << "\" stroke=\"" << se.colour << "\" stroke-width=\"2\"" << (se.hausdorff ? " stroke-dasharray=\"6,4\"" : "")
-          << "/>\n<text x=\"" << w - r - 164 << "\" y=\"" << ly + 4 << "\">" << se.label << "</text>\n";
+        s << "<line x1=\"" << w - r - 200 << "\" y1=\"" << ly << "\" x2=\"" << w - r - 170
+          << "\" y2=\"" << ly << "\" stroke=\"" << se.colour << "\" stroke-width=\"2\""
+          << (se.hausdorff ? " stroke-dasharray=\"6,4\"" : "") << "/>\n<text x=\"" << w - r - 164
+          << "\" y=\"" << ly + 4 << "\">" << se.label << "</text>\n";
     }
     s << "</svg>\n";
     return s.str();
 }
 
 Status write_text(const std::string& file, const std::string& text) {
-    const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(text.data()), text.size());
+    const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(text.data()),
+                                              text.size());
     const detail::PendingFile f{file, bytes};
     return detail::write_files_atomically(std::span(&f, 1));
 }
@@ -225,10 +251,14 @@ int run_roundtrip(const RoundtripArgs& a) {
 
     std::size_t target = a.faces;
     if (target == 0) {
-        if (!(a.ratio >= 1)) return fail(make_error(ErrorCode::Usage, "--ratio must be >= 1"), false);
+        if (!(a.ratio >= 1))
+            return fail(make_error(ErrorCode::Usage, "--ratio must be >= 1"), false);
         target = static_cast<std::size_t>(std::llround(double(original.face_count()) / a.ratio));
     }
-    if (target < 4) return fail(make_error(ErrorCode::Usage, "the simplified mesh would have fewer than 4 faces"), false);
+    if (target < 4)
+        return fail(
+            make_error(ErrorCode::Usage, "the simplified mesh would have fewer than 4 faces"),
+            false);
 
     QualityOptions qo;
     qo.samples = a.samples;
@@ -262,7 +292,8 @@ int run_roundtrip(const RoundtripArgs& a) {
     const Simplified simplified = std::move(simplified_r).value();
     if (simplified.refused_faces > 0)
         std::cerr << "meshpost: note: OpenMesh refused " << simplified.refused_faces
-                  << " non-manifold faces of " << a.original << "; they are not in the simplified mesh\n";
+                  << " non-manifold faces of " << a.original
+                  << "; they are not in the simplified mesh\n";
     {
         Row r = make_row("Simplified");
         r.step_seconds = simplified.seconds;
@@ -281,7 +312,8 @@ int run_roundtrip(const RoundtripArgs& a) {
         auto decoded = read_scene(std::span<const std::uint8_t>(*bytes), "simplified.drc");
         if (!decoded) return fail(decoded.error(), false);
         base = flatten_triangles(decoded->scene);
-        Row r = make_row("Draco qp " + std::to_string(a.qp) + " (" + std::to_string(bytes->size()) + " bytes)");
+        Row r = make_row("Draco qp " + std::to_string(a.qp) + " (" + std::to_string(bytes->size()) +
+                         " bytes)");
         r.step_seconds = since(t0);
         if (const Status s = add(r, &base); !s) return fail(s.error(), false);
     }
@@ -300,7 +332,8 @@ int run_roundtrip(const RoundtripArgs& a) {
         ur.step_seconds = since(t0);
         if (const Status s = add(ur, &u->mesh); !s) return fail(s.error(), false);
         const std::size_t uniform_faces = u->mesh.face_count();
-        sweep.push_back({true, 2, uniform_faces, rows.back().q.rel(rows.back().q.hausdorff), rows.back().q.rel(rows.back().q.rms)});
+        sweep.push_back({true, 2, uniform_faces, rows.back().q.rel(rows.back().q.hausdorff),
+                         rows.back().q.rel(rows.back().q.rms)});
         if (l == a.levels) last_uniform = std::move(u->mesh);
 
         for (const bool tension : {true, false}) {
@@ -328,21 +361,25 @@ int run_roundtrip(const RoundtripArgs& a) {
             if (!ad) return fail(ad.error(), false);
             auto q = compare(original, ad->mesh, qo);
             if (!q) return fail(q.error(), false);
-            sweep.push_back({false, t, ad->mesh.face_count(), q->rel(q->hausdorff), q->rel(q->rms)});
+            sweep.push_back(
+                {false, t, ad->mesh.face_count(), q->rel(q->hausdorff), q->rel(q->rms)});
         }
     }
 
-    const double diag = rows.size() > 1 ? rows[1].q.diagonal : bounds(original.positions).diagonal();
+    const double diag =
+        rows.size() > 1 ? rows[1].q.diagonal : bounds(original.positions).diagonal();
     std::string md = markdown(a, rows, diag, target, simplified.refused_faces);
     if (a.sweep) {
         std::ostringstream sw;
         sw << "\nSweep: uniform MBS per level, and adaptive with tension at " << a.levels
            << " levels with one threshold for every level:\n\n"
-           << "| Refinement | Threshold | Faces | Hausdorff (% diag) | RMS (% diag) |\n|---|---:|---:|---:|---:|\n";
+           << "| Refinement | Threshold | Faces | Hausdorff (% diag) | RMS (% diag) "
+              "|\n|---|---:|---:|---:|---:|\n";
         for (const auto& p : sweep)
-            sw << "| " << (p.uniform ? "uniform" : "adaptive") << " | " << (p.uniform ? "" : fmt("%g", p.threshold))
-               << " | " << p.faces << " | " << fmt("%.4f", 100 * p.hausdorff_rel) << " | "
-               << fmt("%.4f", 100 * p.rms_rel) << " |\n";
+            sw << "| " << (p.uniform ? "uniform" : "adaptive") << " | "
+               << (p.uniform ? "" : fmt("%g", p.threshold)) << " | " << p.faces << " | "
+               << fmt("%.4f", 100 * p.hausdorff_rel) << " | " << fmt("%.4f", 100 * p.rms_rel)
+               << " |\n";
         md += sw.str();
     }
     std::cout << md;
@@ -370,9 +407,10 @@ int run_roundtrip(const RoundtripArgs& a) {
         if (const Status s = write_text(a.json, j.dump(2) + "\n"); !s) return fail(s.error(), true);
     }
     if (!a.plot.empty()) {
-        const std::string title = std::filesystem::path(a.original).filename().string() + ": error against faces (" +
-                                  std::to_string(a.levels) + " levels)";
-        if (const Status s = write_text(a.plot, svg_plot(sweep, title)); !s) return fail(s.error(), true);
+        const std::string title = std::filesystem::path(a.original).filename().string() +
+                                  ": error against faces (" + std::to_string(a.levels) + " levels)";
+        if (const Status s = write_text(a.plot, svg_plot(sweep, title)); !s)
+            return fail(s.error(), true);
     }
     if (!a.images.empty()) {
         std::error_code ec;
@@ -382,8 +420,9 @@ int run_roundtrip(const RoundtripArgs& a) {
         ro.view = a.view;
         if (std::abs(a.view[0]) < 1e-9 && std::abs(a.view[2]) < 1e-9) ro.up = {0, 0, -1};
         std::vector<Image> pics;
-        for (const Mesh* m : {&original, static_cast<const Mesh*>(&base), static_cast<const Mesh*>(&last_uniform),
-                              static_cast<const Mesh*>(&last_adaptive)}) {
+        for (const Mesh* m :
+             {&original, static_cast<const Mesh*>(&base), static_cast<const Mesh*>(&last_uniform),
+              static_cast<const Mesh*>(&last_adaptive)}) {
             // A wireframe denser than about one edge per 20 pixels is just black.
             ro.wireframe = m->face_count() * 20 < std::size_t{ro.width} * ro.height;
             auto im = render(*m, ro);
@@ -393,7 +432,8 @@ int run_roundtrip(const RoundtripArgs& a) {
         const auto file = std::filesystem::path(a.images) /
                           (std::filesystem::path(a.original).stem().string() + "-roundtrip.png");
         if (const Status s = write_png(side_by_side(pics), file); !s) return fail(s.error(), true);
-        std::cout << "\nimages (original | decoded | uniform | adaptive): " << file.string() << "\n";
+        std::cout << "\nimages (original | decoded | uniform | adaptive): " << file.string()
+                  << "\n";
     }
     return kExitOk;
 }

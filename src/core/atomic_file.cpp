@@ -6,9 +6,9 @@
 
 #include <cerrno>
 #include <cstdint>
-#include <ctime>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <string>
 
 namespace meshpost::detail {
@@ -78,7 +78,8 @@ Result<Temp> write_temp(const PendingFile& f) {
             std::string name = tmpl;
             static constexpr char kChars[] = "abcdefghijklmnopqrstuvwxyz0123456789";
             unsigned long long seed = (static_cast<unsigned long long>(::getpid()) << 20) ^
-                                      reinterpret_cast<std::uintptr_t>(&name) ^ (attempt * 7919ull) ^
+                                      reinterpret_cast<std::uintptr_t>(&name) ^
+                                      (attempt * 7919ull) ^
                                       static_cast<unsigned long long>(::time(nullptr));
             for (std::size_t i = name.size() - 6; i < name.size(); ++i) {
                 seed = seed * 6364136223846793005ull + 1442695040888963407ull;

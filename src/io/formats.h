@@ -14,8 +14,8 @@ namespace meshpost::detail {
 
 /// What every reader gets besides the bytes.
 struct ReadContext {
-    std::string name;                 ///< file name for messages ("-" for stdin)
-    std::filesystem::path base_dir;   ///< where relative URIs resolve ("" = none allowed)
+    std::string name;                ///< file name for messages ("-" for stdin)
+    std::filesystem::path base_dir;  ///< where relative URIs resolve ("" = none allowed)
     const ReadOptions* options = nullptr;
     Diagnostics* diagnostics = nullptr;
 
@@ -27,7 +27,8 @@ struct ReadContext {
     }
     void report(Diagnostic::Kind kind, std::string message, SourceLocation where = {}) const {
         if (where.file.empty()) where.file = name;
-        if (diagnostics) diagnostics->push_back(Diagnostic{kind, std::move(message), std::move(where)});
+        if (diagnostics)
+            diagnostics->push_back(Diagnostic{kind, std::move(message), std::move(where)});
     }
 };
 
@@ -55,16 +56,14 @@ Result<std::vector<EncodedFile>> write_drc(const Scene& scene, const WriteOption
 Result<Scene> read_gltf(std::span<const std::uint8_t> bytes, const ReadContext& ctx);
 Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
                                             const WriteOptions& options,
-                                            const std::string& main_name,
-                                            Diagnostics& diagnostics);
+                                            const std::string& main_name, Diagnostics& diagnostics);
 
 // VRML97 / X3D classic (src/io/vrml_reader.cpp) and X3D XML (src/io/x3d_xml_reader.cpp).
 Result<Scene> read_vrml(std::span<const std::uint8_t> bytes, Format format, const ReadContext& ctx);
 Result<Scene> read_x3d_xml(std::span<const std::uint8_t> bytes, const ReadContext& ctx);
 Result<std::vector<EncodedFile>> write_vrml(const Scene& scene, Format format,
                                             const WriteOptions& options,
-                                            const std::string& main_name,
-                                            Diagnostics& diagnostics);
+                                            const std::string& main_name, Diagnostics& diagnostics);
 
 /// Inflates a gzip stream (all members) with a cap on the output (src/io/gzip.cpp).
 Result<std::vector<std::uint8_t>> gunzip(std::span<const std::uint8_t> bytes,

@@ -1,5 +1,7 @@
 // read_scene / write_scene: format detection (content first, extension second),
 // the gzip layer, dispatch to the per-format readers and writers, atomic output.
+#include "meshpost/io.h"
+
 #include <algorithm>
 #include <cctype>
 #include <cstring>
@@ -8,23 +10,33 @@
 
 #include "core/atomic_file.h"
 #include "io/formats.h"
-#include "meshpost/io.h"
 
 namespace meshpost {
 
 const char* to_string(Format format) noexcept {
     switch (format) {
-        case Format::Auto: return "auto";
-        case Format::Obj: return "obj";
-        case Format::Ply: return "ply";
-        case Format::Off: return "off";
-        case Format::Stl: return "stl";
-        case Format::Drc: return "drc";
-        case Format::Gltf: return "gltf";
-        case Format::Glb: return "glb";
-        case Format::Vrml: return "vrml";
-        case Format::X3d: return "x3d";
-        case Format::X3dv: return "x3dv";
+        case Format::Auto:
+            return "auto";
+        case Format::Obj:
+            return "obj";
+        case Format::Ply:
+            return "ply";
+        case Format::Off:
+            return "off";
+        case Format::Stl:
+            return "stl";
+        case Format::Drc:
+            return "drc";
+        case Format::Gltf:
+            return "gltf";
+        case Format::Glb:
+            return "glb";
+        case Format::Vrml:
+            return "vrml";
+        case Format::X3d:
+            return "x3d";
+        case Format::X3dv:
+            return "x3dv";
     }
     return "auto";
 }
@@ -34,7 +46,8 @@ Format format_from_extension(std::string_view path) noexcept {
     std::transform(s.begin(), s.end(), s.begin(),
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
     auto ends = [&](std::string_view suffix) {
-        return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+        return s.size() >= suffix.size() &&
+               s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
     };
     if (ends(".gz")) s.resize(s.size() - 3);
     struct Entry {
@@ -42,10 +55,10 @@ Format format_from_extension(std::string_view path) noexcept {
         Format format;
     };
     static constexpr Entry kTable[] = {
-        {"obj", Format::Obj},   {"ply", Format::Ply},   {"off", Format::Off},
-        {"stl", Format::Stl},   {"drc", Format::Drc},   {"gltf", Format::Gltf},
-        {"glb", Format::Glb},   {"wrl", Format::Vrml},  {"wrz", Format::Vrml},
-        {"vrml", Format::Vrml}, {"x3d", Format::X3d},   {"x3dz", Format::X3d},
+        {"obj", Format::Obj},   {"ply", Format::Ply},    {"off", Format::Off},
+        {"stl", Format::Stl},   {"drc", Format::Drc},    {"gltf", Format::Gltf},
+        {"glb", Format::Glb},   {"wrl", Format::Vrml},   {"wrz", Format::Vrml},
+        {"vrml", Format::Vrml}, {"x3d", Format::X3d},    {"x3dz", Format::X3d},
         {"x3dv", Format::X3dv}, {"x3dvz", Format::X3dv},
     };
     const auto dot = s.rfind('.');
@@ -86,8 +99,10 @@ Format sniff_format(std::span<const std::uint8_t> head) noexcept {
     if (rest.starts_with("<?xml") || rest.starts_with("<X3D") || rest.starts_with("<!DOCTYPE X3D"))
         return Format::X3d;
     if (rest.starts_with("{")) {
-        if (rest.find("\"asset\"") != std::string_view::npos || rest.find("\"scene") != std::string_view::npos ||
-            rest.find("\"meshes\"") != std::string_view::npos || rest.find("\"buffers\"") != std::string_view::npos)
+        if (rest.find("\"asset\"") != std::string_view::npos ||
+            rest.find("\"scene") != std::string_view::npos ||
+            rest.find("\"meshes\"") != std::string_view::npos ||
+            rest.find("\"buffers\"") != std::string_view::npos)
             return Format::Gltf;
     }
     if (rest.starts_with("OFF") || rest.starts_with("COFF") || rest.starts_with("NOFF") ||
@@ -98,10 +113,12 @@ Format sniff_format(std::span<const std::uint8_t> head) noexcept {
     while (pos < rest.size()) {
         const std::size_t eol = std::min(rest.find('\n', pos), rest.size());
         std::string_view line = rest.substr(pos, eol - pos);
-        while (!line.empty() && std::isspace(static_cast<unsigned char>(line.front()))) line.remove_prefix(1);
+        while (!line.empty() && std::isspace(static_cast<unsigned char>(line.front())))
+            line.remove_prefix(1);
         pos = eol + 1;
         if (line.empty() || line.front() == '#') continue;
-        for (const char* kw : {"v ", "vn ", "vt ", "f ", "o ", "g ", "s ", "mtllib ", "usemtl ", "v\t", "f\t"})
+        for (const char* kw :
+             {"v ", "vn ", "vt ", "f ", "o ", "g ", "s ", "mtllib ", "usemtl ", "v\t", "f\t"})
             if (line.starts_with(kw)) return Format::Obj;
         break;
     }
@@ -120,13 +137,15 @@ Result<Decoded> decode(std::span<const std::uint8_t> bytes, const std::string& n
     detail::ReadContext ctx{name, base_dir, &options, &out.diagnostics};
     std::vector<std::uint8_t> inflated;
     if (detail::is_gzip(bytes)) {
-        MESHPOST_ASSIGN_OR_RETURN(inflated, detail::gunzip(bytes, options.limits.max_inflated_bytes, ctx));
+        MESHPOST_ASSIGN_OR_RETURN(inflated,
+                                  detail::gunzip(bytes, options.limits.max_inflated_bytes, ctx));
         bytes = inflated;
         if (detail::is_gzip(bytes))
             return make_error(ErrorCode::Parse, "gzip inside gzip is not accepted", ctx.at());
     }
     Format format = options.format;
-    if (format == Format::Auto) format = sniff_format(bytes.subspan(0, std::min<std::size_t>(bytes.size(), 4096)));
+    if (format == Format::Auto)
+        format = sniff_format(bytes.subspan(0, std::min<std::size_t>(bytes.size(), 4096)));
     if (format == Format::Auto && bytes.size() >= 84) {
         // Binary STL: an 80-byte header, a triangle count, 50 bytes per triangle.
         std::uint32_t n = 0;
@@ -140,13 +159,18 @@ Result<Decoded> decode(std::span<const std::uint8_t> bytes, const std::string& n
     Result<Scene> scene = [&]() -> Result<Scene> {
         if (is_simple(format)) return detail::read_simple_mesh(bytes, format, ctx);
         switch (format) {
-            case Format::Drc: return detail::read_drc(bytes, ctx);
+            case Format::Drc:
+                return detail::read_drc(bytes, ctx);
             case Format::Gltf:
-            case Format::Glb: return detail::read_gltf(bytes, ctx);
+            case Format::Glb:
+                return detail::read_gltf(bytes, ctx);
             case Format::Vrml:
-            case Format::X3dv: return detail::read_vrml(bytes, format, ctx);
-            case Format::X3d: return detail::read_x3d_xml(bytes, ctx);
-            default: break;
+            case Format::X3dv:
+                return detail::read_vrml(bytes, format, ctx);
+            case Format::X3d:
+                return detail::read_x3d_xml(bytes, ctx);
+            default:
+                break;
         }
         return make_error(ErrorCode::Unsupported, "no reader for this format", ctx.at());
     }();
@@ -163,7 +187,8 @@ Scene as_node_forest(const Scene& in) {
     Scene out = in;
     out.nodes.clear();
     out.roots.clear();
-    std::function<std::uint32_t(std::uint32_t, int)> copy = [&](std::uint32_t n, int depth) -> std::uint32_t {
+    std::function<std::uint32_t(std::uint32_t, int)> copy = [&](std::uint32_t n,
+                                                                int depth) -> std::uint32_t {
         const std::uint32_t id = static_cast<std::uint32_t>(out.nodes.size());
         out.nodes.push_back(in.nodes[n]);
         out.nodes[id].children.clear();
@@ -193,7 +218,8 @@ bool is_forest(const Scene& s) {
     return true;
 }
 
-Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene, const WriteOptions& options,
+Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene,
+                                                      const WriteOptions& options,
                                                       const std::string& main_name,
                                                       Diagnostics& diagnostics) {
     const Format f = options.format;
@@ -206,13 +232,17 @@ Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene, const 
     }
     if (is_simple(f)) return detail::write_simple_mesh(scene, f, options, main_name, diagnostics);
     switch (f) {
-        case Format::Drc: return detail::write_drc(scene, options, main_name, diagnostics);
+        case Format::Drc:
+            return detail::write_drc(scene, options, main_name, diagnostics);
         case Format::Gltf:
-        case Format::Glb: return detail::write_gltf(scene, f, options, main_name, diagnostics);
+        case Format::Glb:
+            return detail::write_gltf(scene, f, options, main_name, diagnostics);
         case Format::Vrml:
         case Format::X3d:
-        case Format::X3dv: return detail::write_vrml(scene, f, options, main_name, diagnostics);
-        default: break;
+        case Format::X3dv:
+            return detail::write_vrml(scene, f, options, main_name, diagnostics);
+        default:
+            break;
     }
     return make_error(ErrorCode::Usage, "no output format given");
 }
@@ -230,7 +260,8 @@ Result<Decoded> read_scene(std::span<const std::uint8_t> bytes, const std::strin
                            const ReadOptions& options) {
     if (bytes.size() > options.limits.max_input_bytes)
         return make_error(ErrorCode::LimitExceeded,
-                          "input is " + std::to_string(bytes.size()) + " bytes, over the limit of " +
+                          "input is " + std::to_string(bytes.size()) +
+                              " bytes, over the limit of " +
                               std::to_string(options.limits.max_input_bytes) +
                               " (raise it with --max-input-bytes)",
                           SourceLocation{name});

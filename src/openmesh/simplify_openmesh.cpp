@@ -30,11 +30,13 @@ Mesh compacted(const Mesh& in, bool weld, std::size_t& merged) {
         return std::tuple(p.x, p.y, p.z);
     };
     if (weld)
-        std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+        std::stable_sort(order.begin(), order.end(),
+                         [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
     std::vector<std::uint32_t> remap(n, kInvalidIndex);
     Mesh out;
     for (std::size_t i = 0; i < referenced; ++i) {
-        if (i == 0 || !weld || key(order[i]) != key(order[i - 1])) out.positions.push_back(in.positions[order[i]]);
+        if (i == 0 || !weld || key(order[i]) != key(order[i - 1]))
+            out.positions.push_back(in.positions[order[i]]);
         remap[order[i]] = static_cast<std::uint32_t>(out.positions.size() - 1);
     }
     merged = referenced - out.positions.size();
@@ -55,7 +57,8 @@ Result<Simplified> simplify(const Mesh& mesh, const SimplifyOptions& options) {
     const Mesh input = compacted(mesh, options.weld, s.welded_vertices);
     OpenMeshTriMesh om = to_openmesh(input, &s.refused_faces);
     if (om.n_faces() == 0)
-        return make_error(ErrorCode::InvalidMesh, "simplify: OpenMesh refused every face of the mesh");
+        return make_error(ErrorCode::InvalidMesh,
+                          "simplify: OpenMesh refused every face of the mesh");
     // ModNormalFlippingT needs face normals; without them OpenMesh computes them
     // itself and says so on stderr (the library never prints).
     om.request_face_normals();

@@ -26,7 +26,8 @@ double distance2(Vec3d a, Vec3d b) noexcept {
 
 namespace {
 // Inlined into the query loop (it is most of the query's work).
-[[gnu::always_inline]] inline Vec3d closest_point_impl(Vec3d p, Vec3d a, Vec3d b, Vec3d c) noexcept {
+[[gnu::always_inline]] inline Vec3d closest_point_impl(Vec3d p, Vec3d a, Vec3d b,
+                                                       Vec3d c) noexcept {
     // Ericson §5.1.5: classify p against the Voronoi regions of the vertices,
     // edges and face. Every division is guarded so a zero-area triangle falls
     // through to the closest of its edges.
@@ -130,7 +131,8 @@ TriangleBvh::TriangleBvh(const Mesh& mesh) {
         // Ties broken by face index: the partition is fully determined.
         std::nth_element(items.begin() + t.begin, items.begin() + mid, items.begin() + t.end,
                          [axis](const Item& x, const Item& y) {
-                             return x.c[axis] < y.c[axis] || (x.c[axis] == y.c[axis] && x.face < y.face);
+                             return x.c[axis] < y.c[axis] ||
+                                    (x.c[axis] == y.c[axis] && x.face < y.face);
                          });
         node.count = 0;
         nodes_.push_back(node);
@@ -177,7 +179,8 @@ TriangleBvh::TriangleBvh(const Mesh& mesh) {
     }
 }
 
-[[gnu::always_inline]] inline double TriangleBvh::box_distance2(const Node& n, Vec3d p) const noexcept {
+[[gnu::always_inline]] inline double TriangleBvh::box_distance2(const Node& n,
+                                                                Vec3d p) const noexcept {
     // In double: float boxes, but the point and the running best are double.
     const double dx = std::max({0.0, double(n.lo[0]) - p.x, p.x - double(n.hi[0])});
     const double dy = std::max({0.0, double(n.lo[1]) - p.y, p.y - double(n.hi[1])});
@@ -185,9 +188,11 @@ TriangleBvh::TriangleBvh(const Mesh& mesh) {
     return dx * dx + dy * dy + dz * dz;
 }
 
-[[gnu::always_inline]] inline void TriangleBvh::test_triangle(std::uint32_t slot, Vec3d p, Hit& best) const noexcept {
+[[gnu::always_inline]] inline void TriangleBvh::test_triangle(std::uint32_t slot, Vec3d p,
+                                                              Hit& best) const noexcept {
     const float* t = &tris_[9 * std::size_t{slot}];
-    const Vec3d q = closest_point_impl(p, {t[0], t[1], t[2]}, {t[3], t[4], t[5]}, {t[6], t[7], t[8]});
+    const Vec3d q =
+        closest_point_impl(p, {t[0], t[1], t[2]}, {t[3], t[4], t[5]}, {t[6], t[7], t[8]});
     const double d2 = distance2(p, q);
     // Ties go to the lower face index, so the answer does not depend on the hint.
     if (d2 < best.distance2 || (d2 == best.distance2 && order_[slot] < best.face)) {
@@ -218,7 +223,8 @@ TriangleBvh::Hit TriangleBvh::closest(Vec3d p, std::uint32_t hint) const noexcep
         if (e.d2 > best.distance2) continue;
         const Node& n = nodes_[e.node];
         if (n.count > 0) {
-            for (std::uint32_t i = 0; i < n.count; ++i) test_triangle(n.right_or_first + i, p, best);
+            for (std::uint32_t i = 0; i < n.count; ++i)
+                test_triangle(n.right_or_first + i, p, best);
             continue;
         }
         const std::uint32_t l = e.node + 1, r = n.right_or_first;

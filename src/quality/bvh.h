@@ -41,8 +41,8 @@ public:
     explicit TriangleBvh(const Mesh& mesh);
 
     struct Hit {
-        double distance2 = 0;  ///< squared distance to the closest point
-        Vec3d point;           ///< the closest point
+        double distance2 = 0;                ///< squared distance to the closest point
+        Vec3d point;                         ///< the closest point
         std::uint32_t face = kInvalidIndex;  ///< its face (index into the mesh)
     };
 

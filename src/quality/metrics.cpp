@@ -11,9 +11,9 @@
 #include <cmath>
 #include <optional>
 #include <span>
-#include <tuple>
 #include <string>
 #include <thread>
+#include <tuple>
 
 #include "meshpost/quality.h"
 #include "quality/bvh.h"
@@ -52,7 +52,8 @@ struct Candidate {
 constexpr std::size_t kCandidates = 32;
 
 bool farther(const Candidate& a, const Candidate& b) {
-    return std::tie(a.d, b.on_edge, b.element, b.u, b.v) > std::tie(b.d, a.on_edge, a.element, a.u, a.v);
+    return std::tie(a.d, b.on_edge, b.element, b.u, b.v) >
+           std::tie(b.d, a.on_edge, a.element, a.u, a.v);
 }
 
 struct Partial {
@@ -68,7 +69,8 @@ struct Surface {
     const Mesh* mesh = nullptr;
     std::vector<double> running_area;  // running_area[f] = area of faces < f; size F + 1
     std::vector<Vec3d> normal;         // unit face normals, 0 for zero-area faces
-    std::vector<double> running_length;  // over the 3F face edges (3f + k: corner k to k+1); size 3F + 1
+    std::vector<double>
+        running_length;  // over the 3F face edges (3f + k: corner k to k+1); size 3F + 1
 };
 
 Surface make_surface(const Mesh& m) {
@@ -93,7 +95,8 @@ Surface make_surface(const Mesh& m) {
     for (std::size_t f = 0; f < n; ++f) {
         const auto idx = m.face(f);
         for (int k = 0; k < 3; ++k) {
-            const Vec3d d = detail::to_d(m.positions[idx[(k + 1) % 3]]) - detail::to_d(m.positions[idx[k]]);
+            const Vec3d d =
+                detail::to_d(m.positions[idx[(k + 1) % 3]]) - detail::to_d(m.positions[idx[k]]);
             s.running_length[3 * f + k] = length;
             length += std::sqrt(dot(d, d));
         }
@@ -114,12 +117,14 @@ void keep(Partial& p, const Candidate& c) {
     if (p.top.size() < kCandidates) {
         p.top.push_back(c);
         if (p.top.size() == kCandidates)
-            p.nearest = static_cast<std::size_t>(std::max_element(p.top.begin(), p.top.end(), farther) - p.top.begin());
+            p.nearest = static_cast<std::size_t>(
+                std::max_element(p.top.begin(), p.top.end(), farther) - p.top.begin());
         return;
     }
     if (!farther(c, p.top[p.nearest])) return;
     p.top[p.nearest] = c;
-    p.nearest = static_cast<std::size_t>(std::max_element(p.top.begin(), p.top.end(), farther) - p.top.begin());
+    p.nearest = static_cast<std::size_t>(std::max_element(p.top.begin(), p.top.end(), farther) -
+                                         p.top.begin());
 }
 
 void add_sample(Partial& p, double d, const Vec3d& sample_normal, const Vec3d& hit_normal) {
@@ -128,7 +133,8 @@ void add_sample(Partial& p, double d, const Vec3d& sample_normal, const Vec3d& h
     p.sum2 += d * d;
     ++p.count;
     if (dot(hit_normal, hit_normal) > 0 && dot(sample_normal, sample_normal) > 0) {
-        const double angle = std::acos(std::clamp(dot(sample_normal, hit_normal), -1.0, 1.0)) * kRadToDeg;
+        const double angle =
+            std::acos(std::clamp(dot(sample_normal, hit_normal), -1.0, 1.0)) * kRadToDeg;
         p.normal_sum += angle;
         p.normal_max = std::max(p.normal_max, angle);
         ++p.normal_count;
@@ -156,17 +162,22 @@ std::uint64_t spread3(std::uint64_t x) {
 /// The given ids sorted along a Morton (Z-order) curve of their points: queries
 /// made in this order walk the same parts of the tree one after another (cache
 /// locality, good hints). Ties keep id order, so the order is deterministic.
-std::vector<std::uint32_t> morton_order(std::vector<std::uint32_t> ids, const std::vector<Vec3f>& points) {
+std::vector<std::uint32_t> morton_order(std::vector<std::uint32_t> ids,
+                                        const std::vector<Vec3f>& points) {
     const Bounds b = bounds(points);
-    const double ext[3] = {double(b.max.x) - b.min.x, double(b.max.y) - b.min.y, double(b.max.z) - b.min.z};
+    const double ext[3] = {double(b.max.x) - b.min.x, double(b.max.y) - b.min.y,
+                           double(b.max.z) - b.min.z};
     auto cell = [&](float v, float lo, double e) {
-        return e > 0 ? static_cast<std::uint64_t>(std::clamp((double(v) - lo) / e, 0.0, 1.0) * 2097151.0) : 0;
+        return e > 0 ? static_cast<std::uint64_t>(std::clamp((double(v) - lo) / e, 0.0, 1.0) *
+                                                  2097151.0)
+                     : 0;
     };
     std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
     keyed.reserve(ids.size());
     for (const std::uint32_t i : ids) {
         const Vec3f& p = points[i];
-        keyed.emplace_back(spread3(cell(p.x, b.min.x, ext[0])) | spread3(cell(p.y, b.min.y, ext[1])) << 1 |
+        keyed.emplace_back(spread3(cell(p.x, b.min.x, ext[0])) |
+                               spread3(cell(p.y, b.min.y, ext[1])) << 1 |
                                spread3(cell(p.z, b.min.z, ext[2])) << 2,
                            i);
     }
@@ -177,7 +188,8 @@ std::vector<std::uint32_t> morton_order(std::vector<std::uint32_t> ids, const st
 
 /// Area samples, then edge samples, of the given faces.
 Partial sample_faces(const Surface& from, const Surface& to, const detail::TriangleBvh& bvh,
-                     std::span<const std::uint32_t> faces, std::size_t n, std::size_t n_edge, std::uint64_t seed) {
+                     std::span<const std::uint32_t> faces, std::size_t n, std::size_t n_edge,
+                     std::uint64_t seed) {
     Partial p;
     const Mesh& m = *from.mesh;
     std::uint32_t hint = kInvalidIndex;
@@ -207,7 +219,8 @@ Partial sample_faces(const Surface& from, const Surface& to, const detail::Trian
         if (n_edge == 0) continue;
         for (std::size_t j = 0; j < 3; ++j) {
             const std::size_t e = 3 * std::size_t{f} + j;
-            const std::size_t ke = edge_samples_before(from, e + 1, n_edge) - edge_samples_before(from, e, n_edge);
+            const std::size_t ke =
+                edge_samples_before(from, e + 1, n_edge) - edge_samples_before(from, e, n_edge);
             const Vec3d e0 = j == 0 ? a : j == 1 ? b : c;
             const Vec3d d = (j == 0 ? b : j == 1 ? c : a) - e0;
             for (std::size_t i = 0; i < ke; ++i) {
@@ -224,7 +237,8 @@ Partial sample_faces(const Surface& from, const Surface& to, const detail::Trian
     return p;
 }
 
-Partial sample_vertices(const Mesh& m, std::span<const std::uint32_t> vertices, const detail::TriangleBvh& bvh) {
+Partial sample_vertices(const Mesh& m, std::span<const std::uint32_t> vertices,
+                        const detail::TriangleBvh& bvh) {
     Partial p;
     std::uint32_t hint = kInvalidIndex;
     for (const std::uint32_t v : vertices) {
@@ -314,13 +328,16 @@ DirectedDistance directed(const Surface& from, const Surface& to, const detail::
     auto work = [&] {
         for (std::size_t i = next++; i < items; i = next++) {
             if (i < face_chunks) {
-                const std::size_t begin = i * kChunkFaces, end = std::min(faces, begin + kChunkFaces);
-                partial[i] = sample_faces(from, to, bvh, std::span(face_order).subspan(begin, end - begin), n,
-                                          n_edge, options.seed);
+                const std::size_t begin = i * kChunkFaces,
+                                  end = std::min(faces, begin + kChunkFaces);
+                partial[i] =
+                    sample_faces(from, to, bvh, std::span(face_order).subspan(begin, end - begin),
+                                 n, n_edge, options.seed);
             } else {
                 const std::size_t begin = (i - face_chunks) * kChunkVertices;
                 const std::size_t end = std::min(vertex_order.size(), begin + kChunkVertices);
-                partial[i] = sample_vertices(m, std::span(vertex_order).subspan(begin, end - begin), bvh);
+                partial[i] =
+                    sample_vertices(m, std::span(vertex_order).subspan(begin, end - begin), bvh);
             }
         }
     };
@@ -365,8 +382,11 @@ DirectedDistance directed(const Surface& from, const Surface& to, const detail::
 
 Status check(const Mesh& m, const char* which) {
     const Status s = validate(m);
-    if (!s) return make_error(ErrorCode::InvalidMesh, std::string("mesh ") + which + ": " + s.error().message);
-    if (m.face_count() == 0) return make_error(ErrorCode::InvalidMesh, std::string("mesh ") + which + " has no faces");
+    if (!s)
+        return make_error(ErrorCode::InvalidMesh,
+                          std::string("mesh ") + which + ": " + s.error().message);
+    if (m.face_count() == 0)
+        return make_error(ErrorCode::InvalidMesh, std::string("mesh ") + which + " has no faces");
     return Ok{};
 }
 
@@ -400,8 +420,10 @@ void append_instance(Mesh& out, const Mesh& m, const M4& t) {
     out.indices.reserve(out.indices.size() + m.indices.size());
     for (std::size_t f = 0; f < m.face_count(); ++f) {
         const auto [a, b, c] = m.face(f);
-        if (det < 0) out.indices.insert(out.indices.end(), {base + a, base + c, base + b});
-        else out.indices.insert(out.indices.end(), {base + a, base + b, base + c});
+        if (det < 0)
+            out.indices.insert(out.indices.end(), {base + a, base + c, base + b});
+        else
+            out.indices.insert(out.indices.end(), {base + a, base + b, base + c});
     }
 }
 
@@ -417,7 +439,8 @@ Mesh flatten_triangles(const Scene& scene) {
         std::uint32_t depth;
     };
     std::vector<Item> stack;
-    for (auto it = scene.roots.rbegin(); it != scene.roots.rend(); ++it) stack.push_back({*it, kIdentity, 0});
+    for (auto it = scene.roots.rbegin(); it != scene.roots.rend(); ++it)
+        stack.push_back({*it, kIdentity, 0});
     while (!stack.empty()) {
         const Item item = stack.back();
         stack.pop_back();
@@ -426,7 +449,8 @@ Mesh flatten_triangles(const Scene& scene) {
         const Node& node = scene.nodes[item.node];
         const M4 world = mul(item.parent, node.transform.to_matrix());
         for (const std::uint32_t s : node.shapes) {
-            if (s >= scene.shapes.size() || scene.shapes[s].mode != PrimitiveMode::Triangles) continue;
+            if (s >= scene.shapes.size() || scene.shapes[s].mode != PrimitiveMode::Triangles)
+                continue;
             reached[s] = true;
             append_instance(out, scene.shapes[s].mesh, world);
         }
@@ -444,9 +468,12 @@ Result<QualityReport> compare(const Mesh& a, const Mesh& b, const QualityOptions
     MESHPOST_TRY(check(a, "A"));
     MESHPOST_TRY(check(b, "B"));
     const Surface sa = make_surface(a), sb = make_surface(b);
-    if (!(sa.running_area.back() > 0)) return make_error(ErrorCode::InvalidMesh, "mesh A has zero area");
-    if (!(sb.running_area.back() > 0)) return make_error(ErrorCode::InvalidMesh, "mesh B has zero area");
-    const unsigned threads = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+    if (!(sa.running_area.back() > 0))
+        return make_error(ErrorCode::InvalidMesh, "mesh A has zero area");
+    if (!(sb.running_area.back() > 0))
+        return make_error(ErrorCode::InvalidMesh, "mesh B has zero area");
+    const unsigned threads =
+        options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
 
     QualityReport r;
     r.vertices_a = a.vertex_count();

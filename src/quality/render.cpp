@@ -24,7 +24,9 @@ struct V3 {
 };
 V3 sub(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
 double dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-V3 cross(V3 a, V3 b) { return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x}; }
+V3 cross(V3 a, V3 b) {
+    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
 double norm(V3 a) { return std::sqrt(dot(a, a)); }
 V3 scale(V3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
 
@@ -32,7 +34,8 @@ void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
     for (int s = 24; s >= 0; s -= 8) out.push_back(static_cast<std::uint8_t>(v >> s));
 }
 
-void put_chunk(std::vector<std::uint8_t>& out, const char (&type)[5], std::span<const std::uint8_t> data) {
+void put_chunk(std::vector<std::uint8_t>& out, const char (&type)[5],
+               std::span<const std::uint8_t> data) {
     put_u32(out, static_cast<std::uint32_t>(data.size()));
     const std::size_t start = out.size();
     out.insert(out.end(), type, type + 4);
@@ -48,7 +51,8 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
         return make_error(ErrorCode::Usage, "render: image size must be 1..16384 pixels per side");
     MESHPOST_TRY(validate(mesh));
     V3 view{o.view[0], o.view[1], o.view[2]};
-    if (!(norm(view) > 0)) return make_error(ErrorCode::Usage, "render: the view direction is zero");
+    if (!(norm(view) > 0))
+        return make_error(ErrorCode::Usage, "render: the view direction is zero");
     view = scale(view, 1 / norm(view));
     V3 right = cross({o.up[0], o.up[1], o.up[2]}, view);
     if (!(norm(right) > 1e-9 * norm({o.up[0], o.up[1], o.up[2]})))
@@ -61,7 +65,8 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
     img.height = o.height;
     img.rgb.resize(std::size_t{o.width} * o.height * 3);
     for (std::size_t i = 0; i < img.rgb.size(); i += 3)
-        std::copy(o.background.begin(), o.background.end(), img.rgb.begin() + static_cast<std::ptrdiff_t>(i));
+        std::copy(o.background.begin(), o.background.end(),
+                  img.rgb.begin() + static_cast<std::ptrdiff_t>(i));
     if (mesh.face_count() == 0) return img;
 
     // Fit the bounding sphere of the bounding box into the image.
@@ -69,7 +74,8 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
     const V3 centre{0.5 * (double(b.min.x) + b.max.x), 0.5 * (double(b.min.y) + b.max.y),
                     0.5 * (double(b.min.z) + b.max.z)};
     const double radius = std::max(0.5 * b.diagonal(), 1e-30);
-    const double px_per_unit = 0.5 * std::min(o.width, o.height) * (1 - 2 * std::clamp(o.margin, 0.0, 0.45)) / radius;
+    const double px_per_unit =
+        0.5 * std::min(o.width, o.height) * (1 - 2 * std::clamp(o.margin, 0.0, 0.45)) / radius;
 
     std::vector<double> sx(mesh.vertex_count()), sy(mesh.vertex_count()), sz(mesh.vertex_count());
     for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
@@ -79,18 +85,21 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
         sy[v] = 0.5 * o.height - dot(d, up) * px_per_unit;
         sz[v] = dot(d, view);  // larger = nearer the camera
     }
-    std::vector<float> depth(std::size_t{o.width} * o.height, -std::numeric_limits<float>::infinity());
+    std::vector<float> depth(std::size_t{o.width} * o.height,
+                             -std::numeric_limits<float>::infinity());
     const double half_wire = 0.5 * o.wire_width;
 
     for (std::size_t f = 0; f < mesh.face_count(); ++f) {
         const auto [i0, i1, i2] = mesh.face(f);
         const Vec3f &p0 = mesh.positions[i0], &p1 = mesh.positions[i1], &p2 = mesh.positions[i2];
-        const V3 n = cross(sub({p1.x, p1.y, p1.z}, {p0.x, p0.y, p0.z}), sub({p2.x, p2.y, p2.z}, {p0.x, p0.y, p0.z}));
+        const V3 n = cross(sub({p1.x, p1.y, p1.z}, {p0.x, p0.y, p0.z}),
+                           sub({p2.x, p2.y, p2.z}, {p0.x, p0.y, p0.z}));
         const double nl = norm(n);
         if (!(nl > 0)) continue;
         const double light = 0.15 + 0.85 * std::abs(dot(n, view)) / nl;
         std::array<std::uint8_t, 3> shade;
-        for (int k = 0; k < 3; ++k) shade[k] = static_cast<std::uint8_t>(std::lround(o.surface[k] * light));
+        for (int k = 0; k < 3; ++k)
+            shade[k] = static_cast<std::uint8_t>(std::lround(o.surface[k] * light));
 
         const double x0 = sx[i0], y0 = sy[i0], x1 = sx[i1], y1 = sy[i1], x2 = sx[i2], y2 = sy[i2];
         const double area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0);
@@ -99,10 +108,14 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
                      len2 = std::hypot(x1 - x0, y1 - y0);
         // Clamped before the conversion so that no value can overflow a long.
         const double wmax = double(o.width) - 1, hmax = double(o.height) - 1;
-        const auto lo_x = static_cast<long>(std::clamp(std::floor(std::min({x0, x1, x2})), 0.0, wmax));
-        const auto hi_x = static_cast<long>(std::clamp(std::ceil(std::max({x0, x1, x2})), 0.0, wmax));
-        const auto lo_y = static_cast<long>(std::clamp(std::floor(std::min({y0, y1, y2})), 0.0, hmax));
-        const auto hi_y = static_cast<long>(std::clamp(std::ceil(std::max({y0, y1, y2})), 0.0, hmax));
+        const auto lo_x =
+            static_cast<long>(std::clamp(std::floor(std::min({x0, x1, x2})), 0.0, wmax));
+        const auto hi_x =
+            static_cast<long>(std::clamp(std::ceil(std::max({x0, x1, x2})), 0.0, wmax));
+        const auto lo_y =
+            static_cast<long>(std::clamp(std::floor(std::min({y0, y1, y2})), 0.0, hmax));
+        const auto hi_y =
+            static_cast<long>(std::clamp(std::ceil(std::max({y0, y1, y2})), 0.0, hmax));
         for (long y = lo_y; y <= hi_y; ++y) {
             const double py = y + 0.5;
             for (long x = lo_x; x <= hi_x; ++x) {
@@ -113,23 +126,27 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
                 const double w2 = 1 - w0 - w1;
                 if (w0 < 0 || w1 < 0 || w2 < 0) continue;
                 const auto z = static_cast<float>(w0 * sz[i0] + w1 * sz[i1] + w2 * sz[i2]);
-                const std::size_t pi = static_cast<std::size_t>(y) * o.width + static_cast<std::size_t>(x);
+                const std::size_t pi =
+                    static_cast<std::size_t>(y) * o.width + static_cast<std::size_t>(x);
                 if (z <= depth[pi]) continue;
                 depth[pi] = z;
                 bool on_wire = false;
                 if (o.wireframe) {
                     const double a = std::abs(area);
-                    on_wire = w0 * a / len0 < half_wire || w1 * a / len1 < half_wire || w2 * a / len2 < half_wire;
+                    on_wire = w0 * a / len0 < half_wire || w1 * a / len1 < half_wire ||
+                              w2 * a / len2 < half_wire;
                 }
                 const auto& c = on_wire ? o.wire : shade;
-                std::copy(c.begin(), c.end(), img.rgb.begin() + static_cast<std::ptrdiff_t>(3 * pi));
+                std::copy(c.begin(), c.end(),
+                          img.rgb.begin() + static_cast<std::ptrdiff_t>(3 * pi));
             }
         }
     }
     return img;
 }
 
-Image side_by_side(std::span<const Image> images, std::uint32_t gap, std::array<std::uint8_t, 3> background) {
+Image side_by_side(std::span<const Image> images, std::uint32_t gap,
+                   std::array<std::uint8_t, 3> background) {
     Image out;
     for (std::size_t i = 0; i < images.size(); ++i) {
         out.width += images[i].width + (i ? gap : 0);
@@ -137,19 +154,23 @@ Image side_by_side(std::span<const Image> images, std::uint32_t gap, std::array<
     }
     out.rgb.resize(std::size_t{out.width} * out.height * 3);
     for (std::size_t i = 0; i < out.rgb.size(); i += 3)
-        std::copy(background.begin(), background.end(), out.rgb.begin() + static_cast<std::ptrdiff_t>(i));
+        std::copy(background.begin(), background.end(),
+                  out.rgb.begin() + static_cast<std::ptrdiff_t>(i));
     std::uint32_t x0 = 0;
     for (const Image& im : images) {
         for (std::uint32_t y = 0; y < im.height; ++y)
-            std::copy_n(im.rgb.begin() + static_cast<std::ptrdiff_t>(std::size_t{y} * im.width * 3), std::size_t{im.width} * 3,
-                        out.rgb.begin() + static_cast<std::ptrdiff_t>((std::size_t{y} * out.width + x0) * 3));
+            std::copy_n(im.rgb.begin() + static_cast<std::ptrdiff_t>(std::size_t{y} * im.width * 3),
+                        std::size_t{im.width} * 3,
+                        out.rgb.begin() +
+                            static_cast<std::ptrdiff_t>((std::size_t{y} * out.width + x0) * 3));
         x0 += im.width + gap;
     }
     return out;
 }
 
 Result<std::vector<std::uint8_t>> encode_png(const Image& image) {
-    if (image.width == 0 || image.height == 0 || image.rgb.size() != std::size_t{image.width} * image.height * 3)
+    if (image.width == 0 || image.height == 0 ||
+        image.rgb.size() != std::size_t{image.width} * image.height * 3)
         return make_error(ErrorCode::Usage, "encode_png: image size and pixel buffer disagree");
     const std::size_t row = std::size_t{image.width} * 3;
     std::vector<std::uint8_t> raw;

@@ -179,12 +179,14 @@ void report_input(const Mesh& mesh, const Connectivity& c, Diagnostics& diagnost
 // Skinning (glTF JOINTS_n / WEIGHTS_n, per vertex): the new vertex on edge (a, b)
 // gets the union of both endpoints' joints with averaged weights, the four
 // largest kept (ties: lower joint id) and renormalised to sum 1.
-void blend_skin_weights(const Mesh& in, const Connectivity& c, const std::vector<std::uint8_t>& marked,
+void blend_skin_weights(const Mesh& in, const Connectivity& c,
+                        const std::vector<std::uint8_t>& marked,
                         const std::vector<std::uint32_t>& edge_vertex, Mesh& out) {
     for (std::size_t ji = 0; ji < in.attributes.size(); ++ji) {
         const AttributeChannel& jin = in.attributes[ji];
         if (jin.kind != AttributeKind::Joints || jin.binding != Binding::PerVertex) continue;
-        const std::string suffix = jin.name.substr(std::min(jin.name.size(), jin.name.rfind('_') + 1));
+        const std::string suffix =
+            jin.name.substr(std::min(jin.name.size(), jin.name.rfind('_') + 1));
         for (std::size_t wi = 0; wi < in.attributes.size(); ++wi) {
             const AttributeChannel& win = in.attributes[wi];
             if (win.kind != AttributeKind::Weights || win.binding != Binding::PerVertex ||
@@ -213,7 +215,8 @@ void blend_skin_weights(const Mesh& in, const Connectivity& c, const std::vector
                     for (int k = i; k > 0; --k) {
                         const auto& x = cand[k];
                         const auto& y = cand[k - 1];
-                        if (!(x.second > y.second || (x.second == y.second && x.first < y.first))) break;
+                        if (!(x.second > y.second || (x.second == y.second && x.first < y.first)))
+                            break;
                         std::swap(cand[k], cand[k - 1]);
                     }
                 float sum = 0;
@@ -250,7 +253,8 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     if (options.keep_creases) {
         crease_normals = unit_face_normals(in);
         for (const AttributeChannel& a : in.attributes)
-            if (a.kind == AttributeKind::Normal && a.binding == Binding::PerCorner) corner_normals = &a;
+            if (a.kind == AttributeKind::Normal && a.binding == Binding::PerCorner)
+                corner_normals = &a;
         const double cos_limit = std::cos(double(options.crease_angle));
         crease = [&, cos_limit](std::uint32_t h, std::uint32_t t) {
             if (dot(crease_normals[h / 3], crease_normals[t / 3]) < cos_limit) return true;

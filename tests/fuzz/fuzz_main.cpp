@@ -48,11 +48,13 @@ void check_refine(const Mesh& m) {
     }
     check_mesh(r->mesh);
     for (std::size_t i = 0; i < m.vertex_count(); ++i)
-        if (std::memcmp(&m.positions[i], &r->mesh.positions[i], sizeof(Vec3f)) != 0) fail("old vertex moved");
+        if (std::memcmp(&m.positions[i], &r->mesh.positions[i], sizeof(Vec3f)) != 0)
+            fail("old vertex moved");
     std::size_t predicted = 0;
     for (const LevelStats& l : r->stats.levels)
         predicted = l.faces_kept + 2 * l.faces_1to2 + 3 * l.faces_1to3 + 4 * l.faces_1to4;
-    if (!r->stats.levels.empty() && predicted != r->mesh.face_count()) fail("face count differs from prediction");
+    if (!r->stats.levels.empty() && predicted != r->mesh.face_count())
+        fail("face count differs from prediction");
     if (!validate(r->mesh)) fail("refined mesh invalid");
 }
 
@@ -132,15 +134,18 @@ void refine_target(const std::uint8_t* data, std::size_t size) {
     auto r = refine(m, o);
     if (!r) {
         if (validate(m)) {
-            if (r.error().code != ErrorCode::LimitExceeded && r.error().code != ErrorCode::InvalidMesh)
+            if (r.error().code != ErrorCode::LimitExceeded &&
+                r.error().code != ErrorCode::InvalidMesh)
                 fail("refine failed on a valid mesh");
         }
         return;
     }
     check_mesh(r->mesh);
     for (std::size_t i = 0; i < m.vertex_count(); ++i)
-        if (std::memcmp(&m.positions[i], &r->mesh.positions[i], sizeof(Vec3f)) != 0) fail("old vertex moved");
-    if (o.uniform && r->mesh.face_count() != 16 * m.face_count()) fail("uniform level is not 1 -> 4");
+        if (std::memcmp(&m.positions[i], &r->mesh.positions[i], sizeof(Vec3f)) != 0)
+            fail("old vertex moved");
+    if (o.uniform && r->mesh.face_count() != 16 * m.face_count())
+        fail("uniform level is not 1 -> 4");
 }
 
 }  // namespace
