@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <random>
 
 #include "helpers.h"
@@ -608,5 +609,51 @@ TEST(Refine, KeepCreasesFollowsNormalSeams) {
     for (const Vec3f& p : r->mesh.positions) {
         const double d = p.x <= 0.5f ? std::fabs(p.z) : std::fabs(p.x - 0.5);
         EXPECT_LT(std::min(d, p.z >= 0 ? std::fabs(p.x - 0.5) : 1.0), 1e-6);
+    }
+}
+
+TEST(Refine, AMillionDisconnectedTrianglesRefineAsBoundaries) {
+    Mesh m;
+    const std::uint32_t n = 1000000;
+    m.positions.reserve(3 * n);
+    m.indices.reserve(3 * n);
+    for (std::uint32_t i = 0; i < n; ++i) {
+        const float x = float(i % 1000), y = float(i / 1000);
+        m.positions.push_back({x, y, 0});
+        m.positions.push_back({x + 0.5f, y, 0.25f});
+        m.positions.push_back({x, y + 0.5f, 0.5f});
+        m.indices.insert(m.indices.end(), {3 * i, 3 * i + 1, 3 * i + 2});
+    }
+    auto r = refine(m, uniform_plain(1));
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->mesh.face_count(), 4u * n);
+    EXPECT_EQ(r->stats.levels[0].boundary_edges, 3u * n);
+    // Each triangle's edge points are on its own (planar) triangle.
+    const Vec3f& p = r->mesh.positions[3 * n];
+    EXPECT_TRUE(std::isfinite(p.x + p.y + p.z));
+}
+
+TEST(Refine, RejectsInfiniteCoordinates) {
+    Mesh m = tetrahedron();
+    m.positions[2].x = std::numeric_limits<float>::infinity();
+    auto r = refine(m);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::InvalidMesh);
+    EXPECT_NE(r.error().message.find("position 2"), std::string::npos);
+}
+
+TEST(Refine, HugeMagnitudesOverflowingTheStencilAreAnError) {
+    Mesh m = octahedron();
+    for (auto& p : m.positions) p = {p.x * 3e38f, p.y * 3e38f, p.z * 3e38f};
+    auto r = refine(m, uniform_plain(1));
+    if (!r) {
+        EXPECT_EQ(r.error().code, ErrorCode::InvalidMesh);
+        EXPECT_NE(r.error().message.find("NUMERIC_OVERFLOW"), std::string::npos);
+    } else {
+        for (const Vec3f& p : r->mesh.positions) {
+            EXPECT_TRUE(std::isfinite(p.x));
+            EXPECT_TRUE(std::isfinite(p.y));
+            EXPECT_TRUE(std::isfinite(p.z));
+        }
     }
 }

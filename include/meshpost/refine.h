@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "meshpost/mesh.h"
@@ -56,6 +57,9 @@ struct RefineOptions {
     /// that a crease stays a crease. Crease edges: dihedral angle above crease_angle,
     /// or a seam of a per-corner Normal channel. They are always split.
     bool keep_creases = false;
+    /// Called after each level with its number (for progress display); may be
+    /// called from several threads when shapes are refined in parallel.
+    std::function<void(int level)> on_level;
 };
 
 /// What one level did.

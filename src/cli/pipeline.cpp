@@ -47,6 +47,51 @@ int exit_code_for(const Error& e, bool writing) {
     return kExitInternal;
 }
 
+// A progress line on stderr (only when it is a terminal and the work lasts over a
+// second): files in batch mode, refinement levels for a single file.
+class Progress {
+public:
+    Progress(std::size_t total, bool enabled, const char* unit)
+        : total_(total), enabled_(enabled), unit_(unit) {
+        if (enabled_) thread_ = std::thread([this] { loop(); });
+    }
+    ~Progress() {
+        {
+            std::lock_guard<std::mutex> lock(m_);
+            stop_ = true;
+        }
+        cv_.notify_all();
+        if (thread_.joinable()) thread_.join();
+        if (shown_) std::fputs("\r\033[K", stderr);
+    }
+    void tick() { ++done_; }
+    void add_total(std::size_t n) { total_ += n; }
+
+private:
+    void loop() {
+        std::unique_lock<std::mutex> lock(m_);
+        if (cv_.wait_for(lock, std::chrono::seconds(1), [this] { return stop_; })) return;
+        while (!stop_) {
+            const std::size_t d = done_, t = total_;
+            const int width = 30;
+            const int fill = t ? int(width * std::min(d, t) / t) : 0;
+            std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu %s", fill, "##############################",
+                         width - fill, "", d, t, unit_);
+            std::fflush(stderr);
+            shown_ = true;
+            cv_.wait_for(lock, std::chrono::milliseconds(200), [this] { return stop_; });
+        }
+    }
+    std::atomic<std::size_t> total_;
+    bool enabled_;
+    const char* unit_;
+    std::atomic<std::size_t> done_{0};
+    bool stop_ = false, shown_ = false;
+    std::mutex m_;
+    std::condition_variable cv_;
+    std::thread thread_;
+};
+
 namespace {
 
 std::string human_bytes(std::uint64_t b) {
@@ -180,7 +225,7 @@ Result<std::vector<std::uint8_t>> read_stdin(std::uint64_t max) {
 }
 
 FileResult process(const JobOptions& o, const std::string& input, const std::string& output,
-                   unsigned shape_threads) {
+                   unsigned shape_threads, Progress* level_progress) {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
     FileResult r;
@@ -232,7 +277,15 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
                 false);
     }
     if (o.refine) {
-        auto refined = refine(scene, o.refine_options, shape_threads);
+        RefineOptions ro_levels = o.refine_options;
+        if (level_progress) {
+            std::size_t triangle_shapes = 0;
+            for (const Shape& s : scene.shapes)
+                triangle_shapes += s.mode == PrimitiveMode::Triangles;
+            level_progress->add_total(triangle_shapes * std::size_t(std::max(0, ro_levels.levels)));
+            ro_levels.on_level = [level_progress](int) { level_progress->tick(); };
+        }
+        auto refined = refine(scene, ro_levels, shape_threads);
         if (!refined) return fail(std::move(refined).error(), false);
         scene = std::move(refined->scene);
         r.shape_reports = std::move(refined->shapes);
@@ -429,46 +482,6 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
     return j;
 }
 
-class Progress {
-public:
-    Progress(std::size_t total, bool enabled) : total_(total), enabled_(enabled) {
-        if (enabled_) thread_ = std::thread([this] { loop(); });
-    }
-    ~Progress() {
-        {
-            std::lock_guard<std::mutex> lock(m_);
-            stop_ = true;
-        }
-        cv_.notify_all();
-        if (thread_.joinable()) thread_.join();
-        if (shown_) std::fputs("\r\033[K", stderr);
-    }
-    void tick() { ++done_; }
-
-private:
-    void loop() {
-        std::unique_lock<std::mutex> lock(m_);
-        if (cv_.wait_for(lock, std::chrono::seconds(1), [this] { return stop_; })) return;
-        while (!stop_) {
-            const std::size_t d = done_;
-            const int width = 30;
-            const int fill = total_ ? int(width * d / total_) : 0;
-            std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu files", fill,
-                         "##############################", width - fill, "", d, total_);
-            std::fflush(stderr);
-            shown_ = true;
-            cv_.wait_for(lock, std::chrono::milliseconds(200), [this] { return stop_; });
-        }
-    }
-    std::size_t total_;
-    bool enabled_;
-    std::atomic<std::size_t> done_{0};
-    bool stop_ = false, shown_ = false;
-    std::mutex m_;
-    std::condition_variable cv_;
-    std::thread thread_;
-};
-
 }  // namespace
 
 int run_jobs(const JobOptions& o) {
@@ -539,12 +552,15 @@ int run_jobs(const JobOptions& o) {
     const unsigned shape_threads = inputs.size() == 1 ? jobs : 1;
     std::vector<FileResult> results(inputs.size());
     {
-        Progress progress(inputs.size(), ::isatty(2) && o.verbosity >= 0 && inputs.size() > 1);
+        const bool per_level = inputs.size() == 1;
+        Progress progress(per_level ? 0 : inputs.size(), ::isatty(2) && o.verbosity >= 0,
+                          per_level ? "levels" : "files");
         std::atomic<std::size_t> next{0};
         auto work = [&] {
             for (std::size_t i = next++; i < inputs.size(); i = next++) {
                 try {
-                    results[i] = process(o, inputs[i], outputs[i], shape_threads);
+                    results[i] = process(o, inputs[i], outputs[i], shape_threads,
+                                         per_level ? &progress : nullptr);
                 } catch (const std::bad_alloc&) {
                     results[i].input = inputs[i];
                     results[i].output = outputs[i];
@@ -558,7 +574,7 @@ int run_jobs(const JobOptions& o) {
                         make_error(ErrorCode::Internal, e.what(), SourceLocation{inputs[i]});
                     results[i].exit_code = kExitInternal;
                 }
-                progress.tick();
+                if (!per_level) progress.tick();
             }
         };
         if (file_threads <= 1) {

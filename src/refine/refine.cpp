@@ -491,6 +491,7 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
         r.mesh = std::move(lr.mesh);
         current = &r.mesh;
         r.stats.levels.push_back(lr.stats);
+        if (options.on_level) options.on_level(level);
     }
     if (current == &mesh) r.mesh = mesh;
     if (options.recompute_normals && options.levels > 0)
