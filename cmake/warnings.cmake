@@ -22,6 +22,10 @@ endfunction()
 # OpenMesh's headers trip -Wmaybe-uninitialized under g++ 12 (STYLE.md §3); only the
 # files that include OpenMesh get this.
 function(meshpost_openmesh_sources)
-  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS
-    "-Wno-maybe-uninitialized;-Wno-error=maybe-uninitialized;-Wno-shadow;-Wno-pedantic")
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS
+      "-Wno-maybe-uninitialized;-Wno-error=maybe-uninitialized;-Wno-shadow;-Wno-pedantic")
+  else()
+    set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "-Wno-shadow;-Wno-pedantic")
+  endif()
 endfunction()
