@@ -154,9 +154,14 @@ static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadCont
     const auto key_end = l.find_first_of(" \t");
     const std::string_view key = l.substr(0, key_end);
     if (key.find("OFF") == std::string_view::npos) return err("missing OFF header");
-    if (l.find("BINARY") != std::string_view::npos) return Ok{};  // binary OFF: OpenMesh alone
+    // Binary OFF and the 4OFF/nOFF variants cannot be checked here, and OpenMesh
+    // trusts their counts (the fuzzers made it allocate gigabytes): refused.
+    if (l.find("BINARY") != std::string_view::npos)
+        return make_error(ErrorCode::Unsupported, "binary OFF is not supported", ctx.at(line_no));
     const bool dim4 = key.find('4') != std::string_view::npos || key.starts_with("n");
-    if (dim4) return Ok{};  // rare variants (4OFF, nOFF): OpenMesh alone
+    if (dim4)
+        return make_error(ErrorCode::Unsupported, "4OFF/nOFF variants are not supported",
+                          ctx.at(line_no));
     std::string_view counts =
         key_end == std::string_view::npos ? std::string_view() : l.substr(key_end);
     std::vector<std::int64_t> v;
