@@ -206,6 +206,26 @@ Scene as_node_forest(const Scene& in) {
     return out;
 }
 
+// A scene without geometry makes a GLB whose BIN chunk is empty; glTF wants no BIN
+// chunk then (readers such as tinygltf refuse an empty one), so it is dropped.
+void strip_empty_bin_chunk(std::vector<detail::EncodedFile>& files) {
+    for (detail::EncodedFile& f : files) {
+        std::vector<std::uint8_t>& b = f.bytes;
+        if (!f.side_name.empty() || b.size() < 20 || std::memcmp(b.data(), "glTF", 4) != 0)
+            continue;
+        std::uint32_t json_len = 0;
+        std::memcpy(&json_len, b.data() + 12, 4);
+        const std::size_t bin_at = 20 + std::size_t(json_len);
+        if (bin_at + 8 != b.size()) continue;
+        std::uint32_t bin_len = 0;
+        std::memcpy(&bin_len, b.data() + bin_at, 4);
+        if (bin_len != 0 || std::memcmp(b.data() + bin_at + 4, "BIN\0", 4) != 0) continue;
+        b.resize(bin_at);
+        const std::uint32_t total = static_cast<std::uint32_t>(b.size());
+        std::memcpy(b.data() + 8, &total, 4);
+    }
+}
+
 bool is_forest(const Scene& s) {
     std::vector<std::uint32_t> parents(s.nodes.size(), 0);
     for (const Node& n : s.nodes)
@@ -228,15 +248,20 @@ Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene,
                                "nodes shared between parents (DEF/USE) are copied for glTF, which "
                                "allows one parent per node; meshes stay shared",
                                {}});
-        return detail::write_gltf(as_node_forest(scene), f, options, main_name, diagnostics);
+        auto files = detail::write_gltf(as_node_forest(scene), f, options, main_name, diagnostics);
+        if (files) strip_empty_bin_chunk(*files);
+        return files;
     }
     if (is_simple(f)) return detail::write_simple_mesh(scene, f, options, main_name, diagnostics);
     switch (f) {
         case Format::Drc:
             return detail::write_drc(scene, options, main_name, diagnostics);
         case Format::Gltf:
-        case Format::Glb:
-            return detail::write_gltf(scene, f, options, main_name, diagnostics);
+        case Format::Glb: {
+            auto files = detail::write_gltf(scene, f, options, main_name, diagnostics);
+            if (files) strip_empty_bin_chunk(*files);
+            return files;
+        }
         case Format::Vrml:
         case Format::X3d:
         case Format::X3dv:
