@@ -383,7 +383,10 @@ TEST(DracoRejects, TruncationsAndByteFlipsFailCleanly) {
     std::mt19937 rng(12345);
     for (const auto& [name, bytes] : inputs) {
         SCOPED_TRACE(name);
-        for (std::size_t n = 0; n < bytes.size(); ++n) {
+        // Every Draco decode forks a child (decode budget, ROBUSTNESS.md D3), so the
+        // cuts are dense only over the headers and sampled after them.
+        const std::size_t stride = std::max<std::size_t>(1, bytes.size() / 200);
+        for (std::size_t n = 0; n < bytes.size(); n += n < 128 ? 1 : stride) {
             std::vector<std::uint8_t> cut(bytes.begin(),
                                           bytes.begin() + static_cast<std::ptrdiff_t>(n));
             auto r = read_scene(cut, name);
@@ -391,7 +394,7 @@ TEST(DracoRejects, TruncationsAndByteFlipsFailCleanly) {
                 EXPECT_EQ(r.error().where.file, name);
             }
         }
-        for (int i = 0; i < 1500; ++i) {
+        for (int i = 0; i < 300; ++i) {
             std::vector<std::uint8_t> bad = bytes;
             bad[rng() % bad.size()] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
             auto r = read_scene(bad, name);

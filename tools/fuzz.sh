@@ -3,11 +3,17 @@
 # two at a time; fails on any finding. Seeds are made from fixtures/ and from the
 # bundled example converted to every format. Crashes go to build/fuzz/findings/.
 # Usage: tools/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     (default 60 s, all targets)
+#        tools/fuzz.sh ci          (fixed seed and input count per target: what .ci/run does)
 #        tools/fuzz.sh long        (3600 s per target, corpus kept in build/fuzz/corpus)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs=${1:-60}
+mode=time
 [ "$secs" = long ] && secs=3600
+# ci: a fixed number of inputs from a fixed seed and a fresh corpus, so that a run
+# here and CI's run on a fresh clone try the same inputs (no finding appears in CI
+# that a local run of the same commit did not show). The time cap only shortens it.
+[ "$secs" = ci ] && mode=ci && secs=150
 shift || true
 targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=(vrml x3dv x3d gzip drc gltf obj ply off stl refine pipeline)
@@ -22,7 +28,7 @@ if [ -n "$cli" ]; then
   for f in obj ply off stl wrl x3d x3dv glb drc; do
     "$cli" convert fixtures/examples/knot.obj -o "$fz/seeds/knot.$f" -q 2>/dev/null || true
   done
-  gzip -kf "$fz/seeds/knot.wrl" 2>/dev/null || true
+  gzip -nkf "$fz/seeds/knot.wrl" 2>/dev/null || true
 fi
 seed_dirs() {
   case "$1" in
@@ -38,8 +44,20 @@ seed_glob() {
     off) echo "*.off" ;; stl) echo "*.stl" ;; refine) echo "*.off" ;; pipeline) echo "*" ;;
   esac
 }
+# Inputs per target in ci mode: about 30 s each on the 2-core CI machine (the
+# Draco targets fork a decoder child per input, ROBUSTNESS.md D3).
+ci_runs() {
+  case "$1" in
+    drc) echo 4000 ;; gltf|pipeline) echo 8000 ;; refine) echo 40000 ;; *) echo 20000 ;;
+  esac
+}
 run_one() {
   local t=$1 corpus="$fz/corpus/$1"
+  local how=(-max_total_time="$secs")
+  if [ "$mode" = ci ]; then
+    corpus="$fz/corpus-ci/$1"; rm -rf "$corpus"
+    how=(-seed=1 -runs="$(ci_runs "$t")" -max_total_time="$secs")
+  fi
   mkdir -p "$corpus"
   for g in $(seed_glob "$t"); do
     for d in $(seed_dirs "$t") "$fz/seeds"; do
@@ -48,11 +66,15 @@ run_one() {
   done
   local dict=()
   [ -f "tests/fuzz/$t.dict" ] && dict=(-dict="tests/fuzz/$t.dict")
-  local log="$fz/findings/$t.log"
-  if "$fz/tests/fuzz/fuzz_$t" "$corpus" "${dict[@]}" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
+  local log="$fz/findings/$t.log" t0
+  t0=$(date +%s)
+  # Earlier findings (tests/regressions/<target>/) are replayed first, read-only.
+  local extra=()
+  [ -d "tests/regressions/$t" ] && extra=("tests/regressions/$t")
+  if "$fz/tests/fuzz/fuzz_$t" "$corpus" "${extra[@]}" "${dict[@]}" "${how[@]}" -timeout=10 -rss_limit_mb=2048 \
        -malloc_limit_mb=1024 -max_len=65536 -artifact_prefix="$fz/findings/$t-" -print_final_stats=1 \
        >"$log" 2>&1; then
-    echo "fuzz_$t: ok, $(grep -m1 'stat::number_of_executed_units' "$log" | awk '{print $2}') executions in ${secs} s"
+    echo "fuzz_$t: ok, $(grep -m1 'stat::number_of_executed_units' "$log" | awk '{print $2}') executions in $(( $(date +%s) - t0 )) s"
   else
     echo "fuzz_$t: FINDING (see $log)"; tail -30 "$log"; return 1
   fi

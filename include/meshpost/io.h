@@ -49,6 +49,11 @@ struct Limits {
     std::uint64_t max_faces = 10'000'000;             ///< --max-faces (per mesh, input)
     std::uint32_t max_depth = 256;                    ///< --max-depth (nesting)
     std::uint32_t max_polygon_size = 8192;            ///< vertices of one polygon
+    /// Draco payloads are decoded in a forked child process with this much memory
+    /// and CPU time (ROBUSTNESS.md D3: Draco 1.5.5 trusts the counts in the file).
+    std::uint64_t max_decode_memory = 2ull << 30;  ///< --max-decode-memory (bytes)
+    std::uint32_t max_decode_seconds = 60;         ///< --max-decode-seconds (CPU)
+    bool isolate_decoders = true;  ///< false: decode in this process (no budget)
 };
 
 struct ReadOptions {

@@ -76,6 +76,15 @@ void add_io_options(CLI::App& cmd, JobOptions& o) {
         ->default_val(l.max_vertices);
     cmd.add_option("--max-depth", l.max_depth, "Limit on node nesting depth")
         ->default_val(l.max_depth);
+    cmd.add_option("--max-decode-memory", l.max_decode_memory,
+                   "Memory budget (bytes) of the child process that decodes Draco data")
+        ->default_val(l.max_decode_memory);
+    cmd.add_option("--max-decode-seconds", l.max_decode_seconds,
+                   "CPU-time budget of the child process that decodes Draco data")
+        ->default_val(l.max_decode_seconds);
+    cmd.add_flag_callback(
+        "--no-decode-isolation", [&l] { l.isolate_decoders = false; },
+        "Decode Draco data in this process, without the budget (trusted inputs only)");
     WriteOptions& w = o.write_options;
     cmd.add_flag("--draco", w.draco, "Draco-compress glTF/GLB output (KHR_draco_mesh_compression)");
     cmd.add_option("--qp,--quantize-position", w.draco_position_bits,

@@ -7,6 +7,7 @@
 #include <cstring>
 #include <string>
 
+#include "io/decode_guard.h"
 #include "io/draco_convert.h"
 #include "io/drc_header.h"
 #include "io/formats.h"
@@ -118,46 +119,70 @@ Result<DracoHeader> check_draco_header(std::span<const std::uint8_t> bytes,
     return h;
 }
 
+namespace {
+
+// Decodes in whatever process it is called in (run_guarded's child by default).
+Result<Mesh> decode_drc(std::span<const std::uint8_t> bytes, const DracoHeader& h,
+                        const ReadContext& ctx) {
+    const std::string version = num(h.major) + "." + num(h.minor);
+    draco::DecoderBuffer buffer;
+    buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    draco::Decoder decoder;
+    auto wrap = [&](const draco::Status& st) {
+        return make_error(ErrorCode::Parse,
+                          "Draco " + version + (h.method == 1 ? " edgebreaker" : " sequential") +
+                              " decode failed: " + st.error_msg_string() + " (file is " +
+                              num(bytes.size()) + " bytes; truncated or corrupt?)",
+                          ctx.at());
+    };
+    if (h.geometry == 0) {
+        auto pc = decoder.DecodePointCloudFromBuffer(&buffer);
+        if (!pc.ok()) return wrap(pc.status());
+        return make_error(ErrorCode::Unsupported,
+                          "Draco point cloud (" + num(pc.value()->num_points()) +
+                              " points, no faces): nothing to refine",
+                          ctx.at());
+    }
+    auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
+    if (!decoded.ok()) return wrap(decoded.status());
+    const draco::Mesh& dm = *decoded.value();
+    if (h.declared_faces && *h.declared_faces != dm.num_faces())
+        return make_error(ErrorCode::Parse,
+                          "Draco header declares " + num(*h.declared_faces) + " faces but " +
+                              num(dm.num_faces()) + " were decoded",
+                          ctx.at());
+    if (dm.num_faces() == 0)
+        return make_error(
+            ErrorCode::Unsupported,
+            "Draco mesh with " + num(dm.num_points()) + " points and no faces: nothing to refine",
+            ctx.at());
+    FromDracoOptions opt;
+    opt.weld_duplicate_positions = true;  // D12: Draco splits points at seams
+    opt.what = "Draco";
+    return mesh_from_draco(dm, ctx, opt);
+}
+
+}  // namespace
+
 Result<Scene> read_drc(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
     try {
         MESHPOST_ASSIGN_OR_RETURN(const DracoHeader h, check_draco_header(bytes, ctx));
         const std::string version = num(h.major) + "." + num(h.minor);
-        draco::DecoderBuffer buffer;
-        buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-        draco::Decoder decoder;
-        auto wrap = [&](const draco::Status& st) {
-            return make_error(ErrorCode::Parse,
-                              "Draco " + version +
-                                  (h.method == 1 ? " edgebreaker" : " sequential") +
-                                  " decode failed: " + st.error_msg_string() + " (file is " +
-                                  num(bytes.size()) + " bytes; truncated or corrupt?)",
-                              ctx.at());
+        // D3: Draco 1.5.5 allocates from counts deep in the bitstream that the
+        // header check cannot see; decode under a memory and CPU budget.
+        auto work = [&](const ReadContext& c) -> Result<std::vector<std::uint8_t>> {
+            MESHPOST_ASSIGN_OR_RETURN(const Mesh m, decode_drc(bytes, h, c));
+            ByteWriter w;
+            write_mesh(w, m);
+            return std::move(w.bytes());
         };
-        if (h.geometry == 0) {
-            auto pc = decoder.DecodePointCloudFromBuffer(&buffer);
-            if (!pc.ok()) return wrap(pc.status());
-            return make_error(ErrorCode::Unsupported,
-                              "Draco point cloud (" + num(pc.value()->num_points()) +
-                                  " points, no faces): nothing to refine",
+        MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> encoded,
+                                  run_guarded(work, ctx, "Draco"));
+        Mesh mesh;
+        ByteReader r(encoded);
+        if (!read_mesh(r, mesh) || !r.at_end())
+            return make_error(ErrorCode::Internal, "malformed mesh from the Draco decoder",
                               ctx.at());
-        }
-        auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
-        if (!decoded.ok()) return wrap(decoded.status());
-        const draco::Mesh& dm = *decoded.value();
-        if (h.declared_faces && *h.declared_faces != dm.num_faces())
-            return make_error(ErrorCode::Parse,
-                              "Draco header declares " + num(*h.declared_faces) + " faces but " +
-                                  num(dm.num_faces()) + " were decoded",
-                              ctx.at());
-        if (dm.num_faces() == 0)
-            return make_error(ErrorCode::Unsupported,
-                              "Draco mesh with " + num(dm.num_points()) +
-                                  " points and no faces: nothing to refine",
-                              ctx.at());
-        FromDracoOptions opt;
-        opt.weld_duplicate_positions = true;  // D12: Draco splits points at seams
-        opt.what = "Draco";
-        MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, mesh_from_draco(dm, ctx, opt));
         std::string stem = std::filesystem::path(ctx.name).stem().string();
         Scene scene = Scene::from_mesh(std::move(mesh), stem);
         scene.shapes[0].source_node =

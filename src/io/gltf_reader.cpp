@@ -36,6 +36,7 @@
 #include <string>
 
 #include "core/atomic_file.h"
+#include "io/decode_guard.h"
 #include "io/draco_convert.h"
 #include "io/drc_header.h"
 #include "io/formats.h"
@@ -600,60 +601,90 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
     // otherwise). Accessor counts that differ from the decoded counts (D11) are
     // reported, not fatal: Draco-2017-era files (2CylinderEngine) have them, and the
     // decoded counts are what is used.
-    std::size_t count_mismatches = 0;
-    if (j.contains("meshes") && j["meshes"].is_array()) {
-        const auto& meshes = j["meshes"];
-        for (std::size_t m = 0; m < meshes.size(); ++m)
-            for (std::size_t k = 0; k < meshes[m]["primitives"].size(); ++k) {
-                const json& p = meshes[m]["primitives"][k];
-                if (!p.contains("extensions") || !p["extensions"].is_object() ||
-                    !p["extensions"].contains("KHR_draco_mesh_compression"))
-                    continue;
-                const std::string ptr = "/meshes/" + num(m) + "/primitives/" + num(k) +
-                                        "/extensions/KHR_draco_mesh_compression";
-                const json& d = p["extensions"]["KHR_draco_mesh_compression"];
-                const json& bv = j["bufferViews"][d["bufferView"].get<std::size_t>()];
-                const std::uint64_t buf = get_u64(bv, "buffer"), off = get_u64(bv, "byteOffset"),
-                                    len = get_u64(bv, "byteLength");
-                if (buf >= buffer_data.size() || off + len > buffer_data[buf].size())
-                    return perr(ptr, "Draco bufferView data is missing");
-                const std::span<const std::uint8_t> payload(buffer_data[buf].data() + off,
-                                                            static_cast<std::size_t>(len));
-                MESHPOST_TRY(check_draco_header(payload, ctx));
-                draco::DecoderBuffer db;
-                db.Init(reinterpret_cast<const char*>(payload.data()), payload.size());
-                draco::Decoder decoder;
-                auto decoded = decoder.DecodeMeshFromBuffer(&db);
-                if (!decoded.ok())
-                    return perr(ptr, "Draco decode failed: " + decoded.status().error_msg_string());
-                const draco::Mesh& dm = *decoded.value();
-                // D4: Draco's sequential decoder does not check face indices.
-                for (std::uint32_t f = 0; f < dm.num_faces(); ++f)
-                    for (int c = 0; c < 3; ++c)
-                        if (dm.face(draco::FaceIndex(f))[c].value() >= dm.num_points())
-                            return perr(ptr, "DRACO_INDEX_RANGE: face " + num(f) + " uses point " +
-                                                 num(dm.face(draco::FaceIndex(f))[c].value()) +
-                                                 " of " + num(dm.num_points()));
-                if (p.contains("indices")) {
-                    const std::uint64_t count =
-                        get_u64(j["accessors"][p["indices"].get<std::size_t>()], "count");
-                    if (count != 3ull * dm.num_faces()) ++count_mismatches;
+    // The payloads are decoded in a child process under the decode budget (D3:
+    // Draco 1.5.5 allocates from counts it has not checked); the parent decodes
+    // them again only once they are known to fit.
+    auto probe = [&](const ReadContext& child) -> Result<std::vector<std::uint8_t>> {
+        std::uint64_t count_mismatches = 0;
+        if (j.contains("meshes") && j["meshes"].is_array()) {
+            const auto& meshes = j["meshes"];
+            for (std::size_t m = 0; m < meshes.size(); ++m)
+                for (std::size_t k = 0; k < meshes[m]["primitives"].size(); ++k) {
+                    const json& p = meshes[m]["primitives"][k];
+                    if (!p.contains("extensions") || !p["extensions"].is_object() ||
+                        !p["extensions"].contains("KHR_draco_mesh_compression"))
+                        continue;
+                    const std::string ptr = "/meshes/" + num(m) + "/primitives/" + num(k) +
+                                            "/extensions/KHR_draco_mesh_compression";
+                    const json& d = p["extensions"]["KHR_draco_mesh_compression"];
+                    const json& bv = j["bufferViews"][d["bufferView"].get<std::size_t>()];
+                    const std::uint64_t buf = get_u64(bv, "buffer"),
+                                        off = get_u64(bv, "byteOffset"),
+                                        len = get_u64(bv, "byteLength");
+                    if (buf >= buffer_data.size() || off + len > buffer_data[buf].size())
+                        return perr(ptr, "Draco bufferView data is missing");
+                    const std::span<const std::uint8_t> payload(buffer_data[buf].data() + off,
+                                                                static_cast<std::size_t>(len));
+                    MESHPOST_TRY(check_draco_header(payload, child));
+                    draco::DecoderBuffer db;
+                    db.Init(reinterpret_cast<const char*>(payload.data()), payload.size());
+                    draco::Decoder decoder;
+                    auto decoded = decoder.DecodeMeshFromBuffer(&db);
+                    if (!decoded.ok())
+                        return perr(ptr,
+                                    "Draco decode failed: " + decoded.status().error_msg_string());
+                    const draco::Mesh& dm = *decoded.value();
+                    // D4: Draco's sequential decoder does not check face indices.
+                    for (std::uint32_t f = 0; f < dm.num_faces(); ++f)
+                        for (int c = 0; c < 3; ++c)
+                            if (dm.face(draco::FaceIndex(f))[c].value() >= dm.num_points())
+                                return perr(ptr, "DRACO_INDEX_RANGE: face " + num(f) +
+                                                     " uses point " +
+                                                     num(dm.face(draco::FaceIndex(f))[c].value()) +
+                                                     " of " + num(dm.num_points()));
+                    if (p.contains("indices")) {
+                        const std::uint64_t count =
+                            get_u64(j["accessors"][p["indices"].get<std::size_t>()], "count");
+                        if (count != 3ull * dm.num_faces()) ++count_mismatches;
+                    }
+                    if (!d.contains("attributes") || !d["attributes"].is_object())
+                        return perr(ptr + "/attributes", "missing");
+                    for (const auto& [name, id] : d["attributes"].items()) {
+                        if (!id.is_number_unsigned() ||
+                            dm.GetAttributeByUniqueId(id.get<std::uint32_t>()) == nullptr)
+                            return perr(
+                                ptr + "/attributes/" + name,
+                                "attribute id " + id.dump() + " is not in the Draco payload");
+                        if (!p["attributes"].contains(name))
+                            return perr(ptr + "/attributes/" + name,
+                                        "not among the primitive's attributes");
+                        const std::uint64_t count = get_u64(
+                            j["accessors"][p["attributes"][name].get<std::size_t>()], "count");
+                        if (count != dm.num_points()) ++count_mismatches;
+                    }
                 }
-                if (!d.contains("attributes") || !d["attributes"].is_object())
-                    return perr(ptr + "/attributes", "missing");
-                for (const auto& [name, id] : d["attributes"].items()) {
-                    if (!id.is_number_unsigned() ||
-                        dm.GetAttributeByUniqueId(id.get<std::uint32_t>()) == nullptr)
-                        return perr(ptr + "/attributes/" + name,
-                                    "attribute id " + id.dump() + " is not in the Draco payload");
-                    if (!p["attributes"].contains(name))
-                        return perr(ptr + "/attributes/" + name,
-                                    "not among the primitive's attributes");
-                    const std::uint64_t count =
-                        get_u64(j["accessors"][p["attributes"][name].get<std::size_t>()], "count");
-                    if (count != dm.num_points()) ++count_mismatches;
-                }
-            }
+        }
+        ByteWriter w;
+        w.u64(count_mismatches);
+        return std::move(w.bytes());
+    };
+    bool has_draco_payload = false;
+    if (j.contains("meshes") && j["meshes"].is_array())
+        for (const json& m : j["meshes"])
+            if (m.is_object() && m.contains("primitives") && m["primitives"].is_array())
+                for (const json& p : m["primitives"])
+                    has_draco_payload =
+                        has_draco_payload ||
+                        (p.is_object() && p.contains("extensions") && p["extensions"].is_object() &&
+                         p["extensions"].contains("KHR_draco_mesh_compression"));
+    std::uint64_t count_mismatches = 0;
+    if (has_draco_payload) {
+        MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> probed,
+                                  run_guarded(probe, ctx, "Draco"));
+        ByteReader r(probed);
+        if (!r.u64(count_mismatches) || !r.at_end())
+            return make_error(ErrorCode::Internal, "malformed result from the Draco probe",
+                              ctx.at());
     }
     if (count_mismatches > 0)
         ctx.report(Diagnostic::Kind::Note,

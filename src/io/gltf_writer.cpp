@@ -397,6 +397,17 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
                         for (const auto& [name, a] : p["attributes"].items()) target(a, 34962);
                 }
         }
+        // glTF arrays, when present, must not be empty (validator EMPTY_ENTITY): an
+        // empty scene gets no "meshes": [] or "accessors": [] (fuzz finding).
+        auto drop_empty_arrays = [](json& object) {
+            for (auto it = object.begin(); it != object.end();)
+                it = it->is_array() && it->empty() ? object.erase(it) : std::next(it);
+        };
+        drop_empty_arrays(j);
+        for (const char* key : {"scenes", "nodes"})
+            if (j.contains(key) && j[key].is_array())
+                for (json& e : j[key])
+                    if (e.is_object()) drop_empty_arrays(e);
         const std::string text = j.dump();
         std::vector<EncodedFile> files;
         if (format == Format::Glb) {

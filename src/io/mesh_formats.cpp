@@ -89,6 +89,134 @@ void report_ply_gaps(std::span<const std::uint8_t> bytes, const draco::Mesh& dm,
                 " vertices whose position equals another's");
 }
 
+// Draco's ObjDecoder (1.5.5) uses face indices unchecked (a position index past
+// the vertices, or a relative one before the first, writes out of bounds: fuzz
+// finding). This pass reads the file the way ObjDecoder does -- the same line
+// prefixes ("v ", "vt", "vn", "f"), the same index syntax, relative indices
+// against the counts so far -- and rejects any index Draco would misuse, naming
+// line and column. Syntax errors are left to Draco, which reports them.
+Status check_obj_indices(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
+    const char* const text = reinterpret_cast<const char*>(bytes.data());
+    const std::size_t n = bytes.size();
+    auto is_space = [](char c) {
+        return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
+    };
+    struct FaceLine {
+        std::size_t offset;
+        std::uint32_t line;
+        std::size_t line_start;
+        std::uint64_t pos_so_far, tex_so_far, nrm_so_far;
+    };
+    std::vector<FaceLine> faces;
+    std::uint64_t pos = 0, tex = 0, nrm = 0;
+    std::uint32_t line = 1;
+    std::size_t line_start = 0;
+    std::size_t i = 0;
+    auto skip_line = [&] {
+        while (i < n && text[i] != '\n') ++i;
+        if (i < n) {
+            ++i;
+            ++line;
+            line_start = i;
+        }
+    };
+    while (true) {
+        while (i < n && is_space(text[i])) {
+            if (text[i] == '\n') {
+                ++line;
+                line_start = i + 1;
+            }
+            ++i;
+        }
+        if (i >= n) break;
+        const char c0 = text[i], c1 = i + 1 < n ? text[i + 1] : '\0';
+        if (c0 == 'v' && c1 == ' ')
+            ++pos;
+        else if (c0 == 'v' && c1 == 'n')
+            ++nrm;
+        else if (c0 == 'v' && c1 == 't')
+            ++tex;
+        else if (c0 == 'f')
+            faces.push_back(FaceLine{i + 1, line, line_start, pos, tex, nrm});
+        skip_line();
+    }
+    for (const FaceLine& f : faces) {
+        std::size_t k = f.offset;
+        auto where = [&](std::size_t at) {
+            return ctx.at(f.line, static_cast<std::uint32_t>(at - f.line_start + 1));
+        };
+        // ParseSignedInt: optional sign, digits accumulated in uint32 (wrapping).
+        auto parse_int = [&](std::int64_t& out) {
+            bool negative = false;
+            if (k < n && (text[k] == '+' || text[k] == '-')) negative = text[k++] == '-';
+            std::uint32_t v = 0;
+            bool digit = false;
+            while (k < n && text[k] >= '0' && text[k] <= '9') {
+                v = v * 10u + static_cast<std::uint32_t>(text[k++] - '0');
+                digit = true;
+            }
+            if (!digit) return false;
+            out = static_cast<std::int32_t>(negative ? 0u - v : v);
+            return out != 0;
+        };
+        auto check = [&](std::int64_t index, std::uint64_t total, std::uint64_t so_far,
+                         const char* what, std::size_t at) -> Status {
+            const std::string plural = what[0] == 'v' ? "vertices" : what + std::string("s");
+            if (total == 0 && what[0] != 'v') return Ok{};  // Draco ignores the channel
+            const bool ok = index > 0 ? static_cast<std::uint64_t>(index) <= total
+                                      : static_cast<std::uint64_t>(-index) <= so_far;
+            if (ok) return Ok{};
+            return make_error(
+                ErrorCode::Parse,
+                "OBJ face " + std::string(what) + " index " + std::to_string(index) +
+                    (index > 0 ? " is past the " + std::to_string(total)
+                               : " reaches before the first of the " + std::to_string(so_far)) +
+                    " " + plural + (index > 0 ? " in the file" : " defined so far"),
+                where(at));
+        };
+        int parsed = 0;
+        for (int corner = 0; corner < 8; ++corner, ++parsed) {
+            while (k < n && (text[k] == ' ' || text[k] == '\t')) ++k;
+            std::size_t at = k;
+            std::int64_t v = 0, t = 0, nn = 0;
+            if (!parse_int(v)) break;
+            MESHPOST_TRY(check(v, pos, f.pos_so_far, "vertex", at));
+            if (k >= n || text[k] != '/') continue;
+            ++k;
+            if (k >= n) break;
+            if (text[k] != '/') {
+                at = k;
+                if (!parse_int(t)) break;
+                MESHPOST_TRY(check(t, tex, f.tex_so_far, "texture coordinate", at));
+            }
+            if (k < n && text[k] == '/') {
+                ++k;
+                at = k;
+                if (!parse_int(nn)) break;
+                MESHPOST_TRY(check(nn, nrm, f.nrm_so_far, "normal", at));
+            }
+        }
+        // Draco sizes the faces from the whitespace-separated tokens of the line
+        // but maps only the corners that parse; the rest would stay unmapped.
+        int tokens = 0;
+        for (std::size_t q = f.offset; q < n && text[q] != '\n';) {
+            if (is_space(text[q])) {
+                ++q;
+                continue;
+            }
+            ++tokens;
+            while (q < n && !is_space(text[q])) ++q;
+        }
+        if (parsed >= 3 && tokens != parsed)
+            return make_error(ErrorCode::Parse,
+                              "OBJ face line has " + std::to_string(tokens) +
+                                  " entries but only the first " + std::to_string(parsed) +
+                                  " are vertex indices (v, v/vt, v//vn or v/vt/vn)",
+                              where(f.offset));
+    }
+    return Ok{};
+}
+
 Result<Mesh> decode_with_draco(std::span<const std::uint8_t> bytes, Format format,
                                const ReadContext& ctx) {
     draco::DecoderBuffer buffer;
@@ -96,6 +224,7 @@ Result<Mesh> decode_with_draco(std::span<const std::uint8_t> bytes, Format forma
     const char* what = upper_name(format);
     std::unique_ptr<draco::Mesh> dm;
     if (format == Format::Obj) {
+        MESHPOST_TRY(check_obj_indices(bytes, ctx));
         dm = std::make_unique<draco::Mesh>();
         draco::ObjDecoder dec;
         dec.set_deduplicate_input_values(false);  // keep the file's vertices (no silent weld)

@@ -1,0 +1,338 @@
+#include "io/decode_guard.h"
+
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <new>
+
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define MESHPOST_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__)
+#define MESHPOST_ASAN 1
+#endif
+#ifdef MESHPOST_ASAN
+#include <sanitizer/allocator_interface.h>
+#endif
+
+namespace meshpost::detail {
+
+void ByteWriter::u32(std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) bytes_.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+}
+void ByteWriter::u64(std::uint64_t v) {
+    for (int i = 0; i < 8; ++i) bytes_.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+}
+void ByteWriter::str(const std::string& s) {
+    u64(s.size());
+    raw(s.data(), s.size());
+}
+void ByteWriter::raw(const void* data, std::size_t size) {
+    if (size == 0) return;
+    const auto* p = static_cast<const std::uint8_t*>(data);
+    bytes_.insert(bytes_.end(), p, p + size);
+}
+
+bool ByteReader::raw(void* data, std::size_t size) {
+    if (size > bytes_.size() - pos_) return false;
+    if (size > 0) std::memcpy(data, bytes_.data() + pos_, size);
+    pos_ += size;
+    return true;
+}
+bool ByteReader::u8(std::uint8_t& v) { return raw(&v, 1); }
+bool ByteReader::u32(std::uint32_t& v) {
+    std::uint8_t b[4];
+    if (!raw(b, 4)) return false;
+    v = 0;
+    for (int i = 0; i < 4; ++i) v |= std::uint32_t{b[i]} << (8 * i);
+    return true;
+}
+bool ByteReader::u64(std::uint64_t& v) {
+    std::uint8_t b[8];
+    if (!raw(b, 8)) return false;
+    v = 0;
+    for (int i = 0; i < 8; ++i) v |= std::uint64_t{b[i]} << (8 * i);
+    return true;
+}
+bool ByteReader::str(std::string& s) {
+    std::uint64_t n = 0;
+    if (!u64(n) || n > bytes_.size() - pos_) return false;
+    s.resize(static_cast<std::size_t>(n));
+    return raw(s.data(), s.size());
+}
+
+void write_mesh(ByteWriter& w, const Mesh& mesh) {
+    w.vec(mesh.positions);
+    w.vec(mesh.indices);
+    w.u64(mesh.attributes.size());
+    for (const AttributeChannel& ch : mesh.attributes) {
+        w.str(ch.name);
+        w.u8(static_cast<std::uint8_t>(ch.kind));
+        w.u8(static_cast<std::uint8_t>(ch.binding));
+        w.u8(ch.components);
+        w.vec(ch.values);
+        w.vec(ch.indices);
+    }
+}
+
+bool read_mesh(ByteReader& r, Mesh& mesh) {
+    std::uint64_t channels = 0;
+    if (!r.vec(mesh.positions) || !r.vec(mesh.indices) || !r.u64(channels) || channels > 4096)
+        return false;
+    mesh.attributes.resize(static_cast<std::size_t>(channels));
+    for (AttributeChannel& ch : mesh.attributes) {
+        std::uint8_t kind = 0, binding = 0;
+        if (!r.str(ch.name) || !r.u8(kind) || !r.u8(binding) || !r.u8(ch.components) ||
+            !r.vec(ch.values) || !r.vec(ch.indices) ||
+            kind > static_cast<std::uint8_t>(AttributeKind::Generic) ||
+            binding > static_cast<std::uint8_t>(Binding::PerCorner))
+            return false;
+        ch.kind = static_cast<AttributeKind>(kind);
+        ch.binding = static_cast<Binding>(binding);
+    }
+    return true;
+}
+
+namespace {
+
+constexpr int kExitOverBudget = 86;  // the allocator hook's exit status (sanitizer builds)
+
+void write_location(ByteWriter& w, const SourceLocation& l) {
+    w.str(l.file);
+    w.u32(l.line);
+    w.u32(l.column);
+    w.u64(l.byte_offset);
+    w.u8(l.has_byte_offset ? 1 : 0);
+}
+
+bool read_location(ByteReader& r, SourceLocation& l) {
+    std::uint8_t has = 0;
+    if (!r.str(l.file) || !r.u32(l.line) || !r.u32(l.column) || !r.u64(l.byte_offset) || !r.u8(has))
+        return false;
+    l.has_byte_offset = has != 0;
+    return true;
+}
+
+#ifdef MESHPOST_ASAN
+// Sanitizer builds: RLIMIT_AS cannot be used (the shadow memory alone is terabytes
+// of address space), so the child counts live heap bytes in the allocator's hooks
+// and leaves as soon as they pass the budget -- before the memory is touched.
+// The hooks are installed at start-up so that they run before libFuzzer's.
+std::atomic<bool> g_hook_active{false};
+// Signed: blocks allocated before the child started are freed and subtracted too.
+std::atomic<std::int64_t> g_hook_live{0};
+std::int64_t g_hook_budget = 0;
+
+void on_malloc(const volatile void* /*ptr*/, std::size_t size) {
+    if (!g_hook_active.load(std::memory_order_relaxed)) return;
+    const auto n = static_cast<std::int64_t>(size);
+    if (n > g_hook_budget ||
+        g_hook_live.fetch_add(n, std::memory_order_relaxed) + n > g_hook_budget)
+        _exit(kExitOverBudget);
+}
+
+void on_free(const volatile void* ptr) {
+    if (!g_hook_active.load(std::memory_order_relaxed) || ptr == nullptr) return;
+    const void* p = const_cast<const void*>(ptr);
+    if (__sanitizer_get_ownership(p))
+        g_hook_live.fetch_sub(static_cast<std::int64_t>(__sanitizer_get_allocated_size(p)),
+                              std::memory_order_relaxed);
+}
+
+[[maybe_unused]] const bool g_hooks_installed =
+    __sanitizer_install_malloc_and_free_hooks(on_malloc, on_free) != 0;
+
+void limit_memory(std::uint64_t budget) {
+    g_hook_budget = static_cast<std::int64_t>(budget);
+    g_hook_live.store(0);
+    g_hook_active.store(true);
+}
+#else
+void limit_memory(std::uint64_t budget) {
+    // The child inherits the parent's address space; allow that plus the budget.
+    std::uint64_t pages = 0;
+    if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+        unsigned long long size = 0;
+        if (std::fscanf(f, "%llu", &size) == 1) pages = size;
+        std::fclose(f);
+    }
+    const std::uint64_t current = pages * static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE));
+    const rlimit lim{static_cast<rlim_t>(current + budget), static_cast<rlim_t>(current + budget)};
+    setrlimit(RLIMIT_AS, &lim);
+}
+#endif
+
+bool write_all(int fd, const std::vector<std::uint8_t>& bytes) {
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        done += static_cast<std::size_t>(n);
+    }
+    return true;
+}
+
+std::string mib(std::uint64_t bytes) { return std::to_string(bytes >> 20) + " MiB"; }
+
+[[noreturn]] void child_main(
+    int fd, const GuardBudget& budget,
+    const std::function<Result<std::vector<std::uint8_t>>(const ReadContext&)>& work,
+    const ReadContext& ctx) {
+    const rlimit cpu{budget.cpu_seconds, budget.cpu_seconds + 1};
+    setrlimit(RLIMIT_CPU, &cpu);
+    limit_memory(budget.memory_bytes);
+    Diagnostics diagnostics;
+    ReadContext child_ctx = ctx;
+    child_ctx.diagnostics = &diagnostics;
+    ByteWriter w;
+    try {
+        Result<std::vector<std::uint8_t>> r = work(child_ctx);
+        if (r) {
+            w.u8(0);
+            w.vec(*r);
+        } else {
+            w.u8(1);
+            w.u8(static_cast<std::uint8_t>(r.error().code));
+            w.str(r.error().message);
+            write_location(w, r.error().where);
+        }
+    } catch (const std::bad_alloc&) {
+        w = ByteWriter();
+        w.u8(2);  // over the memory budget
+    } catch (const std::exception& e) {
+        w = ByteWriter();
+        w.u8(1);
+        w.u8(static_cast<std::uint8_t>(ErrorCode::Internal));
+        w.str(std::string("decoder threw: ") + e.what());
+        write_location(w, ctx.at());
+    }
+    w.u64(diagnostics.size());
+    for (const Diagnostic& d : diagnostics) {
+        w.u8(static_cast<std::uint8_t>(d.kind));
+        w.str(d.message);
+        write_location(w, d.where);
+    }
+    _exit(write_all(fd, w.bytes()) ? 0 : 3);
+}
+
+}  // namespace
+
+GuardBudget guard_budget(const ReadContext& ctx) {
+    GuardBudget b;
+    if (ctx.options != nullptr) {
+        b.memory_bytes = ctx.options->limits.max_decode_memory;
+        b.cpu_seconds = ctx.options->limits.max_decode_seconds;
+    }
+    return b;
+}
+
+Result<std::vector<std::uint8_t>> run_guarded(
+    const std::function<Result<std::vector<std::uint8_t>>(const ReadContext&)>& work,
+    const ReadContext& ctx, const std::string& what) {
+    if (ctx.options != nullptr && !ctx.options->limits.isolate_decoders) return work(ctx);
+    const GuardBudget budget = guard_budget(ctx);
+    const int fd = memfd_create("meshpost-decode", MFD_CLOEXEC);
+    if (fd < 0)
+        return make_error(
+            ErrorCode::Internal,
+            "cannot create a memfd for the " + what + " decoder process: " + std::strerror(errno),
+            ctx.at());
+    std::fflush(nullptr);  // nothing buffered is written twice
+    const pid_t pid = fork();
+    if (pid < 0) {
+        const int err = errno;
+        ::close(fd);
+        return make_error(ErrorCode::Internal,
+                          "cannot fork the " + what + " decoder process: " + std::strerror(err),
+                          ctx.at());
+    }
+    if (pid == 0) child_main(fd, budget, work, ctx);
+    int status = 0;
+    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    struct Closer {
+        int fd;
+        ~Closer() { ::close(fd); }
+    } closer{fd};
+    auto over_memory = [&] {
+        return make_error(ErrorCode::LimitExceeded,
+                          what + " decoding needs more than " + mib(budget.memory_bytes) +
+                              " (corrupt counts in the file?; raise it with "
+                              "--max-decode-memory)",
+                          ctx.at());
+    };
+    if (WIFSIGNALED(status)) {
+        const int sig = WTERMSIG(status);
+        if (sig == SIGXCPU || sig == SIGKILL)
+            return make_error(ErrorCode::LimitExceeded,
+                              what + " decoding took more than " +
+                                  std::to_string(budget.cpu_seconds) +
+                                  " s of CPU (raise it with --max-decode-seconds)",
+                              ctx.at());
+        return make_error(ErrorCode::Parse,
+                          what + " decoder crashed on this input (signal " + std::to_string(sig) +
+                              ", " + strsignal(sig) + "): the file is corrupt",
+                          ctx.at());
+    }
+    const int code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    if (code == kExitOverBudget) return over_memory();
+    if (code != 0)
+        return make_error(ErrorCode::Parse,
+                          what + " decoder process failed (exit status " + std::to_string(code) +
+                              "): the file is corrupt",
+                          ctx.at());
+    struct stat st {};
+    if (fstat(fd, &st) != 0)
+        return make_error(ErrorCode::Internal, "cannot read the decoder result", ctx.at());
+    std::vector<std::uint8_t> bytes(static_cast<std::size_t>(st.st_size));
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n =
+            ::pread(fd, bytes.data() + done, bytes.size() - done, static_cast<off_t>(done));
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return make_error(ErrorCode::Internal, "short decoder result", ctx.at());
+        done += static_cast<std::size_t>(n);
+    }
+    ByteReader r(bytes);
+    std::uint8_t tag = 0;
+    std::vector<std::uint8_t> payload;
+    Error error;
+    bool ok = r.u8(tag);
+    if (ok && tag == 0) {
+        ok = r.vec(payload);
+    } else if (ok && tag == 1) {
+        std::uint8_t ec = 0;
+        ok = r.u8(ec) && r.str(error.message) && read_location(r, error.where) &&
+             ec <= static_cast<std::uint8_t>(ErrorCode::Internal);
+        error.code = static_cast<ErrorCode>(ec);
+    }
+    std::uint64_t count = 0;
+    ok = ok && r.u64(count);
+    for (std::uint64_t i = 0; ok && i < count; ++i) {
+        Diagnostic d;
+        std::uint8_t kind = 0;
+        ok = r.u8(kind) && r.str(d.message) && read_location(r, d.where) &&
+             kind <= static_cast<std::uint8_t>(Diagnostic::Kind::Note);
+        d.kind = static_cast<Diagnostic::Kind>(kind);
+        if (ok && ctx.diagnostics) ctx.diagnostics->push_back(std::move(d));
+    }
+    if (!ok || !r.at_end())
+        return make_error(ErrorCode::Internal, "malformed result from the " + what + " decoder",
+                          ctx.at());
+    if (tag == 2) return over_memory();
+    if (tag == 1) return error;
+    return payload;
+}
+
+}  // namespace meshpost::detail
