@@ -413,3 +413,87 @@ TEST(EmptyScene, GltfOutputPassesTheKhronosValidator) {
 
 }  // namespace
 }  // namespace meshpost::test
+
+namespace meshpost::test {
+namespace {
+
+// V10: DEF/USE doubling 30 levels deep: 2^30 instances of one triangle.
+std::string doubling_chain(int levels) {
+    std::string s =
+        "#VRML V2.0 utf8\nDEF A0 Shape { geometry IndexedFaceSet { coord Coordinate "
+        "{ point [0 0 0, 1 0 0, 0 1 0] } coordIndex [0 1 2 -1] } }\n";
+    for (int i = 1; i <= levels; ++i)
+        s += "DEF A" + std::to_string(i) + " Group { children [ USE A" + std::to_string(i - 1) +
+             " USE A" + std::to_string(i - 1) + " ] }\n";
+    return s + "Transform { children USE A" + std::to_string(levels) + " }\n";
+}
+
+TEST(Catalogue, V10DefUseDoublingKeepsSharingAndLimitsUnsharing) {
+    auto d = read_text_as(doubling_chain(30), Format::Vrml, "dag.wrl");
+    ASSERT_TRUE(d) << d.error().to_string();
+    EXPECT_EQ(d->scene.shapes.size(), 1u) << "sharing kept: one shape";
+    TempDir tmp;
+    const auto t0 = std::chrono::steady_clock::now();
+    // Formats that keep DEF/USE write it as is.
+    for (const char* ok : {"dag.wrl", "dag.x3d", "dag.x3dv"}) {
+        auto w = write_scene(d->scene, tmp.path / ok);
+        ASSERT_TRUE(w) << ok << ": " << w.error().to_string();
+        auto back = read_scene(tmp.path / ok);
+        ASSERT_TRUE(back) << back.error().to_string();
+        EXPECT_EQ(back->scene.shapes.size(), 1u);
+    }
+    // glTF (a forest) and single-mesh formats would need 2^30 copies: a limit error
+    // before anything is allocated, and no file.
+    for (const char* bad : {"dag.glb", "dag.gltf", "dag.obj", "dag.ply", "dag.drc"}) {
+        auto w = write_scene(d->scene, tmp.path / bad);
+        ASSERT_FALSE(w) << bad;
+        EXPECT_EQ(w.error().code, ErrorCode::LimitExceeded) << w.error().to_string();
+        EXPECT_NE(w.error().message.find("DEF/USE"), std::string::npos) << w.error().message;
+        EXPECT_FALSE(fs::exists(tmp.path / bad));
+    }
+    auto flat = flatten_triangles(d->scene);
+    ASSERT_FALSE(flat);
+    EXPECT_EQ(flat.error().code, ErrorCode::LimitExceeded);
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_LT(secs, 20.0);
+    // A short chain is still unshared for glTF and flattened for OBJ. Every DEF at
+    // the top level is an instance too: 1 + 2 + ... + 2^8 from the DEFs, 2^8 from the USE.
+    auto small = read_text_as(doubling_chain(8), Format::Vrml, "dag8.wrl");
+    ASSERT_TRUE(small);
+    auto flat8 = flatten_triangles(small->scene);
+    ASSERT_TRUE(flat8) << flat8.error().to_string();
+    EXPECT_EQ(flat8->face_count(), 511u + 256u);
+    ASSERT_TRUE(write_scene(small->scene, tmp.path / "dag8.glb"));
+    auto back = read_scene(tmp.path / "dag8.glb");
+    ASSERT_TRUE(back) << back.error().to_string();
+    EXPECT_EQ(flatten_triangles(back->scene).value().face_count(), 511u + 256u);
+}
+
+TEST(Catalogue, V5InvalidUtf8InStringsGivesValidGltfAndSaysSo) {
+    const std::string text =
+        "#VRML V2.0 utf8\nWorldInfo { title \"caf\xe9 \xc3\x28\" }\n"
+        "DEF Caf\xc3\xa9 Shape { geometry IndexedFaceSet { coord Coordinate "
+        "{ point [0 0 0, 1 0 0, 0 1 0] } coordIndex [0 1 2] } }\n";
+    auto d = read_text_as(text, Format::Vrml, "latin1.wrl");
+    ASSERT_TRUE(d) << d.error().to_string();
+    TempDir tmp;
+    auto w = write_scene(d->scene, tmp.path / "latin1.gltf");
+    ASSERT_TRUE(w) << w.error().to_string();
+    bool said = false;
+    for (const Diagnostic& g : *w) said = said || g.message.find("UTF-8") != std::string::npos;
+    EXPECT_TRUE(said) << "the replacement is reported";
+    const std::string out = [&] {
+        std::ifstream in(tmp.path / "latin1.gltf");
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    }();
+    const json j = json::parse(out);  // strict: throws on invalid UTF-8
+    EXPECT_NE(out.find("Caf\xc3\xa9"), std::string::npos) << "valid UTF-8 names are kept";
+    const std::string missing = node_tools_missing("gltf-validator");
+    if (!missing.empty()) GTEST_SKIP() << missing;
+    const auto r = run_node("validate-gltf.mjs", quote(tmp.path / "latin1.gltf"));
+    EXPECT_EQ(r.status, 0) << r.out;
+}
+
+}  // namespace
+}  // namespace meshpost::test

@@ -86,6 +86,8 @@ Result<QualityReport> compare(const Scene& a, const Scene& b, const QualityOptio
 /// One mesh with every triangle shape of the scene, instanced once per node that
 /// references it, with the node's world transform applied to positions (attribute
 /// channels are dropped). Shapes no node reaches are added untransformed.
-Mesh flatten_triangles(const Scene& scene);
+/// LimitExceeded when the instances would pass 1 000 000 nodes or 20 M faces
+/// (a DEF/USE doubling chain, ROBUSTNESS V10).
+Result<Mesh> flatten_triangles(const Scene& scene);
 
 }  // namespace meshpost

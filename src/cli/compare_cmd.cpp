@@ -31,7 +31,13 @@ json directed_json(const DirectedDistance& d, double diag) {
 
 Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read) {
     MESHPOST_ASSIGN_OR_RETURN(const Decoded d, read_scene(std::filesystem::path(file), read));
-    Mesh m = flatten_triangles(d.scene);
+    auto flat = flatten_triangles(d.scene);
+    if (!flat) {
+        Error e = std::move(flat).error();
+        e.where.file = file;
+        return e;
+    }
+    Mesh m = std::move(flat).value();
     if (m.face_count() == 0)
         return make_error(ErrorCode::InvalidMesh, "no triangles in the file",
                           SourceLocation{.file = file});

@@ -598,10 +598,9 @@ int run_jobs(const JobOptions& o) {
         if (o.verbosity >= 1 || !r.ok) {
             for (const Diagnostic& d : r.diagnostics) std::cerr << d.to_string() << "\n";
         } else {
-            std::size_t repairs = 0, losses = 0;
+            std::size_t repairs = 0;
             for (const Diagnostic& d : r.diagnostics) {
                 repairs += d.kind == Diagnostic::Kind::Repair;
-                losses += d.kind == Diagnostic::Kind::Loss;
                 if (d.kind == Diagnostic::Kind::Loss) std::cerr << d.to_string() << "\n";
             }
             if (repairs && o.verbosity >= 0)

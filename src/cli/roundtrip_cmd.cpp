@@ -311,7 +311,9 @@ int run_roundtrip(const RoundtripArgs& a) {
         if (!bytes) return fail(bytes.error(), true);
         auto decoded = read_scene(std::span<const std::uint8_t>(*bytes), "simplified.drc");
         if (!decoded) return fail(decoded.error(), false);
-        base = flatten_triangles(decoded->scene);
+        auto flat = flatten_triangles(decoded->scene);
+        if (!flat) return fail(flat.error(), false);
+        base = std::move(flat).value();
         Row r = make_row("Draco qp " + std::to_string(a.qp) + " (" + std::to_string(bytes->size()) +
                          " bytes)");
         r.step_seconds = since(t0);

@@ -74,7 +74,58 @@ std::array<double, 9> normal_matrix(const M4& m) {
 
 bool is_identity(const M4& m) { return m == kIdentity; }
 
+std::uint64_t sat_add(std::uint64_t a, std::uint64_t b) {
+    const std::uint64_t cap = std::uint64_t{1} << 62;
+    return a >= cap || b >= cap || a + b >= cap ? cap : a + b;
+}
+
 }  // namespace
+
+InstanceCount count_instances(const Scene& scene) {
+    // Post-order over the DAG with an explicit stack (memoised per node).
+    const std::size_t n = scene.nodes.size();
+    std::vector<InstanceCount> memo(n);
+    std::vector<std::uint8_t> state(n, 0);  // 0 new, 1 on the stack, 2 done
+    std::vector<std::pair<std::uint32_t, std::size_t>> stack;
+    auto visit = [&](std::uint32_t root) {
+        if (root >= n || state[root] != 0) return;
+        stack.push_back({root, 0});
+        state[root] = 1;
+        while (!stack.empty()) {
+            auto& [node, next] = stack.back();
+            const Node& nd = scene.nodes[node];
+            if (next < nd.children.size()) {
+                const std::uint32_t c = nd.children[next++];
+                if (c < n && state[c] == 0) {
+                    state[c] = 1;
+                    stack.push_back({c, 0});
+                }
+                continue;
+            }
+            InstanceCount ic{1, 0};
+            for (const std::uint32_t s : nd.shapes)
+                if (s < scene.shapes.size() && scene.shapes[s].mode == PrimitiveMode::Triangles)
+                    ic.faces = sat_add(ic.faces, scene.shapes[s].mesh.face_count());
+            for (const std::uint32_t c : nd.children)
+                if (c < n && state[c] == 2) {  // a child still on the stack is a cycle
+                    ic.nodes = sat_add(ic.nodes, memo[c].nodes);
+                    ic.faces = sat_add(ic.faces, memo[c].faces);
+                }
+            memo[node] = ic;
+            state[node] = 2;
+            stack.pop_back();
+        }
+    };
+    InstanceCount total;
+    for (const std::uint32_t r : scene.roots) {
+        visit(r);
+        if (r < n) {
+            total.nodes = sat_add(total.nodes, memo[r].nodes);
+            total.faces = sat_add(total.faces, memo[r].faces);
+        }
+    }
+    return total;
+}
 
 Result<Mesh> flatten_scene(const Scene& scene, const std::string& format_name,
                            Diagnostics& diagnostics) {
@@ -82,6 +133,15 @@ Result<Mesh> flatten_scene(const Scene& scene, const std::string& format_name,
         diagnostics.push_back(
             Diagnostic{Diagnostic::Kind::Loss, format_name + " output: " + std::move(msg), {}});
     };
+    const InstanceCount count = count_instances(scene);
+    if (count.nodes > kMaxUnsharedNodes || count.faces > kMaxFlattenedFaces)
+        return make_error(ErrorCode::LimitExceeded,
+                          format_name + " output holds one mesh, but flattening the scene's " +
+                              "shared (DEF/USE) nodes would make " + std::to_string(count.nodes) +
+                              " node instances and " + std::to_string(count.faces) +
+                              " faces (limits " + std::to_string(kMaxUnsharedNodes) + " and " +
+                              std::to_string(kMaxFlattenedFaces) +
+                              "); write VRML or X3D, which keep the sharing");
     std::vector<Instance> instances;
     if (scene.nodes.empty()) {
         for (std::uint32_t s = 0; s < scene.shapes.size(); ++s) instances.push_back({s, kIdentity});

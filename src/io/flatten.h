@@ -2,6 +2,7 @@
 // raw .drc). Node transforms are applied to every instance of a shape.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "meshpost/scene.h"
@@ -14,6 +15,20 @@ namespace meshpost::detail {
 /// whatever is not carried (other channels, materials, textures, point/line shapes,
 /// scene structure) is reported to `diagnostics` as a Loss naming `format_name`.
 /// \return InvalidMesh on a node cycle or an out-of-range node/shape index.
+/// What unsharing the scene's DAG costs: node copies (glTF, whose nodes form a
+/// forest) and flattened triangle faces (single-mesh formats). Saturates instead of
+/// overflowing; a node on a cycle counts once. Linear in nodes + edges, so a
+/// DEF/USE doubling chain 30 levels deep (ROBUSTNESS V10) is counted, not walked.
+struct InstanceCount {
+    std::uint64_t nodes = 0;
+    std::uint64_t faces = 0;
+};
+InstanceCount count_instances(const Scene& scene);
+
+/// Budgets checked with count_instances before unsharing (ROBUSTNESS.md table).
+inline constexpr std::uint64_t kMaxUnsharedNodes = 1'000'000;
+inline constexpr std::uint64_t kMaxFlattenedFaces = 20'000'000;
+
 Result<Mesh> flatten_scene(const Scene& scene, const std::string& format_name,
                            Diagnostics& diagnostics);
 

@@ -408,7 +408,27 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
             if (j.contains(key) && j[key].is_array())
                 for (json& e : j[key])
                     if (e.is_object()) drop_empty_arrays(e);
-        const std::string text = j.dump();
+        // glTF JSON is UTF-8; names and strings from old VRML files may be Latin-1
+        // (V5). Invalid sequences become U+FFFD, and the loss is reported.
+        auto dump = [&](int indent) {
+            try {
+                return j.dump(indent, ' ');
+            } catch (const json::type_error&) {
+                return j.dump(indent, ' ', false, json::error_handler_t::replace);
+            }
+        };
+        bool bad_utf8 = false;
+        try {
+            (void)j.dump();
+        } catch (const json::type_error&) {
+            bad_utf8 = true;
+        }
+        if (bad_utf8)
+            diagnostics.push_back(Diagnostic{Diagnostic::Kind::Loss,
+                                             "glTF output: names or strings that are not valid "
+                                             "UTF-8 have their bad bytes replaced by U+FFFD",
+                                             {main_name}});
+        const std::string text = dump(-1);
         std::vector<EncodedFile> files;
         if (format == Format::Glb) {
             const std::uint64_t total = 28 + text.size() + parts.bin.size() + 6;
@@ -427,7 +447,7 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
                 files.push_back(
                     {bin_name, std::vector<std::uint8_t>(parts.bin.begin(), parts.bin.end())});
             }
-            const std::string out = j.dump(1, ' ');
+            const std::string out = dump(1);
             files.insert(files.begin(),
                          EncodedFile{"", std::vector<std::uint8_t>(out.begin(), out.end())});
         }

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "core/atomic_file.h"
+#include "io/flatten.h"
 #include "io/formats.h"
 
 namespace meshpost {
@@ -244,6 +245,16 @@ Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene,
                                                       Diagnostics& diagnostics) {
     const Format f = options.format;
     if ((f == Format::Gltf || f == Format::Glb) && !is_forest(scene)) {
+        // V10: a DEF/USE doubling chain is small as a DAG but 2^N nodes as a forest.
+        const std::uint64_t copies = detail::count_instances(scene).nodes;
+        if (copies > detail::kMaxUnsharedNodes)
+            return make_error(ErrorCode::LimitExceeded,
+                              "glTF nodes have one parent each, and copying the scene's shared "
+                              "(DEF/USE) nodes would make " +
+                                  std::to_string(copies) + " nodes (limit " +
+                                  std::to_string(detail::kMaxUnsharedNodes) +
+                                  "); write VRML or X3D, which keep the sharing",
+                              SourceLocation{main_name});
         diagnostics.push_back({Diagnostic::Kind::Note,
                                "nodes shared between parents (DEF/USE) are copied for glTF, which "
                                "allows one parent per node; meshes stay shared",

@@ -15,6 +15,7 @@
 #include <thread>
 #include <tuple>
 
+#include "io/flatten.h"
 #include "meshpost/quality.h"
 #include "quality/bvh.h"
 
@@ -429,7 +430,15 @@ void append_instance(Mesh& out, const Mesh& m, const M4& t) {
 
 }  // namespace
 
-Mesh flatten_triangles(const Scene& scene) {
+Result<Mesh> flatten_triangles(const Scene& scene) {
+    const detail::InstanceCount count = detail::count_instances(scene);
+    if (count.nodes > detail::kMaxUnsharedNodes || count.faces > detail::kMaxFlattenedFaces)
+        return make_error(ErrorCode::LimitExceeded,
+                          "flattening the scene's shared (DEF/USE) nodes would make " +
+                              std::to_string(count.nodes) + " node instances and " +
+                              std::to_string(count.faces) + " faces (limits " +
+                              std::to_string(detail::kMaxUnsharedNodes) + " and " +
+                              std::to_string(detail::kMaxFlattenedFaces) + ")");
     Mesh out;
     std::vector<bool> reached(scene.shapes.size(), false);
     constexpr M4 kIdentity{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
@@ -503,7 +512,9 @@ Result<QualityReport> compare(const Mesh& a, const Mesh& b, const QualityOptions
 }
 
 Result<QualityReport> compare(const Scene& a, const Scene& b, const QualityOptions& options) {
-    return compare(flatten_triangles(a), flatten_triangles(b), options);
+    MESHPOST_ASSIGN_OR_RETURN(const Mesh fa, flatten_triangles(a));
+    MESHPOST_ASSIGN_OR_RETURN(const Mesh fb, flatten_triangles(b));
+    return compare(fa, fb, options);
 }
 
 }  // namespace meshpost
