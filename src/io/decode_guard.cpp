@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cerrno>
 #include <csignal>
+#include <cstddef>
 #include <cstdio>
 #include <cstring>
 #include <new>
@@ -22,7 +23,15 @@
 #define MESHPOST_ASAN 1
 #endif
 #ifdef MESHPOST_ASAN
-#include <sanitizer/allocator_interface.h>
+// The sanitizer allocator's interface (sanitizer/allocator_interface.h ships with
+// clang but not with gcc 12, whose libasan exports the same functions).
+extern "C" {
+int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*,
+                                                                  std::size_t),
+                                              void (*free_hook)(const volatile void*));
+int __sanitizer_get_ownership(const volatile void* p);
+std::size_t __sanitizer_get_allocated_size(const volatile void* p);
+}
 #endif
 
 namespace meshpost::detail {
@@ -143,9 +152,8 @@ void on_malloc(const volatile void* /*ptr*/, std::size_t size) {
 
 void on_free(const volatile void* ptr) {
     if (!g_hook_active.load(std::memory_order_relaxed) || ptr == nullptr) return;
-    const void* p = const_cast<const void*>(ptr);
-    if (__sanitizer_get_ownership(p))
-        g_hook_live.fetch_sub(static_cast<std::int64_t>(__sanitizer_get_allocated_size(p)),
+    if (__sanitizer_get_ownership(ptr))
+        g_hook_live.fetch_sub(static_cast<std::int64_t>(__sanitizer_get_allocated_size(ptr)),
                               std::memory_order_relaxed);
 }
 

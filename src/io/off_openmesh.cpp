@@ -106,8 +106,13 @@ Result<Mesh> read_with_openmesh(std::span<const std::uint8_t> bytes, const char*
 // OFF reader loops forever on some malformed face lists (found by the byte-flip
 // test) and silently skips faces with an index past the vertex count; this pass
 // turns both into errors with the line number. It reads only the counts and face
-// index lists; OpenMesh does the actual reading.
-static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
+// index lists; OpenMesh does the actual reading -- of `canonical`, the same content
+// with comments and blank lines gone and the counts on their own line: OpenMesh
+// takes the first raw line as the header and reads the counts after it with >>,
+// leaving them uninitialised at end of input (a fuzz finding: "OFF 0 0 0" with no
+// newline made it reserve gigabytes), so it must see exactly what was checked.
+static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadContext& ctx,
+                             std::string& canonical) {
     const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
     std::size_t pos = 0;
     std::uint32_t line_no = 0;
@@ -162,6 +167,18 @@ static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadCont
     if (dim4)
         return make_error(ErrorCode::Unsupported, "4OFF/nOFF variants are not supported",
                           ctx.at(line_no));
+    {
+        // [ST][C][N][4][n]OFF, nothing else before or after.
+        std::string_view k = key;
+        if (k.starts_with("ST")) k.remove_prefix(2);
+        if (k.starts_with("C")) k.remove_prefix(1);
+        if (k.starts_with("N")) k.remove_prefix(1);
+        if (k.starts_with("4")) k.remove_prefix(1);
+        if (k.starts_with("n")) k.remove_prefix(1);
+        if (k != "OFF")
+            return err("'" + std::string(key.substr(0, 40)) + "' is not an OFF header keyword");
+    }
+    const bool plain = key == "OFF";
     std::string_view counts =
         key_end == std::string_view::npos ? std::string_view() : l.substr(key_end);
     std::vector<std::int64_t> v;
@@ -181,10 +198,32 @@ static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadCont
                           "OFF declares " + std::to_string(nf) + " faces, over the limit of " +
                               std::to_string(lim.max_faces) + " (raise it with --max-faces)",
                           ctx.at(line_no));
-    for (std::uint64_t i = 0; i < nv; ++i)
+    canonical.clear();
+    canonical.reserve(bytes.size() + 32);
+    canonical.append(key).append("\n");
+    canonical.append(std::to_string(nv)).append(" ").append(std::to_string(nf)).append(" 0\n");
+    for (std::uint64_t i = 0; i < nv; ++i) {
         if (!next_line(l))
             return err("truncated: " + std::to_string(i) + " of " + std::to_string(nv) +
                        " vertices");
+        if (plain) {
+            // Exactly the three coordinates OpenMesh reads, so nothing shifts.
+            std::string_view rest = l;
+            for (int c = 0; c < 3; ++c) {
+                while (!rest.empty() && std::isspace(static_cast<unsigned char>(rest.front())))
+                    rest.remove_prefix(1);
+                const std::size_t end = std::min(rest.find_first_of(" \t\r"), rest.size());
+                float x = 0;
+                const auto r = std::from_chars(rest.data(), rest.data() + end, x);
+                if (end == 0 || r.ec != std::errc() || r.ptr != rest.data() + end)
+                    return err("vertex " + std::to_string(i) + ": three coordinates expected");
+                canonical.append(rest.substr(0, end)).append(c < 2 ? " " : "\n");
+                rest.remove_prefix(end);
+            }
+        } else {
+            canonical.append(l).append("\n");
+        }
+    }
     for (std::uint64_t f = 0; f < nf; ++f) {
         if (!next_line(l))
             return err("truncated: " + std::to_string(f) + " of " + std::to_string(nf) + " faces");
@@ -206,13 +245,23 @@ static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadCont
             if (all[k] < 0 || static_cast<std::uint64_t>(all[k]) >= nv)
                 return err("face " + std::to_string(f) + " index " + std::to_string(all[k]) +
                            " is past the " + std::to_string(nv) + " vertices");
+        if (plain) {
+            for (std::size_t k = 0; k < all.size(); ++k)
+                canonical.append(std::to_string(all[k])).append(k + 1 < all.size() ? " " : "\n");
+        } else {
+            canonical.append(l).append("\n");
+        }
     }
     return Ok{};
 }
 
 Result<Mesh> read_off_openmesh(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
-    MESHPOST_TRY(lint_ascii_off(bytes, ctx));
-    return read_with_openmesh(bytes, ".off", "OFF", ctx);
+    std::string canonical;
+    MESHPOST_TRY(lint_ascii_off(bytes, ctx, canonical));
+    return read_with_openmesh(
+        std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(canonical.data()),
+                                      canonical.size()),
+        ".off", "OFF", ctx);
 }
 
 Result<Mesh> read_ascii_stl_openmesh(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {

@@ -67,7 +67,8 @@ void decoder_target(const std::uint8_t* data, std::size_t size, Format format, F
     ro.limits.max_vertices = 100000;
     ro.limits.max_depth = 64;
     // Below -malloc_limit_mb (tools/fuzz.sh): the Draco child leaves on its own budget.
-    ro.limits.max_decode_memory = 256ull << 20;
+    // Small, because a child that fills its budget touches every page of it.
+    ro.limits.max_decode_memory = 32ull << 20;
     ro.limits.max_decode_seconds = 20;
     auto d = read_scene(std::span<const std::uint8_t>(data, size), "fuzz.in", ro);
     if (!d) {
