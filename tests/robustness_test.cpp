@@ -138,8 +138,17 @@ TEST(DecodeBudget, CliExitsWithTheLimitCodeAndWritesNothing) {
     // ROBUSTNESS.md: under prlimit, the exit is the documented limit code, never 134/137/139.
     TempDir tmp;
     const fs::path out = tmp.path / "out.glb";
+    // A sanitizer build reserves terabytes of address space, so no --as cap then.
+    std::string cap = "prlimit --as=8589934592 --cpu=120 ";
+#if defined(__SANITIZE_ADDRESS__)
+    cap = "prlimit --cpu=120 ";
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+    cap = "prlimit --cpu=120 ";
+#endif
+#endif
     const auto r =
-        run("prlimit --as=8589934592 --cpu=120 " + quote(MESHPOST_CLI) + " refine " +
+        run(cap + quote(MESHPOST_CLI) + " refine " +
             quote(kRegressions / "drc" / "oom-10ee3fecae7ab8c6ad1b77c40ae93674e8b02237") + " -o " +
             quote(out) + " 2>&1");
     ASSERT_TRUE(WIFEXITED(r.status)) << r.out;
