@@ -57,6 +57,10 @@ Semantic semantic_of(const draco::Mesh& in, int att_id, std::array<int, 16>& see
         if (!md->GetEntryString("name", &name)) name.clear();
     }
     if (name.empty()) name = indexed("_GENERIC");
+    // Types the Draco bitstream stores as GENERIC, named by our .drc writer.
+    if (name == "TANGENT" || name.starts_with("TANGENT_")) return {AttributeKind::Tangent, name};
+    if (name.starts_with("JOINTS_")) return {AttributeKind::Joints, name};
+    if (name.starts_with("WEIGHTS_")) return {AttributeKind::Weights, name};
     return {AttributeKind::Generic, name};
 }
 
@@ -436,7 +440,10 @@ Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
         draco::PointAttribute* att =
             add(draco_type(ch.kind), ch.components, ch.value_count(), ch.values.data(),
                 [&](std::size_t p) { return point_idx[p * nch + i]; });
-        if (ch.kind == AttributeKind::Generic && !ch.name.empty()) {
+        const bool extended = ch.kind == AttributeKind::Tangent ||
+                              ch.kind == AttributeKind::Joints || ch.kind == AttributeKind::Weights;
+        if ((ch.kind == AttributeKind::Generic || (extended && options.name_extended_types)) &&
+            !ch.name.empty()) {
             auto md = std::make_unique<draco::AttributeMetadata>();
             md->AddEntryString("name", ch.name);
             const int att_id = out->GetAttributeIdByUniqueId(att->unique_id());

@@ -42,6 +42,10 @@ struct ToDracoOptions {
     /// Emit a point for every vertex no face uses (OBJ/PLY keep them; Draco's mesh
     /// coder drops them anyway).
     bool keep_unreferenced_vertices = true;
+    /// Give TANGENT, JOINTS and WEIGHTS attributes "name" metadata: the Draco
+    /// bitstream stores those types as GENERIC, and the .drc reader restores the
+    /// kind from the name (raw .drc output).
+    bool name_extended_types = false;
 };
 
 /// Converts a meshpost mesh for Draco's encoders. Each corner becomes the point of

@@ -77,7 +77,9 @@ Result<std::vector<EncodedFile>> write_drc(const Scene& scene, const WriteOption
                  "Draco output: " + std::to_string(unreferenced) +
                      " vertices used by no face are dropped by Draco's mesh coder",
                  {main_name}});
-        MESHPOST_ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> dm, mesh_to_draco(mesh));
+        ToDracoOptions to;
+        to.name_extended_types = true;
+        MESHPOST_ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> dm, mesh_to_draco(mesh, to));
         MESHPOST_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes,
                                   encode_draco_mesh(*dm, mesh, options));
         return std::vector<EncodedFile>{EncodedFile{"", std::move(bytes)}};

@@ -259,12 +259,16 @@ Result<std::vector<std::uint8_t>> write_off_openmesh(const Mesh& mesh, Diagnosti
                                " faces that OpenMesh cannot attach (non-manifold or repeated "
                                "vertex) are written with their own copies of the vertices",
                            {}});
-        if (!mesh.attributes.empty())
-            diagnostics.push_back(Diagnostic{
-                Diagnostic::Kind::Loss,
-                "OFF output: attribute channels (" + std::to_string(mesh.attributes.size()) +
-                    ") are not written; OFF carries positions only here",
-                {}});
+        if (!mesh.attributes.empty()) {
+            std::string names;
+            for (const AttributeChannel& ch : mesh.attributes)
+                names += (names.empty() ? "" : ", ") + ch.name;
+            diagnostics.push_back(
+                Diagnostic{Diagnostic::Kind::Loss,
+                           "OFF output: attribute channels (" + names +
+                               ") are not written; OFF carries positions only here",
+                           {}});
+        }
         std::ostringstream os(std::ios::out | std::ios::binary);
         if (!OpenMesh::IO::write_mesh(pm, os, ".off", OpenMesh::IO::Options::Default, 9))
             return make_error(ErrorCode::Io, "OpenMesh could not write OFF");
