@@ -29,6 +29,17 @@ struct Tension {
     static Tension off() noexcept { return Tension{false, 0.2, 0.8, 5.0}; }
 };
 
+/// How texture coordinates and colours get their values at new vertices (SPEC §5).
+enum class AttributeInterpolation : std::uint8_t {
+    /// The mean of the edge's two endpoint values, on the channel's own side of a seam.
+    Linear,
+    /// The position's butterfly stencil weights (same rule, same tension), where every
+    /// vertex of the faces around both endpoints has one value in the channel (the
+    /// stencil lies inside one chart); elsewhere, and at a seam, Linear. Colours are
+    /// clamped to [0, 1]. A per-corner side whose two endpoints share one value keeps it.
+    Butterfly,
+};
+
 struct RefineOptions {
     /// Number of subdivision levels.
     int levels = 2;
@@ -57,6 +68,14 @@ struct RefineOptions {
     /// that a crease stays a crease. Crease edges: dihedral angle above crease_angle,
     /// or a seam of a per-corner Normal channel. They are always split.
     bool keep_creases = false;
+    /// Texture coordinate and colour interpolation at new vertices.
+    AttributeInterpolation attribute_interpolation = AttributeInterpolation::Linear;
+    /// Regenerate Tangent channels (glTF TANGENT, xyzw) from the refined positions,
+    /// normals and first texture coordinates (per-vertex sums of triangle tangents,
+    /// Gram-Schmidt against the normal, w = handedness ±1). Else, and when the mesh has
+    /// no normal or texture coordinates to derive them from, tangents are interpolated
+    /// and renormalised.
+    bool regenerate_tangents = true;
     /// Called after each level with its number (for progress display); may be
     /// called from several threads when shapes are refined in parallel.
     std::function<void(int level)> on_level;

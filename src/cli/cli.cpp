@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <sstream>
 
 #include "cli/pipeline.h"
@@ -132,6 +133,19 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
         "--crease-angle", [&r](double deg) { r.crease_angle = float(deg * M_PI / 180.0); },
         "Crease angle in degrees for generated normals and --keep-creases (default: the input's, "
         "else 180)");
+    cmd.add_option("--attr-interp", r.attribute_interpolation,
+                   "Texture coordinate and colour interpolation: linear, or butterfly (the "
+                   "position's stencil inside a UV/colour chart, linear at seams)")
+        ->transform(CLI::CheckedTransformer(
+            std::map<std::string, AttributeInterpolation>{
+                {"linear", AttributeInterpolation::Linear},
+                {"butterfly", AttributeInterpolation::Butterfly}},
+            CLI::ignore_case))
+        ->default_str("linear");
+    cmd.add_flag_callback(
+        "--interpolate-tangents", [&r] { r.regenerate_tangents = false; },
+        "Interpolate and renormalise the input's tangents instead of regenerating them from "
+        "the refined normals and texture coordinates");
     cmd.add_option("--max-output-faces", r.max_output_faces, "Limit on faces a level may produce")
         ->default_val(r.max_output_faces);
 }

@@ -6,10 +6,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include "refine/connectivity.h"
 #include "refine/stencil.h"
+#include "refine/tangents.h"
 
 namespace meshpost {
 namespace {
@@ -136,6 +138,8 @@ void average_into(const AttributeChannel& ch, std::uint32_t i, std::uint32_t j, 
             break;
     }
     for (int k = 0; k < n; ++k) out[k] = 0.5f * (a[k] + b[k]);
+    // A tangent's w is a handedness sign (±1), never a blend of two.
+    if (ch.kind == AttributeKind::Tangent && n == 4) out[3] = a[3];
     if (ch.kind == AttributeKind::Normal || ch.kind == AttributeKind::Tangent) {
         const int m = std::min<int>(n, 3);
         double l = 0;
@@ -231,6 +235,80 @@ void blend_skin_weights(const Mesh& in, const Connectivity& c,
             break;
         }
     }
+}
+
+bool butterfly_channel(const AttributeChannel& ch, const RefineOptions& options) {
+    return options.attribute_interpolation == AttributeInterpolation::Butterfly &&
+           (ch.kind == AttributeKind::TexCoord || ch.kind == AttributeKind::Color) &&
+           ch.binding != Binding::PerFace;
+}
+
+// Edge stencils of the marked edges in CSR form, for butterfly attribute weights.
+struct EdgeStencils {
+    std::vector<std::uint32_t> begin;  ///< per edge + 1
+    std::vector<detail::StencilTerm> terms;
+    std::span<const detail::StencilTerm> of(std::uint32_t e) const {
+        return {terms.data() + begin[e], terms.data() + begin[e + 1]};
+    }
+};
+
+// Vertex -> incident faces (CSR), for the chart test of per-corner channels.
+struct VertexFaces {
+    std::vector<std::uint32_t> begin;
+    std::vector<std::uint32_t> faces;
+    explicit VertexFaces(const Mesh& m) : begin(m.vertex_count() + 1, 0), faces(m.indices.size()) {
+        for (const std::uint32_t v : m.indices) ++begin[v + 1];
+        for (std::size_t v = 0; v < m.vertex_count(); ++v) begin[v + 1] += begin[v];
+        std::vector<std::uint32_t> at(begin.begin(), begin.end() - 1);
+        for (std::size_t h = 0; h < m.indices.size(); ++h)
+            faces[at[m.indices[h]]++] = static_cast<std::uint32_t>(h / 3);
+    }
+};
+
+void butterfly_value(const AttributeChannel& ch, std::span<const detail::StencilTerm> terms,
+                     const std::uint32_t* value_of, float* out) {
+    const std::uint8_t n = ch.components;
+    double acc[4] = {0, 0, 0, 0};
+    for (std::size_t i = 0; i < terms.size(); ++i) {
+        const std::uint32_t value = value_of ? value_of[i] : terms[i].vertex;
+        const float* v = ch.values.data() + std::size_t(value) * n;
+        for (int k = 0; k < n; ++k) acc[k] += terms[i].weight * v[k];
+    }
+    for (int k = 0; k < n; ++k) {
+        float x = static_cast<float>(acc[k]);
+        if (ch.kind == AttributeKind::Color) x = std::clamp(x, 0.0f, 1.0f);
+        out[k] = x;
+    }
+}
+
+// The per-corner value index of every stencil vertex, if each vertex of the faces
+// around the edge's endpoints has one value there (no seam inside the stencil).
+bool chart_values(const Mesh& m, const AttributeChannel& ch, const VertexFaces& vf,
+                  std::uint32_t v0, std::uint32_t v1, std::span<const detail::StencilTerm> terms,
+                  std::vector<std::pair<std::uint32_t, std::uint32_t>>& seen,
+                  std::vector<std::uint32_t>& value_of) {
+    seen.clear();
+    for (const std::uint32_t v : {v0, v1})
+        for (std::uint32_t i = vf.begin[v]; i < vf.begin[v + 1]; ++i) {
+            const std::uint32_t f = vf.faces[i];
+            for (int k = 0; k < 3; ++k) {
+                const std::uint32_t vert = m.indices[3 * f + k], val = ch.indices[3 * f + k];
+                auto it = std::find_if(seen.begin(), seen.end(),
+                                       [&](const auto& p) { return p.first == vert; });
+                if (it == seen.end())
+                    seen.emplace_back(vert, val);
+                else if (it->second != val)
+                    return false;
+            }
+        }
+    value_of.resize(terms.size());
+    for (std::size_t i = 0; i < terms.size(); ++i) {
+        auto it = std::find_if(seen.begin(), seen.end(),
+                               [&](const auto& p) { return p.first == terms[i].vertex; });
+        if (it == seen.end()) return false;
+        value_of[i] = it->second;
+    }
+    return true;
 }
 
 struct LevelResult {
@@ -403,7 +481,23 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     }
 
     // Attributes, each on its own connectivity.
+    EdgeStencils stencils;
+    std::optional<VertexFaces> vertex_faces;
     for (const AttributeChannel& a : in.attributes) {
+        if (!butterfly_channel(a, options)) continue;
+        if (stencils.begin.empty()) {
+            stencils.begin.assign(std::size_t(c.edge_count) + 1, 0);
+            for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+                if (marked[e]) eval.edge_stencil(e, stencils.terms);
+                stencils.begin[e + 1] = static_cast<std::uint32_t>(stencils.terms.size());
+            }
+        }
+        if (a.binding == Binding::PerCorner && !vertex_faces) vertex_faces.emplace(in);
+    }
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> seen;
+    std::vector<std::uint32_t> value_of;
+    for (const AttributeChannel& a : in.attributes) {
+        const bool butterfly = butterfly_channel(a, options);
         AttributeChannel o;
         o.name = a.name;
         o.kind = a.kind;
@@ -416,8 +510,11 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
             for (std::uint32_t e = 0; e < c.edge_count; ++e) {
                 if (!marked[e]) continue;
                 const std::uint32_t h = c.edge_half[e];
-                average_into(a, in.indices[h], in.indices[next_corner(h)],
-                             o.values.data() + std::size_t(edge_vertex[e]) * n);
+                float* at = o.values.data() + std::size_t(edge_vertex[e]) * n;
+                if (butterfly)
+                    butterfly_value(a, stencils.of(e), nullptr, at);
+                else
+                    average_into(a, in.indices[h], in.indices[next_corner(h)], at);
             }
         } else if (a.binding == Binding::PerFace) {
             o.values = a.values;
@@ -448,7 +545,13 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
                 }
                 const std::size_t at = o.values.size();
                 o.values.resize(at + n);
-                average_into(a, i0, i1, o.values.data() + at);
+                const std::uint32_t e = c.edge_of[h];
+                if (butterfly &&
+                    chart_values(in, a, *vertex_faces, in.indices[h], in.indices[next_corner(h)],
+                                 stencils.of(e), seen, value_of))
+                    butterfly_value(a, stencils.of(e), value_of.data(), o.values.data() + at);
+                else
+                    average_into(a, i0, i1, o.values.data() + at);
                 side_value[h] = static_cast<std::uint32_t>(at / n);
             }
             o.indices.reserve(3 * out_faces);
@@ -496,6 +599,16 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
     if (current == &mesh) r.mesh = mesh;
     if (options.recompute_normals && options.levels > 0)
         recompute_normals(r.mesh, options.crease_angle);
+    // Tangents follow the refined geometry and the recomputed normals; a mesh that
+    // is neither refined nor renormalled keeps its own.
+    const bool changed = r.mesh.vertex_count() > mesh.vertex_count() ||
+                         (options.recompute_normals && options.levels > 0);
+    if (options.regenerate_tangents && changed && r.mesh.find(AttributeKind::Tangent) &&
+        !detail::regenerate_tangents(r.mesh))
+        r.stats.diagnostics.push_back(
+            {Diagnostic::Kind::Note,
+             "tangents are interpolated, not regenerated: the mesh has no texture coordinates",
+             {}});
     return r;
 }
 

@@ -142,21 +142,27 @@ D3 StencilEvaluator::boundary_point(std::uint32_t a, std::uint32_t b) const {
     return (9.0 / 16) * (p(a) + p(b)) - (1.0 / 16) * (pm + p2);
 }
 
-D3 StencilEvaluator::edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const {
-    tension_acted = false;
+StencilEvaluator::Plan StencilEvaluator::plan(std::uint32_t e) const {
+    Plan pl;
     const std::uint32_t h = conn_.edge_half[e];
     const std::uint32_t* idx = mesh_.indices.data();
     const std::uint32_t a = idx[h], b = idx[next_corner(h)];
     const std::uint32_t t = conn_.twin[h];
+    pl.h = h;
+    pl.t = t;
+    pl.a = a;
+    pl.b = b;
+    using Eval = Plan::Eval;
     if (conn_.edge_flags[e] != 0 || t == kInvalidIndex) {
-        rule = StencilRule::Boundary;
-        if (a == b) return p(a);
-        return boundary_point(a, b);
+        pl.rule = StencilRule::Boundary;
+        pl.eval = a == b ? Eval::Point : Eval::Boundary;
+        return pl;
     }
     const bool ca = stencil_capable(a), cb = stencil_capable(b);
     if (!ca && !cb) {
-        rule = StencilRule::Fallback;
-        return eight_point(h);
+        pl.rule = StencilRule::Fallback;
+        pl.eval = Eval::EightPoint;
+        return pl;
     }
     const bool ra = ca && conn_.valence[a] == 6, rb = cb && conn_.valence[b] == 6;
     if (options_.tension.enabled) {
@@ -172,37 +178,182 @@ D3 StencilEvaluator::edge_point(std::uint32_t e, StencilRule& rule, bool& tensio
             const bool ta = ca && tension_needed(h, ne, la1, la2);
             const bool tb = cb && tension_needed(t, ne, lb1, lb2);
             if (ta || tb) {
-                tension_acted = true;
-                const double nev[3] = {ne.x, ne.y, ne.z};
+                pl.tension = true;
+                pl.ne[0] = ne.x;
+                pl.ne[1] = ne.y;
+                pl.ne[2] = ne.z;
+                pl.la1 = la1;
+                pl.la2 = la2;
+                pl.lb1 = lb1;
+                pl.lb2 = lb2;
                 if (ca && cb) {
-                    rule = StencilRule::Average;
-                    return 0.5 * (valence_rule(h, nev, la1, la2) + valence_rule(t, nev, lb1, lb2));
+                    pl.rule = StencilRule::Average;
+                    pl.eval = Eval::Average;
+                } else {
+                    pl.rule = StencilRule::OneExtraordinary;
+                    pl.eval = ca ? Eval::ValenceH : Eval::ValenceT;
                 }
-                rule = StencilRule::OneExtraordinary;
-                return ca ? valence_rule(h, nev, la1, la2) : valence_rule(t, nev, lb1, lb2);
+                return pl;
             }
         }
     }
     if (ra && rb) {
-        rule = StencilRule::TenPoint;
-        return eight_point(h);
+        pl.rule = StencilRule::TenPoint;
+        pl.eval = Eval::EightPoint;
+    } else if (ca && cb) {
+        pl.rule = ra || rb ? StencilRule::OneExtraordinary : StencilRule::Average;
+        pl.eval = ra ? Eval::ValenceT : rb ? Eval::ValenceH : Eval::Average;
+    } else {
+        // One endpoint on a boundary (or not capable): the interior endpoint's rule,
+        // K = 6 included (SPEC §2.4).
+        pl.rule = StencilRule::OneExtraordinary;
+        pl.eval = ca ? Eval::ValenceH : Eval::ValenceT;
     }
-    if (ca && cb) {
-        if (ra) {
-            rule = StencilRule::OneExtraordinary;
-            return valence_rule(t, nullptr, 0, 0);
-        }
-        if (rb) {
-            rule = StencilRule::OneExtraordinary;
-            return valence_rule(h, nullptr, 0, 0);
-        }
-        rule = StencilRule::Average;
-        return 0.5 * (valence_rule(h, nullptr, 0, 0) + valence_rule(t, nullptr, 0, 0));
+    return pl;
+}
+
+D3 StencilEvaluator::edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const {
+    const Plan pl = plan(e);
+    rule = pl.rule;
+    tension_acted = pl.tension;
+    const double* ne = pl.tension ? pl.ne : nullptr;
+    switch (pl.eval) {
+        case Plan::Eval::Point:
+            return p(pl.a);
+        case Plan::Eval::Boundary:
+            return boundary_point(pl.a, pl.b);
+        case Plan::Eval::EightPoint:
+            return eight_point(pl.h);
+        case Plan::Eval::ValenceH:
+            return valence_rule(pl.h, ne, pl.la1, pl.la2);
+        case Plan::Eval::ValenceT:
+            return valence_rule(pl.t, ne, pl.lb1, pl.lb2);
+        case Plan::Eval::Average:
+            break;
     }
-    // One endpoint on a boundary (or not capable): the interior endpoint's rule,
-    // K = 6 included (SPEC §2.4).
-    rule = StencilRule::OneExtraordinary;
-    return ca ? valence_rule(h, nullptr, 0, 0) : valence_rule(t, nullptr, 0, 0);
+    return 0.5 * (valence_rule(pl.h, ne, pl.la1, pl.la2) + valence_rule(pl.t, ne, pl.lb1, pl.lb2));
+}
+
+void StencilEvaluator::valence_terms(std::uint32_t h, const double* n_e, double l1, double l2,
+                                     double scale, std::vector<StencilTerm>& out) const {
+    // Mirrors valence_rule.
+    const std::uint32_t a = mesh_.indices[h];
+    const std::uint32_t k = conn_.valence[a];
+    thread_local std::vector<double> big;
+    const double* s;
+    if (k < kPrecomputed) {
+        s = weights_[k].data();
+    } else {
+        big.resize(k);
+        valence_weights(k, big);
+        s = big.data();
+    }
+    const D3 pa = p(a);
+    const std::size_t first = out.size();
+    double sum_w = 0.75;
+    out.push_back({a, 0.75});
+    std::uint32_t g = h;
+    const D3 ne = n_e ? D3{n_e[0], n_e[1], n_e[2]} : D3{};
+    const double inv_l = (l1 + l2) > 0 ? 2.0 / (l1 + l2) : 0.0;
+    for (std::uint32_t j = 0; j < k; ++j) {
+        const std::uint32_t e = mesh_.indices[next_corner(g)];
+        double w = s[j];
+        if (n_e && j != 0) {
+            const double b = std::fabs(dot(ne, p(e) - pa)) * inv_l;
+            if (b > options_.tension.a)
+                w *= options_.tension.c * std::pow(options_.tension.alpha, -b);
+        }
+        out.push_back({e, w});
+        sum_w += w;
+        g = conn_.rotate(g);
+        if (g == kInvalidIndex) break;
+    }
+    const double f = scale / sum_w;
+    for (std::size_t i = first; i < out.size(); ++i) out[i].weight *= f;
+}
+
+void StencilEvaluator::eight_point_terms(std::uint32_t h, std::vector<StencilTerm>& out) const {
+    // Mirrors eight_point: a reflected vertex e0 + e1 - opposite adds three terms.
+    const std::uint32_t t = conn_.twin[h];
+    const std::uint32_t* idx = mesh_.indices.data();
+    const std::uint32_t a = idx[h], b = idx[next_corner(h)];
+    const std::uint32_t x = idx[prev_corner(h)], y = idx[prev_corner(t)];
+    const double w = options_.w;
+    const double wc = -0.0625 - w;
+    out.push_back({a, 0.5 - w});
+    out.push_back({b, 0.5 - w});
+    out.push_back({x, 0.125 + 2 * w});
+    out.push_back({y, 0.125 + 2 * w});
+    auto across = [&](std::uint32_t g, std::uint32_t e0, std::uint32_t e1, std::uint32_t opposite) {
+        const std::uint32_t tw = conn_.twin[g];
+        if (tw != kInvalidIndex) {
+            out.push_back({idx[prev_corner(tw)], wc});
+        } else {
+            out.push_back({e0, wc});
+            out.push_back({e1, wc});
+            out.push_back({opposite, -wc});
+        }
+    };
+    across(next_corner(h), b, x, a);
+    across(prev_corner(h), x, a, b);
+    across(next_corner(t), a, y, b);
+    across(prev_corner(t), y, b, a);
+    if (w != 0) {
+        auto opposite_ring = [&](std::uint32_t g) {
+            for (int s = 0; s < 3; ++s) g = conn_.rotate(g);
+            return idx[next_corner(g)];
+        };
+        out.push_back({opposite_ring(h), w});
+        out.push_back({opposite_ring(t), w});
+    }
+}
+
+void StencilEvaluator::boundary_terms(std::uint32_t a, std::uint32_t b,
+                                      std::vector<StencilTerm>& out) const {
+    // Mirrors boundary_point: a reflected neighbour 2v - other adds two terms.
+    auto along = [&](std::uint32_t v, std::uint32_t other) {
+        if (conn_.boundary_degree[v] == 2) {
+            const std::uint32_t n0 = conn_.boundary_next[2 * std::size_t(v)];
+            const std::uint32_t n1 = conn_.boundary_next[2 * std::size_t(v) + 1];
+            const std::uint32_t n = n0 == other ? n1 : n0;
+            if (n != other && n != kInvalidIndex) {
+                out.push_back({n, -1.0 / 16});
+                return;
+            }
+        }
+        out.push_back({v, -2.0 / 16});
+        out.push_back({other, 1.0 / 16});
+    };
+    out.push_back({a, 9.0 / 16});
+    out.push_back({b, 9.0 / 16});
+    along(a, b);
+    along(b, a);
+}
+
+void StencilEvaluator::edge_stencil(std::uint32_t e, std::vector<StencilTerm>& out) const {
+    const Plan pl = plan(e);
+    const double* ne = pl.tension ? pl.ne : nullptr;
+    switch (pl.eval) {
+        case Plan::Eval::Point:
+            out.push_back({pl.a, 1.0});
+            return;
+        case Plan::Eval::Boundary:
+            boundary_terms(pl.a, pl.b, out);
+            return;
+        case Plan::Eval::EightPoint:
+            eight_point_terms(pl.h, out);
+            return;
+        case Plan::Eval::ValenceH:
+            valence_terms(pl.h, ne, pl.la1, pl.la2, 1.0, out);
+            return;
+        case Plan::Eval::ValenceT:
+            valence_terms(pl.t, ne, pl.lb1, pl.lb2, 1.0, out);
+            return;
+        case Plan::Eval::Average:
+            valence_terms(pl.h, ne, pl.la1, pl.la2, 0.5, out);
+            valence_terms(pl.t, ne, pl.lb1, pl.lb2, 0.5, out);
+            return;
+    }
 }
 
 }  // namespace meshpost::detail

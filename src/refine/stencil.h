@@ -32,6 +32,12 @@ enum class StencilRule : std::uint8_t {
 /// Valence-K weights s_0..s_{K-1} of rule 2 (q = 3/4 is implicit).
 void valence_weights(std::uint32_t k, std::span<double> s) noexcept;
 
+/// One weight of an edge stencil: the new point is sum(weight * position[vertex]).
+struct StencilTerm {
+    std::uint32_t vertex;
+    double weight;
+};
+
 class StencilEvaluator {
 public:
     StencilEvaluator(const Mesh& mesh, const Connectivity& conn, const RefineOptions& options,
@@ -40,10 +46,30 @@ public:
     /// The new point on edge e; sets `rule` and `tension_acted`.
     D3 edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const;
 
+    /// The weights edge_point(e) applies, appended to `out`: the same rule and
+    /// tension decision, with reflected missing vertices expanded into their
+    /// vertices. Used to interpolate other channels with the position's stencil.
+    void edge_stencil(std::uint32_t e, std::vector<StencilTerm>& out) const;
+
     /// Rule 2 (valence rule) at the origin of half-edge h, without tension (for tests).
     D3 valence_point(std::uint32_t h) const { return valence_rule(h, nullptr, 0, 0); }
 
 private:
+    /// Which rule an edge uses, decided once for edge_point and edge_stencil.
+    struct Plan {
+        enum class Eval : std::uint8_t { Point, Boundary, EightPoint, ValenceH, ValenceT, Average };
+        Eval eval = Eval::Point;
+        StencilRule rule = StencilRule::Boundary;
+        bool tension = false;
+        std::uint32_t h = 0, t = 0, a = 0, b = 0;
+        double ne[3] = {0, 0, 0};
+        double la1 = 0, la2 = 0, lb1 = 0, lb2 = 0;
+    };
+    Plan plan(std::uint32_t e) const;
+    void valence_terms(std::uint32_t h, const double* tension_normal, double l1, double l2,
+                       double scale, std::vector<StencilTerm>& out) const;
+    void eight_point_terms(std::uint32_t h, std::vector<StencilTerm>& out) const;
+    void boundary_terms(std::uint32_t a, std::uint32_t b, std::vector<StencilTerm>& out) const;
     bool stencil_capable(std::uint32_t v) const noexcept;
     /// Rule 2 at endpoint (origin of h), with the ring starting at dest(h).
     /// With tension, ring weights are scaled by t_E and renormalised.
