@@ -265,8 +265,11 @@ struct VertexFaces {
     }
 };
 
-void butterfly_value(const AttributeChannel& ch, std::span<const detail::StencilTerm> terms,
-                     const std::uint32_t* value_of, float* out) {
+// The butterfly helpers stay out of line: inlined, they change how GCC compiles
+// refine_level's hot loops (about 1% more instructions in linear mode).
+[[gnu::noinline]] void butterfly_value(const AttributeChannel& ch,
+                                       std::span<const detail::StencilTerm> terms,
+                                       const std::uint32_t* value_of, float* out) {
     const std::uint8_t n = ch.components;
     double acc[4] = {0, 0, 0, 0};
     for (std::size_t i = 0; i < terms.size(); ++i) {
@@ -283,10 +286,11 @@ void butterfly_value(const AttributeChannel& ch, std::span<const detail::Stencil
 
 // The per-corner value index of every stencil vertex, if each vertex of the faces
 // around the edge's endpoints has one value there (no seam inside the stencil).
-bool chart_values(const Mesh& m, const AttributeChannel& ch, const VertexFaces& vf,
-                  std::uint32_t v0, std::uint32_t v1, std::span<const detail::StencilTerm> terms,
-                  std::vector<std::pair<std::uint32_t, std::uint32_t>>& seen,
-                  std::vector<std::uint32_t>& value_of) {
+[[gnu::noinline]] bool chart_values(const Mesh& m, const AttributeChannel& ch,
+                                    const VertexFaces& vf, std::uint32_t v0, std::uint32_t v1,
+                                    std::span<const detail::StencilTerm> terms,
+                                    std::vector<std::pair<std::uint32_t, std::uint32_t>>& seen,
+                                    std::vector<std::uint32_t>& value_of) {
     seen.clear();
     for (const std::uint32_t v : {v0, v1})
         for (std::uint32_t i = vf.begin[v]; i < vf.begin[v + 1]; ++i) {
@@ -309,6 +313,38 @@ bool chart_values(const Mesh& m, const AttributeChannel& ch, const VertexFaces& 
         value_of[i] = it->second;
     }
     return true;
+}
+
+// Stencils of the marked edges when a channel is butterfly-interpolated (else
+// empty), and the vertex-face lists when such a channel is per corner.
+[[gnu::noinline]] EdgeStencils butterfly_stencils(const Mesh& in, const Connectivity& c,
+                                                  const std::vector<std::uint8_t>& marked,
+                                                  const detail::StencilEvaluator& eval,
+                                                  const RefineOptions& options,
+                                                  std::optional<VertexFaces>& vertex_faces) {
+    EdgeStencils stencils;
+    for (const AttributeChannel& a : in.attributes) {
+        if (!butterfly_channel(a, options)) continue;
+        if (stencils.begin.empty()) {
+            stencils.begin.assign(std::size_t(c.edge_count) + 1, 0);
+            for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+                if (marked[e]) eval.edge_stencil(e, stencils.terms);
+                stencils.begin[e + 1] = static_cast<std::uint32_t>(stencils.terms.size());
+            }
+        }
+        if (a.binding == Binding::PerCorner && !vertex_faces) vertex_faces.emplace(in);
+    }
+    return stencils;
+}
+
+[[gnu::noinline]] void butterfly_per_vertex(const AttributeChannel& a, const Connectivity& c,
+                                            const std::vector<std::uint8_t>& marked,
+                                            const std::vector<std::uint32_t>& edge_vertex,
+                                            const EdgeStencils& stencils, AttributeChannel& o) {
+    for (std::uint32_t e = 0; e < c.edge_count; ++e)
+        if (marked[e])
+            butterfly_value(a, stencils.of(e), nullptr,
+                            o.values.data() + std::size_t(edge_vertex[e]) * a.components);
 }
 
 struct LevelResult {
@@ -481,19 +517,8 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     }
 
     // Attributes, each on its own connectivity.
-    EdgeStencils stencils;
     std::optional<VertexFaces> vertex_faces;
-    for (const AttributeChannel& a : in.attributes) {
-        if (!butterfly_channel(a, options)) continue;
-        if (stencils.begin.empty()) {
-            stencils.begin.assign(std::size_t(c.edge_count) + 1, 0);
-            for (std::uint32_t e = 0; e < c.edge_count; ++e) {
-                if (marked[e]) eval.edge_stencil(e, stencils.terms);
-                stencils.begin[e + 1] = static_cast<std::uint32_t>(stencils.terms.size());
-            }
-        }
-        if (a.binding == Binding::PerCorner && !vertex_faces) vertex_faces.emplace(in);
-    }
+    const EdgeStencils stencils = butterfly_stencils(in, c, marked, eval, options, vertex_faces);
     std::vector<std::pair<std::uint32_t, std::uint32_t>> seen;
     std::vector<std::uint32_t> value_of;
     for (const AttributeChannel& a : in.attributes) {
@@ -507,14 +532,15 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
         if (a.binding == Binding::PerVertex) {
             o.values.resize((std::size_t(nv) + new_vertices) * n);
             std::copy(a.values.begin(), a.values.end(), o.values.begin());
-            for (std::uint32_t e = 0; e < c.edge_count; ++e) {
-                if (!marked[e]) continue;
-                const std::uint32_t h = c.edge_half[e];
-                float* at = o.values.data() + std::size_t(edge_vertex[e]) * n;
-                if (butterfly)
-                    butterfly_value(a, stencils.of(e), nullptr, at);
-                else
-                    average_into(a, in.indices[h], in.indices[next_corner(h)], at);
+            if (butterfly) {
+                butterfly_per_vertex(a, c, marked, edge_vertex, stencils, o);
+            } else {
+                for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+                    if (!marked[e]) continue;
+                    const std::uint32_t h = c.edge_half[e];
+                    average_into(a, in.indices[h], in.indices[next_corner(h)],
+                                 o.values.data() + std::size_t(edge_vertex[e]) * n);
+                }
             }
         } else if (a.binding == Binding::PerFace) {
             o.values = a.values;

@@ -212,26 +212,69 @@ StencilEvaluator::Plan StencilEvaluator::plan(std::uint32_t e) const {
     return pl;
 }
 
+// The hot path: the same decisions as plan(), written out so that nothing is
+// stored per edge (EdgeStencil.TermsReproduceTheEdgePoint keeps the two equal).
 D3 StencilEvaluator::edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const {
-    const Plan pl = plan(e);
-    rule = pl.rule;
-    tension_acted = pl.tension;
-    const double* ne = pl.tension ? pl.ne : nullptr;
-    switch (pl.eval) {
-        case Plan::Eval::Point:
-            return p(pl.a);
-        case Plan::Eval::Boundary:
-            return boundary_point(pl.a, pl.b);
-        case Plan::Eval::EightPoint:
-            return eight_point(pl.h);
-        case Plan::Eval::ValenceH:
-            return valence_rule(pl.h, ne, pl.la1, pl.la2);
-        case Plan::Eval::ValenceT:
-            return valence_rule(pl.t, ne, pl.lb1, pl.lb2);
-        case Plan::Eval::Average:
-            break;
+    tension_acted = false;
+    const std::uint32_t h = conn_.edge_half[e];
+    const std::uint32_t* idx = mesh_.indices.data();
+    const std::uint32_t a = idx[h], b = idx[next_corner(h)];
+    const std::uint32_t t = conn_.twin[h];
+    if (conn_.edge_flags[e] != 0 || t == kInvalidIndex) {
+        rule = StencilRule::Boundary;
+        if (a == b) return p(a);
+        return boundary_point(a, b);
     }
-    return 0.5 * (valence_rule(pl.h, ne, pl.la1, pl.la2) + valence_rule(pl.t, ne, pl.lb1, pl.lb2));
+    const bool ca = stencil_capable(a), cb = stencil_capable(b);
+    if (!ca && !cb) {
+        rule = StencilRule::Fallback;
+        return eight_point(h);
+    }
+    const bool ra = ca && conn_.valence[a] == 6, rb = cb && conn_.valence[b] == 6;
+    if (options_.tension.enabled) {
+        // Faces ACB (n1) and ADC (n2) with A = a, C = b; B, D the opposite vertices.
+        const D3 n1 = face_normals_[h / 3], n2 = face_normals_[t / 3];
+        D3 ne = n1 + n2;
+        const double len = norm(ne);
+        if (len > 1e-300) {
+            ne = (1.0 / len) * ne;
+            const D3 pb = p(idx[prev_corner(h)]), pd = p(idx[prev_corner(t)]);
+            const double la1 = norm(pb - p(a)), la2 = norm(pd - p(a));
+            const double lb1 = norm(pb - p(b)), lb2 = norm(pd - p(b));
+            const bool ta = ca && tension_needed(h, ne, la1, la2);
+            const bool tb = cb && tension_needed(t, ne, lb1, lb2);
+            if (ta || tb) {
+                tension_acted = true;
+                const double nev[3] = {ne.x, ne.y, ne.z};
+                if (ca && cb) {
+                    rule = StencilRule::Average;
+                    return 0.5 * (valence_rule(h, nev, la1, la2) + valence_rule(t, nev, lb1, lb2));
+                }
+                rule = StencilRule::OneExtraordinary;
+                return ca ? valence_rule(h, nev, la1, la2) : valence_rule(t, nev, lb1, lb2);
+            }
+        }
+    }
+    if (ra && rb) {
+        rule = StencilRule::TenPoint;
+        return eight_point(h);
+    }
+    if (ca && cb) {
+        if (ra) {
+            rule = StencilRule::OneExtraordinary;
+            return valence_rule(t, nullptr, 0, 0);
+        }
+        if (rb) {
+            rule = StencilRule::OneExtraordinary;
+            return valence_rule(h, nullptr, 0, 0);
+        }
+        rule = StencilRule::Average;
+        return 0.5 * (valence_rule(h, nullptr, 0, 0) + valence_rule(t, nullptr, 0, 0));
+    }
+    // One endpoint on a boundary (or not capable): the interior endpoint's rule,
+    // K = 6 included (SPEC §2.4).
+    rule = StencilRule::OneExtraordinary;
+    return ca ? valence_rule(h, nullptr, 0, 0) : valence_rule(t, nullptr, 0, 0);
 }
 
 void StencilEvaluator::valence_terms(std::uint32_t h, const double* n_e, double l1, double l2,

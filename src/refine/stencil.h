@@ -55,7 +55,7 @@ public:
     D3 valence_point(std::uint32_t h) const { return valence_rule(h, nullptr, 0, 0); }
 
 private:
-    /// Which rule an edge uses, decided once for edge_point and edge_stencil.
+    /// Which rule an edge uses (edge_stencil; edge_point makes the same decisions inline).
     struct Plan {
         enum class Eval : std::uint8_t { Point, Boundary, EightPoint, ValenceH, ValenceT, Average };
         Eval eval = Eval::Point;
