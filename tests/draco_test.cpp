@@ -221,7 +221,9 @@ TEST(DracoRejects, TruncatedFileWithAParseErrorNamingIt) {
         SCOPED_TRACE(keep);
         std::vector<std::uint8_t> cut(bytes->begin(),
                                       bytes->begin() + static_cast<std::ptrdiff_t>(keep));
-        auto r = read_scene(cut, "cut.drc", ReadOptions{Format::Drc, {}});
+        ReadOptions o;
+        o.format = Format::Drc;
+        auto r = read_scene(cut, "cut.drc", o);
         ASSERT_FALSE(r);
         EXPECT_EQ(r.error().code, ErrorCode::Parse);
         EXPECT_EQ(r.error().where.file, "cut.drc");

@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -51,9 +52,26 @@ struct Limits {
     std::uint32_t max_polygon_size = 8192;            ///< vertices of one polygon
 };
 
+/// Receives each Shape of a scene being read: `scene.shapes[shape]` is complete
+/// (mesh, material: `scene.materials[material]` and its textures are final).
+/// The rest of `scene` is partial: nodes and roots read so far, and the node that
+/// holds the shape may not be linked to its parent yet. Return an error to stop
+/// the read; read_scene then returns that error.
+using ShapeCallback = std::function<Status(const Scene& scene, std::uint32_t shape)>;
+
 struct ReadOptions {
     Format format = Format::Auto;
     Limits limits;
+    /// Called once per Shape, in file order. VRML97 and X3D classic are read as a
+    /// stream (files, gzip, stdin), so each call comes as soon as the Shape's
+    /// closing brace is read, before the rest of the file; for the other formats
+    /// the calls come after the whole file is decoded. A Shape that is USEd later
+    /// is delivered once, at its DEF; the USE refers to the same shape index.
+    ShapeCallback on_shape;
+    /// false: after on_shape returns, the shape's mesh is released (the Shape
+    /// stays, with an empty mesh), so a pipeline that handles each shape in the
+    /// callback holds one mesh at a time. Ignored without on_shape.
+    bool keep_shape_meshes = true;
 };
 
 struct WriteOptions {
@@ -75,8 +93,15 @@ struct Decoded {
     Diagnostics diagnostics;
 };
 
-/// Reads a file (gzip layer applied transparently).
+/// Reads a file (gzip layer applied transparently); "-" is standard input.
+/// VRML97 / X3D classic input is parsed while it is read, through a 64 KiB
+/// window: memory grows with the scene, not with the file (comments and
+/// white space cost nothing). Other formats are read whole first.
 Result<Decoded> read_scene(const std::filesystem::path& file, const ReadOptions& options = {});
+/// Reads from an open file descriptor (pipe, socket, stdin = 0), which is not
+/// closed; as the path overload. `name` is used in messages. Errors inside long
+/// index fields are located at the field's start (the bytes cannot be re-read).
+Result<Decoded> read_scene_fd(int fd, const std::string& name, const ReadOptions& options = {});
 /// Reads from memory; `name` is used in messages and to resolve relative URIs.
 Result<Decoded> read_scene(std::span<const std::uint8_t> bytes, const std::string& name,
                            const ReadOptions& options = {});

@@ -9,7 +9,9 @@
 #include <string>
 
 #include "core/atomic_file.h"
+#include "io/byte_source.h"
 #include "io/formats.h"
+#include "io/vrml_parser.h"
 
 namespace meshpost {
 
@@ -131,6 +133,18 @@ bool is_simple(Format f) {
     return f == Format::Obj || f == Format::Ply || f == Format::Off || f == Format::Stl;
 }
 
+bool is_classic(Format f) { return f == Format::Vrml || f == Format::X3dv; }
+
+// ReadOptions::on_shape for the readers that decode the whole file first.
+Status deliver_shapes(Scene& scene, const ReadOptions& options) {
+    if (!options.on_shape) return Ok{};
+    for (std::uint32_t i = 0; i < scene.shapes.size(); ++i) {
+        MESHPOST_TRY(options.on_shape(scene, i));
+        if (!options.keep_shape_meshes) scene.shapes[i].mesh = Mesh{};
+    }
+    return Ok{};
+}
+
 Result<Decoded> decode(std::span<const std::uint8_t> bytes, const std::string& name,
                        const std::filesystem::path& base_dir, const ReadOptions& options) {
     Decoded out;
@@ -176,6 +190,43 @@ Result<Decoded> decode(std::span<const std::uint8_t> bytes, const std::string& n
     }();
     if (!scene) return std::move(scene).error();
     out.scene = std::move(scene).value();
+    out.scene.source_format = to_string(format);
+    if (!is_classic(format)) MESHPOST_TRY(deliver_shapes(out.scene, options));
+    return out;
+}
+
+// The streaming path: the first bytes decide gzip and the format; VRML97 and X3D
+// classic are parsed from the stream, everything else is read whole and decoded.
+Result<Decoded> decode_stream(std::unique_ptr<detail::ByteSource> raw, const std::string& name,
+                              const std::filesystem::path& base_dir, const ReadOptions& options) {
+    constexpr std::size_t kHead = 4096;
+    MESHPOST_ASSIGN_OR_RETURN(std::string head, detail::read_up_to(*raw, kHead));
+    std::unique_ptr<detail::ByteSource> source = detail::prefixed_source(head, std::move(raw));
+    auto head_bytes = [&] {
+        return std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(head.data()),
+                                             head.size());
+    };
+    if (detail::is_gzip(head_bytes())) {
+        source = detail::gzip_source(std::move(source), options.limits.max_inflated_bytes, name);
+        MESHPOST_ASSIGN_OR_RETURN(head, detail::read_up_to(*source, kHead));
+        source = detail::prefixed_source(head, std::move(source));
+        if (detail::is_gzip(head_bytes()))
+            return make_error(ErrorCode::Parse, "gzip inside gzip is not accepted",
+                              SourceLocation{name});
+    }
+    Format format = options.format;
+    if (format == Format::Auto) format = sniff_format(head_bytes());
+    if (!is_classic(format)) {
+        // Read whole (the limits were applied while reading) and decode as before.
+        MESHPOST_ASSIGN_OR_RETURN(const std::string rest,
+                                  detail::read_all(*source, ~std::uint64_t{0}, name));
+        return decode(std::span<const std::uint8_t>(
+                          reinterpret_cast<const std::uint8_t*>(rest.data()), rest.size()),
+                      name, base_dir, options);
+    }
+    Decoded out;
+    detail::ReadContext ctx{name, base_dir, &options, &out.diagnostics};
+    MESHPOST_ASSIGN_OR_RETURN(out.scene, detail::parse_vrml_stream(*source, format, ctx));
     out.scene.source_format = to_string(format);
     return out;
 }
@@ -275,10 +326,16 @@ Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene,
 }  // namespace
 
 Result<Decoded> read_scene(const std::filesystem::path& file, const ReadOptions& options) {
-    MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> bytes,
-                              detail::read_file(file, options.limits.max_input_bytes));
-    return decode(bytes, file.string(), file.parent_path().empty() ? "." : file.parent_path(),
-                  options);
+    if (file == "-") return read_scene_fd(0, "-", options);
+    MESHPOST_ASSIGN_OR_RETURN(auto source,
+                              detail::file_source(file, options.limits.max_input_bytes));
+    return decode_stream(std::move(source), file.string(),
+                         file.parent_path().empty() ? "." : file.parent_path(), options);
+}
+
+Result<Decoded> read_scene_fd(int fd, const std::string& name, const ReadOptions& options) {
+    return decode_stream(detail::fd_source(fd, options.limits.max_input_bytes, name), name, {},
+                         options);
 }
 
 Result<Decoded> read_scene(std::span<const std::uint8_t> bytes, const std::string& name,

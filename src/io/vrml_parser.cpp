@@ -147,14 +147,19 @@ std::array<double, 4> axis_angle_to_quaternion(const std::array<double, 4>& r) {
     return {r[0] * s, r[1] * s, r[2] * s, std::cos(r[3] / 2)};
 }
 
+constexpr std::uint32_t kNoCapture = ~0u;
+
 class Parser {
 public:
-    Parser(std::string_view text, Format format, const ReadContext& ctx, std::size_t start)
-        : text_(text),
+    Parser(ByteSource& source, Format format, const ReadContext& ctx, std::size_t window,
+           std::size_t start)
+        : source_(source),
           format_(format),
           ctx_(ctx),
-          tok_(text, ctx, start),
+          tok_(source, ctx, window, start),
           limits_(ctx.options ? ctx.options->limits : Limits{}) {}
+
+    const Tokenizer& tokenizer() const noexcept { return tok_; }
 
     Result<Scene> run() {
         MESHPOST_TRY(tok_.advance());
@@ -343,7 +348,7 @@ private:
     [[gnu::noinline]] Status skip_balanced(bool register_defs, const std::string& node_type) {
         std::vector<Token> open;
         do {
-            const Token t = cur();
+            const Token& t = cur();
             switch (t.kind) {
                 case TokenKind::LBrace:
                 case TokenKind::LBracket:
@@ -413,11 +418,15 @@ private:
     }
 
     // Where element i of an index field is: re-scan the field from its start.
+    // Streaming: the bytes are read again when the source can be reopened (files,
+    // memory); otherwise (stdin, pipes) the field's start is the location.
     SourceLocation locate_index(const FieldStart& start, std::size_t i) const {
-        Tokenizer t(text_, ctx_, start.offset, start.line, start.column);
-        if (!t.advance()) return ctx_.at(start.line, start.column);
-        if (t.current().kind == TokenKind::LBracket && !t.advance())
-            return ctx_.at(start.line, start.column);
+        const SourceLocation field{ctx_.name, start.line, start.column, start.offset, true};
+        const std::unique_ptr<ByteSource> again = source_.reopen();
+        if (!again) return field;
+        Tokenizer t(*again, ctx_, kDefaultWindowBytes, start.offset, start.line, start.column);
+        if (!t.advance()) return field;
+        if (t.current().kind == TokenKind::LBracket && !t.advance()) return field;
         for (std::size_t k = 0; k < i; ++k)
             if (!t.advance() || t.current().kind != TokenKind::Number) break;
         return t.where(t.current());
@@ -469,17 +478,25 @@ private:
     }
 
     [[gnu::noinline]] std::uint32_t add_verbatim(const std::string& type, const std::string& name,
-                                                 std::size_t begin, std::size_t end) {
+                                                 std::string text) {
         Node node;
         node.kind = type;
         node.name = name;
-        node.verbatim = std::string(text_.substr(begin, end - begin));
+        node.verbatim = std::move(text);
         node.verbatim_format = verbatim_format();
         return add_node(std::move(node));
     }
 
+    // Ends a capture begun at a statement's first token, up to the last token read.
+    [[gnu::noinline]] std::string captured(std::uint32_t id) {
+        std::string text;
+        tok_.end_capture(id, tok_.previous_end(), text);
+        return text;
+    }
+
     [[gnu::noinline]] Status parse_proto(std::vector<std::uint32_t>& into) {
         const Token start = cur();
+        const std::uint32_t cap = tok_.begin_capture();
         const bool external = start.is("EXTERNPROTO");
         MESHPOST_TRY(tok_.advance());
         MESHPOST_ASSIGN_OR_RETURN(const std::string name, expect_identifier("a PROTO name"));
@@ -494,8 +511,7 @@ private:
             MESHPOST_TRY(skip_balanced(false, "PROTO " + name));
         }
         protos_.insert(name);
-        into.push_back(
-            add_verbatim(std::string(start.text), name, start.offset, tok_.previous_end()));
+        into.push_back(add_verbatim(start.text, name, captured(cap)));
         note_passthrough(std::string(start.text), Diagnostic::Kind::Note,
                          external ? "passed through verbatim (url not fetched)"
                                   : "passed through verbatim (not expanded)",
@@ -505,6 +521,7 @@ private:
 
     [[gnu::noinline]] Status parse_route(std::vector<std::uint32_t>& into) {
         const Token start = cur();
+        const std::uint32_t cap = tok_.begin_capture();
         MESHPOST_TRY(tok_.advance());
         for (int side = 0; side < 2; ++side) {
             MESHPOST_TRY(discard(expect_identifier("a node name in ROUTE")));
@@ -516,13 +533,14 @@ private:
                 MESHPOST_TRY(tok_.advance());
             }
         }
-        into.push_back(add_verbatim("ROUTE", "", start.offset, tok_.previous_end()));
+        into.push_back(add_verbatim("ROUTE", "", captured(cap)));
         note_passthrough("ROUTE", Diagnostic::Kind::Note, "passed through verbatim", where(start));
         return Ok{};
     }
 
     [[gnu::noinline]] Status parse_import_export(std::vector<std::uint32_t>& into) {
         const Token start = cur();
+        const std::uint32_t cap = tok_.begin_capture();
         const bool import = start.is("IMPORT");
         MESHPOST_TRY(tok_.advance());
         MESHPOST_TRY(discard(expect_identifier("a name")));
@@ -534,8 +552,7 @@ private:
             MESHPOST_TRY(tok_.advance());
             MESHPOST_TRY(discard(expect_identifier("a name after AS")));
         }
-        into.push_back(
-            add_verbatim(std::string(start.text), "", start.offset, tok_.previous_end()));
+        into.push_back(add_verbatim(start.text, "", captured(cap)));
         note_passthrough(std::string(start.text), Diagnostic::Kind::Note, "passed through verbatim",
                          where(start));
         return Ok{};
@@ -545,8 +562,12 @@ private:
         const Token start = cur();
         if (format_ != Format::X3dv)
             return error_here(std::string(start.text) + " is an X3D statement, not VRML97");
+        const std::uint32_t cap = tok_.begin_capture();
         MESHPOST_TRY(tok_.advance());
-        if (start.is("PROFILE")) return discard(expect_identifier("a profile name"));
+        if (start.is("PROFILE")) {
+            tok_.cancel_capture(cap);
+            return discard(expect_identifier("a profile name"));
+        }
         if (start.is("COMPONENT")) {
             MESHPOST_TRY(discard(expect_identifier("a component name")));
         } else if (start.is("META")) {
@@ -557,15 +578,15 @@ private:
             MESHPOST_TRY(discard(expect_identifier("a unit name")));
             MESHPOST_TRY(discard(parse_double()));
         }
-        into.push_back(
-            add_verbatim(std::string(start.text), "", start.offset, tok_.previous_end()));
+        into.push_back(add_verbatim(start.text, "", captured(cap)));
         return Ok{};
     }
 
     // ---- nodes ----------------------------------------------------------------
 
     // USE name: the same node (grouping), a new Node for the same shape, or passthrough text.
-    [[gnu::noinline]] Result<Parsed> parse_use(const Token start, bool as_child) {
+    [[gnu::noinline]] Result<Parsed> parse_use(bool as_child) {
+        const std::uint32_t cap = tok_.begin_capture();
         MESHPOST_TRY(tok_.advance());
         const Token name_token = cur();
         MESHPOST_ASSIGN_OR_RETURN(const std::string name, expect_identifier("a name after USE"));
@@ -580,8 +601,9 @@ private:
                               where(name_token));
         Parsed p = it->second;
         if (p.kind == DefKind::Verbatim && as_child)
-            p.index = add_verbatim(p.type.empty() ? "USE" : p.type, "", start.offset,
-                                   tok_.previous_end());
+            p.index = add_verbatim(p.type.empty() ? "USE" : p.type, "", captured(cap));
+        else
+            tok_.cancel_capture(cap);
         return p;
     }
 
@@ -628,31 +650,46 @@ private:
     // The recursive step: kept small (ROBUSTNESS.md V7), the work is out of line.
     Result<Parsed> parse_node(bool as_child) {
         if (cur().is("NULL")) return parse_null();
-        if (cur().is("USE")) return parse_use(cur(), as_child);
+        if (cur().is("USE")) return parse_use(as_child);
         NodeHead h;
+        // Kept only for nodes that may be passed through as text (see wants_text).
+        const std::uint32_t cap = tok_.begin_capture();
         MESHPOST_TRY(parse_node_head(h));
+        if (!wants_text(h.type, as_child)) tok_.cancel_capture(cap);
         ++depth_;
         if (!h.def_name.empty()) open_defs_.insert(h.def_name);
-        Result<Parsed> r = parse_node_body(h.type, h.def_name, h.start, h.type_token, as_child);
+        Result<Parsed> r =
+            parse_node_body(h.type, h.def_name, h.start, h.type_token, as_child, cap);
         if (!h.def_name.empty()) open_defs_.erase(h.def_name);
         --depth_;
         return finish_node(std::move(r), h);
     }
 
+    static bool is_interpreted(const std::string& type) {
+        return is_grouping(type) || type == "Shape" || type == "Appearance" || type == "Material" ||
+               type == "ImageTexture" || type == "TextureTransform" || type == "Coordinate" ||
+               type == "CoordinateDouble" || type == "Normal" || type == "Color" ||
+               type == "ColorRGBA" || type == "TextureCoordinate" || is_mesh_geometry(type);
+    }
+
+    // Whether a node's source text may be needed: passthrough children (and
+    // WorldInfo, for its title), and child Shapes that may turn out not refinable.
+    static bool wants_text(const std::string& type, bool as_child) {
+        if (type == "Shape") return as_child;
+        if (is_interpreted(type)) return false;
+        return as_child || type == "WorldInfo";
+    }
+
     [[gnu::noinline]] Result<Parsed> parse_node_body(const std::string& type,
                                                      const std::string& def_name,
                                                      const Token& start, const Token& type_token,
-                                                     bool as_child) {
+                                                     bool as_child, std::uint32_t cap) {
         const Token open = cur();
-        const bool interpreted =
-            is_grouping(type) || type == "Shape" || type == "Appearance" || type == "Material" ||
-            type == "ImageTexture" || type == "TextureTransform" || type == "Coordinate" ||
-            type == "CoordinateDouble" || type == "Normal" || type == "Color" ||
-            type == "ColorRGBA" || type == "TextureCoordinate" || is_mesh_geometry(type);
-        if (!interpreted) return parse_passthrough(type, def_name, start, open, as_child);
+        if (!is_interpreted(type))
+            return parse_passthrough(type, def_name, start, open, as_child, cap);
         MESHPOST_TRY(tok_.advance());  // '{'
         if (is_grouping(type)) return parse_grouping(type, def_name, open);
-        if (type == "Shape") return parse_shape(def_name, start, open, as_child);
+        if (type == "Shape") return parse_shape(def_name, start, open, as_child, cap);
         if (type == "Appearance") return parse_appearance(open);
         if (type == "Material") return parse_material(def_name, open);
         if (type == "ImageTexture") return parse_image_texture(def_name, open);
@@ -664,15 +701,16 @@ private:
     [[gnu::noinline]] Result<Parsed> parse_passthrough(const std::string& type,
                                                        const std::string& def_name,
                                                        const Token& start, const Token& open,
-                                                       bool as_child) {
+                                                       bool as_child, std::uint32_t cap) {
+        (void)open;
         MESHPOST_TRY(skip_balanced(true, type));
-        const std::size_t end = tok_.previous_end();
+        std::string text;
+        if (wants_text(type, as_child)) tok_.end_capture(cap, tok_.previous_end(), text);
         if (type == "WorldInfo" && scene_.header_comment.empty()) {
             // Its title also becomes the scene's header comment.
-            Tokenizer look(text_, ctx_, open.end(), open.line, open.column + 1);
+            Tokenizer look(text, ctx_);
             bool after_title = false;
-            while (look.advance() && look.current().kind != TokenKind::End &&
-                   look.current().offset < end) {
+            while (look.advance() && look.current().kind != TokenKind::End) {
                 if (after_title && look.current().kind == TokenKind::String) {
                     scene_.header_comment = decode_string(look.current());
                     break;
@@ -683,7 +721,7 @@ private:
         Parsed p;
         p.kind = DefKind::Verbatim;
         p.type = type;
-        if (as_child) p.index = add_verbatim(type, def_name, start.offset, end);
+        if (as_child) p.index = add_verbatim(type, def_name, std::move(text));
         if (type == "Inline")
             note_passthrough(type, Diagnostic::Kind::Note,
                              "passed through verbatim (url not followed)", where(start));
@@ -721,7 +759,7 @@ private:
     // false for an unknown name.
     template <class F>
     Status parse_fields(const Token& open, const std::string& type, F&& field) {
-        std::vector<std::string_view> seen;
+        std::vector<std::string> seen;
         while (cur().kind != TokenKind::RBrace) {
             MESHPOST_TRY(end_of_node(open, type));
             const Token name = cur();
@@ -735,7 +773,7 @@ private:
     // Checks and consumes a field name (ROBUSTNESS.md V14: a repeated field is
     // reported; the last value wins, children lists are concatenated).
     [[gnu::noinline]] Status field_name(const Token& name, const std::string& type,
-                                        std::vector<std::string_view>& seen) {
+                                        std::vector<std::string>& seen) {
         if (name.kind != TokenKind::Identifier)
             return error_here("expected a field name or '}' in " + type + ", got " +
                               describe(name));
@@ -798,16 +836,20 @@ private:
                                                     const Token& open) {
         GroupState g;
         g.index = new_group_node(type, def_name);
-        std::vector<std::string_view> seen;
+        std::vector<std::string> seen;
         while (cur().kind != TokenKind::RBrace) {
             MESHPOST_TRY(end_of_node(open, type));
             const Token f = cur();
+            // Switch/LOD/... fields are kept as text (extra_fields) from their name on.
+            const std::uint32_t cap = tok_.begin_capture();
             MESHPOST_TRY(field_name(f, type, seen));
             if (is_children_field(type, f)) {
+                tok_.cancel_capture(cap);
                 MESHPOST_TRY(parse_children(g.index, f));
                 continue;
             }
-            MESHPOST_TRY(grouping_field(type, f, g));
+            MESHPOST_TRY(grouping_field(type, f, g, cap));
+            tok_.cancel_capture(cap);
         }
         MESHPOST_TRY(tok_.advance());
         Node& n = scene_.nodes[g.index];
@@ -820,8 +862,8 @@ private:
         return Parsed{DefKind::SceneNode, g.index, type, def_name};
     }
 
-    [[gnu::noinline]] Status grouping_field(const std::string& type, const Token& f,
-                                            GroupState& g) {
+    [[gnu::noinline]] Status grouping_field(const std::string& type, const Token& f, GroupState& g,
+                                            std::uint32_t cap) {
         auto known = [&]() -> Result<bool> {
             Transform& tr = scene_.nodes[g.index].transform;
             if (is_common_ignored(f.text) || f.is("addChildren") || f.is("removeChildren")) {
@@ -866,7 +908,7 @@ private:
             if (it == kExtra.end() || !it->second.count(f.text)) return false;
             MESHPOST_TRY(skip_value());
             if (!g.extra.empty()) g.extra += ' ';
-            g.extra += std::string(text_.substr(f.offset, tok_.previous_end() - f.offset));
+            g.extra += captured(cap);
             return true;
         };
         MESHPOST_ASSIGN_OR_RETURN(const bool ok, known());
@@ -875,7 +917,12 @@ private:
     }
 
     [[gnu::noinline]] Result<Parsed> parse_shape(const std::string& def_name, const Token& start,
-                                                 const Token& open, bool as_child) {
+                                                 const Token& open, bool as_child,
+                                                 std::uint32_t cap) {
+        // The text is kept until the geometry has its coord (then the Shape will be
+        // refined, or the read fails): memory stays bounded by the window.
+        const std::uint32_t saved_capture =
+            std::exchange(shape_capture_, as_child ? cap : kNoCapture);
         std::int32_t material = -1;
         std::optional<Parsed> geometry;
         std::string geometry_type;
@@ -906,6 +953,7 @@ private:
             return false;
         };
         MESHPOST_TRY(parse_fields(open, "Shape", on_field));
+        shape_capture_ = saved_capture;
         const bool ok =
             geometry && geometry->kind == DefKind::Geometry && geometries_[geometry->index].ok;
         if (!ok) {
@@ -920,12 +968,21 @@ private:
             Parsed p;
             p.kind = DefKind::Verbatim;
             p.type = "Shape";
-            if (as_child)
-                p.index = add_verbatim("Shape", def_name, start.offset, tok_.previous_end());
+            if (as_child) {
+                std::string text;
+                if (!tok_.end_capture(cap, tok_.previous_end(), text))
+                    return make_error(ErrorCode::Unsupported,
+                                      "Shape " + why +
+                                          " cannot be passed through: its text was released when "
+                                          "an earlier geometry field had coordinates",
+                                      where(start));
+                p.index = add_verbatim("Shape", def_name, std::move(text));
+            }
             note_passthrough("Shape " + why, Diagnostic::Kind::Note,
                              "passed through verbatim (not refined)", where(start));
             return p;
         }
+        tok_.cancel_capture(cap);
         Geometry& g = geometries_[geometry->index];
         Shape shape;
         shape.name = def_name;
@@ -941,8 +998,18 @@ private:
                         where(start));
         shape.mesh = shared ? g.mesh : std::move(g.mesh);
         scene_.shapes.push_back(std::move(shape));
+        MESHPOST_TRY(shape_done(static_cast<std::uint32_t>(scene_.shapes.size() - 1)));
         return Parsed{DefKind::ShapeNode, static_cast<std::uint32_t>(scene_.shapes.size() - 1),
                       "Shape", def_name};
+    }
+
+    // ReadOptions::on_shape, then the mesh is released unless kept.
+    [[gnu::noinline]] Status shape_done(std::uint32_t index) {
+        const ReadOptions* o = ctx_.options;
+        if (!o || !o->on_shape) return Ok{};
+        MESHPOST_TRY(o->on_shape(scene_, index));
+        if (!o->keep_shape_meshes) scene_.shapes[index].mesh = Mesh{};
+        return Ok{};
     }
 
     [[gnu::noinline]] Result<Parsed> parse_appearance(const Token& open) {
@@ -1146,6 +1213,7 @@ private:
         IfsInput in;
         in.node_type = type;
         in.where = where(type_token);
+        const std::uint32_t shape_capture = std::exchange(shape_capture_, kNoCapture);
         Geometry g;
         g.type = type;
         const bool ifs = type == "IndexedFaceSet";
@@ -1178,6 +1246,7 @@ private:
                 if (n == "coord") {
                     const Vectors& v = vectors_[p.index];
                     in.has_coord = true;
+                    tok_.cancel_capture(shape_capture);
                     in.coord_name = v.name;
                     in.points.resize(v.values.size() / 3);
                     for (std::size_t i = 0; i < in.points.size(); ++i)
@@ -1354,13 +1423,14 @@ private:
         return Ok{};
     }
 
-    std::string_view text_;
+    ByteSource& source_;
     Format format_;
     const ReadContext& ctx_;
     Tokenizer tok_;
     Limits limits_;
     Scene scene_;
     std::uint32_t depth_ = 0;
+    std::uint32_t shape_capture_ = kNoCapture;      // the Shape whose geometry is being read
     std::unordered_map<std::string, Parsed> defs_;  // lookup only, never iterated
     std::unordered_set<std::string> open_defs_;
     std::unordered_set<std::string> protos_;
@@ -1406,18 +1476,41 @@ Result<Format> check_header(std::string_view text, Format format, const ReadCont
 
 }  // namespace
 
-Result<Scene> parse_vrml(std::string_view text, Format format, const ReadContext& ctx) {
-    std::size_t start = 0;
-    if (text.starts_with("\xEF\xBB\xBF")) start = 3;
-    MESHPOST_ASSIGN_OR_RETURN(const Format actual, check_header(text.substr(start), format, ctx));
+Result<Scene> parse_vrml_stream(ByteSource& source, Format format, const ReadContext& ctx,
+                                std::size_t window_bytes, VrmlStreamStats* stats) {
     try {
-        Parser parser(text, actual, ctx, start);
-        return parser.run();
+        // The header line decides the grammar; it is read ahead and replayed.
+        std::unique_ptr<ByteSource> replay;
+        std::string head;
+        ByteSource* input = &source;
+        if (const auto whole = source.whole()) {
+            head = std::string(whole->substr(0, 64));
+        } else {
+            MESHPOST_ASSIGN_OR_RETURN(head, read_up_to(source, 64));
+            replay = prefixed_source(head, source);
+            input = replay.get();
+        }
+        std::size_t start = 0;
+        if (std::string_view(head).starts_with("\xEF\xBB\xBF")) start = 3;
+        MESHPOST_ASSIGN_OR_RETURN(const Format actual,
+                                  check_header(std::string_view(head).substr(start), format, ctx));
+        Parser parser(*input, actual, ctx, window_bytes, start);
+        Result<Scene> r = parser.run();
+        if (stats) {
+            stats->bytes_read = parser.tokenizer().bytes_read();
+            stats->max_window_bytes = parser.tokenizer().max_window_bytes();
+        }
+        return r;
     } catch (const std::bad_alloc&) {
         return make_error(ErrorCode::LimitExceeded, "out of memory while reading", ctx.at());
     } catch (const std::exception& e) {
         return make_error(ErrorCode::Internal, std::string("reader failed: ") + e.what(), ctx.at());
     }
+}
+
+Result<Scene> parse_vrml(std::string_view text, Format format, const ReadContext& ctx) {
+    const std::unique_ptr<ByteSource> source = memory_source(text);
+    return parse_vrml_stream(*source, format, ctx);
 }
 
 Result<Scene> read_vrml(std::span<const std::uint8_t> bytes, Format format,
