@@ -1174,6 +1174,10 @@ private:
 
     [[gnu::noinline]] Result<Parsed> parse_vectors(const std::string& type,
                                                    const std::string& def_name, const Token& open) {
+        if (type == "Coordinate" || type == "CoordinateDouble") {
+            // The Shape will be refined (or the read fails): its text is not needed.
+            tok_.cancel_capture(std::exchange(coord_capture_, kNoCapture));
+        }
         Vectors v;
         v.type = type;
         v.name = def_name;
@@ -1231,7 +1235,10 @@ private:
             const std::string_view n = f.text;
             if (n == "coord" || n == "normal" || n == "color" || n == "texCoord") {
                 const Token at = cur();
-                MESHPOST_ASSIGN_OR_RETURN(const Parsed p, parse_node(false));
+                if (n == "coord") coord_capture_ = shape_capture;
+                Result<Parsed> node = parse_node(false);
+                coord_capture_ = kNoCapture;
+                MESHPOST_ASSIGN_OR_RETURN(const Parsed p, std::move(node));
                 if (p.kind == DefKind::Null) return true;
                 const DefKind want = n == "coord"    ? DefKind::Coordinate
                                      : n == "normal" ? DefKind::Normal
@@ -1430,6 +1437,7 @@ private:
     Limits limits_;
     Scene scene_;
     std::uint32_t depth_ = 0;
+    std::uint32_t coord_capture_ = kNoCapture;      // the same, while its coord field is read
     std::uint32_t shape_capture_ = kNoCapture;      // the Shape whose geometry is being read
     std::unordered_map<std::string, Parsed> defs_;  // lookup only, never iterated
     std::unordered_set<std::string> open_defs_;
@@ -1499,6 +1507,7 @@ Result<Scene> parse_vrml_stream(ByteSource& source, Format format, const ReadCon
         if (stats) {
             stats->bytes_read = parser.tokenizer().bytes_read();
             stats->max_window_bytes = parser.tokenizer().max_window_bytes();
+            stats->max_captured_bytes = parser.tokenizer().max_captured_bytes();
         }
         return r;
     } catch (const std::bad_alloc&) {

@@ -30,8 +30,9 @@ Result<Scene> parse_vrml(std::string_view text, Format format, const ReadContext
 
 /// What a streaming parse used (for tests and measurements).
 struct VrmlStreamStats {
-    std::uint64_t bytes_read = 0;      ///< bytes taken from the source
-    std::size_t max_window_bytes = 0;  ///< largest window buffer (0: source was in memory)
+    std::uint64_t bytes_read = 0;        ///< bytes taken from the source
+    std::size_t max_window_bytes = 0;    ///< largest window buffer (0: source was in memory)
+    std::size_t max_captured_bytes = 0;  ///< most passthrough text held while reading
 };
 
 /// Parses from a byte source through a window of `window_bytes` (it grows only

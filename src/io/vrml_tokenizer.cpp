@@ -67,10 +67,13 @@ Tokenizer::Tokenizer(ByteSource& source, const ReadContext& ctx, std::size_t win
 bool Tokenizer::refill(std::size_t keep) {
     if (!source_ || eof_) return false;
     // Captures take the bytes that are about to leave the window.
+    std::size_t captured = 0;
     for (Capture& c : captures_) {
         const std::size_t have = c.mark + c.text.size();
         if (have < keep) c.text.append(text_.data() + (have - base_), keep - have);
+        captured += c.text.size();
     }
+    max_captured_ = std::max(max_captured_, captured);
     const std::size_t drop = keep - base_;
     const std::size_t kept = text_.size() - drop;
     if (drop > 0 && kept > 0) std::memmove(window_.data(), window_.data() + drop, kept);

@@ -101,6 +101,8 @@ public:
     std::uint64_t bytes_read() const noexcept { return bytes_read_; }
     /// Largest window buffer held so far (0 when reading from memory).
     std::size_t max_window_bytes() const noexcept { return max_window_; }
+    /// Most bytes held by captures at once, measured as the window slides.
+    std::size_t max_captured_bytes() const noexcept { return max_captured_; }
 
 private:
     struct Capture {
@@ -126,6 +128,7 @@ private:
     bool has_source_error_ = false;
     std::uint64_t bytes_read_ = 0;
     std::size_t max_window_ = 0;
+    std::size_t max_captured_ = 0;
     std::vector<Capture> captures_;
     std::uint32_t next_capture_ = 0;
 
