@@ -129,6 +129,7 @@ bool Tokenizer::end_capture(std::uint32_t id, std::size_t end, std::string& out)
         Capture c = std::move(*it);
         captures_.erase(it);
         const std::size_t have = c.mark + c.text.size();
+        end = std::max(end, c.mark);
         if (end <= have) {
             c.text.resize(end - c.mark);
         } else {
