@@ -580,3 +580,32 @@ TEST(VrmlStream, RefusesAShapeWhoseMeshGeometryIsReplacedByAnUnsupportedOne) {
     EXPECT_EQ(r.error().code, ErrorCode::Unsupported);
     EXPECT_EQ(r.error().where.line, 2u);
 }
+
+TEST(VrmlStream, SharedModelsReadTheSameFromAFileAsFromMemory) {
+    const fs::path root(MESHPOST_SHARED_MODELS_DIR);
+    if (!fs::exists(root)) GTEST_SKIP() << root << " absent";
+    std::size_t files = 0;
+    for (const auto& e : fs::recursive_directory_iterator(root)) {
+        if (!e.is_regular_file()) continue;
+        const Format f = format_from_extension(e.path().string());
+        if (f != Format::Vrml && f != Format::X3dv) continue;
+        ++files;
+        const std::string bytes = read_file(e.path());
+        const auto streamed = read_scene(e.path());
+        const auto mem = read_text(bytes, e.path().string());
+        const std::string what = e.path().filename().string();
+        ASSERT_EQ(bool(streamed), bool(mem)) << what;
+        if (!mem) {
+            EXPECT_EQ(streamed.error().code, mem.error().code) << what;
+            EXPECT_EQ(streamed.error().where.to_string(), mem.error().where.to_string()) << what;
+            continue;
+        }
+        expect_same_scene(mem->scene, streamed->scene, what);
+        if (!bytes.starts_with("\x1f\x8b")) {
+            const auto tiny = parse_chunked(bytes, 7, 5);
+            ASSERT_TRUE(tiny.scene) << what << ": " << tiny.scene.error().to_string();
+            expect_same_scene(mem->scene, *tiny.scene, what + " (7-byte window)");
+        }
+    }
+    EXPECT_GT(files, 0u);
+}
