@@ -206,24 +206,6 @@ struct FileResult {
     std::vector<std::uint8_t> stdout_bytes;  ///< for "-o -": written by the main thread
 };
 
-Result<std::vector<std::uint8_t>> read_stdin(std::uint64_t max) {
-    std::vector<std::uint8_t> data;
-    std::uint8_t buf[1 << 16];
-    for (;;) {
-        const ssize_t n = ::read(0, buf, sizeof buf);
-        if (n < 0)
-            return make_error(ErrorCode::Io, "cannot read standard input", SourceLocation{"-"});
-        if (n == 0) break;
-        if (data.size() + std::size_t(n) > max)
-            return make_error(ErrorCode::LimitExceeded,
-                              "standard input is over the limit of " + std::to_string(max) +
-                                  " bytes (raise it with --max-input-bytes)",
-                              SourceLocation{"-"});
-        data.insert(data.end(), buf, buf + n);
-    }
-    return data;
-}
-
 FileResult process(const JobOptions& o, const std::string& input, const std::string& output,
                    unsigned shape_threads, Progress* level_progress) {
     using clock = std::chrono::steady_clock;
@@ -241,10 +223,8 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
     ReadOptions ro = o.read_options;
     ro.format = parse_format(o.input_format);
     Result<Decoded> decoded = [&]() -> Result<Decoded> {
-        if (input == "-") {
-            MESHPOST_ASSIGN_OR_RETURN(auto bytes, read_stdin(ro.limits.max_input_bytes));
-            return read_scene(bytes, "-", ro);
-        }
+        // "-" is stdin, streamed by read_scene (VRML/X3D classic shape by shape).
+        if (input == "-") return read_scene(fs::path("-"), ro);
         std::error_code ec;
         const auto size = fs::file_size(input, ec);
         if (!ec) r.input_bytes = size;
@@ -630,10 +610,6 @@ int run_jobs(const JobOptions& o) {
 
 int run_info(const std::string& input, const ReadOptions& read, bool as_json, double threshold) {
     Result<Decoded> d = [&]() -> Result<Decoded> {
-        if (input == "-") {
-            MESHPOST_ASSIGN_OR_RETURN(auto bytes, read_stdin(read.limits.max_input_bytes));
-            return read_scene(bytes, "-", read);
-        }
         return read_scene(fs::path(input), read);
     }();
     if (!d) {
