@@ -54,7 +54,7 @@ struct Limits {
     /// and CPU time (ROBUSTNESS.md D3: Draco 1.5.5 trusts the counts in the file).
     std::uint64_t max_decode_memory = 2ull << 30;  ///< --max-decode-memory (bytes)
     std::uint32_t max_decode_seconds = 60;         ///< --max-decode-seconds (CPU)
-    bool isolate_decoders = true;  ///< false: decode in this process (no budget)
+    bool isolate_decoders = true;                  ///< false: decode in this process (no budget)
 };
 
 /// Receives each Shape of a scene being read: `scene.shapes[shape]` is complete

@@ -609,9 +609,7 @@ int run_jobs(const JobOptions& o) {
 }
 
 int run_info(const std::string& input, const ReadOptions& read, bool as_json, double threshold) {
-    Result<Decoded> d = [&]() -> Result<Decoded> {
-        return read_scene(fs::path(input), read);
-    }();
+    Result<Decoded> d = [&]() -> Result<Decoded> { return read_scene(fs::path(input), read); }();
     if (!d) {
         std::cerr << "meshpost: " << d.error().to_string() << "\n";
         return exit_code_for(d.error(), false);
