@@ -330,7 +330,10 @@ TEST(MeshFormats, TruncationsAndByteFlipsFailCleanly) {
         ASSERT_TRUE(bytes);
         const std::string name = std::string("x.") + to_string(f);
         SCOPED_TRACE(name);
-        for (std::size_t k = 0; k < bytes->size(); ++k) {
+        // Draco's decoders run in a child process (a fork per read): dense cuts over
+        // the header, sampled after it.
+        const std::size_t stride = std::max<std::size_t>(1, bytes->size() / 200);
+        for (std::size_t k = 0; k < bytes->size(); k += k < 256 ? 1 : stride) {
             std::vector<std::uint8_t> cut(bytes->begin(),
                                           bytes->begin() + static_cast<std::ptrdiff_t>(k));
             auto r = read_scene(cut, name);

@@ -7,7 +7,9 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -502,6 +504,133 @@ TEST(Catalogue, V5InvalidUtf8InStringsGivesValidGltfAndSaysSo) {
     if (!missing.empty()) GTEST_SKIP() << missing;
     const auto r = run_node("validate-gltf.mjs", quote(tmp.path / "latin1.gltf"));
     EXPECT_EQ(r.status, 0) << r.out;
+}
+
+}  // namespace
+}  // namespace meshpost::test
+
+namespace meshpost::test {
+namespace {
+
+// A one-triangle GLB (positions + uint16 indices) with `patch` applied to its JSON.
+std::vector<std::uint8_t> triangle_glb(const std::function<void(json&)>& patch) {
+    std::vector<std::uint8_t> bin(44, 0);
+    const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    const std::uint16_t idx[3] = {0, 1, 2};
+    std::memcpy(bin.data(), pos, sizeof pos);
+    std::memcpy(bin.data() + 36, idx, sizeof idx);
+    json j = json::parse(R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":44}],
+      "bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},
+                     {"buffer":0,"byteOffset":36,"byteLength":6}],
+      "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",
+                    "min":[0,0,0],"max":[1,1,0]},
+                   {"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}],
+      "meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],
+      "nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}],"scene":0})");
+    patch(j);
+    return detail::build_glb(j.dump(), bin);
+}
+
+TEST(Catalogue, G9UnsupportedRequiredExtensionIsRefused) {
+    auto plain = read_scene(triangle_glb([](json&) {}), "ok.glb");
+    ASSERT_TRUE(plain) << plain.error().to_string();
+    auto d = read_scene(triangle_glb([](json& j) {
+                            j["extensionsUsed"] = {"EXT_not_a_thing"};
+                            j["extensionsRequired"] = {"EXT_not_a_thing"};
+                        }),
+                        "g9.glb");
+    ASSERT_FALSE(d);
+    EXPECT_EQ(d.error().code, ErrorCode::Unsupported) << d.error().to_string();
+    EXPECT_NE(d.error().message.find("/extensionsRequired"), std::string::npos);
+    EXPECT_NE(d.error().message.find("EXT_not_a_thing"), std::string::npos);
+}
+
+TEST(Catalogue, G7SparseAccessorIsAnErrorNamingIt) {
+    auto d = read_scene(triangle_glb([](json& j) {
+                            j["accessors"][0]["sparse"] = {
+                                {"count", 5},
+                                {"indices", {{"bufferView", 1}, {"componentType", 5123}}},
+                                {"values", {{"bufferView", 0}}}};
+                        }),
+                        "g7.glb");
+    ASSERT_FALSE(d);
+    EXPECT_NE(d.error().message.find("/accessors/0/sparse"), std::string::npos)
+        << d.error().to_string();
+}
+
+Result<Refined> refine_text(const std::string& wrl, Diagnostics& diags) {
+    auto d = read_text_as(wrl, Format::Vrml, "t.wrl");
+    if (!d) return std::move(d).error();
+    diags = d->diagnostics;
+    RefineOptions o;
+    o.levels = 1;
+    o.uniform = true;
+    return refine(d->scene.shapes.at(0).mesh, o);
+}
+
+bool mentions(const Diagnostics& diags, const std::string& what) {
+    for (const Diagnostic& d : diags)
+        if (d.message.find(what) != std::string::npos) return true;
+    return false;
+}
+
+TEST(Catalogue, T4MoebiusStripIsCutAtItsOrientationSeamAndSaysSo) {
+    // 8 quads around a half-twisted band: one edge joins faces of opposite orientation.
+    std::string pts, idx;
+    const int n = 8;
+    for (int i = 0; i < n; ++i) {
+        const double a = 2 * M_PI * i / n;
+        for (const double w : {-0.3, 0.3})
+            pts += std::to_string(std::cos(a) * (1 + w * std::cos(a / 2))) + " " +
+                   std::to_string(std::sin(a) * (1 + w * std::cos(a / 2))) + " " +
+                   std::to_string(w * std::sin(a / 2)) + ", ";
+    }
+    for (int i = 0; i < n; ++i) {
+        const int a0 = 2 * i, a1 = 2 * i + 1, j = (i + 1) % n;
+        const int b0 = j ? 2 * j : 1, b1 = j ? 2 * j + 1 : 0;  // the twist swaps sides
+        idx += std::to_string(a0) + " " + std::to_string(b0) + " " + std::to_string(a1) + " -1 " +
+               std::to_string(a1) + " " + std::to_string(b0) + " " + std::to_string(b1) + " -1 ";
+    }
+    Diagnostics diags;
+    auto r = refine_text(
+        "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coord Coordinate "
+        "{ point [" +
+            pts + "] } coordIndex [" + idx + "] } }\n",
+        diags);
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->mesh.face_count(), 4u * 16u);
+    EXPECT_TRUE(validate(r->mesh));
+    bool cut = false;
+    for (const Diagnostic& d : r->stats.diagnostics)
+        cut = cut || (d.kind == Diagnostic::Kind::Repair &&
+                      d.message.find("inconsistently oriented") != std::string::npos);
+    EXPECT_TRUE(cut) << "the orientation seam is cut and reported";
+}
+
+TEST(Catalogue, T7DuplicateFacesAreKeptAsSeparateSheetsAndReported) {
+    Diagnostics diags;
+    auto r = refine_text(
+        "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coord Coordinate "
+        "{ point [0 0 0, 1 0 0, 0 1 0] } coordIndex [0 1 2 -1 0 1 2 -1] } }\n",
+        diags);
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->mesh.face_count(), 8u) << "both copies refined, none dropped";
+    EXPECT_TRUE(validate(r->mesh));
+    EXPECT_TRUE(mentions(r->stats.diagnostics, "non-manifold"));
+}
+
+TEST(Catalogue, V18IndexedFaceSetWithoutCoordIsPassedThroughAndReported) {
+    auto d = read_text_as(
+        "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coordIndex [0 1 2 -1] } }\n",
+        Format::Vrml, "nocoord.wrl");
+    ASSERT_TRUE(d) << d.error().to_string();
+    EXPECT_EQ(d->scene.shapes.size(), 0u);
+    EXPECT_TRUE(mentions(d->diagnostics, "no coord"));
+    TempDir tmp;
+    ASSERT_TRUE(write_scene(d->scene, tmp.path / "out.wrl"));
+    auto back = read_scene(tmp.path / "out.wrl");
+    ASSERT_TRUE(back) << back.error().to_string();
+    EXPECT_TRUE(mentions(back->diagnostics, "no coord")) << "still there, still reported";
 }
 
 }  // namespace

@@ -18,6 +18,7 @@
 #include <set>
 #include <string>
 
+#include "io/decode_guard.h"
 #include "io/draco_convert.h"
 #include "io/flatten.h"
 #include "io/formats.h"
@@ -279,6 +280,26 @@ Result<Mesh> decode_with_draco(std::span<const std::uint8_t> bytes, Format forma
     return mesh;
 }
 
+// Draco's OBJ, PLY and STL decoders (1.5.5) read past their buffers on some
+// malformed files (the ASan byte-flip test found a SEGV in PlyReader), so they run
+// in the decoder child process too: a crash there is a parse error here.
+Result<Mesh> decode_with_draco_isolated(std::span<const std::uint8_t> bytes, Format format,
+                                        const ReadContext& ctx) {
+    auto work = [&](const ReadContext& c) -> Result<std::vector<std::uint8_t>> {
+        MESHPOST_ASSIGN_OR_RETURN(const Mesh m, decode_with_draco(bytes, format, c));
+        ByteWriter w;
+        write_mesh(w, m);
+        return std::move(w.bytes());
+    };
+    MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> encoded,
+                              run_guarded(work, ctx, std::string("Draco's ") + upper_name(format)));
+    Mesh mesh;
+    ByteReader r(encoded);
+    if (!read_mesh(r, mesh) || !r.at_end())
+        return make_error(ErrorCode::Internal, "malformed mesh from the decoder process", ctx.at());
+    return mesh;
+}
+
 // Draco's OBJ encoder prints floats with "%f" (6 decimals): say how many
 // coordinates that changes, so that nobody expects a lossless OBJ.
 void report_obj_rounding(const Mesh& mesh, const std::string& main_name, Diagnostics& diagnostics) {
@@ -312,7 +333,7 @@ Result<Scene> read_simple_mesh(std::span<const std::uint8_t> bytes, Format forma
                                head.find("facet") != std::string_view::npos;
         Result<Mesh> mesh = format == Format::Off ? read_off_openmesh(bytes, ctx)
                             : ascii_stl           ? read_ascii_stl_openmesh(bytes, ctx)
-                                                  : decode_with_draco(bytes, format, ctx);
+                                                  : decode_with_draco_isolated(bytes, format, ctx);
         if (!mesh) return std::move(mesh).error();
         std::string stem = std::filesystem::path(ctx.name).stem().string();
         Scene scene = Scene::from_mesh(std::move(mesh).value(), stem);
