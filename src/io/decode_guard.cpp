@@ -6,13 +6,16 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <cstddef>
 #include <cstdio>
 #include <cstring>
 #include <new>
+#include <thread>
 
 #if defined(__has_feature)
 #if __has_feature(address_sanitizer)
@@ -266,8 +269,27 @@ Result<std::vector<std::uint8_t>> run_guarded(
                           ctx.at());
     }
     if (pid == 0) child_main(fd, budget, work, ctx);
+    // Wait with a wall-clock bound as well: a child forked from a threaded process
+    // can block on a lock another thread held at fork time, which no CPU limit sees.
     int status = 0;
-    while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    bool timed_out = false;
+    {
+        const auto deadline = std::chrono::steady_clock::now() +
+                              std::chrono::seconds(2 * std::uint64_t{budget.cpu_seconds} + 10);
+        auto pause = std::chrono::microseconds(50);
+        for (;;) {
+            const pid_t done = waitpid(pid, &status, WNOHANG);
+            if (done == pid || (done < 0 && errno != EINTR)) break;
+            if (std::chrono::steady_clock::now() > deadline) {
+                kill(pid, SIGKILL);
+                while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+                }
+                timed_out = true;
+                break;
+            }
+            std::this_thread::sleep_for(pause);
+            pause = std::min(pause * 2, std::chrono::microseconds(20000));
+        }
     }
     struct Closer {
         int fd;
@@ -282,6 +304,12 @@ Result<std::vector<std::uint8_t>> run_guarded(
     };
     if (WIFSIGNALED(status)) {
         const int sig = WTERMSIG(status);
+        if (timed_out)
+            return make_error(ErrorCode::LimitExceeded,
+                              what + " decoder process did not finish in " +
+                                  std::to_string(2 * budget.cpu_seconds + 10) +
+                                  " s of wall-clock time (blocked?)",
+                              ctx.at());
         if (sig == SIGXCPU || sig == SIGKILL)
             return make_error(ErrorCode::LimitExceeded,
                               what + " decoding took more than " +
