@@ -371,4 +371,22 @@ Result<std::vector<std::uint8_t>> run_guarded(
     return payload;
 }
 
+Result<Mesh> run_guarded_mesh(const std::function<Result<Mesh>(const ReadContext&)>& decode,
+                              const ReadContext& ctx, const std::string& what) {
+    auto work = [&](const ReadContext& c) -> Result<std::vector<std::uint8_t>> {
+        MESHPOST_ASSIGN_OR_RETURN(const Mesh m, decode(c));
+        ByteWriter w;
+        write_mesh(w, m);
+        return std::move(w.bytes());
+    };
+    MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> encoded,
+                              run_guarded(work, ctx, what));
+    Mesh mesh;
+    ByteReader r(encoded);
+    if (!read_mesh(r, mesh) || !r.at_end())
+        return make_error(ErrorCode::Internal, "malformed mesh from the " + what + " decoder",
+                          ctx.at());
+    return mesh;
+}
+
 }  // namespace meshpost::detail

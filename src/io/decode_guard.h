@@ -79,4 +79,9 @@ Result<std::vector<std::uint8_t>> run_guarded(
     const std::function<Result<std::vector<std::uint8_t>>(const ReadContext&)>& work,
     const ReadContext& ctx, const std::string& what);
 
+/// run_guarded for a decoder that produces one Mesh: the child encodes it with
+/// write_mesh, this process reads it back.
+Result<Mesh> run_guarded_mesh(const std::function<Result<Mesh>(const ReadContext&)>& decode,
+                              const ReadContext& ctx, const std::string& what);
+
 }  // namespace meshpost::detail

@@ -170,19 +170,10 @@ Result<Scene> read_drc(std::span<const std::uint8_t> bytes, const ReadContext& c
         const std::string version = num(h.major) + "." + num(h.minor);
         // D3: Draco 1.5.5 allocates from counts deep in the bitstream that the
         // header check cannot see; decode under a memory and CPU budget.
-        auto work = [&](const ReadContext& c) -> Result<std::vector<std::uint8_t>> {
-            MESHPOST_ASSIGN_OR_RETURN(const Mesh m, decode_drc(bytes, h, c));
-            ByteWriter w;
-            write_mesh(w, m);
-            return std::move(w.bytes());
-        };
-        MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> encoded,
-                                  run_guarded(work, ctx, "Draco"));
-        Mesh mesh;
-        ByteReader r(encoded);
-        if (!read_mesh(r, mesh) || !r.at_end())
-            return make_error(ErrorCode::Internal, "malformed mesh from the Draco decoder",
-                              ctx.at());
+        MESHPOST_ASSIGN_OR_RETURN(
+            Mesh mesh,
+            run_guarded_mesh([&](const ReadContext& c) { return decode_drc(bytes, h, c); }, ctx,
+                             "Draco"));
         std::string stem = std::filesystem::path(ctx.name).stem().string();
         Scene scene = Scene::from_mesh(std::move(mesh), stem);
         scene.shapes[0].source_node =

@@ -285,19 +285,9 @@ Result<Mesh> decode_with_draco(std::span<const std::uint8_t> bytes, Format forma
 // in the decoder child process too: a crash there is a parse error here.
 Result<Mesh> decode_with_draco_isolated(std::span<const std::uint8_t> bytes, Format format,
                                         const ReadContext& ctx) {
-    auto work = [&](const ReadContext& c) -> Result<std::vector<std::uint8_t>> {
-        MESHPOST_ASSIGN_OR_RETURN(const Mesh m, decode_with_draco(bytes, format, c));
-        ByteWriter w;
-        write_mesh(w, m);
-        return std::move(w.bytes());
-    };
-    MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> encoded,
-                              run_guarded(work, ctx, std::string("Draco's ") + upper_name(format)));
-    Mesh mesh;
-    ByteReader r(encoded);
-    if (!read_mesh(r, mesh) || !r.at_end())
-        return make_error(ErrorCode::Internal, "malformed mesh from the decoder process", ctx.at());
-    return mesh;
+    return run_guarded_mesh(
+        [&](const ReadContext& c) { return decode_with_draco(bytes, format, c); }, ctx,
+        std::string("Draco's ") + upper_name(format));
 }
 
 // Draco's OBJ encoder prints floats with "%f" (6 decimals): say how many
