@@ -13,7 +13,7 @@ mode=time
 # ci: a fixed number of inputs from a fixed seed and a fresh corpus, so that a run
 # here and CI's run on a fresh clone try the same inputs (no finding appears in CI
 # that a local run of the same commit did not show). The time cap only shortens it.
-[ "$secs" = ci ] && mode=ci && secs=150
+[ "$secs" = ci ] && mode=ci && secs=400
 shift || true
 targets=("$@")
 [ ${#targets[@]} -eq 0 ] && targets=(vrml x3dv x3d gzip drc gltf obj ply off stl refine pipeline)
@@ -44,11 +44,14 @@ seed_glob() {
     off) echo "*.off" ;; stl) echo "*.stl" ;; refine) echo "*.off" ;; pipeline) echo "*" ;;
   esac
 }
-# Inputs per target in ci mode: about 30 s each on the 2-core CI machine (the
-# Draco targets fork a decoder child per input, ROBUSTNESS.md D3).
+# Inputs per target in ci mode, small enough to finish well inside the time cap
+# even on a loaded machine (measured with a build beside it: drc about 1 input/s,
+# obj/ply/stl about 20/s, because Draco runs in a forked decoder child per input,
+# ROBUSTNESS.md D3). A run cut short by the cap would try fewer inputs than CI.
 ci_runs() {
   case "$1" in
-    drc) echo 4000 ;; gltf|pipeline) echo 8000 ;; refine) echo 40000 ;; *) echo 20000 ;;
+    drc) echo 250 ;; obj|ply|stl) echo 2500 ;; gltf|pipeline) echo 8000 ;;
+    refine) echo 40000 ;; *) echo 20000 ;;
   esac
 }
 run_one() {
@@ -74,7 +77,12 @@ run_one() {
   if "$fz/tests/fuzz/fuzz_$t" "$corpus" "${extra[@]}" "${dict[@]}" "${how[@]}" -timeout=10 -rss_limit_mb=2048 \
        -malloc_limit_mb=1024 -max_len=65536 -artifact_prefix="$fz/findings/$t-" -print_final_stats=1 \
        >"$log" 2>&1; then
-    echo "fuzz_$t: ok, $(grep -m1 'stat::number_of_executed_units' "$log" | awk '{print $2}') executions in $(( $(date +%s) - t0 )) s"
+    local n
+    n=$(grep -m1 'stat::number_of_executed_units' "$log" | awk '{print $2}')
+    if [ "$mode" = ci ] && [ "$n" != "$(ci_runs "$t")" ]; then
+      echo "fuzz_$t: cut short by the ${secs} s cap after $n of $(ci_runs "$t") inputs"
+    fi
+    echo "fuzz_$t: ok, $n executions in $(( $(date +%s) - t0 )) s"
   else
     echo "fuzz_$t: FINDING (see $log)"; tail -30 "$log"; return 1
   fi

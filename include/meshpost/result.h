@@ -52,7 +52,9 @@ struct Error {
 
 /// A repair, a loss or a note produced while reading, refining or writing.
 struct Diagnostic {
-    enum class Kind : std::uint8_t { Repair, Loss, Note };
+    /// Warning: the input breaks a rule and was read one documented way (a later DEF
+    /// shadowing an earlier one, a containerField that does not fit); --strict fails.
+    enum class Kind : std::uint8_t { Repair, Loss, Note, Warning };
     Kind kind = Kind::Note;
     std::string message;
     SourceLocation where;

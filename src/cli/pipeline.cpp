@@ -126,6 +126,8 @@ const char* kind_name(Diagnostic::Kind k) {
             return "loss";
         case Diagnostic::Kind::Note:
             return "note";
+        case Diagnostic::Kind::Warning:
+            return "warning";
     }
     return "note";
 }

@@ -61,6 +61,9 @@ std::string Diagnostic::to_string() const {
         case Kind::Note:
             out += "note: ";
             break;
+        case Kind::Warning:
+            out += "warning: ";
+            break;
     }
     out += message;
     return out;

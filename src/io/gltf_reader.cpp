@@ -546,6 +546,13 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                     ref(d, "bufferView", n_views, pp + "/extensions/KHR_draco_mesh_compression");
                     if (bad.empty() && (!d.is_object() || !d.contains("bufferView")))
                         bad = pp + "/extensions/KHR_draco_mesh_compression: no bufferView";
+                    // G11: the extension allows only these two modes.
+                    if (bad.empty() && p.contains("mode") &&
+                        !(p["mode"].is_number_unsigned() && (p["mode"].get<std::uint64_t>() == 4 ||
+                                                             p["mode"].get<std::uint64_t>() == 5)))
+                        bad = pp + "/mode: " + p["mode"].dump() +
+                              "; a KHR_draco_mesh_compression primitive must be TRIANGLES (4) "
+                              "or TRIANGLE_STRIP (5)";
                 }
             }
         });
@@ -604,6 +611,18 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
     // The payloads are decoded in a child process under the decode budget (D3:
     // Draco 1.5.5 allocates from counts it has not checked); the parent decodes
     // them again only once they are known to fit.
+    auto accessor_components = [](const json& type) {
+        if (!type.is_string()) return 0;
+        const std::string& t = type.get_ref<const std::string&>();
+        return t == "SCALAR" ? 1
+               : t == "VEC2" ? 2
+               : t == "VEC3" ? 3
+               : t == "VEC4" ? 4
+               : t == "MAT2" ? 4
+               : t == "MAT3" ? 9
+               : t == "MAT4" ? 16
+                             : 0;
+    };
     auto probe = [&](const ReadContext& child) -> Result<std::vector<std::uint8_t>> {
         std::uint64_t count_mismatches = 0;
         if (j.contains("meshes") && j["meshes"].is_array()) {
@@ -658,9 +677,21 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                         if (!p["attributes"].contains(name))
                             return perr(ptr + "/attributes/" + name,
                                         "not among the primitive's attributes");
-                        const std::uint64_t count = get_u64(
-                            j["accessors"][p["attributes"][name].get<std::size_t>()], "count");
+                        const std::size_t acc = p["attributes"][name].get<std::size_t>();
+                        const std::uint64_t count = get_u64(j["accessors"][acc], "count");
                         if (count != dm.num_points()) ++count_mismatches;
+                        // D5: the accessor's type must match the decoded component count.
+                        const int have =
+                            dm.GetAttributeByUniqueId(id.get<std::uint32_t>())->num_components();
+                        const json& a = j["accessors"][acc];
+                        const json type = a.contains("type") ? a["type"] : json();
+                        const int want = accessor_components(type);
+                        if (have <= 0 || want != have)
+                            return perr(ptr + "/attributes/" + name,
+                                        "the Draco attribute with unique id " + id.dump() +
+                                            " has " + std::to_string(have) +
+                                            " components, but /accessors/" + num(acc) +
+                                            " has type " + type.dump());
                     }
                 }
         }

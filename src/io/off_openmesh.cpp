@@ -20,8 +20,18 @@ using PolyMesh = OpenMesh::PolyMesh_ArrayKernelT<>;
 
 namespace {
 
+// Polygons as the OFF pre-check read them: sizes, and the indices one after another.
+struct Polygons {
+    std::vector<std::uint32_t> sizes, indices;
+};
+
+// `faces`: the polygons to use instead of OpenMesh's (OFF). OpenMesh then reads only
+// the vertex data: a PolyMesh cannot hold non-manifold faces, and OpenMesh's
+// importer adds them on duplicated vertices (printing "complex vertex"), which
+// would silently cut the mesh apart where the refiner should see and report it.
 Result<Mesh> read_with_openmesh(std::span<const std::uint8_t> bytes, const char* ext,
-                                const char* what, const ReadContext& ctx) {
+                                const char* what, const ReadContext& ctx,
+                                const Polygons* faces = nullptr) {
     try {
         PolyMesh pm;
         pm.request_vertex_normals();
@@ -36,6 +46,14 @@ Result<Mesh> read_with_openmesh(std::span<const std::uint8_t> bytes, const char*
                               std::string("OpenMesh could not read this ") + what + " file",
                               ctx.at());
         const std::uint64_t nv = pm.n_vertices();
+        if (faces != nullptr)
+            for (const std::uint32_t i : faces->indices)
+                if (i >= nv)
+                    return make_error(ErrorCode::Parse,
+                                      std::string("OpenMesh read ") + std::to_string(nv) +
+                                          " vertices from this " + what +
+                                          " file, fewer than its faces use",
+                                      ctx.at());
         if (ctx.options != nullptr && nv > ctx.options->limits.max_vertices)
             return make_error(ErrorCode::LimitExceeded,
                               std::string(what) + " mesh has " + std::to_string(nv) +
@@ -50,6 +68,16 @@ Result<Mesh> read_with_openmesh(std::span<const std::uint8_t> bytes, const char*
             out.positions.push_back({p[0], p[1], p[2]});
         }
         std::size_t polygons = 0;
+        if (faces != nullptr) {
+            std::size_t at = 0;
+            for (const std::uint32_t n : faces->sizes) {
+                if (n > 3) ++polygons;
+                const std::uint32_t* poly = faces->indices.data() + at;
+                for (std::uint32_t i = 1; i + 1 < n; ++i)
+                    out.indices.insert(out.indices.end(), {poly[0], poly[i], poly[i + 1]});
+                at += n;
+            }
+        }
         for (const auto fh : pm.faces()) {
             std::vector<std::uint32_t> poly;
             for (const auto vh : pm.fv_range(fh))
@@ -111,8 +139,9 @@ Result<Mesh> read_with_openmesh(std::span<const std::uint8_t> bytes, const char*
 // takes the first raw line as the header and reads the counts after it with >>,
 // leaving them uninitialised at end of input (a fuzz finding: "OFF 0 0 0" with no
 // newline made it reserve gigabytes), so it must see exactly what was checked.
+// The canonical copy has the vertices only; the checked polygons go to `faces`.
 static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadContext& ctx,
-                             std::string& canonical) {
+                             std::string& canonical, Polygons& faces) {
     const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
     std::size_t pos = 0;
     std::uint32_t line_no = 0;
@@ -201,7 +230,7 @@ static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadCont
     canonical.clear();
     canonical.reserve(bytes.size() + 32);
     canonical.append(key).append("\n");
-    canonical.append(std::to_string(nv)).append(" ").append(std::to_string(nf)).append(" 0\n");
+    canonical.append(std::to_string(nv)).append(" 0 0\n");
     for (std::uint64_t i = 0; i < nv; ++i) {
         if (!next_line(l))
             return err("truncated: " + std::to_string(i) + " of " + std::to_string(nv) +
@@ -245,23 +274,21 @@ static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadCont
             if (all[k] < 0 || static_cast<std::uint64_t>(all[k]) >= nv)
                 return err("face " + std::to_string(f) + " index " + std::to_string(all[k]) +
                            " is past the " + std::to_string(nv) + " vertices");
-        if (plain) {
-            for (std::size_t k = 0; k < all.size(); ++k)
-                canonical.append(std::to_string(all[k])).append(k + 1 < all.size() ? " " : "\n");
-        } else {
-            canonical.append(l).append("\n");
-        }
+        faces.sizes.push_back(static_cast<std::uint32_t>(n));
+        for (std::size_t k = 1; k < all.size(); ++k)
+            faces.indices.push_back(static_cast<std::uint32_t>(all[k]));
     }
     return Ok{};
 }
 
 Result<Mesh> read_off_openmesh(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
     std::string canonical;
-    MESHPOST_TRY(lint_ascii_off(bytes, ctx, canonical));
+    Polygons faces;
+    MESHPOST_TRY(lint_ascii_off(bytes, ctx, canonical, faces));
     return read_with_openmesh(
         std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(canonical.data()),
                                       canonical.size()),
-        ".off", "OFF", ctx);
+        ".off", "OFF", ctx, &faces);
 }
 
 Result<Mesh> read_ascii_stl_openmesh(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {

@@ -387,7 +387,7 @@ private:
                         Parsed p;
                         p.kind = DefKind::Verbatim;
                         p.name = std::string(cur().text);
-                        defs_[p.name] = p;
+                        define(std::move(p), where(cur()));
                     }
                     break;
                 default:
@@ -638,8 +638,21 @@ private:
         Parsed p = std::move(r).value();
         p.type = h.type;
         p.name = h.def_name;
-        if (!h.def_name.empty()) defs_[h.def_name] = p;
+        if (!h.def_name.empty()) define(p, where(h.start));
         return p;
+    }
+
+    // ROBUSTNESS.md X11: a name defined again shadows the earlier node for the USEs
+    // that follow (VRML97 4.6.2); that is legal but usually a mistake, so it is said.
+    [[gnu::noinline]] void define(Parsed p, SourceLocation at) {
+        auto [it, inserted] = defs_.try_emplace(p.name);
+        if (!inserted)
+            ctx_.report(Diagnostic::Kind::Warning,
+                        "DEF " + p.name +
+                            " is defined again; the USEs after this point refer "
+                            "to the new node",
+                        std::move(at));
+        it->second = std::move(p);
     }
 
     [[gnu::noinline]] Result<Parsed> parse_null() {
@@ -1477,6 +1490,14 @@ Result<Format> check_header(std::string_view text, Format format, const ReadCont
         return Format::X3dv;
     }
     (void)format;
+    const bool le = text.starts_with("\xFF\xFE") || text.starts_with(std::string_view("#\0", 2));
+    const bool be = text.starts_with("\xFE\xFF") || text.starts_with(std::string_view("\0#", 2));
+    if (le || be)
+        return make_error(ErrorCode::Parse,
+                          std::string("the file is UTF-16") + (le ? "LE" : "BE") +
+                              "; VRML97 and X3D classic files are UTF-8 (convert it, for "
+                              "example with iconv -f UTF-16 -t UTF-8)",
+                          ctx.at(1, 1));
     return make_error(ErrorCode::Parse,
                       "missing header: expected '#VRML V2.0 utf8' or '#X3D V3.x utf8'",
                       ctx.at(1, 1));

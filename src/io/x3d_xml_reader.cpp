@@ -368,6 +368,7 @@ private:
     Result<Parsed> element(pugi::xml_node n, bool as_child, std::uint32_t depth) {
         if (depth > limits_.max_depth) return depth_error(n);
         if (n.attribute("USE")) return use(n, as_child);
+        check_container_field(n);
         const std::string def = n.attribute("DEF").value();
         if (!def.empty()) open_defs_.insert(def);
         Result<Parsed> r = element_body(n, n.name(), def, as_child, depth);
@@ -382,8 +383,50 @@ private:
                           where(n));
     }
 
+    // ROBUSTNESS.md X8. The field a node of a known type fills when containerField
+    // is absent (X3D 4.3.2); empty for children nodes, which is_child_element checks.
+    static std::string_view default_container(std::string_view type) {
+        if (type == "Coordinate" || type == "CoordinateDouble") return "coord";
+        if (type == "Normal") return "normal";
+        if (type == "Color" || type == "ColorRGBA") return "color";
+        if (type == "TextureCoordinate") return "texCoord";
+        if (type == "Appearance") return "appearance";
+        if (type == "Material") return "material";
+        if (type == "ImageTexture") return "texture";
+        if (type == "TextureTransform") return "textureTransform";
+        if (is_mesh_geometry(type)) return "geometry";
+        return {};
+    }
+
+    // A containerField that names another field than the one the node is used as:
+    // meshpost places nodes by their type, and says so.
+    [[gnu::noinline]] void check_container_field(pugi::xml_node n) {
+        const pugi::xml_attribute a = n.attribute("containerField");
+        if (!a) return;
+        const std::string_view want = default_container(n.name());
+        if (want.empty() || want == a.value()) return;
+        ctx_.report(Diagnostic::Kind::Warning,
+                    std::string("<") + n.name() + " containerField='" + a.value() +
+                        "'> does not fit; it is used as its type's field '" + std::string(want) +
+                        "'",
+                    where(a));
+    }
+
     [[gnu::noinline]] Result<Parsed> use(pugi::xml_node n, bool as_child) {
         const pugi::xml_attribute attr = n.attribute("USE");
+        // X3D 4.4.3.3: a USE element carries nothing but USE and containerField (and
+        // class/id); other attributes are ignored, which may not be what was meant.
+        for (pugi::xml_attribute a = n.first_attribute(); a; a = a.next_attribute()) {
+            const std::string_view an = a.name();
+            if (an == "USE" || an == "containerField" || an == "class" || an == "id" ||
+                an.starts_with("xmlns"))
+                continue;
+            ctx_.report(Diagnostic::Kind::Warning,
+                        std::string("<") + n.name() + " USE='" + attr.value() +
+                            "'> also has the attribute " + std::string(an) +
+                            ", which a USE ignores",
+                        where(a));
+        }
         const std::string name = attr.value();
         if (open_defs_.count(name))
             return make_error(
@@ -407,8 +450,11 @@ private:
         p.name = def;
         if (!def.empty()) {
             if (defs_.count(def))
-                ctx_.report(Diagnostic::Kind::Note,
-                            "DEF='" + def + "' is defined again; the later one is used", where(n));
+                ctx_.report(Diagnostic::Kind::Warning,
+                            "DEF='" + def +
+                                "' is defined again; the USEs after this point refer to the new "
+                                "node",
+                            where(n));
             defs_[def] = p;
         }
         return p;
