@@ -83,6 +83,13 @@ run_one() {
       echo "fuzz_$t: cut short by the ${secs} s cap after $n of $(ci_runs "$t") inputs"
     fi
     echo "fuzz_$t: ok, $n executions in $(( $(date +%s) - t0 )) s"
+    # A crash inside the forked Draco decoder child is contained (the reader returns
+    # PARSE "decoder crashed"), so libFuzzer does not stop on it; the child's
+    # sanitizer report is still in the log. Said here, not fatal: it is Draco's bug.
+    local contained
+    contained=$(grep -c -E '^==[0-9]+==ERROR: (Address|Undefined|Leak)Sanitizer|runtime error:' "$log" || true)
+    [ "$contained" -gt 0 ] && echo "fuzz_$t: $contained sanitizer reports from the decoder child (contained; see $log)"
+    return 0
   else
     echo "fuzz_$t: FINDING (see $log)"; tail -30 "$log"; return 1
   fi

@@ -351,4 +351,88 @@ Result<Mesh> build_ifs_mesh(const IfsInput& in, const ReadContext& ctx) {
     return mesh;
 }
 
+bool is_grouping(std::string_view t) {
+    return t == "Transform" || t == "Group" || t == "Collision" || t == "Anchor" ||
+           t == "Billboard" || t == "Switch" || t == "LOD" || t == "StaticGroup";
+}
+
+bool is_mesh_geometry(std::string_view t) {
+    return t == "IndexedFaceSet" || t == "IndexedTriangleSet" || t == "TriangleSet" ||
+           t == "IndexedTriangleFanSet" || t == "IndexedTriangleStripSet" ||
+           t == "TriangleFanSet" || t == "TriangleStripSet";
+}
+
+std::array<double, 4> axis_angle_to_quaternion(const std::array<double, 4>& r) {
+    const double len = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    if (len == 0 || r[3] == 0) return {0, 0, 0, 1};
+    const double s = std::sin(r[3] / 2) / len;
+    return {r[0] * s, r[1] * s, r[2] * s, std::cos(r[3] / 2)};
+}
+
+Status convert_triangle_set(const std::string& type, IfsInput& in,
+                            const std::vector<std::int32_t>& index,
+                            const std::vector<std::int32_t>& counts, const SourceLocation& at,
+                            std::vector<std::size_t>& index_map, const ReadContext& ctx) {
+    std::vector<std::int32_t>& out = in.coord_index;
+    out.clear();
+    const std::size_t n_points = in.points.size();
+    auto tri = [&](std::size_t a, std::size_t b, std::size_t c,
+                   const std::vector<std::int32_t>* src) {
+        for (const std::size_t k : {a, b, c}) {
+            out.push_back(src ? (*src)[k] : static_cast<std::int32_t>(k));
+            index_map.push_back(k);
+        }
+        out.push_back(-1);
+        index_map.push_back(c);
+    };
+    if (type == "IndexedTriangleSet") {
+        for (std::size_t k = 0; k + 2 < index.size(); k += 3) tri(k, k + 1, k + 2, &index);
+        if (index.size() % 3)
+            ctx.report(Diagnostic::Kind::Repair,
+                       "IndexedTriangleSet index has " + std::to_string(index.size() % 3) +
+                           " trailing value(s); ignored",
+                       at);
+    } else if (type == "TriangleSet") {
+        for (std::size_t k = 0; k + 2 < n_points; k += 3) tri(k, k + 1, k + 2, nullptr);
+    } else if (type == "IndexedTriangleFanSet" || type == "IndexedTriangleStripSet") {
+        const bool fan = type == "IndexedTriangleFanSet";
+        std::size_t begin = 0;
+        for (std::size_t k = 0; k <= index.size(); ++k) {
+            if (k < index.size() && index[k] != -1) continue;
+            for (std::size_t j = begin; j + 2 < k; ++j) {
+                if (fan)
+                    tri(begin, j + 1, j + 2, &index);
+                else if ((j - begin) % 2 == 0)
+                    tri(j, j + 1, j + 2, &index);
+                else
+                    tri(j + 1, j, j + 2, &index);
+            }
+            begin = k + 1;
+        }
+    } else {  // TriangleFanSet / TriangleStripSet with counts
+        const bool fan = type == "TriangleFanSet";
+        std::size_t begin = 0;
+        for (const std::int32_t c : counts) {
+            if (c < 3 || begin + static_cast<std::size_t>(c) > n_points)
+                return make_error(ErrorCode::Parse,
+                                  type + (fan ? " fanCount " : " stripCount ") + std::to_string(c) +
+                                      " is below 3 or past the " + std::to_string(n_points) +
+                                      " points",
+                                  at);
+            const std::size_t end = begin + static_cast<std::size_t>(c);
+            for (std::size_t j = begin; j + 2 < end; ++j) {
+                if (fan)
+                    tri(begin, j + 1, j + 2, nullptr);
+                else if ((j - begin) % 2 == 0)
+                    tri(j, j + 1, j + 2, nullptr);
+                else
+                    tri(j + 1, j, j + 2, nullptr);
+            }
+            begin = end;
+        }
+    }
+    // Per-vertex attributes of these nodes follow the coordinates (no own index).
+    return Ok{};
+}
+
 }  // namespace meshpost::detail

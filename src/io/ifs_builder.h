@@ -4,6 +4,7 @@
 // exactly onto Binding::PerVertex / PerFace / PerCorner.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -55,5 +56,26 @@ Result<Mesh> build_ifs_mesh(const IfsInput& in, const ReadContext& ctx);
 bool triangulate_polygon(const std::vector<Vec3f>& points,
                          const std::vector<std::uint32_t>& corners, bool convex,
                          std::vector<std::uint32_t>& out);
+
+/// X3D node kinds both readers dispatch on (X3D 10.4 grouping, 11.3 rendering).
+bool is_grouping(std::string_view type);
+bool is_mesh_geometry(std::string_view type);
+
+/// An SFRotation (axis, angle) as a unit quaternion (x, y, z, w); identity for a
+/// zero axis or angle.
+std::array<double, 4> axis_angle_to_quaternion(const std::array<double, 4>& r);
+
+/// The X3D triangle sets other than IndexedFaceSet (IndexedTriangleSet, TriangleSet,
+/// Indexed/TriangleFanSet, Indexed/TriangleStripSet) as an IFS coordIndex with -1
+/// separators in `in.coord_index` (X3D 11.3.x); per-face colours and normals then
+/// apply per triangle, as X3D defines for these nodes. `index_map` gets, for each
+/// coordIndex entry, the position in the node's own `index` (or point) numbering,
+/// for error locations. `counts` is fanCount / stripCount. Trailing values of an
+/// IndexedTriangleSet are dropped and reported (Repair); a count below 3 or past
+/// the points is a Parse error at `at`.
+Status convert_triangle_set(const std::string& type, IfsInput& in,
+                            const std::vector<std::int32_t>& index,
+                            const std::vector<std::int32_t>& counts, const SourceLocation& at,
+                            std::vector<std::size_t>& index_map, const ReadContext& ctx);
 
 }  // namespace meshpost::detail

@@ -63,17 +63,6 @@ struct FieldStart {
     std::uint32_t line, column;
 };
 
-bool is_grouping(std::string_view t) {
-    return t == "Transform" || t == "Group" || t == "Collision" || t == "Anchor" ||
-           t == "Billboard" || t == "Switch" || t == "LOD" || t == "StaticGroup";
-}
-
-bool is_mesh_geometry(std::string_view t) {
-    return t == "IndexedFaceSet" || t == "IndexedTriangleSet" || t == "TriangleSet" ||
-           t == "IndexedTriangleFanSet" || t == "IndexedTriangleStripSet" ||
-           t == "TriangleFanSet" || t == "TriangleStripSet";
-}
-
 // Standard node types passed through without a "unknown node" loss.
 bool is_standard_passthrough(std::string_view t) {
     static const std::unordered_set<std::string_view> kKnown = {"Viewpoint",
@@ -138,13 +127,6 @@ template <class T>
 Status discard(Result<T> r) {
     if (!r) return std::move(r).error();
     return Ok{};
-}
-
-std::array<double, 4> axis_angle_to_quaternion(const std::array<double, 4>& r) {
-    const double len = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-    if (len == 0 || r[3] == 0) return {0, 0, 0, 1};
-    const double s = std::sin(r[3] / 2) / len;
-    return {r[0] * s, r[1] * s, r[2] * s, std::cos(r[3] / 2)};
 }
 
 constexpr std::uint32_t kNoCapture = ~0u;
@@ -1341,7 +1323,8 @@ private:
         MESHPOST_TRY(parse_fields(open, type, on_field));
         std::vector<std::size_t> index_map;
         if (!ifs)
-            MESHPOST_TRY(convert_triangle_set(type, in, index, counts, type_token, index_map));
+            MESHPOST_TRY(
+                convert_triangle_set(type, in, index, counts, where(type_token), index_map, ctx_));
         in.locate = [this, starts, type, map = std::move(index_map)](
                         std::string_view field, std::size_t i) -> SourceLocation {
             // Non-IFS nodes were converted: their own index field is what the user wrote.
@@ -1372,75 +1355,6 @@ private:
         geometries_.push_back(std::move(g));
         return Parsed{
             DefKind::Geometry, static_cast<std::uint32_t>(geometries_.size() - 1), type, {}};
-    }
-
-    // X3D triangle sets -> IFS coordIndex with -1 separators (X3D 11.3.x); per-face
-    // colours/normals then apply per triangle, as X3D defines for these nodes.
-    [[gnu::noinline]] Status convert_triangle_set(const std::string& type, IfsInput& in,
-                                                  const std::vector<std::int32_t>& index,
-                                                  const std::vector<std::int32_t>& counts,
-                                                  const Token& at,
-                                                  std::vector<std::size_t>& index_map) {
-        std::vector<std::int32_t>& out = in.coord_index;
-        out.clear();
-        const std::size_t n_points = in.points.size();
-        auto tri = [&](std::size_t a, std::size_t b, std::size_t c,
-                       const std::vector<std::int32_t>* src) {
-            for (const std::size_t k : {a, b, c}) {
-                out.push_back(src ? (*src)[k] : static_cast<std::int32_t>(k));
-                index_map.push_back(k);
-            }
-            out.push_back(-1);
-            index_map.push_back(c);
-        };
-        if (type == "IndexedTriangleSet") {
-            for (std::size_t k = 0; k + 2 < index.size(); k += 3) tri(k, k + 1, k + 2, &index);
-            if (index.size() % 3)
-                ctx_.report(Diagnostic::Kind::Repair,
-                            "IndexedTriangleSet index has " + std::to_string(index.size() % 3) +
-                                " trailing value(s); ignored",
-                            where(at));
-        } else if (type == "TriangleSet") {
-            for (std::size_t k = 0; k + 2 < n_points; k += 3) tri(k, k + 1, k + 2, nullptr);
-        } else if (type == "IndexedTriangleFanSet" || type == "IndexedTriangleStripSet") {
-            const bool fan = type == "IndexedTriangleFanSet";
-            std::size_t begin = 0;
-            for (std::size_t k = 0; k <= index.size(); ++k) {
-                if (k < index.size() && index[k] != -1) continue;
-                for (std::size_t j = begin; j + 2 < k; ++j) {
-                    if (fan)
-                        tri(begin, j + 1, j + 2, &index);
-                    else if ((j - begin) % 2 == 0)
-                        tri(j, j + 1, j + 2, &index);
-                    else
-                        tri(j + 1, j, j + 2, &index);
-                }
-                begin = k + 1;
-            }
-        } else {  // TriangleFanSet / TriangleStripSet with counts
-            const bool fan = type == "TriangleFanSet";
-            std::size_t begin = 0;
-            for (const std::int32_t c : counts) {
-                if (c < 3 || begin + static_cast<std::size_t>(c) > n_points)
-                    return make_error(ErrorCode::Parse,
-                                      type + (fan ? " fanCount " : " stripCount ") +
-                                          std::to_string(c) + " is below 3 or past the " +
-                                          std::to_string(n_points) + " points",
-                                      where(at));
-                const std::size_t end = begin + static_cast<std::size_t>(c);
-                for (std::size_t j = begin; j + 2 < end; ++j) {
-                    if (fan)
-                        tri(begin, j + 1, j + 2, nullptr);
-                    else if ((j - begin) % 2 == 0)
-                        tri(j, j + 1, j + 2, nullptr);
-                    else
-                        tri(j + 1, j, j + 2, nullptr);
-                }
-                begin = end;
-            }
-        }
-        // Per-vertex attributes of these nodes follow the coordinates (no own index).
-        return Ok{};
     }
 
     ByteSource& source_;

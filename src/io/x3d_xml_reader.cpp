@@ -50,25 +50,7 @@ struct Vectors {
     std::vector<float> values;
 };
 
-bool is_grouping(std::string_view t) {
-    return t == "Transform" || t == "Group" || t == "Collision" || t == "Anchor" ||
-           t == "Billboard" || t == "Switch" || t == "LOD" || t == "StaticGroup";
-}
-
-bool is_mesh_geometry(std::string_view t) {
-    return t == "IndexedFaceSet" || t == "IndexedTriangleSet" || t == "TriangleSet" ||
-           t == "IndexedTriangleFanSet" || t == "IndexedTriangleStripSet" ||
-           t == "TriangleFanSet" || t == "TriangleStripSet";
-}
-
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == ','; }
-
-std::array<double, 4> axis_angle_to_quaternion(const std::array<double, 4>& r) {
-    const double len = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-    if (len == 0 || r[3] == 0) return {0, 0, 0, 1};
-    const double s = std::sin(r[3] / 2) / len;
-    return {r[0] * s, r[1] * s, r[2] * s, std::cos(r[3] / 2)};
-}
 
 class XmlReader {
 public:
@@ -936,7 +918,7 @@ private:
             }
         }
         std::vector<std::size_t> map;
-        if (!ifs) MESHPOST_TRY(convert(type, in, index, counts, n, map));
+        if (!ifs) MESHPOST_TRY(convert_triangle_set(type, in, index, counts, where(n), map, ctx_));
         in.locate = [this, index_attrs, ifs, map = std::move(map)](
                         std::string_view field, std::size_t i) -> SourceLocation {
             const auto it = index_attrs.find(ifs ? field : std::string_view("index"));
@@ -968,66 +950,6 @@ private:
         }
         geometries_.push_back(std::move(g));
         return Parsed{Kind::Geometry, static_cast<std::uint32_t>(geometries_.size() - 1), type, {}};
-    }
-
-    // X3D triangle sets -> IFS coordIndex (same rules as the classic reader).
-    Status convert(const std::string& type, IfsInput& in, const std::vector<std::int32_t>& index,
-                   const std::vector<std::int32_t>& counts, pugi::xml_node n,
-                   std::vector<std::size_t>& map) {
-        std::vector<std::int32_t>& out = in.coord_index;
-        out.clear();
-        const std::size_t n_points = in.points.size();
-        auto tri = [&](std::size_t a, std::size_t b, std::size_t c,
-                       const std::vector<std::int32_t>* src) {
-            for (const std::size_t k : {a, b, c}) {
-                out.push_back(src ? (*src)[k] : static_cast<std::int32_t>(k));
-                map.push_back(k);
-            }
-            out.push_back(-1);
-            map.push_back(c);
-        };
-        if (type == "IndexedTriangleSet") {
-            for (std::size_t k = 0; k + 2 < index.size(); k += 3) tri(k, k + 1, k + 2, &index);
-        } else if (type == "TriangleSet") {
-            for (std::size_t k = 0; k + 2 < n_points; k += 3) tri(k, k + 1, k + 2, nullptr);
-        } else if (type == "IndexedTriangleFanSet" || type == "IndexedTriangleStripSet") {
-            const bool fan = type == "IndexedTriangleFanSet";
-            std::size_t begin = 0;
-            for (std::size_t k = 0; k <= index.size(); ++k) {
-                if (k < index.size() && index[k] != -1) continue;
-                for (std::size_t j = begin; j + 2 < k; ++j) {
-                    if (fan)
-                        tri(begin, j + 1, j + 2, &index);
-                    else if ((j - begin) % 2 == 0)
-                        tri(j, j + 1, j + 2, &index);
-                    else
-                        tri(j + 1, j, j + 2, &index);
-                }
-                begin = k + 1;
-            }
-        } else {
-            const bool fan = type == "TriangleFanSet";
-            std::size_t begin = 0;
-            for (const std::int32_t c : counts) {
-                if (c < 3 || begin + static_cast<std::size_t>(c) > n_points)
-                    return make_error(ErrorCode::Parse,
-                                      type + (fan ? " fanCount " : " stripCount ") +
-                                          std::to_string(c) + " is below 3 or past the " +
-                                          std::to_string(n_points) + " points",
-                                      where(n));
-                const std::size_t end = begin + static_cast<std::size_t>(c);
-                for (std::size_t j = begin; j + 2 < end; ++j) {
-                    if (fan)
-                        tri(begin, j + 1, j + 2, nullptr);
-                    else if ((j - begin) % 2 == 0)
-                        tri(j, j + 1, j + 2, nullptr);
-                    else
-                        tri(j + 1, j, j + 2, nullptr);
-                }
-                begin = end;
-            }
-        }
-        return Ok{};
     }
 
     std::vector<char> buffer_;
