@@ -2,8 +2,9 @@
 // fixtures/bad/ has a row in fixtures/bad/CATALOGUE.tsv saying which class it is
 // and what meshpost must do with it. Each row is checked twice:
 // - through the library: the error code, the message and where it points (line,
-//   byte offset or the file with a JSON pointer in the message), or a successful
-//   read (and refinement) with the diagnostic the row names;
+//   byte offset or the file with a JSON pointer in the message) of the read, the
+//   refinement or the glTF write (stage read | refine | write); or a successful
+//   read (and refinement) with the diagnostic the row names, or faces=N;
 // - through the command line: the exit code of that error, and no output file and
 //   no temporary file left behind; a warning row also fails under --strict, again
 //   without an output file.
@@ -28,6 +29,10 @@ struct Row {
     std::string klass, file, stage, expect, where, text;
     int line = 0;  // in CATALOGUE.tsv
 };
+
+void PrintTo(const Row& r, std::ostream* os) {
+    *os << "CATALOGUE.tsv:" << r.line << " " << r.klass << " " << r.file;
+}
 
 std::vector<Row> load_rows() {
     std::vector<Row> rows;
@@ -131,7 +136,16 @@ TEST_P(Catalogue, RowHolds) {
 
     // The library.
     auto read = read_scene(file);
-    if (is_error && row.stage == "read") {
+    if (is_error && row.stage == "write") {
+        // Reads; writing it as glTF is what fails (the CLI below writes .glb too).
+        ASSERT_TRUE(read.has_value()) << read.error().to_string();
+        const TempDir dir;
+        auto w = write_scene(read->scene, dir.path / "out.glb");
+        ASSERT_FALSE(w.has_value()) << "wrote, expected " << row.expect;
+        EXPECT_EQ(w.error().code, code_named(row.expect.substr(6))) << w.error().to_string();
+        EXPECT_NE(w.error().message.find(row.text), std::string::npos) << w.error().to_string();
+        EXPECT_TRUE(dir_is_empty(dir.path));
+    } else if (is_error && row.stage == "read") {
         ASSERT_FALSE(read.has_value()) << "read, expected " << row.expect;
         const Error& e = read.error();
         EXPECT_EQ(e.code, code_named(row.expect.substr(6))) << e.to_string();
@@ -175,7 +189,11 @@ TEST_P(Catalogue, RowHolds) {
                 }
             }
         }
-        if (row.expect != "ok" || !row.text.empty()) {
+        if (row.text.rfind("faces=", 0) == 0) {
+            std::size_t faces = 0;
+            for (const Shape& sh : read->scene.shapes) faces += sh.mesh.face_count();
+            EXPECT_EQ(std::to_string(faces), row.text.substr(6));
+        } else if (row.expect != "ok" || !row.text.empty()) {
             const Diagnostic::Kind want = kind_named(row.expect);
             bool found = false;
             for (const Diagnostic& d : all)
@@ -193,8 +211,14 @@ TEST_P(Catalogue, RowHolds) {
     const fs::path out = out_dir.path / "out.glb";
     const CliRun r = run_cli({"refine", file.string(), "-o", out.string(), "-l", "1", "-q"});
     if (is_error) {
+        // A write error names the output file, a read error the input.
+        if (row.stage == "write") {
+            EXPECT_NE(r.err.find("out.glb"), std::string::npos) << r.err;
+        }
         EXPECT_EQ(r.code, exit_code_of(code_named(row.expect.substr(6)))) << r.err;
-        EXPECT_NE(r.err.find(row.file), std::string::npos) << r.err;
+        if (row.stage != "write") {
+            EXPECT_NE(r.err.find(row.file), std::string::npos) << r.err;
+        }
         EXPECT_TRUE(dir_is_empty(out_dir.path)) << "output or temporary file left";
     } else {
         EXPECT_EQ(r.code, 0) << r.err;

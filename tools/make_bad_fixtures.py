@@ -77,6 +77,75 @@ def main():
     doc["accessors"][pos].pop("max", None)
     write("d5_draco_accessor_components.glb", glb([(b"JSON", json_chunk(doc)), draco[1]]))
 
+    # glTF JSON: one triangle, its buffer as a data: URI; then one fault per file.
+    import base64
+    pos = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+    idx = struct.pack("<3H", 0, 1, 2) + b"\0\0"
+    data = pos + idx
+
+    def base():
+        return {
+            "asset": {"version": "2.0", "generator": "meshpost tools/make_bad_fixtures.py"},
+            "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+            "accessors": [
+                {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                 "min": [0, 0, 0], "max": [1, 1, 0]},
+                {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}],
+            "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 36},
+                            {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+            "buffers": [{"byteLength": len(data), "uri": "data:application/octet-stream;base64,"
+                         + base64.b64encode(data).decode()}],
+        }
+
+    def gltf(name, edit):
+        doc = base()
+        edit(doc)
+        write(name, (json.dumps(doc, indent=1) + "\n").encode())
+
+    def deep(d):
+        x = []
+        for _ in range(200):
+            x = [x]
+        d["extras"] = x
+    gltf("g3_deep_json.gltf", deep)
+    gltf("g4_accessor_offset_overflow.gltf",
+         lambda d: d["accessors"][0].update(byteOffset=18446744073709551000))
+    gltf("g5_buffer_view_past_buffer.gltf", lambda d: d["bufferViews"][0].update(byteLength=4096))
+    gltf("g6_index_past_vertices.gltf",
+         lambda d: d["buffers"][0].update(uri="data:application/octet-stream;base64," +
+                                          base64.b64encode(pos + struct.pack("<3H", 0, 1, 9) +
+                                                           b"\0\0").decode()))
+    gltf("g7_sparse_accessor.gltf", lambda d: d["accessors"][0].update(
+        sparse={"count": 1, "indices": {"bufferView": 1, "componentType": 5123},
+                "values": {"bufferView": 0}}))
+    gltf("g8_uri_escapes_directory.gltf",
+         lambda d: d["buffers"][0].update(uri="../../etc/passwd"))
+    gltf("g9_unknown_required_extension.gltf",
+         lambda d: d.update(extensionsUsed=["EXT_made_up"], extensionsRequired=["EXT_made_up"]))
+
+    def cycle(d):
+        d["nodes"] = [{"children": [1]}, {"children": [0], "mesh": 0}]
+    gltf("g10_node_cycle.gltf", cycle)
+
+    # G1: a GLB whose header length is 8 bytes short of the file.
+    g = bytearray(glb(plain))
+    struct.pack_into("<I", g, 8, len(g) - 8)
+    write("g1_glb_length_mismatch.glb", bytes(g))
+
+    # D1, D2: a Draco file cut in half, and one that says it is bitstream version 9.9.
+    drc = convert(tetra, ".drc")
+    write("d1_truncated.drc", drc[: len(drc) // 2])
+    v = bytearray(drc)
+    v[5], v[6] = 9, 9
+    write("d2_newer_version.drc", bytes(v))
+
+    # Z2, Z4, Z7: a truncated gzip, trailing garbage, gzip inside gzip.
+    z0 = gzip.compress(tetra.read_bytes(), mtime=0)
+    write("z2_truncated.wrl.gz", z0[: len(z0) - 20])
+    write("z4_trailing_garbage.wrl.gz", z0 + b"garbage")
+    write("z7_gzip_in_gzip.wrl.gz", gzip.compress(z0, mtime=0))
+
     # Z5: gzip members with a wrong CRC-32 and a wrong ISIZE (the last 8 bytes).
     z = bytearray(gzip.compress(tetra.read_bytes(), mtime=0))
     crc = bytearray(z)
