@@ -146,6 +146,14 @@ def main():
     write("z4_trailing_garbage.wrl.gz", z0 + b"garbage")
     write("z7_gzip_in_gzip.wrl.gz", gzip.compress(z0, mtime=0))
 
+    # Z3: two gzip members, each half of the file (accepted); Z8: gzip under a plain
+    # .wrl name (sniffed by its magic bytes, not trusted by the extension).
+    text = tetra.read_bytes()
+    cut = len(text) // 2
+    write("z3_concatenated_members.wrl.gz",
+          gzip.compress(text[:cut], mtime=0) + gzip.compress(text[cut:], mtime=0))
+    write("z8_gzip_named_wrl.wrl", z0)
+
     # Z5: gzip members with a wrong CRC-32 and a wrong ISIZE (the last 8 bytes).
     z = bytearray(gzip.compress(tetra.read_bytes(), mtime=0))
     crc = bytearray(z)
