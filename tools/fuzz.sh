@@ -74,7 +74,7 @@ run_one() {
   # Earlier findings (tests/regressions/<target>/) are replayed first, read-only.
   local extra=()
   [ -d "tests/regressions/$t" ] && extra=("tests/regressions/$t")
-  if "$fz/tests/fuzz/fuzz_$t" "$corpus" "${extra[@]}" "${dict[@]}" "${how[@]}" -timeout=10 -rss_limit_mb=2048 \
+  if "$fz/tests/fuzz/fuzz_$t" "$corpus" "${extra[@]}" "${dict[@]}" "${how[@]}" -timeout=30 -rss_limit_mb=2048 \
        -malloc_limit_mb=1024 -max_len=65536 -artifact_prefix="$fz/findings/$t-" -print_final_stats=1 \
        >"$log" 2>&1; then
     local n

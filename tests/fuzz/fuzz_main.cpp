@@ -69,7 +69,8 @@ void decoder_target(const std::uint8_t* data, std::size_t size, Format format, F
     // Below -malloc_limit_mb (tools/fuzz.sh): the Draco child leaves on its own budget.
     // Small, because a child that fills its budget touches every page of it.
     ro.limits.max_decode_memory = 32ull << 20;
-    ro.limits.max_decode_seconds = 20;
+    // With the wall-clock bound (2 x 8 + 10 s) under tools/fuzz.sh's -timeout=30.
+    ro.limits.max_decode_seconds = 8;
     auto d = read_scene(std::span<const std::uint8_t>(data, size), "fuzz.in", ro);
     if (!d) {
         if (d.error().where.file.empty()) fail("error without a location");
