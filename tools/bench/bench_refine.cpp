@@ -2,8 +2,10 @@
 // Reports time (best of several runs) and peak memory of each job (measured in a
 // forked child: VmHWM minus the resident size after loading), and their ratios.
 //
-// Usage: meshpost_bench [MESH.obj|.off|.ply] [--quick]
+// Usage: meshpost_bench [MESH.obj|.off|.ply] [--quick] [--profile N]
 //   default mesh: ../shared/models/common-3d-test-models/stanford-bunny.obj
+//   --profile N: only refine the large mesh one uniform level with meshpost, N times
+//   (for perf/callgrind; prints the per-run time, no OpenMesh, no ratios).
 // Cases: the mesh (~70k faces) and the mesh after 2 uniform levels (~1.1M faces),
 // uniform levels 1, 2, 3 (only 1 for the large mesh) and adaptive (default schedule).
 #include <malloc.h>
@@ -97,9 +99,12 @@ int main(int argc, char** argv) {
     std::string path =
         std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
     bool quick = false;
+    int profile_runs = 0;
     for (int i = 1; i < argc; ++i) {
         if (std::strcmp(argv[i], "--quick") == 0)
             quick = true;
+        else if (std::strcmp(argv[i], "--profile") == 0 && i + 1 < argc)
+            profile_runs = std::atoi(argv[++i]);
         else
             path = argv[i];
     }
@@ -113,6 +118,17 @@ int main(int argc, char** argv) {
     auto big_r = refine(small, options(2, true));
     if (!big_r) return 1;
     const Mesh big = std::move(big_r->mesh);
+    if (profile_runs > 0) {
+        const RefineOptions o = options(1, true);
+        for (int i = 0; i < profile_runs; ++i) {
+            const auto t0 = clock_type::now();
+            auto r = refine(big, o);
+            std::printf("%zu -> %zu faces: %.3f s\n", big.face_count(),
+                        r ? r->mesh.face_count() : 0,
+                        std::chrono::duration<double>(clock_type::now() - t0).count());
+        }
+        return 0;
+    }
 
     struct Case {
         const char* name;
