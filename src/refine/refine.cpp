@@ -384,10 +384,10 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     st.boundary_edges = c.boundary_edges;
     st.nonmanifold_edges = c.nonmanifold_edges;
     if (level == 1) report_input(in, c, diagnostics);
-    // Face normals serve the flatness test and the tension factor only.
-    const std::vector<D3> fn = options.uniform && !options.tension.enabled
-                                   ? std::vector<D3>(in.face_count())
-                                   : unit_face_normals(in);
+    // Face normals serve the flatness test and the tension factor only: none for a
+    // uniform level without tension (the evaluator never reads them then).
+    const std::vector<D3> fn =
+        options.uniform && !options.tension.enabled ? std::vector<D3>() : unit_face_normals(in);
 
     // Marks.
     std::vector<std::uint8_t> marked(c.edge_count, 1);
@@ -415,14 +415,22 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
 
     // Predicted size, checked before allocating the level.
     const std::size_t nf = in.face_count();
-    std::uint64_t out_faces = 0;
-    for (std::size_t f = 0; f < nf; ++f) {
-        const int k =
-            marked[c.edge_of[3 * f]] + marked[c.edge_of[3 * f + 1]] + marked[c.edge_of[3 * f + 2]];
-        out_faces += std::uint64_t(k) + 1;
+    std::uint64_t out_faces = 0, new_vertices = 0;
+    if (options.uniform) {
+        out_faces = 4 * std::uint64_t(nf);
+        new_vertices = c.edge_count;
+    } else {
+        for (std::size_t f = 0; f < nf; ++f) {
+            const int k = marked[c.edge_of[3 * f]] + marked[c.edge_of[3 * f + 1]] +
+                          marked[c.edge_of[3 * f + 2]];
+            out_faces += std::uint64_t(k) + 1;
+        }
+        for (std::uint8_t m : marked) new_vertices += m;
     }
-    std::uint64_t new_vertices = 0;
-    for (std::uint8_t m : marked) new_vertices += m;
+    // Every edge split: the new vertex of edge e is nv + e and every face splits 1→4,
+    // so neither needs a table unless an attribute channel asks for one.
+    const bool all_marked = new_vertices == c.edge_count;
+    const bool tables = !all_marked || !in.attributes.empty();
     if (out_faces > options.max_output_faces)
         return make_error(ErrorCode::LimitExceeded, "level " + std::to_string(level) +
                                                         " would make " + std::to_string(out_faces) +
@@ -436,7 +444,8 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     // Edge points.
     Mesh out;
     const std::uint32_t nv = static_cast<std::uint32_t>(in.vertex_count());
-    std::vector<std::uint32_t> edge_vertex(c.edge_count, kInvalidIndex);
+    std::vector<std::uint32_t> edge_vertex;
+    if (tables) edge_vertex.assign(c.edge_count, kInvalidIndex);
     out.positions.reserve(nv + new_vertices);
     out.positions.assign(in.positions.begin(), in.positions.end());
     const detail::StencilEvaluator eval(in, c, options, fn);
@@ -451,7 +460,7 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
             return make_error(ErrorCode::InvalidMesh,
                               "NUMERIC_OVERFLOW: level " + std::to_string(level) + " edge " +
                                   std::to_string(e) + " gives a non-finite point");
-        edge_vertex[e] = static_cast<std::uint32_t>(out.positions.size());
+        if (tables) edge_vertex[e] = static_cast<std::uint32_t>(out.positions.size());
         out.positions.push_back(v);
         st.tension_edges += tension;
         if (rule == detail::StencilRule::Fallback) ++st.fallback_edges;
@@ -474,45 +483,58 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
                                {}});
 
     // Face patterns and geometry.
-    std::vector<std::uint8_t> pattern(nf);
+    std::vector<std::uint8_t> pattern(tables ? nf : 0);
     out.indices.reserve(3 * out_faces);
     Child ch[4];
-    for (std::size_t f = 0; f < nf; ++f) {
-        const std::uint32_t* corner = in.indices.data() + 3 * f;
-        const std::uint32_t* edges = c.edge_of.data() + 3 * f;
-        std::uint8_t p = 0;
-        for (int k = 0; k < 3; ++k) p |= std::uint8_t(marked[edges[k]] << k);
-        const int count = (p & 1) + ((p >> 1) & 1) + ((p >> 2) & 1);
-        if (count == 2) {
-            const int i = p == 6 ? 0 : p == 5 ? 1 : 2;
-            const int a = (i + 1) % 3, b = (i + 2) % 3;
-            const Vec3f& pa = in.positions[corner[a]];
-            const Vec3f& pc = in.positions[corner[i]];
-            const Vec3f& m0 = out.positions[edge_vertex[edges[a]]];
-            const Vec3f& m1 = out.positions[edge_vertex[edges[b]]];
-            const D3 d1 = sub(pa, m1), d2 = sub(m0, pc);
-            if (dot(d2, d2) < dot(d1, d1)) p |= 8;  // shorter diagonal; ties keep a–m1
+    if (!tables) {
+        // All 1→4, as children_of(7): (0 3 5) (3 1 4) (5 4 2) (3 4 5).
+        for (std::size_t f = 0; f < nf; ++f) {
+            const std::uint32_t* corner = in.indices.data() + 3 * f;
+            const std::uint32_t* edges = c.edge_of.data() + 3 * f;
+            const std::uint32_t m0 = nv + edges[0], m1 = nv + edges[1], m2 = nv + edges[2];
+            const std::uint32_t children[12] = {corner[0], m0, m2,        m0, corner[1], m1,
+                                                m2,        m1, corner[2], m0, m1,        m2};
+            out.indices.insert(out.indices.end(), children, children + 12);
         }
-        pattern[f] = p;
-        const int n = children_of(p, ch);
-        for (int k = 0; k < n; ++k)
-            for (int j = 0; j < 3; ++j) {
-                const std::uint8_t code = ch[k].c[j];
-                out.indices.push_back(code < 3 ? corner[code] : edge_vertex[edges[code - 3]]);
+        st.faces_1to4 = nf;
+    } else {
+        for (std::size_t f = 0; f < nf; ++f) {
+            const std::uint32_t* corner = in.indices.data() + 3 * f;
+            const std::uint32_t* edges = c.edge_of.data() + 3 * f;
+            std::uint8_t p = 0;
+            for (int k = 0; k < 3; ++k) p |= std::uint8_t(marked[edges[k]] << k);
+            const int count = (p & 1) + ((p >> 1) & 1) + ((p >> 2) & 1);
+            if (count == 2) {
+                const int i = p == 6 ? 0 : p == 5 ? 1 : 2;
+                const int a = (i + 1) % 3, b = (i + 2) % 3;
+                const Vec3f& pa = in.positions[corner[a]];
+                const Vec3f& pc = in.positions[corner[i]];
+                const Vec3f& m0 = out.positions[edge_vertex[edges[a]]];
+                const Vec3f& m1 = out.positions[edge_vertex[edges[b]]];
+                const D3 d1 = sub(pa, m1), d2 = sub(m0, pc);
+                if (dot(d2, d2) < dot(d1, d1)) p |= 8;  // shorter diagonal; ties keep a–m1
             }
-        switch (count) {
-            case 0:
-                ++st.faces_kept;
-                break;
-            case 1:
-                ++st.faces_1to2;
-                break;
-            case 2:
-                ++st.faces_1to3;
-                break;
-            default:
-                ++st.faces_1to4;
-                break;
+            pattern[f] = p;
+            const int n = children_of(p, ch);
+            for (int k = 0; k < n; ++k)
+                for (int j = 0; j < 3; ++j) {
+                    const std::uint8_t code = ch[k].c[j];
+                    out.indices.push_back(code < 3 ? corner[code] : edge_vertex[edges[code - 3]]);
+                }
+            switch (count) {
+                case 0:
+                    ++st.faces_kept;
+                    break;
+                case 1:
+                    ++st.faces_1to2;
+                    break;
+                case 2:
+                    ++st.faces_1to3;
+                    break;
+                default:
+                    ++st.faces_1to4;
+                    break;
+            }
         }
     }
 
