@@ -225,24 +225,31 @@ Connectivity build_general(const Mesh& mesh, const CreaseTest& crease) {
         }
         c.vertex_out[v] = start;
     }
+    c.across.assign(nh, kInvalidIndex);
+    for (std::uint32_t h = 0; h < nh; ++h)
+        if (c.twin[h] != kInvalidIndex) c.across[h] = idx[prev_corner(c.twin[h])];
     return c;
 }
 
-// A half-edge filed under its lower endpoint: `other` is the higher one.
+// A half-edge filed under its lower endpoint: `other` is the higher one, `third`
+// the vertex of its face off the edge.
 struct Bucketed {
-    std::uint32_t other, h;
+    std::uint32_t other, h, third;
 };
 // Buckets up to this size pair their half-edges by scanning; longer ones use a
 // per-vertex slot array, so a vertex of any degree costs O(degree).
 constexpr std::uint32_t kScanBucket = 16;
 
-std::uint8_t pair_flags(Connectivity& c, const CreaseTest& crease, std::uint32_t same,
-                        std::uint32_t opposite, std::uint32_t the_same,
-                        std::uint32_t the_opposite) {
+[[gnu::always_inline]] inline std::uint8_t pair_flags(Connectivity& c, const CreaseTest& crease,
+                                                      std::uint32_t same, std::uint32_t opposite,
+                                                      const Bucketed& the_same,
+                                                      const Bucketed& the_opposite) {
     if (same == 1 && opposite == 1) {
-        if (crease && crease(the_same, the_opposite)) return kEdgeCrease;
-        c.twin[the_same] = the_opposite;
-        c.twin[the_opposite] = the_same;
+        if (crease && crease(the_same.h, the_opposite.h)) return kEdgeCrease;
+        c.twin[the_same.h] = the_opposite.h;
+        c.twin[the_opposite.h] = the_same.h;
+        c.across[the_same.h] = the_opposite.third;
+        c.across[the_opposite.h] = the_same.third;
         return 0;
     }
     return same + opposite == 1 ? kEdgeBoundary : kEdgeNonManifold;
@@ -295,17 +302,18 @@ Connectivity build_fast(const Mesh& mesh, const CreaseTest& crease, bool& degene
     for (std::uint32_t f = 0; f < nf; ++f) {
         const std::uint32_t v[3] = {idx[3 * f], idx[3 * f + 1], idx[3 * f + 2]};
         for (std::uint32_t k = 0; k < 3; ++k) {
-            const std::uint32_t a = v[k], b = v[k == 2 ? 0 : k + 1];
+            const std::uint32_t a = v[k], b = v[(k + 1) % 3], x = v[(k + 2) % 3];
             if (a < b)
-                bucket[up_fill[a]++] = {b, 3 * f + k};
+                bucket[up_fill[a]++] = {b, 3 * f + k, x};
             else
-                bucket[down_fill[b]++] = {a, 3 * f + k};
+                bucket[down_fill[b]++] = {a, 3 * f + k, x};
         }
     }
     std::vector<std::uint32_t>().swap(down_fill);
     // up_fill[v] is now where bucket v's down half-edges start.
 
     c.twin.assign(nh, kInvalidIndex);
+    c.across.assign(nh, kInvalidIndex);
     c.edge_of.assign(nh, kInvalidIndex);
     c.edge_half.reserve(nh / 2 + 16);
     c.edge_flags.reserve(nh / 2 + 16);
@@ -316,7 +324,8 @@ Connectivity build_fast(const Mesh& mesh, const CreaseTest& crease, bool& degene
     auto tag = [](std::uint32_t p) { return kInvalidIndex - 1 - p; };
     std::vector<std::uint32_t> slot;  // long buckets: the id at each other endpoint
     struct Group {
-        std::uint32_t same, opposite, the_same, the_opposite;
+        std::uint32_t same, opposite;
+        Bucketed the_same, the_opposite;
     };
     std::vector<Group> groups;
     for (std::uint32_t v = 0; v < nv; ++v) {
@@ -330,7 +339,7 @@ Connectivity build_fast(const Mesh& mesh, const CreaseTest& crease, bool& degene
                 if (id[i] != kInvalidIndex) continue;
                 const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
                 const std::uint32_t w = b[i].other;
-                std::uint32_t same = 1, opposite = 0, the_opposite = kInvalidIndex;
+                std::uint32_t same = 1, opposite = 0, the_opposite = i;
                 id[i] = e;
                 for (std::uint32_t j = i + 1; j < nu; ++j)
                     if (b[j].other == w) {
@@ -341,10 +350,11 @@ Connectivity build_fast(const Mesh& mesh, const CreaseTest& crease, bool& degene
                     if (b[j].other == w) {
                         id[j] = e;
                         ++opposite;
-                        the_opposite = b[j].h;
+                        the_opposite = j;
                     }
                 c.edge_half.push_back(b[i].h);
-                c.edge_flags.push_back(pair_flags(c, crease, same, opposite, b[i].h, the_opposite));
+                c.edge_flags.push_back(
+                    pair_flags(c, crease, same, opposite, b[i], b[the_opposite]));
             }
             for (std::uint32_t i = nu; i < n; ++i) {
                 if (id[i] != kInvalidIndex) continue;
@@ -369,7 +379,7 @@ Connectivity build_fast(const Mesh& mesh, const CreaseTest& crease, bool& degene
                     s = static_cast<std::uint32_t>(c.edge_half.size());
                     c.edge_half.push_back(b[i].h);
                     c.edge_flags.push_back(0);
-                    groups.push_back({0, 0, b[i].h, kInvalidIndex});
+                    groups.push_back({0, 0, b[i], b[i]});
                 }
                 ++groups[s - e0].same;
                 c.edge_of[b[i].h] = s;
@@ -381,7 +391,7 @@ Connectivity build_fast(const Mesh& mesh, const CreaseTest& crease, bool& degene
                     pending_flags.push_back(kEdgeBoundary);
                 } else if (s - e0 < groups.size()) {
                     ++groups[s - e0].opposite;
-                    groups[s - e0].the_opposite = b[i].h;
+                    groups[s - e0].the_opposite = b[i];
                 } else {
                     pending_flags[kInvalidIndex - 1 - s] = kEdgeNonManifold;
                 }
@@ -425,32 +435,56 @@ Connectivity build_fast(const Mesh& mesh, const CreaseTest& crease, bool& degene
             c.vertex_out[v] = h;
         }
     }
-    for (std::uint32_t v = 0; v < nv; ++v) {
-        const std::uint32_t d = c.valence[v];
-        if (d == 0) continue;
-        const std::uint8_t bd = c.boundary_degree[v];
-        const std::uint32_t start = c.vertex_out[v];
-        const std::uint32_t open_starts = bd != 0 ? open[v] : 0;
-        std::uint32_t faces = 0;
-        bool reached_end = false;
-        for (std::uint32_t h = start; faces <= d;) {
-            ++faces;
-            const std::uint32_t r = c.rotate(h);
-            if (r == kInvalidIndex) {
-                reached_end = true;
-                break;
-            }
-            if (r == start) break;
-            h = r;
+    // The walks are chains of dependent loads (twin of the previous step), mostly
+    // cache misses on a large mesh: kLanes vertices walk side by side so that their
+    // misses overlap.
+    constexpr std::uint32_t kLanes = 8;
+    for (std::uint32_t v0 = 0; v0 < nv; v0 += kLanes) {
+        const std::uint32_t lanes = std::min(kLanes, nv - v0);
+        std::uint32_t h[kLanes], faces[kLanes];
+        bool active[kLanes], reached_end[kLanes];
+        bool any = false;
+        for (std::uint32_t i = 0; i < lanes; ++i) {
+            h[i] = c.vertex_out[v0 + i];
+            faces[i] = 0;
+            reached_end[i] = false;
+            active[i] = c.valence[v0 + i] != 0;
+            any |= active[i];
         }
-        if (bd == 0 && faces == d && !reached_end) {
-            c.vertex_kind[v] = VertexKind::Interior;
-        } else if (bd == 2 && open_starts == 1 && faces == d && reached_end) {
-            c.vertex_kind[v] = VertexKind::Boundary;
-            c.valence[v] = d + 1;
-        } else {
-            c.vertex_kind[v] = VertexKind::NonManifold;
-            ++c.nonmanifold_vertices;
+        while (any) {
+            any = false;
+            for (std::uint32_t i = 0; i < lanes; ++i) {
+                if (!active[i]) continue;
+                // One step of: for (h = start; faces <= d;) { ++faces; r = rotate(h);
+                // if (r == invalid) { reached_end; break; } if (r == start) break; h = r; }
+                ++faces[i];
+                const std::uint32_t r = c.rotate(h[i]);
+                if (r == kInvalidIndex) {
+                    reached_end[i] = true;
+                    active[i] = false;
+                } else if (r == c.vertex_out[v0 + i]) {
+                    active[i] = false;
+                } else {
+                    h[i] = r;
+                    active[i] = faces[i] <= c.valence[v0 + i];
+                }
+                any |= active[i];
+            }
+        }
+        for (std::uint32_t i = 0; i < lanes; ++i) {
+            const std::uint32_t v = v0 + i, d = c.valence[v];
+            if (d == 0) continue;
+            const std::uint8_t bd = c.boundary_degree[v];
+            const std::uint32_t open_starts = bd != 0 ? open[v] : 0;
+            if (bd == 0 && faces[i] == d && !reached_end[i]) {
+                c.vertex_kind[v] = VertexKind::Interior;
+            } else if (bd == 2 && open_starts == 1 && faces[i] == d && reached_end[i]) {
+                c.vertex_kind[v] = VertexKind::Boundary;
+                c.valence[v] = d + 1;
+            } else {
+                c.vertex_kind[v] = VertexKind::NonManifold;
+                ++c.nonmanifold_vertices;
+            }
         }
     }
     return c;

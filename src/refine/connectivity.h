@@ -42,7 +42,10 @@ struct Connectivity {
     std::uint32_t vertex_count = 0;
     std::uint32_t face_count = 0;
     std::uint32_t edge_count = 0;
-    std::vector<std::uint32_t> twin;       ///< per half-edge
+    std::vector<std::uint32_t> twin;  ///< per half-edge
+    /// Per half-edge: the vertex of twin's face off the edge (indices[prev(twin)]),
+    /// or kInvalidIndex without twin; the butterfly's wings without a walk.
+    std::vector<std::uint32_t> across;
     std::vector<std::uint32_t> edge_of;    ///< per half-edge: edge id
     std::vector<std::uint32_t> edge_half;  ///< per edge: its first half-edge
     std::vector<std::uint8_t> edge_flags;  ///< per edge: EdgeFlag bits

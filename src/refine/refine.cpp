@@ -446,32 +446,62 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     const std::uint32_t nv = static_cast<std::uint32_t>(in.vertex_count());
     std::vector<std::uint32_t> edge_vertex;
     if (tables) edge_vertex.assign(c.edge_count, kInvalidIndex);
-    out.positions.reserve(nv + new_vertices);
-    out.positions.assign(in.positions.begin(), in.positions.end());
+    if (tables && all_marked)
+        for (std::uint32_t e = 0; e < c.edge_count; ++e) edge_vertex[e] = nv + e;
     const detail::StencilEvaluator eval(in, c, options, fn);
     std::size_t high_valence = 0;
-    for (std::uint32_t e = 0; e < c.edge_count; ++e) {
-        if (!marked[e]) continue;
+    // The point of edge e from its first half-edge h, with its statistics; false if
+    // it is not finite.
+    auto edge_point = [&](std::uint32_t e, std::uint32_t h, Vec3f& v) {
         detail::StencilRule rule;
         bool tension = false;
-        const D3 q = eval.edge_point(e, rule, tension);
-        const Vec3f v{float(q.x), float(q.y), float(q.z)};
-        if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z))
-            return make_error(ErrorCode::InvalidMesh,
-                              "NUMERIC_OVERFLOW: level " + std::to_string(level) + " edge " +
-                                  std::to_string(e) + " gives a non-finite point");
-        if (tables) edge_vertex[e] = static_cast<std::uint32_t>(out.positions.size());
-        out.positions.push_back(v);
+        const D3 q = eval.edge_point(e, h, rule, tension);
+        v = {float(q.x), float(q.y), float(q.z)};
+        if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) return false;
         st.tension_edges += tension;
         if (rule == detail::StencilRule::Fallback) ++st.fallback_edges;
-        const std::uint32_t h = c.edge_half[e];
-        const std::uint32_t a = in.indices[h], b = in.indices[next_corner(h)];
-        if (c.vertex_kind[a] == detail::VertexKind::Interior &&
-            c.valence[a] > options.max_stencil_valence)
-            ++high_valence;
-        else if (c.vertex_kind[b] == detail::VertexKind::Interior &&
-                 c.valence[b] > options.max_stencil_valence)
-            ++high_valence;
+        high_valence +=
+            eval.over_valence(in.indices[h]) || eval.over_valence(in.indices[next_corner(h)]);
+        return true;
+    };
+    auto overflow = [&](std::uint32_t e) {
+        return make_error(ErrorCode::InvalidMesh,
+                          "NUMERIC_OVERFLOW: level " + std::to_string(level) + " edge " +
+                              std::to_string(e) + " gives a non-finite point");
+    };
+    if (all_marked) {
+        // Edge e's point is vertex nv + e. Walking the faces rather than the edges
+        // reads each edge's own face sequentially (its first half-edge h is the one
+        // going up, a < b, when it has a twin); only the twin's face and the stencil
+        // positions are random accesses.
+        out.positions.resize(std::size_t(nv) + c.edge_count);
+        std::copy(in.positions.begin(), in.positions.end(), out.positions.begin());
+        Vec3f* np = out.positions.data() + nv;
+        const std::uint32_t* idx = in.indices.data();
+        bool finite = true;
+        for (std::uint32_t f = 0; f < nf; ++f)
+            for (std::uint32_t k = 0; k < 3; ++k) {
+                const std::uint32_t h = 3 * f + k, e = c.edge_of[h];
+                const bool first = c.twin[h] != kInvalidIndex ? idx[h] < idx[k == 2 ? h - 2 : h + 1]
+                                                              : c.edge_half[e] == h;
+                if (first) finite &= edge_point(e, h, np[e]);
+            }
+        if (!finite) {
+            // Report the first edge, as the edge loop would.
+            Vec3f v;
+            for (std::uint32_t e = 0; e < c.edge_count; ++e)
+                if (!edge_point(e, c.edge_half[e], v)) return overflow(e);
+        }
+    } else {
+        out.positions.reserve(nv + new_vertices);
+        out.positions.assign(in.positions.begin(), in.positions.end());
+        for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+            if (!marked[e]) continue;
+            Vec3f v;
+            if (!edge_point(e, c.edge_half[e], v)) return overflow(e);
+            edge_vertex[e] = static_cast<std::uint32_t>(out.positions.size());
+            out.positions.push_back(v);
+        }
     }
     if (high_valence)
         diagnostics.push_back({Diagnostic::Kind::Note,
@@ -488,13 +518,15 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     Child ch[4];
     if (!tables) {
         // All 1→4, as children_of(7): (0 3 5) (3 1 4) (5 4 2) (3 4 5).
-        for (std::size_t f = 0; f < nf; ++f) {
+        out.indices.resize(12 * nf);
+        std::uint32_t* o = out.indices.data();
+        for (std::size_t f = 0; f < nf; ++f, o += 12) {
             const std::uint32_t* corner = in.indices.data() + 3 * f;
             const std::uint32_t* edges = c.edge_of.data() + 3 * f;
             const std::uint32_t m0 = nv + edges[0], m1 = nv + edges[1], m2 = nv + edges[2];
             const std::uint32_t children[12] = {corner[0], m0, m2,        m0, corner[1], m1,
                                                 m2,        m1, corner[2], m0, m1,        m2};
-            out.indices.insert(out.indices.end(), children, children + 12);
+            std::copy(children, children + 12, o);
         }
         st.faces_1to4 = nf;
     } else {

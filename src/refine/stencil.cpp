@@ -36,6 +36,8 @@ void valence_weights(std::uint32_t k, std::span<double> s) noexcept {
 StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
                                    const RefineOptions& options, std::span<const D3> face_normals)
     : mesh_(mesh), conn_(conn), options_(options), face_normals_(face_normals) {
+    class_.resize(conn.vertex_count);
+    for (std::uint32_t v = 0; v < conn.vertex_count; ++v) class_[v] = classify(v);
     weights_.resize(kPrecomputed);
     for (std::uint32_t k = 3; k < kPrecomputed; ++k) {
         weights_[k].resize(k);
@@ -43,9 +45,12 @@ StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
     }
 }
 
-bool StencilEvaluator::stencil_capable(std::uint32_t v) const noexcept {
-    return conn_.vertex_kind[v] == VertexKind::Interior && conn_.valence[v] >= 3 &&
-           conn_.valence[v] <= options_.max_stencil_valence;
+std::uint8_t StencilEvaluator::classify(std::uint32_t v) const noexcept {
+    if (conn_.vertex_kind[v] != VertexKind::Interior) return kNotCapable;
+    const std::uint32_t k = conn_.valence[v];
+    if (k > options_.max_stencil_valence) return kOverValence;
+    if (k < 3) return kNotCapable;
+    return k == 6 ? kRegular : kCapable;
 }
 
 D3 StencilEvaluator::valence_rule(std::uint32_t h, const double* n_e, double l1, double l2) const {
@@ -100,13 +105,14 @@ D3 StencilEvaluator::eight_point(std::uint32_t h) const {
     // h: a -> b in face (a, b, x); t: b -> a in face (b, a, y). Missing vertices
     // across boundary edges are reflected (OpenMesh's rule), which keeps the
     // stencil exact on linear data.
+    // across[g] is indices[prev(twin[g])]: the wings without touching twin's face.
     const std::uint32_t t = conn_.twin[h];
     const std::uint32_t* idx = mesh_.indices.data();
     const D3 a = p(idx[h]), b = p(idx[next_corner(h)]);
-    const D3 x = p(idx[prev_corner(h)]), y = p(idx[prev_corner(t)]);
+    const D3 x = p(idx[prev_corner(h)]), y = p(conn_.across[h]);
     auto across = [&](std::uint32_t g, D3 e0, D3 e1, D3 opposite) {
-        const std::uint32_t tw = conn_.twin[g];
-        if (tw != kInvalidIndex) return p(idx[prev_corner(tw)]);
+        const std::uint32_t w = conn_.across[g];
+        if (w != kInvalidIndex) return p(w);
         return e0 + e1 - opposite;
     };
     const D3 c0 = across(next_corner(h), b, x, a);
@@ -214,13 +220,14 @@ StencilEvaluator::Plan StencilEvaluator::plan(std::uint32_t e) const {
 
 // The hot path: the same decisions as plan(), written out so that nothing is
 // stored per edge (EdgeStencil.TermsReproduceTheEdgePoint keeps the two equal).
-D3 StencilEvaluator::edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const {
+D3 StencilEvaluator::edge_point([[maybe_unused]] std::uint32_t e, std::uint32_t h,
+                                StencilRule& rule, bool& tension_acted) const {
     tension_acted = false;
-    const std::uint32_t h = conn_.edge_half[e];
     const std::uint32_t* idx = mesh_.indices.data();
     const std::uint32_t a = idx[h], b = idx[next_corner(h)];
     const std::uint32_t t = conn_.twin[h];
-    if (conn_.edge_flags[e] != 0 || t == kInvalidIndex) {
+    // Only a manifold edge that is not a crease has a twin (edge_flags[e] == 0).
+    if (t == kInvalidIndex) {
         rule = StencilRule::Boundary;
         if (a == b) return p(a);
         return boundary_point(a, b);
@@ -230,7 +237,7 @@ D3 StencilEvaluator::edge_point(std::uint32_t e, StencilRule& rule, bool& tensio
         rule = StencilRule::Fallback;
         return eight_point(h);
     }
-    const bool ra = ca && conn_.valence[a] == 6, rb = cb && conn_.valence[b] == 6;
+    const bool ra = class_[a] == kRegular, rb = class_[b] == kRegular;
     if (options_.tension.enabled) {
         // Faces ACB (n1) and ADC (n2) with A = a, C = b; B, D the opposite vertices.
         const D3 n1 = face_normals_[h / 3], n2 = face_normals_[t / 3];

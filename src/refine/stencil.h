@@ -44,12 +44,20 @@ public:
                      std::span<const D3> face_normals);
 
     /// The new point on edge e; sets `rule` and `tension_acted`.
-    D3 edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const;
+    D3 edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const {
+        return edge_point(e, conn_.edge_half[e], rule, tension_acted);
+    }
+    /// The same, with h = edge_half[e] known (the uniform loop walks the faces).
+    D3 edge_point(std::uint32_t e, std::uint32_t h, StencilRule& rule, bool& tension_acted) const;
 
     /// The weights edge_point(e) applies, appended to `out`: the same rule and
     /// tension decision, with reflected missing vertices expanded into their
     /// vertices. Used to interpolate other channels with the position's stencil.
     void edge_stencil(std::uint32_t e, std::vector<StencilTerm>& out) const;
+
+    /// An interior vertex of valence over max_stencil_valence (its edges take the
+    /// other endpoint's rule or the fallback).
+    bool over_valence(std::uint32_t v) const noexcept { return class_[v] == kOverValence; }
 
     /// Rule 2 (valence rule) at the origin of half-edge h, without tension (for tests).
     D3 valence_point(std::uint32_t h) const { return valence_rule(h, nullptr, 0, 0); }
@@ -70,7 +78,13 @@ private:
                        double scale, std::vector<StencilTerm>& out) const;
     void eight_point_terms(std::uint32_t h, std::vector<StencilTerm>& out) const;
     void boundary_terms(std::uint32_t a, std::uint32_t b, std::vector<StencilTerm>& out) const;
-    bool stencil_capable(std::uint32_t v) const noexcept;
+    /// Per vertex, which rules it can use (one byte, so the hot loop reads one small
+    /// array instead of vertex_kind and valence).
+    enum : std::uint8_t { kNotCapable, kCapable, kRegular, kOverValence };
+    std::uint8_t classify(std::uint32_t v) const noexcept;
+    bool stencil_capable(std::uint32_t v) const noexcept {
+        return class_[v] == kCapable || class_[v] == kRegular;
+    }
     /// Rule 2 at endpoint (origin of h), with the ring starting at dest(h).
     /// With tension, ring weights are scaled by t_E and renormalised.
     D3 valence_rule(std::uint32_t h, const double* tension_normal, double l1, double l2) const;
@@ -87,6 +101,7 @@ private:
     const RefineOptions& options_;
     std::span<const D3> face_normals_;
     std::vector<std::vector<double>> weights_;  ///< per valence, precomputed up to a bound
+    std::vector<std::uint8_t> class_;           ///< per vertex: classify()
 };
 
 }  // namespace meshpost::detail

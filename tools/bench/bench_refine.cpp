@@ -17,6 +17,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <functional>
 #include <string>
@@ -66,6 +67,13 @@ double child_peak_mib(const std::function<void()>& prepare, const std::function<
     int st = 0;
     waitpid(pid, &st, 0);
     return mib;
+}
+
+// CPU time of this thread: on a shared machine, less noisy than the wall clock.
+double cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
 double best_seconds(int runs, const std::function<void()>& job) {
@@ -122,10 +130,12 @@ int main(int argc, char** argv) {
         const RefineOptions o = options(1, true);
         for (int i = 0; i < profile_runs; ++i) {
             const auto t0 = clock_type::now();
+            const double c0 = cpu_seconds();
             auto r = refine(big, o);
-            std::printf("%zu -> %zu faces: %.3f s\n", big.face_count(),
+            std::printf("%zu -> %zu faces: %.3f s (cpu %.3f s)\n", big.face_count(),
                         r ? r->mesh.face_count() : 0,
-                        std::chrono::duration<double>(clock_type::now() - t0).count());
+                        std::chrono::duration<double>(clock_type::now() - t0).count(),
+                        cpu_seconds() - c0);
         }
         return 0;
     }
