@@ -379,7 +379,7 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
             return false;
         };
     }
-    const Connectivity c = detail::build_connectivity(in, crease);
+    Connectivity c = detail::build_connectivity(in, crease);
     st.edges = c.edge_count;
     st.boundary_edges = c.boundary_edges;
     st.nonmanifold_edges = c.nonmanifold_edges;
@@ -511,6 +511,19 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
                                    std::to_string(options.max_stencil_valence) +
                                    " used the other endpoint's rule or the 8-point fallback",
                                {}});
+
+    if (!tables) {
+        // The faces need edge_of only: give the rest back before the largest
+        // allocation of the level (1.1M -> 4.4M faces: 48 of 62 MB, before 53 MB of
+        // indices).
+        for (auto* v :
+             {&c.twin, &c.across, &c.edge_half, &c.vertex_out, &c.valence, &c.boundary_next})
+            std::vector<std::uint32_t>().swap(*v);
+        std::vector<std::uint8_t>().swap(c.edge_flags);
+        std::vector<std::uint8_t>().swap(c.boundary_degree);
+        std::vector<detail::VertexKind>().swap(c.vertex_kind);
+        std::vector<std::uint8_t>().swap(marked);
+    }
 
     // Face patterns and geometry.
     std::vector<std::uint8_t> pattern(tables ? nf : 0);

@@ -1,6 +1,7 @@
 // Edge-point rules. SPEC.md §2 (rules 1-4 and fallbacks) and §4 (tension).
 #include "refine/stencil.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace meshpost::detail {
@@ -36,8 +37,47 @@ void valence_weights(std::uint32_t k, std::span<double> s) noexcept {
 StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
                                    const RefineOptions& options, std::span<const D3> face_normals)
     : mesh_(mesh), conn_(conn), options_(options), face_normals_(face_normals) {
-    class_.resize(conn.vertex_count);
-    for (std::uint32_t v = 0; v < conn.vertex_count; ++v) class_[v] = classify(v);
+    const std::uint32_t nv = conn.vertex_count;
+    class_.resize(nv);
+    for (std::uint32_t v = 0; v < nv; ++v) class_[v] = classify(v);
+    if (options.uniform) {
+        // Uniform levels use rule 2 at every irregular vertex about valence times:
+        // walk each ring once (8 side by side, the walks are chains of cache misses)
+        // and keep its vertices in rotation order from vertex_out.
+        std::vector<std::uint32_t> irregular;
+        ring_begin_.assign(nv, kInvalidIndex);
+        std::size_t total = 0;
+        for (std::uint32_t v = 0; v < nv; ++v)
+            if (class_[v] == kCapable) {
+                irregular.push_back(v);
+                ring_begin_[v] = static_cast<std::uint32_t>(total);
+                total += conn.valence[v];
+            }
+        if (total >= kInvalidIndex) {
+            ring_begin_.clear();  // too large to index: walk instead
+            return;
+        }
+        ring_.resize(total);
+        const std::uint32_t* idx = mesh.indices.data();
+        constexpr std::size_t kLanes = 8;
+        for (std::size_t i0 = 0; i0 < irregular.size(); i0 += kLanes) {
+            const std::size_t lanes = std::min(kLanes, irregular.size() - i0);
+            std::uint32_t g[kLanes], k[kLanes], at[kLanes], steps = 0;
+            for (std::size_t i = 0; i < lanes; ++i) {
+                const std::uint32_t v = irregular[i0 + i];
+                g[i] = conn.vertex_out[v];
+                k[i] = conn.valence[v];
+                at[i] = ring_begin_[v];
+                steps = std::max(steps, k[i]);
+            }
+            for (std::uint32_t j = 0; j < steps; ++j)
+                for (std::size_t i = 0; i < lanes; ++i) {
+                    if (j >= k[i]) continue;
+                    ring_[at[i] + j] = idx[next_corner(g[i])];
+                    g[i] = conn.rotate(g[i]);  // valid: the vertex is interior
+                }
+        }
+    }
     weights_.resize(kPrecomputed);
     for (std::uint32_t k = 3; k < kPrecomputed; ++k) {
         weights_[k].resize(k);
@@ -71,8 +111,23 @@ D3 StencilEvaluator::valence_rule(std::uint32_t h, const double* n_e, double l1,
     std::uint32_t g = h;
     const D3 ne = n_e ? D3{n_e[0], n_e[1], n_e[2]} : D3{};
     const double inv_l = (l1 + l2) > 0 ? 2.0 / (l1 + l2) : 0.0;
+    // With a stored ring, the same vertices in the same order, starting at dest(h)
+    // (an interior vertex has distinct neighbours).
+    const std::uint32_t* ring = nullptr;
+    std::uint32_t r = 0;
+    if (!ring_begin_.empty() && ring_begin_[a] != kInvalidIndex) {
+        ring = ring_.data() + ring_begin_[a];
+        const std::uint32_t first = mesh_.indices[next_corner(h)];
+        while (r + 1 < k && ring[r] != first) ++r;
+    }
     for (std::uint32_t j = 0; j < k; ++j) {
-        const std::uint32_t e = mesh_.indices[next_corner(g)];
+        std::uint32_t e;
+        if (ring) {
+            e = ring[r];
+            r = r + 1 == k ? 0 : r + 1;
+        } else {
+            e = mesh_.indices[next_corner(g)];
+        }
         const D3 pe = p(e);
         double w = s[j];
         if (n_e && j != 0) {
@@ -82,6 +137,7 @@ D3 StencilEvaluator::valence_rule(std::uint32_t h, const double* n_e, double l1,
         }
         acc = acc + w * pe;
         sum_w += w;
+        if (ring) continue;
         g = conn_.rotate(g);
         if (g == kInvalidIndex) break;  // cannot happen for interior vertices
     }

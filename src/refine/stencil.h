@@ -102,6 +102,10 @@ private:
     std::span<const D3> face_normals_;
     std::vector<std::vector<double>> weights_;  ///< per valence, precomputed up to a bound
     std::vector<std::uint8_t> class_;           ///< per vertex: classify()
+    /// Uniform levels: per vertex, where its ring starts in ring_ (kInvalidIndex if
+    /// it has none stored: only capable irregular vertices do).
+    std::vector<std::uint32_t> ring_begin_;
+    std::vector<std::uint32_t> ring_;  ///< ring vertices in rotation order
 };
 
 }  // namespace meshpost::detail

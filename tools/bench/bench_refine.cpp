@@ -6,6 +6,7 @@
 //   default mesh: ../shared/models/common-3d-test-models/stanford-bunny.obj
 //   --profile N: only refine the large mesh one uniform level with meshpost, N times
 //   (for perf/callgrind; prints the per-run time, no OpenMesh, no ratios).
+//   --profile-adaptive N: the same with the adaptive case (2 levels).
 // Cases: the mesh (~70k faces) and the mesh after 2 uniform levels (~1.1M faces),
 // uniform levels 1, 2, 3 (only 1 for the large mesh) and adaptive (default schedule).
 #include <malloc.h>
@@ -108,12 +109,16 @@ int main(int argc, char** argv) {
         std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
     bool quick = false;
     int profile_runs = 0;
+    bool profile_adaptive = false;
     for (int i = 1; i < argc; ++i) {
         if (std::strcmp(argv[i], "--quick") == 0)
             quick = true;
-        else if (std::strcmp(argv[i], "--profile") == 0 && i + 1 < argc)
+        else if ((std::strcmp(argv[i], "--profile") == 0 ||
+                  std::strcmp(argv[i], "--profile-adaptive") == 0) &&
+                 i + 1 < argc) {
+            profile_adaptive = std::strcmp(argv[i], "--profile-adaptive") == 0;
             profile_runs = std::atoi(argv[++i]);
-        else
+        } else
             path = argv[i];
     }
     OpenMeshTriMesh loaded;
@@ -127,7 +132,7 @@ int main(int argc, char** argv) {
     if (!big_r) return 1;
     const Mesh big = std::move(big_r->mesh);
     if (profile_runs > 0) {
-        const RefineOptions o = options(1, true);
+        const RefineOptions o = profile_adaptive ? options(2, false) : options(1, true);
         for (int i = 0; i < profile_runs; ++i) {
             const auto t0 = clock_type::now();
             const double c0 = cpu_seconds();
