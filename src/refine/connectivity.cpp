@@ -35,6 +35,10 @@ Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
         max_degree = std::max(max_degree, offset[v + 1]);
         offset[v + 1] += offset[v];
     }
+    // edge_of first: a uniform level keeps only edge_of to write its faces, and frees
+    // the rest (refine.cpp), which then lies in one block with the CSR list's, large
+    // enough for the face buffer when the allocator does not return it.
+    c.edge_of.assign(nh, kInvalidIndex);
     std::vector<OutEntry> out(nh);
     std::vector<InEntry> in;
     {
@@ -66,7 +70,6 @@ Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
 
     c.twin.assign(nh, kInvalidIndex);
     c.across.assign(nh, kInvalidIndex);
-    c.edge_of.assign(nh, kInvalidIndex);
     c.edge_half.reserve(nh / 2 + 16);
     c.edge_flags.reserve(nh / 2 + 16);
     auto add_edge = [&](std::uint32_t a, std::uint32_t b, std::uint32_t first) {
