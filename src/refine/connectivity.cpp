@@ -35,6 +35,10 @@ Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
         max_degree = std::max(max_degree, offset[v + 1]);
         offset[v + 1] += offset[v];
     }
+    // edge_of first: a uniform level keeps only edge_of to write its faces, and frees
+    // the rest (refine.cpp), which then lies in one block with the CSR list's, large
+    // enough for the face buffer when the allocator does not return it.
+    c.edge_of.assign(nh, kInvalidIndex);
     std::vector<OutEntry> out(nh);
     std::vector<InEntry> in;
     {
@@ -53,35 +57,37 @@ Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
         }
     }
     auto degree = [&](std::uint32_t v) { return offset[v + 1] - offset[v]; };
-    // Calls f(h) for every half-edge v -> w.
+    // Calls f(h, third) for every half-edge v -> w (third: its face's other vertex).
     auto each = [&](std::uint32_t v, std::uint32_t w, auto&& f) {
         if (in.empty() || degree(v) <= degree(w)) {
             for (std::uint32_t k = offset[v]; k < offset[v + 1]; ++k)
-                if (out[k].dest == w) f(out[k].h);
+                if (out[k].dest == w) f(out[k].h, out[k].third);
         } else {
             for (std::uint32_t k = offset[w]; k < offset[w + 1]; ++k)
-                if (in[k].origin == v) f(in[k].h);
+                if (in[k].origin == v) f(in[k].h, idx[prev_corner(in[k].h)]);
         }
     };
 
     c.twin.assign(nh, kInvalidIndex);
-    c.edge_of.assign(nh, kInvalidIndex);
+    c.across.assign(nh, kInvalidIndex);
     c.edge_half.reserve(nh / 2 + 16);
     c.edge_flags.reserve(nh / 2 + 16);
     auto add_edge = [&](std::uint32_t a, std::uint32_t b, std::uint32_t first) {
         const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
         std::uint32_t same = 0, opposite = 0, the_same = kInvalidIndex,
-                      the_opposite = kInvalidIndex;
-        each(a, b, [&](std::uint32_t g) {
+                      the_opposite = kInvalidIndex, same_third = 0, opposite_third = 0;
+        each(a, b, [&](std::uint32_t g, std::uint32_t third) {
             c.edge_of[g] = e;
             ++same;
             the_same = g;
+            same_third = third;
         });
         if (a != b)
-            each(b, a, [&](std::uint32_t g) {
+            each(b, a, [&](std::uint32_t g, std::uint32_t third) {
                 c.edge_of[g] = e;
                 ++opposite;
                 the_opposite = g;
+                opposite_third = third;
             });
         std::uint8_t flags = 0;
         if (same == 1 && opposite == 1 && a != b) {
@@ -90,6 +96,8 @@ Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
             } else {
                 c.twin[the_same] = the_opposite;
                 c.twin[the_opposite] = the_same;
+                c.across[the_same] = opposite_third;
+                c.across[the_opposite] = same_third;
             }
         } else if (same + opposite == 1) {
             flags = kEdgeBoundary;
