@@ -611,18 +611,6 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
     // The payloads are decoded in a child process under the decode budget (D3:
     // Draco 1.5.5 allocates from counts it has not checked); the parent decodes
     // them again only once they are known to fit.
-    auto accessor_components = [](const json& type) {
-        if (!type.is_string()) return 0;
-        const std::string& t = type.get_ref<const std::string&>();
-        return t == "SCALAR" ? 1
-               : t == "VEC2" ? 2
-               : t == "VEC3" ? 3
-               : t == "VEC4" ? 4
-               : t == "MAT2" ? 4
-               : t == "MAT3" ? 9
-               : t == "MAT4" ? 16
-                             : 0;
-    };
     auto probe = [&](const ReadContext& child) -> Result<std::vector<std::uint8_t>> {
         std::uint64_t count_mismatches = 0;
         if (j.contains("meshes") && j["meshes"].is_array()) {
@@ -685,8 +673,9 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                             dm.GetAttributeByUniqueId(id.get<std::uint32_t>())->num_components();
                         const json& a = j["accessors"][acc];
                         const json type = a.contains("type") ? a["type"] : json();
-                        const int want = accessor_components(type);
-                        if (have <= 0 || want != have)
+                        const std::uint64_t want =
+                            type.is_string() ? type_components(type.get<std::string>()) : 0;
+                        if (have <= 0 || want != static_cast<std::uint64_t>(have))
                             return perr(ptr + "/attributes/" + name,
                                         "the Draco attribute with unique id " + id.dump() +
                                             " has " + std::to_string(have) +
