@@ -1,6 +1,5 @@
 // The gzip layer seen through read_scene: .wrz / .wrl.gz / .x3d.gz / .x3dv.gz.
 #include <gtest/gtest.h>
-#include <zlib.h>
 
 #include "vrml_test_helpers.h"
 
@@ -8,20 +7,6 @@ using namespace meshpost;
 using namespace vrmltest;
 
 namespace {
-
-std::vector<std::uint8_t> gzip(std::string_view text) {
-    z_stream zs{};
-    EXPECT_EQ(deflateInit2(&zs, 9, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY), Z_OK);
-    std::vector<std::uint8_t> out(deflateBound(&zs, static_cast<uLong>(text.size())) + 64);
-    zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(text.data()));
-    zs.avail_in = static_cast<uInt>(text.size());
-    zs.next_out = out.data();
-    zs.avail_out = static_cast<uInt>(out.size());
-    EXPECT_EQ(deflate(&zs, Z_FINISH), Z_STREAM_END);
-    out.resize(zs.total_out);
-    deflateEnd(&zs);
-    return out;
-}
 
 Result<Decoded> read_bytes(const std::vector<std::uint8_t>& b, const std::string& name,
                            const ReadOptions& o = {}) {

@@ -4,7 +4,6 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include <atomic>
 #include <chrono>
@@ -74,20 +73,6 @@ private:
     std::size_t head_pos_ = 0;
     std::uint64_t left_, served_ = 0;
 };
-
-std::vector<std::uint8_t> gzip_bytes(std::string_view text) {
-    z_stream zs{};
-    EXPECT_EQ(deflateInit2(&zs, 6, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY), Z_OK);
-    std::vector<std::uint8_t> out(deflateBound(&zs, static_cast<uLong>(text.size())) + 64);
-    zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(text.data()));
-    zs.avail_in = static_cast<uInt>(text.size());
-    zs.next_out = out.data();
-    zs.avail_out = static_cast<uInt>(out.size());
-    EXPECT_EQ(deflate(&zs, Z_FINISH), Z_STREAM_END);
-    out.resize(zs.total_out);
-    deflateEnd(&zs);
-    return out;
-}
 
 // A grid of `n` x `n` quads as an IndexedFaceSet (coord before coordIndex, as
 // our writer and most exporters write it).
@@ -327,7 +312,7 @@ TEST(VrmlStream, EveryFixtureGivesTheSameResultOrErrorWithATinyWindow) {
 
 TEST(VrmlStream, ReadsGzipAsAStream) {
     const std::string text = scene_text(10, 50);
-    const auto packed = gzip_bytes(text);
+    const auto packed = gzip(text);
     const fs::path f = temp_file("scene.wrz", as_text(packed));
     const auto r = read_scene(f);
     ASSERT_TRUE(r) << r.error().to_string();
@@ -338,7 +323,7 @@ TEST(VrmlStream, ReadsGzipAsAStream) {
     std::string bad = text;
     const std::size_t at = bad.rfind(" -1\n    ]");
     bad.replace(at, 3, " 99999");
-    const auto bad_packed = gzip_bytes(bad);
+    const auto bad_packed = gzip(bad);
     const fs::path g = temp_file("bad.wrz", as_text(bad_packed));
     const auto e = read_scene(g);
     const auto e_mem = read_text(bad, "bad.wrz");
@@ -353,10 +338,10 @@ TEST(VrmlStream, ReadsGzipAsAStream) {
 
 TEST(VrmlStream, GzipThroughTinyReadsIsTheSameAsInflatingWhole) {
     const std::string text = scene_text(2, 8);
-    const auto packed = gzip_bytes(text);
+    const auto packed = gzip(text);
     // Two members, read one byte at a time: magic bytes split across reads too.
-    std::vector<std::uint8_t> two = gzip_bytes(std::string_view(text).substr(0, 1000));
-    const auto rest = gzip_bytes(std::string_view(text).substr(1000));
+    std::vector<std::uint8_t> two = gzip(std::string_view(text).substr(0, 1000));
+    const auto rest = gzip(std::string_view(text).substr(1000));
     two.insert(two.end(), rest.begin(), rest.end());
     using Bytes = std::vector<std::uint8_t>;
     for (const Bytes* bytes : {&packed, static_cast<const Bytes*>(&two)}) {
@@ -370,7 +355,7 @@ TEST(VrmlStream, GzipThroughTinyReadsIsTheSameAsInflatingWhole) {
 
 TEST(VrmlStream, RejectsTruncatedAndOverLimitGzipFilesWhileStreaming) {
     const std::string text = scene_text(4, 40);
-    auto packed = gzip_bytes(text);
+    auto packed = gzip(text);
     packed.resize(packed.size() / 2);
     const fs::path f = temp_file("cut.wrz", as_text(packed));
     const auto r = read_scene(f);
@@ -382,14 +367,14 @@ TEST(VrmlStream, RejectsTruncatedAndOverLimitGzipFilesWhileStreaming) {
     EXPECT_EQ(r.error().where.file, f.string());
     // The bomb: the cap is hit as bytes are produced, not after inflating all.
     const std::string bomb_text = "#VRML V2.0 utf8\n" + std::string(8 << 20, ' ');
-    const fs::path b = temp_file("bomb.wrz", as_text(gzip_bytes(bomb_text)));
+    const fs::path b = temp_file("bomb.wrz", as_text(gzip(bomb_text)));
     ReadOptions o;
     o.limits.max_inflated_bytes = 1 << 20;
     const auto rb = read_scene(b, o);
     ASSERT_FALSE(rb);
     EXPECT_EQ(rb.error().code, ErrorCode::LimitExceeded);
     // Trailing garbage after the member.
-    auto garbage = gzip_bytes(scene_text(1, 2));
+    auto garbage = gzip(scene_text(1, 2));
     garbage.push_back('x');
     garbage.push_back('y');
     const fs::path t = temp_file("garbage.wrz", as_text(garbage));

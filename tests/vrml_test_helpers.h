@@ -1,7 +1,8 @@
-// Helpers shared by vrml_test.cpp, x3d_test.cpp and gzip_test.cpp.
+// Helpers shared by vrml_test.cpp, x3d_test.cpp, gzip_test.cpp and vrml_stream_test.cpp.
 #pragma once
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -23,6 +24,21 @@ using namespace meshpost;
 inline std::vector<std::uint8_t> bytes_of(std::string_view s) {
     return {reinterpret_cast<const std::uint8_t*>(s.data()),
             reinterpret_cast<const std::uint8_t*>(s.data()) + s.size()};
+}
+
+/// `text` as one gzip member (zlib, level 9).
+inline std::vector<std::uint8_t> gzip(std::string_view text) {
+    z_stream zs{};
+    EXPECT_EQ(deflateInit2(&zs, 9, Z_DEFLATED, 16 + MAX_WBITS, 8, Z_DEFAULT_STRATEGY), Z_OK);
+    std::vector<std::uint8_t> out(deflateBound(&zs, static_cast<uLong>(text.size())) + 64);
+    zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(text.data()));
+    zs.avail_in = static_cast<uInt>(text.size());
+    zs.next_out = out.data();
+    zs.avail_out = static_cast<uInt>(out.size());
+    EXPECT_EQ(deflate(&zs, Z_FINISH), Z_STREAM_END);
+    out.resize(zs.total_out);
+    deflateEnd(&zs);
+    return out;
 }
 
 inline std::string read_file(const fs::path& p) {
