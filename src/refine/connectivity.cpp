@@ -13,9 +13,170 @@ struct InEntry {
     std::uint32_t origin, h;
 };
 constexpr std::uint32_t kShortList = 64;
-}  // namespace
 
-Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
+// Boundary/cut neighbours per vertex (for the 4-point rule), in edge order.
+void boundary_neighbours(const std::uint32_t* idx, Connectivity& c) {
+    const std::uint32_t nv = c.vertex_count;
+    c.boundary_next.assign(2 * std::size_t(nv), kInvalidIndex);
+    c.boundary_degree.assign(nv, 0);
+    for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+        if (c.edge_flags[e] == 0) continue;
+        if (c.edge_flags[e] & kEdgeBoundary) ++c.boundary_edges;
+        if (c.edge_flags[e] & kEdgeNonManifold) ++c.nonmanifold_edges;
+        const std::uint32_t h = c.edge_half[e];
+        const std::uint32_t a = idx[h], b = idx[next_corner(h)];
+        if (a == b) continue;
+        for (const auto& [v, w] : {std::pair{a, b}, std::pair{b, a}}) {
+            const std::uint8_t d = c.boundary_degree[v];
+            if (d < 2) c.boundary_next[2 * std::size_t(v) + d] = w;
+            if (d < 255) c.boundary_degree[v] = static_cast<std::uint8_t>(d + 1);
+        }
+    }
+}
+
+// The pairing and the fans of a mesh without degenerate faces, creases or a vertex
+// of degree over kShortList, from each vertex's own list alone: in v's list, the
+// entries with dest y are the half-edges v -> y, and those with third y are in the
+// faces of the half-edges y -> v (which is their previous corner). So edge (v, y)
+// is manifold iff y appears once as a dest and once as a third, and v's fan is a
+// walk in its list. Each edge is handled at its lower endpoint, in the order that
+// build()'s two passes give: from a's list for a -> b with a < b, then the edges
+// that only go downwards, by their first half-edge. Same result as build(), without
+// reading the other endpoint's list.
+void pair_in_slices(const std::vector<std::uint32_t>& offset, const std::vector<OutEntry>& out,
+                    Connectivity& c) {
+    struct Downward {
+        std::uint32_t first, v, y;  // lowest half-edge y -> v (y > v); v's list holds them
+    };
+    std::vector<Downward> downward;
+    c.vertex_kind.assign(c.vertex_count, VertexKind::Isolated);
+    c.vertex_out.assign(c.vertex_count, kInvalidIndex);
+    c.valence.assign(c.vertex_count, 0);
+    std::uint8_t dest_as_dest[kShortList], dest_as_third[kShortList], third_as_dest[kShortList],
+        third_as_third[kShortList];
+    std::uint8_t mate[kShortList], walk[kShortList];
+    bool first_dest[kShortList], first_third[kShortList];
+    const std::uint32_t nv = c.vertex_count;
+    for (std::uint32_t v = 0; v < nv; ++v) {
+        const std::uint32_t d = offset[v + 1] - offset[v];
+        if (d == 0) continue;
+        const OutEntry* sl = out.data() + offset[v];
+        for (std::uint32_t k = 0; k < d; ++k) {
+            std::uint8_t dd = 0, dt = 0, td = 0, tt = 0, m = 0, w = 0;
+            bool fd = true, ft = true;
+            const std::uint32_t y = sl[k].dest, z = sl[k].third;
+            for (std::uint32_t j = 0; j < d; ++j) {
+                if (sl[j].dest == y) {
+                    ++dd;
+                    fd &= j >= k;
+                }
+                if (sl[j].third == y) {
+                    ++dt;
+                    m = static_cast<std::uint8_t>(j);
+                }
+                if (sl[j].dest == z) {
+                    ++td;
+                    w = static_cast<std::uint8_t>(j);
+                }
+                if (sl[j].third == z) {
+                    ++tt;
+                    ft &= j >= k;
+                }
+            }
+            dest_as_dest[k] = dd;
+            dest_as_third[k] = dt;
+            third_as_dest[k] = td;
+            third_as_third[k] = tt;
+            mate[k] = m;
+            walk[k] = w;
+            first_dest[k] = fd;
+            first_third[k] = ft;
+        }
+        // Edges at v: manifold ones pair their two half-edges.
+        std::uint32_t open_edges = 0;
+        for (std::uint32_t k = 0; k < d; ++k) {
+            const std::uint32_t y = sl[k].dest;
+            if (!first_dest[k]) continue;
+            const bool manifold = dest_as_dest[k] == 1 && dest_as_third[k] == 1;
+            open_edges += !manifold;
+            if (y < v) continue;
+            const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
+            for (std::uint32_t j = 0; j < d; ++j) {
+                if (sl[j].dest == y) c.edge_of[sl[j].h] = e;
+                if (sl[j].third == y) c.edge_of[prev_corner(sl[j].h)] = e;
+            }
+            if (manifold) {
+                const std::uint32_t h = sl[k].h, t = prev_corner(sl[mate[k]].h);
+                c.twin[h] = t;
+                c.twin[t] = h;
+                c.across[h] = sl[mate[k]].dest;
+                c.across[t] = sl[k].third;
+            }
+            c.edge_half.push_back(sl[k].h);
+            c.edge_flags.push_back(manifold ? 0
+                                   : dest_as_dest[k] == 1 && dest_as_third[k] == 0
+                                       ? kEdgeBoundary
+                                       : kEdgeNonManifold);
+        }
+        for (std::uint32_t k = 0; k < d; ++k) {
+            // y only as a third: the half-edges y -> v, no v -> y.
+            const std::uint32_t y = sl[k].third;
+            if (third_as_dest[k] != 0 || !first_third[k]) continue;
+            ++open_edges;
+            if (y < v) continue;
+            std::uint32_t first = prev_corner(sl[k].h);
+            for (std::uint32_t j = k + 1; j < d; ++j)
+                if (sl[j].third == y) first = std::min(first, prev_corner(sl[j].h));
+            downward.push_back({first, v, y});
+        }
+        // v's fan, as build() walks it in the list.
+        std::uint32_t s0 = 0, open_starts = 0, faces = 0;
+        bool reached_end = false;
+        if (open_edges != 0)
+            for (std::uint32_t k = 0; k < d; ++k)
+                if (!(dest_as_dest[k] == 1 && dest_as_third[k] == 1) && open_starts++ == 0) s0 = k;
+        for (std::uint32_t k = s0; faces <= d;) {
+            ++faces;
+            if (!(third_as_dest[k] == 1 && third_as_third[k] == 1)) {
+                reached_end = true;
+                break;
+            }
+            const std::uint32_t r = walk[k];
+            if (r == s0) break;
+            k = r;
+        }
+        if (open_edges == 0 && faces == d && !reached_end) {
+            c.vertex_kind[v] = VertexKind::Interior;
+            c.valence[v] = d;
+        } else if (open_edges == 2 && open_starts == 1 && faces == d && reached_end) {
+            c.vertex_kind[v] = VertexKind::Boundary;
+            c.valence[v] = d + 1;
+        } else {
+            c.vertex_kind[v] = VertexKind::NonManifold;
+            c.valence[v] = d;
+            ++c.nonmanifold_vertices;
+        }
+        c.vertex_out[v] = sl[s0].h;
+    }
+    // The edges that only go downwards, by their first half-edge.
+    std::sort(downward.begin(), downward.end(),
+              [](const Downward& a, const Downward& b) { return a.first < b.first; });
+    for (const Downward& dw : downward) {
+        const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
+        const OutEntry* sl = out.data() + offset[dw.v];
+        std::uint32_t count = 0;
+        for (std::uint32_t j = 0; j < offset[dw.v + 1] - offset[dw.v]; ++j)
+            if (sl[j].third == dw.y) {
+                c.edge_of[prev_corner(sl[j].h)] = e;
+                ++count;
+            }
+        c.edge_half.push_back(dw.first);
+        c.edge_flags.push_back(count == 1 ? kEdgeBoundary : kEdgeNonManifold);
+    }
+    c.edge_count = static_cast<std::uint32_t>(c.edge_half.size());
+}
+
+Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) {
     Connectivity c;
     const std::uint32_t nv = static_cast<std::uint32_t>(mesh.positions.size());
     const std::uint32_t nh = static_cast<std::uint32_t>(mesh.indices.size());
@@ -41,10 +202,12 @@ Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
     c.edge_of.assign(nh, kInvalidIndex);
     std::vector<OutEntry> out(nh);
     std::vector<InEntry> in;
+    bool degenerate = false;
     {
         std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
         for (std::uint32_t f = 0; f < c.face_count; ++f) {
             const std::uint32_t a = idx[3 * f], b = idx[3 * f + 1], cc = idx[3 * f + 2];
+            degenerate |= a == b || b == cc || cc == a;
             out[fill[a]++] = {b, cc, 3 * f};
             out[fill[b]++] = {cc, a, 3 * f + 1};
             out[fill[cc]++] = {a, b, 3 * f + 2};
@@ -72,6 +235,11 @@ Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
     c.across.assign(nh, kInvalidIndex);
     c.edge_half.reserve(nh / 2 + 16);
     c.edge_flags.reserve(nh / 2 + 16);
+    if (allow_fast && !crease && max_degree <= kShortList && !degenerate) {
+        pair_in_slices(offset, out, c);
+        boundary_neighbours(idx, c);
+        return c;
+    }
     auto add_edge = [&](std::uint32_t a, std::uint32_t b, std::uint32_t first) {
         const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
         std::uint32_t same = 0, opposite = 0, the_same = kInvalidIndex,
@@ -127,22 +295,7 @@ Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
         if (c.edge_of[h] == kInvalidIndex) add_edge(idx[h], idx[next_corner(h)], h);
     c.edge_count = static_cast<std::uint32_t>(c.edge_half.size());
 
-    // Boundary/cut neighbours per vertex (for the 4-point rule).
-    c.boundary_next.assign(2 * std::size_t(nv), kInvalidIndex);
-    c.boundary_degree.assign(nv, 0);
-    for (std::uint32_t e = 0; e < c.edge_count; ++e) {
-        if (c.edge_flags[e] == 0) continue;
-        if (c.edge_flags[e] & kEdgeBoundary) ++c.boundary_edges;
-        if (c.edge_flags[e] & kEdgeNonManifold) ++c.nonmanifold_edges;
-        const std::uint32_t h = c.edge_half[e];
-        const std::uint32_t a = idx[h], b = idx[next_corner(h)];
-        if (a == b) continue;
-        for (const auto& [v, w] : {std::pair{a, b}, std::pair{b, a}}) {
-            const std::uint8_t d = c.boundary_degree[v];
-            if (d < 2) c.boundary_next[2 * std::size_t(v) + d] = w;
-            if (d < 255) c.boundary_degree[v] = static_cast<std::uint8_t>(d + 1);
-        }
-    }
+    boundary_neighbours(idx, c);
 
     // Vertex fans: one walk counter-clockwise (rotate = twin(prev(h))) from the
     // fan's start, bounded by the vertex degree. The start is any half-edge when
@@ -225,6 +378,15 @@ Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
         c.vertex_out[v] = start;
     }
     return c;
+}
+}  // namespace
+
+Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
+    return build(mesh, crease, true);
+}
+
+Connectivity build_connectivity_general(const Mesh& mesh, const CreaseTest& crease) {
+    return build(mesh, crease, false);
 }
 
 }  // namespace meshpost::detail

@@ -73,4 +73,9 @@ struct Connectivity {
 /// Edges for which `crease` returns true are cut like boundaries (kEdgeCrease).
 Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease = {});
 
+/// The same, always on the general path (each edge searched from both endpoints'
+/// lists), which build_connectivity() skips for meshes without degenerate faces,
+/// creases or vertices of high degree; tests compare the two.
+Connectivity build_connectivity_general(const Mesh& mesh, const CreaseTest& crease = {});
+
 }  // namespace meshpost::detail
