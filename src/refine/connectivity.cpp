@@ -3,6 +3,7 @@
 #include "refine/connectivity.h"
 
 #include <algorithm>
+#include <bit>
 
 namespace meshpost::detail {
 namespace {
@@ -13,6 +14,7 @@ struct InEntry {
     std::uint32_t origin, h;
 };
 constexpr std::uint32_t kShortList = 64;
+constexpr std::uint32_t kPrefetchVertices = 8;
 
 // Boundary/cut neighbours per vertex (for the 4-point rule), in edge order.
 void boundary_neighbours(const std::uint32_t* idx, Connectivity& c) {
@@ -52,96 +54,129 @@ void pair_in_slices(const std::vector<std::uint32_t>& offset, const std::vector<
     c.vertex_kind.assign(c.vertex_count, VertexKind::Isolated);
     c.vertex_out.assign(c.vertex_count, kInvalidIndex);
     c.valence.assign(c.vertex_count, 0);
-    std::uint8_t dest_as_dest[kShortList], dest_as_third[kShortList], third_as_dest[kShortList],
-        third_as_third[kShortList];
-    std::uint8_t mate[kShortList], walk[kShortList];
+    std::uint32_t dest[kShortList], third[kShortList];
+    // Bit sets over the list: col[k] = {j : third_j == dest_k} (the half-edges
+    // dest_k -> v), row[k] = {j : dest_j == third_k} (the v -> third_k).
+    std::uint64_t col[kShortList], row[kShortList];
+    std::uint8_t dest_as_dest[kShortList], third_as_third[kShortList];
     bool first_dest[kShortList], first_third[kShortList];
     const std::uint32_t nv = c.vertex_count;
+    auto last_bit = [](std::uint64_t m) { return 63 - std::countl_zero(m); };
+    // Without -mpopcnt, std::popcount is a library call: the hot tests avoid it.
+    auto one_bit = [](std::uint64_t m) { return m != 0 && (m & (m - 1)) == 0; };
     for (std::uint32_t v = 0; v < nv; ++v) {
         const std::uint32_t d = offset[v + 1] - offset[v];
         if (d == 0) continue;
         const OutEntry* sl = out.data() + offset[v];
-        for (std::uint32_t k = 0; k < d; ++k) {
-            std::uint8_t dd = 0, dt = 0, td = 0, tt = 0, m = 0, w = 0;
-            bool fd = true, ft = true;
-            const std::uint32_t y = sl[k].dest, z = sl[k].third;
-            for (std::uint32_t j = 0; j < d; ++j) {
-                if (sl[j].dest == y) {
-                    ++dd;
-                    fd &= j >= k;
-                }
-                if (sl[j].third == y) {
-                    ++dt;
-                    m = static_cast<std::uint8_t>(j);
-                }
-                if (sl[j].dest == z) {
-                    ++td;
-                    w = static_cast<std::uint8_t>(j);
-                }
-                if (sl[j].third == z) {
-                    ++tt;
-                    ft &= j >= k;
-                }
+        {
+            // The half-edges written here are scattered: ask for the lines a few
+            // vertices ahead (the list entries themselves are read in order).
+            const std::uint32_t ahead = std::min(nv, v + kPrefetchVertices);
+            for (std::uint32_t k = offset[ahead]; k < offset[std::min(nv, ahead + 1)]; ++k) {
+                const std::uint32_t g = out[k].h;
+                __builtin_prefetch(c.edge_of.data() + g, 1);
+                __builtin_prefetch(c.twin.data() + g, 1);
+                __builtin_prefetch(c.across.data() + g, 1);
             }
-            dest_as_dest[k] = dd;
-            dest_as_third[k] = dt;
-            third_as_dest[k] = td;
-            third_as_third[k] = tt;
-            mate[k] = m;
-            walk[k] = w;
-            first_dest[k] = fd;
-            first_third[k] = ft;
+        }
+        for (std::uint32_t k = 0; k < d; ++k) {
+            dest[k] = sl[k].dest;
+            third[k] = sl[k].third;
+        }
+        // Branch-free: which entries match is not predictable. When every col and
+        // row has one bit (an interior fan, the usual case), no dest and no third
+        // repeats, and the counts of repeats need no more comparisons.
+        bool permutation = true;
+        for (std::uint32_t k = 0; k < d; ++k) {
+            std::uint64_t m = 0, r = 0;
+            for (std::uint32_t j = 0; j < d; ++j) {
+                m |= std::uint64_t(third[j] == dest[k]) << j;
+                r |= std::uint64_t(dest[j] == third[k]) << j;
+            }
+            col[k] = m;
+            row[k] = r;
+            permutation &= one_bit(m) && one_bit(r);
+        }
+        if (permutation) {
+            for (std::uint32_t k = 0; k < d; ++k) {
+                dest_as_dest[k] = third_as_third[k] = 1;
+                first_dest[k] = first_third[k] = true;
+            }
+        } else {
+            for (std::uint32_t k = 0; k < d; ++k) {
+                std::uint64_t dd = 0, tt = 0;
+                for (std::uint32_t j = 0; j < d; ++j) {
+                    dd |= std::uint64_t(dest[j] == dest[k]) << j;
+                    tt |= std::uint64_t(third[j] == third[k]) << j;
+                }
+                const std::uint64_t before = (std::uint64_t(1) << k) - 1;
+                dest_as_dest[k] = static_cast<std::uint8_t>(std::popcount(dd));
+                third_as_third[k] = static_cast<std::uint8_t>(std::popcount(tt));
+                first_dest[k] = (dd & before) == 0;
+                first_third[k] = (tt & before) == 0;
+            }
         }
         // Edges at v: manifold ones pair their two half-edges.
         std::uint32_t open_edges = 0;
+        std::uint64_t emit = 0;  // entries that start an edge handled here
         for (std::uint32_t k = 0; k < d; ++k) {
-            const std::uint32_t y = sl[k].dest;
-            if (!first_dest[k]) continue;
-            const bool manifold = dest_as_dest[k] == 1 && dest_as_third[k] == 1;
-            open_edges += !manifold;
-            if (y < v) continue;
+            const bool manifold = dest_as_dest[k] == 1 && one_bit(col[k]);
+            open_edges += first_dest[k] && !manifold;
+            emit |= std::uint64_t(first_dest[k] && dest[k] > v) << k;
+        }
+        for (; emit != 0; emit &= emit - 1) {
+            const std::uint32_t k = static_cast<std::uint32_t>(std::countr_zero(emit));
+            const std::uint32_t y = dest[k];
+            const int dt = col[k] == 0 ? 0 : one_bit(col[k]) ? 1 : 2;  // 2: two or more
+            const bool manifold = dest_as_dest[k] == 1 && dt == 1;
             const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
-            for (std::uint32_t j = 0; j < d; ++j) {
-                if (sl[j].dest == y) c.edge_of[sl[j].h] = e;
-                if (sl[j].third == y) c.edge_of[prev_corner(sl[j].h)] = e;
+            if (dest_as_dest[k] == 1 && dt <= 1) {
+                c.edge_of[sl[k].h] = e;
+                if (dt == 1) c.edge_of[prev_corner(sl[last_bit(col[k])].h)] = e;
+            } else {
+                for (std::uint32_t j = 0; j < d; ++j) {
+                    if (dest[j] == y) c.edge_of[sl[j].h] = e;
+                    if (third[j] == y) c.edge_of[prev_corner(sl[j].h)] = e;
+                }
             }
             if (manifold) {
-                const std::uint32_t h = sl[k].h, t = prev_corner(sl[mate[k]].h);
+                const std::uint32_t mate = last_bit(col[k]);
+                const std::uint32_t h = sl[k].h, t = prev_corner(sl[mate].h);
                 c.twin[h] = t;
                 c.twin[t] = h;
-                c.across[h] = sl[mate[k]].dest;
-                c.across[t] = sl[k].third;
+                c.across[h] = dest[mate];
+                c.across[t] = third[k];
             }
             c.edge_half.push_back(sl[k].h);
-            c.edge_flags.push_back(manifold ? 0
-                                   : dest_as_dest[k] == 1 && dest_as_third[k] == 0
-                                       ? kEdgeBoundary
-                                       : kEdgeNonManifold);
+            c.edge_flags.push_back(manifold                          ? 0
+                                   : dest_as_dest[k] == 1 && dt == 0 ? kEdgeBoundary
+                                                                     : kEdgeNonManifold);
         }
-        for (std::uint32_t k = 0; k < d; ++k) {
-            // y only as a third: the half-edges y -> v, no v -> y.
-            const std::uint32_t y = sl[k].third;
-            if (third_as_dest[k] != 0 || !first_third[k]) continue;
-            ++open_edges;
-            if (y < v) continue;
-            std::uint32_t first = prev_corner(sl[k].h);
-            for (std::uint32_t j = k + 1; j < d; ++j)
-                if (sl[j].third == y) first = std::min(first, prev_corner(sl[j].h));
-            downward.push_back({first, v, y});
-        }
+        if (!permutation)
+            for (std::uint32_t k = 0; k < d; ++k) {
+                // y only as a third: the half-edges y -> v, no v -> y.
+                const std::uint32_t y = third[k];
+                if (row[k] != 0 || !first_third[k]) continue;
+                ++open_edges;
+                if (y < v) continue;
+                std::uint32_t first = prev_corner(sl[k].h);
+                for (std::uint32_t j = k + 1; j < d; ++j)
+                    if (third[j] == y) first = std::min(first, prev_corner(sl[j].h));
+                downward.push_back({first, v, y});
+            }
         // v's fan, as build() walks it in the list.
         std::uint32_t s0 = 0, open_starts = 0, faces = 0;
         bool reached_end = false;
         if (open_edges != 0)
             for (std::uint32_t k = 0; k < d; ++k)
-                if (!(dest_as_dest[k] == 1 && dest_as_third[k] == 1) && open_starts++ == 0) s0 = k;
+                if (!(dest_as_dest[k] == 1 && one_bit(col[k])) && open_starts++ == 0) s0 = k;
         for (std::uint32_t k = s0; faces <= d;) {
             ++faces;
-            if (!(third_as_dest[k] == 1 && third_as_third[k] == 1)) {
+            if (!(one_bit(row[k]) && third_as_third[k] == 1)) {
                 reached_end = true;
                 break;
             }
-            const std::uint32_t r = walk[k];
+            const std::uint32_t r = last_bit(row[k]);
             if (r == s0) break;
             k = r;
         }

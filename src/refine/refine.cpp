@@ -21,6 +21,9 @@ using detail::D3;
 using detail::next_corner;
 using detail::prev_corner;
 
+// Prefetch distance of the uniform edge-point loop, in faces.
+constexpr std::uint32_t kAheadFaces = 8;
+
 D3 sub(const Vec3f& a, const Vec3f& b) {
     return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z};
 }
@@ -479,13 +482,33 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
         Vec3f* np = out.positions.data() + nv;
         const std::uint32_t* idx = in.indices.data();
         bool finite = true;
-        for (std::uint32_t f = 0; f < nf; ++f)
+        const Vec3f* pos = in.positions.data();
+        const std::uint32_t* twin = c.twin.data();
+        const std::uint32_t* across = c.across.data();
+        for (std::uint32_t f = 0; f < nf; ++f) {
+            // The stencil's reads are scattered and the loop is bound by them: ask
+            // for the twin faces' wings two steps ahead, then the positions.
+            if (f + 2 * kAheadFaces < nf)
+                for (std::uint32_t g = 3 * (f + 2 * kAheadFaces), k = 0; k < 3; ++k)
+                    if (twin[g + k] != kInvalidIndex) __builtin_prefetch(across + twin[g + k]);
+            if (f + kAheadFaces < nf)
+                for (std::uint32_t g = 3 * (f + kAheadFaces), k = 0; k < 3; ++k) {
+                    __builtin_prefetch(pos + idx[g + k]);
+                    __builtin_prefetch(np + c.edge_of[g + k], 1);
+                    if (across[g + k] != kInvalidIndex) __builtin_prefetch(pos + across[g + k]);
+                    const std::uint32_t t = twin[g + k];
+                    if (t == kInvalidIndex) continue;
+                    const std::uint32_t tn = across[next_corner(t)], tp = across[prev_corner(t)];
+                    if (tn != kInvalidIndex) __builtin_prefetch(pos + tn);
+                    if (tp != kInvalidIndex) __builtin_prefetch(pos + tp);
+                }
             for (std::uint32_t k = 0; k < 3; ++k) {
                 const std::uint32_t h = 3 * f + k, e = c.edge_of[h];
                 const bool first = c.twin[h] != kInvalidIndex ? idx[h] < idx[k == 2 ? h - 2 : h + 1]
                                                               : c.edge_half[e] == h;
                 if (first) finite &= edge_point(e, h, np[e]);
             }
+        }
         if (!finite) {
             // Report the first edge, as the edge loop would.
             Vec3f v;
