@@ -45,7 +45,7 @@ void boundary_neighbours(const std::uint32_t* idx, Connectivity& c) {
 // build()'s two passes give: from a's list for a -> b with a < b, then the edges
 // that only go downwards, by their first half-edge. Same result as build(), without
 // reading the other endpoint's list.
-void pair_in_slices(const std::vector<std::uint32_t>& offset, const std::vector<OutEntry>& out,
+void pair_in_slices(const std::vector<std::uint32_t>& offset, const Table<OutEntry>& out,
                     Connectivity& c) {
     struct Downward {
         std::uint32_t first, v, y;  // lowest half-edge y -> v (y > v); v's list holds them
@@ -61,6 +61,10 @@ void pair_in_slices(const std::vector<std::uint32_t>& offset, const std::vector<
     std::uint8_t dest_as_dest[kShortList], third_as_third[kShortList];
     bool first_dest[kShortList], first_third[kShortList];
     const std::uint32_t nv = c.vertex_count;
+    auto cut = [&](std::uint32_t g, std::uint32_t e) {
+        c.edge_of[g] = e;
+        c.twin[g] = c.across[g] = kInvalidIndex;
+    };
     auto last_bit = [](std::uint64_t m) { return 63 - std::countl_zero(m); };
     // Without -mpopcnt, std::popcount is a library call: the hot tests avoid it.
     auto one_bit = [](std::uint64_t m) { return m != 0 && (m & (m - 1)) == 0; };
@@ -130,22 +134,20 @@ void pair_in_slices(const std::vector<std::uint32_t>& offset, const std::vector<
             const int dt = col[k] == 0 ? 0 : one_bit(col[k]) ? 1 : 2;  // 2: two or more
             const bool manifold = dest_as_dest[k] == 1 && dt == 1;
             const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
-            if (dest_as_dest[k] == 1 && dt <= 1) {
-                c.edge_of[sl[k].h] = e;
-                if (dt == 1) c.edge_of[prev_corner(sl[last_bit(col[k])].h)] = e;
-            } else {
-                for (std::uint32_t j = 0; j < d; ++j) {
-                    if (dest[j] == y) c.edge_of[sl[j].h] = e;
-                    if (third[j] == y) c.edge_of[prev_corner(sl[j].h)] = e;
-                }
-            }
+            // The tables are not initialised: every half-edge is written here.
             if (manifold) {
                 const std::uint32_t mate = last_bit(col[k]);
                 const std::uint32_t h = sl[k].h, t = prev_corner(sl[mate].h);
+                c.edge_of[h] = c.edge_of[t] = e;
                 c.twin[h] = t;
                 c.twin[t] = h;
                 c.across[h] = dest[mate];
                 c.across[t] = third[k];
+            } else {
+                for (std::uint32_t j = 0; j < d; ++j) {
+                    if (dest[j] == y) cut(sl[j].h, e);
+                    if (third[j] == y) cut(prev_corner(sl[j].h), e);
+                }
             }
             c.edge_half.push_back(sl[k].h);
             c.edge_flags.push_back(manifold                          ? 0
@@ -202,7 +204,7 @@ void pair_in_slices(const std::vector<std::uint32_t>& offset, const std::vector<
         std::uint32_t count = 0;
         for (std::uint32_t j = 0; j < offset[dw.v + 1] - offset[dw.v]; ++j)
             if (sl[j].third == dw.y) {
-                c.edge_of[prev_corner(sl[j].h)] = e;
+                cut(prev_corner(sl[j].h), e);
                 ++count;
             }
         c.edge_half.push_back(dw.first);
@@ -234,8 +236,8 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
     // edge_of first: a uniform level keeps only edge_of to write its faces, and frees
     // the rest (refine.cpp), which then lies in one block with the CSR list's, large
     // enough for the face buffer when the allocator does not return it.
-    c.edge_of.assign(nh, kInvalidIndex);
-    std::vector<OutEntry> out(nh);
+    c.edge_of.resize(nh);     // not initialised yet
+    Table<OutEntry> out(nh);  // written in full below
     std::vector<InEntry> in;
     bool degenerate = false;
     {
@@ -266,15 +268,18 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
         }
     };
 
-    c.twin.assign(nh, kInvalidIndex);
-    c.across.assign(nh, kInvalidIndex);
+    c.twin.resize(nh);
+    c.across.resize(nh);
     c.edge_half.reserve(nh / 2 + 16);
     c.edge_flags.reserve(nh / 2 + 16);
     if (allow_fast && !crease && max_degree <= kShortList && !degenerate) {
-        pair_in_slices(offset, out, c);
+        pair_in_slices(offset, out, c);  // writes every half-edge's entries
         boundary_neighbours(idx, c);
         return c;
     }
+    std::fill(c.edge_of.begin(), c.edge_of.end(), kInvalidIndex);
+    std::fill(c.twin.begin(), c.twin.end(), kInvalidIndex);
+    std::fill(c.across.begin(), c.across.end(), kInvalidIndex);
     auto add_edge = [&](std::uint32_t a, std::uint32_t b, std::uint32_t first) {
         const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
         std::uint32_t same = 0, opposite = 0, the_same = kInvalidIndex,

@@ -9,6 +9,9 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
+#include <new>
+#include <utility>
 #include <vector>
 
 #include "meshpost/mesh.h"
@@ -21,6 +24,31 @@ inline constexpr std::uint32_t next_corner(std::uint32_t h) noexcept {
 inline constexpr std::uint32_t prev_corner(std::uint32_t h) noexcept {
     return h % 3 == 0 ? h + 2 : h - 1;
 }
+
+/// An allocator that leaves elements default-initialised (for trivial types: not
+/// written) when a table is sized, for tables that are then written in full: the
+/// zero-fill would be a pass over tens of MB on a large mesh.
+template <class T>
+struct UninitializedAllocator : std::allocator<T> {
+    template <class U>
+    struct rebind {
+        using other = UninitializedAllocator<U>;
+    };
+    UninitializedAllocator() = default;
+    template <class U>
+    UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
+    template <class U>
+    void construct(U* p) noexcept {
+        ::new (static_cast<void*>(p)) U;
+    }
+    template <class U, class... Args>
+    void construct(U* p, Args&&... args) {
+        ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
+};
+/// A per-half-edge or per-entry table: resize() does not write.
+template <class T>
+using Table = std::vector<T, UninitializedAllocator<T>>;
 
 enum class VertexKind : std::uint8_t {
     Isolated,     ///< in no face
@@ -42,11 +70,11 @@ struct Connectivity {
     std::uint32_t vertex_count = 0;
     std::uint32_t face_count = 0;
     std::uint32_t edge_count = 0;
-    std::vector<std::uint32_t> twin;  ///< per half-edge
+    Table<std::uint32_t> twin;  ///< per half-edge
     /// Per half-edge: the vertex of twin's face off the edge (indices[prev(twin)]),
     /// or kInvalidIndex without twin; the butterfly's wings without a walk.
-    std::vector<std::uint32_t> across;
-    std::vector<std::uint32_t> edge_of;    ///< per half-edge: edge id
+    Table<std::uint32_t> across;
+    Table<std::uint32_t> edge_of;          ///< per half-edge: edge id
     std::vector<std::uint32_t> edge_half;  ///< per edge: its first half-edge
     std::vector<std::uint8_t> edge_flags;  ///< per edge: EdgeFlag bits
     std::vector<VertexKind> vertex_kind;

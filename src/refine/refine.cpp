@@ -539,8 +539,9 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
         // The faces need edge_of only: give the rest back before the largest
         // allocation of the level (1.1M -> 4.4M faces: 48 of 62 MB, before 53 MB of
         // indices).
-        for (auto* v :
-             {&c.twin, &c.across, &c.edge_half, &c.vertex_out, &c.valence, &c.boundary_next})
+        detail::Table<std::uint32_t>().swap(c.twin);
+        detail::Table<std::uint32_t>().swap(c.across);
+        for (auto* v : {&c.edge_half, &c.vertex_out, &c.valence, &c.boundary_next})
             std::vector<std::uint32_t>().swap(*v);
         std::vector<std::uint8_t>().swap(c.edge_flags);
         std::vector<std::uint8_t>().swap(c.boundary_degree);
@@ -554,15 +555,22 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     Child ch[4];
     if (!tables) {
         // All 1→4, as children_of(7): (0 3 5) (3 1 4) (5 4 2) (3 4 5).
-        out.indices.resize(12 * nf);
-        std::uint32_t* o = out.indices.data();
-        for (std::size_t f = 0; f < nf; ++f, o += 12) {
-            const std::uint32_t* corner = in.indices.data() + 3 * f;
-            const std::uint32_t* edges = c.edge_of.data() + 3 * f;
-            const std::uint32_t m0 = nv + edges[0], m1 = nv + edges[1], m2 = nv + edges[2];
-            const std::uint32_t children[12] = {corner[0], m0, m2,        m0, corner[1], m1,
-                                                m2,        m1, corner[2], m0, m1,        m2};
-            std::copy(children, children + 12, o);
+        // Appended in blocks (the buffer is reserved), not resized and overwritten:
+        // no pass of zeros over the level's largest array.
+        constexpr std::size_t kBlock = 256;
+        std::uint32_t block[12 * kBlock];
+        for (std::size_t f0 = 0; f0 < nf; f0 += kBlock) {
+            const std::size_t n = std::min(kBlock, nf - f0);
+            std::uint32_t* o = block;
+            for (std::size_t f = f0; f < f0 + n; ++f, o += 12) {
+                const std::uint32_t* corner = in.indices.data() + 3 * f;
+                const std::uint32_t* edges = c.edge_of.data() + 3 * f;
+                const std::uint32_t m0 = nv + edges[0], m1 = nv + edges[1], m2 = nv + edges[2];
+                const std::uint32_t children[12] = {corner[0], m0, m2,        m0, corner[1], m1,
+                                                    m2,        m1, corner[2], m0, m1,        m2};
+                std::copy(children, children + 12, o);
+            }
+            out.indices.insert(out.indices.end(), block, block + 12 * n);
         }
         st.faces_1to4 = nf;
     } else {
