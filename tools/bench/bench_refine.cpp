@@ -46,6 +46,11 @@ double child_peak_mib(const std::function<void()>& prepare, const std::function<
     const pid_t pid = fork();
     if (pid == 0) {
         close(fds[0]);
+        // Back to glibc's mapping of large blocks (main() keeps freed memory for the
+        // timings): a block freed is returned, so the peak is the most memory the
+        // job held at once, not an artefact of where the heap put its blocks.
+        mallopt(M_MMAP_THRESHOLD, 128 * 1024);
+        mallopt(M_TRIM_THRESHOLD, 128 * 1024);
         prepare();
         // Return the heap kept by mallopt to the kernel and reset the peak, so the
         // job's own allocations are what VmHWM sees.
@@ -77,9 +82,12 @@ double cpu_seconds() {
     return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
 }
 
-double best_seconds(int runs, const std::function<void()>& job) {
+// Best time of job() over `runs`; prepare() runs before each, untimed.
+double best_seconds(
+    int runs, const std::function<void()>& job, const std::function<void()>& prepare = [] {}) {
     double best = 1e30;
     for (int i = 0; i < runs; ++i) {
+        prepare();
         const auto t0 = clock_type::now();
         job();
         best = std::min(best, std::chrono::duration<double>(clock_type::now() - t0).count());
@@ -170,14 +178,19 @@ int main(int argc, char** argv) {
             faces_out = r ? r->mesh.face_count() : 0;
         });
         // OpenMesh: uniform with the same number of levels (it has no adaptive mode).
+        // Its subdivider works in place: each run gets a fresh copy of the input,
+        // made outside the timed part (meshpost's input is const and never copied).
         OpenMeshTriMesh om_in = to_openmesh(*c.mesh);
-        const double theirs = best_seconds(c.mesh->face_count() > 500000 ? 1 : 2, [&] {
-            OpenMeshTriMesh om = om_in;
-            OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
-            mbs.attach(om);
-            mbs(static_cast<std::size_t>(c.levels));
-            mbs.detach();
-        });
+        OpenMeshTriMesh om;
+        const double theirs = best_seconds(
+            c.mesh->face_count() > 500000 ? 1 : 2,
+            [&] {
+                OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
+                mbs.attach(om);
+                mbs(static_cast<std::size_t>(c.levels));
+                mbs.detach();
+            },
+            [&] { om = om_in; });
         const double ours_mib = child_peak_mib([] {}, [&] { auto r = refine(*c.mesh, o); });
         const double theirs_mib = child_peak_mib(
             [] {},
