@@ -45,8 +45,8 @@ void boundary_neighbours(const std::uint32_t* idx, Connectivity& c) {
 // build()'s two passes give: from a's list for a -> b with a < b, then the edges
 // that only go downwards, by their first half-edge. Same result as build(), without
 // reading the other endpoint's list.
-void pair_in_slices(const std::vector<std::uint32_t>& offset, const Table<OutEntry>& out,
-                    Connectivity& c) {
+void pair_in_slices(const std::uint32_t* idx, const std::vector<std::uint32_t>& offset,
+                    const Table<std::uint32_t>& out, Connectivity& c) {
     struct Downward {
         std::uint32_t first, v, y;  // lowest half-edge y -> v (y > v); v's list holds them
     };
@@ -54,7 +54,7 @@ void pair_in_slices(const std::vector<std::uint32_t>& offset, const Table<OutEnt
     c.vertex_kind.assign(c.vertex_count, VertexKind::Isolated);
     c.vertex_out.assign(c.vertex_count, kInvalidIndex);
     c.valence.assign(c.vertex_count, 0);
-    std::uint32_t dest[kShortList], third[kShortList];
+    std::uint32_t hs[kShortList], dest[kShortList], third[kShortList];
     // Bit sets over the list: col[k] = {j : third_j == dest_k} (the half-edges
     // dest_k -> v), row[k] = {j : dest_j == third_k} (the v -> third_k).
     std::uint64_t col[kShortList], row[kShortList];
@@ -71,21 +71,23 @@ void pair_in_slices(const std::vector<std::uint32_t>& offset, const Table<OutEnt
     for (std::uint32_t v = 0; v < nv; ++v) {
         const std::uint32_t d = offset[v + 1] - offset[v];
         if (d == 0) continue;
-        const OutEntry* sl = out.data() + offset[v];
+        const std::uint32_t* sl = out.data() + offset[v];
         {
             // The half-edges written here are scattered: ask for the lines a few
             // vertices ahead (the list entries themselves are read in order).
             const std::uint32_t ahead = std::min(nv, v + kPrefetchVertices);
             for (std::uint32_t k = offset[ahead]; k < offset[std::min(nv, ahead + 1)]; ++k) {
-                const std::uint32_t g = out[k].h;
+                const std::uint32_t g = out[k];
+                __builtin_prefetch(idx + g);
                 __builtin_prefetch(c.edge_of.data() + g, 1);
                 __builtin_prefetch(c.twin.data() + g, 1);
                 __builtin_prefetch(c.across.data() + g, 1);
             }
         }
         for (std::uint32_t k = 0; k < d; ++k) {
-            dest[k] = sl[k].dest;
-            third[k] = sl[k].third;
+            hs[k] = sl[k];
+            dest[k] = idx[next_corner(sl[k])];
+            third[k] = idx[prev_corner(sl[k])];
         }
         // Branch-free: which entries match is not predictable. When every col and
         // row has one bit (an interior fan, the usual case), no dest and no third
@@ -137,7 +139,7 @@ void pair_in_slices(const std::vector<std::uint32_t>& offset, const Table<OutEnt
             // The tables are not initialised: every half-edge is written here.
             if (manifold) {
                 const std::uint32_t mate = last_bit(col[k]);
-                const std::uint32_t h = sl[k].h, t = prev_corner(sl[mate].h);
+                const std::uint32_t h = hs[k], t = prev_corner(hs[mate]);
                 c.edge_of[h] = c.edge_of[t] = e;
                 c.twin[h] = t;
                 c.twin[t] = h;
@@ -145,11 +147,11 @@ void pair_in_slices(const std::vector<std::uint32_t>& offset, const Table<OutEnt
                 c.across[t] = third[k];
             } else {
                 for (std::uint32_t j = 0; j < d; ++j) {
-                    if (dest[j] == y) cut(sl[j].h, e);
-                    if (third[j] == y) cut(prev_corner(sl[j].h), e);
+                    if (dest[j] == y) cut(hs[j], e);
+                    if (third[j] == y) cut(prev_corner(hs[j]), e);
                 }
             }
-            c.edge_half.push_back(sl[k].h);
+            c.edge_half.push_back(hs[k]);
             c.edge_flags.push_back(manifold                          ? 0
                                    : dest_as_dest[k] == 1 && dt == 0 ? kEdgeBoundary
                                                                      : kEdgeNonManifold);
@@ -161,9 +163,9 @@ void pair_in_slices(const std::vector<std::uint32_t>& offset, const Table<OutEnt
                 if (row[k] != 0 || !first_third[k]) continue;
                 ++open_edges;
                 if (y < v) continue;
-                std::uint32_t first = prev_corner(sl[k].h);
+                std::uint32_t first = prev_corner(hs[k]);
                 for (std::uint32_t j = k + 1; j < d; ++j)
-                    if (third[j] == y) first = std::min(first, prev_corner(sl[j].h));
+                    if (third[j] == y) first = std::min(first, prev_corner(hs[j]));
                 downward.push_back({first, v, y});
             }
         // v's fan, as build() walks it in the list.
@@ -193,18 +195,18 @@ void pair_in_slices(const std::vector<std::uint32_t>& offset, const Table<OutEnt
             c.valence[v] = d;
             ++c.nonmanifold_vertices;
         }
-        c.vertex_out[v] = sl[s0].h;
+        c.vertex_out[v] = hs[s0];
     }
     // The edges that only go downwards, by their first half-edge.
     std::sort(downward.begin(), downward.end(),
               [](const Downward& a, const Downward& b) { return a.first < b.first; });
     for (const Downward& dw : downward) {
         const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
-        const OutEntry* sl = out.data() + offset[dw.v];
+        const std::uint32_t* sl = out.data() + offset[dw.v];
         std::uint32_t count = 0;
         for (std::uint32_t j = 0; j < offset[dw.v + 1] - offset[dw.v]; ++j)
-            if (sl[j].third == dw.y) {
-                cut(prev_corner(sl[j].h), e);
+            if (idx[prev_corner(sl[j])] == dw.y) {
+                cut(prev_corner(sl[j]), e);
                 ++count;
             }
         c.edge_half.push_back(dw.first);
@@ -227,7 +229,14 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
     // of incoming half-edges, so that an edge is always searched from its endpoint
     // of lower degree: valence k costs O(k), not O(k^2).
     std::vector<std::uint32_t> offset(nv + 1, 0);
-    for (std::uint32_t h = 0; h < nh; ++h) ++offset[idx[h] + 1];
+    bool degenerate = false;
+    for (std::uint32_t f = 0; f < c.face_count; ++f) {
+        const std::uint32_t a = idx[3 * f], b = idx[3 * f + 1], cc = idx[3 * f + 2];
+        degenerate |= a == b || b == cc || cc == a;
+        ++offset[a + 1];
+        ++offset[b + 1];
+        ++offset[cc + 1];
+    }
     std::uint32_t max_degree = 0;
     for (std::uint32_t v = 0; v < nv; ++v) {
         max_degree = std::max(max_degree, offset[v + 1]);
@@ -236,15 +245,29 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
     // edge_of first: a uniform level keeps only edge_of to write its faces, and frees
     // the rest (refine.cpp), which then lies in one block with the CSR list's, large
     // enough for the face buffer when the allocator does not return it.
-    c.edge_of.resize(nh);     // not initialised yet
+    c.edge_of.resize(nh);  // not initialised yet
+    c.edge_half.reserve(nh / 2 + 16);
+    c.edge_flags.reserve(nh / 2 + 16);
+    if (allow_fast && !crease && max_degree <= kShortList && !degenerate) {
+        // The per-vertex path's list holds only the half-edges (4 bytes, not 12):
+        // less to scatter, and a third of the memory; their faces give the rest.
+        Table<std::uint32_t> out(nh);  // written in full below
+        {
+            std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
+            for (std::uint32_t h = 0; h < nh; ++h) out[fill[idx[h]]++] = h;
+        }
+        c.twin.resize(nh);
+        c.across.resize(nh);
+        pair_in_slices(idx, offset, out, c);  // writes every half-edge's entries
+        boundary_neighbours(idx, c);
+        return c;
+    }
     Table<OutEntry> out(nh);  // written in full below
     std::vector<InEntry> in;
-    bool degenerate = false;
     {
         std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
         for (std::uint32_t f = 0; f < c.face_count; ++f) {
             const std::uint32_t a = idx[3 * f], b = idx[3 * f + 1], cc = idx[3 * f + 2];
-            degenerate |= a == b || b == cc || cc == a;
             out[fill[a]++] = {b, cc, 3 * f};
             out[fill[b]++] = {cc, a, 3 * f + 1};
             out[fill[cc]++] = {a, b, 3 * f + 2};
@@ -268,18 +291,9 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
         }
     };
 
-    c.twin.resize(nh);
-    c.across.resize(nh);
-    c.edge_half.reserve(nh / 2 + 16);
-    c.edge_flags.reserve(nh / 2 + 16);
-    if (allow_fast && !crease && max_degree <= kShortList && !degenerate) {
-        pair_in_slices(offset, out, c);  // writes every half-edge's entries
-        boundary_neighbours(idx, c);
-        return c;
-    }
     std::fill(c.edge_of.begin(), c.edge_of.end(), kInvalidIndex);
-    std::fill(c.twin.begin(), c.twin.end(), kInvalidIndex);
-    std::fill(c.across.begin(), c.across.end(), kInvalidIndex);
+    c.twin.assign(nh, kInvalidIndex);
+    c.across.assign(nh, kInvalidIndex);
     auto add_edge = [&](std::uint32_t a, std::uint32_t b, std::uint32_t first) {
         const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
         std::uint32_t same = 0, opposite = 0, the_same = kInvalidIndex,

@@ -46,11 +46,6 @@ double child_peak_mib(const std::function<void()>& prepare, const std::function<
     const pid_t pid = fork();
     if (pid == 0) {
         close(fds[0]);
-        // Back to glibc's mapping of large blocks (main() keeps freed memory for the
-        // timings): a block freed is returned, so the peak is the most memory the
-        // job held at once, not an artefact of where the heap put its blocks.
-        mallopt(M_MMAP_THRESHOLD, 128 * 1024);
-        mallopt(M_TRIM_THRESHOLD, 128 * 1024);
         prepare();
         // Return the heap kept by mallopt to the kernel and reset the peak, so the
         // job's own allocations are what VmHWM sees.
@@ -108,11 +103,6 @@ RefineOptions options(int levels, bool uniform) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    // Page faults on first touch cost ~10 us each on this machine's VMs; keep freed
-    // memory in the heap so that repeated runs measure the algorithms, not the
-    // kernel. Applies to both peers alike.
-    mallopt(M_MMAP_THRESHOLD, 1 << 30);
-    mallopt(M_TRIM_THRESHOLD, 1 << 30);
     std::string path =
         std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
     bool quick = false;
@@ -139,7 +129,18 @@ int main(int argc, char** argv) {
     auto big_r = refine(small, options(2, true));
     if (!big_r) return 1;
     const Mesh big = std::move(big_r->mesh);
+    // Page faults on first touch cost ~10 us each on this machine's VMs; for the
+    // timings, freed memory stays in the heap so that repeated runs measure the
+    // algorithms, not the kernel (both peers alike). Memory is measured first, with
+    // glibc's defaults (large blocks mapped, and returned when freed): the children
+    // must not inherit a heap of freed blocks, whose reuse would make their peaks
+    // depend on where the heap put things.
+    auto keep_freed_memory = [] {
+        mallopt(M_MMAP_THRESHOLD, 1 << 30);
+        mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    };
     if (profile_runs > 0) {
+        keep_freed_memory();
         const RefineOptions o = profile_adaptive ? options(2, false) : options(1, true);
         for (int i = 0; i < profile_runs; ++i) {
             const auto t0 = clock_type::now();
@@ -169,7 +170,28 @@ int main(int argc, char** argv) {
         "| mesh | faces in | levels | mode | faces out | meshpost s | OpenMesh s | speed-up | "
         "meshpost MiB | OpenMesh MiB | memory ratio "
         "|\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::vector<std::pair<double, double>> mib;  // per case: meshpost, OpenMesh
     for (const Case& c : cases) {
+        const RefineOptions o = options(c.levels, c.uniform);
+        const OpenMeshTriMesh om_in = to_openmesh(*c.mesh);
+        const double ours_mib = child_peak_mib([] {}, [&] { auto r = refine(*c.mesh, o); });
+        // OpenMesh refines in place, so its job includes the copy it refines: both
+        // peaks are then the output plus working memory.
+        const double theirs_mib = child_peak_mib(
+            [] {},
+            [&] {
+                OpenMeshTriMesh om = om_in;
+                OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
+                mbs.attach(om);
+                mbs(static_cast<std::size_t>(c.levels));
+                mbs.detach();
+            });
+        mib.emplace_back(ours_mib, theirs_mib);
+    }
+    keep_freed_memory();
+    for (std::size_t ci = 0; ci < cases.size(); ++ci) {
+        const Case& c = cases[ci];
+        const auto [ours_mib, theirs_mib] = mib[ci];
         const RefineOptions o = options(c.levels, c.uniform);
         std::size_t faces_out = 0;
         const int runs = c.mesh->face_count() > 500000 ? 3 : 5;
@@ -191,16 +213,6 @@ int main(int argc, char** argv) {
                 mbs.detach();
             },
             [&] { om = om_in; });
-        const double ours_mib = child_peak_mib([] {}, [&] { auto r = refine(*c.mesh, o); });
-        const double theirs_mib = child_peak_mib(
-            [] {},
-            [&] {
-                OpenMeshTriMesh om = om_in;
-                OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
-                mbs.attach(om);
-                mbs(static_cast<std::size_t>(c.levels));
-                mbs.detach();
-            });
         std::printf("| %s | %zu | %d | %s | %zu | %.3f | %.3f | %.1fx | %.0f | %.0f | %.2f |\n",
                     c.name, c.mesh->face_count(), c.levels,
                     c.uniform ? "uniform" : "adaptive (vs OM uniform)", faces_out, ours, theirs,
