@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/huge_pages.h"
 #include "meshpost/mesh.h"
 
 namespace meshpost::detail {
@@ -27,7 +28,8 @@ inline constexpr std::uint32_t prev_corner(std::uint32_t h) noexcept {
 
 /// An allocator that leaves elements default-initialised (for trivial types: not
 /// written) when a table is sized, for tables that are then written in full: the
-/// zero-fill would be a pass over tens of MB on a large mesh.
+/// zero-fill would be a pass over tens of MB on a large mesh. Large blocks ask for
+/// huge pages before their first write (core/huge_pages.h).
 template <class T>
 struct UninitializedAllocator : std::allocator<T> {
     template <class U>
@@ -37,6 +39,11 @@ struct UninitializedAllocator : std::allocator<T> {
     UninitializedAllocator() = default;
     template <class U>
     UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
+    T* allocate(std::size_t n) {
+        T* p = std::allocator<T>::allocate(n);
+        advise_huge_pages(p, n * sizeof(T));
+        return p;
+    }
     template <class U>
     void construct(U* p) noexcept {
         ::new (static_cast<void*>(p)) U;

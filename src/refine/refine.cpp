@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 
+#include "core/huge_pages.h"
 #include "refine/connectivity.h"
 #include "refine/stencil.h"
 #include "refine/tangents.h"
@@ -23,6 +24,12 @@ using detail::prev_corner;
 
 // Prefetch distance of the uniform edge-point loop, in faces.
 constexpr std::uint32_t kAheadFaces = 8;
+
+// Huge pages for a reserved, not yet written output array (core/huge_pages.h).
+template <class T>
+void huge_pages(std::vector<T>& v) {
+    detail::advise_huge_pages(v.data(), v.capacity() * sizeof(T));
+}
 
 D3 sub(const Vec3f& a, const Vec3f& b) {
     return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z};
@@ -355,8 +362,10 @@ struct LevelResult {
     LevelStats stats;
 };
 
-Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, int level,
-                                 Diagnostics& diagnostics) {
+// `owned` is the caller's intermediate mesh when `in` is one (levels 2+), whose
+// positions a uniform level may free once its edge points are computed.
+Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, const RefineOptions& options,
+                                 int level, Diagnostics& diagnostics) {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
     LevelStats st;
@@ -451,7 +460,8 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
     if (tables) edge_vertex.assign(c.edge_count, kInvalidIndex);
     if (tables && all_marked)
         for (std::uint32_t e = 0; e < c.edge_count; ++e) edge_vertex[e] = nv + e;
-    const detail::StencilEvaluator eval(in, c, options, fn);
+    std::optional<detail::StencilEvaluator> evaluator(std::in_place, in, c, options, fn);
+    const detail::StencilEvaluator& eval = *evaluator;
     std::size_t high_valence = 0;
     // The point of edge e from its first half-edge h, with its statistics; false if
     // it is not finite.
@@ -477,6 +487,8 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
         // reads each edge's own face sequentially (its first half-edge h is the one
         // going up, a < b, when it has a twin); only the twin's face and the stencil
         // positions are random accesses.
+        out.positions.reserve(std::size_t(nv) + c.edge_count);
+        huge_pages(out.positions);
         out.positions.resize(std::size_t(nv) + c.edge_count);
         std::copy(in.positions.begin(), in.positions.end(), out.positions.begin());
         Vec3f* np = out.positions.data() + nv;
@@ -517,6 +529,7 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
         }
     } else {
         out.positions.reserve(nv + new_vertices);
+        huge_pages(out.positions);
         out.positions.assign(in.positions.begin(), in.positions.end());
         for (std::uint32_t e = 0; e < c.edge_count; ++e) {
             if (!marked[e]) continue;
@@ -547,11 +560,16 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
         std::vector<std::uint8_t>().swap(c.boundary_degree);
         std::vector<detail::VertexKind>().swap(c.vertex_kind);
         std::vector<std::uint8_t>().swap(marked);
+        // Nor the stencils, nor (when it is this function's to give) the input's
+        // positions: out.positions begins with a copy of them.
+        evaluator.reset();
+        if (owned) std::vector<Vec3f>().swap(owned->positions);
     }
 
     // Face patterns and geometry.
     std::vector<std::uint8_t> pattern(tables ? nf : 0);
     out.indices.reserve(3 * out_faces);
+    huge_pages(out.indices);
     Child ch[4];
     if (!tables) {
         // All 1→4, as children_of(7): (0 3 5) (3 1 4) (5 4 2) (3 4 5).
@@ -616,7 +634,10 @@ Result<LevelResult> refine_level(const Mesh& in, const RefineOptions& options, i
 
     // Attributes, each on its own connectivity.
     std::optional<VertexFaces> vertex_faces;
-    const EdgeStencils stencils = butterfly_stencils(in, c, marked, eval, options, vertex_faces);
+    // (Without tables there are no attributes, and the evaluator is gone.)
+    const EdgeStencils stencils =
+        evaluator ? butterfly_stencils(in, c, marked, *evaluator, options, vertex_faces)
+                  : EdgeStencils{};
     std::vector<std::pair<std::uint32_t, std::uint32_t>> seen;
     std::vector<std::uint32_t> value_of;
     for (const AttributeChannel& a : in.attributes) {
@@ -713,8 +734,9 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
     Refined r;
     const Mesh* current = &mesh;  // level 1 reads the caller's mesh without a copy
     for (int level = 1; level <= options.levels && current->face_count() > 0; ++level) {
-        MESHPOST_ASSIGN_OR_RETURN(LevelResult lr,
-                                  refine_level(*current, options, level, r.stats.diagnostics));
+        MESHPOST_ASSIGN_OR_RETURN(
+            LevelResult lr, refine_level(*current, current == &r.mesh ? &r.mesh : nullptr, options,
+                                         level, r.stats.diagnostics));
         r.mesh = std::move(lr.mesh);
         current = &r.mesh;
         r.stats.levels.push_back(lr.stats);

@@ -1,6 +1,8 @@
 // meshpost vs OpenMesh's ModifiedButterflyT on the same meshes in the same run.
-// Reports time (best of several runs) and peak memory of each job (measured in a
-// forked child: VmHWM minus the resident size after loading), and their ratios.
+// Reports, for both under the same conditions: the warm time (best of the same
+// number of runs, freed memory kept by the allocator), the cold time and the peak
+// memory of one run in a fresh forked child (every page new, as in a command-line
+// run; VmHWM minus the resident size before the job), and their ratios.
 //
 // Usage: meshpost_bench [MESH.obj|.off|.ply] [--quick] [--profile N]
 //   default mesh: ../shared/models/common-3d-test-models/stanford-bunny.obj
@@ -39,10 +41,15 @@ long status_kib(const char* key) {
     return 0;
 }
 
-// Runs job() in a child; returns (peak - resident before the job) in MiB.
-double child_peak_mib(const std::function<void()>& prepare, const std::function<void()>& job) {
+// One job run once in a fresh child: its peak memory (peak - resident before the
+// job) and its wall time, cold: every page it touches is new, as in a command-line
+// run.
+struct ChildRun {
+    double mib = -1, seconds = -1;
+};
+ChildRun child_run(const std::function<void()>& prepare, const std::function<void()>& job) {
     int fds[2];
-    if (pipe(fds) != 0) return -1;
+    if (pipe(fds) != 0) return {};
     const pid_t pid = fork();
     if (pid == 0) {
         close(fds[0]);
@@ -55,19 +62,21 @@ double child_peak_mib(const std::function<void()>& prepare, const std::function<
             std::fclose(f);
         }
         const long before = status_kib("VmRSS:");
+        const auto t0 = clock_type::now();
         job();
-        const long peak = status_kib("VmHWM:");
-        const double mib = double(peak - before) / 1024.0;
-        if (write(fds[1], &mib, sizeof mib) != sizeof mib) _exit(1);
+        ChildRun r;
+        r.seconds = std::chrono::duration<double>(clock_type::now() - t0).count();
+        r.mib = double(status_kib("VmHWM:") - before) / 1024.0;
+        if (write(fds[1], &r, sizeof r) != sizeof r) _exit(1);
         _exit(0);
     }
     close(fds[1]);
-    double mib = -1;
-    if (read(fds[0], &mib, sizeof mib) != sizeof mib) mib = -1;
+    ChildRun r;
+    if (read(fds[0], &r, sizeof r) != sizeof r) r = {};
     close(fds[0]);
     int st = 0;
     waitpid(pid, &st, 0);
-    return mib;
+    return r;
 }
 
 // CPU time of this thread: on a shared machine, less noisy than the wall clock.
@@ -168,30 +177,37 @@ int main(int argc, char** argv) {
                 small.vertex_count(), small.face_count(), big.face_count());
     std::printf(
         "| mesh | faces in | levels | mode | faces out | meshpost s | OpenMesh s | speed-up | "
-        "meshpost MiB | OpenMesh MiB | memory ratio "
-        "|\n|---|---|---|---|---|---|---|---|---|---|---|\n");
-    std::vector<std::pair<double, double>> mib;  // per case: meshpost, OpenMesh
+        "meshpost cold s | OpenMesh cold s | cold speed-up | meshpost MiB | OpenMesh MiB | "
+        "memory ratio |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    // OpenMesh: uniform with the same number of levels (it has no adaptive mode). It
+    // refines in place, so its job starts from a copy of the input: the copy is
+    // outside its timed part, and part of its memory (both peaks are then the output
+    // plus working memory; meshpost's input is const and never copied).
+    auto openmesh_job = [](OpenMeshTriMesh& om, int levels) {
+        OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
+        mbs.attach(om);
+        mbs(static_cast<std::size_t>(levels));
+        mbs.detach();
+    };
+    // Cold: each job once in a fresh child, every page new (as a command-line run).
+    std::vector<std::pair<ChildRun, ChildRun>> cold;  // per case: meshpost, OpenMesh
     for (const Case& c : cases) {
         const RefineOptions o = options(c.levels, c.uniform);
         const OpenMeshTriMesh om_in = to_openmesh(*c.mesh);
-        const double ours_mib = child_peak_mib([] {}, [&] { auto r = refine(*c.mesh, o); });
-        // OpenMesh refines in place, so its job includes the copy it refines: both
-        // peaks are then the output plus working memory.
-        const double theirs_mib = child_peak_mib(
-            [] {},
-            [&] {
-                OpenMeshTriMesh om = om_in;
-                OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
-                mbs.attach(om);
-                mbs(static_cast<std::size_t>(c.levels));
-                mbs.detach();
-            });
-        mib.emplace_back(ours_mib, theirs_mib);
+        const ChildRun ours = child_run([] {}, [&] { auto r = refine(*c.mesh, o); });
+        OpenMeshTriMesh om;
+        const ChildRun theirs = child_run([] {},
+                                          [&] {
+                                              om = om_in;
+                                              openmesh_job(om, c.levels);
+                                          });
+        cold.emplace_back(ours, theirs);
     }
+    // Warm: the best of the same number of runs for both, freed memory kept.
     keep_freed_memory();
     for (std::size_t ci = 0; ci < cases.size(); ++ci) {
         const Case& c = cases[ci];
-        const auto [ours_mib, theirs_mib] = mib[ci];
+        const auto& [ours_cold, theirs_cold] = cold[ci];
         const RefineOptions o = options(c.levels, c.uniform);
         std::size_t faces_out = 0;
         const int runs = c.mesh->face_count() > 500000 ? 3 : 5;
@@ -199,25 +215,19 @@ int main(int argc, char** argv) {
             auto r = refine(*c.mesh, o);
             faces_out = r ? r->mesh.face_count() : 0;
         });
-        // OpenMesh: uniform with the same number of levels (it has no adaptive mode).
-        // Its subdivider works in place: each run gets a fresh copy of the input,
-        // made outside the timed part (meshpost's input is const and never copied).
-        OpenMeshTriMesh om_in = to_openmesh(*c.mesh);
+        const OpenMeshTriMesh om_in = to_openmesh(*c.mesh);
         OpenMeshTriMesh om;
         const double theirs = best_seconds(
-            c.mesh->face_count() > 500000 ? 1 : 2,
-            [&] {
-                OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
-                mbs.attach(om);
-                mbs(static_cast<std::size_t>(c.levels));
-                mbs.detach();
-            },
-            [&] { om = om_in; });
-        std::printf("| %s | %zu | %d | %s | %zu | %.3f | %.3f | %.1fx | %.0f | %.0f | %.2f |\n",
-                    c.name, c.mesh->face_count(), c.levels,
-                    c.uniform ? "uniform" : "adaptive (vs OM uniform)", faces_out, ours, theirs,
-                    theirs / ours, ours_mib, theirs_mib,
-                    theirs_mib > 0 ? ours_mib / theirs_mib : 0.0);
+            runs, [&] { openmesh_job(om, c.levels); }, [&] { om = om_in; });
+        std::printf(
+            "| %s | %zu | %d | %s | %zu | %.3f | %.3f | %.1fx | %.3f | %.3f | %.1fx | %.0f | %.0f "
+            "| "
+            "%.2f |\n",
+            c.name, c.mesh->face_count(), c.levels,
+            c.uniform ? "uniform" : "adaptive (vs OM uniform)", faces_out, ours, theirs,
+            theirs / ours, ours_cold.seconds, theirs_cold.seconds,
+            theirs_cold.seconds / ours_cold.seconds, ours_cold.mib, theirs_cold.mib,
+            theirs_cold.mib > 0 ? ours_cold.mib / theirs_cold.mib : 0.0);
         std::fflush(stdout);
     }
     return 0;

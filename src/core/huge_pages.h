@@ -1,0 +1,24 @@
+// Transparent huge pages for the refiner's large tables (Linux).
+//
+// A level of a 1M-face mesh touches some 200 MB of fresh memory at scattered
+// places. With 4 KiB pages that is about 50 000 page faults and a TLB miss on most
+// scattered accesses; on this project's VMs the faults alone cost as much as the
+// refinement. Where the kernel offers transparent huge pages on request
+// (/sys/kernel/mm/transparent_hugepage/enabled = madvise, Debian's default), the
+// tables ask for them before they are first written.
+#pragma once
+
+#include <cstddef>
+
+namespace meshpost::detail {
+
+/// Blocks at least this large are advised (smaller ones would gain little and
+/// could grow the resident size by up to a huge page).
+inline constexpr std::size_t kHugePageAdviceBytes = std::size_t(4) << 20;
+
+/// Asks for huge pages on the 2 MiB-aligned part of [p, p + bytes), if the block
+/// is at least kHugePageAdviceBytes. Advice only: errors are ignored, and the call
+/// does nothing where madvise(MADV_HUGEPAGE) does not exist.
+void advise_huge_pages(void* p, std::size_t bytes) noexcept;
+
+}  // namespace meshpost::detail
