@@ -463,12 +463,12 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, const RefineOption
     std::optional<detail::StencilEvaluator> evaluator(std::in_place, in, c, options, fn);
     const detail::StencilEvaluator& eval = *evaluator;
     std::size_t high_valence = 0;
-    // The point of edge e from its first half-edge h, with its statistics; false if
-    // it is not finite.
-    auto edge_point = [&](std::uint32_t e, std::uint32_t h, Vec3f& v) {
+    // The point of the edge whose first half-edge is h, with its statistics; false
+    // if it is not finite.
+    auto edge_point = [&](std::uint32_t h, Vec3f& v) {
         detail::StencilRule rule;
         bool tension = false;
-        const D3 q = eval.edge_point(e, h, rule, tension);
+        const D3 q = eval.half_edge_point(h, rule, tension);
         v = {float(q.x), float(q.y), float(q.z)};
         if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) return false;
         st.tension_edges += tension;
@@ -518,14 +518,14 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, const RefineOption
                 const std::uint32_t h = 3 * f + k, e = c.edge_of[h];
                 const bool first = c.twin[h] != kInvalidIndex ? idx[h] < idx[k == 2 ? h - 2 : h + 1]
                                                               : c.edge_half[e] == h;
-                if (first) finite &= edge_point(e, h, np[e]);
+                if (first) finite &= edge_point(h, np[e]);
             }
         }
         if (!finite) {
             // Report the first edge, as the edge loop would.
             Vec3f v;
             for (std::uint32_t e = 0; e < c.edge_count; ++e)
-                if (!edge_point(e, c.edge_half[e], v)) return overflow(e);
+                if (!edge_point(c.edge_half[e], v)) return overflow(e);
         }
     } else {
         out.positions.reserve(nv + new_vertices);
@@ -534,7 +534,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, const RefineOption
         for (std::uint32_t e = 0; e < c.edge_count; ++e) {
             if (!marked[e]) continue;
             Vec3f v;
-            if (!edge_point(e, c.edge_half[e], v)) return overflow(e);
+            if (!edge_point(c.edge_half[e], v)) return overflow(e);
             edge_vertex[e] = static_cast<std::uint32_t>(out.positions.size());
             out.positions.push_back(v);
         }

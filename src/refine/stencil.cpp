@@ -276,8 +276,8 @@ StencilEvaluator::Plan StencilEvaluator::plan(std::uint32_t e) const {
 
 // The hot path: the same decisions as plan(), written out so that nothing is
 // stored per edge (EdgeStencil.TermsReproduceTheEdgePoint keeps the two equal).
-D3 StencilEvaluator::edge_point([[maybe_unused]] std::uint32_t e, std::uint32_t h,
-                                StencilRule& rule, bool& tension_acted) const {
+D3 StencilEvaluator::half_edge_point(std::uint32_t h, StencilRule& rule,
+                                     bool& tension_acted) const {
     tension_acted = false;
     const std::uint32_t* idx = mesh_.indices.data();
     const std::uint32_t a = idx[h], b = idx[next_corner(h)];

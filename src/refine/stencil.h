@@ -45,10 +45,10 @@ public:
 
     /// The new point on edge e; sets `rule` and `tension_acted`.
     D3 edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const {
-        return edge_point(e, conn_.edge_half[e], rule, tension_acted);
+        return half_edge_point(conn_.edge_half[e], rule, tension_acted);
     }
     /// The same, with h = edge_half[e] known (the uniform loop walks the faces).
-    D3 edge_point(std::uint32_t e, std::uint32_t h, StencilRule& rule, bool& tension_acted) const;
+    D3 half_edge_point(std::uint32_t h, StencilRule& rule, bool& tension_acted) const;
 
     /// The weights edge_point(e) applies, appended to `out`: the same rule and
     /// tension decision, with reflected missing vertices expanded into their
