@@ -21,4 +21,10 @@ inline constexpr std::size_t kHugePageAdviceBytes = std::size_t(4) << 20;
 /// does nothing where madvise(MADV_HUGEPAGE) does not exist.
 void advise_huge_pages(void* p, std::size_t bytes) noexcept;
 
+/// The same for a vector's reserved storage (call before writing it).
+template <class Vector>
+void advise_huge_pages(Vector& v) noexcept {
+    advise_huge_pages(v.data(), v.capacity() * sizeof(*v.data()));
+}
+
 }  // namespace meshpost::detail

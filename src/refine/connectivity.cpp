@@ -36,6 +36,32 @@ void boundary_neighbours(const std::uint32_t* idx, Connectivity& c) {
     }
 }
 
+// How a walk around a vertex's fan went: where it began, how many outgoing
+// half-edges have no twin, how many faces it passed, and whether it ran into an
+// open end (rather than coming back to the start).
+struct FanWalk {
+    std::uint32_t start, open_starts, faces;
+    bool reached_end;
+};
+
+// The vertex's kind, valence and fan start, by the same rule on both paths: d
+// outgoing half-edges, open_edges incident boundary or cut edges.
+void set_vertex_fan(Connectivity& c, std::uint32_t v, std::uint32_t d, std::uint32_t open_edges,
+                    const FanWalk& w) {
+    if (open_edges == 0 && w.faces == d && !w.reached_end) {
+        c.vertex_kind[v] = VertexKind::Interior;
+        c.valence[v] = d;
+    } else if (open_edges == 2 && w.open_starts == 1 && w.faces == d && w.reached_end) {
+        c.vertex_kind[v] = VertexKind::Boundary;
+        c.valence[v] = d + 1;
+    } else {
+        c.vertex_kind[v] = VertexKind::NonManifold;
+        c.valence[v] = d;
+        ++c.nonmanifold_vertices;
+    }
+    c.vertex_out[v] = w.start;
+}
+
 // The pairing and the fans of a mesh without degenerate faces, creases or a vertex
 // of degree over kShortList, from each vertex's own list alone: in v's list, the
 // entries with dest y are the half-edges v -> y, and those with third y are in the
@@ -184,18 +210,7 @@ void pair_in_slices(const std::uint32_t* idx, const std::vector<std::uint32_t>& 
             if (r == s0) break;
             k = r;
         }
-        if (open_edges == 0 && faces == d && !reached_end) {
-            c.vertex_kind[v] = VertexKind::Interior;
-            c.valence[v] = d;
-        } else if (open_edges == 2 && open_starts == 1 && faces == d && reached_end) {
-            c.vertex_kind[v] = VertexKind::Boundary;
-            c.valence[v] = d + 1;
-        } else {
-            c.vertex_kind[v] = VertexKind::NonManifold;
-            c.valence[v] = d;
-            ++c.nonmanifold_vertices;
-        }
-        c.vertex_out[v] = hs[s0];
+        set_vertex_fan(c, v, d, open_edges, {hs[s0], open_starts, faces, reached_end});
     }
     // The edges that only go downwards, by their first half-edge.
     std::sort(downward.begin(), downward.end(),
@@ -248,7 +263,7 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
     c.edge_of.resize(nh);  // not initialised yet
     c.edge_half.reserve(nh / 2 + 16);
     c.edge_flags.reserve(nh / 2 + 16);
-    advise_huge_pages(c.edge_half.data(), c.edge_half.capacity() * sizeof(std::uint32_t));
+    advise_huge_pages(c.edge_half);
     if (allow_fast && !crease && max_degree <= kShortList && !degenerate) {
         // The per-vertex path's list holds only the half-edges (4 bytes, not 12):
         // less to scatter, and a third of the memory; their faces give the rest.
@@ -419,18 +434,7 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
                 h = r;
             }
         }
-        if (bd == 0 && faces == d && !reached_end) {
-            c.vertex_kind[v] = VertexKind::Interior;
-            c.valence[v] = d;
-        } else if (bd == 2 && open_starts == 1 && faces == d && reached_end) {
-            c.vertex_kind[v] = VertexKind::Boundary;
-            c.valence[v] = d + 1;
-        } else {
-            c.vertex_kind[v] = VertexKind::NonManifold;
-            c.valence[v] = d;
-            ++c.nonmanifold_vertices;
-        }
-        c.vertex_out[v] = start;
+        set_vertex_fan(c, v, d, bd, {start, open_starts, faces, reached_end});
     }
     return c;
 }

@@ -25,12 +25,6 @@ using detail::prev_corner;
 // Prefetch distance of the uniform edge-point loop, in faces.
 constexpr std::uint32_t kAheadFaces = 8;
 
-// Huge pages for a reserved, not yet written output array (core/huge_pages.h).
-template <class T>
-void huge_pages(std::vector<T>& v) {
-    detail::advise_huge_pages(v.data(), v.capacity() * sizeof(T));
-}
-
 D3 sub(const Vec3f& a, const Vec3f& b) {
     return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z};
 }
@@ -488,7 +482,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, const RefineOption
         // going up, a < b, when it has a twin); only the twin's face and the stencil
         // positions are random accesses.
         out.positions.reserve(std::size_t(nv) + c.edge_count);
-        huge_pages(out.positions);
+        detail::advise_huge_pages(out.positions);
         out.positions.resize(std::size_t(nv) + c.edge_count);
         std::copy(in.positions.begin(), in.positions.end(), out.positions.begin());
         Vec3f* np = out.positions.data() + nv;
@@ -529,7 +523,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, const RefineOption
         }
     } else {
         out.positions.reserve(nv + new_vertices);
-        huge_pages(out.positions);
+        detail::advise_huge_pages(out.positions);
         out.positions.assign(in.positions.begin(), in.positions.end());
         for (std::uint32_t e = 0; e < c.edge_count; ++e) {
             if (!marked[e]) continue;
@@ -569,7 +563,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, const RefineOption
     // Face patterns and geometry.
     std::vector<std::uint8_t> pattern(tables ? nf : 0);
     out.indices.reserve(3 * out_faces);
-    huge_pages(out.indices);
+    detail::advise_huge_pages(out.indices);
     Child ch[4];
     if (!tables) {
         // All 1→4, as children_of(7): (0 3 5) (3 1 4) (5 4 2) (3 4 5).
