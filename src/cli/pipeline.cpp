@@ -15,11 +15,15 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <span>
 #include <sstream>
 #include <thread>
+#include <type_traits>
 
 #include "cli/cli.h"
 #include "core/atomic_file.h"
+#include "core/wire.h"
+#include "core/worker_processes.h"
 #include "meshpost/version.h"
 #include "refine/connectivity.h"
 
@@ -48,13 +52,13 @@ int exit_code_for(const Error& e, bool writing) {
 }
 
 // A progress line on stderr (only when it is a terminal and the work lasts over a
-// second): files in batch mode, refinement levels for a single file.
+// second): files in batch mode, refinement levels for a single file. Its thread
+// starts with start(), or with the first count, so that it is not running while
+// the file is decoded (decoders fork, see io/decode_guard.h).
 class Progress {
 public:
     Progress(std::size_t total, bool enabled, const char* unit)
-        : total_(total), enabled_(enabled), unit_(unit) {
-        if (enabled_) thread_ = std::thread([this] { loop(); });
-    }
+        : total_(total), enabled_(enabled), unit_(unit) {}
     ~Progress() {
         {
             std::lock_guard<std::mutex> lock(m_);
@@ -64,12 +68,28 @@ public:
         if (thread_.joinable()) thread_.join();
         if (shown_) std::fputs("\r\033[K", stderr);
     }
+    void start() {
+        if (!enabled_ || thread_.joinable()) return;
+        std::unique_lock<std::mutex> lock(m_);
+        thread_ = std::thread([this] { loop(); });
+        // Return once the thread is set up and waiting, not while it allocates.
+        cv_.wait(lock, [this] { return running_; });
+    }
     void tick() { ++done_; }
-    void add_total(std::size_t n) { total_ += n; }
+    void set_done(std::size_t n) {
+        done_ = n;
+        start();
+    }
+    void add_total(std::size_t n) {
+        total_ += n;
+        start();
+    }
 
 private:
     void loop() {
         std::unique_lock<std::mutex> lock(m_);
+        running_ = true;
+        cv_.notify_all();
         if (cv_.wait_for(lock, std::chrono::seconds(1), [this] { return stop_; })) return;
         while (!stop_) {
             const std::size_t d = done_, t = total_;
@@ -86,7 +106,7 @@ private:
     bool enabled_;
     const char* unit_;
     std::atomic<std::size_t> done_{0};
-    bool stop_ = false, shown_ = false;
+    bool stop_ = false, shown_ = false, running_ = false;
     std::mutex m_;
     std::condition_variable cv_;
     std::thread thread_;
@@ -207,6 +227,92 @@ struct FileResult {
     Diagnostics diagnostics;
     std::vector<std::uint8_t> stdout_bytes;  ///< for "-o -": written by the main thread
 };
+
+// A FileResult as bytes, for the trip back from a batch worker process.
+std::vector<std::uint8_t> encode_result(const FileResult& r) {
+    detail::ByteWriter w;
+    w.str(r.input);
+    w.str(r.output);
+    w.u8(r.ok ? 1 : 0);
+    w.u32(static_cast<std::uint32_t>(r.exit_code));
+    w.u8(r.error ? 1 : 0);
+    if (r.error) detail::write_error(w, *r.error);
+    for (const std::uint64_t n :
+         {r.input_bytes, r.output_bytes, std::uint64_t{r.shapes}, std::uint64_t{r.faces_in},
+          std::uint64_t{r.faces_out}, std::uint64_t{r.vertices_in}, std::uint64_t{r.vertices_out}})
+        w.u64(n);
+    for (const double t : {r.seconds, r.read_seconds, r.refine_seconds, r.write_seconds}) w.f64(t);
+    w.u64(r.shape_reports.size());
+    for (const ShapeRefineReport& sr : r.shape_reports) {
+        for (const std::size_t n :
+             {sr.shape, sr.faces_in, sr.faces_out, sr.vertices_in, sr.vertices_out})
+            w.u64(n);
+        w.u8(sr.refined ? 1 : 0);
+        static_assert(std::is_trivially_copyable_v<LevelStats>);
+        w.vec(sr.stats.levels);
+        detail::write_diagnostics(w, sr.stats.diagnostics);
+    }
+    w.u64(r.shape_names.size());
+    for (const std::string& name : r.shape_names) w.str(name);
+    detail::write_diagnostics(w, r.diagnostics);
+    w.vec(r.stdout_bytes);
+    return std::move(w.bytes());
+}
+
+bool decode_result(std::span<const std::uint8_t> bytes, FileResult& r) {
+    detail::ByteReader rd(bytes);
+    std::uint8_t ok = 0, has_error = 0;
+    std::uint32_t exit_code = 0;
+    if (!rd.str(r.input) || !rd.str(r.output) || !rd.u8(ok) || !rd.u32(exit_code) ||
+        !rd.u8(has_error))
+        return false;
+    r.ok = ok != 0;
+    r.exit_code = static_cast<int>(exit_code);
+    if (has_error) {
+        Error e;
+        if (!detail::read_error(rd, e)) return false;
+        r.error = std::move(e);
+    }
+    std::uint64_t n[7];
+    for (std::uint64_t& v : n)
+        if (!rd.u64(v)) return false;
+    r.input_bytes = n[0];
+    r.output_bytes = n[1];
+    r.shapes = n[2];
+    r.faces_in = n[3];
+    r.faces_out = n[4];
+    r.vertices_in = n[5];
+    r.vertices_out = n[6];
+    for (double* t : {&r.seconds, &r.read_seconds, &r.refine_seconds, &r.write_seconds})
+        if (!rd.f64(*t)) return false;
+    std::uint64_t reports = 0;
+    if (!rd.u64(reports)) return false;
+    for (std::uint64_t k = 0; k < reports; ++k) {
+        ShapeRefineReport sr;
+        std::uint64_t m[5];
+        std::uint8_t refined = 0;
+        for (std::uint64_t& v : m)
+            if (!rd.u64(v)) return false;
+        if (!rd.u8(refined) || !rd.vec(sr.stats.levels) ||
+            !detail::read_diagnostics(rd, sr.stats.diagnostics))
+            return false;
+        sr.shape = m[0];
+        sr.faces_in = m[1];
+        sr.faces_out = m[2];
+        sr.vertices_in = m[3];
+        sr.vertices_out = m[4];
+        sr.refined = refined != 0;
+        r.shape_reports.push_back(std::move(sr));
+    }
+    std::uint64_t names = 0;
+    if (!rd.u64(names)) return false;
+    for (std::uint64_t k = 0; k < names; ++k) {
+        std::string name;
+        if (!rd.str(name)) return false;
+        r.shape_names.push_back(std::move(name));
+    }
+    return detail::read_diagnostics(rd, r.diagnostics) && rd.vec(r.stdout_bytes) && rd.at_end();
+}
 
 FileResult process(const JobOptions& o, const std::string& input, const std::string& output,
                    unsigned shape_threads, Progress* level_progress) {
@@ -537,34 +643,49 @@ int run_jobs(const JobOptions& o) {
         const bool per_level = inputs.size() == 1;
         Progress progress(per_level ? 0 : inputs.size(), ::isatty(2) && o.verbosity >= 0,
                           per_level ? "levels" : "files");
-        std::atomic<std::size_t> next{0};
-        auto work = [&] {
-            for (std::size_t i = next++; i < inputs.size(); i = next++) {
-                try {
-                    results[i] = process(o, inputs[i], outputs[i], shape_threads,
-                                         per_level ? &progress : nullptr);
-                } catch (const std::bad_alloc&) {
-                    results[i].input = inputs[i];
-                    results[i].output = outputs[i];
-                    results[i].error = make_error(ErrorCode::LimitExceeded, "out of memory",
-                                                  SourceLocation{inputs[i]});
-                    results[i].exit_code = kExitLimit;
-                } catch (const std::exception& e) {
-                    results[i].input = inputs[i];
-                    results[i].output = outputs[i];
-                    results[i].error =
-                        make_error(ErrorCode::Internal, e.what(), SourceLocation{inputs[i]});
-                    results[i].exit_code = kExitInternal;
-                }
-                if (!per_level) progress.tick();
+        auto run_one = [&](std::size_t i) {
+            FileResult r;
+            try {
+                r = process(o, inputs[i], outputs[i], shape_threads,
+                            per_level ? &progress : nullptr);
+            } catch (const std::bad_alloc&) {
+                r = FileResult{};
+                r.error = make_error(ErrorCode::LimitExceeded, "out of memory",
+                                     SourceLocation{inputs[i]});
+                r.exit_code = kExitLimit;
+            } catch (const std::exception& e) {
+                r = FileResult{};
+                r.error = make_error(ErrorCode::Internal, e.what(), SourceLocation{inputs[i]});
+                r.exit_code = kExitInternal;
             }
+            r.input = inputs[i];
+            r.output = outputs[i];
+            return r;
         };
         if (file_threads <= 1) {
-            work();
+            if (!per_level) progress.start();
+            for (std::size_t i = 0; i < inputs.size(); ++i) {
+                results[i] = run_one(i);
+                if (!per_level) progress.tick();
+            }
         } else {
-            std::vector<std::thread> pool;
-            for (unsigned k = 0; k < file_threads; ++k) pool.emplace_back(work);
-            for (auto& t : pool) t.join();
+            // Worker processes, not threads: see core/worker_processes.h.
+            std::vector<detail::TaskOutcome> outcomes = detail::run_in_worker_processes(
+                inputs.size(), file_threads,
+                [&](std::size_t i) { return encode_result(run_one(i)); },
+                [&](std::size_t done) { progress.set_done(done); });
+            for (std::size_t i = 0; i < inputs.size(); ++i) {
+                FileResult& r = results[i];
+                if (outcomes[i].done && decode_result(outcomes[i].bytes, r)) continue;
+                r = FileResult{};
+                r.input = inputs[i];
+                r.output = outputs[i];
+                r.error = make_error(ErrorCode::Internal,
+                                     outcomes[i].done ? "malformed result from its worker process"
+                                                      : outcomes[i].failure,
+                                     SourceLocation{inputs[i]});
+                r.exit_code = kExitInternal;
+            }
         }
     }
 

@@ -39,50 +39,6 @@ std::size_t __sanitizer_get_allocated_size(const volatile void* p);
 
 namespace meshpost::detail {
 
-void ByteWriter::u32(std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) bytes_.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-void ByteWriter::u64(std::uint64_t v) {
-    for (int i = 0; i < 8; ++i) bytes_.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-void ByteWriter::str(const std::string& s) {
-    u64(s.size());
-    raw(s.data(), s.size());
-}
-void ByteWriter::raw(const void* data, std::size_t size) {
-    if (size == 0) return;
-    const auto* p = static_cast<const std::uint8_t*>(data);
-    bytes_.insert(bytes_.end(), p, p + size);
-}
-
-bool ByteReader::raw(void* data, std::size_t size) {
-    if (size > bytes_.size() - pos_) return false;
-    if (size > 0) std::memcpy(data, bytes_.data() + pos_, size);
-    pos_ += size;
-    return true;
-}
-bool ByteReader::u8(std::uint8_t& v) { return raw(&v, 1); }
-bool ByteReader::u32(std::uint32_t& v) {
-    std::uint8_t b[4];
-    if (!raw(b, 4)) return false;
-    v = 0;
-    for (int i = 0; i < 4; ++i) v |= std::uint32_t{b[i]} << (8 * i);
-    return true;
-}
-bool ByteReader::u64(std::uint64_t& v) {
-    std::uint8_t b[8];
-    if (!raw(b, 8)) return false;
-    v = 0;
-    for (int i = 0; i < 8; ++i) v |= std::uint64_t{b[i]} << (8 * i);
-    return true;
-}
-bool ByteReader::str(std::string& s) {
-    std::uint64_t n = 0;
-    if (!u64(n) || n > bytes_.size() - pos_) return false;
-    s.resize(static_cast<std::size_t>(n));
-    return raw(s.data(), s.size());
-}
-
 void write_mesh(ByteWriter& w, const Mesh& mesh) {
     w.vec(mesh.positions);
     w.vec(mesh.indices);
@@ -118,22 +74,6 @@ bool read_mesh(ByteReader& r, Mesh& mesh) {
 namespace {
 
 constexpr int kExitOverBudget = 86;  // the allocator hook's exit status (sanitizer builds)
-
-void write_location(ByteWriter& w, const SourceLocation& l) {
-    w.str(l.file);
-    w.u32(l.line);
-    w.u32(l.column);
-    w.u64(l.byte_offset);
-    w.u8(l.has_byte_offset ? 1 : 0);
-}
-
-bool read_location(ByteReader& r, SourceLocation& l) {
-    std::uint8_t has = 0;
-    if (!r.str(l.file) || !r.u32(l.line) || !r.u32(l.column) || !r.u64(l.byte_offset) || !r.u8(has))
-        return false;
-    l.has_byte_offset = has != 0;
-    return true;
-}
 
 #ifdef MESHPOST_ASAN
 // Sanitizer builds: RLIMIT_AS cannot be used (the shadow memory alone is terabytes
@@ -214,9 +154,7 @@ std::string mib(std::uint64_t bytes) { return std::to_string(bytes >> 20) + " Mi
             w.vec(*r);
         } else {
             w.u8(1);
-            w.u8(static_cast<std::uint8_t>(r.error().code));
-            w.str(r.error().message);
-            write_location(w, r.error().where);
+            write_error(w, r.error());
         }
     } catch (const std::bad_alloc&) {
         w = ByteWriter();
@@ -224,16 +162,10 @@ std::string mib(std::uint64_t bytes) { return std::to_string(bytes >> 20) + " Mi
     } catch (const std::exception& e) {
         w = ByteWriter();
         w.u8(1);
-        w.u8(static_cast<std::uint8_t>(ErrorCode::Internal));
-        w.str(std::string("decoder threw: ") + e.what());
-        write_location(w, ctx.at());
+        write_error(w, make_error(ErrorCode::Internal, std::string("decoder threw: ") + e.what(),
+                                  ctx.at()));
     }
-    w.u64(diagnostics.size());
-    for (const Diagnostic& d : diagnostics) {
-        w.u8(static_cast<std::uint8_t>(d.kind));
-        w.str(d.message);
-        write_location(w, d.where);
-    }
+    write_diagnostics(w, diagnostics);
     _exit(write_all(fd, w.bytes()) ? 0 : 3);
 }
 
@@ -348,21 +280,12 @@ Result<std::vector<std::uint8_t>> run_guarded(
     if (ok && tag == 0) {
         ok = r.vec(payload);
     } else if (ok && tag == 1) {
-        std::uint8_t ec = 0;
-        ok = r.u8(ec) && r.str(error.message) && read_location(r, error.where) &&
-             ec <= static_cast<std::uint8_t>(ErrorCode::Internal);
-        error.code = static_cast<ErrorCode>(ec);
+        ok = read_error(r, error);
     }
-    std::uint64_t count = 0;
-    ok = ok && r.u64(count);
-    for (std::uint64_t i = 0; ok && i < count; ++i) {
-        Diagnostic d;
-        std::uint8_t kind = 0;
-        ok = r.u8(kind) && r.str(d.message) && read_location(r, d.where) &&
-             kind <= static_cast<std::uint8_t>(Diagnostic::Kind::Note);
-        d.kind = static_cast<Diagnostic::Kind>(kind);
-        if (ok && ctx.diagnostics) ctx.diagnostics->push_back(std::move(d));
-    }
+    Diagnostics diagnostics;
+    ok = ok && read_diagnostics(r, diagnostics);
+    if (ok && ctx.diagnostics)
+        for (Diagnostic& d : diagnostics) ctx.diagnostics->push_back(std::move(d));
     if (!ok || !r.at_end())
         return make_error(ErrorCode::Internal, "malformed result from the " + what + " decoder",
                           ctx.at());

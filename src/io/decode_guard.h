@@ -4,6 +4,12 @@
 // passes its result back as bytes through a memfd; a child that runs out of budget
 // or crashes becomes a clean error in the parent.
 //
+// fork() is safe here in a single-threaded process and, with glibc's malloc (which
+// takes its locks around fork), in a threaded one. gcc 12's libasan does not: a
+// child forked while another thread holds an allocator lock blocks for good. The
+// CLI therefore runs batch jobs in single-threaded worker processes
+// (core/worker_processes.h), not threads.
+//
 // Memory is capped with RLIMIT_AS (current address space + budget); in sanitizer
 // builds, which reserve terabytes of shadow memory, with an allocator hook instead.
 // CPU time is capped with RLIMIT_CPU.
@@ -11,54 +17,13 @@
 
 #include <cstdint>
 #include <functional>
-#include <span>
 #include <string>
 #include <vector>
 
+#include "core/wire.h"
 #include "io/formats.h"
 
 namespace meshpost::detail {
-
-/// Little-endian byte writer/reader for passing results between processes.
-class ByteWriter {
-public:
-    void u8(std::uint8_t v) { bytes_.push_back(v); }
-    void u32(std::uint32_t v);
-    void u64(std::uint64_t v);
-    void str(const std::string& s);
-    void raw(const void* data, std::size_t size);
-    template <class T>
-    void vec(const std::vector<T>& v) {
-        u64(v.size());
-        raw(v.data(), v.size() * sizeof(T));
-    }
-    std::vector<std::uint8_t>& bytes() noexcept { return bytes_; }
-
-private:
-    std::vector<std::uint8_t> bytes_;
-};
-
-class ByteReader {
-public:
-    explicit ByteReader(std::span<const std::uint8_t> bytes) : bytes_(bytes) {}
-    bool u8(std::uint8_t& v);
-    bool u32(std::uint32_t& v);
-    bool u64(std::uint64_t& v);
-    bool str(std::string& s);
-    bool raw(void* data, std::size_t size);
-    template <class T>
-    bool vec(std::vector<T>& v) {
-        std::uint64_t n = 0;
-        if (!u64(n) || n > (bytes_.size() - pos_) / sizeof(T)) return false;
-        v.resize(static_cast<std::size_t>(n));
-        return raw(v.data(), v.size() * sizeof(T));
-    }
-    bool at_end() const noexcept { return pos_ == bytes_.size(); }
-
-private:
-    std::span<const std::uint8_t> bytes_;
-    std::size_t pos_ = 0;
-};
 
 void write_mesh(ByteWriter& w, const Mesh& mesh);
 bool read_mesh(ByteReader& r, Mesh& mesh);
