@@ -254,16 +254,20 @@ TEST(DecodeGuard, ChildResultAndDiagnosticsComeBack) {
     auto r = detail::run_guarded(
         [](const detail::ReadContext& c) -> Result<std::vector<std::uint8_t>> {
             c.report(Diagnostic::Kind::Repair, "welded 3 vertices", c.at(4, 2));
+            // Every kind, the last one included, survives the trip.
+            c.report(Diagnostic::Kind::Warning, "DEF shadows an earlier one", c.at(7, 1));
             return std::vector<std::uint8_t>{1, 2, 3, 250};
         },
         ctx, "Test");
     ASSERT_TRUE(r) << r.error().to_string();
     EXPECT_EQ(*r, (std::vector<std::uint8_t>{1, 2, 3, 250}));
-    ASSERT_EQ(diags.size(), 1u);
+    ASSERT_EQ(diags.size(), 2u);
     EXPECT_EQ(diags[0].kind, Diagnostic::Kind::Repair);
     EXPECT_EQ(diags[0].message, "welded 3 vertices");
     EXPECT_EQ(diags[0].where.line, 4u);
     EXPECT_EQ(diags[0].where.column, 2u);
+    EXPECT_EQ(diags[1].kind, Diagnostic::Kind::Warning);
+    EXPECT_EQ(diags[1].where.line, 7u);
 }
 
 TEST(DecodeGuard, ChildErrorComesBackAsIs) {
