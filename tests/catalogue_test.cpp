@@ -257,6 +257,58 @@ TEST(CatalogueTable, CoversEveryBadFixture) {
     EXPECT_GE(files, 25u);
 }
 
+// T8: repeated positions under different indices are not welded (no silent
+// weld): the two triangles of t8_duplicate_vertices.off stay two sheets, each
+// refined on its own, so every edge of both is a boundary.
+TEST(CatalogueT8, DuplicateVerticesAreNotWelded) {
+    auto r = read_scene(kBad / "t8_duplicate_vertices.off");
+    ASSERT_TRUE(r.has_value()) << r.error().to_string();
+    ASSERT_EQ(r->scene.shapes.size(), 1u);
+    EXPECT_EQ(r->scene.shapes[0].mesh.vertex_count(), 6u);
+    RefineOptions o;
+    o.levels = 1;
+    o.uniform = true;
+    auto refined = refine(r->scene, o);
+    ASSERT_TRUE(refined.has_value()) << refined.error().to_string();
+    const LevelStats& level = refined->shapes[0].stats.levels.at(0);
+    EXPECT_EQ(level.edges, 6u);
+    EXPECT_EQ(level.boundary_edges, 6u) << "the shared diagonal was welded";
+    EXPECT_EQ(refined->scene.shapes[0].mesh.vertex_count(), 12u);  // 6 + 3 per sheet
+}
+
+// N7: zero-length input normals never come out as NaN; refined normals are unit.
+TEST(CatalogueN7, ZeroLengthNormalsGiveUnitNormals) {
+    auto r = read_scene(kBad / "n7_zero_normals.wrl");
+    ASSERT_TRUE(r.has_value()) << r.error().to_string();
+    auto refined = refine(r->scene, RefineOptions{});
+    ASSERT_TRUE(refined.has_value()) << refined.error().to_string();
+    const AttributeChannel* n = refined->scene.shapes.at(0).mesh.find(AttributeKind::Normal);
+    ASSERT_NE(n, nullptr) << "the normals were dropped";
+    ASSERT_FALSE(n->values.empty());
+    for (std::size_t i = 0; i + 2 < n->values.size(); i += 3) {
+        const double x = n->values[i], y = n->values[i + 1], z = n->values[i + 2];
+        ASSERT_TRUE(std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) << "normal " << i / 3;
+        EXPECT_NEAR(std::sqrt(x * x + y * y + z * z), 1.0, 1e-5) << "normal " << i / 3;
+    }
+}
+
+// V4: an over-long token is a limit error at its line and column, found without
+// reading it whole (generated at test time: 70 kB and 20 MB identifiers).
+TEST(CatalogueV4, OverLongTokenIsALimitErrorAtItsPlace) {
+    for (const std::size_t length : {std::size_t{70'000}, std::size_t{20'000'000}}) {
+        const std::string doc = "#VRML V2.0 utf8\nTransform {\n  children DEF " +
+                                std::string(length, 'A') + " Group {} }\n";
+        const std::vector<std::uint8_t> bytes(doc.begin(), doc.end());
+        auto r = read_scene(bytes, "long.wrl");
+        ASSERT_FALSE(r.has_value()) << length;
+        EXPECT_EQ(r.error().code, ErrorCode::LimitExceeded) << r.error().to_string();
+        EXPECT_EQ(r.error().where.line, 3u) << r.error().to_string();
+        EXPECT_EQ(r.error().where.column, 16u) << r.error().to_string();
+        EXPECT_NE(r.error().message.find("longer than"), std::string::npos)
+            << r.error().to_string();
+    }
+}
+
 // X4: a 12 MB coordIndex attribute (past the 10 MB some XML parsers stop at) is
 // read, its numbers parsed in place; what bounds it is --max-input-bytes and
 // --max-faces, each an error before the mesh is built.
