@@ -5,9 +5,12 @@
 
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstring>
+#include <fstream>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -84,6 +87,50 @@ TEST(WorkerProcesses, AWorkerThatDiesCostsOnlyItsTask) {
                 EXPECT_EQ(read_back(out[i]).index, i);
             }
         }
+    }
+}
+
+// A dead process not yet reaped (by init, once its parent is gone).
+bool is_zombie(pid_t pid) {
+    std::ifstream stat("/proc/" + std::to_string(pid) + "/stat");
+    std::string line;
+    std::getline(stat, line);
+    const auto paren = line.rfind(')');
+    return paren != std::string::npos && paren + 2 < line.size() && line[paren + 2] == 'Z';
+}
+
+// `timeout meshpost ...` kills only the parent: its workers must not run on.
+TEST(WorkerProcesses, WorkersDieWithTheParent) {
+    int fds[2];
+    ASSERT_EQ(pipe(fds), 0);
+    const pid_t parent = fork();
+    ASSERT_GE(parent, 0);
+    if (parent == 0) {
+        ::close(fds[0]);
+        detail::run_in_worker_processes(
+            2, 2,
+            [&](std::size_t) {
+                const pid_t me = getpid();
+                if (::write(fds[1], &me, sizeof me) != sizeof me) _exit(1);
+                sleep(60);
+                return std::vector<std::uint8_t>{};
+            },
+            [](std::size_t) {});
+        _exit(0);
+    }
+    ::close(fds[1]);
+    pid_t workers[2] = {0, 0};
+    for (pid_t& w : workers) ASSERT_EQ(::read(fds[0], &w, sizeof w), ssize_t{sizeof w});
+    ::close(fds[0]);
+    kill(parent, SIGKILL);
+    waitpid(parent, nullptr, 0);
+    for (const pid_t w : workers) {
+        bool gone = false;
+        for (int k = 0; k < 500 && !gone; ++k) {
+            gone = kill(w, 0) != 0 || is_zombie(w);
+            if (!gone) usleep(10000);
+        }
+        EXPECT_TRUE(gone) << "worker " << w << " outlived its parent";
     }
 }
 

@@ -1,6 +1,7 @@
 #include "core/worker_processes.h"
 
 #include <sys/mman.h>
+#include <sys/prctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -87,7 +88,11 @@ std::vector<TaskOutcome> run_in_worker_processes(
 
     // A worker: take indices until none are left; append [index][size][bytes] to
     // its memfd after each task, so that a later crash loses only the task it hits.
+    const pid_t parent = getpid();
     auto worker_main = [&](std::uint32_t slot, int fd) {
+        // Die with the parent, as threads would: `timeout meshpost ...` kills only it.
+        prctl(PR_SET_PDEATHSIG, SIGKILL);
+        if (getppid() != parent) _exit(0);
         for (std::uint64_t i = board->next++; i < count; i = board->next++) {
             owner[i].store(slot + 1);
             std::vector<std::uint8_t> bytes;
