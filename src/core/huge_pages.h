@@ -21,6 +21,15 @@ inline constexpr std::size_t kHugePageAdviceBytes = std::size_t(4) << 20;
 /// does nothing where madvise(MADV_HUGEPAGE) does not exist.
 void advise_huge_pages(void* p, std::size_t bytes) noexcept;
 
+/// A block of at least `bytes` (>= kHugePageAdviceBytes) that starts on a huge-page
+/// boundary, advised for huge pages as a whole, so that no part of it is faulted
+/// in 4 KiB pages (a malloc'd block's unaligned head and tail are, up to 2 MiB
+/// each). Throws std::bad_alloc. Sanitizer builds use operator new instead, so
+/// that the sanitizer still sees every access.
+void* allocate_huge(std::size_t bytes);
+/// Frees a block from allocate_huge(bytes) with the same bytes.
+void free_huge(void* p, std::size_t bytes) noexcept;
+
 /// The same for a vector's reserved storage (call before writing it).
 template <class Vector>
 void advise_huge_pages(Vector& v) noexcept {

@@ -28,8 +28,8 @@ inline constexpr std::uint32_t prev_corner(std::uint32_t h) noexcept {
 
 /// An allocator that leaves elements default-initialised (for trivial types: not
 /// written) when a table is sized, for tables that are then written in full: the
-/// zero-fill would be a pass over tens of MB on a large mesh. Large blocks ask for
-/// huge pages before their first write (core/huge_pages.h).
+/// zero-fill would be a pass over tens of MB on a large mesh. Large blocks are
+/// whole, aligned huge pages (core/huge_pages.h allocate_huge).
 template <class T>
 struct UninitializedAllocator : std::allocator<T> {
     template <class U>
@@ -40,9 +40,16 @@ struct UninitializedAllocator : std::allocator<T> {
     template <class U>
     UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}
     T* allocate(std::size_t n) {
-        T* p = std::allocator<T>::allocate(n);
-        advise_huge_pages(p, n * sizeof(T));
-        return p;
+        if (n > std::size_t(-1) / sizeof(T)) throw std::bad_alloc();
+        if (n * sizeof(T) >= kHugePageAdviceBytes)
+            return static_cast<T*>(allocate_huge(n * sizeof(T)));
+        return std::allocator<T>::allocate(n);
+    }
+    void deallocate(T* p, std::size_t n) noexcept {
+        if (n * sizeof(T) >= kHugePageAdviceBytes)
+            free_huge(p, n * sizeof(T));
+        else
+            std::allocator<T>::deallocate(p, n);
     }
     template <class U>
     void construct(U* p) noexcept {
@@ -81,19 +88,19 @@ struct Connectivity {
     /// Per half-edge: the vertex of twin's face off the edge (indices[prev(twin)]),
     /// or kInvalidIndex without twin; the butterfly's wings without a walk.
     Table<std::uint32_t> across;
-    Table<std::uint32_t> edge_of;          ///< per half-edge: edge id
-    std::vector<std::uint32_t> edge_half;  ///< per edge: its first half-edge
-    std::vector<std::uint8_t> edge_flags;  ///< per edge: EdgeFlag bits
-    std::vector<VertexKind> vertex_kind;
+    Table<std::uint32_t> edge_of;    ///< per half-edge: edge id
+    Table<std::uint32_t> edge_half;  ///< per edge: its first half-edge
+    Table<std::uint8_t> edge_flags;  ///< per edge: EdgeFlag bits
+    Table<VertexKind> vertex_kind;
     /// Interior: any outgoing half-edge. Boundary: the outgoing half-edge that
     /// starts the fan (rotating with twin(prev(h)) visits the whole fan).
-    std::vector<std::uint32_t> vertex_out;
+    Table<std::uint32_t> vertex_out;
     /// Interior: number of ring vertices (= faces). Boundary: faces + 1.
-    std::vector<std::uint32_t> valence;
+    Table<std::uint32_t> valence;
     /// Per vertex: the other endpoints of its boundary/cut edges (first two), and
     /// how many such edges it has.
-    std::vector<std::uint32_t> boundary_next;  ///< 2 per vertex
-    std::vector<std::uint8_t> boundary_degree;
+    Table<std::uint32_t> boundary_next;  ///< 2 per vertex
+    Table<std::uint8_t> boundary_degree;
     std::uint32_t boundary_edges = 0;
     std::uint32_t nonmanifold_edges = 0;
     std::uint32_t nonmanifold_vertices = 0;

@@ -546,13 +546,12 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, const RefineOption
         // The faces need edge_of only: give the rest back before the largest
         // allocation of the level (1.1M -> 4.4M faces: 48 of 62 MB, before 53 MB of
         // indices).
-        detail::Table<std::uint32_t>().swap(c.twin);
-        detail::Table<std::uint32_t>().swap(c.across);
-        for (auto* v : {&c.edge_half, &c.vertex_out, &c.valence, &c.boundary_next})
-            std::vector<std::uint32_t>().swap(*v);
-        std::vector<std::uint8_t>().swap(c.edge_flags);
-        std::vector<std::uint8_t>().swap(c.boundary_degree);
-        std::vector<detail::VertexKind>().swap(c.vertex_kind);
+        for (auto* v :
+             {&c.twin, &c.across, &c.edge_half, &c.vertex_out, &c.valence, &c.boundary_next})
+            detail::Table<std::uint32_t>().swap(*v);
+        detail::Table<std::uint8_t>().swap(c.edge_flags);
+        detail::Table<std::uint8_t>().swap(c.boundary_degree);
+        detail::Table<detail::VertexKind>().swap(c.vertex_kind);
         std::vector<std::uint8_t>().swap(marked);
         // Nor the stencils, nor (when it is this function's to give) the input's
         // positions: out.positions begins with a copy of them.

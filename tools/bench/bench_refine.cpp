@@ -4,14 +4,17 @@
 // memory of one run in a fresh forked child (every page new, as in a command-line
 // run; VmHWM minus the resident size before the job), and their ratios.
 //
-// Usage: meshpost_bench [MESH.obj|.off|.ply] [--quick] [--profile N]
+// Usage: meshpost_bench [MESH.obj|.off|.ply] [--quick] [--profile N] [--cold N]
 //   default mesh: ../shared/models/common-3d-test-models/stanford-bunny.obj
 //   --profile N: only refine the large mesh one uniform level with meshpost, N times
 //   (for perf/callgrind; prints the per-run time, no OpenMesh, no ratios).
 //   --profile-adaptive N: the same with the adaptive case (2 levels).
+//   --cold N: the same uniform level in N fresh children, each printing its wall
+//   time and page faults (a huge page counts as one).
 // Cases: the mesh (~70k faces) and the mesh after 2 uniform levels (~1.1M faces),
 // uniform levels 1, 2, 3 (only 1 for the large mesh) and adaptive (default schedule).
 #include <malloc.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -115,7 +118,7 @@ int main(int argc, char** argv) {
     std::string path =
         std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
     bool quick = false;
-    int profile_runs = 0;
+    int profile_runs = 0, cold_runs = 0;
     bool profile_adaptive = false;
     for (int i = 1; i < argc; ++i) {
         if (std::strcmp(argv[i], "--quick") == 0)
@@ -125,6 +128,8 @@ int main(int argc, char** argv) {
                  i + 1 < argc) {
             profile_adaptive = std::strcmp(argv[i], "--profile-adaptive") == 0;
             profile_runs = std::atoi(argv[++i]);
+        } else if (std::strcmp(argv[i], "--cold") == 0 && i + 1 < argc) {
+            cold_runs = std::atoi(argv[++i]);
         } else
             path = argv[i];
     }
@@ -159,6 +164,29 @@ int main(int argc, char** argv) {
                         r ? r->mesh.face_count() : 0,
                         std::chrono::duration<double>(clock_type::now() - t0).count(),
                         cpu_seconds() - c0);
+        }
+        return 0;
+    }
+
+    if (cold_runs > 0) {
+        // The 1.1M uniform level in fresh children: wall time and the page faults
+        // the run takes (a huge page counts as one).
+        for (int i = 0; i < cold_runs; ++i) {
+            const pid_t pid = fork();
+            if (pid == 0) {
+                rusage u0{}, u1{};
+                getrusage(RUSAGE_SELF, &u0);
+                const auto t0 = clock_type::now();
+                auto r = refine(big, options(1, true));
+                const double t = std::chrono::duration<double>(clock_type::now() - t0).count();
+                getrusage(RUSAGE_SELF, &u1);
+                std::printf("cold %zu -> %zu faces: %.3f s, %ld page faults\n", big.face_count(),
+                            r ? r->mesh.face_count() : 0, t, u1.ru_minflt - u0.ru_minflt);
+                std::fflush(stdout);
+                _exit(0);
+            }
+            int st = 0;
+            waitpid(pid, &st, 0);
         }
         return 0;
     }
