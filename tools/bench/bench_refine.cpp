@@ -1,8 +1,9 @@
 // meshpost vs OpenMesh's ModifiedButterflyT on the same meshes in the same run.
 // Reports, for both under the same conditions: the warm time (best of the same
 // number of runs, freed memory kept by the allocator), the cold time and the peak
-// memory of one run in a fresh forked child (every page new, as in a command-line
-// run; VmHWM minus the resident size before the job), and their ratios.
+// memory in fresh forked children (every page new, as in a command-line run; the
+// median of 3 runs each; VmHWM minus the resident size before the job), and their
+// ratios.
 //
 // Usage: meshpost_bench [MESH.obj|.off|.ply] [--quick] [--profile N] [--cold N]
 //   default mesh: ../shared/models/common-3d-test-models/stanford-bunny.obj
@@ -20,6 +21,7 @@
 
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Tools/Subdivider/Uniform/ModifiedButterFlyT.hh>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -217,19 +219,34 @@ int main(int argc, char** argv) {
         mbs(static_cast<std::size_t>(levels));
         mbs.detach();
     };
-    // Cold: each job once in a fresh child, every page new (as a command-line run).
+    // Cold: each job in fresh children, every page new (as a command-line run); the
+    // median of kColdRuns, the two peers' children interleaved.
+    constexpr int kColdRuns = 3;
+    auto median = [](std::vector<ChildRun> runs) {
+        ChildRun m;
+        std::sort(runs.begin(), runs.end(),
+                  [](const ChildRun& a, const ChildRun& b) { return a.seconds < b.seconds; });
+        m.seconds = runs[runs.size() / 2].seconds;
+        std::sort(runs.begin(), runs.end(),
+                  [](const ChildRun& a, const ChildRun& b) { return a.mib < b.mib; });
+        m.mib = runs[runs.size() / 2].mib;
+        return m;
+    };
     std::vector<std::pair<ChildRun, ChildRun>> cold;  // per case: meshpost, OpenMesh
     for (const Case& c : cases) {
         const RefineOptions o = options(c.levels, c.uniform);
         const OpenMeshTriMesh om_in = to_openmesh(*c.mesh);
-        const ChildRun ours = child_run([] {}, [&] { auto r = refine(*c.mesh, o); });
-        OpenMeshTriMesh om;
-        const ChildRun theirs = child_run([] {},
-                                          [&] {
-                                              om = om_in;
-                                              openmesh_job(om, c.levels);
-                                          });
-        cold.emplace_back(ours, theirs);
+        std::vector<ChildRun> ours, theirs;
+        for (int k = 0; k < kColdRuns; ++k) {
+            ours.push_back(child_run([] {}, [&] { auto r = refine(*c.mesh, o); }));
+            OpenMeshTriMesh om;
+            theirs.push_back(child_run([] {},
+                                       [&] {
+                                           om = om_in;
+                                           openmesh_job(om, c.levels);
+                                       }));
+        }
+        cold.emplace_back(median(ours), median(theirs));
     }
     // Warm: the best of the same number of runs for both, freed memory kept.
     keep_freed_memory();
