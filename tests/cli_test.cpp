@@ -334,3 +334,28 @@ TEST(Cli, InfoDescribesTheMesh) {
     CliRun t = sh("meshpost info " + kKnot);
     EXPECT_NE(t.out.find("valence 6:768"), std::string::npos) << t.out;
 }
+
+// T8: repeated positions are welded only on request, and the weld is reported.
+TEST(Cli, WeldIsOnRequestAndReported) {
+    TempDir d;
+    const std::string in = "fixtures/bad/t8_duplicate_vertices.off";
+    CliRun plain =
+        sh("meshpost refine " + in + " --levels 1 -o " + (d.path / "a.off").string() + " -v");
+    ASSERT_EQ(plain.code, 0) << plain.err;
+    EXPECT_EQ(plain.err.find("weld"), std::string::npos) << plain.err;
+    EXPECT_NE(plain.err.find("6 -> "), std::string::npos) << plain.err;  // 6 vertices in
+    CliRun welded =
+        sh("meshpost refine " + in + " --weld 0 --levels 1 -v -o " + (d.path / "b.off").string());
+    ASSERT_EQ(welded.code, 0) << welded.err;
+    EXPECT_NE(welded.err.find("repair: --weld 0: shape \"t8_duplicate_vertices\": 6 -> 4 vertices"),
+              std::string::npos)
+        << welded.err;
+    CliRun strict =
+        sh("meshpost refine " + in + " --weld 0 --strict -o " + (d.path / "c.off").string());
+    EXPECT_EQ(strict.code, 1) << strict.err;
+    EXPECT_FALSE(fs::exists(d.path / "c.off"));
+    CliRun bad = sh("meshpost refine " + in + " --weld -1 -o " + (d.path / "e.off").string());
+    EXPECT_EQ(bad.code, 2) << bad.err;
+    EXPECT_NE(bad.err.find("expects a distance >= 0"), std::string::npos) << bad.err;
+    EXPECT_FALSE(fs::exists(d.path / "e.off"));
+}

@@ -96,6 +96,23 @@ Status validate(const Mesh& mesh);
 /// Attribute channels bound per face or corner are compacted with them.
 std::size_t drop_index_degenerate_faces(Mesh& mesh);
 
+/// What weld_vertices() did.
+struct WeldReport {
+    std::size_t vertices_before = 0, vertices_after = 0;
+    std::size_t faces_dropped = 0;  ///< faces left with a repeated vertex
+};
+
+/// Merges vertices whose positions are within `eps` (Euclidean; 0 = equal
+/// positions) and whose per-vertex attribute values are all equal, so that a
+/// seam (two UVs at one point) stays open. Greedy in vertex order: a vertex joins
+/// the lowest-numbered earlier kept vertex within reach, so the result does not
+/// depend on anything but the mesh. Unreferenced vertices stay. Faces that end
+/// with a repeated vertex are dropped (drop_index_degenerate_faces).
+/// O(V + F) expected time.
+/// \return Usage if eps is negative or not finite, or so small against the
+///         coordinates that the grid cells would not fit in 62 bits.
+Result<WeldReport> weld_vertices(Mesh& mesh, double eps);
+
 /// Area-weighted per-vertex normals of the geometry (unit length; zero-area
 /// neighbourhoods give (0,0,1)).
 std::vector<Vec3f> vertex_normals(const Mesh& mesh);

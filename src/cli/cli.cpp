@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -66,6 +67,18 @@ void add_io_options(CLI::App& cmd, JobOptions& o) {
         "-q,--quiet", [&o] { o.verbosity = -1; }, "No summary line");
     cmd.add_option("--report", o.report, "Write a JSON report (schema: docs/report-schema.json)");
     cmd.add_flag("--strict", o.strict, "Turn repairs and losses into errors");
+    cmd.add_option("--weld", o.weld,
+                   "Merge vertices within this distance (0: equal positions) whose per-vertex "
+                   "attributes are equal; reported as a repair")
+        ->type_name("EPS")
+        ->check(
+            [](const std::string& v) -> std::string {
+                char* end = nullptr;
+                const double d = std::strtod(v.c_str(), &end);
+                if (end != v.c_str() && *end == '\0' && d >= 0 && std::isfinite(d)) return "";
+                return "expects a distance >= 0, e.g. 0 or 1e-6";
+            },
+            "EPS >= 0");
     Limits& l = o.read_options.limits;
     cmd.add_option("--max-input-bytes", l.max_input_bytes, "Limit on input size")
         ->default_val(l.max_input_bytes);

@@ -364,6 +364,22 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
                                                          " (raise it with --max-vertices)"),
                 false);
     }
+    if (o.weld) {
+        for (Shape& s : scene.shapes) {
+            if (s.mode != PrimitiveMode::Triangles) continue;
+            auto w = weld_vertices(s.mesh, *o.weld);
+            if (!w) return fail(std::move(w).error(), false);
+            if (w->vertices_after == w->vertices_before) continue;
+            char eps[32];
+            std::snprintf(eps, sizeof eps, "%g", *o.weld);
+            std::string what = std::string("--weld ") + eps + ": shape \"" + s.name +
+                               "\": " + std::to_string(w->vertices_before) + " -> " +
+                               std::to_string(w->vertices_after) + " vertices";
+            if (w->faces_dropped > 0)
+                what += ", " + std::to_string(w->faces_dropped) + " faces that collapsed dropped";
+            r.diagnostics.push_back({Diagnostic::Kind::Repair, what, SourceLocation{input}});
+        }
+    }
     if (o.refine) {
         RefineOptions ro_levels = o.refine_options;
         if (level_progress) {
@@ -495,6 +511,7 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
                        {"a", ro.tension.a},
                        {"C", ro.tension.c},
                        {"alpha", ro.tension.alpha}};
+    opts["weld"] = o.weld ? json(*o.weld) : json(nullptr);
     j["options"] = opts;
     json files = json::array();
     for (const FileResult& r : results) {

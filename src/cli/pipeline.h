@@ -28,7 +28,8 @@ struct JobOptions {
     int verbosity = 0;   ///< -1 quiet, 0 summary, 1 -v, 2 -vv
     bool stats = false;  ///< --stats: per-level table
     bool strict = false;
-    std::string report;  ///< --report FILE.json
+    std::optional<double> weld;  ///< --weld EPS: merge vertices before refining
+    std::string report;          ///< --report FILE.json
     std::string command_line;
 };
 

@@ -3,7 +3,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <string>
+#include <unordered_map>
 
 namespace meshpost {
 
@@ -125,6 +127,129 @@ std::size_t drop_index_degenerate_faces(Mesh& mesh) {
         if (ch.binding == Binding::PerCorner) ch.indices.resize(3 * kept);
     }
     return faces - kept;
+}
+
+namespace {
+struct Cell {
+    std::int64_t x, y, z;
+    friend bool operator==(const Cell&, const Cell&) = default;
+};
+struct CellHash {
+    std::size_t operator()(const Cell& c) const noexcept {
+        std::uint64_t h = static_cast<std::uint64_t>(c.x) * 0x9E3779B97F4A7C15ull;
+        h ^= static_cast<std::uint64_t>(c.y) * 0xC2B2AE3D27D4EB4Full + (h << 6) + (h >> 2);
+        h ^= static_cast<std::uint64_t>(c.z) * 0x165667B19E3779F9ull + (h << 6) + (h >> 2);
+        return static_cast<std::size_t>(h);
+    }
+};
+}  // namespace
+
+Result<WeldReport> weld_vertices(Mesh& mesh, double eps) {
+    if (!(eps >= 0) || !std::isfinite(eps))
+        return make_error(ErrorCode::Usage,
+                          "weld distance must be finite and >= 0, not " + std::to_string(eps));
+    WeldReport report;
+    const std::size_t nv = mesh.vertex_count();
+    report.vertices_before = report.vertices_after = nv;
+    if (nv == 0) return report;
+    for (const std::uint32_t i : mesh.indices)
+        if (i >= nv)
+            return make_error(ErrorCode::InvalidMesh, "weld: index " + std::to_string(i) +
+                                                          " is past the " + std::to_string(nv) +
+                                                          " vertices");
+    // Grid cells of size eps (eps = 0: the position itself, -0 as +0); the cell
+    // coordinates are range-checked before the cast (ROBUSTNESS.md N5).
+    constexpr double kMaxCell = 4.0e18;  // well inside int64
+    auto cell_of = [&](const Vec3f& p, Cell& c) {
+        if (eps == 0) {
+            auto bits = [](float v) {
+                std::uint32_t b = 0;
+                const float z = v == 0 ? 0.0f : v;
+                std::memcpy(&b, &z, sizeof b);
+                return std::int64_t{b};
+            };
+            c = {bits(p.x), bits(p.y), bits(p.z)};
+            return true;
+        }
+        const double q[3] = {std::floor(p.x / eps), std::floor(p.y / eps), std::floor(p.z / eps)};
+        for (const double v : q)
+            if (!(std::fabs(v) < kMaxCell)) return false;
+        c = {static_cast<std::int64_t>(q[0]), static_cast<std::int64_t>(q[1]),
+             static_cast<std::int64_t>(q[2])};
+        return true;
+    };
+    std::vector<const AttributeChannel*> per_vertex;
+    for (const AttributeChannel& ch : mesh.attributes)
+        if (ch.binding == Binding::PerVertex) per_vertex.push_back(&ch);
+    auto same_attributes = [&](std::size_t a, std::size_t b) {
+        for (const AttributeChannel* ch : per_vertex) {
+            const auto va = ch->value(a), vb = ch->value(b);
+            if (!std::equal(va.begin(), va.end(), vb.begin())) return false;
+        }
+        return true;
+    };
+    auto within = [&](const Vec3f& a, const Vec3f& b) {
+        if (eps == 0) return a == b;
+        const double dx = double(a.x) - b.x, dy = double(a.y) - b.y, dz = double(a.z) - b.z;
+        return dx * dx + dy * dy + dz * dz <= eps * eps;
+    };
+    // Kept vertices per cell: the cell's first kept vertex, then a chain.
+    std::unordered_map<Cell, std::uint32_t, CellHash> head;
+    head.reserve(nv);
+    std::vector<std::uint32_t> chain(nv, kInvalidIndex), target(nv);
+    std::vector<Cell> cells(nv);
+    for (std::size_t v = 0; v < nv; ++v)
+        if (!cell_of(mesh.positions[v], cells[v]))
+            return make_error(ErrorCode::Usage, "weld distance " + std::to_string(eps) +
+                                                    " is too small for coordinates like vertex " +
+                                                    std::to_string(v) + "'s");
+    const int reach = eps == 0 ? 0 : 1;
+    for (std::size_t v = 0; v < nv; ++v) {
+        const Cell c = cells[v];
+        std::uint32_t best = kInvalidIndex;
+        for (int dx = -reach; dx <= reach; ++dx)
+            for (int dy = -reach; dy <= reach; ++dy)
+                for (int dz = -reach; dz <= reach; ++dz) {
+                    const auto it = head.find(Cell{c.x + dx, c.y + dy, c.z + dz});
+                    if (it == head.end()) continue;
+                    for (std::uint32_t k = it->second; k != kInvalidIndex && k < best; k = chain[k])
+                        if (within(mesh.positions[v], mesh.positions[k]) && same_attributes(v, k))
+                            best = k;
+                }
+        if (best != kInvalidIndex) {
+            target[v] = best;
+            continue;
+        }
+        target[v] = static_cast<std::uint32_t>(v);
+        // Chains run from the lowest kept index up: v is the highest so far.
+        auto [it, inserted] = head.try_emplace(c, static_cast<std::uint32_t>(v));
+        if (!inserted) {
+            std::uint32_t k = it->second;
+            while (chain[k] != kInvalidIndex) k = chain[k];
+            chain[k] = static_cast<std::uint32_t>(v);
+        }
+    }
+    // Compact the kept vertices (in order) and remap the faces.
+    std::vector<std::uint32_t> new_index(nv, kInvalidIndex);
+    std::uint32_t kept = 0;
+    for (std::size_t v = 0; v < nv; ++v)
+        if (target[v] == v) {
+            new_index[v] = kept;
+            mesh.positions[kept] = mesh.positions[v];
+            for (AttributeChannel& ch : mesh.attributes)
+                if (ch.binding == Binding::PerVertex)
+                    std::copy_n(
+                        ch.values.begin() + std::ptrdiff_t(v * ch.components), ch.components,
+                        ch.values.begin() + std::ptrdiff_t(std::size_t(kept) * ch.components));
+            ++kept;
+        }
+    mesh.positions.resize(kept);
+    for (AttributeChannel& ch : mesh.attributes)
+        if (ch.binding == Binding::PerVertex) ch.values.resize(std::size_t(kept) * ch.components);
+    for (std::uint32_t& i : mesh.indices) i = new_index[target[i]];
+    report.vertices_after = kept;
+    report.faces_dropped = kept < nv ? drop_index_degenerate_faces(mesh) : 0;
+    return report;
 }
 
 namespace {
