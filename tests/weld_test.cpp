@@ -107,6 +107,32 @@ TEST(Weld, GreedyInVertexOrderIsNotTransitive) {
     EXPECT_EQ(m.positions[1].x, 1.2f);
 }
 
+// 60k vertices in one grid cell, each with its own colour (none may merge; the
+// colour is part of the cell key, so this takes seconds, not the hours a walk
+// over the whole cell would), and then with one colour (all merge into the first).
+TEST(Weld, CrowdedCellKeepsDistinctColoursAndMergesEqualOnes) {
+    Mesh m;
+    constexpr std::uint32_t n = 60000;
+    AttributeChannel color{"COLOR_0", AttributeKind::Color, Binding::PerVertex, 1, {}, {}};
+    for (std::uint32_t i = 0; i < n; ++i) {
+        m.positions.push_back({float(i % 300) * 1e-3f, float(i / 300) * 1e-3f, 0});
+        color.values.push_back(float(i));
+    }
+    for (std::uint32_t i = 0; i + 2 < n; i += 3)
+        m.indices.insert(m.indices.end(), {i, i + 1, i + 2});
+    m.attributes.push_back(color);
+    Mesh same = m;
+    std::fill(same.attributes[0].values.begin(), same.attributes[0].values.end(), 0.5f);
+    auto apart = weld_vertices(m, 1e6);
+    ASSERT_TRUE(apart);
+    EXPECT_EQ(apart->vertices_after, n);
+    auto together = weld_vertices(same, 1e6);
+    ASSERT_TRUE(together);
+    EXPECT_EQ(together->vertices_after, 1u);
+    EXPECT_EQ(same.face_count(), 0u);
+    EXPECT_EQ(together->faces_dropped, std::size_t{n / 3});
+}
+
 TEST(Weld, BadDistancesAreUsageErrors) {
     for (const double eps : {-1.0, std::nan(""), HUGE_VAL}) {
         Mesh m = two_sheets();

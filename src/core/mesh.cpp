@@ -130,8 +130,13 @@ std::size_t drop_index_degenerate_faces(Mesh& mesh) {
 }
 
 namespace {
+// A grid cell, and a hash of the per-vertex attribute values: only vertices with
+// equal attributes may merge, so they alone share a chain. Kept vertices of one
+// chain are then more than eps apart, so a cell's chain stays short (a cube of
+// side eps holds few such points) whatever eps and the attributes are.
 struct Cell {
     std::int64_t x, y, z;
+    std::uint64_t attributes;
     friend bool operator==(const Cell&, const Cell&) = default;
 };
 struct CellHash {
@@ -139,6 +144,7 @@ struct CellHash {
         std::uint64_t h = static_cast<std::uint64_t>(c.x) * 0x9E3779B97F4A7C15ull;
         h ^= static_cast<std::uint64_t>(c.y) * 0xC2B2AE3D27D4EB4Full + (h << 6) + (h >> 2);
         h ^= static_cast<std::uint64_t>(c.z) * 0x165667B19E3779F9ull + (h << 6) + (h >> 2);
+        h ^= c.attributes + (h << 6) + (h >> 2);
         return static_cast<std::size_t>(h);
     }
 };
@@ -168,14 +174,14 @@ Result<WeldReport> weld_vertices(Mesh& mesh, double eps) {
                 std::memcpy(&b, &z, sizeof b);
                 return std::int64_t{b};
             };
-            c = {bits(p.x), bits(p.y), bits(p.z)};
+            c = {bits(p.x), bits(p.y), bits(p.z), 0};
             return true;
         }
         const double q[3] = {std::floor(p.x / eps), std::floor(p.y / eps), std::floor(p.z / eps)};
         for (const double v : q)
             if (!(std::fabs(v) < kMaxCell)) return false;
         c = {static_cast<std::int64_t>(q[0]), static_cast<std::int64_t>(q[1]),
-             static_cast<std::int64_t>(q[2])};
+             static_cast<std::int64_t>(q[2]), 0};
         return true;
     };
     std::vector<const AttributeChannel*> per_vertex;
@@ -203,6 +209,17 @@ Result<WeldReport> weld_vertices(Mesh& mesh, double eps) {
             return make_error(ErrorCode::Usage, "weld distance " + std::to_string(eps) +
                                                     " is too small for coordinates like vertex " +
                                                     std::to_string(v) + "'s");
+    for (std::size_t v = 0; v < nv; ++v) {
+        std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a over the values' bits
+        for (const AttributeChannel* ch : per_vertex)
+            for (const float x : ch->value(v)) {
+                const float z = x == 0 ? 0.0f : x;  // -0 == +0
+                std::uint32_t b = 0;
+                std::memcpy(&b, &z, sizeof b);
+                h = (h ^ b) * 0x100000001b3ull;
+            }
+        cells[v].attributes = h;
+    }
     const int reach = eps == 0 ? 0 : 1;
     for (std::size_t v = 0; v < nv; ++v) {
         const Cell c = cells[v];
@@ -210,7 +227,7 @@ Result<WeldReport> weld_vertices(Mesh& mesh, double eps) {
         for (int dx = -reach; dx <= reach; ++dx)
             for (int dy = -reach; dy <= reach; ++dy)
                 for (int dz = -reach; dz <= reach; ++dz) {
-                    const auto it = head.find(Cell{c.x + dx, c.y + dy, c.z + dz});
+                    const auto it = head.find(Cell{c.x + dx, c.y + dy, c.z + dz, c.attributes});
                     if (it == head.end()) continue;
                     for (std::uint32_t k = it->second; k != kInvalidIndex && k < best; k = chain[k])
                         if (within(mesh.positions[v], mesh.positions[k]) && same_attributes(v, k))
