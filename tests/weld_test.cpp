@@ -108,8 +108,9 @@ TEST(Weld, GreedyInVertexOrderIsNotTransitive) {
 }
 
 // 60k vertices in one grid cell, each with its own colour (none may merge; the
-// colour is part of the cell key, so this takes seconds, not the hours a walk
-// over the whole cell would), and then with one colour (all merge into the first).
+// colour is part of the cell key, so this takes a fraction of a second, not the
+// 1.8e9 pair tests of a walk over the whole cell), and then with one colour (all
+// merge into the first).
 TEST(Weld, CrowdedCellKeepsDistinctColoursAndMergesEqualOnes) {
     Mesh m;
     constexpr std::uint32_t n = 60000;
