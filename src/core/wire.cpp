@@ -1,5 +1,9 @@
 #include "core/wire.h"
 
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstring>
 
 namespace meshpost::detail {
@@ -57,6 +61,32 @@ bool ByteReader::str(std::string& s) {
     if (!u64(n) || n > bytes_.size() - pos_) return false;
     s.resize(static_cast<std::size_t>(n));
     return raw(s.data(), s.size());
+}
+
+bool write_all(int fd, const std::vector<std::uint8_t>& bytes) {
+    std::size_t done = 0;
+    while (done < bytes.size()) {
+        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        done += static_cast<std::size_t>(n);
+    }
+    return true;
+}
+
+bool read_whole(int fd, std::vector<std::uint8_t>& out) {
+    struct stat st {};
+    if (fstat(fd, &st) != 0 || st.st_size < 0) return false;
+    out.resize(static_cast<std::size_t>(st.st_size));
+    std::size_t done = 0;
+    while (done < out.size()) {
+        const ssize_t n =
+            ::pread(fd, out.data() + done, out.size() - done, static_cast<off_t>(done));
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return false;
+        done += static_cast<std::size_t>(n);
+    }
+    return true;
 }
 
 void write_location(ByteWriter& w, const SourceLocation& l) {

@@ -56,6 +56,11 @@ private:
     std::size_t pos_ = 0;
 };
 
+/// Writes all of `bytes` to fd (retrying on EINTR and short writes).
+bool write_all(int fd, const std::vector<std::uint8_t>& bytes);
+/// Reads the whole of a regular file or memfd (fstat, then pread from offset 0).
+bool read_whole(int fd, std::vector<std::uint8_t>& out);
+
 void write_location(ByteWriter& w, const SourceLocation& l);
 bool read_location(ByteReader& r, SourceLocation& l);
 void write_error(ByteWriter& w, const Error& e);

@@ -2,7 +2,6 @@
 
 #include <sys/mman.h>
 #include <sys/resource.h>
-#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -122,17 +121,6 @@ void limit_memory(std::uint64_t budget) {
     setrlimit(RLIMIT_AS, &lim);
 }
 #endif
-
-bool write_all(int fd, const std::vector<std::uint8_t>& bytes) {
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t n = ::write(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return false;
-        done += static_cast<std::size_t>(n);
-    }
-    return true;
-}
 
 std::string mib(std::uint64_t bytes) { return std::to_string(bytes >> 20) + " MiB"; }
 
@@ -260,18 +248,9 @@ Result<std::vector<std::uint8_t>> run_guarded(
                           what + " decoder process failed (exit status " + std::to_string(code) +
                               "): the file is corrupt",
                           ctx.at());
-    struct stat st {};
-    if (fstat(fd, &st) != 0)
+    std::vector<std::uint8_t> bytes;
+    if (!read_whole(fd, bytes))
         return make_error(ErrorCode::Internal, "cannot read the decoder result", ctx.at());
-    std::vector<std::uint8_t> bytes(static_cast<std::size_t>(st.st_size));
-    std::size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t n =
-            ::pread(fd, bytes.data() + done, bytes.size() - done, static_cast<off_t>(done));
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) return make_error(ErrorCode::Internal, "short decoder result", ctx.at());
-        done += static_cast<std::size_t>(n);
-    }
     ByteReader r(bytes);
     std::uint8_t tag = 0;
     std::vector<std::uint8_t> payload;
