@@ -130,6 +130,14 @@ std::size_t drop_index_degenerate_faces(Mesh& mesh) {
 }
 
 namespace {
+// A float's bits with -0 as +0, so that equal values have equal bits.
+std::uint32_t equal_bits(float v) {
+    const float z = v == 0 ? 0.0f : v;
+    std::uint32_t b = 0;
+    std::memcpy(&b, &z, sizeof b);
+    return b;
+}
+
 // A grid cell, and a hash of the per-vertex attribute values: only vertices with
 // equal attributes may merge, so they alone share a chain. Kept vertices of one
 // chain are then more than eps apart, so a cell's chain stays short (a cube of
@@ -168,13 +176,7 @@ Result<WeldReport> weld_vertices(Mesh& mesh, double eps) {
     constexpr double kMaxCell = 4.0e18;  // well inside int64
     auto cell_of = [&](const Vec3f& p, Cell& c) {
         if (eps == 0) {
-            auto bits = [](float v) {
-                std::uint32_t b = 0;
-                const float z = v == 0 ? 0.0f : v;
-                std::memcpy(&b, &z, sizeof b);
-                return std::int64_t{b};
-            };
-            c = {bits(p.x), bits(p.y), bits(p.z), 0};
+            c = {equal_bits(p.x), equal_bits(p.y), equal_bits(p.z), 0};
             return true;
         }
         const double q[3] = {std::floor(p.x / eps), std::floor(p.y / eps), std::floor(p.z / eps)};
@@ -204,20 +206,14 @@ Result<WeldReport> weld_vertices(Mesh& mesh, double eps) {
     head.reserve(nv);
     std::vector<std::uint32_t> chain(nv, kInvalidIndex), target(nv);
     std::vector<Cell> cells(nv);
-    for (std::size_t v = 0; v < nv; ++v)
+    for (std::size_t v = 0; v < nv; ++v) {
         if (!cell_of(mesh.positions[v], cells[v]))
             return make_error(ErrorCode::Usage, "weld distance " + std::to_string(eps) +
                                                     " is too small for coordinates like vertex " +
                                                     std::to_string(v) + "'s");
-    for (std::size_t v = 0; v < nv; ++v) {
         std::uint64_t h = 0xcbf29ce484222325ull;  // FNV-1a over the values' bits
         for (const AttributeChannel* ch : per_vertex)
-            for (const float x : ch->value(v)) {
-                const float z = x == 0 ? 0.0f : x;  // -0 == +0
-                std::uint32_t b = 0;
-                std::memcpy(&b, &z, sizeof b);
-                h = (h ^ b) * 0x100000001b3ull;
-            }
+            for (const float x : ch->value(v)) h = (h ^ equal_bits(x)) * 0x100000001b3ull;
         cells[v].attributes = h;
     }
     const int reach = eps == 0 ? 0 : 1;

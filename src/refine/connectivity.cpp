@@ -263,7 +263,6 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
     c.edge_of.resize(nh);  // not initialised yet
     c.edge_half.reserve(nh / 2 + 16);
     c.edge_flags.reserve(nh / 2 + 16);
-    advise_huge_pages(c.edge_half);
     if (allow_fast && !crease && max_degree <= kShortList && !degenerate) {
         // The per-vertex path's list holds only the half-edges (4 bytes, not 12):
         // less to scatter, and a third of the memory; their faces give the rest.
