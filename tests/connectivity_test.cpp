@@ -6,11 +6,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <filesystem>
 #include <random>
 
 #include "helpers.h"
 #include "meshpost/io.h"
+#include "meshpost/refine.h"
 
 namespace meshpost {
 namespace {
@@ -18,9 +21,7 @@ namespace {
 using detail::build_connectivity;
 using detail::build_connectivity_general;
 
-void expect_same(const Mesh& m, const std::string& what) {
-    SCOPED_TRACE(what);
-    const detail::Connectivity a = build_connectivity(m), b = build_connectivity_general(m);
+void expect_equal(const detail::Connectivity& a, const detail::Connectivity& b) {
     EXPECT_EQ(a.vertex_count, b.vertex_count);
     EXPECT_EQ(a.face_count, b.face_count);
     ASSERT_EQ(a.edge_count, b.edge_count);
@@ -37,6 +38,45 @@ void expect_same(const Mesh& m, const std::string& what) {
     EXPECT_EQ(a.boundary_edges, b.boundary_edges);
     EXPECT_EQ(a.nonmanifold_edges, b.nonmanifold_edges);
     EXPECT_EQ(a.nonmanifold_vertices, b.nonmanifold_vertices);
+}
+
+void expect_same(const Mesh& m, const std::string& what) {
+    SCOPED_TRACE(what);
+    expect_equal(build_connectivity(m), build_connectivity_general(m));
+}
+
+// One uniform level as refine emits it (the layout derive_uniform_connectivity
+// assumes).
+Mesh split(const Mesh& m) {
+    RefineOptions o;
+    o.levels = 1;
+    o.uniform = true;
+    o.recompute_normals = false;
+    auto r = refine(m, o);
+    EXPECT_TRUE(r) << (r ? "" : r.error().to_string());
+    return r ? std::move(r->mesh) : Mesh{};
+}
+
+// Derives the connectivity of `levels` uniform splits of m in turn, each from the
+// last, and checks it against the connectivity built from the split mesh; returns
+// whether the derivation applied (a mesh that is not clean is refused).
+bool expect_derived(const Mesh& m, const std::string& what, int levels = 2) {
+    SCOPED_TRACE(what);
+    Mesh parent = m;
+    detail::Connectivity pc = build_connectivity(parent);
+    for (int level = 1; level <= levels; ++level) {
+        Mesh child = split(parent);
+        auto derived = detail::derive_uniform_connectivity(parent.indices, pc, child);
+        if (!derived) return false;
+        const detail::Connectivity built = build_connectivity(child);
+        SCOPED_TRACE("level " + std::to_string(level));
+        expect_equal(*derived, built);
+        expect_equal(*derived, build_connectivity_general(child));
+        if (::testing::Test::HasFailure()) return true;
+        parent = std::move(child);
+        pc = std::move(*derived);  // the next level derives from the derived one
+    }
+    return true;
 }
 
 Mesh from(std::vector<std::uint32_t> indices) {
@@ -120,6 +160,97 @@ TEST(Connectivity, PerVertexPathEqualsGeneralOnSharedModels) {
         ASSERT_TRUE(d) << d.error().to_string();
         ASSERT_FALSE(d->scene.shapes.empty());
         expect_same(d->scene.shapes[0].mesh, rel);
+        ++ran;
+    }
+    if (ran == 0) GTEST_SKIP() << "../shared/models is absent: no real meshes to compare";
+}
+
+// A uniform level's connectivity is derived from its parent's (levels 2+ of a
+// uniform refinement): it must equal what building it from the split mesh gives.
+TEST(DerivedConnectivity, EqualsBuiltOnTestShapes) {
+    EXPECT_TRUE(expect_derived(test::tetrahedron(), "tetrahedron", 3));
+    EXPECT_TRUE(expect_derived(test::octahedron(), "octahedron", 3));
+    EXPECT_TRUE(expect_derived(test::icosphere(2), "icosphere"));
+    EXPECT_TRUE(expect_derived(test::torus(12, 9), "torus"));
+    EXPECT_TRUE(expect_derived(test::cube(), "cube", 3));
+    EXPECT_TRUE(expect_derived(test::open_cylinder(10, 4), "open cylinder", 3));
+    EXPECT_TRUE(expect_derived(test::grid(7), "grid", 3));
+    EXPECT_TRUE(expect_derived(test::folded_grid(6), "folded grid"));
+    EXPECT_TRUE(expect_derived(from({0, 1, 2}), "one triangle", 3));
+    EXPECT_TRUE(expect_derived(from({0, 1, 2, 2, 1, 3, 3, 4, 2}), "strip and isolated vertex", 3));
+    // Vertex numbers that do not follow the faces: edges that only go downwards.
+    EXPECT_TRUE(expect_derived(from({3, 2, 1, 3, 1, 0}), "downward edges", 3));
+    for (int k : {3, 4, 5, 7, 8, 12, 40, 70}) {
+        // 70: a vertex of degree over 64, whose child is built on the general path.
+        EXPECT_TRUE(expect_derived(test::bipyramid(k), "bipyramid " + std::to_string(k)));
+    }
+}
+
+TEST(DerivedConnectivity, EqualsBuiltOnShuffledAndDamagedShapes) {
+    // Vertex and face orders scrambled (edge ids then come from anywhere in the
+    // lists), faces removed (holes); the meshes that stay clean are derived.
+    std::mt19937 rng(5);
+    int derived = 0, refused = 0;
+    for (int round = 0; round < 60; ++round) {
+        Mesh m = round % 2 ? test::icosphere(1) : test::torus(7, 5);
+        std::vector<std::uint32_t> perm(m.vertex_count());
+        for (std::uint32_t i = 0; i < perm.size(); ++i) perm[i] = i;
+        std::shuffle(perm.begin(), perm.end(), rng);
+        std::vector<std::array<std::uint32_t, 3>> faces;
+        for (std::size_t f = 0; f < m.face_count(); ++f) {
+            if (round >= 20 && rng() % 24 == 0) continue;
+            const auto [a, b, c] = m.face(f);
+            // Rotate the corners too: which half-edge of a face comes first.
+            std::array<std::uint32_t, 3> t{perm[a], perm[b], perm[c]};
+            std::rotate(t.begin(), t.begin() + rng() % 3, t.end());
+            faces.push_back(t);
+        }
+        std::shuffle(faces.begin(), faces.end(), rng);
+        Mesh s;
+        s.positions.resize(m.vertex_count());
+        for (std::uint32_t v = 0; v < perm.size(); ++v) s.positions[perm[v]] = m.positions[v];
+        for (const auto& t : faces) s.indices.insert(s.indices.end(), t.begin(), t.end());
+        if (expect_derived(s, "round " + std::to_string(round)))
+            ++derived;
+        else
+            ++refused;
+        if (HasFailure()) return;
+    }
+    EXPECT_GE(derived, 35);  // 20 whole, and most of the damaged ones
+    EXPECT_GT(refused, 0);   // pinched holes (non-manifold vertices) are refused
+}
+
+TEST(DerivedConnectivity, RefusesParentsThatAreNotClean) {
+    // Non-manifold edge, opposite orientations, bowtie vertex, degenerate face.
+    for (const auto& ix : std::vector<std::vector<std::uint32_t>>{{0, 1, 2, 1, 0, 3, 0, 1, 4},
+                                                                  {0, 1, 2, 0, 1, 3},
+                                                                  {0, 1, 2, 0, 3, 4},
+                                                                  {0, 1, 2, 1, 1, 3}})
+        EXPECT_FALSE(expect_derived(from(ix), "unclean"));
+    // The two-face pillow is manifold, but its split is not: both faces give an
+    // inner edge between the same two new vertices.
+    const Mesh pillow = from({0, 1, 2, 0, 2, 1});
+    EXPECT_EQ(build_connectivity(pillow).nonmanifold_edges, 0u);
+    EXPECT_GT(build_connectivity(split(pillow)).nonmanifold_edges, 0u);
+    EXPECT_FALSE(expect_derived(pillow, "pillow"));
+    // Crease edges (cut on purpose) are refused too.
+    const Mesh cube = test::cube();
+    const detail::Connectivity creased =
+        build_connectivity(cube, [](std::uint32_t, std::uint32_t) { return true; });
+    EXPECT_FALSE(detail::derive_uniform_connectivity(cube.indices, creased, split(cube)));
+}
+
+TEST(DerivedConnectivity, EqualsBuiltOnSharedModels) {
+    const char* models[] = {"common-3d-test-models/stanford-bunny.obj",
+                            "libigl-tutorial-data/3holes.off", "common-3d-test-models/fandisk.obj"};
+    int ran = 0;
+    for (const char* rel : models) {
+        const auto path = test::shared_model(rel);
+        if (path.empty()) continue;
+        auto d = read_scene(path);
+        ASSERT_TRUE(d) << d.error().to_string();
+        ASSERT_FALSE(d->scene.shapes.empty());
+        EXPECT_TRUE(expect_derived(d->scene.shapes[0].mesh, rel, 1));
         ++ran;
     }
     if (ran == 0) GTEST_SKIP() << "../shared/models is absent: no real meshes to compare";

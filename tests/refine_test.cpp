@@ -296,6 +296,70 @@ TEST(Refine, DeterministicOutput) {
               0);
 }
 
+// Levels 2+ of a refinement that splits every edge take their connectivity from
+// the level before (detail::derive_uniform_connectivity) instead of building it:
+// the result must be the very bytes of refining one level at a time.
+TEST(Refine, LevelsInOneCallEqualLevelsOneCallEach) {
+    auto same = [](const Mesh& a, const Mesh& b) {
+        if (a.indices != b.indices || a.positions.size() != b.positions.size() ||
+            a.attributes.size() != b.attributes.size())
+            return false;
+        for (std::size_t i = 0; i < a.attributes.size(); ++i)
+            if (a.attributes[i].values != b.attributes[i].values ||
+                a.attributes[i].indices != b.attributes[i].indices)
+                return false;
+        return std::memcmp(a.positions.data(), b.positions.data(),
+                           a.positions.size() * sizeof(Vec3f)) == 0;
+    };
+    Mesh coloured = icosphere(1);
+    AttributeChannel col{"COLOR_0", AttributeKind::Color, Binding::PerVertex, 3, {}, {}};
+    for (const Vec3f& p : coloured.positions)
+        col.values.insert(col.values.end(), {p.x * 0.5f + 0.5f, 0.2f, 1.0f});
+    coloured.attributes.push_back(col);
+    // Adaptive with thresholds of 1 marks every edge (no flatness is above 1).
+    RefineOptions all_marked = adaptive(3);
+    all_marked.thresholds = {1.0};
+    const std::pair<const char*, Mesh> meshes[] = {
+        {"bumpy", bumpy_sphere(1, 5)},
+        {"open cylinder", open_cylinder(8, 3)},
+        {"grid", grid(4)},
+        {"coloured icosphere", coloured},
+        {"two tetrahedra on one vertex", [] {
+             // A bowtie vertex: not derived.
+             Mesh m = tetrahedron();
+             const Mesh t = m;
+             const std::uint32_t nv = 4;
+             for (std::uint32_t v = 1; v < 4; ++v) {
+                 Vec3f p = t.positions[v];
+                 p.x += 3;
+                 m.positions.push_back(p);
+             }
+             for (std::uint32_t i : t.indices) m.indices.push_back(i == 0 ? 0 : nv + i - 1);
+             return m;
+         }()}};
+    RefineOptions uniform = uniform_plain(3);
+    uniform.recompute_normals = all_marked.recompute_normals = false;
+    for (const RefineOptions& o : {uniform, all_marked}) {
+        for (const auto& [name, m] : meshes) {
+            SCOPED_TRACE(name);
+            auto whole = refine(m, o);
+            ASSERT_TRUE(whole);
+            Mesh step = m;
+            RefineOptions one = o;
+            one.levels = 1;
+            for (int level = 1; level <= o.levels; ++level) {
+                one.thresholds = {
+                    o.thresholds[std::min<std::size_t>(level, o.thresholds.size()) - 1]};
+                auto r = refine(step, one);
+                ASSERT_TRUE(r);
+                step = std::move(r->mesh);
+            }
+            EXPECT_EQ(whole->mesh.face_count(), 64 * m.face_count());
+            EXPECT_TRUE(same(whole->mesh, step));
+        }
+    }
+}
+
 TEST(Refine, StatsAddUp) {
     auto r = refine(bumpy_sphere(1, 5), adaptive(2));
     ASSERT_TRUE(r);

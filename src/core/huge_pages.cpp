@@ -5,6 +5,9 @@
 
 #if defined(__linux__)
 #include <sys/mman.h>
+#if !defined(MADV_POPULATE_WRITE)
+#define MADV_POPULATE_WRITE 23  // Linux 5.14
+#endif
 #endif
 
 namespace meshpost::detail {
@@ -49,6 +52,10 @@ void* allocate_huge(std::size_t bytes) {
     if (const std::uintptr_t tail = raw + size + kHuge - (begin + size); tail > 0)
         munmap(reinterpret_cast<void*>(begin + size), tail);
     (void)madvise(reinterpret_cast<void*>(begin), size, MADV_HUGEPAGE);
+    // Tables are written in full: fault the block in at once, which on this
+    // project's VMs costs a fraction of taking the faults one by one (advice only;
+    // older kernels refuse it).
+    (void)madvise(reinterpret_cast<void*>(begin), size, MADV_POPULATE_WRITE);
     return reinterpret_cast<void*>(begin);
 }
 

@@ -24,8 +24,9 @@ void advise_huge_pages(void* p, std::size_t bytes) noexcept;
 /// A block of at least `bytes` (>= kHugePageAdviceBytes) that starts on a huge-page
 /// boundary, advised for huge pages as a whole, so that no part of it is faulted
 /// in 4 KiB pages (a malloc'd block's unaligned head and tail are, up to 2 MiB
-/// each). Throws std::bad_alloc. Sanitizer builds use operator new instead, so
-/// that the sanitizer still sees every access.
+/// each), and faulted in at once (for tables that are written in full). Throws
+/// std::bad_alloc. Sanitizer builds use operator new instead, so that the
+/// sanitizer still sees every access.
 void* allocate_huge(std::size_t bytes);
 /// Frees a block from allocate_huge(bytes) with the same bytes.
 void free_huge(void* p, std::size_t bytes) noexcept;

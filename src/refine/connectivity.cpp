@@ -439,6 +439,163 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
 }
 }  // namespace
 
+std::optional<Connectivity> derive_uniform_connectivity(std::span<const std::uint32_t> parent,
+                                                        const Connectivity& pc, const Mesh& child) {
+    const std::uint32_t nv = pc.vertex_count, nf = pc.face_count, ne = pc.edge_count;
+    const std::uint32_t nh = 3 * nf;
+    if (pc.nonmanifold_edges != 0 || pc.nonmanifold_vertices != 0 || parent.size() != nh ||
+        std::uint64_t(12) * nf >= kInvalidIndex || std::uint64_t(nv) + ne >= kInvalidIndex ||
+        child.indices.size() != 12 * std::size_t(nf) ||
+        child.positions.size() != std::size_t(nv) + ne)
+        return std::nullopt;
+    for (const std::uint8_t f : pc.edge_flags)
+        if ((f & ~kEdgeBoundary) != 0) return std::nullopt;
+    for (std::uint32_t v = 0; v < nv; ++v)
+        if (pc.vertex_kind[v] == VertexKind::Interior && pc.valence[v] < 3) return std::nullopt;
+    const std::uint32_t* idx = parent.data();
+
+    // Child half-edge 12f + 3i + j is corner j of child face 4f + i. The parent's
+    // half-edge 3f + k (c_k -> c_k+1, new vertex m_k) splits into A = c_k -> m_k
+    // (12f + 4k) and B = m_k -> c_k+1 (12f + kB[k]).
+    static constexpr std::uint32_t kB[3] = {3, 7, 2};
+    auto half_a = [](std::uint32_t p) { return 12 * (p / 3) + 4 * (p % 3); };
+    auto half_b = [](std::uint32_t p) { return 12 * (p / 3) + kB[p % 3]; };
+
+    // build()'s edge order on the child, which this reproduces:
+    // 1. at each old vertex v (all lower than the new ones), one edge v -> m per
+    //    parent half-edge leaving v, in half-edge order: child edge id = the parent
+    //    half-edge's place in the per-vertex list of outgoing half-edges (slot);
+    // 2. at each new vertex m_e, in the order of e, the edges inside the parent faces
+    //    to a higher new vertex, in the order of their half-edge from m_e;
+    // 3. the edges m -> c that only go downwards (the second halves of the parent's
+    //    boundary half-edges), in half-edge order.
+    Table<std::uint32_t> slot(nh);  // written in full below
+    {
+        std::vector<std::uint32_t> fill(std::size_t(nv) + 1, 0);
+        for (std::uint32_t h = 0; h < nh; ++h) {
+            const std::uint32_t f = h / 3;
+            if (idx[h] == idx[h == 3 * f + 2 ? 3 * f : h + 1]) return std::nullopt;  // degenerate
+            ++fill[idx[h] + 1];
+        }
+        for (std::uint32_t v = 0; v < nv; ++v) fill[v + 1] += fill[v];
+        for (std::uint32_t h = 0; h < nh; ++h) slot[h] = fill[idx[h]]++;
+    }
+    // Step 2's edges per parent face: (m0 m2) by half-edges 12f+1 / 12f+11, (m1 m0)
+    // by 5 / 9, (m2 m1) by 6 / 10; each belongs to its lower endpoint m_min(e_a, e_b).
+    struct Inner {
+        std::uint32_t a, b, ha, hb;  // edge ids of its endpoints; half-edges from m_a, m_b
+    };
+    auto inner = [](const std::uint32_t* e, std::uint32_t h, Inner* in) {
+        in[0] = {e[0], e[2], h + 1, h + 11};
+        in[1] = {e[1], e[0], h + 5, h + 9};
+        in[2] = {e[2], e[1], h + 6, h + 10};
+    };
+    std::vector<std::uint32_t> bucket(std::size_t(ne) + 1, 0);
+    for (std::uint32_t f = 0; f < nf; ++f) {
+        Inner in[3];
+        inner(pc.edge_of.data() + 3 * f, 12 * f, in);
+        for (const Inner& x : in) ++bucket[std::min(x.a, x.b) + 1];
+    }
+    for (std::uint32_t e = 0; e < ne; ++e) bucket[e + 1] += bucket[e];
+
+    Connectivity c;
+    c.vertex_count = nv + ne;
+    c.face_count = 4 * nf;
+    c.edge_count = 6 * nf + pc.boundary_edges;
+    const std::uint32_t nch = 12 * nf;
+    c.twin.resize(nch);  // every table below is written in full
+    c.across.resize(nch);
+    c.edge_of.resize(nch);
+    c.edge_half.resize(c.edge_count);
+    c.edge_flags.resize(c.edge_count);
+    std::uint32_t next_downward = 6 * nf;
+    for (std::uint32_t f = 0; f < nf; ++f) {
+        const std::uint32_t h = 12 * f;
+        const std::uint32_t* pe = pc.edge_of.data() + 3 * f;
+        const std::uint32_t m[3] = {nv + pe[0], nv + pe[1], nv + pe[2]};
+        const std::uint32_t* corner = idx + 3 * f;
+        // The outer half-edges, in the order of their B halves (12f+2, +3, +7), which
+        // is the order of step 3.
+        for (const std::uint32_t k : {2u, 0u, 1u}) {
+            const std::uint32_t p = 3 * f + k, a = h + 4 * k, b = h + kB[k];
+            const std::uint32_t t = pc.twin[p], e = slot[p];
+            c.edge_of[a] = e;
+            c.edge_half[e] = a;
+            if (t != kInvalidIndex) {
+                const std::uint32_t g = 3 * (t / 3), j = t % 3;
+                c.twin[a] = half_b(t);
+                c.twin[b] = half_a(t);
+                c.across[a] = nv + pc.edge_of[g + (j + 1) % 3];
+                c.across[b] = nv + pc.edge_of[g + (j + 2) % 3];
+                c.edge_of[b] = slot[t];
+                c.edge_flags[e] = 0;
+            } else {
+                c.twin[a] = c.twin[b] = c.across[a] = c.across[b] = kInvalidIndex;
+                c.edge_flags[e] = kEdgeBoundary;
+                c.edge_of[b] = next_downward;
+                c.edge_half[next_downward] = b;
+                c.edge_flags[next_downward++] = kEdgeBoundary;
+            }
+        }
+        // The inner half-edges: twins and wings inside the parent face.
+        static constexpr std::uint32_t kPair[6][2] = {{1, 11}, {11, 1}, {5, 9},
+                                                      {9, 5},  {6, 10}, {10, 6}};
+        const std::uint32_t wing[6] = {m[1], corner[0], m[2], corner[1], m[0], corner[2]};
+        for (int i = 0; i < 6; ++i) {
+            c.twin[h + kPair[i][0]] = h + kPair[i][1];
+            c.across[h + kPair[i][0]] = wing[i];
+        }
+        Inner in[3];
+        inner(pe, h, in);
+        std::uint32_t low[3], high[3], owner[3];
+        for (int i = 0; i < 3; ++i) {
+            const bool a_lower = in[i].a < in[i].b;
+            low[i] = a_lower ? in[i].ha : in[i].hb;
+            high[i] = a_lower ? in[i].hb : in[i].ha;
+            owner[i] = std::min(in[i].a, in[i].b);
+        }
+        // Two of them may share their lower endpoint: ids in half-edge order.
+        int order[3] = {0, 1, 2};
+        std::sort(order, order + 3, [&](int x, int y) { return low[x] < low[y]; });
+        for (const int i : order) {
+            const std::uint32_t e = 3 * nf + bucket[owner[i]]++;
+            c.edge_of[low[i]] = c.edge_of[high[i]] = e;
+            c.edge_half[e] = low[i];
+            c.edge_flags[e] = 0;
+        }
+    }
+
+    c.vertex_kind.resize(c.vertex_count);
+    c.vertex_out.resize(c.vertex_count);
+    c.valence.resize(c.vertex_count);
+    for (std::uint32_t v = 0; v < nv; ++v) {
+        // An old vertex keeps its fan; its child fan starts at the first half of the
+        // parent's start.
+        c.vertex_kind[v] = pc.vertex_kind[v];
+        c.valence[v] = pc.valence[v];
+        c.vertex_out[v] =
+            pc.vertex_out[v] == kInvalidIndex ? kInvalidIndex : half_a(pc.vertex_out[v]);
+    }
+    for (std::uint32_t e = 0; e < ne; ++e) {
+        // A new vertex: six faces inside, three on a boundary edge (its fan starts at
+        // the B half, the only half-edge leaving it without a twin).
+        const std::uint32_t v = nv + e, p = pc.edge_half[e], t = pc.twin[p];
+        static constexpr std::uint32_t kFirstOut[3] = {1, 5, 2};  // lowest from m_k
+        if (t == kInvalidIndex) {
+            c.vertex_kind[v] = VertexKind::Boundary;
+            c.valence[v] = 4;
+            c.vertex_out[v] = half_b(p);
+        } else {
+            c.vertex_kind[v] = VertexKind::Interior;
+            c.valence[v] = 6;
+            c.vertex_out[v] =
+                std::min(12 * (p / 3) + kFirstOut[p % 3], 12 * (t / 3) + kFirstOut[t % 3]);
+        }
+    }
+    boundary_neighbours(child.indices.data(), c);
+    return c;
+}
+
 Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
     return build(mesh, crease, true);
 }

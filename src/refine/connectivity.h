@@ -11,6 +11,8 @@
 #include <functional>
 #include <memory>
 #include <new>
+#include <optional>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -119,5 +121,18 @@ Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease = {})
 /// lists), which build_connectivity() skips for meshes without degenerate faces,
 /// creases or vertices of high degree; tests compare the two.
 Connectivity build_connectivity_general(const Mesh& mesh, const CreaseTest& crease = {});
+
+/// The connectivity of `child`, the uniform split of the mesh with indices
+/// `parent` as refine emits it (every edge split; the new vertex of parent edge e
+/// is pc.vertex_count + e; parent face f -> child faces 4f .. 4f+3 as (c0 m0 m2)
+/// (m0 c1 m1) (m2 m1 c2) (m0 m1 m2)), derived from the parent's connectivity `pc`
+/// in a few passes over the parent's faces instead of being built from the
+/// child's 4x larger lists. Equal, field by field, to build_connectivity(child).
+/// Empty (build it instead) when the parent is not clean: a non-manifold, cut or
+/// crease edge, a non-manifold vertex, a degenerate face, or a two-face closed
+/// "pillow" (an interior vertex of valence 2, whose split makes a non-manifold
+/// edge).
+std::optional<Connectivity> derive_uniform_connectivity(std::span<const std::uint32_t> parent,
+                                                        const Connectivity& pc, const Mesh& child);
 
 }  // namespace meshpost::detail

@@ -12,6 +12,9 @@
 //   --profile-adaptive N: the same with the adaptive case (2 levels).
 //   --cold N: the same uniform level in N fresh children, each printing its wall
 //   time and page faults (a huge page counts as one).
+//   --chained N: 3 uniform levels of the mesh in one call (levels 2 and 3 derive
+//   their connectivity from the level before) against 3 calls of one level (each
+//   builds it), interleaved N times; prints the medians.
 // Cases: the mesh (~70k faces) and the mesh after 2 uniform levels (~1.1M faces),
 // uniform levels 1, 2, 3 (only 1 for the large mesh) and adaptive (default schedule).
 #include <malloc.h>
@@ -29,6 +32,7 @@
 #include <fstream>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "meshpost/openmesh_bridge.h"
 #include "meshpost/refine.h"
@@ -120,7 +124,7 @@ int main(int argc, char** argv) {
     std::string path =
         std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
     bool quick = false;
-    int profile_runs = 0, cold_runs = 0;
+    int profile_runs = 0, cold_runs = 0, chained_runs = 0;
     bool profile_adaptive = false;
     for (int i = 1; i < argc; ++i) {
         if (std::strcmp(argv[i], "--quick") == 0)
@@ -132,6 +136,8 @@ int main(int argc, char** argv) {
             profile_runs = std::atoi(argv[++i]);
         } else if (std::strcmp(argv[i], "--cold") == 0 && i + 1 < argc) {
             cold_runs = std::atoi(argv[++i]);
+        } else if (std::strcmp(argv[i], "--chained") == 0 && i + 1 < argc) {
+            chained_runs = std::atoi(argv[++i]);
         } else
             path = argv[i];
     }
@@ -167,6 +173,32 @@ int main(int argc, char** argv) {
                         std::chrono::duration<double>(clock_type::now() - t0).count(),
                         cpu_seconds() - c0);
         }
+        return 0;
+    }
+
+    if (chained_runs > 0) {
+        keep_freed_memory();
+        std::vector<double> one_call, chained;
+        auto seconds = [](const std::function<void()>& job) {
+            const auto t0 = clock_type::now();
+            job();
+            return std::chrono::duration<double>(clock_type::now() - t0).count();
+        };
+        for (int i = 0; i < chained_runs; ++i) {
+            one_call.push_back(seconds([&] { (void)refine(small, options(3, true)); }));
+            chained.push_back(seconds([&] {
+                Mesh m = small;
+                for (int level = 0; level < 3; ++level)
+                    m = std::move(refine(m, options(1, true))->mesh);
+            }));
+        }
+        auto median = [](std::vector<double> v) {
+            std::sort(v.begin(), v.end());
+            return v[v.size() / 2];
+        };
+        std::printf(
+            "%zu faces, 3 uniform levels: one call %.3f s, three calls %.3f s (medians of %d)\n",
+            small.face_count(), median(one_call), median(chained), chained_runs);
         return 0;
     }
 
