@@ -66,7 +66,10 @@ bool expect_derived(const Mesh& m, const std::string& what, int levels = 2) {
     detail::Connectivity pc = build_connectivity(parent);
     for (int level = 1; level <= levels; ++level) {
         Mesh child = split(parent);
-        auto derived = detail::derive_uniform_connectivity(parent.indices, pc, child);
+        auto packed = detail::PackedParent::pack(parent.indices, pc);
+        if (!packed) return false;
+        auto derived = detail::derive_uniform_connectivity(*packed, child);
+        EXPECT_TRUE(derived);
         if (!derived) return false;
         const detail::Connectivity built = build_connectivity(child);
         SCOPED_TRACE("level " + std::to_string(level));
@@ -237,7 +240,7 @@ TEST(DerivedConnectivity, RefusesParentsThatAreNotClean) {
     const Mesh cube = test::cube();
     const detail::Connectivity creased =
         build_connectivity(cube, [](std::uint32_t, std::uint32_t) { return true; });
-    EXPECT_FALSE(detail::derive_uniform_connectivity(cube.indices, creased, split(cube)));
+    EXPECT_FALSE(detail::PackedParent::pack(cube.indices, creased));
 }
 
 TEST(DerivedConnectivity, EqualsBuiltOnSharedModels) {

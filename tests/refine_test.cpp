@@ -296,9 +296,10 @@ TEST(Refine, DeterministicOutput) {
               0);
 }
 
-// Levels 2+ of a refinement that splits every edge take their connectivity from
-// the level before (detail::derive_uniform_connectivity) instead of building it:
-// the result must be the very bytes of refining one level at a time.
+// Levels 2+ of a refinement that splits every edge of a large enough mesh take
+// their connectivity from the level before (detail::derive_uniform_connectivity)
+// instead of building it: the result must be the very bytes of refining one level
+// at a time. (Level 2 derives when level 1's input has 87,382 faces or more.)
 TEST(Refine, LevelsInOneCallEqualLevelsOneCallEach) {
     auto same = [](const Mesh& a, const Mesh& b) {
         if (a.indices != b.indices || a.positions.size() != b.positions.size() ||
@@ -311,52 +312,57 @@ TEST(Refine, LevelsInOneCallEqualLevelsOneCallEach) {
         return std::memcmp(a.positions.data(), b.positions.data(),
                            a.positions.size() * sizeof(Vec3f)) == 0;
     };
-    Mesh coloured = icosphere(1);
-    AttributeChannel col{"COLOR_0", AttributeKind::Color, Binding::PerVertex, 3, {}, {}};
-    for (const Vec3f& p : coloured.positions)
-        col.values.insert(col.values.end(), {p.x * 0.5f + 0.5f, 0.2f, 1.0f});
-    coloured.attributes.push_back(col);
-    // Adaptive with thresholds of 1 marks every edge (no flatness is above 1).
-    RefineOptions all_marked = adaptive(3);
-    all_marked.thresholds = {1.0};
-    const std::pair<const char*, Mesh> meshes[] = {
-        {"bumpy", bumpy_sphere(1, 5)},
-        {"open cylinder", open_cylinder(8, 3)},
-        {"grid", grid(4)},
-        {"coloured icosphere", coloured},
-        {"two tetrahedra on one vertex", [] {
-             // A bowtie vertex: not derived.
-             Mesh m = tetrahedron();
-             const Mesh t = m;
-             const std::uint32_t nv = 4;
-             for (std::uint32_t v = 1; v < 4; ++v) {
-                 Vec3f p = t.positions[v];
-                 p.x += 3;
-                 m.positions.push_back(p);
-             }
-             for (std::uint32_t i : t.indices) m.indices.push_back(i == 0 ? 0 : nv + i - 1);
-             return m;
-         }()}};
-    RefineOptions uniform = uniform_plain(3);
-    uniform.recompute_normals = all_marked.recompute_normals = false;
-    for (const RefineOptions& o : {uniform, all_marked}) {
-        for (const auto& [name, m] : meshes) {
-            SCOPED_TRACE(name);
-            auto whole = refine(m, o);
-            ASSERT_TRUE(whole);
-            Mesh step = m;
-            RefineOptions one = o;
-            one.levels = 1;
-            for (int level = 1; level <= o.levels; ++level) {
-                one.thresholds = {
-                    o.thresholds[std::min<std::size_t>(level, o.thresholds.size()) - 1]};
-                auto r = refine(step, one);
-                ASSERT_TRUE(r);
-                step = std::move(r->mesh);
-            }
-            EXPECT_EQ(whole->mesh.face_count(), 64 * m.face_count());
-            EXPECT_TRUE(same(whole->mesh, step));
+    auto coloured = [](Mesh m) {
+        AttributeChannel col{"COLOR_0", AttributeKind::Color, Binding::PerVertex, 3, {}, {}};
+        for (const Vec3f& p : m.positions)
+            col.values.insert(col.values.end(), {p.x * 0.5f + 0.5f, 0.2f, 1.0f});
+        m.attributes.push_back(col);
+        return m;
+    };
+    auto bowtie = [] {
+        // Two tetrahedra on one vertex: not clean, built.
+        Mesh m = tetrahedron();
+        const Mesh t = m;
+        for (std::uint32_t v = 1; v < 4; ++v) {
+            Vec3f p = t.positions[v];
+            p.x += 3;
+            m.positions.push_back(p);
         }
+        for (std::uint32_t i : t.indices) m.indices.push_back(i == 0 ? 0 : 4 + i - 1);
+        return m;
+    };
+    RefineOptions uniform = uniform_plain(2);
+    // Adaptive with thresholds of 1 marks every edge (no flatness is above 1).
+    RefineOptions all_marked = adaptive(2);
+    all_marked.thresholds = {1.0};
+    uniform.recompute_normals = all_marked.recompute_normals = false;
+    struct Case {
+        const char* name;
+        Mesh mesh;
+        const RefineOptions& options;
+    };
+    const Case cases[] = {
+        {"coloured torus, 87,600 faces (derived, attribute tables kept)", coloured(torus(300, 146)),
+         uniform},
+        {"open cylinder, 88,000 faces (derived, boundary)", open_cylinder(400, 110), all_marked},
+        {"small coloured bumpy sphere (built)", coloured(bumpy_sphere(1, 5)), uniform},
+        {"small open cylinder (built)", open_cylinder(8, 3), all_marked},
+        {"bowtie (built)", bowtie(), uniform},
+    };
+    for (const Case& k : cases) {
+        SCOPED_TRACE(k.name);
+        auto whole = refine(k.mesh, k.options);
+        ASSERT_TRUE(whole);
+        Mesh step = k.mesh;
+        RefineOptions one = k.options;
+        one.levels = 1;
+        for (int level = 1; level <= k.options.levels; ++level) {
+            auto r = refine(step, one);
+            ASSERT_TRUE(r);
+            step = std::move(r->mesh);
+        }
+        EXPECT_EQ(whole->mesh.face_count(), 16 * k.mesh.face_count());
+        EXPECT_TRUE(same(whole->mesh, step));
     }
 }
 

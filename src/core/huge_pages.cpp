@@ -62,9 +62,26 @@ void* allocate_huge(std::size_t bytes) {
 void free_huge(void* p, std::size_t bytes) noexcept {
     if (p != nullptr) munmap(p, round_up(bytes));
 }
+
+void* allocate_pages(std::size_t bytes) {
+    if (bytes >= kHugePageAdviceBytes) return allocate_huge(bytes);
+    void* m = mmap(nullptr, bytes == 0 ? 1 : bytes, PROT_READ | PROT_WRITE,
+                   MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
+    if (m == MAP_FAILED) throw std::bad_alloc();
+    return m;
+}
+
+void free_pages(void* p, std::size_t bytes) noexcept {
+    if (bytes >= kHugePageAdviceBytes)
+        free_huge(p, bytes);
+    else if (p != nullptr)
+        munmap(p, bytes == 0 ? 1 : bytes);
+}
 #else
 void* allocate_huge(std::size_t bytes) { return ::operator new(bytes); }
 void free_huge(void* p, std::size_t /*bytes*/) noexcept { ::operator delete(p); }
+void* allocate_pages(std::size_t bytes) { return ::operator new(bytes); }
+void free_pages(void* p, std::size_t /*bytes*/) noexcept { ::operator delete(p); }
 #endif
 
 }  // namespace meshpost::detail

@@ -31,6 +31,14 @@ void* allocate_huge(std::size_t bytes);
 /// Frees a block from allocate_huge(bytes) with the same bytes.
 void free_huge(void* p, std::size_t bytes) noexcept;
 
+/// A block of at least `bytes` of its own pages (allocate_huge() from
+/// kHugePageAdviceBytes), faulted in at once, whose free gives the memory back to
+/// the kernel whatever the heap's state. Throws std::bad_alloc. Sanitizer builds
+/// use operator new instead.
+void* allocate_pages(std::size_t bytes);
+/// Frees a block from allocate_pages(bytes) with the same bytes.
+void free_pages(void* p, std::size_t bytes) noexcept;
+
 /// The same for a vector's reserved storage (call before writing it).
 template <class Vector>
 void advise_huge_pages(Vector& v) noexcept {

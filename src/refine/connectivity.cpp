@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <utility>
 
 namespace meshpost::detail {
 namespace {
@@ -439,20 +440,78 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
 }
 }  // namespace
 
-std::optional<Connectivity> derive_uniform_connectivity(std::span<const std::uint32_t> parent,
-                                                        const Connectivity& pc, const Mesh& child) {
-    const std::uint32_t nv = pc.vertex_count, nf = pc.face_count, ne = pc.edge_count;
-    const std::uint32_t nh = 3 * nf;
-    if (pc.nonmanifold_edges != 0 || pc.nonmanifold_vertices != 0 || parent.size() != nh ||
-        std::uint64_t(12) * nf >= kInvalidIndex || std::uint64_t(nv) + ne >= kInvalidIndex ||
-        child.indices.size() != 12 * std::size_t(nf) ||
-        child.positions.size() != std::size_t(nv) + ne)
+std::optional<PackedParent> PackedParent::pack(std::span<const std::uint32_t> indices,
+                                               const Connectivity& c) {
+    const std::uint32_t nv = c.vertex_count, nf = c.face_count, ne = c.edge_count;
+    const std::size_t nh = 3 * std::size_t(nf);
+    if (c.nonmanifold_edges != 0 || c.nonmanifold_vertices != 0 || indices.size() != nh ||
+        std::uint64_t(12) * nf >= kInvalidIndex || std::uint64_t(nv) + ne >= kInvalidIndex)
         return std::nullopt;
-    for (const std::uint8_t f : pc.edge_flags)
+    for (const std::uint8_t f : c.edge_flags)
         if ((f & ~kEdgeBoundary) != 0) return std::nullopt;
     for (std::uint32_t v = 0; v < nv; ++v)
-        if (pc.vertex_kind[v] == VertexKind::Interior && pc.valence[v] < 3) return std::nullopt;
-    const std::uint32_t* idx = parent.data();
+        if (c.vertex_kind[v] == VertexKind::Interior && c.valence[v] < 3) return std::nullopt;
+    for (std::size_t f = 0; f < nf; ++f) {
+        const std::uint32_t a = indices[3 * f], b = indices[3 * f + 1], cc = indices[3 * f + 2];
+        if (a == b || b == cc || cc == a) return std::nullopt;
+    }
+    PackedParent p;
+    p.vertex_count = nv;
+    p.face_count = nf;
+    p.edge_count = ne;
+    p.boundary_edges = c.boundary_edges;
+    const std::size_t words = 3 * nh + ne + 2 * std::size_t(nv) + (std::size_t(nv) + 3) / 4;
+    p.bytes_ = words * sizeof(std::uint32_t);
+    p.block_ = static_cast<std::uint32_t*>(allocate_pages(p.bytes_));
+    std::uint32_t* w = p.block_;
+    auto put = [&w](const std::uint32_t* from, std::size_t n) {
+        std::copy(from, from + n, w);
+        w += n;
+        return w - n;
+    };
+    p.indices = put(indices.data(), nh);
+    p.twin = put(c.twin.data(), nh);
+    p.edge_of = put(c.edge_of.data(), nh);
+    p.edge_half = put(c.edge_half.data(), ne);
+    p.vertex_out = put(c.vertex_out.data(), nv);
+    p.valence = put(c.valence.data(), nv);
+    auto* kinds = reinterpret_cast<VertexKind*>(w);
+    std::copy(c.vertex_kind.begin(), c.vertex_kind.end(), kinds);
+    p.vertex_kind = kinds;
+    return p;
+}
+
+PackedParent& PackedParent::operator=(PackedParent&& o) noexcept {
+    if (this != &o) {
+        if (block_) free_pages(block_, bytes_);
+        vertex_count = o.vertex_count;
+        face_count = o.face_count;
+        edge_count = o.edge_count;
+        boundary_edges = o.boundary_edges;
+        indices = o.indices;
+        twin = o.twin;
+        edge_of = o.edge_of;
+        edge_half = o.edge_half;
+        vertex_out = o.vertex_out;
+        valence = o.valence;
+        vertex_kind = o.vertex_kind;
+        block_ = std::exchange(o.block_, nullptr);
+        bytes_ = std::exchange(o.bytes_, 0);
+    }
+    return *this;
+}
+
+PackedParent::~PackedParent() {
+    if (block_) free_pages(block_, bytes_);
+}
+
+std::optional<Connectivity> derive_uniform_connectivity(const PackedParent& pc, const Mesh& child) {
+    const std::uint32_t nv = pc.vertex_count, nf = pc.face_count, ne = pc.edge_count;
+    const std::uint32_t nh = 3 * nf;
+    if (child.indices.size() != 12 * std::size_t(nf) ||
+        child.positions.size() != std::size_t(nv) + ne)
+        return std::nullopt;
+    const std::uint32_t* idx = pc.indices;
 
     // Child half-edge 12f + 3i + j is corner j of child face 4f + i. The parent's
     // half-edge 3f + k (c_k -> c_k+1, new vertex m_k) splits into A = c_k -> m_k
@@ -472,11 +531,7 @@ std::optional<Connectivity> derive_uniform_connectivity(std::span<const std::uin
     Table<std::uint32_t> slot(nh);  // written in full below
     {
         std::vector<std::uint32_t> fill(std::size_t(nv) + 1, 0);
-        for (std::uint32_t h = 0; h < nh; ++h) {
-            const std::uint32_t f = h / 3;
-            if (idx[h] == idx[h == 3 * f + 2 ? 3 * f : h + 1]) return std::nullopt;  // degenerate
-            ++fill[idx[h] + 1];
-        }
+        for (std::uint32_t h = 0; h < nh; ++h) ++fill[idx[h] + 1];
         for (std::uint32_t v = 0; v < nv; ++v) fill[v + 1] += fill[v];
         for (std::uint32_t h = 0; h < nh; ++h) slot[h] = fill[idx[h]]++;
     }
@@ -493,7 +548,7 @@ std::optional<Connectivity> derive_uniform_connectivity(std::span<const std::uin
     std::vector<std::uint32_t> bucket(std::size_t(ne) + 1, 0);
     for (std::uint32_t f = 0; f < nf; ++f) {
         Inner in[3];
-        inner(pc.edge_of.data() + 3 * f, 12 * f, in);
+        inner(pc.edge_of + 3 * f, 12 * f, in);
         for (const Inner& x : in) ++bucket[std::min(x.a, x.b) + 1];
     }
     for (std::uint32_t e = 0; e < ne; ++e) bucket[e + 1] += bucket[e];
@@ -511,7 +566,7 @@ std::optional<Connectivity> derive_uniform_connectivity(std::span<const std::uin
     std::uint32_t next_downward = 6 * nf;
     for (std::uint32_t f = 0; f < nf; ++f) {
         const std::uint32_t h = 12 * f;
-        const std::uint32_t* pe = pc.edge_of.data() + 3 * f;
+        const std::uint32_t* pe = pc.edge_of + 3 * f;
         const std::uint32_t m[3] = {nv + pe[0], nv + pe[1], nv + pe[2]};
         const std::uint32_t* corner = idx + 3 * f;
         // The outer half-edges, in the order of their B halves (12f+2, +3, +7), which

@@ -122,17 +122,47 @@ Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease = {})
 /// creases or vertices of high degree; tests compare the two.
 Connectivity build_connectivity_general(const Mesh& mesh, const CreaseTest& crease = {});
 
-/// The connectivity of `child`, the uniform split of the mesh with indices
-/// `parent` as refine emits it (every edge split; the new vertex of parent edge e
-/// is pc.vertex_count + e; parent face f -> child faces 4f .. 4f+3 as (c0 m0 m2)
-/// (m0 c1 m1) (m2 m1 c2) (m0 m1 m2)), derived from the parent's connectivity `pc`
-/// in a few passes over the parent's faces instead of being built from the
-/// child's 4x larger lists. Equal, field by field, to build_connectivity(child).
-/// Empty (build it instead) when the parent is not clean: a non-manifold, cut or
-/// crease edge, a non-manifold vertex, a degenerate face, or a two-face closed
-/// "pillow" (an interior vertex of valence 2, whose split makes a non-manifold
-/// edge).
-std::optional<Connectivity> derive_uniform_connectivity(std::span<const std::uint32_t> parent,
-                                                        const Connectivity& pc, const Mesh& child);
+/// What deriving the connectivity of a uniform split reads of its parent, copied
+/// into one block of its own pages: a level keeps this (not its tables, which it
+/// frees before its largest allocation as usual) for the next level, whose free
+/// of it gives the memory back whatever the heap's state. Freed blocks in the
+/// heap's middle would stay resident and raise the next level's peak.
+class PackedParent {
+public:
+    /// The copy, or empty when the parent is not clean: a non-manifold, cut or
+    /// crease edge, a non-manifold vertex, a degenerate face, or a two-face closed
+    /// "pillow" (an interior vertex of valence 2, whose split makes a non-manifold
+    /// edge). `indices` are the parent mesh's, `c` its connectivity.
+    static std::optional<PackedParent> pack(std::span<const std::uint32_t> indices,
+                                            const Connectivity& c);
+    PackedParent(PackedParent&& o) noexcept { *this = std::move(o); }
+    PackedParent& operator=(PackedParent&& o) noexcept;
+    ~PackedParent();
+
+    std::uint32_t vertex_count = 0, face_count = 0, edge_count = 0, boundary_edges = 0;
+    /// Per half-edge: the parent's indices, twin and edge_of; per edge: edge_half;
+    /// per vertex: vertex_out, valence and vertex_kind.
+    const std::uint32_t* indices = nullptr;
+    const std::uint32_t* twin = nullptr;
+    const std::uint32_t* edge_of = nullptr;
+    const std::uint32_t* edge_half = nullptr;
+    const std::uint32_t* vertex_out = nullptr;
+    const std::uint32_t* valence = nullptr;
+    const VertexKind* vertex_kind = nullptr;
+
+private:
+    PackedParent() = default;
+    std::uint32_t* block_ = nullptr;
+    std::size_t bytes_ = 0;
+};
+
+/// The connectivity of `child`, the uniform split of the packed parent as refine
+/// emits it (every edge split; the new vertex of parent edge e is
+/// parent.vertex_count + e; parent face f -> child faces 4f .. 4f+3 as (c0 m0 m2)
+/// (m0 c1 m1) (m2 m1 c2) (m0 m1 m2)), derived in a few passes over the parent's
+/// faces instead of being built from the child's 4x larger lists. Equal, field by
+/// field, to build_connectivity(child). Empty if `child` has not the split's sizes.
+std::optional<Connectivity> derive_uniform_connectivity(const PackedParent& parent,
+                                                        const Mesh& child);
 
 }  // namespace meshpost::detail

@@ -7,12 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
-#include <span>
 #include <string>
-
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
 
 #include "core/huge_pages.h"
 #include "refine/connectivity.h"
@@ -356,38 +351,18 @@ struct VertexFaces {
                             o.values.data() + std::size_t(edge_vertex[e]) * a.components);
 }
 
-// Returns the heap's free pages to the kernel. A level whose connectivity is
-// derived has just freed its parent's tables, and later its own, which glibc may
-// keep resident in the heap's middle (below its moving mmap threshold): without
-// this, a 2-level uniform refinement of the bunny peaked at 43 MiB instead of 29.
-void give_back_freed_memory() {
-#if defined(__GLIBC__)
-    (void)malloc_trim(0);
-#endif
-}
-
-// What a level that split every edge of its input leaves for the next one, which
-// derives its connectivity from it (detail::derive_uniform_connectivity) instead of
-// building it from the 4x larger split mesh.
-struct Parent {
-    Connectivity c;
-    const std::vector<std::uint32_t>* borrowed = nullptr;  ///< the caller's mesh's indices
-    std::vector<std::uint32_t> owned;                      ///< or an intermediate mesh's
-    std::span<const std::uint32_t> indices() const {
-        return borrowed ? std::span<const std::uint32_t>(*borrowed) : owned;
-    }
-};
-
 struct LevelResult {
     Mesh mesh;
     LevelStats stats;
-    std::optional<Parent> parent;  ///< when this level split every edge and another follows
+    /// When this level split every edge of a clean mesh and another level follows.
+    std::optional<detail::PackedParent> parent;
 };
 
 // `owned` is the caller's intermediate mesh when `in` is one (levels 2+), whose
 // positions a uniform level may free once its edge points are computed. `parent`
-// is what the level before left when `in` is the split of every edge of its input.
-Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, std::optional<Parent> parent,
+// is what the level before kept when `in` is the split of every edge of its input.
+Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
+                                 std::optional<detail::PackedParent> parent,
                                  const RefineOptions& options, int level,
                                  Diagnostics& diagnostics) {
     using clock = std::chrono::steady_clock;
@@ -415,14 +390,11 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, std::optional<Pare
             return false;
         };
     }
-    // Derived, before this level allocates anything large: the parent's tables are
+    // Derived, before this level allocates anything large: the parent's copy is
     // given back first (levels 2+ of a uniform refinement of a clean mesh).
     std::optional<Connectivity> derived;
-    if (parent && !options.keep_creases)
-        derived = detail::derive_uniform_connectivity(parent->indices(), parent->c, in);
+    if (parent) derived = detail::derive_uniform_connectivity(*parent, in);
     parent.reset();
-    const bool from_parent = derived.has_value();
-    if (from_parent) give_back_freed_memory();
     Connectivity c = derived ? std::move(*derived) : detail::build_connectivity(in, crease);
     derived.reset();
     st.edges = c.edge_count;
@@ -582,23 +554,26 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, std::optional<Pare
                                {}});
 
     // When every edge splits and another level follows, that level derives its
-    // connectivity from this one: it needs these tables but the wings and the
-    // boundary lists, and these indices.
-    const bool derive_next = all_marked && level < options.levels && !options.keep_creases;
+    // connectivity from a copy of what it needs of this one's, if its tables are
+    // large enough to be whole huge-page blocks, which go back to the kernel when
+    // freed. Smaller ones come from the heap, where freed blocks may stay resident
+    // (glibc's moving mmap threshold): derived 2-level bunny peaked at 40 MiB, not 33.
+    std::optional<detail::PackedParent> next;
+    const bool derive_next =
+        all_marked && level < options.levels && !options.keep_creases &&
+        std::size_t(12) * nf * sizeof(std::uint32_t) >= detail::kHugePageAdviceBytes;
     if (!tables) {
+        if (derive_next) next = detail::PackedParent::pack(in.indices, c);
         // The faces need edge_of only: give the rest back before the largest
         // allocation of the level (1.1M -> 4.4M faces: 48 of 62 MB, before 53 MB of
         // indices).
-        for (auto* v : {&c.across, &c.boundary_next}) detail::Table<std::uint32_t>().swap(*v);
+        for (auto* v :
+             {&c.twin, &c.across, &c.edge_half, &c.vertex_out, &c.valence, &c.boundary_next})
+            detail::Table<std::uint32_t>().swap(*v);
+        detail::Table<std::uint8_t>().swap(c.edge_flags);
         detail::Table<std::uint8_t>().swap(c.boundary_degree);
-        if (!derive_next) {
-            for (auto* v : {&c.twin, &c.edge_half, &c.vertex_out, &c.valence})
-                detail::Table<std::uint32_t>().swap(*v);
-            detail::Table<std::uint8_t>().swap(c.edge_flags);
-            detail::Table<detail::VertexKind>().swap(c.vertex_kind);
-        }
+        detail::Table<detail::VertexKind>().swap(c.vertex_kind);
         std::vector<std::uint8_t>().swap(marked);
-        if (from_parent) give_back_freed_memory();
         // Nor the stencils, nor (when it is this function's to give) the input's
         // positions: out.positions begins with a copy of them.
         evaluator.reset();
@@ -753,18 +728,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned, std::optional<Pare
     }
     blend_skin_weights(in, c, marked, edge_vertex, out);
 
-    std::optional<Parent> next;
-    if (derive_next) {
-        next.emplace();
-        next->c = std::move(c);
-        for (auto* v : {&next->c.across, &next->c.boundary_next})  // not read by the derivation
-            detail::Table<std::uint32_t>().swap(*v);
-        detail::Table<std::uint8_t>().swap(next->c.boundary_degree);
-        if (owned)
-            next->owned = std::move(owned->indices);  // `in` is not read after this
-        else
-            next->borrowed = &in.indices;
-    }
+    if (derive_next && tables) next = detail::PackedParent::pack(in.indices, c);
 
     st.vertices_out = out.vertex_count();
     st.faces_out = out.face_count();
@@ -785,7 +749,7 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
     MESHPOST_TRY(validate(mesh));
     Refined r;
     const Mesh* current = &mesh;  // level 1 reads the caller's mesh without a copy
-    std::optional<Parent> parent;
+    std::optional<detail::PackedParent> parent;
     for (int level = 1; level <= options.levels && current->face_count() > 0; ++level) {
         MESHPOST_ASSIGN_OR_RETURN(
             LevelResult lr, refine_level(*current, current == &r.mesh ? &r.mesh : nullptr,
