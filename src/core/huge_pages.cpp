@@ -5,9 +5,6 @@
 
 #if defined(__linux__)
 #include <sys/mman.h>
-#if !defined(MADV_POPULATE_WRITE)
-#define MADV_POPULATE_WRITE 23  // Linux 5.14
-#endif
 #endif
 
 namespace meshpost::detail {
@@ -52,10 +49,6 @@ void* allocate_huge(std::size_t bytes) {
     if (const std::uintptr_t tail = raw + size + kHuge - (begin + size); tail > 0)
         munmap(reinterpret_cast<void*>(begin + size), tail);
     (void)madvise(reinterpret_cast<void*>(begin), size, MADV_HUGEPAGE);
-    // Tables are written in full: fault the block in at once, which on this
-    // project's VMs costs a fraction of taking the faults one by one (advice only;
-    // older kernels refuse it).
-    (void)madvise(reinterpret_cast<void*>(begin), size, MADV_POPULATE_WRITE);
     return reinterpret_cast<void*>(begin);
 }
 
@@ -66,7 +59,7 @@ void free_huge(void* p, std::size_t bytes) noexcept {
 void* allocate_pages(std::size_t bytes) {
     if (bytes >= kHugePageAdviceBytes) return allocate_huge(bytes);
     void* m = mmap(nullptr, bytes == 0 ? 1 : bytes, PROT_READ | PROT_WRITE,
-                   MAP_PRIVATE | MAP_ANONYMOUS | MAP_POPULATE, -1, 0);
+                   MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
     if (m == MAP_FAILED) throw std::bad_alloc();
     return m;
 }

@@ -24,17 +24,16 @@ void advise_huge_pages(void* p, std::size_t bytes) noexcept;
 /// A block of at least `bytes` (>= kHugePageAdviceBytes) that starts on a huge-page
 /// boundary, advised for huge pages as a whole, so that no part of it is faulted
 /// in 4 KiB pages (a malloc'd block's unaligned head and tail are, up to 2 MiB
-/// each), and faulted in at once (for tables that are written in full). Throws
-/// std::bad_alloc. Sanitizer builds use operator new instead, so that the
-/// sanitizer still sees every access.
+/// each). Throws std::bad_alloc. Sanitizer builds use operator new instead, so
+/// that the sanitizer still sees every access.
 void* allocate_huge(std::size_t bytes);
 /// Frees a block from allocate_huge(bytes) with the same bytes.
 void free_huge(void* p, std::size_t bytes) noexcept;
 
 /// A block of at least `bytes` of its own pages (allocate_huge() from
-/// kHugePageAdviceBytes), faulted in at once, whose free gives the memory back to
-/// the kernel whatever the heap's state. Throws std::bad_alloc. Sanitizer builds
-/// use operator new instead.
+/// kHugePageAdviceBytes), whose free gives the memory back to the kernel whatever
+/// the heap's state. Throws std::bad_alloc. Sanitizer builds use operator new
+/// instead.
 void* allocate_pages(std::size_t bytes);
 /// Frees a block from allocate_pages(bytes) with the same bytes.
 void free_pages(void* p, std::size_t bytes) noexcept;
