@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <random>
 
 #include "helpers.h"
@@ -152,7 +153,8 @@ TEST(Connectivity, PerVertexPathEqualsGeneralOnDamagedShapes) {
     }
 }
 
-TEST(Connectivity, PerVertexPathEqualsGeneralOnSharedModels) {
+// Calls f on the first shape of each shared model present; returns how many.
+int for_each_shared_model(const std::function<void(const Mesh&, const char*)>& f) {
     const char* models[] = {"common-3d-test-models/stanford-bunny.obj",
                             "libigl-tutorial-data/3holes.off", "common-3d-test-models/fandisk.obj"};
     int ran = 0;
@@ -160,12 +162,20 @@ TEST(Connectivity, PerVertexPathEqualsGeneralOnSharedModels) {
         const auto path = test::shared_model(rel);
         if (path.empty()) continue;
         auto d = read_scene(path);
-        ASSERT_TRUE(d) << d.error().to_string();
-        ASSERT_FALSE(d->scene.shapes.empty());
-        expect_same(d->scene.shapes[0].mesh, rel);
+        EXPECT_TRUE(d) << d.error().to_string();
+        if (!d || d->scene.shapes.empty()) {
+            ADD_FAILURE() << rel << " gave no shape";
+            continue;
+        }
+        f(d->scene.shapes[0].mesh, rel);
         ++ran;
     }
-    if (ran == 0) GTEST_SKIP() << "../shared/models is absent: no real meshes to compare";
+    return ran;
+}
+
+TEST(Connectivity, PerVertexPathEqualsGeneralOnSharedModels) {
+    if (for_each_shared_model([](const Mesh& m, const char* rel) { expect_same(m, rel); }) == 0)
+        GTEST_SKIP() << "../shared/models is absent: no real meshes to compare";
 }
 
 // A uniform level's connectivity is derived from its parent's (levels 2+ of a
@@ -244,19 +254,9 @@ TEST(DerivedConnectivity, RefusesParentsThatAreNotClean) {
 }
 
 TEST(DerivedConnectivity, EqualsBuiltOnSharedModels) {
-    const char* models[] = {"common-3d-test-models/stanford-bunny.obj",
-                            "libigl-tutorial-data/3holes.off", "common-3d-test-models/fandisk.obj"};
-    int ran = 0;
-    for (const char* rel : models) {
-        const auto path = test::shared_model(rel);
-        if (path.empty()) continue;
-        auto d = read_scene(path);
-        ASSERT_TRUE(d) << d.error().to_string();
-        ASSERT_FALSE(d->scene.shapes.empty());
-        EXPECT_TRUE(expect_derived(d->scene.shapes[0].mesh, rel, 1));
-        ++ran;
-    }
-    if (ran == 0) GTEST_SKIP() << "../shared/models is absent: no real meshes to compare";
+    if (for_each_shared_model(
+            [](const Mesh& m, const char* rel) { EXPECT_TRUE(expect_derived(m, rel, 1)); }) == 0)
+        GTEST_SKIP() << "../shared/models is absent: no real meshes to compare";
 }
 
 }  // namespace
