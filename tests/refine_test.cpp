@@ -299,7 +299,7 @@ TEST(Refine, DeterministicOutput) {
 // Levels 2+ of a refinement that splits every edge of a large enough mesh take
 // their connectivity from the level before (detail::derive_uniform_connectivity)
 // instead of building it: the result must be the very bytes of refining one level
-// at a time. (Level 2 derives when level 1's input has 87,382 faces or more.)
+// at a time. (Level n+1 derives when level n's input has 87,382 faces or more.)
 TEST(Refine, LevelsInOneCallEqualLevelsOneCallEach) {
     auto same = [](const Mesh& a, const Mesh& b) {
         if (a.indices != b.indices || a.positions.size() != b.positions.size() ||
@@ -336,32 +336,45 @@ TEST(Refine, LevelsInOneCallEqualLevelsOneCallEach) {
     RefineOptions all_marked = adaptive(2);
     all_marked.thresholds = {1.0};
     uniform.recompute_normals = all_marked.recompute_normals = false;
+    RefineOptions uniform3 = uniform;
+    uniform3.levels = 3;
     struct Case {
         const char* name;
         Mesh mesh;
         const RefineOptions& options;
+        int derived_levels;  // levels 2 .. 1 + derived_levels derive their connectivity
     };
     const Case cases[] = {
-        {"coloured torus, 87,600 faces (derived, attribute tables kept)", coloured(torus(300, 146)),
-         uniform},
-        {"open cylinder, 88,000 faces (derived, boundary)", open_cylinder(400, 110), all_marked},
-        {"small coloured bumpy sphere (built)", coloured(bumpy_sphere(1, 5)), uniform},
-        {"small open cylinder (built)", open_cylinder(8, 3), all_marked},
-        {"bowtie (built)", bowtie(), uniform},
+        {"coloured torus, 87,600 faces (attribute tables kept)", coloured(torus(300, 146)), uniform,
+         1},
+        {"open cylinder, 88,000 faces (boundary)", open_cylinder(400, 110), all_marked, 1},
+        {"torus, 87,600 faces, 3 levels (level 3 from a derived level)", torus(300, 146), uniform3,
+         2},
+        {"small coloured bumpy sphere", coloured(bumpy_sphere(1, 5)), uniform, 0},
+        {"small open cylinder", open_cylinder(8, 3), all_marked, 0},
+        {"bowtie (not clean)", bowtie(), uniform, 0},
     };
     for (const Case& k : cases) {
         SCOPED_TRACE(k.name);
         auto whole = refine(k.mesh, k.options);
         ASSERT_TRUE(whole);
+        ASSERT_EQ(whole->stats.levels.size(), std::size_t(k.options.levels));
+        for (int level = 1; level <= k.options.levels; ++level)
+            EXPECT_EQ(whole->stats.levels[level - 1].connectivity_derived,
+                      level >= 2 && level <= 1 + k.derived_levels)
+                << "level " << level;
         Mesh step = k.mesh;
         RefineOptions one = k.options;
         one.levels = 1;
         for (int level = 1; level <= k.options.levels; ++level) {
             auto r = refine(step, one);
             ASSERT_TRUE(r);
+            EXPECT_FALSE(r->stats.levels[0].connectivity_derived);
             step = std::move(r->mesh);
         }
-        EXPECT_EQ(whole->mesh.face_count(), 16 * k.mesh.face_count());
+        std::size_t faces = k.mesh.face_count();
+        for (int level = 0; level < k.options.levels; ++level) faces *= 4;
+        EXPECT_EQ(whole->mesh.face_count(), faces);
         EXPECT_TRUE(same(whole->mesh, step));
     }
 }

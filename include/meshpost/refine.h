@@ -96,6 +96,9 @@ struct LevelStats {
     std::size_t nonmanifold_edges = 0;  ///< edges with 3+ faces or opposing faces
     std::size_t tension_edges = 0;      ///< edges where the tension factor acted
     std::size_t fallback_edges = 0;     ///< edges computed with a documented fallback
+    /// The level's connectivity was derived from the level before's (which split
+    /// every edge of a clean mesh of 87,382 faces or more), not built.
+    bool connectivity_derived = false;
     double seconds = 0;
 };
 

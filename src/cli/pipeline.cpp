@@ -562,6 +562,7 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
                      {"nonmanifold_edges", l.nonmanifold_edges},
                      {"tension_edges", l.tension_edges},
                      {"fallback_edges", l.fallback_edges},
+                     {"connectivity_derived", l.connectivity_derived},
                      {"vertices_in", l.vertices_in},
                      {"vertices_out", l.vertices_out},
                      {"faces_in", l.faces_in},

@@ -497,6 +497,10 @@ PackedParent& PackedParent::operator=(PackedParent&& o) noexcept {
         vertex_kind = o.vertex_kind;
         block_ = std::exchange(o.block_, nullptr);
         bytes_ = std::exchange(o.bytes_, 0);
+        // The moved-from copy describes an empty mesh, not the block it gave away.
+        o.vertex_count = o.face_count = o.edge_count = o.boundary_edges = 0;
+        o.indices = o.twin = o.edge_of = o.edge_half = o.vertex_out = o.valence = nullptr;
+        o.vertex_kind = nullptr;
     }
     return *this;
 }

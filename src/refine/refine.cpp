@@ -8,6 +8,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "core/huge_pages.h"
 #include "refine/connectivity.h"
@@ -395,6 +396,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     std::optional<Connectivity> derived;
     if (parent) derived = detail::derive_uniform_connectivity(*parent, in);
     parent.reset();
+    st.connectivity_derived = derived.has_value();
     Connectivity c = derived ? std::move(*derived) : detail::build_connectivity(in, crease);
     derived.reset();
     st.edges = c.edge_count;
@@ -752,8 +754,9 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
     std::optional<detail::PackedParent> parent;
     for (int level = 1; level <= options.levels && current->face_count() > 0; ++level) {
         MESHPOST_ASSIGN_OR_RETURN(
-            LevelResult lr, refine_level(*current, current == &r.mesh ? &r.mesh : nullptr,
-                                         std::move(parent), options, level, r.stats.diagnostics));
+            LevelResult lr,
+            refine_level(*current, current == &r.mesh ? &r.mesh : nullptr,
+                         std::exchange(parent, std::nullopt), options, level, r.stats.diagnostics));
         r.mesh = std::move(lr.mesh);
         parent = std::move(lr.parent);
         current = &r.mesh;
