@@ -39,6 +39,7 @@ void expect_equal(const detail::Connectivity& a, const detail::Connectivity& b) 
     EXPECT_EQ(a.boundary_edges, b.boundary_edges);
     EXPECT_EQ(a.nonmanifold_edges, b.nonmanifold_edges);
     EXPECT_EQ(a.nonmanifold_vertices, b.nonmanifold_vertices);
+    EXPECT_EQ(a.degenerate_faces, b.degenerate_faces);
 }
 
 void expect_same(const Mesh& m, const std::string& what) {

@@ -245,10 +245,10 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
     // of incoming half-edges, so that an edge is always searched from its endpoint
     // of lower degree: valence k costs O(k), not O(k^2).
     std::vector<std::uint32_t> offset(nv + 1, 0);
-    bool degenerate = false;
+    std::uint32_t degenerate = 0;
     for (std::uint32_t f = 0; f < c.face_count; ++f) {
         const std::uint32_t a = idx[3 * f], b = idx[3 * f + 1], cc = idx[3 * f + 2];
-        degenerate |= a == b || b == cc || cc == a;
+        degenerate += a == b || b == cc || cc == a;
         ++offset[a + 1];
         ++offset[b + 1];
         ++offset[cc + 1];
@@ -264,7 +264,8 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
     c.edge_of.resize(nh);  // not initialised yet
     c.edge_half.reserve(nh / 2 + 16);
     c.edge_flags.reserve(nh / 2 + 16);
-    if (allow_fast && !crease && max_degree <= kShortList && !degenerate) {
+    c.degenerate_faces = degenerate;
+    if (allow_fast && !crease && max_degree <= kShortList && degenerate == 0) {
         // The per-vertex path's list holds only the half-edges (4 bytes, not 12):
         // less to scatter, and a third of the memory; their faces give the rest.
         Table<std::uint32_t> out(nh);  // written in full below
@@ -444,17 +445,14 @@ std::optional<PackedParent> PackedParent::pack(std::span<const std::uint32_t> in
                                                const Connectivity& c) {
     const std::uint32_t nv = c.vertex_count, nf = c.face_count, ne = c.edge_count;
     const std::size_t nh = 3 * std::size_t(nf);
-    if (c.nonmanifold_edges != 0 || c.nonmanifold_vertices != 0 || indices.size() != nh ||
-        std::uint64_t(12) * nf >= kInvalidIndex || std::uint64_t(nv) + ne >= kInvalidIndex)
+    if (c.nonmanifold_edges != 0 || c.nonmanifold_vertices != 0 || c.degenerate_faces != 0 ||
+        indices.size() != nh || std::uint64_t(12) * nf >= kInvalidIndex ||
+        std::uint64_t(nv) + ne >= kInvalidIndex)
         return std::nullopt;
     for (const std::uint8_t f : c.edge_flags)
         if ((f & ~kEdgeBoundary) != 0) return std::nullopt;
     for (std::uint32_t v = 0; v < nv; ++v)
         if (c.vertex_kind[v] == VertexKind::Interior && c.valence[v] < 3) return std::nullopt;
-    for (std::size_t f = 0; f < nf; ++f) {
-        const std::uint32_t a = indices[3 * f], b = indices[3 * f + 1], cc = indices[3 * f + 2];
-        if (a == b || b == cc || cc == a) return std::nullopt;
-    }
     PackedParent p;
     p.vertex_count = nv;
     p.face_count = nf;

@@ -106,6 +106,7 @@ struct Connectivity {
     std::uint32_t boundary_edges = 0;
     std::uint32_t nonmanifold_edges = 0;
     std::uint32_t nonmanifold_vertices = 0;
+    std::uint32_t degenerate_faces = 0;  ///< faces with a repeated vertex
 
     std::uint32_t origin(const Mesh& m, std::uint32_t h) const noexcept { return m.indices[h]; }
     /// Next outgoing half-edge around origin(h), counter-clockwise; kInvalid at a boundary.

@@ -156,7 +156,7 @@ void average_into(const AttributeChannel& ch, std::uint32_t i, std::uint32_t j, 
 }
 
 // What the input holds that the refiner treats specially (reported once).
-void report_input(const Mesh& mesh, const Connectivity& c, Diagnostics& diagnostics) {
+void report_input(const Connectivity& c, Diagnostics& diagnostics) {
     auto note = [&](Diagnostic::Kind kind, std::string text) {
         diagnostics.push_back({kind, std::move(text), {}});
     };
@@ -174,14 +174,9 @@ void report_input(const Mesh& mesh, const Connectivity& c, Diagnostics& diagnost
     if (isolated)
         note(Diagnostic::Kind::Note,
              std::to_string(isolated) + " isolated vertices are kept unchanged");
-    std::size_t degenerate = 0;
-    for (std::size_t f = 0; f < mesh.face_count(); ++f) {
-        const auto [x, y, z] = mesh.face(f);
-        degenerate += x == y || y == z || z == x;
-    }
-    if (degenerate)
+    if (c.degenerate_faces)
         note(Diagnostic::Kind::Note,
-             std::to_string(degenerate) +
+             std::to_string(c.degenerate_faces) +
                  " faces with a repeated vertex are refined as cut (they stay degenerate)");
 }
 
@@ -402,7 +397,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     st.edges = c.edge_count;
     st.boundary_edges = c.boundary_edges;
     st.nonmanifold_edges = c.nonmanifold_edges;
-    if (level == 1) report_input(in, c, diagnostics);
+    if (level == 1) report_input(c, diagnostics);
     // Face normals serve the flatness test and the tension factor only: none for a
     // uniform level without tension (the evaluator never reads them then).
     const std::vector<D3> fn =
