@@ -462,45 +462,14 @@ std::optional<PackedParent> PackedParent::pack(std::span<const std::uint32_t> in
     p.bytes_ = words * sizeof(std::uint32_t);
     p.block_ = static_cast<std::uint32_t*>(allocate_pages(p.bytes_));
     std::uint32_t* w = p.block_;
-    auto put = [&w](const std::uint32_t* from, std::size_t n) {
-        std::copy(from, from + n, w);
-        w += n;
-        return w - n;
-    };
-    p.indices = put(indices.data(), nh);
-    p.twin = put(c.twin.data(), nh);
-    p.edge_of = put(c.edge_of.data(), nh);
-    p.edge_half = put(c.edge_half.data(), ne);
-    p.vertex_out = put(c.vertex_out.data(), nv);
-    p.valence = put(c.valence.data(), nv);
-    auto* kinds = reinterpret_cast<VertexKind*>(w);
-    std::copy(c.vertex_kind.begin(), c.vertex_kind.end(), kinds);
-    p.vertex_kind = kinds;
+    for (const auto& [from, n] :
+         {std::pair{indices.data(), nh}, std::pair{c.twin.data(), nh},
+          std::pair{c.edge_of.data(), nh}, std::pair{c.edge_half.data(), std::size_t(ne)},
+          std::pair{c.vertex_out.data(), std::size_t(nv)},
+          std::pair{c.valence.data(), std::size_t(nv)}})
+        w = std::copy(from, from + n, w);
+    std::copy(c.vertex_kind.begin(), c.vertex_kind.end(), reinterpret_cast<VertexKind*>(w));
     return p;
-}
-
-PackedParent& PackedParent::operator=(PackedParent&& o) noexcept {
-    if (this != &o) {
-        if (block_) free_pages(block_, bytes_);
-        vertex_count = o.vertex_count;
-        face_count = o.face_count;
-        edge_count = o.edge_count;
-        boundary_edges = o.boundary_edges;
-        indices = o.indices;
-        twin = o.twin;
-        edge_of = o.edge_of;
-        edge_half = o.edge_half;
-        vertex_out = o.vertex_out;
-        valence = o.valence;
-        vertex_kind = o.vertex_kind;
-        block_ = std::exchange(o.block_, nullptr);
-        bytes_ = std::exchange(o.bytes_, 0);
-        // The moved-from copy describes an empty mesh, not the block it gave away.
-        o.vertex_count = o.face_count = o.edge_count = o.boundary_edges = 0;
-        o.indices = o.twin = o.edge_of = o.edge_half = o.vertex_out = o.valence = nullptr;
-        o.vertex_kind = nullptr;
-    }
-    return *this;
 }
 
 PackedParent::~PackedParent() {
@@ -513,7 +482,7 @@ std::optional<Connectivity> derive_uniform_connectivity(const PackedParent& pc, 
     if (child.indices.size() != 12 * std::size_t(nf) ||
         child.positions.size() != std::size_t(nv) + ne)
         return std::nullopt;
-    const std::uint32_t* idx = pc.indices;
+    const std::uint32_t* idx = pc.indices();
 
     // Child half-edge 12f + 3i + j is corner j of child face 4f + i. The parent's
     // half-edge 3f + k (c_k -> c_k+1, new vertex m_k) splits into A = c_k -> m_k
@@ -550,7 +519,7 @@ std::optional<Connectivity> derive_uniform_connectivity(const PackedParent& pc, 
     std::vector<std::uint32_t> bucket(std::size_t(ne) + 1, 0);
     for (std::uint32_t f = 0; f < nf; ++f) {
         Inner in[3];
-        inner(pc.edge_of + 3 * f, 12 * f, in);
+        inner(pc.edge_of() + 3 * f, 12 * f, in);
         for (const Inner& x : in) ++bucket[std::min(x.a, x.b) + 1];
     }
     for (std::uint32_t e = 0; e < ne; ++e) bucket[e + 1] += bucket[e];
@@ -568,22 +537,22 @@ std::optional<Connectivity> derive_uniform_connectivity(const PackedParent& pc, 
     std::uint32_t next_downward = 6 * nf;
     for (std::uint32_t f = 0; f < nf; ++f) {
         const std::uint32_t h = 12 * f;
-        const std::uint32_t* pe = pc.edge_of + 3 * f;
+        const std::uint32_t* pe = pc.edge_of() + 3 * f;
         const std::uint32_t m[3] = {nv + pe[0], nv + pe[1], nv + pe[2]};
         const std::uint32_t* corner = idx + 3 * f;
         // The outer half-edges, in the order of their B halves (12f+2, +3, +7), which
         // is the order of step 3.
         for (const std::uint32_t k : {2u, 0u, 1u}) {
             const std::uint32_t p = 3 * f + k, a = h + 4 * k, b = h + kB[k];
-            const std::uint32_t t = pc.twin[p], e = slot[p];
+            const std::uint32_t t = pc.twin()[p], e = slot[p];
             c.edge_of[a] = e;
             c.edge_half[e] = a;
             if (t != kInvalidIndex) {
                 const std::uint32_t g = 3 * (t / 3), j = t % 3;
                 c.twin[a] = half_b(t);
                 c.twin[b] = half_a(t);
-                c.across[a] = nv + pc.edge_of[g + (j + 1) % 3];
-                c.across[b] = nv + pc.edge_of[g + (j + 2) % 3];
+                c.across[a] = nv + pc.edge_of()[g + (j + 1) % 3];
+                c.across[b] = nv + pc.edge_of()[g + (j + 2) % 3];
                 c.edge_of[b] = slot[t];
                 c.edge_flags[e] = 0;
             } else {
@@ -628,15 +597,15 @@ std::optional<Connectivity> derive_uniform_connectivity(const PackedParent& pc, 
     for (std::uint32_t v = 0; v < nv; ++v) {
         // An old vertex keeps its fan; its child fan starts at the first half of the
         // parent's start.
-        c.vertex_kind[v] = pc.vertex_kind[v];
-        c.valence[v] = pc.valence[v];
+        c.vertex_kind[v] = pc.vertex_kind()[v];
+        c.valence[v] = pc.valence()[v];
         c.vertex_out[v] =
-            pc.vertex_out[v] == kInvalidIndex ? kInvalidIndex : half_a(pc.vertex_out[v]);
+            pc.vertex_out()[v] == kInvalidIndex ? kInvalidIndex : half_a(pc.vertex_out()[v]);
     }
     for (std::uint32_t e = 0; e < ne; ++e) {
         // A new vertex: six faces inside, three on a boundary edge (its fan starts at
         // the B half, the only half-edge leaving it without a twin).
-        const std::uint32_t v = nv + e, p = pc.edge_half[e], t = pc.twin[p];
+        const std::uint32_t v = nv + e, p = pc.edge_half()[e], t = pc.twin()[p];
         static constexpr std::uint32_t kFirstOut[3] = {1, 5, 2};  // lowest from m_k
         if (t == kInvalidIndex) {
             c.vertex_kind[v] = VertexKind::Boundary;

@@ -136,23 +136,38 @@ public:
     /// edge). `indices` are the parent mesh's, `c` its connectivity.
     static std::optional<PackedParent> pack(std::span<const std::uint32_t> indices,
                                             const Connectivity& c);
-    PackedParent(PackedParent&& o) noexcept { *this = std::move(o); }
-    PackedParent& operator=(PackedParent&& o) noexcept;
+    PackedParent(PackedParent&& o) noexcept { swap(o); }
+    PackedParent& operator=(PackedParent&& o) noexcept {
+        PackedParent taken(std::move(o));  // o is left empty, this one's block freed
+        swap(taken);
+        return *this;
+    }
     ~PackedParent();
 
     std::uint32_t vertex_count = 0, face_count = 0, edge_count = 0, boundary_edges = 0;
     /// Per half-edge: the parent's indices, twin and edge_of; per edge: edge_half;
-    /// per vertex: vertex_out, valence and vertex_kind.
-    const std::uint32_t* indices = nullptr;
-    const std::uint32_t* twin = nullptr;
-    const std::uint32_t* edge_of = nullptr;
-    const std::uint32_t* edge_half = nullptr;
-    const std::uint32_t* vertex_out = nullptr;
-    const std::uint32_t* valence = nullptr;
-    const VertexKind* vertex_kind = nullptr;
+    /// per vertex: vertex_out, valence and vertex_kind; in this order in the block.
+    const std::uint32_t* indices() const { return block_; }
+    const std::uint32_t* twin() const { return block_ + half_edges(); }
+    const std::uint32_t* edge_of() const { return block_ + 2 * half_edges(); }
+    const std::uint32_t* edge_half() const { return block_ + 3 * half_edges(); }
+    const std::uint32_t* vertex_out() const { return edge_half() + edge_count; }
+    const std::uint32_t* valence() const { return vertex_out() + vertex_count; }
+    const VertexKind* vertex_kind() const {
+        return reinterpret_cast<const VertexKind*>(valence() + vertex_count);
+    }
 
 private:
     PackedParent() = default;
+    std::size_t half_edges() const { return 3 * std::size_t(face_count); }
+    void swap(PackedParent& o) noexcept {
+        std::swap(vertex_count, o.vertex_count);
+        std::swap(face_count, o.face_count);
+        std::swap(edge_count, o.edge_count);
+        std::swap(boundary_edges, o.boundary_edges);
+        std::swap(block_, o.block_);
+        std::swap(bytes_, o.bytes_);
+    }
     std::uint32_t* block_ = nullptr;
     std::size_t bytes_ = 0;
 };
