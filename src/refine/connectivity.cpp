@@ -5,6 +5,9 @@
 #include <algorithm>
 #include <bit>
 #include <utility>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace meshpost::detail {
 namespace {
@@ -16,6 +19,44 @@ struct InEntry {
 };
 constexpr std::uint32_t kShortList = 64;
 constexpr std::uint32_t kPrefetchVertices = 8;
+
+// out[k] = {j < d : y[j] == x[k]} as a bit set, for k < d <= kShortList. x and y
+// hold kShortList entries; those from d on are read, and do not count.
+// Branch-free: which entries match is not predictable.
+void match_masks(const std::uint32_t* x, const std::uint32_t* y, std::uint32_t d,
+                 std::uint64_t* out) {
+    const std::uint64_t live = d == 64 ? ~std::uint64_t(0) : (std::uint64_t(1) << d) - 1;
+#if defined(__SSE2__)
+    static_assert(kShortList % 4 == 0);
+    auto mask4 = [](__m128i a, __m128i b) {
+        return static_cast<std::uint64_t>(
+            _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(a, b))));
+    };
+    if (d <= 8) {
+        // The usual case (valence up to 8), in registers: 4 comparisons a row.
+        const __m128i y0 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(y));
+        const __m128i y1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(y + 4));
+        for (std::uint32_t k = 0; k < d; ++k) {
+            const __m128i xk = _mm_set1_epi32(static_cast<int>(x[k]));
+            out[k] = (mask4(xk, y0) | mask4(xk, y1) << 4) & live;
+        }
+        return;
+    }
+    for (std::uint32_t k = 0; k < d; ++k) {
+        const __m128i xk = _mm_set1_epi32(static_cast<int>(x[k]));
+        std::uint64_t m = 0;
+        for (std::uint32_t q = 0; q < d; q += 4)
+            m |= mask4(xk, _mm_loadu_si128(reinterpret_cast<const __m128i*>(y + q))) << q;
+        out[k] = m & live;
+    }
+#else
+    for (std::uint32_t k = 0; k < d; ++k) {
+        std::uint64_t m = 0;
+        for (std::uint32_t j = 0; j < d; ++j) m |= std::uint64_t(y[j] == x[k]) << j;
+        out[k] = m & live;
+    }
+#endif
+}
 
 // Boundary/cut neighbours per vertex (for the 4-point rule), in edge order.
 void boundary_neighbours(const std::uint32_t* idx, Connectivity& c) {
@@ -81,7 +122,8 @@ void pair_in_slices(const std::uint32_t* idx, const std::vector<std::uint32_t>& 
     c.vertex_kind.assign(c.vertex_count, VertexKind::Isolated);
     c.vertex_out.assign(c.vertex_count, kInvalidIndex);
     c.valence.assign(c.vertex_count, 0);
-    std::uint32_t hs[kShortList], dest[kShortList], third[kShortList];
+    // Zeroed once: match_masks reads whole vectors past d (stale entries, masked off).
+    std::uint32_t hs[kShortList], dest[kShortList] = {}, third[kShortList] = {};
     // Bit sets over the list: col[k] = {j : third_j == dest_k} (the half-edges
     // dest_k -> v), row[k] = {j : dest_j == third_k} (the v -> third_k).
     std::uint64_t col[kShortList], row[kShortList];
@@ -116,32 +158,24 @@ void pair_in_slices(const std::uint32_t* idx, const std::vector<std::uint32_t>& 
             dest[k] = idx[next_corner(sl[k])];
             third[k] = idx[prev_corner(sl[k])];
         }
-        // Branch-free: which entries match is not predictable. When every col and
-        // row has one bit (an interior fan, the usual case), no dest and no third
-        // repeats, and the counts of repeats need no more comparisons.
+        // When every col and row has one bit (an interior fan, the usual case), no
+        // dest and no third repeats, and the counts of repeats need no more
+        // comparisons.
+        match_masks(dest, third, d, col);
+        match_masks(third, dest, d, row);
         bool permutation = true;
-        for (std::uint32_t k = 0; k < d; ++k) {
-            std::uint64_t m = 0, r = 0;
-            for (std::uint32_t j = 0; j < d; ++j) {
-                m |= std::uint64_t(third[j] == dest[k]) << j;
-                r |= std::uint64_t(dest[j] == third[k]) << j;
-            }
-            col[k] = m;
-            row[k] = r;
-            permutation &= one_bit(m) && one_bit(r);
-        }
+        for (std::uint32_t k = 0; k < d; ++k) permutation &= one_bit(col[k]) && one_bit(row[k]);
         if (permutation) {
             for (std::uint32_t k = 0; k < d; ++k) {
                 dest_as_dest[k] = third_as_third[k] = 1;
                 first_dest[k] = first_third[k] = true;
             }
         } else {
+            std::uint64_t same_dest[kShortList], same_third[kShortList];
+            match_masks(dest, dest, d, same_dest);
+            match_masks(third, third, d, same_third);
             for (std::uint32_t k = 0; k < d; ++k) {
-                std::uint64_t dd = 0, tt = 0;
-                for (std::uint32_t j = 0; j < d; ++j) {
-                    dd |= std::uint64_t(dest[j] == dest[k]) << j;
-                    tt |= std::uint64_t(third[j] == third[k]) << j;
-                }
+                const std::uint64_t dd = same_dest[k], tt = same_third[k];
                 const std::uint64_t before = (std::uint64_t(1) << k) - 1;
                 dest_as_dest[k] = static_cast<std::uint8_t>(std::popcount(dd));
                 third_as_third[k] = static_cast<std::uint8_t>(std::popcount(tt));
