@@ -180,12 +180,23 @@ void report_input(const Connectivity& c, Diagnostics& diagnostics) {
                  " faces with a repeated vertex are refined as cut (they stay degenerate)");
 }
 
+// The new vertex of each split edge e: nv + e when every edge splits (no table
+// then: on a 1M-face level it would be 6.7 MB of fresh pages), else a table.
+struct EdgeVertices {
+    bool every_edge = true;
+    std::uint32_t nv = 0;
+    std::vector<std::uint32_t> table;  ///< when not every edge splits: vertex, or kInvalid
+    std::uint32_t operator[](std::uint32_t e) const {
+        return every_edge ? nv + e : table[e];
+    }
+};
+
 // Skinning (glTF JOINTS_n / WEIGHTS_n, per vertex): the new vertex on edge (a, b)
 // gets the union of both endpoints' joints with averaged weights, the four
 // largest kept (ties: lower joint id) and renormalised to sum 1.
 void blend_skin_weights(const Mesh& in, const Connectivity& c,
                         const std::vector<std::uint8_t>& marked,
-                        const std::vector<std::uint32_t>& edge_vertex, Mesh& out) {
+                        const EdgeVertices& edge_vertex, Mesh& out) {
     for (std::size_t ji = 0; ji < in.attributes.size(); ++ji) {
         const AttributeChannel& jin = in.attributes[ji];
         if (jin.kind != AttributeKind::Joints || jin.binding != Binding::PerVertex) continue;
@@ -339,7 +350,7 @@ struct VertexFaces {
 
 [[gnu::noinline]] void butterfly_per_vertex(const AttributeChannel& a, const Connectivity& c,
                                             const std::vector<std::uint8_t>& marked,
-                                            const std::vector<std::uint32_t>& edge_vertex,
+                                            const EdgeVertices& edge_vertex,
                                             const EdgeStencils& stencils, AttributeChannel& o) {
     for (std::uint32_t e = 0; e < c.edge_count; ++e)
         if (marked[e])
@@ -458,10 +469,10 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     // Edge points.
     Mesh out;
     const std::uint32_t nv = static_cast<std::uint32_t>(in.vertex_count());
-    std::vector<std::uint32_t> edge_vertex;
-    if (tables) edge_vertex.assign(c.edge_count, kInvalidIndex);
-    if (tables && all_marked)
-        for (std::uint32_t e = 0; e < c.edge_count; ++e) edge_vertex[e] = nv + e;
+    EdgeVertices edge_vertex;
+    edge_vertex.nv = nv;
+    edge_vertex.every_edge = all_marked;
+    if (!all_marked) edge_vertex.table.assign(c.edge_count, kInvalidIndex);
     std::optional<detail::StencilEvaluator> evaluator(std::in_place, in, c, options, fn);
     const detail::StencilEvaluator& eval = *evaluator;
     std::size_t high_valence = 0;
@@ -483,6 +494,12 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
         return make_error(ErrorCode::InvalidMesh,
                           "NUMERIC_OVERFLOW: level " + std::to_string(level) + " edge " +
                               std::to_string(e) + " gives a non-finite point");
+    };
+    // Whether h is its edge's first half-edge (edge_half[e]), without reading
+    // edge_half for an edge with a twin: that is the half-edge going up, a < b.
+    auto first_half = [&](std::uint32_t h, std::uint32_t e) {
+        return c.twin[h] != kInvalidIndex ? in.indices[h] < in.indices[next_corner(h)]
+                                          : c.edge_half[e] == h;
     };
     if (all_marked) {
         // Edge e's point is vertex nv + e. Walking the faces rather than the edges
@@ -518,9 +535,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
                 }
             for (std::uint32_t k = 0; k < 3; ++k) {
                 const std::uint32_t h = 3 * f + k, e = c.edge_of[h];
-                const bool first = c.twin[h] != kInvalidIndex ? idx[h] < idx[k == 2 ? h - 2 : h + 1]
-                                                              : c.edge_half[e] == h;
-                if (first) finite &= edge_point(h, np[e]);
+                if (first_half(h, e)) finite &= edge_point(h, np[e]);
             }
         }
         if (!finite) {
@@ -537,7 +552,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
             if (!marked[e]) continue;
             Vec3f v;
             if (!edge_point(c.edge_half[e], v)) return overflow(e);
-            edge_vertex[e] = static_cast<std::uint32_t>(out.positions.size());
+            edge_vertex.table[e] = static_cast<std::uint32_t>(out.positions.size());
             out.positions.push_back(v);
         }
     }
@@ -559,50 +574,14 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     const bool derive_next =
         all_marked && level < options.levels && !options.keep_creases &&
         std::size_t(12) * nf * sizeof(std::uint32_t) >= detail::kHugePageAdviceBytes;
-    if (!tables) {
-        if (derive_next) next = detail::PackedParent::pack(in.indices, c);
-        // The faces need edge_of only: give the rest back before the largest
-        // allocation of the level (1.1M -> 4.4M faces: 48 of 62 MB, before 53 MB of
-        // indices).
-        for (auto* v :
-             {&c.twin, &c.across, &c.edge_half, &c.vertex_out, &c.valence, &c.boundary_next})
-            detail::Table<std::uint32_t>().swap(*v);
-        detail::Table<std::uint8_t>().swap(c.edge_flags);
-        detail::Table<std::uint8_t>().swap(c.boundary_degree);
-        detail::Table<detail::VertexKind>().swap(c.vertex_kind);
-        std::vector<std::uint8_t>().swap(marked);
-        // Nor the stencils, nor (when it is this function's to give) the input's
-        // positions: out.positions begins with a copy of them.
-        evaluator.reset();
-        if (owned) std::vector<Vec3f>().swap(owned->positions);
-    }
-
-    // Face patterns and geometry.
-    std::vector<std::uint8_t> pattern(tables ? nf : 0);
-    out.indices.reserve(3 * out_faces);
-    detail::advise_huge_pages(out.indices);
-    Child ch[4];
-    if (!tables) {
-        // All 1→4, as children_of(7): (0 3 5) (3 1 4) (5 4 2) (3 4 5).
-        // Appended in blocks (the buffer is reserved), not resized and overwritten:
-        // no pass of zeros over the level's largest array.
-        constexpr std::size_t kBlock = 256;
-        std::uint32_t block[12 * kBlock];
-        for (std::size_t f0 = 0; f0 < nf; f0 += kBlock) {
-            const std::size_t n = std::min(kBlock, nf - f0);
-            std::uint32_t* o = block;
-            for (std::size_t f = f0; f < f0 + n; ++f, o += 12) {
-                const std::uint32_t* corner = in.indices.data() + 3 * f;
-                const std::uint32_t* edges = c.edge_of.data() + 3 * f;
-                const std::uint32_t m0 = nv + edges[0], m1 = nv + edges[1], m2 = nv + edges[2];
-                const std::uint32_t children[12] = {corner[0], m0, m2,        m0, corner[1], m1,
-                                                    m2,        m1, corner[2], m0, m1,        m2};
-                std::copy(children, children + 12, o);
-            }
-            out.indices.insert(out.indices.end(), block, block + 12 * n);
-        }
+    // Face patterns (split edges, and the shorter diagonal of a 1→3 split), which
+    // the per-face and per-corner channels follow too.
+    std::vector<std::uint8_t> pattern;
+    if (all_marked) {
         st.faces_1to4 = nf;
+        if (tables) pattern.assign(nf, 7);
     } else {
+        pattern.resize(nf);
         for (std::size_t f = 0; f < nf; ++f) {
             const std::uint32_t* corner = in.indices.data() + 3 * f;
             const std::uint32_t* edges = c.edge_of.data() + 3 * f;
@@ -620,12 +599,6 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
                 if (dot(d2, d2) < dot(d1, d1)) p |= 8;  // shorter diagonal; ties keep a–m1
             }
             pattern[f] = p;
-            const int n = children_of(p, ch);
-            for (int k = 0; k < n; ++k)
-                for (int j = 0; j < 3; ++j) {
-                    const std::uint8_t code = ch[k].c[j];
-                    out.indices.push_back(code < 3 ? corner[code] : edge_vertex[edges[code - 3]]);
-                }
             switch (count) {
                 case 0:
                     ++st.faces_kept;
@@ -642,13 +615,12 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
             }
         }
     }
+    Child ch[4];
 
     // Attributes, each on its own connectivity.
     std::optional<VertexFaces> vertex_faces;
-    // (Without tables there are no attributes, and the evaluator is gone.)
     const EdgeStencils stencils =
-        evaluator ? butterfly_stencils(in, c, marked, *evaluator, options, vertex_faces)
-                  : EdgeStencils{};
+        butterfly_stencils(in, c, marked, *evaluator, options, vertex_faces);
     std::vector<std::pair<std::uint32_t, std::uint32_t>> seen;
     std::vector<std::uint32_t> value_of;
     for (const AttributeChannel& a : in.attributes) {
@@ -660,6 +632,9 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
         o.components = a.components;
         const std::uint8_t n = a.components;
         if (a.binding == Binding::PerVertex) {
+            // Fresh memory of the output's size: huge pages, as the positions.
+            o.values.reserve((std::size_t(nv) + new_vertices) * n);
+            detail::advise_huge_pages(o.values);
             o.values.resize((std::size_t(nv) + new_vertices) * n);
             std::copy(a.values.begin(), a.values.end(), o.values.begin());
             if (butterfly) {
@@ -675,6 +650,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
         } else if (a.binding == Binding::PerFace) {
             o.values = a.values;
             o.indices.reserve(out_faces);
+            detail::advise_huge_pages(o.indices);
             for (std::size_t f = 0; f < nf; ++f) {
                 const int cnt = children_of(pattern[f], ch);
                 for (int k = 0; k < cnt; ++k) o.indices.push_back(a.indices[f]);
@@ -711,6 +687,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
                 side_value[h] = static_cast<std::uint32_t>(at / n);
             }
             o.indices.reserve(3 * out_faces);
+            detail::advise_huge_pages(o.indices);
             for (std::size_t f = 0; f < nf; ++f) {
                 const int cnt = children_of(pattern[f], ch);
                 for (int k = 0; k < cnt; ++k)
@@ -725,7 +702,59 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     }
     blend_skin_weights(in, c, marked, edge_vertex, out);
 
-    if (derive_next && tables) next = detail::PackedParent::pack(in.indices, c);
+    if (derive_next) next = detail::PackedParent::pack(in.indices, c);
+    // The faces need edge_of only (and edge_vertex, the patterns): give the rest back
+    // before the largest allocation of the level (1.1M -> 4.4M faces: 48 of 62 MB,
+    // before 53 MB of indices), and with it what only the attributes needed.
+    for (auto* v : {&c.twin, &c.across, &c.edge_half, &c.vertex_out, &c.valence, &c.boundary_next})
+        detail::Table<std::uint32_t>().swap(*v);
+    detail::Table<std::uint8_t>().swap(c.edge_flags);
+    detail::Table<std::uint8_t>().swap(c.boundary_degree);
+    detail::Table<detail::VertexKind>().swap(c.vertex_kind);
+    std::vector<std::uint8_t>().swap(marked);
+    if (all_marked) std::vector<std::uint8_t>().swap(pattern);
+    // Nor the stencils, nor (when it is this function's to give) the input's
+    // positions and channels: out begins with a copy of them.
+    evaluator.reset();
+    if (owned) {
+        std::vector<Vec3f>().swap(owned->positions);
+        std::vector<AttributeChannel>().swap(owned->attributes);
+    }
+
+    // Faces.
+    out.indices.reserve(3 * out_faces);
+    detail::advise_huge_pages(out.indices);
+    if (all_marked) {
+        // All 1→4, as children_of(7): (0 3 5) (3 1 4) (5 4 2) (3 4 5).
+        // Appended in blocks (the buffer is reserved), not resized and overwritten:
+        // no pass of zeros over the level's largest array.
+        constexpr std::size_t kBlock = 256;
+        std::uint32_t block[12 * kBlock];
+        for (std::size_t f0 = 0; f0 < nf; f0 += kBlock) {
+            const std::size_t n = std::min(kBlock, nf - f0);
+            std::uint32_t* o = block;
+            for (std::size_t f = f0; f < f0 + n; ++f, o += 12) {
+                const std::uint32_t* corner = in.indices.data() + 3 * f;
+                const std::uint32_t* edges = c.edge_of.data() + 3 * f;
+                const std::uint32_t m0 = nv + edges[0], m1 = nv + edges[1], m2 = nv + edges[2];
+                const std::uint32_t children[12] = {corner[0], m0, m2,        m0, corner[1], m1,
+                                                    m2,        m1, corner[2], m0, m1,        m2};
+                std::copy(children, children + 12, o);
+            }
+            out.indices.insert(out.indices.end(), block, block + 12 * n);
+        }
+    } else {
+        for (std::size_t f = 0; f < nf; ++f) {
+            const std::uint32_t* corner = in.indices.data() + 3 * f;
+            const std::uint32_t* edges = c.edge_of.data() + 3 * f;
+            const int n = children_of(pattern[f], ch);
+            for (int k = 0; k < n; ++k)
+                for (int j = 0; j < 3; ++j) {
+                    const std::uint8_t code = ch[k].c[j];
+                    out.indices.push_back(code < 3 ? corner[code] : edge_vertex[edges[code - 3]]);
+                }
+        }
+    }
 
     st.vertices_out = out.vertex_count();
     st.faces_out = out.face_count();
