@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
     std::string path =
         std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
     bool quick = false;
-    int profile_runs = 0, cold_runs = 0, chained_runs = 0;
+    int profile_runs = 0, cold_runs = 0, chained_runs = 0, attribute_runs = 0;
     bool profile_adaptive = false;
     for (int i = 1; i < argc; ++i) {
         if (std::strcmp(argv[i], "--quick") == 0)
@@ -136,6 +136,8 @@ int main(int argc, char** argv) {
             profile_runs = std::atoi(argv[++i]);
         } else if (std::strcmp(argv[i], "--cold") == 0 && i + 1 < argc) {
             cold_runs = std::atoi(argv[++i]);
+        } else if (std::strcmp(argv[i], "--attributes") == 0 && i + 1 < argc) {
+            attribute_runs = std::atoi(argv[++i]);
         } else if (std::strcmp(argv[i], "--chained") == 0 && i + 1 < argc) {
             chained_runs = std::atoi(argv[++i]);
         } else
@@ -199,6 +201,47 @@ int main(int argc, char** argv) {
         std::printf(
             "%zu faces, 3 uniform levels: one call %.3f s, three calls %.3f s (medians of %d)\n",
             small.face_count(), median(one_call), median(chained), chained_runs);
+        return 0;
+    }
+
+    if (attribute_runs > 0) {
+        // The 1.1M uniform level with per-vertex channels, as glTF inputs carry them
+        // (meshpost only: OpenMesh's subdivider refines positions alone), in fresh
+        // children, interleaved; medians of attribute_runs.
+        auto with = [&](std::initializer_list<std::pair<const char*, std::uint8_t>> channels) {
+            Mesh m = big;
+            for (const auto& [name, n] : channels) {
+                AttributeChannel a;
+                a.name = name;
+                a.kind = name[0] == 'C' ? AttributeKind::Color : AttributeKind::TexCoord;
+                a.components = n;
+                a.values.resize(m.vertex_count() * n);
+                for (std::size_t i = 0; i < a.values.size(); ++i)
+                    a.values[i] = float(i % 97) / 97.0f;
+                m.attributes.push_back(std::move(a));
+            }
+            return m;
+        };
+        const Mesh variants[3] = {big, with({{"COLOR_0", 3}}),
+                                  with({{"COLOR_0", 4}, {"TEXCOORD_0", 2}})};
+        const char* names[3] = {"no channel", "COLOR_0 (vec3)", "COLOR_0 (vec4) + TEXCOORD_0"};
+        std::vector<ChildRun> runs[3];
+        for (int i = 0; i < attribute_runs; ++i)
+            for (int v = 0; v < 3; ++v)
+                runs[v].push_back(
+                    child_run([] {}, [&] { auto r = refine(variants[v], options(1, true)); }));
+        for (int v = 0; v < 3; ++v) {
+            auto by = [&](auto field) {
+                std::vector<double> x;
+                for (const ChildRun& r : runs[v]) x.push_back(field(r));
+                std::sort(x.begin(), x.end());
+                return x[x.size() / 2];
+            };
+            std::printf("%zu -> %zu faces, %s: cold %.3f s, peak %.1f MiB (medians of %d)\n",
+                        big.face_count(), 4 * big.face_count(), names[v],
+                        by([](const ChildRun& r) { return r.seconds; }),
+                        by([](const ChildRun& r) { return r.mib; }), attribute_runs);
+        }
         return 0;
     }
 
