@@ -29,8 +29,7 @@ void match_masks(const std::uint32_t* x, const std::uint32_t* y, std::uint32_t d
 #if defined(__SSE2__)
     static_assert(kShortList % 4 == 0);
     auto mask4 = [](__m128i a, __m128i b) {
-        return static_cast<std::uint64_t>(
-            _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(a, b))));
+        return static_cast<std::uint64_t>(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(a, b))));
     };
     if (d <= 8) {
         // The usual case (valence up to 8), in registers: 4 comparisons a row.

@@ -186,17 +186,15 @@ struct EdgeVertices {
     bool every_edge = true;
     std::uint32_t nv = 0;
     std::vector<std::uint32_t> table;  ///< when not every edge splits: vertex, or kInvalid
-    std::uint32_t operator[](std::uint32_t e) const {
-        return every_edge ? nv + e : table[e];
-    }
+    std::uint32_t operator[](std::uint32_t e) const { return every_edge ? nv + e : table[e]; }
 };
 
 // Skinning (glTF JOINTS_n / WEIGHTS_n, per vertex): the new vertex on edge (a, b)
 // gets the union of both endpoints' joints with averaged weights, the four
 // largest kept (ties: lower joint id) and renormalised to sum 1.
 void blend_skin_weights(const Mesh& in, const Connectivity& c,
-                        const std::vector<std::uint8_t>& marked,
-                        const EdgeVertices& edge_vertex, Mesh& out) {
+                        const std::vector<std::uint8_t>& marked, const EdgeVertices& edge_vertex,
+                        Mesh& out) {
     for (std::size_t ji = 0; ji < in.attributes.size(); ++ji) {
         const AttributeChannel& jin = in.attributes[ji];
         if (jin.kind != AttributeKind::Joints || jin.binding != Binding::PerVertex) continue;
