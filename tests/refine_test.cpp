@@ -616,6 +616,35 @@ TEST(RefineAttributes, NormalsAreRecomputedFromRefinedGeometry) {
     }
 }
 
+TEST(RefineAttributes, RecomputedNormalsFollowEveryLevelAndEveryScale) {
+    // Two levels: the channel is left to the end (not interpolated per level), and
+    // must come out whole.
+    Mesh m = icosphere(1);
+    m.attributes.push_back({"NORMAL", AttributeKind::Normal, Binding::PerVertex, 3, {}, {}});
+    m.attributes.back().values.assign(3 * m.vertex_count(), 0.0f);
+    auto r = refine(m, uniform_plain(2));
+    ASSERT_TRUE(r);
+    const AttributeChannel* out = r->mesh.find(AttributeKind::Normal);
+    ASSERT_EQ(out->value_count(), r->mesh.vertex_count());
+    const std::vector<Vec3f> unit = vertex_normals(r->mesh);
+    for (std::size_t i = 0; i < unit.size(); ++i) {
+        EXPECT_EQ(out->value(i)[0], unit[i].x);
+        EXPECT_EQ(out->value(i)[2], unit[i].z);
+    }
+    // The sums are kept in floats: extreme coordinates must not overflow them
+    // (1e30^2) or lose them (1e-30^2), and give the same directions.
+    for (const float s : {1e-30f, 1e-12f, 1e12f, 1e30f}) {
+        Mesh scaled = r->mesh;
+        for (Vec3f& p : scaled.positions) p = {p.x * s, p.y * s, p.z * s};
+        const std::vector<Vec3f> n = vertex_normals(scaled);
+        for (std::size_t i = 0; i < n.size(); ++i) {
+            ASSERT_NEAR(n[i].x, unit[i].x, 1e-5) << "scale " << s << " vertex " << i;
+            ASSERT_NEAR(n[i].y, unit[i].y, 1e-5) << "scale " << s << " vertex " << i;
+            ASSERT_NEAR(n[i].z, unit[i].z, 1e-5) << "scale " << s << " vertex " << i;
+        }
+    }
+}
+
 TEST(RefineAttributes, SkinWeightsAreBlendedAndRenormalised) {
     Mesh m = octahedron();
     AttributeChannel joints{"JOINTS_0", AttributeKind::Joints, Binding::PerVertex, 4, {}, {}};

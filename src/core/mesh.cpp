@@ -7,6 +7,8 @@
 #include <string>
 #include <unordered_map>
 
+#include "core/huge_pages.h"
+
 namespace meshpost {
 
 const AttributeChannel* Mesh::find(AttributeKind kind) const noexcept {
@@ -286,19 +288,44 @@ D3 face_area_normal(const Mesh& m, std::size_t f) {
 }
 }  // namespace
 
-std::vector<Vec3f> vertex_normals(const Mesh& mesh) {
-    std::vector<D3> acc(mesh.positions.size(), D3{0, 0, 0});
+namespace {
+// Area-weighted vertex normals, summed in place in the caller's storage (3 floats
+// per vertex at `at(v)`, zeroed): a double accumulator beside it would be 24 bytes
+// per vertex of fresh memory, 53 MB on a refined 1M-face mesh, for no visible gain
+// (a vertex sums a handful of face normals).
+// The face normals are scaled by 1 / (largest coordinate)^2 first, so that their
+// float sums neither overflow nor lose precision at extreme coordinates.
+template <class At>
+void sum_vertex_normals(const Mesh& mesh, At at) {
+    double extent = 0;
+    for (const Vec3f& p : mesh.positions)
+        extent = std::max(
+            {extent, double(std::fabs(p.x)), double(std::fabs(p.y)), double(std::fabs(p.z))});
+    const double scale = extent > 0 && std::isfinite(extent) ? 1.0 / (extent * extent) : 1.0;
     for (std::size_t f = 0; f < mesh.face_count(); ++f) {
         const D3 n = face_area_normal(mesh, f);
         for (int k = 0; k < 3; ++k) {
-            D3& a = acc[mesh.indices[3 * f + k]];
-            a.x += n.x;
-            a.y += n.y;
-            a.z += n.z;
+            float* a = at(mesh.indices[3 * f + k]);
+            a[0] += float(scale * n.x);
+            a[1] += float(scale * n.y);
+            a[2] += float(scale * n.z);
         }
     }
-    std::vector<Vec3f> out(acc.size());
-    for (std::size_t i = 0; i < acc.size(); ++i) out[i] = unit_or_z(acc[i]);
+    for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+        float* a = at(v);
+        const Vec3f u = unit_or_z({a[0], a[1], a[2]});
+        a[0] = u.x;
+        a[1] = u.y;
+        a[2] = u.z;
+    }
+}
+}  // namespace
+
+std::vector<Vec3f> vertex_normals(const Mesh& mesh) {
+    std::vector<float> n(3 * mesh.positions.size(), 0.0f);
+    sum_vertex_normals(mesh, [&](std::size_t v) { return n.data() + 3 * v; });
+    std::vector<Vec3f> out(mesh.positions.size());
+    for (std::size_t v = 0; v < out.size(); ++v) out[v] = {n[3 * v], n[3 * v + 1], n[3 * v + 2]};
     return out;
 }
 
@@ -308,13 +335,13 @@ void recompute_normals(Mesh& mesh, float crease_angle) {
         ch.components = 3;
         const std::size_t faces = mesh.face_count();
         if (ch.binding == Binding::PerVertex) {
-            const std::vector<Vec3f> n = vertex_normals(mesh);
-            ch.values.resize(3 * n.size());
-            for (std::size_t i = 0; i < n.size(); ++i) {
-                ch.values[3 * i] = n[i].x;
-                ch.values[3 * i + 1] = n[i].y;
-                ch.values[3 * i + 2] = n[i].z;
-            }
+            // In the channel's own storage (the refiner's output for it is as large).
+            ch.values.clear();
+            ch.values.shrink_to_fit();
+            ch.values.reserve(3 * mesh.positions.size());
+            detail::advise_huge_pages(ch.values);
+            ch.values.assign(3 * mesh.positions.size(), 0.0f);
+            sum_vertex_normals(mesh, [&](std::size_t v) { return ch.values.data() + 3 * v; });
         } else if (ch.binding == Binding::PerFace) {
             ch.values.resize(3 * faces);
             ch.indices.resize(faces);

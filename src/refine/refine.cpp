@@ -629,7 +629,11 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
         o.binding = a.binding;
         o.components = a.components;
         const std::uint8_t n = a.components;
-        if (a.binding == Binding::PerVertex) {
+        if (a.binding == Binding::PerVertex && a.kind == AttributeKind::Normal &&
+            options.recompute_normals) {
+            // Recomputed from the refined faces once the levels are done (refine()):
+            // left empty here rather than interpolated and then overwritten.
+        } else if (a.binding == Binding::PerVertex) {
             // Fresh memory of the output's size: huge pages, as the positions.
             o.values.reserve((std::size_t(nv) + new_vertices) * n);
             detail::advise_huge_pages(o.values);
@@ -657,9 +661,12 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
             // Per corner: one new value per side of a split edge, shared when both
             // sides carry the same pair of values (no seam there), none when both
             // endpoints of the side share a value (constant along the edge).
-            o.values = a.values;
             const std::uint32_t nh = static_cast<std::uint32_t>(in.indices.size());
-            std::vector<std::uint32_t> side_value(nh, kInvalidIndex);
+            // At most one new value per split side: reserved (untouched pages of the
+            // bound are not resident), so that the values are not copied as they grow.
+            o.values.reserve(a.values.size() + std::size_t(n) * nh);
+            o.values = a.values;
+            detail::Table<std::uint32_t> side_value(nh, kInvalidIndex);  // huge pages
             for (std::uint32_t h = 0; h < nh; ++h) {
                 if (!marked[c.edge_of[h]]) continue;
                 const std::uint32_t i0 = a.indices[h], i1 = a.indices[next_corner(h)];
