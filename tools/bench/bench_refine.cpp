@@ -205,32 +205,61 @@ int main(int argc, char** argv) {
     }
 
     if (attribute_runs > 0) {
-        // The 1.1M uniform level with per-vertex channels, as glTF inputs carry them
+        // The 1.1M uniform level with attribute channels, as glTF and OBJ inputs carry them
         // (meshpost only: OpenMesh's subdivider refines positions alone), in fresh
         // children, interleaved; medians of attribute_runs.
-        auto with = [&](std::initializer_list<std::pair<const char*, std::uint8_t>> channels) {
+        struct Channel {
+            const char* name;
+            AttributeKind kind;
+            std::uint8_t components;
+            Binding binding;
+        };
+        // Per-corner channels index the vertex's value (no seams), as OBJ's vt do.
+        auto with = [&](std::initializer_list<Channel> channels) {
             Mesh m = big;
-            for (const auto& [name, n] : channels) {
+            for (const Channel& ch : channels) {
                 AttributeChannel a;
-                a.name = name;
-                a.kind = name[0] == 'C' ? AttributeKind::Color : AttributeKind::TexCoord;
-                a.components = n;
-                a.values.resize(m.vertex_count() * n);
+                a.name = ch.name;
+                a.kind = ch.kind;
+                a.components = ch.components;
+                a.binding = ch.binding;
+                a.values.resize(m.vertex_count() * ch.components);
                 for (std::size_t i = 0; i < a.values.size(); ++i)
                     a.values[i] = float(i % 97) / 97.0f;
+                if (ch.binding == Binding::PerCorner) a.indices = m.indices;
                 m.attributes.push_back(std::move(a));
             }
             return m;
         };
-        const Mesh variants[3] = {big, with({{"COLOR_0", 3}}),
-                                  with({{"COLOR_0", 4}, {"TEXCOORD_0", 2}})};
-        const char* names[3] = {"no channel", "COLOR_0 (vec3)", "COLOR_0 (vec4) + TEXCOORD_0"};
-        std::vector<ChildRun> runs[3];
+        constexpr auto kPerVertex = Binding::PerVertex;
+        struct Variant {
+            const char* name;
+            Mesh mesh;
+            bool recompute_normals;
+        };
+        const Variant variants[] = {
+            {"no channel", big, false},
+            {"COLOR_0 (vec3)", with({{"COLOR_0", AttributeKind::Color, 3, kPerVertex}}), false},
+            {"COLOR_0 (vec4) + TEXCOORD_0",
+             with({{"COLOR_0", AttributeKind::Color, 4, kPerVertex},
+                   {"TEXCOORD_0", AttributeKind::TexCoord, 2, kPerVertex}}),
+             false},
+            {"NORMAL + TEXCOORD_0, normals recomputed (glTF default job)",
+             with({{"NORMAL", AttributeKind::Normal, 3, kPerVertex},
+                   {"TEXCOORD_0", AttributeKind::TexCoord, 2, kPerVertex}}),
+             true},
+            {"TEXCOORD_0 per corner (OBJ vt)",
+             with({{"TEXCOORD_0", AttributeKind::TexCoord, 2, Binding::PerCorner}}), false},
+        };
+        constexpr int kVariants = sizeof variants / sizeof variants[0];
+        std::vector<ChildRun> runs[kVariants];
         for (int i = 0; i < attribute_runs; ++i)
-            for (int v = 0; v < 3; ++v)
-                runs[v].push_back(
-                    child_run([] {}, [&] { auto r = refine(variants[v], options(1, true)); }));
-        for (int v = 0; v < 3; ++v) {
+            for (int v = 0; v < kVariants; ++v) {
+                RefineOptions o = options(1, true);
+                o.recompute_normals = variants[v].recompute_normals;
+                runs[v].push_back(child_run([] {}, [&] { auto r = refine(variants[v].mesh, o); }));
+            }
+        for (int v = 0; v < kVariants; ++v) {
             auto by = [&](auto field) {
                 std::vector<double> x;
                 for (const ChildRun& r : runs[v]) x.push_back(field(r));
@@ -238,7 +267,7 @@ int main(int argc, char** argv) {
                 return x[x.size() / 2];
             };
             std::printf("%zu -> %zu faces, %s: cold %.3f s, peak %.1f MiB (medians of %d)\n",
-                        big.face_count(), 4 * big.face_count(), names[v],
+                        big.face_count(), 4 * big.face_count(), variants[v].name,
                         by([](const ChildRun& r) { return r.seconds; }),
                         by([](const ChildRun& r) { return r.mib; }), attribute_runs);
         }
