@@ -52,11 +52,14 @@ long status_kib(const char* key) {
 
 // One job run once in a fresh child: its peak memory (peak - resident before the
 // job) and its wall time, cold: every page it touches is new, as in a command-line
-// run.
+// run. `setup` runs after the resident size is taken and before the clock starts:
+// in the memory, not in the time (OpenMesh's copy of the input, refined in place).
 struct ChildRun {
     double mib = -1, seconds = -1;
 };
-ChildRun child_run(const std::function<void()>& prepare, const std::function<void()>& job) {
+ChildRun child_run(
+    const std::function<void()>& prepare, const std::function<void()>& job,
+    const std::function<void()>& setup = [] {}) {
     int fds[2];
     if (pipe(fds) != 0) return {};
     const pid_t pid = fork();
@@ -71,6 +74,7 @@ ChildRun child_run(const std::function<void()>& prepare, const std::function<voi
             std::fclose(f);
         }
         const long before = status_kib("VmRSS:");
+        setup();
         const auto t0 = clock_type::now();
         job();
         ChildRun r;
@@ -344,11 +348,8 @@ int main(int argc, char** argv) {
         for (int k = 0; k < kColdRuns; ++k) {
             ours.push_back(child_run([] {}, [&] { auto r = refine(*c.mesh, o); }));
             OpenMeshTriMesh om;
-            theirs.push_back(child_run([] {},
-                                       [&] {
-                                           om = om_in;
-                                           openmesh_job(om, c.levels);
-                                       }));
+            theirs.push_back(
+                child_run([] {}, [&] { openmesh_job(om, c.levels); }, [&] { om = om_in; }));
         }
         cold.emplace_back(median(ours), median(theirs));
     }
