@@ -615,97 +615,100 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     }
     Child ch[4];
 
-    // Attributes, each on its own connectivity.
-    std::optional<VertexFaces> vertex_faces;
-    const EdgeStencils stencils =
-        butterfly_stencils(in, c, marked, *evaluator, options, vertex_faces);
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> seen;
-    std::vector<std::uint32_t> value_of;
-    for (const AttributeChannel& a : in.attributes) {
-        const bool butterfly = butterfly_channel(a, options);
-        AttributeChannel o;
-        o.name = a.name;
-        o.kind = a.kind;
-        o.binding = a.binding;
-        o.components = a.components;
-        const std::uint8_t n = a.components;
-        if (a.binding == Binding::PerVertex && a.kind == AttributeKind::Normal &&
-            options.recompute_normals) {
-            // Recomputed from the refined faces once the levels are done (refine()):
-            // left empty here rather than interpolated and then overwritten.
-        } else if (a.binding == Binding::PerVertex) {
-            // Fresh memory of the output's size: huge pages, as the positions.
-            o.values.reserve((std::size_t(nv) + new_vertices) * n);
-            detail::advise_huge_pages(o.values);
-            o.values.resize((std::size_t(nv) + new_vertices) * n);
-            std::copy(a.values.begin(), a.values.end(), o.values.begin());
-            if (butterfly) {
-                butterfly_per_vertex(a, c, marked, edge_vertex, stencils, o);
-            } else {
-                for (std::uint32_t e = 0; e < c.edge_count; ++e) {
-                    if (!marked[e]) continue;
-                    const std::uint32_t h = c.edge_half[e];
-                    average_into(a, in.indices[h], in.indices[next_corner(h)],
-                                 o.values.data() + std::size_t(edge_vertex[e]) * n);
-                }
-            }
-        } else if (a.binding == Binding::PerFace) {
-            o.values = a.values;
-            o.indices.reserve(out_faces);
-            detail::advise_huge_pages(o.indices);
-            for (std::size_t f = 0; f < nf; ++f) {
-                const int cnt = children_of(pattern[f], ch);
-                for (int k = 0; k < cnt; ++k) o.indices.push_back(a.indices[f]);
-            }
-        } else {
-            // Per corner: one new value per side of a split edge, shared when both
-            // sides carry the same pair of values (no seam there), none when both
-            // endpoints of the side share a value (constant along the edge).
-            const std::uint32_t nh = static_cast<std::uint32_t>(in.indices.size());
-            // At most one new value per split side: reserved (untouched pages of the
-            // bound are not resident), so that the values are not copied as they grow.
-            o.values.reserve(a.values.size() + std::size_t(n) * nh);
-            o.values = a.values;
-            detail::Table<std::uint32_t> side_value(nh, kInvalidIndex);  // huge pages
-            for (std::uint32_t h = 0; h < nh; ++h) {
-                if (!marked[c.edge_of[h]]) continue;
-                const std::uint32_t i0 = a.indices[h], i1 = a.indices[next_corner(h)];
-                if (i0 == i1) {
-                    side_value[h] = i0;
-                    continue;
-                }
-                const std::uint32_t t = c.twin[h];
-                if (t != kInvalidIndex && t < h && a.indices[t] == i1 &&
-                    a.indices[next_corner(t)] == i0) {
-                    side_value[h] = side_value[t];
-                    continue;
-                }
-                const std::size_t at = o.values.size();
-                o.values.resize(at + n);
-                const std::uint32_t e = c.edge_of[h];
-                if (butterfly &&
-                    chart_values(in, a, *vertex_faces, in.indices[h], in.indices[next_corner(h)],
-                                 stencils.of(e), seen, value_of))
-                    butterfly_value(a, stencils.of(e), value_of.data(), o.values.data() + at);
-                else
-                    average_into(a, i0, i1, o.values.data() + at);
-                side_value[h] = static_cast<std::uint32_t>(at / n);
-            }
-            o.indices.reserve(3 * out_faces);
-            detail::advise_huge_pages(o.indices);
-            for (std::size_t f = 0; f < nf; ++f) {
-                const int cnt = children_of(pattern[f], ch);
-                for (int k = 0; k < cnt; ++k)
-                    for (int j = 0; j < 3; ++j) {
-                        const std::uint8_t code = ch[k].c[j];
-                        o.indices.push_back(code < 3 ? a.indices[3 * f + code]
-                                                     : side_value[3 * f + code - 3]);
+    // Attributes, each on its own connectivity (in a scope: the stencils and the
+    // vertex-face lists go before the faces are written).
+    {
+        std::optional<VertexFaces> vertex_faces;
+        const EdgeStencils stencils =
+            butterfly_stencils(in, c, marked, *evaluator, options, vertex_faces);
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> seen;
+        std::vector<std::uint32_t> value_of;
+        for (const AttributeChannel& a : in.attributes) {
+            const bool butterfly = butterfly_channel(a, options);
+            AttributeChannel o;
+            o.name = a.name;
+            o.kind = a.kind;
+            o.binding = a.binding;
+            o.components = a.components;
+            const std::uint8_t n = a.components;
+            if (a.binding == Binding::PerVertex && a.kind == AttributeKind::Normal &&
+                options.recompute_normals) {
+                // Recomputed from the refined faces once the levels are done (refine()):
+                // left empty here rather than interpolated and then overwritten.
+            } else if (a.binding == Binding::PerVertex) {
+                // Fresh memory of the output's size: huge pages, as the positions.
+                o.values.reserve((std::size_t(nv) + new_vertices) * n);
+                detail::advise_huge_pages(o.values);
+                o.values.resize((std::size_t(nv) + new_vertices) * n);
+                std::copy(a.values.begin(), a.values.end(), o.values.begin());
+                if (butterfly) {
+                    butterfly_per_vertex(a, c, marked, edge_vertex, stencils, o);
+                } else {
+                    for (std::uint32_t e = 0; e < c.edge_count; ++e) {
+                        if (!marked[e]) continue;
+                        const std::uint32_t h = c.edge_half[e];
+                        average_into(a, in.indices[h], in.indices[next_corner(h)],
+                                     o.values.data() + std::size_t(edge_vertex[e]) * n);
                     }
+                }
+            } else if (a.binding == Binding::PerFace) {
+                o.values = a.values;
+                o.indices.reserve(out_faces);
+                detail::advise_huge_pages(o.indices);
+                for (std::size_t f = 0; f < nf; ++f) {
+                    const int cnt = children_of(pattern[f], ch);
+                    for (int k = 0; k < cnt; ++k) o.indices.push_back(a.indices[f]);
+                }
+            } else {
+                // Per corner: one new value per side of a split edge, shared when both
+                // sides carry the same pair of values (no seam there), none when both
+                // endpoints of the side share a value (constant along the edge).
+                const std::uint32_t nh = static_cast<std::uint32_t>(in.indices.size());
+                // At most one new value per split side: reserved (untouched pages of the
+                // bound are not resident), so that the values are not copied as they grow.
+                o.values.reserve(a.values.size() + std::size_t(n) * nh);
+                o.values = a.values;
+                detail::Table<std::uint32_t> side_value(nh, kInvalidIndex);  // huge pages
+                for (std::uint32_t h = 0; h < nh; ++h) {
+                    if (!marked[c.edge_of[h]]) continue;
+                    const std::uint32_t i0 = a.indices[h], i1 = a.indices[next_corner(h)];
+                    if (i0 == i1) {
+                        side_value[h] = i0;
+                        continue;
+                    }
+                    const std::uint32_t t = c.twin[h];
+                    if (t != kInvalidIndex && t < h && a.indices[t] == i1 &&
+                        a.indices[next_corner(t)] == i0) {
+                        side_value[h] = side_value[t];
+                        continue;
+                    }
+                    const std::size_t at = o.values.size();
+                    o.values.resize(at + n);
+                    const std::uint32_t e = c.edge_of[h];
+                    if (butterfly &&
+                        chart_values(in, a, *vertex_faces, in.indices[h],
+                                     in.indices[next_corner(h)], stencils.of(e), seen, value_of))
+                        butterfly_value(a, stencils.of(e), value_of.data(), o.values.data() + at);
+                    else
+                        average_into(a, i0, i1, o.values.data() + at);
+                    side_value[h] = static_cast<std::uint32_t>(at / n);
+                }
+                o.indices.reserve(3 * out_faces);
+                detail::advise_huge_pages(o.indices);
+                for (std::size_t f = 0; f < nf; ++f) {
+                    const int cnt = children_of(pattern[f], ch);
+                    for (int k = 0; k < cnt; ++k)
+                        for (int j = 0; j < 3; ++j) {
+                            const std::uint8_t code = ch[k].c[j];
+                            o.indices.push_back(code < 3 ? a.indices[3 * f + code]
+                                                         : side_value[3 * f + code - 3]);
+                        }
+                }
             }
+            out.attributes.push_back(std::move(o));
         }
-        out.attributes.push_back(std::move(o));
+        blend_skin_weights(in, c, marked, edge_vertex, out);
     }
-    blend_skin_weights(in, c, marked, edge_vertex, out);
 
     if (derive_next) next = detail::PackedParent::pack(in.indices, c);
     // The faces need edge_of only (and edge_vertex, the patterns): give the rest back
