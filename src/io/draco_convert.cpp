@@ -5,9 +5,11 @@
 #include <draco/mesh/mesh.h>
 #include <draco/metadata/geometry_metadata.h>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <cstring>
+#include <span>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -335,6 +337,54 @@ std::uint32_t corner_index(const AttributeChannel& ch, const Mesh& mesh, std::si
     return 0;
 }
 
+// The position and channel attributes of `out`, whose points are given: point p
+// is vertex (*point_vertex)[p] with channel i's value point_idx[p * nch + i], or,
+// without point_vertex, point p is vertex p and every channel per vertex
+// (identity maps).
+void add_attributes(draco::Mesh& out, const Mesh& mesh,
+                    const std::vector<const AttributeChannel*>& channels,
+                    const ToDracoOptions& options, const std::vector<std::uint32_t>* point_vertex,
+                    std::span<const std::uint32_t> point_idx) {
+    const std::size_t nch = channels.size();
+    const std::size_t npoints = out.num_points();
+    const bool identity = point_vertex == nullptr;
+    auto add = [&](GeometryAttribute::Type type, int comps, std::size_t nvals, const float* data,
+                   auto&& value_of_point) -> draco::PointAttribute* {
+        GeometryAttribute ga;
+        ga.Init(type, nullptr, static_cast<std::uint8_t>(comps), draco::DT_FLOAT32, false,
+                static_cast<std::int64_t>(sizeof(float)) * comps, 0);
+        const int id = out.AddAttribute(ga, identity, static_cast<std::uint32_t>(nvals));
+        draco::PointAttribute* att = out.attribute(id);
+        for (std::size_t i = 0; i < nvals; ++i)
+            att->SetAttributeValue(AttributeValueIndex(static_cast<std::uint32_t>(i)),
+                                   data + i * static_cast<std::size_t>(comps));
+        if (!identity)
+            for (std::size_t p = 0; p < npoints; ++p)
+                att->SetPointMapEntry(PointIndex(static_cast<std::uint32_t>(p)),
+                                      AttributeValueIndex(value_of_point(p)));
+        return att;
+    };
+    static_assert(sizeof(Vec3f) == 3 * sizeof(float));
+    add(GeometryAttribute::POSITION, 3, mesh.positions.size(),
+        reinterpret_cast<const float*>(mesh.positions.data()),
+        [&](std::size_t p) { return (*point_vertex)[p]; });
+    for (std::size_t i = 0; i < nch; ++i) {
+        const AttributeChannel& ch = *channels[i];
+        draco::PointAttribute* att =
+            add(draco_type(ch.kind), ch.components, ch.value_count(), ch.values.data(),
+                [&](std::size_t p) { return point_idx[p * nch + i]; });
+        const bool extended = ch.kind == AttributeKind::Tangent ||
+                              ch.kind == AttributeKind::Joints || ch.kind == AttributeKind::Weights;
+        if ((ch.kind == AttributeKind::Generic || (extended && options.name_extended_types)) &&
+            !ch.name.empty()) {
+            auto md = std::make_unique<draco::AttributeMetadata>();
+            md->AddEntryString("name", ch.name);
+            const int att_id = out.GetAttributeIdByUniqueId(att->unique_id());
+            out.AddAttributeMetadata(att_id, std::move(md));
+        }
+    }
+}
+
 }  // namespace
 
 Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
@@ -346,6 +396,30 @@ Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
     const std::size_t nch = channels.size();
     const std::size_t corners = mesh.indices.size();
     const std::size_t nverts = mesh.positions.size();
+
+    // Every channel per vertex, and every vertex a point (kept, or used by a face):
+    // then the points are the vertices in order, and every attribute maps to them
+    // identically. The search below and the point maps would give the same, with
+    // some 60 bytes a vertex of temporaries (130 MB for a 4.4M-face mesh).
+    bool identity = std::all_of(channels.begin(), channels.end(), [](const AttributeChannel* ch) {
+        return ch->binding == Binding::PerVertex;
+    });
+    if (identity && !options.keep_unreferenced_vertices) {
+        std::vector<bool> used(nverts);
+        for (const std::uint32_t v : mesh.indices) used[v] = true;
+        identity = std::find(used.begin(), used.end(), false) == used.end();
+    }
+    if (identity) {
+        auto out = std::make_unique<draco::Mesh>();
+        out->set_num_points(static_cast<std::uint32_t>(nverts));
+        out->SetNumFaces(corners / 3);
+        for (std::size_t f = 0; f < corners / 3; ++f)
+            out->SetFace(draco::FaceIndex(static_cast<std::uint32_t>(f)),
+                         {PointIndex(mesh.indices[3 * f]), PointIndex(mesh.indices[3 * f + 1]),
+                          PointIndex(mesh.indices[3 * f + 2])});
+        add_attributes(*out, mesh, channels, options, nullptr, {});
+        return out;
+    }
 
     // Points: unique (vertex, channel indices...) per corner. Chains of points per
     // vertex keep the search local and the numbering in corner order.
@@ -416,40 +490,7 @@ Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
         out->SetFace(draco::FaceIndex(static_cast<std::uint32_t>(f)), face);
     }
 
-    auto add = [&](GeometryAttribute::Type type, int comps, std::size_t nvals, const float* data,
-                   auto&& value_of_point) -> draco::PointAttribute* {
-        GeometryAttribute ga;
-        ga.Init(type, nullptr, static_cast<std::uint8_t>(comps), draco::DT_FLOAT32, false,
-                static_cast<std::int64_t>(sizeof(float)) * comps, 0);
-        const int id = out->AddAttribute(ga, false, static_cast<std::uint32_t>(nvals));
-        draco::PointAttribute* att = out->attribute(id);
-        for (std::size_t i = 0; i < nvals; ++i)
-            att->SetAttributeValue(AttributeValueIndex(static_cast<std::uint32_t>(i)),
-                                   data + i * static_cast<std::size_t>(comps));
-        for (std::size_t p = 0; p < npoints; ++p)
-            att->SetPointMapEntry(PointIndex(static_cast<std::uint32_t>(p)),
-                                  AttributeValueIndex(value_of_point(p)));
-        return att;
-    };
-    static_assert(sizeof(Vec3f) == 3 * sizeof(float));
-    add(GeometryAttribute::POSITION, 3, nverts,
-        reinterpret_cast<const float*>(mesh.positions.data()),
-        [&](std::size_t p) { return point_vertex[p]; });
-    for (std::size_t i = 0; i < nch; ++i) {
-        const AttributeChannel& ch = *channels[i];
-        draco::PointAttribute* att =
-            add(draco_type(ch.kind), ch.components, ch.value_count(), ch.values.data(),
-                [&](std::size_t p) { return point_idx[p * nch + i]; });
-        const bool extended = ch.kind == AttributeKind::Tangent ||
-                              ch.kind == AttributeKind::Joints || ch.kind == AttributeKind::Weights;
-        if ((ch.kind == AttributeKind::Generic || (extended && options.name_extended_types)) &&
-            !ch.name.empty()) {
-            auto md = std::make_unique<draco::AttributeMetadata>();
-            md->AddEntryString("name", ch.name);
-            const int att_id = out->GetAttributeIdByUniqueId(att->unique_id());
-            out->AddAttributeMetadata(att_id, std::move(md));
-        }
-    }
+    add_attributes(*out, mesh, channels, options, &point_vertex, point_idx);
     return out;
 }
 
