@@ -337,6 +337,20 @@ std::uint32_t corner_index(const AttributeChannel& ch, const Mesh& mesh, std::si
     return 0;
 }
 
+// A mesh of `npoints` points whose corner c is point corner_point[c].
+std::unique_ptr<draco::Mesh> mesh_with_faces(std::size_t npoints,
+                                             std::span<const std::uint32_t> corner_point) {
+    auto out = std::make_unique<draco::Mesh>();
+    out->set_num_points(static_cast<std::uint32_t>(npoints));
+    out->SetNumFaces(corner_point.size() / 3);
+    for (std::size_t f = 0; f < corner_point.size() / 3; ++f) {
+        draco::Mesh::Face face;
+        for (int k = 0; k < 3; ++k) face[k] = PointIndex(corner_point[3 * f + k]);
+        out->SetFace(draco::FaceIndex(static_cast<std::uint32_t>(f)), face);
+    }
+    return out;
+}
+
 // The position and channel attributes of `out`, whose points are given: point p
 // is vertex (*point_vertex)[p] with channel i's value point_idx[p * nch + i], or,
 // without point_vertex, point p is vertex p and every channel per vertex
@@ -410,13 +424,7 @@ Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
         identity = std::find(used.begin(), used.end(), false) == used.end();
     }
     if (identity) {
-        auto out = std::make_unique<draco::Mesh>();
-        out->set_num_points(static_cast<std::uint32_t>(nverts));
-        out->SetNumFaces(corners / 3);
-        for (std::size_t f = 0; f < corners / 3; ++f)
-            out->SetFace(draco::FaceIndex(static_cast<std::uint32_t>(f)),
-                         {PointIndex(mesh.indices[3 * f]), PointIndex(mesh.indices[3 * f + 1]),
-                          PointIndex(mesh.indices[3 * f + 2])});
+        auto out = mesh_with_faces(nverts, mesh.indices);
         add_attributes(*out, mesh, channels, options, nullptr, {});
         return out;
     }
@@ -480,16 +488,7 @@ Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
         point_idx = std::move(pi);
     }
 
-    auto out = std::make_unique<draco::Mesh>();
-    const std::size_t npoints = point_vertex.size();
-    out->set_num_points(static_cast<std::uint32_t>(npoints));
-    out->SetNumFaces(corners / 3);
-    for (std::size_t f = 0; f < corners / 3; ++f) {
-        draco::Mesh::Face face;
-        for (int k = 0; k < 3; ++k) face[k] = PointIndex(corner_point[3 * f + k]);
-        out->SetFace(draco::FaceIndex(static_cast<std::uint32_t>(f)), face);
-    }
-
+    auto out = mesh_with_faces(point_vertex.size(), corner_point);
     add_attributes(*out, mesh, channels, options, &point_vertex, point_idx);
     return out;
 }
