@@ -451,9 +451,8 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
         for (std::uint8_t m : marked) new_vertices += m;
     }
     // Every edge split: the new vertex of edge e is nv + e and every face splits 1→4,
-    // so neither needs a table unless an attribute channel asks for one.
+    // so neither needs a table (only the channels read the face patterns then).
     const bool all_marked = new_vertices == c.edge_count;
-    const bool tables = !all_marked || !in.attributes.empty();
     if (out_faces > options.max_output_faces)
         return make_error(ErrorCode::LimitExceeded, "level " + std::to_string(level) +
                                                         " would make " + std::to_string(out_faces) +
@@ -577,7 +576,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     std::vector<std::uint8_t> pattern;
     if (all_marked) {
         st.faces_1to4 = nf;
-        if (tables) pattern.assign(nf, 7);
+        if (!in.attributes.empty()) pattern.assign(nf, 7);
     } else {
         pattern.resize(nf);
         for (std::size_t f = 0; f < nf; ++f) {
