@@ -92,6 +92,18 @@ ChildRun child_run(
     return r;
 }
 
+// The median time and the median peak of some runs (each on its own).
+ChildRun median_run(std::vector<ChildRun> runs) {
+    ChildRun m;
+    std::sort(runs.begin(), runs.end(),
+              [](const ChildRun& a, const ChildRun& b) { return a.seconds < b.seconds; });
+    m.seconds = runs[runs.size() / 2].seconds;
+    std::sort(runs.begin(), runs.end(),
+              [](const ChildRun& a, const ChildRun& b) { return a.mib < b.mib; });
+    m.mib = runs[runs.size() / 2].mib;
+    return m;
+}
+
 // CPU time of this thread: on a shared machine, less noisy than the wall clock.
 double cpu_seconds() {
     timespec ts{};
@@ -264,16 +276,10 @@ int main(int argc, char** argv) {
                 runs[v].push_back(child_run([] {}, [&] { auto r = refine(variants[v].mesh, o); }));
             }
         for (int v = 0; v < kVariants; ++v) {
-            auto by = [&](auto field) {
-                std::vector<double> x;
-                for (const ChildRun& r : runs[v]) x.push_back(field(r));
-                std::sort(x.begin(), x.end());
-                return x[x.size() / 2];
-            };
+            const ChildRun m = median_run(runs[v]);
             std::printf("%zu -> %zu faces, %s: cold %.3f s, peak %.1f MiB (medians of %d)\n",
-                        big.face_count(), 4 * big.face_count(), variants[v].name,
-                        by([](const ChildRun& r) { return r.seconds; }),
-                        by([](const ChildRun& r) { return r.mib; }), attribute_runs);
+                        big.face_count(), 4 * big.face_count(), variants[v].name, m.seconds, m.mib,
+                        attribute_runs);
         }
         return 0;
     }
@@ -330,16 +336,6 @@ int main(int argc, char** argv) {
     // Cold: each job in fresh children, every page new (as a command-line run); the
     // median of kColdRuns, the two peers' children interleaved.
     constexpr int kColdRuns = 3;
-    auto median = [](std::vector<ChildRun> runs) {
-        ChildRun m;
-        std::sort(runs.begin(), runs.end(),
-                  [](const ChildRun& a, const ChildRun& b) { return a.seconds < b.seconds; });
-        m.seconds = runs[runs.size() / 2].seconds;
-        std::sort(runs.begin(), runs.end(),
-                  [](const ChildRun& a, const ChildRun& b) { return a.mib < b.mib; });
-        m.mib = runs[runs.size() / 2].mib;
-        return m;
-    };
     std::vector<std::pair<ChildRun, ChildRun>> cold;  // per case: meshpost, OpenMesh
     for (const Case& c : cases) {
         const RefineOptions o = options(c.levels, c.uniform);
@@ -351,7 +347,7 @@ int main(int argc, char** argv) {
             theirs.push_back(
                 child_run([] {}, [&] { openmesh_job(om, c.levels); }, [&] { om = om_in; }));
         }
-        cold.emplace_back(median(ours), median(theirs));
+        cold.emplace_back(median_run(ours), median_run(theirs));
     }
     // Warm: the best of the same number of runs for both, freed memory kept.
     keep_freed_memory();
