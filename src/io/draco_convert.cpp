@@ -11,7 +11,6 @@
 #include <cstring>
 #include <span>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 namespace meshpost::detail {
@@ -69,6 +68,16 @@ Semantic semantic_of(const draco::Mesh& in, int att_id, std::array<int, 16>& see
 Result<std::vector<float>> read_values(const draco::PointAttribute& att, int components,
                                        const std::string& label, const ReadContext& ctx) {
     std::vector<float> values(att.size() * static_cast<std::size_t>(components));
+    const std::size_t row = sizeof(float) * static_cast<std::size_t>(components);
+    if (att.data_type() == draco::DT_FLOAT32 && att.num_components() == components &&
+        att.byte_stride() == static_cast<std::int64_t>(row) && att.buffer() != nullptr &&
+        att.buffer()->data_size() >= att.byte_offset() + att.size() * row) {
+        // What ConvertValue does for float to float, one copy for all values.
+        if (!values.empty())
+            std::memcpy(values.data(), att.buffer()->data() + att.byte_offset(),
+                        values.size() * sizeof(float));
+        return values;
+    }
     for (std::size_t i = 0; i < att.size(); ++i) {
         const auto avi = AttributeValueIndex(static_cast<std::uint32_t>(i));
         if (!att.ConvertValue<float>(avi, static_cast<std::int8_t>(components),
@@ -80,29 +89,45 @@ Result<std::vector<float>> read_values(const draco::PointAttribute& att, int com
     return values;
 }
 
-struct BitKey {
-    std::array<std::uint32_t, 3> bits;
-    friend bool operator==(const BitKey&, const BitKey&) = default;
-};
-struct BitKeyHash {
-    std::size_t operator()(const BitKey& k) const noexcept {
-        std::uint64_t h = 1469598103934665603ull;
-        for (const std::uint32_t b : k.bits) h = (h ^ b) * 1099511628211ull;
-        return static_cast<std::size_t>(h);
+// Numbers `count` values of `comps` floats each (1 to 4) by bit-identical equality,
+// in order of first occurrence: canon[i] is the number of value i's first copy.
+// Returns how many distinct values there are. An open-addressing table of
+// first-copy indices (std::unordered_map took 0.25 s on a 1.1M-face glTF).
+std::uint32_t number_equal_values(const float* values, std::size_t count, int comps,
+                                  std::vector<std::uint32_t>& canon) {
+    canon.resize(count);
+    auto word = [&](std::size_t i, int c) {
+        return std::bit_cast<std::uint32_t>(values[i * static_cast<std::size_t>(comps) + c]);
+    };
+    auto hash = [&](std::size_t i) {
+        std::uint64_t h = 0x9e3779b97f4a7c15ull;
+        for (int c = 0; c < comps; ++c) h = (h ^ word(i, c)) * 0xff51afd7ed558ccdull;
+        return h ^ (h >> 32);
+    };
+    std::size_t capacity = 16;
+    while (capacity < 2 * count) capacity *= 2;
+    constexpr std::uint32_t kEmpty = 0xffffffffu;
+    std::vector<std::uint32_t> first(capacity, kEmpty);  // slot -> index of a first copy
+    std::uint32_t distinct = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+        std::size_t slot = static_cast<std::size_t>(hash(i)) & (capacity - 1);
+        for (;; slot = (slot + 1) & (capacity - 1)) {
+            const std::uint32_t f = first[slot];
+            if (f == kEmpty) {
+                first[slot] = static_cast<std::uint32_t>(i);
+                canon[i] = distinct++;
+                break;
+            }
+            bool equal = true;
+            for (int c = 0; c < comps && equal; ++c) equal = word(f, c) == word(i, c);
+            if (equal) {
+                canon[i] = canon[f];
+                break;
+            }
+        }
     }
-};
-
-struct ValueKey {
-    std::array<std::uint32_t, 4> bits;
-    friend bool operator==(const ValueKey&, const ValueKey&) = default;
-};
-struct ValueKeyHash {
-    std::size_t operator()(const ValueKey& k) const noexcept {
-        std::uint64_t h = 1469598103934665603ull;
-        for (const std::uint32_t b : k.bits) h = (h ^ b) * 1099511628211ull;
-        return static_cast<std::size_t>(h);
-    }
-};
+    return distinct;
+}
 
 }  // namespace
 
@@ -150,18 +175,17 @@ Result<Mesh> mesh_from_draco(const draco::Mesh& in, const ReadContext& ctx,
     // vertex_of_value: position value index -> meshpost vertex.
     std::vector<std::uint32_t> vertex_of_value(num_values);
     if (options.weld_duplicate_positions) {
-        std::unordered_map<BitKey, std::uint32_t, BitKeyHash> first;
-        first.reserve(num_values);
+        std::uint32_t out_filled = 0;
+        const std::uint32_t distinct =
+            number_equal_values(pos_values.data(), num_values, 3, vertex_of_value);
+        out.positions.resize(distinct);
         for (std::size_t i = 0; i < num_values; ++i) {
-            BitKey key{};
-            for (int c = 0; c < 3; ++c)
-                key.bits[c] = std::bit_cast<std::uint32_t>(pos_values[3 * i + c]);
-            const auto [it, inserted] =
-                first.emplace(key, static_cast<std::uint32_t>(out.positions.size()));
-            if (inserted)
-                out.positions.push_back(
-                    {pos_values[3 * i], pos_values[3 * i + 1], pos_values[3 * i + 2]});
-            vertex_of_value[i] = it->second;
+            const std::uint32_t v = vertex_of_value[i];
+            if (v == out_filled) {  // first copies come in order
+                out.positions[v] = {pos_values[3 * i], pos_values[3 * i + 1],
+                                    pos_values[3 * i + 2]};
+                ++out_filled;
+            }
         }
         const std::size_t welded = num_values - out.positions.size();
         if (welded > 0 && options.report_weld)
@@ -228,25 +252,19 @@ Result<Mesh> mesh_from_draco(const draco::Mesh& in, const ReadContext& ctx,
         // Identical values become one (Draco's decoders do not deduplicate them, so
         // one normal can appear under many value indices around a vertex).
         const std::size_t raw_values = att->size();
-        std::vector<std::uint32_t> canon(raw_values);
+        std::vector<std::uint32_t> canon;
         {
-            std::vector<float> unique;
-            unique.reserve(values.size());
-            std::unordered_map<ValueKey, std::uint32_t, ValueKeyHash> first;
-            first.reserve(raw_values);
-            for (std::size_t i = 0; i < raw_values; ++i) {
-                ValueKey key{};
-                for (int c = 0; c < comps; ++c)
-                    key.bits[static_cast<std::size_t>(c)] =
-                        std::bit_cast<std::uint32_t>(values[i * comps + c]);
-                const auto [it, inserted] =
-                    first.emplace(key, static_cast<std::uint32_t>(unique.size() / comps));
-                if (inserted)
-                    unique.insert(unique.end(),
-                                  values.begin() + static_cast<std::ptrdiff_t>(i * comps),
-                                  values.begin() + static_cast<std::ptrdiff_t>((i + 1) * comps));
-                canon[i] = it->second;
-            }
+            const std::uint32_t distinct =
+                number_equal_values(values.data(), raw_values, comps, canon);
+            std::vector<float> unique(std::size_t{distinct} * static_cast<std::size_t>(comps));
+            std::uint32_t filled = 0;
+            for (std::size_t i = 0; i < raw_values && filled < distinct; ++i)
+                if (canon[i] == filled) {
+                    std::memcpy(unique.data() + std::size_t{filled} * comps,
+                                values.data() + i * static_cast<std::size_t>(comps),
+                                sizeof(float) * static_cast<std::size_t>(comps));
+                    ++filled;
+                }
             values = std::move(unique);
         }
         const std::size_t nvals = values.size() / static_cast<std::size_t>(comps);
