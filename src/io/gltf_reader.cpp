@@ -41,6 +41,8 @@
 #include "io/drc_header.h"
 #include "io/formats.h"
 #include "io/glb.h"
+#include "io/gltf_direct.h"
+#include "io/gltf_json.h"
 
 namespace meshpost::detail {
 namespace {
@@ -145,38 +147,9 @@ bool is_safe_relative(const std::string& path) {
     return true;
 }
 
-std::uint64_t get_u64(const json& j, const char* key, std::uint64_t def = 0) {
-    const auto it = j.find(key);
-    if (it == j.end() || !it->is_number_unsigned()) return def;
-    return it->get<std::uint64_t>();
-}
-
-std::uint64_t component_size(std::uint64_t type) {
-    switch (type) {
-        case 5120:
-        case 5121:
-            return 1;
-        case 5122:
-        case 5123:
-            return 2;
-        case 5125:
-        case 5126:
-            return 4;
-        default:
-            return 0;
-    }
-}
-
-std::uint64_t type_components(const std::string& t) {
-    if (t == "SCALAR") return 1;
-    if (t == "VEC2") return 2;
-    if (t == "VEC3") return 3;
-    if (t == "VEC4") return 4;
-    if (t == "MAT2") return 4;
-    if (t == "MAT3") return 9;
-    if (t == "MAT4") return 16;
-    return 0;
-}
+using gltf::component_size;
+using gltf::get_u64;
+using gltf::type_components;
 
 const std::set<std::string>& carried_extensions() {
     static const std::set<std::string> k = {"KHR_draco_mesh_compression", "KHR_texture_transform",
@@ -191,6 +164,7 @@ struct Prescanned {
     std::vector<std::vector<std::uint8_t>> image_data;  ///< encoded image bytes, by image index
     std::vector<std::string> image_mime;
     json doc;
+    DirectGeometry direct;  ///< plain primitives, read without Draco
 };
 
 // The checking pass; see the file comment.
@@ -729,6 +703,18 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
             ctx.report(Diagnostic::Kind::Loss,
                        num(targets) + " glTF morph targets are not carried (dropped)");
     }
+    // Plain triangle primitives: read here, Draco sees placeholders.
+    {
+        const std::uint64_t index = j.contains("buffers") ? j["buffers"].size() : 0;
+        MESHPOST_ASSIGN_OR_RETURN(out.direct, take_plain_primitives(j, buffer_data, index, ctx));
+        if (!out.direct.meshes.empty()) {
+            if (!j.contains("buffers")) j["buffers"] = json::array();
+            j["buffers"].push_back(json{{"byteLength", out.direct.placeholder_bytes.size()},
+                                        {"uri", "data:application/octet-stream;base64," +
+                                                    base64(out.direct.placeholder_bytes)}});
+            rewritten = true;
+        }
+    }
     // Nodes: children in range, one parent at most, no cycles (G10).
     if (j.contains("nodes") && j["nodes"].is_array()) {
         const auto& nodes = j["nodes"];
@@ -900,6 +886,12 @@ Result<Scene> convert_scene(const draco::Scene& ds, const Prescanned& pre, const
         const auto key = std::make_pair(mesh_index, material);
         if (const auto it = shape_of.find(key); it != shape_of.end()) return it->second;
         const draco::Mesh& dm = ds.GetMesh(draco::MeshIndex(mesh_index));
+        if (!done[mesh_index]) {
+            if (const auto id = placeholder_id(dm, pre.direct)) {
+                converted[mesh_index] = pre.direct.meshes[*id];
+                done[mesh_index] = true;
+            }
+        }
         if (!done[mesh_index]) {
             FromDracoOptions opt;
             opt.what = "glTF primitive";

@@ -1,0 +1,345 @@
+// Plain glTF triangle primitives read from their accessors; see gltf_direct.h.
+//
+// What Draco 1.5.5's GltfDecoder does to a plain primitive in scene mode, and so
+// what this file does (byte-identical meshes, checked against the Draco path):
+// - corners in index order (implicit indices 0..n-1 without an indices accessor),
+//   floor(count / 3) faces;
+// - POSITION and NORMAL multiplied, in double, by an identity matrix (which turns
+//   -0.0 into +0.0), NORMAL then normalized in double;
+// - TEXCOORD_0 and TEXCOORD_1: v becomes 1.0 - v (computed in double);
+// - COLOR_0 kept in its component type, with the accessor's normalized flag;
+// - attributes added in name order (tinygltf's std::map), names it does not know
+//   skipped;
+// - the triangle soup deduplicated: attribute values and points in order of
+//   first use, so vertices no index uses are gone.
+// A draco::Mesh laid out as that result (points in order of first use, identity
+// mappings) goes through the same mesh_from_draco as every Draco mesh.
+#include "io/gltf_direct.h"
+
+#include <draco/attributes/point_attribute.h>
+#include <draco/mesh/mesh.h>
+
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+
+#include "io/draco_convert.h"
+#include "io/gltf_json.h"
+
+namespace meshpost::detail {
+namespace {
+
+using json = nlohmann::json;
+using gltf::component_size;
+using gltf::get_u64;
+using gltf::type_components;
+
+constexpr std::uint64_t kFloat = 5126, kUByte = 5121, kUShort = 5123, kUInt = 5125;
+
+// An accessor's elements in a buffer.
+struct Elements {
+    const std::uint8_t* base = nullptr;
+    std::uint64_t stride = 0, count = 0, ctype = 0, components = 0;
+    bool normalized = false;
+};
+
+// nullopt when the accessor is anything this path does not read as Draco does.
+std::optional<Elements> elements(const json& doc, const json& index,
+                                 std::span<const std::vector<std::uint8_t>> buffers) {
+    if (!index.is_number_unsigned() || !doc.contains("accessors")) return std::nullopt;
+    const json& accessors = doc["accessors"];
+    if (!accessors.is_array() || index.get<std::uint64_t>() >= accessors.size())
+        return std::nullopt;
+    const json& a = accessors[index.get<std::size_t>()];
+    if (!a.is_object() || a.contains("sparse") || !a.contains("bufferView") ||
+        !a.contains("type") || !a["type"].is_string())
+        return std::nullopt;
+    Elements e;
+    e.ctype = get_u64(a, "componentType");
+    e.components = type_components(a["type"].get<std::string>());
+    const std::uint64_t csize = component_size(e.ctype);
+    const std::uint64_t elem = csize * e.components;
+    if (elem == 0 || e.components > 4) return std::nullopt;
+    if (a.contains("normalized")) {
+        if (!a["normalized"].is_boolean()) return std::nullopt;
+        e.normalized = a["normalized"].get<bool>();
+    }
+    const std::uint64_t v = get_u64(a, "bufferView", ~0ull);
+    if (!doc.contains("bufferViews") || v >= doc["bufferViews"].size()) return std::nullopt;
+    const json& bv = doc["bufferViews"][v];
+    const std::uint64_t buf = get_u64(bv, "buffer", ~0ull);
+    if (buf >= buffers.size()) return std::nullopt;
+    const std::uint64_t declared = get_u64(bv, "byteStride");
+    // tinygltf refuses a stride that is not a multiple of the component size.
+    if (declared != 0 && (declared < elem || declared % csize != 0)) return std::nullopt;
+    e.stride = declared != 0 ? declared : elem;
+    e.count = get_u64(a, "count");
+    const std::uint64_t off = get_u64(bv, "byteOffset") + get_u64(a, "byteOffset");
+    const std::vector<std::uint8_t>& data = buffers[buf];
+    if (e.count == 0 || data.size() < elem || off > data.size() - elem ||
+        (data.size() - elem - off) / e.stride < e.count - 1)
+        return std::nullopt;
+    e.base = data.data() + off;
+    return e;
+}
+
+enum class Conversion { Position, Normal, TexCoord, Raw };
+
+struct Target {
+    draco::GeometryAttribute::Type type;
+    Conversion conversion;
+    draco::DataType data_type;
+};
+
+// How Draco's glTF decoder reads attribute `name`: nullopt if this path does not
+// do it the same way (tangents, joints, weights, feature ids, integer positions
+// or texture coordinates...), INVALID if Draco skips the name.
+std::optional<Target> target_of(const std::string& name, const Elements& e) {
+    using GA = draco::GeometryAttribute;
+    const bool is_float = e.ctype == kFloat && !e.normalized;
+    if (name == "POSITION" || name == "NORMAL") {
+        if (!is_float || e.components != 3) return std::nullopt;
+        return Target{name == "POSITION" ? GA::POSITION : GA::NORMAL,
+                      name == "POSITION" ? Conversion::Position : Conversion::Normal,
+                      draco::DT_FLOAT32};
+    }
+    if (name == "TEXCOORD_0" || name == "TEXCOORD_1") {
+        if (!is_float || e.components != 2) return std::nullopt;
+        return Target{GA::TEX_COORD, Conversion::TexCoord, draco::DT_FLOAT32};
+    }
+    if (name == "COLOR_0") {
+        if (e.components != 3 && e.components != 4) return std::nullopt;
+        if (e.ctype == kFloat) return Target{GA::COLOR, Conversion::Raw, draco::DT_FLOAT32};
+        if (e.ctype == kUByte) return Target{GA::COLOR, Conversion::Raw, draco::DT_UINT8};
+        if (e.ctype == kUShort) return Target{GA::COLOR, Conversion::Raw, draco::DT_UINT16};
+        return std::nullopt;
+    }
+    if (name == "TANGENT" || name == "JOINTS_0" || name == "WEIGHTS_0" || name.starts_with("_"))
+        return std::nullopt;
+    return Target{GA::INVALID, Conversion::Raw, draco::DT_INVALID};
+}
+
+// Eigen's (identity 4x4) * (x, y, z, 1) for component r, summed in Eigen's order.
+double identity_row(const std::array<double, 3>& v, int r) {
+    double sum = 0.0;
+    for (int c = 0; c < 3; ++c) {
+        const double term = (c == r ? 1.0 : 0.0) * v[static_cast<std::size_t>(c)];
+        sum = c == 0 ? term : sum + term;
+    }
+    return sum + 0.0 * 1.0;
+}
+
+void convert(Conversion conversion, const std::uint8_t* src, std::uint64_t bytes,
+             std::uint8_t* dst) {
+    switch (conversion) {
+        case Conversion::Raw:
+            std::memcpy(dst, src, bytes);
+            return;
+        case Conversion::TexCoord: {
+            std::array<float, 2> uv;
+            std::memcpy(uv.data(), src, sizeof uv);
+            uv[1] = static_cast<float>(1.0 - static_cast<double>(uv[1]));
+            std::memcpy(dst, uv.data(), sizeof uv);
+            return;
+        }
+        case Conversion::Position:
+        case Conversion::Normal: {
+            std::array<float, 3> f;
+            std::memcpy(f.data(), src, sizeof f);
+            const std::array<double, 3> d{f[0], f[1], f[2]};
+            std::array<double, 3> out{identity_row(d, 0), identity_row(d, 1), identity_row(d, 2)};
+            if (conversion == Conversion::Normal) {
+                const double n2 = out[0] * out[0] + out[1] * out[1] + out[2] * out[2];
+                if (n2 > 0.0) {
+                    const double n = std::sqrt(n2);
+                    for (double& x : out) x = x / n;
+                }
+            }
+            for (int c = 0; c < 3; ++c)
+                f[static_cast<std::size_t>(c)] =
+                    static_cast<float>(out[static_cast<std::size_t>(c)]);
+            std::memcpy(dst, f.data(), sizeof f);
+            return;
+        }
+    }
+}
+
+// The primitive as Draco would decode it, or null to leave it to Draco.
+std::unique_ptr<draco::Mesh> read_primitive(const json& doc, const json& prim,
+                                            std::span<const std::vector<std::uint8_t>> buffers) {
+    if (!prim.is_object() || !prim.contains("attributes") || !prim["attributes"].is_object())
+        return nullptr;
+    if (prim.contains("mode") &&
+        !(prim["mode"].is_number_unsigned() && prim["mode"].get<std::uint64_t>() == 4))
+        return nullptr;
+    if (prim.contains("extensions")) {
+        const json& ext = prim["extensions"];
+        if (!ext.is_object()) return nullptr;
+        for (const auto& [name, value] : ext.items())
+            if (name != "KHR_materials_variants") return nullptr;
+    }
+    const json& attributes = prim["attributes"];
+    if (!attributes.contains("POSITION")) return nullptr;
+    const std::optional<Elements> pos = elements(doc, attributes["POSITION"], buffers);
+    if (!pos) return nullptr;
+    const std::uint64_t n = pos->count;
+    if (n > 0xfffffffeull) return nullptr;
+
+    // Every attribute first: any that Draco reads differently leaves the whole
+    // primitive to Draco.
+    std::vector<std::pair<Target, Elements>> channels;
+    for (const auto& [name, index] : attributes.items()) {
+        const std::optional<Elements> e = elements(doc, index, buffers);
+        if (!e || e->count != n) return nullptr;
+        const std::optional<Target> t = target_of(name, *e);
+        if (!t) return nullptr;
+        if (t->type != draco::GeometryAttribute::INVALID) channels.emplace_back(*t, *e);
+    }
+
+    std::optional<Elements> idx;
+    std::uint64_t corners = n;
+    if (prim.contains("indices")) {
+        idx = elements(doc, prim["indices"], buffers);
+        if (!idx || idx->components != 1 ||
+            (idx->ctype != kUByte && idx->ctype != kUShort && idx->ctype != kUInt))
+            return nullptr;
+        corners = idx->count;
+    }
+    const std::uint64_t faces = corners / 3;
+    if (faces == 0 || faces > 0x7fffffffull) return nullptr;
+
+    // Points in order of first use.
+    constexpr std::uint32_t kNone = 0xffffffffu;
+    std::vector<std::uint32_t> point_of(static_cast<std::size_t>(n), kNone);
+    std::vector<std::uint32_t> vertex_of_point;
+    auto dm = std::make_unique<draco::Mesh>();
+    dm->SetNumFaces(static_cast<std::size_t>(faces));
+    const std::uint64_t csize = idx ? component_size(idx->ctype) : 0;
+    for (std::uint64_t f = 0; f < faces; ++f) {
+        draco::Mesh::Face face;
+        for (std::uint64_t k = 0; k < 3; ++k) {
+            const std::uint64_t c = 3 * f + k;
+            std::uint32_t v = static_cast<std::uint32_t>(c);
+            if (idx) {
+                const std::uint8_t* at = idx->base + c * idx->stride;
+                v = csize == 1 ? at[0] : 0;
+                if (csize == 2) {
+                    std::uint16_t s;
+                    std::memcpy(&s, at, 2);
+                    v = s;
+                } else if (csize == 4) {
+                    std::memcpy(&v, at, 4);
+                }
+            }
+            if (v >= n) return nullptr;  // the checking pass reports it
+            std::uint32_t& p = point_of[v];
+            if (p == kNone) {
+                p = static_cast<std::uint32_t>(vertex_of_point.size());
+                vertex_of_point.push_back(v);
+            }
+            face[k] = draco::PointIndex(p);
+        }
+        dm->SetFace(draco::FaceIndex(static_cast<std::uint32_t>(f)), face);
+    }
+    const auto points = static_cast<std::uint32_t>(vertex_of_point.size());
+    dm->set_num_points(points);
+
+    for (const auto& [t, e] : channels) {
+        const auto comps = static_cast<std::uint8_t>(e.components);
+        const auto bytes = static_cast<std::uint64_t>(draco::DataTypeLength(t.data_type)) * comps;
+        draco::GeometryAttribute ga;
+        ga.Init(t.type, nullptr, comps, t.data_type, e.normalized, static_cast<std::int64_t>(bytes),
+                0);
+        const int id = dm->AddAttribute(ga, true, points);
+        draco::PointAttribute* pa = dm->attribute(id);
+        for (std::uint32_t p = 0; p < points; ++p)
+            convert(t.conversion, e.base + std::uint64_t{vertex_of_point[p]} * e.stride, bytes,
+                    pa->GetAddress(draco::AttributeValueIndex(p)));
+    }
+    return dm;
+}
+
+}  // namespace
+
+Result<DirectGeometry> take_plain_primitives(json& doc,
+                                             std::span<const std::vector<std::uint8_t>> buffers,
+                                             std::uint64_t buffer_index, const ReadContext& ctx) {
+    DirectGeometry g;
+    if (!doc.contains("meshes") || !doc["meshes"].is_array()) return g;
+    std::random_device rd;
+    // Integers below 2^23 are exact floats, and so are they plus one.
+    g.mark_y = static_cast<float>((1u << 20) + rd() % (1u << 22));
+    g.mark_z = static_cast<float>((1u << 20) + rd() % (1u << 22));
+    std::map<std::string, std::uint64_t> accessor_of;  // primitive signature -> placeholder
+    std::vector<json> new_accessors;
+    const std::uint64_t first_accessor = doc.contains("accessors") ? doc["accessors"].size() : 0;
+    const std::uint64_t view = doc.contains("bufferViews") ? doc["bufferViews"].size() : 0;
+    for (json& mesh : doc["meshes"]) {
+        if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array())
+            continue;
+        for (json& prim : mesh["primitives"]) {
+            if (!prim.is_object() || !prim.contains("attributes")) continue;
+            // Draco gives primitives with the same accessors one mesh.
+            std::string signature = prim["attributes"].dump();
+            for (const char* key : {"indices", "mode", "extensions"})
+                signature += std::string("|") + (prim.contains(key) ? prim[key].dump() : "");
+            auto it = accessor_of.find(signature);
+            if (it == accessor_of.end()) {
+                std::unique_ptr<draco::Mesh> dm = read_primitive(doc, prim, buffers);
+                if (!dm) continue;
+                FromDracoOptions opt;
+                opt.what = "glTF primitive";
+                opt.weld_duplicate_positions = true;
+                opt.report_weld = false;
+                MESHPOST_ASSIGN_OR_RETURN(Mesh m, mesh_from_draco(*dm, ctx, opt));
+                const auto id = static_cast<float>(g.meshes.size());
+                g.meshes.push_back(std::move(m));
+                const std::array<float, 9> tri{id, g.mark_y,        g.mark_z,
+                                               id, g.mark_y + 1.0f, g.mark_z,
+                                               id, g.mark_y,        g.mark_z + 1.0f};
+                const std::uint64_t offset = g.placeholder_bytes.size();
+                g.placeholder_bytes.resize(offset + sizeof tri);
+                std::memcpy(g.placeholder_bytes.data() + offset, tri.data(), sizeof tri);
+                new_accessors.push_back(json{{"bufferView", view},
+                                             {"byteOffset", offset},
+                                             {"componentType", kFloat},
+                                             {"count", 3},
+                                             {"type", "VEC3"}});
+                it =
+                    accessor_of.emplace(signature, first_accessor + new_accessors.size() - 1).first;
+            }
+            prim["attributes"] = json{{"POSITION", it->second}};
+            prim.erase("indices");
+        }
+    }
+    if (g.meshes.empty()) return g;
+    if (!doc.contains("accessors")) doc["accessors"] = json::array();
+    for (json& a : new_accessors) doc["accessors"].push_back(std::move(a));
+    if (!doc.contains("bufferViews")) doc["bufferViews"] = json::array();
+    doc["bufferViews"].push_back(json{
+        {"buffer", buffer_index}, {"byteOffset", 0}, {"byteLength", g.placeholder_bytes.size()}});
+    return g;
+}
+
+std::optional<std::uint32_t> placeholder_id(const draco::Mesh& dm, const DirectGeometry& g) {
+    if (g.meshes.empty() || dm.num_faces() != 1 || dm.num_attributes() != 1) return std::nullopt;
+    const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+    if (pos == nullptr || pos->size() != 3 || pos->num_components() != 3 ||
+        pos->data_type() != draco::DT_FLOAT32)
+        return std::nullopt;
+    for (std::uint32_t i = 0; i < 3; ++i) {
+        std::array<float, 3> v;
+        pos->GetValue(draco::AttributeValueIndex(i), v.data());
+        if (v[1] == g.mark_y && v[2] == g.mark_z) {
+            if (!(v[0] >= 0.0f) || v[0] >= static_cast<float>(g.meshes.size())) return std::nullopt;
+            return static_cast<std::uint32_t>(v[0]);
+        }
+    }
+    return std::nullopt;
+}
+
+}  // namespace meshpost::detail

@@ -1,0 +1,52 @@
+// Internal: plain glTF triangle primitives read straight from their accessors
+// (src/io/gltf_direct.cpp).
+//
+// Draco's scene decoder turns every primitive into a triangle soup, one point per
+// corner, and hashes it back together (DeduplicateAttributeValues/PointIds): for a
+// 20 MB GLB of 1.1M faces that is most of 1.8 s and 230 MB. The glTF reader still
+// lets Draco decode the scene (materials, textures, nodes, Draco-compressed
+// primitives), but each plain primitive whose attributes this file reads exactly
+// as Draco would is read here, and Draco sees in its place a one-triangle
+// placeholder that names it.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "io/formats.h"
+#include "meshpost/mesh.h"
+
+namespace draco {
+class Mesh;
+}
+
+namespace meshpost::detail {
+
+struct DirectGeometry {
+    std::vector<Mesh> meshes;  ///< by placeholder id
+    /// The placeholders' data: a buffer the caller adds to the document, at the
+    /// index it passed to take_plain_primitives.
+    std::vector<std::uint8_t> placeholder_bytes;
+    float mark_y = 0, mark_z = 0;  ///< y and z of each placeholder's first vertex
+};
+
+/// Reads every plain (not Draco-compressed) TRIANGLES primitive of `doc` whose
+/// attributes are among POSITION, NORMAL, TEXCOORD_0/1 (float) and COLOR_0 (float,
+/// unsigned byte or short), giving the mesh Draco's decoder and mesh_from_draco
+/// would give: vertices in order of first use, texture coordinates flipped to
+/// Draco's v-up convention, normals unit length, unused vertices dropped, names
+/// Draco ignores ignored. Each such primitive is replaced in `doc` by a placeholder
+/// whose data is in buffer `buffer_index`. Other primitives are left to Draco.
+/// Buffers are as the checking pass validated them (ranges, index values).
+Result<DirectGeometry> take_plain_primitives(nlohmann::json& doc,
+                                             std::span<const std::vector<std::uint8_t>> buffers,
+                                             std::uint64_t buffer_index, const ReadContext& ctx);
+
+/// The id of the direct mesh that Draco's decoded `dm` stands for, if `dm` is one
+/// of g's placeholders.
+std::optional<std::uint32_t> placeholder_id(const draco::Mesh& dm, const DirectGeometry& g);
+
+}  // namespace meshpost::detail
