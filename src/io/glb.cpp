@@ -81,24 +81,25 @@ std::vector<std::uint8_t> build_glb(std::string_view json, std::span<const std::
     const bool with_bin = force_bin || !bin.empty();
     const std::size_t blen = (bin.size() + 3) & ~std::size_t{3};
     const std::size_t total = 12 + 8 + jlen + (with_bin ? 8 + blen : 0);
-    std::vector<std::uint8_t> out(total, 0);
-    auto put = [&](std::size_t at, std::uint32_t v) {
-        for (int i = 0; i < 4; ++i)
-            out[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(v >> (8 * i));
+    // Appended piece by piece: a zero-filled vector of an 80 MB GLB would be
+    // written twice.
+    std::vector<std::uint8_t> out;
+    out.reserve(total);
+    auto put = [&](std::uint32_t v) {
+        for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
     };
-    std::memcpy(out.data(), "glTF", 4);
-    put(4, 2);
-    put(8, static_cast<std::uint32_t>(total));
-    put(12, static_cast<std::uint32_t>(jlen));
-    put(16, kJson);
-    if (!json.empty()) std::memcpy(out.data() + 20, json.data(), json.size());
-    std::fill(out.begin() + static_cast<std::ptrdiff_t>(20 + json.size()),
-              out.begin() + static_cast<std::ptrdiff_t>(20 + jlen), static_cast<std::uint8_t>(' '));
+    put(0x46546C67u);  // "glTF"
+    put(2);
+    put(static_cast<std::uint32_t>(total));
+    put(static_cast<std::uint32_t>(jlen));
+    put(kJson);
+    out.insert(out.end(), json.begin(), json.end());
+    out.insert(out.end(), jlen - json.size(), static_cast<std::uint8_t>(' '));
     if (with_bin) {
-        const std::size_t at = 20 + jlen;
-        put(at, static_cast<std::uint32_t>(blen));
-        put(at + 4, kBin);
-        if (!bin.empty()) std::memcpy(out.data() + at + 8, bin.data(), bin.size());
+        put(static_cast<std::uint32_t>(blen));
+        put(kBin);
+        out.insert(out.end(), bin.begin(), bin.end());
+        out.insert(out.end(), blen - bin.size(), std::uint8_t{0});
     }
     return out;
 }
