@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -309,4 +310,158 @@ TEST(GltfDirect, PlaceholdersAreNotTakenForRealOneTriangleMeshes) {
     ASSERT_EQ(s.shapes.size(), 2u);
     EXPECT_EQ(s.shapes[0].mesh.vertex_count(), 3u);
     EXPECT_FLOAT_EQ(s.shapes[0].mesh.positions[0].y, 5.0f);
+}
+
+// ---------------------------------------------------------------------------
+// The writer's side: meshes of float positions, normals, colours and texture
+// coordinates get their accessors from fill_placeholders, not GltfEncoder. The
+// oracle is the same scene with one more per-vertex channel (_FORCE, which
+// GltfEncoder must write itself), whose shapes go all through GltfEncoder; read
+// back, the two files must give the same meshes but for that channel.
+
+namespace {
+
+// A `rings` x `segments` sphere with a colour, a second per-corner texture set
+// and everything uv_sphere has (a per-corner TEXCOORD_0 with a seam).
+Mesh rich_sphere(int rings, int segments, int colour_components) {
+    Mesh m = uv_sphere(rings, segments);
+    AttributeChannel col{"COLOR_0",
+                         AttributeKind::Color,
+                         Binding::PerVertex,
+                         static_cast<std::uint8_t>(colour_components),
+                         {},
+                         {}};
+    for (std::size_t v = 0; v < m.vertex_count(); ++v)
+        for (int c = 0; c < colour_components; ++c)
+            col.values.push_back(static_cast<float>((v * 7 + c * 3) % 11) / 10.0f);
+    m.attributes.push_back(col);
+    AttributeChannel uv1{"TEXCOORD_1", AttributeKind::TexCoord, Binding::PerCorner, 2, {}, {}};
+    // By vertex, except the corners of the first face: three more glTF vertices.
+    const auto n = static_cast<std::uint32_t>(m.vertex_count());
+    for (std::uint32_t v = 0; v < n; ++v)
+        uv1.values.insert(uv1.values.end(), {static_cast<float>(v % 5) / 4.0f, 0.25f});
+    for (std::uint32_t k = 0; k < 3; ++k) uv1.values.insert(uv1.values.end(), {0.9f, 0.1f * k});
+    for (std::size_t k = 0; k < m.indices.size(); ++k)
+        uv1.indices.push_back(k < 3 ? n + static_cast<std::uint32_t>(k) : m.indices[k]);
+    m.attributes.push_back(uv1);
+    return m;
+}
+
+Scene scene_of(std::vector<Mesh> meshes, bool force_draco) {
+    Scene s;
+    Material m0;
+    m0.name = "a";
+    Material m1;
+    m1.name = "b";
+    m1.double_sided = true;
+    s.materials = {m0, m1};
+    Node root;
+    root.name = "root";
+    for (std::size_t i = 0; i < meshes.size(); ++i) {
+        Shape sh;
+        sh.name = "shape" + std::to_string(i);
+        sh.mesh = std::move(meshes[i]);
+        sh.material = static_cast<int>(i % 2);
+        if (force_draco) {
+            AttributeChannel f{"_FORCE", AttributeKind::Generic, Binding::PerVertex, 1, {}, {}};
+            f.values.assign(sh.mesh.vertex_count(), 0.5f);
+            sh.mesh.attributes.push_back(f);
+        }
+        s.shapes.push_back(std::move(sh));
+        root.shapes.push_back(static_cast<std::uint32_t>(i));
+    }
+    Node twin;  // the same shapes again, elsewhere: GltfEncoder writes them once
+    twin.name = "twin";
+    twin.shapes = root.shapes;
+    twin.transform.translation = {5, 0, 0};
+    s.nodes = {root, twin};
+    s.roots = {0, 1};
+    return s;
+}
+
+std::size_t pa_count(const json& j, const json& prim) {
+    return j["accessors"][prim["attributes"]["POSITION"].get<std::size_t>()]["count"];
+}
+
+void drop_channel(Scene& s, const std::string& name) {
+    for (Shape& sh : s.shapes)
+        std::erase_if(sh.mesh.attributes,
+                      [&](const AttributeChannel& c) { return c.name == name; });
+}
+
+}  // namespace
+
+TEST(GltfDirectWrite, AccessorsMatchGltfEncodersAndPassTheValidator) {
+    // 98 vertices (byte indices), 1.2k (short) and 70k (int): GltfEncoder's rule.
+    // One colour type for all: Draco 1.5.5 cannot read back the oracle's file if
+    // its primitives' COLOR_0 types differ.
+    std::vector<Mesh> meshes = {rich_sphere(8, 12, 4), rich_sphere(20, 60, 4),
+                                rich_sphere(200, 350, 4)};
+    for (const Format format : {Format::Glb, Format::Gltf}) {
+        SCOPED_TRACE(format == Format::Glb ? "glb" : "gltf");
+        WriteOptions wo;
+        wo.format = format;
+        TempDir dir;
+        const fs::path direct_file = dir.path / (format == Format::Glb ? "d.glb" : "d.gltf");
+        const fs::path draco_file = dir.path / (format == Format::Glb ? "e.glb" : "e.gltf");
+        ASSERT_TRUE(write_scene(scene_of(meshes, false), direct_file, wo));
+        ASSERT_TRUE(write_scene(scene_of(meshes, true), draco_file, wo));
+        auto direct = read_scene(direct_file);
+        auto draco = read_scene(draco_file);
+        ASSERT_TRUE(direct) << direct.error().to_string();
+        ASSERT_TRUE(draco) << draco.error().to_string();
+        drop_channel(draco->scene, "_FORCE");
+        expect_same_meshes(direct->scene, draco->scene);
+        ASSERT_EQ(direct->scene.shapes.size(), 3u);
+        EXPECT_EQ(direct->scene.shapes[2].mesh.vertex_count(), meshes[2].vertex_count());
+
+        // The file itself: index types by GltfEncoder's rule, min/max of POSITION
+        // equal to its data.
+        const std::vector<std::uint8_t> bytes = read_bytes(direct_file);
+        json j;
+        std::vector<std::uint8_t> bin;
+        if (format == Format::Glb) {
+            detail::ReadContext ctx;
+            auto parts = detail::parse_glb(bytes, ctx);
+            ASSERT_TRUE(parts);
+            j = json::parse(parts->json);
+            bin.assign(parts->bin.begin(), parts->bin.end());
+        } else {
+            j = json::parse(std::string(bytes.begin(), bytes.end()));
+            bin = read_bytes(dir.path / "d.bin");
+        }
+        const json& prims = j["meshes"][0]["primitives"];
+        ASSERT_EQ(prims.size(), 3u);
+        const int want[3] = {5121, 5123, 5125};
+        for (std::size_t p = 0; p < 3; ++p) {
+            const json& ia = j["accessors"][prims[p]["indices"].get<std::size_t>()];
+            EXPECT_EQ(ia["componentType"].get<int>(), want[p])
+                << pa_count(j, prims[p]) << " glTF vertices";
+            EXPECT_EQ(ia["count"].get<std::size_t>(), 3 * meshes[p].face_count());
+            const json& pa = j["accessors"][prims[p]["attributes"]["POSITION"].get<std::size_t>()];
+            const json& pv = j["bufferViews"][pa["bufferView"].get<std::size_t>()];
+            const std::size_t n = pa["count"].get<std::size_t>();
+            ASSERT_LE(pv["byteOffset"].get<std::size_t>() + 12 * n, bin.size());
+            std::vector<float> xyz(3 * n);
+            std::memcpy(xyz.data(), bin.data() + pv["byteOffset"].get<std::size_t>(), 12 * n);
+            for (int c = 0; c < 3; ++c) {
+                float lo = xyz[c], hi = xyz[c];
+                for (std::size_t v = 1; v < n; ++v) {
+                    lo = std::min(lo, xyz[3 * v + c]);
+                    hi = std::max(hi, xyz[3 * v + c]);
+                }
+                EXPECT_EQ(pa["min"][c].get<float>(), lo);
+                EXPECT_EQ(pa["max"][c].get<float>(), hi);
+            }
+        }
+        if (const std::string why = node_tools_missing("gltf-validator"); !why.empty()) {
+            ADD_FAILURE() << why;
+            continue;
+        }
+        const auto r = run_node("validate-gltf.mjs", quote(direct_file));
+        ASSERT_EQ(r.status, 0) << r.out;
+        const json summary = json::parse(r.out);
+        EXPECT_EQ(summary["errors"].get<int>(), 0) << r.out;
+        EXPECT_EQ(summary["warnings"].get<int>(), 0) << r.out;
+    }
 }

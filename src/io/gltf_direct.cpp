@@ -19,6 +19,7 @@
 #include <draco/attributes/point_attribute.h>
 #include <draco/mesh/mesh.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -340,6 +341,245 @@ std::optional<std::uint32_t> placeholder_id(const draco::Mesh& dm, const DirectG
         }
     }
     return std::nullopt;
+}
+
+}  // namespace meshpost::detail
+
+// ---------------------------------------------------------------------------
+// The writer's side.
+
+namespace meshpost::detail {
+namespace {
+
+using GA = draco::GeometryAttribute;
+
+// The attribute of a direct mesh that glTF attribute `name` is written from,
+// as GltfEncoder::AddDracoMesh names them.
+const draco::PointAttribute* source_of(const draco::Mesh& dm, const std::string& name) {
+    if (name == "POSITION") return dm.GetNamedAttribute(GA::POSITION);
+    if (name == "NORMAL") return dm.GetNamedAttribute(GA::NORMAL);
+    if (name == "COLOR_0") return dm.GetNamedAttribute(GA::COLOR);
+    if (name == "TEXCOORD_0") return dm.GetNamedAttribute(GA::TEX_COORD, 0);
+    if (name == "TEXCOORD_1") return dm.GetNamedAttribute(GA::TEX_COORD, 1);
+    return nullptr;
+}
+
+// GltfAsset::UnsignedIntComponentType: 0xff and 0xffff are primitive restart.
+std::uint64_t index_component_type(std::uint32_t max_index) {
+    return max_index < 0xffu ? kUByte : max_index < 0xffffu ? kUShort : kUInt;
+}
+
+}  // namespace
+
+DirectOutput::DirectOutput() {
+    std::random_device rd;
+    mark_y = static_cast<float>((1u << 20) + rd() % (1u << 22));
+    mark_z = static_cast<float>((1u << 20) + rd() % (1u << 22));
+}
+
+bool directly_writable(const draco::Mesh& dm) {
+    if (dm.num_faces() == 0 || dm.num_points() == 0) return false;
+    int positions = 0, normals = 0, colours = 0, texcoords = 0;
+    for (int a = 0; a < dm.num_attributes(); ++a) {
+        const draco::PointAttribute* att = dm.attribute(a);
+        if (att == nullptr || att->data_type() != draco::DT_FLOAT32 || att->size() == 0)
+            return false;
+        const int c = att->num_components();
+        switch (att->attribute_type()) {
+            case GA::POSITION:
+                if (c != 3 || ++positions > 1) return false;
+                break;
+            case GA::NORMAL:
+                if (c != 3 || ++normals > 1) return false;
+                break;
+            case GA::COLOR:
+                if ((c != 3 && c != 4) || ++colours > 1) return false;
+                break;
+            case GA::TEX_COORD:
+                // GltfEncoder reorders texture coordinates by "attribute_name" metadata.
+                if (c != 2 || ++texcoords > 2 || dm.GetAttributeMetadataByAttributeId(a) != nullptr)
+                    return false;
+                break;
+            default:
+                return false;
+        }
+    }
+    return positions == 1;
+}
+
+std::unique_ptr<draco::Mesh> write_placeholder(const draco::Mesh& dm, std::uint32_t id,
+                                               const DirectOutput& out) {
+    auto p = std::make_unique<draco::Mesh>();
+    p->set_num_points(3);
+    p->SetNumFaces(1);
+    p->SetFace(draco::FaceIndex(0),
+               {draco::PointIndex(0), draco::PointIndex(1), draco::PointIndex(2)});
+    p->SetName(dm.GetName());
+    const auto fid = static_cast<float>(id);
+    const std::array<float, 9> tri{fid, out.mark_y,        out.mark_z,
+                                   fid, out.mark_y + 1.0f, out.mark_z,
+                                   fid, out.mark_y,        out.mark_z + 1.0f};
+    for (int a = 0; a < dm.num_attributes(); ++a) {
+        const draco::PointAttribute* att = dm.attribute(a);
+        const int comps = att->num_components();
+        draco::GeometryAttribute ga;
+        ga.Init(att->attribute_type(), nullptr, static_cast<std::uint8_t>(comps), att->data_type(),
+                att->normalized(), static_cast<std::int64_t>(sizeof(float)) * comps, 0);
+        draco::PointAttribute* pa = p->attribute(p->AddAttribute(ga, true, 3));
+        for (std::uint32_t k = 0; k < 3; ++k) {
+            std::array<float, 4> v{0, 0, 0, 0};
+            if (att->attribute_type() == GA::POSITION)
+                std::memcpy(v.data(), tri.data() + 3 * k, 3 * sizeof(float));
+            pa->SetAttributeValue(draco::AttributeValueIndex(k), v.data());
+        }
+    }
+    return p;
+}
+
+Result<std::vector<std::uint8_t>> fill_placeholders(json& doc, std::span<const std::uint8_t> bin,
+                                                    const DirectOutput& out,
+                                                    const std::string& main_name) {
+    std::vector<std::uint8_t> result;
+    if (out.meshes.empty()) {
+        result.assign(bin.begin(), bin.end());
+        return result;
+    }
+    auto fail = [&](const std::string& msg) {
+        return make_error(ErrorCode::Internal, "glTF writer: " + msg, SourceLocation{main_name});
+    };
+    std::uint64_t need = bin.size();
+    for (const auto& dm : out.meshes) {
+        need += 3 * 4 * std::uint64_t{dm->num_faces()} + 4;
+        for (int a = 0; a < dm->num_attributes(); ++a)
+            need += 4 * std::uint64_t{dm->num_points()} * dm->attribute(a)->num_components();
+    }
+    result.reserve(static_cast<std::size_t>(need));
+    result.assign(bin.begin(), bin.end());
+    if (!doc.contains("meshes") || !doc.contains("accessors") || !doc.contains("bufferViews"))
+        return fail("no meshes, accessors or bufferViews for the placeholders");
+    json& accessors = doc["accessors"];
+    json& views = doc["bufferViews"];
+    std::vector<int> view_users(views.size(), 0);
+    for (const json& a : accessors)
+        if (a.contains("bufferView") && a["bufferView"].get<std::size_t>() < views.size())
+            ++view_users[a["bufferView"].get<std::size_t>()];
+    // A new region at the end of the BIN for accessor `acc`, which becomes the
+    // only user of its bufferView.
+    auto region = [&](json& acc, std::uint64_t bytes) -> Result<std::uint8_t*> {
+        if (!acc.contains("bufferView")) return fail("a placeholder accessor has no bufferView");
+        const std::size_t v = acc["bufferView"].get<std::size_t>();
+        if (v >= views.size() || view_users[v] != 1)
+            return fail("a placeholder accessor's bufferView is shared");
+        while (result.size() % 4) result.push_back(0);
+        const std::uint64_t at = result.size();
+        result.resize(static_cast<std::size_t>(at + bytes));
+        views[v]["byteOffset"] = at;
+        views[v]["byteLength"] = bytes;
+        views[v]["buffer"] = 0;
+        acc["byteOffset"] = 0;
+        return result.data() + at;
+    };
+    std::vector<bool> done(out.meshes.size(), false);
+    for (json& mesh : doc["meshes"]) {
+        if (!mesh.contains("primitives")) continue;
+        for (json& prim : mesh["primitives"]) {
+            if (prim.contains("extensions") || !prim.contains("attributes") ||
+                !prim["attributes"].contains("POSITION"))
+                continue;
+            // Which placeholder: the first position written for it.
+            const json& pa = accessors[prim["attributes"]["POSITION"].get<std::size_t>()];
+            if (get_u64(pa, "count") != 3 || get_u64(pa, "componentType") != kFloat ||
+                !pa.contains("bufferView"))
+                continue;
+            const json& pv = views[pa["bufferView"].get<std::size_t>()];
+            const std::uint64_t off = get_u64(pv, "byteOffset") + get_u64(pa, "byteOffset");
+            if (off + 12 > bin.size()) continue;
+            std::array<float, 3> first;
+            std::memcpy(first.data(), bin.data() + off, sizeof first);
+            if (first[1] != out.mark_y || first[2] != out.mark_z || !(first[0] >= 0.0f) ||
+                first[0] >= static_cast<float>(out.meshes.size()))
+                continue;
+            const auto id = static_cast<std::size_t>(first[0]);
+            if (done[id]) continue;  // another instance of the same primitive
+            done[id] = true;
+            const draco::Mesh& dm = *out.meshes[id];
+
+            if (!prim.contains("indices")) return fail("a placeholder primitive has no indices");
+            json& ia = accessors[prim["indices"].get<std::size_t>()];
+            std::uint32_t max_index = 0;
+            for (draco::FaceIndex f(0); f < dm.num_faces(); ++f)
+                for (int k = 0; k < 3; ++k) max_index = std::max(max_index, dm.face(f)[k].value());
+            const std::uint64_t ctype = index_component_type(max_index);
+            const std::uint64_t csize = component_size(ctype);
+            const std::uint64_t corners = 3 * std::uint64_t{dm.num_faces()};
+            MESHPOST_ASSIGN_OR_RETURN(std::uint8_t* const idst, region(ia, corners * csize));
+            for (draco::FaceIndex f(0); f < dm.num_faces(); ++f)
+                for (int k = 0; k < 3; ++k) {
+                    const std::uint32_t v = dm.face(f)[k].value();
+                    std::uint8_t* at = idst + (3 * std::uint64_t{f.value()} + k) * csize;
+                    if (csize == 1) {
+                        *at = static_cast<std::uint8_t>(v);
+                    } else if (csize == 2) {
+                        const auto s = static_cast<std::uint16_t>(v);
+                        std::memcpy(at, &s, 2);
+                    } else {
+                        std::memcpy(at, &v, 4);
+                    }
+                }
+            ia["count"] = corners;
+            ia["componentType"] = ctype;
+            ia.erase("min");
+            ia.erase("max");
+
+            for (auto& [name, index] : prim["attributes"].items()) {
+                const draco::PointAttribute* att = source_of(dm, name);
+                if (att == nullptr) return fail("placeholder attribute " + name + " has no source");
+                json& acc = accessors[index.get<std::size_t>()];
+                const auto comps = static_cast<std::size_t>(att->num_components());
+                const std::size_t points = dm.num_points();
+                MESHPOST_ASSIGN_OR_RETURN(std::uint8_t* const dst,
+                                          region(acc, 4 * std::uint64_t{points} * comps));
+                float* const values = reinterpret_cast<float*>(dst);
+                if (att->is_mapping_identity() && att->size() >= points &&
+                    att->byte_stride() == static_cast<std::int64_t>(4 * comps)) {
+                    std::memcpy(values, att->GetAddress(draco::AttributeValueIndex(0)),
+                                4 * points * comps);
+                } else {
+                    for (std::uint32_t p = 0; p < points; ++p)
+                        att->GetValue(att->mapped_index(draco::PointIndex(p)), values + p * comps);
+                }
+                if (att->attribute_type() == GA::TEX_COORD)  // as GltfAsset::AddDracoTexture
+                    for (std::size_t p = 0; p < points; ++p)
+                        values[p * 2 + 1] =
+                            static_cast<float>(1.0 - static_cast<double>(values[p * 2 + 1]));
+                acc["count"] = points;
+                if (acc.contains("min") || acc.contains("max")) {
+                    std::vector<float> lo(values, values + comps), hi(values, values + comps);
+                    for (std::size_t p = 1; p < points; ++p)
+                        for (std::size_t c = 0; c < comps; ++c) {
+                            lo[c] = std::min(lo[c], values[p * comps + c]);
+                            hi[c] = std::max(hi[c], values[p * comps + c]);
+                        }
+                    acc["min"] = json::array();
+                    acc["max"] = json::array();
+                    for (std::size_t c = 0; c < comps; ++c) {
+                        acc["min"].push_back(static_cast<double>(lo[c]));
+                        acc["max"].push_back(static_cast<double>(hi[c]));
+                    }
+                }
+                if (views[acc["bufferView"].get<std::size_t>()].contains("byteStride"))
+                    views[acc["bufferView"].get<std::size_t>()]["byteStride"] = 4 * comps;
+            }
+        }
+    }
+    for (std::size_t id = 0; id < done.size(); ++id)
+        if (!done[id])
+            return fail("mesh " + std::to_string(id) + " was not written by GltfEncoder");
+    while (result.size() % 4) result.push_back(0);
+    if (!doc.contains("buffers") || !doc["buffers"].is_array() || doc["buffers"].empty())
+        return fail("no buffer for the mesh data");
+    doc["buffers"][0]["byteLength"] = result.size();
+    return result;
 }
 
 }  // namespace meshpost::detail

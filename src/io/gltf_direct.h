@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <span>
@@ -48,5 +49,34 @@ Result<DirectGeometry> take_plain_primitives(nlohmann::json& doc,
 /// The id of the direct mesh that Draco's decoded `dm` stands for, if `dm` is one
 /// of g's placeholders.
 std::optional<std::uint32_t> placeholder_id(const draco::Mesh& dm, const DirectGeometry& g);
+
+/// The writer's side: meshes whose accessors are written here rather than by
+/// draco::GltfEncoder, which copies each value through its own buffers (about
+/// 1 s of a 4.4M-face GLB). Draco encodes a placeholder in each one's place.
+struct DirectOutput {
+    std::vector<std::unique_ptr<draco::Mesh>> meshes;  ///< by placeholder id
+    float mark_y = 0, mark_z = 0;
+    DirectOutput();  ///< draws the mark
+};
+
+/// Whether GltfEncoder writes each attribute of `dm` as a plain float accessor
+/// the way fill_placeholders does: one POSITION (float vec3), at most one NORMAL
+/// (float vec3) and COLOR (float vec3/vec4), at most two TEX_COORD (float vec2),
+/// at least one face.
+bool directly_writable(const draco::Mesh& dm);
+
+/// A mesh of 3 points and 1 face with dm's attributes, standing for mesh `id`.
+std::unique_ptr<draco::Mesh> write_placeholder(const draco::Mesh& dm, std::uint32_t id,
+                                               const DirectOutput& out);
+
+/// Points the accessors of each placeholder primitive in `doc` (as GltfEncoder
+/// wrote it, its data in `bin`) at its mesh's data, appended to `bin`: indices in
+/// GltfEncoder's component type rule, values per point, texture v flipped back to
+/// glTF's convention, min/max recomputed where GltfEncoder wrote them. Returns the
+/// new BIN; buffer 0's byteLength is updated.
+Result<std::vector<std::uint8_t>> fill_placeholders(nlohmann::json& doc,
+                                                    std::span<const std::uint8_t> bin,
+                                                    const DirectOutput& out,
+                                                    const std::string& main_name);
 
 }  // namespace meshpost::detail

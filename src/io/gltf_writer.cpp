@@ -5,7 +5,9 @@
 // and, for .gltf, the BIN chunk moved to the side file "<stem>.bin".
 //
 // Per-corner channels are split into glTF vertices by mesh_to_draco: one vertex
-// per unique (position, attribute indices) combination, no more.
+// per unique (position, attribute indices) combination, no more. Plain meshes of
+// float positions, normals, colours and texture coordinates reach GltfEncoder as
+// placeholders, and fill_placeholders (gltf_direct.cpp) writes their accessors.
 #include <draco/core/encoder_buffer.h>
 #include <draco/io/gltf_encoder.h>
 #include <draco/material/material.h>
@@ -25,6 +27,7 @@
 #include "io/draco_options.h"
 #include "io/formats.h"
 #include "io/glb.h"
+#include "io/gltf_direct.h"
 
 namespace meshpost::detail {
 namespace {
@@ -52,6 +55,7 @@ struct Built {
     std::size_t triangle_meshes = 0;
     std::vector<std::string> group_names;    ///< glTF mesh names, in mesh group order
     std::vector<std::size_t> texture_sizes;  ///< embedded image sizes, in texture order
+    DirectOutput direct;                     ///< meshes whose accessors are written by us
 };
 
 Status build_materials(const Scene& in, draco::Scene& ds, std::vector<std::size_t>& sizes,
@@ -173,6 +177,12 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
             co.quantization_bits_weight = options.draco_generic_bits;
             dm->SetCompressionEnabled(true);
             dm->SetCompressionOptions(co);
+        }
+        if (!options.draco && s.mode == PrimitiveMode::Triangles && directly_writable(*dm)) {
+            const auto id = static_cast<std::uint32_t>(b.direct.meshes.size());
+            std::unique_ptr<draco::Mesh> placeholder = write_placeholder(*dm, id, b.direct);
+            b.direct.meshes.push_back(std::move(dm));
+            dm = std::move(placeholder);
         }
         if (s.mode == PrimitiveMode::Triangles) ++b.triangle_meshes;
         mesh_of[i] = ds.AddMesh(std::move(dm)).value();
@@ -337,6 +347,9 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
         const ReadContext ctx{main_name, {}, nullptr, nullptr};
         MESHPOST_ASSIGN_OR_RETURN(const GlbParts parts, parse_glb(glb, ctx));
         json j = json::parse(parts.json);
+        MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> bin,
+                                  fill_placeholders(j, parts.bin, built.direct, main_name));
+        const bool has_bin = parts.has_bin || !bin.empty();
         j["asset"]["generator"] = options.generator;
         j["asset"]["version"] = "2.0";
         if (!scene.header_comment.empty()) j["asset"]["copyright"] = scene.header_comment;
@@ -431,21 +444,20 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
         const std::string text = dump(-1);
         std::vector<EncodedFile> files;
         if (format == Format::Glb) {
-            const std::uint64_t total = 28 + text.size() + parts.bin.size() + 6;
+            const std::uint64_t total = 28 + text.size() + bin.size() + 6;
             if (total > 0xffffffffull)
                 return make_error(ErrorCode::LimitExceeded,
                                   "GLB output would be over 4 GiB (its length field is 32-bit)",
                                   SourceLocation{main_name});
-            files.push_back({"", build_glb(text, parts.bin, parts.has_bin)});
+            files.push_back({"", build_glb(text, bin, has_bin)});
         } else {
             const std::string stem = std::filesystem::path(main_name).stem().string();
             const std::string bin_name =
                 (stem.empty() || stem == "-" ? std::string("scene") : stem) + ".bin";
-            if (parts.has_bin && j.contains("buffers") && j["buffers"].is_array() &&
+            if (has_bin && j.contains("buffers") && j["buffers"].is_array() &&
                 !j["buffers"].empty()) {
                 j["buffers"][0]["uri"] = bin_name;
-                files.push_back(
-                    {bin_name, std::vector<std::uint8_t>(parts.bin.begin(), parts.bin.end())});
+                files.push_back({bin_name, bin});
             }
             const std::string out = dump(1);
             files.insert(files.begin(),
