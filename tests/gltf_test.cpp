@@ -3,6 +3,7 @@
 #include <draco/mesh/mesh.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -473,10 +474,13 @@ TEST(GltfWrite, ConvertsSharedSamplesToValidOutput) {
     const std::string missing = node_tools_missing("gltf-validator");
     if (!missing.empty()) FAIL() << missing;
     std::vector<fs::path> inputs;
-    for (const char* f : {"glTF-Sample-Assets/CesiumMilkTruck/glTF-Draco/CesiumMilkTruck.gltf",
-                          "glTF-Sample-Assets/Duck/glTF-Draco/Duck.gltf",
-                          "gltf-test-draco2017/2CylinderEngine/glTF-Draco/2CylinderEngine.gltf",
-                          "draco-testdata/Box_Draco.glb"})
+    for (const char* f :
+         {"glTF-Sample-Assets/CesiumMilkTruck/glTF-Draco/CesiumMilkTruck.gltf",
+          "glTF-Sample-Assets/Duck/glTF-Draco/Duck.gltf",
+          "gltf-test-draco2017/2CylinderEngine/glTF-Draco/2CylinderEngine.gltf",
+          // Skinned: JOINTS_0 must come out as integers, with WEIGHTS_0.
+          "glTF-Sample-Assets/RiggedSimple/glTF-Draco/RiggedSimple.gltf",
+          "glTF-Sample-Assets/BrainStem/glTF-Draco/BrainStem.gltf", "draco-testdata/Box_Draco.glb"})
         if (fs::exists(kModels / f)) inputs.push_back(kModels / f);
     if (inputs.empty()) GTEST_SKIP() << "shared glTF models absent";
     TempDir tmp;
@@ -609,4 +613,40 @@ TEST(GltfWrite, EmptyShapeIsSkippedWithANoteAndOutputStaysValid) {
     EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Note, "empty shapes"));
     const json v = validate(tmp.path / "e.glb");
     EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
+}
+
+TEST(GltfWrite, NonUnitNormalsAreNormalizedAndReported) {
+    const std::string missing = node_tools_missing("gltf-validator");
+    if (!missing.empty()) FAIL() << missing;
+    Scene s;
+    Shape sh;
+    sh.mesh = uv_sphere(6, 8);
+    AttributeChannel* n = sh.mesh.find(AttributeKind::Normal);
+    ASSERT_NE(n, nullptr);
+    for (float& x : n->values) x *= 3.0f;               // length 3
+    n->values[0] = n->values[1] = n->values[2] = 0.0f;  // and one zero normal
+    s.shapes.push_back(sh);
+    TempDir tmp;
+    const fs::path out = tmp.path / "normals.glb";
+    auto w = write_scene(s, out);
+    ASSERT_TRUE(w) << w.error().to_string();
+    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Repair, "normalized"));
+    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Loss, "zero"));
+    const auto r = run_node("validate-gltf.mjs", quote(out));  // exits 1: the zero normal
+    const json v = json::parse(r.out);
+    EXPECT_GT(v.value("errors", 0), 0);
+    // Only the zero normal (split at the pole into several glTF vertices) is left
+    // for the validator to reject.
+    for (const auto& m : v["messages"])
+        EXPECT_EQ(m.value("code", std::string()), "ACCESSOR_VECTOR3_NON_UNIT") << v.dump(1);
+    auto back = read_scene(out);
+    ASSERT_TRUE(back) << back.error().to_string();
+    const AttributeChannel* bn = back->scene.shapes[0].mesh.find(AttributeKind::Normal);
+    ASSERT_NE(bn, nullptr);
+    std::size_t unit = 0;
+    for (std::size_t i = 0; i < bn->value_count(); ++i) {
+        const auto x = bn->value(i);
+        unit += std::fabs(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] - 1.0f) < 1e-6f ? 1 : 0;
+    }
+    EXPECT_EQ(unit, bn->value_count() - 1);
 }

@@ -18,6 +18,7 @@
 #include <draco/texture/texture_map.h>
 #include <draco/texture/texture_transform.h>
 
+#include <array>
 #include <cmath>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -48,6 +49,75 @@ draco::TextureMap::AxisWrappingMode wrap(bool repeat) {
 bool is_default_trs(const Transform& t) {
     return t.center == std::array<double, 3>{0, 0, 0} &&
            t.scale_orientation == std::array<double, 4>{0, 0, 0, 1};
+}
+
+// glTF wants unit NORMALs and integer JOINTS; mesh_to_draco gives float32 for
+// every channel, and GltfEncoder writes float JOINTS not at all (leaving WEIGHTS
+// without JOINTS, which the validator rejects).
+struct GltfFit {
+    std::size_t normalized = 0, zero_normals = 0, joint_channels_lost = 0;
+};
+
+void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
+    using GA = draco::GeometryAttribute;
+    for (int a = 0; a < dm.num_attributes(); ++a) {
+        draco::PointAttribute* att = dm.attribute(a);
+        if (att == nullptr || att->data_type() != draco::DT_FLOAT32) continue;
+        const int comps = att->num_components();
+        if (att->attribute_type() == GA::NORMAL && comps == 3) {
+            for (draco::AttributeValueIndex i(0); i < static_cast<std::uint32_t>(att->size());
+                 ++i) {
+                std::array<float, 3> v;
+                att->GetValue(i, v.data());
+                // The validator's test: the float sum of squares within 6e-7 of 1.
+                const float s = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+                if (std::fabs(s - 1.0f) <= 5e-7f) continue;
+                const double len =
+                    std::sqrt(double{v[0]} * v[0] + double{v[1]} * v[1] + double{v[2]} * v[2]);
+                if (!(len > 0.0) || !std::isfinite(len)) {
+                    ++fit.zero_normals;
+                    continue;
+                }
+                for (float& x : v) x = static_cast<float>(x / len);
+                att->SetAttributeValue(i, v.data());
+                ++fit.normalized;
+            }
+        } else if (att->attribute_type() == GA::JOINTS) {
+            const std::size_t n = att->size() * static_cast<std::size_t>(comps);
+            std::vector<float> f(n);
+            for (draco::AttributeValueIndex i(0); i < static_cast<std::uint32_t>(att->size()); ++i)
+                att->GetValue(i, f.data() + std::size_t{i.value()} * comps);
+            bool integral = true;
+            for (const float x : f)
+                integral = integral && x >= 0 && x <= 65535 && x == std::floor(x);
+            if (!integral) {
+                ++fit.joint_channels_lost;
+                continue;
+            }
+            draco::GeometryAttribute ga;
+            ga.Init(GA::JOINTS, nullptr, static_cast<std::uint8_t>(comps), draco::DT_UINT16, false,
+                    2 * comps, 0);
+            auto joints = std::make_unique<draco::PointAttribute>(ga);
+            joints->Reset(att->size());
+            std::vector<std::uint16_t> u(static_cast<std::size_t>(comps));
+            for (draco::AttributeValueIndex i(0); i < static_cast<std::uint32_t>(att->size());
+                 ++i) {
+                for (int c = 0; c < comps; ++c)
+                    u[static_cast<std::size_t>(c)] =
+                        static_cast<std::uint16_t>(f[std::size_t{i.value()} * comps + c]);
+                joints->SetAttributeValue(i, u.data());
+            }
+            if (att->is_mapping_identity()) {
+                joints->SetIdentityMapping();
+            } else {
+                joints->SetExplicitMapping(dm.num_points());
+                for (draco::PointIndex p(0); p < dm.num_points(); ++p)
+                    joints->SetPointMapEntry(p, att->mapped_index(p));
+            }
+            joints->set_unique_id(att->unique_id());
+            dm.SetAttribute(a, std::move(joints));
+        }
+    }
 }
 
 struct Built {
@@ -139,6 +209,7 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
     bool need_default = false;
     // Meshes: one per shape.
     std::size_t non_triangle = 0, empty = 0;
+    GltfFit fit;
     std::vector<std::uint32_t> mesh_of(in.shapes.size(), kInvalidIndex);  // shape -> Draco mesh
     for (std::size_t i = 0; i < in.shapes.size(); ++i) {
         const Shape& s = in.shapes[i];
@@ -149,6 +220,7 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
         if (s.mode == PrimitiveMode::Lines) ++non_triangle;
         MESHPOST_ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> dm, mesh_to_draco(s.mesh));
         dm->SetName(s.name);
+        fit_for_gltf(*dm, fit);
         for (int a = 0; a < dm->num_attributes(); ++a) {
             const draco::PointAttribute* att = dm->attribute(a);
             if (att->attribute_type() != draco::GeometryAttribute::GENERIC) continue;
@@ -192,6 +264,22 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
             {Diagnostic::Kind::Note,
              "glTF output: " + num(empty) + " empty shapes (no vertices) are not written",
              SourceLocation{main_name}});
+    if (fit.normalized > 0)
+        diags.push_back({Diagnostic::Kind::Repair,
+                         "glTF output: " + num(fit.normalized) +
+                             " normals were not of unit length and are written normalized "
+                             "(glTF requires unit normals)",
+                         SourceLocation{main_name}});
+    if (fit.zero_normals > 0)
+        loss(diags, main_name,
+             num(fit.zero_normals) +
+                 " normals are zero or not finite; glTF requires unit normals, and validators "
+                 "will reject the file");
+    if (fit.joint_channels_lost > 0)
+        loss(diags, main_name,
+             num(fit.joint_channels_lost) +
+                 " JOINTS channels hold values that are not joint indices (integers 0..65535) "
+                 "and are not written");
     if (non_triangle > 0)
         loss(diags, main_name,
              num(non_triangle) + " line shapes are written as points (their vertices only)");
