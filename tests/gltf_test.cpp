@@ -630,7 +630,7 @@ TEST(GltfWrite, NonUnitNormalsAreNormalizedAndReported) {
     const fs::path out = tmp.path / "normals.glb";
     auto w = write_scene(s, out);
     ASSERT_TRUE(w) << w.error().to_string();
-    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Repair, "normalized"));
+    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Note, "normalized"));
     EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Loss, "zero"));
     const auto r = run_node("validate-gltf.mjs", quote(out));  // exits 1: the zero normal
     const json v = json::parse(r.out);

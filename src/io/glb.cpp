@@ -75,14 +75,13 @@ Result<GlbParts> parse_glb(std::span<const std::uint8_t> b, const ReadContext& c
     return parts;
 }
 
-std::vector<std::uint8_t> build_glb(std::string_view json, std::span<const std::uint8_t> bin,
-                                    bool force_bin) {
+std::vector<std::uint8_t> glb_frame(std::string_view json, std::uint64_t bin_size, bool force_bin,
+                                    std::size_t* bin_offset) {
     const std::size_t jlen = (json.size() + 3) & ~std::size_t{3};
-    const bool with_bin = force_bin || !bin.empty();
-    const std::size_t blen = (bin.size() + 3) & ~std::size_t{3};
+    const bool with_bin = force_bin || bin_size > 0;
+    const std::size_t blen = (static_cast<std::size_t>(bin_size) + 3) & ~std::size_t{3};
     const std::size_t total = 12 + 8 + jlen + (with_bin ? 8 + blen : 0);
-    // Appended piece by piece: a zero-filled vector of an 80 MB GLB would be
-    // written twice.
+    // Appended piece by piece, the BIN zeroed only once.
     std::vector<std::uint8_t> out;
     out.reserve(total);
     auto put = [&](std::uint32_t v) {
@@ -98,9 +97,17 @@ std::vector<std::uint8_t> build_glb(std::string_view json, std::span<const std::
     if (with_bin) {
         put(static_cast<std::uint32_t>(blen));
         put(kBin);
-        out.insert(out.end(), bin.begin(), bin.end());
-        out.insert(out.end(), blen - bin.size(), std::uint8_t{0});
     }
+    if (bin_offset != nullptr) *bin_offset = out.size();
+    out.resize(total);
+    return out;
+}
+
+std::vector<std::uint8_t> build_glb(std::string_view json, std::span<const std::uint8_t> bin,
+                                    bool force_bin) {
+    std::size_t at = 0;
+    std::vector<std::uint8_t> out = glb_frame(json, bin.size(), force_bin, &at);
+    if (!bin.empty()) std::memcpy(out.data() + at, bin.data(), bin.size());
     return out;
 }
 

@@ -25,6 +25,12 @@ struct GlbParts {
 /// running past the end, JSON not first, a second BIN chunk.
 Result<GlbParts> parse_glb(std::span<const std::uint8_t> bytes, const ReadContext& ctx);
 
+/// A GLB of `json` and a zeroed BIN chunk of `bin_size` bytes (if non-zero or
+/// `force_bin`), both padded to 4 bytes; the BIN's data starts at *bin_offset,
+/// for the caller to fill in place.
+std::vector<std::uint8_t> glb_frame(std::string_view json, std::uint64_t bin_size, bool force_bin,
+                                    std::size_t* bin_offset);
+
 /// A GLB of `json` and (if non-empty or `force_bin`) `bin`, both padded to 4 bytes.
 std::vector<std::uint8_t> build_glb(std::string_view json, std::span<const std::uint8_t> bin,
                                     bool force_bin = false);

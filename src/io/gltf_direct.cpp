@@ -436,25 +436,25 @@ std::unique_ptr<draco::Mesh> write_placeholder(const draco::Mesh& dm, std::uint3
     return p;
 }
 
-Result<std::vector<std::uint8_t>> fill_placeholders(json& doc, std::span<const std::uint8_t> bin,
-                                                    const DirectOutput& out,
-                                                    const std::string& main_name) {
-    std::vector<std::uint8_t> result;
-    if (out.meshes.empty()) {
-        result.assign(bin.begin(), bin.end());
-        return result;
-    }
+namespace {
+
+// Value `p` of `att` as glTF gets it: texture v flipped as GltfAsset::AddDracoTexture does.
+void gltf_value(const draco::PointAttribute& att, std::uint32_t p, float* out) {
+    att.GetValue(att.mapped_index(draco::PointIndex(p)), out);
+    if (att.attribute_type() == GA::TEX_COORD)
+        out[1] = static_cast<float>(1.0 - static_cast<double>(out[1]));
+}
+
+}  // namespace
+
+Result<DirectBin> fill_placeholders(json& doc, std::span<const std::uint8_t> bin,
+                                    const DirectOutput& out, const std::string& main_name) {
+    DirectBin plan;
+    plan.size = bin.size();
+    if (out.meshes.empty()) return plan;
     auto fail = [&](const std::string& msg) {
         return make_error(ErrorCode::Internal, "glTF writer: " + msg, SourceLocation{main_name});
     };
-    std::uint64_t need = bin.size();
-    for (const auto& dm : out.meshes) {
-        need += 3 * 4 * std::uint64_t{dm->num_faces()} + 4;
-        for (int a = 0; a < dm->num_attributes(); ++a)
-            need += 4 * std::uint64_t{dm->num_points()} * dm->attribute(a)->num_components();
-    }
-    result.reserve(static_cast<std::size_t>(need));
-    result.assign(bin.begin(), bin.end());
     if (!doc.contains("meshes") || !doc.contains("accessors") || !doc.contains("bufferViews"))
         return fail("no meshes, accessors or bufferViews for the placeholders");
     json& accessors = doc["accessors"];
@@ -465,19 +465,19 @@ Result<std::vector<std::uint8_t>> fill_placeholders(json& doc, std::span<const s
             ++view_users[a["bufferView"].get<std::size_t>()];
     // A new region at the end of the BIN for accessor `acc`, which becomes the
     // only user of its bufferView.
-    auto region = [&](json& acc, std::uint64_t bytes) -> Result<std::uint8_t*> {
+    auto region = [&](json& acc, std::uint64_t bytes, BinRegion r) -> Result<std::uint64_t> {
         if (!acc.contains("bufferView")) return fail("a placeholder accessor has no bufferView");
         const std::size_t v = acc["bufferView"].get<std::size_t>();
         if (v >= views.size() || view_users[v] != 1)
             return fail("a placeholder accessor's bufferView is shared");
-        while (result.size() % 4) result.push_back(0);
-        const std::uint64_t at = result.size();
-        result.resize(static_cast<std::size_t>(at + bytes));
-        views[v]["byteOffset"] = at;
+        r.offset = (plan.size + 3) & ~std::uint64_t{3};
+        plan.size = r.offset + bytes;
+        views[v]["byteOffset"] = r.offset;
         views[v]["byteLength"] = bytes;
         views[v]["buffer"] = 0;
         acc["byteOffset"] = 0;
-        return result.data() + at;
+        plan.regions.push_back(r);
+        return r.offset;
     };
     std::vector<bool> done(out.meshes.size(), false);
     for (json& mesh : doc["meshes"]) {
@@ -499,7 +499,7 @@ Result<std::vector<std::uint8_t>> fill_placeholders(json& doc, std::span<const s
             if (first[1] != out.mark_y || first[2] != out.mark_z || !(first[0] >= 0.0f) ||
                 first[0] >= static_cast<float>(out.meshes.size()))
                 continue;
-            const auto id = static_cast<std::size_t>(first[0]);
+            const auto id = static_cast<std::uint32_t>(first[0]);
             if (done[id]) continue;  // another instance of the same primitive
             done[id] = true;
             const draco::Mesh& dm = *out.meshes[id];
@@ -512,20 +512,8 @@ Result<std::vector<std::uint8_t>> fill_placeholders(json& doc, std::span<const s
             const std::uint64_t ctype = index_component_type(max_index);
             const std::uint64_t csize = component_size(ctype);
             const std::uint64_t corners = 3 * std::uint64_t{dm.num_faces()};
-            MESHPOST_ASSIGN_OR_RETURN(std::uint8_t* const idst, region(ia, corners * csize));
-            for (draco::FaceIndex f(0); f < dm.num_faces(); ++f)
-                for (int k = 0; k < 3; ++k) {
-                    const std::uint32_t v = dm.face(f)[k].value();
-                    std::uint8_t* at = idst + (3 * std::uint64_t{f.value()} + k) * csize;
-                    if (csize == 1) {
-                        *at = static_cast<std::uint8_t>(v);
-                    } else if (csize == 2) {
-                        const auto s = static_cast<std::uint16_t>(v);
-                        std::memcpy(at, &s, 2);
-                    } else {
-                        std::memcpy(at, &v, 4);
-                    }
-                }
+            MESHPOST_TRY(region(ia, corners * csize,
+                                BinRegion{0, id, -1, static_cast<std::uint8_t>(csize)}));
             ia["count"] = corners;
             ia["componentType"] = ctype;
             ia.erase("min");
@@ -534,32 +522,24 @@ Result<std::vector<std::uint8_t>> fill_placeholders(json& doc, std::span<const s
             for (auto& [name, index] : prim["attributes"].items()) {
                 const draco::PointAttribute* att = source_of(dm, name);
                 if (att == nullptr) return fail("placeholder attribute " + name + " has no source");
+                int att_id = -1;
+                for (int a = 0; a < dm.num_attributes(); ++a)
+                    if (dm.attribute(a) == att) att_id = a;
                 json& acc = accessors[index.get<std::size_t>()];
                 const auto comps = static_cast<std::size_t>(att->num_components());
-                const std::size_t points = dm.num_points();
-                MESHPOST_ASSIGN_OR_RETURN(std::uint8_t* const dst,
-                                          region(acc, 4 * std::uint64_t{points} * comps));
-                float* const values = reinterpret_cast<float*>(dst);
-                if (att->is_mapping_identity() && att->size() >= points &&
-                    att->byte_stride() == static_cast<std::int64_t>(4 * comps)) {
-                    std::memcpy(values, att->GetAddress(draco::AttributeValueIndex(0)),
-                                4 * points * comps);
-                } else {
-                    for (std::uint32_t p = 0; p < points; ++p)
-                        att->GetValue(att->mapped_index(draco::PointIndex(p)), values + p * comps);
-                }
-                if (att->attribute_type() == GA::TEX_COORD)  // as GltfAsset::AddDracoTexture
-                    for (std::size_t p = 0; p < points; ++p)
-                        values[p * 2 + 1] =
-                            static_cast<float>(1.0 - static_cast<double>(values[p * 2 + 1]));
+                const std::uint32_t points = dm.num_points();
+                MESHPOST_TRY(
+                    region(acc, 4 * std::uint64_t{points} * comps, BinRegion{0, id, att_id, 4}));
                 acc["count"] = points;
                 if (acc.contains("min") || acc.contains("max")) {
-                    std::vector<float> lo(values, values + comps), hi(values, values + comps);
-                    for (std::size_t p = 1; p < points; ++p)
+                    std::array<float, 4> v{}, lo{}, hi{};
+                    for (std::uint32_t p = 0; p < points; ++p) {
+                        gltf_value(*att, p, v.data());
                         for (std::size_t c = 0; c < comps; ++c) {
-                            lo[c] = std::min(lo[c], values[p * comps + c]);
-                            hi[c] = std::max(hi[c], values[p * comps + c]);
+                            lo[c] = p == 0 ? v[c] : std::min(lo[c], v[c]);
+                            hi[c] = p == 0 ? v[c] : std::max(hi[c], v[c]);
                         }
+                    }
                     acc["min"] = json::array();
                     acc["max"] = json::array();
                     for (std::size_t c = 0; c < comps; ++c) {
@@ -575,11 +555,57 @@ Result<std::vector<std::uint8_t>> fill_placeholders(json& doc, std::span<const s
     for (std::size_t id = 0; id < done.size(); ++id)
         if (!done[id])
             return fail("mesh " + std::to_string(id) + " was not written by GltfEncoder");
-    while (result.size() % 4) result.push_back(0);
+    plan.size = (plan.size + 3) & ~std::uint64_t{3};
     if (!doc.contains("buffers") || !doc["buffers"].is_array() || doc["buffers"].empty())
         return fail("no buffer for the mesh data");
-    doc["buffers"][0]["byteLength"] = result.size();
-    return result;
+    doc["buffers"][0]["byteLength"] = plan.size;
+    return plan;
+}
+
+void write_direct_bin(const DirectBin& plan, std::span<const std::uint8_t> bin,
+                      const DirectOutput& out, std::uint8_t* dst) {
+    if (!bin.empty()) std::memcpy(dst, bin.data(), bin.size());
+    for (const BinRegion& r : plan.regions) {
+        const draco::Mesh& dm = *out.meshes[r.mesh];
+        std::uint8_t* const at = dst + r.offset;
+        if (r.attribute < 0) {
+            const std::uint64_t csize = r.size;
+            std::uint64_t k = 0;
+            for (draco::FaceIndex f(0); f < dm.num_faces(); ++f)
+                for (int c = 0; c < 3; ++c, ++k) {
+                    const std::uint32_t v = dm.face(f)[c].value();
+                    if (csize == 1) {
+                        at[k] = static_cast<std::uint8_t>(v);
+                    } else if (csize == 2) {
+                        const auto s = static_cast<std::uint16_t>(v);
+                        std::memcpy(at + 2 * k, &s, 2);
+                    } else {
+                        std::memcpy(at + 4 * k, &v, 4);
+                    }
+                }
+            continue;
+        }
+        const draco::PointAttribute& att = *dm.attribute(r.attribute);
+        const auto comps = static_cast<std::size_t>(att.num_components());
+        const std::uint32_t points = dm.num_points();
+        if (att.is_mapping_identity() && att.size() >= points &&
+            att.byte_stride() == static_cast<std::int64_t>(4 * comps)) {
+            std::memcpy(at, att.GetAddress(draco::AttributeValueIndex(0)), 4 * points * comps);
+            if (att.attribute_type() == GA::TEX_COORD)
+                for (std::uint32_t p = 0; p < points; ++p) {
+                    float v;
+                    std::memcpy(&v, at + 8 * std::size_t{p} + 4, 4);
+                    v = static_cast<float>(1.0 - static_cast<double>(v));
+                    std::memcpy(at + 8 * std::size_t{p} + 4, &v, 4);
+                }
+        } else {
+            std::array<float, 4> v{};
+            for (std::uint32_t p = 0; p < points; ++p) {
+                gltf_value(att, p, v.data());
+                std::memcpy(at + 4 * comps * p, v.data(), 4 * comps);
+            }
+        }
+    }
 }
 
 }  // namespace meshpost::detail

@@ -69,14 +69,28 @@ bool directly_writable(const draco::Mesh& dm);
 std::unique_ptr<draco::Mesh> write_placeholder(const draco::Mesh& dm, std::uint32_t id,
                                                const DirectOutput& out);
 
+/// Where a direct mesh's data goes in the BIN: its indices (attribute -1, `size`
+/// bytes each) or one attribute's values, at `offset`.
+struct BinRegion {
+    std::uint64_t offset = 0;
+    std::uint32_t mesh = 0;
+    int attribute = -1;
+    std::uint8_t size = 4;
+};
+struct DirectBin {
+    std::uint64_t size = 0;  ///< bytes of the whole BIN (GltfEncoder's, then the regions)
+    std::vector<BinRegion> regions;
+};
+
 /// Points the accessors of each placeholder primitive in `doc` (as GltfEncoder
-/// wrote it, its data in `bin`) at its mesh's data, appended to `bin`: indices in
-/// GltfEncoder's component type rule, values per point, texture v flipped back to
-/// glTF's convention, min/max recomputed where GltfEncoder wrote them. Returns the
-/// new BIN; buffer 0's byteLength is updated.
-Result<std::vector<std::uint8_t>> fill_placeholders(nlohmann::json& doc,
-                                                    std::span<const std::uint8_t> bin,
-                                                    const DirectOutput& out,
-                                                    const std::string& main_name);
+/// wrote it, its data in `bin`) at regions for its mesh's data after `bin`:
+/// indices in GltfEncoder's component type rule, values per point, texture v
+/// flipped back to glTF's convention, min/max recomputed where GltfEncoder wrote
+/// them; buffer 0's byteLength becomes the plan's size. write_direct_bin then
+/// fills a BIN of that size (in place, e.g. inside the GLB).
+Result<DirectBin> fill_placeholders(nlohmann::json& doc, std::span<const std::uint8_t> bin,
+                                    const DirectOutput& out, const std::string& main_name);
+void write_direct_bin(const DirectBin& plan, std::span<const std::uint8_t> bin,
+                      const DirectOutput& out, std::uint8_t* dst);
 
 }  // namespace meshpost::detail

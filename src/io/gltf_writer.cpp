@@ -265,7 +265,7 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
              "glTF output: " + num(empty) + " empty shapes (no vertices) are not written",
              SourceLocation{main_name}});
     if (fit.normalized > 0)
-        diags.push_back({Diagnostic::Kind::Repair,
+        diags.push_back({Diagnostic::Kind::Note,  // what the format needs, not a repair
                          "glTF output: " + num(fit.normalized) +
                              " normals were not of unit length and are written normalized "
                              "(glTF requires unit normals)",
@@ -435,9 +435,9 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
         const ReadContext ctx{main_name, {}, nullptr, nullptr};
         MESHPOST_ASSIGN_OR_RETURN(const GlbParts parts, parse_glb(glb, ctx));
         json j = json::parse(parts.json);
-        MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> bin,
+        MESHPOST_ASSIGN_OR_RETURN(const DirectBin bin,
                                   fill_placeholders(j, parts.bin, built.direct, main_name));
-        const bool has_bin = parts.has_bin || !bin.empty();
+        const bool has_bin = parts.has_bin || bin.size > 0;
         j["asset"]["generator"] = options.generator;
         j["asset"]["version"] = "2.0";
         if (!scene.header_comment.empty()) j["asset"]["copyright"] = scene.header_comment;
@@ -532,12 +532,14 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
         const std::string text = dump(-1);
         std::vector<EncodedFile> files;
         if (format == Format::Glb) {
-            const std::uint64_t total = 28 + text.size() + bin.size() + 6;
+            const std::uint64_t total = 28 + text.size() + bin.size + 6;
             if (total > 0xffffffffull)
                 return make_error(ErrorCode::LimitExceeded,
                                   "GLB output would be over 4 GiB (its length field is 32-bit)",
                                   SourceLocation{main_name});
-            files.push_back({"", build_glb(text, bin, has_bin)});
+            std::size_t at = 0;
+            files.push_back({"", glb_frame(text, bin.size, has_bin, &at)});
+            write_direct_bin(bin, parts.bin, built.direct, files.back().bytes.data() + at);
         } else {
             const std::string stem = std::filesystem::path(main_name).stem().string();
             const std::string bin_name =
@@ -545,7 +547,8 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
             if (has_bin && j.contains("buffers") && j["buffers"].is_array() &&
                 !j["buffers"].empty()) {
                 j["buffers"][0]["uri"] = bin_name;
-                files.push_back({bin_name, bin});
+                files.push_back({bin_name, std::vector<std::uint8_t>(bin.size)});
+                write_direct_bin(bin, parts.bin, built.direct, files.back().bytes.data());
             }
             const std::string out = dump(1);
             files.insert(files.begin(),
