@@ -291,6 +291,10 @@ TEST(GltfDirect, IntegerColoursSharedAccessorsAndFallbacksMatchDraco) {
         EXPECT_EQ(col->components, 4);
         EXPECT_NEAR(col->value(0)[2], 0.5f, 0.01f);  // normalized to [0, 1]
         EXPECT_NE(s.shapes[3].mesh.find(AttributeKind::Tangent), nullptr);
+        // The skipped names are reported, not dropped silently.
+        auto r = read_scene(d.glb(false), "skipped.glb");
+        ASSERT_TRUE(r) << r.error().to_string();
+        EXPECT_TRUE(has_diagnostic(r->diagnostics, Diagnostic::Kind::Loss, "COLOR_1, TEXCOORD_2"));
     }
 }
 
@@ -310,6 +314,49 @@ TEST(GltfDirect, PlaceholdersAreNotTakenForRealOneTriangleMeshes) {
     ASSERT_EQ(s.shapes.size(), 2u);
     EXPECT_EQ(s.shapes[0].mesh.vertex_count(), 3u);
     EXPECT_FLOAT_EQ(s.shapes[0].mesh.positions[0].y, 5.0f);
+}
+
+TEST(GltfDirect, WhatDracoWouldNotReadIsNotReadEither) {
+    const Grid g = grid(4);
+    Doc d;
+    const std::size_t pos = d.array(g.pos, 5126, g.count, "VEC3");
+    const std::size_t idx = d.array(g.idx, 5125, g.idx.size(), "SCALAR");
+    // "mode": 4 and no mode are the same primitive to tinygltf, and so one Draco mesh.
+    d.primitive({{"attributes", {{"POSITION", pos}}}, {"indices", idx}, {"material", 0}});
+    d.primitive(
+        {{"attributes", {{"POSITION", pos}}}, {"indices", idx}, {"mode", 4}, {"material", 1}});
+    // A MAT2 colour (column-padded, refused by Draco's decoder too) is left to Draco.
+    std::vector<std::uint8_t> mat2(8 * g.count, 200);
+    d.primitive({{"attributes",
+                  {{"POSITION", pos}, {"COLOR_0", d.array(mat2, 5121, g.count, "MAT2", true)}}},
+                 {"indices", idx}});
+    // A mesh no node uses is not read: Draco never decodes it.
+    d.j["meshes"].push_back(
+        {{"name", "unused"}, {"primitives", {{{"attributes", {{"POSITION", pos}}}}}}});
+    EXPECT_EQ(taken(d), 1u);
+}
+
+TEST(GltfDirect, VertexLimitCountsWeldedVerticesAsDracosPathDoes) {
+    // Unindexed, flat: 3 glTF vertices a face, a quarter as many distinct positions.
+    const Grid g = grid(8);
+    Grid soup;
+    for (std::uint32_t v : g.idx)
+        soup.pos.insert(soup.pos.end(), g.pos.begin() + 3 * v, g.pos.begin() + 3 * v + 3);
+    Doc d;
+    const std::size_t n = soup.pos.size() / 3;
+    d.primitive({{"attributes", {{"POSITION", d.array(soup.pos, 5126, n, "VEC3")}}}});
+    EXPECT_EQ(taken(d), 1u);
+    ReadOptions ro;
+    ro.limits.max_vertices = 100;  // 81 distinct positions, 384 glTF vertices
+    auto direct = read_scene(d.glb(false), "direct.glb", ro);
+    auto draco = read_scene(d.glb(true), "draco.glb", ro);
+    ASSERT_TRUE(draco) << draco.error().to_string();
+    ASSERT_TRUE(direct) << direct.error().to_string();
+    expect_same_meshes(direct->scene, draco->scene);
+    ro.limits.max_vertices = 80;
+    auto over = read_scene(d.glb(false), "over.glb", ro);
+    ASSERT_FALSE(over);
+    EXPECT_EQ(over.error().code, ErrorCode::LimitExceeded);
 }
 
 // ---------------------------------------------------------------------------

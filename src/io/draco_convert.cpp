@@ -150,7 +150,10 @@ Result<Mesh> mesh_from_draco(const draco::Mesh& in, const ReadContext& ctx,
     const std::uint64_t num_faces = in.num_faces();
     if (ctx.options != nullptr) {
         const Limits& lim = ctx.options->limits;
-        if (pos->size() > lim.max_vertices || num_points > 4 * lim.max_vertices)
+        // Welding counts vertices after merging equal positions (Draco's glTF decoder
+        // merges them before), so only a bound on the memory is checked here then.
+        const std::uint64_t slack = options.weld_duplicate_positions ? 4 : 1;
+        if (pos->size() > slack * lim.max_vertices || num_points > 4 * lim.max_vertices)
             return make_error(ErrorCode::LimitExceeded,
                               options.what + " mesh has " + num(pos->size()) + " positions, over " +
                                   "the limit of " + num(lim.max_vertices) +
@@ -187,6 +190,13 @@ Result<Mesh> mesh_from_draco(const draco::Mesh& in, const ReadContext& ctx,
                 ++out_filled;
             }
         }
+        if (ctx.options != nullptr && out.positions.size() > ctx.options->limits.max_vertices)
+            return make_error(ErrorCode::LimitExceeded,
+                              options.what + " mesh has " + num(out.positions.size()) +
+                                  " vertices, over the limit of " +
+                                  num(ctx.options->limits.max_vertices) +
+                                  " (raise it with --max-vertices)",
+                              ctx.at());
         const std::size_t welded = num_values - out.positions.size();
         if (welded > 0 && options.report_weld)
             ctx.report(Diagnostic::Kind::Repair,

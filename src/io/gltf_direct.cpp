@@ -40,6 +40,8 @@ using gltf::get_u64;
 using gltf::type_components;
 
 constexpr std::uint64_t kFloat = 5126, kUByte = 5121, kUShort = 5123, kUInt = 5125;
+// Placeholder ids are floats: exact below 2^24.
+constexpr std::size_t kMaxDirect = std::size_t{1} << 24;
 
 // An accessor's elements in a buffer.
 struct Elements {
@@ -59,9 +61,12 @@ std::optional<Elements> elements(const json& doc, const json& index,
     if (!a.is_object() || a.contains("sparse") || !a.contains("bufferView") ||
         !a.contains("type") || !a["type"].is_string())
         return std::nullopt;
+    const std::string type = a["type"].get<std::string>();
+    if (type != "SCALAR" && type != "VEC2" && type != "VEC3" && type != "VEC4")
+        return std::nullopt;  // matrices have column padding, and Draco refuses them
     Elements e;
     e.ctype = get_u64(a, "componentType");
-    e.components = type_components(a["type"].get<std::string>());
+    e.components = type_components(type);
     const std::uint64_t csize = component_size(e.ctype);
     const std::uint64_t elem = csize * e.components;
     if (elem == 0 || e.components > 4) return std::nullopt;
@@ -79,8 +84,10 @@ std::optional<Elements> elements(const json& doc, const json& index,
     if (declared != 0 && (declared < elem || declared % csize != 0)) return std::nullopt;
     e.stride = declared != 0 ? declared : elem;
     e.count = get_u64(a, "count");
-    const std::uint64_t off = get_u64(bv, "byteOffset") + get_u64(a, "byteOffset");
     const std::vector<std::uint8_t>& data = buffers[buf];
+    const std::uint64_t view_off = get_u64(bv, "byteOffset"), acc_off = get_u64(a, "byteOffset");
+    if (view_off > data.size() || acc_off > data.size()) return std::nullopt;
+    const std::uint64_t off = view_off + acc_off;
     if (e.count == 0 || data.size() < elem || off > data.size() - elem ||
         (data.size() - elem - off) / e.stride < e.count - 1)
         return std::nullopt;
@@ -279,17 +286,47 @@ Result<DirectGeometry> take_plain_primitives(json& doc,
     std::vector<json> new_accessors;
     const std::uint64_t first_accessor = doc.contains("accessors") ? doc["accessors"].size() : 0;
     const std::uint64_t view = doc.contains("bufferViews") ? doc["bufferViews"].size() : 0;
-    for (json& mesh : doc["meshes"]) {
-        if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array())
+    // Draco decodes only the meshes its scenes' nodes reach; so does this (the
+    // checking pass has ruled out cycles and second parents).
+    std::vector<bool> reached(doc["meshes"].size(), !doc.contains("scenes"));
+    if (doc.contains("scenes") && doc["scenes"].is_array() && doc.contains("nodes") &&
+        doc["nodes"].is_array()) {
+        const json& nodes = doc["nodes"];
+        std::vector<std::uint64_t> stack;
+        for (const json& sc : doc["scenes"])
+            if (sc.is_object() && sc.contains("nodes") && sc["nodes"].is_array())
+                for (const json& n : sc["nodes"])
+                    if (n.is_number_unsigned()) stack.push_back(n.get<std::uint64_t>());
+        std::vector<bool> seen(nodes.size(), false);
+        while (!stack.empty()) {
+            const std::uint64_t n = stack.back();
+            stack.pop_back();
+            if (n >= nodes.size() || seen[n] || !nodes[n].is_object()) continue;
+            seen[n] = true;
+            const std::uint64_t m = get_u64(nodes[n], "mesh", ~0ull);
+            if (m < reached.size()) reached[m] = true;
+            if (nodes[n].contains("children") && nodes[n]["children"].is_array())
+                for (const json& c : nodes[n]["children"])
+                    if (c.is_number_unsigned()) stack.push_back(c.get<std::uint64_t>());
+        }
+    }
+    for (std::size_t mi = 0; mi < doc["meshes"].size(); ++mi) {
+        json& mesh = doc["meshes"][mi];
+        if (!reached[mi] || !mesh.is_object() || !mesh.contains("primitives") ||
+            !mesh["primitives"].is_array())
             continue;
         for (json& prim : mesh["primitives"]) {
             if (!prim.is_object() || !prim.contains("attributes")) continue;
             // Draco gives primitives with the same accessors one mesh.
-            std::string signature = prim["attributes"].dump();
-            for (const char* key : {"indices", "mode", "extensions"})
-                signature += std::string("|") + (prim.contains(key) ? prim[key].dump() : "");
+            // As tinygltf sees it: mode 4 when absent, no extensions when empty.
+            std::string signature = prim["attributes"].dump() + "|" +
+                                    (prim.contains("indices") ? prim["indices"].dump() : "") + "|" +
+                                    (prim.contains("mode") ? prim["mode"].dump() : "4");
+            if (prim.contains("extensions") && !prim["extensions"].empty())
+                signature += "|" + prim["extensions"].dump();
             auto it = accessor_of.find(signature);
             if (it == accessor_of.end()) {
+                if (g.meshes.size() >= kMaxDirect) continue;  // ids must stay exact floats
                 std::unique_ptr<draco::Mesh> dm = read_primitive(doc, prim, buffers);
                 if (!dm) continue;
                 FromDracoOptions opt;
@@ -324,6 +361,20 @@ Result<DirectGeometry> take_plain_primitives(json& doc,
     doc["bufferViews"].push_back(json{
         {"buffer", buffer_index}, {"byteOffset", 0}, {"byteLength", g.placeholder_bytes.size()}});
     return g;
+}
+
+bool looks_like_placeholder(const draco::Mesh& dm, const DirectGeometry& g) {
+    if (g.meshes.empty()) return false;
+    const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+    if (pos == nullptr || pos->num_components() != 3 || pos->data_type() != draco::DT_FLOAT32)
+        return false;
+    for (std::uint32_t i = 0;
+         i < std::min<std::uint32_t>(3, static_cast<std::uint32_t>(pos->size())); ++i) {
+        std::array<float, 3> v;
+        pos->GetValue(draco::AttributeValueIndex(i), v.data());
+        if (v[1] == g.mark_y && v[2] == g.mark_z) return true;
+    }
+    return false;
 }
 
 std::optional<std::uint32_t> placeholder_id(const draco::Mesh& dm, const DirectGeometry& g) {
@@ -480,6 +531,7 @@ Result<DirectBin> fill_placeholders(json& doc, std::span<const std::uint8_t> bin
         return r.offset;
     };
     std::vector<bool> done(out.meshes.size(), false);
+    std::vector<std::int64_t> pos_accessor(out.meshes.size(), -1);
     for (json& mesh : doc["meshes"]) {
         if (!mesh.contains("primitives")) continue;
         for (json& prim : mesh["primitives"]) {
@@ -500,8 +552,14 @@ Result<DirectBin> fill_placeholders(json& doc, std::span<const std::uint8_t> bin
                 first[0] >= static_cast<float>(out.meshes.size()))
                 continue;
             const auto id = static_cast<std::uint32_t>(first[0]);
-            if (done[id]) continue;  // another instance of the same primitive
+            const auto pos_index = prim["attributes"]["POSITION"].get<std::int64_t>();
+            if (done[id]) {  // another instance of the same primitive: the same accessors
+                if (pos_accessor[id] != pos_index)
+                    return fail("placeholder " + std::to_string(id) + " written twice");
+                continue;
+            }
             done[id] = true;
+            pos_accessor[id] = pos_index;
             const draco::Mesh& dm = *out.meshes[id];
 
             if (!prim.contains("indices")) return fail("a placeholder primitive has no indices");
@@ -590,7 +648,8 @@ void write_direct_bin(const DirectBin& plan, std::span<const std::uint8_t> bin,
         const std::uint32_t points = dm.num_points();
         if (att.is_mapping_identity() && att.size() >= points &&
             att.byte_stride() == static_cast<std::int64_t>(4 * comps)) {
-            std::memcpy(at, att.GetAddress(draco::AttributeValueIndex(0)), 4 * points * comps);
+            std::memcpy(at, att.GetAddress(draco::AttributeValueIndex(0)),
+                        4 * std::size_t{points} * comps);
             if (att.attribute_type() == GA::TEX_COORD)
                 for (std::uint32_t p = 0; p < points; ++p) {
                     float v;
@@ -602,7 +661,7 @@ void write_direct_bin(const DirectBin& plan, std::span<const std::uint8_t> bin,
             std::array<float, 4> v{};
             for (std::uint32_t p = 0; p < points; ++p) {
                 gltf_value(att, p, v.data());
-                std::memcpy(at + 4 * comps * p, v.data(), 4 * comps);
+                std::memcpy(at + 4 * comps * std::size_t{p}, v.data(), 4 * comps);
             }
         }
     }

@@ -46,6 +46,10 @@ Result<DirectGeometry> take_plain_primitives(nlohmann::json& doc,
                                              std::span<const std::vector<std::uint8_t>> buffers,
                                              std::uint64_t buffer_index, const ReadContext& ctx);
 
+/// Whether one of dm's first three positions carries g's mark (a placeholder,
+/// changed or not).
+bool looks_like_placeholder(const draco::Mesh& dm, const DirectGeometry& g);
+
 /// The id of the direct mesh that Draco's decoded `dm` stands for, if `dm` is one
 /// of g's placeholders.
 std::optional<std::uint32_t> placeholder_id(const draco::Mesh& dm, const DirectGeometry& g);

@@ -372,10 +372,13 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
             const std::uint64_t stride = std::max(get_u64(bv, "byteStride"), elem);
             const std::uint64_t off = get_u64(a, "byteOffset");
             if (count == 0) continue;
-            const std::uint64_t need = off + (count - 1) * stride + elem;
-            if (need > view_len[view])
-                return perr(ptr, "ACCESSOR_TOO_LONG: needs " + num(need) + " bytes of bufferView " +
-                                     num(view) + ", which has " + num(view_len[view]));
+            // Without overflow: offsets and strides from the file can be up to 2^64 - 1.
+            const std::uint64_t have = view_len[view];
+            if (elem > have || off > have - elem || (have - elem - off) / stride < count - 1)
+                return perr(ptr, "ACCESSOR_TOO_LONG: byteOffset " + num(off) + " + " +
+                                     num(count - 1) + " x stride " + num(stride) + " + " +
+                                     num(elem) + " bytes exceed bufferView " + num(view) +
+                                     ", which has " + num(have));
         }
     }
     // Images stored in bufferViews (GLB).
@@ -401,6 +404,8 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
             return &accessors[v.get<std::size_t>()];
         };
         const auto& meshes = j["meshes"];
+        // Names Draco's decoder (and so the direct path) skips without a word.
+        std::set<std::string> skipped;
         for (std::size_t m = 0; m < meshes.size(); ++m) {
             if (!meshes[m].is_object() || !meshes[m].contains("primitives")) continue;
             const auto& prims = meshes[m]["primitives"];
@@ -410,6 +415,12 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                 if (!prim.is_object() || !prim.contains("attributes") ||
                     !prim["attributes"].is_object())
                     continue;
+                for (const auto& [name, index] : prim["attributes"].items()) {
+                    static const std::set<std::string> kRead = {
+                        "POSITION", "NORMAL",  "TEXCOORD_0", "TEXCOORD_1",
+                        "TANGENT",  "COLOR_0", "JOINTS_0",   "WEIGHTS_0"};
+                    if (!kRead.count(name) && !name.starts_with("_")) skipped.insert(name);
+                }
                 if (prim.contains("extensions") &&
                     prim["extensions"].contains("KHR_draco_mesh_compression"))
                     continue;
@@ -458,6 +469,14 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                                         num(k) + " is not below the vertex count " + num(n));
                 }
             }
+        }
+        if (!skipped.empty()) {
+            std::string names;
+            for (const auto& n : skipped) names += (names.empty() ? "" : ", ") + n;
+            ctx.report(Diagnostic::Kind::Loss,
+                       "glTF attributes not carried (Draco's glTF decoder reads only POSITION, "
+                       "NORMAL, TEXCOORD_0/1, TANGENT, COLOR_0, JOINTS_0, WEIGHTS_0 and _*): " +
+                           names);
         }
     }
     // Object references in range (tinygltf and Draco index with them unchecked).
@@ -703,18 +722,6 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
             ctx.report(Diagnostic::Kind::Loss,
                        num(targets) + " glTF morph targets are not carried (dropped)");
     }
-    // Plain triangle primitives: read here, Draco sees placeholders.
-    {
-        const std::uint64_t index = j.contains("buffers") ? j["buffers"].size() : 0;
-        MESHPOST_ASSIGN_OR_RETURN(out.direct, take_plain_primitives(j, buffer_data, index, ctx));
-        if (!out.direct.meshes.empty()) {
-            if (!j.contains("buffers")) j["buffers"] = json::array();
-            j["buffers"].push_back(json{{"byteLength", out.direct.placeholder_bytes.size()},
-                                        {"uri", "data:application/octet-stream;base64," +
-                                                    base64(out.direct.placeholder_bytes)}});
-            rewritten = true;
-        }
-    }
     // Nodes: children in range, one parent at most, no cycles (G10).
     if (j.contains("nodes") && j["nodes"].is_array()) {
         const auto& nodes = j["nodes"];
@@ -737,6 +744,19 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
             for (std::size_t steps = 0; p != ~0ull; ++steps, p = parent[p])
                 if (p == i || steps > nodes.size())
                     return perr("/nodes/" + num(i), "NODE_LOOP: the node is its own ancestor");
+        }
+    }
+    // Plain triangle primitives: read here, Draco sees placeholders (after the node
+    // checks: take_plain_primitives walks the scenes' node trees).
+    {
+        const std::uint64_t index = j.contains("buffers") ? j["buffers"].size() : 0;
+        MESHPOST_ASSIGN_OR_RETURN(out.direct, take_plain_primitives(j, buffer_data, index, ctx));
+        if (!out.direct.meshes.empty()) {
+            if (!j.contains("buffers")) j["buffers"] = json::array();
+            j["buffers"].push_back(json{{"byteLength", out.direct.placeholder_bytes.size()},
+                                        {"uri", "data:application/octet-stream;base64," +
+                                                    base64(out.direct.placeholder_bytes)}});
+            rewritten = true;
         }
     }
     // Draco decodes glTF from memory only as GLB: wrap a .gltf's JSON in a GLB
@@ -772,7 +792,7 @@ std::string extras_of(const json& obj) {
     return e.empty() ? std::string() : e.dump();
 }
 
-Result<Scene> convert_scene(const draco::Scene& ds, const Prescanned& pre, const ReadContext& ctx) {
+Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadContext& ctx) {
     Scene out;
     const json& j = pre.doc;
     if (j.contains("asset") && j["asset"].contains("copyright") &&
@@ -874,6 +894,7 @@ Result<Scene> convert_scene(const draco::Scene& ds, const Prescanned& pre, const
     }
     std::size_t welded = 0, weld_prims = 0, points_only = 0;
     std::vector<Mesh> converted(static_cast<std::size_t>(ds.NumMeshes()));
+    std::vector<std::uint32_t> taken_from(pre.direct.meshes.size(), kInvalidIndex);
     std::vector<bool> done(converted.size(), false);
     auto shape_for = [&](std::uint32_t mesh_index, int material) -> Result<std::uint32_t> {
         if (mesh_index >= converted.size())
@@ -888,8 +909,17 @@ Result<Scene> convert_scene(const draco::Scene& ds, const Prescanned& pre, const
         const draco::Mesh& dm = ds.GetMesh(draco::MeshIndex(mesh_index));
         if (!done[mesh_index]) {
             if (const auto id = placeholder_id(dm, pre.direct)) {
-                converted[mesh_index] = pre.direct.meshes[*id];
+                // Moved out on first use; Draco gives one mesh per placeholder.
+                if (taken_from[*id] == kInvalidIndex) {
+                    converted[mesh_index] = std::move(pre.direct.meshes[*id]);
+                    taken_from[*id] = mesh_index;
+                } else {
+                    converted[mesh_index] = converted[taken_from[*id]];
+                }
                 done[mesh_index] = true;
+            } else if (looks_like_placeholder(dm, pre.direct)) {
+                return make_error(ErrorCode::Internal,
+                                  "a glTF placeholder mesh came back from Draco changed", ctx.at());
             }
         }
         if (!done[mesh_index]) {

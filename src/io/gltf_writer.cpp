@@ -250,7 +250,8 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
             dm->SetCompressionEnabled(true);
             dm->SetCompressionOptions(co);
         }
-        if (!options.draco && s.mode == PrimitiveMode::Triangles && directly_writable(*dm)) {
+        if (!options.draco && s.mode == PrimitiveMode::Triangles && directly_writable(*dm) &&
+            b.direct.meshes.size() < (std::size_t{1} << 24)) {  // ids are exact floats
             const auto id = static_cast<std::uint32_t>(b.direct.meshes.size());
             std::unique_ptr<draco::Mesh> placeholder = write_placeholder(*dm, id, b.direct);
             b.direct.meshes.push_back(std::move(dm));
