@@ -129,6 +129,21 @@ std::uint32_t number_equal_values(const float* values, std::size_t count, int co
     return distinct;
 }
 
+// The distinct values of number_equal_values, in their numbering order.
+std::vector<float> first_copies(const float* values, std::size_t count, int comps,
+                                const std::vector<std::uint32_t>& canon, std::uint32_t distinct) {
+    const auto row = static_cast<std::size_t>(comps);
+    std::vector<float> unique(std::size_t{distinct} * row);
+    std::uint32_t filled = 0;
+    for (std::size_t i = 0; i < count && filled < distinct; ++i)
+        if (canon[i] == filled) {  // first copies come in order
+            std::memcpy(unique.data() + std::size_t{filled} * row, values + i * row,
+                        sizeof(float) * row);
+            ++filled;
+        }
+    return unique;
+}
+
 }  // namespace
 
 std::size_t count_unreferenced_vertices(const Mesh& mesh) {
@@ -178,18 +193,13 @@ Result<Mesh> mesh_from_draco(const draco::Mesh& in, const ReadContext& ctx,
     // vertex_of_value: position value index -> meshpost vertex.
     std::vector<std::uint32_t> vertex_of_value(num_values);
     if (options.weld_duplicate_positions) {
-        std::uint32_t out_filled = 0;
         const std::uint32_t distinct =
             number_equal_values(pos_values.data(), num_values, 3, vertex_of_value);
+        const std::vector<float> unique =
+            first_copies(pos_values.data(), num_values, 3, vertex_of_value, distinct);
         out.positions.resize(distinct);
-        for (std::size_t i = 0; i < num_values; ++i) {
-            const std::uint32_t v = vertex_of_value[i];
-            if (v == out_filled) {  // first copies come in order
-                out.positions[v] = {pos_values[3 * i], pos_values[3 * i + 1],
-                                    pos_values[3 * i + 2]};
-                ++out_filled;
-            }
-        }
+        for (std::size_t v = 0; v < distinct; ++v)
+            out.positions[v] = {unique[3 * v], unique[3 * v + 1], unique[3 * v + 2]};
         if (ctx.options != nullptr && out.positions.size() > ctx.options->limits.max_vertices)
             return make_error(ErrorCode::LimitExceeded,
                               options.what + " mesh has " + num(out.positions.size()) +
@@ -266,16 +276,7 @@ Result<Mesh> mesh_from_draco(const draco::Mesh& in, const ReadContext& ctx,
         {
             const std::uint32_t distinct =
                 number_equal_values(values.data(), raw_values, comps, canon);
-            std::vector<float> unique(std::size_t{distinct} * static_cast<std::size_t>(comps));
-            std::uint32_t filled = 0;
-            for (std::size_t i = 0; i < raw_values && filled < distinct; ++i)
-                if (canon[i] == filled) {
-                    std::memcpy(unique.data() + std::size_t{filled} * comps,
-                                values.data() + i * static_cast<std::size_t>(comps),
-                                sizeof(float) * static_cast<std::size_t>(comps));
-                    ++filled;
-                }
-            values = std::move(unique);
+            values = first_copies(values.data(), raw_values, comps, canon, distinct);
         }
         const std::size_t nvals = values.size() / static_cast<std::size_t>(comps);
         std::vector<std::uint32_t> point_value(num_points);

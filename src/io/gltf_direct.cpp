@@ -27,6 +27,8 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "io/draco_convert.h"
 #include "io/gltf_json.h"
@@ -42,6 +44,33 @@ using gltf::type_components;
 constexpr std::uint64_t kFloat = 5126, kUByte = 5121, kUShort = 5123, kUInt = 5125;
 // Placeholder ids are floats: exact below 2^24.
 constexpr std::size_t kMaxDirect = std::size_t{1} << 24;
+
+// v flipped between glTF's top-left and Draco's bottom-left origin, in double as
+// Draco's decoder and encoder compute it.
+float flip_v(float v) { return static_cast<float>(1.0 - static_cast<double>(v)); }
+
+// A placeholder mark (y, z): integers in [2^20, 2^20 + 2^22), exact floats, and so
+// are they plus one.
+std::pair<float, float> draw_mark() {
+    std::random_device rd;
+    return {static_cast<float>((1u << 20) + rd() % (1u << 22)),
+            static_cast<float>((1u << 20) + rd() % (1u << 22))};
+}
+
+// The 3 positions of placeholder `id`: the first one carries the mark.
+std::array<float, 9> placeholder_triangle(std::uint32_t id, float y, float z) {
+    const auto f = static_cast<float>(id);
+    return {f, y, z, f, y + 1.0f, z, f, y, z + 1.0f};
+}
+
+// The id position `v` names, if it carries the mark (y, z) and names one of
+// `count` meshes.
+std::optional<std::uint32_t> marked_id(const std::array<float, 3>& v, float y, float z,
+                                       std::size_t count) {
+    if (v[1] != y || v[2] != z || !(v[0] >= 0.0f) || v[0] >= static_cast<float>(count))
+        return std::nullopt;
+    return static_cast<std::uint32_t>(v[0]);
+}
 
 // An accessor's elements in a buffer.
 struct Elements {
@@ -150,7 +179,7 @@ void convert(Conversion conversion, const std::uint8_t* src, std::uint64_t bytes
         case Conversion::TexCoord: {
             std::array<float, 2> uv;
             std::memcpy(uv.data(), src, sizeof uv);
-            uv[1] = static_cast<float>(1.0 - static_cast<double>(uv[1]));
+            uv[1] = flip_v(uv[1]);
             std::memcpy(dst, uv.data(), sizeof uv);
             return;
         }
@@ -278,10 +307,7 @@ Result<DirectGeometry> take_plain_primitives(json& doc,
                                              std::uint64_t buffer_index, const ReadContext& ctx) {
     DirectGeometry g;
     if (!doc.contains("meshes") || !doc["meshes"].is_array()) return g;
-    std::random_device rd;
-    // Integers below 2^23 are exact floats, and so are they plus one.
-    g.mark_y = static_cast<float>((1u << 20) + rd() % (1u << 22));
-    g.mark_z = static_cast<float>((1u << 20) + rd() % (1u << 22));
+    std::tie(g.mark_y, g.mark_z) = draw_mark();
     std::map<std::string, std::uint64_t> accessor_of;  // primitive signature -> placeholder
     std::vector<json> new_accessors;
     const std::uint64_t first_accessor = doc.contains("accessors") ? doc["accessors"].size() : 0;
@@ -334,11 +360,9 @@ Result<DirectGeometry> take_plain_primitives(json& doc,
                 opt.weld_duplicate_positions = true;
                 opt.report_weld = false;
                 MESHPOST_ASSIGN_OR_RETURN(Mesh m, mesh_from_draco(*dm, ctx, opt));
-                const auto id = static_cast<float>(g.meshes.size());
+                const std::array<float, 9> tri = placeholder_triangle(
+                    static_cast<std::uint32_t>(g.meshes.size()), g.mark_y, g.mark_z);
                 g.meshes.push_back(std::move(m));
-                const std::array<float, 9> tri{id, g.mark_y,        g.mark_z,
-                                               id, g.mark_y + 1.0f, g.mark_z,
-                                               id, g.mark_y,        g.mark_z + 1.0f};
                 const std::uint64_t offset = g.placeholder_bytes.size();
                 g.placeholder_bytes.resize(offset + sizeof tri);
                 std::memcpy(g.placeholder_bytes.data() + offset, tri.data(), sizeof tri);
@@ -363,35 +387,36 @@ Result<DirectGeometry> take_plain_primitives(json& doc,
     return g;
 }
 
-bool looks_like_placeholder(const draco::Mesh& dm, const DirectGeometry& g) {
-    if (g.meshes.empty()) return false;
+namespace {
+
+// The first of dm's first three positions that carries the mark (y, z).
+std::optional<std::array<float, 3>> marked_position(const draco::Mesh& dm, float y, float z) {
     const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
     if (pos == nullptr || pos->num_components() != 3 || pos->data_type() != draco::DT_FLOAT32)
-        return false;
+        return std::nullopt;
     for (std::uint32_t i = 0;
          i < std::min<std::uint32_t>(3, static_cast<std::uint32_t>(pos->size())); ++i) {
         std::array<float, 3> v;
         pos->GetValue(draco::AttributeValueIndex(i), v.data());
-        if (v[1] == g.mark_y && v[2] == g.mark_z) return true;
+        if (v[1] == y && v[2] == z) return v;
     }
-    return false;
+    return std::nullopt;
+}
+
+}  // namespace
+
+bool looks_like_placeholder(const draco::Mesh& dm, const DirectGeometry& g) {
+    return !g.meshes.empty() && marked_position(dm, g.mark_y, g.mark_z).has_value();
 }
 
 std::optional<std::uint32_t> placeholder_id(const draco::Mesh& dm, const DirectGeometry& g) {
-    if (g.meshes.empty() || dm.num_faces() != 1 || dm.num_attributes() != 1) return std::nullopt;
     const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
-    if (pos == nullptr || pos->size() != 3 || pos->num_components() != 3 ||
-        pos->data_type() != draco::DT_FLOAT32)
+    if (g.meshes.empty() || dm.num_faces() != 1 || dm.num_attributes() != 1 || pos == nullptr ||
+        pos->size() != 3)
         return std::nullopt;
-    for (std::uint32_t i = 0; i < 3; ++i) {
-        std::array<float, 3> v;
-        pos->GetValue(draco::AttributeValueIndex(i), v.data());
-        if (v[1] == g.mark_y && v[2] == g.mark_z) {
-            if (!(v[0] >= 0.0f) || v[0] >= static_cast<float>(g.meshes.size())) return std::nullopt;
-            return static_cast<std::uint32_t>(v[0]);
-        }
-    }
-    return std::nullopt;
+    const auto v = marked_position(dm, g.mark_y, g.mark_z);
+    if (!v) return std::nullopt;
+    return marked_id(*v, g.mark_y, g.mark_z, g.meshes.size());
 }
 
 }  // namespace meshpost::detail
@@ -422,11 +447,7 @@ std::uint64_t index_component_type(std::uint32_t max_index) {
 
 }  // namespace
 
-DirectOutput::DirectOutput() {
-    std::random_device rd;
-    mark_y = static_cast<float>((1u << 20) + rd() % (1u << 22));
-    mark_z = static_cast<float>((1u << 20) + rd() % (1u << 22));
-}
+DirectOutput::DirectOutput() { std::tie(mark_y, mark_z) = draw_mark(); }
 
 bool directly_writable(const draco::Mesh& dm) {
     if (dm.num_faces() == 0 || dm.num_points() == 0) return false;
@@ -466,10 +487,7 @@ std::unique_ptr<draco::Mesh> write_placeholder(const draco::Mesh& dm, std::uint3
     p->SetFace(draco::FaceIndex(0),
                {draco::PointIndex(0), draco::PointIndex(1), draco::PointIndex(2)});
     p->SetName(dm.GetName());
-    const auto fid = static_cast<float>(id);
-    const std::array<float, 9> tri{fid, out.mark_y,        out.mark_z,
-                                   fid, out.mark_y + 1.0f, out.mark_z,
-                                   fid, out.mark_y,        out.mark_z + 1.0f};
+    const std::array<float, 9> tri = placeholder_triangle(id, out.mark_y, out.mark_z);
     for (int a = 0; a < dm.num_attributes(); ++a) {
         const draco::PointAttribute* att = dm.attribute(a);
         const int comps = att->num_components();
@@ -492,8 +510,7 @@ namespace {
 // Value `p` of `att` as glTF gets it: texture v flipped as GltfAsset::AddDracoTexture does.
 void gltf_value(const draco::PointAttribute& att, std::uint32_t p, float* out) {
     att.GetValue(att.mapped_index(draco::PointIndex(p)), out);
-    if (att.attribute_type() == GA::TEX_COORD)
-        out[1] = static_cast<float>(1.0 - static_cast<double>(out[1]));
+    if (att.attribute_type() == GA::TEX_COORD) out[1] = flip_v(out[1]);
 }
 
 }  // namespace
@@ -548,10 +565,9 @@ Result<DirectBin> fill_placeholders(json& doc, std::span<const std::uint8_t> bin
             if (off + 12 > bin.size()) continue;
             std::array<float, 3> first;
             std::memcpy(first.data(), bin.data() + off, sizeof first);
-            if (first[1] != out.mark_y || first[2] != out.mark_z || !(first[0] >= 0.0f) ||
-                first[0] >= static_cast<float>(out.meshes.size()))
-                continue;
-            const auto id = static_cast<std::uint32_t>(first[0]);
+            const auto marked = marked_id(first, out.mark_y, out.mark_z, out.meshes.size());
+            if (!marked) continue;
+            const std::uint32_t id = *marked;
             const auto pos_index = prim["attributes"]["POSITION"].get<std::int64_t>();
             if (done[id]) {  // another instance of the same primitive: the same accessors
                 if (pos_accessor[id] != pos_index)
@@ -654,7 +670,7 @@ void write_direct_bin(const DirectBin& plan, std::span<const std::uint8_t> bin,
                 for (std::uint32_t p = 0; p < points; ++p) {
                     float v;
                     std::memcpy(&v, at + 8 * std::size_t{p} + 4, 4);
-                    v = static_cast<float>(1.0 - static_cast<double>(v));
+                    v = flip_v(v);
                     std::memcpy(at + 8 * std::size_t{p} + 4, &v, 4);
                 }
         } else {
