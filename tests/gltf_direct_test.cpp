@@ -512,3 +512,16 @@ TEST(GltfDirectWrite, AccessorsMatchGltfEncodersAndPassTheValidator) {
         EXPECT_EQ(summary["warnings"].get<int>(), 0) << r.out;
     }
 }
+
+TEST(GltfDirectWrite, OutputIsTheSameFromRunToRun) {
+    // Each run draws a new placeholder mark; none of it may reach the file.
+    const Scene s = scene_of({rich_sphere(8, 12, 4), rich_sphere(20, 60, 4)}, false);
+    WriteOptions wo;
+    wo.format = Format::Glb;
+    Diagnostics d1, d2;
+    auto a = encode_scene(s, wo, d1);
+    auto b = encode_scene(s, wo, d2);
+    ASSERT_TRUE(a) << a.error().to_string();
+    ASSERT_TRUE(b) << b.error().to_string();
+    EXPECT_TRUE(*a == *b);
+}

@@ -538,6 +538,12 @@ Result<DirectBin> fill_placeholders(json& doc, std::span<const std::uint8_t> bin
         const std::size_t v = acc["bufferView"].get<std::size_t>();
         if (v >= views.size() || view_users[v] != 1)
             return fail("a placeholder accessor's bufferView is shared");
+        // The placeholder's own bytes (with the random mark) are zeroed in the
+        // output, which must be the same from run to run.
+        const std::uint64_t old_off = get_u64(views[v], "byteOffset");
+        const std::uint64_t old_len = get_u64(views[v], "byteLength");
+        if (old_off <= bin.size() && old_len <= bin.size() - old_off)
+            plan.zeroed.emplace_back(old_off, old_len);
         r.offset = (plan.size + 3) & ~std::uint64_t{3};
         plan.size = r.offset + bytes;
         views[v]["byteOffset"] = r.offset;
@@ -639,6 +645,8 @@ Result<DirectBin> fill_placeholders(json& doc, std::span<const std::uint8_t> bin
 void write_direct_bin(const DirectBin& plan, std::span<const std::uint8_t> bin,
                       const DirectOutput& out, std::uint8_t* dst) {
     if (!bin.empty()) std::memcpy(dst, bin.data(), bin.size());
+    for (const auto& [offset, length] : plan.zeroed)
+        std::memset(dst + offset, 0, static_cast<std::size_t>(length));
     for (const BinRegion& r : plan.regions) {
         const draco::Mesh& dm = *out.meshes[r.mesh];
         std::uint8_t* const at = dst + r.offset;

@@ -85,6 +85,8 @@ struct BinRegion {
 struct DirectBin {
     std::uint64_t size = 0;  ///< bytes of the whole BIN (GltfEncoder's, then the regions)
     std::vector<BinRegion> regions;
+    /// GltfEncoder's bytes of the placeholders (offset, length), zeroed in the output.
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> zeroed;
 };
 
 /// Points the accessors of each placeholder primitive in `doc` (as GltfEncoder
