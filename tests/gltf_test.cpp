@@ -249,6 +249,7 @@ TEST(GltfRejects, TruncatedGlb) {
     const fs::path p = kModels / "draco-testdata/Box_Draco.glb";
     MESHPOST_SKIP_WITHOUT(p);
     auto bytes = read_bytes(p);
+    ASSERT_GT(bytes.size(), 40u);
     bytes.resize(bytes.size() - 40);
     auto r = read_scene(bytes, "cut.glb");
     ASSERT_FALSE(r);
