@@ -12,6 +12,9 @@ target_compile_definitions(meshpost_tests PRIVATE
   MESHPOST_CLI="$<TARGET_FILE:meshpost>"
   _USE_MATH_DEFINES)
 meshpost_set_warnings(meshpost_tests)
+# The test code itself at -O1 in Release: the library and the CLI it tests keep -O3,
+# and the suite's own files compile in about half the time (CI time, issue #2).
+target_compile_options(meshpost_tests PRIVATE $<$<CONFIG:Release>:-O1>)
 file(GLOB MESHPOST_TEST_OPENMESH_TUS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*openmesh*.cpp)
 meshpost_openmesh_sources(${MESHPOST_TEST_OPENMESH_TUS})
 add_dependencies(meshpost_tests meshpost)
