@@ -16,10 +16,17 @@ mode=time
 [ "$secs" = ci ] && mode=ci && secs=400
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(vrml x3dv x3d gzip drc gltf obj ply off stl refine pipeline)
+all_targets=(vrml x3dv x3d gzip drc gltf obj ply off stl refine pipeline)
+[ ${#targets[@]} -eq 0 ] && targets=("${all_targets[@]}")
 cmake --preset fuzz >/dev/null
-cmake --build --preset fuzz
 fz=build/fuzz
+# The seeds below need a CLI: the release build's when there is one (then only the
+# fuzz targets are built here), else this build's own.
+if [ -x build/release/src/meshpost ]; then
+  cmake --build --preset fuzz --target "${all_targets[@]/#/fuzz_}"
+else
+  cmake --build --preset fuzz
+fi
 mkdir -p "$fz/corpus" "$fz/findings" "$fz/seeds"
 # Seeds: our fixtures and the example in each format (written by a release build if there is one).
 cli=""
