@@ -10,6 +10,7 @@
 //   --profile N: only refine the large mesh one uniform level with meshpost, N times
 //   (for perf/callgrind; prints the per-run time, no OpenMesh, no ratios).
 //   --profile-adaptive N: the same with the adaptive case (2 levels).
+//   --profile-small N: the uniform level of --profile on the input mesh itself.
 //   --cold N: the same uniform level in N fresh children, each printing its wall
 //   time and page faults (a huge page counts as one).
 //   --chained N: 3 uniform levels of the mesh in one call (levels 2 and 3 derive
@@ -141,14 +142,16 @@ int main(int argc, char** argv) {
         std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
     bool quick = false;
     int profile_runs = 0, cold_runs = 0, chained_runs = 0, attribute_runs = 0;
-    bool profile_adaptive = false;
+    bool profile_adaptive = false, profile_small = false;
     for (int i = 1; i < argc; ++i) {
         if (std::strcmp(argv[i], "--quick") == 0)
             quick = true;
         else if ((std::strcmp(argv[i], "--profile") == 0 ||
-                  std::strcmp(argv[i], "--profile-adaptive") == 0) &&
+                  std::strcmp(argv[i], "--profile-adaptive") == 0 ||
+                  std::strcmp(argv[i], "--profile-small") == 0) &&
                  i + 1 < argc) {
             profile_adaptive = std::strcmp(argv[i], "--profile-adaptive") == 0;
+            profile_small = std::strcmp(argv[i], "--profile-small") == 0;
             profile_runs = std::atoi(argv[++i]);
         } else if (std::strcmp(argv[i], "--cold") == 0 && i + 1 < argc) {
             cold_runs = std::atoi(argv[++i]);
@@ -182,11 +185,12 @@ int main(int argc, char** argv) {
     if (profile_runs > 0) {
         keep_freed_memory();
         const RefineOptions o = profile_adaptive ? options(2, false) : options(1, true);
+        const Mesh& in = profile_small ? small : big;
         for (int i = 0; i < profile_runs; ++i) {
             const auto t0 = clock_type::now();
             const double c0 = cpu_seconds();
-            auto r = refine(big, o);
-            std::printf("%zu -> %zu faces: %.3f s (cpu %.3f s)\n", big.face_count(),
+            auto r = refine(in, o);
+            std::printf("%zu -> %zu faces: %.4f s (cpu %.4f s)\n", in.face_count(),
                         r ? r->mesh.face_count() : 0,
                         std::chrono::duration<double>(clock_type::now() - t0).count(),
                         cpu_seconds() - c0);
