@@ -616,6 +616,45 @@ TEST(GltfWrite, EmptyShapeIsSkippedWithANoteAndOutputStaysValid) {
     EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
 }
 
+TEST(GltfWrite, WeightsWithoutWrittenJointsAreDroppedAndReported) {
+    const std::string missing = node_tools_missing("gltf-validator");
+    if (!missing.empty()) FAIL() << missing;
+    // Two shapes: WEIGHTS alone (a file an earlier meshpost wrote from a skinned
+    // input), and WEIGHTS beside JOINTS that are not joint indices (not written).
+    Scene s;
+    for (const bool with_joints : {false, true}) {
+        Shape sh;
+        sh.mesh = uv_sphere(6, 8);
+        const std::size_t nv = sh.mesh.vertex_count();
+        AttributeChannel w{"WEIGHTS_0", AttributeKind::Weights, Binding::PerVertex, 4, {}, {}};
+        for (std::size_t v = 0; v < nv; ++v) w.values.insert(w.values.end(), {0.5f, 0.5f, 0, 0});
+        sh.mesh.attributes.push_back(w);
+        if (with_joints) {
+            AttributeChannel j{"JOINTS_0", AttributeKind::Joints, Binding::PerVertex, 4, {}, {}};
+            for (std::size_t v = 0; v < nv; ++v) j.values.insert(j.values.end(), {0.5f, 1, 0, 0});
+            sh.mesh.attributes.push_back(j);
+        }
+        s.shapes.push_back(sh);
+    }
+    TempDir tmp;
+    const fs::path out = tmp.path / "weights.glb";
+    auto w = write_scene(s, out);
+    ASSERT_TRUE(w) << w.error().to_string();
+    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Loss, "2 WEIGHTS channels have no JOINTS"));
+    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Loss, "not joint indices"));
+    const auto r = run_node("validate-gltf.mjs", quote(out));
+    const json v = json::parse(r.out);
+    EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
+    auto back = read_scene(out);
+    ASSERT_TRUE(back) << back.error().to_string();
+    ASSERT_EQ(back->scene.shapes.size(), 2u);
+    for (const Shape& sh : back->scene.shapes) {
+        EXPECT_EQ(sh.mesh.find(AttributeKind::Weights), nullptr);
+        EXPECT_EQ(sh.mesh.find(AttributeKind::Joints), nullptr);
+        EXPECT_NE(sh.mesh.find(AttributeKind::Normal), nullptr);  // the rest is there
+    }
+}
+
 TEST(GltfWrite, NonUnitNormalsAreNormalizedAndReported) {
     const std::string missing = node_tools_missing("gltf-validator");
     if (!missing.empty()) FAIL() << missing;

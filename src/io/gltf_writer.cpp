@@ -55,7 +55,8 @@ bool is_default_trs(const Transform& t) {
 // every channel, and GltfEncoder writes float JOINTS not at all (leaving WEIGHTS
 // without JOINTS, which the validator rejects).
 struct GltfFit {
-    std::size_t normalized = 0, zero_normals = 0, joint_channels_lost = 0;
+    std::size_t normalized = 0, zero_normals = 0, joint_channels_lost = 0,
+                weights_without_joints = 0;
 };
 
 void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
@@ -118,6 +119,22 @@ void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
             dm.SetAttribute(a, std::move(joints));
         }
     }
+    // WEIGHTS_n needs JOINTS_n (the validator's MESH_PRIMITIVE_JOINTS_WEIGHTS_MISMATCH):
+    // weights past the written joints (none written, or not integral above) go too.
+    int joints_written = 0;
+    for (int a = 0; a < dm.num_attributes(); ++a) {
+        const draco::PointAttribute* att = dm.attribute(a);
+        joints_written += att != nullptr && att->attribute_type() == GA::JOINTS &&
+                          att->data_type() == draco::DT_UINT16;
+    }
+    std::vector<int> drop;
+    for (int a = 0, weights = 0; a < dm.num_attributes(); ++a) {
+        const draco::PointAttribute* att = dm.attribute(a);
+        if (att == nullptr || att->attribute_type() != GA::WEIGHTS) continue;
+        if (weights++ >= joints_written) drop.push_back(a);
+    }
+    for (auto it = drop.rbegin(); it != drop.rend(); ++it) dm.DeleteAttribute(*it);
+    fit.weights_without_joints += drop.size();
 }
 
 struct Built {
@@ -281,6 +298,11 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
              num(fit.joint_channels_lost) +
                  " JOINTS channels hold values that are not joint indices (integers 0..65535) "
                  "and are not written");
+    if (fit.weights_without_joints > 0)
+        loss(diags, main_name,
+             num(fit.weights_without_joints) +
+                 " WEIGHTS channels have no JOINTS channel to go with and are not written "
+                 "(glTF needs JOINTS_n beside WEIGHTS_n)");
     if (non_triangle > 0)
         loss(diags, main_name,
              num(non_triangle) + " line shapes are written as points (their vertices only)");
