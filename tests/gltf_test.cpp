@@ -642,8 +642,7 @@ TEST(GltfWrite, WeightsWithoutWrittenJointsAreDroppedAndReported) {
     ASSERT_TRUE(w) << w.error().to_string();
     EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Loss, "2 WEIGHTS channels have no JOINTS"));
     EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Loss, "not joint indices"));
-    const auto r = run_node("validate-gltf.mjs", quote(out));
-    const json v = json::parse(r.out);
+    const json v = validate(out);
     EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
     auto back = read_scene(out);
     ASSERT_TRUE(back) << back.error().to_string();
