@@ -619,20 +619,28 @@ TEST(GltfWrite, EmptyShapeIsSkippedWithANoteAndOutputStaysValid) {
 TEST(GltfWrite, WeightsWithoutWrittenJointsAreDroppedAndReported) {
     const std::string missing = node_tools_missing("gltf-validator");
     if (!missing.empty()) FAIL() << missing;
-    // Two shapes: WEIGHTS alone (a file an earlier meshpost wrote from a skinned
-    // input), and WEIGHTS beside JOINTS that are not joint indices (not written).
+    // Three shapes: WEIGHTS alone (a file an earlier meshpost wrote from a skinned
+    // input); WEIGHTS beside JOINTS that are not joint indices (not written); and two
+    // sets, of which only the second's joints are written, so the second weights
+    // (0.25, 0.75) are the ones kept.
     Scene s;
-    for (const bool with_joints : {false, true}) {
+    auto channel = [](const char* name, AttributeKind kind, std::size_t nv,
+                      std::initializer_list<float> value) {
+        AttributeChannel c{name, kind, Binding::PerVertex, 4, {}, {}};
+        for (std::size_t v = 0; v < nv; ++v) c.values.insert(c.values.end(), value);
+        return c;
+    };
+    for (int variant = 0; variant < 3; ++variant) {
         Shape sh;
         sh.mesh = uv_sphere(6, 8);
         const std::size_t nv = sh.mesh.vertex_count();
-        AttributeChannel w{"WEIGHTS_0", AttributeKind::Weights, Binding::PerVertex, 4, {}, {}};
-        for (std::size_t v = 0; v < nv; ++v) w.values.insert(w.values.end(), {0.5f, 0.5f, 0, 0});
-        sh.mesh.attributes.push_back(w);
-        if (with_joints) {
-            AttributeChannel j{"JOINTS_0", AttributeKind::Joints, Binding::PerVertex, 4, {}, {}};
-            for (std::size_t v = 0; v < nv; ++v) j.values.insert(j.values.end(), {0.5f, 1, 0, 0});
-            sh.mesh.attributes.push_back(j);
+        auto& at = sh.mesh.attributes;
+        at.push_back(channel("WEIGHTS_0", AttributeKind::Weights, nv, {0.5f, 0.5f, 0, 0}));
+        if (variant > 0)
+            at.push_back(channel("JOINTS_0", AttributeKind::Joints, nv, {0.5f, 1, 0, 0}));
+        if (variant == 2) {
+            at.push_back(channel("WEIGHTS_1", AttributeKind::Weights, nv, {0.25f, 0.75f, 0, 0}));
+            at.push_back(channel("JOINTS_1", AttributeKind::Joints, nv, {2, 3, 0, 0}));
         }
         s.shapes.push_back(sh);
     }
@@ -640,17 +648,27 @@ TEST(GltfWrite, WeightsWithoutWrittenJointsAreDroppedAndReported) {
     const fs::path out = tmp.path / "weights.glb";
     auto w = write_scene(s, out);
     ASSERT_TRUE(w) << w.error().to_string();
-    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Loss, "2 WEIGHTS channels have no JOINTS"));
+    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Loss, "3 WEIGHTS channels have no JOINTS"));
     EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Loss, "not joint indices"));
     const json v = validate(out);
     EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
     auto back = read_scene(out);
     ASSERT_TRUE(back) << back.error().to_string();
-    ASSERT_EQ(back->scene.shapes.size(), 2u);
-    for (const Shape& sh : back->scene.shapes) {
-        EXPECT_EQ(sh.mesh.find(AttributeKind::Weights), nullptr);
-        EXPECT_EQ(sh.mesh.find(AttributeKind::Joints), nullptr);
-        EXPECT_NE(sh.mesh.find(AttributeKind::Normal), nullptr);  // the rest is there
+    ASSERT_EQ(back->scene.shapes.size(), 3u);
+    for (std::size_t i = 0; i < 3; ++i) {
+        const Mesh& m = back->scene.shapes[i].mesh;
+        EXPECT_NE(m.find(AttributeKind::Normal), nullptr);  // the rest is there
+        const AttributeChannel* bw = m.find(AttributeKind::Weights);
+        const AttributeChannel* bj = m.find(AttributeKind::Joints);
+        if (i < 2) {
+            EXPECT_EQ(bw, nullptr);
+            EXPECT_EQ(bj, nullptr);
+            continue;
+        }
+        ASSERT_NE(bw, nullptr);
+        ASSERT_NE(bj, nullptr);
+        EXPECT_FLOAT_EQ(bw->value(0)[1], 0.75f);
+        EXPECT_FLOAT_EQ(bj->value(0)[1], 3.0f);
     }
 }
 

@@ -18,6 +18,7 @@
 #include <draco/texture/texture_map.h>
 #include <draco/texture/texture_transform.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
@@ -61,6 +62,7 @@ struct GltfFit {
 
 void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
     using GA = draco::GeometryAttribute;
+    std::vector<int> lost_joints;  // attribute ids, ascending
     for (int a = 0; a < dm.num_attributes(); ++a) {
         draco::PointAttribute* att = dm.attribute(a);
         if (att == nullptr || att->data_type() != draco::DT_FLOAT32) continue;
@@ -93,6 +95,7 @@ void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
                 integral = integral && x >= 0 && x <= 65535 && x == std::floor(x);
             if (!integral) {
                 ++fit.joint_channels_lost;
+                lost_joints.push_back(a);
                 continue;
             }
             draco::GeometryAttribute ga;
@@ -120,21 +123,29 @@ void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
         }
     }
     // WEIGHTS_n needs JOINTS_n (the validator's MESH_PRIMITIVE_JOINTS_WEIGHTS_MISMATCH):
-    // weights past the written joints (none written, or not integral above) go too.
-    int joints_written = 0;
+    // the n-th weights go with the n-th joints, and when those are not written (none
+    // there, or not integral above), the weights go too. The lost joints are deleted
+    // here as well: GltfEncoder writes no JOINTS at all after a float one.
+    std::vector<bool> joints_written;
     for (int a = 0; a < dm.num_attributes(); ++a) {
         const draco::PointAttribute* att = dm.attribute(a);
-        joints_written += att != nullptr && att->attribute_type() == GA::JOINTS &&
-                          att->data_type() == draco::DT_UINT16;
+        if (att != nullptr && att->attribute_type() == GA::JOINTS)
+            joints_written.push_back(
+                !std::binary_search(lost_joints.begin(), lost_joints.end(), a));
     }
-    std::vector<int> drop;
+    std::vector<int> drop = lost_joints;
+    std::size_t weights_dropped = 0;
     for (int a = 0, weights = 0; a < dm.num_attributes(); ++a) {
         const draco::PointAttribute* att = dm.attribute(a);
         if (att == nullptr || att->attribute_type() != GA::WEIGHTS) continue;
-        if (weights++ >= joints_written) drop.push_back(a);
+        const std::size_t n = static_cast<std::size_t>(weights++);
+        if (n < joints_written.size() && joints_written[n]) continue;
+        drop.push_back(a);
+        ++weights_dropped;
     }
+    std::sort(drop.begin(), drop.end());
     for (auto it = drop.rbegin(); it != drop.rend(); ++it) dm.DeleteAttribute(*it);
-    fit.weights_without_joints += drop.size();
+    fit.weights_without_joints += weights_dropped;
 }
 
 struct Built {
