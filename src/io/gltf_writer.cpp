@@ -62,7 +62,6 @@ struct GltfFit {
 
 void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
     using GA = draco::GeometryAttribute;
-    std::vector<int> lost_joints;  // attribute ids, ascending
     for (int a = 0; a < dm.num_attributes(); ++a) {
         draco::PointAttribute* att = dm.attribute(a);
         if (att == nullptr || att->data_type() != draco::DT_FLOAT32) continue;
@@ -95,7 +94,6 @@ void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
                 integral = integral && x >= 0 && x <= 65535 && x == std::floor(x);
             if (!integral) {
                 ++fit.joint_channels_lost;
-                lost_joints.push_back(a);
                 continue;
             }
             draco::GeometryAttribute ga;
@@ -124,16 +122,16 @@ void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
     }
     // WEIGHTS_n needs JOINTS_n (the validator's MESH_PRIMITIVE_JOINTS_WEIGHTS_MISMATCH):
     // the n-th weights go with the n-th joints, and when those are not written (none
-    // there, or not integral above), the weights go too. The lost joints are deleted
-    // here as well: GltfEncoder writes no JOINTS at all after a float one.
+    // there, or not integral above), the weights go too. The lost joints, those still
+    // in float, are deleted here as well: GltfEncoder writes no JOINTS after a float one.
     std::vector<bool> joints_written;
+    std::vector<int> drop;
     for (int a = 0; a < dm.num_attributes(); ++a) {
         const draco::PointAttribute* att = dm.attribute(a);
-        if (att != nullptr && att->attribute_type() == GA::JOINTS)
-            joints_written.push_back(
-                !std::binary_search(lost_joints.begin(), lost_joints.end(), a));
+        if (att == nullptr || att->attribute_type() != GA::JOINTS) continue;
+        joints_written.push_back(att->data_type() != draco::DT_FLOAT32);
+        if (!joints_written.back()) drop.push_back(a);
     }
-    std::vector<int> drop = lost_joints;
     std::size_t weights_dropped = 0;
     for (int a = 0, weights = 0; a < dm.num_attributes(); ++a) {
         const draco::PointAttribute* att = dm.attribute(a);
