@@ -1,5 +1,5 @@
 # The library: one algorithm or format per file; the file list is the architecture.
-file(GLOB MESHPOST_LIB_SOURCES CONFIGURE_DEPENDS
+file(GLOB_RECURSE MESHPOST_LIB_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/refine/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp
@@ -18,7 +18,7 @@ target_link_libraries(meshpost_lib
 target_compile_definitions(meshpost_lib PRIVATE _USE_MATH_DEFINES)
 meshpost_set_warnings(meshpost_lib)
 file(GLOB MESHPOST_OPENMESH_TUS CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/openmesh/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/io/*openmesh*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/openmesh/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/io/mesh_formats/*openmesh*.cpp)
 meshpost_openmesh_sources(${MESHPOST_OPENMESH_TUS})
 
 # The command-line tool: a thin main over cli::run.

@@ -1,5 +1,7 @@
-# One test executable; every tests/*_test.cpp is a suite. ctest discovers each test.
-file(GLOB MESHPOST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# One test executable; every tests/**/*_test.cpp is a suite (the folders mirror src/).
+# ctest discovers each test. tests/fuzz and tests/regressions are not part of it.
+file(GLOB_RECURSE MESHPOST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+list(FILTER MESHPOST_TEST_SOURCES EXCLUDE REGEX "/tests/(fuzz|regressions)/")
 add_executable(meshpost_tests ${MESHPOST_TEST_SOURCES})
 target_include_directories(meshpost_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(meshpost_tests PRIVATE meshpost_lib GTest::gtest_main OpenMeshCore OpenMeshTools
@@ -8,14 +10,14 @@ target_compile_definitions(meshpost_tests PRIVATE
   MESHPOST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   MESHPOST_FIXTURES_DIR="${PROJECT_SOURCE_DIR}/fixtures"
   MESHPOST_SHARED_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models"
-  MESHPOST_NODE_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools/node"
+  MESHPOST_NODE_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools/checks/node"
   MESHPOST_CLI="$<TARGET_FILE:meshpost>"
   _USE_MATH_DEFINES)
 meshpost_set_warnings(meshpost_tests)
 # The test code itself at -O1 in Release: the library and the CLI it tests keep -O3,
 # and the suite's own files compile in about half the time (CI time, issue #2).
 target_compile_options(meshpost_tests PRIVATE $<$<CONFIG:Release>:-O1>)
-file(GLOB MESHPOST_TEST_OPENMESH_TUS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*openmesh*.cpp)
+file(GLOB_RECURSE MESHPOST_TEST_OPENMESH_TUS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*openmesh*.cpp)
 meshpost_openmesh_sources(${MESHPOST_TEST_OPENMESH_TUS})
 add_dependencies(meshpost_tests meshpost)
 include(GoogleTest)

@@ -1,6 +1,6 @@
 // Shared helpers for the Draco / glTF / simple-format tests: generated shapes, the
 // shared models, temporary directories and the external checkers (draco_decoder,
-// node + npm draco3d / gltf-validator from tools/node).
+// node + npm draco3d / gltf-validator from tools/checks/node).
 #pragma once
 
 #include <gtest/gtest.h>
@@ -83,9 +83,9 @@ inline std::string node_tools_missing(const char* module) {
     return {};
 }
 
-/// `node tools/<script> args...` with cwd = tools/node.
+/// `node tools/checks/node/<script> args...` with cwd = tools/checks/node.
 inline CommandResult run_node(const std::string& script, const std::string& args) {
-    return run("cd " + quote(kNodeTools) + " && node " + quote(kToolsDir / script) + " " + args);
+    return run("cd " + quote(kNodeTools) + " && node " + quote(kNodeTools / script) + " " + args);
 }
 
 inline std::vector<std::uint8_t> read_bytes(const fs::path& p) {

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs every Debian package meshpost's build, tests and external checks need,
-# plus the npm validators (Khronos glTF-Validator, draco3d) into tools/node/.
+# plus the npm validators (Khronos glTF-Validator, draco3d) into tools/checks/node/.
 # Usage: tools/setup.sh [--no-npm]      (run as root on Debian 12)
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -32,13 +32,13 @@ if ! command -v npm >/dev/null 2>&1; then
   $SUDO apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null
 fi
 if [ "${1:-}" != "--no-npm" ]; then
-  node_dir="$here/node"
+  node_dir="$here/checks/node"
   need_npm=0
   for m in $(node -e 'console.log(Object.keys(require(process.argv[1]).dependencies).join(" "))' "$node_dir/package.json"); do
     [ -d "$node_dir/node_modules/$m" ] || need_npm=1
   done
   if [ "$need_npm" = 1 ]; then
-    echo "setup: installing the npm checkers (tools/node/package.json) into tools/node"
+    echo "setup: installing the npm checkers (tools/checks/node/package.json) into tools/checks/node"
     (cd "$node_dir" && npm install --no-audit --no-fund --silent >/dev/null)
   fi
 fi

@@ -9,10 +9,10 @@
 #include <string>
 
 #include "core/atomic_file.h"
-#include "io/byte_source.h"
+#include "io/bytes/byte_source.h"
 #include "io/flatten.h"
 #include "io/formats.h"
-#include "io/vrml_parser.h"
+#include "io/x3d/vrml_parser.h"
 
 namespace meshpost {
 

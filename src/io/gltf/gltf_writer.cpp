@@ -1,0 +1,599 @@
+// glTF 2.0 / GLB output (plain or KHR_draco_mesh_compression) through
+// draco::GltfEncoder and a draco::Scene built from the meshpost scene. The GLB it
+// produces is then finished with nlohmann_json: asset.generator from
+// WriteOptions (Draco hard-wires "draco_decoder"), copyright, bufferView targets,
+// and, for .gltf, the BIN chunk moved to the side file "<stem>.bin".
+//
+// Per-corner channels are split into glTF vertices by mesh_to_draco: one vertex
+// per unique (position, attribute indices) combination, no more. Plain meshes of
+// float positions, normals, colours and texture coordinates reach GltfEncoder as
+// placeholders, and fill_placeholders (gltf_direct.cpp) writes their accessors.
+#include <draco/core/encoder_buffer.h>
+#include <draco/io/gltf_encoder.h>
+#include <draco/material/material.h>
+#include <draco/mesh/mesh.h>
+#include <draco/metadata/geometry_metadata.h>
+#include <draco/scene/scene.h>
+#include <draco/texture/texture.h>
+#include <draco/texture/texture_map.h>
+#include <draco/texture/texture_transform.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "io/draco/draco_convert.h"
+#include "io/draco/draco_options.h"
+#include "io/formats.h"
+#include "io/gltf/glb.h"
+#include "io/gltf/gltf_direct.h"
+
+namespace meshpost::detail {
+namespace {
+
+using json = nlohmann::json;
+
+std::string num(std::uint64_t v) { return std::to_string(v); }
+
+void loss(Diagnostics& d, const std::string& main_name, std::string msg) {
+    d.push_back(Diagnostic{Diagnostic::Kind::Loss, "glTF output: " + std::move(msg),
+                           SourceLocation{main_name}});
+}
+
+draco::TextureMap::AxisWrappingMode wrap(bool repeat) {
+    return repeat ? draco::TextureMap::REPEAT : draco::TextureMap::CLAMP_TO_EDGE;
+}
+
+bool is_default_trs(const Transform& t) {
+    return t.center == std::array<double, 3>{0, 0, 0} &&
+           t.scale_orientation == std::array<double, 4>{0, 0, 0, 1};
+}
+
+// glTF wants unit NORMALs and integer JOINTS; mesh_to_draco gives float32 for
+// every channel, and GltfEncoder writes float JOINTS not at all (leaving WEIGHTS
+// without JOINTS, which the validator rejects).
+struct GltfFit {
+    std::size_t normalized = 0, zero_normals = 0, joint_channels_lost = 0,
+                weights_without_joints = 0;
+};
+
+void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
+    using GA = draco::GeometryAttribute;
+    for (int a = 0; a < dm.num_attributes(); ++a) {
+        draco::PointAttribute* att = dm.attribute(a);
+        if (att == nullptr || att->data_type() != draco::DT_FLOAT32) continue;
+        const int comps = att->num_components();
+        if (att->attribute_type() == GA::NORMAL && comps == 3) {
+            for (draco::AttributeValueIndex i(0); i < static_cast<std::uint32_t>(att->size());
+                 ++i) {
+                std::array<float, 3> v;
+                att->GetValue(i, v.data());
+                // The validator's test: the float sum of squares within 6e-7 of 1.
+                const float s = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+                if (std::fabs(s - 1.0f) <= 5e-7f) continue;
+                const double len =
+                    std::sqrt(double{v[0]} * v[0] + double{v[1]} * v[1] + double{v[2]} * v[2]);
+                if (!(len > 0.0) || !std::isfinite(len)) {
+                    ++fit.zero_normals;
+                    continue;
+                }
+                for (float& x : v) x = static_cast<float>(x / len);
+                att->SetAttributeValue(i, v.data());
+                ++fit.normalized;
+            }
+        } else if (att->attribute_type() == GA::JOINTS) {
+            const std::size_t n = att->size() * static_cast<std::size_t>(comps);
+            std::vector<float> f(n);
+            for (draco::AttributeValueIndex i(0); i < static_cast<std::uint32_t>(att->size()); ++i)
+                att->GetValue(i, f.data() + std::size_t{i.value()} * comps);
+            bool integral = true;
+            for (const float x : f)
+                integral = integral && x >= 0 && x <= 65535 && x == std::floor(x);
+            if (!integral) {
+                ++fit.joint_channels_lost;
+                continue;
+            }
+            draco::GeometryAttribute ga;
+            ga.Init(GA::JOINTS, nullptr, static_cast<std::uint8_t>(comps), draco::DT_UINT16, false,
+                    2 * comps, 0);
+            auto joints = std::make_unique<draco::PointAttribute>(ga);
+            joints->Reset(att->size());
+            std::vector<std::uint16_t> u(static_cast<std::size_t>(comps));
+            for (draco::AttributeValueIndex i(0); i < static_cast<std::uint32_t>(att->size());
+                 ++i) {
+                for (int c = 0; c < comps; ++c)
+                    u[static_cast<std::size_t>(c)] =
+                        static_cast<std::uint16_t>(f[std::size_t{i.value()} * comps + c]);
+                joints->SetAttributeValue(i, u.data());
+            }
+            if (att->is_mapping_identity()) {
+                joints->SetIdentityMapping();
+            } else {
+                joints->SetExplicitMapping(dm.num_points());
+                for (draco::PointIndex p(0); p < dm.num_points(); ++p)
+                    joints->SetPointMapEntry(p, att->mapped_index(p));
+            }
+            joints->set_unique_id(att->unique_id());
+            dm.SetAttribute(a, std::move(joints));
+        }
+    }
+    // WEIGHTS_n needs JOINTS_n (the validator's MESH_PRIMITIVE_JOINTS_WEIGHTS_MISMATCH):
+    // the n-th weights go with the n-th joints, and when those are not written (none
+    // there, or not integral above), the weights go too. The lost joints, those still
+    // in float, are deleted here as well: GltfEncoder writes no JOINTS after a float one.
+    std::vector<bool> joints_written;
+    std::vector<int> drop;
+    for (int a = 0; a < dm.num_attributes(); ++a) {
+        const draco::PointAttribute* att = dm.attribute(a);
+        if (att == nullptr || att->attribute_type() != GA::JOINTS) continue;
+        joints_written.push_back(att->data_type() != draco::DT_FLOAT32);
+        if (!joints_written.back()) drop.push_back(a);
+    }
+    std::size_t weights_dropped = 0;
+    for (int a = 0, weights = 0; a < dm.num_attributes(); ++a) {
+        const draco::PointAttribute* att = dm.attribute(a);
+        if (att == nullptr || att->attribute_type() != GA::WEIGHTS) continue;
+        const std::size_t n = static_cast<std::size_t>(weights++);
+        if (n < joints_written.size() && joints_written[n]) continue;
+        drop.push_back(a);
+        ++weights_dropped;
+    }
+    std::sort(drop.begin(), drop.end());
+    for (auto it = drop.rbegin(); it != drop.rend(); ++it) dm.DeleteAttribute(*it);
+    fit.weights_without_joints += weights_dropped;
+}
+
+struct Built {
+    draco::Scene scene;
+    std::size_t triangle_meshes = 0;
+    std::vector<std::string> group_names;    ///< glTF mesh names, in mesh group order
+    std::vector<std::size_t> texture_sizes;  ///< embedded image sizes, in texture order
+    DirectOutput direct;                     ///< meshes whose accessors are written by us
+};
+
+Status build_materials(const Scene& in, draco::Scene& ds, std::vector<std::size_t>& sizes,
+                       const std::string& main_name, Diagnostics& diags) {
+    draco::MaterialLibrary& lib = ds.GetMaterialLibrary();
+    std::vector<draco::Texture*> textures(in.textures.size(), nullptr);
+    for (std::size_t i = 0; i < in.textures.size(); ++i) {
+        const Texture& t = in.textures[i];
+        if (t.data.empty()) {
+            loss(diags, main_name,
+                 "texture " + num(i) + " ('" + (t.uri.empty() ? t.name : t.uri) +
+                     "') has no image bytes to embed; materials using it are written without it");
+            continue;
+        }
+        auto dt = std::make_unique<draco::Texture>();
+        dt->source_image().MutableEncodedData() = t.data;
+        dt->source_image().set_mime_type(t.mime_type.empty() ? std::string("image/png")
+                                                             : t.mime_type);
+        const std::string fname = !t.uri.empty() ? t.uri : t.name;
+        if (!fname.empty()) dt->source_image().set_filename(fname);
+        textures[i] = dt.get();
+        sizes.push_back(t.data.size());
+        lib.MutableTextureLibrary().PushTexture(std::move(dt));
+    }
+    for (std::size_t i = 0; i < in.materials.size(); ++i) {
+        const Material& m = in.materials[i];
+        draco::Material* dm = lib.MutableMaterial(static_cast<int>(i));
+        dm->SetName(m.name);
+        dm->SetColorFactor(
+            draco::Vector4f(m.base_color[0], m.base_color[1], m.base_color[2], m.base_color[3]));
+        dm->SetEmissiveFactor(draco::Vector3f(m.emissive[0], m.emissive[1], m.emissive[2]));
+        dm->SetMetallicFactor(m.metallic);
+        dm->SetRoughnessFactor(m.roughness);
+        dm->SetDoubleSided(m.double_sided);
+        dm->SetAlphaCutoff(m.alpha_cutoff);
+        dm->SetTransparencyMode(m.alpha_mode == "BLEND"  ? draco::Material::TRANSPARENCY_BLEND
+                                : m.alpha_mode == "MASK" ? draco::Material::TRANSPARENCY_MASK
+                                                         : draco::Material::TRANSPARENCY_OPAQUE);
+        if (m.base_color_texture >= 0 &&
+            static_cast<std::size_t>(m.base_color_texture) < textures.size() &&
+            textures[static_cast<std::size_t>(m.base_color_texture)] != nullptr) {
+            const Texture& t = in.textures[static_cast<std::size_t>(m.base_color_texture)];
+            const draco::Status st = dm->SetTextureMap(
+                textures[static_cast<std::size_t>(m.base_color_texture)], draco::TextureMap::COLOR,
+                draco::TextureMap::WrappingMode(wrap(t.repeat_s), wrap(t.repeat_t)),
+                static_cast<int>(m.base_color_texcoord));
+            if (!st.ok())
+                return make_error(ErrorCode::Internal,
+                                  "Draco material texture: " + st.error_msg_string(),
+                                  SourceLocation{main_name});
+        }
+        if (m.texture_transform) {
+            // Column-major T * R * S of KHR_texture_transform (see uv_matrix in gltf_reader.cpp),
+            // R = mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1); a shear cannot be expressed.
+            const auto& t = *m.texture_transform;
+            const double sx = std::hypot(t[0], t[1]), sy = std::hypot(t[3], t[4]);
+            const double shear = sx > 0 && sy > 0 ? (t[0] * t[3] + t[1] * t[4]) / (sx * sy) : 1.0;
+            draco::TextureMap* tm = dm->GetTextureMapByType(draco::TextureMap::COLOR);
+            if (tm == nullptr || sx == 0 || sy == 0 || std::abs(shear) > 1e-6) {
+                loss(diags, main_name,
+                     "material '" + m.name +
+                         "' texture transform is not written (no texture, or shear)");
+            } else {
+                draco::TextureTransform tt;
+                tt.set_offset({t[6], t[7]});
+                tt.set_rotation(std::atan2(t[1] / sx, t[0] / sx));
+                tt.set_scale({sx, sy});
+                tm->SetTransform(tt);
+            }
+        }
+    }
+    return Ok{};
+}
+
+Result<Built> build_scene(const Scene& in, const WriteOptions& options,
+                          const std::string& main_name, Diagnostics& diags) {
+    Built b;
+    draco::Scene& ds = b.scene;
+    MESHPOST_TRY(build_materials(in, ds, b.texture_sizes, main_name, diags));
+    const int default_material = static_cast<int>(in.materials.size());
+    bool need_default = false;
+    // Meshes: one per shape.
+    std::size_t non_triangle = 0, empty = 0;
+    GltfFit fit;
+    std::vector<std::uint32_t> mesh_of(in.shapes.size(), kInvalidIndex);  // shape -> Draco mesh
+    for (std::size_t i = 0; i < in.shapes.size(); ++i) {
+        const Shape& s = in.shapes[i];
+        if (s.mesh.vertex_count() == 0) {  // a glTF accessor needs count >= 1
+            ++empty;
+            continue;
+        }
+        if (s.mode == PrimitiveMode::Lines) ++non_triangle;
+        MESHPOST_ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> dm, mesh_to_draco(s.mesh));
+        dm->SetName(s.name);
+        fit_for_gltf(*dm, fit);
+        for (int a = 0; a < dm->num_attributes(); ++a) {
+            const draco::PointAttribute* att = dm->attribute(a);
+            if (att->attribute_type() != draco::GeometryAttribute::GENERIC) continue;
+            const draco::AttributeMetadata* md = dm->GetAttributeMetadataByAttributeId(a);
+            std::string name;
+            if (md && md->GetEntryString("name", &name)) {
+                // glTF custom attributes must start with "_".
+                if (!name.starts_with("_")) name = "_" + name;
+                auto nmd = std::make_unique<draco::AttributeMetadata>();
+                nmd->AddEntryString("name", name);
+                nmd->AddEntryString(draco::GltfEncoder::kDracoMetadataGltfAttributeName, name);
+                dm->metadata()->DeleteAttributeMetadataByUniqueId(
+                    static_cast<std::int32_t>(att->unique_id()));
+                dm->AddAttributeMetadata(a, std::move(nmd));
+            }
+        }
+        if (options.draco && s.mode == PrimitiveMode::Triangles && s.mesh.face_count() > 0) {
+            draco::DracoCompressionOptions co;
+            co.compression_level = options.draco_compression_level;
+            co.quantization_position.SetQuantizationBits(options.draco_position_bits);
+            co.quantization_bits_normal = options.draco_normal_bits;
+            co.quantization_bits_tex_coord = options.draco_texcoord_bits;
+            co.quantization_bits_color = options.draco_color_bits;
+            co.quantization_bits_generic = options.draco_generic_bits;
+            co.quantization_bits_tangent = options.draco_normal_bits;
+            co.quantization_bits_weight = options.draco_generic_bits;
+            dm->SetCompressionEnabled(true);
+            dm->SetCompressionOptions(co);
+        }
+        if (!options.draco && s.mode == PrimitiveMode::Triangles && directly_writable(*dm) &&
+            b.direct.meshes.size() < (std::size_t{1} << 24)) {  // ids are exact floats
+            const auto id = static_cast<std::uint32_t>(b.direct.meshes.size());
+            std::unique_ptr<draco::Mesh> placeholder = write_placeholder(*dm, id, b.direct);
+            b.direct.meshes.push_back(std::move(dm));
+            dm = std::move(placeholder);
+        }
+        if (s.mode == PrimitiveMode::Triangles) ++b.triangle_meshes;
+        mesh_of[i] = ds.AddMesh(std::move(dm)).value();
+    }
+    if (empty > 0)
+        diags.push_back(
+            {Diagnostic::Kind::Note,
+             "glTF output: " + num(empty) + " empty shapes (no vertices) are not written",
+             SourceLocation{main_name}});
+    if (fit.normalized > 0)
+        diags.push_back({Diagnostic::Kind::Note,  // what the format needs, not a repair
+                         "glTF output: " + num(fit.normalized) +
+                             " normals were not of unit length and are written normalized "
+                             "(glTF requires unit normals)",
+                         SourceLocation{main_name}});
+    if (fit.zero_normals > 0)
+        loss(diags, main_name,
+             num(fit.zero_normals) +
+                 " normals are zero or not finite; glTF requires unit normals, and validators "
+                 "will reject the file");
+    if (fit.joint_channels_lost > 0)
+        loss(diags, main_name,
+             num(fit.joint_channels_lost) +
+                 " JOINTS channels hold values that are not joint indices (integers 0..65535) "
+                 "and are not written");
+    if (fit.weights_without_joints > 0)
+        loss(diags, main_name,
+             num(fit.weights_without_joints) +
+                 " WEIGHTS channels have no JOINTS channel to go with and are not written "
+                 "(glTF needs JOINTS_n beside WEIGHTS_n)");
+    if (non_triangle > 0)
+        loss(diags, main_name,
+             num(non_triangle) + " line shapes are written as points (their vertices only)");
+    // Mesh groups: one per distinct shape list (nodes sharing a list share the glTF mesh).
+    std::map<std::vector<std::uint32_t>, draco::MeshGroupIndex> groups;
+    auto group_for = [&](const std::vector<std::uint32_t>& shapes,
+                         const std::string& name) -> Result<draco::MeshGroupIndex> {
+        if (const auto it = groups.find(shapes); it != groups.end()) return it->second;
+        bool any = false;
+        for (const std::uint32_t s : shapes)
+            any = any || (s < in.shapes.size() && mesh_of[s] != kInvalidIndex);
+        if (!any) return draco::kInvalidMeshGroupIndex;
+        const draco::MeshGroupIndex gi = ds.AddMeshGroup();
+        draco::MeshGroup* g = ds.GetMeshGroup(gi);
+        g->SetName(name);
+        b.group_names.push_back(name);
+        for (const std::uint32_t s : shapes) {
+            if (s >= in.shapes.size())
+                return make_error(ErrorCode::InvalidMesh,
+                                  "a node uses shape " + num(s) + " of " + num(in.shapes.size()),
+                                  SourceLocation{main_name});
+            if (mesh_of[s] == kInvalidIndex) continue;
+            int mat = in.shapes[s].material;
+            if (mat < 0 || mat >= default_material) {
+                mat = default_material;
+                need_default = true;
+            }
+            g->AddMeshInstance(draco::MeshGroup::MeshInstance(draco::MeshIndex(mesh_of[s]), mat));
+        }
+        groups.emplace(shapes, gi);
+        return gi;
+    };
+    // Nodes.
+    std::vector<bool> placed(in.shapes.size(), false);
+    std::vector<int> parents(in.nodes.size(), 0);
+    for (const Node& n : in.nodes)
+        for (const std::uint32_t c : n.children) {
+            if (c >= in.nodes.size())
+                return make_error(ErrorCode::InvalidMesh,
+                                  "node child " + num(c) + " of " + num(in.nodes.size()),
+                                  SourceLocation{main_name});
+            ++parents[c];
+        }
+    for (std::size_t i = 0; i < in.nodes.size(); ++i)
+        if (parents[i] > 1)
+            return make_error(ErrorCode::InvalidMesh,
+                              "node " + num(i) + " has " + num(parents[i]) +
+                                  " parents; glTF nodes have one (share the shapes instead)",
+                              SourceLocation{main_name});
+    std::size_t verbatim = 0;
+    for (std::size_t i = 0; i < in.nodes.size(); ++i) {
+        const Node& n = in.nodes[i];
+        const draco::SceneNodeIndex ni = ds.AddNode();
+        draco::SceneNode* dn = ds.GetNode(ni);
+        dn->SetName(n.name);
+        if (!n.verbatim.empty()) ++verbatim;
+        draco::TrsMatrix trs;
+        const Transform& t = n.transform;
+        if (t.matrix || !is_default_trs(t)) {
+            const auto m = t.to_matrix();
+            Eigen::Matrix4d e;
+            for (int c = 0; c < 4; ++c)
+                for (int r = 0; r < 4; ++r) e(r, c) = m[static_cast<std::size_t>(c * 4 + r)];
+            if (!t.is_identity()) trs.SetMatrix(e);
+        } else {
+            if (t.translation != std::array<double, 3>{0, 0, 0})
+                trs.SetTranslation(
+                    Eigen::Vector3d(t.translation[0], t.translation[1], t.translation[2]));
+            if (t.rotation != std::array<double, 4>{0, 0, 0, 1})
+                trs.SetRotation(
+                    Eigen::Quaterniond(t.rotation[3], t.rotation[0], t.rotation[1], t.rotation[2]));
+            if (t.scale != std::array<double, 3>{1, 1, 1})
+                trs.SetScale(Eigen::Vector3d(t.scale[0], t.scale[1], t.scale[2]));
+        }
+        dn->SetTrsMatrix(trs);
+        if (!n.shapes.empty()) {
+            const std::uint32_t s0 = n.shapes[0];
+            const std::string mesh_name =
+                s0 < in.shapes.size() && !in.shapes[s0].name.empty() ? in.shapes[s0].name : n.name;
+            MESHPOST_ASSIGN_OR_RETURN(const draco::MeshGroupIndex gi,
+                                      group_for(n.shapes, mesh_name));
+            if (gi != draco::kInvalidMeshGroupIndex) dn->SetMeshGroupIndex(gi);
+            for (const std::uint32_t s : n.shapes) placed[s] = true;
+        }
+    }
+    for (std::size_t i = 0; i < in.nodes.size(); ++i)
+        for (const std::uint32_t c : in.nodes[i].children) {
+            ds.GetNode(draco::SceneNodeIndex(static_cast<std::uint32_t>(i)))
+                ->AddChildIndex(draco::SceneNodeIndex(c));
+            ds.GetNode(draco::SceneNodeIndex(c))
+                ->AddParentIndex(draco::SceneNodeIndex(static_cast<std::uint32_t>(i)));
+        }
+    for (const std::uint32_t r : in.roots) {
+        if (r >= in.nodes.size())
+            return make_error(ErrorCode::InvalidMesh,
+                              "root node " + num(r) + " of " + num(in.nodes.size()),
+                              SourceLocation{main_name});
+        ds.AddRootNodeIndex(draco::SceneNodeIndex(r));
+    }
+    // Shapes no node places (e.g. a scene of bare shapes) hang under one extra root.
+    std::vector<std::uint32_t> unplaced;
+    for (std::uint32_t s = 0; s < in.shapes.size(); ++s)
+        if (!placed[s] && mesh_of[s] != kInvalidIndex) unplaced.push_back(s);
+    if (!unplaced.empty()) {
+        const draco::SceneNodeIndex ni = ds.AddNode();
+        ds.GetNode(ni)->SetName(in.nodes.empty() ? in.name : std::string("unplaced"));
+        MESHPOST_ASSIGN_OR_RETURN(const draco::MeshGroupIndex gi,
+                                  group_for(unplaced, in.shapes[unplaced[0]].name));
+        ds.GetNode(ni)->SetMeshGroupIndex(gi);
+        ds.AddRootNodeIndex(ni);
+        if (!in.nodes.empty())
+            diags.push_back({Diagnostic::Kind::Note,
+                             "glTF output: " + num(unplaced.size()) +
+                                 " shapes no node uses are placed under a root node 'unplaced'",
+                             SourceLocation{main_name}});
+    }
+    if (need_default) {
+        draco::Material* dm = ds.GetMaterialLibrary().MutableMaterial(default_material);
+        dm->SetName("default");
+        dm->SetColorFactor(draco::Vector4f(0.8f, 0.8f, 0.8f, 1.0f));
+        dm->SetMetallicFactor(0.0f);
+        dm->SetRoughnessFactor(1.0f);
+    }
+    if (verbatim > 0)
+        loss(
+            diags, main_name,
+            num(verbatim) + " nodes carried only as source text of another format are not written");
+    return b;
+}
+
+}  // namespace
+
+Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
+                                            const WriteOptions& options,
+                                            const std::string& main_name,
+                                            Diagnostics& diagnostics) {
+    try {
+        if (options.draco) MESHPOST_TRY(check_draco_options(options));
+        if (options.draco && options.draco_position_bits == 0)
+            return make_error(ErrorCode::Usage,
+                              "KHR_draco_mesh_compression needs position quantization bits 1..30",
+                              SourceLocation{main_name});
+        MESHPOST_ASSIGN_OR_RETURN(Built built, build_scene(scene, options, main_name, diagnostics));
+        draco::GltfEncoder encoder;
+        draco::EncoderBuffer buffer;
+        const draco::Status st = encoder.EncodeToBuffer(built.scene, &buffer);
+        if (!st.ok())
+            return make_error(ErrorCode::Internal,
+                              "Draco glTF encoder failed: " + st.error_msg_string(),
+                              SourceLocation{main_name});
+        const std::span<const std::uint8_t> glb(
+            reinterpret_cast<const std::uint8_t*>(buffer.data()), buffer.size());
+        const ReadContext ctx{main_name, {}, nullptr, nullptr};
+        MESHPOST_ASSIGN_OR_RETURN(const GlbParts parts, parse_glb(glb, ctx));
+        json j = json::parse(parts.json);
+        MESHPOST_ASSIGN_OR_RETURN(const DirectBin bin,
+                                  fill_placeholders(j, parts.bin, built.direct, main_name));
+        const bool has_bin = parts.has_bin || bin.size > 0;
+        j["asset"]["generator"] = options.generator;
+        j["asset"]["version"] = "2.0";
+        if (!scene.header_comment.empty()) j["asset"]["copyright"] = scene.header_comment;
+        if (!scene.name.empty() && j.contains("scenes") && j["scenes"].is_array() &&
+            !j["scenes"].empty())
+            j["scenes"][0]["name"] = scene.name;
+        // Mesh names (Draco keeps them on the mesh group only) and exact image sizes
+        // (Draco pads an image's bufferView to 4 bytes).
+        if (j.contains("meshes") && j["meshes"].size() == built.group_names.size())
+            for (std::size_t i = 0; i < built.group_names.size(); ++i)
+                if (!built.group_names[i].empty()) j["meshes"][i]["name"] = built.group_names[i];
+        if (j.contains("images") && j["images"].size() == built.texture_sizes.size())
+            for (std::size_t i = 0; i < built.texture_sizes.size(); ++i) {
+                const json& im = j["images"][i];
+                if (!im.contains("bufferView")) continue;
+                json& bv = j["bufferViews"][im["bufferView"].get<std::size_t>()];
+                const std::size_t len = bv.value("byteLength", std::size_t{0});
+                if (len >= built.texture_sizes[i] && len - built.texture_sizes[i] < 4)
+                    bv["byteLength"] = built.texture_sizes[i];
+            }
+        // "extras" of nodes and materials, matched by index and name (extensions are
+        // not carried: they may reference objects that are not written).
+        auto carry_extras = [&](const char* key, std::size_t count, auto&& name_of,
+                                auto&& extras_of) {
+            if (!j.contains(key) || !j[key].is_array() || j[key].size() < count) return;
+            for (std::size_t i = 0; i < count; ++i) {
+                const std::string& e = extras_of(i);
+                if (e.empty() || j[key][i].value("name", std::string()) != name_of(i)) continue;
+                const json src = json::parse(e, nullptr, false);
+                if (src.is_object() && src.contains("extras")) j[key][i]["extras"] = src["extras"];
+            }
+        };
+        carry_extras(
+            "nodes", scene.nodes.size(),
+            [&](std::size_t i) -> const std::string& { return scene.nodes[i].name; },
+            [&](std::size_t i) -> const std::string& { return scene.nodes[i].extras_json; });
+        carry_extras(
+            "materials", scene.materials.size(),
+            [&](std::size_t i) -> const std::string& { return scene.materials[i].name; },
+            [&](std::size_t i) -> const std::string& { return scene.materials[i].extras_json; });
+        // bufferView targets: vertex attributes 34962, indices 34963 (not for images or Draco
+        // data).
+        if (j.contains("meshes") && j.contains("accessors") && j.contains("bufferViews")) {
+            auto target = [&](const json& acc_index, int value) {
+                if (!acc_index.is_number_unsigned()) return;
+                const auto& acc = j["accessors"][acc_index.get<std::size_t>()];
+                if (!acc.contains("bufferView")) return;
+                auto& bv = j["bufferViews"][acc["bufferView"].get<std::size_t>()];
+                if (!bv.contains("target")) bv["target"] = value;
+            };
+            for (const auto& m : j["meshes"])
+                for (const auto& p : m["primitives"]) {
+                    if (p.contains("extensions") &&
+                        p["extensions"].contains("KHR_draco_mesh_compression"))
+                        continue;
+                    if (p.contains("indices")) target(p["indices"], 34963);
+                    if (p.contains("attributes"))
+                        for (const auto& [name, a] : p["attributes"].items()) target(a, 34962);
+                }
+        }
+        // glTF arrays, when present, must not be empty (validator EMPTY_ENTITY): an
+        // empty scene gets no "meshes": [] or "accessors": [] (fuzz finding).
+        auto drop_empty_arrays = [](json& object) {
+            for (auto it = object.begin(); it != object.end();)
+                it = it->is_array() && it->empty() ? object.erase(it) : std::next(it);
+        };
+        drop_empty_arrays(j);
+        for (const char* key : {"scenes", "nodes"})
+            if (j.contains(key) && j[key].is_array())
+                for (json& e : j[key])
+                    if (e.is_object()) drop_empty_arrays(e);
+        // glTF JSON is UTF-8; names and strings from old VRML files may be Latin-1
+        // (V5). Invalid sequences become U+FFFD, and the loss is reported.
+        auto dump = [&](int indent) {
+            try {
+                return j.dump(indent, ' ');
+            } catch (const json::type_error&) {
+                return j.dump(indent, ' ', false, json::error_handler_t::replace);
+            }
+        };
+        bool bad_utf8 = false;
+        try {
+            (void)j.dump();
+        } catch (const json::type_error&) {
+            bad_utf8 = true;
+        }
+        if (bad_utf8)
+            diagnostics.push_back(Diagnostic{Diagnostic::Kind::Loss,
+                                             "glTF output: names or strings that are not valid "
+                                             "UTF-8 have their bad bytes replaced by U+FFFD",
+                                             {main_name}});
+        const std::string text = dump(-1);
+        std::vector<EncodedFile> files;
+        if (format == Format::Glb) {
+            const std::uint64_t total = 28 + text.size() + bin.size + 6;
+            if (total > 0xffffffffull)
+                return make_error(ErrorCode::LimitExceeded,
+                                  "GLB output would be over 4 GiB (its length field is 32-bit)",
+                                  SourceLocation{main_name});
+            std::size_t at = 0;
+            files.push_back({"", glb_frame(text, bin.size, has_bin, &at)});
+            write_direct_bin(bin, parts.bin, built.direct, files.back().bytes.data() + at);
+        } else {
+            const std::string stem = std::filesystem::path(main_name).stem().string();
+            const std::string bin_name =
+                (stem.empty() || stem == "-" ? std::string("scene") : stem) + ".bin";
+            if (has_bin && j.contains("buffers") && j["buffers"].is_array() &&
+                !j["buffers"].empty()) {
+                j["buffers"][0]["uri"] = bin_name;
+                files.push_back({bin_name, std::vector<std::uint8_t>(bin.size)});
+                write_direct_bin(bin, parts.bin, built.direct, files.back().bytes.data());
+            }
+            const std::string out = dump(1);
+            files.insert(files.begin(),
+                         EncodedFile{"", std::vector<std::uint8_t>(out.begin(), out.end())});
+        }
+        return files;
+    } catch (const std::bad_alloc&) {
+        return make_error(ErrorCode::LimitExceeded, "out of memory while encoding glTF",
+                          SourceLocation{main_name});
+    } catch (const std::exception& e) {
+        return make_error(ErrorCode::Internal, std::string("glTF writer failed: ") + e.what(),
+                          SourceLocation{main_name});
+    }
+}
+
+}  // namespace meshpost::detail

@@ -1,0 +1,406 @@
+// OBJ, PLY, STL through Draco's decoders/encoders; OFF through OpenMesh
+// (off_openmesh.cpp). No hand-written parsers: these adapters convert only.
+#include <draco/core/decoder_buffer.h>
+#include <draco/core/encoder_buffer.h>
+#include <draco/io/obj_decoder.h>
+#include <draco/io/obj_encoder.h>
+#include <draco/io/ply_decoder.h>
+#include <draco/io/ply_encoder.h>
+#include <draco/io/ply_reader.h>
+#include <draco/io/stl_decoder.h>
+#include <draco/io/stl_encoder.h>
+#include <draco/mesh/mesh.h>
+
+#include <charconv>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <set>
+#include <string>
+
+#include "io/draco/draco_convert.h"
+#include "io/flatten.h"
+#include "io/formats.h"
+#include "io/mesh_formats/off_openmesh.h"
+#include "io/sandbox/decode_guard.h"
+
+namespace meshpost::detail {
+namespace {
+
+const char* upper_name(Format f) {
+    switch (f) {
+        case Format::Obj:
+            return "OBJ";
+        case Format::Ply:
+            return "PLY";
+        case Format::Stl:
+            return "STL";
+        case Format::Off:
+            return "OFF";
+        default:
+            return "mesh";
+    }
+}
+
+Error draco_error(const char* what, const draco::Status& st, const ReadContext& ctx) {
+    return make_error(ErrorCode::Parse,
+                      std::string(what) + " decoder (Draco): " + st.error_msg_string(), ctx.at());
+}
+
+// Draco's PLY decoder merges identical vertices and skips properties it does not
+// know; say so (PlyReader is Draco's own PLY parser).
+void report_ply_gaps(std::span<const std::uint8_t> bytes, const draco::Mesh& dm,
+                     const ReadContext& ctx) {
+    draco::DecoderBuffer buffer;
+    buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    draco::PlyReader reader;
+    if (!reader.Read(&buffer).ok()) return;
+    static const std::set<std::string> kVertexProps = {"x",  "y",   "z",     "nx",   "ny",
+                                                       "nz", "red", "green", "blue", "alpha"};
+    std::string unread;
+    const draco::PlyElement* vertex = reader.GetElementByName("vertex");
+    const draco::PlyElement* face = reader.GetElementByName("face");
+    int other = 0;
+    for (int e = 0; e < reader.num_elements(); ++e) {
+        const draco::PlyElement& el = reader.element(e);
+        if (&el != vertex && &el != face) {
+            ++other;
+            continue;
+        }
+        for (int p = 0; p < el.num_properties(); ++p) {
+            const std::string& name = el.property(p).name();
+            const bool known = &el == vertex ? kVertexProps.count(name) > 0
+                                             : (name == "vertex_indices" || name == "vertex_index");
+            if (!known)
+                unread += (unread.empty() ? "" : ", ") +
+                          std::string(&el == vertex ? "vertex." : "face.") + name;
+        }
+    }
+    if (other > 0)
+        unread += (unread.empty() ? "" : ", ") + std::to_string(other) + " other element(s)";
+    if (!unread.empty()) ctx.report(Diagnostic::Kind::Loss, "PLY properties not read: " + unread);
+    const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+    if (vertex != nullptr && pos != nullptr &&
+        pos->size() < static_cast<std::size_t>(vertex->num_entries()))
+        ctx.report(
+            Diagnostic::Kind::Repair,
+            "Draco's PLY decoder merged " +
+                std::to_string(static_cast<std::size_t>(vertex->num_entries()) - pos->size()) +
+                " of " + std::to_string(vertex->num_entries()) +
+                " vertices whose position equals another's");
+}
+
+// Draco's ObjDecoder (1.5.5) uses face indices unchecked (a position index past
+// the vertices, or a relative one before the first, writes out of bounds: fuzz
+// finding). This pass reads the file the way ObjDecoder does -- the same line
+// prefixes ("v ", "vt", "vn", "f"), the same index syntax, relative indices
+// against the counts so far -- and rejects any index Draco would misuse, naming
+// line and column. Syntax errors are left to Draco, which reports them.
+Status check_obj_indices(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
+    const char* const text = reinterpret_cast<const char*>(bytes.data());
+    const std::size_t n = bytes.size();
+    auto is_space = [](char c) {
+        return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
+    };
+    struct FaceLine {
+        std::size_t offset;
+        std::uint32_t line;
+        std::size_t line_start;
+        std::uint64_t pos_so_far, tex_so_far, nrm_so_far;
+    };
+    std::vector<FaceLine> faces;
+    std::uint64_t pos = 0, tex = 0, nrm = 0;
+    std::uint32_t line = 1;
+    std::size_t line_start = 0;
+    std::size_t i = 0;
+    auto skip_line = [&] {
+        while (i < n && text[i] != '\n') ++i;
+        if (i < n) {
+            ++i;
+            ++line;
+            line_start = i;
+        }
+    };
+    while (true) {
+        while (i < n && is_space(text[i])) {
+            if (text[i] == '\n') {
+                ++line;
+                line_start = i + 1;
+            }
+            ++i;
+        }
+        if (i >= n) break;
+        const char c0 = text[i], c1 = i + 1 < n ? text[i + 1] : '\0';
+        if (c0 == 'v' && c1 == ' ')
+            ++pos;
+        else if (c0 == 'v' && c1 == 'n')
+            ++nrm;
+        else if (c0 == 'v' && c1 == 't')
+            ++tex;
+        else if (c0 == 'f')
+            faces.push_back(FaceLine{i + 1, line, line_start, pos, tex, nrm});
+        skip_line();
+    }
+    for (const FaceLine& f : faces) {
+        std::size_t k = f.offset;
+        auto where = [&](std::size_t at) {
+            return ctx.at(f.line, static_cast<std::uint32_t>(at - f.line_start + 1));
+        };
+        // ParseSignedInt: optional sign, digits accumulated in uint32 (wrapping).
+        auto parse_int = [&](std::int64_t& out) {
+            bool negative = false;
+            if (k < n && (text[k] == '+' || text[k] == '-')) negative = text[k++] == '-';
+            std::uint32_t v = 0;
+            bool digit = false;
+            while (k < n && text[k] >= '0' && text[k] <= '9') {
+                v = v * 10u + static_cast<std::uint32_t>(text[k++] - '0');
+                digit = true;
+            }
+            if (!digit) return false;
+            out = static_cast<std::int32_t>(negative ? 0u - v : v);
+            return out != 0;
+        };
+        auto check = [&](std::int64_t index, std::uint64_t total, std::uint64_t so_far,
+                         const char* what, std::size_t at) -> Status {
+            const std::string plural = what[0] == 'v' ? "vertices" : what + std::string("s");
+            if (total == 0 && what[0] != 'v') return Ok{};  // Draco ignores the channel
+            const bool ok = index > 0 ? static_cast<std::uint64_t>(index) <= total
+                                      : static_cast<std::uint64_t>(-index) <= so_far;
+            if (ok) return Ok{};
+            return make_error(
+                ErrorCode::Parse,
+                "OBJ face " + std::string(what) + " index " + std::to_string(index) +
+                    (index > 0 ? " is past the " + std::to_string(total)
+                               : " reaches before the first of the " + std::to_string(so_far)) +
+                    " " + plural + (index > 0 ? " in the file" : " defined so far"),
+                where(at));
+        };
+        int parsed = 0;
+        for (int corner = 0; corner < 8; ++corner, ++parsed) {
+            while (k < n && (text[k] == ' ' || text[k] == '\t')) ++k;
+            std::size_t at = k;
+            std::int64_t v = 0, t = 0, nn = 0;
+            if (!parse_int(v)) break;
+            MESHPOST_TRY(check(v, pos, f.pos_so_far, "vertex", at));
+            if (k >= n || text[k] != '/') continue;
+            ++k;
+            if (k >= n) break;
+            if (text[k] != '/') {
+                at = k;
+                if (!parse_int(t)) break;
+                MESHPOST_TRY(check(t, tex, f.tex_so_far, "texture coordinate", at));
+            }
+            if (k < n && text[k] == '/') {
+                ++k;
+                at = k;
+                if (!parse_int(nn)) break;
+                MESHPOST_TRY(check(nn, nrm, f.nrm_so_far, "normal", at));
+            }
+        }
+        // Draco sizes the faces from the whitespace-separated tokens of the line
+        // but maps only the corners that parse; the rest would stay unmapped.
+        int tokens = 0;
+        for (std::size_t q = f.offset; q < n && text[q] != '\n';) {
+            if (is_space(text[q])) {
+                ++q;
+                continue;
+            }
+            ++tokens;
+            while (q < n && !is_space(text[q])) ++q;
+        }
+        if (parsed >= 3 && tokens != parsed)
+            return make_error(ErrorCode::Parse,
+                              "OBJ face line has " + std::to_string(tokens) +
+                                  " entries but only the first " + std::to_string(parsed) +
+                                  " are vertex indices (v, v/vt, v//vn or v/vt/vn)",
+                              where(f.offset));
+    }
+    return Ok{};
+}
+
+Result<Mesh> decode_with_draco(std::span<const std::uint8_t> bytes, Format format,
+                               const ReadContext& ctx) {
+    draco::DecoderBuffer buffer;
+    buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    const char* what = upper_name(format);
+    std::unique_ptr<draco::Mesh> dm;
+    if (format == Format::Obj) {
+        MESHPOST_TRY(check_obj_indices(bytes, ctx));
+        dm = std::make_unique<draco::Mesh>();
+        draco::ObjDecoder dec;
+        dec.set_deduplicate_input_values(false);  // keep the file's vertices (no silent weld)
+        const draco::Status st = dec.DecodeFromBuffer(&buffer, dm.get());
+        if (!st.ok()) return draco_error(what, st, ctx);
+    } else if (format == Format::Ply) {
+        dm = std::make_unique<draco::Mesh>();
+        draco::PlyDecoder dec;
+        const draco::Status st = dec.DecodeFromBuffer(&buffer, dm.get());
+        if (!st.ok()) return draco_error(what, st, ctx);
+        report_ply_gaps(bytes, *dm, ctx);
+    } else {
+        // Binary STL framing (80-byte header, uint32 count, 50 bytes per triangle),
+        // checked first: Draco's StlDecoder reads past short buffers.
+        if (bytes.size() < 84)
+            return make_error(ErrorCode::Parse,
+                              "truncated binary STL: " + std::to_string(bytes.size()) +
+                                  " bytes, the header needs 84",
+                              ctx.at_byte(bytes.size()));
+        std::uint32_t count = 0;
+        std::memcpy(&count, bytes.data() + 80, 4);
+        const std::uint64_t need = 84 + 50ull * count;
+        if (ctx.options != nullptr && count > ctx.options->limits.max_faces)
+            return make_error(
+                ErrorCode::LimitExceeded,
+                "binary STL declares " + std::to_string(count) + " triangles, over the limit of " +
+                    std::to_string(ctx.options->limits.max_faces) + " (raise it with --max-faces)",
+                ctx.at_byte(80));
+        if (need > bytes.size())
+            return make_error(ErrorCode::Parse,
+                              "truncated binary STL: " + std::to_string(count) +
+                                  " triangles need " + std::to_string(need) +
+                                  " bytes, the file has " + std::to_string(bytes.size()),
+                              ctx.at_byte(bytes.size()));
+        draco::StlDecoder dec;
+        auto r = dec.DecodeFromBuffer(&buffer);
+        if (!r.ok()) return draco_error(what, r.status(), ctx);
+        dm = std::move(r).value();
+    }
+    FromDracoOptions opt;
+    opt.what = what;
+    // STL is a triangle soup: identical corner positions are one vertex.
+    opt.weld_duplicate_positions = format == Format::Stl;
+    opt.report_weld = false;
+    const std::uint64_t faces = dm->num_faces();
+    MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, mesh_from_draco(*dm, ctx, opt));
+    if (format == Format::Stl && 3 * faces > mesh.vertex_count())
+        ctx.report(Diagnostic::Kind::Repair, "welded the STL triangle soup (" +
+                                                 std::to_string(3 * faces) + " corners) into " +
+                                                 std::to_string(mesh.vertex_count()) +
+                                                 " vertices by identical position");
+    return mesh;
+}
+
+// Draco's OBJ, PLY and STL decoders (1.5.5) read past their buffers on some
+// malformed files (the ASan byte-flip test found a SEGV in PlyReader), so they run
+// in the decoder child process too: a crash there is a parse error here.
+Result<Mesh> decode_with_draco_isolated(std::span<const std::uint8_t> bytes, Format format,
+                                        const ReadContext& ctx) {
+    return run_guarded_mesh(
+        [&](const ReadContext& c) { return decode_with_draco(bytes, format, c); }, ctx,
+        std::string("Draco's ") + upper_name(format));
+}
+
+// Draco's OBJ encoder prints floats with "%f" (6 decimals): say how many
+// coordinates that changes, so that nobody expects a lossless OBJ.
+void report_obj_rounding(const Mesh& mesh, const std::string& main_name, Diagnostics& diagnostics) {
+    std::size_t changed = 0;
+    char buf[64];
+    for (const Vec3f& p : mesh.positions)
+        for (const float v : {p.x, p.y, p.z}) {
+            std::snprintf(buf, sizeof buf, "%f", static_cast<double>(v));
+            float back = 0;
+            const auto r = std::from_chars(buf, buf + std::strlen(buf), back);
+            if (r.ec != std::errc() || back != v) ++changed;
+        }
+    if (changed > 0)
+        diagnostics.push_back(Diagnostic{
+            Diagnostic::Kind::Loss,
+            "OBJ output: Draco's OBJ encoder writes 6 decimal places; " + std::to_string(changed) +
+                " position coordinates are rounded (PLY, STL, OFF and glTF keep "
+                "them exactly)",
+            {main_name}});
+}
+
+}  // namespace
+
+Result<Scene> read_simple_mesh(std::span<const std::uint8_t> bytes, Format format,
+                               const ReadContext& ctx) {
+    try {
+        // Draco reads binary STL only; ASCII STL ("solid" and a "facet") goes to OpenMesh.
+        const std::string_view head(reinterpret_cast<const char*>(bytes.data()),
+                                    std::min<std::size_t>(bytes.size(), 512));
+        const bool ascii_stl = format == Format::Stl && head.starts_with("solid") &&
+                               head.find("facet") != std::string_view::npos;
+        Result<Mesh> mesh = format == Format::Off ? read_off_openmesh(bytes, ctx)
+                            : ascii_stl           ? read_ascii_stl_openmesh(bytes, ctx)
+                                                  : decode_with_draco_isolated(bytes, format, ctx);
+        if (!mesh) return std::move(mesh).error();
+        std::string stem = std::filesystem::path(ctx.name).stem().string();
+        Scene scene = Scene::from_mesh(std::move(mesh).value(), stem);
+        scene.shapes[0].source_node = upper_name(format);
+        return scene;
+    } catch (const std::bad_alloc&) {
+        return make_error(ErrorCode::LimitExceeded, "out of memory while decoding", ctx.at());
+    } catch (const std::exception& e) {
+        return make_error(ErrorCode::Internal, std::string("decoder threw: ") + e.what(), ctx.at());
+    }
+}
+
+Result<std::vector<EncodedFile>> write_simple_mesh(const Scene& scene, Format format,
+                                                   const WriteOptions& /*options*/,
+                                                   const std::string& main_name,
+                                                   Diagnostics& diagnostics) {
+    const char* what = upper_name(format);
+    try {
+        MESHPOST_ASSIGN_OR_RETURN(const Mesh mesh, flatten_scene(scene, what, diagnostics));
+        if (format == Format::Off) {
+            MESHPOST_ASSIGN_OR_RETURN(auto bytes, write_off_openmesh(mesh, diagnostics));
+            return std::vector<EncodedFile>{EncodedFile{"", std::move(bytes)}};
+        }
+        // Which channels each Draco encoder writes.
+        for (const AttributeChannel& ch : mesh.attributes) {
+            bool kept = false;
+            if (format == Format::Obj)
+                kept = (ch.kind == AttributeKind::Normal && ch.components == 3) ||
+                       (ch.kind == AttributeKind::TexCoord && ch.components == 2);
+            else if (format == Format::Ply)
+                kept = ch.kind == AttributeKind::Normal && ch.components == 3;
+            if (!kept)
+                diagnostics.push_back(Diagnostic{
+                    Diagnostic::Kind::Loss,
+                    std::string(what) + " output: attribute " + ch.name + " is not written",
+                    {main_name}});
+        }
+        Mesh trimmed = mesh;
+        std::erase_if(trimmed.attributes, [&](const AttributeChannel& ch) {
+            if (format == Format::Obj)
+                return !((ch.kind == AttributeKind::Normal && ch.components == 3) ||
+                         (ch.kind == AttributeKind::TexCoord && ch.components == 2));
+            if (format == Format::Ply)
+                return !(ch.kind == AttributeKind::Normal && ch.components == 3);
+            return true;
+        });
+        if (format == Format::Obj) report_obj_rounding(trimmed, main_name, diagnostics);
+        MESHPOST_ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> dm, mesh_to_draco(trimmed));
+        draco::EncoderBuffer out;
+        bool ok = false;
+        std::string message;
+        if (format == Format::Obj) {
+            draco::ObjEncoder enc;
+            ok = enc.EncodeToBuffer(*dm, &out);
+        } else if (format == Format::Ply) {
+            draco::PlyEncoder enc;
+            ok = enc.EncodeToBuffer(*dm, &out);
+        } else if (format == Format::Stl) {
+            draco::StlEncoder enc;
+            const draco::Status st = enc.EncodeToBuffer(*dm, &out);
+            ok = st.ok();
+            message = st.error_msg_string();
+        }
+        if (!ok)
+            return make_error(ErrorCode::Internal,
+                              std::string("Draco's ") + what + " encoder failed" +
+                                  (message.empty() ? std::string() : ": " + message),
+                              SourceLocation{main_name});
+        std::vector<std::uint8_t> bytes(out.data(), out.data() + out.size());
+        return std::vector<EncodedFile>{EncodedFile{"", std::move(bytes)}};
+    } catch (const std::bad_alloc&) {
+        return make_error(ErrorCode::LimitExceeded, "out of memory while encoding",
+                          SourceLocation{main_name});
+    } catch (const std::exception& e) {
+        return make_error(ErrorCode::Internal, std::string("encoder threw: ") + e.what(),
+                          SourceLocation{main_name});
+    }
+}
+
+}  // namespace meshpost::detail

@@ -1,0 +1,1065 @@
+// VRML97, X3D classic and X3D XML writers. The scene is re-emitted with its
+// hierarchy, DEF names (DEF/USE for shared shapes, nodes, materials, textures),
+// Transforms, an Appearance and a Material on every Shape (a shape without a
+// Material is drawn unlit, as a flat silhouette), `ccw TRUE`, the input's solid
+// and creaseAngle, and the attribute bindings as index fields and per-vertex
+// flags. Numbers are printed with std::to_chars shortest round trip.
+#include <charconv>
+#include <cmath>
+#include <map>
+#include <optional>
+#include <set>
+#include <string>
+#include <unordered_set>
+#include <vector>
+
+#include "io/formats.h"
+#include "io/x3d/vrml_passthrough.h"
+#include "io/x3d/vrml_tokenizer.h"
+
+namespace meshpost::detail {
+namespace {
+
+constexpr std::uint32_t kMaxWriteDepth = 1024;
+
+bool is_classic_verbatim(std::string_view f) { return f == "vrml" || f == "x3dv"; }
+
+// A valid VRML/X3D identifier from any name (glTF names may hold spaces, dots...).
+std::string vrml_name(std::string_view in) {
+    std::string out;
+    out.reserve(in.size());
+    for (const char ch : in) {
+        const unsigned char c = static_cast<unsigned char>(ch);
+        const bool bad = c <= 0x20 || c == '"' || c == '#' || c == '\'' || c == ',' || c == '.' ||
+                         c == '[' || c == '\\' || c == ']' || c == '{' || c == '}' || c == 0x7f ||
+                         c == '&' || c == '<' || c == '>';
+        out.push_back(bad ? '_' : ch);
+    }
+    if (!out.empty()) {
+        const char c = out[0];
+        if ((c >= '0' && c <= '9') || c == '+' || c == '-') out.insert(out.begin(), '_');
+    }
+    static const std::unordered_set<std::string_view> kReserved = {
+        "DEF",         "USE",          "NULL",      "TRUE",       "FALSE",          "PROTO",
+        "EXTERNPROTO", "ROUTE",        "TO",        "IS",         "eventIn",        "eventOut",
+        "field",       "exposedField", "inputOnly", "outputOnly", "initializeOnly", "inputOutput",
+        "IMPORT",      "EXPORT",       "AS",        "PROFILE",    "COMPONENT",      "META",
+        "UNIT"};
+    if (kReserved.count(out)) out.insert(out.begin(), '_');
+    return out;
+}
+
+std::array<double, 4> quaternion_to_axis_angle(const std::array<double, 4>& q) {
+    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (n == 0) return {0, 0, 1, 0};
+    double x = q[0] / n, y = q[1] / n, z = q[2] / n, w = q[3] / n;
+    if (w < 0) x = -x, y = -y, z = -z, w = -w;
+    const double s = std::sqrt(std::max(0.0, 1 - w * w));
+    if (s < 1e-15) return {0, 0, 1, 0};
+    return {x / s, y / s, z / s, 2 * std::acos(std::min(1.0, w))};
+}
+
+bool is_identity_rotation(const std::array<double, 4>& q) {
+    return q[0] == 0 && q[1] == 0 && q[2] == 0;
+}
+
+// three.js's VRMLLoader fails on a Background with groundColor but no groundAngle
+// (ECOSYSTEM.md 4), which VRML97 allows for one colour. Add the angles: one colour
+// becomes the same colour twice with groundAngle [ pi/2 ], n colours get n-1 evenly
+// spaced angles. Returns the text unchanged if nothing needs doing.
+std::string fix_background(const std::string& text, bool& changed) {
+    changed = false;
+    const ReadContext ctx{"verbatim", {}, nullptr, nullptr};
+    Tokenizer tok(text, ctx);
+    int depth = 0;
+    bool has_angle = false;
+    std::size_t color_begin = 0, color_end = 0;
+    std::vector<std::string> numbers;
+    bool found = false;
+    while (tok.advance() && tok.current().kind != TokenKind::End) {
+        const Token t = tok.current();
+        if (t.kind == TokenKind::LBrace || t.kind == TokenKind::LBracket)
+            ++depth;
+        else if (t.kind == TokenKind::RBrace || t.kind == TokenKind::RBracket)
+            --depth;
+        else if (depth == 1 && t.is("groundAngle"))
+            has_angle = true;
+        else if (depth == 1 && t.is("groundColor") && !found) {
+            found = true;
+            color_begin = t.offset;
+            if (!tok.advance()) return text;
+            if (tok.current().kind == TokenKind::LBracket) {
+                while (tok.advance() && tok.current().kind == TokenKind::Number)
+                    numbers.emplace_back(tok.current().text);
+                if (tok.current().kind != TokenKind::RBracket) return text;
+                color_end = tok.current().end();
+            } else {
+                for (int k = 0; k < 3 && tok.current().kind == TokenKind::Number; ++k) {
+                    numbers.emplace_back(tok.current().text);
+                    color_end = tok.current().end();
+                    if (k < 2 && !tok.advance()) return text;
+                }
+            }
+        }
+    }
+    const std::size_t colors = numbers.size() / 3;
+    if (!found || has_angle || colors == 0 || numbers.size() % 3 != 0) return text;
+    std::string field = "groundColor [ ";
+    for (std::size_t i = 0; i < numbers.size(); ++i)
+        field += numbers[i] + ((i % 3 == 2) ? ", " : " ");
+    std::string angles = "groundAngle [ ";
+    if (colors == 1) {
+        field += numbers[0] + " " + numbers[1] + " " + numbers[2] + " ";
+        angles += "1.5707964 ";
+    } else {
+        for (std::size_t k = 1; k < colors; ++k) {
+            char buf[32];
+            const auto r = std::to_chars(
+                buf, buf + sizeof buf, float(1.5707963267948966 * double(k) / double(colors - 1)));
+            angles.append(buf, r.ptr);
+            angles += ' ';
+        }
+    }
+    field += "] " + angles + "]";
+    changed = true;
+    return text.substr(0, color_begin) + field + text.substr(color_end);
+}
+
+// VRML97 and X3D classic name the interface declarations of PROTO, EXTERNPROTO and
+// Script differently; everything else a passthrough node holds is left alone.
+std::string convert_interface_keywords(const std::string& text, bool to_x3d) {
+    static const std::pair<std::string_view, std::string_view> kMap[] = {
+        {"eventIn", "inputOnly"},
+        {"eventOut", "outputOnly"},
+        {"field", "initializeOnly"},
+        {"exposedField", "inputOutput"},
+    };
+    const ReadContext ctx{"verbatim", {}, nullptr, nullptr};
+    Tokenizer tok(text, ctx);
+    std::string out;
+    std::size_t copied = 0;
+    while (tok.advance() && tok.current().kind != TokenKind::End) {
+        const Token& t = tok.current();
+        if (t.kind != TokenKind::Identifier) continue;
+        for (const auto& [vrml, x3d] : kMap) {
+            if (t.text != (to_x3d ? vrml : x3d)) continue;
+            out.append(text, copied, t.offset - copied);
+            out.append(to_x3d ? x3d : vrml);
+            copied = t.end();
+            break;
+        }
+    }
+    out.append(text, copied, std::string::npos);
+    return out;
+}
+
+// A passthrough Shape (Box, Text, ...) without a Material is drawn unlit, as a
+// flat silhouette (ECOSYSTEM.md 4): give it `appearance Appearance { material
+// Material { } }`, or a Material inside its Appearance.
+std::string add_default_material(const std::string& text, bool& changed) {
+    changed = false;
+    const ReadContext ctx{"verbatim", {}, nullptr, nullptr};
+    Tokenizer tok(text, ctx);
+    int depth = 0;
+    std::size_t shape_open = std::string::npos, appearance_open = std::string::npos;
+    bool has_appearance = false, has_material = false, appearance_node = false;
+    int after_appearance = 0;  // tokens since `appearance` at depth 1
+    while (tok.advance() && tok.current().kind != TokenKind::End) {
+        const Token t = tok.current();
+        if (after_appearance == 1) {
+            after_appearance = 0;
+            appearance_node = t.is("Appearance");
+            if (!appearance_node) return text;  // USE, DEF or NULL: leave it alone
+            if (!tok.advance() || tok.current().kind != TokenKind::LBrace) return text;
+            appearance_open = tok.current().end();
+            ++depth;
+            continue;
+        }
+        if (t.kind == TokenKind::LBrace || t.kind == TokenKind::LBracket) {
+            if (++depth == 1 && shape_open == std::string::npos) shape_open = t.end();
+        } else if (t.kind == TokenKind::RBrace || t.kind == TokenKind::RBracket) {
+            --depth;
+        } else if (depth == 1 && t.is("appearance")) {
+            has_appearance = true;
+            after_appearance = 1;
+        } else if (depth == 2 && appearance_open != std::string::npos && t.is("material")) {
+            has_material = true;
+        }
+    }
+    if (shape_open == std::string::npos) return text;  // USE
+    if (!has_appearance) {
+        changed = true;
+        return text.substr(0, shape_open) + " appearance Appearance { material Material { } }" +
+               text.substr(shape_open);
+    }
+    if (appearance_node && !has_material && appearance_open != std::string::npos) {
+        changed = true;
+        return text.substr(0, appearance_open) + " material Material { }" +
+               text.substr(appearance_open);
+    }
+    return text;
+}
+
+class Writer {
+public:
+    Writer(const Scene& scene, Format format, const WriteOptions& options, Diagnostics& diagnostics)
+        : scene_(scene),
+          format_(format),
+          xml_(format == Format::X3d),
+          x3d_(format != Format::Vrml),
+          options_(options),
+          diagnostics_(diagnostics) {}
+
+    Result<std::string> run() {
+        count_references();
+        header();
+        std::vector<std::uint32_t> roots = scene_.roots;
+        if (roots.empty() && !scene_.shapes.empty()) {
+            for (std::uint32_t s = 0; s < scene_.shapes.size(); ++s) loose_shapes_.push_back(s);
+            loss("the scene has shapes but no nodes; each shape is written at the top level");
+        }
+        for (const std::uint32_t r : roots) MESHPOST_TRY(node(r, 0));
+        for (const std::uint32_t s : loose_shapes_) shape(s, 0);
+        footer();
+        return std::move(out_);
+    }
+
+private:
+    // ---- output primitives ----------------------------------------------------
+    void put(std::string_view s) { out_.append(s); }
+    void put(float v) {
+        char buf[32];
+        const auto r = std::to_chars(buf, buf + sizeof buf, v);
+        out_.append(buf, r.ptr);
+    }
+    void put_double(double v) {
+        char buf[40];
+        const auto r = std::to_chars(buf, buf + sizeof buf, v);
+        out_.append(buf, r.ptr);
+    }
+    void put_int(std::int64_t v) {
+        char buf[24];
+        const auto r = std::to_chars(buf, buf + sizeof buf, v);
+        out_.append(buf, r.ptr);
+    }
+    void indent(std::uint32_t depth) { out_.append(2 * std::min<std::uint32_t>(depth, 64), ' '); }
+    void loss(std::string message) {
+        diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Loss, std::move(message), {}});
+    }
+    void put_bool(bool b) { put(xml_ ? (b ? "true" : "false") : (b ? "TRUE" : "FALSE")); }
+
+    void put_escaped_string(std::string_view s) {  // classic SFString body
+        for (const char c : s) {
+            if (c == '"' || c == '\\') out_.push_back('\\');
+            out_.push_back(c);
+        }
+    }
+    void put_xml_escaped(std::string_view s) {
+        for (const char c : s) {
+            switch (c) {
+                case '&':
+                    put("&amp;");
+                    break;
+                case '<':
+                    put("&lt;");
+                    break;
+                case '>':
+                    put("&gt;");
+                    break;
+                case '"':
+                    put("&quot;");
+                    break;
+                case '\'':
+                    put("&apos;");
+                    break;
+                default:
+                    out_.push_back(c);
+            }
+        }
+    }
+
+    // Opens a node: classic `DEF n Type {`, XML `<Type DEF='n'`. `field` is the
+    // classic field name (or "" in a children list) and the XML containerField.
+    void open_node(std::string_view type, const std::string& def, std::uint32_t depth,
+                   std::string_view field = {}) {
+        indent(depth);
+        if (xml_) {
+            put("<");
+            put(type);
+            if (!def.empty()) {
+                put(" DEF='");
+                put_xml_escaped(def);
+                put("'");
+            }
+            (void)field;
+            return;
+        }
+        if (!field.empty()) {
+            put(field);
+            put(" ");
+        }
+        if (!def.empty()) {
+            put("DEF ");
+            put(def);
+            put(" ");
+        }
+        put(type);
+        put(" {\n");
+    }
+    // XML: ends the attribute list of an element that has child elements.
+    void begin_content() {
+        if (xml_) put(">\n");
+    }
+    void close_node(std::string_view type, std::uint32_t depth, bool has_content) {
+        if (xml_) {
+            if (has_content) {
+                indent(depth);
+                put("</");
+                put(type);
+                put(">\n");
+            } else {
+                put("/>\n");
+            }
+            return;
+        }
+        indent(depth);
+        put("}\n");
+    }
+    void use_node(std::string_view type, const std::string& name, std::uint32_t depth,
+                  std::string_view field = {}) {
+        indent(depth);
+        if (xml_) {
+            put("<");
+            put(type);
+            put(" USE='");
+            put_xml_escaped(name);
+            put("'/>\n");
+            return;
+        }
+        if (!field.empty()) {
+            put(field);
+            put(" ");
+        }
+        put("USE ");
+        put(name);
+        put("\n");
+    }
+
+    // A scalar/vector field: classic `name v v v`, XML ` name='v v v'`.
+    template <class F>
+    void field(std::string_view name, std::uint32_t depth, F&& value) {
+        if (xml_) {
+            put(" ");
+            put(name);
+            put("='");
+            value();
+            put("'");
+            return;
+        }
+        indent(depth);
+        put(name);
+        put(" ");
+        value();
+        put("\n");
+    }
+    void field_doubles(std::string_view name, std::uint32_t depth, const double* v, std::size_t n) {
+        field(name, depth, [&] {
+            for (std::size_t i = 0; i < n; ++i) {
+                if (i) put(" ");
+                put_double(v[i]);
+            }
+        });
+    }
+    void field_floats(std::string_view name, std::uint32_t depth, const float* v, std::size_t n) {
+        field(name, depth, [&] {
+            for (std::size_t i = 0; i < n; ++i) {
+                if (i) put(" ");
+                put(v[i]);
+            }
+        });
+    }
+
+    // An MF field of numbers. Classic: `name [\n a b c,\n ... ]`.
+    template <class F>
+    void mf_field(std::string_view name, std::uint32_t depth, std::size_t rows, F&& row) {
+        if (xml_) {
+            put(" ");
+            put(name);
+            put("='");
+            for (std::size_t r = 0; r < rows; ++r) {
+                if (r) put(", ");
+                row(r);
+            }
+            put("'");
+            return;
+        }
+        indent(depth);
+        put(name);
+        put(" [\n");
+        for (std::size_t r = 0; r < rows; ++r) {
+            indent(depth + 1);
+            row(r);
+            put(r + 1 < rows ? ",\n" : "\n");
+        }
+        indent(depth);
+        put("]\n");
+    }
+    void mf_values(std::string_view name, std::uint32_t depth, const std::vector<float>& values,
+                   std::size_t components, std::size_t take = 0) {
+        const std::size_t rows = values.size() / components;
+        take = take ? take : components;
+        mf_field(name, depth, rows, [&](std::size_t r) {
+            for (std::size_t k = 0; k < take; ++k) {
+                if (k) put(" ");
+                put(values[r * components + k]);
+            }
+        });
+    }
+    // One index list per face, each ended by -1.
+    void mf_face_indices(std::string_view name, std::uint32_t depth,
+                         const std::vector<std::uint32_t>& idx, std::size_t per_face) {
+        const std::size_t rows = per_face ? idx.size() / per_face : 0;
+        if (xml_) {
+            put(" ");
+            put(name);
+            put("='");
+            for (std::size_t r = 0; r < rows; ++r) {
+                if (r) put(" ");
+                for (std::size_t k = 0; k < per_face; ++k) {
+                    put_int(idx[r * per_face + k]);
+                    put(" ");
+                }
+                put("-1");
+            }
+            put("'");
+            return;
+        }
+        indent(depth);
+        put(name);
+        put(" [\n");
+        for (std::size_t r = 0; r < rows; ++r) {
+            indent(depth + 1);
+            for (std::size_t k = 0; k < per_face; ++k) {
+                put_int(idx[r * per_face + k]);
+                put(" ");
+            }
+            put("-1\n");
+        }
+        indent(depth);
+        put("]\n");
+    }
+    // Index list without separators (per-face colorIndex / normalIndex).
+    void mf_plain_indices(std::string_view name, std::uint32_t depth,
+                          const std::vector<std::uint32_t>& idx) {
+        if (xml_) {
+            put(" ");
+            put(name);
+            put("='");
+        } else {
+            indent(depth);
+            put(name);
+            put(" [\n");
+            indent(depth + 1);
+        }
+        for (std::size_t i = 0; i < idx.size(); ++i) {
+            if (i) put((!xml_ && i % 16 == 0) ? "\n" : " ");
+            if (!xml_ && i && i % 16 == 0) indent(depth + 1);
+            put_int(idx[i]);
+        }
+        if (xml_) {
+            put("'");
+        } else {
+            put("\n");
+            indent(depth);
+            put("]\n");
+        }
+    }
+
+    // ---- structure ----------------------------------------------------------
+    void header() {
+        bool verbatim = false;
+        for (const Node& n : scene_.nodes)
+            if (!n.verbatim.empty()) verbatim = true;
+        const char* profile = verbatim ? "Immersive" : "Interchange";
+        if (xml_) {
+            put("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+            put("<X3D profile='");
+            put(profile);
+            put("' version='3.3'>\n<head>\n<meta name='generator' content='");
+            put_xml_escaped(options_.generator);
+            put("'/>\n");
+            if (!scene_.header_comment.empty()) {
+                put("<meta name='description' content='");
+                put_xml_escaped(scene_.header_comment);
+                put("'/>\n");
+            }
+            put("</head>\n<Scene>\n");
+            return;
+        }
+        put(x3d_ ? "#X3D V3.3 utf8\n" : "#VRML V2.0 utf8\n");
+        put("# written by ");
+        put_comment(options_.generator);
+        put("\n");
+        if (!scene_.header_comment.empty()) {
+            put("# ");
+            put_comment(scene_.header_comment);
+            put("\n");
+        }
+        if (x3d_) {
+            put("PROFILE ");
+            put(profile);
+            put("\n");
+        }
+        put("\n");
+    }
+    void put_comment(std::string_view s) {
+        for (const char c : s) out_.push_back(c == '\n' || c == '\r' ? ' ' : c);
+    }
+    void footer() {
+        if (xml_) put("</Scene>\n</X3D>\n");
+    }
+
+    void count_references() {
+        node_refs_.assign(scene_.nodes.size(), 0);
+        shape_refs_.assign(scene_.shapes.size(), 0);
+        material_refs_.assign(scene_.materials.size(), 0);
+        for (const std::uint32_t r : scene_.roots)
+            if (r < node_refs_.size()) ++node_refs_[r];
+        for (const Node& n : scene_.nodes) {
+            for (const std::uint32_t c : n.children)
+                if (c < node_refs_.size()) ++node_refs_[c];
+            for (const std::uint32_t s : n.shapes)
+                if (s < shape_refs_.size()) ++shape_refs_[s];
+        }
+        for (const Shape& s : scene_.shapes)
+            if (s.material >= 0 && static_cast<std::size_t>(s.material) < material_refs_.size())
+                ++material_refs_[static_cast<std::size_t>(s.material)];
+        node_names_.assign(scene_.nodes.size(), {});
+        shape_names_.assign(scene_.shapes.size(), {});
+        material_names_.assign(scene_.materials.size(), {});
+        texture_names_.assign(scene_.textures.size(), {});
+        node_emitted_.assign(scene_.nodes.size(), false);
+        node_open_.assign(scene_.nodes.size(), false);
+        shape_emitted_.assign(scene_.shapes.size(), false);
+        material_emitted_.assign(scene_.materials.size(), false);
+        texture_emitted_.assign(scene_.textures.size(), false);
+    }
+
+    // A DEF name; shared things get one that is unique in this file.
+    std::string def_name(const std::string& name, bool shared, const char* prefix,
+                         std::size_t index) {
+        std::string n = vrml_name(name);
+        if (shared) {
+            if (n.empty()) n = std::string("meshpost_") + prefix + std::to_string(index);
+            std::string base = n;
+            for (int k = 1; used_names_.count(n); ++k) n = base + "_" + std::to_string(k);
+        }
+        if (!n.empty()) used_names_.insert(n);
+        return n;
+    }
+
+    Status node(std::uint32_t index, std::uint32_t depth) {
+        if (index >= scene_.nodes.size())
+            return make_error(ErrorCode::Internal,
+                              "node index " + std::to_string(index) + " is out of range");
+        if (depth > kMaxWriteDepth)
+            return make_error(ErrorCode::LimitExceeded,
+                              "scene nesting deeper than " + std::to_string(kMaxWriteDepth));
+        const Node& n = scene_.nodes[index];
+        if (node_open_[index])
+            return make_error(ErrorCode::InvalidMesh,
+                              "node " + n.name + " contains itself (a cycle)");
+        if (!n.verbatim.empty()) {
+            const bool same =
+                xml_ ? n.verbatim_format == "x3d" : is_classic_verbatim(n.verbatim_format);
+            const bool x3d_statement = n.kind == "COMPONENT" || n.kind == "META" ||
+                                       n.kind == "UNIT" || n.kind == "IMPORT" || n.kind == "EXPORT";
+            std::optional<std::string> converted;
+            if (!same && !x3d_statement) {
+                if (xml_ && is_classic_verbatim(n.verbatim_format))
+                    converted = classic_to_xml(n.verbatim);
+                if (!xml_ && n.verbatim_format == "x3d")
+                    converted = xml_to_classic(n.verbatim, !x3d_);
+            }
+            if ((!same && !converted) || (x3d_statement && !x3d_)) {
+                loss(n.kind + (n.name.empty() ? "" : " " + n.name) + " (" + n.verbatim_format +
+                     " source) cannot be written as " + to_string(format_) + "; dropped");
+                return Ok{};
+            }
+            indent(depth);
+            if (xml_) {
+                put(converted ? *converted : n.verbatim);
+            } else {
+                std::string text = converted ? *converted
+                                   : n.verbatim_format != (x3d_ ? "x3dv" : "vrml")
+                                       ? convert_interface_keywords(n.verbatim, x3d_)
+                                       : n.verbatim;
+                bool changed = false;
+                if (n.kind == "Background" || n.kind == "TextureBackground") {
+                    text = fix_background(text, changed);
+                    if (changed)
+                        diagnostics_.push_back(
+                            Diagnostic{Diagnostic::Kind::Repair,
+                                       n.kind + " groundColor without groundAngle: angles "
+                                                "added (three.js VRMLLoader needs them)",
+                                       {}});
+                } else if (n.kind == "Shape") {
+                    text = add_default_material(text, changed);
+                    if (changed)
+                        diagnostics_.push_back(
+                            Diagnostic{Diagnostic::Kind::Repair,
+                                       "a passthrough Shape without Material got a default "
+                                       "one (viewers draw it unlit otherwise)",
+                                       {}});
+                }
+                put(text);
+            }
+            put("\n");
+            return Ok{};
+        }
+        if (node_emitted_[index] && !node_names_[index].empty()) {
+            use_node(node_type(n), node_names_[index], depth);
+            return Ok{};
+        }
+        // A lone Shape node stands for its shape (DEF/USE decided per shape).
+        if (n.kind == "Shape" && n.shapes.size() == 1 && n.children.empty() &&
+            n.transform.is_identity()) {
+            shape(n.shapes[0], depth);
+            return Ok{};
+        }
+        const std::string type = node_type(n);
+        node_emitted_[index] = true;
+        node_names_[index] = def_name(n.name, node_refs_[index] > 1, "node", index);
+        open_node(type, node_names_[index], depth);
+        if (type == "Transform") transform_fields(n.transform, depth + 1);
+        if (!n.extra_fields.empty()) {
+            if (!xml_ && is_classic_verbatim(n.verbatim_format) && type == n.kind) {
+                indent(depth + 1);
+                put(n.extra_fields);
+                put("\n");
+            } else if (xml_ && n.verbatim_format == "x3d" && type == n.kind) {
+                put(" ");
+                put(n.extra_fields);
+            } else if (const auto moved = convert_extra_fields(n, type); moved && type == n.kind) {
+                if (!xml_) indent(depth + 1);
+                put(*moved);
+                if (!xml_) put("\n");
+            } else {
+                loss(n.kind + (n.name.empty() ? "" : " " + n.name) + " fields '" +
+                     n.extra_fields.substr(0, 60) + "' cannot be written as " + to_string(format_));
+            }
+        }
+        const bool content = !n.shapes.empty() || !n.children.empty();
+        begin_content();
+        const char* children = "children";
+        if (!x3d_ && type == "Switch") children = "choice";
+        if (!x3d_ && type == "LOD") children = "level";
+        if (content && !xml_) {
+            indent(depth + 1);
+            put(children);
+            put(" [\n");
+        }
+        node_open_[index] = true;
+        for (const std::uint32_t s : n.shapes) shape(s, depth + 2);
+        for (const std::uint32_t c : n.children) {
+            const Status st = node(c, depth + 2);
+            if (!st) {
+                node_open_[index] = false;
+                return st;
+            }
+        }
+        node_open_[index] = false;
+        if (content && !xml_) {
+            indent(depth + 1);
+            put("]\n");
+        }
+        close_node(type, depth, true);
+        return Ok{};
+    }
+
+    // Extra fields in the other encoding, converted through a one-node document.
+    std::optional<std::string> convert_extra_fields(const Node& n, const std::string& type) const {
+        if (xml_ && is_classic_verbatim(n.verbatim_format)) {
+            const auto x = classic_to_xml(type + " { " + n.extra_fields + " }");
+            if (!x || !x->ends_with("/>") || x->size() < type.size() + 3) return std::nullopt;
+            return x->substr(type.size() + 1, x->size() - type.size() - 3);  // " a='v' ..."
+        }
+        if (!xml_ && n.verbatim_format == "x3d") {
+            const auto c = xml_to_classic("<" + type + " " + n.extra_fields + "/>", !x3d_);
+            if (!c || !c->ends_with(" }") || c->size() < type.size() + 4) return std::nullopt;
+            return c->substr(type.size() + 3, c->size() - type.size() - 5);  // "a v ..."
+        }
+        return std::nullopt;
+    }
+
+    std::string node_type(const Node& n) const {
+        const std::string& k = n.kind;
+        const bool identity = n.transform.is_identity();
+        if (k == "Group" || k == "StaticGroup") return identity ? "Group" : "Transform";
+        if (k == "Collision" || k == "Anchor" || k == "Billboard" || k == "Switch" || k == "LOD") {
+            if (!identity) return "Transform";
+            const bool fields_ok =
+                n.extra_fields.empty() || (!xml_ && is_classic_verbatim(n.verbatim_format)) ||
+                (xml_ && n.verbatim_format == "x3d") || convert_extra_fields(n, k).has_value();
+            return fields_ok ? k : "Group";
+        }
+        return "Transform";
+    }
+
+    void transform_fields(const Transform& t, std::uint32_t depth) {
+        Transform tr = t;
+        if (t.matrix) tr = decompose(*t.matrix);
+        if (tr.translation != std::array<double, 3>{0, 0, 0})
+            field_doubles("translation", depth, tr.translation.data(), 3);
+        if (!is_identity_rotation(tr.rotation)) {
+            const auto aa = quaternion_to_axis_angle(tr.rotation);
+            field_doubles("rotation", depth, aa.data(), 4);
+        }
+        if (tr.scale != std::array<double, 3>{1, 1, 1})
+            field_doubles("scale", depth, tr.scale.data(), 3);
+        if (!is_identity_rotation(tr.scale_orientation)) {
+            const auto aa = quaternion_to_axis_angle(tr.scale_orientation);
+            field_doubles("scaleOrientation", depth, aa.data(), 4);
+        }
+        if (tr.center != std::array<double, 3>{0, 0, 0})
+            field_doubles("center", depth, tr.center.data(), 3);
+    }
+
+    // T * R * S from a column-major matrix (no shear); reports what does not fit.
+    Transform decompose(const std::array<double, 16>& m) {
+        Transform t;
+        t.translation = {m[12], m[13], m[14]};
+        double s[3];
+        for (int c = 0; c < 3; ++c)
+            s[c] = std::sqrt(m[4 * c] * m[4 * c] + m[4 * c + 1] * m[4 * c + 1] +
+                             m[4 * c + 2] * m[4 * c + 2]);
+        const double det = m[0] * (m[5] * m[10] - m[9] * m[6]) -
+                           m[4] * (m[1] * m[10] - m[9] * m[2]) + m[8] * (m[1] * m[6] - m[5] * m[2]);
+        if (det < 0) s[0] = -s[0];
+        t.scale = {s[0], s[1], s[2]};
+        if (s[0] == 0 || s[1] == 0 || s[2] == 0) {
+            loss("a singular transform matrix is written as translation and scale only");
+            return t;
+        }
+        double r[9];
+        for (int c = 0; c < 3; ++c)
+            for (int k = 0; k < 3; ++k) r[3 * c + k] = m[4 * c + k] / s[c];
+        // Rotation matrix (column-major r[3c+k] = R(k,c)) to quaternion.
+        const double tr = r[0] + r[4] + r[8];
+        double x, y, z, w;
+        if (tr > 0) {
+            const double q = std::sqrt(tr + 1) * 2;
+            w = q / 4, x = (r[5] - r[7]) / q, y = (r[6] - r[2]) / q, z = (r[1] - r[3]) / q;
+        } else if (r[0] > r[4] && r[0] > r[8]) {
+            const double q = std::sqrt(1 + r[0] - r[4] - r[8]) * 2;
+            w = (r[5] - r[7]) / q, x = q / 4, y = (r[3] + r[1]) / q, z = (r[6] + r[2]) / q;
+        } else if (r[4] > r[8]) {
+            const double q = std::sqrt(1 + r[4] - r[0] - r[8]) * 2;
+            w = (r[6] - r[2]) / q, x = (r[3] + r[1]) / q, y = q / 4, z = (r[7] + r[5]) / q;
+        } else {
+            const double q = std::sqrt(1 + r[8] - r[0] - r[4]) * 2;
+            w = (r[1] - r[3]) / q, x = (r[6] + r[2]) / q, y = (r[7] + r[5]) / q, z = q / 4;
+        }
+        t.rotation = {x, y, z, w};
+        const auto back = t.to_matrix();
+        double err = 0, mag = 0;
+        for (int i = 0; i < 16; ++i)
+            err = std::max(err, std::abs(back[i] - m[i])), mag = std::max(mag, std::abs(m[i]));
+        if (err > 1e-6 * std::max(1.0, mag))
+            loss("a sheared transform matrix is approximated by translation, rotation and scale");
+        return t;
+    }
+
+    // ---- shapes -------------------------------------------------------------
+    void shape(std::uint32_t index, std::uint32_t depth) {
+        if (index >= scene_.shapes.size()) return;
+        const Shape& s = scene_.shapes[index];
+        if (shape_emitted_[index]) {
+            use_node("Shape", shape_names_[index], depth);
+            return;
+        }
+        shape_emitted_[index] = true;
+        shape_names_[index] = def_name(s.name, shape_refs_[index] > 1, "shape", index);
+        open_node("Shape", shape_names_[index], depth);
+        begin_content();
+        appearance(s, depth + 1);
+        geometry(s, depth + 1);
+        close_node("Shape", depth, true);
+    }
+
+    bool same_vrml_material(const Material& a, const Material& b) const {
+        return a.base_color == b.base_color && a.emissive == b.emissive &&
+               a.specular == b.specular && a.ambient_intensity == b.ambient_intensity &&
+               a.shininess == b.shininess;
+    }
+
+    void appearance(const Shape& s, std::uint32_t depth) {
+        open_node("Appearance", {}, depth, "appearance");
+        begin_content();
+        static const Material kDefault{};
+        const bool has =
+            s.material >= 0 && static_cast<std::size_t>(s.material) < scene_.materials.size();
+        const std::size_t mi = has ? static_cast<std::size_t>(s.material) : 0;
+        const Material& m = has ? scene_.materials[mi] : kDefault;
+        material(m, has ? static_cast<std::int64_t>(mi) : -1, depth + 1);
+        if (m.base_color_texture >= 0 &&
+            static_cast<std::size_t>(m.base_color_texture) < scene_.textures.size())
+            texture(static_cast<std::size_t>(m.base_color_texture), depth + 1);
+        if (m.texture_transform) texture_transform(*m.texture_transform, depth + 1);
+        close_node("Appearance", depth, true);
+    }
+
+    void material(const Material& m, std::int64_t index, std::uint32_t depth) {
+        if (index >= 0) {
+            const std::size_t i = static_cast<std::size_t>(index);
+            if (material_emitted_[i] && !material_names_[i].empty()) {
+                use_node("Material", material_names_[i], depth, "material");
+                return;
+            }
+            // A copy of an already written Material (same DEF name and values): USE it.
+            const std::string name = vrml_name(m.name);
+            if (!name.empty()) {
+                const auto it = material_by_name_.find(name);
+                if (it != material_by_name_.end() &&
+                    same_vrml_material(scene_.materials[it->second], m)) {
+                    use_node("Material", material_names_[it->second], depth, "material");
+                    return;
+                }
+            }
+            material_emitted_[i] = true;
+            const bool first = name.empty() || !material_by_name_.count(name);
+            material_names_[i] =
+                first ? def_name(m.name, material_refs_[i] > 1, "material", i) : std::string();
+            if (first && !material_names_[i].empty()) material_by_name_[material_names_[i]] = i;
+        }
+        open_node("Material",
+                  index >= 0 ? material_names_[static_cast<std::size_t>(index)] : std::string(),
+                  depth, "material");
+        field_floats("diffuseColor", depth + 1, m.base_color.data(), 3);
+        if (m.base_color[3] != 1.0f) {
+            const float t = 1.0f - m.base_color[3];
+            field_floats("transparency", depth + 1, &t, 1);
+        }
+        if (m.emissive != std::array<float, 3>{0, 0, 0})
+            field_floats("emissiveColor", depth + 1, m.emissive.data(), 3);
+        if (m.specular != std::array<float, 3>{0, 0, 0})
+            field_floats("specularColor", depth + 1, m.specular.data(), 3);
+        if (m.ambient_intensity != 0.2f)
+            field_floats("ambientIntensity", depth + 1, &m.ambient_intensity, 1);
+        if (m.shininess != 0.2f) field_floats("shininess", depth + 1, &m.shininess, 1);
+        close_node("Material", depth, false);
+    }
+
+    void texture(std::size_t index, std::uint32_t depth) {
+        const Texture& t = scene_.textures[index];
+        if (texture_emitted_[index] && !texture_names_[index].empty()) {
+            use_node("ImageTexture", texture_names_[index], depth, "texture");
+            return;
+        }
+        if (t.uri.empty()) {
+            loss("texture " + t.name + " is embedded (no uri) and cannot be referenced from " +
+                 to_string(format_));
+            return;
+        }
+        texture_emitted_[index] = true;
+        texture_names_[index] = def_name(t.name, true, "texture", index);
+        open_node("ImageTexture", texture_names_[index], depth, "texture");
+        field("url", depth + 1, [&] {
+            put("\"");
+            if (xml_)
+                put_xml_escaped(t.uri);
+            else
+                put_escaped_string(t.uri);
+            put("\"");
+        });
+        if (!t.repeat_s) field("repeatS", depth + 1, [&] { put_bool(false); });
+        if (!t.repeat_t) field("repeatT", depth + 1, [&] { put_bool(false); });
+        close_node("ImageTexture", depth, false);
+    }
+
+    // Matrix (column-major 3x3) -> VRML TextureTransform with center 0:
+    // M = S * R * T  (VRML97 6.53 with C = 0).
+    void texture_transform(const std::array<float, 9>& m, std::uint32_t depth) {
+        const double l00 = m[0], l10 = m[1], l01 = m[3], l11 = m[4], tx = m[6], ty = m[7];
+        const double sx = std::hypot(l00, l01), sy = std::hypot(l10, l11);
+        if (sx == 0 || sy == 0) {
+            loss("a singular texture transform cannot be written");
+            return;
+        }
+        const double angle = std::atan2(-l01, l00);
+        const double c = std::cos(angle), s = std::sin(angle);
+        // Check the form S * R (rows orthogonal and matching the angle).
+        if (std::abs(l10 - sy * s) > 1e-5 * sy || std::abs(l11 - sy * c) > 1e-5 * sy)
+            loss("a texture transform with shear is approximated");
+        const double det = l00 * l11 - l01 * l10;
+        const double t0 = (l11 * tx - l01 * ty) / det, t1 = (-l10 * tx + l00 * ty) / det;
+        open_node("TextureTransform", {}, depth, "textureTransform");
+        const double tr[2] = {t0, t1}, sc[2] = {sx, sy};
+        if (tr[0] != 0 || tr[1] != 0) field_doubles("translation", depth + 1, tr, 2);
+        if (angle != 0) field_doubles("rotation", depth + 1, &angle, 1);
+        if (sx != 1 || sy != 1) field_doubles("scale", depth + 1, sc, 2);
+        close_node("TextureTransform", depth, false);
+    }
+
+    void coordinate(const Shape& s, std::uint32_t depth) {
+        const std::string name = vrml_name(s.coord_name);
+        if (!name.empty()) {
+            const auto it = coord_by_name_.find(name);
+            if (it != coord_by_name_.end()) {
+                if (*it->second == s.mesh.positions) {
+                    use_node("Coordinate", name, depth, "coord");
+                    return;
+                }
+            }
+        }
+        const bool def = !name.empty() && !coord_by_name_.count(name) && !used_names_.count(name);
+        if (def) {
+            coord_by_name_[name] = &s.mesh.positions;
+            used_names_.insert(name);
+        }
+        open_node("Coordinate", def ? name : std::string(), depth, "coord");
+        const auto& p = s.mesh.positions;
+        mf_field("point", depth + 1, p.size(), [&](std::size_t i) {
+            put(p[i].x);
+            put(" ");
+            put(p[i].y);
+            put(" ");
+            put(p[i].z);
+        });
+        close_node("Coordinate", depth, false);
+    }
+
+    void geometry(const Shape& s, std::uint32_t depth) {
+        const Mesh& mesh = s.mesh;
+        if (s.mode == PrimitiveMode::Points) {
+            open_node("PointSet", {}, depth, "geometry");
+            begin_content();
+            coordinate(s, depth + 1);
+            close_node("PointSet", depth, true);
+            if (!mesh.attributes.empty())
+                loss("attributes of point shape " + s.name + " are not written");
+            return;
+        }
+        if (s.mode == PrimitiveMode::Lines) {
+            open_node("IndexedLineSet", {}, depth, "geometry");
+            mf_face_indices("coordIndex", depth + 1, mesh.indices, 2);
+            begin_content();
+            coordinate(s, depth + 1);
+            close_node("IndexedLineSet", depth, true);
+            if (!mesh.attributes.empty())
+                loss("attributes of line shape " + s.name + " are not written");
+            return;
+        }
+        open_node("IndexedFaceSet", {}, depth, "geometry");
+        field("ccw", depth + 1, [&] { put_bool(true); });
+        field("solid", depth + 1, [&] { put_bool(s.solid); });
+        if (s.crease_angle) field_floats("creaseAngle", depth + 1, &*s.crease_angle, 1);
+        const AttributeChannel* normal = nullptr;
+        const AttributeChannel* color = nullptr;
+        const AttributeChannel* texcoord = nullptr;
+        for (const AttributeChannel& a : mesh.attributes) {
+            if (a.kind == AttributeKind::Normal && !normal && a.components == 3)
+                normal = &a;
+            else if (a.kind == AttributeKind::Color && !color &&
+                     (a.components == 3 || a.components == 4))
+                color = &a;
+            else if (a.kind == AttributeKind::TexCoord && !texcoord && a.components == 2)
+                texcoord = &a;
+            else
+                loss("attribute " + a.name + " of shape " + s.name + " has no place in " +
+                     to_string(format_));
+        }
+        // In XML the index fields are attributes: write them before the child elements.
+        std::vector<std::uint32_t> expanded;
+        if (texcoord && texcoord->binding == Binding::PerFace) {
+            expanded.reserve(3 * texcoord->indices.size());
+            for (const std::uint32_t v : texcoord->indices)
+                expanded.insert(expanded.end(), {v, v, v});
+        }
+        auto index_fields = [&](const AttributeChannel* a, const char* index_name,
+                                const char* per_vertex_name) {
+            if (!a) return;
+            if (per_vertex_name)
+                field(per_vertex_name, depth + 1,
+                      [&] { put_bool(a->binding != Binding::PerFace); });
+            if (a->binding == Binding::PerCorner)
+                mf_face_indices(index_name, depth + 1, a->indices, 3);
+            else if (a->binding == Binding::PerFace) {
+                if (per_vertex_name)
+                    mf_plain_indices(index_name, depth + 1, a->indices);
+                else
+                    mf_face_indices(index_name, depth + 1, expanded, 3);
+            }
+        };
+        if (xml_) {
+            mf_face_indices("coordIndex", depth + 1, mesh.indices, 3);
+            index_fields(normal, "normalIndex", "normalPerVertex");
+            index_fields(color, "colorIndex", "colorPerVertex");
+            index_fields(texcoord, "texCoordIndex", nullptr);
+            begin_content();
+            coordinate(s, depth + 1);
+        } else {
+            coordinate(s, depth + 1);
+            mf_face_indices("coordIndex", depth + 1, mesh.indices, 3);
+            index_fields(normal, "normalIndex", "normalPerVertex");
+            index_fields(color, "colorIndex", "colorPerVertex");
+            index_fields(texcoord, "texCoordIndex", nullptr);
+        }
+        if (normal) {
+            open_node("Normal", {}, depth + 1, "normal");
+            mf_values("vector", depth + 2, normal->values, 3);
+            close_node("Normal", depth + 1, false);
+        }
+        if (color) {
+            const bool rgba = color->components == 4 && x3d_;
+            if (color->components == 4 && !x3d_)
+                loss("colour alpha of shape " + s.name + " is not written in VRML97");
+            open_node(rgba ? "ColorRGBA" : "Color", {}, depth + 1, "color");
+            mf_values("color", depth + 2, color->values, color->components, rgba ? 4 : 3);
+            close_node(rgba ? "ColorRGBA" : "Color", depth + 1, false);
+        }
+        if (texcoord) {
+            open_node("TextureCoordinate", {}, depth + 1, "texCoord");
+            mf_values("point", depth + 2, texcoord->values, 2);
+            close_node("TextureCoordinate", depth + 1, false);
+        }
+        close_node("IndexedFaceSet", depth, true);
+    }
+
+    const Scene& scene_;
+    Format format_;
+    bool xml_, x3d_;
+    const WriteOptions& options_;
+    Diagnostics& diagnostics_;
+    std::string out_;
+    std::vector<std::uint32_t> loose_shapes_;
+    std::vector<std::uint32_t> node_refs_, shape_refs_, material_refs_;
+    std::vector<std::string> node_names_, shape_names_, material_names_, texture_names_;
+    std::vector<bool> node_emitted_, node_open_, shape_emitted_, material_emitted_,
+        texture_emitted_;
+    std::set<std::string> used_names_;
+    std::map<std::string, std::size_t> material_by_name_;
+    std::map<std::string, const std::vector<Vec3f>*> coord_by_name_;
+};
+
+}  // namespace
+
+Result<std::vector<EncodedFile>> write_vrml(const Scene& scene, Format format,
+                                            const WriteOptions& options,
+                                            const std::string& main_name,
+                                            Diagnostics& diagnostics) {
+    (void)main_name;
+    if (format != Format::Vrml && format != Format::X3d && format != Format::X3dv)
+        return make_error(ErrorCode::Usage, "write_vrml needs a VRML or X3D format");
+    try {
+        Writer writer(scene, format, options, diagnostics);
+        MESHPOST_ASSIGN_OR_RETURN(std::string text, writer.run());
+        std::vector<EncodedFile> files(1);
+        files[0].bytes.assign(text.begin(), text.end());
+        return files;
+    } catch (const std::bad_alloc&) {
+        return make_error(ErrorCode::LimitExceeded, "out of memory while writing");
+    }
+}
+
+}  // namespace meshpost::detail

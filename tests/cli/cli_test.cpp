@@ -1,0 +1,361 @@
+// The real meshpost binary: exit codes, messages, pipes, atomic output, batch,
+// shards, determinism across -j, and the --report schema.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+
+#include "meshpost/io.h"
+
+namespace fs = std::filesystem;
+using namespace meshpost;
+
+namespace {
+
+struct CliRun {
+    int code = -1;
+    std::string out, err;
+};
+
+// Runs a shell command line with the binary substituted for "meshpost".
+CliRun sh(const std::string& cmdline) {
+    static int counter = 0;
+    const fs::path dir = fs::temp_directory_path();
+    const std::string base =
+        "meshpost_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++);
+    const fs::path out = dir / (base + ".out"), err = dir / (base + ".err");
+    std::string cmd = cmdline;
+    for (std::size_t p = 0; (p = cmd.find("meshpost ", p)) != std::string::npos;) {
+        if (p > 0 && cmd[p - 1] != ' ' && cmd[p - 1] != '|' && cmd[p - 1] != '(') {
+            p += 9;
+            continue;
+        }
+        cmd.replace(p, 8, MESHPOST_CLI);
+        p += std::strlen(MESHPOST_CLI);
+    }
+    const std::string full = "cd " + std::string(MESHPOST_SOURCE_DIR) + " && (" + cmd + ") >" +
+                             out.string() + " 2>" + err.string();
+    const int st = std::system(full.c_str());
+    CliRun r;
+    r.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    std::ifstream o(out), e(err);
+    std::stringstream so, se;
+    so << o.rdbuf();
+    se << e.rdbuf();
+    r.out = so.str();
+    r.err = se.str();
+    fs::remove(out);
+    fs::remove(err);
+    return r;
+}
+
+struct TempDir {
+    fs::path path;
+    TempDir() {
+        static int n = 0;
+        path = fs::temp_directory_path() /
+               ("meshpost_cli_dir_" + std::to_string(::getpid()) + "_" + std::to_string(n++));
+        fs::remove_all(path);
+        fs::create_directories(path);
+    }
+    ~TempDir() { fs::remove_all(path); }
+    std::string operator/(const std::string& name) const { return (path / name).string(); }
+};
+
+const std::string kKnot = std::string(MESHPOST_SOURCE_DIR) + "/fixtures/examples/knot.obj";
+
+std::size_t faces_of(const std::string& path) {
+    auto d = read_scene(fs::path(path));
+    if (!d) {
+        ADD_FAILURE() << d.error().to_string();
+        return 0;
+    }
+    return d->scene.face_count();
+}
+
+std::string slurp(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+std::size_t files_in(const fs::path& dir) {
+    std::size_t n = 0;
+    for (const auto& e : fs::directory_iterator(dir)) n += e.is_regular_file();
+    return n;
+}
+
+}  // namespace
+
+TEST(Cli, VersionAndHelpExitZero) {
+    CliRun v = sh("meshpost --version");
+    EXPECT_EQ(v.code, 0);
+    EXPECT_NE(v.out.find("meshpost 0."), std::string::npos);
+    EXPECT_EQ(sh("meshpost refine --help").code, 0);
+    EXPECT_EQ(sh("meshpost info --help").code, 0);
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+    EXPECT_EQ(sh("meshpost ").code, 2);
+    EXPECT_EQ(sh("meshpost refine " + kKnot + " -o /tmp/x.obj --no-such-option").code, 2);
+    EXPECT_EQ(sh("meshpost refine " + kKnot + " -o /tmp/x.obj --levels abc").code, 2);
+    EXPECT_EQ(sh("meshpost refine " + kKnot + " -o /tmp/x.obj --tension 1,2").code, 2);
+    EXPECT_EQ(sh("meshpost refine " + kKnot + " --shard 3/2 -o /tmp/x.obj").code, 2);
+    EXPECT_EQ(sh("meshpost refine " + kKnot).code, 2) << "no output given";
+}
+
+TEST(Cli, MissingInputExitsOneNamingTheFile) {
+    TempDir d;
+    CliRun r = sh("meshpost refine no/such/file.obj -o " + (d / "out.obj"));
+    EXPECT_EQ(r.code, 1);
+    EXPECT_NE(r.err.find("no/such/file.obj"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(d / "out.obj"));
+}
+
+TEST(Cli, UnsupportedContentExitsThree) {
+    TempDir d;
+    std::ofstream(d / "junk.bin") << "this is not a mesh\n";
+    CliRun r = sh("meshpost refine " + (d / "junk.bin") + " -o " + (d / "out.obj"));
+    EXPECT_EQ(r.code, 3) << r.err;
+    EXPECT_FALSE(fs::exists(d / "out.obj"));
+}
+
+TEST(Cli, ParseErrorExitsOneWithLocationAndKeepsExistingOutput) {
+    TempDir d;
+    std::ofstream(d / "bad.wrl") << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet {\n"
+                                    "  coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+                                    "  coordIndex [ 0 1 7 -1 ] } }\n";
+    std::ofstream(d / "out.obj") << "previous content\n";
+    CliRun r = sh("meshpost refine " + (d / "bad.wrl") + " -o " + (d / "out.obj"));
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find("bad.wrl:"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(d / "out.obj"), "previous content\n");
+    EXPECT_EQ(files_in(d.path), 2u) << "no temporary file left behind";
+}
+
+TEST(Cli, LimitExitsFiveNamingTheOption) {
+    TempDir d;
+    CliRun r = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") + " --max-faces 100");
+    EXPECT_EQ(r.code, 5);
+    EXPECT_NE(r.err.find("--max-faces"), std::string::npos) << r.err;
+    CliRun r2 = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") +
+                   " --uniform -l 6 --max-output-faces 100000");
+    EXPECT_EQ(r2.code, 5);
+    EXPECT_NE(r2.err.find("--max-output-faces"), std::string::npos) << r2.err;
+    EXPECT_FALSE(fs::exists(d / "o.obj"));
+}
+
+TEST(Cli, WriteFailureExitsFourWithoutPartialFile) {
+    TempDir d;
+    CliRun r = sh("meshpost refine " + kKnot + " -o " + (d / "missing-dir/out.obj"));
+    EXPECT_EQ(r.code, 4) << r.err;
+    CliRun f =
+        sh("MESHPOST_FAIL_WRITE_AFTER=4096 meshpost refine " + kKnot + " -o " + (d / "out.ply"));
+    EXPECT_EQ(f.code, 4) << f.err;
+    EXPECT_FALSE(fs::exists(d / "out.ply"));
+    EXPECT_EQ(files_in(d.path), 0u);
+}
+
+TEST(Cli, SummaryLineOnStderrAndQuietMode) {
+    TempDir d;
+    CliRun r = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj"));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(r.out.empty());
+    EXPECT_NE(r.err.find("1536 faces"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("\u2192"), std::string::npos);
+    CliRun q = sh("meshpost refine " + kKnot + " -o " + (d / "o.ply") + " -q");
+    EXPECT_EQ(q.code, 0);
+    EXPECT_TRUE(q.err.empty()) << q.err;
+    CliRun s = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") + " --stats");
+    EXPECT_NE(s.err.find("1->4"), std::string::npos);
+}
+
+TEST(Cli, StdinToStdoutForEachTextAndBinaryFormat) {
+    TempDir d;
+    const std::size_t expected = faces_of(kKnot);
+    for (const char* fmt : {"obj", "ply", "off", "stl", "wrl", "x3d", "x3dv", "glb", "drc"}) {
+        SCOPED_TRACE(fmt);
+        const std::string out = d / (std::string("piped.") + fmt);
+        CliRun r = sh("cat " + kKnot + " | meshpost convert - -o - --format " + fmt + " > " + out);
+        ASSERT_EQ(r.code, 0) << r.err;
+        EXPECT_EQ(faces_of(out), expected);
+        // And back in through stdin, detected from content.
+        CliRun back = sh("cat " + out + " | meshpost refine - -o - --format obj -l 1 --uniform > " +
+                         (d / "back.obj"));
+        ASSERT_EQ(back.code, 0) << back.err;
+        EXPECT_EQ(faces_of(d / "back.obj"), 4 * expected);
+    }
+}
+
+TEST(Cli, SameBytesOnEveryRunAndForAnyJobCount) {
+    TempDir d;
+    ASSERT_EQ(sh("meshpost refine " + kKnot + " -o " + (d / "a.wrl") + " -j 1").code, 0);
+    ASSERT_EQ(sh("meshpost refine " + kKnot + " -o " + (d / "b.wrl") + " -j 2").code, 0);
+    ASSERT_EQ(sh("meshpost refine " + kKnot + " -o " + (d / "c.wrl") + " -j 2").code, 0);
+    EXPECT_EQ(slurp(d / "a.wrl"), slurp(d / "b.wrl"));
+    EXPECT_EQ(slurp(d / "b.wrl"), slurp(d / "c.wrl"));
+    // Batch: the same files whatever -j is.
+    TempDir in;
+    for (int i = 0; i < 4; ++i) fs::copy_file(kKnot, in / ("k" + std::to_string(i) + ".obj"));
+    ASSERT_EQ(
+        sh("meshpost refine " + in.path.string() + " --out-dir " + (d / "j1") + " --to ply -j 1")
+            .code,
+        0);
+    ASSERT_EQ(
+        sh("meshpost refine " + in.path.string() + " --out-dir " + (d / "j2") + " --to ply -j 2")
+            .code,
+        0);
+    for (int i = 0; i < 4; ++i) {
+        const std::string n = "k" + std::to_string(i) + ".ply";
+        EXPECT_EQ(slurp(d / ("j1/" + n)), slurp(d / ("j2/" + n)));
+    }
+}
+
+TEST(Cli, BatchReportsABadFileAndFinishesTheOthers) {
+    TempDir in, out;
+    fs::copy_file(kKnot, in / "a.obj");
+    std::ofstream(in / "b.wrl")
+        << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coordIndex [ 0 1 2 ";
+    fs::copy_file(kKnot, in / "c.obj");
+    CliRun r = sh("meshpost refine " + (in / "a.obj") + " " + (in / "b.wrl") + " " +
+                  (in / "c.obj") + " --out-dir " + out.path.string() + " --to glb");
+    EXPECT_EQ(r.code, 1) << r.err;
+    EXPECT_NE(r.err.find("b.wrl"), std::string::npos);
+    EXPECT_TRUE(fs::exists(out / "a.glb"));
+    EXPECT_TRUE(fs::exists(out / "c.glb"));
+    EXPECT_FALSE(fs::exists(out / "b.glb"));
+}
+
+TEST(Cli, ShardsCoverEveryInputExactlyOnce) {
+    TempDir in, out;
+    for (int i = 0; i < 7; ++i) fs::copy_file(kKnot, in / ("m" + std::to_string(i) + ".obj"));
+    {
+        std::ofstream list(in / "list.txt");
+        for (int i = 0; i < 7; ++i) list << (in / ("m" + std::to_string(i) + ".obj")) << "\n";
+    }
+    std::multiset<std::string> seen;
+    for (int s = 0; s < 3; ++s) {
+        const std::string dir = out / ("s" + std::to_string(s));
+        CliRun r = sh("meshpost convert @" + (in / "list.txt") + " --out-dir " + dir +
+                      " --to ply --shard " + std::to_string(s) + "/3 -q");
+        ASSERT_EQ(r.code, 0) << r.err;
+        for (const auto& e : fs::directory_iterator(dir)) seen.insert(e.path().filename().string());
+    }
+    EXPECT_EQ(seen.size(), 7u);
+    for (int i = 0; i < 7; ++i) EXPECT_EQ(seen.count("m" + std::to_string(i) + ".ply"), 1u);
+}
+
+TEST(Cli, ReportValidatesAgainstItsSchema) {
+    TempDir d;
+    std::ofstream(d / "bad.wrl")
+        << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coordIndex [ 0 1 2 ";
+    CliRun r = sh("meshpost refine " + kKnot + " " + (d / "bad.wrl") + " --out-dir " + (d / "o") +
+                  " --report " + (d / "report.json") + " -q");
+    EXPECT_NE(r.code, 0);
+    const auto j = nlohmann::json::parse(slurp(d / "report.json"));
+    EXPECT_EQ(j["schema"], "meshpost-report");
+    EXPECT_EQ(j["files"].size(), 2u);
+    EXPECT_TRUE(j["files"][0]["ok"].get<bool>());
+    EXPECT_FALSE(j["files"][1]["ok"].get<bool>());
+    EXPECT_EQ(j["files"][0]["shapes"][0]["levels"].size(), 2u);
+    const fs::path node_dir = MESHPOST_NODE_TOOLS_DIR;
+    ASSERT_TRUE(fs::exists(node_dir / "node_modules/ajv"))
+        << "npm checkers missing: run tools/setup.sh (installs ajv into tools/checks/node)";
+    CliRun v = sh("cd " + node_dir.string() +
+                  " && node validate-json-schema.mjs ../../../docs/report-schema.json " +
+                  (d / "report.json"));
+    EXPECT_EQ(v.code, 0) << v.err;
+}
+
+TEST(Cli, StrictTurnsRepairsIntoErrors) {
+    TempDir d;
+    // Two triangles sharing an edge with opposite orientation: a cut edge, a repair.
+    std::ofstream(d / "flip.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 3 4\n";
+    CliRun ok = sh("meshpost refine " + (d / "flip.obj") + " -o " + (d / "o.obj"));
+    EXPECT_EQ(ok.code, 0) << ok.err;
+    EXPECT_NE(ok.err.find("repair"), std::string::npos) << ok.err;
+    CliRun s = sh("meshpost refine " + (d / "flip.obj") + " -o " + (d / "o2.obj") + " --strict");
+    EXPECT_EQ(s.code, 1);
+    EXPECT_NE(s.err.find("--strict"), std::string::npos) << s.err;
+    EXPECT_FALSE(fs::exists(d / "o2.obj"));
+}
+
+TEST(Cli, KilledRunLeavesNoPartialFile) {
+    TempDir d;
+    // A large job (6 uniform levels: 6.3M faces) killed with SIGKILL at several moments,
+    // some of them during the write: the target never exists partially.
+    for (int delay_ms : {200, 600, 1200}) {
+        const std::string target = d / "big.ply";
+        const pid_t pid = fork();
+        if (pid == 0) {
+            const std::string cli = MESHPOST_CLI;
+            execl(cli.c_str(), cli.c_str(), "refine", kKnot.c_str(), "-o", target.c_str(),
+                  "--uniform", "-l", "6", "-q", static_cast<char*>(nullptr));
+            _exit(127);
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+        kill(pid, SIGKILL);
+        int st = 0;
+        waitpid(pid, &st, 0);
+        if (WIFEXITED(st)) {
+            // Finished before the kill: the file must be whole.
+            ASSERT_EQ(WEXITSTATUS(st), 0);
+            EXPECT_EQ(faces_of(target), 1536u * 4096u);
+            fs::remove(target);
+        } else {
+            EXPECT_FALSE(fs::exists(target))
+                << "partial output after SIGKILL at " << delay_ms << " ms";
+        }
+        for (const auto& e : fs::directory_iterator(d.path))
+            EXPECT_EQ(e.path().filename().string().find(".big.ply.tmp"), std::string::npos)
+                << "named temporary left: " << e.path();
+    }
+}
+
+TEST(Cli, InfoDescribesTheMesh) {
+    CliRun r = sh("meshpost info " + kKnot + " --json");
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    ASSERT_EQ(j["shapes"].size(), 1u);
+    EXPECT_EQ(j["shapes"][0]["faces"], 1536);
+    EXPECT_EQ(j["shapes"][0]["boundary_edges"], 0);
+    EXPECT_EQ(j["shapes"][0]["valence_histogram"]["6"], 768);
+    CliRun t = sh("meshpost info " + kKnot);
+    EXPECT_NE(t.out.find("valence 6:768"), std::string::npos) << t.out;
+}
+
+// T8: repeated positions are welded only on request, and the weld is reported.
+TEST(Cli, WeldIsOnRequestAndReported) {
+    TempDir d;
+    const std::string in = "fixtures/bad/t8_duplicate_vertices.off";
+    CliRun plain =
+        sh("meshpost refine " + in + " --levels 1 -o " + (d.path / "a.off").string() + " -v");
+    ASSERT_EQ(plain.code, 0) << plain.err;
+    EXPECT_EQ(plain.err.find("weld"), std::string::npos) << plain.err;
+    EXPECT_NE(plain.err.find("6 -> "), std::string::npos) << plain.err;  // 6 vertices in
+    CliRun welded =
+        sh("meshpost refine " + in + " --weld 0 --levels 1 -v -o " + (d.path / "b.off").string());
+    ASSERT_EQ(welded.code, 0) << welded.err;
+    EXPECT_NE(welded.err.find("repair: --weld 0: shape \"t8_duplicate_vertices\": 6 -> 4 vertices"),
+              std::string::npos)
+        << welded.err;
+    CliRun strict =
+        sh("meshpost refine " + in + " --weld 0 --strict -o " + (d.path / "c.off").string());
+    EXPECT_EQ(strict.code, 1) << strict.err;
+    EXPECT_FALSE(fs::exists(d.path / "c.off"));
+    CliRun bad = sh("meshpost refine " + in + " --weld -1 -o " + (d.path / "e.off").string());
+    EXPECT_EQ(bad.code, 2) << bad.err;
+    EXPECT_NE(bad.err.find("expects a distance >= 0"), std::string::npos) << bad.err;
+    EXPECT_FALSE(fs::exists(d.path / "e.off"));
+}
