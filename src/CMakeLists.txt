@@ -21,9 +21,17 @@ file(GLOB MESHPOST_OPENMESH_TUS CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/openmesh/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/io/mesh_formats/*openmesh*.cpp)
 meshpost_openmesh_sources(${MESHPOST_OPENMESH_TUS})
 
-# The command-line tool: a thin main over cli::run.
+# The command-line tool's core as a library (callable from tests: cli::run), and a
+# thin main over it.
 file(GLOB MESHPOST_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
-add_executable(meshpost ${MESHPOST_CLI_SOURCES})
-target_include_directories(meshpost PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(meshpost PRIVATE meshpost_lib CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
+list(FILTER MESHPOST_CLI_SOURCES EXCLUDE REGEX "/cli/main\\.cpp$")
+add_library(meshpost_cli STATIC ${MESHPOST_CLI_SOURCES})
+target_include_directories(meshpost_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(meshpost_cli
+  PUBLIC meshpost_lib
+  PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
+meshpost_set_warnings(meshpost_cli)
+
+add_executable(meshpost ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
+target_link_libraries(meshpost PRIVATE meshpost_cli)
 meshpost_set_warnings(meshpost)

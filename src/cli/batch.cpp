@@ -1,0 +1,277 @@
+// Batch runs: the output names, files in worker processes (and the wire format
+// their results come back in), then the summaries and the report.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <span>
+#include <thread>
+#include <type_traits>
+
+#include "cli/cli.h"
+#include "cli/formats.h"
+#include "cli/inputs.h"
+#include "cli/job.h"
+#include "cli/pipeline.h"
+#include "cli/progress.h"
+#include "cli/report.h"
+#include "core/atomic_file.h"
+#include "core/wire.h"
+#include "core/worker_processes.h"
+
+namespace fs = std::filesystem;
+
+namespace meshpost::cli {
+namespace {
+
+// A FileResult as bytes, for the trip back from a batch worker process.
+std::vector<std::uint8_t> encode_result(const FileResult& r) {
+    detail::ByteWriter w;
+    w.str(r.input);
+    w.str(r.output);
+    w.u8(r.ok ? 1 : 0);
+    w.u32(static_cast<std::uint32_t>(r.exit_code));
+    w.u8(r.error ? 1 : 0);
+    if (r.error) detail::write_error(w, *r.error);
+    for (const std::uint64_t n :
+         {r.input_bytes, r.output_bytes, std::uint64_t{r.shapes}, std::uint64_t{r.faces_in},
+          std::uint64_t{r.faces_out}, std::uint64_t{r.vertices_in}, std::uint64_t{r.vertices_out}})
+        w.u64(n);
+    for (const double t : {r.seconds, r.read_seconds, r.refine_seconds, r.write_seconds}) w.f64(t);
+    w.u64(r.shape_reports.size());
+    for (const ShapeRefineReport& sr : r.shape_reports) {
+        for (const std::size_t n :
+             {sr.shape, sr.faces_in, sr.faces_out, sr.vertices_in, sr.vertices_out})
+            w.u64(n);
+        w.u8(sr.refined ? 1 : 0);
+        static_assert(std::is_trivially_copyable_v<LevelStats>);
+        w.vec(sr.stats.levels);
+        detail::write_diagnostics(w, sr.stats.diagnostics);
+    }
+    w.u64(r.shape_names.size());
+    for (const std::string& name : r.shape_names) w.str(name);
+    detail::write_diagnostics(w, r.diagnostics);
+    w.vec(r.stdout_bytes);
+    return std::move(w.bytes());
+}
+
+bool decode_result(std::span<const std::uint8_t> bytes, FileResult& r) {
+    detail::ByteReader rd(bytes);
+    std::uint8_t ok = 0, has_error = 0;
+    std::uint32_t exit_code = 0;
+    if (!rd.str(r.input) || !rd.str(r.output) || !rd.u8(ok) || !rd.u32(exit_code) ||
+        !rd.u8(has_error))
+        return false;
+    r.ok = ok != 0;
+    r.exit_code = static_cast<int>(exit_code);
+    if (has_error) {
+        Error e;
+        if (!detail::read_error(rd, e)) return false;
+        r.error = std::move(e);
+    }
+    std::uint64_t n[7];
+    for (std::uint64_t& v : n)
+        if (!rd.u64(v)) return false;
+    r.input_bytes = n[0];
+    r.output_bytes = n[1];
+    r.shapes = n[2];
+    r.faces_in = n[3];
+    r.faces_out = n[4];
+    r.vertices_in = n[5];
+    r.vertices_out = n[6];
+    for (double* t : {&r.seconds, &r.read_seconds, &r.refine_seconds, &r.write_seconds})
+        if (!rd.f64(*t)) return false;
+    std::uint64_t reports = 0;
+    if (!rd.u64(reports)) return false;
+    for (std::uint64_t k = 0; k < reports; ++k) {
+        ShapeRefineReport sr;
+        std::uint64_t m[5];
+        std::uint8_t refined = 0;
+        for (std::uint64_t& v : m)
+            if (!rd.u64(v)) return false;
+        if (!rd.u8(refined) || !rd.vec(sr.stats.levels) ||
+            !detail::read_diagnostics(rd, sr.stats.diagnostics))
+            return false;
+        sr.shape = m[0];
+        sr.faces_in = m[1];
+        sr.faces_out = m[2];
+        sr.vertices_in = m[3];
+        sr.vertices_out = m[4];
+        sr.refined = refined != 0;
+        r.shape_reports.push_back(std::move(sr));
+    }
+    std::uint64_t names = 0;
+    if (!rd.u64(names)) return false;
+    for (std::uint64_t k = 0; k < names; ++k) {
+        std::string name;
+        if (!rd.str(name)) return false;
+        r.shape_names.push_back(std::move(name));
+    }
+    return detail::read_diagnostics(rd, r.diagnostics) && rd.vec(r.stdout_bytes) && rd.at_end();
+}
+
+}  // namespace
+
+int run_jobs(const JobOptions& o) {
+    auto expanded = expand_inputs(o.inputs);
+    if (!expanded) {
+        std::cerr << "meshpost: " << expanded.error().to_string() << "\n";
+        return kExitInput;
+    }
+    std::vector<std::string> all = std::move(expanded).value();
+    if (all.empty()) {
+        std::cerr << "meshpost: error: no input files\n";
+        return kExitUsage;
+    }
+    const std::vector<std::string> inputs = shard(all, o.shard_index, o.shard_count);
+
+    const bool batch = !o.out_dir.empty();
+    if (!batch && inputs.size() != 1 && o.shard_count == 1) {
+        std::cerr << "meshpost: error: " << inputs.size()
+                  << " inputs need --out-dir DIR (with -o there must be exactly one input)\n";
+        return kExitUsage;
+    }
+    if (!batch && o.output.empty()) {
+        std::cerr << "meshpost: error: no output: give -o FILE (or - for standard output) or "
+                     "--out-dir DIR\n";
+        return kExitUsage;
+    }
+    std::vector<std::string> outputs;
+    if (batch) {
+        std::error_code ec;
+        fs::create_directories(o.out_dir, ec);
+        if (ec) {
+            std::cerr << "meshpost: " << o.out_dir
+                      << ": error[IO]: cannot create the output directory: " << ec.message()
+                      << "\n";
+            return kExitOutput;
+        }
+        std::map<std::string, int> seen;
+        for (const std::string& in : inputs) {
+            if (in == "-") {
+                std::cerr << "meshpost: error: standard input cannot be used with --out-dir\n";
+                return kExitUsage;
+            }
+            Format f = parse_format(o.to.empty() ? o.format : o.to);
+            if (f == Format::Auto) f = format_from_extension(in);
+            if (f == Format::Auto) f = Format::Glb;
+            std::string stem = fs::path(in).filename().string();
+            for (const char* ext : {".gz", ".wrz", ".x3dz", ".x3dvz"}) {
+                if (stem.size() > std::strlen(ext) && stem.ends_with(ext)) {
+                    stem.resize(stem.size() - std::strlen(ext));
+                    break;
+                }
+            }
+            stem = fs::path(stem).stem().string();
+            std::string name = stem + "." + extension_for(f);
+            if (int& n = seen[name]; n++ > 0)
+                name = stem + "-" + std::to_string(n) + "." + extension_for(f);
+            outputs.push_back((fs::path(o.out_dir) / name).string());
+        }
+    } else {
+        outputs.assign(inputs.size(), o.output);
+    }
+
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    const unsigned jobs = o.jobs == 0 ? cores : o.jobs;
+    const unsigned file_threads = static_cast<unsigned>(std::min<std::size_t>(jobs, inputs.size()));
+    const unsigned shape_threads = inputs.size() == 1 ? jobs : 1;
+    std::vector<FileResult> results(inputs.size());
+    {
+        const bool per_level = inputs.size() == 1;
+        Progress progress(per_level ? 0 : inputs.size(), ::isatty(2) && o.verbosity >= 0,
+                          per_level ? "levels" : "files");
+        auto run_one = [&](std::size_t i) {
+            FileResult r;
+            try {
+                r = process(o, inputs[i], outputs[i], shape_threads,
+                            per_level ? &progress : nullptr);
+            } catch (const std::bad_alloc&) {
+                r = FileResult{};
+                r.error = make_error(ErrorCode::LimitExceeded, "out of memory",
+                                     SourceLocation{inputs[i]});
+                r.exit_code = kExitLimit;
+            } catch (const std::exception& e) {
+                r = FileResult{};
+                r.error = make_error(ErrorCode::Internal, e.what(), SourceLocation{inputs[i]});
+                r.exit_code = kExitInternal;
+            }
+            r.input = inputs[i];
+            r.output = outputs[i];
+            return r;
+        };
+        if (file_threads <= 1) {
+            if (!per_level) progress.start();
+            for (std::size_t i = 0; i < inputs.size(); ++i) {
+                results[i] = run_one(i);
+                if (!per_level) progress.tick();
+            }
+        } else {
+            // Worker processes, not threads: see core/worker_processes.h.
+            std::vector<detail::TaskOutcome> outcomes = detail::run_in_worker_processes(
+                inputs.size(), file_threads,
+                [&](std::size_t i) { return encode_result(run_one(i)); },
+                [&](std::size_t done) { progress.set_done(done); });
+            for (std::size_t i = 0; i < inputs.size(); ++i) {
+                FileResult& r = results[i];
+                if (outcomes[i].done && decode_result(outcomes[i].bytes, r)) continue;
+                r = FileResult{};
+                r.input = inputs[i];
+                r.output = outputs[i];
+                r.error = make_error(ErrorCode::Internal,
+                                     outcomes[i].done ? "malformed result from its worker process"
+                                                      : outcomes[i].failure,
+                                     SourceLocation{inputs[i]});
+                r.exit_code = kExitInternal;
+            }
+        }
+    }
+
+    int code = kExitOk;
+    for (const FileResult& r : results) {
+        if (r.ok && !r.stdout_bytes.empty()) {
+            std::fwrite(r.stdout_bytes.data(), 1, r.stdout_bytes.size(), stdout);
+            if (std::fflush(stdout) != 0) {
+                std::cerr << "meshpost: -: error[IO]: cannot write standard output\n";
+                code = kExitOutput;
+            }
+        }
+        if (o.verbosity >= 1 || !r.ok) {
+            for (const Diagnostic& d : r.diagnostics) std::cerr << d.to_string() << "\n";
+        } else {
+            std::size_t repairs = 0;
+            for (const Diagnostic& d : r.diagnostics) {
+                repairs += d.kind == Diagnostic::Kind::Repair;
+                if (d.kind == Diagnostic::Kind::Loss) std::cerr << d.to_string() << "\n";
+            }
+            if (repairs && o.verbosity >= 0)
+                std::cerr << r.input << ": " << repairs << " repair" << (repairs == 1 ? "" : "s")
+                          << " (see -v or --report)\n";
+        }
+        if (!r.ok) {
+            std::cerr << "meshpost: " << r.error->to_string() << "\n";
+            if (code == kExitOk || r.exit_code < code) code = r.exit_code;
+            continue;
+        }
+        if (o.verbosity >= 0) std::cerr << summary_line(r) << "\n";
+        if (o.stats || o.verbosity >= 1) print_stats_table(r, std::cerr);
+    }
+    if (!o.report.empty()) {
+        const std::string text = report_json(o, results).dump(2) + "\n";
+        const std::vector<std::uint8_t> bytes(text.begin(), text.end());
+        const detail::PendingFile f{o.report, bytes};
+        auto st = detail::write_files_atomically(std::span<const detail::PendingFile>(&f, 1));
+        if (!st) {
+            std::cerr << "meshpost: " << st.error().to_string() << "\n";
+            if (code == kExitOk) code = kExitOutput;
+        }
+    }
+    return code;
+}
+
+}  // namespace meshpost::cli

@@ -1,0 +1,170 @@
+#include "cli/job.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "cli/cli.h"
+#include "cli/formats.h"
+#include "cli/progress.h"
+#include "cli/report.h"
+
+namespace fs = std::filesystem;
+
+namespace meshpost::cli {
+
+int exit_code_for(const Error& e, bool writing) {
+    switch (e.code) {
+        case ErrorCode::Io:
+            return writing ? kExitOutput : kExitInput;
+        case ErrorCode::Parse:
+        case ErrorCode::InvalidMesh:
+            return kExitInput;
+        case ErrorCode::Unsupported:
+            return kExitUnsupported;
+        case ErrorCode::LimitExceeded:
+            return kExitLimit;
+        case ErrorCode::Usage:
+            return kExitUsage;
+        case ErrorCode::Internal:
+            return kExitInternal;
+    }
+    return kExitInternal;
+}
+
+FileResult process(const JobOptions& o, const std::string& input, const std::string& output,
+                   unsigned shape_threads, Progress* level_progress) {
+    using clock = std::chrono::steady_clock;
+    const auto t0 = clock::now();
+    FileResult r;
+    r.input = input;
+    r.output = output;
+    auto fail = [&](Error e, bool writing) {
+        if (e.where.file.empty()) e.where.file = writing ? output : input;
+        r.exit_code = exit_code_for(e, writing);
+        r.error = std::move(e);
+        r.seconds = std::chrono::duration<double>(clock::now() - t0).count();
+        return r;
+    };
+    ReadOptions ro = o.read_options;
+    ro.format = parse_format(o.input_format);
+    Result<Decoded> decoded = [&]() -> Result<Decoded> {
+        // "-" is stdin, streamed by read_scene (VRML/X3D classic shape by shape).
+        if (input == "-") return read_scene(fs::path("-"), ro);
+        std::error_code ec;
+        const auto size = fs::file_size(input, ec);
+        if (!ec) r.input_bytes = size;
+        return read_scene(fs::path(input), ro);
+    }();
+    if (!decoded) return fail(std::move(decoded).error(), false);
+    const auto t1 = clock::now();
+    r.read_seconds = std::chrono::duration<double>(t1 - t0).count();
+    Scene scene = std::move(decoded->scene);
+    r.diagnostics = std::move(decoded->diagnostics);
+    r.shapes = scene.shapes.size();
+    for (const Shape& s : scene.shapes) {
+        r.shape_names.push_back(s.name);
+        if (s.mode == PrimitiveMode::Triangles) r.faces_in += s.mesh.face_count();
+        r.vertices_in += s.mesh.vertex_count();
+        if (s.mesh.face_count() > ro.limits.max_faces)
+            return fail(
+                make_error(ErrorCode::LimitExceeded,
+                           "shape \"" + s.name + "\" has " + std::to_string(s.mesh.face_count()) +
+                               " faces, over the limit of " + std::to_string(ro.limits.max_faces) +
+                               " (raise it with --max-faces)"),
+                false);
+        if (s.mesh.vertex_count() > ro.limits.max_vertices)
+            return fail(
+                make_error(ErrorCode::LimitExceeded, "shape \"" + s.name + "\" has " +
+                                                         std::to_string(s.mesh.vertex_count()) +
+                                                         " vertices, over the limit of " +
+                                                         std::to_string(ro.limits.max_vertices) +
+                                                         " (raise it with --max-vertices)"),
+                false);
+    }
+    if (o.weld) {
+        for (Shape& s : scene.shapes) {
+            if (s.mode != PrimitiveMode::Triangles) continue;
+            auto w = weld_vertices(s.mesh, *o.weld);
+            if (!w) return fail(std::move(w).error(), false);
+            if (w->vertices_after == w->vertices_before) continue;
+            char eps[32];
+            std::snprintf(eps, sizeof eps, "%g", *o.weld);
+            std::string what = std::string("--weld ") + eps + ": shape \"" + s.name +
+                               "\": " + std::to_string(w->vertices_before) + " -> " +
+                               std::to_string(w->vertices_after) + " vertices";
+            if (w->faces_dropped > 0)
+                what += ", " + std::to_string(w->faces_dropped) + " faces that collapsed dropped";
+            r.diagnostics.push_back({Diagnostic::Kind::Repair, what, SourceLocation{input}});
+        }
+    }
+    if (o.refine) {
+        RefineOptions ro_levels = o.refine_options;
+        if (level_progress) {
+            std::size_t triangle_shapes = 0;
+            for (const Shape& s : scene.shapes)
+                triangle_shapes += s.mode == PrimitiveMode::Triangles;
+            level_progress->add_total(triangle_shapes * std::size_t(std::max(0, ro_levels.levels)));
+            ro_levels.on_level = [level_progress](int) { level_progress->tick(); };
+        }
+        auto refined = refine(scene, ro_levels, shape_threads);
+        if (!refined) return fail(std::move(refined).error(), false);
+        scene = std::move(refined->scene);
+        r.shape_reports = std::move(refined->shapes);
+        for (auto& sr : r.shape_reports)
+            for (auto& d : sr.stats.diagnostics) {
+                if (d.where.file.empty()) d.where.file = input;
+                r.diagnostics.push_back(d);
+            }
+    }
+    const auto t2 = clock::now();
+    r.refine_seconds = std::chrono::duration<double>(t2 - t1).count();
+    for (const Shape& s : scene.shapes) {
+        if (s.mode == PrimitiveMode::Triangles) r.faces_out += s.mesh.face_count();
+        r.vertices_out += s.mesh.vertex_count();
+    }
+    if (o.strict) {
+        for (const Diagnostic& d : r.diagnostics) {
+            if (d.kind == Diagnostic::Kind::Note) continue;
+            return fail(
+                make_error(
+                    d.kind == Diagnostic::Kind::Loss ? ErrorCode::Unsupported : ErrorCode::Parse,
+                    std::string("--strict: ") + kind_name(d.kind) + ": " + d.message, d.where),
+                false);
+        }
+    }
+    WriteOptions wo = o.write_options;
+    wo.format = parse_format(o.format);
+    if (output == "-") {
+        if (wo.format == Format::Auto) wo.format = parse_format(scene.source_format);
+        Diagnostics wd;
+        auto bytes = encode_scene(scene, wo, wd);
+        if (!bytes) return fail(std::move(bytes).error(), true);
+        r.output_bytes = bytes->size();
+        r.stdout_bytes = std::move(bytes).value();
+        r.diagnostics.insert(r.diagnostics.end(), wd.begin(), wd.end());
+    } else {
+        auto wd = write_scene(scene, fs::path(output), wo);
+        if (!wd) return fail(std::move(wd).error(), true);
+        r.diagnostics.insert(r.diagnostics.end(), wd->begin(), wd->end());
+        std::error_code ec;
+        const auto size = fs::file_size(output, ec);
+        if (!ec) r.output_bytes = size;
+    }
+    if (o.strict) {
+        for (const Diagnostic& d : r.diagnostics)
+            if (d.kind == Diagnostic::Kind::Loss) {
+                if (output != "-") fs::remove(output);
+                return fail(
+                    make_error(ErrorCode::Unsupported, "--strict: loss: " + d.message, d.where),
+                    true);
+            }
+    }
+    r.write_seconds = std::chrono::duration<double>(clock::now() - t2).count();
+    r.ok = true;
+    r.seconds = std::chrono::duration<double>(clock::now() - t0).count();
+    return r;
+}
+
+}  // namespace meshpost::cli

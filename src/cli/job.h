@@ -1,0 +1,34 @@
+// One file's job: read -> (weld) -> refine -> write, and what came of it.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cli/cli.h"
+#include "cli/pipeline.h"
+
+namespace meshpost::cli {
+
+class Progress;
+
+struct FileResult {
+    std::string input, output;
+    bool ok = false;
+    int exit_code = kExitOk;
+    std::optional<Error> error;
+    std::uint64_t input_bytes = 0, output_bytes = 0;
+    std::size_t shapes = 0, faces_in = 0, faces_out = 0, vertices_in = 0, vertices_out = 0;
+    double seconds = 0, read_seconds = 0, refine_seconds = 0, write_seconds = 0;
+    std::vector<ShapeRefineReport> shape_reports;
+    std::vector<std::string> shape_names;
+    Diagnostics diagnostics;
+    std::vector<std::uint8_t> stdout_bytes;  ///< for "-o -": written by the main thread
+};
+
+/// Runs one file's job; errors are returned in the result, not thrown.
+FileResult process(const JobOptions& o, const std::string& input, const std::string& output,
+                   unsigned shape_threads, Progress* level_progress);
+
+}  // namespace meshpost::cli

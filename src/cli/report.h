@@ -1,0 +1,22 @@
+// What a run tells the user: the summary line, the per-level table, the JSON report.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json_fwd.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "cli/job.h"
+
+namespace meshpost::cli {
+
+std::string human_bytes(std::uint64_t b);
+std::string human_count(std::size_t n);
+const char* kind_name(Diagnostic::Kind k);
+std::string summary_line(const FileResult& r);
+void print_stats_table(const FileResult& r, std::ostream& os);
+/// The --report document (schema: docs/report-schema.json).
+nlohmann::ordered_json report_json(const JobOptions& o, const std::vector<FileResult>& results);
+
+}  // namespace meshpost::cli
