@@ -10,6 +10,7 @@
 
 #include "core/atomic_file.h"
 #include "io/bytes/byte_source.h"
+#include "io/bytes/gzip.h"
 #include "io/flatten.h"
 #include "io/formats.h"
 #include "io/x3d/vrml_parser.h"
@@ -391,7 +392,11 @@ Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path&
         pending.push_back({file.parent_path() / f.side_name, f.bytes});
     }
     if (!main) return make_error(ErrorCode::Internal, "writer produced no main file");
-    pending.push_back({file, main->bytes});
+    // A gzip name (.wrz, .wrl.gz, .x3dz, .x3dvz, .x3dv.gz) gets a gzip stream.
+    std::vector<std::uint8_t> gzipped;
+    if (detail::gzip_file_name(file.filename().string())) gzipped = detail::gzip_bytes(main->bytes);
+    pending.push_back({file, gzipped.empty() ? std::span<const std::uint8_t>(main->bytes)
+                                             : std::span<const std::uint8_t>(gzipped)});
     MESHPOST_TRY(detail::write_files_atomically(pending));
     return diagnostics;
 }
