@@ -47,7 +47,7 @@ std::string death(int status) {
 std::vector<TaskOutcome> run_in_worker_processes(
     std::size_t count, unsigned workers,
     const std::function<std::vector<std::uint8_t>(std::size_t)>& task,
-    const std::function<void(std::size_t)>& on_progress) {
+    const std::function<void(std::size_t)>& on_progress, const volatile std::sig_atomic_t* stop) {
     std::vector<TaskOutcome> out(count);
     if (workers > count) workers = static_cast<unsigned>(count);
     const std::size_t map_size = sizeof(Board) + count * sizeof(std::atomic<std::uint32_t>);
@@ -128,8 +128,14 @@ std::vector<TaskOutcome> run_in_worker_processes(
     };
 
     std::size_t last_done = 0;
+    bool stopped = false;
     for (bool any_live = !pool.empty(); any_live;) {
         any_live = false;
+        if (stop && *stop && !stopped) {
+            stopped = true;  // finished tasks are in the memfds; collect() reads them
+            for (const Worker& wk : pool)
+                if (wk.pid > 0) kill(wk.pid, SIGKILL);
+        }
         for (std::uint32_t slot = 0; slot < pool.size(); ++slot) {
             if (pool[slot].pid < 0) continue;
             int status = 0;
@@ -140,14 +146,14 @@ std::vector<TaskOutcome> run_in_worker_processes(
             }
             collect(slot, status);
             // A worker that died early leaves tasks nobody has taken.
-            if (board->next.load() < count && spawn(slot)) any_live = true;
+            if (!stopped && board->next.load() < count && spawn(slot)) any_live = true;
         }
         if (const std::size_t d = board->done.load(); d != last_done) on_progress(last_done = d);
         if (any_live) usleep(10000);
     }
 
     // Tasks no worker took (none could be forked, or a replacement could not be): here.
-    for (std::size_t i = 0; i < count; ++i) {
+    for (std::size_t i = 0; i < count && !stopped && !(stop && *stop); ++i) {
         if (out[i].done || !out[i].failure.empty()) continue;
         out[i].bytes = task(i);
         out[i].done = true;

@@ -5,6 +5,7 @@
 // so its forks are safe, and a worker that crashes costs its one file, not the run.
 #pragma once
 
+#include <csignal>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -26,9 +27,13 @@ struct TaskOutcome {
 /// `on_progress(done)` is called from this thread, first with 0 once the workers
 /// are forked (threads started from then on are not in them), then as tasks
 /// finish. Tasks no worker could take run here, one after another.
+/// When `*stop` becomes non-zero (a signal handler's flag), the workers are
+/// killed and no task is started any more: what finished is returned as done, the
+/// rest neither done nor failed.
 std::vector<TaskOutcome> run_in_worker_processes(
     std::size_t count, unsigned workers,
     const std::function<std::vector<std::uint8_t>(std::size_t)>& task,
-    const std::function<void(std::size_t)>& on_progress);
+    const std::function<void(std::size_t)>& on_progress,
+    const volatile std::sig_atomic_t* stop = nullptr);
 
 }  // namespace meshpost::detail
