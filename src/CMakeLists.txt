@@ -31,6 +31,21 @@ target_link_libraries(meshpost_cli
   PUBLIC meshpost_lib
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
 meshpost_set_warnings(meshpost_cli)
+# --version names the commit the tool was configured at, and the libraries' versions
+# (OpenMesh's and Draco's from their headers: version_info.cpp includes only those).
+find_package(Git QUIET)
+set(MESHPOST_GIT_COMMIT "unknown")
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --short=12 HEAD
+                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} OUTPUT_VARIABLE _commit
+                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
+  if(_rc EQUAL 0 AND _commit)
+    set(MESHPOST_GIT_COMMIT "${_commit}")
+  endif()
+endif()
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cli/version_info.cpp PROPERTIES
+  COMPILE_DEFINITIONS "MESHPOST_GIT_COMMIT=\"${MESHPOST_GIT_COMMIT}\"")
+target_link_libraries(meshpost_cli PRIVATE OpenMeshCore draco::draco ZLIB::ZLIB)
 
 add_executable(meshpost ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
 target_link_libraries(meshpost PRIVATE meshpost_cli)

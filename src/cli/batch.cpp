@@ -3,12 +3,14 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <span>
 #include <thread>
 #include <type_traits>
@@ -115,6 +117,125 @@ bool decode_result(std::span<const std::uint8_t> bytes, FileResult& r) {
     return detail::read_diagnostics(rd, r.diagnostics) && rd.vec(r.stdout_bytes) && rd.at_end();
 }
 
+volatile std::sig_atomic_t g_interrupted = 0;
+
+extern "C" void on_interrupt(int) { g_interrupted = 1; }
+
+// While a batch runs, SIGINT and SIGTERM stop it between files instead of killing
+// the process: the files that finished are summarised and reported, exit 130.
+class InterruptGuard {
+public:
+    explicit InterruptGuard(bool enabled) : enabled_(enabled) {
+        g_interrupted = 0;
+        if (!enabled_) return;
+        struct sigaction sa {};
+        sa.sa_handler = on_interrupt;
+        sigemptyset(&sa.sa_mask);
+        sigaction(SIGINT, &sa, &old_int_);
+        sigaction(SIGTERM, &sa, &old_term_);
+    }
+    ~InterruptGuard() {
+        if (!enabled_) return;
+        sigaction(SIGINT, &old_int_, nullptr);
+        sigaction(SIGTERM, &old_term_, nullptr);
+    }
+    InterruptGuard(const InterruptGuard&) = delete;
+    InterruptGuard& operator=(const InterruptGuard&) = delete;
+
+private:
+    bool enabled_;
+    struct sigaction old_int_ {
+    }, old_term_{};
+};
+
+bool same_file(const std::string& a, const std::string& b) {
+    std::error_code ec;
+    return fs::exists(b, ec) && fs::equivalent(a, b, ec) && !ec;
+}
+
+// Batch outputs: each input's path below its directory argument (or its file
+// name), with the output format's extension, under --out-dir. Two inputs that
+// would write the same file (cube.drc, cube.obj) keep their extension in the name
+// (cube.drc.glb, cube.obj.glb); any clash left is an error.
+Result<std::vector<std::string>> batch_outputs(const JobOptions& o,
+                                               const std::vector<InputFile>& inputs) {
+    std::vector<std::string> names, full;
+    const std::string& to = o.to.empty() ? o.format : o.to;
+    for (const InputFile& in : inputs) {
+        if (in.path == "-")
+            return make_error(ErrorCode::Usage, "standard input cannot be used with --out-dir");
+        Format f = parse_format(to);
+        if (f == Format::Auto) f = format_from_extension(in.path);
+        if (f == Format::Auto) f = Format::Glb;
+        const std::string ext = extension_for(to, f);
+        const fs::path rel(in.relative);
+        const std::string file = rel.filename().string();
+        std::string stem = file;
+        bool stripped = false;
+        for (const char* gz : {".wrz", ".x3dz", ".x3dvz"}) {
+            if (stem.size() > std::strlen(gz) && stem.ends_with(gz)) {
+                stem.resize(stem.size() - std::strlen(gz));
+                stripped = true;
+                break;
+            }
+        }
+        if (!stripped) {
+            if (stem.size() > 3 && stem.ends_with(".gz")) stem.resize(stem.size() - 3);
+            stem = fs::path(stem).stem().string();
+        }
+        names.push_back((rel.parent_path() / (stem + "." + ext)).string());
+        full.push_back((rel.parent_path() / (file + "." + ext)).string());
+    }
+    std::map<std::string, int> count;
+    for (const std::string& n : names) ++count[n];
+    std::map<std::string, std::size_t> taken;
+    std::vector<std::string> out;
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+        const std::string& name = count[names[i]] > 1 ? full[i] : names[i];
+        if (const auto [it, fresh] = taken.emplace(name, i); !fresh)
+            return make_error(ErrorCode::Usage, inputs[it->second].path + " and " + inputs[i].path +
+                                                    " would both write " +
+                                                    (fs::path(o.out_dir) / name).string() +
+                                                    "; run them into different --out-dir");
+        out.push_back((fs::path(o.out_dir) / name).string());
+    }
+    return out;
+}
+
+// The single output's checks, before anything is read.
+std::optional<std::string> check_single_output(const JobOptions& o) {
+    if (o.output == "-") {
+        if (o.format.empty()) return "-o - needs --format (one of " + known_format_list() + ")";
+        return std::nullopt;
+    }
+    std::error_code ec;
+    if (fs::is_directory(o.output, ec))
+        return o.output + " is a directory: give a file name, or --out-dir " + o.output;
+    if (!o.output.empty() && o.output.back() == '/')
+        return o.output + " ends in '/': give a file name, or --out-dir " + o.output;
+    if (o.format.empty() && format_from_extension(o.output) == Format::Auto)
+        return o.output +
+               ": cannot tell the output format from the extension (known: " + known_format_list() +
+               ", each optionally .gz), or give --format";
+    return std::nullopt;
+}
+
+void print_diagnostics(const JobOptions& o, const FileResult& r) {
+    if (o.verbosity >= 1 || !r.ok) {
+        for (const Diagnostic& d : r.diagnostics) std::cerr << d.to_string() << "\n";
+        return;
+    }
+    std::size_t repairs = 0;
+    for (const Diagnostic& d : r.diagnostics) {
+        repairs += d.kind == Diagnostic::Kind::Repair;
+        if (d.kind == Diagnostic::Kind::Loss || d.kind == Diagnostic::Kind::Warning)
+            std::cerr << d.to_string() << "\n";
+    }
+    if (repairs && o.verbosity >= 0)
+        std::cerr << r.input << ": " << repairs << " repair" << (repairs == 1 ? "" : "s")
+                  << " (see -v or --report)\n";
+}
+
 }  // namespace
 
 int run_jobs(const JobOptions& o) {
@@ -123,12 +244,12 @@ int run_jobs(const JobOptions& o) {
         std::cerr << "meshpost: " << expanded.error().to_string() << "\n";
         return kExitInput;
     }
-    std::vector<std::string> all = std::move(expanded).value();
+    const std::vector<InputFile> all = std::move(expanded).value();
     if (all.empty()) {
         std::cerr << "meshpost: error: no input files\n";
         return kExitUsage;
     }
-    const std::vector<std::string> inputs = shard(all, o.shard_index, o.shard_count);
+    const std::vector<InputFile> inputs = shard(all, o.shard_index, o.shard_count);
 
     const bool batch = !o.out_dir.empty();
     if (!batch && inputs.size() != 1 && o.shard_count == 1) {
@@ -143,38 +264,43 @@ int run_jobs(const JobOptions& o) {
     }
     std::vector<std::string> outputs;
     if (batch) {
-        std::error_code ec;
-        fs::create_directories(o.out_dir, ec);
-        if (ec) {
-            std::cerr << "meshpost: " << o.out_dir
-                      << ": error[IO]: cannot create the output directory: " << ec.message()
-                      << "\n";
-            return kExitOutput;
+        auto names = batch_outputs(o, inputs);
+        if (!names) {
+            std::cerr << "meshpost: error: " << names.error().message << "\n";
+            return kExitUsage;
         }
-        std::map<std::string, int> seen;
-        for (const std::string& in : inputs) {
-            if (in == "-") {
-                std::cerr << "meshpost: error: standard input cannot be used with --out-dir\n";
-                return kExitUsage;
+        outputs = std::move(names).value();
+        std::set<fs::path> dirs{fs::path(o.out_dir)};
+        for (const std::string& out : outputs) dirs.insert(fs::path(out).parent_path());
+        for (const fs::path& dir : dirs) {
+            std::error_code ec;
+            fs::create_directories(dir, ec);
+            if (ec) {
+                std::cerr << "meshpost: " << dir.string()
+                          << ": error[IO]: cannot create the output directory: " << ec.message()
+                          << "\n";
+                return kExitOutput;
             }
-            Format f = parse_format(o.to.empty() ? o.format : o.to);
-            if (f == Format::Auto) f = format_from_extension(in);
-            if (f == Format::Auto) f = Format::Glb;
-            std::string stem = fs::path(in).filename().string();
-            for (const char* ext : {".gz", ".wrz", ".x3dz", ".x3dvz"}) {
-                if (stem.size() > std::strlen(ext) && stem.ends_with(ext)) {
-                    stem.resize(stem.size() - std::strlen(ext));
-                    break;
-                }
-            }
-            stem = fs::path(stem).stem().string();
-            std::string name = stem + "." + extension_for(f);
-            if (int& n = seen[name]; n++ > 0)
-                name = stem + "-" + std::to_string(n) + "." + extension_for(f);
-            outputs.push_back((fs::path(o.out_dir) / name).string());
         }
     } else {
+        if (const auto bad = check_single_output(o)) {
+            std::cerr << "meshpost: error: " << *bad << "\n";
+            return kExitUsage;
+        }
         outputs.assign(inputs.size(), o.output);
+    }
+    if (!o.overwrite) {
+        for (const std::string& out : outputs) {
+            if (out == "-") continue;
+            for (const InputFile& in : all) {
+                if (in.path == "-" || !same_file(in.path, out)) continue;
+                std::cerr << "meshpost: error: " << out << " is an input"
+                          << (batch ? " of this batch" : "")
+                          << "; writing it would replace it: give --overwrite to do so, or "
+                          << (batch ? "another --out-dir" : "another -o") << "\n";
+                return kExitUsage;
+            }
+        }
     }
 
     const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
@@ -182,6 +308,8 @@ int run_jobs(const JobOptions& o) {
     const unsigned file_threads = static_cast<unsigned>(std::min<std::size_t>(jobs, inputs.size()));
     const unsigned shape_threads = inputs.size() == 1 ? jobs : 1;
     std::vector<FileResult> results(inputs.size());
+    std::vector<bool> finished(inputs.size(), false);
+    const InterruptGuard interrupts(batch);
     {
         const bool per_level = inputs.size() == 1;
         Progress progress(per_level ? 0 : inputs.size(), ::isatty(2) && o.verbosity >= 0,
@@ -189,26 +317,27 @@ int run_jobs(const JobOptions& o) {
         auto run_one = [&](std::size_t i) {
             FileResult r;
             try {
-                r = process(o, inputs[i], outputs[i], shape_threads,
+                r = process(o, inputs[i].path, outputs[i], shape_threads,
                             per_level ? &progress : nullptr);
             } catch (const std::bad_alloc&) {
                 r = FileResult{};
                 r.error = make_error(ErrorCode::LimitExceeded, "out of memory",
-                                     SourceLocation{inputs[i]});
+                                     SourceLocation{inputs[i].path});
                 r.exit_code = kExitLimit;
             } catch (const std::exception& e) {
                 r = FileResult{};
-                r.error = make_error(ErrorCode::Internal, e.what(), SourceLocation{inputs[i]});
+                r.error = make_error(ErrorCode::Internal, e.what(), SourceLocation{inputs[i].path});
                 r.exit_code = kExitInternal;
             }
-            r.input = inputs[i];
+            r.input = inputs[i].path;
             r.output = outputs[i];
             return r;
         };
         if (file_threads <= 1) {
             if (!per_level) progress.start();
-            for (std::size_t i = 0; i < inputs.size(); ++i) {
+            for (std::size_t i = 0; i < inputs.size() && !g_interrupted; ++i) {
                 results[i] = run_one(i);
+                finished[i] = true;
                 if (!per_level) progress.tick();
             }
         } else {
@@ -216,20 +345,33 @@ int run_jobs(const JobOptions& o) {
             std::vector<detail::TaskOutcome> outcomes = detail::run_in_worker_processes(
                 inputs.size(), file_threads,
                 [&](std::size_t i) { return encode_result(run_one(i)); },
-                [&](std::size_t done) { progress.set_done(done); });
+                [&](std::size_t done) { progress.set_done(done); }, &g_interrupted);
             for (std::size_t i = 0; i < inputs.size(); ++i) {
                 FileResult& r = results[i];
-                if (outcomes[i].done && decode_result(outcomes[i].bytes, r)) continue;
+                if (outcomes[i].done && decode_result(outcomes[i].bytes, r)) {
+                    finished[i] = true;
+                    continue;
+                }
+                if (g_interrupted) continue;
+                finished[i] = true;
                 r = FileResult{};
-                r.input = inputs[i];
+                r.input = inputs[i].path;
                 r.output = outputs[i];
                 r.error = make_error(ErrorCode::Internal,
                                      outcomes[i].done ? "malformed result from its worker process"
                                                       : outcomes[i].failure,
-                                     SourceLocation{inputs[i]});
+                                     SourceLocation{inputs[i].path});
                 r.exit_code = kExitInternal;
             }
         }
+    }
+    const bool interrupted = g_interrupted != 0;
+    if (interrupted) {
+        // Only what finished is summarised and reported.
+        std::vector<FileResult> done;
+        for (std::size_t i = 0; i < results.size(); ++i)
+            if (finished[i]) done.push_back(std::move(results[i]));
+        results = std::move(done);
     }
 
     int code = kExitOk;
@@ -241,18 +383,7 @@ int run_jobs(const JobOptions& o) {
                 code = kExitOutput;
             }
         }
-        if (o.verbosity >= 1 || !r.ok) {
-            for (const Diagnostic& d : r.diagnostics) std::cerr << d.to_string() << "\n";
-        } else {
-            std::size_t repairs = 0;
-            for (const Diagnostic& d : r.diagnostics) {
-                repairs += d.kind == Diagnostic::Kind::Repair;
-                if (d.kind == Diagnostic::Kind::Loss) std::cerr << d.to_string() << "\n";
-            }
-            if (repairs && o.verbosity >= 0)
-                std::cerr << r.input << ": " << repairs << " repair" << (repairs == 1 ? "" : "s")
-                          << " (see -v or --report)\n";
-        }
+        print_diagnostics(o, r);
         if (!r.ok) {
             std::cerr << "meshpost: " << r.error->to_string() << "\n";
             if (code == kExitOk || r.exit_code < code) code = r.exit_code;
@@ -261,17 +392,28 @@ int run_jobs(const JobOptions& o) {
         if (o.verbosity >= 0) std::cerr << summary_line(r) << "\n";
         if (o.stats || o.verbosity >= 1) print_stats_table(r, std::cerr);
     }
+    if (interrupted)
+        std::cerr << "meshpost: interrupted after " << results.size() << " of " << inputs.size()
+                  << " files\n";
     if (!o.report.empty()) {
-        const std::string text = report_json(o, results).dump(2) + "\n";
-        const std::vector<std::uint8_t> bytes(text.begin(), text.end());
-        const detail::PendingFile f{o.report, bytes};
-        auto st = detail::write_files_atomically(std::span<const detail::PendingFile>(&f, 1));
-        if (!st) {
-            std::cerr << "meshpost: " << st.error().to_string() << "\n";
-            if (code == kExitOk) code = kExitOutput;
+        auto doc = report_json(o, results);
+        if (interrupted)
+            doc["summary"]["interrupted"] = true, doc["summary"]["inputs"] = inputs.size();
+        const std::string text = doc.dump(2) + "\n";
+        if (o.report == "-") {
+            std::fwrite(text.data(), 1, text.size(), stdout);
+            if (std::fflush(stdout) != 0 && code == kExitOk) code = kExitOutput;
+        } else {
+            const std::vector<std::uint8_t> bytes(text.begin(), text.end());
+            const detail::PendingFile f{o.report, bytes};
+            auto st = detail::write_files_atomically(std::span<const detail::PendingFile>(&f, 1));
+            if (!st) {
+                std::cerr << "meshpost: " << st.error().to_string() << "\n";
+                if (code == kExitOk) code = kExitOutput;
+            }
         }
     }
-    return code;
+    return interrupted ? 130 : code;
 }
 
 }  // namespace meshpost::cli

@@ -1,8 +1,11 @@
+// SPDX-License-Identifier: Apache-2.0
 // Argument parsing (CLI11) for the meshpost tool. GNU-style long options; unknown
-// options are usage errors (exit 2). The work itself is in pipeline.cpp.
+// options, commands and format names are usage errors (exit 2). The work itself is
+// in job.cpp (one file) and batch.cpp (many).
 #include "cli/cli.h"
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -10,11 +13,37 @@
 #include <map>
 #include <sstream>
 
+#include "cli/formats.h"
+#include "cli/inputs.h"
+#include "cli/options.h"
 #include "cli/pipeline.h"
 #include "cli/quality_cmds.h"
-#include "meshpost/version.h"
+#include "cli/version_info.h"
 
 namespace meshpost::cli {
+
+void add_limit_options(CLI::App& cmd, Limits& l) {
+    cmd.add_option("--max-input-bytes", l.max_input_bytes, "Limit on input size")
+        ->default_val(l.max_input_bytes);
+    cmd.add_option("--max-inflated-bytes", l.max_inflated_bytes, "Limit on gzip-inflated size")
+        ->default_val(l.max_inflated_bytes);
+    cmd.add_option("--max-faces", l.max_faces, "Limit on faces per input mesh")
+        ->default_val(l.max_faces);
+    cmd.add_option("--max-vertices", l.max_vertices, "Limit on vertices per input mesh")
+        ->default_val(l.max_vertices);
+    cmd.add_option("--max-depth", l.max_depth, "Limit on node nesting depth")
+        ->default_val(l.max_depth);
+    cmd.add_option("--max-decode-memory", l.max_decode_memory,
+                   "Memory budget (bytes) of the child process that decodes Draco data")
+        ->default_val(l.max_decode_memory);
+    cmd.add_option("--max-decode-seconds", l.max_decode_seconds,
+                   "CPU-time budget of the child process that decodes Draco data")
+        ->default_val(l.max_decode_seconds);
+    cmd.add_flag_callback(
+        "--no-decode-isolation", [&l] { l.isolate_decoders = false; },
+        "Decode Draco data in this process, without the budget (trusted inputs only)");
+}
+
 namespace {
 
 std::vector<double> parse_list(const std::string& s, const char* what) {
@@ -36,22 +65,39 @@ std::vector<double> parse_list(const std::string& s, const char* what) {
 void add_io_options(CLI::App& cmd, JobOptions& o) {
     cmd.add_option("inputs", o.inputs,
                    "Input files, directories (searched recursively), @list files, or - for stdin")
-        ->required();
+        ->required()
+        ->type_name("INPUT...");
     cmd.add_option("-o,--output", o.output,
-                   "Output file (format from its extension), or - for stdout");
-    cmd.add_option("--out-dir", o.out_dir, "Write one output per input into this directory");
-    cmd.add_option(
-        "--to", o.to,
-        "Output format with --out-dir: glb, gltf, drc, wrl, x3d, x3dv, obj, ply, off, stl");
+                   "Output file (format from its extension), or - for stdout (give --format)");
+    cmd.add_option("--out-dir", o.out_dir,
+                   "Write one output per input into this directory, mirroring the paths below "
+                   "each directory argument");
+    cmd.add_option("--to", o.to, "Output format with --out-dir: " + known_format_list())
+        ->type_name("FORMAT");
     cmd.add_option("--format", o.format,
-                   "Output format, overriding the extension (needed for -o -)");
-    cmd.add_option("--input-format", o.input_format, "Input format, overriding detection");
+                   "Output format, overriding the extension (needed for -o -)")
+        ->type_name("FORMAT");
+    cmd.add_option("--input-format", o.input_format, "Input format, overriding detection")
+        ->type_name("FORMAT");
+    cmd.add_flag("--overwrite", o.overwrite,
+                 "Allow an output path that is one of the inputs (replaced atomically)");
     cmd.add_option("-j,--jobs", o.jobs,
                    "Files (or shapes) processed in parallel; 0 = number of cores")
         ->default_val(0);
     cmd.add_option_function<std::string>(
            "--shard",
            [&o](const std::string& s) {
+               if (s == "auto" || s.rfind("auto/", 0) == 0) {
+                   o.shard_auto = true;
+                   if (s.size() > 5) {
+                       unsigned n = 0;
+                       std::istringstream in(s.substr(5));
+                       if (!(in >> n) || n == 0 || !in.eof())
+                           throw CLI::ValidationError("--shard", "expects auto or auto/N, N > 0");
+                       o.shard_auto_count = n;
+                   }
+                   return;
+               }
                unsigned i = 0, n = 0;
                char slash = 0;
                std::istringstream in(s);
@@ -60,12 +106,16 @@ void add_io_options(CLI::App& cmd, JobOptions& o) {
                o.shard_index = i;
                o.shard_count = n;
            },
-           "Process only inputs whose position k (0-based, after expansion) has k % N == I")
-        ->type_name("I/N");
+           "Process only inputs whose position k (0-based, after expansion) has k % N == I; "
+           "auto[/N] takes I (and N) from the job array: SLURM_ARRAY_TASK_ID/COUNT, "
+           "JOB_COMPLETION_INDEX or AWS_BATCH_JOB_ARRAY_INDEX (these two need auto/N)")
+        ->type_name("I/N|auto[/N]");
     cmd.add_flag("-v,--verbose", o.verbosity, "Per-shape and per-level detail (repeat for more)");
     cmd.add_flag_callback(
         "-q,--quiet", [&o] { o.verbosity = -1; }, "No summary line");
-    cmd.add_option("--report", o.report, "Write a JSON report (schema: docs/report-schema.json)");
+    cmd.add_option("--report", o.report,
+                   "Write a JSON report (schema: docs/report-schema.json); - for stdout")
+        ->type_name("FILE");
     cmd.add_flag("--strict", o.strict, "Turn repairs and losses into errors");
     cmd.add_option("--weld", o.weld,
                    "Merge vertices within this distance (0: equal positions) whose per-vertex "
@@ -78,27 +128,8 @@ void add_io_options(CLI::App& cmd, JobOptions& o) {
                 if (end != v.c_str() && *end == '\0' && d >= 0 && std::isfinite(d)) return "";
                 return "expects a distance >= 0, e.g. 0 or 1e-6";
             },
-            "EPS >= 0");
-    Limits& l = o.read_options.limits;
-    cmd.add_option("--max-input-bytes", l.max_input_bytes, "Limit on input size")
-        ->default_val(l.max_input_bytes);
-    cmd.add_option("--max-inflated-bytes", l.max_inflated_bytes, "Limit on gzip-inflated size")
-        ->default_val(l.max_inflated_bytes);
-    cmd.add_option("--max-faces", l.max_faces, "Limit on faces per input mesh")
-        ->default_val(l.max_faces);
-    cmd.add_option("--max-vertices", l.max_vertices, "Limit on vertices per input mesh")
-        ->default_val(l.max_vertices);
-    cmd.add_option("--max-depth", l.max_depth, "Limit on node nesting depth")
-        ->default_val(l.max_depth);
-    cmd.add_option("--max-decode-memory", l.max_decode_memory,
-                   "Memory budget (bytes) of the child process that decodes Draco data")
-        ->default_val(l.max_decode_memory);
-    cmd.add_option("--max-decode-seconds", l.max_decode_seconds,
-                   "CPU-time budget of the child process that decodes Draco data")
-        ->default_val(l.max_decode_seconds);
-    cmd.add_flag_callback(
-        "--no-decode-isolation", [&l] { l.isolate_decoders = false; },
-        "Decode Draco data in this process, without the budget (trusted inputs only)");
+            "");
+    add_limit_options(cmd, o.read_options.limits);
     WriteOptions& w = o.write_options;
     cmd.add_flag("--draco", w.draco, "Draco-compress glTF/GLB output (KHR_draco_mesh_compression)");
     cmd.add_option("--qp,--quantize-position", w.draco_position_bits,
@@ -174,20 +205,108 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
 
 }  // namespace
 
+namespace {
+
+/// Options that contradict each other: an error naming both (never resolved
+/// silently). Checked generically from what was given on the command line.
+struct Conflict {
+    const char* a;
+    const char* b;
+    const char* why;
+};
+constexpr Conflict kRefineConflicts[] = {
+    {"--sharp", "--no-tension", "--sharp is a tension preset, --no-tension turns tension off"},
+    {"--tension", "--no-tension", "--tension sets the tension, --no-tension turns it off"},
+    {"--tension", "--sharp", "both set the tension parameters"},
+    {"--uniform", "--thresholds", "--uniform splits every edge, so no threshold applies"},
+    {"--uniform", "--no-dilate", "--uniform splits every edge, so there is nothing to dilate"},
+};
+
+std::optional<std::string> find_conflict(const CLI::App& cmd) {
+    for (const Conflict& c : kRefineConflicts) {
+        const CLI::Option* a = cmd.get_option_no_throw(c.a);
+        const CLI::Option* b = cmd.get_option_no_throw(c.b);
+        if (a && b && a->count() > 0 && b->count() > 0)
+            return std::string(c.a) + " and " + c.b + " contradict each other (" + c.why +
+                   "): give one of them";
+    }
+    return std::nullopt;
+}
+
+// CLI11's help shows a CheckedTransformer as "ENUM:value in {a->,b->} OR {,}"; the
+// options keep their checks, the help shows {a,b}.
+void tidy_help(CLI::App& cmd) {
+    if (CLI::Option* opt = cmd.get_option_no_throw("--attr-interp")) {
+        opt->type_name("{linear,butterfly}");
+        if (CLI::Validator* v = opt->get_validator()) v->description("");
+    }
+}
+
+// "Check foo value in {butterfly->,linear->} OR {, }=linear" -> "'foo' is not one of
+// butterfly, linear".
+std::string tidy_message(std::string m) {
+    const auto check = m.find("Check ");
+    const auto in = m.find(" value in {");
+    if (check != std::string::npos && in != std::string::npos && in > check &&
+        m.find("->", in) != std::string::npos) {
+        const std::string value = m.substr(check + 6, in - check - 6);
+        std::string names;
+        std::size_t p = in + 11;
+        while (p < m.size() && m[p] != '}') {
+            const auto arrow = m.find("->", p);
+            if (arrow == std::string::npos) break;
+            if (!names.empty()) names += ", ";
+            names += m.substr(p, arrow - p);
+            p = m.find_first_of(",}", arrow);
+            if (p == std::string::npos || m[p] == '}') break;
+            ++p;
+        }
+        m = m.substr(0, check) + "'" + value + "' is not one of " + names;
+    }
+    if (m == "inputs is required")
+        m = "no input given (a file, a directory, an @list file, or - for standard input)";
+    return m;
+}
+
+int usage_error(const std::string& message, const std::string& command) {
+    std::cerr << "meshpost: error: " << message << "\nRun 'meshpost " << command
+              << (command.empty() ? "" : " ") << "--help' for the options.\n";
+    return kExitUsage;
+}
+
+void print_formats(std::ostream& os) {
+    os << "Formats (read and written; gzip layers are read from any name and written for "
+          ".gz, .wrz, .x3dz, .x3dvz):\n";
+    for (const FormatName& n : format_names()) {
+        if (!n.what) break;
+        char line[160];
+        std::snprintf(line, sizeof line, "  %-6s %s\n", n.name, n.what);
+        os << line;
+    }
+    os << "Aliases: vrml, vrml97 (wrl); wrl.gz, x3d.gz, x3dv.gz, obj.gz, ply.gz, off.gz, "
+          "stl.gz (gzip).\nPoint clouds (meshes without faces) are not read.\n";
+}
+
+}  // namespace
+
 int run(int argc, char** argv) {
     CLI::App app{
         "meshpost: decode a compressed mesh, refine it with adaptive modified butterfly "
         "subdivision, and re-emit it.\nExit codes: 0 done, 1 input unreadable, 2 usage, "
-        "3 unsupported content, 4 output not written, 5 limit hit.",
+        "3 unsupported content, 4 output not written, 5 limit hit, 130 interrupted.",
         "meshpost"};
-    app.set_version_flag("-V,--version", std::string("meshpost ") + kVersion);
+    app.set_version_flag("-V,--version", version_text());
     app.require_subcommand(1);
+    app.footer(
+        "Run 'meshpost help COMMAND' or 'meshpost COMMAND --help' for a command's options; "
+        "'meshpost formats' for the formats. The manual: man meshpost.");
 
     JobOptions refine_opts, convert_opts;
     std::string thresholds, tension;
     CLI::App* refine_cmd = app.add_subcommand("refine", "Decode, refine, encode");
     add_io_options(*refine_cmd, refine_opts);
     add_refine_options(*refine_cmd, refine_opts, thresholds, tension);
+    tidy_help(*refine_cmd);
 
     CLI::App* convert_cmd = app.add_subcommand("convert", "Decode and re-encode, no refinement");
     add_io_options(*convert_cmd, convert_opts);
@@ -198,25 +317,91 @@ int run(int argc, char** argv) {
     double info_threshold = 0.75;
     ReadOptions info_read;
     CLI::App* info_cmd = app.add_subcommand("info", "What is in a file");
-    info_cmd->add_option("input", info_input, "Input file or -")->required();
+    info_cmd->add_option("input", info_input, "Input file or -")->required()->type_name("INPUT");
     info_cmd->add_flag("--json", info_json, "JSON output");
     info_cmd->add_option("--threshold", info_threshold, "Flatness threshold for the histogram")
         ->default_val(0.75);
+    add_limit_options(*info_cmd, info_read.limits);
 
     // compare, render, roundtrip (cli/quality_cmds.cpp)
     const auto quality_cmds = add_quality_commands(app);
 
+    CLI::App* formats_cmd = app.add_subcommand("formats", "List the formats read and written");
+    CLI::App* help_cmd = app.add_subcommand("help", "Usage, or a command's options");
+    std::string help_topic;
+    help_cmd->add_option("command", help_topic, "The command");
+    CLI::App* version_cmd = app.add_subcommand("version", "Versions of meshpost and its libraries");
+
+    std::vector<std::string> commands;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+        commands.push_back(sub->get_name());
+    auto unknown_command = [&](const std::string& name) {
+        std::string m = "unknown command '" + name + "'";
+        if (const std::string near = did_you_mean(name, commands); !near.empty())
+            m += " (did you mean '" + near + "'?)";
+        std::string list;
+        for (const std::string& c : commands) list += (list.empty() ? "" : ", ") + c;
+        return usage_error(m + "; commands: " + list, "");
+    };
+    // Before parsing: afterwards CLI11's help() describes the command parsed.
+    const std::string usage = app.help();
+    if (argc < 2) {
+        std::cerr << usage;
+        return kExitUsage;
+    }
+    if (const std::string first = argv[1];
+        !first.empty() && first[0] != '-' &&
+        std::find(commands.begin(), commands.end(), first) == commands.end())
+        return unknown_command(first);
+
     try {
         app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e) == 0 ? kExitOk : kExitUsage;
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e) == 0 ? kExitOk : kExitUsage;
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e) == 0 ? kExitOk : kExitUsage;
     } catch (const CLI::ParseError& e) {
-        const int rc = app.exit(e);
-        return rc == 0 ? kExitOk : kExitUsage;
+        std::string command;
+        for (const CLI::App* sub : app.get_subcommands()) command = sub->get_name();
+        std::string message = e.what();
+        if (dynamic_cast<const CLI::ExtrasError*>(&e)) {
+            // CLI11 lists them in reverse; name them in the order given.
+            std::vector<std::string> rest;
+            for (const CLI::App* sub : app.get_subcommands())
+                for (const std::string& s : sub->remaining()) rest.push_back(s);
+            if (rest.empty()) rest = app.remaining();
+            message = rest.size() == 1 ? "unexpected argument:" : "unexpected arguments:";
+            for (const std::string& s : rest) message += " " + s;
+        }
+        return usage_error(tidy_message(message), command);
     }
     try {
+        if (*help_cmd) {
+            if (help_topic.empty()) {
+                std::cout << usage;
+                return kExitOk;
+            }
+            if (std::find(commands.begin(), commands.end(), help_topic) == commands.end())
+                return unknown_command(help_topic);
+            std::cout << app.get_subcommand(help_topic)->help("meshpost");
+            return kExitOk;
+        }
+        if (*version_cmd) {
+            std::cout << version_text() << "\n";
+            return kExitOk;
+        }
+        if (*formats_cmd) {
+            print_formats(std::cout);
+            return kExitOk;
+        }
         if (*info_cmd) return run_info(info_input, info_read, info_json, info_threshold);
         if (const auto rc = run_quality_commands(*quality_cmds)) return *rc;
         JobOptions& o = *refine_cmd ? refine_opts : convert_opts;
+        const std::string command = *refine_cmd ? "refine" : "convert";
         if (*refine_cmd) {
+            if (const auto c = find_conflict(*refine_cmd)) return usage_error(*c, command);
             if (!thresholds.empty())
                 o.refine_options.thresholds = parse_list(thresholds, "--thresholds");
             if (!tension.empty()) {
@@ -226,14 +411,34 @@ int run(int argc, char** argv) {
                 o.refine_options.tension = Tension{true, t[0], t[1], t[2]};
             }
         }
-        if (!o.output.empty() && !o.out_dir.empty()) {
-            std::cerr << "meshpost: error: give -o or --out-dir, not both\n";
-            return kExitUsage;
+        CLI::App& cmd = *refine_cmd ? *refine_cmd : *convert_cmd;
+        for (const char* name : {"--qp", "--qn", "--qt", "--qc", "--qg", "--cl"})
+            if (cmd.get_option(name)->count() > 0) o.quantization_given.push_back(name);
+        for (const auto& [opt, value] : {std::pair{"--to", &o.to}, std::pair{"--format", &o.format},
+                                         std::pair{"--input-format", &o.input_format}}) {
+            const auto f = parse_format_option(*value, opt);
+            if (!f) return usage_error(f.error().message, command);
+        }
+        if (!o.output.empty() && !o.out_dir.empty())
+            return usage_error("give -o or --out-dir, not both", command);
+        if (!o.to.empty() && o.out_dir.empty())
+            return usage_error(
+                "--to is for --out-dir; with -o the extension (or --format) "
+                "decides",
+                command);
+        if (o.report == "-" && o.output == "-")
+            return usage_error("--report - and -o - both want standard output", command);
+        if (o.shard_auto) {
+            auto s = shard_from_environment(o.shard_auto_count,
+                                            [](const char* v) { return std::getenv(v); });
+            if (!s) return usage_error(s.error().message, command);
+            o.shard_index = s->index;
+            o.shard_count = s->count;
         }
         for (int i = 0; i < argc; ++i) o.command_line += (i ? " " : "") + std::string(argv[i]);
         return run_jobs(o);
     } catch (const CLI::ParseError& e) {
-        std::cerr << "meshpost: error: " << e.what() << "\n";
+        std::cerr << "meshpost: error: " << tidy_message(e.what()) << "\n";
         return kExitUsage;
     } catch (const std::bad_alloc&) {
         std::cerr << "meshpost: error[LIMIT]: out of memory\n";

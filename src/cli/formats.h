@@ -1,15 +1,41 @@
-// Output and input format names as the command line spells them.
+// SPDX-License-Identifier: Apache-2.0
+// Format names as the command line spells them (--to, --format, --input-format),
+// with the list `meshpost formats` prints and a did-you-mean for typos.
 #pragma once
 
+#include <span>
 #include <string>
+#include <vector>
 
 #include "meshpost/io.h"
+#include "meshpost/result.h"
 
 namespace meshpost::cli {
 
-/// A format name (glb, wrl, vrml97, x3d.gz, ...) or "" -> Format::Auto.
+struct FormatName {
+    const char* name;  ///< as given on the command line and as the extension written
+    Format format;
+    bool gzip;         ///< written as a gzip stream
+    const char* what;  ///< for `meshpost formats`
+};
+
+/// Every name --to/--format/--input-format accept, canonical ones first.
+std::span<const FormatName> format_names();
+
+/// A format name (case-insensitive; "" -> Format::Auto). Unknown names are a
+/// usage error naming the option, the known names and the closest one.
+Result<Format> parse_format_option(const std::string& name, const char* option);
+/// As parse_format_option, for names already checked; unknown -> Format::Auto.
 Format parse_format(const std::string& s);
-/// The file extension written for a format in batch mode.
-const char* extension_for(Format f);
+/// Whether a format name or file name asks for gzip (.gz, .wrz, .x3dz, .x3dvz).
+bool is_gzip_name(const std::string& name);
+/// The file extension written in batch mode for a --to name ("wrz" stays "wrz").
+std::string extension_for(const std::string& to_name, Format f);
+
+/// The candidate closest to `s` by edit distance, if close enough to be a typo.
+std::string did_you_mean(const std::string& s, const std::vector<std::string>& candidates);
+
+/// "glb, gltf, drc, ..." (the canonical names).
+std::string known_format_list();
 
 }  // namespace meshpost::cli

@@ -1,6 +1,7 @@
 // `meshpost info`: what is in a file, as text or JSON.
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -18,8 +19,11 @@ namespace meshpost::cli {
 int run_info(const std::string& input, const ReadOptions& read, bool as_json, double threshold) {
     Result<Decoded> d = [&]() -> Result<Decoded> { return read_scene(fs::path(input), read); }();
     if (!d) {
-        std::cerr << "meshpost: " << d.error().to_string() << "\n";
-        return exit_code_for(d.error(), false);
+        Error e = std::move(d).error();
+        if (e.message.ends_with(": nothing to refine"))  // the Draco reader's words
+            e.message.replace(e.message.size() - 17, 17, "meshpost reads meshes with faces only");
+        std::cerr << "meshpost: " << e.to_string() << "\n";
+        return exit_code_for(e, false);
     }
     json j;
     j["file"] = input;
@@ -112,9 +116,14 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
         std::cout << j.dump(2) << "\n";
         return kExitOk;
     }
-    std::cout << input << ": " << d->scene.source_format << ", " << d->scene.shapes.size()
-              << " shapes, " << d->scene.nodes.size() << " nodes, " << d->scene.materials.size()
-              << " materials, " << d->scene.textures.size() << " textures\n";
+    auto count = [](std::size_t n, const char* one, const char* many) {
+        return std::to_string(n) + " " + (n == 1 ? one : many);
+    };
+    std::cout << input << ": " << d->scene.source_format << ", "
+              << count(d->scene.shapes.size(), "shape", "shapes") << ", "
+              << count(d->scene.nodes.size(), "node", "nodes") << ", "
+              << count(d->scene.materials.size(), "material", "materials") << ", "
+              << count(d->scene.textures.size(), "texture", "textures") << "\n";
     for (const auto& sj : j["shapes"]) {
         std::cout << "shape " << sj["index"].get<int>() << " \"" << sj["name"].get<std::string>()
                   << "\" (" << sj["mode"].get<std::string>() << "): " << sj["vertices"]
@@ -135,7 +144,15 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
             std::cout << "\n  flatness: " << sj["flatness"]["rough_edges"] << " of "
                       << sj["flatness"]["interior_edges"]
                       << " interior edges rough at n1.n2 <= " << threshold
-                      << "; histogram over [-1,1]: " << sj["flatness"]["histogram"].dump() << "\n";
+                      << "\n  flatness histogram (n1.n2 bin: edges):";
+            const auto& bins = sj["flatness"]["histogram"];
+            for (std::size_t b = 0; b < bins.size(); ++b) {
+                char label[48];
+                std::snprintf(label, sizeof label, " [%.1f,%.1f%c:", -1 + 0.2 * double(b),
+                              -1 + 0.2 * double(b + 1), b + 1 == bins.size() ? ']' : ')');
+                std::cout << label << bins[b].get<std::size_t>();
+            }
+            std::cout << "\n";
         }
     }
     for (const auto& dg : j["diagnostics"]) std::cout << dg.get<std::string>() << "\n";

@@ -1,6 +1,9 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "cli/inputs.h"
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -10,12 +13,14 @@ namespace fs = std::filesystem;
 
 namespace meshpost::cli {
 
-// Inputs: files, directories (recursively, known extensions, sorted), @list files.
-Result<std::vector<std::string>> expand_inputs(const std::vector<std::string>& args) {
-    std::vector<std::string> out;
+Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& args) {
+    std::vector<InputFile> out;
+    auto file = [&](const std::string& a) {
+        out.push_back({a, a == "-" ? a : fs::path(a).filename().string()});
+    };
     for (const std::string& a : args) {
         if (a == "-") {
-            out.push_back(a);
+            file(a);
         } else if (a.size() > 1 && a[0] == '@') {
             std::ifstream in(a.substr(1));
             if (!in)
@@ -26,32 +31,103 @@ Result<std::vector<std::string>> expand_inputs(const std::vector<std::string>& a
                 while (!line.empty() && (line.back() == '\r' || line.back() == ' '))
                     line.pop_back();
                 if (line.empty() || line[0] == '#') continue;
-                out.push_back(line);
+                file(line);
             }
         } else if (fs::is_directory(a)) {
-            std::vector<std::string> found;
+            std::vector<InputFile> found;
             std::error_code ec;
             for (auto it = fs::recursive_directory_iterator(a, ec);
                  !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
                 if (it->is_regular_file() &&
                     format_from_extension(it->path().string()) != Format::Auto)
-                    found.push_back(it->path().string());
+                    found.push_back(
+                        {it->path().string(), it->path().lexically_relative(a).string()});
             }
-            std::sort(found.begin(), found.end());
+            std::sort(found.begin(), found.end(),
+                      [](const InputFile& x, const InputFile& y) { return x.path < y.path; });
             out.insert(out.end(), found.begin(), found.end());
         } else {
-            out.push_back(a);
+            file(a);
         }
     }
     return out;
 }
 
-std::vector<std::string> shard(const std::vector<std::string>& all, unsigned index,
-                               unsigned count) {
-    std::vector<std::string> inputs;
+std::vector<InputFile> shard(const std::vector<InputFile>& all, unsigned index, unsigned count) {
+    std::vector<InputFile> inputs;
     for (std::size_t i = 0; i < all.size(); ++i)
         if (i % count == index) inputs.push_back(all[i]);
     return inputs;
+}
+
+namespace {
+
+std::optional<unsigned> number(const char* s) {
+    if (!s || !*s) return std::nullopt;
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long v = std::strtoul(s, &end, 10);
+    if (*end != '\0' || errno != 0 || v > 0xffffffffu || s[0] == '-') return std::nullopt;
+    return static_cast<unsigned>(v);
+}
+
+}  // namespace
+
+Result<ShardSpec> shard_from_environment(std::optional<unsigned> count,
+                                         const std::function<const char*(const char*)>& getenv) {
+    auto bad = [](const std::string& var, const char* value) {
+        return make_error(ErrorCode::Usage, "--shard auto: " + var + "='" +
+                                                std::string(value ? value : "") +
+                                                "' is not a non-negative integer");
+    };
+    ShardSpec s;
+    std::string source;
+    if (const char* id = getenv("SLURM_ARRAY_TASK_ID")) {
+        const auto i = number(id);
+        if (!i) return bad("SLURM_ARRAY_TASK_ID", id);
+        unsigned min = 0;
+        if (const char* m = getenv("SLURM_ARRAY_TASK_MIN")) {
+            const auto v = number(m);
+            if (!v || *v > *i) return bad("SLURM_ARRAY_TASK_MIN", m);
+            min = *v;
+        }
+        s.index = *i - min;
+        if (count) {
+            s.count = *count;
+        } else {
+            const char* n = getenv("SLURM_ARRAY_TASK_COUNT");
+            const auto c = number(n);
+            if (!c || *c == 0) return bad("SLURM_ARRAY_TASK_COUNT", n);
+            s.count = *c;
+        }
+        source = "SLURM_ARRAY_TASK_ID";
+    } else {
+        const char* var = nullptr;
+        for (const char* v : {"JOB_COMPLETION_INDEX", "AWS_BATCH_JOB_ARRAY_INDEX"})
+            if (getenv(v)) {
+                var = v;
+                break;
+            }
+        if (!var)
+            return make_error(ErrorCode::Usage,
+                              "--shard auto: no job-array index in the environment "
+                              "(SLURM_ARRAY_TASK_ID, JOB_COMPLETION_INDEX, "
+                              "AWS_BATCH_JOB_ARRAY_INDEX); give --shard I/N");
+        const auto i = number(getenv(var));
+        if (!i) return bad(var, getenv(var));
+        if (!count)
+            return make_error(ErrorCode::Usage, std::string("--shard auto: ") + var +
+                                                    " gives the index only; give the count "
+                                                    "as --shard auto/N");
+        s.index = *i;
+        s.count = *count;
+        source = var;
+    }
+    if (s.index >= s.count)
+        return make_error(ErrorCode::Usage, "--shard auto: index " + std::to_string(s.index) +
+                                                " (from " + source + ") is not below the count " +
+                                                std::to_string(s.count));
+    return s;
 }
 
 }  // namespace meshpost::cli

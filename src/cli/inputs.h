@@ -1,6 +1,9 @@
+// SPDX-License-Identifier: Apache-2.0
 // The inputs of a run: files, directories, @lists, and the shard this process takes.
 #pragma once
 
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -8,10 +11,29 @@
 
 namespace meshpost::cli {
 
+struct InputFile {
+    std::string path;
+    /// Where its batch output goes below --out-dir (without the new extension's
+    /// change): the path below the directory argument it was found in, or the
+    /// file name for a file named on the command line or in an @list.
+    std::string relative;
+};
+
 /// Files, directories (recursively, known extensions, sorted), @list files, "-".
-Result<std::vector<std::string>> expand_inputs(const std::vector<std::string>& args);
+Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& args);
 
 /// The inputs at positions k with k % count == index.
-std::vector<std::string> shard(const std::vector<std::string>& all, unsigned index, unsigned count);
+std::vector<InputFile> shard(const std::vector<InputFile>& all, unsigned index, unsigned count);
+
+struct ShardSpec {
+    unsigned index = 0, count = 1;
+};
+
+/// `--shard auto[/N]`: the index (and count) from the job array that runs this
+/// process: Slurm (SLURM_ARRAY_TASK_ID, minus SLURM_ARRAY_TASK_MIN, and
+/// SLURM_ARRAY_TASK_COUNT), Kubernetes Indexed Jobs (JOB_COMPLETION_INDEX) or AWS
+/// Batch array jobs (AWS_BATCH_JOB_ARRAY_INDEX); the last two need the count as N.
+Result<ShardSpec> shard_from_environment(std::optional<unsigned> count,
+                                         const std::function<const char*(const char*)>& getenv);
 
 }  // namespace meshpost::cli

@@ -9,6 +9,7 @@
 #include "cli/formats.h"
 #include "cli/progress.h"
 #include "cli/report.h"
+#include "io/bytes/gzip.h"
 
 namespace fs = std::filesystem;
 
@@ -55,13 +56,36 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         std::error_code ec;
         const auto size = fs::file_size(input, ec);
         if (!ec) r.input_bytes = size;
+        if (level_progress) level_progress->phase("reading " + input, r.input_bytes);
         return read_scene(fs::path(input), ro);
     }();
-    if (!decoded) return fail(std::move(decoded).error(), false);
+    if (!decoded) {
+        Error e = std::move(decoded).error();
+        // The Draco reader speaks of refining; convert and info read the same way.
+        if (!o.refine && e.message.ends_with(": nothing to refine"))
+            e.message.replace(e.message.size() - 17, 17, "meshpost reads meshes with faces only");
+        return fail(std::move(e), false);
+    }
     const auto t1 = clock::now();
     r.read_seconds = std::chrono::duration<double>(t1 - t0).count();
     Scene scene = std::move(decoded->scene);
     r.diagnostics = std::move(decoded->diagnostics);
+    // Every message names its file (also in a parallel batch).
+    // Writers name the output by its file name only: the whole path, so that two
+    // outputs of a batch with the same name are told apart.
+    const std::string output_name = fs::path(output).filename().string();
+    auto name_file = [&](Diagnostics& ds) {
+        for (Diagnostic& d : ds) {
+            if (d.where.file.empty())
+                d.where.file = input == "-" ? "stdin" : input;
+            else if (output != "-" && d.where.file == output_name)
+                d.where.file = output;
+        }
+    };
+    name_file(r.diagnostics);
+    if (input == "-")
+        for (Shape& s : scene.shapes)
+            if (s.name == "-") s.name.clear();  // not a name: the stream had none
     r.shapes = scene.shapes.size();
     for (const Shape& s : scene.shapes) {
         r.shape_names.push_back(s.name);
@@ -99,6 +123,27 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
             r.diagnostics.push_back({Diagnostic::Kind::Repair, what, SourceLocation{input}});
         }
     }
+    if (o.refine && o.refine_options.uniform) {
+        // Uniform refinement makes 4^L times the faces: refuse before computing.
+        const std::size_t limit = o.refine_options.max_output_faces;
+        for (const Shape& s : scene.shapes) {
+            if (s.mode != PrimitiveMode::Triangles) continue;
+            std::size_t faces = s.mesh.face_count();
+            for (int level = 1; level <= o.refine_options.levels; ++level) {
+                if (faces > limit / 4) {
+                    return fail(
+                        make_error(ErrorCode::LimitExceeded,
+                                   "shape \"" + s.name + "\": --uniform level " +
+                                       std::to_string(level) + " would make " +
+                                       std::to_string(faces * 4) + " faces, over the limit of " +
+                                       std::to_string(limit) +
+                                       " (raise it with --max-output-faces)"),
+                        false);
+                }
+                faces *= 4;
+            }
+        }
+    }
     if (o.refine) {
         RefineOptions ro_levels = o.refine_options;
         if (level_progress) {
@@ -107,6 +152,7 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
                 triangle_shapes += s.mode == PrimitiveMode::Triangles;
             level_progress->add_total(triangle_shapes * std::size_t(std::max(0, ro_levels.levels)));
             ro_levels.on_level = [level_progress](int) { level_progress->tick(); };
+            level_progress->phase("", 0);
         }
         auto refined = refine(scene, ro_levels, shape_threads);
         if (!refined) return fail(std::move(refined).error(), false);
@@ -136,17 +182,42 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
     }
     WriteOptions wo = o.write_options;
     wo.format = parse_format(o.format);
+    const Format out_format = wo.format != Format::Auto ? wo.format : format_from_extension(output);
+    {
+        // Options that do nothing for this output: a warning naming both.
+        const bool gltf = out_format == Format::Glb || out_format == Format::Gltf;
+        const std::string out_name = output == "-" ? "stdout" : output;
+        const std::string fmt = to_string(out_format);
+        if (wo.draco && !gltf && out_format != Format::Drc)
+            r.diagnostics.push_back(
+                {Diagnostic::Kind::Warning,
+                 "--draco has no effect on " + fmt + " output (it compresses glb and gltf)",
+                 SourceLocation{out_name}});
+        if (!o.quantization_given.empty() && !(out_format == Format::Drc || (gltf && wo.draco))) {
+            std::string names;
+            for (const std::string& n : o.quantization_given)
+                names += (names.empty() ? "" : ", ") + n;
+            r.diagnostics.push_back(
+                {Diagnostic::Kind::Warning,
+                 names + " has no effect on " + fmt +
+                     " output (only drc, and glb/gltf with --draco, are quantized)",
+                 SourceLocation{out_name}});
+        }
+    }
+    if (level_progress) level_progress->phase("writing " + output, 0);
     if (output == "-") {
-        if (wo.format == Format::Auto) wo.format = parse_format(scene.source_format);
         Diagnostics wd;
         auto bytes = encode_scene(scene, wo, wd);
         if (!bytes) return fail(std::move(bytes).error(), true);
+        if (is_gzip_name(o.format)) *bytes = detail::gzip_bytes(*bytes);
         r.output_bytes = bytes->size();
         r.stdout_bytes = std::move(bytes).value();
+        name_file(wd);
         r.diagnostics.insert(r.diagnostics.end(), wd.begin(), wd.end());
     } else {
         auto wd = write_scene(scene, fs::path(output), wo);
         if (!wd) return fail(std::move(wd).error(), true);
+        name_file(*wd);
         r.diagnostics.insert(r.diagnostics.end(), wd->begin(), wd->end());
         std::error_code ec;
         const auto size = fs::file_size(output, ec);

@@ -31,6 +31,10 @@ struct JobOptions {
     std::optional<double> weld;  ///< --weld EPS: merge vertices before refining
     std::string report;          ///< --report FILE.json
     std::string command_line;
+    bool overwrite = false;   ///< --overwrite: an output may be one of the inputs
+    bool shard_auto = false;  ///< --shard auto[/N]: index (and count) from the job array
+    std::optional<unsigned> shard_auto_count;
+    std::vector<std::string> quantization_given;  ///< --qp, --qn, ... given explicitly
 };
 
 /// Runs the jobs and returns the exit code.

@@ -37,6 +37,25 @@ void Progress::add_total(std::size_t n) {
     start();
 }
 
+void Progress::phase(const std::string& label, std::uint64_t bytes) {
+    if (!enabled_) return;
+    const bool reading = label.rfind("reading ", 0) == 0;
+    if (reading) {
+        // The thread may not run while the decoders fork: print it from here.
+        if (bytes < (4u << 20)) return;
+        std::fprintf(stderr, "\r\033[K%s (%.1f MB)", label.c_str(), bytes / 1e6);
+        std::fflush(stderr);
+        std::lock_guard<std::mutex> lock(m_);
+        shown_ = true;
+        return;
+    }
+    {
+        std::lock_guard<std::mutex> lock(m_);
+        label_ = label;
+    }
+    if (!label.empty()) start();
+}
+
 void Progress::loop() {
     std::unique_lock<std::mutex> lock(m_);
     running_ = true;
@@ -46,8 +65,12 @@ void Progress::loop() {
         const std::size_t d = done_, t = total_;
         const int width = 30;
         const int fill = t ? int(width * std::min(d, t) / t) : 0;
-        std::fprintf(stderr, "\r[%.*s%*s] %zu/%zu %s", fill, "##############################",
-                     width - fill, "", d, t, unit_);
+        if (!label_.empty())
+            std::fprintf(stderr, "\r\033[K%s", label_.c_str());
+        else
+            std::fprintf(stderr, "\r\033[K[%.*s%*s] %s %zu/%zu", fill,
+                         "##############################", width - fill, "",
+                         unit_[0] == 'l' ? "level" : "files", d, t);
         std::fflush(stderr);
         shown_ = true;
         cv_.wait_for(lock, std::chrono::milliseconds(200), [this] { return stop_; });

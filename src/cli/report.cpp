@@ -1,7 +1,11 @@
 #include "cli/report.h"
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
+#include <cstdlib>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "meshpost/version.h"
@@ -61,25 +65,41 @@ json location_json(const SourceLocation& w) {
 
 }  // namespace
 
+bool utf8_locale() {
+    // The first of LC_ALL, LC_CTYPE, LANG that is set decides, as setlocale would.
+    for (const char* var : {"LC_ALL", "LC_CTYPE", "LANG"}) {
+        const char* v = std::getenv(var);
+        if (!v || !*v) continue;
+        std::string s(v);
+        std::transform(s.begin(), s.end(), s.begin(),
+                       [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+        return s.find("utf-8") != std::string::npos || s.find("utf8") != std::string::npos;
+    }
+    return false;
+}
+
 std::string summary_line(const FileResult& r) {
     std::ostringstream s;
-    auto part = [](std::uint64_t bytes, std::size_t shapes, std::size_t faces, bool with_shapes) {
+    // Standard input has no size to show (it is streamed).
+    auto part = [](std::optional<std::uint64_t> bytes, std::size_t shapes, std::size_t faces,
+                   bool with_shapes) {
         std::string t(1, '(');
-        t += human_bytes(bytes);
+        if (bytes) t += human_bytes(*bytes) + ", ";
         if (with_shapes) {
-            t += ", ";
             t += std::to_string(shapes);
-            t += shapes == 1 ? " shape" : " shapes";
+            t += shapes == 1 ? " shape, " : " shapes, ";
         }
-        t += ", ";
         t += human_count(faces);
         t += " faces)";
         return t;
     };
     char secs[32];
     std::snprintf(secs, sizeof secs, "%.2f", r.seconds);
-    s << r.input << " " << part(r.input_bytes, r.shapes, r.faces_in, true) << " \u2192 " << r.output
-      << " " << part(r.output_bytes, r.shapes, r.faces_out, false) << " in " << secs << " s";
+    const bool in_stdin = r.input == "-", out_stdout = r.output == "-";
+    s << (in_stdin ? "stdin" : r.input) << " "
+      << part(in_stdin ? std::nullopt : std::optional(r.input_bytes), r.shapes, r.faces_in, true)
+      << (utf8_locale() ? " \u2192 " : " -> ") << (out_stdout ? "stdout" : r.output) << " "
+      << part(r.output_bytes, r.shapes, r.faces_out, false) << " in " << secs << " s";
     return s.str();
 }
 

@@ -14,6 +14,9 @@ namespace meshpost::cli {
 std::string human_bytes(std::uint64_t b);
 std::string human_count(std::size_t n);
 const char* kind_name(Diagnostic::Kind k);
+/// Whether the locale (LC_ALL, LC_CTYPE, LANG) is UTF-8: the summary's arrow is
+/// U+2192 then, else ASCII "->".
+bool utf8_locale();
 std::string summary_line(const FileResult& r);
 void print_stats_table(const FileResult& r, std::ostream& os);
 /// The --report document (schema: docs/report-schema.json).

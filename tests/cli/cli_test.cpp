@@ -169,7 +169,7 @@ TEST(Cli, WriteFailureExitsFourWithoutPartialFile) {
 
 TEST(Cli, SummaryLineOnStderrAndQuietMode) {
     TempDir d;
-    CliRun r = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj"));
+    CliRun r = sh("LC_ALL=C.UTF-8 meshpost refine " + kKnot + " -o " + (d / "o.obj"));
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_TRUE(r.out.empty());
     EXPECT_NE(r.err.find("1536 faces"), std::string::npos) << r.err;
@@ -358,4 +358,45 @@ TEST(Cli, WeldIsOnRequestAndReported) {
     EXPECT_EQ(bad.code, 2) << bad.err;
     EXPECT_NE(bad.err.find("expects a distance >= 0"), std::string::npos) << bad.err;
     EXPECT_FALSE(fs::exists(d.path / "e.off"));
+}
+
+// Standard input has no name and no size to show; the shapes it had are not named "-".
+TEST(Cli, StdinIsCalledStdinAndItsShapesAreNotNamedDash) {
+    TempDir d;
+    CliRun r = sh("cat " + kKnot + " | meshpost convert - -o " + (d / "k.gltf"));
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.rfind("stdin (1 shape, 1536 faces)", 0), 0u) << r.err;
+    EXPECT_EQ(slurp(d / "k.gltf").find("\"name\":\"-\""), std::string::npos);
+}
+
+// SIGINT stops a batch between files: what finished is summarised and reported.
+TEST(Cli, InterruptedBatchStillWritesItsReport) {
+    TempDir d;
+    fs::create_directories(d / "in");
+    for (int i = 0; i < 8; ++i) fs::copy_file(kKnot, d / ("in/k" + std::to_string(i) + ".obj"));
+    const auto t0 = std::chrono::steady_clock::now();
+    CliRun r = sh("timeout -s INT 1.5 meshpost refine " + (d / "in") + " --out-dir " + (d / "o") +
+                  " --to ply -j 2 --uniform --no-tension -l 6 --report " + (d / "r.json") +
+                  "; echo rc=$?");
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_NE(r.out.find("rc=124"), std::string::npos) << r.out << r.err;  // timeout's code
+    EXPECT_LT(s, 10.0) << "stopped soon after the signal";
+    EXPECT_NE(r.err.find("interrupted after"), std::string::npos) << r.err;
+    ASSERT_TRUE(fs::exists(d / "r.json")) << r.err;
+    const auto j = nlohmann::json::parse(slurp(d / "r.json"));
+    EXPECT_EQ(j["summary"]["interrupted"], true);
+    EXPECT_EQ(j["summary"]["inputs"], 8);
+    EXPECT_LT(j["files"].size(), 8u);
+    for (const auto& f : j["files"]) EXPECT_TRUE(fs::exists(f["output"].get<std::string>()));
+}
+
+// On a terminal the progress line names the phases: reading (inputs of 4 MB and
+// more), the levels (when refining lasts over a second), writing. Here refining
+// the knot is quicker than that; writing 6.3M faces is not.
+TEST(Cli, ProgressShowsThePhasesOnATerminal) {
+    TempDir d;
+    CliRun r = sh("script -qec \" meshpost refine " + kKnot + " -o " + (d / "k.ply") +
+                  " --uniform --no-tension -l 6\" /dev/null");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.out.find("writing " + (d / "k.ply")), std::string::npos) << r.out;
 }

@@ -1,0 +1,440 @@
+// SPDX-License-Identifier: Apache-2.0
+// The command line as a new user meets it (review 2026-12-21): commands, help,
+// format names, output paths, conflicts, warnings, gzip names, batch layout and
+// --shard auto. Run in process through cli::run.
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "cli/in_process.h"
+#include "cli/inputs.h"
+#include "io_helpers.h"
+
+namespace meshpost::test {
+namespace {
+
+const std::string kKnot = std::string(MESHPOST_FIXTURES_DIR) + "/examples/knot.obj";
+
+std::string str(const fs::path& p) { return p.string(); }
+
+// Sets environment variables for one scope and restores them.
+struct Env {
+    std::map<std::string, std::optional<std::string>> saved;
+    void set(const std::string& k, const std::string& v) {
+        if (!saved.count(k)) {
+            const char* old = std::getenv(k.c_str());
+            saved[k] = old ? std::optional<std::string>(old) : std::nullopt;
+        }
+        ::setenv(k.c_str(), v.c_str(), 1);
+    }
+    void unset(const std::string& k) {
+        if (!saved.count(k)) {
+            const char* old = std::getenv(k.c_str());
+            saved[k] = old ? std::optional<std::string>(old) : std::nullopt;
+        }
+        ::unsetenv(k.c_str());
+    }
+    ~Env() {
+        for (const auto& [k, v] : saved) {
+            if (v)
+                ::setenv(k.c_str(), v->c_str(), 1);
+            else
+                ::unsetenv(k.c_str());
+        }
+    }
+};
+
+TEST(CliCommands, NoArgumentsPrintsUsage) {
+    const CliResult r = run_cli({});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_TRUE(contains(r.err, "Usage: meshpost")) << r.err;
+    EXPECT_TRUE(contains(r.err, "refine")) << r.err;
+}
+
+TEST(CliCommands, TypoSuggestsTheCommand) {
+    const CliResult r = run_cli({"refin", kKnot});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_TRUE(contains(r.err, "unknown command 'refin' (did you mean 'refine'?)")) << r.err;
+    const CliResult f = run_cli({"foo"});
+    EXPECT_EQ(f.code, 2);
+    EXPECT_TRUE(contains(f.err, "unknown command 'foo'")) << f.err;
+    EXPECT_FALSE(contains(f.err, "did you mean")) << f.err;
+}
+
+TEST(CliCommands, HelpAndHelpCommand) {
+    const CliResult h = run_cli({"help"});
+    EXPECT_EQ(h.code, 0);
+    EXPECT_TRUE(contains(h.out, "Subcommands:")) << h.out;
+    const CliResult r = run_cli({"help", "refine"});
+    EXPECT_EQ(r.code, 0);
+    EXPECT_TRUE(contains(r.out, "Usage: meshpost refine")) << r.out;
+    EXPECT_TRUE(contains(r.out, "--max-output-faces")) << r.out;
+    const CliResult bad = run_cli({"help", "refin"});
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_TRUE(contains(bad.err, "did you mean 'refine'")) << bad.err;
+}
+
+TEST(CliCommands, HelpShowsNoCli11Glitches) {
+    const CliResult r = run_cli({"refine", "--help"});
+    ASSERT_EQ(r.code, 0);
+    EXPECT_TRUE(contains(r.out, "--attr-interp {linear,butterfly}")) << r.out;
+    EXPECT_FALSE(contains(r.out, "->,")) << r.out;
+    EXPECT_FALSE(contains(r.out, "EPS:EPS")) << r.out;
+    TempDir d;
+    const CliResult bad =
+        run_cli({"refine", kKnot, "-o", str(d.path / "k.ply"), "--attr-interp", "foo"});
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_TRUE(contains(bad.err, "--attr-interp: 'foo' is not one of butterfly, linear"))
+        << bad.err;
+}
+
+TEST(CliCommands, UnexpectedArgumentsInTheOrderGiven) {
+    const CliResult r = run_cli({"info", kKnot, "--bogus", "3"});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_TRUE(contains(r.err, "meshpost: error: unexpected arguments: --bogus 3")) << r.err;
+    const CliResult m = run_cli({"refine"});
+    EXPECT_EQ(m.code, 2);
+    EXPECT_TRUE(contains(m.err, "meshpost: error: no input given")) << m.err;
+}
+
+TEST(CliCommands, FormatsListsWhatIsReadAndWritten) {
+    const CliResult r = run_cli({"formats"});
+    ASSERT_EQ(r.code, 0);
+    for (const char* f : {"glb", "gltf", "drc", "wrl", "wrz", "x3d", "x3dz", "x3dv", "x3dvz", "obj",
+                          "ply", "off", "stl"})
+        EXPECT_TRUE(contains(r.out, std::string("  ") + f + " ")) << f;
+}
+
+TEST(CliCommands, VersionNamesTheLibrariesAndTheCommit) {
+    for (const auto& args : {std::vector<std::string>{"--version"}, {"version"}}) {
+        const CliResult r = run_cli(args);
+        ASSERT_EQ(r.code, 0);
+        EXPECT_TRUE(contains(r.out, "meshpost 0.")) << r.out;
+        EXPECT_TRUE(contains(r.out, "(commit ")) << r.out;
+        EXPECT_TRUE(contains(r.out, "Draco 1.")) << r.out;
+        EXPECT_TRUE(contains(r.out, "OpenMesh ")) << r.out;
+        EXPECT_TRUE(contains(r.out, "zlib 1.")) << r.out;
+    }
+}
+
+TEST(CliFormats, UnknownFormatNamesAreUsageErrorsWithASuggestion) {
+    TempDir d;
+    for (const char* opt : {"--to", "--format", "--input-format"}) {
+        std::vector<std::string> args{"convert", kKnot, opt, "gbl"};
+        if (std::string(opt) == "--to")
+            args.insert(args.end(), {"--out-dir", str(d.path / "b")});
+        else
+            args.insert(args.end(), {"-o", str(d.path / "k.glb")});
+        const CliResult r = run_cli(args);
+        EXPECT_EQ(r.code, 2) << opt;
+        EXPECT_TRUE(contains(r.err, std::string(opt) + ": unknown format 'gbl'")) << r.err;
+        EXPECT_TRUE(contains(r.err, "did you mean 'glb'?")) << r.err;
+        EXPECT_TRUE(contains(r.err, "glb, gltf, drc, wrl")) << r.err;
+    }
+    const CliResult f = run_cli({"convert", kKnot, "--out-dir", str(d.path / "b"), "--to", "fbx"});
+    EXPECT_EQ(f.code, 2);
+    EXPECT_TRUE(contains(f.err, "unknown format 'fbx'")) << f.err;
+    EXPECT_FALSE(fs::exists(d.path / "b")) << "nothing written";
+}
+
+TEST(CliFormats, StdoutNeedsFormat) {
+    const CliResult r = run_cli({"convert", kKnot, "-o", "-"});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_TRUE(contains(r.err, "-o - needs --format")) << r.err;
+    EXPECT_TRUE(r.out.empty());
+}
+
+TEST(CliOutput, DirectoryOrUnknownExtensionAsOutputSaysSo) {
+    TempDir d;
+    const CliResult dir = run_cli({"convert", kKnot, "-o", str(d.path)});
+    EXPECT_EQ(dir.code, 2);
+    EXPECT_TRUE(contains(dir.err, "is a directory")) << dir.err;
+    EXPECT_TRUE(contains(dir.err, "--out-dir")) << dir.err;
+    const CliResult ext = run_cli({"convert", kKnot, "-o", str(d.path / "k.xyz")});
+    EXPECT_EQ(ext.code, 2);
+    EXPECT_TRUE(contains(ext.err, "cannot tell the output format")) << ext.err;
+    EXPECT_TRUE(contains(ext.err, "glb, gltf")) << ext.err;
+}
+
+TEST(CliOutput, NeverOverwritesAnInputUnlessAsked) {
+    TempDir d;
+    const fs::path in = d.path / "k.obj";
+    fs::copy_file(kKnot, in);
+    const auto before = fs::file_size(in);
+    const CliResult one = run_cli({"refine", str(in), "-o", str(in)});
+    EXPECT_EQ(one.code, 2);
+    EXPECT_TRUE(contains(one.err, "--overwrite")) << one.err;
+    EXPECT_EQ(fs::file_size(in), before);
+    const CliResult batch = run_cli({"refine", str(d.path), "--out-dir", str(d.path)});
+    EXPECT_EQ(batch.code, 2);
+    EXPECT_TRUE(contains(batch.err, "is an input of this batch")) << batch.err;
+    EXPECT_EQ(fs::file_size(in), before);
+    const CliResult ok = run_cli({"refine", str(in), "-o", str(in), "--overwrite"});
+    EXPECT_EQ(ok.code, 0) << ok.err;
+    EXPECT_NE(fs::file_size(in), before);
+}
+
+TEST(CliOutput, GzipNamesWriteGzip) {
+    TempDir d;
+    for (const char* name : {"k.wrz", "k.wrl.gz", "k.x3dz", "k.x3dvz", "k.x3dv.gz", "k.ply.gz"}) {
+        const fs::path out = d.path / name;
+        const CliResult r = run_cli({"convert", kKnot, "-o", str(out)});
+        ASSERT_EQ(r.code, 0) << name << r.err;
+        std::ifstream f(out, std::ios::binary);
+        unsigned char magic[2] = {0, 0};
+        f.read(reinterpret_cast<char*>(magic), 2);
+        EXPECT_EQ(magic[0], 0x1f) << name;
+        EXPECT_EQ(magic[1], 0x8b) << name;
+        EXPECT_EQ(std::system(("gzip -t '" + out.string() + "'").c_str()), 0) << name;
+        auto back = read_scene(out);
+        ASSERT_TRUE(back) << name << ": " << back.error().to_string();
+        EXPECT_EQ(back->scene.face_count(), 1536u) << name;
+    }
+    // Batch --to wrz, and standard output with --format x3dz.
+    const CliResult b = run_cli({"convert", kKnot, "--out-dir", str(d.path / "b"), "--to", "wrz"});
+    ASSERT_EQ(b.code, 0) << b.err;
+    EXPECT_EQ(std::system(("gzip -t '" + str(d.path / "b" / "knot.wrz") + "'").c_str()), 0);
+    const CliResult s = run_cli({"convert", kKnot, "-o", "-", "--format", "x3dz"});
+    ASSERT_EQ(s.code, 0) << s.err;
+    ASSERT_GE(s.out.size(), 2u);
+    EXPECT_EQ(static_cast<unsigned char>(s.out[0]), 0x1f);
+    EXPECT_EQ(static_cast<unsigned char>(s.out[1]), 0x8b);
+}
+
+TEST(CliBatch, OutputMirrorsTheInputsRelativePaths) {
+    TempDir d;
+    fs::create_directories(d.path / "in" / "sub" / "deeper");
+    fs::copy_file(kKnot, d.path / "in" / "a.obj");
+    fs::copy_file(kKnot, d.path / "in" / "sub" / "deeper" / "b.obj");
+    fs::copy_file(kKnot, d.path / "in" / "sub" / "c.obj");
+    fs::copy_file(kKnot, d.path / "in" / "sub" / "c.ply");  // OBJ bytes; content decides
+    const CliResult r = run_cli({"convert", str(d.path / "in"), "--out-dir", str(d.path / "out"),
+                                 "--to", "glb", "-j", "1"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::exists(d.path / "out" / "a.glb"));
+    EXPECT_TRUE(fs::exists(d.path / "out" / "sub" / "deeper" / "b.glb"));
+    // Two inputs that would write the same file keep their extension in its name.
+    EXPECT_TRUE(fs::exists(d.path / "out" / "sub" / "c.obj.glb"));
+    EXPECT_TRUE(fs::exists(d.path / "out" / "sub" / "c.ply.glb"));
+    EXPECT_FALSE(fs::exists(d.path / "out" / "sub" / "c.glb"));
+    EXPECT_FALSE(fs::exists(d.path / "out" / "b.glb")) << "not flattened";
+}
+
+TEST(CliBatch, ReportDashIsStandardOutput) {
+    TempDir d;
+    const CliResult r =
+        run_cli({"convert", kKnot, "--out-dir", str(d.path / "b"), "--to", "ply", "--report", "-"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_FALSE(fs::exists("-"));
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["schema"], "meshpost-report");
+    EXPECT_EQ(j["summary"]["files"], 1);
+    const CliResult both =
+        run_cli({"convert", kKnot, "-o", "-", "--format", "ply", "--report", "-"});
+    EXPECT_EQ(both.code, 2);
+}
+
+TEST(CliWarnings, IneffectiveOptionsAreWarnedNamingTheFileAndTheOption) {
+    TempDir d;
+    fs::copy_file(kKnot, d.path / "a.obj");
+    fs::copy_file(kKnot, d.path / "b.obj");
+    const CliResult r =
+        run_cli({"convert", str(d.path / "a.obj"), str(d.path / "b.obj"), "--out-dir",
+                 str(d.path / "o"), "--to", "ply", "--qp", "8", "--draco", "-j", "2"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    for (const char* f : {"a.ply", "b.ply"}) {
+        const std::string out = str(d.path / "o" / f);
+        EXPECT_TRUE(contains(r.err, out + ": warning: --draco has no effect on ply output"))
+            << r.err;
+        EXPECT_TRUE(contains(r.err, out + ": warning: --qp has no effect on ply output")) << r.err;
+    }
+    const CliResult glb = run_cli({"convert", kKnot, "-o", str(d.path / "k.glb"), "--qp", "8"});
+    EXPECT_TRUE(contains(glb.err, "--qp has no effect on glb output")) << glb.err;
+    const CliResult draco =
+        run_cli({"convert", kKnot, "-o", str(d.path / "k2.glb"), "--qp", "8", "--draco"});
+    EXPECT_FALSE(contains(draco.err, "no effect")) << draco.err;
+}
+
+TEST(CliWarnings, WriterWarningsNameTheWholeOutputPath) {
+    TempDir d;
+    fs::create_directories(d.path / "in" / "x");
+    fs::copy_file(kKnot, d.path / "in" / "k.obj");
+    fs::copy_file(kKnot, d.path / "in" / "x" / "k.obj");
+    const CliResult r = run_cli(
+        {"refine", str(d.path / "in"), "--out-dir", str(d.path / "o"), "--to", "obj", "-j", "2"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    // The OBJ writer's rounding warning, once per output, told apart by its path.
+    EXPECT_TRUE(contains(r.err, str(d.path / "o" / "k.obj") + ": warning")) << r.err;
+    EXPECT_TRUE(contains(r.err, str(d.path / "o" / "x" / "k.obj") + ": warning")) << r.err;
+}
+
+TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
+    TempDir d;
+    const std::string out = str(d.path / "k.ply");
+    const std::vector<std::vector<std::string>> cases = {
+        {"--sharp", "--no-tension"},
+        {"--no-tension", "--sharp"},
+        {"--tension", "0.2,0.8,5", "--no-tension"},
+        {"--tension", "0.1,0.5,3", "--sharp"},
+        {"--uniform", "-t", "0.5"},
+    };
+    for (const auto& extra : cases) {
+        std::vector<std::string> args{"refine", kKnot, "-o", out};
+        args.insert(args.end(), extra.begin(), extra.end());
+        const CliResult r = run_cli(args);
+        EXPECT_EQ(r.code, 2) << extra[0];
+        EXPECT_TRUE(contains(r.err, "contradict each other")) << r.err;
+        EXPECT_FALSE(fs::exists(out));
+    }
+}
+
+TEST(CliLimits, InfoTakesTheLimitOptionsItsMessagesName) {
+    const CliResult r = run_cli({"info", kKnot, "--max-input-bytes", "1000"});
+    EXPECT_EQ(r.code, 5);
+    EXPECT_TRUE(contains(r.err, "--max-input-bytes")) << r.err;
+    const CliResult ok = run_cli({"info", kKnot, "--max-input-bytes", "999999999"});
+    EXPECT_EQ(ok.code, 0) << ok.err;
+}
+
+TEST(CliLimits, UniformFaceLimitIsKnownBeforeRefining) {
+    TempDir d;
+    const auto t0 = std::chrono::steady_clock::now();
+    const CliResult r = run_cli({"refine", kKnot, "-o", str(d.path / "k.ply"), "--uniform",
+                                 "--no-tension", "-l", "8", "--max-output-faces", "100000"});
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(r.code, 5);
+    // 1536 * 4^3 = 98304 fits, level 4 would make 393216.
+    EXPECT_TRUE(contains(r.err, "level 4 would make 393216 faces")) << r.err;
+    EXPECT_TRUE(contains(r.err, "--max-output-faces")) << r.err;
+    EXPECT_LT(s, 2.0) << "refused before computing levels 1-3";
+}
+
+TEST(CliInfo, PluralsAndLabelledBins) {
+    const CliResult r = run_cli({"info", kKnot});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(contains(r.out, "1 shape, 1 node, 0 materials, 0 textures")) << r.out;
+    EXPECT_TRUE(contains(r.out, "[0.8,1.0]:")) << r.out;
+}
+
+TEST(CliSummary, AsciiArrowWithoutUtf8Locale) {
+    TempDir d;
+    Env env;
+    env.set("LC_ALL", "C");
+    const CliResult c = run_cli({"convert", kKnot, "-o", str(d.path / "a.ply")});
+    ASSERT_EQ(c.code, 0);
+    EXPECT_TRUE(contains(c.err, " -> ")) << c.err;
+    EXPECT_FALSE(contains(c.err, "\u2192")) << c.err;
+    env.set("LC_ALL", "en_US.UTF-8");
+    const CliResult u = run_cli({"convert", kKnot, "-o", str(d.path / "b.ply")});
+    EXPECT_TRUE(contains(u.err, "\u2192")) << u.err;
+}
+
+TEST(CliShard, FromEnvironmentReadsEachJobArray) {
+    auto from = [](std::map<std::string, std::string> env, std::optional<unsigned> n) {
+        return cli::shard_from_environment(n, [env](const char* k) -> const char* {
+            const auto it = env.find(k);
+            return it == env.end() ? nullptr : it->second.c_str();
+        });
+    };
+    auto s = from({{"SLURM_ARRAY_TASK_ID", "3"}, {"SLURM_ARRAY_TASK_COUNT", "4"}}, std::nullopt);
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->index, 3u);
+    EXPECT_EQ(s->count, 4u);
+    // --array=1-4: ids 1..4 are shards 0..3.
+    s = from({{"SLURM_ARRAY_TASK_ID", "4"},
+              {"SLURM_ARRAY_TASK_MIN", "1"},
+              {"SLURM_ARRAY_TASK_COUNT", "4"}},
+             std::nullopt);
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->index, 3u);
+    s = from({{"JOB_COMPLETION_INDEX", "2"}}, 5u);
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->index, 2u);
+    EXPECT_EQ(s->count, 5u);
+    EXPECT_FALSE(from({{"JOB_COMPLETION_INDEX", "2"}}, std::nullopt)) << "needs the count";
+    s = from({{"AWS_BATCH_JOB_ARRAY_INDEX", "0"}}, 3u);
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->index, 0u);
+    EXPECT_FALSE(from({{"AWS_BATCH_JOB_ARRAY_INDEX", "3"}}, 3u)) << "index below count";
+    EXPECT_FALSE(from({{"AWS_BATCH_JOB_ARRAY_INDEX", "x"}}, 3u));
+    EXPECT_FALSE(from({}, 3u)) << "no job array";
+}
+
+// Every shard of each job array's run covers the directory exactly once.
+TEST(CliShard, AutoShardsCoverADirectoryExactlyOnce) {
+    TempDir d;
+    fs::create_directories(d.path / "in" / "s");
+    for (int i = 0; i < 7; ++i)
+        fs::copy_file(kKnot,
+                      d.path / "in" / (i % 2 ? "s" : ".") / ("k" + std::to_string(i) + ".obj"));
+    const unsigned n = 3;
+    struct Array {
+        const char* name;
+        std::function<void(Env&, unsigned)> set;
+        std::string shard;
+    };
+    const std::vector<Array> arrays = {
+        {"slurm",
+         [](Env& e, unsigned i) {
+             e.set("SLURM_ARRAY_TASK_ID", std::to_string(i + 1));
+             e.set("SLURM_ARRAY_TASK_MIN", "1");
+             e.set("SLURM_ARRAY_TASK_COUNT", "3");
+         },
+         "auto"},
+        {"kubernetes", [](Env& e, unsigned i) { e.set("JOB_COMPLETION_INDEX", std::to_string(i)); },
+         "auto/3"},
+        {"aws", [](Env& e, unsigned i) { e.set("AWS_BATCH_JOB_ARRAY_INDEX", std::to_string(i)); },
+         "auto/3"},
+    };
+    for (const Array& a : arrays) {
+        std::multiset<std::string> written;
+        for (unsigned i = 0; i < n; ++i) {
+            Env env;
+            for (const char* v :
+                 {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_COUNT",
+                  "JOB_COMPLETION_INDEX", "AWS_BATCH_JOB_ARRAY_INDEX"})
+                env.unset(v);
+            a.set(env, i);
+            const fs::path out = d.path / a.name / std::to_string(i);
+            const CliResult r = run_cli({"convert", str(d.path / "in"), "--out-dir", str(out),
+                                         "--to", "off", "--shard", a.shard, "-j", "1"});
+            ASSERT_EQ(r.code, 0) << a.name << " " << i << ": " << r.err;
+            if (!fs::exists(out)) continue;
+            for (const auto& e : fs::recursive_directory_iterator(out))
+                if (e.is_regular_file()) written.insert(e.path().lexically_relative(out).string());
+        }
+        EXPECT_EQ(written.size(), 7u) << a.name;
+        for (const std::string& w : written) EXPECT_EQ(written.count(w), 1u) << a.name << " " << w;
+        EXPECT_EQ(std::set<std::string>(written.begin(), written.end()).size(), 7u) << a.name;
+    }
+    Env env;
+    for (const char* v :
+         {"SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX", "AWS_BATCH_JOB_ARRAY_INDEX"})
+        env.unset(v);
+    const CliResult none = run_cli(
+        {"convert", str(d.path / "in"), "--out-dir", str(d.path / "none"), "--shard", "auto/3"});
+    EXPECT_EQ(none.code, 2);
+    EXPECT_TRUE(contains(none.err, "no job-array index")) << none.err;
+}
+
+TEST(CliStdin, PointCloudMessageFitsTheCommand) {
+    const fs::path pc = kModels / "draco-testdata" / "pc_color.drc";
+    MESHPOST_SKIP_WITHOUT(pc);
+    TempDir d;
+    const CliResult c = run_cli({"convert", pc.string(), "-o", str(d.path / "pc.ply")});
+    EXPECT_EQ(c.code, 3);
+    EXPECT_FALSE(contains(c.err, "nothing to refine")) << c.err;
+    EXPECT_TRUE(contains(c.err, "meshes with faces only")) << c.err;
+    const CliResult i = run_cli({"info", pc.string()});
+    EXPECT_EQ(i.code, 3);
+    EXPECT_FALSE(contains(i.err, "nothing to refine")) << i.err;
+}
+
+}  // namespace
+}  // namespace meshpost::test
