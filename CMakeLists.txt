@@ -46,3 +46,6 @@ if(MESHPOST_BUILD_BENCH)
   find_package(benchmark QUIET)
   add_subdirectory(tools/bench)
 endif()
+
+# Man page and shell completions (cmake/install_docs.cmake).
+include(cmake/install_docs.cmake)

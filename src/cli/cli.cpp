@@ -66,7 +66,7 @@ void add_io_options(CLI::App& cmd, JobOptions& o) {
     cmd.add_option("inputs", o.inputs,
                    "Input files, directories (searched recursively), @list files, or - for stdin")
         ->required()
-        ->type_name("INPUT...");
+        ->type_name("INPUT");
     cmd.add_option("-o,--output", o.output,
                    "Output file (format from its extension), or - for stdout (give --format)");
     cmd.add_option("--out-dir", o.out_dir,

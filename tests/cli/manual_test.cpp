@@ -1,0 +1,59 @@
+// SPDX-License-Identifier: Apache-2.0
+// The man page and the completions are generated from the tool's help
+// (tools/man/generate.py); this fails when the committed ones are stale.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+namespace {
+
+std::string source(const std::string& rel) { return std::string(MESHPOST_SOURCE_DIR) + "/" + rel; }
+
+int shell(const std::string& cmd) {
+    const int st = std::system(cmd.c_str());
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+std::string shell_out(const std::string& cmd) {
+    std::string out;
+    FILE* p = ::popen(cmd.c_str(), "r");
+    if (!p) return out;
+    char buf[4096];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+    ::pclose(p);
+    return out;
+}
+
+TEST(Manual, ManPageAndCompletionsMatchTheHelp) {
+    EXPECT_EQ(shell("python3 " + source("tools/man/generate.py") + " " MESHPOST_CLI " --check"), 0)
+        << "run tools/man/generate.py " MESHPOST_CLI;
+}
+
+TEST(Manual, ManPageRenders) {
+    if (shell("command -v man >/dev/null 2>&1") != 0) GTEST_SKIP() << "no man";
+    const std::string text =
+        shell_out("MANWIDTH=80 man -l " + source("docs/man/meshpost.1") + " 2>&1");
+    EXPECT_NE(text.find("EXIT STATUS"), std::string::npos) << text.substr(0, 400);
+    EXPECT_NE(text.find("--max-output-faces"), std::string::npos);
+}
+
+TEST(Manual, BashCompletionCompletesCommandsAndFormats) {
+    const std::string script = source("share/completions/meshpost.bash");
+    EXPECT_EQ(shell_out("bash -c 'source " + script +
+                        "; COMP_WORDS=(meshpost ref); COMP_CWORD=1; _meshpost; "
+                        "echo ${COMPREPLY[@]}'"),
+              "refine\n");
+    EXPECT_EQ(shell_out("bash -c 'source " + script +
+                        "; COMP_WORDS=(meshpost convert --to gl); COMP_CWORD=3; _meshpost; "
+                        "echo ${COMPREPLY[@]}'"),
+              "glb gltf\n");
+    EXPECT_EQ(shell_out("bash -c 'source " + script +
+                        "; COMP_WORDS=(meshpost info --max-inp); COMP_CWORD=2; _meshpost; "
+                        "echo ${COMPREPLY[@]}'"),
+              "--max-input-bytes\n");
+}
+
+}  // namespace
