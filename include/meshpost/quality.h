@@ -80,14 +80,7 @@ struct QualityReport {
 Result<QualityReport> compare(const Mesh& a, const Mesh& b, const QualityOptions& options = {});
 
 /// Compares the union of all triangle shapes of two scenes, each instance placed
-/// by its node's world transform (see flatten_triangles).
+/// by its node's world transform: flatten(scene, {.keep_attributes = false}) (scene.h).
 Result<QualityReport> compare(const Scene& a, const Scene& b, const QualityOptions& options = {});
-
-/// One mesh with every triangle shape of the scene, instanced once per node that
-/// references it, with the node's world transform applied to positions (attribute
-/// channels are dropped). Shapes no node reaches are added untransformed.
-/// LimitExceeded when the instances would pass 1 000 000 nodes or 20 M faces
-/// (a DEF/USE doubling chain, ROBUSTNESS V10).
-Result<Mesh> flatten_triangles(const Scene& scene);
 
 }  // namespace meshpost

@@ -97,6 +97,14 @@ struct Node {
 };
 
 /// A whole decoded file.
+///
+/// The node graph: `roots` and every `Node::children` / `Node::shapes` index are in
+/// range and no node is its own ancestor (read_scene guarantees it; write_scene,
+/// compare and flatten reject a scene that breaks it with InvalidMesh). Nodes may be
+/// shared (a DAG, VRML DEF/USE); glTF output copies them per parent.
+/// **Shapes no node reaches** (no node reachable from `roots` references them, e.g. a
+/// scene of bare shapes) are placed once, at the identity, beside the roots: by every
+/// writer and by flatten(), with a Note when the scene has nodes.
 struct Scene {
     std::string name;
     std::vector<Node> nodes;
@@ -115,5 +123,30 @@ struct Scene {
     /// A scene with one root node holding one shape.
     static Scene from_mesh(Mesh mesh, std::string name = {});
 };
+
+/// What flatten() keeps besides positions and faces.
+struct FlattenOptions {
+    /// Keep the attribute channels that every merged shape has with the same name,
+    /// components and kind (as per-corner channels); a channel some shape lacks is
+    /// dropped with a Loss. false: positions and faces only.
+    bool keep_attributes = true;
+};
+
+/// The scene as one triangle mesh: every triangle shape instance (a shape once per
+/// node path that reaches it, and unplaced shapes once at the identity) with its
+/// world transform applied: positions by the affine part, normal channels by the
+/// inverse transpose (renormalised), and under a mirroring transform (det < 0) the
+/// winding reversed so that faces stay outward. A scene of one untransformed shape
+/// gives that shape's mesh. Used by the single-mesh writers (OBJ, PLY, OFF, STL,
+/// .drc) and by compare(Scene, Scene).
+/// \param losses if given, receives a Loss for each thing not carried (point/line
+///   shapes, materials and textures, channels, the scene structure) and a Note for
+///   unplaced shapes.
+/// \return InvalidMesh if the node graph is broken (see Scene) or a shape fails
+///   validate(); LimitExceeded when the instances would pass 1 000 000 nodes or
+///   20 M faces (a DEF/USE doubling chain, ROBUSTNESS V10).
+/// Complexity: linear in the output size.
+Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options = {},
+                     Diagnostics* losses = nullptr);
 
 }  // namespace meshpost

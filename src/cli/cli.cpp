@@ -10,28 +10,13 @@
 #include <map>
 #include <sstream>
 
+#include "cli/options.h"
 #include "cli/pipeline.h"
 #include "cli/quality_cmds.h"
 #include "meshpost/version.h"
 
 namespace meshpost::cli {
 namespace {
-
-std::vector<double> parse_list(const std::string& s, const char* what) {
-    std::vector<double> out;
-    std::stringstream ss(s);
-    std::string item;
-    while (std::getline(ss, item, ',')) {
-        try {
-            std::size_t used = 0;
-            out.push_back(std::stod(item, &used));
-            if (used != item.size()) throw std::invalid_argument(item);
-        } catch (const std::exception&) {
-            throw CLI::ValidationError(what, "'" + item + "' is not a number");
-        }
-    }
-    return out;
-}
 
 void add_io_options(CLI::App& cmd, JobOptions& o) {
     cmd.add_option("inputs", o.inputs,
@@ -218,9 +203,9 @@ int run(int argc, char** argv) {
         JobOptions& o = *refine_cmd ? refine_opts : convert_opts;
         if (*refine_cmd) {
             if (!thresholds.empty())
-                o.refine_options.thresholds = parse_list(thresholds, "--thresholds");
+                o.refine_options.thresholds = parse_number_list(thresholds, ',', "--thresholds");
             if (!tension.empty()) {
-                const auto t = parse_list(tension, "--tension");
+                const auto t = parse_number_list(tension, ',', "--tension");
                 if (t.size() != 3 || !(t[2] > 0))
                     throw CLI::ValidationError("--tension", "expects a,C,alpha with alpha > 0");
                 o.refine_options.tension = Tension{true, t[0], t[1], t[2]};

@@ -31,7 +31,7 @@ json directed_json(const DirectedDistance& d, double diag) {
 
 Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read) {
     MESHPOST_ASSIGN_OR_RETURN(const Decoded d, read_scene(std::filesystem::path(file), read));
-    auto flat = flatten_triangles(d.scene);
+    auto flat = flatten(d.scene, {.keep_attributes = false});
     if (!flat) {
         Error e = std::move(flat).error();
         e.where.file = file;

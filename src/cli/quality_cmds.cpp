@@ -2,7 +2,8 @@
 #include "cli/quality_cmds.h"
 
 #include <CLI/CLI.hpp>
-#include <sstream>
+
+#include "cli/options.h"
 
 namespace meshpost::cli {
 
@@ -14,26 +15,6 @@ struct QualityCommands {
     RenderArgs render_args;
     RoundtripArgs roundtrip_args;
 };
-
-namespace {
-
-std::vector<double> numbers(const std::string& s, char sep, const char* what) {
-    std::vector<double> out;
-    std::stringstream ss(s);
-    std::string item;
-    while (std::getline(ss, item, sep)) {
-        try {
-            std::size_t used = 0;
-            out.push_back(std::stod(item, &used));
-            if (used != item.size()) throw std::invalid_argument(item);
-        } catch (const std::exception&) {
-            throw CLI::ValidationError(what, "'" + item + "' is not a number");
-        }
-    }
-    return out;
-}
-
-}  // namespace
 
 std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
     auto q = std::make_shared<QualityCommands>();
@@ -70,7 +51,7 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
         ->add_option_function<std::string>(
             "--view",
             [&r](const std::string& s) {
-                const auto v = numbers(s, ',', "--view");
+                const auto v = parse_number_list(s, ',', "--view");
                 if (v.size() != 3) throw CLI::ValidationError("--view", "expects x,y,z");
                 r.render.view = {v[0], v[1], v[2]};
                 if (std::abs(v[0]) < 1e-9 && std::abs(v[2]) < 1e-9) r.render.up = {0, 0, -1};
@@ -82,7 +63,7 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
         ->add_option_function<std::string>(
             "--size",
             [&r](const std::string& s) {
-                const auto v = numbers(s, 'x', "--size");
+                const auto v = parse_number_list(s, 'x', "--size");
                 if (v.size() != 2 || v[0] < 1 || v[1] < 1 || v[0] > 16384 || v[1] > 16384)
                     throw CLI::ValidationError("--size", "expects WxH, each 1..16384");
                 r.render.width = static_cast<std::uint32_t>(v[0]);
@@ -105,7 +86,9 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
     q->roundtrip
         ->add_option_function<std::string>(
             "-t,--thresholds",
-            [&t](const std::string& s) { t.thresholds = numbers(s, ',', "--thresholds"); },
+            [&t](const std::string& s) {
+                t.thresholds = parse_number_list(s, ',', "--thresholds");
+            },
             "Adaptive flatness thresholds per level")
         ->default_str("0.75,0.85,0.90");
     q->roundtrip->add_option("-l,--levels", t.levels, "Subdivision levels")
@@ -135,7 +118,7 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
         ->add_option_function<std::string>(
             "--view",
             [&t](const std::string& s) {
-                const auto v = numbers(s, ',', "--view");
+                const auto v = parse_number_list(s, ',', "--view");
                 if (v.size() != 3) throw CLI::ValidationError("--view", "expects x,y,z");
                 t.view = {v[0], v[1], v[2]};
             },

@@ -311,7 +311,7 @@ int run_roundtrip(const RoundtripArgs& a) {
         if (!bytes) return fail(bytes.error(), true);
         auto decoded = read_scene(std::span<const std::uint8_t>(*bytes), "simplified.drc");
         if (!decoded) return fail(decoded.error(), false);
-        auto flat = flatten_triangles(decoded->scene);
+        auto flat = flatten(decoded->scene, {.keep_attributes = false});
         if (!flat) return fail(flat.error(), false);
         base = std::move(flat).value();
         Row r = make_row("Draco qp " + std::to_string(a.qp) + " (" + std::to_string(bytes->size()) +

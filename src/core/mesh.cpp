@@ -8,6 +8,7 @@
 #include <unordered_map>
 
 #include "core/huge_pages.h"
+#include "core/math.h"
 
 namespace meshpost {
 
@@ -268,23 +269,16 @@ Result<WeldReport> weld_vertices(Mesh& mesh, double eps) {
 }
 
 namespace {
-struct D3 {
-    double x, y, z;
-};
-D3 sub(const Vec3f& a, const Vec3f& b) {
-    return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z};
-}
-D3 cross(const D3& a, const D3& b) {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-Vec3f unit_or_z(const D3& v) {
-    const double l = std::sqrt(v.x * v.x + v.y * v.y + v.z * v.z);
+using detail::Vec3d;
+Vec3f unit_or_z(const Vec3d& v) {
+    const double l = detail::norm(v);
     if (!(l > 0) || !std::isfinite(l)) return {0, 0, 1};
     return {float(v.x / l), float(v.y / l), float(v.z / l)};
 }
-D3 face_area_normal(const Mesh& m, std::size_t f) {
+Vec3d face_area_normal(const Mesh& m, std::size_t f) {
     const auto [a, b, c] = m.face(f);
-    return cross(sub(m.positions[b], m.positions[a]), sub(m.positions[c], m.positions[a]));
+    const Vec3d pa = detail::to_d(m.positions[a]);
+    return cross(detail::to_d(m.positions[b]) - pa, detail::to_d(m.positions[c]) - pa);
 }
 }  // namespace
 
@@ -303,7 +297,7 @@ void sum_vertex_normals(const Mesh& mesh, At at) {
             {extent, double(std::fabs(p.x)), double(std::fabs(p.y)), double(std::fabs(p.z))});
     const double scale = extent > 0 && std::isfinite(extent) ? 1.0 / (extent * extent) : 1.0;
     for (std::size_t f = 0; f < mesh.face_count(); ++f) {
-        const D3 n = face_area_normal(mesh, f);
+        const Vec3d n = face_area_normal(mesh, f);
         for (int k = 0; k < 3; ++k) {
             float* a = at(mesh.indices[3 * f + k]);
             a[0] += float(scale * n.x);
@@ -356,7 +350,7 @@ void recompute_normals(Mesh& mesh, float crease_angle) {
             // Per corner: smooth over the faces around a vertex whose normals are within
             // crease_angle of this face's normal (VRML creaseAngle semantics).
             std::vector<Vec3f> fn(faces);
-            std::vector<D3> fa(faces);
+            std::vector<Vec3d> fa(faces);
             for (std::size_t f = 0; f < faces; ++f) {
                 fa[f] = face_area_normal(mesh, f);
                 fn[f] = unit_or_z(fa[f]);
@@ -374,7 +368,7 @@ void recompute_normals(Mesh& mesh, float crease_angle) {
             for (std::size_t c = 0; c < 3 * faces; ++c) {
                 const std::size_t f = c / 3;
                 const std::uint32_t v = mesh.indices[c];
-                D3 sum{0, 0, 0};
+                Vec3d sum{0, 0, 0};
                 for (std::uint32_t k = offset[v]; k < offset[v + 1]; ++k) {
                     const std::uint32_t g = ring[k];
                     const double d = double(fn[f].x) * fn[g].x + double(fn[f].y) * fn[g].y +

@@ -1,63 +1,16 @@
 #include "meshpost/scene.h"
 
-#include <cmath>
+#include "core/math.h"
 
 namespace meshpost {
-namespace {
-using M4 = std::array<double, 16>;  // column-major
-
-M4 identity() { return {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}; }
-
-M4 mul(const M4& a, const M4& b) {
-    M4 r{};
-    for (int c = 0; c < 4; ++c)
-        for (int r_ = 0; r_ < 4; ++r_) {
-            double s = 0;
-            for (int k = 0; k < 4; ++k) s += a[k * 4 + r_] * b[c * 4 + k];
-            r[c * 4 + r_] = s;
-        }
-    return r;
-}
-
-M4 translate(const std::array<double, 3>& t, double sign = 1) {
-    M4 m = identity();
-    m[12] = sign * t[0];
-    m[13] = sign * t[1];
-    m[14] = sign * t[2];
-    return m;
-}
-
-M4 rotate(const std::array<double, 4>& q, bool inverse = false) {
-    double x = q[0], y = q[1], z = q[2];
-    const double w = q[3];
-    if (inverse) x = -x, y = -y, z = -z;
-    const double n = std::sqrt(x * x + y * y + z * z + w * w);
-    if (n == 0) return identity();
-    const double qx = x / n, qy = y / n, qz = z / n, qw = w / n;
-    M4 m = identity();
-    m[0] = 1 - 2 * (qy * qy + qz * qz);
-    m[1] = 2 * (qx * qy + qz * qw);
-    m[2] = 2 * (qx * qz - qy * qw);
-    m[4] = 2 * (qx * qy - qz * qw);
-    m[5] = 1 - 2 * (qx * qx + qz * qz);
-    m[6] = 2 * (qy * qz + qx * qw);
-    m[8] = 2 * (qx * qz + qy * qw);
-    m[9] = 2 * (qy * qz - qx * qw);
-    m[10] = 1 - 2 * (qx * qx + qy * qy);
-    return m;
-}
-
-M4 scale_matrix(const std::array<double, 3>& s) {
-    M4 m = identity();
-    m[0] = s[0];
-    m[5] = s[1];
-    m[10] = s[2];
-    return m;
-}
-}  // namespace
+using detail::kIdentity4;
+using detail::mul;
+using detail::rotation_matrix;
+using detail::scale_matrix;
+using detail::translation_matrix;
 
 bool Transform::is_identity() const noexcept {
-    if (matrix) return *matrix == identity();
+    if (matrix) return *matrix == kIdentity4;
     return translation == std::array<double, 3>{0, 0, 0} &&
            rotation == std::array<double, 4>{0, 0, 0, 1} &&
            scale == std::array<double, 3>{1, 1, 1} && center == std::array<double, 3>{0, 0, 0};
@@ -66,12 +19,12 @@ bool Transform::is_identity() const noexcept {
 std::array<double, 16> Transform::to_matrix() const noexcept {
     if (matrix) return *matrix;
     // T * C * R * SR * S * -SR * -C
-    M4 m = mul(translate(translation), translate(center));
-    m = mul(m, rotate(rotation));
-    m = mul(m, rotate(scale_orientation));
+    detail::Mat4 m = mul(translation_matrix(translation), translation_matrix(center));
+    m = mul(m, rotation_matrix(rotation));
+    m = mul(m, rotation_matrix(scale_orientation));
     m = mul(m, scale_matrix(scale));
-    m = mul(m, rotate(scale_orientation, true));
-    m = mul(m, translate(center, -1));
+    m = mul(m, rotation_matrix(scale_orientation, true));
+    m = mul(m, translation_matrix(center, -1));
     return m;
 }
 

@@ -9,8 +9,8 @@
 #include <string>
 
 #include "core/atomic_file.h"
+#include "core/scene_graph.h"
 #include "io/bytes/byte_source.h"
-#include "io/flatten.h"
 #include "io/formats.h"
 #include "io/x3d/vrml_parser.h"
 
@@ -146,6 +146,18 @@ Status deliver_shapes(Scene& scene, const ReadOptions& options) {
     return Ok{};
 }
 
+// Every reader's scene passes the one graph check (scene.h), so that no later walk
+// needs to defend itself.
+Status check_read_graph(const Scene& scene, const std::string& name) {
+    if (Status graph = detail::check_graph(scene); !graph) {
+        Error e = std::move(graph).error();
+        e.message = "scene graph: " + e.message;
+        e.where = SourceLocation{name};
+        return e;
+    }
+    return Ok{};
+}
+
 Result<Decoded> decode(std::span<const std::uint8_t> bytes, const std::string& name,
                        const std::filesystem::path& base_dir, const ReadOptions& options) {
     Decoded out;
@@ -192,6 +204,7 @@ Result<Decoded> decode(std::span<const std::uint8_t> bytes, const std::string& n
     if (!scene) return std::move(scene).error();
     out.scene = std::move(scene).value();
     out.scene.source_format = to_string(format);
+    MESHPOST_TRY(check_read_graph(out.scene, name));
     if (!is_classic(format)) MESHPOST_TRY(deliver_shapes(out.scene, options));
     return out;
 }
@@ -229,32 +242,7 @@ Result<Decoded> decode_stream(std::unique_ptr<detail::ByteSource> raw, const std
     detail::ReadContext ctx{name, base_dir, &options, &out.diagnostics};
     MESHPOST_ASSIGN_OR_RETURN(out.scene, detail::parse_vrml_stream(*source, format, ctx));
     out.scene.source_format = to_string(format);
-    return out;
-}
-
-// glTF needs a forest: a node may have one parent only, and a root none. VRML's
-// DEF/USE of a grouping node shares a node between parents; such nodes are copied
-// (their shapes stay shared, as glTF mesh instancing).
-Scene as_node_forest(const Scene& in) {
-    Scene out = in;
-    out.nodes.clear();
-    out.roots.clear();
-    std::function<std::uint32_t(std::uint32_t, int)> copy = [&](std::uint32_t n,
-                                                                int depth) -> std::uint32_t {
-        const std::uint32_t id = static_cast<std::uint32_t>(out.nodes.size());
-        out.nodes.push_back(in.nodes[n]);
-        out.nodes[id].children.clear();
-        if (depth < 1024) {
-            for (std::uint32_t c : in.nodes[n].children) {
-                if (c >= in.nodes.size()) continue;
-                const std::uint32_t child = copy(c, depth + 1);
-                out.nodes[id].children.push_back(child);
-            }
-        }
-        return id;
-    };
-    for (std::uint32_t r : in.roots)
-        if (r < in.nodes.size()) out.roots.push_back(copy(r, 0));
+    MESHPOST_TRY(check_read_graph(out.scene, name));
     return out;
 }
 
@@ -278,24 +266,17 @@ void strip_empty_bin_chunk(std::vector<detail::EncodedFile>& files) {
     }
 }
 
-bool is_forest(const Scene& s) {
-    std::vector<std::uint32_t> parents(s.nodes.size(), 0);
-    for (const Node& n : s.nodes)
-        for (std::uint32_t c : n.children)
-            if (c < parents.size()) ++parents[c];
-    for (std::uint32_t r : s.roots)
-        if (r < parents.size()) ++parents[r];
-    for (std::uint32_t p : parents)
-        if (p > 1) return false;
-    return true;
-}
-
 Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene,
                                                       const WriteOptions& options,
                                                       const std::string& main_name,
                                                       Diagnostics& diagnostics) {
     const Format f = options.format;
-    if ((f == Format::Gltf || f == Format::Glb) && !is_forest(scene)) {
+    if (Status graph = detail::check_graph(scene); !graph) {
+        Error e = std::move(graph).error();
+        e.where = SourceLocation{main_name};
+        return e;
+    }
+    if ((f == Format::Gltf || f == Format::Glb) && !detail::is_forest(scene)) {
         // V10: a DEF/USE doubling chain is small as a DAG but 2^N nodes as a forest.
         const std::uint64_t copies = detail::count_instances(scene).nodes;
         if (copies > detail::kMaxUnsharedNodes)
@@ -310,7 +291,8 @@ Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene,
                                "nodes shared between parents (DEF/USE) are copied for glTF, which "
                                "allows one parent per node; meshes stay shared",
                                {}});
-        auto files = detail::write_gltf(as_node_forest(scene), f, options, main_name, diagnostics);
+        auto files =
+            detail::write_gltf(detail::to_forest(scene), f, options, main_name, diagnostics);
         if (files) strip_empty_bin_chunk(*files);
         return files;
     }

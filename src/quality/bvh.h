@@ -11,22 +11,10 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/math.h"
 #include "meshpost/mesh.h"
 
 namespace meshpost::detail {
-
-struct Vec3d {
-    double x = 0, y = 0, z = 0;
-};
-
-inline Vec3d operator+(Vec3d a, Vec3d b) noexcept { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-inline Vec3d operator-(Vec3d a, Vec3d b) noexcept { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline Vec3d operator*(Vec3d a, double s) noexcept { return {a.x * s, a.y * s, a.z * s}; }
-inline double dot(Vec3d a, Vec3d b) noexcept { return a.x * b.x + a.y * b.y + a.z * b.z; }
-inline Vec3d cross(Vec3d a, Vec3d b) noexcept {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-inline Vec3d to_d(Vec3f p) noexcept { return {p.x, p.y, p.z}; }
 
 /// The point of triangle abc closest to p (degenerate triangles included: then
 /// the closest point of its edges).

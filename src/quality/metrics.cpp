@@ -15,7 +15,6 @@
 #include <thread>
 #include <tuple>
 
-#include "io/flatten.h"
 #include "meshpost/quality.h"
 #include "quality/bvh.h"
 
@@ -391,86 +390,7 @@ Status check(const Mesh& m, const char* which) {
     return Ok{};
 }
 
-// 4x4 column-major matrices (Transform::to_matrix).
-using M4 = std::array<double, 16>;
-M4 mul(const M4& a, const M4& b) {
-    M4 r{};
-    for (int c = 0; c < 4; ++c)
-        for (int row = 0; row < 4; ++row) {
-            double s = 0;
-            for (int k = 0; k < 4; ++k) s += a[k * 4 + row] * b[c * 4 + k];
-            r[c * 4 + row] = s;
-        }
-    return r;
-}
-
-void append_instance(Mesh& out, const Mesh& m, const M4& t) {
-    const auto base = static_cast<std::uint32_t>(out.positions.size());
-    out.positions.reserve(out.positions.size() + m.positions.size());
-    for (const Vec3f& p : m.positions) {
-        const double x = p.x, y = p.y, z = p.z;
-        double w = t[3] * x + t[7] * y + t[11] * z + t[15];
-        if (w == 0) w = 1;
-        out.positions.push_back({float((t[0] * x + t[4] * y + t[8] * z + t[12]) / w),
-                                 float((t[1] * x + t[5] * y + t[9] * z + t[13]) / w),
-                                 float((t[2] * x + t[6] * y + t[10] * z + t[14]) / w)});
-    }
-    // A mirroring transform turns faces inside out; keep them counter-clockwise.
-    const double det = t[0] * (t[5] * t[10] - t[9] * t[6]) - t[4] * (t[1] * t[10] - t[9] * t[2]) +
-                       t[8] * (t[1] * t[6] - t[5] * t[2]);
-    out.indices.reserve(out.indices.size() + m.indices.size());
-    for (std::size_t f = 0; f < m.face_count(); ++f) {
-        const auto [a, b, c] = m.face(f);
-        if (det < 0)
-            out.indices.insert(out.indices.end(), {base + a, base + c, base + b});
-        else
-            out.indices.insert(out.indices.end(), {base + a, base + b, base + c});
-    }
-}
-
 }  // namespace
-
-Result<Mesh> flatten_triangles(const Scene& scene) {
-    const detail::InstanceCount count = detail::count_instances(scene);
-    if (count.nodes > detail::kMaxUnsharedNodes || count.faces > detail::kMaxFlattenedFaces)
-        return make_error(ErrorCode::LimitExceeded,
-                          "flattening the scene's shared (DEF/USE) nodes would make " +
-                              std::to_string(count.nodes) + " node instances and " +
-                              std::to_string(count.faces) + " faces (limits " +
-                              std::to_string(detail::kMaxUnsharedNodes) + " and " +
-                              std::to_string(detail::kMaxFlattenedFaces) + ")");
-    Mesh out;
-    std::vector<bool> reached(scene.shapes.size(), false);
-    constexpr M4 kIdentity{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-    struct Item {
-        std::uint32_t node;
-        M4 parent;
-        std::uint32_t depth;
-    };
-    std::vector<Item> stack;
-    for (auto it = scene.roots.rbegin(); it != scene.roots.rend(); ++it)
-        stack.push_back({*it, kIdentity, 0});
-    while (!stack.empty()) {
-        const Item item = stack.back();
-        stack.pop_back();
-        // Depth cap: a malformed graph with a cycle must not loop forever.
-        if (item.node >= scene.nodes.size() || item.depth > 1024) continue;
-        const Node& node = scene.nodes[item.node];
-        const M4 world = mul(item.parent, node.transform.to_matrix());
-        for (const std::uint32_t s : node.shapes) {
-            if (s >= scene.shapes.size() || scene.shapes[s].mode != PrimitiveMode::Triangles)
-                continue;
-            reached[s] = true;
-            append_instance(out, scene.shapes[s].mesh, world);
-        }
-        for (auto it = node.children.rbegin(); it != node.children.rend(); ++it)
-            stack.push_back({*it, world, item.depth + 1});
-    }
-    for (std::size_t s = 0; s < scene.shapes.size(); ++s)
-        if (!reached[s] && scene.shapes[s].mode == PrimitiveMode::Triangles)
-            append_instance(out, scene.shapes[s].mesh, kIdentity);
-    return out;
-}
 
 Result<QualityReport> compare(const Mesh& a, const Mesh& b, const QualityOptions& options) {
     const auto start = std::chrono::steady_clock::now();
@@ -512,8 +432,8 @@ Result<QualityReport> compare(const Mesh& a, const Mesh& b, const QualityOptions
 }
 
 Result<QualityReport> compare(const Scene& a, const Scene& b, const QualityOptions& options) {
-    MESHPOST_ASSIGN_OR_RETURN(const Mesh fa, flatten_triangles(a));
-    MESHPOST_ASSIGN_OR_RETURN(const Mesh fb, flatten_triangles(b));
+    MESHPOST_ASSIGN_OR_RETURN(const Mesh fa, flatten(a, {.keep_attributes = false}));
+    MESHPOST_ASSIGN_OR_RETURN(const Mesh fb, flatten(b, {.keep_attributes = false}));
     return compare(fa, fb, options);
 }
 

@@ -471,7 +471,7 @@ TEST(Catalogue, V10DefUseDoublingKeepsSharingAndLimitsUnsharing) {
         EXPECT_NE(w.error().message.find("DEF/USE"), std::string::npos) << w.error().message;
         EXPECT_FALSE(fs::exists(tmp.path / bad));
     }
-    auto flat = flatten_triangles(d->scene);
+    auto flat = flatten(d->scene, {.keep_attributes = false});
     ASSERT_FALSE(flat);
     EXPECT_EQ(flat.error().code, ErrorCode::LimitExceeded);
     const double secs =
@@ -481,13 +481,13 @@ TEST(Catalogue, V10DefUseDoublingKeepsSharingAndLimitsUnsharing) {
     // the top level is an instance too: 1 + 2 + ... + 2^8 from the DEFs, 2^8 from the USE.
     auto small = read_text_as(doubling_chain(8), Format::Vrml, "dag8.wrl");
     ASSERT_TRUE(small);
-    auto flat8 = flatten_triangles(small->scene);
+    auto flat8 = flatten(small->scene, {.keep_attributes = false});
     ASSERT_TRUE(flat8) << flat8.error().to_string();
     EXPECT_EQ(flat8->face_count(), 511u + 256u);
     ASSERT_TRUE(write_scene(small->scene, tmp.path / "dag8.glb"));
     auto back = read_scene(tmp.path / "dag8.glb");
     ASSERT_TRUE(back) << back.error().to_string();
-    EXPECT_EQ(flatten_triangles(back->scene).value().face_count(), 511u + 256u);
+    EXPECT_EQ(flatten(back->scene, {.keep_attributes = false}).value().face_count(), 511u + 256u);
 }
 
 TEST(Catalogue, V5InvalidUtf8InStringsGivesValidGltfAndSaysSo) {

@@ -109,11 +109,12 @@ TEST(CompareMeshlab, AgreesWithinOnePercentOnTheBunny) {
     // MeshLab samples unreferenced vertices too (the bunny has 1113); meshpost
     // does not, so compare on the faces' own vertices. x100 so MeshLab's 6
     // printed decimals resolve the distances.
-    const Mesh bunny = scaled(
-        simplify(flatten_triangles(read_scene(file).value().scene).value(), {.target_faces = 70000})
-            .value()
-            .mesh,
-        100);
+    const Mesh bunny =
+        scaled(simplify(flatten(read_scene(file).value().scene, {.keep_attributes = false}).value(),
+                        {.target_faces = 70000})
+                   .value()
+                   .mesh,
+               100);
     check_pair("bunny vs 1000-face simplification", bunny,
                simplify(bunny, {.target_faces = 1000}).value().mesh);
 }

@@ -171,7 +171,7 @@ TEST(Quality, SceneAppliesNodeTransforms) {
     extra.transform.scale = {2, 2, 2};
     c.nodes.push_back(extra);
     c.roots.push_back(static_cast<std::uint32_t>(c.nodes.size() - 1));
-    EXPECT_EQ(flatten_triangles(c).value().face_count(), 2 * m.face_count());
+    EXPECT_EQ(flatten(c, {.keep_attributes = false}).value().face_count(), 2 * m.face_count());
 }
 
 }  // namespace

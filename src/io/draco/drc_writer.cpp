@@ -6,9 +6,9 @@
 
 #include <string>
 
+#include "core/scene_graph.h"
 #include "io/draco/draco_convert.h"
 #include "io/draco/draco_options.h"
-#include "io/flatten.h"
 #include "io/formats.h"
 
 namespace meshpost::detail {

@@ -25,6 +25,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "core/scene_graph.h"
 #include "io/draco/draco_convert.h"
 #include "io/draco/draco_options.h"
 #include "io/formats.h"
@@ -345,7 +346,6 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
         return gi;
     };
     // Nodes.
-    std::vector<bool> placed(in.shapes.size(), false);
     std::vector<int> parents(in.nodes.size(), 0);
     for (const Node& n : in.nodes)
         for (const std::uint32_t c : n.children) {
@@ -394,7 +394,6 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
             MESHPOST_ASSIGN_OR_RETURN(const draco::MeshGroupIndex gi,
                                       group_for(n.shapes, mesh_name));
             if (gi != draco::kInvalidMeshGroupIndex) dn->SetMeshGroupIndex(gi);
-            for (const std::uint32_t s : n.shapes) placed[s] = true;
         }
     }
     for (std::size_t i = 0; i < in.nodes.size(); ++i)
@@ -411,10 +410,11 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
                               SourceLocation{main_name});
         ds.AddRootNodeIndex(draco::SceneNodeIndex(r));
     }
-    // Shapes no node places (e.g. a scene of bare shapes) hang under one extra root.
+    // Shapes no node reaches (e.g. a scene of bare shapes) hang under one extra root
+    // (the Scene policy).
     std::vector<std::uint32_t> unplaced;
-    for (std::uint32_t s = 0; s < in.shapes.size(); ++s)
-        if (!placed[s] && mesh_of[s] != kInvalidIndex) unplaced.push_back(s);
+    for (const std::uint32_t s : unplaced_shapes(in))
+        if (mesh_of[s] != kInvalidIndex) unplaced.push_back(s);
     if (!unplaced.empty()) {
         const draco::SceneNodeIndex ni = ds.AddNode();
         ds.GetNode(ni)->SetName(in.nodes.empty() ? in.name : std::string("unplaced"));

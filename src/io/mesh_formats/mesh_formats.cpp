@@ -18,8 +18,8 @@
 #include <set>
 #include <string>
 
+#include "core/scene_graph.h"
 #include "io/draco/draco_convert.h"
-#include "io/flatten.h"
 #include "io/formats.h"
 #include "io/mesh_formats/off_openmesh.h"
 #include "io/sandbox/decode_guard.h"

@@ -362,13 +362,6 @@ bool is_mesh_geometry(std::string_view t) {
            t == "TriangleFanSet" || t == "TriangleStripSet";
 }
 
-std::array<double, 4> axis_angle_to_quaternion(const std::array<double, 4>& r) {
-    const double len = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-    if (len == 0 || r[3] == 0) return {0, 0, 0, 1};
-    const double s = std::sin(r[3] / 2) / len;
-    return {r[0] * s, r[1] * s, r[2] * s, std::cos(r[3] / 2)};
-}
-
 Status convert_triangle_set(const std::string& type, IfsInput& in,
                             const std::vector<std::int32_t>& index,
                             const std::vector<std::int32_t>& counts, const SourceLocation& at,

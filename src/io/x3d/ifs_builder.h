@@ -61,10 +61,6 @@ bool triangulate_polygon(const std::vector<Vec3f>& points,
 bool is_grouping(std::string_view type);
 bool is_mesh_geometry(std::string_view type);
 
-/// An SFRotation (axis, angle) as a unit quaternion (x, y, z, w); identity for a
-/// zero axis or angle.
-std::array<double, 4> axis_angle_to_quaternion(const std::array<double, 4>& r);
-
 /// The X3D triangle sets other than IndexedFaceSet (IndexedTriangleSet, TriangleSet,
 /// Indexed/TriangleFanSet, Indexed/TriangleStripSet) as an IFS coordIndex with -1
 /// separators in `in.coord_index` (X3D 11.3.x); per-face colours and normals then

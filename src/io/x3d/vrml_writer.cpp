@@ -13,6 +13,8 @@
 #include <unordered_set>
 #include <vector>
 
+#include "core/math.h"
+#include "core/scene_graph.h"
 #include "io/formats.h"
 #include "io/x3d/vrml_passthrough.h"
 #include "io/x3d/vrml_tokenizer.h"
@@ -47,16 +49,6 @@ std::string vrml_name(std::string_view in) {
         "UNIT"};
     if (kReserved.count(out)) out.insert(out.begin(), '_');
     return out;
-}
-
-std::array<double, 4> quaternion_to_axis_angle(const std::array<double, 4>& q) {
-    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (n == 0) return {0, 0, 1, 0};
-    double x = q[0] / n, y = q[1] / n, z = q[2] / n, w = q[3] / n;
-    if (w < 0) x = -x, y = -y, z = -z, w = -w;
-    const double s = std::sqrt(std::max(0.0, 1 - w * w));
-    if (s < 1e-15) return {0, 0, 1, 0};
-    return {x / s, y / s, z / s, 2 * std::acos(std::min(1.0, w))};
 }
 
 bool is_identity_rotation(const std::array<double, 4>& q) {
@@ -214,10 +206,15 @@ public:
         count_references();
         header();
         std::vector<std::uint32_t> roots = scene_.roots;
-        if (roots.empty() && !scene_.shapes.empty()) {
-            for (std::uint32_t s = 0; s < scene_.shapes.size(); ++s) loose_shapes_.push_back(s);
+        // Shapes no node reaches are written once at the top level (the Scene policy).
+        loose_shapes_ = detail::unplaced_shapes(scene_);
+        if (roots.empty() && !loose_shapes_.empty())
             loss("the scene has shapes but no nodes; each shape is written at the top level");
-        }
+        else if (!loose_shapes_.empty())
+            diagnostics_.push_back({Diagnostic::Kind::Note,
+                                    std::to_string(loose_shapes_.size()) +
+                                        " shape(s) no node reaches are written at the top level",
+                                    {}});
         for (const std::uint32_t r : roots) MESHPOST_TRY(node(r, 0));
         for (const std::uint32_t s : loose_shapes_) shape(s, 0);
         footer();

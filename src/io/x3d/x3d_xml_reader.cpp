@@ -14,6 +14,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include "core/math.h"
 #include "io/formats.h"
 #include "io/x3d/ifs_builder.h"
 #include "io/x3d/vrml_tokenizer.h"

@@ -1,0 +1,168 @@
+// Scene -> one mesh: the one flattener, for the single-mesh writers and for compare
+// (issue 23: two flatteners with different rules made a mirrored copy inside out).
+#include <string>
+#include <vector>
+
+#include "core/channel.h"
+#include "core/math.h"
+#include "core/scene_graph.h"
+#include "meshpost/scene.h"
+
+namespace meshpost {
+namespace {
+
+using detail::Mat4;
+
+struct Instance {
+    std::uint32_t shape;
+    Mat4 matrix;
+};
+
+std::string num(std::size_t v) { return std::to_string(v); }
+
+void append_normals(AttributeChannel& dst, const AttributeChannel& src, const Mat4& m) {
+    // The inverse transpose is the cofactor matrix divided by det: only det's sign
+    // matters after renormalising, and it keeps a mirrored copy's normals outward.
+    const detail::Mat3 nm = detail::normal_matrix(m);
+    const double sign = detail::det3(m) < 0 ? -1.0 : 1.0;
+    for (std::size_t v = 0; v + 2 < src.values.size(); v += 3) {
+        const detail::Vec3d n = detail::apply_normal(
+            nm, {src.values[v] * sign, src.values[v + 1] * sign, src.values[v + 2] * sign});
+        const double len = detail::norm(n);
+        if (len > 0)
+            for (const double c : {n.x / len, n.y / len, n.z / len})
+                dst.values.push_back(static_cast<float>(c));
+        else
+            dst.values.insert(dst.values.end(), src.values.begin() + static_cast<std::ptrdiff_t>(v),
+                              src.values.begin() + static_cast<std::ptrdiff_t>(v + 3));
+    }
+}
+
+}  // namespace
+
+Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options, Diagnostics* losses) {
+    auto note = [&](Diagnostic::Kind kind, std::string msg) {
+        if (losses) losses->push_back(Diagnostic{kind, std::move(msg), {}});
+    };
+    MESHPOST_TRY(detail::check_graph(scene));
+    const detail::InstanceCount count = detail::count_instances(scene);
+    if (count.nodes > detail::kMaxUnsharedNodes || count.faces > detail::kMaxFlattenedFaces)
+        return make_error(ErrorCode::LimitExceeded,
+                          "flattening the scene's shared (DEF/USE) nodes would make " +
+                              num(count.nodes) + " node instances and " + num(count.faces) +
+                              " faces (limits " + num(detail::kMaxUnsharedNodes) + " and " +
+                              num(detail::kMaxFlattenedFaces) + ")");
+    std::vector<Instance> tris;
+    std::size_t skipped = 0;
+    detail::for_each_instance(scene, [&](std::uint32_t s, const Mat4& world) {
+        if (scene.shapes[s].mode == PrimitiveMode::Triangles)
+            tris.push_back({s, world});
+        else
+            ++skipped;
+    });
+    if (!scene.nodes.empty())
+        if (const auto unplaced = detail::unplaced_shapes(scene); !unplaced.empty())
+            note(Diagnostic::Kind::Note, num(unplaced.size()) +
+                                             " shape(s) no node reaches are placed once at the "
+                                             "identity");
+    if (skipped > 0)
+        note(Diagnostic::Kind::Loss,
+             num(skipped) + " point/line shape instance(s) are not written (only triangles)");
+    if (!scene.materials.empty() || !scene.textures.empty())
+        note(Diagnostic::Kind::Loss, "materials (" + num(scene.materials.size()) +
+                                         ") and textures (" + num(scene.textures.size()) +
+                                         ") are not written");
+    if (tris.empty()) return Mesh{};
+    if (tris.size() == 1 && tris[0].matrix == detail::kIdentity4) {
+        const Mesh& only = scene.shapes[tris[0].shape].mesh;
+        if (options.keep_attributes) return only;
+        Mesh out;
+        out.positions = only.positions;
+        out.indices = only.indices;
+        return out;
+    }
+    if (tris.size() > 1)
+        note(Diagnostic::Kind::Loss,
+             "scene structure flattened: " + num(tris.size()) +
+                 " shape instances merged into one mesh with transforms applied");
+
+    // Channels every merged shape has, with the same components and kind.
+    std::vector<const AttributeChannel*> keep;
+    if (options.keep_attributes)
+        for (const AttributeChannel& ch : scene.shapes[tris[0].shape].mesh.attributes) {
+            bool all = true;
+            for (const Instance& i : tris) {
+                const AttributeChannel* o =
+                    scene.shapes[i.shape].mesh.find(std::string_view(ch.name));
+                all = all && o && o->components == ch.components && o->kind == ch.kind;
+            }
+            if (all)
+                keep.push_back(&ch);
+            else
+                note(Diagnostic::Kind::Loss,
+                     "attribute " + ch.name + " is not in every merged shape and is dropped");
+        }
+    Mesh out;
+    for (const AttributeChannel* ch : keep) {
+        AttributeChannel c;
+        c.name = ch->name;
+        c.kind = ch->kind;
+        c.components = ch->components;
+        c.binding = Binding::PerCorner;
+        out.attributes.push_back(std::move(c));
+    }
+    for (const Instance& inst : tris) {
+        const Mesh& m = scene.shapes[inst.shape].mesh;
+        MESHPOST_TRY(validate(m));
+        const bool identity = inst.matrix == detail::kIdentity4;
+        // Corner order within a face: a mirroring transform reverses the winding.
+        const std::array<std::size_t, 3> order = detail::det3(inst.matrix) < 0
+                                                     ? std::array<std::size_t, 3>{0, 2, 1}
+                                                     : std::array<std::size_t, 3>{0, 1, 2};
+        const auto base = static_cast<std::uint32_t>(out.positions.size());
+        out.positions.reserve(out.positions.size() + m.positions.size());
+        for (const Vec3f& p : m.positions)
+            out.positions.push_back(
+                detail::to_f(detail::apply_point(inst.matrix, detail::to_d(p))));
+        out.indices.reserve(out.indices.size() + m.indices.size());
+        for (std::size_t f = 0; f < m.face_count(); ++f)
+            for (const std::size_t k : order) out.indices.push_back(base + m.indices[3 * f + k]);
+        for (std::size_t k = 0; k < keep.size(); ++k) {
+            const AttributeChannel& src = *m.find(std::string_view(keep[k]->name));
+            AttributeChannel& dst = out.attributes[k];
+            const auto vbase = static_cast<std::uint32_t>(dst.value_count());
+            if (src.kind == AttributeKind::Normal && src.components == 3 && !identity)
+                append_normals(dst, src, inst.matrix);
+            else
+                dst.values.insert(dst.values.end(), src.values.begin(), src.values.end());
+            for (std::size_t f = 0; f < m.face_count(); ++f)
+                for (const std::size_t c : order)
+                    dst.indices.push_back(vbase + detail::value_index(m, src, 3 * f + c));
+        }
+    }
+    return out;
+}
+
+namespace detail {
+
+Result<Mesh> flatten_scene(const Scene& scene, const std::string& format_name,
+                           Diagnostics& diagnostics) {
+    const InstanceCount count = count_instances(scene);
+    if (count.nodes > kMaxUnsharedNodes || count.faces > kMaxFlattenedFaces)
+        return make_error(ErrorCode::LimitExceeded,
+                          format_name + " output holds one mesh, but flattening the scene's " +
+                              "shared (DEF/USE) nodes would make " + num(count.nodes) +
+                              " node instances and " + num(count.faces) + " faces (limits " +
+                              num(kMaxUnsharedNodes) + " and " + num(kMaxFlattenedFaces) +
+                              "); write VRML or X3D, which keep the sharing");
+    Diagnostics own;
+    Result<Mesh> mesh = flatten(scene, {}, &own);
+    for (Diagnostic& d : own) {
+        d.message = format_name + " output: " + d.message;
+        diagnostics.push_back(std::move(d));
+    }
+    return mesh;
+}
+
+}  // namespace detail
+}  // namespace meshpost
