@@ -1,29 +1,50 @@
-# The library: one algorithm or format per file; the file list is the architecture.
+# The library: one algorithm or format per file; the file list is the architecture
+# (docs/architecture.md).
 file(GLOB_RECURSE MESHPOST_LIB_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/refine/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/io/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/quality/*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/openmesh/*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/quality/*.cpp)
 add_library(meshpost_lib STATIC ${MESHPOST_LIB_SOURCES})
 add_library(meshpost::meshpost ALIAS meshpost_lib)
-set_target_properties(meshpost_lib PROPERTIES OUTPUT_NAME meshpost POSITION_INDEPENDENT_CODE ON)
+set_target_properties(meshpost_lib PROPERTIES OUTPUT_NAME meshpost EXPORT_NAME meshpost
+                                              POSITION_INDEPENDENT_CODE ON)
 target_compile_features(meshpost_lib PUBLIC cxx_std_20)
 target_include_directories(meshpost_lib
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# OpenMeshCore only for OFF (io/mesh_formats/off_openmesh.cpp); OpenMeshTools is the
+# experiment target's.
 target_link_libraries(meshpost_lib
-  PRIVATE draco::draco OpenMeshCore OpenMeshTools ZLIB::ZLIB Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE draco::draco OpenMeshCore ZLIB::ZLIB Eigen3::Eigen nlohmann_json::nlohmann_json
           pugixml::pugixml Threads::Threads)
 target_compile_definitions(meshpost_lib PRIVATE _USE_MATH_DEFINES)
 meshpost_set_warnings(meshpost_lib)
+
+# The paper experiment's tooling (render, simplify, the OpenMesh bridge), behind
+# include/meshpost/experiment/: the CLI's render and roundtrip commands, tests, bench.
+file(GLOB MESHPOST_EXPERIMENT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/experiment/*.cpp)
+add_library(meshpost_experiment STATIC ${MESHPOST_EXPERIMENT_SOURCES})
+add_library(meshpost::experiment ALIAS meshpost_experiment)
+set_target_properties(meshpost_experiment PROPERTIES EXPORT_NAME experiment
+                                                     POSITION_INDEPENDENT_CODE ON)
+target_compile_features(meshpost_experiment PUBLIC cxx_std_20)
+target_include_directories(meshpost_experiment PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# openmesh_bridge.h includes OpenMesh: its users need OpenMeshCore's headers.
+target_link_libraries(meshpost_experiment PUBLIC meshpost_lib OpenMeshCore
+                                          PRIVATE OpenMeshTools ZLIB::ZLIB)
+target_compile_definitions(meshpost_experiment PRIVATE _USE_MATH_DEFINES)
+meshpost_set_warnings(meshpost_experiment)
+
 file(GLOB MESHPOST_OPENMESH_TUS CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/openmesh/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/io/mesh_formats/*openmesh*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/experiment/*openmesh*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/io/mesh_formats/*openmesh*.cpp)
 meshpost_openmesh_sources(${MESHPOST_OPENMESH_TUS})
 
 # The command-line tool: a thin main over cli::run.
 file(GLOB MESHPOST_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(meshpost ${MESHPOST_CLI_SOURCES})
 target_include_directories(meshpost PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(meshpost PRIVATE meshpost_lib CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(meshpost PRIVATE meshpost_lib meshpost_experiment CLI11::CLI11
+                                       nlohmann_json::nlohmann_json Threads::Threads)
 meshpost_set_warnings(meshpost)

@@ -1,10 +1,10 @@
 # One test executable; every tests/**/*_test.cpp is a suite (the folders mirror src/).
-# ctest discovers each test. tests/fuzz and tests/regressions are not part of it.
+# ctest discovers each test. tests/fuzz, tests/regressions and tests/install are not part of it.
 file(GLOB_RECURSE MESHPOST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(FILTER MESHPOST_TEST_SOURCES EXCLUDE REGEX "/tests/(fuzz|regressions)/")
+list(FILTER MESHPOST_TEST_SOURCES EXCLUDE REGEX "/tests/(fuzz|regressions|install)/")
 add_executable(meshpost_tests ${MESHPOST_TEST_SOURCES})
 target_include_directories(meshpost_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(meshpost_tests PRIVATE meshpost_lib GTest::gtest_main OpenMeshCore OpenMeshTools
+target_link_libraries(meshpost_tests PRIVATE meshpost_lib meshpost_experiment GTest::gtest_main OpenMeshCore OpenMeshTools
                       draco::draco Eigen3::Eigen nlohmann_json::nlohmann_json pugixml::pugixml ZLIB::ZLIB)
 target_compile_definitions(meshpost_tests PRIVATE
   MESHPOST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -1,12 +1,12 @@
-// meshpost — umbrella header.
+// meshpost — umbrella header: the core library (meshpost::meshpost). The paper
+// experiment's tooling (render, simplify, the OpenMesh bridge) is in
+// meshpost/experiment/ and the meshpost::experiment target, not included here.
 #pragma once
 
 #include "meshpost/io.h"
 #include "meshpost/mesh.h"
 #include "meshpost/quality.h"
 #include "meshpost/refine.h"
-#include "meshpost/render.h"
 #include "meshpost/result.h"
 #include "meshpost/scene.h"
-#include "meshpost/simplify.h"
 #include "meshpost/version.h"

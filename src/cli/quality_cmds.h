@@ -13,7 +13,7 @@
 
 #include "meshpost/io.h"
 #include "meshpost/quality.h"
-#include "meshpost/render.h"
+#include "meshpost/experiment/render.h"
 #include "meshpost/result.h"
 
 namespace CLI {

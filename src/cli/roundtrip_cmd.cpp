@@ -17,7 +17,7 @@
 #include "cli/quality_cmds.h"
 #include "core/atomic_file.h"
 #include "meshpost/refine.h"
-#include "meshpost/simplify.h"
+#include "meshpost/experiment/simplify.h"
 
 namespace meshpost::cli {
 namespace {

@@ -11,7 +11,7 @@
 #include "io_helpers.h"
 #include "meshpost/io.h"
 #include "meshpost/quality.h"
-#include "meshpost/simplify.h"
+#include "meshpost/experiment/simplify.h"
 
 namespace meshpost {
 namespace {

@@ -1,5 +1,5 @@
 // render() and the PNG encoder: right size, decodable, not all background.
-#include "meshpost/render.h"
+#include "meshpost/experiment/render.h"
 
 #include <gtest/gtest.h>
 #include <zlib.h>

@@ -6,7 +6,7 @@
 #include "helpers.h"
 #include "io_helpers.h"
 #include "meshpost/quality.h"
-#include "meshpost/simplify.h"
+#include "meshpost/experiment/simplify.h"
 
 namespace meshpost {
 namespace {

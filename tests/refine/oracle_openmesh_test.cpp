@@ -9,7 +9,7 @@
 
 #include "helpers.h"
 #include "meshpost/io.h"
-#include "meshpost/openmesh_bridge.h"
+#include "meshpost/experiment/openmesh_bridge.h"
 #include "meshpost/refine.h"
 
 using namespace meshpost;

@@ -35,7 +35,7 @@
 #include <string>
 #include <vector>
 
-#include "meshpost/openmesh_bridge.h"
+#include "meshpost/experiment/openmesh_bridge.h"
 #include "meshpost/refine.h"
 
 using namespace meshpost;

@@ -1,6 +1,7 @@
 // meshpost <-> OpenMesh bridge for OpenMesh users. This is the one public header
 // that includes a third-party library; include it only where OpenMesh is wanted.
-// Implemented in one translation unit (src/openmesh/bridge.cpp).
+// Implemented in one translation unit (src/experiment/openmesh_bridge.cpp), in the
+// meshpost::experiment target.
 #pragma once
 
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>

@@ -1,5 +1,5 @@
 // The only library translation unit that includes OpenMesh.
-#include "meshpost/openmesh_bridge.h"
+#include "meshpost/experiment/openmesh_bridge.h"
 
 namespace meshpost {
 

@@ -6,7 +6,7 @@
 // pixel within wire_width/2 of one of its triangle's edges (edge function divided
 // by the edge's length = distance in pixels) takes the wire colour, so hidden
 // edges stay hidden without a second pass.
-#include "meshpost/render.h"
+#include "meshpost/experiment/render.h"
 
 #include <zlib.h>
 

@@ -1,5 +1,5 @@
 // simplify(): OpenMesh's quadric decimater behind meshpost's API (simplify.h).
-// In src/openmesh/ so that it gets OpenMesh's warning suppressions (cmake/warnings.cmake).
+// Named *openmesh* so that it gets OpenMesh's warning suppressions (src/CMakeLists.txt).
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModAspectRatioT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
@@ -8,8 +8,8 @@
 #include <chrono>
 #include <tuple>
 
-#include "meshpost/openmesh_bridge.h"
-#include "meshpost/simplify.h"
+#include "meshpost/experiment/openmesh_bridge.h"
+#include "meshpost/experiment/simplify.h"
 
 namespace meshpost {
 namespace {
