@@ -91,3 +91,59 @@ Result<QualityReport> compare(const Scene& a, const Scene& b, const QualityOptio
 Result<Mesh> flatten_triangles(const Scene& scene);
 
 }  // namespace meshpost
+
+namespace meshpost {
+
+/// Options of check_hard_surface().
+struct HardSurfaceOptions {
+    /// An edge is hard (a crease) where the shading normals of its two faces differ
+    /// by more than seam_angle_deg at one of its ends (a normal seam), or, in a part
+    /// without normals, where the dihedral angle exceeds crease_angle_deg.
+    double seam_angle_deg = 1;
+    double crease_angle_deg = 30;
+    /// An input hard edge point counts as kept when an output hard edge passes
+    /// within this distance (relative to the input's diagonal).
+    double crease_tolerance = 1e-3;
+    /// Area samples on the refined surface for the texture check.
+    std::size_t uv_samples = 200'000;
+    QualityOptions distance;  ///< for the compare() of the whole scenes
+};
+
+/// How refinement changed a scene it was given as is (issue 19, criteria 4 and 5).
+/// Parts are the shape instances (a shape placed by a node), in scene order; the
+/// refined scene must have the same parts.
+struct HardSurfaceReport {
+    QualityReport distance;  ///< compare(input, refined) over the flattened scenes
+    std::size_t parts = 0;
+    /// Largest bounding-box growth of a part: per axis, how far the refined part's
+    /// box reaches past the input part's on both sides together, over the input
+    /// part's box diagonal; the maximum over the axes and parts.
+    double max_part_growth = 0;
+    std::string worst_part;  ///< "shape name #instance" of that part
+    /// Hard edges (see HardSurfaceOptions): their total length in the input, and
+    /// the length of it along which the refined part still has a hard edge.
+    double input_hard_length = 0, kept_hard_length = 0;
+    std::size_t input_hard_edges = 0, output_hard_edges = 0;
+    /// Texture sliding: at area samples of the refined surface, the distance in UV
+    /// units between the refined texture coordinate and the input's at the closest
+    /// input point (same part, first TexCoord channel). Parts without texture
+    /// coordinates on both sides are left out (uv_samples_used = 0: none had them).
+    std::size_t uv_samples_used = 0;
+    double uv_mean = 0, uv_p95 = 0, uv_max = 0;
+    /// Flat faces (criterion 5): input faces joined across coplanar edges into
+    /// regions of 2 or more faces; every refined vertex that is not an input vertex,
+    /// whose closest input point is on such a region and not on an edge where the
+    /// region meets a curved neighbour smoothly, is measured by its distance from
+    /// the region's plane (relative to the input's diagonal).
+    std::size_t flat_vertices = 0;
+    double flat_max_rel = 0;
+    std::size_t flat_above_1e6 = 0;  ///< of those, farther than 1e-6 of the diagonal
+};
+
+/// Measures `refined` against `input` (see HardSurfaceReport).
+/// \return InvalidMesh when the scenes do not have the same parts or a part is
+///         invalid.
+Result<HardSurfaceReport> check_hard_surface(const Scene& input, const Scene& refined,
+                                             const HardSurfaceOptions& options = {});
+
+}  // namespace meshpost

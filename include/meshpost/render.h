@@ -1,12 +1,15 @@
 // meshpost — pictures of meshes without a GPU or a display: a small software
-// rasterizer (orthographic camera, z-buffer, flat shading with a headlight,
-// optional wireframe overlay) and a PNG encoder (zlib).
+// rasterizer (orthographic camera, z-buffer, smooth or flat shading with a key
+// light, optional wireframe overlay), a small bitmap font for labels, and a PNG
+// encoder (zlib).
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "meshpost/mesh.h"
@@ -25,12 +28,34 @@ struct Image {
     }
 };
 
+/// What the camera looks at: a sphere that fills the image (less the margin).
+struct RenderFrame {
+    std::array<double, 3> centre{0, 0, 0};
+    double radius = 1;
+};
+
+/// The bounding sphere of the mesh's bounding box (the default frame).
+RenderFrame frame_of(const Mesh& mesh) noexcept;
+
 struct RenderOptions {
     std::uint32_t width = 800, height = 600;
+    /// The same frame for several meshes gives them the same camera; empty = the
+    /// mesh's own frame_of().
+    std::optional<RenderFrame> frame;
     /// Direction from the model's centre towards the camera (need not be unit).
     std::array<double, 3> view{0, 0, 1};
     /// Which way is up in the picture (projected; any vector not parallel to view).
     std::array<double, 3> up{0, 1, 0};
+    /// Smooth shading: per-corner normals (area-weighted over the faces around the
+    /// vertex within crease_angle_deg of the face, VRML creaseAngle semantics, from
+    /// the geometry, not from the file's normals) interpolated across each triangle.
+    /// false: one normal per face (flat shading).
+    bool smooth = true;
+    double crease_angle_deg = 40;
+    /// Key light direction in camera space (x right, y up, z towards the camera):
+    /// above left of the view, so that the faces of a box get different shades.
+    /// A weaker fill light comes from the camera; a white highlight from the key.
+    std::array<double, 3> light{-0.7, 0.45, 0.55};
     /// Draw every triangle edge over the shading (as the paper's Figures 8 and 9).
     bool wireframe = false;
     /// Wire width in pixels.
@@ -42,8 +67,9 @@ struct RenderOptions {
     std::array<std::uint8_t, 3> wire{30, 30, 40};
 };
 
-/// Renders the mesh so that its bounding sphere fills the image (less the margin).
-/// Both sides of a face are lit (|n . view|); zero-area faces are skipped.
+/// Renders the mesh so that the frame (default: its bounding sphere) fills the
+/// image (less the margin). Both sides of a face are lit (normals turned towards
+/// the camera); zero-area faces are skipped.
 /// \return Usage for a zero-sized image, a view parallel to up, or more than
 ///         16384 pixels per side; InvalidMesh if validate(mesh) fails.
 Result<Image> render(const Mesh& mesh, const RenderOptions& options = {});
@@ -51,6 +77,19 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& options = {});
 /// The images left to right, `gap` background pixels apart, top-aligned.
 Image side_by_side(std::span<const Image> images, std::uint32_t gap = 8,
                    std::array<std::uint8_t, 3> background = {255, 255, 255});
+
+/// Draws `text` with a built-in 5x7 pixel font (ASCII; lower case is drawn as
+/// upper case, other characters as '?'), each font pixel `scale` x `scale` image
+/// pixels, its top left corner at (x, y); '\n' starts a new line. Clipped to the
+/// image.
+void draw_text(Image& image, std::uint32_t x, std::uint32_t y, std::string_view text,
+               std::uint32_t scale = 2, std::array<std::uint8_t, 3> colour = {0, 0, 0});
+
+/// Width and height in pixels of draw_text(text, scale).
+std::array<std::uint32_t, 2> text_size(std::string_view text, std::uint32_t scale = 2) noexcept;
+
+/// The image with a white strip above it holding `text` (draw_text, centred lines).
+Image with_caption(const Image& image, std::string_view text, std::uint32_t scale = 2);
 
 /// A PNG file (colour type 2, 8 bits, filter 0 rows, zlib level 6).
 Result<std::vector<std::uint8_t>> encode_png(const Image& image);

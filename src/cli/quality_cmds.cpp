@@ -1,4 +1,5 @@
-// Registration of the quality subcommands (compare, render, roundtrip) with CLI11.
+// Registration of the quality subcommands (compare, render, roundtrip, quality-check)
+// with CLI11.
 #include "cli/quality_cmds.h"
 
 #include <CLI/CLI.hpp>
@@ -10,7 +11,9 @@ struct QualityCommands {
     CLI::App* compare = nullptr;
     CLI::App* render = nullptr;
     CLI::App* roundtrip = nullptr;
+    CLI::App* check = nullptr;
     CompareArgs compare_args;
+    CheckArgs check_args;
     RenderArgs render_args;
     RoundtripArgs roundtrip_args;
 };
@@ -61,11 +64,21 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
     q->compare->add_flag("--json", c.json, "JSON output");
 
     RenderArgs& r = q->render_args;
-    q->render =
-        app.add_subcommand("render", "Flat-shaded PNG picture of a mesh (software rasterizer)");
-    q->render->add_option("input", r.input, "Input file")->required();
+    q->render = app.add_subcommand(
+        "render",
+        "PNG picture of meshes (software rasterizer): one panel per input, side by side, all "
+        "with the first input's camera");
+    q->render->add_option("inputs", r.inputs, "Input files")->required();
     q->render->add_option("-o,--output", r.output, "Output PNG")->required();
+    q->render->add_option("--label", r.labels, "Label above a panel (repeat, one per input)");
+    q->render->add_option("--title", r.title, "A line above the panels");
     q->render->add_flag("--wireframe", r.render.wireframe, "Draw the triangle edges");
+    q->render->add_flag_callback(
+        "--flat", [&r] { r.render.smooth = false; }, "Flat shading (one normal per face)");
+    q->render
+        ->add_option("--crease-angle", r.render.crease_angle_deg,
+                     "Smooth shading: faces meeting at more than this (degrees) are not smoothed")
+        ->default_val(r.render.crease_angle_deg);
     q->render
         ->add_option_function<std::string>(
             "--view",
@@ -119,6 +132,12 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
                              "With --sweep: SVG plot of error against face count");
     q->roundtrip->add_option("--images", t.images,
                              "Write original | simplified | uniform | adaptive PNGs here");
+    q->roundtrip->add_option("--decoded", t.decoded,
+                             "Write the decoded mesh (what the refiners get) to this file; .drc "
+                             "gets the Draco bytes as encoded");
+    q->roundtrip->add_flag("--decode-only", t.decode_only,
+                           "Stop after simplify + Draco (with --decoded): no refinement, no "
+                           "comparison");
     q->roundtrip
         ->add_option("--samples", t.samples, "Compare samples per direction (0 = automatic)")
         ->default_val(0);
@@ -142,6 +161,33 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
             "With --images: direction from the model towards the camera")
         ->type_name("X,Y,Z")
         ->default_str("0,0,1");
+
+    CheckArgs& k = q->check_args;
+    q->check = app.add_subcommand(
+        "quality-check",
+        "How a refined scene keeps a hard-surface input: distance, normal deviation, part "
+        "bounding-box growth, hard edges kept, texture sliding, flatness of flat faces");
+    q->check->add_option("input", k.input, "The input as given to meshpost refine")->required();
+    q->check->add_option("refined", k.refined, "Its refinement (the same parts)")->required();
+    q->check
+        ->add_option("--seam-angle", k.options.seam_angle_deg,
+                     "An edge is hard where its faces' normals differ by more (degrees)")
+        ->default_val(k.options.seam_angle_deg);
+    q->check
+        ->add_option("--crease-angle", k.options.crease_angle_deg,
+                     "In parts without normals: an edge is hard above this dihedral angle")
+        ->default_val(k.options.crease_angle_deg);
+    q->check
+        ->add_option("--crease-tolerance", k.options.crease_tolerance,
+                     "A hard edge is kept where a refined one passes this close (x diagonal)")
+        ->default_val(k.options.crease_tolerance);
+    q->check->add_option("--uv-samples", k.options.uv_samples, "Samples for the texture check")
+        ->default_val(k.options.uv_samples);
+    q->check
+        ->add_option("--samples", k.options.distance.samples,
+                     "Compare samples per direction (0 = automatic)")
+        ->default_val(0);
+    q->check->add_flag("--json", k.json, "JSON output");
     return q;
 }
 
@@ -149,6 +195,7 @@ std::optional<int> run_quality_commands(const QualityCommands& q) {
     if (*q.compare) return run_compare(q.compare_args);
     if (*q.render) return run_render(q.render_args);
     if (*q.roundtrip) return run_roundtrip(q.roundtrip_args);
+    if (*q.check) return run_quality_check(q.check_args);
     return std::nullopt;
 }
 

@@ -1,4 +1,5 @@
-// The quality subcommands of the meshpost tool: compare, render, roundtrip.
+// The quality subcommands of the meshpost tool: compare, render, roundtrip,
+// quality-check.
 // cli.cpp registers them with add_quality_commands() and, after parsing, hands
 // over to run_quality_commands(); the work is in compare_cmd.cpp, render_cmd.cpp
 // and roundtrip_cmd.cpp.
@@ -30,8 +31,13 @@ struct CompareArgs {
 };
 
 struct RenderArgs {
-    std::string input;
+    /// One panel per input, left to right, all with the camera of the first (its
+    /// bounding sphere), so that they can be compared.
+    std::vector<std::string> inputs;
     std::string output;
+    /// --label per panel (shown above it; "\n" or a newline starts a line).
+    std::vector<std::string> labels;
+    std::string title;  ///< --title: a line above all panels
     RenderOptions render;
     ReadOptions read;
 };
@@ -51,12 +57,26 @@ struct RoundtripArgs {
     double max_normal_deviation_deg = 60;  ///< --max-normal-deviation (simplify)
     double min_aspect_ratio = 0;           ///< --aspect (simplify), 0 = off
     std::array<double, 3> view{0, 0, 1};   ///< --view for --images
+    /// --decoded FILE: write the mesh the refiners get (simplified, Draco-coded and
+    /// decoded). A .drc file gets the Draco bytes themselves, so that refining the
+    /// file is exactly what a user of the compressed mesh does.
+    std::string decoded;
+    /// --decode-only: stop after the Draco step, with no refinement and no
+    /// comparison (the first step of tools/quality/suite.sh).
+    bool decode_only = false;
+    ReadOptions read;
+};
+
+struct CheckArgs {
+    std::string input, refined;
+    HardSurfaceOptions options;
+    bool json = false;
     ReadOptions read;
 };
 
 struct QualityCommands;
 
-/// Adds `compare`, `render` and `roundtrip` to the app; keep the returned object
+/// Adds `compare`, `render`, `roundtrip` and `quality-check` to the app; keep the returned object
 /// alive until run_quality_commands().
 std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app);
 
@@ -66,6 +86,7 @@ std::optional<int> run_quality_commands(const QualityCommands& commands);
 int run_compare(const CompareArgs& args);
 int run_render(const RenderArgs& args);
 int run_roundtrip(const RoundtripArgs& args);
+int run_quality_check(const CheckArgs& args);
 
 /// Reads a file and flattens its triangle shapes (node transforms applied).
 Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read);

@@ -294,13 +294,18 @@ int run_roundtrip(const RoundtripArgs& a) {
         std::cerr << "meshpost: note: OpenMesh refused " << simplified.refused_faces
                   << " non-manifold faces of " << a.original
                   << "; they are not in the simplified mesh\n";
-    {
+    if (a.decode_only && a.decoded.empty())
+        return fail(make_error(ErrorCode::Usage, "--decode-only needs --decoded FILE"), false);
+    if (!a.decode_only) {
         Row r = make_row("Simplified");
         r.step_seconds = simplified.seconds;
         if (const Status s = add(r, &simplified.mesh); !s) return fail(s.error(), false);
     }
 
     Mesh base = simplified.mesh;
+    const bool decoded_is_drc = std::filesystem::path(a.decoded).extension() == ".drc";
+    if (!a.decoded.empty() && decoded_is_drc && a.qp == 0)
+        return fail(make_error(ErrorCode::Usage, "--decoded FILE.drc needs --qp above 0"), false);
     if (a.qp > 0) {
         const auto t0 = Clock::now();
         WriteOptions wo;
@@ -314,10 +319,30 @@ int run_roundtrip(const RoundtripArgs& a) {
         auto flat = flatten_triangles(decoded->scene);
         if (!flat) return fail(flat.error(), false);
         base = std::move(flat).value();
+        if (!a.decoded.empty() && decoded_is_drc)
+            if (const Status s = write_text(a.decoded, std::string(bytes->begin(), bytes->end()));
+                !s)
+                return fail(s.error(), true);
         Row r = make_row("Draco qp " + std::to_string(a.qp) + " (" + std::to_string(bytes->size()) +
                          " bytes)");
         r.step_seconds = since(t0);
-        if (const Status s = add(r, &base); !s) return fail(s.error(), false);
+        if (a.decode_only) {
+            r.vertices = base.vertex_count();
+            r.faces = base.face_count();
+            rows.push_back(std::move(r));
+        } else if (const Status s = add(r, &base); !s) {
+            return fail(s.error(), false);
+        }
+    }
+    if (!a.decoded.empty() && !decoded_is_drc) {
+        const auto w = write_scene(Scene::from_mesh(base), a.decoded);
+        if (!w) return fail(w.error(), true);
+    }
+    if (a.decode_only) {
+        std::cout << a.decoded << ": " << base.vertex_count() << " vertices, " << base.face_count()
+                  << " faces (simplified from " << original.face_count() << " to target " << target
+                  << ", " << simplified.refused_faces << " non-manifold faces refused)\n";
+        return kExitOk;
     }
 
     Mesh last_uniform, last_adaptive;
@@ -418,10 +443,13 @@ int run_roundtrip(const RoundtripArgs& a) {
         std::error_code ec;
         std::filesystem::create_directories(a.images, ec);
         RenderOptions ro;
-        ro.width = ro.height = 480;
+        ro.width = ro.height = 600;
         ro.view = a.view;
         if (std::abs(a.view[0]) < 1e-9 && std::abs(a.view[2]) < 1e-9) ro.up = {0, 0, -1};
+        ro.frame = frame_of(original);  // the same camera for every panel
         std::vector<Image> pics;
+        const char* labels[] = {"original", "decoded", "uniform MBS", "adaptive (tension)"};
+        int panel = 0;
         for (const Mesh* m :
              {&original, static_cast<const Mesh*>(&base), static_cast<const Mesh*>(&last_uniform),
               static_cast<const Mesh*>(&last_adaptive)}) {
@@ -429,7 +457,10 @@ int run_roundtrip(const RoundtripArgs& a) {
             ro.wireframe = m->face_count() * 20 < std::size_t{ro.width} * ro.height;
             auto im = render(*m, ro);
             if (!im) return fail(im.error(), false);
-            pics.push_back(std::move(im).value());
+            pics.push_back(with_caption(
+                *im,
+                std::string(labels[panel++]) + "\n" + std::to_string(m->face_count()) + " faces",
+                3));
         }
         const auto file = std::filesystem::path(a.images) /
                           (std::filesystem::path(a.original).stem().string() + "-roundtrip.png");

@@ -1,11 +1,14 @@
 // Software rasterizer and PNG encoder (see render.h).
 //
 // Half-space (edge function) rasterization of each triangle over its pixel
-// bounding box with pixel centres at +0.5, a float z-buffer, flat Lambert shading
-// from a light at the camera. The wireframe is decided per fragment: a covered
+// bounding box with pixel centres at +0.5, a float z-buffer, Lambert shading
+// (see below). The wireframe is decided per fragment: a covered
 // pixel within wire_width/2 of one of its triangle's edges (edge function divided
 // by the edge's length = distance in pixels) takes the wire colour, so hidden
-// edges stay hidden without a second pass.
+// edges stay hidden without a second pass. Shading: per-pixel interpolated
+// per-corner normals (smooth, with a crease angle) or face normals (flat), lit by
+// a key light above left of the camera, a fill light at the camera and a
+// Blinn-Phong highlight, so that the faces of a box get three different shades.
 #include "meshpost/render.h"
 
 #include <zlib.h>
@@ -29,6 +32,8 @@ V3 cross(V3 a, V3 b) {
 }
 double norm(V3 a) { return std::sqrt(dot(a, a)); }
 V3 scale(V3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
+V3 add(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+constexpr double kPi = 3.14159265358979323846;
 
 void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
     for (int s = 24; s >= 0; s -= 8) out.push_back(static_cast<std::uint8_t>(v >> s));
@@ -46,6 +51,13 @@ void put_chunk(std::vector<std::uint8_t>& out, const char (&type)[5],
 
 }  // namespace
 
+RenderFrame frame_of(const Mesh& mesh) noexcept {
+    const Bounds b = bounds(mesh.positions);
+    return {{0.5 * (double(b.min.x) + b.max.x), 0.5 * (double(b.min.y) + b.max.y),
+             0.5 * (double(b.min.z) + b.max.z)},
+            std::max(0.5 * b.diagonal(), 1e-30)};
+}
+
 Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
     if (o.width == 0 || o.height == 0 || o.width > 16384 || o.height > 16384)
         return make_error(ErrorCode::Usage, "render: image size must be 1..16384 pixels per side");
@@ -59,6 +71,11 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
         return make_error(ErrorCode::Usage, "render: the view direction is parallel to up");
     right = scale(right, 1 / norm(right));
     const V3 up = cross(view, right);
+    // Key light in world space; the half vector for the highlight (Blinn-Phong).
+    V3 key = add(add(scale(right, o.light[0]), scale(up, o.light[1])), scale(view, o.light[2]));
+    key = norm(key) > 0 ? scale(key, 1 / norm(key)) : view;
+    V3 half = add(key, view);
+    half = norm(half) > 0 ? scale(half, 1 / norm(half)) : view;
 
     Image img;
     img.width = o.width;
@@ -69,11 +86,9 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
                   img.rgb.begin() + static_cast<std::ptrdiff_t>(i));
     if (mesh.face_count() == 0) return img;
 
-    // Fit the bounding sphere of the bounding box into the image.
-    const Bounds b = bounds(mesh.positions);
-    const V3 centre{0.5 * (double(b.min.x) + b.max.x), 0.5 * (double(b.min.y) + b.max.y),
-                    0.5 * (double(b.min.z) + b.max.z)};
-    const double radius = std::max(0.5 * b.diagonal(), 1e-30);
+    const RenderFrame frame = o.frame ? *o.frame : frame_of(mesh);
+    const V3 centre{frame.centre[0], frame.centre[1], frame.centre[2]};
+    const double radius = std::max(frame.radius, 1e-30);
     const double px_per_unit =
         0.5 * std::min(o.width, o.height) * (1 - 2 * std::clamp(o.margin, 0.0, 0.45)) / radius;
 
@@ -85,9 +100,35 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
         sy[v] = 0.5 * o.height - dot(d, up) * px_per_unit;
         sz[v] = dot(d, view);  // larger = nearer the camera
     }
+    // Per-corner shading normals from the geometry (the file's own normals are
+    // not used, so that every panel of a comparison is shaded by the same rule).
+    std::vector<float> corner_normals;
+    if (o.smooth) {
+        Mesh shading;
+        shading.positions = mesh.positions;
+        shading.indices = mesh.indices;
+        AttributeChannel n;
+        n.name = "NORMAL";
+        n.kind = AttributeKind::Normal;
+        n.binding = Binding::PerCorner;
+        shading.attributes.push_back(std::move(n));
+        recompute_normals(shading, static_cast<float>(o.crease_angle_deg * kPi / 180));
+        corner_normals = std::move(shading.attributes[0].values);
+    }
     std::vector<float> depth(std::size_t{o.width} * o.height,
                              -std::numeric_limits<float>::infinity());
     const double half_wire = 0.5 * o.wire_width;
+    auto shade_of = [&](V3 n) {
+        if (dot(n, view) < 0) n = scale(n, -1);  // both sides lit
+        const double diffuse =
+            0.2 + 0.55 * std::max(0.0, dot(n, key)) + 0.3 * std::max(0.0, dot(n, view));
+        const double spec = 0.22 * std::pow(std::max(0.0, dot(n, half)), 48);
+        std::array<std::uint8_t, 3> c;
+        for (int k = 0; k < 3; ++k)
+            c[k] = static_cast<std::uint8_t>(
+                std::clamp(std::lround(o.surface[k] * diffuse + 255 * spec), 0L, 255L));
+        return c;
+    };
 
     for (std::size_t f = 0; f < mesh.face_count(); ++f) {
         const auto [i0, i1, i2] = mesh.face(f);
@@ -96,10 +137,13 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
                            sub({p2.x, p2.y, p2.z}, {p0.x, p0.y, p0.z}));
         const double nl = norm(n);
         if (!(nl > 0)) continue;
-        const double light = 0.15 + 0.85 * std::abs(dot(n, view)) / nl;
-        std::array<std::uint8_t, 3> shade;
-        for (int k = 0; k < 3; ++k)
-            shade[k] = static_cast<std::uint8_t>(std::lround(o.surface[k] * light));
+        const std::array<std::uint8_t, 3> flat = shade_of(scale(n, 1 / nl));
+        V3 cn[3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+        if (o.smooth)
+            for (int k = 0; k < 3; ++k) {
+                const float* v = &corner_normals[9 * f + 3 * std::size_t(k)];
+                cn[k] = {v[0], v[1], v[2]};
+            }
 
         const double x0 = sx[i0], y0 = sy[i0], x1 = sx[i1], y1 = sy[i1], x2 = sx[i2], y2 = sy[i2];
         const double area = (x1 - x0) * (y2 - y0) - (y1 - y0) * (x2 - x0);
@@ -136,7 +180,14 @@ Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
                     on_wire = w0 * a / len0 < half_wire || w1 * a / len1 < half_wire ||
                               w2 * a / len2 < half_wire;
                 }
-                const auto& c = on_wire ? o.wire : shade;
+                std::array<std::uint8_t, 3> c = flat;
+                if (on_wire) {
+                    c = o.wire;
+                } else if (o.smooth) {
+                    const V3 ni = add(add(scale(cn[0], w0), scale(cn[1], w1)), scale(cn[2], w2));
+                    const double l = norm(ni);
+                    if (l > 0) c = shade_of(scale(ni, 1 / l));
+                }
                 std::copy(c.begin(), c.end(),
                           img.rgb.begin() + static_cast<std::ptrdiff_t>(3 * pi));
             }
