@@ -290,13 +290,13 @@ void check_uv(const Part& in, const Part& out, std::size_t samples, UvStats& st)
 Result<HardSurfaceReport> check_hard_surface(const Scene& input, const Scene& refined,
                                              const HardSurfaceOptions& o) {
     HardSurfaceReport r;
-    MESHPOST_ASSIGN_OR_RETURN(r.distance, compare(input, refined, o.distance));
     const std::vector<Part> in = parts_of(input), out = parts_of(refined);
     if (in.size() != out.size())
         return make_error(ErrorCode::InvalidMesh, "the input has " + std::to_string(in.size()) +
                                                       " triangle parts and the refined scene " +
                                                       std::to_string(out.size()) +
                                                       ": not the same scene");
+    MESHPOST_ASSIGN_OR_RETURN(r.distance, compare(input, refined, o.distance));
     r.parts = in.size();
     const double diag = r.distance.diagonal;
     const double cos_seam = std::cos(o.seam_angle_deg * kDegToRad);
