@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Batch runs: the output names, files in worker processes (and the wire format
 // their results come back in), then the summaries and the report.
 #include <unistd.h>

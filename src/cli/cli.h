@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The command-line tool's core, callable from tests: parses arguments, runs the
 // subcommand and returns the process exit code.
 #pragma once

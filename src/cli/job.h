@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One file's job: read -> (weld) -> refine -> write, and what came of it.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The CLI's work, independent of argument parsing: expand inputs, run
 // read -> refine -> write per file (files in parallel), summarise and report.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What a run tells the user: the summary line, the per-level table, the JSON report.
 #pragma once
 

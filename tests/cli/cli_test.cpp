@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The real meshpost binary: exit codes, messages, pipes, atomic output, batch,
 // shards, determinism across -j, and the --report schema.
 #include <gtest/gtest.h>

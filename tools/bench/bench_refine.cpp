@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost vs OpenMesh's ModifiedButterflyT on the same meshes in the same run.
 // Reports, for both under the same conditions: the warm time (best of the same
 // number of runs, freed memory kept by the allocator), the cold time and the peak
