@@ -1,21 +1,30 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs every Debian package meshpost's build, tests and external checks need,
 # plus the npm validators (Khronos glTF-Validator, draco3d) into tools/checks/node/.
 # Usage: tools/setup.sh [--no-npm]      (run as root on Debian 12)
+#        tools/setup.sh --build-only    only what building and running the tool needs:
+#                                       no test, benchmark, fuzzing or checker tools
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 export DEBIAN_FRONTEND=noninteractive
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
-packages=(
-  build-essential cmake ninja-build pkg-config git
-  clang clang-format libclang-rt-14-dev
-  libdraco-dev draco libeigen3-dev
-  libopenmesh-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+# Building the library and the tool (the binary then needs at run time only
+# libdraco7, libopenmesh1, libpugixml1v5, zlib1g and libstdc++6).
+build_packages=(
+  build-essential cmake pkg-config git
+  libdraco-dev libeigen3-dev libopenmesh-dev
   zlib1g-dev libpugixml-dev nlohmann-json3-dev libcli11-dev
+)
+# The tests, benchmark, fuzzers and external checkers.
+test_packages=(
+  ninja-build clang clang-format libclang-rt-14-dev draco
+  libgtest-dev libgmock-dev libbenchmark-dev
   view3dscene meshlab xvfb xauth
 )
+packages=("${build_packages[@]}")
+if [ "${1:-}" != "--build-only" ]; then packages+=("${test_packages[@]}"); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -27,6 +36,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 else
   echo "setup: all Debian packages present"
 fi
+if [ "${1:-}" = "--build-only" ]; then exit 0; fi
 if ! command -v npm >/dev/null 2>&1; then
   # The machine image ships Node 20 and npm 11; Debian's npm conflicts with it.
   $SUDO apt-get install -y -qq --no-install-recommends nodejs npm >/dev/null

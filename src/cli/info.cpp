@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `meshpost info`: what is in a file, as text or JSON.
 #include <array>
 #include <cmath>
@@ -119,7 +120,7 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
     auto count = [](std::size_t n, const char* one, const char* many) {
         return std::to_string(n) + " " + (n == 1 ? one : many);
     };
-    std::cout << input << ": " << d->scene.source_format << ", "
+    std::cout << (input == "-" ? "stdin" : input) << ": " << d->scene.source_format << ", "
               << count(d->scene.shapes.size(), "shape", "shapes") << ", "
               << count(d->scene.nodes.size(), "node", "nodes") << ", "
               << count(d->scene.materials.size(), "material", "materials") << ", "
