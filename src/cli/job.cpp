@@ -5,6 +5,9 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
 
 #include "cli/cli.h"
 #include "cli/formats.h"
@@ -15,6 +18,33 @@
 namespace fs = std::filesystem;
 
 namespace meshpost::cli {
+namespace {
+
+// A .gltf's size is its JSON and the files its buffers and images name (data:
+// URIs are inside the JSON already); the review found only the JSON counted.
+std::uint64_t gltf_resource_bytes(const std::string& input) {
+    std::ifstream in(input, std::ios::binary);
+    const auto j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded() || !j.is_object()) return 0;
+    std::uint64_t total = 0;
+    std::set<fs::path> seen;
+    for (const char* key : {"buffers", "images"}) {
+        const auto it = j.find(key);
+        if (it == j.end() || !it->is_array()) continue;
+        for (const auto& e : *it) {
+            if (!e.is_object() || !e.contains("uri") || !e["uri"].is_string()) continue;
+            const std::string uri = e["uri"].get<std::string>();
+            if (uri.rfind("data:", 0) == 0 || uri.find("://") != std::string::npos) continue;
+            const fs::path file = fs::path(input).parent_path() / uri;
+            std::error_code ec;
+            const auto size = fs::file_size(file, ec);
+            if (!ec && seen.insert(file.lexically_normal()).second) total += size;
+        }
+    }
+    return total;
+}
+
+}  // namespace
 
 int exit_code_for(const Error& e, bool writing) {
     switch (e.code) {
@@ -60,6 +90,8 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         if (level_progress) level_progress->phase("reading " + input, r.input_bytes);
         return read_scene(fs::path(input), ro);
     }();
+    if (decoded && input != "-" && format_from_extension(input) == Format::Gltf)
+        r.input_bytes += gltf_resource_bytes(input);
     if (!decoded) {
         Error e = std::move(decoded).error();
         // The Draco reader speaks of refining; convert and info read the same way.

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -421,6 +422,22 @@ TEST(CliShard, AutoShardsCoverADirectoryExactlyOnce) {
         {"convert", str(d.path / "in"), "--out-dir", str(d.path / "none"), "--shard", "auto/3"});
     EXPECT_EQ(none.code, 2);
     EXPECT_TRUE(contains(none.err, "no job-array index")) << none.err;
+}
+
+TEST(CliSummary, GltfInputSizeCountsItsBuffers) {
+    TempDir d;
+    const fs::path gltf = d.path / "k.gltf";
+    ASSERT_EQ(run_cli({"convert", kKnot, "-o", str(gltf)}).code, 0);
+    std::uint64_t total = fs::file_size(gltf);
+    std::size_t side_files = 0;
+    for (const auto& e : fs::directory_iterator(d.path))
+        if (e.path() != gltf) total += fs::file_size(e.path()), ++side_files;
+    ASSERT_GE(side_files, 1u) << "a .bin beside the .gltf";
+    const CliResult r = run_cli({"convert", str(gltf), "-o", str(d.path / "k.off")});
+    ASSERT_EQ(r.code, 0) << r.err;
+    char expected[64];
+    std::snprintf(expected, sizeof expected, "(%.1f kB, 1 shape", total / 1e3);
+    EXPECT_TRUE(contains(r.err, expected)) << r.err << " expected " << expected;
 }
 
 TEST(CliStdin, PointCloudMessageFitsTheCommand) {
