@@ -5,7 +5,7 @@ _meshpost() {
     prev="${COMP_WORDS[COMP_CWORD-1]}"
     cmd="${COMP_WORDS[1]}"
     if [ "$COMP_CWORD" -eq 1 ]; then
-        COMPREPLY=($(compgen -W "refine convert info compare render roundtrip formats help version --help --version" -- "$cur"))
+        COMPREPLY=($(compgen -W "refine convert info compare render roundtrip quality-check formats help version --help --version" -- "$cur"))
         return
     fi
     case "$prev" in
@@ -25,10 +25,11 @@ _meshpost() {
         convert) opts="--help --output --out-dir --to --format --input-format --overwrite --jobs --shard --verbose --quiet --report --strict --weld --max-input-bytes --max-inflated-bytes --max-faces --max-vertices --max-depth --max-decode-memory --max-decode-seconds --no-decode-isolation --draco --qp --quantize-position --qn --quantize-normal --qt --quantize-texcoord --qc --quantize-color --qg --quantize-generic --cl --compression-level";;
         info) opts="--help --json --threshold --max-input-bytes --max-inflated-bytes --max-faces --max-vertices --max-depth --max-decode-memory --max-decode-seconds --no-decode-isolation";;
         compare) opts="--help --samples --seed --jobs --no-vertex-samples --json";;
-        render) opts="--help --output --wireframe --view --size";;
-        roundtrip) opts="--help --ratio --faces --qp --thresholds --levels --markdown --json --sweep --plot --images --samples --max-normal-deviation --aspect --view";;
+        render) opts="--help --output --label --title --wireframe --flat --crease-angle --view --size";;
+        roundtrip) opts="--help --ratio --faces --qp --thresholds --levels --markdown --json --sweep --plot --images --decoded --decode-only --samples --max-normal-deviation --aspect --view";;
+        quality-check) opts="--help --seam-angle --crease-angle --crease-tolerance --uv-samples --samples --json";;
         formats) opts="--help";;
-        help) COMPREPLY=($(compgen -W "refine convert info compare render roundtrip formats help version" -- "$cur")); return;;
+        help) COMPREPLY=($(compgen -W "refine convert info compare render roundtrip quality-check formats help version" -- "$cur")); return;;
         version) opts="--help";;
     esac
     if [[ "$cur" == -* ]]; then
