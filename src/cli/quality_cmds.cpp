@@ -43,6 +43,7 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
         "--no-vertex-samples", [&c] { c.quality.sample_vertices = false; },
         "Do not add the vertices to the samples");
     q->compare->add_flag("--json", c.json, "JSON output");
+    add_limit_options(*q->compare, c.read.limits);
 
     RenderArgs& r = q->render_args;
     q->render = app.add_subcommand(
@@ -85,6 +86,8 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
             "Image size")
         ->type_name("WxH")
         ->default_str("800x600");
+
+    add_limit_options(*q->render, r.read.limits);
 
     RoundtripArgs& t = q->roundtrip_args;
     q->roundtrip = app.add_subcommand("roundtrip",
@@ -145,6 +148,8 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
         ->type_name("X,Y,Z")
         ->default_str("0,0,1");
 
+    add_limit_options(*q->roundtrip, t.read.limits);
+
     CheckArgs& k = q->check_args;
     q->check = app.add_subcommand(
         "quality-check",
@@ -171,6 +176,7 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
                      "Compare samples per direction (0 = automatic)")
         ->default_val(0);
     q->check->add_flag("--json", k.json, "JSON output");
+    add_limit_options(*q->check, k.read.limits);
     return q;
 }
 

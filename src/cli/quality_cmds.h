@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
+#include "meshpost/experiment/render.h"
 #include "meshpost/io.h"
 #include "meshpost/quality.h"
-#include "meshpost/experiment/render.h"
 #include "meshpost/result.h"
 
 namespace CLI {

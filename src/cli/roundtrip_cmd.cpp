@@ -16,8 +16,8 @@
 #include "cli/pipeline.h"
 #include "cli/quality_cmds.h"
 #include "core/atomic_file.h"
-#include "meshpost/refine.h"
 #include "meshpost/experiment/simplify.h"
+#include "meshpost/refine.h"
 
 namespace meshpost::cli {
 namespace {

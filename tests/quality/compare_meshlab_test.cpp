@@ -9,9 +9,9 @@
 
 #include "helpers.h"
 #include "io_helpers.h"
+#include "meshpost/experiment/simplify.h"
 #include "meshpost/io.h"
 #include "meshpost/quality.h"
-#include "meshpost/experiment/simplify.h"
 
 namespace meshpost {
 namespace {

@@ -5,8 +5,8 @@
 
 #include "helpers.h"
 #include "io_helpers.h"
-#include "meshpost/quality.h"
 #include "meshpost/experiment/simplify.h"
+#include "meshpost/quality.h"
 
 namespace meshpost {
 namespace {

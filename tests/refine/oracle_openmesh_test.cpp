@@ -8,8 +8,8 @@
 #include <cstdio>
 
 #include "helpers.h"
-#include "meshpost/io.h"
 #include "meshpost/experiment/openmesh_bridge.h"
+#include "meshpost/io.h"
 #include "meshpost/refine.h"
 
 using namespace meshpost;
