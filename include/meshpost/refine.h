@@ -40,14 +40,40 @@ enum class AttributeInterpolation : std::uint8_t {
     Butterfly,
 };
 
+/// Which rules adaptive refinement follows (docs/algorithm.md).
+enum class RefineRules : std::uint8_t {
+    /// The paper's rules exactly as SPEC.md §2-§4 gives them (reproduces its Table 1).
+    Paper,
+    /// The default: SPEC.md's rules plus feature rules (docs/algorithm.md): edges with a
+    /// dihedral angle above feature_angle, normal seams and cut edges are creases
+    /// refined with the 4-point rule along the crease; crease and boundary vertices
+    /// where the curve turns by more than feature_angle are corners, never smoothed
+    /// across; every new point lies within offset_slack times the sagitta of the
+    /// circular arc over its edge from the edge midpoint; per-corner normals keep the
+    /// input's smoothing groups. Ignored when `uniform` (plain modified butterfly).
+    Features,
+};
+
 struct RefineOptions {
     /// Number of subdivision levels.
     int levels = 2;
     /// Per-level flatness thresholds: an edge with n1·n2 > t is flat and not split.
     /// A level past the end reuses the last value. Ignored when `uniform`.
     std::vector<double> thresholds{0.75, 0.85, 0.90};
-    /// Split every edge (plain modified butterfly, 1→4 per level).
+    /// Split every edge (plain modified butterfly, 1→4 per level; tension as set, no
+    /// feature rules).
     bool uniform = false;
+    /// Adaptive refinement's rules: the paper's, or those plus feature rules.
+    RefineRules rules = RefineRules::Features;
+    /// Features: the dihedral angle (radians) above which an interior edge is a crease,
+    /// and the turning angle above which a crease or boundary vertex is a corner. A
+    /// shape's own creaseAngle (VRML/X3D) overrides it.
+    float feature_angle = 0.6981317f;  // 40 degrees
+    /// Features: a new point lies within offset_slack * (L/2) * tan(phi/4) of its edge's
+    /// midpoint (L the edge length, phi the angle between the endpoints' normals, or the
+    /// curve's turning angle on a crease or boundary): the sagitta of the circular arc
+    /// with those end tangents, times the slack.
+    double offset_slack = 1.5;
     /// Mark every edge of the faces next to a marked edge (paper §4.1). One pass.
     bool dilate = true;
     /// The 10-point stencil parameter w (0 = classic 8-point butterfly).
@@ -69,7 +95,7 @@ struct RefineOptions {
     /// or a seam of a per-corner Normal channel. They are always split.
     bool keep_creases = false;
     /// Texture coordinate and colour interpolation at new vertices.
-    AttributeInterpolation attribute_interpolation = AttributeInterpolation::Linear;
+    AttributeInterpolation attribute_interpolation = AttributeInterpolation::Butterfly;
     /// Regenerate Tangent channels (glTF TANGENT, xyzw) from the refined positions,
     /// normals and first texture coordinates (per-vertex sums of triangle tangents,
     /// Gram-Schmidt against the normal, w = handedness ±1). Else, and when the mesh has
@@ -96,6 +122,8 @@ struct LevelStats {
     std::size_t nonmanifold_edges = 0;  ///< edges with 3+ faces or opposing faces
     std::size_t tension_edges = 0;      ///< edges where the tension factor acted
     std::size_t fallback_edges = 0;     ///< edges computed with a documented fallback
+    std::size_t crease_edges = 0;       ///< manifold edges cut as creases (features, keep_creases)
+    std::size_t bounded_edges = 0;      ///< new points the feature rules' offset bound moved
     /// The level's connectivity was derived from the level before's (which split
     /// every edge of a clean mesh of 87,382 faces or more), not built.
     bool connectivity_derived = false;
@@ -118,6 +146,23 @@ struct Refined {
 ///         exceed options.max_output_faces, Usage for bad options.
 /// Complexity: O(F) time and memory per level.
 Result<Refined> refine(const Mesh& mesh, const RefineOptions& options = {});
+
+/// The flatness test of a level (SPEC §3) on a mesh, as refine() applies it at level 1.
+struct FlatnessSummary {
+    double threshold = 0;
+    std::size_t edges = 0;           ///< all edges
+    std::size_t interior_edges = 0;  ///< manifold edges with two faces (creases included)
+    std::size_t rough_edges = 0;     ///< edges refine marks before dilation (all kinds)
+    /// Interior edges' n1·n2 in 10 bins over [-1, 1].
+    std::vector<std::size_t> histogram = std::vector<std::size_t>(10, 0);
+};
+
+/// What refine() with `options` would mark at level 1 before neighbour dilation, with
+/// `threshold` as the level's threshold. rough_edges equals LevelStats::edges_marked of
+/// refine(mesh, options) with dilate = false and thresholds = {threshold}.
+/// \pre validate(mesh) succeeds.
+FlatnessSummary summarize_flatness(const Mesh& mesh, double threshold,
+                                   const RefineOptions& options = {});
 
 /// Per-shape outcome of refining a scene.
 struct ShapeRefineReport {

@@ -134,7 +134,25 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
            "-t,--thresholds", thresholds,
            "Flatness thresholds per level, comma-separated (an edge with n1.n2 > t is not split)")
         ->default_str("0.75,0.85,0.90");
-    cmd.add_flag("--uniform", r.uniform, "Split every edge (plain modified butterfly, 1->4)");
+    cmd.add_flag("--uniform", r.uniform,
+                 "Split every edge with the plain modified butterfly (1->4 per level): no feature "
+                 "rules, no tension unless --tension or --sharp is given, linear texture "
+                 "coordinates unless --attr-interp is given");
+    cmd.add_flag_callback(
+        "--paper", [&r] { r.rules = RefineRules::Paper; },
+        "The paper's rules exactly as SPEC.md gives them (Cheang et al. 2000: no feature "
+        "rules, linear texture coordinates unless --attr-interp is given)");
+    cmd.add_option_function<double>(
+           "--feature-angle", [&r](double deg) { r.feature_angle = float(deg * M_PI / 180.0); },
+           "Default rules: dihedral angle in degrees above which an edge is a crease, and "
+           "turning angle above which a crease or boundary vertex is a corner (default: the "
+           "input's creaseAngle, else 40)")
+        ->check(CLI::Range(0.0, 180.0));
+    cmd.add_option("--offset-slack", r.offset_slack,
+                   "Default rules: a new point stays within this many times the sagitta of the "
+                   "circular arc over its edge from the edge midpoint")
+        ->default_val(r.offset_slack)
+        ->check(CLI::NonNegativeNumber);
     cmd.add_flag_callback(
         "--no-dilate", [&r] { r.dilate = false; }, "Do not mark the neighbours of rough edges");
     cmd.add_flag_callback(
@@ -163,7 +181,7 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
                 {"linear", AttributeInterpolation::Linear},
                 {"butterfly", AttributeInterpolation::Butterfly}},
             CLI::ignore_case))
-        ->default_str("linear");
+        ->default_str("butterfly");
     cmd.add_flag_callback(
         "--interpolate-tangents", [&r] { r.regenerate_tangents = false; },
         "Interpolate and renormalise the input's tangents instead of regenerating them from "
@@ -217,6 +235,14 @@ int run(int argc, char** argv) {
         if (const auto rc = run_quality_commands(*quality_cmds)) return *rc;
         JobOptions& o = *refine_cmd ? refine_opts : convert_opts;
         if (*refine_cmd) {
+            // --uniform is the plain modified butterfly; it and --paper keep the
+            // paper's (linear) texture coordinates and colours.
+            RefineOptions& ro = o.refine_options;
+            if (ro.uniform && tension.empty() && refine_cmd->count("--sharp") == 0)
+                ro.tension = Tension::off();
+            if ((ro.rules == RefineRules::Paper || ro.uniform) &&
+                refine_cmd->count("--attr-interp") == 0)
+                ro.attribute_interpolation = AttributeInterpolation::Linear;
             if (!thresholds.empty())
                 o.refine_options.thresholds = parse_list(thresholds, "--thresholds");
             if (!tension.empty()) {

@@ -807,30 +807,16 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
             for (const auto& [k, n] : hist) vh[std::to_string(k)] = n;
             sj["valence_histogram"] = vh;
             sj["isolated_vertices"] = isolated;
-            // Flatness n1·n2 of interior edges in 10 bins over [-1, 1].
-            std::vector<std::size_t> bins(10, 0);
-            std::size_t rough = 0, interior = 0;
-            for (std::uint32_t e = 0; e < c.edge_count; ++e) {
-                if (c.edge_flags[e]) continue;
-                const std::uint32_t h = c.edge_half[e];
-                auto normal = [&](std::uint32_t f) {
-                    const Vec3f &p = m.positions[m.indices[3 * f]],
-                                &q = m.positions[m.indices[3 * f + 1]],
-                                &r = m.positions[m.indices[3 * f + 2]];
-                    const double ux = q.x - p.x, uy = q.y - p.y, uz = q.z - p.z, vx = r.x - p.x,
-                                 vy = r.y - p.y, vz = r.z - p.z;
-                    double n[3] = {uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx};
-                    const double l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-                    if (l > 0) n[0] /= l, n[1] /= l, n[2] /= l;
-                    return std::array<double, 3>{n[0], n[1], n[2]};
-                };
-                const auto n1 = normal(h / 3), n2 = normal(c.twin[h] / 3);
-                const double tau = n1[0] * n2[0] + n1[1] * n2[1] + n1[2] * n2[2];
-                ++interior;
-                rough += !(tau > threshold);
-                bins[std::min<std::size_t>(9, std::size_t(std::max(0.0, (tau + 1) * 5)))]++;
-            }
+            // The refiner's own flatness test (level 1 before dilation, default rules,
+            // the shape's creaseAngle as refine uses it), and n1·n2 of the manifold
+            // edges in 10 bins over [-1, 1].
+            RefineOptions ro;
+            if (s.crease_angle) ro.crease_angle = ro.feature_angle = *s.crease_angle;
+            const FlatnessSummary fs = summarize_flatness(m, threshold, ro);
+            const std::size_t rough = fs.rough_edges, interior = fs.interior_edges;
+            const std::vector<std::size_t>& bins = fs.histogram;
             sj["flatness"] = {{"threshold", threshold},
+                              {"edges", fs.edges},
                               {"interior_edges", interior},
                               {"rough_edges", rough},
                               {"histogram_bins", "10 bins of n1.n2 over [-1, 1]"},
@@ -867,8 +853,8 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
             for (const auto& [k, n] : sj["valence_histogram"].items())
                 std::cout << " " << k << ":" << n;
             std::cout << "\n  flatness: " << sj["flatness"]["rough_edges"] << " of "
-                      << sj["flatness"]["interior_edges"]
-                      << " interior edges rough at n1.n2 <= " << threshold
+                      << sj["flatness"]["edges"] << " edges rough at n1.n2 <= " << threshold
+                      << " (what refine marks at level 1 before dilation)"
                       << "; histogram over [-1,1]: " << sj["flatness"]["histogram"].dump() << "\n";
         }
     }

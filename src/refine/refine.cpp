@@ -46,8 +46,10 @@ std::vector<D3> unit_face_normals(const Mesh& m) {
 
 // Flatness of every edge (SPEC §3): interior: n1·n2; boundary/cut: the smaller
 // cosine of the turning angle to its neighbouring boundary edges.
+// With `curve_creases` (feature rules), a crease is judged like a boundary, by the
+// turning of its curve; else (keep_creases) it is always refined.
 void mark_rough_edges(const Mesh& m, const Connectivity& c, std::span<const D3> fn,
-                      double threshold, std::vector<std::uint8_t>& marked) {
+                      double threshold, bool curve_creases, std::vector<std::uint8_t>& marked) {
     const std::uint32_t* idx = m.indices.data();
     auto dir = [&](std::uint32_t from, std::uint32_t to) {
         D3 d = sub(m.positions[to], m.positions[from]);
@@ -59,7 +61,7 @@ void mark_rough_edges(const Mesh& m, const Connectivity& c, std::span<const D3> 
         double tau;
         if (c.edge_flags[e] == 0) {
             tau = dot(fn[h / 3], fn[c.twin[h] / 3]);
-        } else if (c.edge_flags[e] & detail::kEdgeCrease) {
+        } else if (!curve_creases && (c.edge_flags[e] & detail::kEdgeCrease)) {
             tau = -1;  // creases are always refined
         } else {
             const std::uint32_t a = idx[h], b = idx[next_corner(h)];
@@ -310,8 +312,12 @@ struct VertexFaces {
                                        [&](const auto& p) { return p.first == vert; });
                 if (it == seen.end())
                     seen.emplace_back(vert, val);
-                else if (it->second != val)
-                    return false;
+                else if (it->second != val &&
+                         !std::equal(ch.values.begin() + std::size_t(val) * ch.components,
+                                     ch.values.begin() + std::size_t(val + 1) * ch.components,
+                                     ch.values.begin() + std::size_t(it->second) * ch.components))
+                    return false;  // a seam: two values (equal values are one, as on
+                                   // either side of a crease cut a level before)
             }
         }
     value_of.resize(terms.size());
@@ -366,6 +372,29 @@ struct LevelResult {
 // `owned` is the caller's intermediate mesh when `in` is one (levels 2+), whose
 // positions a uniform level may free once its edge points are computed. `parent`
 // is what the level before kept when `in` is the split of every edge of its input.
+// Crease edges (keep_creases, or the feature rules): dihedral angle above the crease
+// angle, or a seam of a per-corner Normal channel. Empty when neither is on.
+detail::CreaseTest crease_test(const Mesh& in, const RefineOptions& options,
+                               std::vector<D3>& normals) {
+    const bool features = options.rules == RefineRules::Features && !options.uniform;
+    if (!options.keep_creases && !features) return {};
+    normals = unit_face_normals(in);
+    const AttributeChannel* corner_normals = nullptr;
+    for (const AttributeChannel& a : in.attributes)
+        if (a.kind == AttributeKind::Normal && a.binding == Binding::PerCorner) corner_normals = &a;
+    double angle = options.keep_creases ? double(options.crease_angle) : 4.0;
+    if (features) angle = std::min(angle, double(options.feature_angle));
+    const double cos_limit = std::cos(angle);
+    return [&normals, corner_normals, cos_limit](std::uint32_t h, std::uint32_t t) {
+        if (dot(normals[h / 3], normals[t / 3]) < cos_limit) return true;
+        if (corner_normals) {
+            const auto& ix = corner_normals->indices;
+            return ix[h] != ix[next_corner(t)] || ix[next_corner(h)] != ix[t];
+        }
+        return false;
+    };
+}
+
 Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
                                  std::optional<detail::PackedParent> parent,
                                  const RefineOptions& options, int level,
@@ -376,25 +405,10 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     st.level = level;
     st.vertices_in = in.vertex_count();
     st.faces_in = in.face_count();
+    std::vector<D3> crease_normals_storage;
 
-    detail::CreaseTest crease;
-    std::vector<D3> crease_normals;
-    const AttributeChannel* corner_normals = nullptr;
-    if (options.keep_creases) {
-        crease_normals = unit_face_normals(in);
-        for (const AttributeChannel& a : in.attributes)
-            if (a.kind == AttributeKind::Normal && a.binding == Binding::PerCorner)
-                corner_normals = &a;
-        const double cos_limit = std::cos(double(options.crease_angle));
-        crease = [&, cos_limit](std::uint32_t h, std::uint32_t t) {
-            if (dot(crease_normals[h / 3], crease_normals[t / 3]) < cos_limit) return true;
-            if (corner_normals) {
-                const auto& ix = corner_normals->indices;
-                return ix[h] != ix[next_corner(t)] || ix[next_corner(h)] != ix[t];
-            }
-            return false;
-        };
-    }
+    const bool features = options.rules == RefineRules::Features && !options.uniform;
+    detail::CreaseTest crease = crease_test(in, options, crease_normals_storage);
     // Derived, before this level allocates anything large: the parent's copy is
     // given back first (levels 2+ of a uniform refinement of a clean mesh).
     std::optional<Connectivity> derived;
@@ -406,6 +420,8 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     st.edges = c.edge_count;
     st.boundary_edges = c.boundary_edges;
     st.nonmanifold_edges = c.nonmanifold_edges;
+    for (std::uint32_t e = 0; e < c.edge_count; ++e)
+        st.crease_edges += (c.edge_flags[e] & detail::kEdgeCrease) != 0;
     if (level == 1) report_input(c, diagnostics);
     // Face normals serve the flatness test and the tension factor only: none for a
     // uniform level without tension (the evaluator never reads them then).
@@ -420,7 +436,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     } else {
         const std::size_t ti = std::min<std::size_t>(level - 1, options.thresholds.size() - 1);
         st.threshold = options.thresholds[ti];
-        mark_rough_edges(in, c, fn, st.threshold, marked);
+        mark_rough_edges(in, c, fn, st.threshold, features, marked);
         for (std::uint8_t m : marked) st.edges_marked += m;
         if (options.dilate && st.threshold <= 1.0) {
             std::vector<std::uint8_t> grown = marked;
@@ -470,7 +486,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     edge_vertex.nv = nv;
     edge_vertex.every_edge = all_marked;
     if (!all_marked) edge_vertex.table.assign(c.edge_count, kInvalidIndex);
-    std::optional<detail::StencilEvaluator> evaluator(std::in_place, in, c, options, fn);
+    std::optional<detail::StencilEvaluator> evaluator(std::in_place, in, c, options, fn, features);
     const detail::StencilEvaluator& eval = *evaluator;
     std::size_t high_valence = 0;
     // The point of the edge whose first half-edge is h, with its statistics; false
@@ -478,7 +494,12 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     auto edge_point = [&](std::uint32_t h, Vec3f& v) {
         detail::StencilRule rule;
         bool tension = false;
-        const D3 q = eval.half_edge_point(h, rule, tension);
+        D3 q = eval.rule_point(h, rule, tension);
+        if (features) {
+            double s = 1;
+            q = eval.bounded(h, q, &s);
+            st.bounded_edges += s < 1;
+        }
         v = {float(q.x), float(q.y), float(q.z)};
         if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) return false;
         st.tension_edges += tension;
@@ -569,7 +590,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     // (glibc's moving mmap threshold): derived 2-level bunny peaked at 40 MiB, not 33.
     std::optional<detail::PackedParent> next;
     const bool derive_next =
-        all_marked && level < options.levels && !options.keep_creases &&
+        all_marked && level < options.levels && !options.keep_creases && !features &&
         std::size_t(12) * nf * sizeof(std::uint32_t) >= detail::kHugePageAdviceBytes;
     // Face patterns (split edges, and the shorter diagonal of a 1→3 split), which
     // the per-face and per-corner channels follow too.
@@ -769,7 +790,72 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     return LevelResult{std::move(out), st, std::move(next)};
 }
 
+// A per-corner normal channel whose values are recomputed per smoothing group: value
+// k = the normalised sum of the area normals of the faces whose corners use k.
+AttributeChannel grouped_normals(const Mesh& m, const AttributeChannel& a) {
+    AttributeChannel o;
+    o.name = a.name;
+    o.kind = a.kind;
+    o.binding = a.binding;
+    o.components = 3;
+    o.indices = a.indices;
+    const std::size_t values = a.components ? a.values.size() / a.components : 0;
+    std::vector<D3> sum(values);
+    const std::size_t nf = m.face_count();
+    for (std::size_t f = 0; f < nf; ++f) {
+        const std::uint32_t* v = m.indices.data() + 3 * f;
+        const D3 u = sub(m.positions[v[1]], m.positions[v[0]]);
+        const D3 w = sub(m.positions[v[2]], m.positions[v[0]]);
+        const D3 c{u.y * w.z - u.z * w.y, u.z * w.x - u.x * w.z, u.x * w.y - u.y * w.x};
+        for (int k = 0; k < 3; ++k) {
+            D3& s = sum[a.indices[3 * f + k]];
+            s.x += c.x;
+            s.y += c.y;
+            s.z += c.z;
+        }
+    }
+    o.values.resize(3 * values);
+    for (std::size_t k = 0; k < values; ++k) {
+        const double l = std::sqrt(dot(sum[k], sum[k]));
+        // A value no face uses keeps the input's (interpolated) direction.
+        for (int j = 0; j < 3; ++j) {
+            const double x = j == 0 ? sum[k].x : j == 1 ? sum[k].y : sum[k].z;
+            o.values[3 * k + j] = l > 0 && std::isfinite(l)
+                                      ? float(x / l)
+                                      : (j < a.components ? a.values[k * a.components + j] : 0.0f);
+        }
+    }
+    return o;
+}
+
 }  // namespace
+
+FlatnessSummary summarize_flatness(const Mesh& mesh, double threshold,
+                                   const RefineOptions& options) {
+    FlatnessSummary s;
+    s.threshold = threshold;
+    std::vector<D3> normals_storage;
+    const detail::CreaseTest crease = crease_test(mesh, options, normals_storage);
+    const Connectivity c = detail::build_connectivity(mesh, crease);
+    const std::vector<D3> fn = unit_face_normals(mesh);
+    std::vector<std::uint8_t> marked(c.edge_count, 1);
+    const bool features = options.rules == RefineRules::Features && !options.uniform;
+    mark_rough_edges(mesh, c, fn, threshold, features, marked);
+    s.edges = c.edge_count;
+    for (std::uint32_t e = 0; e < c.edge_count; ++e) s.rough_edges += marked[e];
+    // The histogram covers every manifold edge, creases included: on a connectivity
+    // without crease cuts.
+    const Connectivity plain = crease ? detail::build_connectivity(mesh) : Connectivity();
+    const Connectivity& hc = crease ? plain : c;
+    for (std::uint32_t e = 0; e < hc.edge_count; ++e) {
+        if (hc.edge_flags[e]) continue;
+        const std::uint32_t h = hc.edge_half[e];
+        const double tau = dot(fn[h / 3], fn[hc.twin[h] / 3]);
+        ++s.interior_edges;
+        s.histogram[std::min<std::size_t>(9, std::size_t(std::max(0.0, (tau + 1) * 5)))]++;
+    }
+    return s;
+}
 
 Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
     if (options.levels < 0 || options.levels > 8)
@@ -779,6 +865,10 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
         return make_error(ErrorCode::Usage, "adaptive refinement needs at least one threshold");
     if (options.tension.enabled && !(options.tension.alpha > 0))
         return make_error(ErrorCode::Usage, "tension alpha must be positive");
+    if (!(options.feature_angle >= 0) || !(options.offset_slack >= 0) ||
+        !std::isfinite(options.offset_slack))
+        return make_error(ErrorCode::Usage,
+                          "the feature angle and the offset slack must be finite and >= 0");
     MESHPOST_TRY(validate(mesh));
     Refined r;
     const Mesh* current = &mesh;  // level 1 reads the caller's mesh without a copy
@@ -795,8 +885,22 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
         if (options.on_level) options.on_level(level);
     }
     if (current == &mesh) r.mesh = mesh;
-    if (options.recompute_normals && options.levels > 0)
+    if (options.recompute_normals && options.levels > 0) {
+        const bool features = options.rules == RefineRules::Features && !options.uniform;
+        // Feature rules: a per-corner normal channel keeps the input's smoothing groups
+        // (the corners that share a normal value, carried through the levels on the
+        // channel's own connectivity): each value becomes the area-weighted normal of
+        // the refined faces at its corners, so split normals stay split.
+        std::vector<std::pair<std::size_t, AttributeChannel>> grouped;
+        if (features)
+            for (std::size_t i = 0; i < r.mesh.attributes.size(); ++i) {
+                const AttributeChannel& a = r.mesh.attributes[i];
+                if (a.kind == AttributeKind::Normal && a.binding == Binding::PerCorner)
+                    grouped.emplace_back(i, grouped_normals(r.mesh, a));
+            }
         recompute_normals(r.mesh, options.crease_angle);
+        for (auto& [i, a] : grouped) r.mesh.attributes[i] = std::move(a);
+    }
     // Tangents follow the refined geometry and the recomputed normals; a mesh that
     // is neither refined nor renormalled keeps its own.
     const bool changed = r.mesh.vertex_count() > mesh.vertex_count() ||

@@ -35,7 +35,7 @@ Result<SceneRefined> refine(const Scene& scene, const RefineOptions& options, un
                 continue;
             }
             RefineOptions o = options;
-            if (s.crease_angle) o.crease_angle = *s.crease_angle;
+            if (s.crease_angle) o.crease_angle = o.feature_angle = *s.crease_angle;
             auto r = refine(s.mesh, o);
             if (!r) {
                 Error e = std::move(r).error();

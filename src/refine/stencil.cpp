@@ -35,8 +35,14 @@ void valence_weights(std::uint32_t k, std::span<double> s) noexcept {
 }
 
 StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
-                                   const RefineOptions& options, std::span<const D3> face_normals)
-    : mesh_(mesh), conn_(conn), options_(options), face_normals_(face_normals) {
+                                   const RefineOptions& options, std::span<const D3> face_normals,
+                                   bool features)
+    : mesh_(mesh),
+      conn_(conn),
+      options_(options),
+      face_normals_(face_normals),
+      features_(features),
+      cos_corner_(std::cos(double(options.feature_angle))) {
     const std::uint32_t nv = conn.vertex_count;
     class_.resize(nv);
     for (std::uint32_t v = 0; v < nv; ++v) class_[v] = classify(v);
@@ -188,20 +194,89 @@ D3 StencilEvaluator::eight_point(std::uint32_t h) const {
     return r;
 }
 
+std::uint32_t StencilEvaluator::curve_next(std::uint32_t v, std::uint32_t other,
+                                           double& cos_turn) const {
+    cos_turn = 1;
+    if (conn_.boundary_degree[v] != 2) return kInvalidIndex;
+    const std::uint32_t n0 = conn_.boundary_next[2 * std::size_t(v)];
+    const std::uint32_t n1 = conn_.boundary_next[2 * std::size_t(v) + 1];
+    const std::uint32_t n = n0 == other ? n1 : n0;
+    if (n == other || n == kInvalidIndex) return kInvalidIndex;
+    if (features_) {
+        // The curve comes from n to v and goes on to other.
+        const D3 d0 = p(v) - p(n), d1 = p(other) - p(v);
+        const double l = norm(d0) * norm(d1);
+        const double c = l > 0 ? dot(d0, d1) / l : -1;
+        if (!(c >= cos_corner_)) return kInvalidIndex;  // a corner (or a degenerate edge)
+        cos_turn = c;
+    }
+    return n;
+}
+
 D3 StencilEvaluator::boundary_point(std::uint32_t a, std::uint32_t b) const {
     // 4-point rule; a neighbour along the boundary curve exists when the vertex has
-    // exactly two boundary/cut edges, else it is reflected (2a - b).
+    // exactly two boundary/cut edges (and, with the feature rules, is no corner),
+    // else it is reflected (2a - b).
     auto along = [&](std::uint32_t v, std::uint32_t other) {
-        if (conn_.boundary_degree[v] == 2) {
-            const std::uint32_t n0 = conn_.boundary_next[2 * std::size_t(v)];
-            const std::uint32_t n1 = conn_.boundary_next[2 * std::size_t(v) + 1];
-            const std::uint32_t n = n0 == other ? n1 : n0;
-            if (n != other && n != kInvalidIndex) return p(n);
-        }
-        return 2.0 * p(v) - p(other);
+        double cos_turn;
+        const std::uint32_t n = curve_next(v, other, cos_turn);
+        return n != kInvalidIndex ? p(n) : 2.0 * p(v) - p(other);
     };
     const D3 pm = along(a, b), p2 = along(b, a);
     return (9.0 / 16) * (p(a) + p(b)) - (1.0 / 16) * (pm + p2);
+}
+
+D3 StencilEvaluator::sector_normal(std::uint32_t h) const {
+    // The faces around origin(h) reachable from h's face without crossing a cut
+    // (boundary, crease, non-manifold) edge: one way round, then the other.
+    D3 s = face_normals_[h / 3];
+    const std::uint32_t limit = 1u << 16;
+    std::uint32_t g = conn_.rotate(h), steps = 0;
+    while (g != kInvalidIndex && g != h && ++steps < limit) {
+        s = s + face_normals_[g / 3];
+        g = conn_.rotate(g);
+    }
+    if (g == kInvalidIndex) {
+        g = h;
+        for (std::uint32_t t = conn_.twin[g]; t != kInvalidIndex && ++steps < limit;
+             t = conn_.twin[g]) {
+            g = next_corner(t);
+            s = s + face_normals_[g / 3];
+        }
+    }
+    const double l = norm(s);
+    return l > 0 ? (1.0 / l) * s : s;
+}
+
+D3 StencilEvaluator::bounded(std::uint32_t h, const D3& q, double* scale) const {
+    if (scale) *scale = 1;
+    const std::uint32_t* idx = mesh_.indices.data();
+    const std::uint32_t a = idx[h], b = idx[next_corner(h)];
+    if (a == b) return q;
+    const D3 pa = p(a), pb = p(b);
+    const D3 m = 0.5 * (pa + pb);
+    const D3 d = q - m;
+    const double dl = norm(d);
+    if (!(dl > 0)) return q;
+    // cos phi: the angle between the end tangents' normals (interior edges), or the
+    // curve's larger turn at the two ends (boundary and crease edges).
+    double c;
+    if (conn_.twin[h] == kInvalidIndex) {
+        double ca, cb;
+        curve_next(a, b, ca);
+        curve_next(b, a, cb);
+        c = std::min(ca, cb);
+    } else {
+        c = dot(sector_normal(h), sector_normal(conn_.twin[h]));
+    }
+    c = std::clamp(c, -1.0, 1.0);
+    // tan(phi / 4) = sin(phi/2) / (1 + cos(phi/2)), from the half-angle formulas.
+    const double ch = std::sqrt(0.5 * (1 + c)), sh = std::sqrt(0.5 * (1 - c));
+    const double bound = options_.offset_slack * 0.5 * norm(pb - pa) * (sh / (1 + ch));
+    if (dl <= bound) return q;
+    const double s = bound / dl;
+    if (scale) *scale = s;
+    return m + s * d;
 }
 
 StencilEvaluator::Plan StencilEvaluator::plan(std::uint32_t e) const {
@@ -276,8 +351,7 @@ StencilEvaluator::Plan StencilEvaluator::plan(std::uint32_t e) const {
 
 // The hot path: the same decisions as plan(), written out so that nothing is
 // stored per edge (EdgeStencil.TermsReproduceTheEdgePoint keeps the two equal).
-D3 StencilEvaluator::half_edge_point(std::uint32_t h, StencilRule& rule,
-                                     bool& tension_acted) const {
+D3 StencilEvaluator::rule_point(std::uint32_t h, StencilRule& rule, bool& tension_acted) const {
     tension_acted = false;
     const std::uint32_t* idx = mesh_.indices.data();
     const std::uint32_t a = idx[h], b = idx[next_corner(h)];
@@ -418,14 +492,11 @@ void StencilEvaluator::boundary_terms(std::uint32_t a, std::uint32_t b,
                                       std::vector<StencilTerm>& out) const {
     // Mirrors boundary_point: a reflected neighbour 2v - other adds two terms.
     auto along = [&](std::uint32_t v, std::uint32_t other) {
-        if (conn_.boundary_degree[v] == 2) {
-            const std::uint32_t n0 = conn_.boundary_next[2 * std::size_t(v)];
-            const std::uint32_t n1 = conn_.boundary_next[2 * std::size_t(v) + 1];
-            const std::uint32_t n = n0 == other ? n1 : n0;
-            if (n != other && n != kInvalidIndex) {
-                out.push_back({n, -1.0 / 16});
-                return;
-            }
+        double cos_turn;
+        const std::uint32_t n = curve_next(v, other, cos_turn);
+        if (n != kInvalidIndex) {
+            out.push_back({n, -1.0 / 16});
+            return;
         }
         out.push_back({v, -2.0 / 16});
         out.push_back({other, 1.0 / 16});
@@ -437,6 +508,22 @@ void StencilEvaluator::boundary_terms(std::uint32_t a, std::uint32_t b,
 }
 
 void StencilEvaluator::edge_stencil(std::uint32_t e, std::vector<StencilTerm>& out) const {
+    const std::size_t first = out.size();
+    plan_terms(e, out);
+    if (!features_) return;
+    // The offset bound as an affine blend with the midpoint: (1 - s) m + s q.
+    D3 q{};
+    for (std::size_t i = first; i < out.size(); ++i) q = q + out[i].weight * p(out[i].vertex);
+    double s = 1;
+    bounded(conn_.edge_half[e], q, &s);
+    if (s == 1) return;
+    const std::uint32_t h = conn_.edge_half[e];
+    for (std::size_t i = first; i < out.size(); ++i) out[i].weight *= s;
+    out.push_back({mesh_.indices[h], 0.5 * (1 - s)});
+    out.push_back({mesh_.indices[next_corner(h)], 0.5 * (1 - s)});
+}
+
+void StencilEvaluator::plan_terms(std::uint32_t e, std::vector<StencilTerm>& out) const {
     const Plan pl = plan(e);
     const double* ne = pl.tension ? pl.ne : nullptr;
     switch (pl.eval) {

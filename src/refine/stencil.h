@@ -40,15 +40,30 @@ struct StencilTerm {
 
 class StencilEvaluator {
 public:
+    /// `features`: RefineRules::Features in adaptive mode (the offset bound and the
+    /// corner test along creases and boundaries; reads face_normals).
     StencilEvaluator(const Mesh& mesh, const Connectivity& conn, const RefineOptions& options,
-                     std::span<const D3> face_normals);
+                     std::span<const D3> face_normals, bool features = false);
 
     /// The new point on edge e; sets `rule` and `tension_acted`.
     D3 edge_point(std::uint32_t e, StencilRule& rule, bool& tension_acted) const {
         return half_edge_point(conn_.edge_half[e], rule, tension_acted);
     }
     /// The same, with h = edge_half[e] known (the uniform loop walks the faces).
-    D3 half_edge_point(std::uint32_t h, StencilRule& rule, bool& tension_acted) const;
+    D3 half_edge_point(std::uint32_t h, StencilRule& rule, bool& tension_acted) const {
+        const D3 q = rule_point(h, rule, tension_acted);
+        return features_ ? bounded(h, q, nullptr) : q;
+    }
+
+    /// The rules of SPEC §2 and §4 (and the corner fallback of the feature rules),
+    /// before the offset bound.
+    D3 rule_point(std::uint32_t h, StencilRule& rule, bool& tension_acted) const;
+    bool features() const noexcept { return features_; }
+
+    /// Feature rules: the factor s in [0, 1] that brings point q of the edge of h
+    /// within the offset bound of its midpoint m (m + s (q - m); 1 = unchanged), and
+    /// that point.
+    D3 bounded(std::uint32_t h, const D3& q, double* scale) const;
 
     /// The weights edge_point(e) applies, appended to `out`: the same rule and
     /// tension decision, with reflected missing vertices expanded into their
@@ -74,6 +89,12 @@ private:
         double la1 = 0, la2 = 0, lb1 = 0, lb2 = 0;
     };
     Plan plan(std::uint32_t e) const;
+    void plan_terms(std::uint32_t e, std::vector<StencilTerm>& out) const;
+    /// The vertex after v along the boundary or crease curve, away from `other`, or
+    /// kInvalidIndex where there is none or (feature rules) v is a corner: the curve
+    /// turns there by more than the feature angle. `cos_turn` gets the turn's cosine
+    /// (1 at a corner or without a neighbour).
+    std::uint32_t curve_next(std::uint32_t v, std::uint32_t other, double& cos_turn) const;
     void valence_terms(std::uint32_t h, const double* tension_normal, double l1, double l2,
                        double scale, std::vector<StencilTerm>& out) const;
     void eight_point_terms(std::uint32_t h, std::vector<StencilTerm>& out) const;
@@ -100,6 +121,11 @@ private:
     const Connectivity& conn_;
     const RefineOptions& options_;
     std::span<const D3> face_normals_;
+    bool features_ = false;
+    /// The unit sum of the face normals around origin(h) on h's side of any cut edge
+    /// (a one-sided vertex normal at a crease).
+    D3 sector_normal(std::uint32_t h) const;
+    double cos_corner_ = -1;                    ///< cos(feature_angle)
     std::vector<std::vector<double>> weights_;  ///< per valence, precomputed up to a bound
     std::vector<std::uint8_t> class_;           ///< per vertex: classify()
     /// Uniform levels: per vertex, where its ring starts in ring_ (kInvalidIndex if

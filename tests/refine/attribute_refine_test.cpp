@@ -85,6 +85,9 @@ TEST(EdgeStencil, TermsReproduceTheEdgePoint) {
     settings.emplace_back("creases", RefineOptions{});
     settings.back().second.keep_creases = true;
     settings.back().second.crease_angle = 0.5f;
+    // The feature rules (default; their crease cuts, corners and offset bound).
+    settings.emplace_back("features", RefineOptions{});
+    settings.back().second.feature_angle = 0.5f;
     std::size_t checked = 0, tension_edges = 0;
     for (const auto& [name, m] : shapes)
         for (const auto& [sname, o] : settings) {
@@ -95,14 +98,16 @@ TEST(EdgeStencil, TermsReproduceTheEdgePoint) {
                 const double l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
                 fn[f] = l > 0 ? detail::D3{n[0] / l, n[1] / l, n[2] / l} : detail::D3{};
             }
+            const bool features = std::string(sname) == "features";
             detail::CreaseTest crease;
-            if (o.keep_creases)
+            if (o.keep_creases || features)
                 crease = [&](std::uint32_t h, std::uint32_t t) {
                     const detail::D3 a = fn[h / 3], b = fn[t / 3];
-                    return a.x * b.x + a.y * b.y + a.z * b.z < std::cos(double(o.crease_angle));
+                    const float angle = features ? o.feature_angle : o.crease_angle;
+                    return a.x * b.x + a.y * b.y + a.z * b.z < std::cos(double(angle));
                 };
             const detail::Connectivity c = detail::build_connectivity(m, crease);
-            const detail::StencilEvaluator eval(m, c, o, fn);
+            const detail::StencilEvaluator eval(m, c, o, fn, features);
             std::vector<detail::StencilTerm> terms;
             for (std::uint32_t e = 0; e < c.edge_count; ++e) {
                 detail::StencilRule rule;

@@ -42,11 +42,15 @@ std::vector<Named> catalogue() {
     };
 }
 
+// The SPEC §6 properties are the paper's (RefineRules::Paper) and plain MBS's, with
+// linear attributes (SPEC §5); `features` adds the default rules where a property
+// holds for them too.
 RefineOptions uniform_plain(int levels) {
     RefineOptions o;
     o.levels = levels;
     o.uniform = true;
     o.tension = Tension::off();
+    o.attribute_interpolation = AttributeInterpolation::Linear;
     return o;
 }
 
@@ -54,6 +58,14 @@ RefineOptions adaptive(int levels, bool tension = true) {
     RefineOptions o;
     o.levels = levels;
     o.tension = tension ? Tension{} : Tension::off();
+    o.rules = RefineRules::Paper;
+    o.attribute_interpolation = AttributeInterpolation::Linear;
+    return o;
+}
+
+RefineOptions features(int levels) {
+    RefineOptions o;
+    o.levels = levels;
     return o;
 }
 
@@ -79,7 +91,8 @@ TEST(Refine, UniformLevelMultipliesFacesByFourAndAddsOneVertexPerEdge) {
 
 TEST(Refine, OldVerticesAreBitIdentical) {
     for (const auto& s : catalogue()) {
-        for (const RefineOptions& o : {uniform_plain(2), adaptive(2), adaptive(3, false)}) {
+        for (const RefineOptions& o :
+             {uniform_plain(2), adaptive(2), adaptive(3, false), features(3)}) {
             SCOPED_TRACE(s.name);
             const Mesh m = s.make();
             auto r = refine(m, o);
@@ -94,7 +107,8 @@ TEST(Refine, OldVerticesAreBitIdentical) {
 TEST(Refine, ClosedOrientedManifoldStaysClosedOrientedWithSameEuler) {
     for (const auto& s : catalogue()) {
         if (!s.closed) continue;
-        for (const RefineOptions& o : {uniform_plain(2), adaptive(3), adaptive(2, false)}) {
+        for (const RefineOptions& o :
+             {uniform_plain(2), adaptive(3), adaptive(2, false), features(3)}) {
             SCOPED_TRACE(s.name);
             const Mesh m = s.make();
             auto r = refine(m, o);
@@ -112,7 +126,7 @@ TEST(Refine, OpenMeshesKeepTheirBoundaryWithoutTJunctions) {
         if (s.closed) continue;
         SCOPED_TRACE(s.name);
         const Mesh m = s.make();
-        for (const RefineOptions& o : {uniform_plain(1), adaptive(2)}) {
+        for (const RefineOptions& o : {uniform_plain(1), adaptive(2), features(2)}) {
             auto r = refine(m, o);
             ASSERT_TRUE(r);
             EXPECT_EQ(count_bad_edges(r->mesh), 0u);
@@ -124,7 +138,8 @@ TEST(Refine, OpenMeshesKeepTheirBoundaryWithoutTJunctions) {
 
 TEST(Refine, EveryChildFaceFacesLikeItsParentOnAConvexShape) {
     const Mesh m = icosphere(1);
-    for (const RefineOptions& o : {uniform_plain(2), adaptive(3), adaptive(3, false)}) {
+    for (const RefineOptions& o :
+         {uniform_plain(2), adaptive(3), adaptive(3, false), features(3)}) {
         auto r = refine(m, o);
         ASSERT_TRUE(r);
         for (std::size_t f = 0; f < r->mesh.face_count(); ++f) {
@@ -145,7 +160,8 @@ TEST(Refine, PlanarMeshStaysPlanarAndLinearDataStaysLinear) {
     // tension) has weights summing to 1, so linear functions are reproduced.
     Mesh m = grid(7);
     for (auto& p : m.positions) p.z = 0.3f * p.x - 0.2f * p.y + 0.1f;
-    for (const RefineOptions& o : {uniform_plain(3), adaptive(3), adaptive(2, false)}) {
+    for (const RefineOptions& o :
+         {uniform_plain(3), adaptive(3), adaptive(2, false), features(3)}) {
         RefineOptions oo = o;
         if (!oo.uniform) oo.thresholds = {2.0};  // flat mesh: force marking
         auto r = refine(m, oo);
@@ -228,8 +244,10 @@ TEST(Refine, AdaptiveNeverMakesMoreFacesThanUniformAndSkipsFlatFaces) {
         const Mesh m = s.make();
         auto u = refine(m, uniform_plain(3));
         auto a = refine(m, adaptive(3));
-        ASSERT_TRUE(u && a);
+        auto f = refine(m, features(3));
+        ASSERT_TRUE(u && a && f);
         EXPECT_LE(a->mesh.face_count(), u->mesh.face_count());
+        EXPECT_LE(f->mesh.face_count(), u->mesh.face_count());
     }
     // A finely tessellated sphere is flat at the default thresholds after a level or two.
     auto u = refine(icosphere(3), uniform_plain(3));
