@@ -58,8 +58,10 @@ struct RefineOptions {
     /// Number of subdivision levels.
     int levels = 2;
     /// Per-level flatness thresholds: an edge with n1·n2 > t is flat and not split.
-    /// A level past the end reuses the last value. Ignored when `uniform`.
-    std::vector<double> thresholds{0.75, 0.85, 0.90};
+    /// A level past the end reuses the last value. Ignored when `uniform`. The default
+    /// is the feature rules' schedule (docs/algorithm.md: 0.75 at every level, chosen by
+    /// measurement); the paper's is 0.75, 0.85, 0.90 (paper()).
+    std::vector<double> thresholds{0.75};
     /// Split every edge (plain modified butterfly, 1→4 per level; tension as set, no
     /// feature rules).
     bool uniform = false;
@@ -68,12 +70,12 @@ struct RefineOptions {
     /// Features: the dihedral angle (radians) above which an interior edge is a crease,
     /// and the turning angle above which a crease or boundary vertex is a corner. A
     /// shape's own creaseAngle (VRML/X3D) overrides it.
-    float feature_angle = 0.6981317f;  // 40 degrees
+    float feature_angle = 0.87266463f;  // 50 degrees
     /// Features: a new point lies within offset_slack * (L/2) * tan(phi/4) of its edge's
     /// midpoint (L the edge length, phi the angle between the endpoints' normals, or the
     /// curve's turning angle on a crease or boundary): the sagitta of the circular arc
     /// with those end tangents, times the slack.
-    double offset_slack = 1.5;
+    double offset_slack = 1.0;
     /// Mark every edge of the faces next to a marked edge (paper §4.1). One pass.
     bool dilate = true;
     /// The 10-point stencil parameter w (0 = classic 8-point butterfly).
@@ -105,6 +107,16 @@ struct RefineOptions {
     /// Called after each level with its number (for progress display); may be
     /// called from several threads when shapes are refined in parallel.
     std::function<void(int level)> on_level;
+
+    /// The paper's adaptive refinement exactly as SPEC.md gives it: RefineRules::Paper,
+    /// thresholds 0.75, 0.85, 0.90, tension on, linear texture coordinates.
+    static RefineOptions paper() {
+        RefineOptions o;
+        o.rules = RefineRules::Paper;
+        o.thresholds = {0.75, 0.85, 0.90};
+        o.attribute_interpolation = AttributeInterpolation::Linear;
+        return o;
+    }
 };
 
 /// What one level did.

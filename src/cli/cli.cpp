@@ -133,20 +133,24 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
     cmd.add_option(
            "-t,--thresholds", thresholds,
            "Flatness thresholds per level, comma-separated (an edge with n1.n2 > t is not split)")
-        ->default_str("0.75,0.85,0.90");
+        ->default_str("0.75 (with --paper: 0.75,0.85,0.90)");
     cmd.add_flag("--uniform", r.uniform,
                  "Split every edge with the plain modified butterfly (1->4 per level): no feature "
                  "rules, no tension unless --tension or --sharp is given, linear texture "
                  "coordinates unless --attr-interp is given");
     cmd.add_flag_callback(
-        "--paper", [&r] { r.rules = RefineRules::Paper; },
+        "--paper",
+        [&r] {
+            r.rules = RefineRules::Paper;
+            r.thresholds = RefineOptions::paper().thresholds;
+        },
         "The paper's rules exactly as SPEC.md gives them (Cheang et al. 2000: no feature "
         "rules, linear texture coordinates unless --attr-interp is given)");
     cmd.add_option_function<double>(
            "--feature-angle", [&r](double deg) { r.feature_angle = float(deg * M_PI / 180.0); },
            "Default rules: dihedral angle in degrees above which an edge is a crease, and "
            "turning angle above which a crease or boundary vertex is a corner (default: the "
-           "input's creaseAngle, else 40)")
+           "input's creaseAngle, else 50)")
         ->check(CLI::Range(0.0, 180.0));
     cmd.add_option("--offset-slack", r.offset_slack,
                    "Default rules: a new point stays within this many times the sagitta of the "

@@ -59,6 +59,7 @@ RefineOptions adaptive(int levels, bool tension = true) {
     o.levels = levels;
     o.tension = tension ? Tension{} : Tension::off();
     o.rules = RefineRules::Paper;
+    o.thresholds = RefineOptions::paper().thresholds;
     o.attribute_interpolation = AttributeInterpolation::Linear;
     return o;
 }
