@@ -655,6 +655,59 @@ std::optional<Connectivity> derive_uniform_connectivity(const PackedParent& pc, 
     return c;
 }
 
+bool cut_creases(const Mesh& mesh, Connectivity& c, const CreaseTest& crease) {
+    const std::uint32_t* idx = mesh.indices.data();
+    const std::uint32_t nh = static_cast<std::uint32_t>(mesh.indices.size());
+    std::vector<std::uint8_t> affected;
+    // In half-edge order (the faces' data is read in sequence; a crease test is
+    // symmetric), each manifold edge once, from its half-edge of lower index.
+    for (std::uint32_t h = 0; h < nh; ++h) {
+        const std::uint32_t t = c.twin[h];
+        if (t == kInvalidIndex || t < h || !crease(h, t)) continue;
+        if (affected.empty()) affected.assign(c.vertex_count, 0);
+        c.edge_flags[c.edge_of[h]] = kEdgeCrease;
+        c.twin[h] = c.twin[t] = kInvalidIndex;
+        c.across[h] = c.across[t] = kInvalidIndex;
+        affected[idx[h]] = affected[idx[t]] = 1;
+    }
+    if (affected.empty()) return false;
+    c.boundary_edges = c.nonmanifold_edges = 0;
+    boundary_neighbours(idx, c);
+    // The fans of the vertices at a cut, as build()'s general path walks them: from
+    // the first outgoing half-edge without a twin (in half-edge order), if any.
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> outgoing;  // (vertex, half-edge)
+    for (std::uint32_t h = 0; h < nh; ++h)
+        if (affected[idx[h]]) outgoing.emplace_back(idx[h], h);
+    std::sort(outgoing.begin(), outgoing.end());
+    for (std::size_t i = 0; i < outgoing.size();) {
+        const std::uint32_t v = outgoing[i].first;
+        std::size_t j = i;
+        while (j < outgoing.size() && outgoing[j].first == v) ++j;
+        const std::uint32_t d = static_cast<std::uint32_t>(j - i);
+        const std::uint8_t bd = c.boundary_degree[v];
+        std::uint32_t start = outgoing[i].second, open_starts = 0, faces = 0;
+        bool reached_end = false;
+        if (bd != 0)
+            for (std::size_t k = i; k < j; ++k)
+                if (c.twin[outgoing[k].second] == kInvalidIndex && open_starts++ == 0)
+                    start = outgoing[k].second;
+        for (std::uint32_t h = start; faces <= d;) {
+            ++faces;
+            const std::uint32_t r = c.rotate(h);
+            if (r == kInvalidIndex) {
+                reached_end = true;
+                break;
+            }
+            if (r == start) break;
+            h = r;
+        }
+        if (c.vertex_kind[v] == VertexKind::NonManifold) --c.nonmanifold_vertices;
+        set_vertex_fan(c, v, d, bd, {start, open_starts, faces, reached_end});
+        i = j;
+    }
+    return true;
+}
+
 Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
     return build(mesh, crease, true);
 }

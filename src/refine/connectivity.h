@@ -118,6 +118,14 @@ struct Connectivity {
 /// Edges for which `crease` returns true are cut like boundaries (kEdgeCrease).
 Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease = {});
 
+/// Cuts, in a connectivity built without crease test, the manifold edges for which
+/// `crease` returns true (a symmetric test: it is asked once per edge, with the
+/// half-edge of lower index first), as build_connectivity(mesh, crease) would:
+/// the result is equal to it field by field, without its general path
+/// (twice the time on a 1.1M-face level). False, and `c` unchanged, if none is a
+/// crease.
+bool cut_creases(const Mesh& mesh, Connectivity& c, const CreaseTest& crease);
+
 /// The same, always on the general path (each edge searched from both endpoints'
 /// lists), which build_connectivity() skips for meshes without degenerate faces,
 /// creases or vertices of high degree; tests compare the two.

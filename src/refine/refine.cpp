@@ -374,11 +374,11 @@ struct LevelResult {
 // is what the level before kept when `in` is the split of every edge of its input.
 // Crease edges (keep_creases, or the feature rules): dihedral angle above the crease
 // angle, or a seam of a per-corner Normal channel. Empty when neither is on.
+// `normals` are the unit face normals of `in`.
 detail::CreaseTest crease_test(const Mesh& in, const RefineOptions& options,
-                               std::vector<D3>& normals) {
+                               const std::vector<D3>& normals) {
     const bool features = options.rules == RefineRules::Features && !options.uniform;
     if (!options.keep_creases && !features) return {};
-    normals = unit_face_normals(in);
     const AttributeChannel* corner_normals = nullptr;
     for (const AttributeChannel& a : in.attributes)
         if (a.kind == AttributeKind::Normal && a.binding == Binding::PerCorner) corner_normals = &a;
@@ -395,6 +395,15 @@ detail::CreaseTest crease_test(const Mesh& in, const RefineOptions& options,
     };
 }
 
+// The connectivity with the crease cuts: built on the fast path without them, then
+// cut (the general path the crease test needs costs twice as much on a 1.1M-face
+// level).
+Connectivity build_with_creases(const Mesh& in, const detail::CreaseTest& crease) {
+    Connectivity c = detail::build_connectivity(in);
+    if (crease) detail::cut_creases(in, c, crease);
+    return c;
+}
+
 Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
                                  std::optional<detail::PackedParent> parent,
                                  const RefineOptions& options, int level,
@@ -405,17 +414,21 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     st.level = level;
     st.vertices_in = in.vertex_count();
     st.faces_in = in.face_count();
-    std::vector<D3> crease_normals_storage;
 
     const bool features = options.rules == RefineRules::Features && !options.uniform;
-    detail::CreaseTest crease = crease_test(in, options, crease_normals_storage);
     // Derived, before this level allocates anything large: the parent's copy is
     // given back first (levels 2+ of a uniform refinement of a clean mesh).
     std::optional<Connectivity> derived;
     if (parent) derived = detail::derive_uniform_connectivity(*parent, in);
     parent.reset();
     st.connectivity_derived = derived.has_value();
-    Connectivity c = derived ? std::move(*derived) : detail::build_connectivity(in, crease);
+    // Face normals serve the flatness test, the tension factor and the crease test:
+    // none for a uniform level without tension or creases.
+    const std::vector<D3> fn = options.uniform && !options.tension.enabled && !options.keep_creases
+                                   ? std::vector<D3>()
+                                   : unit_face_normals(in);
+    const detail::CreaseTest crease = crease_test(in, options, fn);
+    Connectivity c = derived ? std::move(*derived) : build_with_creases(in, crease);
     derived.reset();
     st.edges = c.edge_count;
     st.boundary_edges = c.boundary_edges;
@@ -423,11 +436,6 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     for (std::uint32_t e = 0; e < c.edge_count; ++e)
         st.crease_edges += (c.edge_flags[e] & detail::kEdgeCrease) != 0;
     if (level == 1) report_input(c, diagnostics);
-    // Face normals serve the flatness test and the tension factor only: none for a
-    // uniform level without tension (the evaluator never reads them then).
-    const std::vector<D3> fn =
-        options.uniform && !options.tension.enabled ? std::vector<D3>() : unit_face_normals(in);
-
     // Marks.
     std::vector<std::uint8_t> marked(c.edge_count, 1);
     if (options.uniform) {
@@ -834,10 +842,9 @@ FlatnessSummary summarize_flatness(const Mesh& mesh, double threshold,
                                    const RefineOptions& options) {
     FlatnessSummary s;
     s.threshold = threshold;
-    std::vector<D3> normals_storage;
-    const detail::CreaseTest crease = crease_test(mesh, options, normals_storage);
-    const Connectivity c = detail::build_connectivity(mesh, crease);
     const std::vector<D3> fn = unit_face_normals(mesh);
+    const detail::CreaseTest crease = crease_test(mesh, options, fn);
+    const Connectivity c = build_with_creases(mesh, crease);
     std::vector<std::uint8_t> marked(c.edge_count, 1);
     const bool features = options.rules == RefineRules::Features && !options.uniform;
     mark_rough_edges(mesh, c, fn, threshold, features, marked);

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <random>
@@ -258,6 +259,49 @@ TEST(DerivedConnectivity, EqualsBuiltOnSharedModels) {
     if (for_each_shared_model(
             [](const Mesh& m, const char* rel) { EXPECT_TRUE(expect_derived(m, rel, 1)); }) == 0)
         GTEST_SKIP() << "../shared/models is absent: no real meshes to compare";
+}
+
+}  // namespace
+}  // namespace meshpost
+
+namespace meshpost {
+namespace {
+
+// Cutting creases into a connectivity built without them gives what the general
+// path builds with them, field by field (refine's feature rules use the cut).
+TEST(Connectivity, CutCreasesEqualsBuildingWithThem) {
+    const std::vector<std::pair<const char*, Mesh>> shapes = {
+        {"cube", test::cube()},
+        {"folded grid", test::folded_grid(8)},
+        {"bumpy sphere", test::bumpy_sphere(2, 3)},
+        {"torus", test::torus(12, 8)},
+        {"open cylinder", test::open_cylinder(12, 4)},
+        {"bipyramid", test::bipyramid(9)},
+    };
+    for (const auto& [name, m] : shapes)
+        for (const double angle : {0.2, 0.6, 1.2}) {
+            SCOPED_TRACE(std::string(name) + " " + std::to_string(angle));
+            std::vector<std::array<double, 3>> fn(m.face_count());
+            for (std::size_t f = 0; f < m.face_count(); ++f) {
+                const Vec3f& a = m.positions[m.indices[3 * f]];
+                const Vec3f& b = m.positions[m.indices[3 * f + 1]];
+                const Vec3f& c = m.positions[m.indices[3 * f + 2]];
+                const double ux = b.x - a.x, uy = b.y - a.y, uz = b.z - a.z;
+                const double vx = c.x - a.x, vy = c.y - a.y, vz = c.z - a.z;
+                std::array<double, 3> n{uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx};
+                const double l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                for (double& x : n) x /= l;
+                fn[f] = n;
+            }
+            const detail::CreaseTest crease = [&](std::uint32_t h, std::uint32_t t) {
+                const auto &p = fn[h / 3], &q = fn[t / 3];
+                return p[0] * q[0] + p[1] * q[1] + p[2] * q[2] < std::cos(angle);
+            };
+            detail::Connectivity cut = build_connectivity(m);
+            detail::cut_creases(m, cut, crease);
+            expect_equal(cut, build_connectivity(m, crease));
+            expect_equal(cut, build_connectivity_general(m, crease));
+        }
 }
 
 }  // namespace
