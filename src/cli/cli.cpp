@@ -171,8 +171,9 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
         "--keep-normals", [&r] { r.recompute_normals = false; },
         "Interpolate the input's normals instead of recomputing them");
     cmd.add_flag("--keep-creases", r.keep_creases,
-                 "Refine crease edges (dihedral above --crease-angle, or normal seams) with the "
-                 "boundary rule");
+                 "Also cut creases at --crease-angle (dihedral above it, or normal seams) and "
+                 "always split them, with the boundary rule (the default rules already cut "
+                 "creases at --feature-angle; this is for --paper and --uniform)");
     cmd.add_option_function<double>(
         "--crease-angle", [&r](double deg) { r.crease_angle = float(deg * M_PI / 180.0); },
         "Crease angle in degrees for generated normals and --keep-creases (default: the input's, "

@@ -64,6 +64,10 @@ void check_texture_kept(const fs::path& file, std::size_t expect_textured_shapes
     ASSERT_FALSE(in.textures.empty());
     RefineOptions o;
     o.levels = 1;
+    // Linear texture coordinates: each child face's UVs are then an interpolation
+    // inside its parent's, which is what this checks (the default butterfly rule
+    // moves them with the surface point, off the parent's UV triangle's plane).
+    o.attribute_interpolation = AttributeInterpolation::Linear;
     auto refined = refine(in, o);
     ASSERT_TRUE(refined) << refined.error().to_string();
     const Scene& out = refined->scene;
