@@ -14,27 +14,12 @@
 #include <string>
 #include <string_view>
 
+#include "meshpost/format.h"
 #include "meshpost/result.h"
 #include "meshpost/scene.h"
 
 namespace meshpost {
 
-enum class Format : std::uint8_t {
-    Auto,
-    Obj,
-    Ply,
-    Off,
-    Stl,  ///< simple mesh formats (via Draco / OpenMesh)
-    Drc,  ///< raw Draco
-    Gltf,
-    Glb,   ///< glTF 2.0, JSON + .bin or binary
-    Vrml,  ///< VRML97 .wrl
-    X3d,   ///< X3D XML .x3d
-    X3dv,  ///< X3D classic .x3dv
-};
-
-/// Short lower-case name ("obj", "glb", "vrml", ...).
-const char* to_string(Format format) noexcept;
 /// From an extension or name such as "glb", ".wrl", "x3dv" (case-insensitive);
 /// Auto if unknown. Knows .wrz/.wrl.gz/.x3dz/.x3dv.gz as their text format.
 Format format_from_extension(std::string_view path_or_extension) noexcept;

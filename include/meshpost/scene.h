@@ -8,8 +8,10 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "meshpost/format.h"
 #include "meshpost/mesh.h"
 
 namespace meshpost {
@@ -75,26 +77,60 @@ struct Transform {
     std::array<double, 16> to_matrix() const noexcept;
 };
 
+/// What a Node is. The grouping kinds are the VRML/X3D nodes of those names (a
+/// glTF node is a Transform); Shape is a VRML/X3D Shape node holding one shape.
+/// Statement is a ROUTE, PROTO, EXTERNPROTO, IMPORT, EXPORT or X3D header statement
+/// (PROFILE, COMPONENT, META, UNIT), Passthrough any other node meshpost does not
+/// interpret (Viewpoint, lights, Script, ...); for those two, Node::type names it.
+enum class NodeKind : std::uint8_t {
+    Transform,
+    Group,
+    Switch,
+    LOD,
+    Anchor,
+    Billboard,
+    Collision,
+    StaticGroup,
+    Shape,
+    Statement,
+    Passthrough,
+};
+
+/// Source text kept verbatim, in the syntax it was read in (Vrml, X3dv or X3d):
+/// writers of that syntax re-emit it, the others convert it or report it as lost.
+struct Verbatim {
+    Format syntax = Format::Vrml;
+    std::string text;
+};
+
 /// A node of the scene graph. A node may reference several shapes (a glTF mesh
 /// with several primitives, a VRML Group of Shapes); the same shape may be
 /// referenced by several nodes (DEF/USE, glTF mesh instancing), and stays shared.
 struct Node {
-    std::string name;                ///< DEF name / glTF node name
-    std::string kind = "Transform";  ///< "Transform", "Group", "Shape", or a passthrough node type
+    std::string name;  ///< DEF name / glTF node name
+    NodeKind kind = NodeKind::Transform;
+    std::string type;  ///< the type of a Statement or Passthrough ("ROUTE", "Viewpoint"), else ""
     Transform transform;
     std::vector<std::uint32_t> children;  ///< indices into Scene::nodes
     std::vector<std::uint32_t> shapes;    ///< indices into Scene::shapes
-    /// A node meshpost does not interpret (Viewpoint, lights, Script, PROTO, ...),
-    /// kept as source text in `verbatim_format` for writers of that format.
-    std::string verbatim;
-    std::string verbatim_format;  ///< "vrml", "x3d", "x3dv" or "" if none
-    std::string extras_json;      ///< glTF node extras/extensions, verbatim
+    /// A node meshpost does not interpret (a Statement or Passthrough, or a Shape
+    /// it cannot read), as its source text.
+    std::optional<Verbatim> verbatim;
+    std::string extras_json;  ///< glTF node extras/extensions, verbatim
     /// Fields of an interpreted grouping node that meshpost does not use itself
     /// (Switch whichChoice, LOD range, Anchor url, Billboard axisOfRotation,
-    /// Collision collide/proxy), as source text in `verbatim_format`; writers of
-    /// that format re-emit them, others report them as lost. `verbatim` stays empty.
-    std::string extra_fields;
+    /// Collision collide/proxy), as source text; writers of that syntax re-emit
+    /// them, others convert them or report them as lost. `verbatim` stays empty.
+    std::optional<Verbatim> extra_fields;
 };
+
+/// The VRML/X3D type name of a node: its kind's name ("Transform", "LOD", "Shape",
+/// ...), or Node::type for a Statement or Passthrough.
+std::string_view type_name(const Node& node) noexcept;
+
+/// Sets node.kind (and node.type for a Statement or Passthrough) from a VRML/X3D
+/// type name, so that type_name(node) gives `type` back.
+void set_type(Node& node, std::string_view type);
 
 /// A whole decoded file.
 ///
@@ -112,9 +148,9 @@ struct Scene {
     std::vector<Shape> shapes;
     std::vector<Material> materials;
     std::vector<Texture> textures;
-    std::string source_format;   ///< Format name of the input ("vrml", "glb", ...)
-    std::string header_comment;  ///< e.g. WorldInfo title, glTF asset.copyright
-    std::string extras_json;     ///< format-level data carried verbatim
+    Format source_format = Format::Auto;  ///< the format the scene was read from
+    std::string header_comment;           ///< e.g. WorldInfo title, glTF asset.copyright
+    std::string extras_json;              ///< format-level data carried verbatim
 
     /// Total triangle count over shapes (each shape once, however often referenced).
     std::size_t face_count() const noexcept;

@@ -418,7 +418,7 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
     WriteOptions wo = o.write_options;
     wo.format = parse_format(o.format);
     if (output == "-") {
-        if (wo.format == Format::Auto) wo.format = parse_format(scene.source_format);
+        if (wo.format == Format::Auto) wo.format = scene.source_format;
         Diagnostics wd;
         auto bytes = encode_scene(scene, wo, wd);
         if (!bytes) return fail(std::move(bytes).error(), true);
@@ -757,7 +757,7 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
     }
     json j;
     j["file"] = input;
-    j["format"] = d->scene.source_format;
+    j["format"] = to_string(d->scene.source_format);
     j["nodes"] = d->scene.nodes.size();
     j["materials"] = d->scene.materials.size();
     j["textures"] = d->scene.textures.size();
@@ -846,9 +846,10 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
         std::cout << j.dump(2) << "\n";
         return kExitOk;
     }
-    std::cout << input << ": " << d->scene.source_format << ", " << d->scene.shapes.size()
-              << " shapes, " << d->scene.nodes.size() << " nodes, " << d->scene.materials.size()
-              << " materials, " << d->scene.textures.size() << " textures\n";
+    std::cout << input << ": " << to_string(d->scene.source_format) << ", "
+              << d->scene.shapes.size() << " shapes, " << d->scene.nodes.size() << " nodes, "
+              << d->scene.materials.size() << " materials, " << d->scene.textures.size()
+              << " textures\n";
     for (const auto& sj : j["shapes"]) {
         std::cout << "shape " << sj["index"].get<int>() << " \"" << sj["name"].get<std::string>()
                   << "\" (" << sj["mode"].get<std::string>() << "): " << sj["vertices"]

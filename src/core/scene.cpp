@@ -28,6 +28,45 @@ std::array<double, 16> Transform::to_matrix() const noexcept {
     return m;
 }
 
+namespace {
+struct KindName {
+    NodeKind kind;
+    std::string_view name;
+};
+constexpr KindName kKindNames[] = {
+    {NodeKind::Transform, "Transform"}, {NodeKind::Group, "Group"},
+    {NodeKind::Switch, "Switch"},       {NodeKind::LOD, "LOD"},
+    {NodeKind::Anchor, "Anchor"},       {NodeKind::Billboard, "Billboard"},
+    {NodeKind::Collision, "Collision"}, {NodeKind::StaticGroup, "StaticGroup"},
+    {NodeKind::Shape, "Shape"},
+};
+// Statements of the classic encoding, then the XML encoding's statement elements.
+constexpr std::string_view kStatements[] = {
+    "ROUTE",  "PROTO",        "EXTERNPROTO",        "IMPORT",
+    "EXPORT", "PROFILE",      "COMPONENT",          "META",
+    "UNIT",   "ProtoDeclare", "ExternProtoDeclare", "component",
+    "meta",   "unit"};
+}  // namespace
+
+std::string_view type_name(const Node& node) noexcept {
+    for (const KindName& k : kKindNames)
+        if (k.kind == node.kind) return k.name;
+    return node.type;
+}
+
+void set_type(Node& node, std::string_view type) {
+    node.type.clear();
+    for (const KindName& k : kKindNames)
+        if (k.name == type) {
+            node.kind = k.kind;
+            return;
+        }
+    node.kind = NodeKind::Passthrough;
+    for (const std::string_view s : kStatements)
+        if (s == type) node.kind = NodeKind::Statement;
+    node.type = std::string(type);
+}
+
 std::size_t Scene::face_count() const noexcept {
     std::size_t n = 0;
     for (const Shape& s : shapes)
@@ -50,7 +89,7 @@ Scene Scene::from_mesh(Mesh mesh, std::string name) {
     scene.shapes.push_back(std::move(shape));
     Node node;
     node.name = std::move(name);
-    node.kind = "Transform";
+    node.kind = NodeKind::Transform;
     node.shapes.push_back(0);
     scene.nodes.push_back(std::move(node));
     scene.roots.push_back(0);

@@ -203,7 +203,7 @@ Result<Decoded> decode(std::span<const std::uint8_t> bytes, const std::string& n
     }();
     if (!scene) return std::move(scene).error();
     out.scene = std::move(scene).value();
-    out.scene.source_format = to_string(format);
+    out.scene.source_format = format;
     MESHPOST_TRY(check_read_graph(out.scene, name));
     if (!is_classic(format)) MESHPOST_TRY(deliver_shapes(out.scene, options));
     return out;
@@ -241,7 +241,7 @@ Result<Decoded> decode_stream(std::unique_ptr<detail::ByteSource> raw, const std
     Decoded out;
     detail::ReadContext ctx{name, base_dir, &options, &out.diagnostics};
     MESHPOST_ASSIGN_OR_RETURN(out.scene, detail::parse_vrml_stream(*source, format, ctx));
-    out.scene.source_format = to_string(format);
+    out.scene.source_format = format;
     MESHPOST_TRY(check_read_graph(out.scene, name));
     return out;
 }

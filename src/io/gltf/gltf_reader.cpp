@@ -957,7 +957,7 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
             ds.GetNode(draco::SceneNodeIndex(static_cast<std::uint32_t>(n)));
         Node node;
         node.name = dn->GetName();
-        node.kind = "Transform";
+        node.kind = NodeKind::Transform;
         const draco::TrsMatrix& trs = dn->GetTrsMatrix();
         if (trs.MatrixSet()) {
             const Eigen::Matrix4d m = trs.Matrix().value();

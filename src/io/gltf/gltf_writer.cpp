@@ -367,7 +367,7 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
         const draco::SceneNodeIndex ni = ds.AddNode();
         draco::SceneNode* dn = ds.GetNode(ni);
         dn->SetName(n.name);
-        if (!n.verbatim.empty()) ++verbatim;
+        if (n.verbatim) ++verbatim;
         draco::TrsMatrix trs;
         const Transform& t = n.transform;
         if (t.matrix || !is_default_trs(t)) {

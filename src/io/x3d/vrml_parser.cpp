@@ -159,7 +159,7 @@ private:
     const Token& cur() const { return tok_.current(); }
     SourceLocation where(const Token& t) const { return tok_.where(t); }
     SourceLocation here() const { return tok_.where(cur()); }
-    const char* verbatim_format() const { return format_ == Format::X3dv ? "x3dv" : "vrml"; }
+    Format verbatim_syntax() const { return format_ == Format::X3dv ? Format::X3dv : Format::Vrml; }
 
     [[gnu::noinline]] Error error_here(std::string message) const {
         return make_error(ErrorCode::Parse, std::move(message), here());
@@ -442,7 +442,7 @@ private:
                 return Ok{};
             case DefKind::ShapeNode: {
                 Node node;
-                node.kind = "Shape";
+                node.kind = NodeKind::Shape;
                 node.name = p.name;
                 node.shapes.push_back(p.index);
                 into.push_back(add_node(std::move(node)));
@@ -463,10 +463,9 @@ private:
     [[gnu::noinline]] std::uint32_t add_verbatim(const std::string& type, const std::string& name,
                                                  std::string text) {
         Node node;
-        node.kind = type;
+        set_type(node, type);
         node.name = name;
-        node.verbatim = std::move(text);
-        node.verbatim_format = verbatim_format();
+        node.verbatim = Verbatim{verbatim_syntax(), std::move(text)};
         return add_node(std::move(node));
     }
 
@@ -815,7 +814,7 @@ private:
     [[gnu::noinline]] std::uint32_t new_group_node(const std::string& type,
                                                    const std::string& name) {
         scene_.nodes.emplace_back();
-        scene_.nodes.back().kind = type;
+        set_type(scene_.nodes.back(), type);
         scene_.nodes.back().name = name;
         return static_cast<std::uint32_t>(scene_.nodes.size() - 1);
     }
@@ -852,8 +851,7 @@ private:
         if (g.has_rotation) n.transform.rotation = axis_angle_to_quaternion(g.rotation);
         if (g.has_so) n.transform.scale_orientation = axis_angle_to_quaternion(g.scale_orientation);
         if (!g.extra.empty()) {
-            n.extra_fields = std::move(g.extra);
-            n.verbatim_format = verbatim_format();
+            n.extra_fields = Verbatim{verbatim_syntax(), std::move(g.extra)};
         }
         return Parsed{DefKind::SceneNode, g.index, type, def_name};
     }

@@ -4,7 +4,7 @@
 // TextureTransform, IndexedFaceSet and the X3D triangle sets; everything else
 // (Viewpoint, lights, Background, Script, sensors, interpolators, ROUTE,
 // PROTO/EXTERNPROTO and their instances, Inline, Box, Text, ...) is kept as its
-// source text in a Node (verbatim_format "vrml" or "x3dv") and reported.
+// source text in a Node (Verbatim syntax Vrml or X3dv) and reported.
 //
 // Scene conventions: every Shape becomes a Node of kind "Shape" with one shape;
 // a USE of a Shape is a new Node naming the same shape; a USE of a grouping node

@@ -24,7 +24,7 @@ namespace {
 
 constexpr std::uint32_t kMaxWriteDepth = 1024;
 
-bool is_classic_verbatim(std::string_view f) { return f == "vrml" || f == "x3dv"; }
+bool is_classic_verbatim(Format f) { return f == Format::Vrml || f == Format::X3dv; }
 
 // A valid VRML/X3D identifier from any name (glTF names may hold spaces, dots...).
 std::string vrml_name(std::string_view in) {
@@ -476,7 +476,7 @@ private:
     void header() {
         bool verbatim = false;
         for (const Node& n : scene_.nodes)
-            if (!n.verbatim.empty()) verbatim = true;
+            if (n.verbatim) verbatim = true;
         const char* profile = verbatim ? "Immersive" : "Interchange";
         if (xml_) {
             put("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -566,41 +566,40 @@ private:
         if (node_open_[index])
             return make_error(ErrorCode::InvalidMesh,
                               "node " + n.name + " contains itself (a cycle)");
-        if (!n.verbatim.empty()) {
-            const bool same =
-                xml_ ? n.verbatim_format == "x3d" : is_classic_verbatim(n.verbatim_format);
-            const bool x3d_statement = n.kind == "COMPONENT" || n.kind == "META" ||
-                                       n.kind == "UNIT" || n.kind == "IMPORT" || n.kind == "EXPORT";
+        if (n.verbatim) {
+            const Verbatim& v = *n.verbatim;
+            const std::string kind(type_name(n));
+            const bool same = xml_ ? v.syntax == Format::X3d : is_classic_verbatim(v.syntax);
+            const bool x3d_statement = kind == "COMPONENT" || kind == "META" || kind == "UNIT" ||
+                                       kind == "IMPORT" || kind == "EXPORT";
             std::optional<std::string> converted;
             if (!same && !x3d_statement) {
-                if (xml_ && is_classic_verbatim(n.verbatim_format))
-                    converted = classic_to_xml(n.verbatim);
-                if (!xml_ && n.verbatim_format == "x3d")
-                    converted = xml_to_classic(n.verbatim, !x3d_);
+                if (xml_ && is_classic_verbatim(v.syntax)) converted = classic_to_xml(v.text);
+                if (!xml_ && v.syntax == Format::X3d) converted = xml_to_classic(v.text, !x3d_);
             }
             if ((!same && !converted) || (x3d_statement && !x3d_)) {
-                loss(n.kind + (n.name.empty() ? "" : " " + n.name) + " (" + n.verbatim_format +
+                loss(kind + (n.name.empty() ? "" : " " + n.name) + " (" + to_string(v.syntax) +
                      " source) cannot be written as " + to_string(format_) + "; dropped");
                 return Ok{};
             }
             indent(depth);
             if (xml_) {
-                put(converted ? *converted : n.verbatim);
+                put(converted ? *converted : v.text);
             } else {
                 std::string text = converted ? *converted
-                                   : n.verbatim_format != (x3d_ ? "x3dv" : "vrml")
-                                       ? convert_interface_keywords(n.verbatim, x3d_)
-                                       : n.verbatim;
+                                   : v.syntax != (x3d_ ? Format::X3dv : Format::Vrml)
+                                       ? convert_interface_keywords(v.text, x3d_)
+                                       : v.text;
                 bool changed = false;
-                if (n.kind == "Background" || n.kind == "TextureBackground") {
+                if (kind == "Background" || kind == "TextureBackground") {
                     text = fix_background(text, changed);
                     if (changed)
                         diagnostics_.push_back(
                             Diagnostic{Diagnostic::Kind::Repair,
-                                       n.kind + " groundColor without groundAngle: angles "
-                                                "added (three.js VRMLLoader needs them)",
+                                       kind + " groundColor without groundAngle: angles "
+                                              "added (three.js VRMLLoader needs them)",
                                        {}});
-                } else if (n.kind == "Shape") {
+                } else if (n.kind == NodeKind::Shape) {
                     text = add_default_material(text, changed);
                     if (changed)
                         diagnostics_.push_back(
@@ -619,7 +618,7 @@ private:
             return Ok{};
         }
         // A lone Shape node stands for its shape (DEF/USE decided per shape).
-        if (n.kind == "Shape" && n.shapes.size() == 1 && n.children.empty() &&
+        if (n.kind == NodeKind::Shape && n.shapes.size() == 1 && n.children.empty() &&
             n.transform.is_identity()) {
             shape(n.shapes[0], depth);
             return Ok{};
@@ -629,21 +628,24 @@ private:
         node_names_[index] = def_name(n.name, node_refs_[index] > 1, "node", index);
         open_node(type, node_names_[index], depth);
         if (type == "Transform") transform_fields(n.transform, depth + 1);
-        if (!n.extra_fields.empty()) {
-            if (!xml_ && is_classic_verbatim(n.verbatim_format) && type == n.kind) {
+        if (n.extra_fields) {
+            const Verbatim& x = *n.extra_fields;
+            const bool own_type = type == type_name(n);
+            if (!xml_ && is_classic_verbatim(x.syntax) && own_type) {
                 indent(depth + 1);
-                put(n.extra_fields);
+                put(x.text);
                 put("\n");
-            } else if (xml_ && n.verbatim_format == "x3d" && type == n.kind) {
+            } else if (xml_ && x.syntax == Format::X3d && own_type) {
                 put(" ");
-                put(n.extra_fields);
-            } else if (const auto moved = convert_extra_fields(n, type); moved && type == n.kind) {
+                put(x.text);
+            } else if (const auto moved = convert_extra_fields(n, type); moved && own_type) {
                 if (!xml_) indent(depth + 1);
                 put(*moved);
                 if (!xml_) put("\n");
             } else {
-                loss(n.kind + (n.name.empty() ? "" : " " + n.name) + " fields '" +
-                     n.extra_fields.substr(0, 60) + "' cannot be written as " + to_string(format_));
+                loss(std::string(type_name(n)) + (n.name.empty() ? "" : " " + n.name) +
+                     " fields '" + x.text.substr(0, 60) + "' cannot be written as " +
+                     to_string(format_));
             }
         }
         const bool content = !n.shapes.empty() || !n.children.empty();
@@ -676,13 +678,15 @@ private:
 
     // Extra fields in the other encoding, converted through a one-node document.
     std::optional<std::string> convert_extra_fields(const Node& n, const std::string& type) const {
-        if (xml_ && is_classic_verbatim(n.verbatim_format)) {
-            const auto x = classic_to_xml(type + " { " + n.extra_fields + " }");
+        if (!n.extra_fields) return std::nullopt;
+        const Verbatim& fields = *n.extra_fields;
+        if (xml_ && is_classic_verbatim(fields.syntax)) {
+            const auto x = classic_to_xml(type + " { " + fields.text + " }");
             if (!x || !x->ends_with("/>") || x->size() < type.size() + 3) return std::nullopt;
             return x->substr(type.size() + 1, x->size() - type.size() - 3);  // " a='v' ..."
         }
-        if (!xml_ && n.verbatim_format == "x3d") {
-            const auto c = xml_to_classic("<" + type + " " + n.extra_fields + "/>", !x3d_);
+        if (!xml_ && fields.syntax == Format::X3d) {
+            const auto c = xml_to_classic("<" + type + " " + fields.text + "/>", !x3d_);
             if (!c || !c->ends_with(" }") || c->size() < type.size() + 4) return std::nullopt;
             return c->substr(type.size() + 3, c->size() - type.size() - 5);  // "a v ..."
         }
@@ -690,14 +694,15 @@ private:
     }
 
     std::string node_type(const Node& n) const {
-        const std::string& k = n.kind;
+        const std::string k(type_name(n));
         const bool identity = n.transform.is_identity();
         if (k == "Group" || k == "StaticGroup") return identity ? "Group" : "Transform";
         if (k == "Collision" || k == "Anchor" || k == "Billboard" || k == "Switch" || k == "LOD") {
             if (!identity) return "Transform";
-            const bool fields_ok =
-                n.extra_fields.empty() || (!xml_ && is_classic_verbatim(n.verbatim_format)) ||
-                (xml_ && n.verbatim_format == "x3d") || convert_extra_fields(n, k).has_value();
+            const bool fields_ok = !n.extra_fields ||
+                                   (!xml_ && is_classic_verbatim(n.extra_fields->syntax)) ||
+                                   (xml_ && n.extra_fields->syntax == Format::X3d) ||
+                                   convert_extra_fields(n, k).has_value();
             return fields_ok ? k : "Group";
         }
         return "Transform";

@@ -292,10 +292,9 @@ private:
         std::ostringstream s;
         n.print(s, "  ", pugi::format_raw);
         Node node;
-        node.kind = type;
+        set_type(node, type);
         node.name = name;
-        node.verbatim = s.str();
-        node.verbatim_format = "x3d";
+        node.verbatim = Verbatim{Format::X3d, s.str()};
         return add_node(std::move(node));
     }
 
@@ -335,7 +334,7 @@ private:
                 break;
             case Kind::ShapeNode: {
                 Node node;
-                node.kind = "Shape";
+                node.kind = NodeKind::Shape;
                 node.name = p.name;
                 node.shapes.push_back(p.index);
                 into.push_back(add_node(std::move(node)));
@@ -531,7 +530,7 @@ private:
     [[gnu::noinline]] Result<std::uint32_t> grouping_node(pugi::xml_node n, const std::string& type,
                                                           const std::string& def) {
         Node node;
-        node.kind = type;
+        set_type(node, type);
         node.name = def;
         std::string extra;
         static const std::map<std::string_view, std::vector<std::string_view>> kExtra = {
@@ -589,8 +588,7 @@ private:
             unknown_attribute(a, type);
         }
         if (!extra.empty()) {
-            node.extra_fields = std::move(extra);
-            node.verbatim_format = "x3d";
+            node.extra_fields = Verbatim{Format::X3d, std::move(extra)};
         }
         return add_node(std::move(node));
     }

@@ -21,7 +21,7 @@ TEST(GzipVrml, ReadsGzippedVrmlAsTheSameScene) {
     const auto packed = read_bytes(gzip(text), "all_fields.wrz");
     ASSERT_TRUE(plain);
     ASSERT_TRUE(packed) << packed.error().to_string();
-    EXPECT_EQ(packed->scene.source_format, "vrml");
+    EXPECT_EQ(packed->scene.source_format, Format::Vrml);
     expect_same_shapes(plain->scene, packed->scene, "gzip");
 }
 

@@ -125,9 +125,11 @@ void expect_same_scene(const Scene& a, const Scene& b, const std::string& what) 
         const std::string w = what + " node " + std::to_string(i);
         EXPECT_EQ(x.kind, y.kind) << w;
         EXPECT_EQ(x.name, y.name) << w;
-        EXPECT_EQ(x.verbatim, y.verbatim) << w;
-        EXPECT_EQ(x.verbatim_format, y.verbatim_format) << w;
-        EXPECT_EQ(x.extra_fields, y.extra_fields) << w;
+        EXPECT_EQ(x.type, y.type) << w;
+        EXPECT_EQ(text_of(x.verbatim), text_of(y.verbatim)) << w;
+        EXPECT_EQ(syntax_of(x.verbatim), syntax_of(y.verbatim)) << w;
+        EXPECT_EQ(text_of(x.extra_fields), text_of(y.extra_fields)) << w;
+        EXPECT_EQ(syntax_of(x.extra_fields), syntax_of(y.extra_fields)) << w;
         EXPECT_EQ(x.children, y.children) << w;
         EXPECT_EQ(x.shapes, y.shapes) << w;
         EXPECT_EQ(x.transform.translation, y.transform.translation) << w;
@@ -407,7 +409,7 @@ TEST(VrmlStream, ReadsStandardInputGivenAsDash) {
     fs::remove(f);
     ASSERT_TRUE(r) << r.error().to_string();
     EXPECT_EQ(shapes, 3u);
-    EXPECT_EQ(r->scene.source_format, "vrml");
+    EXPECT_EQ(r->scene.source_format, Format::Vrml);
     const auto mem = read_text(text, "-");
     ASSERT_TRUE(mem);
     expect_same_scene(mem->scene, r->scene, "stdin");
@@ -484,9 +486,10 @@ TEST(VrmlStream, RefinedShapesDoNotKeepTheirTextButPassthroughDoes) {
     const auto p = parse_chunked(pass, 4096, 4096);
     ASSERT_TRUE(p.scene) << p.scene.error().to_string();
     ASSERT_EQ(p.scene->nodes.size(), 1u);
-    EXPECT_EQ(p.scene->nodes[0].verbatim.size(), pass.size() - 17);
+    EXPECT_EQ(text_of(p.scene->nodes[0].verbatim).size(), pass.size() - 17);
     EXPECT_LE(p.stats.max_window_bytes, 4096u);
-    EXPECT_EQ(parse_memory(pass).scene->nodes[0].verbatim, p.scene->nodes[0].verbatim);
+    EXPECT_EQ(text_of(parse_memory(pass).scene->nodes[0].verbatim),
+              text_of(p.scene->nodes[0].verbatim));
 }
 
 TEST(VrmlStream, SharedShapesAreHandedOnOnceAndStayShared) {

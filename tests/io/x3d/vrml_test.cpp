@@ -52,7 +52,7 @@ detail::NumberError int_of(std::string_view s, std::int32_t& v) {
 
 const Node* find_node(const Scene& s, std::string_view kind, std::string_view name = {}) {
     for (const Node& n : s.nodes)
-        if (n.kind == kind && (name.empty() || n.name == name)) return &n;
+        if (type_name(n) == kind && (name.empty() || n.name == name)) return &n;
     return nullptr;
 }
 
@@ -119,7 +119,7 @@ void expect_all_fields_body(const Scene& scene) {
     EXPECT_EQ(refs, 3);
     const Node* sw = find_node(scene, "Switch");
     ASSERT_NE(sw, nullptr);
-    EXPECT_NE(sw->extra_fields.find("whichChoice"), std::string::npos);
+    EXPECT_NE(text_of(sw->extra_fields).find("whichChoice"), std::string::npos);
 }
 
 }  // namespace
@@ -229,14 +229,14 @@ TEST(VrmlParser, ReadsEveryFieldOfAllFieldsFixture) {
     ASSERT_TRUE(r) << r.error().to_string();
     expect_all_fields_body(r->scene);
     EXPECT_EQ(r->scene.header_comment, "all fields");
-    EXPECT_EQ(r->scene.source_format, "vrml");
+    EXPECT_EQ(r->scene.source_format, Format::Vrml);
     ASSERT_EQ(r->scene.roots.size(), 6u);  // WorldInfo Viewpoint PROTO Root ROUTE ROUTE
-    EXPECT_EQ(r->scene.nodes[r->scene.roots[2]].kind, "PROTO");
-    EXPECT_EQ(r->scene.nodes[r->scene.roots[4]].verbatim,
+    EXPECT_EQ(type_name(r->scene.nodes[r->scene.roots[2]]), "PROTO");
+    EXPECT_EQ(text_of(r->scene.nodes[r->scene.roots[4]].verbatim),
               "ROUTE Clock.fraction_changed TO Mover.set_fraction");
     const Node* proto_instance = find_node(r->scene, "Thing");
     ASSERT_NE(proto_instance, nullptr);
-    EXPECT_EQ(proto_instance->verbatim, "Thing { c 0 1 0 }");
+    EXPECT_EQ(text_of(proto_instance->verbatim), "Thing { c 0 1 0 }");
 }
 
 TEST(VrmlParser, ReadsLodLevelsAndKeepsRangeAsExtraFields) {
@@ -245,7 +245,7 @@ TEST(VrmlParser, ReadsLodLevelsAndKeepsRangeAsExtraFields) {
     const Node* lod = find_node(r->scene, "LOD");
     ASSERT_NE(lod, nullptr);
     EXPECT_EQ(lod->children.size(), 2u);
-    EXPECT_EQ(lod->extra_fields, "range [ 10 ] center 0 0 1");
+    EXPECT_EQ(text_of(lod->extra_fields), "range [ 10 ] center 0 0 1");
     const auto vrml = encode(r->scene, Format::Vrml);
     ASSERT_TRUE(vrml);
     EXPECT_NE(vrml->find("level ["), std::string::npos);
@@ -328,10 +328,11 @@ TEST(VrmlParser, PassesThroughUnsupportedNodesVerbatim) {
     ASSERT_EQ(s.shapes.size(), 1u);  // only the IndexedFaceSet is refined
     const Node* text = nullptr;
     for (const Node& n : s.nodes)
-        if (n.verbatim.find("Text {") != std::string::npos) text = &n;
+        if (text_of(n.verbatim).find("Text {") != std::string::npos) text = &n;
     ASSERT_NE(text, nullptr);
-    EXPECT_EQ(text->verbatim, R"(Shape { geometry Text { string [ "hello, \"world\"" ] } })");
-    EXPECT_EQ(text->verbatim_format, "vrml");
+    EXPECT_EQ(text_of(text->verbatim),
+              R"(Shape { geometry Text { string [ "hello, \"world\"" ] } })");
+    EXPECT_EQ(syntax_of(text->verbatim), Format::Vrml);
     bool inline_reported = false;
     for (const Diagnostic& d : r->diagnostics)
         if (d.message.find("Inline") != std::string::npos) inline_reported = true;
@@ -341,10 +342,10 @@ TEST(VrmlParser, PassesThroughUnsupportedNodesVerbatim) {
 TEST(VrmlParser, ReadsX3dClassicHeaderStatements) {
     const auto r = read_fixture("x3d/all_fields.x3dv");
     ASSERT_TRUE(r) << r.error().to_string();
-    EXPECT_EQ(r->scene.source_format, "x3dv");
+    EXPECT_EQ(r->scene.source_format, Format::X3dv);
     ASSERT_GE(r->scene.roots.size(), 3u);
-    EXPECT_EQ(r->scene.nodes[r->scene.roots[0]].verbatim, "COMPONENT Navigation:2");
-    EXPECT_EQ(r->scene.nodes[r->scene.roots[0]].verbatim_format, "x3dv");
+    EXPECT_EQ(text_of(r->scene.nodes[r->scene.roots[0]].verbatim), "COMPONENT Navigation:2");
+    EXPECT_EQ(syntax_of(r->scene.nodes[r->scene.roots[0]].verbatim), Format::X3dv);
     const AttributeChannel* c = r->scene.shapes[0].mesh.find(AttributeKind::Color);
     ASSERT_NE(c, nullptr);
     EXPECT_EQ(c->components, 4);
@@ -401,7 +402,7 @@ TEST(VrmlParser, ProtoNeverFailsTheParse) {
 TEST(VrmlParser, SniffsX3dHeaderEvenWithWrlExtension) {
     const auto r = read_text("#X3D V3.2 utf8\nPROFILE Immersive\nGroup { }\n", "x.wrl");
     ASSERT_TRUE(r) << r.error().to_string();
-    EXPECT_EQ(r->scene.source_format, "x3dv");
+    EXPECT_EQ(r->scene.source_format, Format::X3dv);
 }
 
 // ---- parser: what it rejects ----------------------------------------------------

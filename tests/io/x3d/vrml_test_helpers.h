@@ -21,6 +21,11 @@ namespace vrmltest {
 namespace fs = std::filesystem;
 using namespace meshpost;
 
+/// The text of a node's verbatim source or extra fields ("" when there is none).
+inline std::string text_of(const std::optional<Verbatim>& v) { return v ? v->text : std::string(); }
+/// Its syntax (Format::Auto when there is none).
+inline Format syntax_of(const std::optional<Verbatim>& v) { return v ? v->syntax : Format::Auto; }
+
 inline std::vector<std::uint8_t> bytes_of(std::string_view s) {
     return {reinterpret_cast<const std::uint8_t*>(s.data()),
             reinterpret_cast<const std::uint8_t*>(s.data()) + s.size()};

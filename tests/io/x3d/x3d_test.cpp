@@ -30,7 +30,7 @@ TEST(X3dXml, ReadsTheSameBodyAsTheVrmlFixture) {
     const auto v = read_fixture("wrl/all_fields.wrl");
     ASSERT_TRUE(x) << x.error().to_string();
     ASSERT_TRUE(v) << v.error().to_string();
-    EXPECT_EQ(x->scene.source_format, "x3d");
+    EXPECT_EQ(x->scene.source_format, Format::X3d);
     EXPECT_EQ(x->scene.header_comment, "all fields, XML encoding");
     expect_same_shapes(v->scene, x->scene, "wrl vs x3d");
     const Shape& s = x->scene.shapes[0];
@@ -48,7 +48,7 @@ TEST(X3dXml, ReadsTheSameBodyAsTheVrmlFixture) {
     const Node* sw = nullptr;
     for (const Node& n : x->scene.nodes) {
         if (n.name == "Root") root = &n;
-        if (n.kind == "Switch") sw = &n;
+        if (n.kind == NodeKind::Switch) sw = &n;
     }
     ASSERT_NE(root, nullptr);
     EXPECT_EQ(root->transform.translation, (std::array<double, 3>{1, 2, 3}));
@@ -56,15 +56,16 @@ TEST(X3dXml, ReadsTheSameBodyAsTheVrmlFixture) {
     EXPECT_EQ(root->transform.center, (std::array<double, 3>{0.5, 0.5, 0.5}));
     EXPECT_NEAR(root->transform.rotation[3], std::sqrt(0.5), 1e-12);
     ASSERT_NE(sw, nullptr);
-    EXPECT_EQ(sw->extra_fields, "whichChoice='0'");
-    EXPECT_EQ(sw->verbatim_format, "x3d");
+    EXPECT_EQ(text_of(sw->extra_fields), "whichChoice='0'");
+    EXPECT_EQ(syntax_of(sw->extra_fields), Format::X3d);
     int refs = 0;
     for (const Node& n : x->scene.nodes)
         for (const std::uint32_t i : n.shapes) refs += i == 0;
     EXPECT_EQ(refs, 3);
     // ROUTEs and the Viewpoint are passthrough XML.
     int routes = 0;
-    for (const Node& n : x->scene.nodes) routes += n.kind == "ROUTE" && n.verbatim_format == "x3d";
+    for (const Node& n : x->scene.nodes)
+        routes += type_name(n) == "ROUTE" && syntax_of(n.verbatim) == Format::X3d;
     EXPECT_EQ(routes, 2);
 }
 
@@ -192,7 +193,7 @@ TEST(X3dXml, SniffsXmlEvenWithAnotherExtension) {
     const std::string text = std::string(kOpen) + kClose;
     const auto r = read_text(text, "really_xml.wrl");
     ASSERT_TRUE(r) << r.error().to_string();
-    EXPECT_EQ(r->scene.source_format, "x3d");
+    EXPECT_EQ(r->scene.source_format, Format::X3d);
 }
 
 TEST(X3dXml, AcceptsCommasAndBareUrl) {
