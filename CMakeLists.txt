@@ -10,6 +10,7 @@ option(MESHPOST_BUILD_TESTS "Build the test suite" ${is_top_level})
 option(MESHPOST_BUILD_BENCH "Build tools/bench (needs Google Benchmark)" ${is_top_level})
 option(MESHPOST_BUILD_FUZZERS "Build libFuzzer targets (clang only)" OFF)
 option(MESHPOST_WERROR "Treat warnings as errors" OFF)
+option(MESHPOST_INSTALL "Install rules and the meshpost CMake package" ${is_top_level})
 set(MESHPOST_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined")
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
@@ -17,6 +18,10 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 include(cmake/warnings.cmake)
+# compile_commands.json for clang-tidy (tools/checks/clang-tidy-changed.sh).
+if(is_top_level)
+  set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+endif()
 
 find_package(draco REQUIRED)
 find_package(OpenMesh REQUIRED)

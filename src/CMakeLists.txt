@@ -48,3 +48,31 @@ target_include_directories(meshpost PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(meshpost PRIVATE meshpost_lib meshpost_experiment CLI11::CLI11
                                        nlohmann_json::nlohmann_json Threads::Threads)
 meshpost_set_warnings(meshpost)
+
+# Install rules and the exported CMake package: find_package(meshpost) then
+# meshpost::meshpost (and meshpost::experiment). tests/install builds a consumer.
+if(MESHPOST_INSTALL)
+  include(GNUInstallDirs)
+  include(CMakePackageConfigHelpers)
+  set(MESHPOST_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/meshpost)
+  install(TARGETS meshpost_lib meshpost_experiment EXPORT meshpostTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(TARGETS meshpost RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/meshpost DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+          FILES_MATCHING PATTERN "*.h")
+  install(EXPORT meshpostTargets NAMESPACE meshpost:: DESTINATION ${MESHPOST_CMAKE_DIR})
+  configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/meshpostConfig.cmake.in
+                                ${PROJECT_BINARY_DIR}/meshpostConfig.cmake
+                                INSTALL_DESTINATION ${MESHPOST_CMAKE_DIR})
+  write_basic_package_version_file(${PROJECT_BINARY_DIR}/meshpostConfigVersion.cmake
+                                   COMPATIBILITY SameMinorVersion)
+  install(FILES ${PROJECT_BINARY_DIR}/meshpostConfig.cmake
+                ${PROJECT_BINARY_DIR}/meshpostConfigVersion.cmake
+          DESTINATION ${MESHPOST_CMAKE_DIR})
+  # The man page comes with the CLI work (docs/man/meshpost.1); installed once it exists.
+  if(EXISTS ${PROJECT_SOURCE_DIR}/docs/man/meshpost.1)
+    install(FILES ${PROJECT_SOURCE_DIR}/docs/man/meshpost.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+  endif()
+endif()

@@ -23,3 +23,16 @@ add_dependencies(meshpost_tests meshpost)
 include(GoogleTest)
 gtest_discover_tests(meshpost_tests WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 600)
+
+# The installed package: `cmake --install` into a fresh prefix under this build, then
+# a consumer (tests/install) configured with find_package(meshpost) and built against
+# it (draco's install test). Not under sanitizers: the installed static libraries
+# would need the sanitizer runtime in the consumer too.
+if(MESHPOST_INSTALL AND NOT MESHPOST_SANITIZE)
+  add_test(NAME Install.ConsumerBuildsAgainstThePackage
+           COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/install-test
+                   -DFIXTURE=${PROJECT_SOURCE_DIR}/fixtures/wrl/tetra.wrl
+                   -DCXX_COMPILER=${CMAKE_CXX_COMPILER} -P ${CMAKE_CURRENT_SOURCE_DIR}/install/check.cmake)
+  set_tests_properties(Install.ConsumerBuildsAgainstThePackage PROPERTIES TIMEOUT 600)
+endif()

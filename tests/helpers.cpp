@@ -81,13 +81,13 @@ Mesh icosphere(int levels) {
     return m;
 }
 
-Mesh torus(int mm, int n, float R, float r) {
+Mesh torus(int mm, int n, float big_r, float r) {
     Mesh m;
     for (int i = 0; i < mm; ++i)
         for (int j = 0; j < n; ++j) {
             const float u = 2 * float(M_PI) * i / mm, v = 2 * float(M_PI) * j / n;
-            m.positions.push_back({(R + r * std::cos(v)) * std::cos(u),
-                                   (R + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
+            m.positions.push_back({(big_r + r * std::cos(v)) * std::cos(u),
+                                   (big_r + r * std::cos(v)) * std::sin(u), r * std::sin(v)});
         }
     auto id = [&](int i, int j) { return std::uint32_t(((i + mm) % mm) * n + (j + n) % n); };
     for (int i = 0; i < mm; ++i)

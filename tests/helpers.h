@@ -14,8 +14,8 @@ Mesh octahedron();
 Mesh icosahedron();
 /// Icosahedron subdivided `levels` times (midpoints projected to the unit sphere).
 Mesh icosphere(int levels);
-/// Torus of radii R, r with m x n quads split into triangles (all valence 6).
-Mesh torus(int m, int n, float R = 1.0f, float r = 0.35f);
+/// Torus of radii big_r (ring), r (tube) with m x n quads split into triangles (all valence 6).
+Mesh torus(int m, int n, float big_r = 1.0f, float r = 0.35f);
 /// Unit cube, 8 vertices, 12 triangles: every edge a 90° crease or a diagonal.
 Mesh cube();
 /// Open cylinder (no caps) with `rings` rows of `segments` quads: two rim boundaries.

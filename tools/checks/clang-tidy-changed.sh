@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# clang-tidy (.clang-tidy) on the C++ sources a change touches, for CI and before a
+# push: the .cpp files added or modified since BASE, plus the .cpp files beside any
+# changed .h (same folder and stem). Needs a configured build with
+# compile_commands.json (the top-level CMakeLists exports it).
+# Usage: tools/checks/clang-tidy-changed.sh [BASE] [BUILD_DIR]
+#   BASE       git revision to compare with (default: the merge base with main)
+#   BUILD_DIR  where compile_commands.json is (default: build/release)
+# Exit status: 0 clean or nothing to check, 1 findings, 2 usage or set-up error.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+base=${1:-$(git merge-base HEAD main 2>/dev/null || echo HEAD)}
+build=${2:-build/release}
+tidy=$(command -v clang-tidy-14 || command -v clang-tidy || true)
+[ -n "$tidy" ] || { echo "clang-tidy-changed: clang-tidy is not installed" >&2; exit 2; }
+[ -f "$build/compile_commands.json" ] ||
+  { echo "clang-tidy-changed: no $build/compile_commands.json (configure first)" >&2; exit 2; }
+
+mapfile -t changed < <(git diff --name-only --diff-filter=ACMR "$base" -- \
+  'src/*.cpp' 'src/*.h' 'include/*.h' 'tests/*.cpp' 'tests/*.h' 'tools/*.cpp' |
+  grep -v '^tests/fuzz/' || true)
+files=()
+for f in "${changed[@]}"; do
+  case "$f" in
+    *.cpp) files+=("$f") ;;
+    *.h) [ -f "${f%.h}.cpp" ] && files+=("${f%.h}.cpp") ;;
+  esac
+done
+# Only files the build compiles (compile_commands.json lists them by absolute path).
+mapfile -t files < <(printf '%s\n' "${files[@]}" | sort -u |
+  while read -r f; do [ -n "$f" ] && grep -q "\"file\": \"$PWD/$f\"" \
+    "$build/compile_commands.json" && echo "$f"; done || true)
+if [ ${#files[@]} -eq 0 ]; then
+  echo "clang-tidy-changed: no compiled C++ file changed since $base"
+  exit 0
+fi
+echo "clang-tidy-changed: ${#files[@]} file(s) since $(git rev-parse --short "$base")"
+# The compile commands are g++'s: clang does not know some of its warning flags, and
+# compiler warnings are not this check's business (-Werror builds catch them).
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+printf '%s\n' "${files[@]}" | xargs -P 2 -n 1 "$tidy" -p "$build" --quiet \
+  --extra-arg=-Wno-unknown-warning-option --extra-arg=-Wno-error >"$log" 2>/dev/null || true
+cat "$log"
+if grep -Eq '(^|: )error: ' "$log"; then
+  echo "clang-tidy-changed: findings above (.clang-tidy says which checks are errors)" >&2
+  exit 1
+fi
+echo "clang-tidy-changed: clean"
