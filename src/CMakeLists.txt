@@ -41,12 +41,34 @@ file(GLOB MESHPOST_OPENMESH_TUS CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/io/mesh_formats/*openmesh*.cpp)
 meshpost_openmesh_sources(${MESHPOST_OPENMESH_TUS})
 
-# The command-line tool: a thin main over cli::run.
+# The command-line tool's core as a library (callable from tests: cli::run), and a
+# thin main over it.
 file(GLOB MESHPOST_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
-add_executable(meshpost ${MESHPOST_CLI_SOURCES})
-target_include_directories(meshpost PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(meshpost PRIVATE meshpost_lib meshpost_experiment CLI11::CLI11
-                                       nlohmann_json::nlohmann_json Threads::Threads)
+list(FILTER MESHPOST_CLI_SOURCES EXCLUDE REGEX "/cli/main\\.cpp$")
+add_library(meshpost_cli STATIC ${MESHPOST_CLI_SOURCES})
+target_include_directories(meshpost_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(meshpost_cli
+  PUBLIC meshpost_lib meshpost_experiment
+  PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
+meshpost_set_warnings(meshpost_cli)
+# --version names the commit the tool was configured at, and the libraries' versions
+# (OpenMesh's and Draco's from their headers: version_info.cpp includes only those).
+find_package(Git QUIET)
+set(MESHPOST_GIT_COMMIT "unknown")
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --short=12 HEAD
+                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} OUTPUT_VARIABLE _commit
+                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
+  if(_rc EQUAL 0 AND _commit)
+    set(MESHPOST_GIT_COMMIT "${_commit}")
+  endif()
+endif()
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cli/version_info.cpp PROPERTIES
+  COMPILE_DEFINITIONS "MESHPOST_GIT_COMMIT=\"${MESHPOST_GIT_COMMIT}\"")
+target_link_libraries(meshpost_cli PRIVATE OpenMeshCore draco::draco ZLIB::ZLIB)
+
+add_executable(meshpost ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)
+target_link_libraries(meshpost PRIVATE meshpost_cli)
 meshpost_set_warnings(meshpost)
 
 # Install rules and the exported CMake package: find_package(meshpost) then
@@ -71,8 +93,5 @@ if(MESHPOST_INSTALL)
   install(FILES ${PROJECT_BINARY_DIR}/meshpostConfig.cmake
                 ${PROJECT_BINARY_DIR}/meshpostConfigVersion.cmake
           DESTINATION ${MESHPOST_CMAKE_DIR})
-  # The man page comes with the CLI work (docs/man/meshpost.1); installed once it exists.
-  if(EXISTS ${PROJECT_SOURCE_DIR}/docs/man/meshpost.1)
-    install(FILES ${PROJECT_SOURCE_DIR}/docs/man/meshpost.1 DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
-  endif()
+  # The man page and completions: cmake/install_docs.cmake (included by the top level).
 endif()
