@@ -28,7 +28,7 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
     }
     json j;
     j["file"] = input;
-    j["format"] = d->scene.source_format;
+    j["format"] = to_string(d->scene.source_format);
     j["nodes"] = d->scene.nodes.size();
     j["materials"] = d->scene.materials.size();
     j["textures"] = d->scene.textures.size();
@@ -106,8 +106,8 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
     auto count = [](std::size_t n, const char* one, const char* many) {
         return std::to_string(n) + " " + (n == 1 ? one : many);
     };
-    std::cout << (input == "-" ? "stdin" : input) << ": " << d->scene.source_format << ", "
-              << count(d->scene.shapes.size(), "shape", "shapes") << ", "
+    std::cout << (input == "-" ? "stdin" : input) << ": " << to_string(d->scene.source_format)
+              << ", " << count(d->scene.shapes.size(), "shape", "shapes") << ", "
               << count(d->scene.nodes.size(), "node", "nodes") << ", "
               << count(d->scene.materials.size(), "material", "materials") << ", "
               << count(d->scene.textures.size(), "texture", "textures") << "\n";
