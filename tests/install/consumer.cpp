@@ -1,4 +1,4 @@
-// Reads a file, refines it one level and writes a GLB, through the installed
+// Reads a file, refines it (uniform, two levels) and writes a GLB, through the installed
 // public headers only. Prints "faces <before> <after>".
 #include <cstdio>
 
@@ -15,7 +15,10 @@ int main(int argc, char** argv) {
         return 2;
     }
     const std::size_t before = in->scene.face_count();
-    auto refined = meshpost::refine(in->scene, meshpost::RefineOptions{});
+    // Uniform: the default feature rules leave a tetrahedron (all creases) as it is.
+    meshpost::RefineOptions options;
+    options.uniform = true;
+    auto refined = meshpost::refine(in->scene, options);
     if (!refined) {
         std::fprintf(stderr, "%s\n", refined.error().to_string().c_str());
         return 3;
