@@ -59,6 +59,23 @@ struct AttributeChannel {
     }
 };
 
+/// How a mesh's positions were quantized, when the input says so (a Draco
+/// attribute quantization transform) or the user does (--quantization, --cell).
+/// A decoded coordinate c stands for every value within half a step of it: the
+/// original lies in [c - step/2, c + step/2] on each axis (its quantization cell).
+/// With a grid (`has_grid`), c = origin + q * step for an integer q, and the
+/// original also lies in [origin, origin + range] (Draco quantizes the bounding box
+/// of the values). Carried through the decoder sandbox; refinement does not keep it.
+struct Quantization {
+    double step = 0;               ///< grid step, the same on every axis; 0 = not quantized
+    double origin[3] = {0, 0, 0};  ///< grid origin (Draco's min_values) if has_grid
+    double range = 0;              ///< Draco's range: step * (2^bits - 1), if has_grid
+    std::uint8_t bits = 0;         ///< quantization bits, 0 if the step was given directly
+    bool has_grid = false;         ///< origin and range are known
+
+    bool is_set() const noexcept { return step > 0; }
+};
+
 /// An indexed triangle mesh.
 ///
 /// Invariants checked by validate(): indices.size() % 3 == 0, every index <
@@ -67,6 +84,8 @@ struct Mesh {
     std::vector<Vec3f> positions;
     std::vector<std::uint32_t> indices;  ///< 3 per triangle, counter-clockwise
     std::vector<AttributeChannel> attributes;
+    /// Position quantization, when known (see Quantization); used by restore().
+    Quantization quantization;
 
     std::size_t vertex_count() const noexcept { return positions.size(); }
     std::size_t face_count() const noexcept { return indices.size() / 3; }

@@ -172,6 +172,28 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
         ->default_val(r.max_output_faces);
 }
 
+// Issue 24: undo quantization before refinement (cli/restore_step.h).
+void add_restore_options(CLI::App& cmd, JobOptions& o) {
+    RestoreJob& r = o.restore;
+    cmd.add_flag_callback(
+        "--restore", [&r] { r.mode = RestoreJob::Mode::On; },
+        "Move vertices toward a smooth surface inside their quantization cells before refining "
+        "(default: on when the input says how it was quantized, e.g. Draco)");
+    cmd.add_flag_callback(
+        "--no-restore", [&r] { r.mode = RestoreJob::Mode::Off; }, "Do not restore");
+    auto* bits = cmd.add_option("--quantization", r.bits,
+                                "Positions were quantized to BITS bits over their bounding box "
+                                "(Draco's grid); implies --restore")
+                     ->type_name("BITS")
+                     ->check(CLI::Range(1, 30));
+    cmd.add_option("--cell", r.cell,
+                   "Positions are exact to +-SIZE/2 per axis (quantization cells of SIZE); "
+                   "implies --restore")
+        ->type_name("SIZE")
+        ->check(CLI::PositiveNumber)
+        ->excludes(bits);
+}
+
 }  // namespace
 
 int run(int argc, char** argv) {
@@ -188,6 +210,7 @@ int run(int argc, char** argv) {
     CLI::App* refine_cmd = app.add_subcommand("refine", "Decode, refine, encode");
     add_io_options(*refine_cmd, refine_opts);
     add_refine_options(*refine_cmd, refine_opts, thresholds, tension);
+    add_restore_options(*refine_cmd, refine_opts);
 
     CLI::App* convert_cmd = app.add_subcommand("convert", "Decode and re-encode, no refinement");
     add_io_options(*convert_cmd, convert_opts);

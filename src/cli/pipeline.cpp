@@ -223,6 +223,7 @@ struct FileResult {
     std::size_t shapes = 0, faces_in = 0, faces_out = 0, vertices_in = 0, vertices_out = 0;
     double seconds = 0, read_seconds = 0, refine_seconds = 0, write_seconds = 0;
     std::vector<ShapeRefineReport> shape_reports;
+    RestoreSummary restore;
     std::vector<std::string> shape_names;
     Diagnostics diagnostics;
     std::vector<std::uint8_t> stdout_bytes;  ///< for "-o -": written by the main thread
@@ -242,6 +243,8 @@ std::vector<std::uint8_t> encode_result(const FileResult& r) {
           std::uint64_t{r.faces_out}, std::uint64_t{r.vertices_in}, std::uint64_t{r.vertices_out}})
         w.u64(n);
     for (const double t : {r.seconds, r.read_seconds, r.refine_seconds, r.write_seconds}) w.f64(t);
+    static_assert(std::is_trivially_copyable_v<RestoreSummary>);
+    w.raw(&r.restore, sizeof r.restore);
     w.u64(r.shape_reports.size());
     for (const ShapeRefineReport& sr : r.shape_reports) {
         for (const std::size_t n :
@@ -285,6 +288,7 @@ bool decode_result(std::span<const std::uint8_t> bytes, FileResult& r) {
     r.vertices_out = n[6];
     for (double* t : {&r.seconds, &r.read_seconds, &r.refine_seconds, &r.write_seconds})
         if (!rd.f64(*t)) return false;
+    if (!rd.raw(&r.restore, sizeof r.restore)) return false;
     std::uint64_t reports = 0;
     if (!rd.u64(reports)) return false;
     for (std::uint64_t k = 0; k < reports; ++k) {
@@ -381,6 +385,7 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         }
     }
     if (o.refine) {
+        r.restore = restore_scene(scene, o.restore, input, r.diagnostics);
         RefineOptions ro_levels = o.refine_options;
         if (level_progress) {
             std::size_t triangle_shapes = 0;
@@ -536,6 +541,11 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
                         {"refine", r.refine_seconds},
                         {"write", r.write_seconds},
                         {"total", r.seconds}};
+        f["restore"] = {
+            {"applied", r.restore.applied},          {"shapes", r.restore.shapes},
+            {"vertices", r.restore.vertices},        {"vertices_moved", r.restore.moved},
+            {"too_fine_shapes", r.restore.too_fine}, {"mean_move", r.restore.mean_move},
+            {"max_move", r.restore.max_move},        {"seconds", r.restore.seconds}};
         json shapes = json::array();
         for (const ShapeRefineReport& sr : r.shape_reports) {
             json s;
@@ -734,7 +744,10 @@ int run_jobs(const JobOptions& o) {
             continue;
         }
         if (o.verbosity >= 0) std::cerr << summary_line(r) << "\n";
-        if (o.stats || o.verbosity >= 1) print_stats_table(r, std::cerr);
+        if (o.stats || o.verbosity >= 1) {
+            print_restore_stats(r.restore, std::cerr);
+            print_stats_table(r, std::cerr);
+        }
     }
     if (!o.report.empty()) {
         const std::string text = report_json(o, results).dump(2) + "\n";

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/restore_step.h"
 #include "meshpost/io.h"
 #include "meshpost/refine.h"
 
@@ -21,6 +22,7 @@ struct JobOptions {
     std::string format;               ///< --format: output format override
     std::string input_format;         ///< --input-format override
     RefineOptions refine_options;
+    RestoreJob restore;  ///< --restore/--no-restore, --quantization, --cell (refine only)
     ReadOptions read_options;
     WriteOptions write_options;
     unsigned jobs = 0;  ///< -j, 0 = cores

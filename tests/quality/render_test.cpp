@@ -106,7 +106,7 @@ TEST(Render, HiddenSurfacesAreHidden) {
     RenderOptions o;
     o.width = o.height = 64;
     const Image img = render(m, o).value();
-    const Image back_only = render(Mesh{m.positions, {0, 1, 2, 0, 2, 3}, {}}, o).value();
+    const Image back_only = render(Mesh{m.positions, {0, 1, 2, 0, 2, 3}, {}, {}}, o).value();
     EXPECT_NE(img.pixel(32, 32), back_only.pixel(32, 32));
     EXPECT_EQ(img.pixel(4, 32), back_only.pixel(4, 32));
 }

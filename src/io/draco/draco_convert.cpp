@@ -1,6 +1,7 @@
 // draco::Mesh <-> meshpost::Mesh. See draco_convert.h for the model.
 #include "io/draco/draco_convert.h"
 
+#include <draco/attributes/attribute_quantization_transform.h>
 #include <draco/attributes/point_attribute.h>
 #include <draco/mesh/mesh.h>
 #include <draco/metadata/geometry_metadata.h>
@@ -145,6 +146,43 @@ std::vector<float> first_copies(const float* values, std::size_t count, int comp
 }
 
 }  // namespace
+
+Result<Quantization> dequantize_positions(draco::Mesh& mesh, const ReadContext& ctx) {
+    draco::PointAttribute* pos =
+        mesh.attribute(mesh.GetNamedAttributeId(GeometryAttribute::POSITION));
+    if (pos == nullptr) return Quantization{};
+    const draco::AttributeTransformData* td = pos->GetAttributeTransformData();
+    if (td == nullptr || td->transform_type() != draco::ATTRIBUTE_QUANTIZATION_TRANSFORM)
+        return Quantization{};
+    draco::AttributeQuantizationTransform transform;
+    if (!transform.InitFromAttribute(*pos) || pos->num_components() < 1 ||
+        pos->num_components() > 3 || transform.range() <= 0 ||
+        static_cast<int>(transform.min_values().size()) < pos->num_components())
+        return make_error(ErrorCode::Parse, "Draco POSITION quantization parameters are invalid",
+                          ctx.at());
+    draco::PointAttribute values;
+    values.Init(GeometryAttribute::POSITION, pos->num_components(), draco::DT_FLOAT32, false,
+                pos->size());
+    if (!pos->is_mapping_identity()) {
+        values.SetExplicitMapping(mesh.num_points());
+        for (draco::PointIndex p(0); p < mesh.num_points(); ++p)
+            values.SetPointMapEntry(p, pos->mapped_index(p));
+    }
+    if (!transform.InverseTransformAttribute(*pos, &values))
+        return make_error(ErrorCode::Parse, "Draco POSITION values cannot be dequantized",
+                          ctx.at());
+    values.set_unique_id(pos->unique_id());
+    pos->CopyFrom(values);
+    Quantization q;
+    q.bits = static_cast<std::uint8_t>(transform.quantization_bits());
+    q.range = transform.range();
+    // Draco's Dequantizer steps by range / max_quantized_value, in float.
+    q.step = static_cast<double>(transform.range() /
+                                 static_cast<float>((1u << transform.quantization_bits()) - 1));
+    for (int c = 0; c < pos->num_components(); ++c) q.origin[c] = transform.min_value(c);
+    q.has_grid = true;
+    return q;
+}
 
 std::size_t count_unreferenced_vertices(const Mesh& mesh) {
     std::vector<bool> used(mesh.positions.size(), false);

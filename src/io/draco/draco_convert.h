@@ -57,6 +57,14 @@ struct ToDracoOptions {
 Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
                                                    const ToDracoOptions& options = {});
 
+/// For a mesh decoded with Decoder::SetSkipAttributeTransform(POSITION): replaces a
+/// quantized POSITION attribute by its float values, computed by Draco's own inverse
+/// transform (so bit-identical to a plain decode), and returns the quantization grid
+/// (bits, min_values as origin, range). A POSITION without a quantization transform
+/// is left as it is and gives Quantization{} (not set).
+/// \return Parse error if the transform data is malformed.
+Result<Quantization> dequantize_positions(draco::Mesh& mesh, const ReadContext& ctx);
+
 /// The number of vertices no face references.
 std::size_t count_unreferenced_vertices(const Mesh& mesh);
 

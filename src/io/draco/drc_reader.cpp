@@ -128,6 +128,9 @@ Result<Mesh> decode_drc(std::span<const std::uint8_t> bytes, const DracoHeader& 
     draco::DecoderBuffer buffer;
     buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
     draco::Decoder decoder;
+    // The quantized integers come with their grid; dequantize_positions() then
+    // computes the same floats Draco would, and keeps the grid for restore().
+    decoder.SetSkipAttributeTransform(draco::GeometryAttribute::POSITION);
     auto wrap = [&](const draco::Status& st) {
         return make_error(ErrorCode::Parse,
                           "Draco " + version + (h.method == 1 ? " edgebreaker" : " sequential") +
@@ -145,7 +148,8 @@ Result<Mesh> decode_drc(std::span<const std::uint8_t> bytes, const DracoHeader& 
     }
     auto decoded = decoder.DecodeMeshFromBuffer(&buffer);
     if (!decoded.ok()) return wrap(decoded.status());
-    const draco::Mesh& dm = *decoded.value();
+    draco::Mesh& dm = *decoded.value();
+    MESHPOST_ASSIGN_OR_RETURN(const Quantization quantization, dequantize_positions(dm, ctx));
     if (h.declared_faces && *h.declared_faces != dm.num_faces())
         return make_error(ErrorCode::Parse,
                           "Draco header declares " + num(*h.declared_faces) + " faces but " +
@@ -159,7 +163,9 @@ Result<Mesh> decode_drc(std::span<const std::uint8_t> bytes, const DracoHeader& 
     FromDracoOptions opt;
     opt.weld_duplicate_positions = true;  // D12: Draco splits points at seams
     opt.what = "Draco";
-    return mesh_from_draco(dm, ctx, opt);
+    MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, mesh_from_draco(dm, ctx, opt));
+    mesh.quantization = quantization;
+    return mesh;
 }
 
 }  // namespace

@@ -50,6 +50,12 @@ void write_mesh(ByteWriter& w, const Mesh& mesh) {
         w.vec(ch.values);
         w.vec(ch.indices);
     }
+    const Quantization& q = mesh.quantization;
+    w.f64(q.step);
+    for (const double o : q.origin) w.f64(o);
+    w.f64(q.range);
+    w.u8(q.bits);
+    w.u8(q.has_grid ? 1 : 0);
 }
 
 bool read_mesh(ByteReader& r, Mesh& mesh) {
@@ -67,6 +73,12 @@ bool read_mesh(ByteReader& r, Mesh& mesh) {
         ch.kind = static_cast<AttributeKind>(kind);
         ch.binding = static_cast<Binding>(binding);
     }
+    Quantization& q = mesh.quantization;
+    std::uint8_t has_grid = 0;
+    if (!r.f64(q.step) || !r.f64(q.origin[0]) || !r.f64(q.origin[1]) || !r.f64(q.origin[2]) ||
+        !r.f64(q.range) || !r.u8(q.bits) || !r.u8(has_grid) || !(q.step >= 0))
+        return false;
+    q.has_grid = has_grid != 0;
     return true;
 }
 
