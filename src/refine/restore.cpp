@@ -132,6 +132,27 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
     if (!q.is_set() || nf == 0 || !std::isfinite(q.step)) return out;
     st.applied = true;
 
+    // Quantization much finer than the edges is invisible, and there the little it
+    // could gain is outweighed by the risk of smoothing real detail away. Checked
+    // first, as it costs one pass (interior edges count twice: the mean is the same
+    // to within the boundary's share).
+    {
+        double total = 0;
+        for (std::size_t e = 0; e < 3 * nf; ++e) {
+            const Vec3f& a = mesh.positions[mesh.indices[e]];
+            const Vec3f& b = mesh.positions[mesh.indices[e - e % 3 + (e % 3 + 1) % 3]];
+            const double dx = double(a.x) - b.x, dy = double(a.y) - b.y, dz = double(a.z) - b.z;
+            total += std::sqrt(dx * dx + dy * dy + dz * dz);
+        }
+        st.step_to_edge = total > 0 ? q.step / (total / double(3 * nf)) : 0;
+        if (st.step_to_edge < options.min_step_to_edge) {
+            st.too_fine = true;
+            st.seconds =
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            return out;
+        }
+    }
+
     const Cells cells = make_cells(mesh, q);
     std::vector<V3> x(n);
     for (std::size_t v = 0; v < n; ++v)
@@ -218,25 +239,6 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
         }
     }
 
-    // Quantization much finer than the edges is invisible, and there the little it
-    // could gain is outweighed by the risk of smoothing real detail away.
-    {
-        double total = 0;
-        std::size_t edges = 0;
-        for_each_edge([&](std::uint32_t a, std::uint32_t b, bool) {
-            const V3 e = x[a] - x[b];
-            total += std::sqrt(dot(e, e));
-            ++edges;
-        });
-        st.step_to_edge = edges ? q.step / (total / double(edges)) : 0;
-        if (st.step_to_edge < options.min_step_to_edge) {
-            st.too_fine = true;
-            st.seconds =
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            return out;
-        }
-    }
-
     // How much of the local roughness quantization explains (a Wiener-like gain):
     // noise alone gives the normal component of the umbrella vector (neighbours'
     // mean minus the vertex) a variance of step^2 / 12 * (1 + 1 / k). Where the
@@ -288,6 +290,9 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
     // Taubin's lambda|mu steps (a low-pass filter that does not shrink), each one
     // projected into the cells.
     std::vector<V3> delta(n);
+    std::vector<double> inverse(n, 0.0);
+    for (std::size_t v = 0; v < n; ++v)
+        if (last[v] > first[v]) inverse[v] = 1.0 / double(last[v] - first[v]);
     const double tol = options.tolerance * q.step;
     for (int it = 0; it < options.max_iterations; ++it) {
         st.iterations = it + 1;
@@ -303,7 +308,7 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
                     sum.y += u.y;
                     sum.z += u.z;
                 }
-                const double inv = 1.0 / k;
+                const double inv = inverse[v];
                 delta[v] = {sum.x * inv - x[v].x, sum.y * inv - x[v].y, sum.z * inv - x[v].z};
             }
             for (std::size_t v = 0; v < n; ++v) {
