@@ -160,9 +160,8 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
     const std::vector<std::uint32_t> twin = pair_half_edges(mesh);
 
     // Crease edges of the decoded mesh: boundary, non-manifold, or a dihedral angle
-    // above options.crease_angle.
-    // Quantization tilts a face's normal by up to about atan(step / 2 / height) (its
-    // smallest height); a dihedral angle counts as a crease only above the crease
+    // above options.crease_angle. Quantization tilts a face's normal by up to about atan(step / 2 /
+    // height) (its smallest height); a dihedral angle counts as a crease only above the crease
     // angle plus both faces' tilts, so that coarse quantization of a fine mesh does
     // not make every vertex a corner.
     std::vector<V3> normal(nf);
@@ -183,6 +182,11 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
         return angle > options.crease_angle + options.tilt_weight * (tilt[f] + tilt[g]);
     };
     // Each undirected edge once: a paired half-edge by its lower id, others alone.
+    std::vector<std::uint8_t> crease_edge(3 * nf, 0);
+    for (std::size_t e = 0; e < 3 * nf; ++e) {
+        const std::uint32_t t = twin[e];
+        if (t == kNone || (t > e && is_crease(e / 3, t / 3))) crease_edge[e] = 1;
+    }
     std::vector<std::uint32_t> degree(n + 1, 0), crease_degree(n + 1, 0);
     auto for_each_edge = [&](auto&& visit) {
         for (std::size_t e = 0; e < 3 * nf; ++e) {
@@ -190,8 +194,7 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
             if (t != kNone && t < e) continue;
             const std::uint32_t a = mesh.indices[e], b = mesh.indices[e - e % 3 + (e % 3 + 1) % 3];
             if (a == b) continue;
-            const bool crease = t == kNone || is_crease(e / 3, t / 3);
-            visit(a, b, crease);
+            visit(a, b, crease_edge[e] != 0);
         }
     };
     for_each_edge([&](std::uint32_t a, std::uint32_t b, bool crease) {
