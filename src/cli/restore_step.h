@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The CLI's restore step (issue 24): undo position quantization before refinement,
 // per triangle shape, from what the input says (Draco) or --quantization / --cell.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost vs OpenMesh's ModifiedButterflyT on the same meshes in the same run.
 // Reports, for both under the same conditions: the warm time (best of the same
 // number of runs, freed memory kept by the allocator), the cold time and the peak
@@ -35,7 +36,7 @@
 #include <string>
 #include <vector>
 
-#include "meshpost/openmesh_bridge.h"
+#include "meshpost/experiment/openmesh_bridge.h"
 #include "meshpost/refine.h"
 
 using namespace meshpost;

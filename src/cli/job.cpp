@@ -1,0 +1,275 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "cli/job.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "cli/cli.h"
+#include "cli/formats.h"
+#include "cli/progress.h"
+#include "cli/report.h"
+#include "io/bytes/gzip.h"
+
+namespace fs = std::filesystem;
+
+namespace meshpost::cli {
+namespace {
+
+// A .gltf's size is its JSON and the files its buffers and images name (data:
+// URIs are inside the JSON already); the review found only the JSON counted.
+std::uint64_t gltf_resource_bytes(const std::string& input) {
+    std::ifstream in(input, std::ios::binary);
+    const auto j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+    if (j.is_discarded() || !j.is_object()) return 0;
+    std::uint64_t total = 0;
+    std::set<fs::path> seen;
+    for (const char* key : {"buffers", "images"}) {
+        const auto it = j.find(key);
+        if (it == j.end() || !it->is_array()) continue;
+        for (const auto& e : *it) {
+            if (!e.is_object() || !e.contains("uri") || !e["uri"].is_string()) continue;
+            const std::string uri = e["uri"].get<std::string>();
+            if (uri.rfind("data:", 0) == 0 || uri.find("://") != std::string::npos) continue;
+            const fs::path file = fs::path(input).parent_path() / uri;
+            std::error_code ec;
+            const auto size = fs::file_size(file, ec);
+            if (!ec && seen.insert(file.lexically_normal()).second) total += size;
+        }
+    }
+    return total;
+}
+
+}  // namespace
+
+int exit_code_for(const Error& e, bool writing) {
+    switch (e.code) {
+        case ErrorCode::Io:
+            return writing ? kExitOutput : kExitInput;
+        case ErrorCode::Parse:
+        case ErrorCode::InvalidMesh:
+            return kExitInput;
+        case ErrorCode::Unsupported:
+            return kExitUnsupported;
+        case ErrorCode::LimitExceeded:
+            return kExitLimit;
+        case ErrorCode::Usage:
+            return kExitUsage;
+        case ErrorCode::Internal:
+            return kExitInternal;
+    }
+    return kExitInternal;
+}
+
+FileResult process(const JobOptions& o, const std::string& input, const std::string& output,
+                   unsigned shape_threads, Progress* level_progress) {
+    using clock = std::chrono::steady_clock;
+    const auto t0 = clock::now();
+    FileResult r;
+    r.input = input;
+    r.output = output;
+    auto fail = [&](Error e, bool writing) {
+        if (e.where.file.empty()) e.where.file = writing ? output : input;
+        r.exit_code = exit_code_for(e, writing);
+        r.error = std::move(e);
+        r.seconds = std::chrono::duration<double>(clock::now() - t0).count();
+        return r;
+    };
+    ReadOptions ro = o.read_options;
+    ro.format = parse_format(o.input_format);
+    Result<Decoded> decoded = [&]() -> Result<Decoded> {
+        // "-" is stdin, streamed by read_scene (VRML/X3D classic shape by shape).
+        if (input == "-") return read_scene(fs::path("-"), ro);
+        std::error_code ec;
+        const auto size = fs::file_size(input, ec);
+        if (!ec) r.input_bytes = size;
+        if (level_progress) level_progress->phase("reading " + input, r.input_bytes);
+        return read_scene(fs::path(input), ro);
+    }();
+    if (decoded && input != "-" && format_from_extension(input) == Format::Gltf)
+        r.input_bytes += gltf_resource_bytes(input);
+    if (!decoded) {
+        Error e = std::move(decoded).error();
+        // The Draco reader speaks of refining; convert and info read the same way.
+        if (!o.refine && e.message.ends_with(": nothing to refine"))
+            e.message.replace(e.message.size() - 17, 17, "meshpost reads meshes with faces only");
+        return fail(std::move(e), false);
+    }
+    const auto t1 = clock::now();
+    r.read_seconds = std::chrono::duration<double>(t1 - t0).count();
+    Scene scene = std::move(decoded->scene);
+    r.diagnostics = std::move(decoded->diagnostics);
+    // Every message names its file (also in a parallel batch).
+    // Writers name the output by its file name only: the whole path, so that two
+    // outputs of a batch with the same name are told apart.
+    const std::string output_name = fs::path(output).filename().string();
+    auto name_file = [&](Diagnostics& ds) {
+        for (Diagnostic& d : ds) {
+            if (d.where.file.empty())
+                d.where.file = input == "-" ? "stdin" : input;
+            else if (output != "-" && d.where.file == output_name)
+                d.where.file = output;
+        }
+    };
+    name_file(r.diagnostics);
+    if (input == "-")
+        for (Shape& s : scene.shapes)
+            if (s.name == "-") s.name.clear();  // not a name: the stream had none
+    r.shapes = scene.shapes.size();
+    for (const Shape& s : scene.shapes) {
+        r.shape_names.push_back(s.name);
+        if (s.mode == PrimitiveMode::Triangles) r.faces_in += s.mesh.face_count();
+        r.vertices_in += s.mesh.vertex_count();
+        if (s.mesh.face_count() > ro.limits.max_faces)
+            return fail(
+                make_error(ErrorCode::LimitExceeded,
+                           "shape \"" + s.name + "\" has " + std::to_string(s.mesh.face_count()) +
+                               " faces, over the limit of " + std::to_string(ro.limits.max_faces) +
+                               " (raise it with --max-faces)"),
+                false);
+        if (s.mesh.vertex_count() > ro.limits.max_vertices)
+            return fail(
+                make_error(ErrorCode::LimitExceeded, "shape \"" + s.name + "\" has " +
+                                                         std::to_string(s.mesh.vertex_count()) +
+                                                         " vertices, over the limit of " +
+                                                         std::to_string(ro.limits.max_vertices) +
+                                                         " (raise it with --max-vertices)"),
+                false);
+    }
+    if (o.weld) {
+        for (Shape& s : scene.shapes) {
+            if (s.mode != PrimitiveMode::Triangles) continue;
+            auto w = weld_vertices(s.mesh, *o.weld);
+            if (!w) return fail(std::move(w).error(), false);
+            if (w->vertices_after == w->vertices_before) continue;
+            char eps[32];
+            std::snprintf(eps, sizeof eps, "%g", *o.weld);
+            std::string what = std::string("--weld ") + eps + ": shape \"" + s.name +
+                               "\": " + std::to_string(w->vertices_before) + " -> " +
+                               std::to_string(w->vertices_after) + " vertices";
+            if (w->faces_dropped > 0)
+                what += ", " + std::to_string(w->faces_dropped) + " faces that collapsed dropped";
+            r.diagnostics.push_back({Diagnostic::Kind::Repair, what, SourceLocation{input}});
+        }
+    }
+    if (o.refine && o.refine_options.uniform) {
+        // Uniform refinement makes 4^L times the faces: refuse before computing.
+        const std::size_t limit = o.refine_options.max_output_faces;
+        for (const Shape& s : scene.shapes) {
+            if (s.mode != PrimitiveMode::Triangles) continue;
+            std::size_t faces = s.mesh.face_count();
+            for (int level = 1; level <= o.refine_options.levels; ++level) {
+                if (faces > limit / 4) {
+                    return fail(
+                        make_error(ErrorCode::LimitExceeded,
+                                   "shape \"" + s.name + "\": --uniform level " +
+                                       std::to_string(level) + " would make " +
+                                       std::to_string(faces * 4) + " faces, over the limit of " +
+                                       std::to_string(limit) +
+                                       " (raise it with --max-output-faces)"),
+                        false);
+                }
+                faces *= 4;
+            }
+        }
+    }
+    if (o.refine) {
+        r.restore = restore_scene(scene, o.restore, input, r.diagnostics);
+        RefineOptions ro_levels = o.refine_options;
+        if (level_progress) {
+            std::size_t triangle_shapes = 0;
+            for (const Shape& s : scene.shapes)
+                triangle_shapes += s.mode == PrimitiveMode::Triangles;
+            level_progress->add_total(triangle_shapes * std::size_t(std::max(0, ro_levels.levels)));
+            ro_levels.on_level = [level_progress](int) { level_progress->tick(); };
+            level_progress->phase("", 0);
+        }
+        auto refined = refine(scene, ro_levels, shape_threads);
+        if (!refined) return fail(std::move(refined).error(), false);
+        scene = std::move(refined->scene);
+        r.shape_reports = std::move(refined->shapes);
+        for (auto& sr : r.shape_reports)
+            for (auto& d : sr.stats.diagnostics) {
+                if (d.where.file.empty()) d.where.file = input;
+                r.diagnostics.push_back(d);
+            }
+    }
+    const auto t2 = clock::now();
+    r.refine_seconds = std::chrono::duration<double>(t2 - t1).count();
+    for (const Shape& s : scene.shapes) {
+        if (s.mode == PrimitiveMode::Triangles) r.faces_out += s.mesh.face_count();
+        r.vertices_out += s.mesh.vertex_count();
+    }
+    if (o.strict) {
+        for (const Diagnostic& d : r.diagnostics) {
+            if (d.kind == Diagnostic::Kind::Note) continue;
+            return fail(
+                make_error(
+                    d.kind == Diagnostic::Kind::Loss ? ErrorCode::Unsupported : ErrorCode::Parse,
+                    std::string("--strict: ") + kind_name(d.kind) + ": " + d.message, d.where),
+                false);
+        }
+    }
+    WriteOptions wo = o.write_options;
+    wo.format = parse_format(o.format);
+    const Format out_format = wo.format != Format::Auto ? wo.format : format_from_extension(output);
+    {
+        // Options that do nothing for this output: a warning naming both.
+        const bool gltf = out_format == Format::Glb || out_format == Format::Gltf;
+        const std::string out_name = output == "-" ? "stdout" : output;
+        const std::string fmt = to_string(out_format);
+        if (wo.draco && !gltf && out_format != Format::Drc)
+            r.diagnostics.push_back(
+                {Diagnostic::Kind::Warning,
+                 "--draco has no effect on " + fmt + " output (it compresses glb and gltf)",
+                 SourceLocation{out_name}});
+        if (!o.quantization_given.empty() && !(out_format == Format::Drc || (gltf && wo.draco))) {
+            std::string names;
+            for (const std::string& n : o.quantization_given)
+                names += (names.empty() ? "" : ", ") + n;
+            r.diagnostics.push_back(
+                {Diagnostic::Kind::Warning,
+                 names + " has no effect on " + fmt +
+                     " output (only drc, and glb/gltf with --draco, are quantized)",
+                 SourceLocation{out_name}});
+        }
+    }
+    if (level_progress) level_progress->phase("writing " + output, 0);
+    if (output == "-") {
+        Diagnostics wd;
+        auto bytes = encode_scene(scene, wo, wd);
+        if (!bytes) return fail(std::move(bytes).error(), true);
+        if (is_gzip_name(o.format)) *bytes = detail::gzip_bytes(*bytes);
+        r.output_bytes = bytes->size();
+        r.stdout_bytes = std::move(bytes).value();
+        name_file(wd);
+        r.diagnostics.insert(r.diagnostics.end(), wd.begin(), wd.end());
+    } else {
+        auto wd = write_scene(scene, fs::path(output), wo);
+        if (!wd) return fail(std::move(wd).error(), true);
+        name_file(*wd);
+        r.diagnostics.insert(r.diagnostics.end(), wd->begin(), wd->end());
+        std::error_code ec;
+        const auto size = fs::file_size(output, ec);
+        if (!ec) r.output_bytes = size;
+    }
+    if (o.strict) {
+        for (const Diagnostic& d : r.diagnostics)
+            if (d.kind == Diagnostic::Kind::Loss) {
+                if (output != "-") fs::remove(output);
+                return fail(
+                    make_error(ErrorCode::Unsupported, "--strict: loss: " + d.message, d.where),
+                    true);
+            }
+    }
+    r.write_seconds = std::chrono::duration<double>(clock::now() - t2).count();
+    r.ok = true;
+    r.seconds = std::chrono::duration<double>(clock::now() - t0).count();
+    return r;
+}
+
+}  // namespace meshpost::cli
