@@ -46,6 +46,8 @@ std::vector<std::uint8_t> encode_result(const FileResult& r) {
           std::uint64_t{r.faces_out}, std::uint64_t{r.vertices_in}, std::uint64_t{r.vertices_out}})
         w.u64(n);
     for (const double t : {r.seconds, r.read_seconds, r.refine_seconds, r.write_seconds}) w.f64(t);
+    static_assert(std::is_trivially_copyable_v<RestoreSummary>);
+    w.raw(&r.restore, sizeof r.restore);
     w.u64(r.shape_reports.size());
     for (const ShapeRefineReport& sr : r.shape_reports) {
         for (const std::size_t n :
@@ -89,6 +91,7 @@ bool decode_result(std::span<const std::uint8_t> bytes, FileResult& r) {
     r.vertices_out = n[6];
     for (double* t : {&r.seconds, &r.read_seconds, &r.refine_seconds, &r.write_seconds})
         if (!rd.f64(*t)) return false;
+    if (!rd.raw(&r.restore, sizeof r.restore)) return false;
     std::uint64_t reports = 0;
     if (!rd.u64(reports)) return false;
     for (std::uint64_t k = 0; k < reports; ++k) {
@@ -391,7 +394,10 @@ int run_jobs(const JobOptions& o) {
             continue;
         }
         if (o.verbosity >= 0) std::cerr << summary_line(r) << "\n";
-        if (o.stats || o.verbosity >= 1) print_stats_table(r, std::cerr);
+        if (o.stats || o.verbosity >= 1) {
+            print_restore_stats(r.restore, std::cerr);
+            print_stats_table(r, std::cerr);
+        }
     }
     if (interrupted)
         std::cerr << "meshpost: interrupted after " << results.size() << " of " << inputs.size()

@@ -178,6 +178,7 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         }
     }
     if (o.refine) {
+        r.restore = restore_scene(scene, o.restore, input, r.diagnostics);
         RefineOptions ro_levels = o.refine_options;
         if (level_progress) {
             std::size_t triangle_shapes = 0;

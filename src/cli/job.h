@@ -23,6 +23,7 @@ struct FileResult {
     std::size_t shapes = 0, faces_in = 0, faces_out = 0, vertices_in = 0, vertices_out = 0;
     double seconds = 0, read_seconds = 0, refine_seconds = 0, write_seconds = 0;
     std::vector<ShapeRefineReport> shape_reports;
+    RestoreSummary restore;
     std::vector<std::string> shape_names;
     Diagnostics diagnostics;
     std::vector<std::uint8_t> stdout_bytes;  ///< for "-o -": written by the main thread

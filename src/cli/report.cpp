@@ -170,6 +170,11 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
                         {"refine", r.refine_seconds},
                         {"write", r.write_seconds},
                         {"total", r.seconds}};
+        f["restore"] = {
+            {"applied", r.restore.applied},          {"shapes", r.restore.shapes},
+            {"vertices", r.restore.vertices},        {"vertices_moved", r.restore.moved},
+            {"too_fine_shapes", r.restore.too_fine}, {"mean_move", r.restore.mean_move},
+            {"max_move", r.restore.max_move},        {"seconds", r.restore.seconds}};
         json shapes = json::array();
         for (const ShapeRefineReport& sr : r.shape_reports) {
             json s;
