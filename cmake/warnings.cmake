@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Per-target warnings and sanitizers (never global CMAKE_CXX_FLAGS).
 function(meshpost_set_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow)

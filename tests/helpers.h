@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test shapes with exact counts, and helpers shared by the suites.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Shared helpers for the Draco / glTF / simple-format tests: generated shapes, the
 // shared models, temporary directories and the external checkers (draco_decoder,
 // node + npm draco3d / gltf-validator from tools/checks/node).

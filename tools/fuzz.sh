@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Builds the libFuzzer targets (clang, ASan+UBSan) and runs each for a fixed time,
 # two at a time; fails on any finding. Seeds are made from fixtures/ and from the
 # bundled example converted to every format. Crashes go to build/fuzz/findings/.

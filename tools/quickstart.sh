@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs the dependencies, builds meshpost, and refines the bundled example,
 # printing what it did. Usage: tools/quickstart.sh
 set -euo pipefail

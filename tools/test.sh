@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The test command: builds the release preset (if needed) and runs the whole suite
 # with ctest. Usage: tools/test.sh [release|asan] [extra ctest args]
 set -euo pipefail

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost — the file formats meshpost reads and writes (io.h detects and names them;
 // scene.h records which one a scene and its verbatim source text came from).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost — reading and writing scenes.
 //
 // Format is detected from content first (gzip and Draco magic bytes, "#VRML",

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost — the indexed triangle mesh.
 //
 // Flat arrays with 32-bit indices: positions, three vertex indices per triangle

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost — umbrella header: the core library (meshpost::meshpost). The paper
 // experiment's tooling (render, simplify, the OpenMesh bridge) is in
 // meshpost/experiment/ and the meshpost::experiment target, not included here.

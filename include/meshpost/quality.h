@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost — surface distance between two meshes (Hausdorff, mean, RMS, normal
 // deviation), the measure of what refinement and compression cost.
 //

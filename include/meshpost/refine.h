@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost — adaptive modified-butterfly refinement (Cheang, Dong, Li, Kuo 2000).
 //
 // Positions follow SPEC.md §2 (modified butterfly, Zorin-Schröder-Sweldens 1996),

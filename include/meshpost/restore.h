@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost — undoing position quantization (issue 24).
 //
 // A decoded quantized position is exact up to half a quantization step per axis:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost — errors, diagnostics and Result<T>.
 //
 // No exception crosses the public API for anything an input can cause: failures

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost — a scene: shapes (meshes with a material), nodes with transforms,
 // materials and textures. Readers fill it, the refiner replaces the meshes,
 // writers emit it. What a format needs beyond this is kept in `extras` or in a

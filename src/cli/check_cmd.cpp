@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `meshpost quality-check INPUT REFINED`: how refinement treated a scene given as
 // is (quality.h, check_hard_surface; issue 19 criteria 4 and 5), as text or JSON.
 #include <cstdio>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `meshpost compare A B`: surface distance between two files of any readable
 // format (quality.h), as a text summary or JSON.
 #include <cstdio>

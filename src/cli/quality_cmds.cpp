@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Registration of the quality subcommands (compare, render, roundtrip, quality-check)
 // with CLI11.
 #include "cli/quality_cmds.h"

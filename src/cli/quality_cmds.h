@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The quality subcommands of the meshpost tool: compare, render, roundtrip,
 // quality-check.
 // cli.cpp registers them with add_quality_commands() and, after parsing, hands

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `meshpost render IN... -o out.png`: one shaded panel per input, side by side,
 // all framed by the first input's bounding sphere (the same camera), each with an
 // optional label, optionally with wireframe.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `meshpost roundtrip ORIGINAL`: the experiment of the paper (Cheang et al. 2000,
 // Table 1), end to end — simplify, Draco-compress and decode, refine uniformly and
 // adaptively (with and without tension), compare every result with the original —

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Atomic output: write to a temporary file in the target's directory, fsync,
 // rename over the target. On any failure the temporary is removed and an
 // existing target is left untouched.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: which value of an attribute channel a face corner uses, for every
 // Binding (mesh.h), in one place.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Scene -> one mesh: the one flattener, for the single-mesh writers and for compare
 // (issue 23: two flatteners with different rules made a mirrored copy inside out).
 #include <string>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Transparent huge pages for the refiner's large tables (Linux).
 //
 // A level of a 1M-face mesh touches some 200 MB of fresh memory at scattered

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: the one home of meshpost's small linear algebra (issue 23, review §2.3).
 // Vec3d for double-precision geometry (accumulate in double, store float: STYLE
 // §4.4.9), Mat4 for node transforms (column-major, as Transform::to_matrix and glTF),

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Mesh utilities: validation, degenerate-face removal, normals.
 #include "meshpost/mesh.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The scene graph's walks, iterative (explicit stacks), each in one place. See scene_graph.h.
 #include "core/scene_graph.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: the one set of walks over a Scene's node graph (issue 23, review §2.3).
 // read_scene runs check_graph once after every reader, write_scene and compare at
 // their top, so the walks below need not defend themselves against bad indices or

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: a little-endian byte format for passing results between the processes
 // of one meshpost build (the decoder child of io/decode_guard, the CLI's batch
 // worker processes). Both ends are the same binary, so plain structs of numbers

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Batch parallelism in processes, not threads. Every file's decode may fork a
 // decoder child (io/decode_guard.h); forking from a process whose other threads
 // are allocating can leave the child blocked on an allocator lock for good (gcc

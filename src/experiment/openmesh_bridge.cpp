@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The only library translation unit that includes OpenMesh.
 #include "meshpost/experiment/openmesh_bridge.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Software rasterizer and PNG encoder (see render.h).
 //
 // Half-space (edge function) rasterization of each triangle over its pixel

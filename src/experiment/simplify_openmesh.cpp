@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // simplify(): OpenMesh's quadric decimater behind meshpost's API (simplify.h).
 // Named *openmesh* so that it gets OpenMesh's warning suppressions (src/CMakeLists.txt).
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A 5x7 pixel font for picture labels (render.h: draw_text, text_size,
 // with_caption). The glyphs are the classic 5x7 dot-matrix shapes, one byte per
 // row, bit 4 the leftmost column; lower case is drawn as upper case.

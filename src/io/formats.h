@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: the per-format readers and writers behind read_scene/write_scene.
 // One file per format and direction (src/io/<format>_reader.cpp, _writer.cpp).
 #pragma once

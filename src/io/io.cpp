@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // read_scene / write_scene: format detection (content first, extension second),
 // the gzip layer, dispatch to the per-format readers and writers, atomic output.
 #include "meshpost/io.h"

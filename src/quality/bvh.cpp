@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // AABB tree for closest-point queries. See bvh.h.
 #include "quality/bvh.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // An axis-aligned bounding-box tree over the triangles of a mesh, for exact
 // closest-point queries (surface distance, quality/metrics.cpp).
 //

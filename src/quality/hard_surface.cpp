@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // How refinement treats hard-surface content given as is (quality.h,
 // check_hard_surface; issue 19 criteria 4 and 5): part boxes, hard edges,
 // texture sliding and the flatness of flat faces, measured part by part.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Surface distance by dense sampling and exact closest points (see quality.h).
 //
 // Sampling is deterministic and independent of the thread count: the N area

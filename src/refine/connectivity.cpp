@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Linear-time connectivity: CSR lists of half-edges per vertex pair each
 // half-edge with its opposite and give each vertex its fan.
 #include "refine/connectivity.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Corner-table connectivity of a triangle mesh, built in linear time.
 //
 // Half-edge h is corner h = 3f + k: it runs from indices[h] to indices[next(h)].

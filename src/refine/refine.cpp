@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The refinement driver: per level, connectivity -> flatness marks (SPEC §3) ->
 // neighbour dilation (paper §4.1) -> edge points (SPEC §2, §4) -> 1→2/1→3/1→4
 // splits (paper Fig. 2) -> attributes on their own connectivity (SPEC §5).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Scene-level refinement: shapes are independent, so they run in parallel; each
 // result lands in its own slot, so the output is the same for any thread count.
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Undoing position quantization: low-pass filtering inside the cells.
 //
 // This work is based on:

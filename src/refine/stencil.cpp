@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Edge-point rules. SPEC.md §2 (rules 1-4 and fallbacks) and §4 (tension).
 #include "refine/stencil.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Modified butterfly edge points (SPEC §2) with the tension factor (SPEC §4).
 //
 // This work is based on:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Tangent regeneration (Lengyel 2001). See tangents.h.
 #include "refine/tangents.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Tangent frames regenerated from refined geometry (glTF TANGENT: xyz unit, w = ±1).
 //
 // This work is based on:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one scene-graph home (src/core/scene_graph, flatten in scene.h, core/math.h):
 // mirroring, shapes no node reaches, cycles and DEF/USE doubling chains, each run
 // through flatten and compare, and the file-level mirror case (issue 23).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Typed scene fields (issue 23, review §2.6): NodeKind and the type names it stands
 // for, Verbatim, Scene::source_format.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // weld_vertices (ROBUSTNESS.md T8: no silent weld, an optional --weld EPS).
 #include <gtest/gtest.h>
 

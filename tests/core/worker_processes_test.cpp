@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The batch worker pool (core/worker_processes.h): every task runs once, in a
 // worker process; a dying worker costs only its task; decoder forks inside the
 // workers are safe even in sanitizer builds.

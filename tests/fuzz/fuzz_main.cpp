@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One libFuzzer harness, compiled once per target (MESHPOST_FUZZ_TARGET_<name>).
 // Decoder targets: read_scene on the bytes with the format forced; after a
 // successful parse, check every mesh's invariants, refine one level with small

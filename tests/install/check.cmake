@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # ctest Install.ConsumerBuildsAgainstThePackage: `cmake --install` this build into a
 # fresh prefix, check that the CLI landed in bin/, then configure and build
 # tests/install against find_package(meshpost) there and run it on a fixture.

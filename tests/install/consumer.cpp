@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Reads a file, refines it (uniform, two levels) and writes a GLB, through the installed
 // public headers only. Prints "faces <before> <after>".
 #include <cstdio>

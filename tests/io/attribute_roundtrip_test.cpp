@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue #7: attribute channels survive every writer. Each format that can hold a
 // channel must give back the same number of channels, the same kinds and, corner
 // by corner, the same values (within quantisation for Draco and OBJ's 6 decimals);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The bad-input catalogue as data (issue #8, ROBUSTNESS.md): every file in
 // fixtures/bad/ has a row in fixtures/bad/CATALOGUE.tsv saying which class it is
 // and what meshpost must do with it. Each row is checked twice:

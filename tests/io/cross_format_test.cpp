@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Across formats: VRML/X3D scenes refined to glTF pass the Khronos validator, and
 // glTF scenes refined to VRML/X3D are read by tovrmlx3d without a warning.
 #include <gtest/gtest.h>

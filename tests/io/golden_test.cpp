@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Golden outputs: every small fixture of our own (fixtures/wrl, fixtures/x3d,
 // fixtures/examples) converted into every output format, and refined with the default
 // options and with plain uniform MBS, compared byte for byte with fixtures/golden/.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Robustness (issue #8): the fuzz findings replayed as regressions, the Draco
 // decode budget (ROBUSTNESS.md D3), Draco's OBJ decoder guarded against bad face
 // indices, and what an empty scene becomes in glTF.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue #7: refining a textured glTF sample keeps its texture mapping. Every
 // output triangle's texture coordinates must come from one input face: an old
 // corner keeps that face's UV, a new corner has the midpoint of two of its UVs

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // External check: compare() agrees with MeshLab's "Hausdorff Distance" filter
 // (meshlabserver 2020.09 under xvfb-run, through tools/checks/meshlab/meshlab-hausdorff.sh) to
 // within 1 % on the same pairs. Skipped, with the install command, when

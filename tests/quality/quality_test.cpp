@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // compare(): surface distances on pairs with known answers.
 #include "meshpost/quality.h"
 

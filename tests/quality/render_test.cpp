@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // render() and the PNG encoder: right size, decodable, not all background.
 #include "meshpost/experiment/render.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // simplify() and `meshpost roundtrip` / `meshpost compare` end to end.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The measuring instrument of issue 19: check_hard_surface() on generated shapes,
 // `meshpost quality-check`, and the quick part of tools/quality/suite.sh with its
 // "no harm" criterion (criterion 1) for the default `meshpost refine`.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue #7: butterfly-weighted texture coordinates and colours inside a chart,
 // linear at seams; tangents regenerated from the refined geometry.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // build_connectivity() takes a per-vertex path for meshes without degenerate faces,
 // creases or high-degree vertices; it must give exactly what the general path
 // (each edge searched from both endpoints' lists) gives, field by field, edge ids

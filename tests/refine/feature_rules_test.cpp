@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The default rules (RefineRules::Features, docs/algorithm.md): creases, corners,
 // bounded offsets, split normals; each test also shows what the paper's rules do.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue 19's "no harm" on a small part of the quality suite: refined with the
 // defaults, a decoded mesh is at most 1.05x (Hausdorff) and 1.02x (RMS) as far
 // from the original as the decoded mesh itself; hard-surface content refined as

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OpenMesh's ModifiedButterflyT as the oracle for uniform refinement of closed
 // meshes (SPEC §6): every vertex matches to 1e-5 of the bounding-box diagonal.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SPEC §6 properties of the refiner, on the generated shape catalogue.
 #include "meshpost/refine.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // restore() (issue 24): vertices never leave their quantization cells (checked in
 // the integer grid), a quantized sphere comes back closer to the true sphere, and a
 // mesh without quantization information is left alone. The Draco reader's grid is

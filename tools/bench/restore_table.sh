@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # The restore table of docs/restore.md (issue 24): for each Draco-encoded model,
 # RMS distance (% of the original's bounding-box diagonal) and mean normal
 # deviation (degrees) against the original, for the decoded mesh, restored only

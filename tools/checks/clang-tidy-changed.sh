@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # clang-tidy (.clang-tidy) on the C++ sources a change touches, for CI and before a
 # push: the .cpp files added or modified since BASE, plus the .cpp files beside any
 # changed .h (same folder and stem). Needs a configured build with

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The quality suite of issue 19: every model of tools/quality/suite.txt simplified
 # by `meshpost roundtrip` at its ratios and Draco-coded at its qps (plus the Draco
 # files as they are), each decoded mesh refined by `meshpost refine` three ways

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost <-> OpenMesh bridge for OpenMesh users. This is the one public header
 // that includes a third-party library; include it only where OpenMesh is wanted.
 // Implemented in one translation unit (src/experiment/openmesh_bridge.cpp), in the

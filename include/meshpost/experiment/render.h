@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost — pictures of meshes without a GPU or a display: a small software
 // rasterizer (orthographic camera, z-buffer, smooth or flat shading with a key
 // light, optional wireframe overlay), a small bitmap font for labels, and a PNG

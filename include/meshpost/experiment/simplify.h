@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // meshpost — mesh simplification to a target face count (the "encoder side" of
 // the round-trip experiment: a low-resolution mesh that the refiner enlarges).
 #pragma once

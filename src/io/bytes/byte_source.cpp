@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Chunked byte sources: fd/file, memory, streaming gzip (ROBUSTNESS.md Z1-Z8:
 // the inflate cap is checked as bytes are produced; truncation, corrupt data and
 // trailing garbage are errors with the byte offset in the compressed input).

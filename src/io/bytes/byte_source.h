@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Byte sources for the streaming readers: a file descriptor (file, pipe, stdin),
 // memory, and zlib's streaming inflate over another source. A source hands out
 // bytes in chunks into the caller's buffer, so a reader's memory is bounded by

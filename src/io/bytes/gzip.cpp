@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The gzip layer (.wrz, .wrl.gz, .x3dz, .x3dv.gz): zlib inflate of every member,
 // capped while streaming (ISIZE is never trusted), truncation and trailing garbage
 // are errors (ROBUSTNESS.md Z1-Z8).

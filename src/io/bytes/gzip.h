@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Writing the gzip layer (.wrz, .wrl.gz, .x3dz, .x3dvz, .x3dv.gz): reading it is in
 // byte_source.h (gzip_source) and io/formats.h (gunzip).
 #pragma once

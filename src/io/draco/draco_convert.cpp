@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // draco::Mesh <-> meshpost::Mesh. See draco_convert.h for the model.
 #include "io/draco/draco_convert.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: draco::Mesh <-> meshpost::Mesh, shared by the .drc, glTF and simple
 // mesh (OBJ/PLY/STL) adapters.
 //

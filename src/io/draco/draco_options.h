@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: WriteOptions' Draco settings, shared by the .drc and glTF writers.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: the fixed Draco bitstream header and, where the layout is simple, the
 // declared element counts -- read before decoding so that a file declaring
 // billions of faces fails on the limits instead of in an allocation

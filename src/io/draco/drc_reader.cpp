@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Raw Draco (.drc) input through draco::Decoder. Header and declared counts are
 // checked first (drc_header.h); Draco's own messages are wrapped with the file name.
 #include <draco/compression/decode.h>

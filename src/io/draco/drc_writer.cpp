@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Raw Draco (.drc) output through draco::Encoder: quantization bits per attribute
 // from WriteOptions, speed = 10 - compression level (Draco's own tools' rule).
 #include <draco/compression/encode.h>

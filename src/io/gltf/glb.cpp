@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // GLB container framing (glTF 2.0 spec, section "Binary glTF Layout").
 #include "io/gltf/glb.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: the GLB container (12-byte header, JSON chunk, optional BIN chunk),
 // read with overflow-safe checks (ROBUSTNESS G1/G2) and written with 4-byte
 // chunk padding (JSON padded with spaces, BIN with zeros).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Plain glTF triangle primitives read from their accessors; see gltf_direct.h.
 //
 // What Draco 1.5.5's GltfDecoder does to a plain primitive in scene mode, and so

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: plain glTF triangle primitives read straight from their accessors
 // (src/io/gltf_direct.cpp).
 //

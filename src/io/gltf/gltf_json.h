@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: small readers of glTF JSON fields, shared by the glTF reader
 // (gltf_reader.cpp) and its direct accessor path (gltf_direct.cpp).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glTF 2.0 / GLB input (plain and KHR_draco_mesh_compression) through Draco's
 // glTF support (draco::ReadSceneFromFile -> GltfDecoder, scene API; tinygltf
 // inside). GltfDecoder itself is not used here: its inline destructor would be

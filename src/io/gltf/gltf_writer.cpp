@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glTF 2.0 / GLB output (plain or KHR_draco_mesh_compression) through
 // draco::GltfEncoder and a draco::Scene built from the meshpost scene. The GLB it
 // produces is then finished with nlohmann_json: asset.generator from

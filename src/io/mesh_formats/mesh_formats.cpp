@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OBJ, PLY, STL through Draco's decoders/encoders; OFF through OpenMesh
 // (off_openmesh.cpp). No hand-written parsers: these adapters convert only.
 #include <draco/core/decoder_buffer.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OFF via OpenMesh::IO (read into a PolyMesh, fan-triangulate; write from a PolyMesh).
 #include "io/mesh_formats/off_openmesh.h"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: OFF (and ASCII STL, which Draco cannot read) through OpenMesh's
 // readers and writer (the only io TU with OpenMesh).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "io/sandbox/decode_guard.h"
 
 #include <sys/mman.h>

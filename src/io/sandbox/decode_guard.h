@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: runs a decoder we cannot trust with our limits (Debian's Draco 1.5.5,
 // draco #1169: a 62-byte .drc makes its sequential decoder allocate 4.5 GB) in a
 // forked child process with a memory and CPU budget (ROBUSTNESS.md D3). The child

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // IndexedFaceSet -> Mesh (VRML97 6.23, X3D 13.3.6). Faces are listed in
 // coordIndex separated by -1; a missing final -1 is valid; `ccw FALSE` faces are
 // reversed here so every face is counter-clockwise inside meshpost.

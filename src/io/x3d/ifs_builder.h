@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // IndexedFaceSet fields -> Mesh, shared by the classic (VRML97 / X3D classic) and
 // the X3D XML readers: -1 splitting, ccw FALSE reversal, polygon triangulation
 // (fan when convex, ear clipping otherwise), and the VRML attribute bindings mapped

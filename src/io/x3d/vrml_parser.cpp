@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // VRML97 (ISO/IEC 14772-1) and X3D classic encoding (ISO/IEC 19776-2) reader.
 // Recursive descent over the tokenizer, with a nesting limit
 // (Limits::max_depth) so no input can overflow the stack.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // VRML97 ("#VRML V2.0 utf8") and X3D classic ("#X3D V3.x utf8") parser.
 //
 // Interprets the grouping nodes, Shape, Appearance, Material, ImageTexture,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Passthrough nodes between the classic and XML encodings (X3D 19776-1 and -2:
 // same nodes and fields, different syntax). See vrml_passthrough.h for the limits.
 #include "io/x3d/vrml_passthrough.h"

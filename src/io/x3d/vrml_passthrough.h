@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Conversion of passthrough nodes (Viewpoint, lights, Background, sensors,
 // interpolators, ROUTE, ...) between the classic and the XML encodings, so that a
 // .wrl -> .x3d conversion keeps them. Without the X3D field types the mapping

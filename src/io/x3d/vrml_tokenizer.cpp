@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // VRML97 / X3D classic tokenizer (VRML97 ISO/IEC 14772-1 Annex A lexical rules).
 #include "io/x3d/vrml_tokenizer.h"
 

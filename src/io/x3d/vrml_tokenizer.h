@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Tokens of the VRML97 / X3D classic encoding, with line:column and byte offsets.
 //
 // White space includes commas; '#' starts a comment to the end of the line.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // VRML97, X3D classic and X3D XML writers. The scene is re-emitted with its
 // hierarchy, DEF names (DEF/USE for shared shapes, nodes, materials, textures),
 // Transforms, an Appearance and a Material on every Shape (a shape without a

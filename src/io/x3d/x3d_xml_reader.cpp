@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // X3D XML encoding reader (ISO/IEC 19776-1) via pugixml. The same nodes as the
 // classic reader, and the same IFS builder. The DOCTYPE is accepted and never
 // fetched; entity declarations are rejected (ROBUSTNESS.md X1/X2). The document

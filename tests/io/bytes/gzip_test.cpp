@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The gzip layer seen through read_scene: .wrz / .wrl.gz / .x3d.gz / .x3dv.gz.
 #include <gtest/gtest.h>
 

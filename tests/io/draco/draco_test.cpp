@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Raw Draco (.drc) input and output, checked against Debian's draco_decoder and
 // npm draco3d as independent decoders.
 #include <draco/mesh/mesh.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // three.js's VRMLLoader (an independent VRML97 parser, npm `three` installed by
 // tools/setup.sh) reads our refined VRML output with the face counts we wrote.
 // (Its parser has no PROTO support, so fixtures with PROTOs are left out.)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Plain glTF primitives read straight from their accessors (src/io/gltf_direct.cpp)
 // must give exactly the meshes Draco's own glTF decoder gives. The oracle is the
 // same file with every primitive carrying an extension the direct path does not

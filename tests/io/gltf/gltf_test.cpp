@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // glTF 2.0 / GLB input and output, with KHR_draco_mesh_compression; output checked
 // by the Khronos glTF-Validator and npm draco3d.
 #include <draco/mesh/mesh.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // OBJ / PLY / OFF / STL readers and writers (Draco's and OpenMesh's codecs) and the
 // draco::Mesh <-> meshpost::Mesh conversion.
 #include <draco/attributes/point_attribute.h>

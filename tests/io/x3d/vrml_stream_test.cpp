@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The streaming VRML97 / X3D classic reader: shapes handed on before the end of
 // the input, streamed == in memory for any window and chunk size, gzip, stdin and
 // pipes, error locations mid-stream, and memory bounded by the window.

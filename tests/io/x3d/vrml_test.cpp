@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // VRML97 / X3D classic: tokenizer, parser, writer, round trips, external check.
 #include <gtest/gtest.h>
 #include <pthread.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Helpers shared by vrml_test.cpp, x3d_test.cpp, gzip_test.cpp and vrml_stream_test.cpp.
 #pragma once
 

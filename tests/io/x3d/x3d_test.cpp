@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // X3D XML reader (pugixml) and the XML writer.
 #include <gtest/gtest.h>
 #include <pthread.h>

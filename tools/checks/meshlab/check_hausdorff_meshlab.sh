@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Cross-check `meshpost compare` against MeshLab's Hausdorff filter on one pair of files.
 #
 #   tools/checks/meshlab/check_hausdorff_meshlab.sh A B [SAMPLES]

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Symmetric Hausdorff / mean / RMS surface distance between two meshes with MeshLab 2020.09's
 # meshlabserver (Debian: apt-get install meshlab xvfb xauth). Inputs: any format MeshLab reads
 # (.ply .obj .off .stl .wrl .x3d ...; NOT .gltf/.glb/.drc). Needs a GL context -> runs under xvfb-run.

@@ -1,4 +1,5 @@
 #!/usr/bin/env node
+// SPDX-License-Identifier: Apache-2.0
 // meshpost's independent Draco check: decode a .drc with Google's npm draco3d (WASM)
 // and print a JSON summary {geometry, points, faces, attributes, bboxMin, bboxMax}.
 // Usage (cwd = tools/checks/node so that draco3d resolves): node draco-decode.mjs FILE.drc

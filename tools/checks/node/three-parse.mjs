@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Parses a VRML97 file with three.js's VRMLLoader in plain Node and prints
 // {"meshes", "triangles", "vertices", "bboxMin", "bboxMax"} as JSON.
 // Run from tools/checks/node (modules resolve from the working directory):

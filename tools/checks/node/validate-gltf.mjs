@@ -1,4 +1,5 @@
 #!/usr/bin/env node
+// SPDX-License-Identifier: Apache-2.0
 // meshpost's glTF check: validate one .gltf/.glb with the Khronos glTF-Validator
 // (npm gltf-validator) and print a one-line JSON summary
 //   {file, errors, warnings, infos, hints, generator, extensionsUsed, triangles, vertices, messages}

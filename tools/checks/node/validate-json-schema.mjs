@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Validates a JSON file against a JSON Schema (draft 2020-12) with Ajv.
 // Usage (from tools/checks/node so modules resolve): node validate-json-schema.mjs SCHEMA.json DATA.json
 // Exit 0 valid, 1 invalid (errors on stderr), 2 usage/IO.
