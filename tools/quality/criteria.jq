@@ -14,6 +14,7 @@ def crit(c):
         hausdorff_vs_decoded: ratio($f.hausdorff_rel; $d.hausdorff_rel),
         no_harm: no_harm($f; $d),
         normals_better: ($f.normal_mean_deg < $d.normal_mean_deg),
+        normals_equal: (($f.normal_mean_deg - $d.normal_mean_deg) | fabs < 1e-6),
         uniform_rms_gain_share: (if $u != null and $u.rms_rel < $d.rms_rel
             then (($d.rms_rel - $f.rms_rel) / ($d.rms_rel - $u.rms_rel)) else null end),
         uniform_face_share: (if $u != null then ($f.faces / $u.faces) else null end),
@@ -39,14 +40,15 @@ def hard_crit(h):
 (map(select(.kind != "hard")) | map(crit(.))) as $cases |
 (map(select(.kind == "hard")) | map(. + {criteria: hard_crit(.default),
                                          paper_criteria: hard_crit(.paper)})) as $hard |
-{date: $date, binary: $binary, version: $version, paper_flags: $paper,
+{date: $date, binary: $binary, tools: ($ARGS.named.tools // $binary), version: $version, paper_flags: $paper,
  uniform_flags: $uniform, jobs: $jobs, samples: $samples, wall_seconds: ($wall | tonumber),
  missing_models: ($missing | split(" ") | map(select(length > 0))),
  summary: {
     cases: ($cases | length),
     failed: ([$cases[], $hard[]] | map(select(.status != "ok")) | length),
     no_harm_violations: ($cases | map(select(.criteria != null and (.criteria.no_harm | not))) | map(.id)),
-    normals_not_better: ($cases | map(select(.criteria != null and (.criteria.normals_better | not))) | map(.id)),
+    normals_not_better: ($cases | map(select(.criteria != null and (.criteria.normals_better | not) and (.criteria.normals_equal | not))) | map(.id)),
+    normals_equal: ($cases | map(select(.criteria != null and .criteria.normals_equal)) | map(.id)),
     saving_missed: ($cases | map(select(.criteria != null and .criteria.saving == false)) | map(.id)),
     saving_cases: ($cases | map(select(.criteria != null and .criteria.saving != null)) | length),
     paper_no_harm_violations: ($cases | map(select(.criteria != null and .criteria.paper_no_harm == false)) | length),

@@ -18,8 +18,14 @@
 #   --samples N     compare samples per direction (default 200000; --quick 20000)
 #   --no-images     no pictures
 #   --models DIR    the shared models (default: ../shared/models beside the repo)
+#   --reuse DIR     take each case's decoded mesh from an earlier run's DIR/cases/ID/
+#                   when it is there (the same simplification and Draco bytes; saves
+#                   the simplification time)
 # environment:
-#   MESHPOST        the binary (default build/release/src/meshpost)
+#   MESHPOST        the binary under test: every `refine` (default build/release/src/meshpost)
+#   MESHPOST_TOOLS  the binary of the instrument: roundtrip, compare, render,
+#                   quality-check (default: $MESHPOST). Lets another branch's refiner
+#                   be measured with this branch's instrument.
 #   PAPER_FLAGS     refine flags of the paper's rules (default: --paper if the
 #                   binary has it, else none: today's default is the paper's rules)
 #   UNIFORM_FLAGS   refine flags of plain MBS (default: --uniform --no-tension)
@@ -30,6 +36,7 @@ set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../.." && pwd)
 MESHPOST=${MESHPOST:-$repo/build/release/src/meshpost}
+TOOLS=${MESHPOST_TOOLS:-$MESHPOST}
 UNIFORM_FLAGS=${UNIFORM_FLAGS:---uniform --no-tension}
 
 # --- one case (run by xargs in parallel): __case OUTDIR LINE_NUMBER -------------------
@@ -70,13 +77,13 @@ if [[ ${1:-} == __case ]]; then
         for v in paper default; do
             if [[ $v == paper ]]; then flags=("${paper_flags[@]}"); else flags=(); fi
             run "$v" - "$MESHPOST" refine "$src" -o "$d/$v.glb" "${flags[@]}" || continue
-            run "check_$v" "$d/$v.json" "$MESHPOST" quality-check "$src" "$d/$v.glb" --json \
+            run "check_$v" "$d/$v.json" "$TOOLS" quality-check "$src" "$d/$v.glb" --json \
                 --samples "$samples" --uv-samples "$samples" || rm -f "$d/$v.json"
         done
         picture=""
         if [[ $images == 1 && -f $d/paper.glb && -f $d/default.glb ]]; then
             picture=pictures/$id.png
-            run render - "$MESHPOST" render "$src" "$d/paper.glb" "$d/default.glb" \
+            run render - "$TOOLS" render "$src" "$d/paper.glb" "$d/default.glb" \
                 -o "$out/$picture" --size 600x600 --view "$view" --label input \
                 --label "paper adaptive" --label default --title "$id (as is)" || picture=""
         fi
@@ -93,8 +100,15 @@ if [[ ${1:-} == __case ]]; then
     fi
     if [[ $kind == rt ]]; then
         dec=$d/decoded.drc
-        run decode - "$MESHPOST" roundtrip "$orig" --ratio "$ratio" --qp "$qp" --decoded "$dec" \
-            --decode-only || true
+        reuse=$(cat "$out/reuse" 2>/dev/null || true)
+        if [[ -n $reuse && -f $reuse/cases/$id/decoded.drc ]]; then
+            echo "decoded mesh from $reuse/cases/$id/decoded.drc" >>"$log"
+            cp "$reuse/cases/$id/decoded.drc" "$dec"
+            seconds[decode]=0
+        else
+            run decode - "$TOOLS" roundtrip "$orig" --ratio "$ratio" --qp "$qp" --decoded "$dec" \
+                --decode-only || true
+        fi
     else
         dec=$src
         seconds[decode]=0
@@ -108,10 +122,14 @@ if [[ ${1:-} == __case ]]; then
         f=$d/$v.glb
         [[ $v == decoded ]] && f=$dec
         [[ -f $f ]] || continue
-        run "compare_$v" "$d/$v.json" "$MESHPOST" compare "$orig" "$f" --json \
+        run "compare_$v" "$d/$v.json" "$TOOLS" compare "$orig" "$f" --json \
             --samples "$samples" -j 1 || rm -f "$d/$v.json"
     done
     picture=""
+    # Smooth scans shaded smooth everywhere; sharp content with a 40 degree crease
+    # angle, so that a box is drawn as a box.
+    crease=40
+    [[ $class == smooth ]] && crease=180
     if [[ $images == 1 && -f $d/default.json && -f $d/uniform.json && -f $d/paper.json ]]; then
         labels=()
         for v in decoded uniform paper default; do
@@ -123,8 +141,8 @@ if [[ ${1:-} == __case ]]; then
                 "$d/$v.json")")
         done
         picture=pictures/$id.png
-        run render - "$MESHPOST" render "$orig" "$dec" "$d/uniform.glb" "$d/paper.glb" \
-            "$d/default.glb" -o "$out/$picture" --size 600x600 --view "$view" \
+        run render - "$TOOLS" render "$orig" "$dec" "$d/uniform.glb" "$d/paper.glb" \
+            "$d/default.glb" -o "$out/$picture" --size 600x600 --view "$view" --crease-angle "$crease" \
             --label $'original\n'"$(jq -r '.a.faces' "$d/decoded.json") faces"$'\n ' \
             "${labels[@]}" --title "$id" || picture=""
     fi
@@ -165,6 +183,7 @@ quick=0
 only=""
 samples=""
 images=1
+reuse=""
 models="$repo/../shared/models"
 out=""
 while [[ $# -gt 0 ]]; do
@@ -176,6 +195,7 @@ while [[ $# -gt 0 ]]; do
     --samples) samples=$2; shift 2 ;;
     --no-images) images=0; shift ;;
     --models) models=$2; shift 2 ;;
+    --reuse) reuse=$(cd "$2" && pwd); shift 2 ;;
     -h | --help) sed -n '2,30p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     -*) echo "suite.sh: unknown option $1" >&2; exit 2 ;;
     *) [[ -z $out ]] || { echo "suite.sh: one OUTDIR only" >&2; exit 2; }; out=$1; shift ;;
@@ -183,17 +203,25 @@ while [[ $# -gt 0 ]]; do
 done
 [[ -n $out ]] || { echo "usage: suite.sh [-j N] [--quick] [--only REGEX] OUTDIR" >&2; exit 2; }
 [[ -x $MESHPOST ]] || { echo "suite.sh: no meshpost binary at $MESHPOST (set MESHPOST)" >&2; exit 2; }
+[[ -x $TOOLS ]] || { echo "suite.sh: no meshpost binary at $TOOLS (MESHPOST_TOOLS)" >&2; exit 2; }
+"$TOOLS" quality-check --help >/dev/null 2>&1 ||
+    { echo "suite.sh: $TOOLS has no quality-check: set MESHPOST_TOOLS to a binary of this branch" >&2; exit 2; }
 [[ -d $models ]] || { echo "suite.sh: no models directory $models (--models DIR)" >&2; exit 2; }
 command -v jq >/dev/null || { echo "suite.sh: needs jq" >&2; exit 2; }
 [[ -n $samples ]] || samples=$([[ $quick == 1 ]] && echo 20000 || echo 200000)
 if [[ -z ${PAPER_FLAGS+x} ]]; then
-    if "$MESHPOST" refine --help 2>/dev/null | grep -q -- '--paper'; then PAPER_FLAGS=--paper; else PAPER_FLAGS=""; fi
+    # Captured, not piped into grep -q: with pipefail the help writer's SIGPIPE would
+    # fail the test. tr: the help holds raw NUL bytes (CLI11's rendering of the
+    # --attr-interp enum).
+    refine_help=$("$MESHPOST" refine --help 2>/dev/null | tr -d '\000' || true)
+    if [[ $refine_help == *--paper* ]]; then PAPER_FLAGS=--paper; else PAPER_FLAGS=""; fi
 fi
 mkdir -p "$out/cases" "$out/pictures"
 out=$(cd "$out" && pwd)
 echo "$samples" >"$out/samples"
 echo "$images" >"$out/images"
 echo "$PAPER_FLAGS" >"$out/paper_flags"
+echo "$reuse" >"$out/reuse"
 
 # Expand suite.txt into cases.tsv: id|kind|name|class|original|source|ratio|qp|view.
 missing=()
@@ -233,7 +261,7 @@ if [[ -n $only ]]; then
 fi
 n=$(wc -l <"$out/cases.tsv")
 [[ $n -gt 0 ]] || { echo "suite.sh: no case selected" >&2; exit 2; }
-echo "meshpost quality suite: $n cases, $jobs in parallel, $MESHPOST" >&2
+echo "meshpost quality suite: $n cases, $jobs in parallel, refine by $MESHPOST, measured by $TOOLS" >&2
 [[ ${#missing[@]} -eq 0 ]] || echo "meshpost quality suite: missing models: ${missing[*]}" >&2
 
 t0=$(date +%s.%N)
@@ -244,13 +272,13 @@ wall=$(echo "$(date +%s.%N) - $t0" | bc)
 # --- the table ------------------------------------------------------------------------
 cut -d"|" -f1 "$out/cases.tsv" | while read -r id; do
     if [[ -f $out/cases/$id/case.json ]]; then cat "$out/cases/$id/case.json"; fi
-done | jq -s --arg wall "$wall" --arg binary "$MESHPOST" --arg paper "$PAPER_FLAGS" \
+done | jq -s --arg wall "$wall" --arg binary "$MESHPOST" --arg tools "$TOOLS" --arg paper "$PAPER_FLAGS" \
     --arg uniform "$UNIFORM_FLAGS" --arg date "$(date -u +%Y-%m-%dT%H:%M:%SZ)" \
     --arg version "$("$MESHPOST" --version 2>/dev/null || echo unknown)" \
     --arg missing "${missing[*]:-}" --argjson jobs "$jobs" --argjson samples "$samples" -f "$here/criteria.jq" >"$out/suite.json"
 
 jq -r -f "$here/table.jq" "$out/suite.json" >"$out/suite.md"
-rm -f "$out/samples" "$out/images" "$out/paper_flags"
+rm -f "$out/samples" "$out/images" "$out/paper_flags" "$out/reuse"
 cat "$out/suite.md"
 echo "meshpost quality suite: wall time ${wall%.*} s; $out/suite.md, $out/suite.json" >&2
 exit $rc
