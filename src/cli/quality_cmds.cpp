@@ -3,7 +3,8 @@
 #include "cli/quality_cmds.h"
 
 #include <CLI/CLI.hpp>
-#include <sstream>
+
+#include "cli/options.h"
 
 namespace meshpost::cli {
 
@@ -17,26 +18,6 @@ struct QualityCommands {
     RenderArgs render_args;
     RoundtripArgs roundtrip_args;
 };
-
-namespace {
-
-std::vector<double> numbers(const std::string& s, char sep, const char* what) {
-    std::vector<double> out;
-    std::stringstream ss(s);
-    std::string item;
-    while (std::getline(ss, item, sep)) {
-        try {
-            std::size_t used = 0;
-            out.push_back(std::stod(item, &used));
-            if (used != item.size()) throw std::invalid_argument(item);
-        } catch (const std::exception&) {
-            throw CLI::ValidationError(what, "'" + item + "' is not a number");
-        }
-    }
-    return out;
-}
-
-}  // namespace
 
 std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
     auto q = std::make_shared<QualityCommands>();
@@ -62,6 +43,7 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
         "--no-vertex-samples", [&c] { c.quality.sample_vertices = false; },
         "Do not add the vertices to the samples");
     q->compare->add_flag("--json", c.json, "JSON output");
+    add_limit_options(*q->compare, c.read.limits);
 
     RenderArgs& r = q->render_args;
     q->render = app.add_subcommand(
@@ -83,7 +65,7 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
         ->add_option_function<std::string>(
             "--view",
             [&r](const std::string& s) {
-                const auto v = numbers(s, ',', "--view");
+                const auto v = parse_number_list(s, ',', "--view");
                 if (v.size() != 3) throw CLI::ValidationError("--view", "expects x,y,z");
                 r.render.view = {v[0], v[1], v[2]};
                 if (std::abs(v[0]) < 1e-9 && std::abs(v[2]) < 1e-9) r.render.up = {0, 0, -1};
@@ -95,7 +77,7 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
         ->add_option_function<std::string>(
             "--size",
             [&r](const std::string& s) {
-                const auto v = numbers(s, 'x', "--size");
+                const auto v = parse_number_list(s, 'x', "--size");
                 if (v.size() != 2 || v[0] < 1 || v[1] < 1 || v[0] > 16384 || v[1] > 16384)
                     throw CLI::ValidationError("--size", "expects WxH, each 1..16384");
                 r.render.width = static_cast<std::uint32_t>(v[0]);
@@ -104,6 +86,8 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
             "Image size")
         ->type_name("WxH")
         ->default_str("800x600");
+
+    add_limit_options(*q->render, r.read.limits);
 
     RoundtripArgs& t = q->roundtrip_args;
     q->roundtrip = app.add_subcommand("roundtrip",
@@ -118,7 +102,9 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
     q->roundtrip
         ->add_option_function<std::string>(
             "-t,--thresholds",
-            [&t](const std::string& s) { t.thresholds = numbers(s, ',', "--thresholds"); },
+            [&t](const std::string& s) {
+                t.thresholds = parse_number_list(s, ',', "--thresholds");
+            },
             "Adaptive flatness thresholds per level")
         ->default_str("0.75,0.85,0.90");
     q->roundtrip->add_option("-l,--levels", t.levels, "Subdivision levels")
@@ -154,13 +140,15 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
         ->add_option_function<std::string>(
             "--view",
             [&t](const std::string& s) {
-                const auto v = numbers(s, ',', "--view");
+                const auto v = parse_number_list(s, ',', "--view");
                 if (v.size() != 3) throw CLI::ValidationError("--view", "expects x,y,z");
                 t.view = {v[0], v[1], v[2]};
             },
             "With --images: direction from the model towards the camera")
         ->type_name("X,Y,Z")
         ->default_str("0,0,1");
+
+    add_limit_options(*q->roundtrip, t.read.limits);
 
     CheckArgs& k = q->check_args;
     q->check = app.add_subcommand(
@@ -188,6 +176,7 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
                      "Compare samples per direction (0 = automatic)")
         ->default_val(0);
     q->check->add_flag("--json", k.json, "JSON output");
+    add_limit_options(*q->check, k.read.limits);
     return q;
 }
 

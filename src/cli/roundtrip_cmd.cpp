@@ -16,8 +16,8 @@
 #include "cli/pipeline.h"
 #include "cli/quality_cmds.h"
 #include "core/atomic_file.h"
+#include "meshpost/experiment/simplify.h"
 #include "meshpost/refine.h"
-#include "meshpost/simplify.h"
 
 namespace meshpost::cli {
 namespace {
@@ -316,7 +316,7 @@ int run_roundtrip(const RoundtripArgs& a) {
         if (!bytes) return fail(bytes.error(), true);
         auto decoded = read_scene(std::span<const std::uint8_t>(*bytes), "simplified.drc");
         if (!decoded) return fail(decoded.error(), false);
-        auto flat = flatten_triangles(decoded->scene);
+        auto flat = flatten(decoded->scene, {.keep_attributes = false});
         if (!flat) return fail(flat.error(), false);
         base = std::move(flat).value();
         if (!a.decoded.empty() && decoded_is_drc)

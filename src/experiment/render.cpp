@@ -9,7 +9,7 @@
 // per-corner normals (smooth, with a crease angle) or face normals (flat), lit by
 // a key light above left of the camera, a fill light at the camera and a
 // Blinn-Phong highlight, so that the faces of a box get three different shades.
-#include "meshpost/render.h"
+#include "meshpost/experiment/render.h"
 
 #include <zlib.h>
 

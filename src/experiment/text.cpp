@@ -4,7 +4,7 @@
 #include <algorithm>
 #include <cstddef>
 
-#include "meshpost/render.h"
+#include "meshpost/experiment/render.h"
 
 namespace meshpost {
 namespace {
