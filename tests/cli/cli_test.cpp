@@ -396,8 +396,10 @@ TEST(Cli, InterruptedBatchStillWritesItsReport) {
 // the knot is quicker than that; writing 6.3M faces is not.
 TEST(Cli, ProgressShowsThePhasesOnATerminal) {
     TempDir d;
-    CliRun r = sh("script -qec \" meshpost refine " + kKnot + " -o " + (d / "k.ply") +
+    // The line first shows after 1 s: OBJ (the slowest writer, seconds for 6.3M faces)
+    // keeps the write phase on screen past that on an idle machine too.
+    CliRun r = sh("script -qec \" meshpost refine " + kKnot + " -o " + (d / "k.obj") +
                   " --uniform --no-tension -l 6\" /dev/null");
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.out.find("writing " + (d / "k.ply")), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("writing " + (d / "k.obj")), std::string::npos) << r.out;
 }

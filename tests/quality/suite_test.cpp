@@ -153,10 +153,9 @@ TEST(QualitySuite, QuickRunMeasuresEveryCase) {
 
 // Criterion 1 of issue 19 for the default `meshpost refine`: on every case, RMS
 // and Hausdorff distance to the original at most 1.02x and 1.05x the decoded
-// mesh's. DISABLED_ because the defaults of main (the paper's rules, 2 levels)
-// fail it on the sharp cases (the cube and Box become pillows, fandisk spikes);
-// it is enabled when the new default rules of issue 19 land.
-TEST(QualitySuite, DISABLED_DefaultRefineDoesNoHarm) {
+// mesh's. The paper's rules (--paper, the old defaults) fail it on the sharp cases
+// (the cube and Box become pillows, fandisk spikes); the feature rules pass it.
+TEST(QualitySuite, DefaultRefineDoesNoHarm) {
     MESHPOST_SKIP_WITHOUT_SUITE_TOOLS();
     test::TempDir dir;
     const json s = run_quick_suite(dir);
