@@ -242,6 +242,17 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
             st.feature_vertices += 1;
         }
     }
+    // The sum of the positions a vertex is smoothed with (see above).
+    auto neighbour_sum = [&](std::size_t v) {
+        V3 sum{};
+        for (std::uint32_t i = first[v]; i < last[v]; ++i) {
+            const V3& u = x[list[v][i]];
+            sum.x += u.x;
+            sum.y += u.y;
+            sum.z += u.z;
+        }
+        return sum;
+    };
 
     // How much of the local roughness quantization explains (a Wiener-like gain):
     // noise alone gives the normal component of the umbrella vector (neighbours'
@@ -263,13 +274,7 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
         for (std::size_t v = 0; v < n; ++v) {
             const std::uint32_t k = last[v] - first[v];
             if (k == 0) continue;
-            V3 sum{};
-            for (std::uint32_t i = first[v]; i < last[v]; ++i) {
-                const V3& u = x[list[v][i]];
-                sum.x += u.x;
-                sum.y += u.y;
-                sum.z += u.z;
-            }
+            const V3 sum = neighbour_sum(v);
             const V3 lap{sum.x / k - x[v].x, sum.y / k - x[v].y, sum.z / k - x[v].z};
             // A vertex on a crease line moves across it in two directions: the whole
             // umbrella vector counts there.
@@ -305,13 +310,7 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
             for (std::size_t v = 0; v < n; ++v) {
                 const std::uint32_t k = last[v] - first[v];
                 if (k == 0) continue;
-                V3 sum{};
-                for (std::uint32_t i = first[v]; i < last[v]; ++i) {
-                    const V3& u = x[list[v][i]];
-                    sum.x += u.x;
-                    sum.y += u.y;
-                    sum.z += u.z;
-                }
+                const V3 sum = neighbour_sum(v);
                 const double inv = inverse[v];
                 delta[v] = {sum.x * inv - x[v].x, sum.y * inv - x[v].y, sum.z * inv - x[v].z};
             }
