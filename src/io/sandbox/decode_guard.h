@@ -2,8 +2,11 @@
 // Internal: runs a decoder we cannot trust with our limits (Debian's Draco 1.5.5,
 // draco #1169: a 62-byte .drc makes its sequential decoder allocate 4.5 GB) in a
 // forked child process with a memory and CPU budget (ROBUSTNESS.md D3). The child
-// passes its result back as bytes through a memfd; a child that runs out of budget
-// or crashes becomes a clean error in the parent.
+// writes its result straight from its arrays into a memfd (shared memory) and says
+// on a pipe when it is complete; the parent maps the memfd and copies the arrays
+// out once, while the child exits. A child that runs out of budget or crashes
+// becomes a clean error in the parent; a result counts only if the child then
+// exits normally.
 //
 // fork() is safe here in a single-threaded process and, with glibc's malloc (which
 // takes its locks around fork), in a threaded one. gcc 12's libasan does not: a
