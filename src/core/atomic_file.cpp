@@ -26,31 +26,78 @@ long long fail_after() {
     return v ? std::atoll(v) : -1;
 }
 
-struct Temp {
-    std::string path;
-    int fd = -1;
-};
-
 // The bytes go to an unnamed O_TMPFILE in the target's directory, which is given
 // a (hidden, temporary) name only once complete: a run killed while writing leaves
 // nothing behind. Where O_TMPFILE is unsupported, a mkstemp file is used instead.
-Result<Temp> write_temp(const PendingFile& f) {
+Result<TempFile> open_temp(const std::filesystem::path& target) {
     const std::filesystem::path dir =
-        f.target.has_parent_path() ? f.target.parent_path() : std::filesystem::path(".");
-    std::string tmpl = (dir / ("." + f.target.filename().string() + ".tmp.XXXXXX")).string();
-    bool unnamed = true;
-    int fd = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0644);
-    if (fd < 0) {
+        target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+    TempFile t;
+    t.path = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
+    t.unnamed = true;
+    t.fd = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0644);
+    if (t.fd < 0) {
         if (errno == ENOENT || errno == ENOTDIR || errno == EACCES || errno == EROFS)
-            return io_error(f.target, "cannot create a file in " + dir.string());
-        unnamed = false;
-        fd = mkstemp(tmpl.data());
-        if (fd < 0) return io_error(f.target, "cannot create a temporary file in " + dir.string());
+            return io_error(target, "cannot create a file in " + dir.string());
+        t.unnamed = false;
+        t.fd = mkstemp(t.path.data());
+        if (t.fd < 0) return io_error(target, "cannot create a temporary file in " + dir.string());
     }
+    return t;
+}
+
+void discard_temp(TempFile& t) {
+    if (t.fd >= 0) ::close(t.fd);
+    t.fd = -1;
+    if (!t.unnamed && !t.path.empty()) ::unlink(t.path.c_str());
+    t.path.clear();
+}
+
+// Flushes the complete temporary and gives it its temporary name; t.fd is closed.
+Status finish_temp(TempFile& t, const std::filesystem::path& target) {
+    auto fail = [&](const std::string& what) {
+        const Error e = io_error(target, what);
+        discard_temp(t);
+        return e;
+    };
+    if (::fchmod(t.fd, 0644) != 0 || ::fsync(t.fd) != 0) return fail("cannot flush");
+    if (t.unnamed) {
+        // Name the finished file: a fresh temporary name, then rename over the target.
+        const std::string proc = "/proc/self/fd/" + std::to_string(t.fd);
+        for (int attempt = 0;; ++attempt) {
+            std::string name = t.path;
+            static constexpr char kChars[] = "abcdefghijklmnopqrstuvwxyz0123456789";
+            unsigned long long seed = (static_cast<unsigned long long>(::getpid()) << 20) ^
+                                      reinterpret_cast<std::uintptr_t>(&name) ^
+                                      (attempt * 7919ull) ^
+                                      static_cast<unsigned long long>(::time(nullptr));
+            for (std::size_t i = name.size() - 6; i < name.size(); ++i) {
+                seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+                name[i] = kChars[(seed >> 33) % 36];
+            }
+            if (::linkat(AT_FDCWD, proc.c_str(), AT_FDCWD, name.c_str(), AT_SYMLINK_FOLLOW) == 0) {
+                t.path = name;
+                t.unnamed = false;
+                break;
+            }
+            if (errno != EEXIST || attempt > 100) return fail("cannot name the temporary file");
+        }
+    }
+    const int fd = t.fd;
+    t.fd = -1;
+    if (::close(fd) != 0) {
+        const Error e = io_error(target, "close failed");
+        discard_temp(t);
+        return e;
+    }
+    return Ok{};
+}
+
+Result<TempFile> write_temp(const PendingFile& f) {
+    MESHPOST_ASSIGN_OR_RETURN(TempFile t, open_temp(f.target));
     auto fail = [&](const std::string& what) {
         const Error e = io_error(f.target, what);
-        ::close(fd);
-        if (!unnamed) ::unlink(tmpl.c_str());
+        discard_temp(t);
         return e;
     };
     std::size_t done = 0;
@@ -64,51 +111,35 @@ Result<Temp> write_temp(const PendingFile& f) {
             }
             chunk = static_cast<std::size_t>(limit) - done;
         }
-        const ssize_t n = ::write(fd, f.bytes.data() + done, chunk);
+        const ssize_t n = ::write(t.fd, f.bytes.data() + done, chunk);
         if (n < 0) {
             if (errno == EINTR) continue;
             return fail("write failed");
         }
         done += static_cast<std::size_t>(n);
     }
-    if (::fchmod(fd, 0644) != 0 || ::fsync(fd) != 0) return fail("cannot flush");
-    if (unnamed) {
-        // Name the finished file: a fresh temporary name, then rename over the target.
-        const std::string proc = "/proc/self/fd/" + std::to_string(fd);
-        for (int attempt = 0;; ++attempt) {
-            std::string name = tmpl;
-            static constexpr char kChars[] = "abcdefghijklmnopqrstuvwxyz0123456789";
-            unsigned long long seed = (static_cast<unsigned long long>(::getpid()) << 20) ^
-                                      reinterpret_cast<std::uintptr_t>(&name) ^
-                                      (attempt * 7919ull) ^
-                                      static_cast<unsigned long long>(::time(nullptr));
-            for (std::size_t i = name.size() - 6; i < name.size(); ++i) {
-                seed = seed * 6364136223846793005ull + 1442695040888963407ull;
-                name[i] = kChars[(seed >> 33) % 36];
-            }
-            if (::linkat(AT_FDCWD, proc.c_str(), AT_FDCWD, name.c_str(), AT_SYMLINK_FOLLOW) == 0) {
-                tmpl = name;
-                break;
-            }
-            if (errno != EEXIST || attempt > 100) return fail("cannot name the temporary file");
-        }
+    MESHPOST_TRY(finish_temp(t, f.target));
+    return t;
+}
+
+void fsync_dir(const std::filesystem::path& target) {
+    const std::filesystem::path dir =
+        target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+    const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+    if (dfd >= 0) {
+        ::fsync(dfd);
+        ::close(dfd);
     }
-    if (::close(fd) != 0) {
-        const Error e = io_error(f.target, "close failed");
-        ::unlink(tmpl.c_str());
-        return e;
-    }
-    return Temp{tmpl, -1};
 }
 
 }  // namespace
 
 Status write_files_atomically(std::span<const PendingFile> files) {
-    std::vector<Temp> temps;
+    std::vector<TempFile> temps;
     for (const PendingFile& f : files) {
         auto t = write_temp(f);
         if (!t) {
-            for (const Temp& done : temps) ::unlink(done.path.c_str());
+            for (const TempFile& done : temps) ::unlink(done.path.c_str());
             return std::move(t).error();
         }
         temps.push_back(std::move(t).value());
@@ -120,16 +151,34 @@ Status write_files_atomically(std::span<const PendingFile> files) {
             return e;
         }
     }
-    if (!files.empty()) {
-        const std::filesystem::path dir = files.back().target.has_parent_path()
-                                              ? files.back().target.parent_path()
-                                              : std::filesystem::path(".");
-        const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
-        if (dfd >= 0) {
-            ::fsync(dfd);
-            ::close(dfd);
-        }
+    if (!files.empty()) fsync_dir(files.back().target);
+    return Ok{};
+}
+
+Result<AtomicOutput> AtomicOutput::open(const std::filesystem::path& target) {
+    MESHPOST_ASSIGN_OR_RETURN(TempFile t, open_temp(target));
+    AtomicOutput out;
+    out.target_ = target;
+    out.temp_ = std::move(t);
+    return out;
+}
+
+AtomicOutput::AtomicOutput(AtomicOutput&& o) noexcept
+    : target_(std::move(o.target_)), temp_(std::move(o.temp_)) {
+    o.temp_ = TempFile{};
+}
+
+AtomicOutput::~AtomicOutput() { discard_temp(temp_); }
+
+Status AtomicOutput::commit() {
+    MESHPOST_TRY(finish_temp(temp_, target_));
+    if (::rename(temp_.path.c_str(), target_.c_str()) != 0) {
+        const Error e = io_error(target_, "cannot rename the temporary file");
+        discard_temp(temp_);
+        return e;
     }
+    temp_ = TempFile{};
+    fsync_dir(target_);
     return Ok{};
 }
 

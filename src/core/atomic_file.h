@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "meshpost/result.h"
@@ -21,6 +22,34 @@ struct PendingFile {
 /// Writes all files: every temporary first, then renames them in order (side
 /// files before the main file, which the caller puts last).
 Status write_files_atomically(std::span<const PendingFile> files);
+
+/// A temporary beside its target (internal to AtomicOutput and write_files_atomically).
+struct TempFile {
+    std::string path;
+    int fd = -1;
+    bool unnamed = false;
+};
+
+/// One file written as a stream, atomically: the bytes go to a temporary in the
+/// target's directory (write them to fd()), commit() flushes it and renames it
+/// over the target; without a commit the temporary is removed and an existing
+/// target is left untouched.
+class AtomicOutput {
+public:
+    static Result<AtomicOutput> open(const std::filesystem::path& target);
+    AtomicOutput(AtomicOutput&& o) noexcept;
+    AtomicOutput(const AtomicOutput&) = delete;
+    AtomicOutput& operator=(const AtomicOutput&) = delete;
+    AtomicOutput& operator=(AtomicOutput&&) = delete;
+    ~AtomicOutput();
+    int fd() const noexcept { return temp_.fd; }
+    Status commit();
+
+private:
+    AtomicOutput() = default;
+    std::filesystem::path target_;
+    TempFile temp_;
+};
 
 /// Reads a whole file, refusing more than max_bytes.
 Result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path,

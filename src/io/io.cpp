@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cstring>
 #include <functional>
 #include <string>
@@ -13,6 +14,7 @@
 #include "core/scene_graph.h"
 #include "io/bytes/byte_source.h"
 #include "io/bytes/gzip.h"
+#include "io/bytes/output_sink.h"
 #include "io/formats.h"
 #include "io/x3d/vrml_parser.h"
 
@@ -363,6 +365,27 @@ Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path&
         return make_error(ErrorCode::Usage, "cannot tell the output format from the extension",
                           SourceLocation{file.string()});
     Diagnostics diagnostics;
+    const bool gzip_name = detail::gzip_file_name(file.filename().string());
+    if ((o.format == Format::Vrml || o.format == Format::X3d || o.format == Format::X3dv ||
+         o.format == Format::Obj) &&
+        !gzip_name) {
+        // Text streams into the file through a 1 MiB buffer, never whole in memory.
+        if (Status graph = detail::check_graph(scene); !graph) {
+            Error e = std::move(graph).error();
+            e.where = SourceLocation{file.filename().string()};
+            return e;
+        }
+        MESHPOST_ASSIGN_OR_RETURN(auto out, detail::AtomicOutput::open(file));
+        detail::FdSink sink(out.fd());
+        MESHPOST_TRY(o.format == Format::Obj
+                         ? detail::write_obj_to(scene, file.filename().string(), diagnostics, sink)
+                         : detail::write_vrml_to(scene, o.format, o, diagnostics, sink));
+        if (!sink.flush())
+            return make_error(ErrorCode::Io, std::string("write failed: ") + std::strerror(errno),
+                              SourceLocation{file.string()});
+        MESHPOST_TRY(out.commit());
+        return diagnostics;
+    }
     MESHPOST_ASSIGN_OR_RETURN(auto files,
                               encode_files(scene, o, file.filename().string(), diagnostics));
     std::vector<detail::PendingFile> pending;
@@ -377,7 +400,7 @@ Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path&
     if (!main) return make_error(ErrorCode::Internal, "writer produced no main file");
     // A gzip name (.wrz, .wrl.gz, .x3dz, .x3dvz, .x3dv.gz) gets a gzip stream.
     std::vector<std::uint8_t> gzipped;
-    if (detail::gzip_file_name(file.filename().string())) gzipped = detail::gzip_bytes(main->bytes);
+    if (gzip_name) gzipped = detail::gzip_bytes(main->bytes);
     pending.push_back({file, gzipped.empty() ? std::span<const std::uint8_t>(main->bytes)
                                              : std::span<const std::uint8_t>(gzipped)});
     MESHPOST_TRY(detail::write_files_atomically(pending));

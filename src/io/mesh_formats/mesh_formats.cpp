@@ -4,7 +4,6 @@
 #include <draco/core/decoder_buffer.h>
 #include <draco/core/encoder_buffer.h>
 #include <draco/io/obj_decoder.h>
-#include <draco/io/obj_encoder.h>
 #include <draco/io/ply_decoder.h>
 #include <draco/io/ply_encoder.h>
 #include <draco/io/ply_reader.h>
@@ -13,6 +12,7 @@
 #include <draco/mesh/mesh.h>
 
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
@@ -20,6 +20,7 @@
 #include <string>
 
 #include "core/scene_graph.h"
+#include "io/bytes/output_sink.h"
 #include "io/draco/draco_convert.h"
 #include "io/formats.h"
 #include "io/mesh_formats/off_openmesh.h"
@@ -291,28 +292,177 @@ Result<Mesh> decode_with_draco_isolated(std::span<const std::uint8_t> bytes, For
         std::string("Draco's ") + upper_name(format));
 }
 
-// Draco's OBJ encoder prints floats with "%f" (6 decimals): say how many
-// coordinates that changes, so that nobody expects a lossless OBJ.
+// printf("%f", v) for a float, into buf (at least 64 bytes); returns the end. A
+// float times 10^6 is exact in a double (24 + 20 bits), so rounding that product
+// to the nearest integer, ties to even, is printf's own rounding of the exact
+// value; very large values, NaN and infinities go through std::to_chars, which
+// prints what printf does.
+char* format_f6(char* buf, float v) {
+    const double scaled = std::fabs(static_cast<double>(v)) * 1e6;
+    if (!(scaled < 9.0e18)) {
+        return std::to_chars(buf, buf + 64, static_cast<double>(v), std::chars_format::fixed, 6)
+            .ptr;
+    }
+    auto m = static_cast<std::uint64_t>(std::nearbyint(scaled));
+    char* p = buf;
+    if (std::signbit(v)) *p++ = '-';
+    p = std::to_chars(p, buf + 64, m / 1000000).ptr;
+    *p++ = '.';
+    std::uint64_t frac = m % 1000000;
+    for (int k = 5; k >= 0; --k) {
+        p[k] = static_cast<char>('0' + frac % 10);
+        frac /= 10;
+    }
+    return p + 6;
+}
+
+// OBJ output prints floats as "%f" does (6 decimals, Draco's OBJ encoder): say
+// how many coordinates that changes, so that nobody expects a lossless OBJ.
 void report_obj_rounding(const Mesh& mesh, const std::string& main_name, Diagnostics& diagnostics) {
     std::size_t changed = 0;
     char buf[64];
     for (const Vec3f& p : mesh.positions)
         for (const float v : {p.x, p.y, p.z}) {
-            std::snprintf(buf, sizeof buf, "%f", static_cast<double>(v));
             float back = 0;
-            const auto r = std::from_chars(buf, buf + std::strlen(buf), back);
+            const auto r = std::from_chars(buf, format_f6(buf, v), back);
             if (r.ec != std::errc() || back != v) ++changed;
         }
     if (changed > 0)
-        diagnostics.push_back(Diagnostic{
-            Diagnostic::Kind::Loss,
-            "OBJ output: Draco's OBJ encoder writes 6 decimal places; " + std::to_string(changed) +
-                " position coordinates are rounded (PLY, STL, OFF and glTF keep "
-                "them exactly)",
-            {main_name}});
+        diagnostics.push_back(
+            Diagnostic{Diagnostic::Kind::Loss,
+                       "OBJ output: 6 decimal places (as Draco's OBJ encoder wrote them); " +
+                           std::to_string(changed) +
+                           " position coordinates are rounded (PLY, STL, OFF and glTF keep "
+                           "them exactly)",
+                       {main_name}});
+}
+
+// The first channel of a kind that Draco's encoders would take (GetNamedAttribute:
+// the first attribute of the type; mesh_to_draco skips empty channels).
+const AttributeChannel* first_channel(const Mesh& mesh, AttributeKind kind, int components) {
+    for (const AttributeChannel& ch : mesh.attributes)
+        if (ch.kind == kind && ch.components == components && ch.value_count() > 0) return &ch;
+    return nullptr;
+}
+
+std::uint32_t corner_value(const AttributeChannel& ch, const Mesh& mesh, std::size_t corner) {
+    switch (ch.binding) {
+        case Binding::PerVertex:
+            return mesh.indices[corner];
+        case Binding::PerFace:
+            return ch.indices[corner / 3];
+        case Binding::PerCorner:
+            return ch.indices[corner];
+    }
+    return 0;
+}
+
+// OBJ, byte for byte what mesh_to_draco + draco::ObjEncoder (1.5.5) wrote: every
+// position ("v %f %f %f"), every value of the first 2-component texture
+// coordinate channel ("vt %f %f") and of the first 3-component normal channel
+// ("vn %f %f %f") in their table order, then one "f" line per triangle with
+// 1-based v[/vt][/vn] indices (Draco's value indices are our table indices). Streams
+// through `out`; nothing is held but the mesh. One deliberate difference: Draco
+// printed each number into a 20-byte buffer and so cut off a "%f" longer than 19
+// characters (|x| >= 1e11; 1e20 came out as 1e18); we write the whole number.
+Status write_obj(const Mesh& mesh, const std::string& main_name, OutputSink& out) {
+    char buf[64];
+    auto f6 = [&](float v) { out.append(buf, static_cast<std::size_t>(format_f6(buf, v) - buf)); };
+    MESHPOST_TRY(validate(mesh));
+    if (mesh.positions.empty())  // as Draco's encoder refused it
+        return make_error(ErrorCode::Internal, "OBJ encoder failed: the mesh has no positions",
+                          SourceLocation{main_name});
+    const AttributeChannel* tex = first_channel(mesh, AttributeKind::TexCoord, 2);
+    const AttributeChannel* nrm = first_channel(mesh, AttributeKind::Normal, 3);
+    for (const Vec3f& p : mesh.positions) {
+        out.append("v ", 2);
+        f6(p.x);
+        out.push_back(' ');
+        f6(p.y);
+        out.push_back(' ');
+        f6(p.z);
+        out.push_back('\n');
+    }
+    if (tex != nullptr)
+        for (std::size_t i = 0; i < tex->value_count(); ++i) {
+            out.append("vt ", 3);
+            f6(tex->values[2 * i]);
+            out.push_back(' ');
+            f6(tex->values[2 * i + 1]);
+            out.push_back('\n');
+        }
+    if (nrm != nullptr)
+        for (std::size_t i = 0; i < nrm->value_count(); ++i) {
+            out.append("vn ", 3);
+            f6(nrm->values[3 * i]);
+            out.push_back(' ');
+            f6(nrm->values[3 * i + 1]);
+            out.push_back(' ');
+            f6(nrm->values[3 * i + 2]);
+            out.push_back('\n');
+        }
+    const std::size_t corners = mesh.indices.size() / 3 * 3;
+    for (std::size_t c = 0; c < corners; ++c) {
+        if (c % 3 == 0) out.push_back('f');
+        out.push_back(' ');
+        out.number(static_cast<std::int32_t>(mesh.indices[c] + 1));
+        if (tex != nullptr || nrm != nullptr) {
+            out.push_back('/');
+            if (tex != nullptr)
+                out.number(static_cast<std::int32_t>(corner_value(*tex, mesh, c) + 1));
+            if (nrm != nullptr) {
+                out.push_back('/');
+                out.number(static_cast<std::int32_t>(corner_value(*nrm, mesh, c) + 1));
+            }
+        }
+        if (c % 3 == 2) out.push_back('\n');
+    }
+    return Ok{};
+}
+
+// What write_simple_mesh writes of a flattened mesh: the diagnostics for the
+// channels the format drops, and the mesh without them.
+Mesh trim_for(Mesh mesh, Format format, const std::string& main_name, Diagnostics& diagnostics) {
+    const char* what = upper_name(format);
+    // Which channels each Draco encoder writes.
+    for (const AttributeChannel& ch : mesh.attributes) {
+        bool kept = false;
+        if (format == Format::Obj)
+            kept = (ch.kind == AttributeKind::Normal && ch.components == 3) ||
+                   (ch.kind == AttributeKind::TexCoord && ch.components == 2);
+        else if (format == Format::Ply)
+            kept = ch.kind == AttributeKind::Normal && ch.components == 3;
+        if (!kept)
+            diagnostics.push_back(
+                Diagnostic{Diagnostic::Kind::Loss,
+                           std::string(what) + " output: attribute " + ch.name + " is not written",
+                           {main_name}});
+    }
+    Mesh trimmed = std::move(mesh);
+    std::erase_if(trimmed.attributes, [&](const AttributeChannel& ch) {
+        if (format == Format::Obj)
+            return !((ch.kind == AttributeKind::Normal && ch.components == 3) ||
+                     (ch.kind == AttributeKind::TexCoord && ch.components == 2));
+        if (format == Format::Ply) return !(ch.kind == AttributeKind::Normal && ch.components == 3);
+        return true;
+    });
+    return trimmed;
 }
 
 }  // namespace
+
+Status write_obj_to(const Scene& scene, const std::string& main_name, Diagnostics& diagnostics,
+                    OutputSink& out) {
+    try {
+        MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, flatten_scene(scene, "OBJ", diagnostics));
+        const Mesh trimmed = trim_for(std::move(mesh), Format::Obj, main_name, diagnostics);
+        report_obj_rounding(trimmed, main_name, diagnostics);
+        return write_obj(trimmed, main_name, out);
+    } catch (const std::bad_alloc&) {
+        return make_error(ErrorCode::LimitExceeded, "out of memory while encoding",
+                          SourceLocation{main_name});
+    }
+}
 
 Result<Scene> read_simple_mesh(std::span<const std::uint8_t> bytes, Format format,
                                const ReadContext& ctx) {
@@ -343,43 +493,26 @@ Result<std::vector<EncodedFile>> write_simple_mesh(const Scene& scene, Format fo
                                                    Diagnostics& diagnostics) {
     const char* what = upper_name(format);
     try {
-        MESHPOST_ASSIGN_OR_RETURN(const Mesh mesh, flatten_scene(scene, what, diagnostics));
+        MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, flatten_scene(scene, what, diagnostics));
         if (format == Format::Off) {
             MESHPOST_ASSIGN_OR_RETURN(auto bytes, write_off_openmesh(mesh, diagnostics));
             return std::vector<EncodedFile>{EncodedFile{"", std::move(bytes)}};
         }
-        // Which channels each Draco encoder writes.
-        for (const AttributeChannel& ch : mesh.attributes) {
-            bool kept = false;
-            if (format == Format::Obj)
-                kept = (ch.kind == AttributeKind::Normal && ch.components == 3) ||
-                       (ch.kind == AttributeKind::TexCoord && ch.components == 2);
-            else if (format == Format::Ply)
-                kept = ch.kind == AttributeKind::Normal && ch.components == 3;
-            if (!kept)
-                diagnostics.push_back(Diagnostic{
-                    Diagnostic::Kind::Loss,
-                    std::string(what) + " output: attribute " + ch.name + " is not written",
-                    {main_name}});
+        const Mesh trimmed = trim_for(std::move(mesh), format, main_name, diagnostics);
+        if (format == Format::Obj) {
+            report_obj_rounding(trimmed, main_name, diagnostics);
+            std::vector<EncodedFile> files(1);
+            VectorSink sink(files[0].bytes, OutputSink::kDefaultBuffer);
+            MESHPOST_TRY(write_obj(trimmed, main_name, sink));
+            sink.flush();
+            return files;
         }
-        Mesh trimmed = mesh;
-        std::erase_if(trimmed.attributes, [&](const AttributeChannel& ch) {
-            if (format == Format::Obj)
-                return !((ch.kind == AttributeKind::Normal && ch.components == 3) ||
-                         (ch.kind == AttributeKind::TexCoord && ch.components == 2));
-            if (format == Format::Ply)
-                return !(ch.kind == AttributeKind::Normal && ch.components == 3);
-            return true;
-        });
-        if (format == Format::Obj) report_obj_rounding(trimmed, main_name, diagnostics);
+
         MESHPOST_ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> dm, mesh_to_draco(trimmed));
         draco::EncoderBuffer out;
         bool ok = false;
         std::string message;
-        if (format == Format::Obj) {
-            draco::ObjEncoder enc;
-            ok = enc.EncodeToBuffer(*dm, &out);
-        } else if (format == Format::Ply) {
+        if (format == Format::Ply) {
             draco::PlyEncoder enc;
             ok = enc.EncodeToBuffer(*dm, &out);
         } else if (format == Format::Stl) {

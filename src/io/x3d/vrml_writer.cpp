@@ -16,6 +16,7 @@
 
 #include "core/math.h"
 #include "core/scene_graph.h"
+#include "io/bytes/output_sink.h"
 #include "io/formats.h"
 #include "io/x3d/vrml_passthrough.h"
 #include "io/x3d/vrml_tokenizer.h"
@@ -195,15 +196,17 @@ std::string add_default_material(const std::string& text, bool& changed) {
 
 class Writer {
 public:
-    Writer(const Scene& scene, Format format, const WriteOptions& options, Diagnostics& diagnostics)
+    Writer(const Scene& scene, Format format, const WriteOptions& options, Diagnostics& diagnostics,
+           OutputSink& out)
         : scene_(scene),
           format_(format),
           xml_(format == Format::X3d),
           x3d_(format != Format::Vrml),
           options_(options),
-          diagnostics_(diagnostics) {}
+          diagnostics_(diagnostics),
+          out_(out) {}
 
-    Result<std::string> run() {
+    Status run() {
         count_references();
         header();
         std::vector<std::uint32_t> roots = scene_.roots;
@@ -219,27 +222,15 @@ public:
         for (const std::uint32_t r : roots) MESHPOST_TRY(node(r, 0));
         for (const std::uint32_t s : loose_shapes_) shape(s, 0);
         footer();
-        return std::move(out_);
+        return Ok{};
     }
 
 private:
     // ---- output primitives ----------------------------------------------------
     void put(std::string_view s) { out_.append(s); }
-    void put(float v) {
-        char buf[32];
-        const auto r = std::to_chars(buf, buf + sizeof buf, v);
-        out_.append(buf, r.ptr);
-    }
-    void put_double(double v) {
-        char buf[40];
-        const auto r = std::to_chars(buf, buf + sizeof buf, v);
-        out_.append(buf, r.ptr);
-    }
-    void put_int(std::int64_t v) {
-        char buf[24];
-        const auto r = std::to_chars(buf, buf + sizeof buf, v);
-        out_.append(buf, r.ptr);
-    }
+    void put(float v) { out_.number(v); }  // std::to_chars, into the sink's buffer
+    void put_double(double v) { out_.number(v); }
+    void put_int(std::int64_t v) { out_.number(v); }
     void indent(std::uint32_t depth) { out_.append(2 * std::min<std::uint32_t>(depth, 64), ' '); }
     void loss(std::string message) {
         diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Loss, std::move(message), {}});
@@ -1034,7 +1025,7 @@ private:
     bool xml_, x3d_;
     const WriteOptions& options_;
     Diagnostics& diagnostics_;
-    std::string out_;
+    OutputSink& out_;
     std::vector<std::uint32_t> loose_shapes_;
     std::vector<std::uint32_t> node_refs_, shape_refs_, material_refs_;
     std::vector<std::string> node_names_, shape_names_, material_names_, texture_names_;
@@ -1047,22 +1038,30 @@ private:
 
 }  // namespace
 
+Status write_vrml_to(const Scene& scene, Format format, const WriteOptions& options,
+                     Diagnostics& diagnostics, OutputSink& out) {
+    if (format != Format::Vrml && format != Format::X3d && format != Format::X3dv)
+        return make_error(ErrorCode::Usage, "write_vrml needs a VRML or X3D format");
+    try {
+        Writer writer(scene, format, options, diagnostics, out);
+        return writer.run();
+    } catch (const std::bad_alloc&) {
+        return make_error(ErrorCode::LimitExceeded, "out of memory while writing");
+    }
+}
+
 Result<std::vector<EncodedFile>> write_vrml(const Scene& scene, Format format,
                                             const WriteOptions& options,
                                             const std::string& main_name,
                                             Diagnostics& diagnostics) {
     (void)main_name;
-    if (format != Format::Vrml && format != Format::X3d && format != Format::X3dv)
-        return make_error(ErrorCode::Usage, "write_vrml needs a VRML or X3D format");
-    try {
-        Writer writer(scene, format, options, diagnostics);
-        MESHPOST_ASSIGN_OR_RETURN(std::string text, writer.run());
-        std::vector<EncodedFile> files(1);
-        files[0].bytes.assign(text.begin(), text.end());
-        return files;
-    } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while writing");
+    std::vector<EncodedFile> files(1);
+    {
+        VectorSink sink(files[0].bytes);
+        MESHPOST_TRY(write_vrml_to(scene, format, options, diagnostics, sink));
+        sink.flush();
     }
+    return files;
 }
 
 }  // namespace meshpost::detail
