@@ -14,6 +14,8 @@
 //   --profile-small N: the uniform level of --profile on the input mesh itself.
 //   --cold N: the same uniform level in N fresh children, each printing its wall
 //   time and page faults (a huge page counts as one).
+//   --end-to-end [--runs N] [horse.ply]: the whole command stage by stage against
+//   draco_decoder + OpenMesh (bench_end_to_end.cpp).
 //   --chained N: 3 uniform levels of the mesh in one call (levels 2 and 3 derive
 //   their connectivity from the level before) against 3 calls of one level (each
 //   builds it), interleaved N times; prints the medians.
@@ -138,7 +140,11 @@ RefineOptions options(int levels, bool uniform) {
 
 }  // namespace
 
+int end_to_end_main(int argc, char** argv);  // bench_end_to_end.cpp
+
 int main(int argc, char** argv) {
+    for (int i = 1; i < argc; ++i)
+        if (std::strcmp(argv[i], "--end-to-end") == 0) return end_to_end_main(argc, argv);
     std::string path =
         std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
     bool quick = false;
