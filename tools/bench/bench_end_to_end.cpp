@@ -38,7 +38,7 @@
 
 namespace fs = std::filesystem;
 using namespace meshpost;
-using clock_type = std::chrono::steady_clock;
+using Clock = std::chrono::steady_clock;
 
 namespace {
 
@@ -53,8 +53,8 @@ struct Timing {
     bool ok = false;
 };
 
-double since(clock_type::time_point t0) {
-    return std::chrono::duration<double>(clock_type::now() - t0).count();
+double since(Clock::time_point t0) {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
 // Runs job in a fresh child; the child's stage times come back through a pipe,
@@ -67,7 +67,7 @@ Timing in_child(const std::function<bool(Timing&)>& job) {
     if (pid == 0) {
         close(fds[0]);
         Timing t;
-        const auto t0 = clock_type::now();
+        const auto t0 = Clock::now();
         t.ok = job(t);
         t.total = since(t0);
         if (write(fds[1], &t, sizeof t) != sizeof t) _exit(1);
@@ -90,7 +90,7 @@ Timing run_program(const std::vector<std::string>& args) {
     for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
     argv.push_back(nullptr);
     std::fflush(nullptr);
-    const auto t0 = clock_type::now();
+    const auto t0 = Clock::now();
     const pid_t pid = fork();
     if (pid == 0) {
         const int null = ::open("/dev/null", O_WRONLY);
@@ -156,13 +156,13 @@ RefineOptions refine_options(int levels) {
 
 // meshpost's stages, through the library, as the CLI runs them.
 bool meshpost_job(const Job& j, Timing& t) {
-    auto t0 = clock_type::now();
+    auto t0 = Clock::now();
     std::vector<std::uint8_t> bytes;
     if (!read_bytes(j.input, bytes)) return false;
     t.s[kRead] = since(t0);
     ReadOptions ro;
     ro.limits.isolate_decoders = j.isolate;
-    t0 = clock_type::now();
+    t0 = Clock::now();
     auto decoded = read_scene(std::span<const std::uint8_t>(bytes), j.input.string(), ro);
     t.s[kDecode] = since(t0);
     if (!decoded) {
@@ -171,17 +171,17 @@ bool meshpost_job(const Job& j, Timing& t) {
     }
     Scene scene = std::move(decoded->scene);
     if (j.levels > 0) {
-        t0 = clock_type::now();
+        t0 = Clock::now();
         auto refined = refine(scene, refine_options(j.levels), 1);
         t.s[kRefine] = since(t0);
         if (!refined) return false;
         scene = std::move(refined->scene);
-        t0 = clock_type::now();
+        t0 = Clock::now();
         for (Shape& s : scene.shapes)
             if (s.mode == PrimitiveMode::Triangles) recompute_normals(s.mesh);
         t.s[kNormals] = since(t0);
     }
-    t0 = clock_type::now();
+    t0 = Clock::now();
     WriteOptions wo;
     auto w = write_scene(scene, j.output, wo);
     t.s[kWrite] = since(t0);
@@ -194,27 +194,27 @@ bool meshpost_job(const Job& j, Timing& t) {
 // writes the output.
 bool peer_job(const fs::path& drc, const fs::path& decoded_ply, const fs::path& output, int levels,
               Timing& t) {
-    auto t0 = clock_type::now();
+    auto t0 = Clock::now();
     const Timing dec =
         run_program({"/usr/bin/draco_decoder", "-i", drc.string(), "-o", decoded_ply.string()});
     t.s[kDecode] = since(t0);
     if (!dec.ok) return false;
-    t0 = clock_type::now();
+    t0 = Clock::now();
     OpenMeshTriMesh mesh;
     if (!OpenMesh::IO::read_mesh(mesh, decoded_ply.string())) return false;
     t.s[kRead] = since(t0);
-    t0 = clock_type::now();
+    t0 = Clock::now();
     OpenMesh::Subdivider::Uniform::ModifiedButterflyT<OpenMeshTriMesh> mbs;
     mbs.attach(mesh);
     mbs(static_cast<std::size_t>(levels));
     mbs.detach();
     t.s[kRefine] = since(t0);
-    t0 = clock_type::now();
+    t0 = Clock::now();
     mesh.request_face_normals();
     mesh.request_vertex_normals();
     mesh.update_normals();
     t.s[kNormals] = since(t0);
-    t0 = clock_type::now();
+    t0 = Clock::now();
     OpenMesh::IO::Options wopt = OpenMesh::IO::Options::VertexNormal;
     if (output.extension() == ".ply") wopt += OpenMesh::IO::Options::Binary;
     const bool ok = OpenMesh::IO::write_mesh(mesh, output.string(), wopt);
