@@ -9,7 +9,8 @@
 // Inputs (made in a temporary folder from ../shared/models horse.ply):
 //   horse.drc  horse as .drc (meshpost's Draco writer, default quantization)
 //   big.drc    horse refined 2 uniform levels (1.55M faces) as .drc
-//   big.ply    the same mesh as binary PLY
+//   big.ply    the same mesh as binary PLY (with its normals)
+//   big-pos.ply  the same without normals (the plain binary PLY reader's case)
 // The "CLI s" column runs the meshpost binary itself on the same files (the one
 // built beside the bench, or $MESHPOST_BENCH_CLI).
 #include <fcntl.h>
@@ -276,8 +277,11 @@ int end_to_end_main(int argc, char** argv) {
         if (!write_scene(big->scene, dir / "big.drc", wo) ||
             !write_scene(big->scene, dir / "big.ply", wo))
             return 1;
+        for (Shape& s : big->scene.shapes) s.mesh.attributes.clear();
+        if (!write_scene(big->scene, dir / "big-pos.ply", wo)) return 1;
     }
-    const fs::path horse = dir / "horse.drc", big_drc = dir / "big.drc", big_ply = dir / "big.ply";
+    const fs::path horse = dir / "horse.drc", big_drc = dir / "big.drc", big_ply = dir / "big.ply",
+                   big_pos_ply = dir / "big-pos.ply";
     std::printf(
         "inputs: %s (%.2f MiB), %s (%.2f MiB), %s (%.2f MiB); median of %d runs, each "
         "in a fresh process\n\n",
@@ -297,6 +301,7 @@ int end_to_end_main(int argc, char** argv) {
         {"big.drc -> glb", big_drc, dir / "big-out.glb", 0, true},
         {"big.drc -> glb, no isolation", big_drc, dir / "big-out.glb", 0, false},
         {"big.ply -> glb", big_ply, dir / "big-ply-out.glb", 0, true},
+        {"big-pos.ply -> glb", big_pos_ply, dir / "big-pos-out.glb", 0, true},
     };
     // MESHPOST_BENCH_CLI: another meshpost binary for the CLI column (e.g. main's).
     const char* cli_env = std::getenv("MESHPOST_BENCH_CLI");

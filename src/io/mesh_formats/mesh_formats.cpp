@@ -11,11 +11,13 @@
 #include <draco/io/stl_encoder.h>
 #include <draco/mesh/mesh.h>
 
+#include <bit>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
 
@@ -24,6 +26,7 @@
 #include "io/draco/draco_convert.h"
 #include "io/formats.h"
 #include "io/mesh_formats/off_openmesh.h"
+#include "io/mesh_formats/ply_plain.h"
 #include "io/sandbox/decode_guard.h"
 
 namespace meshpost::detail {
@@ -451,6 +454,111 @@ Mesh trim_for(Mesh mesh, Format format, const std::string& main_name, Diagnostic
 
 }  // namespace
 
+// The common binary PLY -- little-endian, a vertex element of exactly float x, y,
+// z and a face element of exactly one vertex_indices list -- read straight into a
+// Mesh, without Draco's per-value attribute copies and deduplication. It gives the
+// mesh Draco's path gives (tests/io/mesh_formats/ply_reader_test.cpp): for such a
+// file, when no two vertices have bit-identical positions and every face has 3
+// valid indices, Draco's deduplication changes nothing and its point order is the
+// file's. Anything else -- other properties or elements, ASCII, big-endian,
+// repeated positions, polygons, an index out of range, a size that does not add
+// up, counts over the limits -- returns nullopt and goes to Draco's path as before
+// (which reports or rejects it in its own words). Bounds-checked throughout, so
+// it needs no decoder process.
+std::optional<Mesh> read_plain_binary_ply(std::span<const std::uint8_t> bytes,
+                                          const ReadContext& ctx) {
+    if constexpr (std::endian::native != std::endian::little) return std::nullopt;
+    const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+    const std::size_t end = text.find("end_header\n");
+    if (end == std::string_view::npos || end > 4096) return std::nullopt;
+    const std::string_view header = text.substr(0, end);
+    if (header.find('\r') != std::string_view::npos) return std::nullopt;
+    std::vector<std::string_view> lines;
+    for (std::size_t at = 0; at < header.size();) {
+        const std::size_t nl = header.find('\n', at);
+        if (nl == std::string_view::npos) return std::nullopt;
+        const std::string_view line = header.substr(at, nl - at);
+        if (!line.starts_with("comment")) lines.push_back(line);
+        at = nl + 1;
+    }
+    auto count_of = [](std::string_view line,
+                       std::string_view prefix) -> std::optional<std::uint64_t> {
+        if (!line.starts_with(prefix)) return std::nullopt;
+        std::uint64_t n = 0;
+        const char* b = line.data() + prefix.size();
+        const auto r = std::from_chars(b, line.data() + line.size(), n);
+        if (r.ec != std::errc() || r.ptr != line.data() + line.size()) return std::nullopt;
+        return n;
+    };
+    if (lines.size() != 8 || lines[0] != "ply" || lines[1] != "format binary_little_endian 1.0")
+        return std::nullopt;
+    const auto nv = count_of(lines[2], "element vertex ");
+    if (!nv) return std::nullopt;
+    for (int k = 0; k < 3; ++k) {
+        const std::string_view axis = k == 0 ? "x" : k == 1 ? "y" : "z";
+        const std::string_view l = lines[3 + k];
+        if (l != std::string("property float ") + std::string(axis) &&
+            l != std::string("property float32 ") + std::string(axis))
+            return std::nullopt;
+    }
+    const auto nf = count_of(lines[6], "element face ");
+    if (!nf) return std::nullopt;
+    const std::string_view list = lines[7];
+    std::size_t count_bytes = 0;
+    for (const char* t : {"uchar", "uint8"})
+        if (list.starts_with(std::string("property list ") + t + " ")) count_bytes = 1;
+    for (const char* t : {"int", "int32", "uint", "uint32"})
+        if (list.starts_with(std::string("property list ") + t + " ")) count_bytes = 4;
+    if (count_bytes == 0) return std::nullopt;
+    const std::string_view rest = list.substr(list.find(' ', 14) + 1);
+    if (rest != "int vertex_indices" && rest != "int32 vertex_indices" &&
+        rest != "uint vertex_indices" && rest != "uint32 vertex_indices" &&
+        rest != "int vertex_index" && rest != "int32 vertex_index" && rest != "uint vertex_index" &&
+        rest != "uint32 vertex_index")
+        return std::nullopt;
+    if (ctx.options != nullptr &&
+        (*nv > ctx.options->limits.max_vertices || *nf > ctx.options->limits.max_faces))
+        return std::nullopt;
+    if (*nv == 0 || *nf == 0) return std::nullopt;
+    const std::size_t data = end + 11;
+    const std::uint64_t face_bytes = count_bytes + 12;
+    if (*nv > (bytes.size() - data) / 12 || *nf > (bytes.size() - data - 12 * *nv) / face_bytes ||
+        data + 12 * *nv + face_bytes * *nf != bytes.size())
+        return std::nullopt;
+    Mesh mesh;
+    mesh.positions.resize(static_cast<std::size_t>(*nv));
+    std::memcpy(mesh.positions.data(), bytes.data() + data, static_cast<std::size_t>(12 * *nv));
+    mesh.indices.resize(static_cast<std::size_t>(3 * *nf));
+    const std::uint8_t* f = bytes.data() + data + 12 * *nv;
+    for (std::size_t i = 0; i < *nf; ++i, f += face_bytes) {
+        std::uint32_t n = f[0];
+        if (count_bytes == 4) std::memcpy(&n, f, 4);
+        if (n != 3) return std::nullopt;
+        std::memcpy(&mesh.indices[3 * i], f + count_bytes, 12);
+    }
+    for (const std::uint32_t v : mesh.indices)
+        if (v >= *nv) return std::nullopt;
+    // Bit-identical positions would be merged by Draco: leave those files to it.
+    std::size_t cap = 16;
+    while (cap < 2 * mesh.positions.size()) cap *= 2;
+    std::vector<std::uint32_t> table(cap, 0xffffffffu);
+    for (std::uint32_t v = 0; v < mesh.positions.size(); ++v) {
+        std::uint32_t w[3];
+        std::memcpy(w, &mesh.positions[v], 12);
+        std::uint64_t h = (w[0] * 0x9E3779B97F4A7C15ull) ^ (w[1] * 0xC2B2AE3D27D4EB4Full) ^
+                          (w[2] * 0x165667B19E3779F9ull);
+        h ^= h >> 29;
+        for (std::size_t slot = h & (cap - 1);; slot = (slot + 1) & (cap - 1)) {
+            if (table[slot] == 0xffffffffu) {
+                table[slot] = v;
+                break;
+            }
+            if (std::memcmp(&mesh.positions[table[slot]], w, 12) == 0) return std::nullopt;
+        }
+    }
+    return mesh;
+}
+
 Status write_obj_to(const Scene& scene, const std::string& main_name, Diagnostics& diagnostics,
                     OutputSink& out) {
     try {
@@ -472,9 +580,12 @@ Result<Scene> read_simple_mesh(std::span<const std::uint8_t> bytes, Format forma
                                     std::min<std::size_t>(bytes.size(), 512));
         const bool ascii_stl = format == Format::Stl && head.starts_with("solid") &&
                                head.find("facet") != std::string_view::npos;
-        Result<Mesh> mesh = format == Format::Off ? read_off_openmesh(bytes, ctx)
-                            : ascii_stl           ? read_ascii_stl_openmesh(bytes, ctx)
-                                                  : decode_with_draco_isolated(bytes, format, ctx);
+        std::optional<Mesh> plain;
+        if (format == Format::Ply) plain = read_plain_binary_ply(bytes, ctx);
+        Result<Mesh> mesh = plain                   ? Result<Mesh>(std::move(*plain))
+                            : format == Format::Off ? read_off_openmesh(bytes, ctx)
+                            : ascii_stl             ? read_ascii_stl_openmesh(bytes, ctx)
+                                        : decode_with_draco_isolated(bytes, format, ctx);
         if (!mesh) return std::move(mesh).error();
         std::string stem = std::filesystem::path(ctx.name).stem().string();
         Scene scene = Scene::from_mesh(std::move(mesh).value(), stem);
