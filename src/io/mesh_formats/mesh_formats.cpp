@@ -11,6 +11,7 @@
 #include <draco/io/stl_encoder.h>
 #include <draco/mesh/mesh.h>
 
+#include <array>
 #include <bit>
 #include <charconv>
 #include <cmath>
@@ -542,9 +543,13 @@ std::optional<Mesh> read_plain_binary_ply(std::span<const std::uint8_t> bytes,
     std::size_t cap = 16;
     while (cap < 2 * mesh.positions.size()) cap *= 2;
     std::vector<std::uint32_t> table(cap, 0xffffffffu);
+    auto bits = [&](std::uint32_t v) {
+        std::array<std::uint32_t, 3> w{};
+        std::memcpy(w.data(), &mesh.positions[v], 12);
+        return w;
+    };
     for (std::uint32_t v = 0; v < mesh.positions.size(); ++v) {
-        std::uint32_t w[3];
-        std::memcpy(w, &mesh.positions[v], 12);
+        const std::array<std::uint32_t, 3> w = bits(v);
         std::uint64_t h = (w[0] * 0x9E3779B97F4A7C15ull) ^ (w[1] * 0xC2B2AE3D27D4EB4Full) ^
                           (w[2] * 0x165667B19E3779F9ull);
         h ^= h >> 29;
@@ -553,7 +558,7 @@ std::optional<Mesh> read_plain_binary_ply(std::span<const std::uint8_t> bytes,
                 table[slot] = v;
                 break;
             }
-            if (std::memcmp(&mesh.positions[table[slot]], w, 12) == 0) return std::nullopt;
+            if (bits(table[slot]) == w) return std::nullopt;
         }
     }
     return mesh;
