@@ -77,6 +77,16 @@ struct RefineOptions {
     /// curve's turning angle on a crease or boundary): the sagitta of the circular arc
     /// with those end tangents, times the slack.
     double offset_slack = 1.0;
+    /// Features: how far (absolute, in the mesh's units) the decoded positions may be
+    /// from the original's; 0 = unknown, then the mesh's own quantization step
+    /// (Mesh::quantization, e.g. a Draco file's) where it has one. When known, a new
+    /// point also lies within error_slack * position_error of its edge's midpoint: an
+    /// offset larger than the decoded mesh's own error is harm wherever the original is
+    /// the decoded mesh's connectivity (docs/algorithm.md §3).
+    double position_error = 0;
+    /// Features: see position_error; < 0 = no such bound. 0.1 by measurement on the
+    /// quality suite (docs/algorithm.md §3): 0.25 left the knight at 1.06x RMS.
+    double error_slack = 0.1;
     /// Mark every edge of the faces next to a marked edge (paper §4.1). One pass.
     bool dilate = true;
     /// The 10-point stencil parameter w (0 = classic 8-point butterfly).

@@ -172,6 +172,11 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
                    "circular arc over its edge from the edge midpoint")
         ->default_val(r.offset_slack)
         ->check(CLI::NonNegativeNumber);
+    cmd.add_option("--error-slack", r.error_slack,
+                   "Default rules: where the input's quantization step is known (Draco), a new "
+                   "point also stays within this many steps of its edge midpoint (negative: "
+                   "no such bound)")
+        ->default_val(r.error_slack);
     cmd.add_flag_callback(
         "--no-dilate", [&r] { r.dilate = false; }, "Do not mark the neighbours of rough edges");
     cmd.add_flag_callback(
@@ -216,7 +221,7 @@ void add_restore_options(CLI::App& cmd, JobOptions& o) {
     cmd.add_flag_callback(
         "--restore", [&r] { r.mode = RestoreJob::Mode::On; },
         "Move vertices toward a smooth surface inside their quantization cells before refining "
-        "(default: on when the input says how it was quantized, e.g. Draco)");
+        "(as the input says, e.g. Draco; off by default: docs/restore.md)");
     cmd.add_flag_callback(
         "--no-restore", [&r] { r.mode = RestoreJob::Mode::Off; }, "Do not restore");
     auto* bits = cmd.add_option("--quantization", r.bits,

@@ -10,6 +10,11 @@ RestoreSummary restore_scene(Scene& scene, const RestoreJob& job, const std::str
                              Diagnostics& diagnostics) {
     RestoreSummary sum;
     if (job.mode == RestoreJob::Mode::Off) return sum;
+    // Off unless asked for (docs/restore.md): on the quality suite restoring a Draco
+    // file's own grid raised the Hausdorff distance of the full-resolution files at
+    // qp 8 (bunny 1.29x, fandisk 1.36x) and the RMS of decimated meshes (horse 10:1
+    // 1.04x, camelhead 5:1 1.07x).
+    if (job.mode == RestoreJob::Mode::Auto && job.bits == 0 && !(job.cell > 0)) return sum;
     double moved_total = 0;
     for (Shape& s : scene.shapes) {
         if (s.mode != PrimitiveMode::Triangles || s.mesh.face_count() == 0) continue;
@@ -20,9 +25,13 @@ RestoreSummary restore_scene(Scene& scene, const RestoreJob& job, const std::str
             s.mesh.quantization.step = job.cell;
         }
         if (!s.mesh.quantization.is_set()) continue;
+        const double step = s.mesh.quantization.step;
         Restored r = restore(s.mesh, job.options);
         s.mesh = std::move(r.mesh);
-        s.mesh.quantization = Quantization{};  // the moved positions are off the grid
+        // The moved positions are off the grid, but still within a step of the
+        // original's on each axis: refine's offset bound reads the step.
+        s.mesh.quantization = Quantization{};
+        s.mesh.quantization.step = step;
         sum.applied = true;
         ++sum.shapes;
         sum.vertices += r.stats.vertices;

@@ -14,8 +14,9 @@
 namespace meshpost::cli {
 
 struct RestoreJob {
-    /// Auto: when the input says how it was quantized (or --quantization/--cell do).
-    /// On (--restore): the same, with a note when there is nothing to restore.
+    /// Auto: only when --quantization or --cell say how the input was quantized.
+    /// On (--restore): also from what the input says (Draco), with a note when there
+    /// is nothing to restore.
     /// Off (--no-restore): never.
     enum class Mode : std::uint8_t { Auto, On, Off };
     Mode mode = Mode::Auto;

@@ -865,19 +865,10 @@ FlatnessSummary summarize_flatness(const Mesh& mesh, double threshold,
     return s;
 }
 
-Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
-    if (options.levels < 0 || options.levels > 8)
-        return make_error(ErrorCode::Usage,
-                          "levels must be between 0 and 8, not " + std::to_string(options.levels));
-    if (!options.uniform && options.thresholds.empty())
-        return make_error(ErrorCode::Usage, "adaptive refinement needs at least one threshold");
-    if (options.tension.enabled && !(options.tension.alpha > 0))
-        return make_error(ErrorCode::Usage, "tension alpha must be positive");
-    if (!(options.feature_angle >= 0) || !(options.offset_slack >= 0) ||
-        !std::isfinite(options.offset_slack))
-        return make_error(ErrorCode::Usage,
-                          "the feature angle and the offset slack must be finite and >= 0");
-    MESHPOST_TRY(validate(mesh));
+namespace {
+
+// refine() after its checks, with position_error resolved.
+Result<Refined> refine_levels(const Mesh& mesh, const RefineOptions& options) {
     Refined r;
     const Mesh* current = &mesh;  // level 1 reads the caller's mesh without a copy
     std::optional<detail::PackedParent> parent;
@@ -920,6 +911,36 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
              "tangents are interpolated, not regenerated: the mesh has no texture coordinates",
              {}});
     return r;
+}
+
+}  // namespace
+
+Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
+    if (options.levels < 0 || options.levels > 8)
+        return make_error(ErrorCode::Usage,
+                          "levels must be between 0 and 8, not " + std::to_string(options.levels));
+    if (!options.uniform && options.thresholds.empty())
+        return make_error(ErrorCode::Usage, "adaptive refinement needs at least one threshold");
+    if (options.tension.enabled && !(options.tension.alpha > 0))
+        return make_error(ErrorCode::Usage, "tension alpha must be positive");
+    if (!(options.feature_angle >= 0) || !(options.offset_slack >= 0) ||
+        !std::isfinite(options.offset_slack))
+        return make_error(ErrorCode::Usage,
+                          "the feature angle and the offset slack must be finite and >= 0");
+    if (!std::isfinite(options.position_error) || !std::isfinite(options.error_slack))
+        return make_error(ErrorCode::Usage, "the position error and its slack must be finite");
+    MESHPOST_TRY(validate(mesh));
+    // The decoded mesh's own error, when the caller does not give it: its
+    // quantization step (levels 2+ refine a mesh that no longer carries it).
+    RefineOptions resolved;
+    const RefineOptions* opts = &options;
+    if (options.position_error == 0 && mesh.quantization.is_set() &&
+        std::isfinite(mesh.quantization.step)) {
+        resolved = options;
+        resolved.position_error = mesh.quantization.step;
+        opts = &resolved;
+    }
+    return refine_levels(mesh, *opts);
 }
 
 }  // namespace meshpost

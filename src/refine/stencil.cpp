@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace meshpost::detail {
 namespace {
@@ -43,7 +44,20 @@ StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
       options_(options),
       face_normals_(face_normals),
       features_(features),
-      cos_corner_(std::cos(double(options.feature_angle))) {
+      cos_corner_(std::cos(double(options.feature_angle))),
+      offset_cap_(options.position_error > 0 && options.error_slack >= 0
+                      ? options.error_slack * options.position_error
+                      : std::numeric_limits<double>::infinity()) {
+    if (features) {
+        // Faces with a coplanar neighbour: the faces of flat regions.
+        const std::size_t nf = mesh.indices.size() / 3;
+        flat_face_.assign(nf, 0);
+        for (std::uint32_t h = 0; h < 3 * nf; ++h) {
+            const std::uint32_t t = conn.twin[h];
+            if (t != kInvalidIndex && dot(face_normals[h / 3], face_normals[t / 3]) >= kCoplanar)
+                flat_face_[h / 3] = 1;
+        }
+    }
     const std::uint32_t nv = conn.vertex_count;
     class_.resize(nv);
     for (std::uint32_t v = 0; v < nv; ++v) class_[v] = classify(v);
@@ -259,6 +273,31 @@ D3 StencilEvaluator::bounded(std::uint32_t h, const D3& q, double* scale) const 
     const D3 d = q - m;
     const double dl = norm(d);
     if (!(dl > 0)) return q;
+    if (const std::uint32_t t = conn_.twin[h]; t != kInvalidIndex) {
+        // Flat faces stay flat: inside a flat region the new point is moved onto the
+        // plane; on the rim of one, where the dihedral angle is above kFlatRim, it is
+        // the midpoint (docs/algorithm.md §3).
+        const D3 n0 = face_normals_[h / 3], n1 = face_normals_[t / 3];
+        const double c01 = dot(n0, n1);
+        if (c01 >= kCoplanar) {
+            const D3 off = d - dot(d, n0) * n0;
+            const double ol = norm(off);
+            if (scale) *scale = ol < dl ? ol / dl : 1;
+            return bounded_offset(h, m, off, ol, pa, pb, scale);
+        }
+        if (c01 < kFlatRim && (flat_face_[h / 3] || flat_face_[t / 3])) {
+            if (scale) *scale = 0;
+            return m;
+        }
+    }
+    return bounded_offset(h, m, d, dl, pa, pb, scale);
+}
+
+D3 StencilEvaluator::bounded_offset(std::uint32_t h, const D3& m, const D3& d, double dl,
+                                    const D3& pa, const D3& pb, double* scale) const {
+    if (!(dl > 0)) return m;
+    const std::uint32_t* idx = mesh_.indices.data();
+    const std::uint32_t a = idx[h], b = idx[next_corner(h)];
     // cos phi: the angle between the end tangents' normals (interior edges), or the
     // curve's larger turn at the two ends (boundary and crease edges).
     double c;
@@ -273,10 +312,11 @@ D3 StencilEvaluator::bounded(std::uint32_t h, const D3& q, double* scale) const 
     c = std::clamp(c, -1.0, 1.0);
     // tan(phi / 4) = sin(phi/2) / (1 + cos(phi/2)), from the half-angle formulas.
     const double ch = std::sqrt(0.5 * (1 + c)), sh = std::sqrt(0.5 * (1 - c));
-    const double bound = options_.offset_slack * 0.5 * norm(pb - pa) * (sh / (1 + ch));
-    if (dl <= bound) return q;
+    const double bound =
+        std::min(offset_cap_, options_.offset_slack * 0.5 * norm(pb - pa) * (sh / (1 + ch)));
+    if (dl <= bound) return m + d;
     const double s = bound / dl;
-    if (scale) *scale = s;
+    if (scale) *scale *= s;
     return m + s * d;
 }
 

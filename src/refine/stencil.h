@@ -65,6 +65,11 @@ public:
     /// within the offset bound of its midpoint m (m + s (q - m); 1 = unchanged), and
     /// that point.
     D3 bounded(std::uint32_t h, const D3& q, double* scale) const;
+    /// Faces whose normals' dot product is at least this are coplanar (flat faces).
+    static constexpr double kCoplanar = 1 - 1e-9;
+    /// cos 30 degrees: an edge of a flat region above this dihedral angle keeps its
+    /// midpoint.
+    static constexpr double kFlatRim = 0.8660254037844387;
 
     /// The weights edge_point(e) applies, appended to `out`: the same rule and
     /// tension decision, with reflected missing vertices expanded into their
@@ -113,6 +118,9 @@ private:
     bool tension_needed(std::uint32_t h, const D3& n_e, double l1, double l2) const;
     D3 eight_point(std::uint32_t h) const;
     D3 boundary_point(std::uint32_t a, std::uint32_t b) const;
+    /// The sagitta and error bounds of bounded() on the offset d (length dl) from m.
+    D3 bounded_offset(std::uint32_t h, const D3& m, const D3& d, double dl, const D3& pa,
+                      const D3& pb, double* scale) const;
     D3 p(std::uint32_t v) const noexcept {
         const Vec3f& q = mesh_.positions[v];
         return {q.x, q.y, q.z};
@@ -126,9 +134,11 @@ private:
     /// The unit sum of the face normals around origin(h) on h's side of any cut edge
     /// (a one-sided vertex normal at a crease).
     D3 sector_normal(std::uint32_t h) const;
-    double cos_corner_ = -1;                    ///< cos(feature_angle)
+    double cos_corner_ = -1;  ///< cos(feature_angle)
+    double offset_cap_ = 0;   ///< error_slack * position_error (infinite when unknown)
     std::vector<std::vector<double>> weights_;  ///< per valence, precomputed up to a bound
     std::vector<std::uint8_t> class_;           ///< per vertex: classify()
+    std::vector<std::uint8_t> flat_face_;  ///< features: per face, has a coplanar neighbour
     /// Uniform levels: per vertex, where its ring starts in ring_ (kInvalidIndex if
     /// it has none stored: only capable irregular vertices do).
     std::vector<std::uint32_t> ring_begin_;

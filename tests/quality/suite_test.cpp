@@ -123,7 +123,7 @@ TEST(QualitySuite, QuickRunMeasuresEveryCase) {
     MESHPOST_SKIP_WITHOUT_SUITE_TOOLS();
     test::TempDir dir;
     const json s = run_quick_suite(dir);
-    ASSERT_EQ(s["summary"]["cases"], 4);
+    ASSERT_EQ(s["summary"]["cases"], 6);
     EXPECT_EQ(s["summary"]["hard_cases"], 2);
     EXPECT_EQ(s["summary"]["failed"], 0);
     for (const auto& c : s["cases"]) {

@@ -5,6 +5,7 @@
 // it is stays within 0.2 % of its diagonal. Skips without ../shared/models.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -14,6 +15,7 @@
 #include "meshpost/io.h"
 #include "meshpost/quality.h"
 #include "meshpost/refine.h"
+#include "quality/bvh.h"
 
 namespace meshpost {
 namespace {
@@ -27,6 +29,15 @@ Mesh read_flat(const std::filesystem::path& file) {
     return m ? std::move(m).value() : Mesh{};
 }
 
+// The one shape of a file as the reader gives it (with its quantization step, which
+// flatten() does not carry).
+Mesh read_single(const std::filesystem::path& file) {
+    auto d = read_scene(file);
+    EXPECT_TRUE(d) << (d ? "" : d.error().to_string());
+    if (!d || d->scene.shapes.size() != 1) return {};
+    return d->scene.shapes[0].mesh;
+}
+
 // Draco at qp bits, decoded again (as meshpost roundtrip does).
 Mesh draco(const Mesh& m, int qp) {
     WriteOptions wo;
@@ -38,9 +49,10 @@ Mesh draco(const Mesh& m, int qp) {
     if (!bytes) return {};
     auto d = read_scene(std::span<const std::uint8_t>(*bytes), "decoded.drc");
     EXPECT_TRUE(d);
-    if (!d) return {};
-    auto f = flatten(d->scene, {.keep_attributes = false});
-    return f ? std::move(f).value() : Mesh{};
+    if (!d || d->scene.shapes.size() != 1) return {};
+    Mesh out = d->scene.shapes[0].mesh;  // with its quantization step
+    EXPECT_TRUE(out.quantization.is_set());
+    return out;
 }
 
 void expect_no_harm(const Mesh& original, const Mesh& decoded, const std::string& what) {
@@ -63,11 +75,73 @@ TEST(NoHarm, DecodedDracoFilesAsTheyAre) {
     const auto fandisk = test::shared_model("common-3d-test-models/fandisk.obj");
     MESHPOST_SKIP_WITHOUT(fandisk);
     const Mesh original = read_flat(fandisk);
-    for (const char* drc : {"draco-encoded/fandisk_qp8.drc", "draco-encoded/fandisk_qp11.drc"}) {
+    // qp 14: the decoded mesh is 0.003 % of the diagonal from the original; before the
+    // offset bound knew the quantization step, refining made that 7.3x (fandisk) and
+    // 16.9x (bunny) in Hausdorff distance.
+    for (const char* drc : {"draco-encoded/fandisk_qp8.drc", "draco-encoded/fandisk_qp11.drc",
+                            "draco-encoded/fandisk_qp14.drc"}) {
         const auto file = test::shared_model(drc);
         MESHPOST_SKIP_WITHOUT(file);
-        expect_no_harm(original, read_flat(file), drc);
+        expect_no_harm(original, read_single(file), drc);
     }
+    const auto bunny = test::shared_model("draco-testdata/bun_zipper.ply");
+    const auto bunny14 = test::shared_model("draco-encoded/bunny_qp14.drc");
+    MESHPOST_SKIP_WITHOUT(bunny);
+    MESHPOST_SKIP_WITHOUT(bunny14);
+    expect_no_harm(read_flat(bunny), read_single(bunny14), "bunny_qp14.drc");
+}
+
+// Ratio 1: a low-polygon model Draco-coded as it is. Its original is the faceted
+// mesh itself, so smoothing it is harm (RMS 6.4x and Hausdorff 15.8x at qp 11 before
+// the offset bound knew the quantization step).
+TEST(NoHarm, AFacetedModelCodedAsItIs) {
+    const auto file = test::shared_model("libigl-tutorial-data/decimated-knight.off");
+    MESHPOST_SKIP_WITHOUT(file);
+    const Mesh original = read_flat(file);
+    for (int qp : {8, 11})
+        expect_no_harm(original, draco(original, qp), "qp " + std::to_string(qp));
+}
+
+// The bound itself: with a known quantization step, every new point of one level lies
+// within error_slack steps of the decoded surface (its edge's midpoint is on it).
+TEST(NoHarm, NewPointsStayWithinTheQuantizationStepOfTheDecodedSurface) {
+    auto d = read_scene(std::filesystem::path(MESHPOST_FIXTURES_DIR) / "examples/knot.obj");
+    ASSERT_TRUE(d);
+    auto flat = flatten(d->scene, {.keep_attributes = false});
+    ASSERT_TRUE(flat);
+    Mesh m = std::move(flat).value();
+    const Bounds b = bounds(m.positions);
+    const double diag = std::sqrt(double(b.max.x - b.min.x) * (b.max.x - b.min.x) +
+                                  double(b.max.y - b.min.y) * (b.max.y - b.min.y) +
+                                  double(b.max.z - b.min.z) * (b.max.z - b.min.z));
+    RefineOptions o;
+    o.levels = 1;
+    // Without a step the sagitta bound alone lets points go further than 1e-4 diag.
+    auto free = refine(m, o);
+    ASSERT_TRUE(free);
+    m.quantization.step = 1e-3 * diag;
+    auto bound = refine(m, o);
+    ASSERT_TRUE(bound);
+    ASSERT_EQ(bound->mesh.positions.size(), free->mesh.positions.size());
+    auto surface_distance = [&](const Vec3f& p) {
+        double best = 1e300;
+        for (std::size_t f = 0; f < m.face_count(); ++f) {
+            const auto t = m.face(f);
+            auto d3 = [](const Vec3f& q) { return detail::Vec3d{q.x, q.y, q.z}; };
+            const detail::Vec3d c = detail::closest_point_on_triangle(
+                d3(p), d3(m.positions[t[0]]), d3(m.positions[t[1]]), d3(m.positions[t[2]]));
+            const double dx = c.x - p.x, dy = c.y - p.y, dz = c.z - p.z;
+            best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz));
+        }
+        return best;
+    };
+    double worst_free = 0, worst_bound = 0;
+    for (std::size_t v = m.vertex_count(); v < bound->mesh.positions.size(); ++v) {
+        worst_free = std::max(worst_free, surface_distance(free->mesh.positions[v]));
+        worst_bound = std::max(worst_bound, surface_distance(bound->mesh.positions[v]));
+    }
+    EXPECT_GT(worst_free, 1e-4 * diag);
+    EXPECT_LE(worst_bound, o.error_slack * m.quantization.step * (1 + 1e-5) + 1e-6 * diag);
 }
 
 TEST(NoHarm, SimplifiedAndDracoCodedSmoothAndSharpModels) {
@@ -78,7 +152,8 @@ TEST(NoHarm, SimplifiedAndDracoCodedSmoothAndSharpModels) {
     };
     for (const Case& k : {Case{"common-3d-test-models/spot.obj", 10, 8},
                           Case{"libigl-tutorial-data/fandisk.off", 10, 11},
-                          Case{"libigl-tutorial-data/decimated-knight.off", 3, 11}}) {
+                          Case{"libigl-tutorial-data/decimated-knight.off", 3, 11},
+                          Case{"libigl-tutorial-data/fandisk.off", 4, 11}}) {
         const auto file = test::shared_model(k.model);
         MESHPOST_SKIP_WITHOUT(file);
         const Mesh original = read_flat(file);

@@ -222,12 +222,19 @@ TEST(RestoreCli, NoRestoreGivesTheOutputOfRefiningTheDecodedMesh) {
     ASSERT_EQ(run_cli("convert " + knot + " -o " + drc.string() + " --qp 6 -q"), 0);
     ASSERT_EQ(run_cli("convert " + drc.string() + " -o " + ply.string() + " -q"), 0);
     const fs::path a = dir.path / "a.ply", b = dir.path / "b.ply", c = dir.path / "c.ply";
-    // The decoded mesh through a lossless PLY carries no quantization: refined as before.
+    // The decoded mesh through a lossless PLY carries no quantization, the .drc does
+    // (the offset bound reads its step): --error-slack -1 makes them refine alike.
     ASSERT_EQ(run_cli("refine " + ply.string() + " -o " + a.string() + " -q"), 0);
+    ASSERT_EQ(run_cli("refine " + drc.string() + " -o " + b.string() +
+                      " --no-restore --error-slack -1 -q"),
+              0);
+    EXPECT_TRUE(slurp(a) == slurp(b));
+    // Off by default (docs/restore.md): the default is --no-restore; --restore is not.
     ASSERT_EQ(run_cli("refine " + drc.string() + " -o " + b.string() + " --no-restore -q"), 0);
     ASSERT_EQ(run_cli("refine " + drc.string() + " -o " + c.string() + " -q"), 0);
-    EXPECT_TRUE(slurp(a) == slurp(b));
-    EXPECT_TRUE(slurp(b) != slurp(c));  // on by default for a Draco input
+    EXPECT_TRUE(slurp(b) == slurp(c));
+    ASSERT_EQ(run_cli("refine " + drc.string() + " -o " + c.string() + " --restore -q"), 0);
+    EXPECT_TRUE(slurp(b) != slurp(c));
 }
 
 TEST(RestoreCli, RestoreWithoutQuantizationIsANoOpWithANote) {
@@ -259,7 +266,7 @@ TEST(RestoreCli, QuantizationAndCellFlagsRestoreAndReport) {
     ASSERT_EQ(run_cli("refine " + ply.string() + " -o " + a.string() +
                       " -l 0 --quantization 6 -q --report " + ra.string()),
               0);
-    ASSERT_EQ(run_cli("refine " + drc.string() + " -o " + b.string() + " -l 0 -q"), 0);
+    ASSERT_EQ(run_cli("refine " + drc.string() + " -o " + b.string() + " -l 0 --restore -q"), 0);
     {
         // The same cells up to the float rounding of Draco's step.
         auto ma = read_scene(a), mb = read_scene(b);

@@ -254,7 +254,7 @@ while read -r first rest; do
     done
 done <"$here/suite.txt"
 if [[ $quick == 1 ]]; then
-    only='^(cube-r1-qp11|fandisk-r10-qp11|spot-r10-qp8|Box_Draco\.glb|hard-Box_Draco\.glb|hard-cube_att\.drc)$'
+    only='^(cube-r1-qp11|fandisk-r10-qp11|spot-r10-qp8|decimated-knight-r1-qp11|fandisk_qp14\.drc|Box_Draco\.glb|hard-Box_Draco\.glb|hard-cube_att\.drc)$'
 fi
 if [[ -n $only ]]; then
     awk -F'|' -v re="$only" '$1 ~ re' "$out/cases.tsv" >"$out/cases.tmp" || true
