@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 namespace meshpost::detail {
 namespace {
@@ -49,13 +50,32 @@ StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
                       ? options.error_slack * options.position_error
                       : std::numeric_limits<double>::infinity()) {
     if (features) {
-        // Faces with a coplanar neighbour: the faces of flat regions.
+        // Cut edges (creases, boundaries, non-manifold edges): the face on the other
+        // side of a crease or of a cut between two faces, found by the endpoints (the
+        // cut connectivity has no twin there).
         const std::size_t nf = mesh.indices.size() / 3;
+        std::unordered_map<std::uint64_t, std::uint32_t> first_side;
+        for (std::uint32_t h = 0; h < 3 * nf; ++h) {
+            if (conn.twin[h] != kInvalidIndex) continue;
+            const std::uint32_t a = mesh.indices[h], b = mesh.indices[next_corner(h)];
+            if (a == b) continue;
+            const std::uint64_t key = (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+            auto [it, fresh] = first_side.emplace(key, h);
+            if (!fresh) {
+                cut_other_.emplace(h, it->second);
+                cut_other_.emplace(it->second, h);
+            }
+        }
+        // Faces with a coplanar neighbour, across any edge: the faces of flat regions.
         flat_face_.assign(nf, 0);
         for (std::uint32_t h = 0; h < 3 * nf; ++h) {
-            const std::uint32_t t = conn.twin[h];
-            if (t != kInvalidIndex && dot(face_normals[h / 3], face_normals[t / 3]) >= kCoplanar)
-                flat_face_[h / 3] = 1;
+            std::uint32_t t = conn.twin[h];
+            if (t == kInvalidIndex) {
+                const auto it = cut_other_.find(h);
+                if (it == cut_other_.end()) continue;
+                t = it->second;
+            }
+            if (dot(face_normals[h / 3], face_normals[t / 3]) >= kCoplanar) flat_face_[h / 3] = 1;
         }
     }
     const std::uint32_t nv = conn.vertex_count;
@@ -274,18 +294,21 @@ D3 StencilEvaluator::bounded(std::uint32_t h, const D3& q, double* scale) const 
     const double dl = norm(d);
     if (!(dl > 0)) return q;
     if (const std::uint32_t t = conn_.twin[h]; t != kInvalidIndex) {
-        // Flat faces stay flat: inside a flat region the new point is moved onto the
-        // plane; on the rim of one, where the dihedral angle is above kFlatRim, it is
-        // the midpoint (docs/algorithm.md §3).
-        const D3 n0 = face_normals_[h / 3], n1 = face_normals_[t / 3];
-        const double c01 = dot(n0, n1);
-        if (c01 >= kCoplanar) {
-            const D3 off = d - dot(d, n0) * n0;
-            const double ol = norm(off);
-            if (scale) *scale = ol < dl ? ol / dl : 1;
-            return bounded_offset(h, m, off, ol, pa, pb, scale);
+        // Flat faces stay flat (docs/algorithm.md §3b): between coplanar faces, and on
+        // the rim of a flat region where the dihedral angle is above kFlatRim, the new
+        // point is the midpoint. An offset in the plane would move it past the region's
+        // outline (car.drc: 0.0118 units, 2.8e-4 of the diagonal) and slide textures.
+        const double c01 = dot(face_normals_[h / 3], face_normals_[t / 3]);
+        if (c01 >= kCoplanar || (c01 < kFlatRim && (flat_face_[h / 3] || flat_face_[t / 3]))) {
+            if (scale) *scale = 0;
+            return m;
         }
-        if (c01 < kFlatRim && (flat_face_[h / 3] || flat_face_[t / 3])) {
+    } else {
+        // A crease or boundary edge of a flat face keeps its midpoint: the 4-point rule
+        // along it would round the face's outline, in its plane but off the input
+        // (car.drc: 2.75e-3 units, 4.5e-4 of the diagonal, past a boundary edge).
+        const auto it = cut_other_.find(h);
+        if (flat_face_[h / 3] || (it != cut_other_.end() && flat_face_[it->second / 3])) {
             if (scale) *scale = 0;
             return m;
         }

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <span>
+#include <unordered_map>
 #include <vector>
 
 #include "meshpost/refine.h"
@@ -138,7 +139,9 @@ private:
     double offset_cap_ = 0;   ///< error_slack * position_error (infinite when unknown)
     std::vector<std::vector<double>> weights_;  ///< per valence, precomputed up to a bound
     std::vector<std::uint8_t> class_;           ///< per vertex: classify()
-    std::vector<std::uint8_t> flat_face_;  ///< features: per face, has a coplanar neighbour
+    std::vector<std::uint8_t> flat_face_;       ///< features: per face, has a coplanar neighbour
+    /// Features: per cut half-edge of a crease, the half-edge on its other side.
+    std::unordered_map<std::uint32_t, std::uint32_t> cut_other_;
     /// Uniform levels: per vertex, where its ring starts in ring_ (kInvalidIndex if
     /// it has none stored: only capable irregular vertices do).
     std::vector<std::uint32_t> ring_begin_;

@@ -190,5 +190,52 @@ TEST(NoHarm, HardSurfaceContentIsRefinedAsItIs) {
     }
 }
 
+// Criterion 5: a flat face keeps its new vertices on its plane. A flat 4 x 4 square
+// in a dish whose rim rises at 45 degrees: the stencils of the square's edges reach
+// the rim, and the paper's rules lift the square's new points off its plane.
+TEST(NoHarm, AFlatFaceInADishStaysFlat) {
+    Mesh m = test::grid(6);
+    for (Vec3f& p : m.positions) {
+        const float d = std::max(std::abs(p.x - 0.5f), std::abs(p.y - 0.5f));
+        if (d > 0.34f) p.z = d - 0.34f;  // the outer ring rises at 45 degrees
+    }
+    const Scene in = Scene::from_mesh(m);
+    HardSurfaceOptions ho;
+    ho.distance.samples = 20000;
+    ho.uv_samples = 1000;
+    auto flat_deviation = [&](const RefineOptions& o) {
+        auto r = refine(in, o);
+        EXPECT_TRUE(r);
+        if (!r) return 1.0;
+        auto h = check_hard_surface(in, r->scene, ho);
+        EXPECT_TRUE(h);
+        if (!h) return 1.0;
+        EXPECT_GT(h->flat_vertices, 0u);
+        return h->flat_max_rel;
+    };
+    EXPECT_GT(flat_deviation(RefineOptions::paper()), 1e-4);
+    EXPECT_LE(flat_deviation(RefineOptions{}), 1e-6);
+}
+
+// car.drc (not quantized: the sagitta bound alone): the crease and boundary edges of
+// flat faces keep their midpoints. Criterion 5's 1e-6 is not reached on it (new points
+// of curved neighbours still overhang flat faces); this guards what is: 4.5e-4 of the
+// diagonal before the flat-face rules, 4.5e-5 with them.
+TEST(NoHarm, FlatFacesOfTheCarStayNearlyFlat) {
+    const auto file = test::shared_model("draco-testdata/car.drc");
+    MESHPOST_SKIP_WITHOUT(file);
+    auto d = read_scene(file);
+    ASSERT_TRUE(d);
+    auto r = refine(d->scene, RefineOptions{});
+    ASSERT_TRUE(r);
+    HardSurfaceOptions ho;
+    ho.distance.samples = 20000;
+    ho.uv_samples = 20000;
+    auto h = check_hard_surface(d->scene, r->scene, ho);
+    ASSERT_TRUE(h);
+    EXPECT_GT(h->flat_vertices, 0u);
+    EXPECT_LE(h->flat_max_rel, 1e-4);
+}
+
 }  // namespace
 }  // namespace meshpost
