@@ -78,8 +78,8 @@ struct RefineOptions {
     /// with those end tangents, times the slack.
     double offset_slack = 1.0;
     /// Features: how far (absolute, in the mesh's units) the decoded positions may be
-    /// from the original's; 0 = unknown, then the mesh's own quantization step
-    /// (Mesh::quantization, e.g. a Draco file's) where it has one. When known, a new
+    /// from the original's; 0 = take the mesh's own quantization step (Mesh::quantization,
+    /// e.g. a Draco file's) where it has one; negative = unknown. When known, a new
     /// point also lies within error_slack * position_error of its edge's midpoint: an
     /// offset larger than the decoded mesh's own error is harm wherever the original is
     /// the decoded mesh's connectivity (docs/algorithm.md §3).

@@ -55,6 +55,7 @@ StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
         // cut connectivity has no twin there).
         const std::size_t nf = mesh.indices.size() / 3;
         std::unordered_map<std::uint64_t, std::uint32_t> first_side;
+        std::unordered_map<std::uint32_t, std::uint32_t> cut_other;
         for (std::uint32_t h = 0; h < 3 * nf; ++h) {
             if (conn.twin[h] != kInvalidIndex) continue;
             const std::uint32_t a = mesh.indices[h], b = mesh.indices[next_corner(h)];
@@ -62,8 +63,8 @@ StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
             const std::uint64_t key = (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b);
             auto [it, fresh] = first_side.emplace(key, h);
             if (!fresh) {
-                cut_other_.emplace(h, it->second);
-                cut_other_.emplace(it->second, h);
+                cut_other.emplace(h, it->second);
+                cut_other.emplace(it->second, h);
             }
         }
         // Faces with a coplanar neighbour, across any edge: the faces of flat regions.
@@ -71,12 +72,15 @@ StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
         for (std::uint32_t h = 0; h < 3 * nf; ++h) {
             std::uint32_t t = conn.twin[h];
             if (t == kInvalidIndex) {
-                const auto it = cut_other_.find(h);
-                if (it == cut_other_.end()) continue;
+                const auto it = cut_other.find(h);
+                if (it == cut_other.end()) continue;
                 t = it->second;
             }
             if (dot(face_normals[h / 3], face_normals[t / 3]) >= kCoplanar) flat_face_[h / 3] = 1;
         }
+        flat_vertex_.assign(conn.vertex_count, 0);
+        for (std::uint32_t h = 0; h < 3 * nf; ++h)
+            if (flat_face_[h / 3]) flat_vertex_[mesh.indices[h]] = 1;
     }
     const std::uint32_t nv = conn.vertex_count;
     class_.resize(nv);
@@ -293,25 +297,16 @@ D3 StencilEvaluator::bounded(std::uint32_t h, const D3& q, double* scale) const 
     const D3 d = q - m;
     const double dl = norm(d);
     if (!(dl > 0)) return q;
-    if (const std::uint32_t t = conn_.twin[h]; t != kInvalidIndex) {
-        // Flat faces stay flat (docs/algorithm.md §3b): between coplanar faces, and on
-        // the rim of a flat region where the dihedral angle is above kFlatRim, the new
-        // point is the midpoint. An offset in the plane would move it past the region's
-        // outline (car.drc: 0.0118 units, 2.8e-4 of the diagonal) and slide textures.
-        const double c01 = dot(face_normals_[h / 3], face_normals_[t / 3]);
-        if (c01 >= kCoplanar || (c01 < kFlatRim && (flat_face_[h / 3] || flat_face_[t / 3]))) {
-            if (scale) *scale = 0;
-            return m;
-        }
-    } else {
-        // A crease or boundary edge of a flat face keeps its midpoint: the 4-point rule
-        // along it would round the face's outline, in its plane but off the input
-        // (car.drc: 2.75e-3 units, 4.5e-4 of the diagonal, past a boundary edge).
-        const auto it = cut_other_.find(h);
-        if (flat_face_[h / 3] || (it != cut_other_.end() && flat_face_[it->second / 3])) {
-            if (scale) *scale = 0;
-            return m;
-        }
+    // Flat faces stay flat (docs/algorithm.md §3b): on every edge with an end on a flat
+    // region the new point is the midpoint. An offset in the plane would move it past
+    // the region's outline (car.drc: 0.0118 units, 2.8e-4 of the diagonal) and slide
+    // textures; one off it, on or next to a rim, leans over the flat face
+    // (2CylinderEngine: 0.12 units, 1.2e-4 of the diagonal, at an 11 degree rim); along a
+    // crease or boundary the 4-point rule rounds the face's outline (car.drc: 2.75e-3
+    // units past a boundary edge).
+    if (flat_vertex_[a] || flat_vertex_[b]) {
+        if (scale) *scale = 0;
+        return m;
     }
     return bounded_offset(h, m, d, dl, pa, pb, scale);
 }

@@ -10,7 +10,6 @@
 
 #include <cstdint>
 #include <span>
-#include <unordered_map>
 #include <vector>
 
 #include "meshpost/refine.h"
@@ -68,9 +67,6 @@ public:
     D3 bounded(std::uint32_t h, const D3& q, double* scale) const;
     /// Faces whose normals' dot product is at least this are coplanar (flat faces).
     static constexpr double kCoplanar = 1 - 1e-9;
-    /// cos 30 degrees: an edge of a flat region above this dihedral angle keeps its
-    /// midpoint.
-    static constexpr double kFlatRim = 0.8660254037844387;
 
     /// The weights edge_point(e) applies, appended to `out`: the same rule and
     /// tension decision, with reflected missing vertices expanded into their
@@ -140,8 +136,7 @@ private:
     std::vector<std::vector<double>> weights_;  ///< per valence, precomputed up to a bound
     std::vector<std::uint8_t> class_;           ///< per vertex: classify()
     std::vector<std::uint8_t> flat_face_;       ///< features: per face, has a coplanar neighbour
-    /// Features: per cut half-edge of a crease, the half-edge on its other side.
-    std::unordered_map<std::uint32_t, std::uint32_t> cut_other_;
+    std::vector<std::uint8_t> flat_vertex_;     ///< features: per vertex, on a flat face
     /// Uniform levels: per vertex, where its ring starts in ring_ (kInvalidIndex if
     /// it has none stored: only capable irregular vertices do).
     std::vector<std::uint32_t> ring_begin_;

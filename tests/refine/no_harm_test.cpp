@@ -217,24 +217,31 @@ TEST(NoHarm, AFlatFaceInADishStaysFlat) {
     EXPECT_LE(flat_deviation(RefineOptions{}), 1e-6);
 }
 
-// car.drc (not quantized: the sagitta bound alone): the crease and boundary edges of
-// flat faces keep their midpoints. Criterion 5's 1e-6 is not reached on it (new points
-// of curved neighbours still overhang flat faces); this guards what is: 4.5e-4 of the
-// diagonal before the flat-face rules, 4.5e-5 with them.
-TEST(NoHarm, FlatFacesOfTheCarStayNearlyFlat) {
-    const auto file = test::shared_model("draco-testdata/car.drc");
-    MESHPOST_SKIP_WITHOUT(file);
-    auto d = read_scene(file);
-    ASSERT_TRUE(d);
-    auto r = refine(d->scene, RefineOptions{});
-    ASSERT_TRUE(r);
-    HardSurfaceOptions ho;
-    ho.distance.samples = 20000;
-    ho.uv_samples = 20000;
-    auto h = check_hard_surface(d->scene, r->scene, ho);
-    ASSERT_TRUE(h);
-    EXPECT_GT(h->flat_vertices, 0u);
-    EXPECT_LE(h->flat_max_rel, 1e-4);
+// Criterion 5 on real hard-surface content refined as it is: the worst new vertex of
+// a flat face was 4.5e-4 (car.drc), 7.7e-4 (CesiumMilkTruck) and 1.25e-4
+// (2CylinderEngine) of the diagonal off its plane before the flat-face rules
+// (docs/algorithm.md §3b); the truck's worst part grew by 0.507 % of its size.
+TEST(NoHarm, FlatFacesOfHardSurfaceContentStayFlat) {
+    for (const char* model :
+         {"draco-testdata/car.drc",
+          "glTF-Sample-Assets/CesiumMilkTruck/glTF-Draco/CesiumMilkTruck.gltf",
+          "gltf-test-draco2017/2CylinderEngine/glTF-Draco/2CylinderEngine.gltf"}) {
+        SCOPED_TRACE(model);
+        const auto file = test::shared_model(model);
+        MESHPOST_SKIP_WITHOUT(file);
+        auto d = read_scene(file);
+        ASSERT_TRUE(d);
+        auto r = refine(d->scene, RefineOptions{});
+        ASSERT_TRUE(r);
+        HardSurfaceOptions ho;
+        ho.distance.samples = 20000;
+        ho.uv_samples = 20000;
+        auto h = check_hard_surface(d->scene, r->scene, ho);
+        ASSERT_TRUE(h);
+        EXPECT_GT(h->flat_vertices, 0u);
+        EXPECT_LE(h->flat_max_rel, 1e-6);
+        EXPECT_LE(h->max_part_growth, 0.005);
+    }
 }
 
 }  // namespace
