@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <unordered_map>
 
 namespace meshpost::detail {
 namespace {
@@ -43,7 +45,43 @@ StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
       options_(options),
       face_normals_(face_normals),
       features_(features),
-      cos_corner_(std::cos(double(options.feature_angle))) {
+      cos_corner_(std::cos(double(options.feature_angle))),
+      offset_cap_(options.position_error > 0 && options.error_slack >= 0
+                      ? options.error_slack * options.position_error
+                      : std::numeric_limits<double>::infinity()) {
+    if (features) {
+        // Cut edges (creases, boundaries, non-manifold edges): the face on the other
+        // side of a crease or of a cut between two faces, found by the endpoints (the
+        // cut connectivity has no twin there).
+        const std::size_t nf = mesh.indices.size() / 3;
+        std::unordered_map<std::uint64_t, std::uint32_t> first_side;
+        std::unordered_map<std::uint32_t, std::uint32_t> cut_other;
+        for (std::uint32_t h = 0; h < 3 * nf; ++h) {
+            if (conn.twin[h] != kInvalidIndex) continue;
+            const std::uint32_t a = mesh.indices[h], b = mesh.indices[next_corner(h)];
+            if (a == b) continue;
+            const std::uint64_t key = (std::uint64_t(std::min(a, b)) << 32) | std::max(a, b);
+            auto [it, fresh] = first_side.emplace(key, h);
+            if (!fresh) {
+                cut_other.emplace(h, it->second);
+                cut_other.emplace(it->second, h);
+            }
+        }
+        // Faces with a coplanar neighbour, across any edge: the faces of flat regions.
+        flat_face_.assign(nf, 0);
+        for (std::uint32_t h = 0; h < 3 * nf; ++h) {
+            std::uint32_t t = conn.twin[h];
+            if (t == kInvalidIndex) {
+                const auto it = cut_other.find(h);
+                if (it == cut_other.end()) continue;
+                t = it->second;
+            }
+            if (dot(face_normals[h / 3], face_normals[t / 3]) >= kCoplanar) flat_face_[h / 3] = 1;
+        }
+        flat_vertex_.assign(conn.vertex_count, 0);
+        for (std::uint32_t h = 0; h < 3 * nf; ++h)
+            if (flat_face_[h / 3]) flat_vertex_[mesh.indices[h]] = 1;
+    }
     const std::uint32_t nv = conn.vertex_count;
     class_.resize(nv);
     for (std::uint32_t v = 0; v < nv; ++v) class_[v] = classify(v);
@@ -259,6 +297,25 @@ D3 StencilEvaluator::bounded(std::uint32_t h, const D3& q, double* scale) const 
     const D3 d = q - m;
     const double dl = norm(d);
     if (!(dl > 0)) return q;
+    // Flat faces stay flat (docs/algorithm.md §3b): on every edge with an end on a flat
+    // region the new point is the midpoint. An offset in the plane would move it past
+    // the region's outline (car.drc: 0.0118 units, 2.8e-4 of the diagonal) and slide
+    // textures; one off it, on or next to a rim, leans over the flat face
+    // (2CylinderEngine: 0.12 units, 1.2e-4 of the diagonal, at an 11 degree rim); along a
+    // crease or boundary the 4-point rule rounds the face's outline (car.drc: 2.75e-3
+    // units past a boundary edge).
+    if (flat_vertex_[a] || flat_vertex_[b]) {
+        if (scale) *scale = 0;
+        return m;
+    }
+    return bounded_offset(h, m, d, dl, pa, pb, scale);
+}
+
+D3 StencilEvaluator::bounded_offset(std::uint32_t h, const D3& m, const D3& d, double dl,
+                                    const D3& pa, const D3& pb, double* scale) const {
+    if (!(dl > 0)) return m;
+    const std::uint32_t* idx = mesh_.indices.data();
+    const std::uint32_t a = idx[h], b = idx[next_corner(h)];
     // cos phi: the angle between the end tangents' normals (interior edges), or the
     // curve's larger turn at the two ends (boundary and crease edges).
     double c;
@@ -273,10 +330,11 @@ D3 StencilEvaluator::bounded(std::uint32_t h, const D3& q, double* scale) const 
     c = std::clamp(c, -1.0, 1.0);
     // tan(phi / 4) = sin(phi/2) / (1 + cos(phi/2)), from the half-angle formulas.
     const double ch = std::sqrt(0.5 * (1 + c)), sh = std::sqrt(0.5 * (1 - c));
-    const double bound = options_.offset_slack * 0.5 * norm(pb - pa) * (sh / (1 + ch));
-    if (dl <= bound) return q;
+    const double bound =
+        std::min(offset_cap_, options_.offset_slack * 0.5 * norm(pb - pa) * (sh / (1 + ch)));
+    if (dl <= bound) return m + d;
     const double s = bound / dl;
-    if (scale) *scale = s;
+    if (scale) *scale *= s;
     return m + s * d;
 }
 
