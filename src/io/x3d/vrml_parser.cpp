@@ -125,6 +125,43 @@ bool is_standard_passthrough(std::string_view t) {
     return kKnown.count(t) != 0;
 }
 
+// X3D classic block comments `#/* ... */#` removed from kept text (outside strings):
+// readers of older X3D classic (and every VRML97 reader) do not know them.
+void strip_block_comments(std::string& text) {
+    if (text.find("#/*") == std::string::npos) return;
+    std::string out;
+    out.reserve(text.size());
+    bool in_string = false, in_line_comment = false;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (in_string) {
+            out.push_back(c);
+            if (c == '\\' && i + 1 < text.size())
+                out.push_back(text[++i]);
+            else if (c == '"')
+                in_string = false;
+            continue;
+        }
+        if (in_line_comment) {
+            out.push_back(c);
+            if (c == '\n') in_line_comment = false;
+            continue;
+        }
+        if (c == '"') {
+            in_string = true;
+        } else if (c == '#' && text.compare(i, 3, "#/*") == 0) {
+            const std::size_t end = text.find("*/#", i + 3);
+            i = end == std::string::npos ? text.size() : end + 2;
+            out.push_back(' ');
+            continue;
+        } else if (c == '#') {
+            in_line_comment = true;
+        }
+        out.push_back(c);
+    }
+    text = std::move(out);
+}
+
 template <class T>
 Status discard(Result<T> r) {
     if (!r) return std::move(r).error();
@@ -141,14 +178,18 @@ public:
           format_(format),
           ctx_(ctx),
           tok_(source, ctx, window, start),
-          limits_(ctx.options ? ctx.options->limits : Limits{}) {}
+          limits_(ctx.options ? ctx.options->limits : Limits{}) {
+        tok_.set_block_comments(format == Format::X3dv);
+    }
 
     const Tokenizer& tokenizer() const noexcept { return tok_; }
 
     Result<Scene> run() {
         MESHPOST_TRY(tok_.advance());
         while (cur().kind != TokenKind::End) {
+            const std::size_t at = scene_.roots.size();
             MESHPOST_TRY(parse_statement(scene_.roots, true));
+            flush_hoisted(at);
         }
         for (const auto& [type, entry] : passthrough_)
             ctx_.report(entry.kind, std::to_string(entry.count) + "x " + type + " " + entry.what,
@@ -364,6 +405,11 @@ private:
                                       where(o));
                 }
                 case TokenKind::Identifier:
+                    // 19776-2 / 19775-1 4.9.3.4: EXPORT only at the top of a file, never in a
+                    // PROTO body (the PROTO's own scope has nothing to export from).
+                    if (!register_defs && t.is("EXPORT") && node_type.starts_with("PROTO "))
+                        return error_here("EXPORT inside the body of " + node_type +
+                                          " (EXPORT is allowed only at the top level of a file)");
                     if (register_defs && t.is("DEF")) {
                         MESHPOST_TRY(tok_.advance());
                         if (cur().kind != TokenKind::Identifier)
@@ -409,6 +455,7 @@ private:
         const std::unique_ptr<ByteSource> again = source_.reopen();
         if (!again) return field;
         Tokenizer t(*again, ctx_, kDefaultWindowBytes, start.offset, start.line, start.column);
+        t.set_block_comments(format_ == Format::X3dv);
         if (!t.advance()) return field;
         if (t.current().kind == TokenKind::LBracket && !t.advance()) return field;
         for (std::size_t k = 0; k < i; ++k)
@@ -430,6 +477,28 @@ private:
             return parse_x3d_header_statement(into);
         MESHPOST_ASSIGN_OR_RETURN(const Parsed p, parse_node(true));
         return add_child(p, into, t);
+    }
+
+    // VRML97 A.3 nodeBodyElement: ROUTE, PROTO and EXTERNPROTO statements may stand among
+    // a node's fields. They are kept at the top level: each PROTO before the top-level
+    // statement that held it (so it precedes its instances), each ROUTE after it (so
+    // both of its nodes are defined first).
+    static bool is_body_statement(const Token& t) {
+        return t.is("ROUTE") || t.is("PROTO") || t.is("EXTERNPROTO");
+    }
+
+    [[gnu::noinline]] Status parse_body_statement() {
+        if (cur().is("ROUTE")) return parse_route(hoisted_routes_);
+        return parse_proto(hoisted_protos_);
+    }
+
+    void flush_hoisted(std::size_t statement_start) {
+        auto& roots = scene_.roots;
+        const auto at = roots.begin() + static_cast<std::ptrdiff_t>(statement_start);
+        roots.insert(at, hoisted_protos_.begin(), hoisted_protos_.end());
+        roots.insert(roots.end(), hoisted_routes_.begin(), hoisted_routes_.end());
+        hoisted_protos_.clear();
+        hoisted_routes_.clear();
     }
 
     [[gnu::noinline]] Status add_child(const Parsed& p, std::vector<std::uint32_t>& into,
@@ -466,6 +535,7 @@ private:
         Node node;
         set_type(node, type);
         node.name = name;
+        if (format_ == Format::X3dv) strip_block_comments(text);
         node.verbatim = Verbatim{verbatim_syntax(), std::move(text)};
         return add_node(std::move(node));
     }
@@ -548,11 +618,11 @@ private:
         const std::uint32_t cap = tok_.begin_capture();
         MESHPOST_TRY(tok_.advance());
         if (start.is("PROFILE")) {
-            tok_.cancel_capture(cap);
-            return discard(expect_identifier("a profile name"));
-        }
-        if (start.is("COMPONENT")) {
-            MESHPOST_TRY(discard(expect_identifier("a component name")));
+            MESHPOST_TRY(discard(expect_identifier("a profile name")));
+        } else if (start.is("COMPONENT")) {
+            MESHPOST_ASSIGN_OR_RETURN(const std::string name,
+                                      expect_identifier("a component name"));
+            MESHPOST_TRY(component_level(name));
         } else if (start.is("META")) {
             MESHPOST_TRY(expect(TokenKind::String, "a META name string"));
             MESHPOST_TRY(expect(TokenKind::String, "a META content string"));
@@ -563,6 +633,31 @@ private:
         }
         into.push_back(add_verbatim(start.text, "", captured(cap)));
         return Ok{};
+    }
+
+    // `COMPONENT Name:1`: ':' is an identifier character, so the tokens may be `Name:1`,
+    // `Name:` `1`, `Name` `:1` or `Name` `:` `1` (19776-2 6.3.2 allows space around ':').
+    [[gnu::noinline]] Status component_level(const std::string& name) {
+        const auto colon = name.find(':');
+        if (colon != std::string::npos) {
+            if (colon + 1 < name.size()) return Ok{};  // Name:1
+            if (cur().kind != TokenKind::Number)
+                return error_here("expected the level of COMPONENT " + name + ", got " +
+                                  describe(cur()));
+            return tok_.advance();
+        }
+        if (cur().is(":")) {
+            MESHPOST_TRY(tok_.advance());
+            if (cur().kind != TokenKind::Number)
+                return error_here("expected the level of COMPONENT " + name + ", got " +
+                                  describe(cur()));
+            return tok_.advance();
+        }
+        if (cur().kind == TokenKind::Identifier && cur().text.size() > 1 && cur().text[0] == ':' &&
+            std::all_of(cur().text.begin() + 1, cur().text.end(),
+                        [](char c) { return c >= '0' && c <= '9'; }))
+            return tok_.advance();  // Name :1
+        return Ok{};                // no level (level 1)
     }
 
     // ---- nodes ----------------------------------------------------------------
@@ -758,6 +853,10 @@ private:
         std::vector<std::string> seen;
         while (cur().kind != TokenKind::RBrace) {
             MESHPOST_TRY(end_of_node(open, type));
+            if (is_body_statement(cur())) {
+                MESHPOST_TRY(parse_body_statement());
+                continue;
+            }
             const Token name = cur();
             MESHPOST_TRY(field_name(name, type, seen));
             MESHPOST_ASSIGN_OR_RETURN(const bool known, field(name));
@@ -835,6 +934,10 @@ private:
         std::vector<std::string> seen;
         while (cur().kind != TokenKind::RBrace) {
             MESHPOST_TRY(end_of_node(open, type));
+            if (is_body_statement(cur())) {
+                MESHPOST_TRY(parse_body_statement());
+                continue;
+            }
             const Token f = cur();
             // Switch/LOD/... fields are kept as text (extra_fields) from their name on.
             const std::uint32_t cap = tok_.begin_capture();
@@ -852,6 +955,7 @@ private:
         if (g.has_rotation) n.transform.rotation = axis_angle_to_quaternion(g.rotation);
         if (g.has_so) n.transform.scale_orientation = axis_angle_to_quaternion(g.scale_orientation);
         if (!g.extra.empty()) {
+            if (format_ == Format::X3dv) strip_block_comments(g.extra);
             n.extra_fields = Verbatim{verbatim_syntax(), std::move(g.extra)};
         }
         return Parsed{DefKind::SceneNode, g.index, type, def_name};
@@ -1381,13 +1485,35 @@ private:
         SourceLocation where;
         std::size_t count = 0;
     };
-    std::map<std::string, Passthrough> passthrough_;  // ordered: deterministic reports
+    std::map<std::string, Passthrough> passthrough_;              // ordered: deterministic reports
+    std::vector<std::uint32_t> hoisted_protos_, hoisted_routes_;  // see is_body_statement
 };
 
 // Checks the header line (ROBUSTNESS.md V1) and returns where the body starts.
 Result<Format> check_header(std::string_view text, Format format, const ReadContext& ctx) {
     const std::string_view line = text.substr(0, text.find('\n'));
     if (line.starts_with("#VRML V2.0 utf8")) return Format::Vrml;
+    {
+        // "#VRML  V2.0\tutf8": the words of the header with other white space between them.
+        std::string words;
+        bool space = false;
+        for (const char c : line.substr(0, 40)) {
+            if (c == ' ' || c == '\t') {
+                space = true;
+                continue;
+            }
+            if (space && !words.empty()) words += ' ';
+            space = false;
+            words += c;
+        }
+        if (words.starts_with("#VRML V2.0 utf8")) {
+            ctx.report(Diagnostic::Kind::Repair,
+                       "header '" + std::string(line.substr(0, 40)) +
+                           "' has extra white space between its words; read as #VRML V2.0 utf8",
+                       ctx.at(1, 1));
+            return Format::Vrml;
+        }
+    }
     if (line.starts_with("#VRML V1.0"))
         return make_error(ErrorCode::Unsupported,
                           "VRML 1.0 is a different grammar; only VRML97 (#VRML V2.0 utf8) is read",

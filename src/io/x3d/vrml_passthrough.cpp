@@ -187,6 +187,8 @@ public:
         std::string out;
         if (cur().is("ROUTE")) {
             if (!route(out)) return std::nullopt;
+        } else if (is_statement(cur())) {
+            if (!statement(out)) return std::nullopt;
         } else if (!node({}, out, 0)) {
             return std::nullopt;
         }
@@ -221,6 +223,103 @@ private:
         out += "' toField='";
         xml_escape(out, part[3]);
         out += "'/>";
+        return true;
+    }
+
+    static bool is_statement(const Token& t) {
+        return t.is("PROFILE") || t.is("COMPONENT") || t.is("META") || t.is("UNIT") ||
+               t.is("IMPORT") || t.is("EXPORT");
+    }
+
+    // The next token's text (strings decoded); false at the end.
+    bool word(std::string& w) {
+        if (!next() || cur().kind == TokenKind::End) return false;
+        w = cur().kind == TokenKind::String ? decode_string(cur()) : std::string(cur().text);
+        return true;
+    }
+
+    void attribute(std::string& out, const char* name, std::string_view v) {
+        out += ' ';
+        out += name;
+        out += "='";
+        xml_escape(out, v);
+        out += '\'';
+    }
+
+    // X3D header statements and IMPORT/EXPORT (19776-2 6.3, 19776-1 5.3.2 and 6.x).
+    bool statement(std::string& out) {
+        const std::string kind(cur().text);
+        std::string a, b, c;
+        if (kind == "PROFILE") {
+            if (!word(a) || !next()) return false;
+            out = "<!--profile " + a + "-->";  // the writer takes the profile itself
+            return true;
+        }
+        if (kind == "COMPONENT") {
+            if (!word(a)) return false;
+            std::string level = "1";
+            if (!next()) return false;
+            // Name:2, Name: 2, Name :2, Name : 2
+            const auto colon = a.find(':');
+            if (colon != std::string::npos) {
+                if (colon + 1 < a.size()) {
+                    level = a.substr(colon + 1);
+                } else if (cur().kind == TokenKind::Number) {
+                    level = cur().text;
+                    if (!next()) return false;
+                }
+                a.resize(colon);
+            } else if (cur().is(":")) {
+                if (!next() || cur().kind != TokenKind::Number) return false;
+                level = cur().text;
+                if (!next()) return false;
+            } else if (cur().kind == TokenKind::Identifier && cur().text.starts_with(":")) {
+                level = cur().text.substr(1);
+                if (!next()) return false;
+            }
+            out = "<component";
+            attribute(out, "name", a);
+            attribute(out, "level", level);
+            out += "/>";
+            return true;
+        }
+        if (kind == "META") {
+            if (!word(a) || !word(b) || !next()) return false;
+            out = "<meta";
+            attribute(out, "name", a);
+            attribute(out, "content", b);
+            out += "/>";
+            return true;
+        }
+        if (kind == "UNIT") {
+            if (!word(a) || !word(b) || !word(c) || !next()) return false;
+            out = "<unit";
+            attribute(out, "category", a);
+            attribute(out, "name", b);
+            attribute(out, "conversionFactor", c);
+            out += "/>";
+            return true;
+        }
+        if (kind == "IMPORT") {  // IMPORT inline.exported [AS name]
+            if (!word(a) || !next() || cur().kind != TokenKind::Period || !word(b) || !next())
+                return false;
+            c = b;
+            if (cur().is("AS") && (!word(c) || !next())) return false;
+            out = "<IMPORT";
+            attribute(out, "inlineDEF", a);
+            attribute(out, "importedDEF", b);
+            attribute(out, "AS", c);
+            out += "/>";
+            return true;
+        }
+        // EXPORT local [AS name]
+        if (!word(a) || !next()) return false;
+        b = a;
+        if (cur().is("AS") && (!word(b) || !next())) return false;
+        out = "<EXPORT";
+        attribute(out, "localDEF", a);
+        attribute(out, "AS", b);
+        out += "/>";
         return true;
     }
 
@@ -422,9 +521,45 @@ bool element_to_classic(pugi::xml_node e, bool vrml97, std::string& out, int dep
         out += "ROUTE " + v[0] + "." + v[1] + " TO " + v[2] + "." + v[3];
         return true;
     }
+    auto quoted = [](std::string_view v) {
+        std::string q = "\"";
+        classic_escape(q, v);
+        return q + "\"";
+    };
+    if (type == "component" || type == "unit" || type == "meta" || type == "IMPORT" ||
+        type == "EXPORT") {
+        auto attr = [&](const char* n) { return std::string(e.attribute(n).value()); };
+        if (type == "meta") {
+            out += "META " + quoted(attr("name")) + " " + quoted(attr("content"));
+            return true;
+        }
+        if (type == "component") {
+            if (!valid_identifier(attr("name"))) return false;
+            const std::string level = attr("level");
+            out += "COMPONENT " + attr("name") + (level.empty() ? "" : ":" + level);
+            return true;
+        }
+        if (type == "unit") {
+            out += "UNIT " + attr("category") + " " + attr("name") + " " + attr("conversionFactor");
+            return true;
+        }
+        const bool imp = type == "IMPORT";
+        const std::string a = imp ? attr("inlineDEF") : attr("localDEF");
+        const std::string b = imp ? attr("importedDEF") : attr("AS");
+        const std::string as = attr("AS");
+        if (!valid_identifier(a) || !valid_identifier(b)) return false;
+        if (imp) {
+            out += "IMPORT " + a + "." + b;
+            if (!as.empty() && as != b) out += " AS " + as;
+        } else {
+            out += "EXPORT " + a;
+            if (!as.empty() && as != a) out += " AS " + as;
+        }
+        return true;
+    }
     if (type == "ProtoDeclare" || type == "ExternProtoDeclare" || type == "ProtoInstance" ||
         type == "IS" || type == "field" || type == "fieldValue" || type == "connect" ||
-        type == "IMPORT" || type == "EXPORT" || type == "ProtoInterface" || type == "ProtoBody")
+        type == "ProtoInterface" || type == "ProtoBody")
         return false;
     if (!valid_identifier(type)) return false;
     if (const pugi::xml_attribute use = e.attribute("USE")) {

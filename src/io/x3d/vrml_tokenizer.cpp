@@ -159,11 +159,36 @@ bool Tokenizer::is_capturing(std::uint32_t id) const noexcept {
 
 Status Tokenizer::skip_space_and_comments() {
     bool in_comment = false;
+    bool in_block = false;
+    std::uint32_t block_line = 0, block_column = 0;
+    std::size_t block_start = 0;
     for (;;) {
         std::size_t i = pos_ - base_;
         const std::size_t n = text_.size();
         const char* const d = text_.data();
+        bool need_more = false;
         while (i < n) {
+            if (in_block) {
+                // Up to "*/#"; the last two bytes may start it, so they are kept for a refill.
+                if (d[i] == '*' && (i + 2 >= n) && !eof_) {
+                    need_more = true;
+                    break;
+                }
+                if (d[i] == '*' && i + 2 < n && d[i + 1] == '/' && d[i + 2] == '#') {
+                    in_block = false;
+                    i += 3;
+                    column_ += 3;
+                    continue;
+                }
+                if (d[i] == '\n') {
+                    ++line_;
+                    column_ = 1;
+                } else {
+                    ++column_;
+                }
+                ++i;
+                continue;
+            }
             if (in_comment) {
                 const void* nl = std::memchr(d + i, '\n', n - i);
                 const std::size_t stop =
@@ -182,7 +207,20 @@ Status Tokenizer::skip_space_and_comments() {
                 ++column_;
                 ++i;
             } else if (c == '#') {
-                in_comment = true;
+                if (block_comments_ && i + 2 >= n && !eof_) {
+                    need_more = true;  // "#/*" may straddle the window's end
+                    break;
+                }
+                if (block_comments_ && i + 2 < n && d[i + 1] == '/' && d[i + 2] == '*') {
+                    in_block = true;
+                    block_line = line_;
+                    block_column = column_;
+                    block_start = base_ + i;
+                    i += 3;
+                    column_ += 3;
+                } else {
+                    in_comment = true;
+                }
             } else {
                 pos_ = base_ + i;
                 return Ok{};
@@ -191,6 +229,11 @@ Status Tokenizer::skip_space_and_comments() {
         pos_ = base_ + i;
         if (!refill(pos_)) {
             if (has_source_error_) return fail_source();
+            if (in_block)
+                return make_error(
+                    ErrorCode::Parse, "block comment '#/*' is never closed by '*/#'",
+                    SourceLocation{ctx_.name, block_line, block_column, block_start, true});
+            if (need_more) continue;  // at the end now: look at the last bytes again
             return Ok{};
         }
     }

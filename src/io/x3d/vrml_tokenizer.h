@@ -98,6 +98,9 @@ public:
     void cancel_capture(std::uint32_t id) noexcept;
     bool is_capturing(std::uint32_t id) const noexcept;
 
+    /// X3D classic (ISO/IEC 19776-2 3.3) block comments `#/* ... */#`; VRML97 has none
+    /// (there `#/*` is an ordinary comment to the end of the line).
+    void set_block_comments(bool on) noexcept { block_comments_ = on; }
     /// Bytes taken from the source so far (streaming; the text size in memory).
     std::uint64_t bytes_read() const noexcept { return bytes_read_; }
     /// Largest window buffer held so far (0 when reading from memory).
@@ -139,6 +142,7 @@ private:
     std::size_t previous_end_ = 0;
     Token current_;
     Status init_ = Ok{};
+    bool block_comments_ = false;
 };
 
 /// The contents of a String token with \" and \\ unescaped.

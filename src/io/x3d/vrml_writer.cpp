@@ -5,6 +5,7 @@
 // Material is drawn unlit, as a flat silhouette), `ccw TRUE`, the input's solid
 // and creaseAngle, and the attribute bindings as index fields and per-vertex
 // flags. Numbers are printed with std::to_chars shortest round trip.
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <map>
@@ -474,19 +475,102 @@ private:
     }
 
     // ---- structure ----------------------------------------------------------
+    static bool is_header_statement(std::string_view kind) {
+        return kind == "PROFILE" || kind == "COMPONENT" || kind == "META" || kind == "UNIT";
+    }
+
+    // The input's PROFILE, COMPONENT, UNIT and META statements (top-level verbatim nodes),
+    // in the output's encoding: classic lines, or <head> elements. VRML97 has none of
+    // them: one loss names what is dropped.
+    std::string input_profile() const {
+        for (const std::uint32_t r : scene_.roots) {
+            if (r >= scene_.nodes.size()) continue;
+            const Node& n = scene_.nodes[r];
+            if (!n.verbatim || type_name(n) != "PROFILE") continue;
+            std::string_view t = n.verbatim->text;
+            if (t.starts_with("PROFILE")) t.remove_prefix(7);
+            while (!t.empty() && (t.front() == ' ' || t.front() == '\t')) t.remove_prefix(1);
+            std::string name;
+            for (const char c : t) {
+                if (!std::isalnum(static_cast<unsigned char>(c))) break;
+                name += c;
+            }
+            if (!name.empty()) return name;
+        }
+        return {};
+    }
+
+    // Whether a kept META says `content` already (the XML title/description).
+    bool has_meta_with(const std::string& content) const {
+        for (const std::uint32_t r : scene_.roots) {
+            if (r >= scene_.nodes.size()) continue;
+            const Node& n = scene_.nodes[r];
+            if (n.verbatim && type_name(n) == "META" &&
+                n.verbatim->text.find(content) != std::string::npos)
+                return true;
+        }
+        return false;
+    }
+
+    void header_statements() {
+        std::string dropped;
+        for (const std::uint32_t r : scene_.roots) {
+            if (r >= scene_.nodes.size()) continue;
+            const Node& n = scene_.nodes[r];
+            const std::string kind(type_name(n));
+            if (!n.verbatim || !is_header_statement(kind) || kind == "PROFILE") continue;
+            const Verbatim& v = *n.verbatim;
+            if (!x3d_ && kind == "META") {
+                // VRML97 has no META: it stays a comment line of the header.
+                const auto c = v.syntax == Format::X3d ? xml_to_classic(v.text, false)
+                                                       : std::optional<std::string>(v.text);
+                put("# ");
+                put_comment(c ? *c : v.text);
+                put("\n");
+                continue;
+            }
+            if (!x3d_) {
+                if (dropped.find(kind) == std::string::npos)
+                    dropped += (dropped.empty() ? "" : ", ") + kind;
+                continue;
+            }
+            const bool same = xml_ ? v.syntax == Format::X3d : is_classic_verbatim(v.syntax);
+            std::optional<std::string> text;
+            if (same)
+                text = v.text;
+            else if (xml_)
+                text = classic_to_xml(v.text);
+            else
+                text = xml_to_classic(v.text, false);
+            if (!text) {
+                loss(kind + " '" + v.text.substr(0, 60) + "' cannot be written as " +
+                     to_string(format_) + "; dropped");
+                continue;
+            }
+            put(*text);
+            put("\n");
+        }
+        if (!dropped.empty())
+            loss("X3D header statements (" + dropped +
+                 ") have no VRML97 form; dropped (a UNIT changes what the numbers mean)");
+    }
+
     void header() {
         bool verbatim = false;
         for (const Node& n : scene_.nodes)
             if (n.verbatim) verbatim = true;
-        const char* profile = verbatim ? "Immersive" : "Interchange";
+        const std::string kept = input_profile();
+        const std::string profile = !kept.empty() ? kept : verbatim ? "Immersive" : "Interchange";
         if (xml_) {
             put("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
             put("<X3D profile='");
             put(profile);
-            put("' version='3.3'>\n<head>\n<meta name='generator' content='");
+            put("' version='3.3'>\n<head>\n");
+            header_statements();
+            put("<meta name='generator' content='");
             put_xml_escaped(options_.generator);
             put("'/>\n");
-            if (!scene_.header_comment.empty()) {
+            if (!scene_.header_comment.empty() && !has_meta_with(scene_.header_comment)) {
                 put("<meta name='description' content='");
                 put_xml_escaped(scene_.header_comment);
                 put("'/>\n");
@@ -508,6 +592,7 @@ private:
             put(profile);
             put("\n");
         }
+        header_statements();
         put("\n");
     }
     void put_comment(std::string_view s) {
@@ -571,10 +656,10 @@ private:
             const Verbatim& v = *n.verbatim;
             const std::string kind(type_name(n));
             const bool same = xml_ ? v.syntax == Format::X3d : is_classic_verbatim(v.syntax);
-            const bool x3d_statement = kind == "COMPONENT" || kind == "META" || kind == "UNIT" ||
-                                       kind == "IMPORT" || kind == "EXPORT";
+            if (is_header_statement(kind) && depth == 0) return Ok{};  // see header()
+            const bool x3d_statement = kind == "IMPORT" || kind == "EXPORT";
             std::optional<std::string> converted;
-            if (!same && !x3d_statement) {
+            if (!same) {
                 if (xml_ && is_classic_verbatim(v.syntax)) converted = classic_to_xml(v.text);
                 if (!xml_ && v.syntax == Format::X3d) converted = xml_to_classic(v.text, !x3d_);
             }

@@ -85,6 +85,7 @@ public:
                               "the root element is <" + std::string(x3d.name()) + ">, not <X3D>",
                               where(x3d));
         pugi::xml_node scene_el;
+        std::vector<std::uint32_t> head;
         int scenes = 0;
         for (pugi::xml_node c = x3d.first_child(); c; c = c.next_sibling()) {
             if (c.type() != pugi::node_element) continue;
@@ -100,8 +101,29 @@ public:
                     if ((key == "title" || key == "description") && scene_.header_comment.empty())
                         scene_.header_comment = m.attribute("content").value();
                 }
+                // component, unit and meta are kept (the writer puts them in its header);
+                // the generator meta is the writer's own.
+                for (pugi::xml_node h = c.first_child(); h; h = h.next_sibling()) {
+                    const std::string_view hn = h.name();
+                    if (hn == "meta" &&
+                        std::string_view(h.attribute("name").value()) == "generator")
+                        continue;
+                    if (hn == "component" || hn == "unit" || hn == "meta")
+                        head.push_back(add_verbatim(h,
+                                                    hn == "component" ? "COMPONENT"
+                                                    : hn == "unit"    ? "UNIT"
+                                                                      : "META",
+                                                    ""));
+                }
             }
         }
+        if (const char* profile = x3d.attribute("profile").value(); *profile) {
+            Node node;
+            set_type(node, "PROFILE");
+            node.verbatim = Verbatim{Format::X3dv, std::string("PROFILE ") + profile};
+            scene_.roots.push_back(add_node(std::move(node)));
+        }
+        scene_.roots.insert(scene_.roots.end(), head.begin(), head.end());
         if (scenes == 0)
             return make_error(ErrorCode::Parse, "no <Scene> element in <X3D>", where(x3d));
         MESHPOST_TRY(children(scene_el, scene_.roots, 1));

@@ -344,9 +344,10 @@ TEST(VrmlParser, ReadsX3dClassicHeaderStatements) {
     const auto r = read_fixture("x3d/all_fields.x3dv");
     ASSERT_TRUE(r) << r.error().to_string();
     EXPECT_EQ(r->scene.source_format, Format::X3dv);
-    ASSERT_GE(r->scene.roots.size(), 3u);
-    EXPECT_EQ(text_of(r->scene.nodes[r->scene.roots[0]].verbatim), "COMPONENT Navigation:2");
-    EXPECT_EQ(syntax_of(r->scene.nodes[r->scene.roots[0]].verbatim), Format::X3dv);
+    ASSERT_GE(r->scene.roots.size(), 4u);
+    EXPECT_EQ(text_of(r->scene.nodes[r->scene.roots[0]].verbatim), "PROFILE Interchange");
+    EXPECT_EQ(text_of(r->scene.nodes[r->scene.roots[1]].verbatim), "COMPONENT Navigation:2");
+    EXPECT_EQ(syntax_of(r->scene.nodes[r->scene.roots[1]].verbatim), Format::X3dv);
     const AttributeChannel* c = r->scene.shapes[0].mesh.find(AttributeKind::Color);
     ASSERT_NE(c, nullptr);
     EXPECT_EQ(c->components, 4);

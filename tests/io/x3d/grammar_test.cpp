@@ -1,0 +1,235 @@
+// SPDX-License-Identifier: Apache-2.0
+// Grammar cases of the classic encodings that real files use (issue 20): statements among a
+// node's fields, X3D header statements, NULL nodes, number forms, block comments, headers.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+
+#include "io/x3d/vrml_parser.h"
+#include "vrml_test_helpers.h"
+
+using namespace meshpost;
+using namespace vrmltest;
+
+namespace {
+
+// Serves a string a few bytes at a time and never offers it whole (the window is used).
+class Trickle final : public detail::ByteSource {
+public:
+    Trickle(std::string_view text, std::size_t chunk) : text_(text), chunk_(chunk) {}
+    Result<std::size_t> read(std::span<char> dst) override {
+        const std::size_t n = std::min({dst.size(), chunk_, text_.size() - pos_});
+        std::memcpy(dst.data(), text_.data() + pos_, n);
+        pos_ += n;
+        return n;
+    }
+    std::unique_ptr<detail::ByteSource> reopen() const override {
+        return std::make_unique<Trickle>(text_, chunk_);
+    }
+
+private:
+    std::string_view text_;
+    std::size_t chunk_, pos_ = 0;
+};
+
+const char* kTriangle =
+    "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] } "
+    "coordIndex [ 0 1 2 -1 ] } }";
+
+std::string vrml(const std::string& body) { return "#VRML V2.0 utf8\n" + body + "\n"; }
+std::string x3dv(const std::string& body) {
+    return "#X3D V3.3 utf8\nPROFILE Immersive\n" + body + "\n";
+}
+
+/// Index in scene.roots of the first root whose verbatim text starts with `prefix` (-1: none).
+int root_starting_with(const Scene& s, const std::string& prefix) {
+    for (std::size_t i = 0; i < s.roots.size(); ++i)
+        if (text_of(s.nodes[s.roots[i]].verbatim).starts_with(prefix)) return static_cast<int>(i);
+    return -1;
+}
+
+int root_of_type(const Scene& s, const std::string& type) {
+    for (std::size_t i = 0; i < s.roots.size(); ++i)
+        if (type_name(s.nodes[s.roots[i]]) == type) return static_cast<int>(i);
+    return -1;
+}
+
+TEST(X3dGrammar, RouteAmongTheFieldsOfATransformIsKeptAfterIt) {
+    // vrml-viewer-witoza/default.wrl has 36 of these ("unknown field 'ROUTE' in Transform").
+    const auto r = read_text(vrml("DEF T Transform { children [ " + std::string(kTriangle) +
+                                  " DEF TS TimeSensor { } ]\n"
+                                  "  ROUTE TS.fraction_changed TO T.set_scale\n"
+                                  "  translation 1 2 3 }"),
+                             "route.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    const Scene& s = r->scene;
+    ASSERT_EQ(s.shapes.size(), 1u);
+    const int t = root_of_type(s, "Transform");
+    const int route = root_starting_with(s, "ROUTE TS.fraction_changed TO T.set_scale");
+    ASSERT_GE(t, 0);
+    ASSERT_GE(route, 0);
+    EXPECT_LT(t, route);  // both of its nodes are defined before the ROUTE
+    EXPECT_EQ(s.nodes[s.roots[static_cast<std::size_t>(t)]].transform.translation[2], 3);
+    // Written back, the ROUTE follows the Transform and tovrmlx3d-style readers accept it.
+    const auto text = encode(s, Format::Vrml);
+    ASSERT_TRUE(text);
+    const auto again = read_text(*text, "again.wrl");
+    ASSERT_TRUE(again) << again.error().to_string() << "\n" << *text;
+    EXPECT_GT(text->find("ROUTE TS.fraction_changed"), text->find("DEF T Transform"));
+}
+
+TEST(X3dGrammar, ProtoAndExternProtoAmongFieldsAreKeptBeforeTheirStatement) {
+    const auto r = read_text(vrml("Group { PROTO Tri [ ] { " + std::string(kTriangle) +
+                                  " }\n EXTERNPROTO Far [ field SFFloat x ] \"far.wrl#Far\"\n"
+                                  " children [ Tri { } ] }"),
+                             "proto.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    const Scene& s = r->scene;
+    const int proto = root_starting_with(s, "PROTO Tri");
+    const int ext = root_starting_with(s, "EXTERNPROTO Far");
+    const int group = root_of_type(s, "Group");
+    ASSERT_GE(proto, 0);
+    ASSERT_GE(ext, 0);
+    ASSERT_GE(group, 0);
+    EXPECT_LT(proto, group);
+    EXPECT_LT(ext, group);
+    const auto text = encode(s, Format::Vrml);
+    ASSERT_TRUE(text);
+    EXPECT_LT(text->find("PROTO Tri"), text->find("Tri { }"));
+    ASSERT_TRUE(read_text(*text, "again.wrl"));
+}
+
+TEST(X3dGrammar, RouteInsideAShapeAndAnAppearance) {
+    const auto r =
+        read_text(vrml("DEF S Shape { ROUTE A.b TO C.d appearance Appearance { ROUTE E.f TO G.h "
+                       "material Material { } } geometry IndexedFaceSet { coord Coordinate { point "
+                       "[ 0 0 0, 1 0 0, 0 1 0 ] } coordIndex [ 0 1 2 -1 ] } }"),
+                  "route_shape.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->scene.shapes.size(), 1u);
+    EXPECT_GE(root_starting_with(r->scene, "ROUTE A.b TO C.d"), 0);
+    EXPECT_GE(root_starting_with(r->scene, "ROUTE E.f TO G.h"), 0);
+}
+
+TEST(X3dGrammar, ComponentWithLevelInEveryTokenForm) {
+    for (const char* c : {"COMPONENT CADGeometry:2", "COMPONENT H-Anim : 1",
+                          "COMPONENT Geospatial: 1", "COMPONENT NURBS :4", "COMPONENT Shaders"}) {
+        const auto r = read_text(x3dv(std::string(c) + "\n" + kTriangle), "component.x3dv");
+        ASSERT_TRUE(r) << c << ": " << r.error().to_string();
+        EXPECT_EQ(r->scene.shapes.size(), 1u) << c;
+        EXPECT_EQ(root_starting_with(r->scene, "PROFILE Immersive"), 0) << c;
+        EXPECT_EQ(root_starting_with(r->scene, c), 1) << c;
+    }
+    // A COMPONENT with a colon and no level is an error at the token after it.
+    const auto bad = read_text(x3dv("COMPONENT Foo:\n" + std::string(kTriangle)), "bad.x3dv");
+    ASSERT_FALSE(bad);
+    EXPECT_EQ(bad.error().where.line, 4u) << bad.error().to_string();
+}
+
+TEST(X3dGrammar, HeaderStatementsAreKeptInClassicOutput) {
+    const auto r = read_text(x3dv("COMPONENT CADGeometry:2\nUNIT length km 1000\n"
+                                  "META \"creator\" \"someone\"\n" +
+                                  std::string(kTriangle) +
+                                  "\nDEF TG Transform { }\nEXPORT TG AS BOX\n"
+                                  "IMPORT IN.BOX AS B2\n"),
+                             "head.x3dv");
+    ASSERT_TRUE(r) << r.error().to_string();
+    const auto text = encode(r->scene, Format::X3dv);
+    ASSERT_TRUE(text);
+    for (const char* kept :
+         {"PROFILE Immersive", "COMPONENT CADGeometry:2", "UNIT length km 1000",
+          "META \"creator\" \"someone\"", "EXPORT TG AS BOX", "IMPORT IN.BOX AS B2"})
+        EXPECT_NE(text->find(kept), std::string::npos) << kept << "\n" << *text;
+    // The header statements come before every node.
+    EXPECT_LT(text->find("META"), text->find("Shape"));
+}
+
+TEST(X3dGrammar, NullInSfNodeAndMfNodeFields) {
+    const auto r =
+        read_text(vrml("Group { children [ NULL Shape { appearance NULL geometry IndexedFaceSet { "
+                       "coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] } color NULL normal NULL "
+                       "texCoord NULL coordIndex [ 0 1 2 -1 ] } } NULL ] }\n"
+                       "Transform { children NULL }\nShape { geometry NULL }\n"
+                       "Collision { proxy NULL children [ ] }\n"
+                       "Script { field SFNode n NULL field MFNode m [ ] url \"javascript:\" }"),
+                  "null.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->scene.shapes.size(), 1u);
+    EXPECT_EQ(r->scene.shapes[0].mesh.face_count(), 1u);
+}
+
+TEST(X3dGrammar, TrailingDotNumbersAndHexIntegers) {
+    const auto r = read_text(
+        vrml("Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0. 0. 0., 1.e6 0 0, "
+             "0 1. 0, 2.E-1 +3. -0. ] } coordIndex [ 0x0 0x1 0X2 -1 0 2 0x3 -1 ] "
+             "creaseAngle 1. } }"),
+        "numbers.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    ASSERT_EQ(r->scene.shapes.size(), 1u);
+    const Mesh& m = r->scene.shapes[0].mesh;
+    ASSERT_EQ(m.positions.size(), 4u);
+    EXPECT_EQ(m.positions[1].x, 1e6f);
+    EXPECT_EQ(m.positions[2].y, 1.0f);
+    EXPECT_EQ(m.positions[3].x, 0.2f);
+    EXPECT_EQ(m.positions[3].y, 3.0f);
+    EXPECT_EQ(m.face_count(), 2u);
+    EXPECT_EQ(m.indices[5], 3u);
+    ASSERT_TRUE(r->scene.shapes[0].crease_angle);
+    EXPECT_EQ(*r->scene.shapes[0].crease_angle, 1.0f);
+}
+
+TEST(X3dGrammar, BlockCommentsInX3dClassicOnly) {
+    // xj3d FoldingTrailer.x3dv and combined-demo.x3dv; a VRML97 '#/*' is a line comment.
+    const auto r = read_text(x3dv("#/* a block\n  TODO: Better { textures\n ]]] */#\n" +
+                                  std::string(kTriangle) + " #/* one line */# #/**/#"),
+                             "block.x3dv");
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->scene.shapes.size(), 1u);
+    const auto line =
+        read_text(vrml("#/* not a block in VRML97\n" + std::string(kTriangle)), "block.wrl");
+    ASSERT_TRUE(line) << line.error().to_string();
+    EXPECT_EQ(line->scene.shapes.size(), 1u);
+    // Never closed: reported where it opens.
+    const auto open = read_text(x3dv(std::string(kTriangle) + "\n  #/* never closed\n"), "o.x3dv");
+    ASSERT_FALSE(open);
+    EXPECT_EQ(open.error().where.line, 4u) << open.error().to_string();
+    EXPECT_EQ(open.error().where.column, 3u) << open.error().to_string();
+}
+
+TEST(X3dGrammar, BlockCommentAcrossTheStreamingWindow) {
+    // The closing "*/#" straddles windows of every small size.
+    std::string body = x3dv("#/*" + std::string(50, 'x') + "*/#\n" + kTriangle);
+    for (std::size_t w = 1; w < 12; ++w)
+        for (const std::size_t chunk : {std::size_t{1}, std::size_t{3}, std::size_t{7}}) {
+            Trickle source(body, chunk);
+            Diagnostics d;
+            const ReadOptions o;
+            const detail::ReadContext ctx{"w.x3dv", {}, &o, &d};
+            const auto r = detail::parse_vrml_stream(source, Format::X3dv, ctx, w);
+            ASSERT_TRUE(r) << w << " " << chunk << ": " << r.error().to_string();
+            EXPECT_EQ(r->shapes.size(), 1u);
+        }
+}
+
+TEST(X3dGrammar, HeaderWithExtraWhiteSpaceIsReadAndSaid) {
+    const auto r = read_text("#VRML    V2.0 \tutf8\n" + std::string(kTriangle) + "\n", "h.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->scene.shapes.size(), 1u);
+    bool said = false;
+    for (const Diagnostic& d : r->diagnostics)
+        said |= d.kind == Diagnostic::Kind::Repair &&
+                d.message.find("white space") != std::string::npos;
+    EXPECT_TRUE(said);
+    EXPECT_FALSE(read_text("#VRMLV2.0utf8\n", "bad_header5.wrl"));
+}
+
+TEST(X3dGrammar, ExportInsideAProtoBodyIsAnError) {
+    const auto r = read_text(x3dv("PROTO P [ ] {\n  DEF G Group { }\n  EXPORT G AS H\n}\nP { }"),
+                             "proto_body_export.x3dv");
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().where.line, 5u) << r.error().to_string();
+    EXPECT_NE(r.error().message.find("EXPORT"), std::string::npos);
+}
+
+}  // namespace
