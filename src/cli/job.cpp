@@ -14,6 +14,7 @@
 #include "cli/progress.h"
 #include "cli/report.h"
 #include "io/bytes/gzip.h"
+#include "io/x3d/url_rebase.h"
 
 namespace fs = std::filesystem;
 
@@ -238,6 +239,9 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
                  SourceLocation{out_name}});
         }
     }
+    // Relative URLs of a VRML/X3D output resolve from its own directory (issue 20).
+    if (out_format == Format::Vrml || out_format == Format::X3dv || out_format == Format::X3d)
+        detail::rebase_urls(scene, input, output, r.diagnostics);
     if (level_progress) level_progress->phase("writing " + output, 0);
     if (output == "-") {
         Diagnostics wd;
