@@ -363,6 +363,21 @@ bool is_mesh_geometry(std::string_view t) {
            t == "TriangleFanSet" || t == "TriangleStripSet";
 }
 
+std::string unrefined_message(const std::string& container, const UnrefinedGeometry& u) {
+    const bool proto = container.starts_with("PROTO ") || container == "ProtoDeclare";
+    const bool hanim = container.starts_with("HAnim");
+    std::string m = std::to_string(u.geometry) + " geometry node(s) (IndexedFaceSet or triangle " +
+                    "sets) inside " + std::to_string(u.containers) + "x " + container +
+                    " are kept as written, not refined";
+    if (proto)
+        m += " (PROTO bodies and their instances are not expanded)";
+    else if (hanim)
+        m += " (H-Anim nodes are kept whole; their skin binding would not follow new vertices)";
+    else
+        m += " (" + container + " is not interpreted)";
+    return m;
+}
+
 Status convert_triangle_set(const std::string& type, IfsInput& in,
                             const std::vector<std::int32_t>& index,
                             const std::vector<std::int32_t>& counts, const SourceLocation& at,

@@ -62,6 +62,14 @@ bool triangulate_polygon(const std::vector<Vec3f>& points,
 bool is_grouping(std::string_view type);
 bool is_mesh_geometry(std::string_view type);
 
+/// Geometry nodes seen inside text that is kept as written (a PROTO body, an H-Anim or
+/// unknown node): both readers warn with unrefined_message, so none stays unrefined silently.
+struct UnrefinedGeometry {
+    std::size_t containers = 0, geometry = 0;
+    SourceLocation where;
+};
+std::string unrefined_message(const std::string& container, const UnrefinedGeometry& u);
+
 /// The X3D triangle sets other than IndexedFaceSet (IndexedTriangleSet, TriangleSet,
 /// Indexed/TriangleFanSet, Indexed/TriangleStripSet) as an IFS coordIndex with -1
 /// separators in `in.coord_index` (X3D 11.3.x); per-face colours and normals then

@@ -194,6 +194,8 @@ public:
         for (const auto& [type, entry] : passthrough_)
             ctx_.report(entry.kind, std::to_string(entry.count) + "x " + type + " " + entry.what,
                         entry.where);
+        for (const auto& [type, u] : unrefined_)
+            ctx_.report(Diagnostic::Kind::Warning, unrefined_message(type, u), u.where);
         return std::move(scene_);
     }
 
@@ -372,8 +374,27 @@ private:
     // registered as passthrough names (so a later USE finds them) unless in a PROTO.
     [[gnu::noinline]] Status skip_balanced(bool register_defs, const std::string& node_type) {
         std::vector<Token> open;
+        // A DEF name whose node type is the next token. A DEF'd Coordinate, Normal, Color or
+        // TextureCoordinate is read for real (FreeCAD DEFs the Coordinate in an
+        // IndexedLineSet that is kept as text and USEs it in the IndexedFaceSet that follows).
+        std::optional<std::pair<std::string, SourceLocation>> pending_def;
+        auto register_pending = [&] {
+            if (!pending_def) return;
+            Parsed p;
+            p.kind = DefKind::Verbatim;
+            p.name = pending_def->first;
+            define(std::move(p), pending_def->second);
+            pending_def.reset();
+        };
         do {
             const Token& t = cur();
+            if (pending_def && t.kind == TokenKind::Identifier && is_vectors_type(t.text)) {
+                const auto [name, at] = *pending_def;
+                pending_def.reset();
+                MESHPOST_TRY(parse_kept_vectors(name, at, open.size()));
+                continue;  // the node is read up to its '}'
+            }
+            register_pending();
             switch (t.kind) {
                 case TokenKind::LBrace:
                 case TokenKind::LBracket:
@@ -405,6 +426,7 @@ private:
                                       where(o));
                 }
                 case TokenKind::Identifier:
+                    if (is_mesh_geometry(t.text)) ++geometry_seen_;
                     // 19776-2 / 19775-1 4.9.3.4: EXPORT only at the top of a file, never in a
                     // PROTO body (the PROTO's own scope has nothing to export from).
                     if (!register_defs && t.is("EXPORT") && node_type.starts_with("PROTO "))
@@ -414,10 +436,7 @@ private:
                         MESHPOST_TRY(tok_.advance());
                         if (cur().kind != TokenKind::Identifier)
                             return error_here("expected a name after DEF, got " + describe(cur()));
-                        Parsed p;
-                        p.kind = DefKind::Verbatim;
-                        p.name = std::string(cur().text);
-                        define(std::move(p), where(cur()));
+                        pending_def.emplace(std::string(cur().text), where(cur()));
                     }
                     break;
                 default:
@@ -425,6 +444,42 @@ private:
             }
             MESHPOST_TRY(tok_.advance());
         } while (!open.empty());
+        register_pending();
+        return Ok{};
+    }
+
+    static bool is_vectors_type(std::string_view t) {
+        return t == "Coordinate" || t == "CoordinateDouble" || t == "Normal" || t == "Color" ||
+               t == "ColorRGBA" || t == "TextureCoordinate";
+    }
+
+    // `Type { ... }` of a DEF'd vectors node inside kept text: read and defined (its text is
+    // still captured with the node that holds it).
+    [[gnu::noinline]] Status parse_kept_vectors(const std::string& name, const SourceLocation& at,
+                                                std::size_t open_depth) {
+        NodeHead h;
+        h.start = cur();
+        h.type_token = cur();
+        h.def_name = name;
+        h.type = std::string(cur().text);
+        MESHPOST_TRY(tok_.advance());
+        if (cur().kind != TokenKind::LBrace)
+            return error_here("expected '{' after " + h.type + ", got " + describe(cur()));
+        if (depth_ + open_depth + 1 > limits_.max_depth)
+            return make_error(ErrorCode::LimitExceeded,
+                              "nodes nested deeper than " + std::to_string(limits_.max_depth) +
+                                  " (raise it with --max-depth)",
+                              where(h.type_token));
+        depth_ += open_depth + 1;
+        open_defs_.insert(name);
+        Result<Parsed> r = parse_node_body(h.type, name, h.start, h.type_token, false, kNoCapture);
+        open_defs_.erase(name);
+        depth_ -= open_depth + 1;
+        if (!r) return std::move(r).error();
+        Parsed p = std::move(r).value();
+        p.type = h.type;
+        p.name = name;
+        define(std::move(p), at);
         return Ok{};
     }
 
@@ -561,7 +616,9 @@ private:
         } else {
             if (cur().kind != TokenKind::LBrace)
                 return error_here("expected '{' of the PROTO body, got " + describe(cur()));
+            const std::size_t seen = geometry_seen_;
             MESHPOST_TRY(skip_balanced(false, "PROTO " + name));
+            count_unrefined("PROTO " + name, geometry_seen_ - seen, where(start));
         }
         protos_.insert(name);
         into.push_back(add_verbatim(start.text, name, captured(cap)));
@@ -794,7 +851,10 @@ private:
                                                        const Token& start, const Token& open,
                                                        bool as_child, std::uint32_t cap) {
         (void)open;
+        const std::size_t seen = geometry_seen_;
         MESHPOST_TRY(skip_balanced(true, type));
+        count_unrefined(protos_.count(type) ? "PROTO instance " + type : type,
+                        geometry_seen_ - seen, where(start));
         std::string text;
         if (wants_text(type, as_child)) tok_.end_capture(cap, tok_.previous_end(), text);
         if (type == "WorldInfo" && scene_.header_comment.empty()) {
@@ -1487,6 +1547,17 @@ private:
     };
     std::map<std::string, Passthrough> passthrough_;              // ordered: deterministic reports
     std::vector<std::uint32_t> hoisted_protos_, hoisted_routes_;  // see is_body_statement
+    std::size_t geometry_seen_ = 0;  // geometry node types met in skipped (kept) text
+    std::map<std::string, UnrefinedGeometry> unrefined_;
+
+    void count_unrefined(const std::string& container, std::size_t geometry,
+                         const SourceLocation& at) {
+        if (geometry == 0) return;
+        auto [it, inserted] = unrefined_.try_emplace(container);
+        if (inserted) it->second.where = at;
+        ++it->second.containers;
+        it->second.geometry += geometry;
+    }
 };
 
 // Checks the header line (ROBUSTNESS.md V1) and returns where the body starts.

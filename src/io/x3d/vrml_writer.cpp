@@ -617,6 +617,11 @@ private:
         for (const Shape& s : scene_.shapes)
             if (s.material >= 0 && static_cast<std::size_t>(s.material) < material_refs_.size())
                 ++material_refs_[static_cast<std::size_t>(s.material)];
+        // Names that kept text DEFs: the writer's own DEFs must not repeat them.
+        for (const Node& n : scene_.nodes) {
+            if (n.verbatim) note_kept_defs(n.verbatim->text);
+            if (n.extra_fields) note_kept_defs(n.extra_fields->text);
+        }
         node_names_.assign(scene_.nodes.size(), {});
         shape_names_.assign(scene_.shapes.size(), {});
         material_names_.assign(scene_.materials.size(), {});
@@ -626,6 +631,25 @@ private:
         shape_emitted_.assign(scene_.shapes.size(), false);
         material_emitted_.assign(scene_.materials.size(), false);
         texture_emitted_.assign(scene_.textures.size(), false);
+    }
+
+    // `DEF name` (classic) and `DEF='name'` / `DEF="name"` (XML) in kept text.
+    void note_kept_defs(std::string_view text) {
+        for (std::size_t i = text.find("DEF"); i != std::string_view::npos;
+             i = text.find("DEF", i + 3)) {
+            if (i > 0 && !std::isspace(static_cast<unsigned char>(text[i - 1]))) continue;
+            std::size_t p = i + 3;
+            while (p < text.size() && (text[p] == ' ' || text[p] == '\t' || text[p] == '\n' ||
+                                       text[p] == '\r' || text[p] == '=' || text[p] == ','))
+                ++p;
+            char quote = 0;
+            if (p < text.size() && (text[p] == '\'' || text[p] == '"')) quote = text[p++];
+            std::size_t e = p;
+            while (e < text.size() && !std::isspace(static_cast<unsigned char>(text[e])) &&
+                   text[e] != '{' && text[e] != quote && text[e] != '}')
+                ++e;
+            if (e > p) used_names_.insert(std::string(text.substr(p, e - p)));
+        }
     }
 
     // A DEF name; shared things get one that is unique in this file.

@@ -129,6 +129,8 @@ public:
         MESHPOST_TRY(children(scene_el, scene_.roots, 1));
         for (const auto& [type, e] : notes_)
             ctx_.report(e.kind, std::to_string(e.count) + "x " + type + " " + e.what, e.where);
+        for (const auto& [type, u] : unrefined_)
+            ctx_.report(Diagnostic::Kind::Warning, unrefined_message(type, u), u.where);
         return std::move(scene_);
     }
 
@@ -503,6 +505,7 @@ private:
         // Passthrough. Bound the depth of what we keep too (pugixml itself is iterative).
         MESHPOST_TRY(check_depth(n, depth));
         if (def.empty() || type != "ProtoDeclare") register_inner_defs(n);
+        count_unrefined(n, type);
         if (type == "WorldInfo" && scene_.header_comment.empty())
             scene_.header_comment = n.attribute("title").value();
         Parsed p;
@@ -519,6 +522,30 @@ private:
                  where(n));
         }
         return p;
+    }
+
+    // Geometry nodes inside a kept element (iterative: depth is checked, not trusted).
+    void count_unrefined(pugi::xml_node n, const std::string& type) {
+        std::size_t geometry = 0;
+        std::vector<pugi::xml_node> stack{n};
+        while (!stack.empty()) {
+            const pugi::xml_node e = stack.back();
+            stack.pop_back();
+            for (pugi::xml_node c = e.first_child(); c; c = c.next_sibling()) {
+                if (c.type() != pugi::node_element) continue;
+                if (is_mesh_geometry(c.name()) && !c.attribute("USE")) ++geometry;
+                stack.push_back(c);
+            }
+        }
+        if (geometry == 0) return;
+        const std::string key =
+            type == "ProtoDeclare"    ? "PROTO " + std::string(n.attribute("name").value())
+            : type == "ProtoInstance" ? "PROTO instance " + std::string(n.attribute("name").value())
+                                      : type;
+        auto [it, inserted] = unrefined_.try_emplace(key);
+        if (inserted) it->second.where = where(n);
+        ++it->second.containers;
+        it->second.geometry += geometry;
     }
 
     Status check_depth(pugi::xml_node n, std::uint32_t depth) {
@@ -993,7 +1020,8 @@ private:
         SourceLocation where;
         std::size_t count = 0;
     };
-    std::map<std::string, NoteEntry> notes_;  // ordered: deterministic reports
+    std::map<std::string, NoteEntry> notes_;              // ordered: deterministic reports
+    std::map<std::string, UnrefinedGeometry> unrefined_;  // see count_unrefined
 };
 
 }  // namespace

@@ -233,3 +233,61 @@ TEST(X3dGrammar, ExportInsideAProtoBodyIsAnError) {
 }
 
 }  // namespace
+
+namespace {
+
+bool has_warning(const Diagnostics& d, const std::string& word) {
+    for (const Diagnostic& x : d)
+        if (x.kind == Diagnostic::Kind::Warning && x.message.find(word) != std::string::npos)
+            return true;
+    return false;
+}
+
+TEST(X3dGeometry, CoordinateDefinedInAKeptLineSetIsUsedByTheFaceSet) {
+    // FreeCAD (kicad-3d-models-in-freecad/assieme_leg-fc.wrl: 50 IndexedFaceSets) DEFs the
+    // Coordinate in an IndexedLineSet and USEs it in the IndexedFaceSet that follows.
+    const auto r = read_text(
+        vrml("Shape { geometry IndexedLineSet { coord DEF o1 Coordinate { point [ 0 0 0, 1 0 0, "
+             "0 1 0, 0 0 1 ] } coordIndex [ 0 1 -1 ] } }\n"
+             "Shape { geometry IndexedFaceSet { coord USE o1 coordIndex [ 0 1 2 -1 0 2 3 -1 ] } }"),
+        "freecad.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    ASSERT_EQ(r->scene.shapes.size(), 1u);
+    EXPECT_EQ(r->scene.shapes[0].mesh.face_count(), 2u);
+    EXPECT_EQ(r->scene.shapes[0].mesh.positions.size(), 4u);
+    // Written back, the kept line set keeps DEF o1 and the face set does not define it again.
+    for (const Format f : {Format::Vrml, Format::X3dv}) {
+        const auto text = encode(r->scene, f);
+        ASSERT_TRUE(text);
+        const std::size_t first = text->find("DEF o1 ");
+        ASSERT_NE(first, std::string::npos) << *text;
+        EXPECT_EQ(text->find("DEF o1 ", first + 1), std::string::npos) << *text;
+        ASSERT_TRUE(read_text(*text, "again" + extension(f)));
+    }
+}
+
+TEST(X3dGeometry, GeometryLeftInKeptTextIsNamedInAWarning) {
+    const std::string ifs =
+        "IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] } coordIndex [ 0 1 2 "
+        "-1 ] }";
+    const auto proto =
+        read_text(vrml("PROTO Tri [ ] { Shape { geometry " + ifs + " } }\nTri { }"), "proto.wrl");
+    ASSERT_TRUE(proto) << proto.error().to_string();
+    EXPECT_TRUE(has_warning(proto->diagnostics, "inside 1x PROTO Tri are kept as written"));
+    const auto hanim = read_text(
+        x3dv("HAnimHumanoid { skeleton [ HAnimJoint { children [ HAnimSegment { children [ "
+             "Shape { geometry " +
+             ifs + " } ] } ] } ] }"),
+        "hanim.x3dv");
+    ASSERT_TRUE(hanim) << hanim.error().to_string();
+    EXPECT_TRUE(has_warning(hanim->diagnostics, "inside 1x HAnimHumanoid"));
+    const auto xml = read_text(
+        "<X3D profile='Immersive' version='3.3'><Scene><ProtoDeclare name='P'><ProtoBody>"
+        "<Shape><IndexedTriangleSet index='0 1 2'><Coordinate point='0 0 0 1 0 0 0 1 0'/>"
+        "</IndexedTriangleSet></Shape></ProtoBody></ProtoDeclare></Scene></X3D>",
+        "proto.x3d");
+    ASSERT_TRUE(xml) << xml.error().to_string();
+    EXPECT_TRUE(has_warning(xml->diagnostics, "inside 1x PROTO P are kept as written"));
+}
+
+}  // namespace
