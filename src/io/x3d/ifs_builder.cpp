@@ -357,6 +357,14 @@ bool is_grouping(std::string_view t) {
            t == "Billboard" || t == "Switch" || t == "LOD" || t == "StaticGroup";
 }
 
+bool is_hanim_group(std::string_view t) {
+    return t == "HAnimHumanoid" || t == "HAnimJoint" || t == "HAnimSegment" || t == "HAnimSite";
+}
+
+std::string_view hanim_children_field(std::string_view t) {
+    return t == "HAnimHumanoid" ? "skeleton" : "children";
+}
+
 bool is_mesh_geometry(std::string_view t) {
     return t == "IndexedFaceSet" || t == "IndexedTriangleSet" || t == "TriangleSet" ||
            t == "IndexedTriangleFanSet" || t == "IndexedTriangleStripSet" ||
@@ -366,6 +374,11 @@ bool is_mesh_geometry(std::string_view t) {
 std::string unrefined_message(const std::string& container, const UnrefinedGeometry& u) {
     const bool proto = container.starts_with("PROTO ") || container == "ProtoDeclare";
     const bool hanim = container.starts_with("HAnim");
+    if (container.ends_with(".skin"))
+        return std::to_string(u.geometry) + " geometry node(s) in the skin of " +
+               std::to_string(u.containers) + "x " + container.substr(0, container.size() - 5) +
+               " are kept as written, not refined (skinCoordIndex/skinCoordWeight bind its "
+               "vertices to joints; new vertices would have no binding)";
     std::string m = std::to_string(u.geometry) + " geometry node(s) (IndexedFaceSet or triangle " +
                     "sets) inside " + std::to_string(u.containers) + "x " + container +
                     " are kept as written, not refined";

@@ -61,6 +61,11 @@ bool triangulate_polygon(const std::vector<Vec3f>& points,
 /// X3D node kinds both readers dispatch on (X3D 10.4 grouping, 11.3 rendering).
 bool is_grouping(std::string_view type);
 bool is_mesh_geometry(std::string_view type);
+/// HAnimHumanoid, HAnimJoint, HAnimSegment, HAnimSite: read as grouping nodes (their Shapes
+/// are refined); their other fields are kept as text (a Humanoid's skin stays unrefined).
+bool is_hanim_group(std::string_view type);
+/// "skeleton" for HAnimHumanoid, "children" for the others.
+std::string_view hanim_children_field(std::string_view type);
 
 /// Geometry nodes seen inside text that is kept as written (a PROTO body, an H-Anim or
 /// unknown node): both readers warn with unrefined_message, so none stays unrefined silently.

@@ -502,6 +502,38 @@ private:
         return Ok{};
     }
 
+    // A field value kept as text: like skip_value, but a node is skipped as text too (so a
+    // Shape in an H-Anim skin is not read as a shape); a DEF'd vectors node is still read.
+    [[gnu::noinline]] Status skip_kept_value() {
+        const Token t = cur();
+        if (t.kind != TokenKind::Identifier || t.is("TRUE") || t.is("FALSE")) return skip_value();
+        if (t.is("NULL")) return tok_.advance();
+        if (t.is("USE")) {
+            MESHPOST_TRY(tok_.advance());
+            return discard(expect_identifier("a name after USE"));
+        }
+        std::string name;
+        SourceLocation at;
+        if (t.is("DEF")) {
+            MESHPOST_TRY(tok_.advance());
+            at = here();
+            MESHPOST_ASSIGN_OR_RETURN(name, expect_identifier("a name after DEF"));
+            if (cur().kind == TokenKind::Identifier && is_vectors_type(cur().text))
+                return parse_kept_vectors(name, at, 0);
+        }
+        MESHPOST_ASSIGN_OR_RETURN(const std::string type, expect_identifier("a node type"));
+        if (cur().kind != TokenKind::LBrace)
+            return error_here("expected '{' after " + type + ", got " + describe(cur()));
+        if (!name.empty()) {
+            Parsed p;
+            p.kind = DefKind::Verbatim;
+            p.type = type;
+            p.name = name;
+            define(std::move(p), at);
+        }
+        return skip_balanced(true, type);
+    }
+
     // Where element i of an index field is: re-scan the field from its start.
     // Streaming: the bytes are read again when the source can be reopened (files,
     // memory); otherwise (stdin, pipes) the field's start is the location.
@@ -814,10 +846,11 @@ private:
     }
 
     static bool is_interpreted(const std::string& type) {
-        return is_grouping(type) || type == "Shape" || type == "Appearance" || type == "Material" ||
-               type == "ImageTexture" || type == "TextureTransform" || type == "Coordinate" ||
-               type == "CoordinateDouble" || type == "Normal" || type == "Color" ||
-               type == "ColorRGBA" || type == "TextureCoordinate" || is_mesh_geometry(type);
+        return is_grouping(type) || is_hanim_group(type) || type == "Shape" ||
+               type == "Appearance" || type == "Material" || type == "ImageTexture" ||
+               type == "TextureTransform" || type == "Coordinate" || type == "CoordinateDouble" ||
+               type == "Normal" || type == "Color" || type == "ColorRGBA" ||
+               type == "TextureCoordinate" || is_mesh_geometry(type);
     }
 
     // Whether a node's source text may be needed: passthrough children (and
@@ -836,7 +869,7 @@ private:
         if (!is_interpreted(type))
             return parse_passthrough(type, def_name, start, open, as_child, cap);
         MESHPOST_TRY(tok_.advance());  // '{'
-        if (is_grouping(type)) return parse_grouping(type, def_name, open);
+        if (is_grouping(type) || is_hanim_group(type)) return parse_grouping(type, def_name, open);
         if (type == "Shape") return parse_shape(def_name, start, open, as_child, cap);
         if (type == "Appearance") return parse_appearance(open);
         if (type == "Material") return parse_material(def_name, open);
@@ -980,6 +1013,7 @@ private:
     }
 
     static bool is_children_field(const std::string& type, const Token& f) {
+        if (is_hanim_group(type)) return f.is(hanim_children_field(type));
         return f.is("children") || (type == "Switch" && f.is("choice")) ||
                (type == "LOD" && f.is("level"));
     }
@@ -1029,7 +1063,8 @@ private:
                 MESHPOST_TRY(skip_value());
                 return true;
             }
-            if (type == "Transform") {
+            const bool hanim = is_hanim_group(type);
+            if (type == "Transform" || (hanim && type != "HAnimSegment")) {
                 if (f.is("translation")) {
                     MESHPOST_ASSIGN_OR_RETURN(tr.translation, parse_doubles<3>());
                     return true;
@@ -1052,7 +1087,17 @@ private:
                     g.has_so = true;
                     return true;
                 }
-                return false;
+                if (!hanim) return false;
+            }
+            if (hanim) {
+                // Every other H-Anim field is kept as text (a skin stays unrefined, said).
+                const std::size_t seen = geometry_seen_;
+                const Token at = cur();
+                MESHPOST_TRY(skip_kept_value());
+                count_unrefined(type + "." + std::string(f.text), geometry_seen_ - seen, where(at));
+                if (!g.extra.empty()) g.extra += ' ';
+                g.extra += captured(cap);
+                return true;
             }
             static const std::map<std::string_view, std::set<std::string_view>> kExtra = {
                 {"Collision", {"collide", "proxy", "enabled"}},

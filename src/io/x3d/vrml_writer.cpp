@@ -18,6 +18,7 @@
 #include "core/math.h"
 #include "core/scene_graph.h"
 #include "io/formats.h"
+#include "io/x3d/ifs_builder.h"
 #include "io/x3d/vrml_passthrough.h"
 #include "io/x3d/vrml_tokenizer.h"
 
@@ -290,6 +291,7 @@ private:
                 put_xml_escaped(def);
                 put("'");
             }
+            put_pending_container();
             (void)field;
             return;
         }
@@ -306,6 +308,15 @@ private:
         put(" {\n");
     }
     // XML: ends the attribute list of an element that has child elements.
+    // containerField of the next element, when its parent's field is not the default
+    // (an HAnimJoint in an HAnimHumanoid's skeleton).
+    void put_pending_container() {
+        if (pending_container_.empty()) return;
+        put(" containerField='");
+        put(pending_container_);
+        put("'");
+        pending_container_.clear();
+    }
     void begin_content() {
         if (xml_) put(">\n");
     }
@@ -332,7 +343,9 @@ private:
             put(type);
             put(" USE='");
             put_xml_escaped(name);
-            put("'/>\n");
+            put("'");
+            put_pending_container();
+            put("/>\n");
             return;
         }
         if (!field.empty()) {
@@ -677,6 +690,7 @@ private:
             return make_error(ErrorCode::InvalidMesh,
                               "node " + n.name + " contains itself (a cycle)");
         if (n.verbatim) {
+            pending_container_.clear();
             const Verbatim& v = *n.verbatim;
             const std::string kind(type_name(n));
             const bool same = xml_ ? v.syntax == Format::X3d : is_classic_verbatim(v.syntax);
@@ -736,9 +750,98 @@ private:
         const std::string type = node_type(n);
         node_emitted_[index] = true;
         node_names_[index] = def_name(n.name, node_refs_[index] > 1, "node", index);
+        const bool hanim = x3d_ && is_hanim_group(type);
         open_node(type, node_names_[index], depth);
-        if (type == "Transform") transform_fields(n.transform, depth + 1);
-        if (n.extra_fields) {
+        if (type == "Transform" || (hanim && type != "HAnimSegment"))
+            transform_fields(n.transform, depth + 1);
+        // H-Anim's other fields list joints and segments by USE: in classic output they
+        // follow the skeleton, whose DEFs must come first.
+        if (n.extra_fields && !(hanim && !xml_)) MESHPOST_TRY(extra_fields(n, type, depth));
+        const bool content = !n.shapes.empty() || !n.children.empty();
+        begin_content();
+        const char* children = "children";
+        if (!x3d_ && type == "Switch") children = "choice";
+        if (!x3d_ && type == "LOD") children = "level";
+        if (hanim) children = type == "HAnimHumanoid" ? "skeleton" : "children";
+        // Kept XML children of another field (an H-Anim joints list, a skin): in classic
+        // output they are written as that field, after the children.
+        std::vector<std::pair<std::string, std::uint32_t>> other_fields;
+        std::vector<std::uint32_t> kids;
+        for (const std::uint32_t c : n.children) {
+            const std::string f =
+                xml_ || c >= scene_.nodes.size() ? std::string() : xml_container(scene_.nodes[c]);
+            if (f.empty() || f == children)
+                kids.push_back(c);
+            else
+                other_fields.emplace_back(f, c);
+        }
+        const bool has_kids = !n.shapes.empty() || !kids.empty();
+        if (has_kids && !xml_) {
+            indent(depth + 1);
+            put(children);
+            put(" [\n");
+        }
+        node_open_[index] = true;
+        for (const std::uint32_t s : n.shapes) shape(s, depth + 2);
+        for (const std::uint32_t c : kids) {
+            if (xml_ && type == "HAnimHumanoid") pending_container_ = "skeleton";
+            const Status st = node(c, depth + 2);
+            pending_container_.clear();
+            if (!st) {
+                node_open_[index] = false;
+                return st;
+            }
+        }
+        if (has_kids && !xml_) {
+            indent(depth + 1);
+            put("]\n");
+        }
+        if (!x3d_ && !other_fields.empty()) {
+            loss(std::string(type_name(n)) + (n.name.empty() ? "" : " " + n.name) + " field " +
+                 other_fields.front().first + " (and " + std::to_string(other_fields.size() - 1) +
+                 " more values) has no VRML97 form; dropped");
+            other_fields.clear();
+        }
+        for (std::size_t i = 0; i < other_fields.size(); ++i) {
+            const std::string& f = other_fields[i].first;
+            if (i == 0 || other_fields[i - 1].first != f) {
+                indent(depth + 1);
+                put(f);
+                put(" [\n");
+            }
+            const Status st = node(other_fields[i].second, depth + 2);
+            if (!st) {
+                node_open_[index] = false;
+                return st;
+            }
+            if (i + 1 == other_fields.size() || other_fields[i + 1].first != f) {
+                indent(depth + 1);
+                put("]\n");
+            }
+        }
+        node_open_[index] = false;
+        if (n.extra_fields && hanim && !xml_) MESHPOST_TRY(extra_fields(n, type, depth));
+        (void)content;
+        close_node(type, depth, true);
+        return Ok{};
+    }
+
+    // The containerField of a kept XML element other than children ("" if none).
+    static std::string xml_container(const Node& c) {
+        if (!c.verbatim || c.verbatim->syntax != Format::X3d) return {};
+        const std::string& t = c.verbatim->text;
+        const std::size_t k = t.find("containerField=");
+        if (k == std::string::npos || k + 16 >= t.size()) return {};
+        const char q = t[k + 15];
+        const std::size_t e = t.find(q, k + 16);
+        if (e == std::string::npos) return {};
+        // Only the element's own attribute: before the end of its start tag.
+        if (t.find('>') < k) return {};
+        return t.substr(k + 16, e - k - 16);
+    }
+
+    Status extra_fields(const Node& n, const std::string& type, std::uint32_t depth) {
+        {
             const Verbatim& x = *n.extra_fields;
             const bool own_type = type == type_name(n);
             if (!xml_ && is_classic_verbatim(x.syntax) && own_type) {
@@ -758,31 +861,6 @@ private:
                      to_string(format_));
             }
         }
-        const bool content = !n.shapes.empty() || !n.children.empty();
-        begin_content();
-        const char* children = "children";
-        if (!x3d_ && type == "Switch") children = "choice";
-        if (!x3d_ && type == "LOD") children = "level";
-        if (content && !xml_) {
-            indent(depth + 1);
-            put(children);
-            put(" [\n");
-        }
-        node_open_[index] = true;
-        for (const std::uint32_t s : n.shapes) shape(s, depth + 2);
-        for (const std::uint32_t c : n.children) {
-            const Status st = node(c, depth + 2);
-            if (!st) {
-                node_open_[index] = false;
-                return st;
-            }
-        }
-        node_open_[index] = false;
-        if (content && !xml_) {
-            indent(depth + 1);
-            put("]\n");
-        }
-        close_node(type, depth, true);
         return Ok{};
     }
 
@@ -815,6 +893,7 @@ private:
                                    convert_extra_fields(n, k).has_value();
             return fields_ok ? k : "Group";
         }
+        if (is_hanim_group(k)) return x3d_ ? k : "Transform";
         return "Transform";
     }
 
@@ -1150,6 +1229,7 @@ private:
     std::vector<bool> node_emitted_, node_open_, shape_emitted_, material_emitted_,
         texture_emitted_;
     std::set<std::string> used_names_;
+    std::string pending_container_;  // see put_pending_container
     std::map<std::string, std::size_t> material_by_name_;
     std::map<std::string, const std::vector<Vec3f>*> coord_by_name_;
 };

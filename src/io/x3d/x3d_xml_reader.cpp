@@ -326,11 +326,42 @@ private:
     // The recursive step over child elements; the rest is out of line so that each
     // nesting level costs a small stack frame (ROBUSTNESS.md X3).
     Status children(pugi::xml_node parent, std::vector<std::uint32_t>& into, std::uint32_t depth) {
+        const bool hanim = is_hanim_group(parent.name());
         for (pugi::xml_node c = parent.first_child(); c; c = c.next_sibling()) {
-            if (!is_child_element(parent, c)) continue;
+            if (hanim && c.type() == pugi::node_element &&
+                !std::string_view(c.name()).starts_with("Metadata")) {
+                const std::string_view container = c.attribute("containerField").value();
+                if (!container.empty() && container != hanim_children_field(parent.name())) {
+                    MESHPOST_TRY(keep_field_element(parent, c, container, into, depth));
+                    continue;
+                }
+            } else if (!is_child_element(parent, c)) {
+                continue;
+            }
             MESHPOST_ASSIGN_OR_RETURN(const Parsed p, element(c, true, depth));
             add_child(p, c, into);
         }
+        return Ok{};
+    }
+
+    // An element of an H-Anim node's other fields (joints/segments lists of USEs, a skin,
+    // skinCoord, viewpoints): kept as written, in order, after the DEFs it may USE.
+    [[gnu::noinline]] Status keep_field_element(pugi::xml_node parent, pugi::xml_node c,
+                                                std::string_view container,
+                                                std::vector<std::uint32_t>& into,
+                                                std::uint32_t depth) {
+        MESHPOST_TRY(check_depth(c, depth));
+        const std::string def = c.attribute("DEF").value();
+        if (!def.empty()) {
+            Parsed p;
+            p.kind = Kind::Verbatim;
+            p.type = c.name();
+            p.name = def;
+            defs_[p.name] = p;
+        }
+        register_inner_defs(c);
+        count_unrefined(c, std::string(parent.name()) + "." + std::string(container));
+        into.push_back(add_verbatim(c, c.name(), def));
         return Ok{};
     }
 
@@ -486,7 +517,7 @@ private:
     [[gnu::noinline]] Result<Parsed> element_body(pugi::xml_node n, const std::string& type,
                                                   const std::string& def, bool as_child,
                                                   std::uint32_t depth) {
-        if (is_grouping(type)) return grouping(n, type, def, depth);
+        if (is_grouping(type) || is_hanim_group(type)) return grouping(n, type, def, depth);
         if (type == "Shape") return shape(n, def, as_child, depth);
         if (type == "Appearance") return appearance(n, depth);
         if (type == "Material") return material(n, def);
@@ -595,7 +626,8 @@ private:
             const std::string_view name = a.name();
             if (is_common_attribute(name)) continue;
             Transform& t = node.transform;
-            if (type == "Transform") {
+            const bool hanim = is_hanim_group(type);
+            if (type == "Transform" || (hanim && type != "HAnimSegment")) {
                 if (name == "translation") {
                     MESHPOST_ASSIGN_OR_RETURN(t.translation, doubles<3>(a));
                     continue;
@@ -616,8 +648,8 @@ private:
                 }
             }
             const auto it = kExtra.find(type);
-            if (it != kExtra.end() &&
-                std::find(it->second.begin(), it->second.end(), name) != it->second.end()) {
+            if (hanim || (it != kExtra.end() && std::find(it->second.begin(), it->second.end(),
+                                                          name) != it->second.end())) {
                 std::ostringstream s;
                 s << name << "='";
                 for (const char* p = a.value(); *p; ++p) {

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "io/x3d/vrml_parser.h"
+#include "io_helpers.h"
 #include "vrml_test_helpers.h"
 
 using namespace meshpost;
@@ -274,13 +275,6 @@ TEST(X3dGeometry, GeometryLeftInKeptTextIsNamedInAWarning) {
         read_text(vrml("PROTO Tri [ ] { Shape { geometry " + ifs + " } }\nTri { }"), "proto.wrl");
     ASSERT_TRUE(proto) << proto.error().to_string();
     EXPECT_TRUE(has_warning(proto->diagnostics, "inside 1x PROTO Tri are kept as written"));
-    const auto hanim = read_text(
-        x3dv("HAnimHumanoid { skeleton [ HAnimJoint { children [ HAnimSegment { children [ "
-             "Shape { geometry " +
-             ifs + " } ] } ] } ] }"),
-        "hanim.x3dv");
-    ASSERT_TRUE(hanim) << hanim.error().to_string();
-    EXPECT_TRUE(has_warning(hanim->diagnostics, "inside 1x HAnimHumanoid"));
     const auto xml = read_text(
         "<X3D profile='Immersive' version='3.3'><Scene><ProtoDeclare name='P'><ProtoBody>"
         "<Shape><IndexedTriangleSet index='0 1 2'><Coordinate point='0 0 0 1 0 0 0 1 0'/>"
@@ -288,6 +282,68 @@ TEST(X3dGeometry, GeometryLeftInKeptTextIsNamedInAWarning) {
         "proto.x3d");
     ASSERT_TRUE(xml) << xml.error().to_string();
     EXPECT_TRUE(has_warning(xml->diagnostics, "inside 1x PROTO P are kept as written"));
+}
+
+}  // namespace
+
+namespace {
+
+TEST(X3dHAnim, SegmentShapesAreRefinedAndTheSkinIsKeptWithAWarning) {
+    const std::string ifs =
+        "IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0, 0 0 1 ] } coordIndex "
+        "[ 0 1 2 -1 0 2 3 -1 0 3 1 -1 1 3 2 -1 ] }";
+    const std::string classic = x3dv(
+        "COMPONENT H-Anim:1\n"
+        "DEF H HAnimHumanoid { name \"h\" version \"2.0\"\n"
+        "  skeleton [ DEF J HAnimJoint { name \"humanoid_root\" center 0 1 0 children [\n"
+        "    DEF S HAnimSegment { name \"sacrum\" children [ Shape { geometry " +
+        ifs +
+        " } ] } ] } ]\n"
+        "  joints [ USE J ] segments [ USE S ]\n"
+        "  skinCoord DEF SC Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+        "  skin [ Shape { geometry IndexedFaceSet { coord USE SC coordIndex [ 0 1 2 -1 ] } } ] }");
+    const std::string xml =
+        "<X3D profile='Full' version='4.0'><Scene>"
+        "<HAnimHumanoid DEF='H' name='h' version='2.0'>"
+        "<HAnimJoint DEF='J' name='humanoid_root' center='0 1 0' containerField='skeleton'>"
+        "<HAnimSegment DEF='S' name='sacrum'><Shape><IndexedFaceSet coordIndex='0 1 2 -1 0 2 3 -1 "
+        "0 3 1 -1 1 3 2 -1'><Coordinate point='0 0 0 1 0 0 0 1 0 0 0 1'/></IndexedFaceSet>"
+        "</Shape></HAnimSegment></HAnimJoint>"
+        "<HAnimJoint USE='J' containerField='joints'/><HAnimSegment USE='S' "
+        "containerField='segments'/>"
+        "<Shape containerField='skin'><IndexedFaceSet coordIndex='0 1 2 -1'><Coordinate "
+        "point='0 0 0 1 0 0 0 1 0'/></IndexedFaceSet></Shape>"
+        "</HAnimHumanoid></Scene></X3D>";
+    for (const auto& [text, name] :
+         {std::pair{classic, std::string("h.x3dv")}, std::pair{xml, std::string("h.x3d")}}) {
+        const auto r = read_text(text, name);
+        ASSERT_TRUE(r) << name << ": " << r.error().to_string();
+        ASSERT_EQ(r->scene.shapes.size(), 1u) << name;  // the segment's Shape, not the skin
+        EXPECT_EQ(r->scene.shapes[0].mesh.face_count(), 4u);
+        EXPECT_TRUE(has_warning(r->diagnostics, "in the skin of 1x HAnimHumanoid")) << name;
+        const Format f = name.ends_with(".x3d") ? Format::X3d : Format::X3dv;
+        const auto out = encode(r->scene, f);
+        ASSERT_TRUE(out);
+        // The joints list follows the skeleton that DEFs its joints.
+        const std::size_t def = out->find(f == Format::X3d ? "DEF='J'" : "DEF J ");
+        const std::size_t use = out->find(f == Format::X3d ? "USE=\"J\"" : "USE J");
+        ASSERT_NE(def, std::string::npos) << *out;
+        ASSERT_NE(use, std::string::npos) << *out;
+        EXPECT_LT(def, use) << *out;
+        EXPECT_NE(out->find("HAnimSegment"), std::string::npos) << *out;
+        if (f == Format::X3d) {
+            EXPECT_NE(out->find("containerField='skeleton'"), std::string::npos);
+        }
+        const auto again = read_text(*out, "again" + extension(f));
+        ASSERT_TRUE(again) << again.error().to_string() << "\n" << *out;
+        EXPECT_EQ(again->scene.shapes.size(), 1u);
+        if (have_program("tovrmlx3d")) {
+            meshpost::test::TempDir tmp;
+            const fs::path file = tmp.path / ("h" + extension(f));
+            std::ofstream(file, std::ios::binary) << *out;
+            EXPECT_EQ(tovrmlx3d_stderr(file), "") << *out;
+        }
+    }
 }
 
 }  // namespace
