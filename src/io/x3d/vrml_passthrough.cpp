@@ -27,10 +27,13 @@ bool is_mf_string(std::string_view field) {
 
 bool is_mf_number(std::string_view field, std::string_view node) {
     static const std::unordered_set<std::string_view> k = {
-        "key",         "keyValue",      "range",       "skyAngle", "groundAngle",  "skyColor",
-        "groundColor", "avatarSize",    "point",       "vector",   "coordIndex",   "colorIndex",
-        "normalIndex", "texCoordIndex", "index",       "height",   "crossSection", "spine",
-        "fanCount",    "stripCount",    "vertexCount", "length",   "keyVelocity",  "weight"};
+        "key", "keyValue", "range", "skyAngle", "groundAngle", "skyColor", "groundColor",
+        "avatarSize", "point", "vector", "coordIndex", "colorIndex", "normalIndex", "texCoordIndex",
+        "index", "height", "crossSection", "spine", "fanCount", "stripCount", "vertexCount",
+        "length", "keyVelocity", "weight",
+        // H-Anim (19774): MFFloat / MFInt32 / MFVec3f fields of Humanoid, Joint, Displacer
+        "stiffness", "llimit", "ulimit", "skinCoordIndex", "skinCoordWeight", "displacements",
+        "coordIndex", "jointBindingPositions", "jointBindingScales", "jointBindingRotations"};
     if (k.count(field)) return true;
     if (field == "color") return node == "Color" || node == "ColorRGBA";
     if (field == "scale" || field == "orientation") return node == "Extrusion";
@@ -40,7 +43,13 @@ bool is_mf_number(std::string_view field, std::string_view node) {
 // VRML97 and the X3D nodes a passthrough is likely to hold. A type not listed here
 // (a PROTO instance, an extension node) is not converted.
 bool is_standard_node(std::string_view t) {
-    static const std::unordered_set<std::string_view> k = {"Anchor",
+    static const std::unordered_set<std::string_view> k = {"HAnimHumanoid",
+                                                           "HAnimJoint",
+                                                           "HAnimSegment",
+                                                           "HAnimSite",
+                                                           "HAnimDisplacer",
+                                                           "HAnimMotion",
+                                                           "Anchor",
                                                            "Appearance",
                                                            "AudioClip",
                                                            "Background",

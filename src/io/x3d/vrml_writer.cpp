@@ -765,56 +765,52 @@ private:
         if (hanim) children = type == "HAnimHumanoid" ? "skeleton" : "children";
         // Kept XML children of another field (an H-Anim joints list, a skin): in classic
         // output they are written as that field, after the children.
-        std::vector<std::pair<std::string, std::uint32_t>> other_fields;
-        std::vector<std::uint32_t> kids;
+        // In the order the input gave them: a field whose kept elements DEF what another
+        // USEs (JoeDemo5 DEFs its joints in the joints list, the skeleton USEs them) first.
+        std::vector<std::pair<std::string, std::vector<std::uint32_t>>> groups;
+        auto group = [&](const std::string& f) -> std::vector<std::uint32_t>& {
+            for (auto& g : groups)
+                if (g.first == f) return g.second;
+            groups.emplace_back(f, std::vector<std::uint32_t>{});
+            return groups.back().second;
+        };
+        if (!n.shapes.empty()) group(children);
+        std::size_t dropped = 0;
+        std::string dropped_field;
         for (const std::uint32_t c : n.children) {
-            const std::string f =
+            std::string f =
                 xml_ || c >= scene_.nodes.size() ? std::string() : xml_container(scene_.nodes[c]);
-            if (f.empty() || f == children)
-                kids.push_back(c);
-            else
-                other_fields.emplace_back(f, c);
-        }
-        const bool has_kids = !n.shapes.empty() || !kids.empty();
-        if (has_kids && !xml_) {
-            indent(depth + 1);
-            put(children);
-            put(" [\n");
-        }
-        node_open_[index] = true;
-        for (const std::uint32_t s : n.shapes) shape(s, depth + 2);
-        for (const std::uint32_t c : kids) {
-            if (xml_ && type == "HAnimHumanoid") pending_container_ = "skeleton";
-            const Status st = node(c, depth + 2);
-            pending_container_.clear();
-            if (!st) {
-                node_open_[index] = false;
-                return st;
+            if (f.empty()) f = children;
+            if (!x3d_ && f != children) {
+                if (dropped_field.empty()) dropped_field = f;
+                ++dropped;
+                continue;
             }
+            group(f).push_back(c);
         }
-        if (has_kids && !xml_) {
-            indent(depth + 1);
-            put("]\n");
-        }
-        if (!x3d_ && !other_fields.empty()) {
+        if (dropped)
             loss(std::string(type_name(n)) + (n.name.empty() ? "" : " " + n.name) + " field " +
-                 other_fields.front().first + " (and " + std::to_string(other_fields.size() - 1) +
-                 " more values) has no VRML97 form; dropped");
-            other_fields.clear();
-        }
-        for (std::size_t i = 0; i < other_fields.size(); ++i) {
-            const std::string& f = other_fields[i].first;
-            if (i == 0 || other_fields[i - 1].first != f) {
+                 dropped_field + " (" + std::to_string(dropped) +
+                 " node(s) in it or other H-Anim fields) has no VRML97 form; dropped");
+        node_open_[index] = true;
+        for (const auto& [f, members] : groups) {
+            if (!xml_) {
                 indent(depth + 1);
                 put(f);
                 put(" [\n");
             }
-            const Status st = node(other_fields[i].second, depth + 2);
-            if (!st) {
-                node_open_[index] = false;
-                return st;
+            if (f == children)
+                for (const std::uint32_t sh : n.shapes) shape(sh, depth + 2);
+            for (const std::uint32_t c : members) {
+                if (xml_ && type == "HAnimHumanoid") pending_container_ = "skeleton";
+                const Status st = node(c, depth + 2);
+                pending_container_.clear();
+                if (!st) {
+                    node_open_[index] = false;
+                    return st;
+                }
             }
-            if (i + 1 == other_fields.size() || other_fields[i + 1].first != f) {
+            if (!xml_) {
                 indent(depth + 1);
                 put("]\n");
             }
