@@ -367,8 +367,8 @@ std::string_view hanim_children_field(std::string_view t) {
 
 bool is_mesh_geometry(std::string_view t) {
     return t == "IndexedFaceSet" || t == "IndexedTriangleSet" || t == "TriangleSet" ||
-           t == "IndexedTriangleFanSet" || t == "IndexedTriangleStripSet" ||
-           t == "TriangleFanSet" || t == "TriangleStripSet";
+           t == "QuadSet" || t == "IndexedQuadSet" || t == "IndexedTriangleFanSet" ||
+           t == "IndexedTriangleStripSet" || t == "TriangleFanSet" || t == "TriangleStripSet";
 }
 
 std::string unrefined_message(const std::string& container, const UnrefinedGeometry& u) {
@@ -407,7 +407,25 @@ Status convert_triangle_set(const std::string& type, IfsInput& in,
         out.push_back(-1);
         index_map.push_back(c);
     };
-    if (type == "IndexedTriangleSet") {
+    // A quad stays one face (a polygon of four corners), so per-face values keep their place.
+    auto quad = [&](std::size_t a, const std::vector<std::int32_t>* src) {
+        for (std::size_t k = a; k < a + 4; ++k) {
+            out.push_back(src ? (*src)[k] : static_cast<std::int32_t>(k));
+            index_map.push_back(k);
+        }
+        out.push_back(-1);
+        index_map.push_back(a + 3);
+    };
+    if (type == "IndexedQuadSet" || type == "QuadSet") {
+        const bool indexed = type == "IndexedQuadSet";
+        const std::size_t n = indexed ? index.size() : n_points;
+        for (std::size_t k = 0; k + 3 < n; k += 4) quad(k, indexed ? &index : nullptr);
+        if (n % 4)
+            ctx.report(Diagnostic::Kind::Repair,
+                       type + (indexed ? " index has " : " has ") + std::to_string(n % 4) +
+                           (indexed ? " trailing value(s)" : " trailing point(s)") + "; ignored",
+                       at);
+    } else if (type == "IndexedTriangleSet") {
         for (std::size_t k = 0; k + 2 < index.size(); k += 3) tri(k, k + 1, k + 2, &index);
         if (index.size() % 3)
             ctx.report(Diagnostic::Kind::Repair,

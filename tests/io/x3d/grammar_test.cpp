@@ -347,3 +347,29 @@ TEST(X3dHAnim, SegmentShapesAreRefinedAndTheSkinIsKeptWithAWarning) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(X3dGeometry, QuadSetsAreReadAsQuadFaces) {
+    // xj3d quadset.x3dv and x3d-resources IndexedQuadSetExample.x3d were kept unrefined.
+    const auto q = read_text(x3dv("Shape { geometry QuadSet { coord Coordinate { point [ 0 0 0, "
+                                  "1 0 0, 1 1 0, 0 1 0, 0 0 1, 1 0 1, 1 1 1, 0 1 1 ] } } }"),
+                             "q.x3dv");
+    ASSERT_TRUE(q) << q.error().to_string();
+    ASSERT_EQ(q->scene.shapes.size(), 1u);
+    EXPECT_EQ(q->scene.shapes[0].mesh.face_count(), 4u);  // two quads, two triangles each
+    const auto iq = read_text(
+        "<X3D profile='Interchange' version='3.3'><Scene><Shape><IndexedQuadSet "
+        "index='0 1 2 3 4 5 6 7 9'><Coordinate point='0 0 0 1 0 0 1 1 0 0 1 0 0 0 1 1 0 1 1 1 1 "
+        "0 1 1'/></IndexedQuadSet></Shape></Scene></X3D>",
+        "iq.x3d");
+    ASSERT_TRUE(iq) << iq.error().to_string();
+    ASSERT_EQ(iq->scene.shapes.size(), 1u);
+    EXPECT_EQ(iq->scene.shapes[0].mesh.face_count(), 4u);
+    bool trailing = false;  // the ninth index is said to be ignored
+    for (const Diagnostic& d : iq->diagnostics)
+        trailing |= d.message.find("trailing value") != std::string::npos;
+    EXPECT_TRUE(trailing);
+}
+
+}  // namespace
