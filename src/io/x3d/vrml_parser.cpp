@@ -378,6 +378,12 @@ private:
         // TextureCoordinate is read for real (FreeCAD DEFs the Coordinate in an
         // IndexedLineSet that is kept as text and USEs it in the IndexedFaceSet that follows).
         std::optional<std::pair<std::string, SourceLocation>> pending_def;
+        struct DefText {
+            std::uint32_t capture;
+            std::string name;
+            std::size_t depth;
+        };
+        std::vector<DefText> def_texts;
         auto register_pending = [&] {
             if (!pending_def) return;
             Parsed p;
@@ -391,6 +397,10 @@ private:
             if (pending_def && t.kind == TokenKind::Identifier && is_vectors_type(t.text)) {
                 const auto [name, at] = *pending_def;
                 pending_def.reset();
+                if (!def_texts.empty()) {  // read as data: its USEs need no text
+                    tok_.cancel_capture(def_texts.back().capture);
+                    def_texts.pop_back();
+                }
                 MESHPOST_TRY(parse_kept_vectors(name, at, open.size()));
                 continue;  // the node is read up to its '}'
             }
@@ -433,17 +443,32 @@ private:
                         return error_here("EXPORT inside the body of " + node_type +
                                           " (EXPORT is allowed only at the top level of a file)");
                     if (register_defs && t.is("DEF")) {
+                        // The DEF'd node's text is kept too: if the text holding it is not
+                        // written, its first USE is written as the DEF (see parse_use).
+                        def_texts.push_back({tok_.begin_capture(), {}, open.size()});
                         MESHPOST_TRY(tok_.advance());
                         if (cur().kind != TokenKind::Identifier)
                             return error_here("expected a name after DEF, got " + describe(cur()));
+                        def_texts.back().name = std::string(cur().text);
                         pending_def.emplace(std::string(cur().text), where(cur()));
                     }
                     break;
                 default:
                     break;
             }
+            const bool closes_def =
+                !def_texts.empty() &&
+                (t.kind == TokenKind::RBrace || t.kind == TokenKind::RBracket) &&
+                def_texts.back().depth == open.size();
             MESHPOST_TRY(tok_.advance());
+            if (closes_def) {
+                std::string text;
+                if (tok_.end_capture(def_texts.back().capture, tok_.previous_end(), text))
+                    def_text_[def_texts.back().name] = std::move(text);
+                def_texts.pop_back();
+            }
         } while (!open.empty());
+        for (const DefText& d : def_texts) tok_.cancel_capture(d.capture);
         register_pending();
         return Ok{};
     }
@@ -767,9 +792,15 @@ private:
             return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'",
                               where(name_token));
         Parsed p = it->second;
-        if (p.kind == DefKind::Verbatim && as_child)
+        if (p.kind == DefKind::Verbatim && as_child) {
             p.index = add_verbatim(p.type.empty() ? "USE" : p.type, "", captured(cap));
-        else
+            // The DEF'd node's own text rides along: the writer puts it in place of this
+            // USE when the text that held the DEF was not written (a dropped metadata
+            // field, a node the output encoding has no form for).
+            const auto d = def_text_.find(name);
+            if (d != def_text_.end())
+                scene_.nodes[p.index].extra_fields = Verbatim{verbatim_syntax(), d->second};
+        } else
             tok_.cancel_capture(cap);
         return p;
     }
@@ -1593,6 +1624,7 @@ private:
     std::map<std::string, Passthrough> passthrough_;              // ordered: deterministic reports
     std::vector<std::uint32_t> hoisted_protos_, hoisted_routes_;  // see is_body_statement
     std::size_t geometry_seen_ = 0;  // geometry node types met in skipped (kept) text
+    std::unordered_map<std::string, std::string> def_text_;  // DEF name -> its node's text
     std::map<std::string, UnrefinedGeometry> unrefined_;
 
     void count_unrefined(const std::string& container, std::size_t geometry,

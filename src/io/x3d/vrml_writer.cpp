@@ -632,8 +632,8 @@ private:
                 ++material_refs_[static_cast<std::size_t>(s.material)];
         // Names that kept text DEFs: the writer's own DEFs must not repeat them.
         for (const Node& n : scene_.nodes) {
-            if (n.verbatim) note_kept_defs(n.verbatim->text);
-            if (n.extra_fields) note_kept_defs(n.extra_fields->text);
+            if (n.verbatim) note_kept_defs(n.verbatim->text, used_names_);
+            if (n.extra_fields) note_kept_defs(n.extra_fields->text, used_names_);
         }
         node_names_.assign(scene_.nodes.size(), {});
         shape_names_.assign(scene_.shapes.size(), {});
@@ -647,7 +647,7 @@ private:
     }
 
     // `DEF name` (classic) and `DEF='name'` / `DEF="name"` (XML) in kept text.
-    void note_kept_defs(std::string_view text) {
+    static void note_kept_defs(std::string_view text, std::set<std::string>& into) {
         for (std::size_t i = text.find("DEF"); i != std::string_view::npos;
              i = text.find("DEF", i + 3)) {
             if (i > 0 && !std::isspace(static_cast<unsigned char>(text[i - 1]))) continue;
@@ -661,7 +661,7 @@ private:
             while (e < text.size() && !std::isspace(static_cast<unsigned char>(text[e])) &&
                    text[e] != '{' && text[e] != quote && text[e] != '}')
                 ++e;
-            if (e > p) used_names_.insert(std::string(text.substr(p, e - p)));
+            if (e > p) into.insert(std::string(text.substr(p, e - p)));
         }
     }
 
@@ -691,7 +691,16 @@ private:
                               "node " + n.name + " contains itself (a cycle)");
         if (n.verbatim) {
             pending_container_.clear();
-            const Verbatim& v = *n.verbatim;
+            const Verbatim* text_of = &*n.verbatim;
+            if (n.extra_fields && text_of->text.starts_with("USE ")) {
+                // A USE whose DEF was not written (it sat in text this output drops)
+                // becomes the DEF: the reader gave it the DEF'd node's text.
+                std::string name = text_of->text.substr(4);
+                while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back())))
+                    name.pop_back();
+                if (!defined_in_output_.count(name)) text_of = &*n.extra_fields;
+            }
+            const Verbatim& v = *text_of;
             const std::string kind(type_name(n));
             const bool same = xml_ ? v.syntax == Format::X3d : is_classic_verbatim(v.syntax);
             if (is_header_statement(kind) && depth == 0) return Ok{};  // see header()
@@ -706,6 +715,7 @@ private:
                      " source) cannot be written as " + to_string(format_) + "; dropped");
                 return Ok{};
             }
+            note_kept_defs(v.text, defined_in_output_);
             indent(depth);
             if (xml_) {
                 put(converted ? *converted : v.text);
@@ -841,10 +851,12 @@ private:
             const Verbatim& x = *n.extra_fields;
             const bool own_type = type == type_name(n);
             if (!xml_ && is_classic_verbatim(x.syntax) && own_type) {
+                note_kept_defs(x.text, defined_in_output_);
                 indent(depth + 1);
                 put(x.text);
                 put("\n");
             } else if (xml_ && x.syntax == Format::X3d && own_type) {
+                note_kept_defs(x.text, defined_in_output_);
                 put(" ");
                 put(x.text);
             } else if (const auto moved = convert_extra_fields(n, type); moved && own_type) {
@@ -1225,7 +1237,8 @@ private:
     std::vector<bool> node_emitted_, node_open_, shape_emitted_, material_emitted_,
         texture_emitted_;
     std::set<std::string> used_names_;
-    std::string pending_container_;  // see put_pending_container
+    std::string pending_container_;            // see put_pending_container
+    std::set<std::string> defined_in_output_;  // DEF names of kept text written so far
     std::map<std::string, std::size_t> material_by_name_;
     std::map<std::string, const std::vector<Vec3f>*> coord_by_name_;
 };

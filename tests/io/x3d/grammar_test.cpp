@@ -373,3 +373,41 @@ TEST(X3dGeometry, QuadSetsAreReadAsQuadFaces) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(X3dDefUse, AUseWhoseDefIsNotWrittenBecomesTheDef) {
+    // Titania DEFs nodes inside metadata; meshpost does not write a grouping node's
+    // metadata, so the first USE must carry the node ("Incorrect USE clause" otherwise).
+    const auto r =
+        read_text(x3dv("Transform { metadata MetadataSet { name \"m\" value [ DEF VP Viewpoint { "
+                       "description \"kept\" } ] } children [ " +
+                       std::string(kTriangle) + " ] }\nUSE VP\nUSE VP\n"),
+                  "titania.x3dv");
+    ASSERT_TRUE(r) << r.error().to_string();
+    const auto text = encode(r->scene, Format::X3dv);
+    ASSERT_TRUE(text);
+    const std::size_t def = text->find("DEF VP Viewpoint");
+    ASSERT_NE(def, std::string::npos) << *text;
+    const std::size_t use = text->find("USE VP");
+    ASSERT_NE(use, std::string::npos) << *text;
+    EXPECT_LT(def, use) << *text;
+    EXPECT_EQ(text->find("DEF VP", def + 1), std::string::npos) << *text;  // once
+    if (have_program("tovrmlx3d")) {
+        meshpost::test::TempDir tmp;
+        const fs::path file = tmp.path / "t.x3dv";
+        std::ofstream(file, std::ios::binary) << *text;
+        EXPECT_EQ(tovrmlx3d_stderr(file), "") << *text;
+    }
+    // Where the DEF is written (a kept WorldInfo), the USEs stay USEs.
+    const auto kept = read_text(
+        x3dv("WorldInfo { metadata MetadataSet { value [ DEF VP Viewpoint { } ] } }\nUSE VP\n"),
+        "worldinfo.x3dv");
+    ASSERT_TRUE(kept) << kept.error().to_string();
+    const auto text2 = encode(kept->scene, Format::X3dv);
+    ASSERT_TRUE(text2);
+    EXPECT_EQ(text2->find("DEF VP", text2->find("DEF VP") + 1), std::string::npos) << *text2;
+    EXPECT_NE(text2->find("USE VP"), std::string::npos) << *text2;
+}
+
+}  // namespace
