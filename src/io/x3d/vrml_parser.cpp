@@ -886,9 +886,9 @@ private:
 
     // Whether a node's source text may be needed: passthrough children (and
     // WorldInfo, for its title), and child Shapes that may turn out not refinable.
-    static bool wants_text(const std::string& type, bool as_child) {
-        if (type == "Shape") return as_child;
-        if (is_interpreted(type)) return false;
+    bool wants_text(const std::string& type, bool as_child) const {
+        if (type == "Shape" && !protos_.count(type)) return as_child;
+        if (is_interpreted(type) && !protos_.count(type)) return false;
         return as_child || type == "WorldInfo";
     }
 
@@ -897,7 +897,9 @@ private:
                                                      const Token& start, const Token& type_token,
                                                      bool as_child, std::uint32_t cap) {
         const Token open = cur();
-        if (!is_interpreted(type))
+        // A PROTO of a built-in node's name (X3dToVrml97 declares HAnimHumanoid, HAnimJoint,
+        // ...) is an instance of the PROTO, not the built-in node.
+        if (!is_interpreted(type) || protos_.count(type))
             return parse_passthrough(type, def_name, start, open, as_child, cap);
         MESHPOST_TRY(tok_.advance());  // '{'
         if (is_grouping(type) || is_hanim_group(type)) return parse_grouping(type, def_name, open);

@@ -411,3 +411,22 @@ TEST(X3dDefUse, AUseWhoseDefIsNotWrittenBecomesTheDef) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(X3dHAnim, AProtoNamedLikeAnHAnimNodeStaysAProtoInstance) {
+    // xj3d DiamondManLOA-0.wrl (X3dToVrml97 output) declares PROTO HAnimHumanoid etc.
+    const auto r = read_text(vrml("PROTO HAnimJoint [ exposedField MFNode children [ ] ] "
+                                  "{ Transform { children IS children } }\n"
+                                  "HAnimJoint { children [ " +
+                                  std::string(kTriangle) + " ] }"),
+                             "diamond.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->scene.shapes.size(), 0u);
+    EXPECT_TRUE(has_warning(r->diagnostics, "PROTO instance HAnimJoint"));
+    const auto text = encode(r->scene, Format::Vrml);
+    ASSERT_TRUE(text);
+    EXPECT_NE(text->find("HAnimJoint { children ["), std::string::npos) << *text;
+}
+
+}  // namespace
