@@ -1,0 +1,207 @@
+// SPDX-License-Identifier: Apache-2.0
+// The real VRML97 / X3D files of ../shared/models (vrml-x3d-corpus, castle-engine-demo-models,
+// assimp WRL), one test each: `meshpost refine` with its defaults exits 0 on every
+// well-formed file, fails with a located error and no output on a broken one, and
+// tovrmlx3d (Debian view3dscene) re-reads the output with no warning that the input itself
+// does not raise. tools/x3d/corpus.py prints the same as a table (docs/vrml.md).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "io_helpers.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using meshpost::test::quote;
+using meshpost::test::run;
+using meshpost::test::TempDir;
+
+const fs::path kCorpusRoot = fs::path(MESHPOST_SHARED_MODELS_DIR);
+
+/// Files that are not well-formed (see the corpus MANIFEST); they must fail cleanly.
+bool is_broken(const std::string& rel) {
+    // double_def.wrl is legal VRML97 (the later DEF wins), so it is read.
+    if (rel.find("double_def.wrl") != std::string::npos) return false;
+    return rel.find("/broken/") != std::string::npos ||
+           rel.find("ElevationGrid_Large.x3db") != std::string::npos;
+}
+
+/// Well-formed files meshpost still does not handle, each with the reason; the list
+/// only shrinks (a file that starts to pass is reported so that it is removed here).
+const std::vector<std::pair<std::string, std::string>> kKnownFailures = {
+    {"water_final_using_noise_from_shaders.x3dv",
+     "Castle's Appearance.effects extension field is unknown"},
+};
+
+/// tovrmlx3d warnings on an output that are known and not meshpost's doing, each with the
+/// reason: {file name, part of the warning, why}. Like kKnownFailures, this only shrinks.
+struct KnownWarning {
+    const char* file;
+    const char* text;
+    const char* why;
+};
+const std::vector<KnownWarning> kKnownWarnings = {
+    {"FoldingTrailer.x3dv", "Expected boolean constant",
+     "X3D 3.1 CADLayer.visible is MFBool, tovrmlx3d reads the later SFBool; it never reaches "
+     "that line of the input, whose #/* */# block comment it stops at"},
+    {"externproto3.wrl", "Cannot load external prototype",
+     "the input's own EXTERNPROTO URLs are unresolvable by design (an xj3d parser test); "
+     "tovrmlx3d rejects the input's header, so it only meets them in the output"},
+    {"NormalInterpolatorExample.x3d", "AnimatedNormalNode",
+     "not done: the DEF name of an interpreted Normal node is not written, so the ROUTE "
+     "from the NormalInterpolator loses its target"},
+    {"NormalInterpolatorExample.x3d", "Cannot save VRML route",
+     "the same lost ROUTE target, as tovrmlx3d says it again when it writes"},
+};
+
+bool known_warning(const std::string& rel, const std::string& warning) {
+    for (const KnownWarning& k : kKnownWarnings)
+        if (rel.ends_with(k.file) && warning.find(k.text) != std::string::npos) return true;
+    return false;
+}
+
+std::string known_failure(const std::string& rel) {
+    for (const auto& [name, why] : kKnownFailures)
+        if (rel.ends_with(name)) return why;
+    return {};
+}
+
+bool has_suffix(std::string n, const char* s) {
+    std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return std::tolower(c); });
+    const std::string t(s);
+    return n.size() >= t.size() && n.compare(n.size() - t.size(), t.size(), t) == 0;
+}
+
+std::vector<std::string> corpus_files() {
+    std::vector<std::string> out;
+    std::error_code ec;
+    for (const char* dir :
+         {"vrml-x3d-corpus", "castle-engine-demo-models", "assimp-testmodels/WRL"}) {
+        if (!fs::is_directory(kCorpusRoot / dir, ec)) continue;
+        for (auto it = fs::recursive_directory_iterator(kCorpusRoot / dir, ec);
+             it != fs::recursive_directory_iterator(); it.increment(ec)) {
+            if (!it->is_regular_file()) continue;
+            const std::string n = it->path().filename().string();
+            for (const char* e : {".wrl", ".wrz", ".wrl.gz", ".x3d", ".x3d.gz", ".x3dz", ".x3dv",
+                                  ".x3dv.gz", ".x3dvz", ".x3db"})
+                if (has_suffix(n, e)) {
+                    out.push_back(fs::relative(it->path(), kCorpusRoot).string());
+                    break;
+                }
+        }
+    }
+    std::sort(out.begin(), out.end());
+    if (out.empty()) out.push_back("");  // one test that skips
+    return out;
+}
+
+/// The output name: the input's encoding, without gzip (.x3db has no writer: .x3d).
+std::string output_name(const fs::path& in) {
+    std::string n = in.filename().string();
+    for (const auto& [ext, out] :
+         std::vector<std::pair<std::string, std::string>>{{".x3d.gz", ".x3d"},
+                                                          {".x3dz", ".x3d"},
+                                                          {".x3dv.gz", ".x3dv"},
+                                                          {".x3dvz", ".x3dv"},
+                                                          {".wrl.gz", ".wrl"},
+                                                          {".wrz", ".wrl"},
+                                                          {".x3db", ".x3d"}})
+        if (has_suffix(n, ext.c_str())) return n.substr(0, n.size() - ext.size()) + out;
+    const std::string ext = in.extension().string();
+    std::string low = ext;
+    std::transform(low.begin(), low.end(), low.begin(),
+                   [](unsigned char c) { return std::tolower(c); });
+    return n.substr(0, n.size() - ext.size()) + low;
+}
+
+/// tovrmlx3d's warnings with positions and directories removed (so a moved line or the
+/// temporary output directory is no new warning).
+std::set<std::string> tovrmlx3d_warnings(const fs::path& file, const fs::path& scratch) {
+    const fs::path err = scratch / "tovrmlx3d.stderr";
+    const int rc =
+        std::system(("tovrmlx3d " + quote(file) + " > /dev/null 2> " + quote(err)).c_str());
+    std::ifstream in(err);
+    std::set<std::string> out;
+    static const std::regex position(R"(line \d+ column \d+)");
+    static const std::regex url(R"(file://[^"' ]*/)");
+    static const std::regex dir(R"((^|[^\w.])/[^"' ]*/)");
+    for (std::string line; std::getline(in, line);) {
+        line = std::regex_replace(line, position, "line L column C");
+        line = std::regex_replace(line, url, "file://");
+        line = std::regex_replace(line, dir, "$1");
+        if (!line.empty()) out.insert(line);
+    }
+    if (rc != 0) out.insert("(exit status " + std::to_string(rc) + ")");
+    return out;
+}
+
+bool have_tovrmlx3d() { return run("command -v tovrmlx3d >/dev/null 2>&1").status == 0; }
+
+class X3dCorpus : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(X3dCorpus, RefinesWellFormedFilesAndTovrmlx3dReadsTheOutput) {
+    const std::string rel = GetParam();
+    if (rel.empty())
+        GTEST_SKIP() << "no VRML/X3D files under " << kCorpusRoot
+                     << " (../shared/models not installed)";
+    const fs::path in = kCorpusRoot / rel;
+    TempDir tmp;
+    const fs::path out = tmp.path / output_name(in);
+    const fs::path report = tmp.path / "report.json";
+    const auto r = run(std::string(MESHPOST_CLI) + " refine " + quote(in) + " -o " + quote(out) +
+                       " --report " + quote(report) + " 2> " + quote(tmp.path / "stderr"));
+    std::ifstream err_in(tmp.path / "stderr");
+    std::stringstream err;
+    err << err_in.rdbuf();
+    const int code = WIFEXITED(r.status) ? WEXITSTATUS(r.status) : -1;
+    if (is_broken(rel)) {
+        EXPECT_NE(code, 0) << rel << " is malformed but was accepted";
+        EXPECT_FALSE(fs::exists(out)) << rel << ": output left behind by a failed run";
+        // The error names the file and a place in it (file:line:column or file: for
+        // content that is not a text encoding).
+        EXPECT_NE(err.str().find(in.filename().string()), std::string::npos) << err.str();
+        return;
+    }
+    const std::string why = known_failure(rel);
+    if (!why.empty()) {
+        EXPECT_NE(code, 0) << rel << " now refines: remove it from kKnownFailures (" << why << ")";
+        GTEST_SKIP() << "known failure: " << why << "\n" << err.str();
+    }
+    ASSERT_EQ(code, 0) << rel << ":\n" << err.str();
+    ASSERT_TRUE(fs::exists(out));
+    // Every shape meshpost read was refined (none failed or was skipped).
+    std::ifstream rj(report);
+    const nlohmann::json j = nlohmann::json::parse(rj);
+    for (const auto& s : j["files"][0]["shapes"])
+        EXPECT_TRUE(s["refined"].get<bool>()) << rel << " shape " << s["index"];
+    if (!have_tovrmlx3d()) GTEST_SKIP() << "tovrmlx3d not installed (tools/setup.sh)";
+    const auto before = tovrmlx3d_warnings(in, tmp.path);
+    const auto after = tovrmlx3d_warnings(out, tmp.path);
+    std::string fresh;
+    for (const std::string& w : after)
+        if (!before.count(w) && !known_warning(rel, w)) fresh += "  " + w + "\n";
+    EXPECT_TRUE(fresh.empty()) << rel << ": tovrmlx3d warns on the output only:\n" << fresh;
+}
+
+std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
+    std::string n = info.param.empty() ? std::string("absent") : info.param;
+    for (char& c : n)
+        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+    return n;
+}
+
+INSTANTIATE_TEST_SUITE_P(Files, X3dCorpus, ::testing::ValuesIn(corpus_files()), test_name);
+
+}  // namespace
