@@ -61,7 +61,7 @@ Tokenizer::Tokenizer(ByteSource& source, const ReadContext& ctx, std::size_t win
     window_step_ = std::max<std::size_t>(window_bytes, 1);
     window_.resize(window_step_);
     max_window_ = window_.size();
-    text_ = std::string_view(window_.data(), 0);
+    text_ = std::string_view(window_.data(), window_.size()).substr(0, 0);  // empty, in the window
     init_ = skip_to(offset);
 }
 

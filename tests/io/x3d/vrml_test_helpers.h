@@ -6,6 +6,8 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -91,7 +93,9 @@ inline Result<Decoded> round_trip(const Scene& scene, Format format) {
     return read_text(*text, "roundtrip" + extension(format));
 }
 
-inline bool bits_equal(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+inline bool bits_equal(float a, float b) {
+    return std::bit_cast<std::uint32_t>(a) == std::bit_cast<std::uint32_t>(b);
+}
 
 inline void expect_same_mesh(const Mesh& a, const Mesh& b, const std::string& what) {
     ASSERT_EQ(a.positions.size(), b.positions.size()) << what;
