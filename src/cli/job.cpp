@@ -14,6 +14,7 @@
 #include "cli/progress.h"
 #include "cli/report.h"
 #include "io/bytes/gzip.h"
+#include "io/x3d/routes.h"
 #include "io/x3d/url_rebase.h"
 
 namespace fs = std::filesystem;
@@ -193,6 +194,14 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         if (!refined) return fail(std::move(refined).error(), false);
         scene = std::move(refined->scene);
         r.shape_reports = std::move(refined->shapes);
+        {
+            // A CoordinateInterpolator routed to a refined Coordinate (issue 20).
+            std::vector<bool> changed(scene.shapes.size(), false);
+            for (const ShapeRefineReport& sr : r.shape_reports)
+                if (sr.shape < changed.size())
+                    changed[sr.shape] = sr.refined && sr.vertices_out != sr.vertices_in;
+            detail::warn_routes_into_changed_coordinates(scene, changed, r.diagnostics);
+        }
         for (auto& sr : r.shape_reports)
             for (auto& d : sr.stats.diagnostics) {
                 if (d.where.file.empty()) d.where.file = input;

@@ -1,0 +1,46 @@
+// SPDX-License-Identifier: Apache-2.0
+// ROUTEs into the coordinates of refined shapes are named in a warning (issue 20).
+#include "io/x3d/routes.h"
+
+#include <gtest/gtest.h>
+
+#include "vrml_test_helpers.h"
+
+using namespace meshpost;
+using namespace vrmltest;
+
+namespace {
+
+TEST(X3dRoutes, InterpolatorRoutedToARefinedCoordinateIsWarned) {
+    // xj3d coordmorph_ifs.wrl: a CoordinateInterpolator morphs the IndexedFaceSet's points.
+    const char* wrl =
+        "#VRML V2.0 utf8\n"
+        "Shape { geometry IndexedFaceSet { coord DEF C Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 "
+        "] } coordIndex [ 0 1 2 -1 ] } }\n"
+        "DEF CI CoordinateInterpolator { key [ 0 1 ] keyValue [ 0 0 0, 1 0 0, 0 1 0, 0 0 0, 1 0 "
+        "0, 0 2 0 ] }\n"
+        "DEF TS TimeSensor { loop TRUE }\n"
+        "ROUTE TS.fraction_changed TO CI.set_fraction\n"
+        "ROUTE CI.value_changed TO C.set_point\n";
+    const auto r = read_text(wrl, "morph.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    Diagnostics d;
+    EXPECT_EQ(detail::warn_routes_into_changed_coordinates(r->scene, {true}, d), 1u);
+    ASSERT_EQ(d.size(), 1u);
+    EXPECT_NE(d[0].message.find("ROUTE CI.value_changed TO C.set_point"), std::string::npos);
+    Diagnostics none;  // not refined (or the same vertices): nothing to say
+    EXPECT_EQ(detail::warn_routes_into_changed_coordinates(r->scene, {false}, none), 0u);
+    // The same in X3D XML.
+    const auto x = read_text(
+        "<X3D profile='Immersive' version='3.3'><Scene><Shape><IndexedFaceSet coordIndex='0 1 2 "
+        "-1'><Coordinate DEF='C' point='0 0 0 1 0 0 0 1 0'/></IndexedFaceSet></Shape>"
+        "<CoordinateInterpolator DEF='CI' key='0 1' keyValue='0 0 0 1 0 0 0 1 0 0 0 0 1 0 0 0 2 "
+        "0'/><ROUTE fromNode='CI' fromField='value_changed' toNode='C' toField='point'/>"
+        "</Scene></X3D>",
+        "morph.x3d");
+    ASSERT_TRUE(x) << x.error().to_string();
+    Diagnostics dx;
+    EXPECT_EQ(detail::warn_routes_into_changed_coordinates(x->scene, {true}, dx), 1u);
+}
+
+}  // namespace
