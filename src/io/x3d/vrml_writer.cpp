@@ -221,6 +221,9 @@ public:
         for (const std::uint32_t r : roots) MESHPOST_TRY(node(r, 0));
         for (const std::uint32_t s : loose_shapes_) shape(s, 0);
         footer();
+        if (vrml97_metadata_dropped_)
+            loss(std::to_string(vrml97_metadata_dropped_) +
+                 " X3D metadata field(s) and Metadata node(s) have no VRML97 form; dropped");
         return std::move(out_);
     }
 
@@ -715,15 +718,21 @@ private:
                      " source) cannot be written as " + to_string(format_) + "; dropped");
                 return Ok{};
             }
-            note_kept_defs(v.text, defined_in_output_);
             indent(depth);
             if (xml_) {
+                note_kept_defs(converted ? *converted : v.text, defined_in_output_);
                 put(converted ? *converted : v.text);
             } else {
                 std::string text = converted ? *converted
                                    : v.syntax != (x3d_ ? Format::X3dv : Format::Vrml)
                                        ? convert_interface_keywords(v.text, x3d_)
                                        : v.text;
+                if (!x3d_ && kind.starts_with("Metadata")) {
+                    ++vrml97_metadata_dropped_;
+                    return Ok{};
+                }
+                if (!x3d_) text = strip_metadata_fields(text, vrml97_metadata_dropped_);
+                note_kept_defs(text, defined_in_output_);
                 bool changed = false;
                 if (kind == "Background" || kind == "TextureBackground") {
                     text = fix_background(text, changed);
@@ -830,6 +839,52 @@ private:
         (void)content;
         close_node(type, depth, true);
         return Ok{};
+    }
+
+    // Classic text without its `metadata <node>` fields (X3D only; VRML97 readers stop at
+    // them). `count` grows by the number removed. Text that does not tokenize is kept.
+    static std::string strip_metadata_fields(const std::string& text, std::size_t& count) {
+        if (text.find("metadata") == std::string::npos) return text;
+        const ReadContext ctx{"metadata", {}, nullptr, nullptr};
+        Tokenizer tok(text, ctx);
+        std::vector<std::pair<std::size_t, std::size_t>> cut;  // [begin, end) byte ranges
+        if (!tok.advance()) return text;
+        while (tok.current().kind != TokenKind::End) {
+            if (!tok.current().is("metadata")) {
+                if (!tok.advance()) return text;
+                continue;
+            }
+            const std::size_t begin = tok.current().offset;
+            if (!tok.advance()) return text;
+            if (tok.current().is("NULL")) {
+                if (!tok.advance()) return text;
+            } else if (tok.current().is("USE")) {
+                if (!tok.advance() || !tok.advance()) return text;
+            } else {
+                if (tok.current().is("DEF") && (!tok.advance() || !tok.advance())) return text;
+                if (tok.current().kind != TokenKind::Identifier || !tok.advance() ||
+                    tok.current().kind != TokenKind::LBrace)
+                    return text;  // not a node: a field of that name in a PROTO interface...
+                int depth = 0;
+                do {
+                    if (tok.current().kind == TokenKind::LBrace) ++depth;
+                    if (tok.current().kind == TokenKind::RBrace) --depth;
+                    if (tok.current().kind == TokenKind::End) return text;
+                    if (!tok.advance()) return text;
+                } while (depth > 0);
+            }
+            cut.emplace_back(begin, tok.previous_end());
+        }
+        if (cut.empty()) return text;
+        std::string out;
+        std::size_t at = 0;
+        for (const auto& [b, e] : cut) {
+            out.append(text, at, b - at);
+            at = e;
+        }
+        out.append(text, at, std::string::npos);
+        count += cut.size();
+        return out;
     }
 
     // The containerField of a kept XML element other than children ("" if none).
@@ -1239,6 +1294,7 @@ private:
     std::set<std::string> used_names_;
     std::string pending_container_;            // see put_pending_container
     std::set<std::string> defined_in_output_;  // DEF names of kept text written so far
+    std::size_t vrml97_metadata_dropped_ = 0;  // see strip_metadata_fields
     std::map<std::string, std::size_t> material_by_name_;
     std::map<std::string, const std::vector<Vec3f>*> coord_by_name_;
 };

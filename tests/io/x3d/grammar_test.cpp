@@ -430,3 +430,30 @@ TEST(X3dHAnim, AProtoNamedLikeAnHAnimNodeStaysAProtoInstance) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(X3dDefUse, Vrml97OutputDropsX3dMetadataWithOneLoss) {
+    const auto r = read_text(
+        x3dv("Viewpoint { description \"v\" metadata DEF M MetadataString { value [ \"b\" ] } }\n"
+             "NavigationInfo { metadata USE M }\nMetadataString { value [ \"top\" ] }\n" +
+             std::string(kTriangle)),
+        "meta.x3dv");
+    ASSERT_TRUE(r) << r.error().to_string();
+    Diagnostics d;
+    const auto text = encode(r->scene, Format::Vrml, &d);
+    ASSERT_TRUE(text);
+    EXPECT_EQ(text->find("etadata"), std::string::npos) << *text;
+    EXPECT_NE(text->find("Viewpoint { description \"v\""), std::string::npos) << *text;
+    std::size_t losses = 0;
+    for (const Diagnostic& x : d)
+        losses += x.kind == Diagnostic::Kind::Loss &&
+                  x.message.find("3 X3D metadata") != std::string::npos;
+    EXPECT_EQ(losses, 1u);
+    // X3D outputs keep them.
+    const auto x3d = encode(r->scene, Format::X3dv);
+    ASSERT_TRUE(x3d);
+    EXPECT_NE(x3d->find("metadata DEF M MetadataString"), std::string::npos) << *x3d;
+}
+
+}  // namespace
