@@ -125,6 +125,43 @@ bool is_standard_passthrough(std::string_view t) {
     return kKnown.count(t) != 0;
 }
 
+// X3D classic block comments `#/* ... */#` removed from kept text (outside strings):
+// readers of older X3D classic (and every VRML97 reader) do not know them.
+void strip_block_comments(std::string& text) {
+    if (text.find("#/*") == std::string::npos) return;
+    std::string out;
+    out.reserve(text.size());
+    bool in_string = false, in_line_comment = false;
+    for (std::size_t i = 0; i < text.size(); ++i) {
+        const char c = text[i];
+        if (in_string) {
+            out.push_back(c);
+            if (c == '\\' && i + 1 < text.size())
+                out.push_back(text[++i]);
+            else if (c == '"')
+                in_string = false;
+            continue;
+        }
+        if (in_line_comment) {
+            out.push_back(c);
+            if (c == '\n') in_line_comment = false;
+            continue;
+        }
+        if (c == '"') {
+            in_string = true;
+        } else if (c == '#' && text.compare(i, 3, "#/*") == 0) {
+            const std::size_t end = text.find("*/#", i + 3);
+            i = end == std::string::npos ? text.size() : end + 2;
+            out.push_back(' ');
+            continue;
+        } else if (c == '#') {
+            in_line_comment = true;
+        }
+        out.push_back(c);
+    }
+    text = std::move(out);
+}
+
 template <class T>
 Status discard(Result<T> r) {
     if (!r) return std::move(r).error();
@@ -141,18 +178,24 @@ public:
           format_(format),
           ctx_(ctx),
           tok_(source, ctx, window, start),
-          limits_(ctx.options ? ctx.options->limits : Limits{}) {}
+          limits_(ctx.options ? ctx.options->limits : Limits{}) {
+        tok_.set_block_comments(format == Format::X3dv);
+    }
 
     const Tokenizer& tokenizer() const noexcept { return tok_; }
 
     Result<Scene> run() {
         MESHPOST_TRY(tok_.advance());
         while (cur().kind != TokenKind::End) {
+            const std::size_t at = scene_.roots.size();
             MESHPOST_TRY(parse_statement(scene_.roots, true));
+            flush_hoisted(at);
         }
         for (const auto& [type, entry] : passthrough_)
             ctx_.report(entry.kind, std::to_string(entry.count) + "x " + type + " " + entry.what,
                         entry.where);
+        for (const auto& [type, u] : unrefined_)
+            ctx_.report(Diagnostic::Kind::Warning, unrefined_message(type, u), u.where);
         return std::move(scene_);
     }
 
@@ -331,8 +374,37 @@ private:
     // registered as passthrough names (so a later USE finds them) unless in a PROTO.
     [[gnu::noinline]] Status skip_balanced(bool register_defs, const std::string& node_type) {
         std::vector<Token> open;
+        // A DEF name whose node type is the next token. A DEF'd Coordinate, Normal, Color or
+        // TextureCoordinate is read for real (FreeCAD DEFs the Coordinate in an
+        // IndexedLineSet that is kept as text and USEs it in the IndexedFaceSet that follows).
+        std::optional<std::pair<std::string, SourceLocation>> pending_def;
+        struct DefText {
+            std::uint32_t capture;
+            std::string name;
+            std::size_t depth;
+        };
+        std::vector<DefText> def_texts;
+        auto register_pending = [&] {
+            if (!pending_def) return;
+            Parsed p;
+            p.kind = DefKind::Verbatim;
+            p.name = pending_def->first;
+            define(std::move(p), pending_def->second);
+            pending_def.reset();
+        };
         do {
             const Token& t = cur();
+            if (pending_def && t.kind == TokenKind::Identifier && is_vectors_type(t.text)) {
+                const auto [name, at] = *pending_def;
+                pending_def.reset();
+                if (!def_texts.empty()) {  // read as data: its USEs need no text
+                    tok_.cancel_capture(def_texts.back().capture);
+                    def_texts.pop_back();
+                }
+                MESHPOST_TRY(parse_kept_vectors(name, at, open.size()));
+                continue;  // the node is read up to its '}'
+            }
+            register_pending();
             switch (t.kind) {
                 case TokenKind::LBrace:
                 case TokenKind::LBracket:
@@ -364,21 +436,75 @@ private:
                                       where(o));
                 }
                 case TokenKind::Identifier:
+                    if (is_mesh_geometry(t.text)) ++geometry_seen_;
+                    // 19776-2 / 19775-1 4.9.3.4: EXPORT only at the top of a file, never in a
+                    // PROTO body (the PROTO's own scope has nothing to export from).
+                    if (!register_defs && t.is("EXPORT") && node_type.starts_with("PROTO "))
+                        return error_here("EXPORT inside the body of " + node_type +
+                                          " (EXPORT is allowed only at the top level of a file)");
                     if (register_defs && t.is("DEF")) {
+                        // The DEF'd node's text is kept too: if the text holding it is not
+                        // written, its first USE is written as the DEF (see parse_use).
+                        def_texts.push_back({tok_.begin_capture(), {}, open.size()});
                         MESHPOST_TRY(tok_.advance());
                         if (cur().kind != TokenKind::Identifier)
                             return error_here("expected a name after DEF, got " + describe(cur()));
-                        Parsed p;
-                        p.kind = DefKind::Verbatim;
-                        p.name = std::string(cur().text);
-                        define(std::move(p), where(cur()));
+                        def_texts.back().name = std::string(cur().text);
+                        pending_def.emplace(std::string(cur().text), where(cur()));
                     }
                     break;
                 default:
                     break;
             }
+            const bool closes_def =
+                !def_texts.empty() &&
+                (t.kind == TokenKind::RBrace || t.kind == TokenKind::RBracket) &&
+                def_texts.back().depth == open.size();
             MESHPOST_TRY(tok_.advance());
+            if (closes_def) {
+                std::string text;
+                if (tok_.end_capture(def_texts.back().capture, tok_.previous_end(), text))
+                    def_text_[def_texts.back().name] = std::move(text);
+                def_texts.pop_back();
+            }
         } while (!open.empty());
+        for (const DefText& d : def_texts) tok_.cancel_capture(d.capture);
+        register_pending();
+        return Ok{};
+    }
+
+    static bool is_vectors_type(std::string_view t) {
+        return t == "Coordinate" || t == "CoordinateDouble" || t == "Normal" || t == "Color" ||
+               t == "ColorRGBA" || t == "TextureCoordinate";
+    }
+
+    // `Type { ... }` of a DEF'd vectors node inside kept text: read and defined (its text is
+    // still captured with the node that holds it).
+    [[gnu::noinline]] Status parse_kept_vectors(const std::string& name, const SourceLocation& at,
+                                                std::size_t open_depth) {
+        NodeHead h;
+        h.start = cur();
+        h.type_token = cur();
+        h.def_name = name;
+        h.type = std::string(cur().text);
+        MESHPOST_TRY(tok_.advance());
+        if (cur().kind != TokenKind::LBrace)
+            return error_here("expected '{' after " + h.type + ", got " + describe(cur()));
+        if (depth_ + open_depth + 1 > limits_.max_depth)
+            return make_error(ErrorCode::LimitExceeded,
+                              "nodes nested deeper than " + std::to_string(limits_.max_depth) +
+                                  " (raise it with --max-depth)",
+                              where(h.type_token));
+        depth_ += open_depth + 1;
+        open_defs_.insert(name);
+        Result<Parsed> r = parse_node_body(h.type, name, h.start, h.type_token, false, kNoCapture);
+        open_defs_.erase(name);
+        depth_ -= open_depth + 1;
+        if (!r) return std::move(r).error();
+        Parsed p = std::move(r).value();
+        p.type = h.type;
+        p.name = name;
+        define(std::move(p), at);
         return Ok{};
     }
 
@@ -401,6 +527,38 @@ private:
         return Ok{};
     }
 
+    // A field value kept as text: like skip_value, but a node is skipped as text too (so a
+    // Shape in an H-Anim skin is not read as a shape); a DEF'd vectors node is still read.
+    [[gnu::noinline]] Status skip_kept_value() {
+        const Token t = cur();
+        if (t.kind != TokenKind::Identifier || t.is("TRUE") || t.is("FALSE")) return skip_value();
+        if (t.is("NULL")) return tok_.advance();
+        if (t.is("USE")) {
+            MESHPOST_TRY(tok_.advance());
+            return discard(expect_identifier("a name after USE"));
+        }
+        std::string name;
+        SourceLocation at;
+        if (t.is("DEF")) {
+            MESHPOST_TRY(tok_.advance());
+            at = here();
+            MESHPOST_ASSIGN_OR_RETURN(name, expect_identifier("a name after DEF"));
+            if (cur().kind == TokenKind::Identifier && is_vectors_type(cur().text))
+                return parse_kept_vectors(name, at, 0);
+        }
+        MESHPOST_ASSIGN_OR_RETURN(const std::string type, expect_identifier("a node type"));
+        if (cur().kind != TokenKind::LBrace)
+            return error_here("expected '{' after " + type + ", got " + describe(cur()));
+        if (!name.empty()) {
+            Parsed p;
+            p.kind = DefKind::Verbatim;
+            p.type = type;
+            p.name = name;
+            define(std::move(p), at);
+        }
+        return skip_balanced(true, type);
+    }
+
     // Where element i of an index field is: re-scan the field from its start.
     // Streaming: the bytes are read again when the source can be reopened (files,
     // memory); otherwise (stdin, pipes) the field's start is the location.
@@ -409,6 +567,7 @@ private:
         const std::unique_ptr<ByteSource> again = source_.reopen();
         if (!again) return field;
         Tokenizer t(*again, ctx_, kDefaultWindowBytes, start.offset, start.line, start.column);
+        t.set_block_comments(format_ == Format::X3dv);
         if (!t.advance()) return field;
         if (t.current().kind == TokenKind::LBracket && !t.advance()) return field;
         for (std::size_t k = 0; k < i; ++k)
@@ -430,6 +589,28 @@ private:
             return parse_x3d_header_statement(into);
         MESHPOST_ASSIGN_OR_RETURN(const Parsed p, parse_node(true));
         return add_child(p, into, t);
+    }
+
+    // VRML97 A.3 nodeBodyElement: ROUTE, PROTO and EXTERNPROTO statements may stand among
+    // a node's fields. They are kept at the top level: each PROTO before the top-level
+    // statement that held it (so it precedes its instances), each ROUTE after it (so
+    // both of its nodes are defined first).
+    static bool is_body_statement(const Token& t) {
+        return t.is("ROUTE") || t.is("PROTO") || t.is("EXTERNPROTO");
+    }
+
+    [[gnu::noinline]] Status parse_body_statement() {
+        if (cur().is("ROUTE")) return parse_route(hoisted_routes_);
+        return parse_proto(hoisted_protos_);
+    }
+
+    void flush_hoisted(std::size_t statement_start) {
+        auto& roots = scene_.roots;
+        const auto at = roots.begin() + static_cast<std::ptrdiff_t>(statement_start);
+        roots.insert(at, hoisted_protos_.begin(), hoisted_protos_.end());
+        roots.insert(roots.end(), hoisted_routes_.begin(), hoisted_routes_.end());
+        hoisted_protos_.clear();
+        hoisted_routes_.clear();
     }
 
     [[gnu::noinline]] Status add_child(const Parsed& p, std::vector<std::uint32_t>& into,
@@ -466,6 +647,7 @@ private:
         Node node;
         set_type(node, type);
         node.name = name;
+        if (format_ == Format::X3dv) strip_block_comments(text);
         node.verbatim = Verbatim{verbatim_syntax(), std::move(text)};
         return add_node(std::move(node));
     }
@@ -491,7 +673,9 @@ private:
         } else {
             if (cur().kind != TokenKind::LBrace)
                 return error_here("expected '{' of the PROTO body, got " + describe(cur()));
+            const std::size_t seen = geometry_seen_;
             MESHPOST_TRY(skip_balanced(false, "PROTO " + name));
+            count_unrefined("PROTO " + name, geometry_seen_ - seen, where(start));
         }
         protos_.insert(name);
         into.push_back(add_verbatim(start.text, name, captured(cap)));
@@ -548,11 +732,11 @@ private:
         const std::uint32_t cap = tok_.begin_capture();
         MESHPOST_TRY(tok_.advance());
         if (start.is("PROFILE")) {
-            tok_.cancel_capture(cap);
-            return discard(expect_identifier("a profile name"));
-        }
-        if (start.is("COMPONENT")) {
-            MESHPOST_TRY(discard(expect_identifier("a component name")));
+            MESHPOST_TRY(discard(expect_identifier("a profile name")));
+        } else if (start.is("COMPONENT")) {
+            MESHPOST_ASSIGN_OR_RETURN(const std::string name,
+                                      expect_identifier("a component name"));
+            MESHPOST_TRY(component_level(name));
         } else if (start.is("META")) {
             MESHPOST_TRY(expect(TokenKind::String, "a META name string"));
             MESHPOST_TRY(expect(TokenKind::String, "a META content string"));
@@ -563,6 +747,31 @@ private:
         }
         into.push_back(add_verbatim(start.text, "", captured(cap)));
         return Ok{};
+    }
+
+    // `COMPONENT Name:1`: ':' is an identifier character, so the tokens may be `Name:1`,
+    // `Name:` `1`, `Name` `:1` or `Name` `:` `1` (19776-2 6.3.2 allows space around ':').
+    [[gnu::noinline]] Status component_level(const std::string& name) {
+        const auto colon = name.find(':');
+        if (colon != std::string::npos) {
+            if (colon + 1 < name.size()) return Ok{};  // Name:1
+            if (cur().kind != TokenKind::Number)
+                return error_here("expected the level of COMPONENT " + name + ", got " +
+                                  describe(cur()));
+            return tok_.advance();
+        }
+        if (cur().is(":")) {
+            MESHPOST_TRY(tok_.advance());
+            if (cur().kind != TokenKind::Number)
+                return error_here("expected the level of COMPONENT " + name + ", got " +
+                                  describe(cur()));
+            return tok_.advance();
+        }
+        if (cur().kind == TokenKind::Identifier && cur().text.size() > 1 && cur().text[0] == ':' &&
+            std::all_of(cur().text.begin() + 1, cur().text.end(),
+                        [](char c) { return c >= '0' && c <= '9'; }))
+            return tok_.advance();  // Name :1
+        return Ok{};                // no level (level 1)
     }
 
     // ---- nodes ----------------------------------------------------------------
@@ -583,9 +792,15 @@ private:
             return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'",
                               where(name_token));
         Parsed p = it->second;
-        if (p.kind == DefKind::Verbatim && as_child)
+        if (p.kind == DefKind::Verbatim && as_child) {
             p.index = add_verbatim(p.type.empty() ? "USE" : p.type, "", captured(cap));
-        else
+            // The DEF'd node's own text rides along: the writer puts it in place of this
+            // USE when the text that held the DEF was not written (a dropped metadata
+            // field, a node the output encoding has no form for).
+            const auto d = def_text_.find(name);
+            if (d != def_text_.end())
+                scene_.nodes[p.index].extra_fields = Verbatim{verbatim_syntax(), d->second};
+        } else
             tok_.cancel_capture(cap);
         return p;
     }
@@ -662,17 +877,18 @@ private:
     }
 
     static bool is_interpreted(const std::string& type) {
-        return is_grouping(type) || type == "Shape" || type == "Appearance" || type == "Material" ||
-               type == "ImageTexture" || type == "TextureTransform" || type == "Coordinate" ||
-               type == "CoordinateDouble" || type == "Normal" || type == "Color" ||
-               type == "ColorRGBA" || type == "TextureCoordinate" || is_mesh_geometry(type);
+        return is_grouping(type) || is_hanim_group(type) || type == "Shape" ||
+               type == "Appearance" || type == "Material" || type == "ImageTexture" ||
+               type == "TextureTransform" || type == "Coordinate" || type == "CoordinateDouble" ||
+               type == "Normal" || type == "Color" || type == "ColorRGBA" ||
+               type == "TextureCoordinate" || is_mesh_geometry(type);
     }
 
     // Whether a node's source text may be needed: passthrough children (and
     // WorldInfo, for its title), and child Shapes that may turn out not refinable.
-    static bool wants_text(const std::string& type, bool as_child) {
-        if (type == "Shape") return as_child;
-        if (is_interpreted(type)) return false;
+    bool wants_text(const std::string& type, bool as_child) const {
+        if (type == "Shape" && !protos_.count(type)) return as_child;
+        if (is_interpreted(type) && !protos_.count(type)) return false;
         return as_child || type == "WorldInfo";
     }
 
@@ -681,10 +897,12 @@ private:
                                                      const Token& start, const Token& type_token,
                                                      bool as_child, std::uint32_t cap) {
         const Token open = cur();
-        if (!is_interpreted(type))
+        // A PROTO of a built-in node's name (X3dToVrml97 declares HAnimHumanoid, HAnimJoint,
+        // ...) is an instance of the PROTO, not the built-in node.
+        if (!is_interpreted(type) || protos_.count(type))
             return parse_passthrough(type, def_name, start, open, as_child, cap);
         MESHPOST_TRY(tok_.advance());  // '{'
-        if (is_grouping(type)) return parse_grouping(type, def_name, open);
+        if (is_grouping(type) || is_hanim_group(type)) return parse_grouping(type, def_name, open);
         if (type == "Shape") return parse_shape(def_name, start, open, as_child, cap);
         if (type == "Appearance") return parse_appearance(open);
         if (type == "Material") return parse_material(def_name, open);
@@ -699,7 +917,10 @@ private:
                                                        const Token& start, const Token& open,
                                                        bool as_child, std::uint32_t cap) {
         (void)open;
+        const std::size_t seen = geometry_seen_;
         MESHPOST_TRY(skip_balanced(true, type));
+        count_unrefined(protos_.count(type) ? "PROTO instance " + type : type,
+                        geometry_seen_ - seen, where(start));
         std::string text;
         if (wants_text(type, as_child)) tok_.end_capture(cap, tok_.previous_end(), text);
         if (type == "WorldInfo" && scene_.header_comment.empty()) {
@@ -758,6 +979,10 @@ private:
         std::vector<std::string> seen;
         while (cur().kind != TokenKind::RBrace) {
             MESHPOST_TRY(end_of_node(open, type));
+            if (is_body_statement(cur())) {
+                MESHPOST_TRY(parse_body_statement());
+                continue;
+            }
             const Token name = cur();
             MESHPOST_TRY(field_name(name, type, seen));
             MESHPOST_ASSIGN_OR_RETURN(const bool known, field(name));
@@ -821,6 +1046,7 @@ private:
     }
 
     static bool is_children_field(const std::string& type, const Token& f) {
+        if (is_hanim_group(type)) return f.is(hanim_children_field(type));
         return f.is("children") || (type == "Switch" && f.is("choice")) ||
                (type == "LOD" && f.is("level"));
     }
@@ -835,6 +1061,10 @@ private:
         std::vector<std::string> seen;
         while (cur().kind != TokenKind::RBrace) {
             MESHPOST_TRY(end_of_node(open, type));
+            if (is_body_statement(cur())) {
+                MESHPOST_TRY(parse_body_statement());
+                continue;
+            }
             const Token f = cur();
             // Switch/LOD/... fields are kept as text (extra_fields) from their name on.
             const std::uint32_t cap = tok_.begin_capture();
@@ -852,6 +1082,7 @@ private:
         if (g.has_rotation) n.transform.rotation = axis_angle_to_quaternion(g.rotation);
         if (g.has_so) n.transform.scale_orientation = axis_angle_to_quaternion(g.scale_orientation);
         if (!g.extra.empty()) {
+            if (format_ == Format::X3dv) strip_block_comments(g.extra);
             n.extra_fields = Verbatim{verbatim_syntax(), std::move(g.extra)};
         }
         return Parsed{DefKind::SceneNode, g.index, type, def_name};
@@ -865,7 +1096,8 @@ private:
                 MESHPOST_TRY(skip_value());
                 return true;
             }
-            if (type == "Transform") {
+            const bool hanim = is_hanim_group(type);
+            if (type == "Transform" || (hanim && type != "HAnimSegment")) {
                 if (f.is("translation")) {
                     MESHPOST_ASSIGN_OR_RETURN(tr.translation, parse_doubles<3>());
                     return true;
@@ -888,7 +1120,17 @@ private:
                     g.has_so = true;
                     return true;
                 }
-                return false;
+                if (!hanim) return false;
+            }
+            if (hanim) {
+                // Every other H-Anim field is kept as text (a skin stays unrefined, said).
+                const std::size_t seen = geometry_seen_;
+                const Token at = cur();
+                MESHPOST_TRY(skip_kept_value());
+                count_unrefined(type + "." + std::string(f.text), geometry_seen_ - seen, where(at));
+                if (!g.extra.empty()) g.extra += ' ';
+                g.extra += captured(cap);
+                return true;
             }
             static const std::map<std::string_view, std::set<std::string_view>> kExtra = {
                 {"Collision", {"collide", "proxy", "enabled"}},
@@ -1381,13 +1623,47 @@ private:
         SourceLocation where;
         std::size_t count = 0;
     };
-    std::map<std::string, Passthrough> passthrough_;  // ordered: deterministic reports
+    std::map<std::string, Passthrough> passthrough_;              // ordered: deterministic reports
+    std::vector<std::uint32_t> hoisted_protos_, hoisted_routes_;  // see is_body_statement
+    std::size_t geometry_seen_ = 0;  // geometry node types met in skipped (kept) text
+    std::unordered_map<std::string, std::string> def_text_;  // DEF name -> its node's text
+    std::map<std::string, UnrefinedGeometry> unrefined_;
+
+    void count_unrefined(const std::string& container, std::size_t geometry,
+                         const SourceLocation& at) {
+        if (geometry == 0) return;
+        auto [it, inserted] = unrefined_.try_emplace(container);
+        if (inserted) it->second.where = at;
+        ++it->second.containers;
+        it->second.geometry += geometry;
+    }
 };
 
 // Checks the header line (ROBUSTNESS.md V1) and returns where the body starts.
 Result<Format> check_header(std::string_view text, Format format, const ReadContext& ctx) {
     const std::string_view line = text.substr(0, text.find('\n'));
     if (line.starts_with("#VRML V2.0 utf8")) return Format::Vrml;
+    {
+        // "#VRML  V2.0\tutf8": the words of the header with other white space between them.
+        std::string words;
+        bool space = false;
+        for (const char c : line.substr(0, 40)) {
+            if (c == ' ' || c == '\t') {
+                space = true;
+                continue;
+            }
+            if (space && !words.empty()) words += ' ';
+            space = false;
+            words += c;
+        }
+        if (words.starts_with("#VRML V2.0 utf8")) {
+            ctx.report(Diagnostic::Kind::Repair,
+                       "header '" + std::string(line.substr(0, 40)) +
+                           "' has extra white space between its words; read as #VRML V2.0 utf8",
+                       ctx.at(1, 1));
+            return Format::Vrml;
+        }
+    }
     if (line.starts_with("#VRML V1.0"))
         return make_error(ErrorCode::Unsupported,
                           "VRML 1.0 is a different grammar; only VRML97 (#VRML V2.0 utf8) is read",

@@ -85,6 +85,7 @@ public:
                               "the root element is <" + std::string(x3d.name()) + ">, not <X3D>",
                               where(x3d));
         pugi::xml_node scene_el;
+        std::vector<std::uint32_t> head;
         int scenes = 0;
         for (pugi::xml_node c = x3d.first_child(); c; c = c.next_sibling()) {
             if (c.type() != pugi::node_element) continue;
@@ -100,13 +101,36 @@ public:
                     if ((key == "title" || key == "description") && scene_.header_comment.empty())
                         scene_.header_comment = m.attribute("content").value();
                 }
+                // component, unit and meta are kept (the writer puts them in its header);
+                // the generator meta is the writer's own.
+                for (pugi::xml_node h = c.first_child(); h; h = h.next_sibling()) {
+                    const std::string_view hn = h.name();
+                    if (hn == "meta" &&
+                        std::string_view(h.attribute("name").value()) == "generator")
+                        continue;
+                    if (hn == "component" || hn == "unit" || hn == "meta")
+                        head.push_back(add_verbatim(h,
+                                                    hn == "component" ? "COMPONENT"
+                                                    : hn == "unit"    ? "UNIT"
+                                                                      : "META",
+                                                    ""));
+                }
             }
         }
+        if (const char* profile = x3d.attribute("profile").value(); *profile) {
+            Node node;
+            set_type(node, "PROFILE");
+            node.verbatim = Verbatim{Format::X3dv, std::string("PROFILE ") + profile};
+            scene_.roots.push_back(add_node(std::move(node)));
+        }
+        scene_.roots.insert(scene_.roots.end(), head.begin(), head.end());
         if (scenes == 0)
             return make_error(ErrorCode::Parse, "no <Scene> element in <X3D>", where(x3d));
         MESHPOST_TRY(children(scene_el, scene_.roots, 1));
         for (const auto& [type, e] : notes_)
             ctx_.report(e.kind, std::to_string(e.count) + "x " + type + " " + e.what, e.where);
+        for (const auto& [type, u] : unrefined_)
+            ctx_.report(Diagnostic::Kind::Warning, unrefined_message(type, u), u.where);
         return std::move(scene_);
     }
 
@@ -302,11 +326,42 @@ private:
     // The recursive step over child elements; the rest is out of line so that each
     // nesting level costs a small stack frame (ROBUSTNESS.md X3).
     Status children(pugi::xml_node parent, std::vector<std::uint32_t>& into, std::uint32_t depth) {
+        const bool hanim = is_hanim_group(parent.name());
         for (pugi::xml_node c = parent.first_child(); c; c = c.next_sibling()) {
-            if (!is_child_element(parent, c)) continue;
+            if (hanim && c.type() == pugi::node_element &&
+                !std::string_view(c.name()).starts_with("Metadata")) {
+                const std::string_view container = c.attribute("containerField").value();
+                if (!container.empty() && container != hanim_children_field(parent.name())) {
+                    MESHPOST_TRY(keep_field_element(parent, c, container, into, depth));
+                    continue;
+                }
+            } else if (!is_child_element(parent, c)) {
+                continue;
+            }
             MESHPOST_ASSIGN_OR_RETURN(const Parsed p, element(c, true, depth));
             add_child(p, c, into);
         }
+        return Ok{};
+    }
+
+    // An element of an H-Anim node's other fields (joints/segments lists of USEs, a skin,
+    // skinCoord, viewpoints): kept as written, in order, after the DEFs it may USE.
+    [[gnu::noinline]] Status keep_field_element(pugi::xml_node parent, pugi::xml_node c,
+                                                std::string_view container,
+                                                std::vector<std::uint32_t>& into,
+                                                std::uint32_t depth) {
+        MESHPOST_TRY(check_depth(c, depth));
+        const std::string def = c.attribute("DEF").value();
+        if (!def.empty()) {
+            Parsed p;
+            p.kind = Kind::Verbatim;
+            p.type = c.name();
+            p.name = def;
+            defs_[p.name] = p;
+        }
+        register_inner_defs(c);
+        count_unrefined(c, std::string(parent.name()) + "." + std::string(container));
+        into.push_back(add_verbatim(c, c.name(), def));
         return Ok{};
     }
 
@@ -462,7 +517,7 @@ private:
     [[gnu::noinline]] Result<Parsed> element_body(pugi::xml_node n, const std::string& type,
                                                   const std::string& def, bool as_child,
                                                   std::uint32_t depth) {
-        if (is_grouping(type)) return grouping(n, type, def, depth);
+        if (is_grouping(type) || is_hanim_group(type)) return grouping(n, type, def, depth);
         if (type == "Shape") return shape(n, def, as_child, depth);
         if (type == "Appearance") return appearance(n, depth);
         if (type == "Material") return material(n, def);
@@ -481,6 +536,7 @@ private:
         // Passthrough. Bound the depth of what we keep too (pugixml itself is iterative).
         MESHPOST_TRY(check_depth(n, depth));
         if (def.empty() || type != "ProtoDeclare") register_inner_defs(n);
+        count_unrefined(n, type);
         if (type == "WorldInfo" && scene_.header_comment.empty())
             scene_.header_comment = n.attribute("title").value();
         Parsed p;
@@ -497,6 +553,30 @@ private:
                  where(n));
         }
         return p;
+    }
+
+    // Geometry nodes inside a kept element (iterative: depth is checked, not trusted).
+    void count_unrefined(pugi::xml_node n, const std::string& type) {
+        std::size_t geometry = 0;
+        std::vector<pugi::xml_node> stack{n};
+        while (!stack.empty()) {
+            const pugi::xml_node e = stack.back();
+            stack.pop_back();
+            for (pugi::xml_node c = e.first_child(); c; c = c.next_sibling()) {
+                if (c.type() != pugi::node_element) continue;
+                if (is_mesh_geometry(c.name()) && !c.attribute("USE")) ++geometry;
+                stack.push_back(c);
+            }
+        }
+        if (geometry == 0) return;
+        const std::string key =
+            type == "ProtoDeclare"    ? "PROTO " + std::string(n.attribute("name").value())
+            : type == "ProtoInstance" ? "PROTO instance " + std::string(n.attribute("name").value())
+                                      : type;
+        auto [it, inserted] = unrefined_.try_emplace(key);
+        if (inserted) it->second.where = where(n);
+        ++it->second.containers;
+        it->second.geometry += geometry;
     }
 
     Status check_depth(pugi::xml_node n, std::uint32_t depth) {
@@ -546,7 +626,8 @@ private:
             const std::string_view name = a.name();
             if (is_common_attribute(name)) continue;
             Transform& t = node.transform;
-            if (type == "Transform") {
+            const bool hanim = is_hanim_group(type);
+            if (type == "Transform" || (hanim && type != "HAnimSegment")) {
                 if (name == "translation") {
                     MESHPOST_ASSIGN_OR_RETURN(t.translation, doubles<3>(a));
                     continue;
@@ -567,8 +648,8 @@ private:
                 }
             }
             const auto it = kExtra.find(type);
-            if (it != kExtra.end() &&
-                std::find(it->second.begin(), it->second.end(), name) != it->second.end()) {
+            if (hanim || (it != kExtra.end() && std::find(it->second.begin(), it->second.end(),
+                                                          name) != it->second.end())) {
                 std::ostringstream s;
                 s << name << "='";
                 for (const char* p = a.value(); *p; ++p) {
@@ -971,7 +1052,8 @@ private:
         SourceLocation where;
         std::size_t count = 0;
     };
-    std::map<std::string, NoteEntry> notes_;  // ordered: deterministic reports
+    std::map<std::string, NoteEntry> notes_;              // ordered: deterministic reports
+    std::map<std::string, UnrefinedGeometry> unrefined_;  // see count_unrefined
 };
 
 }  // namespace
