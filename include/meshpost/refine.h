@@ -115,6 +115,10 @@ struct RefineOptions {
     /// no normal or texture coordinates to derive them from, tangents are interpolated
     /// and renormalised.
     bool regenerate_tangents = true;
+    /// Threads inside one level (0 = hardware concurrency): a uniform level's edge
+    /// points and faces are split in contiguous face ranges (docs/benchmarks.md).
+    /// The result is the same for any count; levels under 65,536 faces use one.
+    unsigned threads = 1;
     /// Called after each level with its number (for progress display); may be
     /// called from several threads when shapes are refined in parallel.
     std::function<void(int level)> on_level;

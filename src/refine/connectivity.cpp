@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <thread>
 #include <utility>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -20,6 +21,9 @@ struct InEntry {
 };
 constexpr std::uint32_t kShortList = 64;
 constexpr std::uint32_t kPrefetchVertices = 8;
+// Threads of the pairing: each takes at least this many half-edges (as
+// refine.cpp's kFacesPerThread faces).
+constexpr std::uint32_t kHalfEdgesPerThread = 3 << 15;
 
 // out[k] = {j < d : y[j] == x[k]} as a bit set, for k < d <= kShortList. x and y
 // hold kShortList entries; those from d on are read, and do not count.
@@ -89,7 +93,7 @@ struct FanWalk {
 // The vertex's kind, valence and fan start, by the same rule on both paths: d
 // outgoing half-edges, open_edges incident boundary or cut edges.
 void set_vertex_fan(Connectivity& c, std::uint32_t v, std::uint32_t d, std::uint32_t open_edges,
-                    const FanWalk& w) {
+                    const FanWalk& w, std::uint32_t& nonmanifold_vertices) {
     if (open_edges == 0 && w.faces == d && !w.reached_end) {
         c.vertex_kind[v] = VertexKind::Interior;
         c.valence[v] = d;
@@ -99,9 +103,13 @@ void set_vertex_fan(Connectivity& c, std::uint32_t v, std::uint32_t d, std::uint
     } else {
         c.vertex_kind[v] = VertexKind::NonManifold;
         c.valence[v] = d;
-        ++c.nonmanifold_vertices;
+        ++nonmanifold_vertices;
     }
     c.vertex_out[v] = w.start;
+}
+void set_vertex_fan(Connectivity& c, std::uint32_t v, std::uint32_t d, std::uint32_t open_edges,
+                    const FanWalk& w) {
+    set_vertex_fan(c, v, d, open_edges, w, c.nonmanifold_vertices);
 }
 
 // The pairing and the fans of a mesh without degenerate faces, creases or a vertex
@@ -113,15 +121,25 @@ void set_vertex_fan(Connectivity& c, std::uint32_t v, std::uint32_t d, std::uint
 // build()'s two passes give: from a's list for a -> b with a < b, then the edges
 // that only go downwards, by their first half-edge. Same result as build(), without
 // reading the other endpoint's list.
-void pair_in_slices(const std::uint32_t* idx, const std::vector<std::uint32_t>& offset,
-                    const Table<std::uint32_t>& out, Connectivity& c) {
-    struct Downward {
-        std::uint32_t first, v, y;  // lowest half-edge y -> v (y > v); v's list holds them
-    };
-    std::vector<Downward> downward;
-    c.vertex_kind.assign(c.vertex_count, VertexKind::Isolated);
-    c.vertex_out.assign(c.vertex_count, kInvalidIndex);
-    c.valence.assign(c.vertex_count, 0);
+struct Downward {
+    std::uint32_t first, v, y;  // lowest half-edge y -> v (y > v); v's list holds them
+};
+// What pairing the vertices of one range gives besides the per-half-edge and
+// per-vertex tables: its edges (ids from 0 in the range, in vertex order), the
+// downward edges and its count of non-manifold vertices.
+struct SliceEdges {
+    Table<std::uint32_t>& edge_half;
+    Table<std::uint8_t>& edge_flags;
+    std::vector<Downward>& downward;
+    std::uint32_t& nonmanifold_vertices;
+};
+
+// pair_in_slices() for the vertices [v0, v1): writes the entries of the half-edges
+// of the edges whose lower endpoint is in the range, and those vertices' fans.
+void pair_range(const std::uint32_t* idx, const std::vector<std::uint32_t>& offset,
+                const Table<std::uint32_t>& out, Connectivity& c, std::uint32_t v0,
+                std::uint32_t v1, SliceEdges se) {
+    auto& downward = se.downward;
     // Zeroed once: match_masks reads whole vectors past d (stale entries, masked off).
     std::uint32_t hs[kShortList], dest[kShortList] = {}, third[kShortList] = {};
     // Bit sets over the list: col[k] = {j : third_j == dest_k} (the half-edges
@@ -137,7 +155,7 @@ void pair_in_slices(const std::uint32_t* idx, const std::vector<std::uint32_t>& 
     auto last_bit = [](std::uint64_t m) { return 63 - std::countl_zero(m); };
     // Without -mpopcnt, std::popcount is a library call: the hot tests avoid it.
     auto one_bit = [](std::uint64_t m) { return m != 0 && (m & (m - 1)) == 0; };
-    for (std::uint32_t v = 0; v < nv; ++v) {
+    for (std::uint32_t v = v0; v < v1; ++v) {
         const std::uint32_t d = offset[v + 1] - offset[v];
         if (d == 0) continue;
         const std::uint32_t* sl = out.data() + offset[v];
@@ -196,7 +214,7 @@ void pair_in_slices(const std::uint32_t* idx, const std::vector<std::uint32_t>& 
             const std::uint32_t y = dest[k];
             const int dt = col[k] == 0 ? 0 : one_bit(col[k]) ? 1 : 2;  // 2: two or more
             const bool manifold = dest_as_dest[k] == 1 && dt == 1;
-            const std::uint32_t e = static_cast<std::uint32_t>(c.edge_half.size());
+            const std::uint32_t e = static_cast<std::uint32_t>(se.edge_half.size());
             // The tables are not initialised: every half-edge is written here.
             if (manifold) {
                 const std::uint32_t mate = last_bit(col[k]);
@@ -212,10 +230,10 @@ void pair_in_slices(const std::uint32_t* idx, const std::vector<std::uint32_t>& 
                     if (third[j] == y) cut(prev_corner(hs[j]), e);
                 }
             }
-            c.edge_half.push_back(hs[k]);
-            c.edge_flags.push_back(manifold                          ? 0
-                                   : dest_as_dest[k] == 1 && dt == 0 ? kEdgeBoundary
-                                                                     : kEdgeNonManifold);
+            se.edge_half.push_back(hs[k]);
+            se.edge_flags.push_back(manifold                          ? 0
+                                    : dest_as_dest[k] == 1 && dt == 0 ? kEdgeBoundary
+                                                                      : kEdgeNonManifold);
         }
         if (!permutation)
             for (std::uint32_t k = 0; k < d; ++k) {
@@ -245,8 +263,90 @@ void pair_in_slices(const std::uint32_t* idx, const std::vector<std::uint32_t>& 
             if (r == s0) break;
             k = r;
         }
-        set_vertex_fan(c, v, d, open_edges, {hs[s0], open_starts, faces, reached_end});
+        set_vertex_fan(c, v, d, open_edges, {hs[s0], open_starts, faces, reached_end},
+                       se.nonmanifold_vertices);
     }
+}
+
+// The pairing and the fans (see above) on `threads` threads: contiguous vertex
+// ranges pair their own edges (numbered from 0 in each range, then shifted by the
+// ranges before); the same edges, ids and tables for any thread count.
+void pair_in_slices(const std::uint32_t* idx, const std::vector<std::uint32_t>& offset,
+                    const Table<std::uint32_t>& out, Connectivity& c, unsigned threads) {
+    std::vector<Downward> downward;
+    c.vertex_kind.assign(c.vertex_count, VertexKind::Isolated);
+    c.vertex_out.assign(c.vertex_count, kInvalidIndex);
+    c.valence.assign(c.vertex_count, 0);
+    const std::uint32_t nv = c.vertex_count;
+    const std::uint32_t nh = static_cast<std::uint32_t>(c.edge_of.size());
+    const unsigned chunks = static_cast<unsigned>(
+        std::clamp<std::size_t>(threads, 1, std::max<std::size_t>(1, nh / kHalfEdgesPerThread)));
+    if (chunks <= 1) {
+        pair_range(idx, offset, out, c, 0, nv,
+                   {c.edge_half, c.edge_flags, downward, c.nonmanifold_vertices});
+    } else {
+        // Ranges of equal half-edge counts (offset is their prefix sum).
+        std::vector<std::uint32_t> bound(chunks + 1, nv);
+        bound[0] = 0;
+        for (unsigned k = 1; k < chunks; ++k)
+            bound[k] = static_cast<std::uint32_t>(
+                std::lower_bound(offset.begin(), offset.end(), std::uint64_t(nh) * k / chunks) -
+                offset.begin());
+        struct Local {
+            Table<std::uint32_t> edge_half;
+            Table<std::uint8_t> edge_flags;
+            std::vector<Downward> downward;
+            std::uint32_t nonmanifold_vertices = 0;
+        };
+        std::vector<Local> local(chunks);
+        auto range = [&](unsigned k) {
+            Local& l = local[k];
+            const std::size_t expect = (offset[bound[k + 1]] - offset[bound[k]]) / 2 + 16;
+            l.edge_half.reserve(expect);
+            l.edge_flags.reserve(expect);
+            pair_range(idx, offset, out, c, bound[k], bound[k + 1],
+                       {l.edge_half, l.edge_flags, l.downward, l.nonmanifold_vertices});
+        };
+        {
+            std::vector<std::thread> pool;
+            for (unsigned k = 1; k < chunks; ++k) pool.emplace_back(range, k);
+            range(0);
+            for (std::thread& t : pool) t.join();
+        }
+        std::vector<std::uint32_t> base(chunks + 1, 0);
+        for (unsigned k = 0; k < chunks; ++k) {
+            base[k + 1] = base[k] + static_cast<std::uint32_t>(local[k].edge_half.size());
+            c.nonmanifold_vertices += local[k].nonmanifold_vertices;
+            downward.insert(downward.end(), local[k].downward.begin(), local[k].downward.end());
+        }
+        c.edge_half.resize(base[chunks]);
+        c.edge_flags.resize(base[chunks]);
+        // Shift each range's ids, on the same threads: an edge belongs to the range of
+        // its lower endpoint (the downward edges' entries are written below).
+        auto shift = [&](unsigned k) {
+            std::copy(local[k].edge_half.begin(), local[k].edge_half.end(),
+                      c.edge_half.begin() + base[k]);
+            std::copy(local[k].edge_flags.begin(), local[k].edge_flags.end(),
+                      c.edge_flags.begin() + base[k]);
+            const std::uint32_t h0 = static_cast<std::uint32_t>(std::uint64_t(nh) * k / chunks);
+            const std::uint32_t h1 =
+                static_cast<std::uint32_t>(std::uint64_t(nh) * (k + 1) / chunks);
+            for (std::uint32_t h = h0; h < h1; ++h) {
+                const std::uint32_t lo = std::min(idx[h], idx[next_corner(h)]);
+                const unsigned r = static_cast<unsigned>(
+                    std::upper_bound(bound.begin() + 1, bound.end(), lo) - bound.begin() - 1);
+                c.edge_of[h] += base[r];
+            }
+        };
+        std::vector<std::thread> pool;
+        for (unsigned k = 1; k < chunks; ++k) pool.emplace_back(shift, k);
+        shift(0);
+        for (std::thread& t : pool) t.join();
+    }
+    auto cut = [&](std::uint32_t g, std::uint32_t e) {
+        c.edge_of[g] = e;
+        c.twin[g] = c.across[g] = kInvalidIndex;
+    };
     // The edges that only go downwards, by their first half-edge.
     std::sort(downward.begin(), downward.end(),
               [](const Downward& a, const Downward& b) { return a.first < b.first; });
@@ -265,7 +365,7 @@ void pair_in_slices(const std::uint32_t* idx, const std::vector<std::uint32_t>& 
     c.edge_count = static_cast<std::uint32_t>(c.edge_half.size());
 }
 
-Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) {
+Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast, unsigned threads) {
     Connectivity c;
     const std::uint32_t nv = static_cast<std::uint32_t>(mesh.positions.size());
     const std::uint32_t nh = static_cast<std::uint32_t>(mesh.indices.size());
@@ -309,7 +409,7 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast) 
         }
         c.twin.resize(nh);
         c.across.resize(nh);
-        pair_in_slices(idx, offset, out, c);  // writes every half-edge's entries
+        pair_in_slices(idx, offset, out, c, threads);  // writes every half-edge's entries
         boundary_neighbours(idx, c);
         return c;
     }
@@ -709,12 +809,12 @@ bool cut_creases(const Mesh& mesh, Connectivity& c, const CreaseTest& crease) {
     return true;
 }
 
-Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease) {
-    return build(mesh, crease, true);
+Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease, unsigned threads) {
+    return build(mesh, crease, true, threads);
 }
 
 Connectivity build_connectivity_general(const Mesh& mesh, const CreaseTest& crease) {
-    return build(mesh, crease, false);
+    return build(mesh, crease, false, 1);
 }
 
 }  // namespace meshpost::detail

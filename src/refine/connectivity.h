@@ -117,7 +117,10 @@ struct Connectivity {
 /// Builds the connectivity. O(V + F) time, a fixed number of flat arrays.
 /// \pre indices in range (validate()).
 /// Edges for which `crease` returns true are cut like boundaries (kEdgeCrease).
-Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease = {});
+/// Without creases, pairs the half-edges on up to `threads` threads (meshes of
+/// 65,536 faces or more); the result is the same for any count.
+Connectivity build_connectivity(const Mesh& mesh, const CreaseTest& crease = {},
+                                unsigned threads = 1);
 
 /// Cuts, in a connectivity built without crease test, the manifold edges for which
 /// `crease` returns true (a symmetric test: it is asked once per edge, with the

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <thread>
 #include <utility>
 
 #include "core/huge_pages.h"
@@ -26,6 +27,47 @@ using detail::prev_corner;
 
 // Prefetch distance of the uniform edge-point loop, in faces.
 constexpr std::uint32_t kAheadFaces = 8;
+
+// Threads inside a level: each takes at least this many faces (fewer faces, fewer
+// threads; a level under twice this runs on the calling thread alone, no thread
+// started). Chosen by measurement (docs/benchmarks.md, 2026-12-21).
+constexpr std::size_t kFacesPerThread = 1 << 15;
+
+// How many contiguous chunks [0, n) is cut into for `threads` threads.
+unsigned chunk_count(std::size_t n, unsigned threads, std::size_t min_per_chunk) {
+    const std::size_t most = std::max<std::size_t>(1, n / min_per_chunk);
+    return static_cast<unsigned>(std::clamp<std::size_t>(threads, 1, most));
+}
+
+// Runs body(chunk, begin, end) on `chunks` contiguous slices of [0, n), slice k
+// being [n k / chunks, n (k + 1) / chunks); the calling thread takes slice 0. The
+// slices depend on the chunk count only, and each writes its own results.
+template <class Body>
+void run_chunks(unsigned chunks, std::size_t n, const Body& body) {
+    auto bound = [&](unsigned k) { return n * k / chunks; };
+    if (chunks <= 1) {
+        body(0u, std::size_t(0), n);
+        return;
+    }
+    std::vector<std::thread> pool;
+    pool.reserve(chunks - 1);
+    for (unsigned k = 1; k < chunks; ++k)
+        pool.emplace_back([&body, &bound, k] { body(k, bound(k), bound(k + 1)); });
+    body(0u, std::size_t(0), bound(1));
+    for (std::thread& t : pool) t.join();
+}
+
+// What the edge points count, per thread.
+struct EdgeCounts {
+    std::size_t bounded = 0, tension = 0, fallback = 0, high_valence = 0;
+    EdgeCounts& operator+=(const EdgeCounts& o) {
+        bounded += o.bounded;
+        tension += o.tension;
+        fallback += o.fallback;
+        high_valence += o.high_valence;
+        return *this;
+    }
+};
 
 D3 sub(const Vec3f& a, const Vec3f& b) {
     return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z};
@@ -399,8 +441,9 @@ detail::CreaseTest crease_test(const Mesh& in, const RefineOptions& options,
 // The connectivity with the crease cuts: built on the fast path without them, then
 // cut (the general path the crease test needs costs twice as much on a 1.1M-face
 // level).
-Connectivity build_with_creases(const Mesh& in, const detail::CreaseTest& crease) {
-    Connectivity c = detail::build_connectivity(in);
+Connectivity build_with_creases(const Mesh& in, const detail::CreaseTest& crease,
+                                unsigned threads = 1) {
+    Connectivity c = detail::build_connectivity(in, {}, threads);
     if (crease) detail::cut_creases(in, c, crease);
     return c;
 }
@@ -417,6 +460,8 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     st.faces_in = in.face_count();
 
     const bool features = options.rules == RefineRules::Features && !options.uniform;
+    const unsigned threads =
+        options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
     // Derived, before this level allocates anything large: the parent's copy is
     // given back first (levels 2+ of a uniform refinement of a clean mesh).
     std::optional<Connectivity> derived;
@@ -429,7 +474,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
                                    ? std::vector<D3>()
                                    : unit_face_normals(in);
     const detail::CreaseTest crease = crease_test(in, options, fn);
-    Connectivity c = derived ? std::move(*derived) : build_with_creases(in, crease);
+    Connectivity c = derived ? std::move(*derived) : build_with_creases(in, crease, threads);
     derived.reset();
     st.edges = c.edge_count;
     st.boundary_edges = c.boundary_edges;
@@ -497,26 +542,26 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     if (!all_marked) edge_vertex.table.assign(c.edge_count, kInvalidIndex);
     std::optional<detail::StencilEvaluator> evaluator(std::in_place, in, c, options, fn, features);
     const detail::StencilEvaluator& eval = *evaluator;
-    std::size_t high_valence = 0;
-    // The point of the edge whose first half-edge is h, with its statistics; false
-    // if it is not finite.
-    auto edge_point = [&](std::uint32_t h, Vec3f& v) {
+    // The point of the edge whose first half-edge is h, with its statistics (in
+    // `n`: each thread counts its own, summed after); false if it is not finite.
+    auto edge_point = [&](std::uint32_t h, Vec3f& v, EdgeCounts& n) {
         detail::StencilRule rule;
         bool tension = false;
         D3 q = eval.rule_point(h, rule, tension);
         if (features) {
             double s = 1;
             q = eval.bounded(h, q, &s);
-            st.bounded_edges += s < 1;
+            n.bounded += s < 1;
         }
         v = {float(q.x), float(q.y), float(q.z)};
         if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.z)) return false;
-        st.tension_edges += tension;
-        if (rule == detail::StencilRule::Fallback) ++st.fallback_edges;
-        high_valence +=
+        n.tension += tension;
+        if (rule == detail::StencilRule::Fallback) ++n.fallback;
+        n.high_valence +=
             eval.over_valence(in.indices[h]) || eval.over_valence(in.indices[next_corner(h)]);
         return true;
     };
+    EdgeCounts counts;
     auto overflow = [&](std::uint32_t e) {
         return make_error(ErrorCode::InvalidMesh,
                           "NUMERIC_OVERFLOW: level " + std::to_string(level) + " edge " +
@@ -539,37 +584,53 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
         std::copy(in.positions.begin(), in.positions.end(), out.positions.begin());
         Vec3f* np = out.positions.data() + nv;
         const std::uint32_t* idx = in.indices.data();
-        bool finite = true;
         const Vec3f* pos = in.positions.data();
         const std::uint32_t* twin = c.twin.data();
         const std::uint32_t* across = c.across.data();
-        for (std::uint32_t f = 0; f < nf; ++f) {
-            // The stencil's reads are scattered and the loop is bound by them: ask
-            // for the twin faces' wings two steps ahead, then the positions.
-            if (f + 2 * kAheadFaces < nf)
-                for (std::uint32_t g = 3 * (f + 2 * kAheadFaces), k = 0; k < 3; ++k)
-                    if (twin[g + k] != kInvalidIndex) __builtin_prefetch(across + twin[g + k]);
-            if (f + kAheadFaces < nf)
-                for (std::uint32_t g = 3 * (f + kAheadFaces), k = 0; k < 3; ++k) {
-                    __builtin_prefetch(pos + idx[g + k]);
-                    __builtin_prefetch(np + c.edge_of[g + k], 1);
-                    if (across[g + k] != kInvalidIndex) __builtin_prefetch(pos + across[g + k]);
-                    const std::uint32_t t = twin[g + k];
-                    if (t == kInvalidIndex) continue;
-                    const std::uint32_t tn = across[next_corner(t)], tp = across[prev_corner(t)];
-                    if (tn != kInvalidIndex) __builtin_prefetch(pos + tn);
-                    if (tp != kInvalidIndex) __builtin_prefetch(pos + tp);
+        // Each edge's point is written by the face of its first half-edge only, so
+        // contiguous face ranges write disjoint points: the same for any thread count.
+        const unsigned chunks = chunk_count(nf, threads, kFacesPerThread);
+        std::vector<EdgeCounts> chunk_counts(chunks);
+        std::vector<std::uint8_t> chunk_finite(chunks, 1);
+        run_chunks(chunks, nf, [&](unsigned chunk, std::size_t f0, std::size_t f1) {
+            EdgeCounts n;
+            bool finite = true;
+            for (std::uint32_t f = static_cast<std::uint32_t>(f0); f < f1; ++f) {
+                // The stencil's reads are scattered and the loop is bound by them: ask
+                // for the twin faces' wings two steps ahead, then the positions.
+                if (f + 2 * kAheadFaces < nf)
+                    for (std::uint32_t g = 3 * (f + 2 * kAheadFaces), k = 0; k < 3; ++k)
+                        if (twin[g + k] != kInvalidIndex) __builtin_prefetch(across + twin[g + k]);
+                if (f + kAheadFaces < nf)
+                    for (std::uint32_t g = 3 * (f + kAheadFaces), k = 0; k < 3; ++k) {
+                        __builtin_prefetch(pos + idx[g + k]);
+                        __builtin_prefetch(np + c.edge_of[g + k], 1);
+                        if (across[g + k] != kInvalidIndex) __builtin_prefetch(pos + across[g + k]);
+                        const std::uint32_t t = twin[g + k];
+                        if (t == kInvalidIndex) continue;
+                        const std::uint32_t tn = across[next_corner(t)],
+                                            tp = across[prev_corner(t)];
+                        if (tn != kInvalidIndex) __builtin_prefetch(pos + tn);
+                        if (tp != kInvalidIndex) __builtin_prefetch(pos + tp);
+                    }
+                for (std::uint32_t k = 0; k < 3; ++k) {
+                    const std::uint32_t h = 3 * f + k, e = c.edge_of[h];
+                    if (first_half(h, e)) finite &= edge_point(h, np[e], n);
                 }
-            for (std::uint32_t k = 0; k < 3; ++k) {
-                const std::uint32_t h = 3 * f + k, e = c.edge_of[h];
-                if (first_half(h, e)) finite &= edge_point(h, np[e]);
             }
+            chunk_counts[chunk] = n;
+            chunk_finite[chunk] = finite;
+        });
+        bool finite = true;
+        for (unsigned k = 0; k < chunks; ++k) {
+            counts += chunk_counts[k];
+            finite &= chunk_finite[k] != 0;
         }
         if (!finite) {
             // Report the first edge, as the edge loop would.
             Vec3f v;
             for (std::uint32_t e = 0; e < c.edge_count; ++e)
-                if (!edge_point(c.edge_half[e], v)) return overflow(e);
+                if (!edge_point(c.edge_half[e], v, counts)) return overflow(e);
         }
     } else {
         out.positions.reserve(nv + new_vertices);
@@ -578,15 +639,18 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
         for (std::uint32_t e = 0; e < c.edge_count; ++e) {
             if (!marked[e]) continue;
             Vec3f v;
-            if (!edge_point(c.edge_half[e], v)) return overflow(e);
+            if (!edge_point(c.edge_half[e], v, counts)) return overflow(e);
             edge_vertex.table[e] = static_cast<std::uint32_t>(out.positions.size());
             out.positions.push_back(v);
         }
     }
-    if (high_valence)
+    st.bounded_edges += counts.bounded;
+    st.tension_edges += counts.tension;
+    st.fallback_edges += counts.fallback;
+    if (counts.high_valence)
         diagnostics.push_back({Diagnostic::Kind::Note,
                                "level " + std::to_string(level) + ": " +
-                                   std::to_string(high_valence) +
+                                   std::to_string(counts.high_valence) +
                                    " edges at vertices of valence over " +
                                    std::to_string(options.max_stencil_valence) +
                                    " used the other endpoint's rule or the 8-point fallback",
@@ -761,7 +825,25 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     // Faces.
     out.indices.reserve(3 * out_faces);
     detail::advise_huge_pages(out.indices);
-    if (all_marked) {
+    const unsigned face_chunks = all_marked ? chunk_count(nf, threads, kFacesPerThread) : 1;
+    if (face_chunks > 1) {
+        // The same children as below, face f's at 12 f: contiguous face ranges on
+        // their own threads (the buffer is zero-filled first, then overwritten).
+        out.indices.resize(12 * nf);
+        std::uint32_t* dst = out.indices.data();
+        const std::uint32_t* idx = in.indices.data();
+        const std::uint32_t* edge_of = c.edge_of.data();
+        run_chunks(face_chunks, nf, [&](unsigned, std::size_t f0, std::size_t f1) {
+            for (std::size_t f = f0; f < f1; ++f) {
+                const std::uint32_t* corner = idx + 3 * f;
+                const std::uint32_t* edges = edge_of + 3 * f;
+                const std::uint32_t m0 = nv + edges[0], m1 = nv + edges[1], m2 = nv + edges[2];
+                const std::uint32_t children[12] = {corner[0], m0, m2,        m0, corner[1], m1,
+                                                    m2,        m1, corner[2], m0, m1,        m2};
+                std::copy(children, children + 12, dst + 12 * f);
+            }
+        });
+    } else if (all_marked) {
         // All 1→4, as children_of(7): (0 3 5) (3 1 4) (5 4 2) (3 4 5).
         // Appended in blocks (the buffer is reserved), not resized and overwritten:
         // no pass of zeros over the level's largest array.

@@ -18,6 +18,13 @@ Result<SceneRefined> refine(const Scene& scene, const RefineOptions& options, un
     std::vector<std::optional<Error>> errors(n);
     std::vector<Mesh> meshes(n);
     std::atomic<std::size_t> next{0};
+    // Threads left over when there are fewer shapes than threads go inside each
+    // shape's levels (a single large shape gets them all).
+    const unsigned total =
+        threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads;
+    const unsigned outer =
+        static_cast<unsigned>(std::min<std::size_t>(total, std::max<std::size_t>(n, 1)));
+    const unsigned inner_threads = std::max(1u, total / outer);
     auto work = [&] {
         for (std::size_t i = next++; i < n; i = next++) {
             const Shape& s = scene.shapes[i];
@@ -36,6 +43,7 @@ Result<SceneRefined> refine(const Scene& scene, const RefineOptions& options, un
                 continue;
             }
             RefineOptions o = options;
+            o.threads = inner_threads;
             if (s.crease_angle) o.crease_angle = o.feature_angle = *s.crease_angle;
             auto r = refine(s.mesh, o);
             if (!r) {
@@ -52,8 +60,7 @@ Result<SceneRefined> refine(const Scene& scene, const RefineOptions& options, un
             rep.vertices_out = meshes[i].vertex_count();
         }
     };
-    unsigned t = threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads;
-    t = static_cast<unsigned>(std::min<std::size_t>(t, std::max<std::size_t>(n, 1)));
+    const unsigned t = outer;
     if (t <= 1) {
         work();
     } else {

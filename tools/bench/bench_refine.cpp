@@ -12,6 +12,7 @@
 //   (for perf/callgrind; prints the per-run time, no OpenMesh, no ratios).
 //   --profile-adaptive N: the same with the adaptive case (2 levels).
 //   --profile-small N: the uniform level of --profile on the input mesh itself.
+//   --threads T: the --profile runs with T threads inside the level (default 1).
 //   --cold N: the same uniform level in N fresh children, each printing its wall
 //   time and page faults (a huge page counts as one).
 //   --chained N: 3 uniform levels of the mesh in one call (levels 2 and 3 derive
@@ -143,6 +144,7 @@ int main(int argc, char** argv) {
         std::string(MESHPOST_SHARED_MODELS_DIR) + "/common-3d-test-models/stanford-bunny.obj";
     bool quick = false;
     int profile_runs = 0, cold_runs = 0, chained_runs = 0, attribute_runs = 0;
+    unsigned profile_threads = 1;
     bool profile_adaptive = false, profile_small = false;
     for (int i = 1; i < argc; ++i) {
         if (std::strcmp(argv[i], "--quick") == 0)
@@ -154,6 +156,8 @@ int main(int argc, char** argv) {
             profile_adaptive = std::strcmp(argv[i], "--profile-adaptive") == 0;
             profile_small = std::strcmp(argv[i], "--profile-small") == 0;
             profile_runs = std::atoi(argv[++i]);
+        } else if (std::strcmp(argv[i], "--threads") == 0 && i + 1 < argc) {
+            profile_threads = static_cast<unsigned>(std::atoi(argv[++i]));
         } else if (std::strcmp(argv[i], "--cold") == 0 && i + 1 < argc) {
             cold_runs = std::atoi(argv[++i]);
         } else if (std::strcmp(argv[i], "--attributes") == 0 && i + 1 < argc) {
@@ -185,7 +189,8 @@ int main(int argc, char** argv) {
     };
     if (profile_runs > 0) {
         keep_freed_memory();
-        const RefineOptions o = profile_adaptive ? options(2, false) : options(1, true);
+        RefineOptions o = profile_adaptive ? options(2, false) : options(1, true);
+        o.threads = profile_threads;
         const Mesh& in = profile_small ? small : big;
         for (int i = 0; i < profile_runs; ++i) {
             const auto t0 = clock_type::now();
