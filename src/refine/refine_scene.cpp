@@ -43,7 +43,7 @@ Result<SceneRefined> refine(const Scene& scene, const RefineOptions& options, un
                 continue;
             }
             RefineOptions o = options;
-            o.threads = inner_threads;
+            if (o.threads == 1) o.threads = inner_threads;  // else the caller's own count
             if (s.crease_angle) o.crease_angle = o.feature_angle = *s.crease_angle;
             auto r = refine(s.mesh, o);
             if (!r) {

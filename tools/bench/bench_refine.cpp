@@ -41,7 +41,7 @@
 #include "meshpost/refine.h"
 
 using namespace meshpost;
-using clock_type = std::chrono::steady_clock;
+using Clock = std::chrono::steady_clock;
 
 namespace {
 
@@ -78,10 +78,10 @@ ChildRun child_run(
         }
         const long before = status_kib("VmRSS:");
         setup();
-        const auto t0 = clock_type::now();
+        const auto t0 = Clock::now();
         job();
         ChildRun r;
-        r.seconds = std::chrono::duration<double>(clock_type::now() - t0).count();
+        r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
         r.mib = double(status_kib("VmHWM:") - before) / 1024.0;
         if (write(fds[1], &r, sizeof r) != sizeof r) _exit(1);
         _exit(0);
@@ -120,9 +120,9 @@ double best_seconds(
     double best = 1e30;
     for (int i = 0; i < runs; ++i) {
         prepare();
-        const auto t0 = clock_type::now();
+        const auto t0 = Clock::now();
         job();
-        best = std::min(best, std::chrono::duration<double>(clock_type::now() - t0).count());
+        best = std::min(best, std::chrono::duration<double>(Clock::now() - t0).count());
     }
     return best;
 }
@@ -193,12 +193,12 @@ int main(int argc, char** argv) {
         o.threads = profile_threads;
         const Mesh& in = profile_small ? small : big;
         for (int i = 0; i < profile_runs; ++i) {
-            const auto t0 = clock_type::now();
+            const auto t0 = Clock::now();
             const double c0 = cpu_seconds();
             auto r = refine(in, o);
             std::printf("%zu -> %zu faces: %.4f s (cpu %.4f s)\n", in.face_count(),
                         r ? r->mesh.face_count() : 0,
-                        std::chrono::duration<double>(clock_type::now() - t0).count(),
+                        std::chrono::duration<double>(Clock::now() - t0).count(),
                         cpu_seconds() - c0);
         }
         return 0;
@@ -208,9 +208,9 @@ int main(int argc, char** argv) {
         keep_freed_memory();
         std::vector<double> one_call, chained;
         auto seconds = [](const std::function<void()>& job) {
-            const auto t0 = clock_type::now();
+            const auto t0 = Clock::now();
             job();
-            return std::chrono::duration<double>(clock_type::now() - t0).count();
+            return std::chrono::duration<double>(Clock::now() - t0).count();
         };
         for (int i = 0; i < chained_runs; ++i) {
             one_call.push_back(seconds([&] { (void)refine(small, options(3, true)); }));
@@ -302,9 +302,9 @@ int main(int argc, char** argv) {
             if (pid == 0) {
                 rusage u0{}, u1{};
                 getrusage(RUSAGE_SELF, &u0);
-                const auto t0 = clock_type::now();
+                const auto t0 = Clock::now();
                 auto r = refine(big, options(1, true));
-                const double t = std::chrono::duration<double>(clock_type::now() - t0).count();
+                const double t = std::chrono::duration<double>(Clock::now() - t0).count();
                 getrusage(RUSAGE_SELF, &u1);
                 std::printf("cold %zu -> %zu faces: %.3f s, %ld page faults\n", big.face_count(),
                             r ? r->mesh.face_count() : 0, t, u1.ru_minflt - u0.ru_minflt);
