@@ -72,10 +72,10 @@ class OutputSink;
 Status write_vrml_to(const Scene& scene, Format format, const WriteOptions& options,
                      Diagnostics& diagnostics, OutputSink& out);
 
-/// OBJ into a sink (src/io/mesh_formats/mesh_formats.cpp), the bytes write_simple_mesh
-/// gives for Format::Obj. The caller flushes the sink and checks it.
-Status write_obj_to(const Scene& scene, const std::string& main_name, Diagnostics& diagnostics,
-                    OutputSink& out);
+/// OBJ, PLY or STL into a sink: the bytes write_simple_mesh gives for the format.
+/// The caller flushes the sink and checks it.
+Status write_simple_mesh_to(const Scene& scene, Format format, const std::string& main_name,
+                            Diagnostics& diagnostics, OutputSink& out);
 
 /// Inflates a gzip stream (all members) with a cap on the output (src/io/gzip.cpp).
 Result<std::vector<std::uint8_t>> gunzip(std::span<const std::uint8_t> bytes,

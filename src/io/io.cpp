@@ -367,9 +367,10 @@ Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path&
     Diagnostics diagnostics;
     const bool gzip_name = detail::gzip_file_name(file.filename().string());
     if ((o.format == Format::Vrml || o.format == Format::X3d || o.format == Format::X3dv ||
-         o.format == Format::Obj) &&
+         o.format == Format::Obj || o.format == Format::Ply || o.format == Format::Stl) &&
         !gzip_name) {
-        // Text streams into the file through a 1 MiB buffer, never whole in memory.
+        // Text, OBJ, PLY and STL stream into the file through a 1 MiB buffer, never
+        // whole in memory.
         if (Status graph = detail::check_graph(scene); !graph) {
             Error e = std::move(graph).error();
             e.where = SourceLocation{file.filename().string()};
@@ -377,9 +378,11 @@ Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path&
         }
         MESHPOST_ASSIGN_OR_RETURN(auto out, detail::AtomicOutput::open(file));
         detail::FdSink sink(out.fd());
-        MESHPOST_TRY(o.format == Format::Obj
-                         ? detail::write_obj_to(scene, file.filename().string(), diagnostics, sink)
-                         : detail::write_vrml_to(scene, o.format, o, diagnostics, sink));
+        const bool mesh_format =
+            o.format == Format::Obj || o.format == Format::Ply || o.format == Format::Stl;
+        MESHPOST_TRY(mesh_format ? detail::write_simple_mesh_to(
+                                       scene, o.format, file.filename().string(), diagnostics, sink)
+                                 : detail::write_vrml_to(scene, o.format, o, diagnostics, sink));
         if (!sink.flush())
             return make_error(ErrorCode::Io, std::string("write failed: ") + std::strerror(errno),
                               SourceLocation{file.string()});

@@ -1,14 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
-// OBJ, PLY, STL through Draco's decoders/encoders; OFF through OpenMesh
-// (off_openmesh.cpp). No hand-written parsers: these adapters convert only.
+// OBJ, PLY, STL read through Draco's decoders (and the plain binary PLY
+// directly); OBJ, PLY and STL written straight from the mesh arrays, byte for
+// byte what Draco's encoders wrote; OFF through OpenMesh (off_openmesh.cpp).
 #include <draco/core/decoder_buffer.h>
 #include <draco/core/encoder_buffer.h>
 #include <draco/io/obj_decoder.h>
 #include <draco/io/ply_decoder.h>
-#include <draco/io/ply_encoder.h>
 #include <draco/io/ply_reader.h>
 #include <draco/io/stl_decoder.h>
-#include <draco/io/stl_encoder.h>
 #include <draco/mesh/mesh.h>
 
 #include <array>
@@ -424,6 +423,150 @@ Status write_obj(const Mesh& mesh, const std::string& main_name, OutputSink& out
     return Ok{};
 }
 
+// The points mesh_to_draco (default options: unreferenced vertices kept) gives a
+// mesh whose channels are not all per vertex: per vertex, one point for each
+// distinct tuple of channel value indices in first-corner order, the points of
+// vertex 0 first; a vertex no face uses gets one point with index v (per-vertex
+// channel) or 0. Draco's encoders write these points.
+struct DracoPoints {
+    std::vector<std::uint32_t> vertex;  // point -> vertex
+    std::vector<std::uint32_t> value;   // point -> value index of `channel`
+    std::vector<std::uint32_t> corner;  // corner -> point
+};
+
+DracoPoints draco_points(const Mesh& mesh, const AttributeChannel* channel) {
+    std::vector<const AttributeChannel*> channels;
+    for (const AttributeChannel& ch : mesh.attributes)
+        if (ch.value_count() > 0) channels.push_back(&ch);
+    const std::size_t nch = channels.size();
+    std::size_t which = 0;
+    for (std::size_t i = 0; i < nch; ++i)
+        if (channels[i] == channel) which = i;
+    const std::size_t nverts = mesh.positions.size();
+    std::vector<std::uint32_t> point_vertex, point_idx, next;
+    std::vector<std::uint32_t> head(nverts, kInvalidIndex), key(nch);
+    DracoPoints pts;
+    pts.corner.resize(mesh.indices.size());
+    for (std::size_t c = 0; c < mesh.indices.size(); ++c) {
+        const std::uint32_t v = mesh.indices[c];
+        for (std::size_t i = 0; i < nch; ++i) key[i] = corner_value(*channels[i], mesh, c);
+        std::uint32_t found = kInvalidIndex;
+        for (std::uint32_t p = head[v]; p != kInvalidIndex; p = next[p])
+            if (nch == 0 || std::equal(key.begin(), key.end(), point_idx.begin() + p * nch)) {
+                found = p;
+                break;
+            }
+        if (found == kInvalidIndex) {
+            found = static_cast<std::uint32_t>(point_vertex.size());
+            point_vertex.push_back(v);
+            point_idx.insert(point_idx.end(), key.begin(), key.end());
+            next.push_back(head[v]);
+            head[v] = found;
+        }
+        pts.corner[c] = found;
+    }
+    std::vector<std::uint32_t> start(nverts + 1, 0);
+    for (const std::uint32_t v : point_vertex) ++start[v + 1];
+    for (std::size_t v = 0; v < nverts; ++v)
+        if (head[v] == kInvalidIndex) ++start[v + 1];
+    for (std::size_t v = 0; v < nverts; ++v) start[v + 1] += start[v];
+    std::vector<std::uint32_t> new_id(point_vertex.size());
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t p = 0; p < point_vertex.size(); ++p) new_id[p] = fill[point_vertex[p]]++;
+    pts.vertex.resize(start[nverts]);
+    if (channel != nullptr) pts.value.resize(start[nverts]);
+    for (std::size_t p = 0; p < point_vertex.size(); ++p) {
+        pts.vertex[new_id[p]] = point_vertex[p];
+        if (channel != nullptr) pts.value[new_id[p]] = point_idx[p * nch + which];
+    }
+    for (std::uint32_t v = 0; v < nverts; ++v) {
+        if (head[v] != kInvalidIndex) continue;
+        const std::uint32_t p = fill[v]++;
+        pts.vertex[p] = v;
+        if (channel != nullptr) pts.value[p] = channel->binding == Binding::PerVertex ? v : 0;
+    }
+    for (std::uint32_t& cp : pts.corner) cp = new_id[cp];
+    return pts;
+}
+
+// PLY, byte for byte what mesh_to_draco + draco::PlyEncoder (1.5.5) wrote:
+// binary little-endian, float x y z (and nx ny nz for the first 3-component
+// normal channel) per Draco point, then "3" and three int point indices per
+// face. When every channel is per vertex (the usual case, and every refined
+// mesh without seams) the points are the vertices and nothing is copied.
+Status write_ply(const Mesh& mesh, OutputSink& out) {
+    MESHPOST_TRY(validate(mesh));
+    const AttributeChannel* nrm = first_channel(mesh, AttributeKind::Normal, 3);
+    const bool identity =
+        std::all_of(mesh.attributes.begin(), mesh.attributes.end(), [](const AttributeChannel& ch) {
+            return ch.value_count() == 0 || ch.binding == Binding::PerVertex;
+        });
+    DracoPoints pts;
+    if (!identity) pts = draco_points(mesh, nrm);
+    const std::size_t npoints = identity ? mesh.positions.size() : pts.vertex.size();
+    const std::span<const std::uint32_t> corners =
+        identity ? std::span<const std::uint32_t>(mesh.indices) : pts.corner;
+    const std::size_t faces = mesh.indices.size() / 3;
+    out.append("ply\nformat binary_little_endian 1.0\nelement vertex ");
+    out.number(npoints);
+    out.append("\nproperty float x\nproperty float y\nproperty float z\n");
+    if (nrm != nullptr) out.append("property float nx\nproperty float ny\nproperty float nz\n");
+    out.append("element face ");
+    out.number(faces);
+    out.append("\nproperty list uchar int vertex_indices\nend_header\n");
+    static_assert(sizeof(Vec3f) == 12);
+    for (std::size_t p = 0; p < npoints; ++p) {
+        const std::uint32_t v = identity ? static_cast<std::uint32_t>(p) : pts.vertex[p];
+        out.append(reinterpret_cast<const char*>(&mesh.positions[v]), sizeof(Vec3f));
+        if (nrm != nullptr) {
+            const std::uint32_t n = identity ? v : pts.value[p];
+            out.append(reinterpret_cast<const char*>(&nrm->values[3 * std::size_t{n}]),
+                       3 * sizeof(float));
+        }
+    }
+    for (std::size_t f = 0; f < faces; ++f) {
+        char rec[13];
+        rec[0] = 3;
+        std::memcpy(rec + 1, &corners[3 * f], 12);
+        out.append(rec, sizeof rec);
+    }
+    return Ok{};
+}
+
+// Binary STL, byte for byte what mesh_to_draco + draco::StlEncoder (1.5.5) wrote:
+// the 80-byte header "generated using Draco", the face count, and per face the
+// normal norm(cross(p1 - p0, p2 - p0)) in float arithmetic as Draco's VectorD
+// computes it, the three corners and a zero attribute word.
+Status write_stl(const Mesh& mesh, OutputSink& out) {
+    MESHPOST_TRY(validate(mesh));
+    char header[80];
+    std::memset(header, ' ', sizeof header);
+    std::memcpy(header, "generated using Draco", 21);
+    out.append(header, sizeof header);
+    const auto faces = static_cast<std::uint32_t>(mesh.indices.size() / 3);
+    out.append(reinterpret_cast<const char*>(&faces), 4);
+    for (std::size_t f = 0; f < faces; ++f) {
+        const Vec3f& a = mesh.positions[mesh.indices[3 * f]];
+        const Vec3f& b = mesh.positions[mesh.indices[3 * f + 1]];
+        const Vec3f& c = mesh.positions[mesh.indices[3 * f + 2]];
+        const float u[3] = {b.x - a.x, b.y - a.y, b.z - a.z};
+        const float w[3] = {c.x - a.x, c.y - a.y, c.z - a.z};
+        float rec[12] = {(u[1] * w[2]) - (u[2] * w[1]), (u[2] * w[0]) - (u[0] * w[2]),
+                         (u[0] * w[1]) - (u[1] * w[0])};
+        float sq = 0;
+        for (int k = 0; k < 3; ++k) sq += rec[k] * rec[k];
+        const float magnitude = std::sqrt(sq);
+        if (magnitude != 0)
+            for (int k = 0; k < 3; ++k) rec[k] /= magnitude;
+        std::memcpy(&rec[3], &a, 12);
+        std::memcpy(&rec[6], &b, 12);
+        std::memcpy(&rec[9], &c, 12);
+        out.append(reinterpret_cast<const char*>(rec), sizeof rec);
+        out.append(2, '\0');
+    }
+    return Ok{};
+}
+
 // What write_simple_mesh writes of a flattened mesh: the diagnostics for the
 // channels the format drops, and the mesh without them.
 Mesh trim_for(Mesh mesh, Format format, const std::string& main_name, Diagnostics& diagnostics) {
@@ -564,11 +707,13 @@ std::optional<Mesh> read_plain_binary_ply(std::span<const std::uint8_t> bytes,
     return mesh;
 }
 
-Status write_obj_to(const Scene& scene, const std::string& main_name, Diagnostics& diagnostics,
-                    OutputSink& out) {
+Status write_simple_mesh_to(const Scene& scene, Format format, const std::string& main_name,
+                            Diagnostics& diagnostics, OutputSink& out) {
     try {
-        MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, flatten_scene(scene, "OBJ", diagnostics));
-        const Mesh trimmed = trim_for(std::move(mesh), Format::Obj, main_name, diagnostics);
+        MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, flatten_scene(scene, upper_name(format), diagnostics));
+        const Mesh trimmed = trim_for(std::move(mesh), format, main_name, diagnostics);
+        if (format == Format::Ply) return write_ply(trimmed, out);
+        if (format == Format::Stl) return write_stl(trimmed, out);
         report_obj_rounding(trimmed, main_name, diagnostics);
         return write_obj(trimmed, main_name, out);
     } catch (const std::bad_alloc&) {
@@ -607,43 +752,19 @@ Result<std::vector<EncodedFile>> write_simple_mesh(const Scene& scene, Format fo
                                                    const WriteOptions& /*options*/,
                                                    const std::string& main_name,
                                                    Diagnostics& diagnostics) {
-    const char* what = upper_name(format);
     try {
-        MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, flatten_scene(scene, what, diagnostics));
         if (format == Format::Off) {
+            MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, flatten_scene(scene, "OFF", diagnostics));
             MESHPOST_ASSIGN_OR_RETURN(auto bytes, write_off_openmesh(mesh, diagnostics));
             return std::vector<EncodedFile>{EncodedFile{"", std::move(bytes)}};
         }
-        const Mesh trimmed = trim_for(std::move(mesh), format, main_name, diagnostics);
-        if (format == Format::Obj) {
-            report_obj_rounding(trimmed, main_name, diagnostics);
-            std::vector<EncodedFile> files(1);
-            VectorSink sink(files[0].bytes, OutputSink::kDefaultBuffer);
-            MESHPOST_TRY(write_obj(trimmed, main_name, sink));
-            sink.flush();
-            return files;
-        }
-
-        MESHPOST_ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> dm, mesh_to_draco(trimmed));
-        draco::EncoderBuffer out;
-        bool ok = false;
-        std::string message;
-        if (format == Format::Ply) {
-            draco::PlyEncoder enc;
-            ok = enc.EncodeToBuffer(*dm, &out);
-        } else if (format == Format::Stl) {
-            draco::StlEncoder enc;
-            const draco::Status st = enc.EncodeToBuffer(*dm, &out);
-            ok = st.ok();
-            message = st.error_msg_string();
-        }
-        if (!ok)
-            return make_error(ErrorCode::Internal,
-                              std::string("Draco's ") + what + " encoder failed" +
-                                  (message.empty() ? std::string() : ": " + message),
-                              SourceLocation{main_name});
-        std::vector<std::uint8_t> bytes(out.data(), out.data() + out.size());
-        return std::vector<EncodedFile>{EncodedFile{"", std::move(bytes)}};
+        // OBJ, PLY, STL: straight from the mesh arrays (the same bytes as Draco's
+        // encoders, tests/io/mesh_formats/*_writer_test.cpp).
+        std::vector<EncodedFile> files(1);
+        VectorSink sink(files[0].bytes, OutputSink::kDefaultBuffer);
+        MESHPOST_TRY(write_simple_mesh_to(scene, format, main_name, diagnostics, sink));
+        sink.flush();
+        return files;
     } catch (const std::bad_alloc&) {
         return make_error(ErrorCode::LimitExceeded, "out of memory while encoding",
                           SourceLocation{main_name});
