@@ -539,10 +539,9 @@ Status write_ply(const Mesh& mesh, OutputSink& out) {
 // computes it, the three corners and a zero attribute word.
 Status write_stl(const Mesh& mesh, OutputSink& out) {
     MESHPOST_TRY(validate(mesh));
-    char header[80];
-    std::memset(header, ' ', sizeof header);
-    std::memcpy(header, "generated using Draco", 21);
-    out.append(header, sizeof header);
+    constexpr std::string_view kName = "generated using Draco";  // padded to 80 bytes
+    out.append(kName);
+    out.append(80 - kName.size(), ' ');
     const auto faces = static_cast<std::uint32_t>(mesh.indices.size() / 3);
     out.append(reinterpret_cast<const char*>(&faces), 4);
     for (std::size_t f = 0; f < faces; ++f) {
