@@ -17,7 +17,7 @@ target_include_directories(meshpost_lib
 # experiment target's.
 target_link_libraries(meshpost_lib
   PRIVATE draco::draco OpenMeshCore ZLIB::ZLIB Eigen3::Eigen nlohmann_json::nlohmann_json
-          pugixml::pugixml Threads::Threads)
+          pugixml::pugixml meshoptimizer::meshoptimizer Threads::Threads)
 target_compile_definitions(meshpost_lib PRIVATE _USE_MATH_DEFINES)
 meshpost_set_warnings(meshpost_lib)
 

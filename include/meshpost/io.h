@@ -76,6 +76,10 @@ struct WriteOptions {
     int draco_generic_bits = 12;
     int draco_compression_level = 7;  ///< 0 (fast) .. 10 (small)
     std::string generator = "meshpost";
+    /// glTF/GLB output: give triangle meshes without normals a NORMAL attribute
+    /// (per corner, split at edges sharper than the refiner's 50-degree feature angle),
+    /// so that loaders do not flat-shade a refined surface. CLI: --no-normals.
+    bool add_normals = true;
 };
 
 /// A decoded file with what the reader repaired or could not carry.

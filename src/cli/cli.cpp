@@ -116,6 +116,9 @@ void add_io_options(CLI::App& cmd, JobOptions& o) {
     add_limit_options(cmd, o.read_options.limits);
     WriteOptions& w = o.write_options;
     cmd.add_flag("--draco", w.draco, "Draco-compress glTF/GLB output (KHR_draco_mesh_compression)");
+    cmd.add_flag_callback(
+        "--no-normals", [&w] { w.add_normals = false; },
+        "glTF/GLB output: do not compute NORMAL for triangle meshes that have none");
     cmd.add_option("--qp,--quantize-position", w.draco_position_bits,
                    "Draco position quantization bits")
         ->default_val(w.draco_position_bits)

@@ -4,8 +4,10 @@
 default options and compare what the input and the output hold.
 
 For each sample it runs `meshpost refine IN -o OUT.glb` (plus the extra options given),
-the Khronos validator (tools/checks/node/validate-gltf.mjs) on the output, and
-tools/checks/node/gltf-census.mjs on input and output, and prints either one JSON object
+the Khronos validator (tools/checks/node/validate-gltf.mjs) on input and output,
+tools/checks/node/gltf-census.mjs on input and output, and (plain output) three.js
+(tools/checks/node/three-gltf-pose.mjs, animations at t = 1 s) on the output and on
+`meshpost convert IN` (the unrefined reference), and prints either one JSON object
 per sample (--json; the form tests/io/gltf/gltf_census_test.cpp reads) or a Markdown
 table (the default; the form docs/gltf.md records).
 
@@ -70,6 +72,20 @@ def measure(meshpost, models, out_dir, sample, extra):
     v = node("validate-gltf.mjs", src)
     rec["validator_input"] = {"errors": v["errors"], "warnings": v["warnings"],
                               "codes": sorted({m["code"] for m in v["messages"]})}
+    if "--draco" not in extra:
+        # three.js (GLTFLoader + AnimationMixer at t = 1 s) on the output and on the
+        # unrefined conversion of the input (three.js in Node cannot decode the Draco input):
+        # the same objects, and the posed bounding boxes within a fraction of the diagonal.
+        ref = os.path.join(out_dir, os.path.splitext(os.path.basename(sample))[0] + ".ref.glb")
+        c = subprocess.run([meshpost, "convert", src, "-o", ref], capture_output=True, text=True)
+        if c.returncode == 0:
+            rec["three"] = node("three-gltf-pose.mjs", dst)
+            rec["three_reference"] = node("three-gltf-pose.mjs", ref)
+            a, b = rec["three"], rec["three_reference"]
+            if "bboxMin" in a and "bboxMin" in b:
+                diag = sum((b["bboxMax"][k] - b["bboxMin"][k]) ** 2 for k in range(3)) ** 0.5
+                dev = max(abs(a[m][k] - b[m][k]) for m in ("bboxMin", "bboxMax") for k in range(3))
+                rec["pose_deviation"] = dev / diag if diag > 0 else 0.0
     rec["bytes_in"] = sum(os.path.getsize(os.path.join(os.path.dirname(src), f))
                           for f in os.listdir(os.path.dirname(src))
                           if f.endswith((".gltf", ".glb", ".bin")))
@@ -79,7 +95,8 @@ def measure(meshpost, models, out_dir, sample, extra):
 
 def markdown(recs):
     head = ["sample", "validator E/W (input's)"] + [f"{p} in→out" for p in PARTS] + \
-        ["vertices out / distinct", "ACMR out", "triangles in→out", "bytes out", "warnings"]
+        ["vertices out / distinct", "ACMR out", "triangles in→out", "bytes out",
+         "three.js posed bbox vs unrefined", "warnings"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in recs:
         name = os.path.splitext(os.path.basename(r["sample"]))[0]
@@ -98,6 +115,7 @@ def markdown(recs):
         cells.append("–" if o.get("acmr") is None else f"{o['acmr']:.2f}")
         cells.append(f"{i['triangles']}→{o['triangles']}")
         cells.append(f"{r['bytes_out']:,}")
+        cells.append("–" if "pose_deviation" not in r else f"{100 * r['pose_deviation']:.2f} %")
         cells.append(str(len(r["warnings"])))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <span>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace meshpost::detail {
@@ -405,6 +406,31 @@ std::uint32_t corner_index(const AttributeChannel& ch, const Mesh& mesh, std::si
     return 0;
 }
 
+// For each value of `ch`, the first value with the same bits (its canonical index).
+std::vector<std::uint32_t> canonical_values(const AttributeChannel& ch) {
+    const std::size_t n = ch.value_count();
+    std::vector<std::uint32_t> canon(n);
+    struct Hash {
+        const AttributeChannel* ch;
+        std::size_t operator()(std::uint32_t i) const noexcept {
+            std::uint64_t h = 1469598103934665603ull;
+            for (const float f : ch->value(i))
+                h = (h ^ std::bit_cast<std::uint32_t>(f)) * 1099511628211ull;
+            return static_cast<std::size_t>(h);
+        }
+    };
+    struct Equal {
+        const AttributeChannel* ch;
+        bool operator()(std::uint32_t a, std::uint32_t b) const noexcept {
+            return std::memcmp(ch->value(a).data(), ch->value(b).data(),
+                               ch->components * sizeof(float)) == 0;
+        }
+    };
+    std::unordered_map<std::uint32_t, std::uint32_t, Hash, Equal> first(n, Hash{&ch}, Equal{&ch});
+    for (std::uint32_t i = 0; i < n; ++i) canon[i] = first.try_emplace(i, i).first->second;
+    return canon;
+}
+
 // A mesh of `npoints` points whose corner c is point corner_point[c].
 std::unique_ptr<draco::Mesh> mesh_with_faces(std::size_t npoints,
                                              std::span<const std::uint32_t> corner_point) {
@@ -504,9 +530,17 @@ Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
     std::vector<std::uint32_t> corner_point(corners);
     std::vector<std::uint32_t> head(nverts, kInvalidIndex), next;
     std::vector<std::uint32_t> key(nch);
+    std::vector<std::vector<std::uint32_t>> canon(nch);
+    if (options.weld_equal_values)
+        for (std::size_t i = 0; i < nch; ++i)
+            if (channels[i]->binding != Binding::PerVertex)
+                canon[i] = canonical_values(*channels[i]);
     for (std::size_t c = 0; c < corners; ++c) {
         const std::uint32_t v = mesh.indices[c];
-        for (std::size_t i = 0; i < nch; ++i) key[i] = corner_index(*channels[i], mesh, c);
+        for (std::size_t i = 0; i < nch; ++i) {
+            key[i] = corner_index(*channels[i], mesh, c);
+            if (!canon[i].empty()) key[i] = canon[i][key[i]];
+        }
         std::uint32_t found = kInvalidIndex;
         for (std::uint32_t p = head[v]; p != kInvalidIndex; p = next[p]) {
             if (nch == 0 ||

@@ -47,6 +47,11 @@ struct ToDracoOptions {
     /// bitstream stores those types as GENERIC, and the .drc reader restores the
     /// kind from the name (raw .drc output).
     bool name_extended_types = false;
+    /// Key a corner's point by the *values* of its per-face/per-corner channels
+    /// rather than their indices, so that corners whose values are bit-identical
+    /// share one point (glTF output, issue #21: refinement gives each new corner its
+    /// own value index, and the output was a triangle soup).
+    bool weld_equal_values = false;
 };
 
 /// Converts a meshpost mesh for Draco's encoders. Each corner becomes the point of

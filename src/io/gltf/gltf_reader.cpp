@@ -166,7 +166,112 @@ struct Prescanned {
     std::vector<std::string> image_mime;
     json doc;
     DirectGeometry direct;  ///< plain primitives, read without Draco
+    std::string carried;    ///< skins and animations for the glTF writer (carry_skins_...)
 };
+
+// Skins and animations, carried to glTF output through Scene::extras_json as
+// {"meshpost_gltf_carry": {skins, animations, accessors, bufferViews, data, node_skins,
+// nodes}}: the accessors they use (inverseBindMatrices, sampler input and output), each
+// copied tightly into `data` (base64), with indices renumbered. Node indices are the
+// input's here; convert_scene renumbers them to the scene's (renumber_carried_nodes).
+// Channels that animate morph weights go (the targets are dropped); `lost` counts them.
+// Accessors are as the checking pass validated them (in range).
+json carry_skins_and_animations(const json& j,
+                                const std::vector<std::vector<std::uint8_t>>& buffers,
+                                std::size_t& lost_channels, bool& sparse) {
+    json carry = json::object();
+    const bool has_skins = j.contains("skins") && j["skins"].is_array() && !j["skins"].empty();
+    const bool has_anims =
+        j.contains("animations") && j["animations"].is_array() && !j["animations"].empty();
+    if (!has_skins && !has_anims) return carry;
+    std::vector<std::uint8_t> data;
+    json accessors = json::array(), views = json::array();
+    std::map<std::uint64_t, std::size_t> renumbered;
+    auto copy_accessor = [&](const json& index) -> json {
+        if (!index.is_number_unsigned()) return index;
+        const std::uint64_t a = index.get<std::uint64_t>();
+        if (const auto it = renumbered.find(a); it != renumbered.end()) return it->second;
+        json acc = j["accessors"][a];
+        if (acc.contains("sparse")) sparse = true;
+        acc.erase("sparse");
+        if (acc.contains("bufferView")) {
+            const json& bv = j["bufferViews"][acc["bufferView"].get<std::size_t>()];
+            const std::uint64_t elem = component_size(get_u64(acc, "componentType")) *
+                                       type_components(acc["type"].get<std::string>());
+            const std::uint64_t stride = std::max(get_u64(bv, "byteStride"), elem);
+            const std::uint64_t count = get_u64(acc, "count");
+            const std::uint64_t base = get_u64(bv, "byteOffset") + get_u64(acc, "byteOffset");
+            const std::uint64_t b = get_u64(bv, "buffer");
+            if (b >= buffers.size() || base + (count - 1) * stride + elem > buffers[b].size()) {
+                acc.erase("bufferView");  // not readable here: zeros, as glTF defines
+                acc.erase("byteOffset");
+                renumbered[a] = accessors.size();
+                accessors.push_back(std::move(acc));
+                return renumbered[a];
+            }
+            const auto& buf = buffers[b];
+            while (data.size() % 4 != 0) data.push_back(0);
+            json view = {{"buffer", 0}, {"byteOffset", data.size()}, {"byteLength", count * elem}};
+            for (std::uint64_t i = 0; i < count; ++i) {
+                const auto* src = buf.data() + base + i * stride;
+                data.insert(data.end(), src, src + elem);
+            }
+            acc["bufferView"] = views.size();
+            acc.erase("byteOffset");
+            views.push_back(std::move(view));
+        }
+        renumbered[a] = accessors.size();
+        accessors.push_back(std::move(acc));
+        return renumbered[a];
+    };
+    json skins = has_skins ? j["skins"] : json::array();
+    for (json& sk : skins)
+        if (sk.is_object() && sk.contains("inverseBindMatrices"))
+            sk["inverseBindMatrices"] = copy_accessor(sk["inverseBindMatrices"]);
+    json anims = json::array();
+    if (has_anims)
+        for (const json& an : j["animations"]) {
+            if (!an.is_object() || !an.contains("channels") || !an.contains("samplers")) continue;
+            json out = an;
+            out["channels"] = json::array();
+            std::map<std::uint64_t, std::size_t> sampler_of;
+            out["samplers"] = json::array();
+            for (const json& ch : an["channels"]) {
+                if (ch.contains("target") &&
+                    ch["target"].value("path", std::string()) == "weights") {
+                    ++lost_channels;
+                    continue;
+                }
+                const std::uint64_t si = get_u64(ch, "sampler", ~0ull);
+                if (si >= an["samplers"].size()) continue;
+                if (!sampler_of.count(si)) {
+                    json sm = an["samplers"][si];
+                    sm["input"] = copy_accessor(sm["input"]);
+                    sm["output"] = copy_accessor(sm["output"]);
+                    sampler_of[si] = out["samplers"].size();
+                    out["samplers"].push_back(std::move(sm));
+                }
+                json c = ch;
+                c["sampler"] = sampler_of[si];
+                out["channels"].push_back(std::move(c));
+            }
+            if (!out["channels"].empty()) anims.push_back(std::move(out));
+        }
+    json node_skins = json::object();
+    if (j.contains("nodes") && j["nodes"].is_array())
+        for (std::size_t n = 0; n < j["nodes"].size(); ++n) {
+            const json& node = j["nodes"][n];
+            if (node.is_object() && node.contains("skin")) node_skins[num(n)] = node["skin"];
+        }
+    json c = {{"accessors", std::move(accessors)},
+              {"bufferViews", std::move(views)},
+              {"data", base64(data)},
+              {"node_skins", std::move(node_skins)}};
+    if (!skins.empty()) c["skins"] = std::move(skins);
+    if (!anims.empty()) c["animations"] = std::move(anims);
+    carry["meshpost_gltf_carry"] = std::move(c);
+    return carry;
+}
 
 // The checking pass; see the file comment.
 Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
@@ -198,11 +303,26 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
     bool rewritten = false;
 
     // What cannot be carried.
+    // Cameras ride on their nodes' extras_json (node_extras), skins and animations on
+    // the scene's (carry_skins_and_animations), to glTF output.
     for (const char* key : {"animations", "skins", "cameras"}) {
         const auto it = j.find(key);
         if (it != j.end() && it->is_array() && !it->empty())
             ctx.report(Diagnostic::Kind::Loss,
-                       num(it->size()) + " glTF " + key + " are not carried (dropped)");
+                       num(it->size()) + " glTF " + key +
+                           " are kept in glTF/GLB output only (other formats drop them)");
+    }
+    // Samplers: a Texture keeps the wrap modes only.
+    if (const auto it = j.find("samplers"); it != j.end() && it->is_array()) {
+        std::size_t filtered = 0;
+        for (const json& sm : *it)
+            if (sm.is_object() && (sm.contains("magFilter") || sm.contains("minFilter")))
+                ++filtered;
+        if (filtered > 0)
+            ctx.report(Diagnostic::Kind::Loss,
+                       num(filtered) +
+                           " glTF samplers' magFilter/minFilter are not carried (loaders' "
+                           "defaults apply; wrap modes are kept)");
     }
     if (j.contains("extensionsUsed") && j["extensionsUsed"].is_array()) {
         std::string lost;
@@ -723,6 +843,20 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
             ctx.report(Diagnostic::Kind::Loss,
                        num(targets) + " glTF morph targets are not carried (dropped)");
     }
+    {
+        std::size_t lost_channels = 0;
+        bool sparse = false;
+        const json carry = carry_skins_and_animations(j, buffer_data, lost_channels, sparse);
+        if (!carry.empty()) out.carried = carry.dump();
+        if (lost_channels > 0)
+            ctx.report(Diagnostic::Kind::Loss,
+                       num(lost_channels) +
+                           " glTF animation channels of morph weights are dropped with the "
+                           "morph targets");
+        if (sparse)
+            ctx.report(Diagnostic::Kind::Loss,
+                       "sparse substitutions of glTF animation or skin accessors are dropped");
+    }
     // Nodes: children in range, one parent at most, no cycles (G10).
     if (j.contains("nodes") && j["nodes"].is_array()) {
         const auto& nodes = j["nodes"];
@@ -793,12 +927,139 @@ std::string extras_of(const json& obj) {
     return e.empty() ? std::string() : e.dump();
 }
 
+// A node's extras_json: its extras and extensions, and its camera object (the
+// writer puts it back into "cameras" and points the node at it).
+std::string node_extras(const json& node, const json& doc) {
+    json e = json::parse(extras_of(node).empty() ? "{}" : extras_of(node));
+    const auto cams = doc.find("cameras");
+    if (node.is_object() && node.contains("camera") && node["camera"].is_number_unsigned() &&
+        cams != doc.end() && cams->is_array() && node["camera"].get<std::size_t>() < cams->size())
+        e["camera"] = (*cams)[node["camera"].get<std::size_t>()];
+    return e.empty() ? std::string() : e.dump();
+}
+
+// For each node of Draco's decoded scene, the document node it is, or {} when that
+// cannot be told. Draco's decoder numbers the nodes in preorder from the scene roots,
+// children in order; the result is checked child by child against the decoded scene.
+std::vector<std::int64_t> json_nodes_of_scene(const draco::Scene& ds, const json& j) {
+    if (!j.contains("nodes") || !j["nodes"].is_array()) return {};
+    const json& nodes = j["nodes"];
+    std::vector<std::int64_t> order;
+    std::vector<bool> seen(nodes.size(), false);
+    std::vector<std::uint64_t> stack;
+    auto visit = [&](std::uint64_t root) {
+        stack.push_back(root);
+        while (!stack.empty()) {
+            const std::uint64_t n = stack.back();
+            stack.pop_back();
+            if (n >= nodes.size() || seen[n]) continue;
+            seen[n] = true;
+            order.push_back(static_cast<std::int64_t>(n));
+            const json& node = nodes[n];
+            if (!node.is_object() || !node.contains("children") || !node["children"].is_array())
+                continue;
+            const json& ch = node["children"];
+            for (std::size_t k = ch.size(); k-- > 0;)
+                if (ch[k].is_number_unsigned()) stack.push_back(ch[k].get<std::uint64_t>());
+        }
+    };
+    const std::uint64_t scene = get_u64(j, "scene", 0);
+    if (j.contains("scenes") && j["scenes"].is_array() && scene < j["scenes"].size() &&
+        j["scenes"][scene].contains("nodes"))
+        for (const json& r : j["scenes"][scene]["nodes"])
+            if (r.is_number_unsigned()) visit(r.get<std::uint64_t>());
+    if (order.size() != static_cast<std::size_t>(ds.NumNodes())) return {};
+    std::vector<std::int64_t> scene_of(nodes.size(), -1);
+    for (std::size_t i = 0; i < order.size(); ++i)
+        scene_of[static_cast<std::size_t>(order[i])] = static_cast<std::int64_t>(i);
+    for (std::size_t i = 0; i < order.size(); ++i) {
+        const draco::SceneNode* dn =
+            ds.GetNode(draco::SceneNodeIndex(static_cast<std::uint32_t>(i)));
+        const json& node = nodes[static_cast<std::size_t>(order[i])];
+        const json none = json::array();
+        const json& ch = node.contains("children") ? node["children"] : none;
+        if (static_cast<std::size_t>(dn->NumChildren()) != ch.size()) return {};
+        for (int k = 0; k < dn->NumChildren(); ++k)
+            if (static_cast<std::int64_t>(dn->Child(k).value()) !=
+                scene_of[ch[static_cast<std::size_t>(k)].get<std::size_t>()])
+                return {};
+    }
+    return order;
+}
+
+// The carried skins and animations (carry_skins_and_animations) with node indices of
+// the decoded scene instead of the document's; nullopt when the scene's nodes are not
+// known (json_node_of empty) or a skin's joint is not among them. Animation channels
+// of nodes outside the scene go.
+std::optional<std::string> renumber_carried_nodes(const std::string& carried,
+                                                  const std::vector<std::int64_t>& json_node_of) {
+    if (json_node_of.empty()) return std::nullopt;
+    json all = json::parse(carried, nullptr, false);
+    if (!all.is_object() || !all.contains("meshpost_gltf_carry")) return std::nullopt;
+    json& c = all["meshpost_gltf_carry"];
+    std::map<std::uint64_t, std::size_t> scene_of;
+    for (std::size_t i = 0; i < json_node_of.size(); ++i)
+        scene_of[static_cast<std::uint64_t>(json_node_of[i])] = i;
+    auto node = [&](const json& v) -> std::optional<std::size_t> {
+        if (!v.is_number_unsigned()) return std::nullopt;
+        const auto it = scene_of.find(v.get<std::uint64_t>());
+        if (it == scene_of.end()) return std::nullopt;
+        return it->second;
+    };
+    if (c.contains("skins"))
+        for (json& sk : c["skins"]) {
+            if (sk.contains("skeleton")) {
+                const auto n = node(sk["skeleton"]);
+                if (!n) return std::nullopt;
+                sk["skeleton"] = *n;
+            }
+            if (sk.contains("joints"))
+                for (json& jt : sk["joints"]) {
+                    const auto n = node(jt);
+                    if (!n) return std::nullopt;
+                    jt = *n;
+                }
+        }
+    json skins = json::object();
+    for (const auto& [k, v] : c["node_skins"].items())
+        if (const auto n = node(json(std::stoull(k)))) skins[num(*n)] = v;
+    c["node_skins"] = std::move(skins);
+    if (c.contains("animations")) {
+        json kept = json::array();
+        for (json& an : c["animations"]) {
+            json channels = json::array();
+            for (json& ch : an["channels"]) {
+                if (ch.contains("target") && ch["target"].contains("node")) {
+                    const auto n = node(ch["target"]["node"]);
+                    if (!n) continue;
+                    ch["target"]["node"] = *n;
+                }
+                channels.push_back(std::move(ch));
+            }
+            an["channels"] = std::move(channels);
+            if (!an["channels"].empty()) kept.push_back(std::move(an));
+        }
+        c["animations"] = std::move(kept);
+    }
+    c["nodes"] = json_node_of.size();
+    return all.dump();
+}
+
 Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadContext& ctx) {
     Scene out;
     const json& j = pre.doc;
+    const std::vector<std::int64_t> json_node_of = json_nodes_of_scene(ds, j);
     if (j.contains("asset") && j["asset"].contains("copyright") &&
         j["asset"]["copyright"].is_string())
         out.header_comment = j["asset"]["copyright"].get<std::string>();
+    if (!pre.carried.empty()) {
+        if (std::optional<std::string> c = renumber_carried_nodes(pre.carried, json_node_of))
+            out.extras_json = std::move(*c);
+        else
+            ctx.report(Diagnostic::Kind::Loss,
+                       "glTF skins and animations are dropped: the decoded node tree does not "
+                       "match the document's");
+    }
     if (j.contains("scenes") && j["scenes"].is_array() && !j["scenes"].empty()) {
         const std::size_t si = get_u64(j, "scene", 0);
         if (si < j["scenes"].size()) out.name = j["scenes"][si].value("name", std::string());
@@ -1000,8 +1261,8 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
                                   ctx.at());
             node.children.push_back(ci);
         }
-        if (jnodes && static_cast<std::size_t>(ds.NumNodes()) == jnodes->size())
-            node.extras_json = extras_of((*jnodes)[n]);
+        if (jnodes && !json_node_of.empty())
+            node.extras_json = node_extras((*jnodes)[static_cast<std::size_t>(json_node_of[n])], j);
         out.nodes.push_back(std::move(node));
     }
     for (const draco::SceneNodeIndex& r : ds.GetRootNodeIndices()) {

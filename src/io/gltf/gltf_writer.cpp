@@ -22,9 +22,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <string_view>
 
 #include "core/scene_graph.h"
 #include "io/draco/draco_convert.h"
@@ -32,6 +34,7 @@
 #include "io/formats.h"
 #include "io/gltf/glb.h"
 #include "io/gltf/gltf_direct.h"
+#include "io/gltf/gpu_mesh.h"
 
 namespace meshpost::detail {
 namespace {
@@ -236,7 +239,7 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
     const int default_material = static_cast<int>(in.materials.size());
     bool need_default = false;
     // Meshes: one per shape.
-    std::size_t non_triangle = 0, empty = 0;
+    std::size_t non_triangle = 0, empty = 0, normals_added = 0;
     GltfFit fit;
     std::vector<std::uint32_t> mesh_of(in.shapes.size(), kInvalidIndex);  // shape -> Draco mesh
     for (std::size_t i = 0; i < in.shapes.size(); ++i) {
@@ -246,7 +249,19 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
             continue;
         }
         if (s.mode == PrimitiveMode::Lines) ++non_triangle;
-        MESHPOST_ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> dm, mesh_to_draco(s.mesh));
+        GpuMeshOptions gpu;
+        gpu.add_normals = options.add_normals && s.mode == PrimitiveMode::Triangles;
+        gpu.optimize_order = s.mode == PrimitiveMode::Triangles;
+        Mesh prepared;
+        if (needs_gpu_preparation(s.mesh, gpu)) {
+            GpuMeshStats st;
+            prepared = prepare_for_gpu(s.mesh, gpu, st);
+            if (st.normals_added) ++normals_added;
+        }
+        const Mesh& mesh = needs_gpu_preparation(s.mesh, gpu) ? prepared : s.mesh;
+        ToDracoOptions to;
+        to.weld_equal_values = true;  // indexed output: equal corners share a vertex
+        MESHPOST_ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> dm, mesh_to_draco(mesh, to));
         dm->SetName(s.name);
         fit_for_gltf(*dm, fit);
         for (int a = 0; a < dm->num_attributes(); ++a) {
@@ -293,6 +308,12 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
             {Diagnostic::Kind::Note,
              "glTF output: " + num(empty) + " empty shapes (no vertices) are not written",
              SourceLocation{main_name}});
+    if (normals_added > 0)
+        diags.push_back({Diagnostic::Kind::Note,
+                         "glTF output: NORMAL computed for " + num(normals_added) +
+                             " triangle meshes that had none (split at edges sharper than 50 "
+                             "degrees; --no-normals leaves them out)",
+                         SourceLocation{main_name}});
     if (fit.normalized > 0)
         diags.push_back({Diagnostic::Kind::Note,  // what the format needs, not a repair
                          "glTF output: " + num(fit.normalized) +
@@ -375,7 +396,8 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
             const auto m = t.to_matrix();
             Eigen::Matrix4d e;
             for (int c = 0; c < 4; ++c)
-                for (int r = 0; r < 4; ++r) e(r, c) = m[static_cast<std::size_t>(c * 4 + r)];
+                for (int r = 0; r < 4; ++r)
+                    e(r, c) = m[static_cast<std::size_t>(c) * 4 + static_cast<std::size_t>(r)];
             if (!t.is_identity()) trs.SetMatrix(e);
         } else {
             if (t.translation != std::array<double, 3>{0, 0, 0})
@@ -443,6 +465,88 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
     return b;
 }
 
+// Bytes of a base64 text (the reader's own encoding: no white space, '=' padding).
+std::vector<std::uint8_t> from_base64(std::string_view text) {
+    std::vector<std::uint8_t> out;
+    out.reserve(text.size() / 4 * 3);
+    std::uint32_t acc = 0;
+    int bits = 0;
+    for (const char ch : text) {
+        int v = -1;
+        if (ch >= 'A' && ch <= 'Z') v = ch - 'A';
+        if (ch >= 'a' && ch <= 'z') v = ch - 'a' + 26;
+        if (ch >= '0' && ch <= '9') v = ch - '0' + 52;
+        if (ch == '+') v = 62;
+        if (ch == '/') v = 63;
+        if (v < 0) break;
+        acc = (acc << 6) | static_cast<std::uint32_t>(v);
+        bits += 6;
+        if (bits >= 8) {
+            bits -= 8;
+            out.push_back(static_cast<std::uint8_t>(acc >> bits));
+        }
+    }
+    return out;
+}
+
+// Skins and animations of a glTF input (the reader's carry_skins_and_animations, in
+// scene.extras_json, node indices already those of the scene): their accessors and
+// bufferViews appended to `j` (the views marked "meshpost_carried", offsets from the
+// start of the returned bytes, which the caller puts at the end of the BIN), their
+// indices renumbered; kept only when the nodes written are the scene's, one to one.
+std::vector<std::uint8_t> carry_skins_and_animations(json& j, const Scene& scene,
+                                                     const std::string& main_name,
+                                                     Diagnostics& diagnostics) {
+    if (scene.extras_json.find("meshpost_gltf_carry") == std::string::npos) return {};
+    const json all = json::parse(scene.extras_json, nullptr, false);
+    if (!all.is_object() || !all.contains("meshpost_gltf_carry")) return {};
+    const json& c = all["meshpost_gltf_carry"];
+    const std::size_t skins = c.contains("skins") ? c["skins"].size() : 0;
+    const std::size_t anims = c.contains("animations") ? c["animations"].size() : 0;
+    const bool same_nodes = c.value("nodes", std::size_t{0}) == scene.nodes.size() &&
+                            j.contains("nodes") && j["nodes"].size() == scene.nodes.size();
+    if (!same_nodes) {
+        loss(diagnostics, main_name,
+             num(skins) + " skins and " + num(anims) +
+                 " animations dropped: the nodes written are not the input's");
+        return {};
+    }
+    for (const char* key : {"bufferViews", "accessors", "skins", "animations"})
+        if (!j.contains(key)) j[key] = json::array();
+    const std::size_t view0 = j["bufferViews"].size(), acc0 = j["accessors"].size(),
+                      skin0 = j["skins"].size();
+    for (json v : c["bufferViews"]) {
+        v["buffer"] = 0;
+        v["meshpost_carried"] = true;
+        j["bufferViews"].push_back(std::move(v));
+    }
+    for (json a : c["accessors"]) {
+        if (a.contains("bufferView")) a["bufferView"] = a["bufferView"].get<std::size_t>() + view0;
+        j["accessors"].push_back(std::move(a));
+    }
+    auto acc = [&](json& index) {
+        if (index.is_number_unsigned()) index = index.get<std::size_t>() + acc0;
+    };
+    if (skins > 0)
+        for (json s : c["skins"]) {
+            if (s.contains("inverseBindMatrices")) acc(s["inverseBindMatrices"]);
+            j["skins"].push_back(std::move(s));
+        }
+    for (const auto& [node, skin] : c["node_skins"].items())
+        j["nodes"][std::stoul(node)]["skin"] = skin.get<std::size_t>() + skin0;
+    if (anims > 0)
+        for (json an : c["animations"]) {
+            for (json& sm : an["samplers"]) {
+                acc(sm["input"]);
+                acc(sm["output"]);
+            }
+            j["animations"].push_back(std::move(an));
+        }
+    for (const char* key : {"bufferViews", "accessors", "skins", "animations"})
+        if (j[key].empty()) j.erase(key);
+    return from_base64(c["data"].get<std::string>());
+}
+
 }  // namespace
 
 Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
@@ -468,8 +572,26 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
         const ReadContext ctx{main_name, {}, nullptr, nullptr};
         MESHPOST_ASSIGN_OR_RETURN(const GlbParts parts, parse_glb(glb, ctx));
         json j = json::parse(parts.json);
-        MESHPOST_ASSIGN_OR_RETURN(const DirectBin bin,
+        MESHPOST_ASSIGN_OR_RETURN(DirectBin bin,
                                   fill_placeholders(j, parts.bin, built.direct, main_name));
+        // Skins and animations: their bytes go after everything else in the BIN.
+        const std::vector<std::uint8_t> carried =
+            carry_skins_and_animations(j, scene, main_name, diagnostics);
+        const std::uint64_t carried_at = (bin.size + 3) / 4 * 4;
+        if (!carried.empty()) {
+            bin.size = carried_at + carried.size();
+            if (!j.contains("buffers") || j["buffers"].empty())
+                j["buffers"] = json::array({json::object()});
+            j["buffers"][0]["byteLength"] = bin.size;
+            for (json& v : j["bufferViews"])
+                if (v.value("meshpost_carried", false)) {
+                    v.erase("meshpost_carried");
+                    v["byteOffset"] = v["byteOffset"].get<std::uint64_t>() + carried_at;
+                }
+        }
+        auto write_carried = [&](std::uint8_t* dst) {
+            if (!carried.empty()) std::memcpy(dst + carried_at, carried.data(), carried.size());
+        };
         const bool has_bin = parts.has_bin || bin.size > 0;
         j["asset"]["generator"] = options.generator;
         j["asset"]["version"] = "2.0";
@@ -507,6 +629,28 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
             "nodes", scene.nodes.size(),
             [&](std::size_t i) -> const std::string& { return scene.nodes[i].name; },
             [&](std::size_t i) -> const std::string& { return scene.nodes[i].extras_json; });
+        // Cameras (from a glTF input, in their node's extras_json), on the node written
+        // at the same index with the same name.
+        std::size_t cameras_lost = 0;
+        for (std::size_t i = 0; i < scene.nodes.size(); ++i) {
+            const std::string& e = scene.nodes[i].extras_json;
+            if (e.find("\"camera\"") == std::string::npos) continue;
+            const json src = json::parse(e, nullptr, false);
+            if (!src.is_object() || !src.contains("camera") || !src["camera"].is_object()) continue;
+            if (!j.contains("nodes") || j["nodes"].size() <= i ||
+                j["nodes"][i].value("name", std::string()) != scene.nodes[i].name) {
+                ++cameras_lost;
+                continue;
+            }
+            if (!j.contains("cameras")) j["cameras"] = json::array();
+            json& cams = j["cameras"];
+            const auto same = std::find(cams.begin(), cams.end(), src["camera"]);
+            j["nodes"][i]["camera"] = static_cast<std::size_t>(same - cams.begin());
+            if (same == cams.end()) cams.push_back(src["camera"]);
+        }
+        if (cameras_lost > 0)
+            loss(diagnostics, main_name,
+                 num(cameras_lost) + " cameras dropped: their nodes were written elsewhere");
         carry_extras(
             "materials", scene.materials.size(),
             [&](std::size_t i) -> const std::string& { return scene.materials[i].name; },
@@ -573,6 +717,7 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
             std::size_t at = 0;
             files.push_back({"", glb_frame(text, bin.size, has_bin, &at)});
             write_direct_bin(bin, parts.bin, built.direct, files.back().bytes.data() + at);
+            write_carried(files.back().bytes.data() + at);
         } else {
             const std::string stem = std::filesystem::path(main_name).stem().string();
             const std::string bin_name =
@@ -582,6 +727,7 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
                 j["buffers"][0]["uri"] = bin_name;
                 files.push_back({bin_name, std::vector<std::uint8_t>(bin.size)});
                 write_direct_bin(bin, parts.bin, built.direct, files.back().bytes.data());
+                write_carried(files.back().bytes.data());
             }
             const std::string out = dump(1);
             files.insert(files.begin(),
