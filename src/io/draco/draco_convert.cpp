@@ -13,7 +13,6 @@
 #include <cstring>
 #include <span>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 namespace meshpost::detail {
@@ -407,27 +406,34 @@ std::uint32_t corner_index(const AttributeChannel& ch, const Mesh& mesh, std::si
 }
 
 // For each value of `ch`, the first value with the same bits (its canonical index).
+// Open addressing over a power-of-two table (one pass, no allocation per value).
 std::vector<std::uint32_t> canonical_values(const AttributeChannel& ch) {
     const std::size_t n = ch.value_count();
+    const std::size_t bytes = ch.components * sizeof(float);
     std::vector<std::uint32_t> canon(n);
-    struct Hash {
-        const AttributeChannel* ch;
-        std::size_t operator()(std::uint32_t i) const noexcept {
-            std::uint64_t h = 1469598103934665603ull;
-            for (const float f : ch->value(i))
-                h = (h ^ std::bit_cast<std::uint32_t>(f)) * 1099511628211ull;
-            return static_cast<std::size_t>(h);
+    std::size_t size = 16;
+    while (size < 2 * n) size *= 2;
+    std::vector<std::uint32_t> table(size, kInvalidIndex);
+    for (std::uint32_t i = 0; i < n; ++i) {
+        const float* v = ch.values.data() + std::size_t{i} * ch.components;
+        std::uint64_t h = 1469598103934665603ull;
+        for (std::size_t c = 0; c < ch.components; ++c)
+            h = (h ^ std::bit_cast<std::uint32_t>(v[c])) * 1099511628211ull;
+        std::size_t slot = static_cast<std::size_t>(h ^ (h >> 29)) & (size - 1);
+        while (true) {
+            const std::uint32_t t = table[slot];
+            if (t == kInvalidIndex) {
+                table[slot] = i;
+                canon[i] = i;
+                break;
+            }
+            if (std::memcmp(ch.values.data() + std::size_t{t} * ch.components, v, bytes) == 0) {
+                canon[i] = t;
+                break;
+            }
+            slot = (slot + 1) & (size - 1);
         }
-    };
-    struct Equal {
-        const AttributeChannel* ch;
-        bool operator()(std::uint32_t a, std::uint32_t b) const noexcept {
-            return std::memcmp(ch->value(a).data(), ch->value(b).data(),
-                               ch->components * sizeof(float)) == 0;
-        }
-    };
-    std::unordered_map<std::uint32_t, std::uint32_t, Hash, Equal> first(n, Hash{&ch}, Equal{&ch});
-    for (std::uint32_t i = 0; i < n; ++i) canon[i] = first.try_emplace(i, i).first->second;
+    }
     return canon;
 }
 

@@ -9,7 +9,6 @@
 
 #include <array>
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 namespace meshpost::detail {
@@ -17,36 +16,29 @@ namespace {
 
 bool has_normals(const Mesh& mesh) { return mesh.find(AttributeKind::Normal) != nullptr; }
 
-struct TriangleHash {
-    std::size_t operator()(const std::array<std::uint32_t, 3>& t) const noexcept {
-        std::uint64_t h = (std::uint64_t{t[0]} * 0x9E3779B97F4A7C15ull) ^ t[1];
-        h = (h * 0x9E3779B97F4A7C15ull) ^ t[2];
-        return static_cast<std::size_t>(h * 0x9E3779B97F4A7C15ull >> 16);
-    }
-};
-
 // new face j was old face perm[j]: meshopt_optimizeVertexCache keeps each triangle's
-// corners in order, so a triangle's three indices identify it (equal triangles in
-// their input order).
+// corners in order, so a triangle's three indices identify it among the faces of its
+// first vertex (equal triangles are matched in their input order).
 std::vector<std::uint32_t> face_permutation(const std::vector<std::uint32_t>& before,
-                                            const std::vector<std::uint32_t>& after) {
+                                            const std::vector<std::uint32_t>& after,
+                                            std::size_t vertices) {
     const std::size_t faces = before.size() / 3;
-    std::unordered_map<std::array<std::uint32_t, 3>, std::uint32_t, TriangleHash> first(faces);
-    std::vector<std::uint32_t> next_equal(faces, UINT32_MAX);
-    for (std::size_t f = faces; f-- > 0;) {  // chains in input order
-        const std::array<std::uint32_t, 3> t{before[3 * f], before[3 * f + 1], before[3 * f + 2]};
-        auto [it, inserted] = first.try_emplace(t, static_cast<std::uint32_t>(f));
-        if (!inserted) {
-            next_equal[f] = it->second;
-            it->second = static_cast<std::uint32_t>(f);
-        }
-    }
+    std::vector<std::uint32_t> start(vertices + 1, 0), ring(faces);
+    for (std::size_t f = 0; f < faces; ++f) ++start[before[3 * f] + 1];
+    for (std::size_t v = 0; v < vertices; ++v) start[v + 1] += start[v];
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t f = 0; f < faces; ++f)
+        ring[fill[before[3 * f]]++] = static_cast<std::uint32_t>(f);
     std::vector<std::uint32_t> perm(faces);
     for (std::size_t j = 0; j < faces; ++j) {
-        const std::array<std::uint32_t, 3> t{after[3 * j], after[3 * j + 1], after[3 * j + 2]};
-        auto it = first.find(t);
-        perm[j] = it->second;
-        it->second = next_equal[it->second];
+        const std::uint32_t a = after[3 * j], b = after[3 * j + 1], c = after[3 * j + 2];
+        for (std::uint32_t k = start[a]; k < start[a + 1]; ++k) {
+            const std::uint32_t f = ring[k];
+            if (f == UINT32_MAX || before[3 * f + 1] != b || before[3 * f + 2] != c) continue;
+            perm[j] = f;
+            ring[k] = UINT32_MAX;  // used
+            break;
+        }
     }
     return perm;
 }
@@ -56,7 +48,7 @@ void reorder(Mesh& m) {
     const std::size_t faces = m.face_count();
     std::vector<std::uint32_t> cached(m.indices.size());
     meshopt_optimizeVertexCache(cached.data(), m.indices.data(), m.indices.size(), nv);
-    const std::vector<std::uint32_t> perm = face_permutation(m.indices, cached);
+    const std::vector<std::uint32_t> perm = face_permutation(m.indices, cached, nv);
 
     std::vector<unsigned int> remap(nv);
     std::size_t used =
