@@ -1261,8 +1261,12 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
                                   ctx.at());
             node.children.push_back(ci);
         }
+        // Extras by the node map; without one, by index when the counts agree (as
+        // before the map existed; skins and animations are not carried then).
         if (jnodes && !json_node_of.empty())
             node.extras_json = node_extras((*jnodes)[static_cast<std::size_t>(json_node_of[n])], j);
+        else if (jnodes && static_cast<std::size_t>(ds.NumNodes()) == jnodes->size())
+            node.extras_json = node_extras((*jnodes)[n], j);
         out.nodes.push_back(std::move(node));
     }
     for (const draco::SceneNodeIndex& r : ds.GetRootNodeIndices()) {

@@ -1,0 +1,155 @@
+// SPDX-License-Identifier: Apache-2.0
+// Skins, animations and cameras of a glTF input reach the glTF output (issue #21) on the
+// right nodes, also when the decoder numbers the nodes differently from the document
+// (Draco's scene decoder numbers them in preorder from the scene roots).
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "io_helpers.h"
+
+using namespace meshpost;
+using namespace meshpost::test;
+using json = nlohmann::json;
+
+namespace {
+
+std::string base64(const std::vector<std::uint8_t>& in) {
+    static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    for (std::size_t i = 0; i < in.size(); i += 3) {
+        const std::uint32_t n = (std::uint32_t{in[i]} << 16) |
+                                (i + 1 < in.size() ? std::uint32_t{in[i + 1]} << 8 : 0) |
+                                (i + 2 < in.size() ? std::uint32_t{in[i + 2]} : 0);
+        out += k[(n >> 18) & 63];
+        out += k[(n >> 12) & 63];
+        out += i + 1 < in.size() ? k[(n >> 6) & 63] : '=';
+        out += i + 2 < in.size() ? k[n & 63] : '=';
+    }
+    return out;
+}
+
+void put(std::vector<std::uint8_t>& b, std::initializer_list<float> v) {
+    for (const float f : v) {
+        std::uint8_t x[4];
+        std::memcpy(x, &f, 4);
+        b.insert(b.end(), x, x + 4);
+    }
+}
+
+// Node 0 "root" has children [2, 1] (document order), so the decoded scene numbers
+// them root, joint, mesh. Node 1 "mesh" is skinned with joint node 2 "joint", which an
+// animation moves and which carries a camera.
+json skinned_document() {
+    std::vector<std::uint8_t> b;
+    put(b, {0, 0, 0, 1, 0, 0, 0, 1, 0});                          // 0: positions, 36 bytes
+    for (int v = 0; v < 3; ++v) b.insert(b.end(), {0, 0, 0, 0});  // 36: joints, 12 bytes
+    for (int v = 0; v < 3; ++v) put(b, {1, 0, 0, 0});             // 48: weights, 48 bytes
+    put(b, {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1});     // 96: IBM, 64 bytes
+    put(b, {0, 1});                                               // 160: times, 8 bytes
+    put(b, {0, 0, 0, 0, 2, 0});                                   // 168: translations, 24
+    json j = {
+        {"asset", {{"version", "2.0"}}},
+        {"scene", 0},
+        {"scenes", {{{"nodes", {0}}}}},
+        {"nodes",
+         {{{"name", "root"}, {"children", {2, 1}}},
+          {{"name", "mesh"}, {"mesh", 0}, {"skin", 0}},
+          {{"name", "joint"}, {"camera", 0}}}},
+        {"cameras", {{{"type", "perspective"}, {"perspective", {{"yfov", 0.8}, {"znear", 0.1}}}}}},
+        {"meshes",
+         {{{"primitives",
+            {{{"attributes", {{"POSITION", 0}, {"JOINTS_0", 1}, {"WEIGHTS_0", 2}}}}}}}}},
+        {"skins", {{{"joints", {2}}, {"inverseBindMatrices", 3}}}},
+        {"animations",
+         {{{"channels", {{{"sampler", 0}, {"target", {{"node", 2}, {"path", "translation"}}}}}},
+           {"samplers", {{{"input", 4}, {"output", 5}}}}}}},
+        {"buffers",
+         {{{"byteLength", b.size()},
+           {"uri", "data:application/octet-stream;base64," + base64(b)}}}},
+        {"bufferViews",
+         {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
+          {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 12}},
+          {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 48}},
+          {{"buffer", 0}, {"byteOffset", 96}, {"byteLength", 64}},
+          {{"buffer", 0}, {"byteOffset", 160}, {"byteLength", 8}},
+          {{"buffer", 0}, {"byteOffset", 168}, {"byteLength", 24}}}},
+        {"accessors",
+         {{{"bufferView", 0},
+           {"componentType", 5126},
+           {"count", 3},
+           {"type", "VEC3"},
+           {"min", {0, 0, 0}},
+           {"max", {1, 1, 0}}},
+          {{"bufferView", 1}, {"componentType", 5121}, {"count", 3}, {"type", "VEC4"}},
+          {{"bufferView", 2}, {"componentType", 5126}, {"count", 3}, {"type", "VEC4"}},
+          {{"bufferView", 3}, {"componentType", 5126}, {"count", 1}, {"type", "MAT4"}},
+          {{"bufferView", 4},
+           {"componentType", 5126},
+           {"count", 2},
+           {"type", "SCALAR"},
+           {"min", {0}},
+           {"max", {1}}},
+          {{"bufferView", 5}, {"componentType", 5126}, {"count", 2}, {"type", "VEC3"}}}}};
+    return j;
+}
+
+std::size_t node_named(const json& j, const std::string& name) {
+    for (std::size_t i = 0; i < j["nodes"].size(); ++i)
+        if (j["nodes"][i].value("name", std::string()) == name) return i;
+    ADD_FAILURE() << "no node named " << name;
+    return 0;
+}
+
+}  // namespace
+
+TEST(GltfCarry, SkinAnimationAndCameraStayOnTheirNodesWhenTheDecoderRenumbersThem) {
+    const std::string text = skinned_document().dump();
+    TempDir tmp;
+    const fs::path in = tmp.path / "skinned.gltf";
+    write_bytes(in, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+    auto d = read_scene(in);
+    ASSERT_TRUE(d) << d.error().to_string();
+    for (const char* ext : {"out.glb", "out.gltf"}) {
+        SCOPED_TRACE(ext);
+        const fs::path out = tmp.path / ext;
+        auto w = write_scene(d->scene, out);
+        ASSERT_TRUE(w) << w.error().to_string();
+        for (const Diagnostic& g : *w) EXPECT_EQ(g.message.find("dropped"), std::string::npos);
+        const auto bytes = read_bytes(out);
+        std::string json_text(bytes.begin(), bytes.end());
+        if (std::string(ext) == "out.glb") {
+            std::uint32_t len = 0;
+            std::memcpy(&len, bytes.data() + 12, 4);
+            json_text.assign(bytes.begin() + 20, bytes.begin() + 20 + len);
+        }
+        const json j = json::parse(json_text);
+        const std::size_t mesh = node_named(j, "mesh"), joint = node_named(j, "joint");
+        // The decoder's (and so the output's) order is preorder: the test is only a
+        // test of the node map if it differs from the document's.
+        EXPECT_EQ(joint, 1u);
+        EXPECT_EQ(mesh, 2u);
+        ASSERT_TRUE(j["nodes"][mesh].contains("skin"));
+        ASSERT_TRUE(j["nodes"][mesh].contains("mesh"));
+        const json& skin = j["skins"][j["nodes"][mesh]["skin"].get<std::size_t>()];
+        EXPECT_EQ(skin["joints"], json::array({joint}));
+        ASSERT_EQ(j["animations"].size(), 1u);
+        EXPECT_EQ(j["animations"][0]["channels"][0]["target"]["node"], joint);
+        ASSERT_TRUE(j["nodes"][joint].contains("camera"));
+        EXPECT_EQ(j["cameras"][j["nodes"][joint]["camera"].get<std::size_t>()]["type"],
+                  "perspective");
+        // The animation's keyframes are the input's bytes.
+        const json& out_acc =
+            j["accessors"][j["animations"][0]["samplers"][0]["output"].get<std::size_t>()];
+        EXPECT_EQ(out_acc["count"], 2);
+        EXPECT_EQ(out_acc["type"], "VEC3");
+        if (node_tools_missing("gltf-validator").empty()) {
+            const auto r = run_node("validate-gltf.mjs", quote(out));
+            const json v = json::parse(r.out);
+            EXPECT_EQ(v["errors"], 0) << r.out;
+        }
+    }
+}
