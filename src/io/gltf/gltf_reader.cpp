@@ -312,18 +312,6 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                        num(it->size()) + " glTF " + key +
                            " are kept in glTF/GLB output only (other formats drop them)");
     }
-    // Samplers: a Texture keeps the wrap modes only.
-    if (const auto it = j.find("samplers"); it != j.end() && it->is_array()) {
-        std::size_t filtered = 0;
-        for (const json& sm : *it)
-            if (sm.is_object() && (sm.contains("magFilter") || sm.contains("minFilter")))
-                ++filtered;
-        if (filtered > 0)
-            ctx.report(Diagnostic::Kind::Loss,
-                       num(filtered) +
-                           " glTF samplers' magFilter/minFilter are not carried (loaders' "
-                           "defaults apply; wrap modes are kept)");
-    }
     if (j.contains("extensionsUsed") && j["extensionsUsed"].is_array()) {
         std::string lost;
         for (const auto& e : j["extensionsUsed"])
@@ -1113,6 +1101,7 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
                 mm.alpha_mode = "OPAQUE";
                 break;
         }
+        json filters;  // of the base colour texture, when the sampler gives them
         for (std::size_t k = 0; k < m->NumTextureMaps(); ++k) {
             const draco::TextureMap* tm = m->GetTextureMapByIndex(static_cast<int>(k));
             if (tm == nullptr) continue;
@@ -1133,8 +1122,19 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
             tex.repeat_t = tm->wrapping_mode().t != draco::TextureMap::CLAMP_TO_EDGE;
             if (!draco::TextureTransform::IsDefault(tm->texture_transform()))
                 mm.texture_transform = uv_matrix(tm->texture_transform());
+            if (tm->min_filter() != draco::TextureMap::UNSPECIFIED ||
+                tm->mag_filter() != draco::TextureMap::UNSPECIFIED)
+                filters = json::array(
+                    {static_cast<int>(tm->min_filter()), static_cast<int>(tm->mag_filter())});
         }
         if (jmats && ml.NumMaterials() == jmats->size()) mm.extras_json = extras_of((*jmats)[i]);
+        // The base colour texture's sampler filters, for the glTF writer (Texture keeps
+        // only the wrap modes, and a texture may be sampled differently per material).
+        if (!filters.is_null()) {
+            json ex = mm.extras_json.empty() ? json::object() : json::parse(mm.extras_json);
+            ex["meshpost_base_color_filters"] = filters;
+            mm.extras_json = ex.dump();
+        }
         out.materials.push_back(std::move(mm));
     }
     if (!lost_maps.empty()) {

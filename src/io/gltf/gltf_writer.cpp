@@ -199,10 +199,27 @@ Status build_materials(const Scene& in, draco::Scene& ds, std::vector<std::size_
             static_cast<std::size_t>(m.base_color_texture) < textures.size() &&
             textures[static_cast<std::size_t>(m.base_color_texture)] != nullptr) {
             const Texture& t = in.textures[static_cast<std::size_t>(m.base_color_texture)];
+            // Sampler filters of a glTF input (the reader's meshpost_base_color_filters).
+            auto min_filter = draco::TextureMap::UNSPECIFIED;
+            auto mag_filter = draco::TextureMap::UNSPECIFIED;
+            if (m.extras_json.find("meshpost_base_color_filters") != std::string::npos) {
+                const json ex = json::parse(m.extras_json, nullptr, false);
+                const auto f = ex.is_object() ? ex.find("meshpost_base_color_filters") : ex.end();
+                auto filter = [](const json& v) {
+                    const int k = v.is_number_integer() ? v.get<int>() : 0;
+                    return k >= 0 && k <= draco::TextureMap::LINEAR_MIPMAP_LINEAR
+                               ? static_cast<draco::TextureMap::FilterType>(k)
+                               : draco::TextureMap::UNSPECIFIED;
+                };
+                if (f != ex.end() && f->is_array() && f->size() == 2) {
+                    min_filter = filter((*f)[0]);
+                    mag_filter = filter((*f)[1]);
+                }
+            }
             const draco::Status st = dm->SetTextureMap(
                 textures[static_cast<std::size_t>(m.base_color_texture)], draco::TextureMap::COLOR,
-                draco::TextureMap::WrappingMode(wrap(t.repeat_s), wrap(t.repeat_t)),
-                static_cast<int>(m.base_color_texcoord));
+                draco::TextureMap::WrappingMode(wrap(t.repeat_s), wrap(t.repeat_t)), min_filter,
+                mag_filter, static_cast<int>(m.base_color_texcoord));
             if (!st.ok())
                 return make_error(ErrorCode::Internal,
                                   "Draco material texture: " + st.error_msg_string(),

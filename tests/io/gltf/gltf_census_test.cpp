@@ -37,9 +37,6 @@ const std::map<std::pair<std::string, std::string>, std::string>& known_losses()
         // Two identical textures (same image, no sampler) are written as one; both
         // material slots use it (textureSlots stays 2): nothing is lost.
         {{"CesiumMilkTruck", "textures"}, ""},
-        // Samplers' filters are not kept (Texture has only the wrap modes).
-        {{"Duck", "samplers"}, "samplers"},
-        {{"MorphPrimitivesTest", "samplers"}, "samplers"},
     };
     return k;
 }
