@@ -549,8 +549,10 @@ std::vector<std::uint8_t> carry_skins_and_animations(json& j, const Scene& scene
             if (s.contains("inverseBindMatrices")) acc(s["inverseBindMatrices"]);
             j["skins"].push_back(std::move(s));
         }
-    for (const auto& [node, skin] : c["node_skins"].items())
-        j["nodes"][std::stoul(node)]["skin"] = skin.get<std::size_t>() + skin0;
+    for (const auto& [node, skin] : c["node_skins"].items()) {
+        json& n = j["nodes"][std::stoul(node)];
+        if (n.contains("mesh")) n["skin"] = skin.get<std::size_t>() + skin0;  // else no mesh left
+    }
     if (anims > 0)
         for (json an : c["animations"]) {
             for (json& sm : an["samplers"]) {
