@@ -5,6 +5,7 @@
 // Material is drawn unlit, as a flat silhouette), `ccw TRUE`, the input's solid
 // and creaseAngle, and the attribute bindings as index fields and per-vertex
 // flags. Numbers are printed with std::to_chars shortest round trip.
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <map>
@@ -18,6 +19,7 @@
 #include "core/scene_graph.h"
 #include "io/bytes/output_sink.h"
 #include "io/formats.h"
+#include "io/x3d/ifs_builder.h"
 #include "io/x3d/vrml_passthrough.h"
 #include "io/x3d/vrml_tokenizer.h"
 
@@ -222,6 +224,9 @@ public:
         for (const std::uint32_t r : roots) MESHPOST_TRY(node(r, 0));
         for (const std::uint32_t s : loose_shapes_) shape(s, 0);
         footer();
+        if (vrml97_metadata_dropped_)
+            loss(std::to_string(vrml97_metadata_dropped_) +
+                 " X3D metadata field(s) and Metadata node(s) have no VRML97 form; dropped");
         return Ok{};
     }
 
@@ -280,6 +285,7 @@ private:
                 put_xml_escaped(def);
                 put("'");
             }
+            put_pending_container();
             (void)field;
             return;
         }
@@ -296,6 +302,15 @@ private:
         put(" {\n");
     }
     // XML: ends the attribute list of an element that has child elements.
+    // containerField of the next element, when its parent's field is not the default
+    // (an HAnimJoint in an HAnimHumanoid's skeleton).
+    void put_pending_container() {
+        if (pending_container_.empty()) return;
+        put(" containerField='");
+        put(pending_container_);
+        put("'");
+        pending_container_.clear();
+    }
     void begin_content() {
         if (xml_) put(">\n");
     }
@@ -322,7 +337,9 @@ private:
             put(type);
             put(" USE='");
             put_xml_escaped(name);
-            put("'/>\n");
+            put("'");
+            put_pending_container();
+            put("/>\n");
             return;
         }
         if (!field.empty()) {
@@ -465,19 +482,102 @@ private:
     }
 
     // ---- structure ----------------------------------------------------------
+    static bool is_header_statement(std::string_view kind) {
+        return kind == "PROFILE" || kind == "COMPONENT" || kind == "META" || kind == "UNIT";
+    }
+
+    // The input's PROFILE, COMPONENT, UNIT and META statements (top-level verbatim nodes),
+    // in the output's encoding: classic lines, or <head> elements. VRML97 has none of
+    // them: one loss names what is dropped.
+    std::string input_profile() const {
+        for (const std::uint32_t r : scene_.roots) {
+            if (r >= scene_.nodes.size()) continue;
+            const Node& n = scene_.nodes[r];
+            if (!n.verbatim || type_name(n) != "PROFILE") continue;
+            std::string_view t = n.verbatim->text;
+            if (t.starts_with("PROFILE")) t.remove_prefix(7);
+            while (!t.empty() && (t.front() == ' ' || t.front() == '\t')) t.remove_prefix(1);
+            std::string name;
+            for (const char c : t) {
+                if (!std::isalnum(static_cast<unsigned char>(c))) break;
+                name += c;
+            }
+            if (!name.empty()) return name;
+        }
+        return {};
+    }
+
+    // Whether a kept META says `content` already (the XML title/description).
+    bool has_meta_with(const std::string& content) const {
+        for (const std::uint32_t r : scene_.roots) {
+            if (r >= scene_.nodes.size()) continue;
+            const Node& n = scene_.nodes[r];
+            if (n.verbatim && type_name(n) == "META" &&
+                n.verbatim->text.find(content) != std::string::npos)
+                return true;
+        }
+        return false;
+    }
+
+    void header_statements() {
+        std::string dropped;
+        for (const std::uint32_t r : scene_.roots) {
+            if (r >= scene_.nodes.size()) continue;
+            const Node& n = scene_.nodes[r];
+            const std::string kind(type_name(n));
+            if (!n.verbatim || !is_header_statement(kind) || kind == "PROFILE") continue;
+            const Verbatim& v = *n.verbatim;
+            if (!x3d_ && kind == "META") {
+                // VRML97 has no META: it stays a comment line of the header.
+                const auto c = v.syntax == Format::X3d ? xml_to_classic(v.text, false)
+                                                       : std::optional<std::string>(v.text);
+                put("# ");
+                put_comment(c ? *c : v.text);
+                put("\n");
+                continue;
+            }
+            if (!x3d_) {
+                if (dropped.find(kind) == std::string::npos)
+                    dropped += (dropped.empty() ? "" : ", ") + kind;
+                continue;
+            }
+            const bool same = xml_ ? v.syntax == Format::X3d : is_classic_verbatim(v.syntax);
+            std::optional<std::string> text;
+            if (same)
+                text = v.text;
+            else if (xml_)
+                text = classic_to_xml(v.text);
+            else
+                text = xml_to_classic(v.text, false);
+            if (!text) {
+                loss(kind + " '" + v.text.substr(0, 60) + "' cannot be written as " +
+                     to_string(format_) + "; dropped");
+                continue;
+            }
+            put(*text);
+            put("\n");
+        }
+        if (!dropped.empty())
+            loss("X3D header statements (" + dropped +
+                 ") have no VRML97 form; dropped (a UNIT changes what the numbers mean)");
+    }
+
     void header() {
         bool verbatim = false;
         for (const Node& n : scene_.nodes)
             if (n.verbatim) verbatim = true;
-        const char* profile = verbatim ? "Immersive" : "Interchange";
+        const std::string kept = input_profile();
+        const std::string profile = !kept.empty() ? kept : verbatim ? "Immersive" : "Interchange";
         if (xml_) {
             put("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
             put("<X3D profile='");
             put(profile);
-            put("' version='3.3'>\n<head>\n<meta name='generator' content='");
+            put("' version='3.3'>\n<head>\n");
+            header_statements();
+            put("<meta name='generator' content='");
             put_xml_escaped(options_.generator);
             put("'/>\n");
-            if (!scene_.header_comment.empty()) {
+            if (!scene_.header_comment.empty() && !has_meta_with(scene_.header_comment)) {
                 put("<meta name='description' content='");
                 put_xml_escaped(scene_.header_comment);
                 put("'/>\n");
@@ -499,6 +599,7 @@ private:
             put(profile);
             put("\n");
         }
+        header_statements();
         put("\n");
     }
     void put_comment(std::string_view s) {
@@ -523,6 +624,11 @@ private:
         for (const Shape& s : scene_.shapes)
             if (s.material >= 0 && static_cast<std::size_t>(s.material) < material_refs_.size())
                 ++material_refs_[static_cast<std::size_t>(s.material)];
+        // Names that kept text DEFs: the writer's own DEFs must not repeat them.
+        for (const Node& n : scene_.nodes) {
+            if (n.verbatim) note_kept_defs(n.verbatim->text, used_names_);
+            if (n.extra_fields) note_kept_defs(n.extra_fields->text, used_names_);
+        }
         node_names_.assign(scene_.nodes.size(), {});
         shape_names_.assign(scene_.shapes.size(), {});
         material_names_.assign(scene_.materials.size(), {});
@@ -532,6 +638,25 @@ private:
         shape_emitted_.assign(scene_.shapes.size(), false);
         material_emitted_.assign(scene_.materials.size(), false);
         texture_emitted_.assign(scene_.textures.size(), false);
+    }
+
+    // `DEF name` (classic) and `DEF='name'` / `DEF="name"` (XML) in kept text.
+    static void note_kept_defs(std::string_view text, std::set<std::string>& into) {
+        for (std::size_t i = text.find("DEF"); i != std::string_view::npos;
+             i = text.find("DEF", i + 3)) {
+            if (i > 0 && !std::isspace(static_cast<unsigned char>(text[i - 1]))) continue;
+            std::size_t p = i + 3;
+            while (p < text.size() && (text[p] == ' ' || text[p] == '\t' || text[p] == '\n' ||
+                                       text[p] == '\r' || text[p] == '=' || text[p] == ','))
+                ++p;
+            char quote = 0;
+            if (p < text.size() && (text[p] == '\'' || text[p] == '"')) quote = text[p++];
+            std::size_t e = p;
+            while (e < text.size() && !std::isspace(static_cast<unsigned char>(text[e])) &&
+                   text[e] != '{' && text[e] != quote && text[e] != '}')
+                ++e;
+            if (e > p) into.insert(std::string(text.substr(p, e - p)));
+        }
     }
 
     // A DEF name; shared things get one that is unique in this file.
@@ -559,13 +684,23 @@ private:
             return make_error(ErrorCode::InvalidMesh,
                               "node " + n.name + " contains itself (a cycle)");
         if (n.verbatim) {
-            const Verbatim& v = *n.verbatim;
+            pending_container_.clear();
+            const Verbatim* text_of = &*n.verbatim;
+            if (n.extra_fields && text_of->text.starts_with("USE ")) {
+                // A USE whose DEF was not written (it sat in text this output drops)
+                // becomes the DEF: the reader gave it the DEF'd node's text.
+                std::string name = text_of->text.substr(4);
+                while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back())))
+                    name.pop_back();
+                if (!defined_in_output_.count(name)) text_of = &*n.extra_fields;
+            }
+            const Verbatim& v = *text_of;
             const std::string kind(type_name(n));
             const bool same = xml_ ? v.syntax == Format::X3d : is_classic_verbatim(v.syntax);
-            const bool x3d_statement = kind == "COMPONENT" || kind == "META" || kind == "UNIT" ||
-                                       kind == "IMPORT" || kind == "EXPORT";
+            if (is_header_statement(kind) && depth == 0) return Ok{};  // see header()
+            const bool x3d_statement = kind == "IMPORT" || kind == "EXPORT";
             std::optional<std::string> converted;
-            if (!same && !x3d_statement) {
+            if (!same) {
                 if (xml_ && is_classic_verbatim(v.syntax)) converted = classic_to_xml(v.text);
                 if (!xml_ && v.syntax == Format::X3d) converted = xml_to_classic(v.text, !x3d_);
             }
@@ -576,12 +711,19 @@ private:
             }
             indent(depth);
             if (xml_) {
+                note_kept_defs(converted ? *converted : v.text, defined_in_output_);
                 put(converted ? *converted : v.text);
             } else {
                 std::string text = converted ? *converted
                                    : v.syntax != (x3d_ ? Format::X3dv : Format::Vrml)
                                        ? convert_interface_keywords(v.text, x3d_)
                                        : v.text;
+                if (!x3d_ && kind.starts_with("Metadata")) {
+                    ++vrml97_metadata_dropped_;
+                    return Ok{};
+                }
+                if (!x3d_) text = strip_metadata_fields(text, vrml97_metadata_dropped_);
+                note_kept_defs(text, defined_in_output_);
                 bool changed = false;
                 if (kind == "Background" || kind == "TextureBackground") {
                     text = fix_background(text, changed);
@@ -618,16 +760,149 @@ private:
         const std::string type = node_type(n);
         node_emitted_[index] = true;
         node_names_[index] = def_name(n.name, node_refs_[index] > 1, "node", index);
+        const bool hanim = x3d_ && is_hanim_group(type);
         open_node(type, node_names_[index], depth);
-        if (type == "Transform") transform_fields(n.transform, depth + 1);
-        if (n.extra_fields) {
+        if (type == "Transform" || (hanim && type != "HAnimSegment"))
+            transform_fields(n.transform, depth + 1);
+        // H-Anim's other fields list joints and segments by USE: in classic output they
+        // follow the skeleton, whose DEFs must come first.
+        if (n.extra_fields && !(hanim && !xml_)) MESHPOST_TRY(extra_fields(n, type, depth));
+        const bool content = !n.shapes.empty() || !n.children.empty();
+        begin_content();
+        const char* children = "children";
+        if (!x3d_ && type == "Switch") children = "choice";
+        if (!x3d_ && type == "LOD") children = "level";
+        if (hanim) children = type == "HAnimHumanoid" ? "skeleton" : "children";
+        // Kept XML children of another field (an H-Anim joints list, a skin): in classic
+        // output they are written as that field, after the children.
+        // In the order the input gave them: a field whose kept elements DEF what another
+        // USEs (JoeDemo5 DEFs its joints in the joints list, the skeleton USEs them) first.
+        std::vector<std::pair<std::string, std::vector<std::uint32_t>>> groups;
+        auto group = [&](const std::string& f) -> std::vector<std::uint32_t>& {
+            for (auto& g : groups)
+                if (g.first == f) return g.second;
+            groups.emplace_back(f, std::vector<std::uint32_t>{});
+            return groups.back().second;
+        };
+        if (!n.shapes.empty()) group(children);
+        std::size_t dropped = 0;
+        std::string dropped_field;
+        for (const std::uint32_t c : n.children) {
+            std::string f =
+                xml_ || c >= scene_.nodes.size() ? std::string() : xml_container(scene_.nodes[c]);
+            if (f.empty()) f = children;
+            if (!x3d_ && f != children) {
+                if (dropped_field.empty()) dropped_field = f;
+                ++dropped;
+                continue;
+            }
+            group(f).push_back(c);
+        }
+        if (dropped)
+            loss(std::string(type_name(n)) + (n.name.empty() ? "" : " " + n.name) + " field " +
+                 dropped_field + " (" + std::to_string(dropped) +
+                 " node(s) in it or other H-Anim fields) has no VRML97 form; dropped");
+        node_open_[index] = true;
+        for (const auto& [f, members] : groups) {
+            if (!xml_) {
+                indent(depth + 1);
+                put(f);
+                put(" [\n");
+            }
+            if (f == children)
+                for (const std::uint32_t sh : n.shapes) shape(sh, depth + 2);
+            for (const std::uint32_t c : members) {
+                if (xml_ && type == "HAnimHumanoid") pending_container_ = "skeleton";
+                const Status st = node(c, depth + 2);
+                pending_container_.clear();
+                if (!st) {
+                    node_open_[index] = false;
+                    return st;
+                }
+            }
+            if (!xml_) {
+                indent(depth + 1);
+                put("]\n");
+            }
+        }
+        node_open_[index] = false;
+        if (n.extra_fields && hanim && !xml_) MESHPOST_TRY(extra_fields(n, type, depth));
+        (void)content;
+        close_node(type, depth, true);
+        return Ok{};
+    }
+
+    // Classic text without its `metadata <node>` fields (X3D only; VRML97 readers stop at
+    // them). `count` grows by the number removed. Text that does not tokenize is kept.
+    static std::string strip_metadata_fields(const std::string& text, std::size_t& count) {
+        if (text.find("metadata") == std::string::npos) return text;
+        const ReadContext ctx{"metadata", {}, nullptr, nullptr};
+        Tokenizer tok(text, ctx);
+        std::vector<std::pair<std::size_t, std::size_t>> cut;  // [begin, end) byte ranges
+        if (!tok.advance()) return text;
+        while (tok.current().kind != TokenKind::End) {
+            if (!tok.current().is("metadata")) {
+                if (!tok.advance()) return text;
+                continue;
+            }
+            const std::size_t begin = tok.current().offset;
+            if (!tok.advance()) return text;
+            if (tok.current().is("NULL")) {
+                if (!tok.advance()) return text;
+            } else if (tok.current().is("USE")) {
+                if (!tok.advance() || !tok.advance()) return text;
+            } else {
+                if (tok.current().is("DEF") && (!tok.advance() || !tok.advance())) return text;
+                if (tok.current().kind != TokenKind::Identifier || !tok.advance() ||
+                    tok.current().kind != TokenKind::LBrace)
+                    return text;  // not a node: a field of that name in a PROTO interface...
+                int depth = 0;
+                do {
+                    if (tok.current().kind == TokenKind::LBrace) ++depth;
+                    if (tok.current().kind == TokenKind::RBrace) --depth;
+                    if (tok.current().kind == TokenKind::End) return text;
+                    if (!tok.advance()) return text;
+                } while (depth > 0);
+            }
+            cut.emplace_back(begin, tok.previous_end());
+        }
+        if (cut.empty()) return text;
+        std::string out;
+        std::size_t at = 0;
+        for (const auto& [b, e] : cut) {
+            out.append(text, at, b - at);
+            at = e;
+        }
+        out.append(text, at, std::string::npos);
+        count += cut.size();
+        return out;
+    }
+
+    // The containerField of a kept XML element other than children ("" if none).
+    static std::string xml_container(const Node& c) {
+        if (!c.verbatim || c.verbatim->syntax != Format::X3d) return {};
+        const std::string& t = c.verbatim->text;
+        const std::size_t k = t.find("containerField=");
+        if (k == std::string::npos || k + 16 >= t.size()) return {};
+        const char q = t[k + 15];
+        const std::size_t e = t.find(q, k + 16);
+        if (e == std::string::npos) return {};
+        // Only the element's own attribute: before the end of its start tag.
+        if (t.find('>') < k) return {};
+        return t.substr(k + 16, e - k - 16);
+    }
+
+    Status extra_fields(const Node& n, const std::string& type, std::uint32_t depth) {
+        {
             const Verbatim& x = *n.extra_fields;
             const bool own_type = type == type_name(n);
             if (!xml_ && is_classic_verbatim(x.syntax) && own_type) {
+                note_kept_defs(x.text, defined_in_output_);
                 indent(depth + 1);
                 put(x.text);
                 put("\n");
             } else if (xml_ && x.syntax == Format::X3d && own_type) {
+                note_kept_defs(x.text, defined_in_output_);
                 put(" ");
                 put(x.text);
             } else if (const auto moved = convert_extra_fields(n, type); moved && own_type) {
@@ -640,31 +915,6 @@ private:
                      to_string(format_));
             }
         }
-        const bool content = !n.shapes.empty() || !n.children.empty();
-        begin_content();
-        const char* children = "children";
-        if (!x3d_ && type == "Switch") children = "choice";
-        if (!x3d_ && type == "LOD") children = "level";
-        if (content && !xml_) {
-            indent(depth + 1);
-            put(children);
-            put(" [\n");
-        }
-        node_open_[index] = true;
-        for (const std::uint32_t s : n.shapes) shape(s, depth + 2);
-        for (const std::uint32_t c : n.children) {
-            const Status st = node(c, depth + 2);
-            if (!st) {
-                node_open_[index] = false;
-                return st;
-            }
-        }
-        node_open_[index] = false;
-        if (content && !xml_) {
-            indent(depth + 1);
-            put("]\n");
-        }
-        close_node(type, depth, true);
         return Ok{};
     }
 
@@ -697,6 +947,7 @@ private:
                                    convert_extra_fields(n, k).has_value();
             return fields_ok ? k : "Group";
         }
+        if (is_hanim_group(k)) return x3d_ ? k : "Transform";
         return "Transform";
     }
 
@@ -1032,6 +1283,9 @@ private:
     std::vector<bool> node_emitted_, node_open_, shape_emitted_, material_emitted_,
         texture_emitted_;
     std::set<std::string> used_names_;
+    std::string pending_container_;            // see put_pending_container
+    std::set<std::string> defined_in_output_;  // DEF names of kept text written so far
+    std::size_t vrml97_metadata_dropped_ = 0;  // see strip_metadata_fields
     std::map<std::string, std::size_t> material_by_name_;
     std::map<std::string, const std::vector<Vec3f>*> coord_by_name_;
 };
