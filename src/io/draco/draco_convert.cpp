@@ -405,6 +405,38 @@ std::uint32_t corner_index(const AttributeChannel& ch, const Mesh& mesh, std::si
     return 0;
 }
 
+// For each value of `ch`, the first value with the same bits (its canonical index).
+// Open addressing over a power-of-two table (one pass, no allocation per value).
+std::vector<std::uint32_t> canonical_values(const AttributeChannel& ch) {
+    const std::size_t n = ch.value_count();
+    const std::size_t bytes = ch.components * sizeof(float);
+    std::vector<std::uint32_t> canon(n);
+    std::size_t size = 16;
+    while (size < 2 * n) size *= 2;
+    std::vector<std::uint32_t> table(size, kInvalidIndex);
+    for (std::uint32_t i = 0; i < n; ++i) {
+        const float* v = ch.values.data() + std::size_t{i} * ch.components;
+        std::uint64_t h = 1469598103934665603ull;
+        for (std::size_t c = 0; c < ch.components; ++c)
+            h = (h ^ std::bit_cast<std::uint32_t>(v[c])) * 1099511628211ull;
+        std::size_t slot = static_cast<std::size_t>(h ^ (h >> 29)) & (size - 1);
+        while (true) {
+            const std::uint32_t t = table[slot];
+            if (t == kInvalidIndex) {
+                table[slot] = i;
+                canon[i] = i;
+                break;
+            }
+            if (std::memcmp(ch.values.data() + std::size_t{t} * ch.components, v, bytes) == 0) {
+                canon[i] = t;
+                break;
+            }
+            slot = (slot + 1) & (size - 1);
+        }
+    }
+    return canon;
+}
+
 // A mesh of `npoints` points whose corner c is point corner_point[c].
 std::unique_ptr<draco::Mesh> mesh_with_faces(std::size_t npoints,
                                              std::span<const std::uint32_t> corner_point) {
@@ -504,9 +536,17 @@ Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
     std::vector<std::uint32_t> corner_point(corners);
     std::vector<std::uint32_t> head(nverts, kInvalidIndex), next;
     std::vector<std::uint32_t> key(nch);
+    std::vector<std::vector<std::uint32_t>> canon(nch);
+    if (options.weld_equal_values)
+        for (std::size_t i = 0; i < nch; ++i)
+            if (channels[i]->binding != Binding::PerVertex)
+                canon[i] = canonical_values(*channels[i]);
     for (std::size_t c = 0; c < corners; ++c) {
         const std::uint32_t v = mesh.indices[c];
-        for (std::size_t i = 0; i < nch; ++i) key[i] = corner_index(*channels[i], mesh, c);
+        for (std::size_t i = 0; i < nch; ++i) {
+            key[i] = corner_index(*channels[i], mesh, c);
+            if (!canon[i].empty()) key[i] = canon[i][key[i]];
+        }
         std::uint32_t found = kInvalidIndex;
         for (std::uint32_t p = head[v]; p != kInvalidIndex; p = next[p]) {
             if (nch == 0 ||
