@@ -8,12 +8,12 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -126,6 +126,74 @@ std::string output_name(const fs::path& in) {
     return n.substr(0, n.size() - ext.size()) + low;
 }
 
+/// "line N column M" -> "line L column C" (what `line \d+ column \d+` matches). std::regex
+/// is avoided: GCC 12 warns -Wmaybe-uninitialized inside <regex> under ASan.
+std::string mask_positions(const std::string& s) {
+    const auto digits = [&](std::size_t j) {
+        while (j < s.size() && std::isdigit(static_cast<unsigned char>(s[j])) != 0) ++j;
+        return j;
+    };
+    std::string out;
+    for (std::size_t i = 0; i < s.size();) {
+        if (s.compare(i, 5, "line ") == 0) {
+            const std::size_t j = digits(i + 5);
+            if (j > i + 5 && s.compare(j, 8, " column ") == 0) {
+                const std::size_t k = digits(j + 8);
+                if (k > j + 8) {
+                    out += "line L column C";
+                    i = k;
+                    continue;
+                }
+            }
+        }
+        out += s[i++];
+    }
+    return out;
+}
+
+/// The last '/' in s[from, end of the run of characters other than quotes and spaces).
+std::size_t last_slash_of_run(const std::string& s, std::size_t from) {
+    const std::size_t run_end = std::min(s.find_first_of("\"' ", from), s.size());
+    if (run_end <= from) return std::string::npos;
+    const std::size_t p = s.rfind('/', run_end - 1);
+    return p != std::string::npos && p >= from ? p : std::string::npos;
+}
+
+/// "file:///some/dir/name" -> "file://name".
+std::string strip_file_urls(const std::string& s) {
+    std::string out;
+    for (std::size_t i = 0; i < s.size();) {
+        if (s.compare(i, 7, "file://") == 0) {
+            const std::size_t p = last_slash_of_run(s, i + 7);
+            if (p != std::string::npos) {
+                out += "file://";
+                i = p + 1;
+                continue;
+            }
+        }
+        out += s[i++];
+    }
+    return out;
+}
+
+/// An absolute directory "/a/b/" not inside a word or after a dot is removed.
+std::string strip_directories(const std::string& s) {
+    std::string out;
+    for (std::size_t i = 0; i < s.size();) {
+        const bool start = i == 0 || (std::isalnum(static_cast<unsigned char>(s[i - 1])) == 0 &&
+                                      s[i - 1] != '_' && s[i - 1] != '.');
+        if (s[i] == '/' && start) {
+            const std::size_t p = last_slash_of_run(s, i + 1);
+            if (p != std::string::npos) {
+                i = p + 1;
+                continue;
+            }
+        }
+        out += s[i++];
+    }
+    return out;
+}
+
 /// tovrmlx3d's warnings with positions and directories removed (so a moved line or the
 /// temporary output directory is no new warning).
 std::set<std::string> tovrmlx3d_warnings(const fs::path& file, const fs::path& scratch) {
@@ -134,13 +202,8 @@ std::set<std::string> tovrmlx3d_warnings(const fs::path& file, const fs::path& s
         std::system(("tovrmlx3d " + quote(file) + " > /dev/null 2> " + quote(err)).c_str());
     std::ifstream in(err);
     std::set<std::string> out;
-    static const std::regex position(R"(line \d+ column \d+)");
-    static const std::regex url(R"(file://[^"' ]*/)");
-    static const std::regex dir(R"((^|[^\w.])/[^"' ]*/)");
     for (std::string line; std::getline(in, line);) {
-        line = std::regex_replace(line, position, "line L column C");
-        line = std::regex_replace(line, url, "file://");
-        line = std::regex_replace(line, dir, "$1");
+        line = strip_directories(strip_file_urls(mask_positions(line)));
         if (!line.empty()) out.insert(line);
     }
     if (rc != 0) out.insert("(exit status " + std::to_string(rc) + ")");
