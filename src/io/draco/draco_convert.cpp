@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "core/channel.h"
+
 namespace meshpost::detail {
 namespace {
 
@@ -393,18 +395,6 @@ GeometryAttribute::Type draco_type(AttributeKind kind) {
     return GeometryAttribute::GENERIC;
 }
 
-std::uint32_t corner_index(const AttributeChannel& ch, const Mesh& mesh, std::size_t corner) {
-    switch (ch.binding) {
-        case Binding::PerVertex:
-            return mesh.indices[corner];
-        case Binding::PerFace:
-            return ch.indices[corner / 3];
-        case Binding::PerCorner:
-            return ch.indices[corner];
-    }
-    return 0;
-}
-
 // For each value of `ch`, the first value with the same bits (its canonical index).
 // Open addressing over a power-of-two table (one pass, no allocation per value).
 std::vector<std::uint32_t> canonical_values(const AttributeChannel& ch) {
@@ -544,7 +534,7 @@ Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
     for (std::size_t c = 0; c < corners; ++c) {
         const std::uint32_t v = mesh.indices[c];
         for (std::size_t i = 0; i < nch; ++i) {
-            key[i] = corner_index(*channels[i], mesh, c);
+            key[i] = detail::value_index(mesh, *channels[i], c);
             if (!canon[i].empty()) key[i] = canon[i][key[i]];
         }
         std::uint32_t found = kInvalidIndex;

@@ -21,6 +21,7 @@
 #include <set>
 #include <string>
 
+#include "core/channel.h"
 #include "core/scene_graph.h"
 #include "io/bytes/output_sink.h"
 #include "io/draco/draco_convert.h"
@@ -348,18 +349,6 @@ const AttributeChannel* first_channel(const Mesh& mesh, AttributeKind kind, int 
     return nullptr;
 }
 
-std::uint32_t corner_value(const AttributeChannel& ch, const Mesh& mesh, std::size_t corner) {
-    switch (ch.binding) {
-        case Binding::PerVertex:
-            return mesh.indices[corner];
-        case Binding::PerFace:
-            return ch.indices[corner / 3];
-        case Binding::PerCorner:
-            return ch.indices[corner];
-    }
-    return 0;
-}
-
 // OBJ, byte for byte what mesh_to_draco + draco::ObjEncoder (1.5.5) wrote: every
 // position ("v %f %f %f"), every value of the first 2-component texture
 // coordinate channel ("vt %f %f") and of the first 3-component normal channel
@@ -412,10 +401,10 @@ Status write_obj(const Mesh& mesh, const std::string& main_name, OutputSink& out
         if (tex != nullptr || nrm != nullptr) {
             out.push_back('/');
             if (tex != nullptr)
-                out.number(static_cast<std::int32_t>(corner_value(*tex, mesh, c) + 1));
+                out.number(static_cast<std::int32_t>(detail::value_index(mesh, *tex, c) + 1));
             if (nrm != nullptr) {
                 out.push_back('/');
-                out.number(static_cast<std::int32_t>(corner_value(*nrm, mesh, c) + 1));
+                out.number(static_cast<std::int32_t>(detail::value_index(mesh, *nrm, c) + 1));
             }
         }
         if (c % 3 == 2) out.push_back('\n');
@@ -449,7 +438,7 @@ DracoPoints draco_points(const Mesh& mesh, const AttributeChannel* channel) {
     pts.corner.resize(mesh.indices.size());
     for (std::size_t c = 0; c < mesh.indices.size(); ++c) {
         const std::uint32_t v = mesh.indices[c];
-        for (std::size_t i = 0; i < nch; ++i) key[i] = corner_value(*channels[i], mesh, c);
+        for (std::size_t i = 0; i < nch; ++i) key[i] = detail::value_index(mesh, *channels[i], c);
         std::uint32_t found = kInvalidIndex;
         for (std::uint32_t p = head[v]; p != kInvalidIndex; p = next[p])
             if (nch == 0 || std::equal(key.begin(), key.end(), point_idx.begin() + p * nch)) {
