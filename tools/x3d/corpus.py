@@ -6,6 +6,11 @@ the shapes meshpost read and refined, and whether tovrmlx3d (Debian view3dscene)
 the output with no warning that the input itself does not raise.
 
     tools/x3d/corpus.py [--meshpost build/release/src/meshpost] [--out DIR] [--markdown]
+                        [--to wrl|x3dv|x3d] [--summary]
+
+`--to` writes every output in that encoding instead of the input's own (VRML97 output
+drops X3D-only nodes and fields, XML output converts kept classic nodes, ...), so the
+tovrmlx3d column measures the conversions too. `--summary` prints only the totals.
 
 "geometry nodes" counts IndexedFaceSet and the X3D triangle/quad set nodes as written in
 the text (comments stripped): a PROTO body counts once, PROTO instances and Inline files
@@ -98,8 +103,10 @@ def tovrmlx3d_warnings(path):
     return lines
 
 
-def run_file(meshpost, path, out_dir):
+def run_file(meshpost, path, out_dir, to=None):
     out = out_dir / output_name(path)
+    if to:
+        out = out.with_suffix("." + to)
     report = out_dir / (out.name + ".json")
     cmd = [meshpost, "refine", str(path), "-o", str(out), "--report", str(report)]
     r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, timeout=900)
@@ -135,6 +142,8 @@ def main():
     ap.add_argument("--out", help="keep the outputs in this directory")
     ap.add_argument("--markdown", action="store_true", help="a Markdown table")
     ap.add_argument("--json", help="write the rows as JSON to this file")
+    ap.add_argument("--to", choices=("wrl", "x3dv", "x3d"), help="output encoding")
+    ap.add_argument("--summary", action="store_true", help="only the totals")
     a = ap.parse_args()
     files = corpus_files()
     if not files:
@@ -151,12 +160,14 @@ def main():
     for i, p in enumerate(files):
         d = out_dir / str(i)
         d.mkdir(exist_ok=True)
-        rows.append(run_file(a.meshpost, p, d))
+        rows.append(run_file(a.meshpost, p, d, a.to))
     if a.json:
         Path(a.json).write_text(json.dumps(rows, indent=1))
     sep = " | " if a.markdown else "  "
     head = ["file", "exit", "geom", "shapes", "refined", "kept", "tovrml in", "new warnings"]
-    if a.markdown:
+    if a.summary:
+        pass
+    elif a.markdown:
         print("| " + " | ".join(head) + " |")
         print("|" + "---|" * len(head))
     else:
@@ -165,7 +176,7 @@ def main():
     def cell(v):
         return "-" if v is None else str(v)
 
-    for r in rows:
+    for r in [] if a.summary else rows:
         nw = r["new_warnings"]
         nws = "-" if nw is None else (str(len(nw)) + (": " + nw[0][:90] if nw else ""))
         if r["exit"] != 0:
@@ -188,6 +199,8 @@ def main():
     print("files with geometry nodes but nothing refined: %d" % len(none))
     print("files with fewer shapes refined than geometry nodes written: %d" % len(part))
     print("outputs on which tovrmlx3d raises a new warning: %d" % len(warn))
+    print("new tovrmlx3d warnings on outputs, in all: %d"
+          % sum(len(r["new_warnings"]) for r in good if r["new_warnings"]))
     return 0
 
 

@@ -371,6 +371,63 @@ bool is_mesh_geometry(std::string_view t) {
            t == "IndexedTriangleStripSet" || t == "TriangleFanSet" || t == "TriangleStripSet";
 }
 
+namespace {
+
+void json_string(std::string& out, std::string_view s) {
+    out += '"';
+    for (const char ch : s) {
+        const auto c = static_cast<unsigned char>(ch);
+        if (c == '"' || c == '\\') {
+            out += '\\';
+            out += ch;
+        } else if (c < 0x20) {
+            static const char kHex[] = "0123456789abcdef";
+            out += "\\u00";
+            out += kHex[c >> 4];
+            out += kHex[c & 15];
+        } else {
+            out += ch;
+        }
+    }
+    out += '"';
+}
+
+}  // namespace
+
+std::string channel_defs_json(const IfsInput& in) {
+    const std::pair<const char*, const IfsChannel*> channels[] = {
+        {"normal", &in.normal}, {"color", &in.color}, {"texCoord", &in.texcoord}};
+    std::string out;
+    for (const auto& [field, ch] : channels) {
+        if (!ch->present || ch->node_name.empty()) continue;
+        out += out.empty() ? "{\"x3d_def\":{" : ",";
+        json_string(out, field);
+        out += ':';
+        json_string(out, ch->node_name);
+    }
+    return out.empty() ? out : out + "}}";
+}
+
+std::string channel_def(const std::string& extras_json, std::string_view field) {
+    // Only what channel_defs_json writes: {"x3d_def":{"field":"name",...}}.
+    if (!extras_json.starts_with("{\"x3d_def\":{")) return {};
+    const std::string key = "\"" + std::string(field) + "\":\"";
+    std::size_t p = extras_json.find(key);
+    if (p == std::string::npos) return {};
+    std::string name;
+    for (p += key.size(); p < extras_json.size() && extras_json[p] != '"'; ++p) {
+        if (extras_json[p] != '\\' || p + 1 >= extras_json.size()) {
+            name += extras_json[p];
+        } else if (extras_json[++p] == 'u' && p + 4 < extras_json.size()) {
+            name += static_cast<char>(std::stoi(extras_json.substr(p + 3, 2), nullptr, 16));
+            p += 4;
+        } else {
+            name += extras_json[p];
+        }
+    }
+    return name;
+}
+
 std::string unrefined_message(const std::string& container, const UnrefinedGeometry& u) {
     const bool proto = container.starts_with("PROTO ") || container == "ProtoDeclare";
     const bool hanim = container.starts_with("HAnim");

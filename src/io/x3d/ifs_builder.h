@@ -45,6 +45,14 @@ struct IfsInput {
     SourceLocation where;  ///< the node itself
 };
 
+/// Shape::extras_json from the X3D readers: the DEF names of the Normal, Color and
+/// TextureCoordinate nodes of a face set (`{"x3d_def":{"normal":"N",...}}`, "" if none),
+/// so that the writers DEF them again and ROUTEs to them (a NormalInterpolator's) keep
+/// their targets.
+std::string channel_defs_json(const IfsInput& in);
+/// The DEF name kept for "normal", "color" or "texCoord" ("" if none).
+std::string channel_def(const std::string& extras_json, std::string_view field);
+
 /// Builds the triangle mesh. Errors (ErrorCode::Parse) name the field, the
 /// position, the value and the count it exceeds, at the element's location.
 /// Polygons with fewer than 3 vertices are dropped and reported as a Repair.

@@ -7,6 +7,8 @@
 #include <string_view>
 #include <vector>
 
+#include "io/x3d/ifs_builder.h"
+
 namespace meshpost::detail {
 namespace {
 
@@ -55,11 +57,15 @@ std::string xml_attribute(std::string_view t, std::string_view name) {
 std::size_t warn_routes_into_changed_coordinates(const Scene& scene,
                                                  const std::vector<bool>& changed,
                                                  Diagnostics& diagnostics) {
-    std::set<std::string> names;
-    for (std::size_t i = 0; i < scene.shapes.size() && i < changed.size(); ++i)
-        if (changed[i] && !scene.shapes[i].coord_name.empty())
-            names.insert(scene.shapes[i].coord_name);
-    if (names.empty()) return 0;
+    std::set<std::string> names, normals;
+    for (std::size_t i = 0; i < scene.shapes.size() && i < changed.size(); ++i) {
+        if (!changed[i]) continue;
+        if (!scene.shapes[i].coord_name.empty()) names.insert(scene.shapes[i].coord_name);
+        // A DEF'd Normal (the writers DEF it again): a NormalInterpolator's target.
+        const std::string normal = channel_def(scene.shapes[i].extras_json, "normal");
+        if (!normal.empty()) normals.insert(normal);
+    }
+    if (names.empty() && normals.empty()) return 0;
     std::size_t n = 0;
     for (const Node& node : scene.nodes) {
         if (!node.verbatim || type_name(node) != "ROUTE") continue;
@@ -71,12 +77,18 @@ std::size_t warn_routes_into_changed_coordinates(const Scene& scene,
         } else if (!parse_classic(t, r)) {
             continue;
         }
-        const bool points = r.to_field == "set_point" || r.to_field == "point";
-        if (!points || !names.count(r.to_node)) continue;
+        const bool points =
+            (r.to_field == "set_point" || r.to_field == "point") && names.count(r.to_node);
+        const bool vectors =
+            (r.to_field == "set_vector" || r.to_field == "vector") && normals.count(r.to_node);
+        if (!points && !vectors) continue;
+        const char* what =
+            points ? "the points of a refined Coordinate" : "the vectors of a refined Normal";
         diagnostics.push_back(
             {Diagnostic::Kind::Warning,
              "ROUTE " + r.from_node + "." + r.from_field + " TO " + r.to_node + "." + r.to_field +
-                 " sets the points of a refined Coordinate to keyframes of the unrefined size; "
+                 " sets " + what +
+                 " to keyframes of the unrefined size; "
                  "the interpolator's keyframes are not refined, so the animation no longer fits "
                  "the mesh",
              {}});

@@ -16,6 +16,7 @@
 
 #include "core/math.h"
 #include "io/x3d/ifs_builder.h"
+#include "io/x3d/scene_builder.h"
 #include "io/x3d/vrml_tokenizer.h"
 
 namespace meshpost::detail {
@@ -42,22 +43,6 @@ struct Parsed {
     std::uint32_t index = 0;
     std::string type;
     std::string name;
-};
-
-struct Vectors {
-    std::string type, name;
-    std::uint8_t components = 3;
-    std::vector<float> values;
-};
-
-struct Geometry {
-    bool ok = false;
-    std::string type;
-    std::string why;  // when !ok
-    Mesh mesh;
-    bool solid = true;
-    std::optional<float> crease_angle;
-    std::string coord_name;
 };
 
 struct FieldStart {
@@ -170,7 +155,7 @@ Status discard(Result<T> r) {
 
 constexpr std::uint32_t kNoCapture = ~0u;
 
-class Parser {
+class Parser : private SceneBuilder {
 public:
     Parser(ByteSource& source, Format format, const ReadContext& ctx, std::size_t window,
            std::size_t start)
@@ -191,11 +176,7 @@ public:
             MESHPOST_TRY(parse_statement(scene_.roots, true));
             flush_hoisted(at);
         }
-        for (const auto& [type, entry] : passthrough_)
-            ctx_.report(entry.kind, std::to_string(entry.count) + "x " + type + " " + entry.what,
-                        entry.where);
-        for (const auto& [type, u] : unrefined_)
-            ctx_.report(Diagnostic::Kind::Warning, unrefined_message(type, u), u.where);
+        report_notes(ctx_);
         return std::move(scene_);
     }
 
@@ -225,7 +206,7 @@ private:
 
     [[gnu::noinline]] void note_passthrough(const std::string& type, Diagnostic::Kind kind,
                                             std::string what, const SourceLocation& at) {
-        auto [it, inserted] = passthrough_.try_emplace(type);
+        auto [it, inserted] = notes_.try_emplace(type);
         if (inserted) {
             it->second.kind = kind;
             it->second.what = std::move(what);
@@ -1220,21 +1201,12 @@ private:
             return p;
         }
         tok_.cancel_capture(cap);
-        Geometry& g = geometries_[geometry->index];
-        Shape shape;
-        shape.name = def_name;
-        shape.material = material;
-        shape.solid = g.solid;
-        shape.crease_angle = g.crease_angle;
-        shape.source_node = g.type;
-        shape.coord_name = g.coord_name;
         const bool shared = geometry_is_use || !geometry->name.empty();
         if (geometry_is_use)
             ctx_.report(Diagnostic::Kind::Note,
                         "geometry USE " + geometry->name + " is copied into a separate shape",
                         where(start));
-        shape.mesh = shared ? g.mesh : std::move(g.mesh);
-        scene_.shapes.push_back(std::move(shape));
+        scene_.shapes.push_back(shape_of(geometry->index, shared, def_name, material));
         MESHPOST_TRY(shape_done(static_cast<std::uint32_t>(scene_.shapes.size() - 1)));
         return Parsed{DefKind::ShapeNode, static_cast<std::uint32_t>(scene_.shapes.size() - 1),
                       "Shape", def_name};
@@ -1283,27 +1255,8 @@ private:
             return false;
         };
         MESHPOST_TRY(parse_fields(open, "Appearance", on_field));
-        std::int32_t scene_material = -1;
-        if (material_node >= 0 && texture < 0 && !transform) {
-            auto& cached = material_scene_index_[static_cast<std::size_t>(material_node)];
-            if (cached < 0) {
-                scene_.materials.push_back(
-                    material_nodes_[static_cast<std::size_t>(material_node)]);
-                cached = static_cast<std::int32_t>(scene_.materials.size() - 1);
-            }
-            scene_material = cached;
-        } else if (material_node >= 0 || texture >= 0 || transform) {
-            Material m = material_node >= 0
-                             ? material_nodes_[static_cast<std::size_t>(material_node)]
-                             : Material{};
-            m.base_color_texture = texture;
-            m.texture_transform = transform;
-            scene_.materials.push_back(std::move(m));
-            scene_material = static_cast<std::int32_t>(scene_.materials.size() - 1);
-        }
-        appearances_.push_back(scene_material);
         return Parsed{DefKind::Appearance,
-                      static_cast<std::uint32_t>(appearances_.size() - 1),
+                      add_appearance(material_node, texture, transform),
                       "Appearance",
                       {}};
     }
@@ -1392,19 +1345,8 @@ private:
             return true;
         };
         MESHPOST_TRY(parse_fields(open, "TextureTransform", on_field));
-        // VRML97 6.53: Tc' = -C * S * R * C * T * Tc, as a 3x3 column-major matrix.
-        const double c = std::cos(rotation), s = std::sin(rotation);
-        // L = S * R
-        const double l00 = scale[0] * c, l01 = -scale[0] * s, l10 = scale[1] * s,
-                     l11 = scale[1] * c;
-        // translation part: -C + L * (C + T)
-        const double px = center[0] + translation[0], py = center[1] + translation[1];
-        const double tx = -center[0] + l00 * px + l01 * py;
-        const double ty = -center[1] + l10 * px + l11 * py;
-        texture_transforms_.push_back(
-            {float(l00), float(l10), 0, float(l01), float(l11), 0, float(tx), float(ty), 1});
         return Parsed{DefKind::TextureTransform,
-                      static_cast<std::uint32_t>(texture_transforms_.size() - 1),
+                      add_texture_transform(center, rotation, scale, translation),
                       "TextureTransform",
                       {}};
     }
@@ -1579,24 +1521,8 @@ private:
                 element = i < map.size() ? map[i] : 0;
             return locate_index(it->second, element);
         };
-        if (!in.has_coord) {
-            g.ok = false;
-            g.why = "whose " + type + " has no coord";
-        } else {
-            auto mesh = build_ifs_mesh(in, ctx_);
-            if (!mesh) {
-                Error e = std::move(mesh).error();
-                if (e.where.file.empty() && e.where.line == 0) e.where = in.where;
-                if (e.where.file.empty()) e.where.file = ctx_.name;
-                return e;
-            }
-            g.ok = true;
-            g.mesh = std::move(mesh).value();
-            g.coord_name = in.coord_name;
-        }
-        geometries_.push_back(std::move(g));
-        return Parsed{
-            DefKind::Geometry, static_cast<std::uint32_t>(geometries_.size() - 1), type, {}};
+        MESHPOST_ASSIGN_OR_RETURN(const std::uint32_t added, add_geometry(std::move(g), in, ctx_));
+        return Parsed{DefKind::Geometry, added, type, {}};
     }
 
     ByteSource& source_;
@@ -1604,30 +1530,15 @@ private:
     const ReadContext& ctx_;
     Tokenizer tok_;
     Limits limits_;
-    Scene scene_;
     std::uint32_t depth_ = 0;
     std::uint32_t coord_capture_ = kNoCapture;      // the same, while its coord field is read
     std::uint32_t shape_capture_ = kNoCapture;      // the Shape whose geometry is being read
     std::unordered_map<std::string, Parsed> defs_;  // lookup only, never iterated
     std::unordered_set<std::string> open_defs_;
     std::unordered_set<std::string> protos_;
-    std::vector<std::int32_t> appearances_;
-    std::vector<Material> material_nodes_;
-    std::vector<std::int32_t> material_scene_index_;
-    std::vector<std::array<float, 9>> texture_transforms_;
-    std::vector<Vectors> vectors_;
-    std::vector<Geometry> geometries_;
-    struct Passthrough {
-        Diagnostic::Kind kind = Diagnostic::Kind::Note;
-        std::string what;
-        SourceLocation where;
-        std::size_t count = 0;
-    };
-    std::map<std::string, Passthrough> passthrough_;              // ordered: deterministic reports
     std::vector<std::uint32_t> hoisted_protos_, hoisted_routes_;  // see is_body_statement
     std::size_t geometry_seen_ = 0;  // geometry node types met in skipped (kept) text
     std::unordered_map<std::string, std::string> def_text_;  // DEF name -> its node's text
-    std::map<std::string, UnrefinedGeometry> unrefined_;
 
     void count_unrefined(const std::string& container, std::size_t geometry,
                          const SourceLocation& at) {

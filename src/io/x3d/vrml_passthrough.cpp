@@ -4,12 +4,15 @@
 #include "io/x3d/vrml_passthrough.h"
 
 #include <algorithm>
+#include <cctype>
+#include <initializer_list>
 #include <pugixml.hpp>
 #include <unordered_map>
 #include <unordered_set>
 #include <vector>
 
 #include "io/formats.h"
+#include "io/x3d/node_table.h"
 #include "io/x3d/vrml_tokenizer.h"
 
 namespace meshpost::detail {
@@ -40,99 +43,15 @@ bool is_mf_number(std::string_view field, std::string_view node) {
     return false;
 }
 
-// VRML97 and the X3D nodes a passthrough is likely to hold. A type not listed here
-// (a PROTO instance, an extension node) is not converted.
-bool is_standard_node(std::string_view t) {
-    static const std::unordered_set<std::string_view> k = {"HAnimHumanoid",
-                                                           "HAnimJoint",
-                                                           "HAnimSegment",
-                                                           "HAnimSite",
-                                                           "HAnimDisplacer",
-                                                           "HAnimMotion",
-                                                           "Anchor",
-                                                           "Appearance",
-                                                           "AudioClip",
-                                                           "Background",
-                                                           "Billboard",
-                                                           "Box",
-                                                           "Collision",
-                                                           "Color",
-                                                           "ColorInterpolator",
-                                                           "ColorRGBA",
-                                                           "Cone",
-                                                           "Coordinate",
-                                                           "CoordinateDouble",
-                                                           "CoordinateInterpolator",
-                                                           "Cylinder",
-                                                           "CylinderSensor",
-                                                           "DirectionalLight",
-                                                           "ElevationGrid",
-                                                           "Extrusion",
-                                                           "Fog",
-                                                           "FontStyle",
-                                                           "Group",
-                                                           "ImageTexture",
-                                                           "IndexedFaceSet",
-                                                           "IndexedLineSet",
-                                                           "Inline",
-                                                           "LOD",
-                                                           "LineSet",
-                                                           "Material",
-                                                           "MovieTexture",
-                                                           "NavigationInfo",
-                                                           "Normal",
-                                                           "NormalInterpolator",
-                                                           "OrientationInterpolator",
-                                                           "OrthoViewpoint",
-                                                           "PixelTexture",
-                                                           "PlaneSensor",
-                                                           "PointLight",
-                                                           "PointSet",
-                                                           "PositionInterpolator",
-                                                           "ProximitySensor",
-                                                           "ScalarInterpolator",
-                                                           "Shape",
-                                                           "Sound",
-                                                           "Sphere",
-                                                           "SphereSensor",
-                                                           "SpotLight",
-                                                           "StaticGroup",
-                                                           "Switch",
-                                                           "Text",
-                                                           "TextureBackground",
-                                                           "TextureCoordinate",
-                                                           "TextureTransform",
-                                                           "TimeSensor",
-                                                           "TouchSensor",
-                                                           "Transform",
-                                                           "Viewpoint",
-                                                           "ViewpointGroup",
-                                                           "VisibilitySensor",
-                                                           "WorldInfo",
-                                                           "KeySensor",
-                                                           "StringSensor",
-                                                           "BooleanFilter",
-                                                           "BooleanToggle",
-                                                           "BooleanTrigger",
-                                                           "BooleanSequencer",
-                                                           "IntegerSequencer",
-                                                           "IntegerTrigger",
-                                                           "TimeTrigger",
-                                                           "MetadataString",
-                                                           "MetadataFloat",
-                                                           "MetadataInteger",
-                                                           "MetadataDouble",
-                                                           "MetadataSet",
-                                                           "IndexedTriangleSet",
-                                                           "TriangleSet",
-                                                           "IndexedTriangleFanSet",
-                                                           "IndexedTriangleStripSet",
-                                                           "TriangleFanSet",
-                                                           "TriangleStripSet",
-                                                           "TwoSidedMaterial",
-                                                           "MultiTexture",
-                                                           "LoadSensor"};
-    return k.count(t) != 0;
+// A node type of the X3D 4.0 / VRML97 node table. Another type (a PROTO instance, an
+// extension node) is not converted from classic to XML, where it would need a
+// ProtoInstance.
+bool is_standard_node(std::string_view t) { return x3d::find_node(t) != nullptr; }
+
+// The table's field of a node, or nullptr (unknown node or field: types are inferred).
+const x3d::FieldInfo* table_field(std::string_view node, std::string_view field) {
+    const x3d::NodeInfo* n = x3d::find_node(node);
+    return n ? x3d::find_field(*n, field) : nullptr;
 }
 
 bool is_interface_keyword(std::string_view t) {
@@ -183,6 +102,13 @@ bool valid_identifier(std::string_view s) {
             return false;
     }
     return true;
+}
+
+// The containerField of a node type: the node table's default, children for a type the
+// table does not know.
+std::string_view default_container(std::string_view type) {
+    const x3d::NodeInfo* n = x3d::find_node(type);
+    return n ? n->container : std::string_view("children");
 }
 
 // ---- classic -> XML --------------------------------------------------------------
@@ -247,12 +173,20 @@ private:
         return true;
     }
 
-    void attribute(std::string& out, const char* name, std::string_view v) {
-        out += ' ';
+    // `<name a='v' .../>` (values escaped).
+    static std::string empty_element(
+        const char* name,
+        std::initializer_list<std::pair<const char*, std::string_view>> attributes) {
+        std::string out = "<";
         out += name;
-        out += "='";
-        xml_escape(out, v);
-        out += '\'';
+        for (const auto& [a, v] : attributes) {
+            out += ' ';
+            out += a;
+            out += "='";
+            xml_escape(out, v);
+            out += '\'';
+        }
+        return out + "/>";
     }
 
     // X3D header statements and IMPORT/EXPORT (19776-2 6.3, 19776-1 5.3.2 and 6.x).
@@ -286,27 +220,17 @@ private:
                 level = cur().text.substr(1);
                 if (!next()) return false;
             }
-            out = "<component";
-            attribute(out, "name", a);
-            attribute(out, "level", level);
-            out += "/>";
+            out = empty_element("component", {{"name", a}, {"level", level}});
             return true;
         }
         if (kind == "META") {
             if (!word(a) || !word(b) || !next()) return false;
-            out = "<meta";
-            attribute(out, "name", a);
-            attribute(out, "content", b);
-            out += "/>";
+            out = empty_element("meta", {{"name", a}, {"content", b}});
             return true;
         }
         if (kind == "UNIT") {
             if (!word(a) || !word(b) || !word(c) || !next()) return false;
-            out = "<unit";
-            attribute(out, "category", a);
-            attribute(out, "name", b);
-            attribute(out, "conversionFactor", c);
-            out += "/>";
+            out = empty_element("unit", {{"category", a}, {"name", b}, {"conversionFactor", c}});
             return true;
         }
         if (kind == "IMPORT") {  // IMPORT inline.exported [AS name]
@@ -314,21 +238,14 @@ private:
                 return false;
             c = b;
             if (cur().is("AS") && (!word(c) || !next())) return false;
-            out = "<IMPORT";
-            attribute(out, "inlineDEF", a);
-            attribute(out, "importedDEF", b);
-            attribute(out, "AS", c);
-            out += "/>";
+            out = empty_element("IMPORT", {{"inlineDEF", a}, {"importedDEF", b}, {"AS", c}});
             return true;
         }
         // EXPORT local [AS name]
         if (!word(a) || !next()) return false;
         b = a;
         if (cur().is("AS") && (!word(b) || !next())) return false;
-        out = "<EXPORT";
-        attribute(out, "localDEF", a);
-        attribute(out, "AS", b);
-        out += "/>";
+        out = empty_element("EXPORT", {{"localDEF", a}, {"AS", b}});
         return true;
     }
 
@@ -342,7 +259,7 @@ private:
             out += "<" + it->second + " USE='";
             xml_escape(out, cur().text);
             out += "'";
-            container_attribute(out, container);
+            container_attribute(out, container, it->second);
             out += "/>";
             return next();
         }
@@ -359,9 +276,7 @@ private:
         while (cur().kind != TokenKind::RBrace) {
             if (cur().kind != TokenKind::Identifier || is_interface_keyword(cur().text))
                 return false;
-            std::string field(cur().text);
-            if ((type == "Switch" && field == "choice") || (type == "LOD" && field == "level"))
-                field = "children";
+            const std::string field(x3d::x3d_name(type, cur().text));
             if (!next()) return false;
             if (!value(type, field, attrs, kids, depth)) return false;
             if (cur().is("IS")) return false;
@@ -373,7 +288,7 @@ private:
             xml_escape(out, def);
             out += "'";
         }
-        container_attribute(out, container);
+        container_attribute(out, container, type);
         out += attrs;
         if (kids.empty()) {
             out += "/>";
@@ -383,8 +298,13 @@ private:
         return true;
     }
 
-    static void container_attribute(std::string& out, std::string_view container) {
-        if (container.empty() || container == "children") return;
+    // containerField only where it is not the node type's default (the node table's;
+    // children for a type the table does not know). Metadata nodes always: their default
+    // is `metadata` in X3D 3.x and `value` in 4.0, and the output says version 3.3.
+    static void container_attribute(std::string& out, std::string_view container,
+                                    std::string_view type) {
+        if (container.empty()) return;
+        if (container == default_container(type) && !type.starts_with("Metadata")) return;
         out += " containerField='";
         out += container;
         out += "'";
@@ -424,6 +344,7 @@ private:
             if (!bracket && items.back().kind != TokenKind::Number) break;
         }
         if (bracket && !next()) return false;
+        const x3d::FieldInfo* field_info = table_field(type, field);
         std::string v;
         const bool strings = !items.empty() && items[0].kind == TokenKind::String;
         for (std::size_t i = 0; i < items.size(); ++i) {
@@ -436,12 +357,12 @@ private:
                 v += "false";
             else if (t.kind == TokenKind::Number)
                 v += std::string(t.text);
-            else if (bracket || is_mf_string(field))
+            else if (field_info ? field_info->type == x3d::FieldType::MFString
+                                : bracket || is_mf_string(field))
                 v += std::string(t.text);  // keeps "..."
             else
                 v += decode_string(t);
         }
-        (void)type;
         attrs += " " + field + "='";
         xml_escape(attrs, v);
         attrs += "'";
@@ -454,40 +375,6 @@ private:
 };
 
 // ---- XML -> classic --------------------------------------------------------------
-
-std::string_view default_container(std::string_view t) {
-    static const std::unordered_set<std::string_view> kGeometry = {"Box",
-                                                                   "Cone",
-                                                                   "Cylinder",
-                                                                   "Sphere",
-                                                                   "Text",
-                                                                   "IndexedFaceSet",
-                                                                   "IndexedLineSet",
-                                                                   "LineSet",
-                                                                   "PointSet",
-                                                                   "ElevationGrid",
-                                                                   "Extrusion",
-                                                                   "IndexedTriangleSet",
-                                                                   "TriangleSet",
-                                                                   "IndexedTriangleFanSet",
-                                                                   "IndexedTriangleStripSet",
-                                                                   "TriangleFanSet",
-                                                                   "TriangleStripSet"};
-    if (kGeometry.count(t)) return "geometry";
-    if (t == "Appearance") return "appearance";
-    if (t == "Material" || t == "TwoSidedMaterial") return "material";
-    if (t == "ImageTexture" || t == "PixelTexture" || t == "MovieTexture" || t == "MultiTexture")
-        return "texture";
-    if (t == "TextureTransform") return "textureTransform";
-    if (t == "Coordinate" || t == "CoordinateDouble") return "coord";
-    if (t == "Color" || t == "ColorRGBA") return "color";
-    if (t == "Normal") return "normal";
-    if (t == "TextureCoordinate") return "texCoord";
-    if (t == "FontStyle") return "fontStyle";
-    if (t == "AudioClip") return "source";
-    if (t.starts_with("Metadata")) return "metadata";
-    return "children";
-}
 
 bool is_sf_node_field(std::string_view f) {
     return f == "geometry" || f == "appearance" || f == "material" || f == "texture" ||
@@ -514,6 +401,58 @@ bool is_number_list(std::string_view v, std::size_t& count) {
             return false;
         ++count;
     }
+    return true;
+}
+
+// An XML attribute value of a field of known type in classic syntax: SFString quoted,
+// MFString as a list of its quoted strings, booleans in capitals, MF values bracketed.
+// False if the value does not have the type's form (the node is then not converted).
+bool typed_value_to_classic(x3d::FieldType type, std::string_view v, std::string& out) {
+    using x3d::FieldType;
+    const bool mf = x3d::is_mf(type);
+    if (type == FieldType::SFString) {
+        out += '"';
+        classic_escape(out, v);
+        out += '"';
+        return true;
+    }
+    if (type == FieldType::MFString) {
+        out += "[ ";
+        if (v.find('"') != std::string_view::npos) {
+            out += v;  // already "a" "b"
+        } else if (!v.empty()) {
+            out += '"';
+            classic_escape(out, v);
+            out += '"';
+        }
+        out += " ]";
+        return true;
+    }
+    if (x3d::is_node(type)) return false;  // a node in an attribute: not X3D XML
+    if (mf) out += "[ ";
+    if (type == FieldType::SFBool || type == FieldType::MFBool) {
+        std::size_t i = 0;
+        bool any = false;
+        while (i < v.size()) {
+            while (i < v.size() && (std::isspace(static_cast<unsigned char>(v[i])) || v[i] == ','))
+                ++i;
+            const std::size_t b = i;
+            while (i < v.size() && !std::isspace(static_cast<unsigned char>(v[i])) && v[i] != ',')
+                ++i;
+            const std::string_view w = v.substr(b, i - b);
+            if (w.empty()) break;
+            if (w != "true" && w != "false" && w != "TRUE" && w != "FALSE") return false;
+            if (any) out += ' ';
+            out += (w == "true" || w == "TRUE") ? "TRUE" : "FALSE";
+            any = true;
+        }
+        if (!any && !mf) return false;
+    } else {
+        std::size_t count = 0;
+        if (!is_number_list(v, count) || (count == 0 && !mf)) return false;
+        for (const char c : v) out.push_back(c == ',' ? ' ' : c);
+    }
+    if (mf) out += " ]";
     return true;
 }
 
@@ -585,6 +524,7 @@ bool element_to_classic(pugi::xml_node e, bool vrml97, std::string& out, int dep
     }
     out += type;
     out += " {";
+    const x3d::NodeInfo* info = x3d::find_node(type);
     for (pugi::xml_attribute a = e.first_attribute(); a; a = a.next_attribute()) {
         const std::string_view f = a.name();
         if (f == "DEF" || f == "USE" || f == "containerField" || f == "class" || f == "id" ||
@@ -593,10 +533,13 @@ bool element_to_classic(pugi::xml_node e, bool vrml97, std::string& out, int dep
         if (!valid_identifier(f)) return false;
         const std::string_view v = a.value();
         out += ' ';
-        out += f;
+        out += vrml97 ? x3d::vrml97_name(type, f) : f;
         out += ' ';
         std::size_t count = 0;
-        if (is_mf_string(f)) {
+        const x3d::FieldInfo* fi = info ? x3d::find_field(*info, f) : nullptr;
+        if (fi) {
+            if (!typed_value_to_classic(fi->type, v, out)) return false;
+        } else if (is_mf_string(f)) {
             out += "[ ";
             if (v.find('"') != std::string_view::npos) {
                 out += v;
@@ -633,8 +576,11 @@ bool element_to_classic(pugi::xml_node e, bool vrml97, std::string& out, int dep
         }
         std::string container = c.attribute("containerField").value();
         if (container.empty()) container = std::string(default_container(c.name()));
-        if (vrml97 && container == "children" && type == "Switch") container = "choice";
-        if (vrml97 && container == "children" && type == "LOD") container = "level";
+        // A Metadata node without containerField: `metadata` in X3D 3.x (4.0 says value, but
+        // a MetadataSet's value list is where 4.0 files write it explicitly as well).
+        if (!c.attribute("containerField") && std::string_view(c.name()).starts_with("Metadata"))
+            container = "metadata";
+        if (vrml97) container = std::string(x3d::vrml97_name(type, container));
         auto it = std::find_if(fields.begin(), fields.end(),
                                [&](const auto& p) { return p.first == container; });
         if (it == fields.end()) {
@@ -646,7 +592,9 @@ bool element_to_classic(pugi::xml_node e, bool vrml97, std::string& out, int dep
     for (const auto& [field, nodes] : fields) {
         out += ' ';
         out += field;
-        const bool sf = is_sf_node_field(field) && nodes.size() == 1;
+        const x3d::FieldInfo* fi = info ? x3d::find_field(*info, field) : nullptr;
+        const bool sf = (fi ? fi->type == x3d::FieldType::SFNode : is_sf_node_field(field)) &&
+                        nodes.size() == 1;
         out += sf ? " " : " [ ";
         for (const pugi::xml_node c : nodes) {
             if (!element_to_classic(c, vrml97, out, depth + 1)) return false;
@@ -680,6 +628,352 @@ std::optional<std::string> xml_to_classic(std::string_view text, bool vrml97) {
         return out;
     } catch (const std::exception&) {
         return std::nullopt;
+    }
+}
+
+// ---- X3D classic -> VRML97 ---------------------------------------------------------
+
+namespace {
+
+bool is_node_start(const Token& t) {
+    return t.kind == TokenKind::Identifier && !t.is("TRUE") && !t.is("FALSE") && !t.is("NULL") &&
+           !t.is("IS");
+}
+
+// One pass over classic text: the edits (cuts and renames) that make it VRML97. Any
+// syntax it does not expect makes run() false, and the caller keeps the text.
+class ToVrml97 {
+public:
+    ToVrml97(std::string_view text, Vrml97Filter& f) : text_(text), tok_(text, ctx_), f_(f) {}
+
+    bool statements() {
+        if (!next()) return false;
+        while (cur().kind != TokenKind::End)
+            if (!statement()) return false;
+        return true;
+    }
+
+    bool fields(std::string_view type) {
+        if (!next()) return false;
+        const x3d::NodeInfo* info = f_.protos.count(type) ? nullptr : x3d::find_node(type);
+        while (cur().kind != TokenKind::End)
+            if (!body_element(type, info)) return false;
+        return true;
+    }
+
+    std::string result() const {
+        std::string out;
+        std::size_t at = 0;
+        for (const Edit& e : edits_) {
+            if (e.begin < at) continue;  // never: edits come in order and do not overlap
+            out.append(text_, at, e.begin - at);
+            out += e.with;
+            at = e.end;
+        }
+        out.append(text_, at, std::string_view::npos);
+        return out;
+    }
+
+    /// Adds what this pass dropped and renamed to the filter (after a successful pass).
+    void commit() {
+        for (const auto& [what, n] : counted_) f_.dropped[what] += n;
+        f_.dropped_defs.insert(dropped_defs_.begin(), dropped_defs_.end());
+        f_.renamed += renamed_;
+    }
+
+private:
+    enum class Outcome : std::uint8_t { Error, Kept, Dropped };
+    struct Edit {
+        std::size_t begin, end;
+        std::string with;
+    };
+
+    const Token& cur() const { return tok_.current(); }
+    bool next() { return static_cast<bool>(tok_.advance()); }
+    bool is_dropped(const std::string& def) const {
+        return dropped_defs_.count(def) || f_.dropped_defs.count(def);
+    }
+    bool identifier(std::string& into) {
+        if (cur().kind != TokenKind::Identifier) return false;
+        into = cur().text;
+        return next();
+    }
+    void cut(std::size_t begin) {
+        if (!dropping_) edits_.push_back({begin, tok_.previous_end(), {}});
+    }
+    void count(const std::string& what) {
+        if (!dropping_) ++counted_[what];
+    }
+
+    bool statement() {
+        if (cur().is("ROUTE")) return route();
+        if (cur().is("PROTO")) return proto();
+        if (cur().is("EXTERNPROTO")) return externproto();
+        if (cur().is("IMPORT") || cur().is("EXPORT")) return import_export();
+        const std::size_t begin = cur().offset;
+        const Outcome o = node();
+        if (o == Outcome::Dropped) cut(begin);
+        return o != Outcome::Error;
+    }
+
+    Outcome node() {
+        if (depth_ > kMaxDepth) return Outcome::Error;
+        std::string name;
+        if (cur().is("USE")) {
+            if (!next() || !identifier(name)) return Outcome::Error;
+            if (!is_dropped(name)) return Outcome::Kept;
+            const auto t = f_.def_types.find(name);
+            count("USE " + (t != f_.def_types.end() ? t->second : name));
+            return Outcome::Dropped;
+        }
+        std::string def;
+        if (cur().is("DEF") && (!next() || !identifier(def))) return Outcome::Error;
+        std::string type;
+        if (!identifier(type) || cur().kind != TokenKind::LBrace || !next()) return Outcome::Error;
+        const x3d::NodeInfo* info = f_.protos.count(type) ? nullptr : x3d::find_node(type);
+        if (!def.empty()) f_.def_types[def] = type;
+        const bool drop = info && !info->vrml97;
+        if (dropping_ && !def.empty()) dropped_defs_.insert(def);  // inside a dropped value
+        if (drop) {
+            if (!def.empty()) dropped_defs_.insert(def);
+            count(type);
+            ++dropping_;
+        }
+        ++depth_;
+        bool ok = true;
+        while (ok && cur().kind != TokenKind::RBrace) ok = body_element(type, info);
+        --depth_;
+        if (drop) --dropping_;
+        if (!ok || !next()) return Outcome::Error;
+        return drop ? Outcome::Dropped : Outcome::Kept;
+    }
+
+    static bool is_interface_keyword(const Token& t) {
+        return t.is("field") || t.is("eventIn") || t.is("eventOut") || t.is("exposedField") ||
+               t.is("inputOnly") || t.is("outputOnly") || t.is("initializeOnly") ||
+               t.is("inputOutput");
+    }
+
+    bool body_element(std::string_view type, const x3d::NodeInfo* info) {
+        if (cur().kind != TokenKind::Identifier) return false;
+        if (cur().is("ROUTE") || cur().is("PROTO") || cur().is("EXTERNPROTO") ||
+            cur().is("IMPORT") || cur().is("EXPORT"))
+            return statement();
+        if (is_interface_keyword(cur())) return declaration(true);  // Script, PROTO body
+        const std::size_t begin = cur().offset;
+        std::string name;
+        if (!identifier(name)) return false;
+        const x3d::FieldInfo* fi = info ? x3d::find_field(*info, name) : nullptr;
+        bool keep = !info || (fi && fi->vrml97 != x3d::Access::None);
+        if (info && !keep) {
+            const std::string_view renamed = x3d::vrml97_name(type, name);
+            const x3d::FieldInfo* r = renamed != name ? x3d::find_field(*info, renamed) : nullptr;
+            if (r && r->vrml97 != x3d::Access::None) {
+                if (!dropping_) {
+                    edits_.push_back({begin, begin + name.size(), std::string(renamed)});
+                    ++renamed_;
+                }
+                fi = r;
+                keep = true;
+            }
+        }
+        if (!keep) {
+            count(std::string(type) + "." + name);
+            ++dropping_;
+            const Outcome o = value(fi ? &fi->type : nullptr);
+            --dropping_;
+            cut(begin);
+            return o != Outcome::Error;
+        }
+        const Outcome o = value(fi ? &fi->type : nullptr);
+        if (o == Outcome::Dropped) cut(begin);  // an SFNode whose node VRML97 lacks
+        return o != Outcome::Error;
+    }
+
+    // A field value; Dropped when it is one node that is dropped.
+    Outcome value(const x3d::FieldType* type) {
+        if (cur().is("IS")) {
+            std::string name;
+            return next() && identifier(name) ? Outcome::Kept : Outcome::Error;
+        }
+        if (cur().is("NULL")) return next() ? Outcome::Kept : Outcome::Error;
+        if (cur().kind == TokenKind::LBracket) {
+            if (!next()) return Outcome::Error;
+            while (cur().kind != TokenKind::RBracket) {
+                if (is_node_start(cur()) && (!type || x3d::is_node(*type))) {
+                    const std::size_t begin = cur().offset;
+                    const Outcome o = node();
+                    if (o == Outcome::Error) return o;
+                    if (o == Outcome::Dropped) cut(begin);
+                    continue;
+                }
+                if (cur().kind == TokenKind::End || cur().kind == TokenKind::LBrace ||
+                    cur().kind == TokenKind::RBrace || !next())
+                    return Outcome::Error;
+            }
+            return next() ? Outcome::Kept : Outcome::Error;
+        }
+        if (is_node_start(cur()) && (!type || x3d::is_node(*type))) return node();
+        // SF or an unbracketed one-value MF: numbers, strings, TRUE/FALSE.
+        bool any = false;
+        while (cur().kind == TokenKind::Number || cur().kind == TokenKind::String ||
+               cur().is("TRUE") || cur().is("FALSE")) {
+            any = true;
+            if (!next()) return Outcome::Error;
+        }
+        return any ? Outcome::Kept : Outcome::Error;
+    }
+
+    // `field SFNode name value`, `eventIn SFBool name [IS x]` (values only where allowed).
+    bool declaration(bool with_value) {
+        const bool has_value = cur().is("field") || cur().is("exposedField") ||
+                               cur().is("initializeOnly") || cur().is("inputOutput");
+        std::string type_name, name;
+        if (!next() || !identifier(type_name) || !identifier(name)) return false;
+        if (!with_value) return true;
+        if (cur().is("IS")) return value(nullptr) != Outcome::Error;
+        if (!has_value) return true;
+        x3d::FieldType t{};
+        const bool known = x3d::parse_type(type_name, t);
+        return value(known ? &t : nullptr) != Outcome::Error;
+    }
+
+    bool proto() {
+        std::string name;
+        if (!next() || !identifier(name)) return false;
+        f_.protos.insert(name);
+        if (cur().kind != TokenKind::LBracket || !next()) return false;
+        while (cur().kind != TokenKind::RBracket)
+            if (!is_interface_keyword(cur()) || !declaration(true)) return false;
+        if (!next() || cur().kind != TokenKind::LBrace || !next()) return false;
+        ++depth_;
+        while (cur().kind != TokenKind::RBrace) {
+            if (cur().kind == TokenKind::End || !statement()) return false;
+        }
+        --depth_;
+        return next();
+    }
+
+    bool externproto() {
+        std::string name;
+        if (!next() || !identifier(name)) return false;
+        f_.protos.insert(name);
+        if (cur().kind != TokenKind::LBracket || !next()) return false;
+        while (cur().kind != TokenKind::RBracket)
+            if (!is_interface_keyword(cur()) || !declaration(false)) return false;
+        if (!next()) return false;
+        return value(nullptr) != Outcome::Error;  // the URL list
+    }
+
+    bool import_export() {  // X3D only: IMPORT a.b [AS c], EXPORT a [AS b]
+        const std::size_t begin = cur().offset;
+        const std::string kind = cur().text;
+        std::string a, b;
+        if (!next() || !identifier(a)) return false;
+        if (kind == "IMPORT" && (cur().kind != TokenKind::Period || !next() || !identifier(b)))
+            return false;
+        if (cur().is("AS") && (!next() || !identifier(b))) return false;
+        count(kind);
+        cut(begin);
+        return true;
+    }
+
+    // The ROUTE is dropped when it names a dropped node, or an event VRML97's node lacks.
+    bool route() {
+        const std::size_t begin = cur().offset;
+        std::string node[2], event[2];
+        if (!next()) return false;
+        for (int side = 0; side < 2; ++side) {
+            if (!identifier(node[side]) || cur().kind != TokenKind::Period || !next() ||
+                !identifier(event[side]))
+                return false;
+            if (side == 0 && (!cur().is("TO") || !next())) return false;
+        }
+        for (int side = 0; side < 2; ++side) {
+            const auto t = f_.def_types.find(node[side]);
+            const std::string type = t != f_.def_types.end() ? t->second : std::string();
+            bool drop = is_dropped(node[side]);
+            // A Script's (and a shader's) events are its own declarations, not the table's.
+            const bool declares =
+                type == "Script" || type.ends_with("Shader") || type == "ShaderProgram";
+            if (!drop && !type.empty() && !declares && !f_.protos.count(type)) {
+                const x3d::NodeInfo* info = x3d::find_node(type);
+                drop = info && !x3d::find_event(*info, event[side], true);
+            }
+            if (drop) {
+                count("ROUTE " + (type.empty() ? node[side] : type) + "." + event[side]);
+                cut(begin);
+                return true;
+            }
+        }
+        return true;
+    }
+
+    std::string_view text_;
+    ReadContext ctx_{"vrml97", {}, nullptr, nullptr};
+    Tokenizer tok_;
+    Vrml97Filter& f_;
+    std::vector<Edit> edits_;
+    std::map<std::string, std::size_t> counted_;
+    std::set<std::string> dropped_defs_;
+    std::size_t renamed_ = 0;
+    int dropping_ = 0;  // inside something dropped: no edits, no counts, DEFs noted as dropped
+    int depth_ = 0;
+};
+
+}  // namespace
+
+std::string Vrml97Filter::summary() const {
+    std::size_t total = 0;
+    for (const auto& [what, n] : dropped) total += n;
+    if (!total) return {};
+    std::vector<std::pair<std::string, std::size_t>> list(dropped.begin(), dropped.end());
+    std::stable_sort(list.begin(), list.end(),
+                     [](const auto& a, const auto& b) { return a.second > b.second; });
+    std::string names;
+    constexpr std::size_t kNamed = 24;
+    for (std::size_t i = 0; i < list.size() && i < kNamed; ++i)
+        names += (i ? ", " : "") + list[i].first + " (" + std::to_string(list[i].second) + ")";
+    if (list.size() > kNamed) names += ", and " + std::to_string(list.size() - kNamed) + " more";
+    return std::to_string(total) +
+           " X3D node(s), field(s) and ROUTE(s) have no VRML97 form; dropped: " + names;
+}
+
+void note_protos(std::string_view text, Vrml97Filter& filter) {
+    if (text.find("PROTO") == std::string_view::npos) return;
+    try {
+        const ReadContext ctx{"protos", {}, nullptr, nullptr};
+        Tokenizer tok(text, ctx);
+        bool after = false;
+        while (tok.advance() && tok.current().kind != TokenKind::End) {
+            const Token& t = tok.current();
+            if (after && t.kind == TokenKind::Identifier) filter.protos.insert(t.text);
+            after = t.is("PROTO") || t.is("EXTERNPROTO");
+        }
+    } catch (const std::exception&) {
+    }
+}
+
+std::string vrml97_filter(std::string_view text, Vrml97Filter& filter) {
+    try {
+        ToVrml97 pass(text, filter);
+        if (!pass.statements()) return std::string(text);
+        pass.commit();  // counts only what a successful pass drops
+        return pass.result();
+    } catch (const std::exception&) {
+        return std::string(text);
+    }
+}
+
+std::string vrml97_filter_fields(std::string_view type, std::string_view fields,
+                                 Vrml97Filter& filter) {
+    try {
+        ToVrml97 pass(fields, filter);
+        if (!pass.fields(type)) return std::string(fields);
+        pass.commit();
+        return pass.result();
+    } catch (const std::exception&) {
+        return std::string(fields);
     }
 }
 

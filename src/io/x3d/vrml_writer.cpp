@@ -224,9 +224,7 @@ public:
         for (const std::uint32_t r : roots) MESHPOST_TRY(node(r, 0));
         for (const std::uint32_t s : loose_shapes_) shape(s, 0);
         footer();
-        if (vrml97_metadata_dropped_)
-            loss(std::to_string(vrml97_metadata_dropped_) +
-                 " X3D metadata field(s) and Metadata node(s) have no VRML97 form; dropped");
+        if (const std::string dropped = vrml97_.summary(); !dropped.empty()) loss(dropped);
         return Ok{};
     }
 
@@ -626,6 +624,8 @@ private:
                 ++material_refs_[static_cast<std::size_t>(s.material)];
         // Names that kept text DEFs: the writer's own DEFs must not repeat them.
         for (const Node& n : scene_.nodes) {
+            if (!x3d_ && n.verbatim && is_classic_verbatim(n.verbatim->syntax))
+                note_protos(n.verbatim->text, vrml97_);
             if (n.verbatim) note_kept_defs(n.verbatim->text, used_names_);
             if (n.extra_fields) note_kept_defs(n.extra_fields->text, used_names_);
         }
@@ -718,11 +718,12 @@ private:
                                    : v.syntax != (x3d_ ? Format::X3dv : Format::Vrml)
                                        ? convert_interface_keywords(v.text, x3d_)
                                        : v.text;
-                if (!x3d_ && kind.starts_with("Metadata")) {
-                    ++vrml97_metadata_dropped_;
-                    return Ok{};
+                if (!x3d_) {
+                    // X3D nodes and fields VRML97 readers stop at (Metadata, X3D 3/4
+                    // nodes, Viewpoint.centerOfRotation, ...): one loss names them.
+                    text = vrml97_filter(text, vrml97_);
+                    if (text.find_first_not_of(" \t\r\n") == std::string::npos) return Ok{};
                 }
-                if (!x3d_) text = strip_metadata_fields(text, vrml97_metadata_dropped_);
                 note_kept_defs(text, defined_in_output_);
                 bool changed = false;
                 if (kind == "Background" || kind == "TextureBackground") {
@@ -798,10 +799,8 @@ private:
             }
             group(f).push_back(c);
         }
-        if (dropped)
-            loss(std::string(type_name(n)) + (n.name.empty() ? "" : " " + n.name) + " field " +
-                 dropped_field + " (" + std::to_string(dropped) +
-                 " node(s) in it or other H-Anim fields) has no VRML97 form; dropped");
+        // Counted in the one VRML97 loss: nodes of H-Anim fields other than the skeleton.
+        if (dropped) vrml97_.dropped[std::string(type_name(n)) + "." + dropped_field] += dropped;
         node_open_[index] = true;
         for (const auto& [f, members] : groups) {
             if (!xml_) {
@@ -832,52 +831,6 @@ private:
         return Ok{};
     }
 
-    // Classic text without its `metadata <node>` fields (X3D only; VRML97 readers stop at
-    // them). `count` grows by the number removed. Text that does not tokenize is kept.
-    static std::string strip_metadata_fields(const std::string& text, std::size_t& count) {
-        if (text.find("metadata") == std::string::npos) return text;
-        const ReadContext ctx{"metadata", {}, nullptr, nullptr};
-        Tokenizer tok(text, ctx);
-        std::vector<std::pair<std::size_t, std::size_t>> cut;  // [begin, end) byte ranges
-        if (!tok.advance()) return text;
-        while (tok.current().kind != TokenKind::End) {
-            if (!tok.current().is("metadata")) {
-                if (!tok.advance()) return text;
-                continue;
-            }
-            const std::size_t begin = tok.current().offset;
-            if (!tok.advance()) return text;
-            if (tok.current().is("NULL")) {
-                if (!tok.advance()) return text;
-            } else if (tok.current().is("USE")) {
-                if (!tok.advance() || !tok.advance()) return text;
-            } else {
-                if (tok.current().is("DEF") && (!tok.advance() || !tok.advance())) return text;
-                if (tok.current().kind != TokenKind::Identifier || !tok.advance() ||
-                    tok.current().kind != TokenKind::LBrace)
-                    return text;  // not a node: a field of that name in a PROTO interface...
-                int depth = 0;
-                do {
-                    if (tok.current().kind == TokenKind::LBrace) ++depth;
-                    if (tok.current().kind == TokenKind::RBrace) --depth;
-                    if (tok.current().kind == TokenKind::End) return text;
-                    if (!tok.advance()) return text;
-                } while (depth > 0);
-            }
-            cut.emplace_back(begin, tok.previous_end());
-        }
-        if (cut.empty()) return text;
-        std::string out;
-        std::size_t at = 0;
-        for (const auto& [b, e] : cut) {
-            out.append(text, at, b - at);
-            at = e;
-        }
-        out.append(text, at, std::string::npos);
-        count += cut.size();
-        return out;
-    }
-
     // The containerField of a kept XML element other than children ("" if none).
     static std::string xml_container(const Node& c) {
         if (!c.verbatim || c.verbatim->syntax != Format::X3d) return {};
@@ -897,9 +850,11 @@ private:
             const Verbatim& x = *n.extra_fields;
             const bool own_type = type == type_name(n);
             if (!xml_ && is_classic_verbatim(x.syntax) && own_type) {
-                note_kept_defs(x.text, defined_in_output_);
+                const std::string text =
+                    x3d_ ? x.text : vrml97_filter_fields(type, x.text, vrml97_);
+                note_kept_defs(text, defined_in_output_);
                 indent(depth + 1);
-                put(x.text);
+                put(text);
                 put("\n");
             } else if (xml_ && x.syntax == Format::X3d && own_type) {
                 note_kept_defs(x.text, defined_in_output_);
@@ -907,7 +862,7 @@ private:
                 put(x.text);
             } else if (const auto moved = convert_extra_fields(n, type); moved && own_type) {
                 if (!xml_) indent(depth + 1);
-                put(*moved);
+                put(x3d_ ? *moved : vrml97_filter_fields(type, *moved, vrml97_));
                 if (!xml_) put("\n");
             } else {
                 loss(std::string(type_name(n)) + (n.name.empty() ? "" : " " + n.name) +
@@ -1174,6 +1129,27 @@ private:
         close_node("Coordinate", depth, false);
     }
 
+    // The DEF name the input gave a Normal, Color or TextureCoordinate node (ROUTEs from
+    // interpolators name it): DEF'd where it is first written, USE'd by a later shape with
+    // the same values. True if it was written as a USE; else `def` is the name to DEF ("").
+    bool channel_use(const Shape& s, const char* field, const char* type,
+                     const std::vector<float>& values, std::uint32_t depth, std::string& def) {
+        def.clear();
+        const std::string name = vrml_name(channel_def(s.extras_json, field));
+        if (name.empty()) return false;
+        const auto it = channel_by_name_.find(name);
+        if (it != channel_by_name_.end()) {
+            if (*it->second != values) return false;
+            use_node(type, name, depth, field);
+            return true;
+        }
+        if (used_names_.count(name)) return false;
+        channel_by_name_[name] = &values;
+        used_names_.insert(name);
+        def = name;
+        return false;
+    }
+
     void geometry(const Shape& s, std::uint32_t depth) {
         const Mesh& mesh = s.mesh;
         if (s.mode == PrimitiveMode::Points) {
@@ -1250,8 +1226,9 @@ private:
             index_fields(color, "colorIndex", "colorPerVertex");
             index_fields(texcoord, "texCoordIndex", nullptr);
         }
-        if (normal) {
-            open_node("Normal", {}, depth + 1, "normal");
+        std::string def;
+        if (normal && !channel_use(s, "normal", "Normal", normal->values, depth + 1, def)) {
+            open_node("Normal", def, depth + 1, "normal");
             mf_values("vector", depth + 2, normal->values, 3);
             close_node("Normal", depth + 1, false);
         }
@@ -1259,12 +1236,16 @@ private:
             const bool rgba = color->components == 4 && x3d_;
             if (color->components == 4 && !x3d_)
                 loss("colour alpha of shape " + s.name + " is not written in VRML97");
-            open_node(rgba ? "ColorRGBA" : "Color", {}, depth + 1, "color");
-            mf_values("color", depth + 2, color->values, color->components, rgba ? 4 : 3);
-            close_node(rgba ? "ColorRGBA" : "Color", depth + 1, false);
+            const char* type = rgba ? "ColorRGBA" : "Color";
+            if (!channel_use(s, "color", type, color->values, depth + 1, def)) {
+                open_node(type, def, depth + 1, "color");
+                mf_values("color", depth + 2, color->values, color->components, rgba ? 4 : 3);
+                close_node(type, depth + 1, false);
+            }
         }
-        if (texcoord) {
-            open_node("TextureCoordinate", {}, depth + 1, "texCoord");
+        if (texcoord &&
+            !channel_use(s, "texCoord", "TextureCoordinate", texcoord->values, depth + 1, def)) {
+            open_node("TextureCoordinate", def, depth + 1, "texCoord");
             mf_values("point", depth + 2, texcoord->values, 2);
             close_node("TextureCoordinate", depth + 1, false);
         }
@@ -1285,9 +1266,10 @@ private:
     std::set<std::string> used_names_;
     std::string pending_container_;            // see put_pending_container
     std::set<std::string> defined_in_output_;  // DEF names of kept text written so far
-    std::size_t vrml97_metadata_dropped_ = 0;  // see strip_metadata_fields
+    Vrml97Filter vrml97_;  // what VRML97 output drops of kept text (vrml97_filter)
     std::map<std::string, std::size_t> material_by_name_;
     std::map<std::string, const std::vector<Vec3f>*> coord_by_name_;
+    std::map<std::string, const std::vector<float>*> channel_by_name_;  // see channel_use
 };
 
 }  // namespace

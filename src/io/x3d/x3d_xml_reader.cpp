@@ -18,6 +18,7 @@
 #include "core/math.h"
 #include "io/formats.h"
 #include "io/x3d/ifs_builder.h"
+#include "io/x3d/scene_builder.h"
 #include "io/x3d/vrml_tokenizer.h"
 
 namespace meshpost::detail {
@@ -46,15 +47,9 @@ struct Parsed {
     std::string name;
 };
 
-struct Vectors {
-    std::string type, name;
-    std::uint8_t components = 3;
-    std::vector<float> values;
-};
-
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == ','; }
 
-class XmlReader {
+class XmlReader : private SceneBuilder {
 public:
     XmlReader(std::span<const std::uint8_t> bytes, const ReadContext& ctx)
         : buffer_(bytes.begin(), bytes.end()),
@@ -127,10 +122,7 @@ public:
         if (scenes == 0)
             return make_error(ErrorCode::Parse, "no <Scene> element in <X3D>", where(x3d));
         MESHPOST_TRY(children(scene_el, scene_.roots, 1));
-        for (const auto& [type, e] : notes_)
-            ctx_.report(e.kind, std::to_string(e.count) + "x " + type + " " + e.what, e.where);
-        for (const auto& [type, u] : unrefined_)
-            ctx_.report(Diagnostic::Kind::Warning, unrefined_message(type, u), u.where);
+        report_notes(ctx_);
         return std::move(scene_);
     }
 
@@ -728,21 +720,12 @@ private:
                  where(n));
             return p;
         }
-        Geometry& g = geometries_[geom->index];
-        Shape s;
-        s.name = def;
-        s.material = material_index;
-        s.solid = g.solid;
-        s.crease_angle = g.crease_angle;
-        s.source_node = g.type;
-        s.coord_name = g.coord_name;
         const bool shared = geometry_is_use || !geom->name.empty();
         if (geometry_is_use)
             ctx_.report(Diagnostic::Kind::Note,
                         "geometry USE='" + geom->name + "' is copied into a separate shape",
                         where(n));
-        s.mesh = shared ? g.mesh : std::move(g.mesh);
-        scene_.shapes.push_back(std::move(s));
+        scene_.shapes.push_back(shape_of(geom->index, shared, def, material_index));
         return Parsed{Kind::ShapeNode, static_cast<std::uint32_t>(scene_.shapes.size() - 1),
                       "Shape", def};
     }
@@ -765,29 +748,8 @@ private:
                 ctx_.report(Diagnostic::Kind::Loss,
                             "Appearance " + std::string(t) + " is not carried", where(c));
         }
-        std::int32_t scene_material = -1;
-        if (material_node >= 0 && texture < 0 && !transform) {
-            auto& cached = material_scene_index_[static_cast<std::size_t>(material_node)];
-            if (cached < 0) {
-                scene_.materials.push_back(
-                    material_nodes_[static_cast<std::size_t>(material_node)]);
-                cached = static_cast<std::int32_t>(scene_.materials.size() - 1);
-            }
-            scene_material = cached;
-        } else if (material_node >= 0 || texture >= 0 || transform) {
-            Material m = material_node >= 0
-                             ? material_nodes_[static_cast<std::size_t>(material_node)]
-                             : Material{};
-            m.base_color_texture = texture;
-            m.texture_transform = transform;
-            scene_.materials.push_back(std::move(m));
-            scene_material = static_cast<std::int32_t>(scene_.materials.size() - 1);
-        }
-        appearances_.push_back(scene_material);
-        return Parsed{Kind::Appearance,
-                      static_cast<std::uint32_t>(appearances_.size() - 1),
-                      "Appearance",
-                      {}};
+        return Parsed{
+            Kind::Appearance, add_appearance(material_node, texture, transform), "Appearance", {}};
     }
 
     [[gnu::noinline]] Result<Parsed> material(pugi::xml_node n, const std::string& def) {
@@ -878,16 +840,8 @@ private:
                 unknown_attribute(a, "TextureTransform");
             }
         }
-        const double c = std::cos(rotation), s = std::sin(rotation);
-        const double l00 = scale[0] * c, l01 = -scale[0] * s, l10 = scale[1] * s,
-                     l11 = scale[1] * c;
-        const double px = center[0] + translation[0], py = center[1] + translation[1];
-        const double tx = -center[0] + l00 * px + l01 * py;
-        const double ty = -center[1] + l10 * px + l11 * py;
-        texture_transforms_.push_back(
-            {float(l00), float(l10), 0, float(l01), float(l11), 0, float(tx), float(ty), 1});
         return Parsed{Kind::TextureTransform,
-                      static_cast<std::uint32_t>(texture_transforms_.size() - 1),
+                      add_texture_transform(center, rotation, scale, translation),
                       "TextureTransform",
                       {}};
     }
@@ -917,14 +871,6 @@ private:
                                                                      : Kind::Coordinate;
         return Parsed{kind, static_cast<std::uint32_t>(vectors_.size() - 1), type, def};
     }
-
-    struct Geometry {
-        bool ok = false;
-        std::string type, why, coord_name;
-        Mesh mesh;
-        bool solid = true;
-        std::optional<float> crease_angle;
-    };
 
     [[gnu::noinline]] Result<Parsed> geometry(pugi::xml_node n, const std::string& type,
                                               std::uint32_t depth) {
@@ -1016,44 +962,16 @@ private:
             }
             return where(it->second);
         };
-        if (!in.has_coord) {
-            g.why = "whose " + type + " has no coord";
-        } else {
-            auto mesh = build_ifs_mesh(in, ctx_);
-            if (!mesh) {
-                Error e = std::move(mesh).error();
-                if (e.where.line == 0) e.where = in.where;
-                return e;
-            }
-            g.ok = true;
-            g.mesh = std::move(mesh).value();
-            g.coord_name = in.coord_name;
-        }
-        geometries_.push_back(std::move(g));
-        return Parsed{Kind::Geometry, static_cast<std::uint32_t>(geometries_.size() - 1), type, {}};
+        MESHPOST_ASSIGN_OR_RETURN(const std::uint32_t added, add_geometry(std::move(g), in, ctx_));
+        return Parsed{Kind::Geometry, added, type, {}};
     }
 
     std::vector<char> buffer_;
     const ReadContext& ctx_;
     Limits limits_;
     pugi::xml_document doc_;
-    Scene scene_;
     std::unordered_map<std::string, Parsed> defs_;  // lookup only, never iterated
     std::unordered_set<std::string> open_defs_;
-    std::vector<std::int32_t> appearances_;
-    std::vector<Material> material_nodes_;
-    std::vector<std::int32_t> material_scene_index_;
-    std::vector<std::array<float, 9>> texture_transforms_;
-    std::vector<Vectors> vectors_;
-    std::vector<Geometry> geometries_;
-    struct NoteEntry {
-        Diagnostic::Kind kind = Diagnostic::Kind::Note;
-        std::string what;
-        SourceLocation where;
-        std::size_t count = 0;
-    };
-    std::map<std::string, NoteEntry> notes_;              // ordered: deterministic reports
-    std::map<std::string, UnrefinedGeometry> unrefined_;  // see count_unrefined
 };
 
 }  // namespace

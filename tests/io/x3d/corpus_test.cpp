@@ -59,11 +59,6 @@ const std::vector<KnownWarning> kKnownWarnings = {
     {"externproto3.wrl", "Cannot load external prototype",
      "the input's own EXTERNPROTO URLs are unresolvable by design (an xj3d parser test); "
      "tovrmlx3d rejects the input's header, so it only meets them in the output"},
-    {"NormalInterpolatorExample.x3d", "AnimatedNormalNode",
-     "not done: the DEF name of an interpreted Normal node is not written, so the ROUTE "
-     "from the NormalInterpolator loses its target"},
-    {"NormalInterpolatorExample.x3d", "Cannot save VRML route",
-     "the same lost ROUTE target, as tovrmlx3d says it again when it writes"},
 };
 
 bool known_warning(const std::string& rel, const std::string& warning) {

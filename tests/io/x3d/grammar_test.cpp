@@ -448,7 +448,9 @@ TEST(X3dDefUse, Vrml97OutputDropsX3dMetadataWithOneLoss) {
     std::size_t losses = 0;
     for (const Diagnostic& x : d)
         losses += x.kind == Diagnostic::Kind::Loss &&
-                  x.message.find("3 X3D metadata") != std::string::npos;
+                  x.message.find("3 X3D node(s)") != std::string::npos &&
+                  x.message.find("Viewpoint.metadata (1)") != std::string::npos &&
+                  x.message.find("MetadataString (1)") != std::string::npos;
     EXPECT_EQ(losses, 1u);
     // X3D outputs keep them.
     const auto x3d = encode(r->scene, Format::X3dv);

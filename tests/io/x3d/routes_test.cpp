@@ -43,4 +43,22 @@ TEST(X3dRoutes, InterpolatorRoutedToARefinedCoordinateIsWarned) {
     EXPECT_EQ(detail::warn_routes_into_changed_coordinates(x->scene, {true}, dx), 1u);
 }
 
+TEST(X3dRoutes, InterpolatorRoutedToARefinedNormalIsWarned) {
+    // x3d-resources NormalInterpolatorExample.x3d: the Normal is DEF'd in the face set.
+    const auto r = read_text(
+        "<X3D profile='Immersive' version='3.3'><Scene><Shape><IndexedFaceSet coordIndex='0 1 2 "
+        "-1'><Coordinate point='0 0 0 1 0 0 0 1 0'/><Normal DEF='N' vector='0 0 1 0 0 1 0 0 1'/>"
+        "</IndexedFaceSet></Shape><NormalInterpolator DEF='NI' key='0 1' keyValue='0 0 1 0 0 1 "
+        "0 0 1 0 1 0 0 1 0 0 1 0'/><ROUTE fromNode='NI' fromField='value_changed' toNode='N' "
+        "toField='set_vector'/></Scene></X3D>",
+        "normal.x3d");
+    ASSERT_TRUE(r) << r.error().to_string();
+    Diagnostics d;
+    EXPECT_EQ(detail::warn_routes_into_changed_coordinates(r->scene, {true}, d), 1u);
+    ASSERT_EQ(d.size(), 1u);
+    EXPECT_NE(d[0].message.find("vectors of a refined Normal"), std::string::npos);
+    Diagnostics none;
+    EXPECT_EQ(detail::warn_routes_into_changed_coordinates(r->scene, {false}, none), 0u);
+}
+
 }  // namespace

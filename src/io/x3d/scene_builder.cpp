@@ -1,0 +1,92 @@
+// SPDX-License-Identifier: Apache-2.0
+// The scene-building steps both X3D readers share (see scene_builder.h).
+#include "io/x3d/scene_builder.h"
+
+#include <cmath>
+#include <utility>
+
+namespace meshpost::detail {
+
+std::uint32_t SceneBuilder::add_appearance(std::int32_t material_node, std::int32_t texture,
+                                           const std::optional<std::array<float, 9>>& transform) {
+    std::int32_t scene_material = -1;
+    if (material_node >= 0 && texture < 0 && !transform) {
+        auto& cached = material_scene_index_[static_cast<std::size_t>(material_node)];
+        if (cached < 0) {
+            scene_.materials.push_back(material_nodes_[static_cast<std::size_t>(material_node)]);
+            cached = static_cast<std::int32_t>(scene_.materials.size() - 1);
+        }
+        scene_material = cached;
+    } else if (material_node >= 0 || texture >= 0 || transform) {
+        Material m = material_node >= 0 ? material_nodes_[static_cast<std::size_t>(material_node)]
+                                        : Material{};
+        m.base_color_texture = texture;
+        m.texture_transform = transform;
+        scene_.materials.push_back(std::move(m));
+        scene_material = static_cast<std::int32_t>(scene_.materials.size() - 1);
+    }
+    appearances_.push_back(scene_material);
+    return static_cast<std::uint32_t>(appearances_.size() - 1);
+}
+
+std::uint32_t SceneBuilder::add_texture_transform(const std::array<double, 2>& center,
+                                                  double rotation,
+                                                  const std::array<double, 2>& scale,
+                                                  const std::array<double, 2>& translation) {
+    const double c = std::cos(rotation), s = std::sin(rotation);
+    // L = S * R
+    const double l00 = scale[0] * c, l01 = -scale[0] * s, l10 = scale[1] * s, l11 = scale[1] * c;
+    // translation part: -C + L * (C + T)
+    const double px = center[0] + translation[0], py = center[1] + translation[1];
+    const double tx = -center[0] + l00 * px + l01 * py;
+    const double ty = -center[1] + l10 * px + l11 * py;
+    texture_transforms_.push_back(
+        {float(l00), float(l10), 0, float(l01), float(l11), 0, float(tx), float(ty), 1});
+    return static_cast<std::uint32_t>(texture_transforms_.size() - 1);
+}
+
+Result<std::uint32_t> SceneBuilder::add_geometry(Geometry g, const IfsInput& in,
+                                                 const ReadContext& ctx) {
+    if (!in.has_coord) {
+        g.ok = false;
+        g.why = "whose " + g.type + " has no coord";
+    } else {
+        auto mesh = build_ifs_mesh(in, ctx);
+        if (!mesh) {
+            Error e = std::move(mesh).error();
+            if (e.where.file.empty() && e.where.line == 0) e.where = in.where;
+            if (e.where.file.empty()) e.where.file = ctx.name;
+            return e;
+        }
+        g.ok = true;
+        g.mesh = std::move(mesh).value();
+        g.coord_name = in.coord_name;
+        g.channel_defs = channel_defs_json(in);
+    }
+    geometries_.push_back(std::move(g));
+    return static_cast<std::uint32_t>(geometries_.size() - 1);
+}
+
+Shape SceneBuilder::shape_of(std::uint32_t index, bool shared, const std::string& name,
+                             std::int32_t material) {
+    Geometry& g = geometries_[index];
+    Shape s;
+    s.name = name;
+    s.material = material;
+    s.solid = g.solid;
+    s.crease_angle = g.crease_angle;
+    s.source_node = g.type;
+    s.coord_name = g.coord_name;
+    s.extras_json = g.channel_defs;
+    s.mesh = shared ? g.mesh : std::move(g.mesh);
+    return s;
+}
+
+void SceneBuilder::report_notes(const ReadContext& ctx) const {
+    for (const auto& [type, e] : notes_)
+        ctx.report(e.kind, std::to_string(e.count) + "x " + type + " " + e.what, e.where);
+    for (const auto& [type, u] : unrefined_)
+        ctx.report(Diagnostic::Kind::Warning, unrefined_message(type, u), u.where);
+}
+
+}  // namespace meshpost::detail

@@ -1,0 +1,79 @@
+// SPDX-License-Identifier: Apache-2.0
+// What the classic parser (vrml_parser.cpp) and the XML reader (x3d_xml_reader.cpp) build
+// alike from the nodes they interpret: the Scene, the tables of Appearance, Material,
+// TextureTransform, Coordinate/Normal/Color/TextureCoordinate and geometry nodes (indexed
+// by DEF/USE), and the Shapes made of them. Each reader derives from SceneBuilder and only
+// turns its own syntax into these calls.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "io/formats.h"
+#include "io/x3d/ifs_builder.h"
+#include "meshpost/scene.h"
+
+namespace meshpost::detail {
+
+/// A Coordinate, Normal, Color(RGBA) or TextureCoordinate node's values.
+struct Vectors {
+    std::string type, name;
+    std::uint8_t components = 3;
+    std::vector<float> values;
+};
+
+/// A geometry node: its mesh, or why it has none (`ok` false).
+struct Geometry {
+    bool ok = false;
+    std::string type;
+    std::string why;  ///< when !ok
+    Mesh mesh;
+    bool solid = true;
+    std::optional<float> crease_angle;
+    std::string coord_name;
+    std::string channel_defs;  ///< channel_defs_json
+};
+
+class SceneBuilder {
+protected:
+    /// The scene material of an Appearance with these parts (-1 each: none): a Material
+    /// alone is shared by every Appearance that USEs it; with a texture or transform the
+    /// Appearance gets its own. Appends it to appearances_ and returns that index.
+    std::uint32_t add_appearance(std::int32_t material_node, std::int32_t texture,
+                                 const std::optional<std::array<float, 9>>& transform);
+    /// A TextureTransform (VRML97 6.53, X3D 18.4.10) as its 3x3 column-major matrix
+    /// -C * S * R * C * T; returns its index in texture_transforms_.
+    std::uint32_t add_texture_transform(const std::array<double, 2>& center, double rotation,
+                                        const std::array<double, 2>& scale,
+                                        const std::array<double, 2>& translation);
+    /// Builds the mesh of a face set into `g` (or says why not: no coord) and appends it;
+    /// the mesh's error, located at the node when it names no place, otherwise.
+    Result<std::uint32_t> add_geometry(Geometry g, const IfsInput& in, const ReadContext& ctx);
+    /// The Shape of geometry `index` (copied when `shared`, a DEF'd or USE'd geometry).
+    Shape shape_of(std::uint32_t index, bool shared, const std::string& name,
+                   std::int32_t material);
+    /// The notes per node type and the unrefined-geometry warnings, in type order.
+    struct NodeNote {
+        Diagnostic::Kind kind = Diagnostic::Kind::Note;
+        std::string what;
+        SourceLocation where;
+        std::size_t count = 0;
+    };
+    void report_notes(const ReadContext& ctx) const;
+
+    Scene scene_;
+    std::vector<std::int32_t> appearances_;
+    std::vector<Material> material_nodes_;
+    std::vector<std::int32_t> material_scene_index_;
+    std::vector<std::array<float, 9>> texture_transforms_;
+    std::vector<Vectors> vectors_;
+    std::vector<Geometry> geometries_;
+    std::map<std::string, NodeNote> notes_;               // ordered: deterministic reports
+    std::map<std::string, UnrefinedGeometry> unrefined_;  // geometry in kept text, per type
+};
+
+}  // namespace meshpost::detail
