@@ -7,6 +7,71 @@
 
 namespace meshpost::detail {
 
+Vectors::Vectors(std::string node_type, std::string def)
+    : type(std::move(node_type)),
+      name(std::move(def)),
+      components(type == "ColorRGBA"           ? 4
+                 : type == "TextureCoordinate" ? 2
+                                               : 3) {}
+
+const char* Vectors::field() const {
+    return type == "Normal"                           ? "vector"
+           : (type == "Color" || type == "ColorRGBA") ? "color"
+                                                      : "point";
+}
+
+std::uint32_t SceneBuilder::add_node(Node node) {
+    scene_.nodes.push_back(std::move(node));
+    return static_cast<std::uint32_t>(scene_.nodes.size() - 1);
+}
+
+bool SceneBuilder::add_child(const Parsed& p, std::vector<std::uint32_t>& into) {
+    switch (p.kind) {
+        case DefKind::Null:
+            return true;
+        case DefKind::SceneNode:
+        case DefKind::Verbatim:
+            into.push_back(p.index);
+            return true;
+        case DefKind::ShapeNode: {
+            Node node;
+            node.kind = NodeKind::Shape;
+            node.name = p.name;
+            node.shapes.push_back(p.index);
+            into.push_back(add_node(std::move(node)));
+            return true;
+        }
+        default:
+            return false;
+    }
+}
+
+Result<Parsed> SceneBuilder::resolve_use(const std::string& name, const SourceLocation& at,
+                                         bool xml) const {
+    const std::string use = xml ? "USE='" + name + "'" : "USE " + name;
+    if (open_defs_.count(name))
+        return make_error(ErrorCode::Parse,
+                          use + " inside the node " + (xml ? "DEF='" + name + "'" : "DEF " + name) +
+                              " makes a DEF/USE cycle",
+                          at);
+    const auto it = defs_.find(name);
+    if (it == defs_.end())
+        return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'", at);
+    return it->second;
+}
+
+void SceneBuilder::attach_channel(IfsInput& in, const Parsed& p) const {
+    IfsChannel& ch = p.kind == DefKind::Normal  ? in.normal
+                     : p.kind == DefKind::Color ? in.color
+                                                : in.texcoord;
+    const Vectors& v = vectors_[p.index];
+    ch.present = true;
+    ch.node_type = v.type;
+    ch.node_name = v.name;
+    ch.components = v.components;
+    ch.values = v.values;
+}
+
 std::uint32_t SceneBuilder::add_appearance(std::int32_t material_node, std::int32_t texture,
                                            const std::optional<std::array<float, 9>>& transform) {
     std::int32_t scene_material = -1;

@@ -11,6 +11,8 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "io/formats.h"
@@ -19,11 +21,41 @@
 
 namespace meshpost::detail {
 
+/// What a parsed node is, and where its index points.
+enum class DefKind : std::uint8_t {
+    Null,
+    SceneNode,   // a grouping node: index into Scene::nodes
+    ShapeNode,   // index into Scene::shapes
+    Verbatim,    // passthrough node (its type in Parsed::type)
+    Appearance,  // index into appearances_ (a Scene::materials index or -1)
+    Material,    // index into material_nodes_
+    Texture,     // index into Scene::textures
+    TextureTransform,
+    Coordinate,
+    Normal,
+    Color,
+    TexCoord,
+    Geometry,
+};
+
+/// A node either reader parsed (DEF names map to these).
+struct Parsed {
+    DefKind kind = DefKind::Null;
+    std::uint32_t index = 0;
+    std::string type;
+    std::string name;
+};
+
 /// A Coordinate, Normal, Color(RGBA) or TextureCoordinate node's values.
 struct Vectors {
     std::string type, name;
     std::uint8_t components = 3;
     std::vector<float> values;
+
+    /// An empty node of that type and DEF name, with its components (4 for ColorRGBA,
+    /// 2 for TextureCoordinate, else 3) and the name of its value field.
+    Vectors(std::string node_type, std::string def);
+    const char* field() const;
 };
 
 /// A geometry node: its mesh, or why it has none (`ok` false).
@@ -56,6 +88,15 @@ protected:
     /// The Shape of geometry `index` (copied when `shared`, a DEF'd or USE'd geometry).
     Shape shape_of(std::uint32_t index, bool shared, const std::string& name,
                    std::int32_t material);
+    std::uint32_t add_node(Node node);
+    /// Appends a parsed child node to `into` (a Shape gets a Node of its own); false if
+    /// `p` is no child node (the caller reports it, where it is).
+    bool add_child(const Parsed& p, std::vector<std::uint32_t>& into);
+    /// The node a USE names: an error at `at` for a name not defined yet, or one whose
+    /// DEF is still open (a cycle). `xml` spells the messages USE='name'.
+    Result<Parsed> resolve_use(const std::string& name, const SourceLocation& at, bool xml) const;
+    /// Sets a face set's normal, color or texCoord channel from the Vectors node `p`.
+    void attach_channel(IfsInput& in, const Parsed& p) const;
     /// The notes per node type and the unrefined-geometry warnings, in type order.
     struct NodeNote {
         Diagnostic::Kind kind = Diagnostic::Kind::Note;
@@ -66,6 +107,8 @@ protected:
     void report_notes(const ReadContext& ctx) const;
 
     Scene scene_;
+    std::unordered_map<std::string, Parsed> defs_;  // lookup only, never iterated
+    std::unordered_set<std::string> open_defs_;     // DEFs whose node is being read
     std::vector<std::int32_t> appearances_;
     std::vector<Material> material_nodes_;
     std::vector<std::int32_t> material_scene_index_;

@@ -22,29 +22,6 @@
 namespace meshpost::detail {
 namespace {
 
-enum class DefKind : std::uint8_t {
-    Null,
-    SceneNode,   // a grouping node: index into Scene::nodes
-    ShapeNode,   // index into Scene::shapes
-    Verbatim,    // passthrough node (its type in Parsed::type)
-    Appearance,  // index into appearances_ (a Scene::materials index or -1)
-    Material,    // index into material_nodes_
-    Texture,     // index into Scene::textures
-    TextureTransform,
-    Coordinate,
-    Normal,
-    Color,
-    TexCoord,
-    Geometry,
-};
-
-struct Parsed {
-    DefKind kind = DefKind::Null;
-    std::uint32_t index = 0;
-    std::string type;
-    std::string name;
-};
-
 struct FieldStart {
     std::size_t offset;
     std::uint32_t line, column;
@@ -596,31 +573,10 @@ private:
 
     [[gnu::noinline]] Status add_child(const Parsed& p, std::vector<std::uint32_t>& into,
                                        const Token& at) {
-        switch (p.kind) {
-            case DefKind::Null:
-                return Ok{};
-            case DefKind::SceneNode:
-            case DefKind::Verbatim:
-                into.push_back(p.index);
-                return Ok{};
-            case DefKind::ShapeNode: {
-                Node node;
-                node.kind = NodeKind::Shape;
-                node.name = p.name;
-                node.shapes.push_back(p.index);
-                into.push_back(add_node(std::move(node)));
-                return Ok{};
-            }
-            default:
-                ctx_.report(Diagnostic::Kind::Loss, p.type + " is not a child node; dropped",
-                            where(at));
-                return Ok{};
-        }
-    }
-
-    std::uint32_t add_node(Node node) {
-        scene_.nodes.push_back(std::move(node));
-        return static_cast<std::uint32_t>(scene_.nodes.size() - 1);
+        if (!SceneBuilder::add_child(p, into))
+            ctx_.report(Diagnostic::Kind::Loss, p.type + " is not a child node; dropped",
+                        where(at));
+        return Ok{};
     }
 
     [[gnu::noinline]] std::uint32_t add_verbatim(const std::string& type, const std::string& name,
@@ -763,16 +719,7 @@ private:
         MESHPOST_TRY(tok_.advance());
         const Token name_token = cur();
         MESHPOST_ASSIGN_OR_RETURN(const std::string name, expect_identifier("a name after USE"));
-        if (open_defs_.count(name))
-            return make_error(
-                ErrorCode::Parse,
-                "USE " + name + " inside the node DEF " + name + " makes a DEF/USE cycle",
-                where(name_token));
-        const auto it = defs_.find(name);
-        if (it == defs_.end())
-            return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'",
-                              where(name_token));
-        Parsed p = it->second;
+        MESHPOST_ASSIGN_OR_RETURN(Parsed p, resolve_use(name, where(name_token), false));
         if (p.kind == DefKind::Verbatim && as_child) {
             p.index = add_verbatim(p.type.empty() ? "USE" : p.type, "", captured(cap));
             // The DEF'd node's own text rides along: the writer puts it in place of this
@@ -1357,13 +1304,8 @@ private:
             // The Shape will be refined (or the read fails): its text is not needed.
             tok_.cancel_capture(std::exchange(coord_capture_, kNoCapture));
         }
-        Vectors v;
-        v.type = type;
-        v.name = def_name;
-        v.components = type == "ColorRGBA" ? 4 : type == "TextureCoordinate" ? 2 : 3;
-        const char* field = type == "Normal"                           ? "vector"
-                            : (type == "Color" || type == "ColorRGBA") ? "color"
-                                                                       : "point";
+        Vectors v(type, def_name);
+        const char* field = v.field();
         auto on_field = [&](const Token& f) -> Result<bool> {
             if (f.is(field)) {
                 MESHPOST_TRY(parse_mf_floats(v.values, v.components, field));
@@ -1402,14 +1344,6 @@ private:
         const bool ifs = type == "IndexedFaceSet";
         std::vector<std::int32_t> index, counts;
         std::map<std::string, FieldStart, std::less<>> starts;
-        auto attach = [&](IfsChannel& ch, const Parsed& p) {
-            const Vectors& v = vectors_[p.index];
-            ch.present = true;
-            ch.node_type = v.type;
-            ch.node_name = v.name;
-            ch.components = v.components;
-            ch.values = v.values;
-        };
         auto on_field = [&](const Token& f) -> Result<bool> {
             const std::string_view n = f.text;
             if (n == "coord" || n == "normal" || n == "color" || n == "texCoord") {
@@ -1439,7 +1373,7 @@ private:
                         in.points[i] =
                             Vec3f{v.values[3 * i], v.values[3 * i + 1], v.values[3 * i + 2]};
                 } else {
-                    attach(n == "normal" ? in.normal : n == "color" ? in.color : in.texcoord, p);
+                    attach_channel(in, p);
                 }
                 return true;
             }
@@ -1531,10 +1465,8 @@ private:
     Tokenizer tok_;
     Limits limits_;
     std::uint32_t depth_ = 0;
-    std::uint32_t coord_capture_ = kNoCapture;      // the same, while its coord field is read
-    std::uint32_t shape_capture_ = kNoCapture;      // the Shape whose geometry is being read
-    std::unordered_map<std::string, Parsed> defs_;  // lookup only, never iterated
-    std::unordered_set<std::string> open_defs_;
+    std::uint32_t coord_capture_ = kNoCapture;  // the same, while its coord field is read
+    std::uint32_t shape_capture_ = kNoCapture;  // the Shape whose geometry is being read
     std::unordered_set<std::string> protos_;
     std::vector<std::uint32_t> hoisted_protos_, hoisted_routes_;  // see is_body_statement
     std::size_t geometry_seen_ = 0;  // geometry node types met in skipped (kept) text

@@ -24,29 +24,6 @@
 namespace meshpost::detail {
 namespace {
 
-enum class Kind : std::uint8_t {
-    Null,
-    SceneNode,
-    ShapeNode,
-    Verbatim,
-    Appearance,
-    Material,
-    Texture,
-    TextureTransform,
-    Coordinate,
-    Normal,
-    Color,
-    TexCoord,
-    Geometry,
-};
-
-struct Parsed {
-    Kind kind = Kind::Null;
-    std::uint32_t index = 0;
-    std::string type;
-    std::string name;
-};
-
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == ','; }
 
 class XmlReader : private SceneBuilder {
@@ -300,10 +277,6 @@ private:
     }
 
     // ---- nodes ------------------------------------------------------------------
-    std::uint32_t add_node(Node node) {
-        scene_.nodes.push_back(std::move(node));
-        return static_cast<std::uint32_t>(scene_.nodes.size() - 1);
-    }
 
     std::uint32_t add_verbatim(pugi::xml_node n, const std::string& type, const std::string& name) {
         std::ostringstream s;
@@ -346,7 +319,7 @@ private:
         const std::string def = c.attribute("DEF").value();
         if (!def.empty()) {
             Parsed p;
-            p.kind = Kind::Verbatim;
+            p.kind = DefKind::Verbatim;
             p.type = c.name();
             p.name = def;
             defs_[p.name] = p;
@@ -373,25 +346,8 @@ private:
 
     [[gnu::noinline]] void add_child(const Parsed& p, pugi::xml_node c,
                                      std::vector<std::uint32_t>& into) {
-        switch (p.kind) {
-            case Kind::Null:
-                break;
-            case Kind::SceneNode:
-            case Kind::Verbatim:
-                into.push_back(p.index);
-                break;
-            case Kind::ShapeNode: {
-                Node node;
-                node.kind = NodeKind::Shape;
-                node.name = p.name;
-                node.shapes.push_back(p.index);
-                into.push_back(add_node(std::move(node)));
-                break;
-            }
-            default:
-                ctx_.report(Diagnostic::Kind::Loss, p.type + " is not a child node; dropped",
-                            where(c));
-        }
+        if (!SceneBuilder::add_child(p, into))
+            ctx_.report(Diagnostic::Kind::Loss, p.type + " is not a child node; dropped", where(c));
     }
 
     // The recursive step: structure only; checks, USE and DEF bookkeeping out of line.
@@ -458,17 +414,8 @@ private:
                         where(a));
         }
         const std::string name = attr.value();
-        if (open_defs_.count(name))
-            return make_error(
-                ErrorCode::Parse,
-                "USE='" + name + "' inside the node DEF='" + name + "' makes a DEF/USE cycle",
-                where(attr));
-        const auto it = defs_.find(name);
-        if (it == defs_.end())
-            return make_error(ErrorCode::Parse, "USE of undefined name '" + name + "'",
-                              where(attr));
-        Parsed p = it->second;
-        if (p.kind == Kind::Verbatim && as_child) p.index = add_verbatim(n, n.name(), "");
+        MESHPOST_ASSIGN_OR_RETURN(Parsed p, resolve_use(name, where(attr), true));
+        if (p.kind == DefKind::Verbatim && as_child) p.index = add_verbatim(n, n.name(), "");
         return p;
     }
 
@@ -497,7 +444,7 @@ private:
             if (std::string_view(c.name()) == "ProtoBody") continue;  // its own scope
             if (const pugi::xml_attribute d = c.attribute("DEF")) {
                 Parsed p;
-                p.kind = Kind::Verbatim;
+                p.kind = DefKind::Verbatim;
                 p.type = c.name();
                 p.name = d.value();
                 defs_[p.name] = p;
@@ -532,7 +479,7 @@ private:
         if (type == "WorldInfo" && scene_.header_comment.empty())
             scene_.header_comment = n.attribute("title").value();
         Parsed p;
-        p.kind = Kind::Verbatim;
+        p.kind = DefKind::Verbatim;
         p.type = type;
         if (as_child) {
             p.index = add_verbatim(n, type, def);
@@ -673,7 +620,7 @@ private:
         std::vector<std::uint32_t> kids;
         MESHPOST_TRY(children(n, kids, depth + 1));
         scene_.nodes[index].children = std::move(kids);
-        return Parsed{Kind::SceneNode, index, type, def};
+        return Parsed{DefKind::SceneNode, index, type, def};
     }
 
     [[gnu::noinline]] Result<Parsed> shape(pugi::xml_node n, const std::string& def, bool as_child,
@@ -689,9 +636,9 @@ private:
             const std::string_view container = c.attribute("containerField").value();
             if (t == "Appearance" || container == "appearance") {
                 MESHPOST_ASSIGN_OR_RETURN(const Parsed p, element(c, false, depth + 1));
-                if (p.kind == Kind::Appearance)
+                if (p.kind == DefKind::Appearance)
                     material_index = appearances_[p.index];
-                else if (p.kind != Kind::Null)
+                else if (p.kind != DefKind::Null)
                     ctx_.report(Diagnostic::Kind::Loss, "appearance " + p.type + " is not carried",
                                 where(c));
                 continue;
@@ -706,14 +653,14 @@ private:
             geometry_type = std::string(t);
             MESHPOST_ASSIGN_OR_RETURN(geom, element(c, false, depth + 1));
         }
-        const bool ok = geom && geom->kind == Kind::Geometry && geometries_[geom->index].ok;
+        const bool ok = geom && geom->kind == DefKind::Geometry && geometries_[geom->index].ok;
         if (!ok) {
             const std::string why = !geom ? std::string("without geometry")
-                                    : geom->kind == Kind::Geometry
+                                    : geom->kind == DefKind::Geometry
                                         ? geometries_[geom->index].why
                                         : "with " + geometry_type + " geometry";
             Parsed p;
-            p.kind = Kind::Verbatim;
+            p.kind = DefKind::Verbatim;
             p.type = "Shape";
             if (as_child) p.index = add_verbatim(n, "Shape", def);
             note("Shape " + why, Diagnostic::Kind::Note, "passed through verbatim (not refined)",
@@ -726,7 +673,7 @@ private:
                         "geometry USE='" + geom->name + "' is copied into a separate shape",
                         where(n));
         scene_.shapes.push_back(shape_of(geom->index, shared, def, material_index));
-        return Parsed{Kind::ShapeNode, static_cast<std::uint32_t>(scene_.shapes.size() - 1),
+        return Parsed{DefKind::ShapeNode, static_cast<std::uint32_t>(scene_.shapes.size() - 1),
                       "Shape", def};
     }
 
@@ -738,18 +685,20 @@ private:
             const std::string_view t = c.name();
             if (t.starts_with("Metadata")) continue;
             MESHPOST_ASSIGN_OR_RETURN(const Parsed p, element(c, false, depth + 1));
-            if (p.kind == Kind::Material)
+            if (p.kind == DefKind::Material)
                 material_node = static_cast<std::int32_t>(p.index);
-            else if (p.kind == Kind::Texture)
+            else if (p.kind == DefKind::Texture)
                 texture = static_cast<std::int32_t>(p.index);
-            else if (p.kind == Kind::TextureTransform)
+            else if (p.kind == DefKind::TextureTransform)
                 transform = texture_transforms_[p.index];
-            else if (p.kind != Kind::Null)
+            else if (p.kind != DefKind::Null)
                 ctx_.report(Diagnostic::Kind::Loss,
                             "Appearance " + std::string(t) + " is not carried", where(c));
         }
-        return Parsed{
-            Kind::Appearance, add_appearance(material_node, texture, transform), "Appearance", {}};
+        return Parsed{DefKind::Appearance,
+                      add_appearance(material_node, texture, transform),
+                      "Appearance",
+                      {}};
     }
 
     [[gnu::noinline]] Result<Parsed> material(pugi::xml_node n, const std::string& def) {
@@ -779,7 +728,7 @@ private:
         }
         material_nodes_.push_back(std::move(m));
         material_scene_index_.push_back(-1);
-        return Parsed{Kind::Material, static_cast<std::uint32_t>(material_nodes_.size() - 1),
+        return Parsed{DefKind::Material, static_cast<std::uint32_t>(material_nodes_.size() - 1),
                       "Material", def};
     }
 
@@ -817,7 +766,7 @@ private:
             }
         }
         scene_.textures.push_back(std::move(t));
-        return Parsed{Kind::Texture, static_cast<std::uint32_t>(scene_.textures.size() - 1),
+        return Parsed{DefKind::Texture, static_cast<std::uint32_t>(scene_.textures.size() - 1),
                       "ImageTexture", def};
     }
 
@@ -840,7 +789,7 @@ private:
                 unknown_attribute(a, "TextureTransform");
             }
         }
-        return Parsed{Kind::TextureTransform,
+        return Parsed{DefKind::TextureTransform,
                       add_texture_transform(center, rotation, scale, translation),
                       "TextureTransform",
                       {}};
@@ -848,13 +797,8 @@ private:
 
     [[gnu::noinline]] Result<Parsed> vectors(pugi::xml_node n, const std::string& type,
                                              const std::string& def) {
-        Vectors v;
-        v.type = type;
-        v.name = def;
-        v.components = type == "ColorRGBA" ? 4 : type == "TextureCoordinate" ? 2 : 3;
-        const char* field = type == "Normal"                           ? "vector"
-                            : (type == "Color" || type == "ColorRGBA") ? "color"
-                                                                       : "point";
+        Vectors v(type, def);
+        const char* field = v.field();
         for (pugi::xml_attribute a = n.first_attribute(); a; a = a.next_attribute()) {
             const std::string_view name = a.name();
             if (is_common_attribute(name)) continue;
@@ -865,10 +809,10 @@ private:
             }
         }
         vectors_.push_back(std::move(v));
-        const Kind kind = type == "Normal"                           ? Kind::Normal
-                          : (type == "Color" || type == "ColorRGBA") ? Kind::Color
-                          : type == "TextureCoordinate"              ? Kind::TexCoord
-                                                                     : Kind::Coordinate;
+        const DefKind kind = type == "Normal"                           ? DefKind::Normal
+                             : (type == "Color" || type == "ColorRGBA") ? DefKind::Color
+                             : type == "TextureCoordinate"              ? DefKind::TexCoord
+                                                                        : DefKind::Coordinate;
         return Parsed{kind, static_cast<std::uint32_t>(vectors_.size() - 1), type, def};
     }
 
@@ -921,25 +865,17 @@ private:
             const std::string_view t = c.name();
             if (t.starts_with("Metadata")) continue;
             MESHPOST_ASSIGN_OR_RETURN(const Parsed p, element(c, false, depth + 1));
-            if (p.kind == Kind::Coordinate) {
+            if (p.kind == DefKind::Coordinate) {
                 const Vectors& v = vectors_[p.index];
                 in.has_coord = true;
                 in.coord_name = v.name;
                 in.points.resize(v.values.size() / 3);
                 for (std::size_t i = 0; i < in.points.size(); ++i)
                     in.points[i] = Vec3f{v.values[3 * i], v.values[3 * i + 1], v.values[3 * i + 2]};
-            } else if (p.kind == Kind::Normal || p.kind == Kind::Color ||
-                       p.kind == Kind::TexCoord) {
-                IfsChannel& ch = p.kind == Kind::Normal  ? in.normal
-                                 : p.kind == Kind::Color ? in.color
-                                                         : in.texcoord;
-                const Vectors& v = vectors_[p.index];
-                ch.present = true;
-                ch.node_type = v.type;
-                ch.node_name = v.name;
-                ch.components = v.components;
-                ch.values = v.values;
-            } else if (p.kind != Kind::Null) {
+            } else if (p.kind == DefKind::Normal || p.kind == DefKind::Color ||
+                       p.kind == DefKind::TexCoord) {
+                attach_channel(in, p);
+            } else if (p.kind != DefKind::Null) {
                 ctx_.report(Diagnostic::Kind::Loss,
                             type + " child <" + std::string(t) + "> is not carried", where(c));
             }
@@ -963,15 +899,13 @@ private:
             return where(it->second);
         };
         MESHPOST_ASSIGN_OR_RETURN(const std::uint32_t added, add_geometry(std::move(g), in, ctx_));
-        return Parsed{Kind::Geometry, added, type, {}};
+        return Parsed{DefKind::Geometry, added, type, {}};
     }
 
     std::vector<char> buffer_;
     const ReadContext& ctx_;
     Limits limits_;
     pugi::xml_document doc_;
-    std::unordered_map<std::string, Parsed> defs_;  // lookup only, never iterated
-    std::unordered_set<std::string> open_defs_;
 };
 
 }  // namespace
