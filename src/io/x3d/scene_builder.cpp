@@ -60,6 +60,17 @@ Result<Parsed> SceneBuilder::resolve_use(const std::string& name, const SourceLo
     return it->second;
 }
 
+Parsed SceneBuilder::add_vectors(Vectors v) {
+    const std::string& type = v.type;
+    const DefKind kind = type == "Normal"                           ? DefKind::Normal
+                         : (type == "Color" || type == "ColorRGBA") ? DefKind::Color
+                         : type == "TextureCoordinate"              ? DefKind::TexCoord
+                                                                    : DefKind::Coordinate;
+    Parsed p{kind, static_cast<std::uint32_t>(vectors_.size()), v.type, v.name};
+    vectors_.push_back(std::move(v));
+    return p;
+}
+
 void SceneBuilder::attach_channel(IfsInput& in, const Parsed& p) const {
     IfsChannel& ch = p.kind == DefKind::Normal  ? in.normal
                      : p.kind == DefKind::Color ? in.color
@@ -132,9 +143,17 @@ Result<std::uint32_t> SceneBuilder::add_geometry(Geometry g, const IfsInput& in,
     return static_cast<std::uint32_t>(geometries_.size() - 1);
 }
 
-Shape SceneBuilder::shape_of(std::uint32_t index, bool shared, const std::string& name,
-                             std::int32_t material) {
-    Geometry& g = geometries_[index];
+std::uint32_t SceneBuilder::add_shape(const Parsed& geometry, bool is_use, const std::string& name,
+                                      std::int32_t material, const ReadContext& ctx,
+                                      const SourceLocation& at, bool xml) {
+    const bool shared = is_use || !geometry.name.empty();
+    if (is_use)
+        ctx.report(
+            Diagnostic::Kind::Note,
+            (xml ? "geometry USE='" + geometry.name + "'" : "geometry USE " + geometry.name) +
+                " is copied into a separate shape",
+            at);
+    Geometry& g = geometries_[geometry.index];
     Shape s;
     s.name = name;
     s.material = material;
@@ -144,7 +163,16 @@ Shape SceneBuilder::shape_of(std::uint32_t index, bool shared, const std::string
     s.coord_name = g.coord_name;
     s.extras_json = g.channel_defs;
     s.mesh = shared ? g.mesh : std::move(g.mesh);
-    return s;
+    scene_.shapes.push_back(std::move(s));
+    return static_cast<std::uint32_t>(scene_.shapes.size() - 1);
+}
+
+void SceneBuilder::texture_url(Texture& t, const std::vector<std::string>& urls,
+                               const ReadContext& ctx, const SourceLocation& at) {
+    if (!urls.empty()) t.uri = urls[0];
+    if (urls.size() > 1)
+        ctx.report(Diagnostic::Kind::Loss,
+                   "ImageTexture keeps only its first url of " + std::to_string(urls.size()), at);
 }
 
 void SceneBuilder::report_notes(const ReadContext& ctx) const {

@@ -85,9 +85,12 @@ protected:
     /// Builds the mesh of a face set into `g` (or says why not: no coord) and appends it;
     /// the mesh's error, located at the node when it names no place, otherwise.
     Result<std::uint32_t> add_geometry(Geometry g, const IfsInput& in, const ReadContext& ctx);
-    /// The Shape of geometry `index` (copied when `shared`, a DEF'd or USE'd geometry).
-    Shape shape_of(std::uint32_t index, bool shared, const std::string& name,
-                   std::int32_t material);
+    /// Adds the Shape of geometry node `geometry` (its mesh copied when the geometry is
+    /// DEF'd or this is a USE of it, with a note at `at`; `xml` spells it USE='name');
+    /// returns its index in scene_.shapes.
+    std::uint32_t add_shape(const Parsed& geometry, bool is_use, const std::string& name,
+                            std::int32_t material, const ReadContext& ctx, const SourceLocation& at,
+                            bool xml);
     std::uint32_t add_node(Node node);
     /// Appends a parsed child node to `into` (a Shape gets a Node of its own); false if
     /// `p` is no child node (the caller reports it, where it is).
@@ -95,8 +98,13 @@ protected:
     /// The node a USE names: an error at `at` for a name not defined yet, or one whose
     /// DEF is still open (a cycle). `xml` spells the messages USE='name'.
     Result<Parsed> resolve_use(const std::string& name, const SourceLocation& at, bool xml) const;
+    /// Adds a Vectors node; its Parsed (Coordinate, Normal, Color or TexCoord).
+    Parsed add_vectors(Vectors v);
     /// Sets a face set's normal, color or texCoord channel from the Vectors node `p`.
     void attach_channel(IfsInput& in, const Parsed& p) const;
+    /// An ImageTexture's url list: the first is its uri, the others are a loss at `at`.
+    static void texture_url(Texture& t, const std::vector<std::string>& urls,
+                            const ReadContext& ctx, const SourceLocation& at);
     /// The notes per node type and the unrefined-geometry warnings, in type order.
     struct NodeNote {
         Diagnostic::Kind kind = Diagnostic::Kind::Note;

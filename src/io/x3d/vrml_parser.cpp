@@ -1148,15 +1148,10 @@ private:
             return p;
         }
         tok_.cancel_capture(cap);
-        const bool shared = geometry_is_use || !geometry->name.empty();
-        if (geometry_is_use)
-            ctx_.report(Diagnostic::Kind::Note,
-                        "geometry USE " + geometry->name + " is copied into a separate shape",
-                        where(start));
-        scene_.shapes.push_back(shape_of(geometry->index, shared, def_name, material));
-        MESHPOST_TRY(shape_done(static_cast<std::uint32_t>(scene_.shapes.size() - 1)));
-        return Parsed{DefKind::ShapeNode, static_cast<std::uint32_t>(scene_.shapes.size() - 1),
-                      "Shape", def_name};
+        const std::uint32_t added =
+            add_shape(*geometry, geometry_is_use, def_name, material, ctx_, where(start), false);
+        MESHPOST_TRY(shape_done(added));
+        return Parsed{DefKind::ShapeNode, added, "Shape", def_name};
     }
 
     // ReadOptions::on_shape, then the mesh is released unless kept.
@@ -1249,12 +1244,7 @@ private:
         auto on_field = [&](const Token& f) -> Result<bool> {
             if (f.is("url")) {
                 MESHPOST_ASSIGN_OR_RETURN(const auto urls, parse_mf_string());
-                if (!urls.empty()) t.uri = urls[0];
-                if (urls.size() > 1)
-                    ctx_.report(
-                        Diagnostic::Kind::Loss,
-                        "ImageTexture keeps only its first url of " + std::to_string(urls.size()),
-                        where(f));
+                texture_url(t, urls, ctx_, where(f));
             } else if (f.is("repeatS")) {
                 MESHPOST_ASSIGN_OR_RETURN(t.repeat_s, parse_bool());
             } else if (f.is("repeatT")) {
@@ -1325,12 +1315,7 @@ private:
             return false;
         };
         MESHPOST_TRY(parse_fields(open, type, on_field));
-        vectors_.push_back(std::move(v));
-        const DefKind kind = type == "Normal"                           ? DefKind::Normal
-                             : (type == "Color" || type == "ColorRGBA") ? DefKind::Color
-                             : type == "TextureCoordinate"              ? DefKind::TexCoord
-                                                                        : DefKind::Coordinate;
-        return Parsed{kind, static_cast<std::uint32_t>(vectors_.size() - 1), type, def_name};
+        return add_vectors(std::move(v));
     }
 
     [[gnu::noinline]] Result<Parsed> parse_geometry(const std::string& type, const Token& open,

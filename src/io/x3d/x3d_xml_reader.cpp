@@ -667,14 +667,9 @@ private:
                  where(n));
             return p;
         }
-        const bool shared = geometry_is_use || !geom->name.empty();
-        if (geometry_is_use)
-            ctx_.report(Diagnostic::Kind::Note,
-                        "geometry USE='" + geom->name + "' is copied into a separate shape",
-                        where(n));
-        scene_.shapes.push_back(shape_of(geom->index, shared, def, material_index));
-        return Parsed{DefKind::ShapeNode, static_cast<std::uint32_t>(scene_.shapes.size() - 1),
-                      "Shape", def};
+        const std::uint32_t added =
+            add_shape(*geom, geometry_is_use, def, material_index, ctx_, where(n), true);
+        return Parsed{DefKind::ShapeNode, added, "Shape", def};
     }
 
     [[gnu::noinline]] Result<Parsed> appearance(pugi::xml_node n, std::uint32_t depth) {
@@ -750,13 +745,7 @@ private:
             const std::string_view name = a.name();
             if (is_common_attribute(name) || name == "description") continue;
             if (name == "url") {
-                const auto urls = strings(a);
-                if (!urls.empty()) t.uri = urls[0];
-                if (urls.size() > 1)
-                    ctx_.report(
-                        Diagnostic::Kind::Loss,
-                        "ImageTexture keeps only its first url of " + std::to_string(urls.size()),
-                        where(a));
+                texture_url(t, strings(a), ctx_, where(a));
             } else if (name == "repeatS") {
                 MESHPOST_ASSIGN_OR_RETURN(t.repeat_s, boolean(a));
             } else if (name == "repeatT") {
@@ -808,12 +797,7 @@ private:
                 unknown_attribute(a, type);
             }
         }
-        vectors_.push_back(std::move(v));
-        const DefKind kind = type == "Normal"                           ? DefKind::Normal
-                             : (type == "Color" || type == "ColorRGBA") ? DefKind::Color
-                             : type == "TextureCoordinate"              ? DefKind::TexCoord
-                                                                        : DefKind::Coordinate;
-        return Parsed{kind, static_cast<std::uint32_t>(vectors_.size() - 1), type, def};
+        return add_vectors(std::move(v));
     }
 
     [[gnu::noinline]] Result<Parsed> geometry(pugi::xml_node n, const std::string& type,
