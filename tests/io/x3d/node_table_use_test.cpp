@@ -193,4 +193,40 @@ TEST(X3dVrml97, ADefInsideADroppedNodeTakesItsUsesAlong) {
     EXPECT_NE(f.summary().find("USE Group (1)"), std::string::npos) << f.summary();
 }
 
+TEST(X3dFieldTypes, KeptNodesRoundTripClassicXmlClassic) {
+    // classic -> XML -> classic -> XML: the second XML is the first (the conversion is
+    // a fixpoint after one round), for nodes whose fields span the table's types.
+    const char* nodes[] = {
+        "DEF V Viewpoint { description \"a \\\"q\\\" b\" position 0 1 10 orientation 0 1 0 "
+        "0.5 fieldOfView 0.7 jump FALSE centerOfRotation 1 2 3 }",
+        "NavigationInfo { type [ \"EXAMINE\" \"ANY\" ] avatarSize [ 0.25 1.6 0.75 ] headlight "
+        "TRUE speed 2 }",
+        "Background { skyColor [ 0 0 1, 0 1 0 ] skyAngle [ 1.2 ] groundColor 0.5 0.5 0.5 frontUrl "
+        "\"f.png\" }",
+        "DEF T TimeSensor { cycleInterval 4 loop TRUE startTime 0 }",
+        "PositionInterpolator { key [ 0 0.5 1 ] keyValue [ 0 0 0, 1 1 1, 2 2 2 ] }",
+        "Collision { collide FALSE proxy Box { size 1 2 3 } children [ Group { } ] }",
+        "MetadataSet { name \"m\" value [ MetadataString { value \"one\" } MetadataFloat { value "
+        "2.5 } MetadataInteger { value [ 1 2 3 ] } ] }",
+        "Fog { color 1 1 1 fogType \"EXPONENTIAL\" visibilityRange 30 }",
+        "Sound { source AudioClip { url \"a.wav\" loop TRUE } maxFront 20 spatialize FALSE }",
+        "Extrusion { crossSection [ 0 0, 1 0, 1 1, 0 0 ] spine [ 0 0 0, 0 1 0 ] scale [ 1 1 ] "
+        "solid FALSE }",
+        "Switch { whichChoice 1 choice [ Shape { geometry Sphere { radius 2 } } Shape { geometry "
+        "Cone { } } ] }",
+    };
+    for (const char* text : nodes) {
+        const auto x1 = detail::classic_to_xml(text);
+        ASSERT_TRUE(x1) << text;
+        const auto c1 = detail::xml_to_classic(*x1, false);
+        ASSERT_TRUE(c1) << *x1;
+        const auto x2 = detail::classic_to_xml(*c1);
+        ASSERT_TRUE(x2) << *c1;
+        EXPECT_EQ(*x2, *x1) << text << "\n" << *c1;
+        const auto c2 = detail::xml_to_classic(*x2, false);
+        ASSERT_TRUE(c2) << *x2;
+        EXPECT_EQ(*c2, *c1) << text;
+    }
+}
+
 }  // namespace
