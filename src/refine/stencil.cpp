@@ -10,12 +10,6 @@
 namespace meshpost::detail {
 namespace {
 
-inline D3 operator+(D3 a, D3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
-inline D3 operator-(D3 a, D3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-inline D3 operator*(double s, D3 a) { return {s * a.x, s * a.y, s * a.z}; }
-inline double dot(D3 a, D3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-inline double norm(D3 a) { return std::sqrt(dot(a, a)); }
-
 constexpr std::uint32_t kPrecomputed = 64;
 
 }  // namespace
@@ -138,18 +132,20 @@ std::uint8_t StencilEvaluator::classify(std::uint32_t v) const noexcept {
     return k == 6 ? kRegular : kCapable;
 }
 
+// Rule 2's weights s_0..s_{k-1}: precomputed below kPrecomputed, else computed into
+// this thread's buffer (valid until its next call).
+inline const double* StencilEvaluator::ring_weights(std::uint32_t k) const {
+    if (k < kPrecomputed) return weights_[k].data();
+    thread_local std::vector<double> big;
+    big.resize(k);
+    valence_weights(k, big);
+    return big.data();
+}
+
 D3 StencilEvaluator::valence_rule(std::uint32_t h, const double* n_e, double l1, double l2) const {
     const std::uint32_t a = mesh_.indices[h];
     const std::uint32_t k = conn_.valence[a];
-    thread_local std::vector<double> big;
-    const double* s;
-    if (k < kPrecomputed) {
-        s = weights_[k].data();
-    } else {
-        big.resize(k);
-        valence_weights(k, big);
-        s = big.data();
-    }
+    const double* s = ring_weights(k);
     const D3 pa = p(a);
     double sum_w = 0.75;
     D3 acc = 0.75 * pa;
@@ -338,6 +334,68 @@ D3 StencilEvaluator::bounded_offset(std::uint32_t h, const D3& m, const D3& d, d
     return m + s * d;
 }
 
+// The one choice of rule (SPEC §2 by the endpoints' classes, SPEC §4's tension where
+// it acts) for the manifold edge of half-edge h; plan() stores it for the attribute
+// stencils, rule_point() evaluates it on the hot path (inlined there).
+[[gnu::always_inline]] inline StencilEvaluator::RuleChoice StencilEvaluator::select_rule(
+    std::uint32_t h, std::uint32_t t, std::uint32_t a, std::uint32_t b) const {
+    RuleChoice r;
+    const bool ca = stencil_capable(a), cb = stencil_capable(b);
+    if (!ca && !cb) {
+        r.rule = StencilRule::Fallback;
+        r.eval = Eval::EightPoint;
+        return r;
+    }
+    // kRegular: interior, valence 6, within max_stencil_valence (so capable).
+    const bool ra = class_[a] == kRegular, rb = class_[b] == kRegular;
+    if (options_.tension.enabled) {
+        // Faces ACB (n1) and ADC (n2) with A = a, C = b; B, D the opposite vertices.
+        const std::uint32_t* idx = mesh_.indices.data();
+        const D3 n1 = face_normals_[h / 3], n2 = face_normals_[t / 3];
+        D3 ne = n1 + n2;
+        const double len = norm(ne);
+        if (len > 1e-300) {
+            ne = (1.0 / len) * ne;
+            const D3 pb = p(idx[prev_corner(h)]), pd = p(idx[prev_corner(t)]);
+            const double la1 = norm(pb - p(a)), la2 = norm(pd - p(a));
+            const double lb1 = norm(pb - p(b)), lb2 = norm(pd - p(b));
+            const bool ta = ca && tension_needed(h, ne, la1, la2);
+            const bool tb = cb && tension_needed(t, ne, lb1, lb2);
+            if (ta || tb) {
+                r.tension = true;
+                r.ne[0] = ne.x;
+                r.ne[1] = ne.y;
+                r.ne[2] = ne.z;
+                r.la1 = la1;
+                r.la2 = la2;
+                r.lb1 = lb1;
+                r.lb2 = lb2;
+                if (ca && cb) {
+                    r.rule = StencilRule::Average;
+                    r.eval = Eval::Average;
+                } else {
+                    r.rule = StencilRule::OneExtraordinary;
+                    r.eval = ca ? Eval::ValenceH : Eval::ValenceT;
+                }
+                return r;
+            }
+        }
+    }
+    if (ra && rb) {
+        r.rule = StencilRule::TenPoint;
+        r.eval = Eval::EightPoint;
+    } else if (ca && cb) {
+        r.rule = ra || rb ? StencilRule::OneExtraordinary : StencilRule::Average;
+        r.eval = ra ? Eval::ValenceT : rb ? Eval::ValenceH : Eval::Average;
+    } else {
+        // One endpoint on a boundary (or not capable): the interior endpoint's rule,
+        // K = 6 included (SPEC §2.4).
+        r.rule = StencilRule::OneExtraordinary;
+        r.eval = ca ? Eval::ValenceH : Eval::ValenceT;
+    }
+    return r;
+}
+
 StencilEvaluator::Plan StencilEvaluator::plan(std::uint32_t e) const {
     Plan pl;
     const std::uint32_t h = conn_.edge_half[e];
@@ -348,129 +406,44 @@ StencilEvaluator::Plan StencilEvaluator::plan(std::uint32_t e) const {
     pl.t = t;
     pl.a = a;
     pl.b = b;
-    using Eval = Plan::Eval;
     if (conn_.edge_flags[e] != 0 || t == kInvalidIndex) {
         pl.rule = StencilRule::Boundary;
-        pl.eval = a == b ? Eval::Point : Eval::Boundary;
+        pl.eval = a == b ? Plan::Eval::Point : Plan::Eval::Boundary;
         return pl;
     }
-    const bool ca = stencil_capable(a), cb = stencil_capable(b);
-    if (!ca && !cb) {
-        pl.rule = StencilRule::Fallback;
-        pl.eval = Eval::EightPoint;
-        return pl;
-    }
-    const bool ra = ca && conn_.valence[a] == 6, rb = cb && conn_.valence[b] == 6;
-    if (options_.tension.enabled) {
-        // Faces ACB (n1) and ADC (n2) with A = a, C = b; B, D the opposite vertices.
-        const D3 n1 = face_normals_[h / 3], n2 = face_normals_[t / 3];
-        D3 ne = n1 + n2;
-        const double len = norm(ne);
-        if (len > 1e-300) {
-            ne = (1.0 / len) * ne;
-            const D3 pb = p(idx[prev_corner(h)]), pd = p(idx[prev_corner(t)]);
-            const double la1 = norm(pb - p(a)), la2 = norm(pd - p(a));
-            const double lb1 = norm(pb - p(b)), lb2 = norm(pd - p(b));
-            const bool ta = ca && tension_needed(h, ne, la1, la2);
-            const bool tb = cb && tension_needed(t, ne, lb1, lb2);
-            if (ta || tb) {
-                pl.tension = true;
-                pl.ne[0] = ne.x;
-                pl.ne[1] = ne.y;
-                pl.ne[2] = ne.z;
-                pl.la1 = la1;
-                pl.la2 = la2;
-                pl.lb1 = lb1;
-                pl.lb2 = lb2;
-                if (ca && cb) {
-                    pl.rule = StencilRule::Average;
-                    pl.eval = Eval::Average;
-                } else {
-                    pl.rule = StencilRule::OneExtraordinary;
-                    pl.eval = ca ? Eval::ValenceH : Eval::ValenceT;
-                }
-                return pl;
-            }
-        }
-    }
-    if (ra && rb) {
-        pl.rule = StencilRule::TenPoint;
-        pl.eval = Eval::EightPoint;
-    } else if (ca && cb) {
-        pl.rule = ra || rb ? StencilRule::OneExtraordinary : StencilRule::Average;
-        pl.eval = ra ? Eval::ValenceT : rb ? Eval::ValenceH : Eval::Average;
-    } else {
-        // One endpoint on a boundary (or not capable): the interior endpoint's rule,
-        // K = 6 included (SPEC §2.4).
-        pl.rule = StencilRule::OneExtraordinary;
-        pl.eval = ca ? Eval::ValenceH : Eval::ValenceT;
-    }
+    pl.choice = select_rule(h, t, a, b);
+    pl.rule = pl.choice.rule;
+    pl.eval = pl.choice.eval;
     return pl;
 }
 
-// The hot path: the same decisions as plan(), written out so that nothing is
-// stored per edge (EdgeStencil.TermsReproduceTheEdgePoint keeps the two equal).
+// The hot path: plan()'s decision (select_rule), evaluated at once so that nothing
+// is stored per edge (EdgeStencil.TermsReproduceTheEdgePoint keeps the two equal).
 D3 StencilEvaluator::rule_point(std::uint32_t h, StencilRule& rule, bool& tension_acted) const {
-    tension_acted = false;
     const std::uint32_t* idx = mesh_.indices.data();
     const std::uint32_t a = idx[h], b = idx[next_corner(h)];
     const std::uint32_t t = conn_.twin[h];
     // Only a manifold edge that is not a crease has a twin (edge_flags[e] == 0).
     if (t == kInvalidIndex) {
+        tension_acted = false;
         rule = StencilRule::Boundary;
         if (a == b) return p(a);
         return boundary_point(a, b);
     }
-    const bool ca = stencil_capable(a), cb = stencil_capable(b);
-    if (!ca && !cb) {
-        rule = StencilRule::Fallback;
-        return eight_point(h);
+    const RuleChoice r = select_rule(h, t, a, b);
+    rule = r.rule;
+    tension_acted = r.tension;
+    const double* ne = r.tension ? r.ne : nullptr;
+    switch (r.eval) {
+        case Plan::Eval::ValenceH:
+            return valence_rule(h, ne, r.la1, r.la2);
+        case Plan::Eval::ValenceT:
+            return valence_rule(t, ne, r.lb1, r.lb2);
+        case Plan::Eval::Average:
+            return 0.5 * (valence_rule(h, ne, r.la1, r.la2) + valence_rule(t, ne, r.lb1, r.lb2));
+        default:  // EightPoint: rule 1 (ten points) or the fallback
+            return eight_point(h);
     }
-    const bool ra = class_[a] == kRegular, rb = class_[b] == kRegular;
-    if (options_.tension.enabled) {
-        // Faces ACB (n1) and ADC (n2) with A = a, C = b; B, D the opposite vertices.
-        const D3 n1 = face_normals_[h / 3], n2 = face_normals_[t / 3];
-        D3 ne = n1 + n2;
-        const double len = norm(ne);
-        if (len > 1e-300) {
-            ne = (1.0 / len) * ne;
-            const D3 pb = p(idx[prev_corner(h)]), pd = p(idx[prev_corner(t)]);
-            const double la1 = norm(pb - p(a)), la2 = norm(pd - p(a));
-            const double lb1 = norm(pb - p(b)), lb2 = norm(pd - p(b));
-            const bool ta = ca && tension_needed(h, ne, la1, la2);
-            const bool tb = cb && tension_needed(t, ne, lb1, lb2);
-            if (ta || tb) {
-                tension_acted = true;
-                const double nev[3] = {ne.x, ne.y, ne.z};
-                if (ca && cb) {
-                    rule = StencilRule::Average;
-                    return 0.5 * (valence_rule(h, nev, la1, la2) + valence_rule(t, nev, lb1, lb2));
-                }
-                rule = StencilRule::OneExtraordinary;
-                return ca ? valence_rule(h, nev, la1, la2) : valence_rule(t, nev, lb1, lb2);
-            }
-        }
-    }
-    if (ra && rb) {
-        rule = StencilRule::TenPoint;
-        return eight_point(h);
-    }
-    if (ca && cb) {
-        if (ra) {
-            rule = StencilRule::OneExtraordinary;
-            return valence_rule(t, nullptr, 0, 0);
-        }
-        if (rb) {
-            rule = StencilRule::OneExtraordinary;
-            return valence_rule(h, nullptr, 0, 0);
-        }
-        rule = StencilRule::Average;
-        return 0.5 * (valence_rule(h, nullptr, 0, 0) + valence_rule(t, nullptr, 0, 0));
-    }
-    // One endpoint on a boundary (or not capable): the interior endpoint's rule,
-    // K = 6 included (SPEC §2.4).
-    rule = StencilRule::OneExtraordinary;
-    return ca ? valence_rule(h, nullptr, 0, 0) : valence_rule(t, nullptr, 0, 0);
 }
 
 void StencilEvaluator::valence_terms(std::uint32_t h, const double* n_e, double l1, double l2,
@@ -478,15 +451,7 @@ void StencilEvaluator::valence_terms(std::uint32_t h, const double* n_e, double 
     // Mirrors valence_rule.
     const std::uint32_t a = mesh_.indices[h];
     const std::uint32_t k = conn_.valence[a];
-    thread_local std::vector<double> big;
-    const double* s;
-    if (k < kPrecomputed) {
-        s = weights_[k].data();
-    } else {
-        big.resize(k);
-        valence_weights(k, big);
-        s = big.data();
-    }
+    const double* s = ring_weights(k);
     const D3 pa = p(a);
     const std::size_t first = out.size();
     double sum_w = 0.75;
@@ -584,7 +549,7 @@ void StencilEvaluator::edge_stencil(std::uint32_t e, std::vector<StencilTerm>& o
 
 void StencilEvaluator::plan_terms(std::uint32_t e, std::vector<StencilTerm>& out) const {
     const Plan pl = plan(e);
-    const double* ne = pl.tension ? pl.ne : nullptr;
+    const double* ne = pl.choice.tension ? pl.choice.ne : nullptr;
     switch (pl.eval) {
         case Plan::Eval::Point:
             out.push_back({pl.a, 1.0});
@@ -596,14 +561,14 @@ void StencilEvaluator::plan_terms(std::uint32_t e, std::vector<StencilTerm>& out
             eight_point_terms(pl.h, out);
             return;
         case Plan::Eval::ValenceH:
-            valence_terms(pl.h, ne, pl.la1, pl.la2, 1.0, out);
+            valence_terms(pl.h, ne, pl.choice.la1, pl.choice.la2, 1.0, out);
             return;
         case Plan::Eval::ValenceT:
-            valence_terms(pl.t, ne, pl.lb1, pl.lb2, 1.0, out);
+            valence_terms(pl.t, ne, pl.choice.lb1, pl.choice.lb2, 1.0, out);
             return;
         case Plan::Eval::Average:
-            valence_terms(pl.h, ne, pl.la1, pl.la2, 0.5, out);
-            valence_terms(pl.t, ne, pl.lb1, pl.lb2, 0.5, out);
+            valence_terms(pl.h, ne, pl.choice.la1, pl.choice.la2, 0.5, out);
+            valence_terms(pl.t, ne, pl.choice.lb1, pl.choice.lb2, 0.5, out);
             return;
     }
 }

@@ -12,14 +12,15 @@
 #include <span>
 #include <vector>
 
+#include "core/math.h"
 #include "meshpost/refine.h"
 #include "refine/connectivity.h"
 
 namespace meshpost::detail {
 
-struct D3 {
-    double x = 0, y = 0, z = 0;
-};
+/// The refiner's double-precision point: core/math.h's Vec3d, under the short name
+/// the hot loops use.
+using D3 = Vec3d;
 
 /// Which rule produced an edge point (for statistics and tests).
 enum class StencilRule : std::uint8_t {
@@ -81,15 +82,27 @@ public:
     D3 valence_point(std::uint32_t h) const { return valence_rule(h, nullptr, 0, 0); }
 
 private:
-    /// Which rule an edge uses (edge_stencil; edge_point makes the same decisions inline).
+    /// How a manifold edge's point is evaluated, and with which rule (SPEC §2) and
+    /// tension (SPEC §4): select_rule(), the one place the rule is chosen.
+    enum class Eval : std::uint8_t { Point, Boundary, EightPoint, ValenceH, ValenceT, Average };
+    struct RuleChoice {
+        Eval eval = Eval::EightPoint;
+        StencilRule rule = StencilRule::TenPoint;
+        bool tension = false;
+        double ne[3] = {0, 0, 0};  ///< with tension: the edge normal n_e
+        double la1 = 0, la2 = 0, lb1 = 0, lb2 = 0;
+    };
+    /// The rule of the manifold edge of half-edge h (twin t, from a to b): used by
+    /// plan() (attribute stencils) and rule_point() (positions), so they never disagree.
+    RuleChoice select_rule(std::uint32_t h, std::uint32_t t, std::uint32_t a,
+                           std::uint32_t b) const;
+    /// Which rule an edge uses (edge_stencil).
     struct Plan {
-        enum class Eval : std::uint8_t { Point, Boundary, EightPoint, ValenceH, ValenceT, Average };
+        using Eval = StencilEvaluator::Eval;
         Eval eval = Eval::Point;
         StencilRule rule = StencilRule::Boundary;
-        bool tension = false;
         std::uint32_t h = 0, t = 0, a = 0, b = 0;
-        double ne[3] = {0, 0, 0};
-        double la1 = 0, la2 = 0, lb1 = 0, lb2 = 0;
+        RuleChoice choice;  ///< manifold edges: select_rule()
     };
     Plan plan(std::uint32_t e) const;
     void plan_terms(std::uint32_t e, std::vector<StencilTerm>& out) const;
@@ -109,6 +122,8 @@ private:
     bool stencil_capable(std::uint32_t v) const noexcept {
         return class_[v] == kCapable || class_[v] == kRegular;
     }
+    /// Rule 2's weights for valence k (see stencil.cpp).
+    const double* ring_weights(std::uint32_t k) const;
     /// Rule 2 at endpoint (origin of h), with the ring starting at dest(h).
     /// With tension, ring weights are scaled by t_E and renormalised.
     D3 valence_rule(std::uint32_t h, const double* tension_normal, double l1, double l2) const;
