@@ -16,12 +16,16 @@
 #include <optional>
 #include <unordered_map>
 
+#include "core/channel.h"
+#include "core/math.h"
+#include "core/scene_graph.h"
 #include "meshpost/quality.h"
 #include "quality/bvh.h"
 
 namespace meshpost {
 namespace {
 
+using detail::Mat4;
 using detail::Vec3d;
 
 constexpr double kDegToRad = 0.017453292519943295;
@@ -40,27 +44,7 @@ struct Part {
     std::vector<std::uint32_t> weld;        // vertex -> welded id
 };
 
-using M4 = std::array<double, 16>;
-M4 mul(const M4& a, const M4& b) {
-    M4 r{};
-    for (int c = 0; c < 4; ++c)
-        for (int row = 0; row < 4; ++row) {
-            double s = 0;
-            for (int k = 0; k < 4; ++k) s += a[k * 4 + row] * b[c * 4 + k];
-            r[c * 4 + row] = s;
-        }
-    return r;
-}
-
-/// The value of a channel at corner c of the mesh.
-std::span<const float> corner_value(const Mesh& m, const AttributeChannel& ch, std::size_t c) {
-    const std::size_t i = ch.binding == Binding::PerVertex ? m.indices[c]
-                          : ch.binding == Binding::PerFace ? ch.indices[c / 3]
-                                                           : ch.indices[c];
-    return ch.value(i);
-}
-
-Part make_part(const Shape& shape, const M4& t, std::string name) {
+Part make_part(const Shape& shape, const Mat4& t, std::string name) {
     Part p;
     p.name = std::move(name);
     const Mesh& m = shape.mesh;
@@ -72,8 +56,7 @@ Part make_part(const Shape& shape, const M4& t, std::string name) {
                                     float(t[1] * x + t[5] * y + t[9] * z + t[13]),
                                     float(t[2] * x + t[6] * y + t[10] * z + t[14])});
     }
-    const double det = t[0] * (t[5] * t[10] - t[9] * t[6]) - t[4] * (t[1] * t[10] - t[9] * t[2]) +
-                       t[8] * (t[1] * t[6] - t[5] * t[2]);
+    const double det = detail::det3(t);
     if (det < 0)
         for (std::size_t f = 0; f < p.mesh.face_count(); ++f)
             std::swap(p.mesh.indices[3 * f + 1], p.mesh.indices[3 * f + 2]);
@@ -94,7 +77,7 @@ Part make_part(const Shape& shape, const M4& t, std::string name) {
                                b * f - c * e,    -(a * f - c * d), a * e - b * d};
         p.normal.resize(corners);
         for (std::size_t k = 0; k < corners; ++k) {
-            const auto v = corner_value(m, *n, source_corner(k));
+            const auto v = n->value(detail::value_index(m, *n, source_corner(k)));
             const Vec3d w{cof[0] * v[0] + cof[1] * v[1] + cof[2] * v[2],
                           cof[3] * v[0] + cof[4] * v[1] + cof[5] * v[2],
                           cof[6] * v[0] + cof[7] * v[1] + cof[8] * v[2]};
@@ -104,7 +87,7 @@ Part make_part(const Shape& shape, const M4& t, std::string name) {
     if (const AttributeChannel* uv = m.find(AttributeKind::TexCoord); uv && uv->components >= 2) {
         p.uv.resize(corners);
         for (std::size_t k = 0; k < corners; ++k) {
-            const auto v = corner_value(m, *uv, source_corner(k));
+            const auto v = uv->value(detail::value_index(m, *uv, source_corner(k)));
             p.uv[k] = {v[0], v[1]};
         }
     }
@@ -120,39 +103,18 @@ Part make_part(const Shape& shape, const M4& t, std::string name) {
     return p;
 }
 
-/// The parts of a scene in traversal order (as flatten_triangles).
+/// The triangle parts of a scene, one per instance, in detail::for_each_instance
+/// order (the order flatten() uses; shapes no node reaches once, at the identity).
 std::vector<Part> parts_of(const Scene& scene) {
     std::vector<Part> parts;
     std::vector<std::size_t> instances(scene.shapes.size(), 0);
-    constexpr M4 kIdentity{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-    struct Item {
-        std::uint32_t node;
-        M4 parent;
-        std::uint32_t depth;
-    };
-    std::vector<Item> stack;
-    for (auto it = scene.roots.rbegin(); it != scene.roots.rend(); ++it)
-        stack.push_back({*it, kIdentity, 0});
-    auto add = [&](std::size_t s, const M4& t) {
+    detail::for_each_instance(scene, [&](std::uint32_t s, const Mat4& world) {
         const Shape& shape = scene.shapes[s];
         if (shape.mode != PrimitiveMode::Triangles || shape.mesh.face_count() == 0) return;
         const std::string name = (shape.name.empty() ? "shape " + std::to_string(s) : shape.name) +
                                  " #" + std::to_string(instances[s]++);
-        parts.push_back(make_part(shape, t, name));
-    };
-    while (!stack.empty()) {
-        const Item item = stack.back();
-        stack.pop_back();
-        if (item.node >= scene.nodes.size() || item.depth > 1024) continue;
-        const Node& node = scene.nodes[item.node];
-        const M4 world = mul(item.parent, node.transform.to_matrix());
-        for (const std::uint32_t s : node.shapes)
-            if (s < scene.shapes.size()) add(s, world);
-        for (auto it = node.children.rbegin(); it != node.children.rend(); ++it)
-            stack.push_back({*it, world, item.depth + 1});
-    }
-    for (std::size_t s = 0; s < scene.shapes.size(); ++s)
-        if (instances[s] == 0) add(s, kIdentity);
+        parts.push_back(make_part(shape, world, name));
+    });
     return parts;
 }
 
@@ -291,6 +253,15 @@ void check_uv(const Part& in, const Part& out, std::size_t samples, UvStats& st)
 Result<HardSurfaceReport> check_hard_surface(const Scene& input, const Scene& refined,
                                              const HardSurfaceOptions& o) {
     HardSurfaceReport r;
+    for (const Scene* scene : {&input, &refined}) {
+        MESHPOST_TRY(detail::check_graph(*scene));
+        const detail::InstanceCount count = detail::count_instances(*scene);
+        if (count.faces > detail::kMaxFlattenedFaces)
+            return make_error(ErrorCode::LimitExceeded,
+                              "the scene's shared (DEF/USE) nodes would make " +
+                                  std::to_string(count.faces) + " faces, over the limit of " +
+                                  std::to_string(detail::kMaxFlattenedFaces));
+    }
     const std::vector<Part> in = parts_of(input), out = parts_of(refined);
     if (in.size() != out.size())
         return make_error(ErrorCode::InvalidMesh, "the input has " + std::to_string(in.size()) +

@@ -19,19 +19,14 @@
 #include <cmath>
 #include <vector>
 
+#include "core/math.h"
+
 namespace meshpost {
 namespace {
 
-constexpr std::uint32_t kNone = ~std::uint32_t{0};
+using detail::Vec3d;
 
-struct V3 {
-    double x = 0, y = 0, z = 0;
-};
-V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-V3 cross(const V3& a, const V3& b) {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-double dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+constexpr std::uint32_t kNone = ~std::uint32_t{0};
 
 // For each half-edge 3f+k (from corner k to k+1), the half-edge of the one other
 // face on that edge, or kNone (boundary, non-manifold or degenerate). Pairs are
@@ -155,7 +150,7 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
     }
 
     const Cells cells = make_cells(mesh, q);
-    std::vector<V3> x(n);
+    std::vector<Vec3d> x(n);
     for (std::size_t v = 0; v < n; ++v)
         x[v] = {mesh.positions[v].x, mesh.positions[v].y, mesh.positions[v].z};
     const std::vector<std::uint32_t> twin = pair_half_edges(mesh);
@@ -165,15 +160,15 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
     // height) (its smallest height); a dihedral angle counts as a crease only above the crease
     // angle plus both faces' tilts, so that coarse quantization of a fine mesh does
     // not make every vertex a corner.
-    std::vector<V3> normal(nf);
+    std::vector<Vec3d> normal(nf);
     std::vector<double> tilt(nf);
     for (std::size_t f = 0; f < nf; ++f) {
-        const V3& a = x[mesh.indices[3 * f]];
-        const V3& b = x[mesh.indices[3 * f + 1]];
-        const V3& c = x[mesh.indices[3 * f + 2]];
-        const V3 nrm = cross(b - a, c - a);
+        const Vec3d& a = x[mesh.indices[3 * f]];
+        const Vec3d& b = x[mesh.indices[3 * f + 1]];
+        const Vec3d& c = x[mesh.indices[3 * f + 2]];
+        const Vec3d nrm = cross(b - a, c - a);
         const double len = std::sqrt(dot(nrm, nrm));
-        normal[f] = len > 0 ? V3{nrm.x / len, nrm.y / len, nrm.z / len} : V3{};
+        normal[f] = len > 0 ? Vec3d{nrm.x / len, nrm.y / len, nrm.z / len} : Vec3d{};
         const double longest =
             std::sqrt(std::max({dot(b - a, b - a), dot(c - b, c - b), dot(a - c, a - c)}));
         tilt[f] = len > 0 ? std::atan(0.5 * q.step * longest / len) : M_PI;
@@ -244,9 +239,9 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
     }
     // The sum of the positions a vertex is smoothed with (see above).
     auto neighbour_sum = [&](std::size_t v) {
-        V3 sum{};
+        Vec3d sum{};
         for (std::uint32_t i = first[v]; i < last[v]; ++i) {
-            const V3& u = x[list[v][i]];
+            const Vec3d& u = x[list[v][i]];
             sum.x += u.x;
             sum.y += u.y;
             sum.z += u.z;
@@ -262,10 +257,10 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
     // smoothness. Roughness is averaged over the vertex's ring.
     std::vector<double> gain(n, 1.0);
     if (options.adaptive) {
-        std::vector<V3> vn(n);
+        std::vector<Vec3d> vn(n);
         for (std::size_t f = 0; f < nf; ++f)
             for (int k = 0; k < 3; ++k) {
-                V3& t = vn[mesh.indices[3 * f + k]];
+                Vec3d& t = vn[mesh.indices[3 * f + k]];
                 t.x += normal[f].x;
                 t.y += normal[f].y;
                 t.z += normal[f].z;
@@ -274,8 +269,8 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
         for (std::size_t v = 0; v < n; ++v) {
             const std::uint32_t k = last[v] - first[v];
             if (k == 0) continue;
-            const V3 sum = neighbour_sum(v);
-            const V3 lap{sum.x / k - x[v].x, sum.y / k - x[v].y, sum.z / k - x[v].z};
+            const Vec3d sum = neighbour_sum(v);
+            const Vec3d lap{sum.x / k - x[v].x, sum.y / k - x[v].y, sum.z / k - x[v].z};
             // A vertex on a crease line moves across it in two directions: the whole
             // umbrella vector counts there.
             const double len = std::sqrt(dot(vn[v], vn[v]));
@@ -298,7 +293,7 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
 
     // Taubin's lambda|mu steps (a low-pass filter that does not shrink), each one
     // projected into the cells.
-    std::vector<V3> delta(n);
+    std::vector<Vec3d> delta(n);
     std::vector<double> inverse(n, 0.0);
     for (std::size_t v = 0; v < n; ++v)
         if (last[v] > first[v]) inverse[v] = 1.0 / double(last[v] - first[v]);
@@ -310,7 +305,7 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
             for (std::size_t v = 0; v < n; ++v) {
                 const std::uint32_t k = last[v] - first[v];
                 if (k == 0) continue;
-                const V3 sum = neighbour_sum(v);
+                const Vec3d sum = neighbour_sum(v);
                 const double inv = inverse[v];
                 delta[v] = {sum.x * inv - x[v].x, sum.y * inv - x[v].y, sum.z * inv - x[v].z};
             }

@@ -19,6 +19,7 @@
 #include "io/gltf/glb.h"
 #include "io/sandbox/decode_guard.h"
 #include "io_helpers.h"
+#include "mesh_equal.h"
 #include "meshpost/meshpost.h"
 
 namespace meshpost::test {
@@ -177,18 +178,7 @@ TEST(DecodeBudget, GoodDracoFilesDecodeTheSameIsolatedOrNot) {
     ASSERT_TRUE(b) << b.error().to_string();
     const Mesh& ma = a->scene.shapes.at(0).mesh;
     const Mesh& mb = b->scene.shapes.at(0).mesh;
-    EXPECT_EQ(ma.indices, mb.indices);
-    ASSERT_EQ(ma.positions.size(), mb.positions.size());
-    EXPECT_EQ(0, std::memcmp(ma.positions.data(), mb.positions.data(),
-                             ma.positions.size() * sizeof(Vec3f)));
-    ASSERT_EQ(ma.attributes.size(), mb.attributes.size());
-    for (std::size_t i = 0; i < ma.attributes.size(); ++i) {
-        EXPECT_EQ(ma.attributes[i].name, mb.attributes[i].name);
-        EXPECT_EQ(ma.attributes[i].kind, mb.attributes[i].kind);
-        EXPECT_EQ(ma.attributes[i].binding, mb.attributes[i].binding);
-        EXPECT_EQ(ma.attributes[i].values, mb.attributes[i].values);
-        EXPECT_EQ(ma.attributes[i].indices, mb.attributes[i].indices);
-    }
+    expect_same_mesh(ma, mb);
     EXPECT_EQ(a->diagnostics.size(), b->diagnostics.size());
 }
 

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "corner_values.h"
 #include "io_helpers.h"
 #include "meshpost/meshpost.h"
 
@@ -17,18 +18,6 @@ using namespace meshpost;
 using namespace meshpost::test;
 
 namespace {
-
-std::span<const float> corner_uv(const Mesh& m, const AttributeChannel& ch, std::size_t c) {
-    switch (ch.binding) {
-        case Binding::PerVertex:
-            return ch.value(m.indices[c]);
-        case Binding::PerFace:
-            return ch.value(ch.indices[c / 3]);
-        case Binding::PerCorner:
-            break;
-    }
-    return ch.value(ch.indices[c]);
-}
 
 bool same(std::span<const float> a, std::span<const float> b) {
     return a[0] == b[0] && a[1] == b[1];
@@ -40,14 +29,14 @@ bool uv_child_of(const Mesh& in, const AttributeChannel& uin, std::size_t f, con
     for (int j = 0; j < 3; ++j) {
         const std::size_t oc = 3 * g + j;
         const std::uint32_t v = out.indices[oc];
-        const auto uv = corner_uv(out, uout, oc);
+        const auto uv = corner_value(out, uout, oc);
         bool ok = false;
         for (int k = 0; k < 3 && !ok; ++k) {
             if (v < in.vertex_count()) {
-                ok = in.indices[3 * f + k] == v && same(uv, corner_uv(in, uin, 3 * f + k));
+                ok = in.indices[3 * f + k] == v && same(uv, corner_value(in, uin, 3 * f + k));
             } else {
-                const auto a = corner_uv(in, uin, 3 * f + k);
-                const auto b = corner_uv(in, uin, 3 * f + (k + 1) % 3);
+                const auto a = corner_value(in, uin, 3 * f + k);
+                const auto b = corner_value(in, uin, 3 * f + (k + 1) % 3);
                 const float mid[2] = {0.5f * (a[0] + b[0]), 0.5f * (a[1] + b[1])};
                 ok = same(uv, mid);
             }

@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "corner_values.h"
 #include "helpers.h"
 #include "io_helpers.h"
 #include "meshpost/refine.h"
@@ -48,18 +49,6 @@ RefineOptions uniform_levels(int levels, AttributeInterpolation interp) {
     o.uniform = true;
     o.attribute_interpolation = interp;
     return o;
-}
-
-std::span<const float> corner_value(const Mesh& m, const AttributeChannel& ch, std::size_t c) {
-    switch (ch.binding) {
-        case Binding::PerVertex:
-            return ch.value(m.indices[c]);
-        case Binding::PerFace:
-            return ch.value(ch.indices[c / 3]);
-        case Binding::PerCorner:
-            break;
-    }
-    return ch.value(ch.indices[c]);
 }
 
 }  // namespace

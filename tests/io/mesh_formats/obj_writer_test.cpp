@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/scene_graph.h"
+#include "corpus.h"
 #include "io/draco/draco_convert.h"
 #include "io_helpers.h"
 
@@ -40,27 +41,6 @@ std::vector<std::uint8_t> obj_through_draco(const Scene& scene) {
     return std::vector<std::uint8_t>(out.data(), out.data() + out.size());
 }
 
-std::vector<fs::path> mesh_inputs() {
-    std::vector<fs::path> out;
-    const fs::path fixtures = MESHPOST_FIXTURES_DIR;
-    for (const char* dir : {"wrl", "x3d", "examples"})
-        for (const auto& e : fs::directory_iterator(fixtures / dir))
-            if (e.is_regular_file()) out.push_back(e.path());
-    for (const char* dir : {"common-3d-test-models", "libigl-tutorial-data", "draco-encoded",
-                            "draco-testdata", "glTF-Sample-Assets", "vrml-x3d-corpus"}) {
-        if (!fs::exists(kModels / dir)) continue;
-        for (const auto& e : fs::recursive_directory_iterator(kModels / dir)) {
-            const std::string ext = e.path().extension().string();
-            if (e.is_regular_file() && e.file_size() < (8u << 20) &&
-                (ext == ".obj" || ext == ".off" || ext == ".ply" || ext == ".stl" ||
-                 ext == ".drc" || ext == ".glb" || ext == ".gltf" || ext == ".wrl" ||
-                 ext == ".x3d" || ext == ".x3dv"))
-                out.push_back(e.path());
-        }
-    }
-    return out;
-}
-
 void expect_same_obj(const Scene& scene, const std::string& what, std::size_t& compared) {
     const std::vector<std::uint8_t> oracle = obj_through_draco(scene);
     WriteOptions wo;
@@ -79,7 +59,7 @@ void expect_same_obj(const Scene& scene, const std::string& what, std::size_t& c
 
 TEST(ObjWriter, SameBytesAsDracosObjEncoderOnEveryFixtureAndModel) {
     std::size_t compared = 0;
-    for (const fs::path& in : mesh_inputs()) {
+    for (const fs::path& in : writer_corpus()) {
         auto decoded = read_scene(in);
         if (!decoded) continue;  // inputs we reject on purpose
         expect_same_obj(decoded->scene, in.string(), compared);
@@ -89,21 +69,9 @@ TEST(ObjWriter, SameBytesAsDracosObjEncoderOnEveryFixtureAndModel) {
 
 TEST(ObjWriter, SameBytesAsDracosObjEncoderAfterRefinement) {
     std::size_t compared = 0;
-    const fs::path fixtures = MESHPOST_FIXTURES_DIR;
-    std::vector<fs::path> inputs = {fixtures / "examples" / "knot.obj",
-                                    fixtures / "wrl" / "all_fields.wrl",
-                                    kModels / "common-3d-test-models" / "spot.obj",
-                                    kModels / "libigl-tutorial-data" / "fandisk.off"};
-    for (const fs::path& in : inputs) {
-        if (!fs::exists(in)) continue;
-        auto decoded = read_scene(in);
-        ASSERT_TRUE(decoded) << in;
-        RefineOptions ro;
-        ro.levels = 1;
-        auto refined = refine(decoded->scene, ro, 1);
-        ASSERT_TRUE(refined) << in;
-        expect_same_obj(refined->scene, in.string() + " refined", compared);
-    }
+    for_each_refined([&](const Scene& scene, const std::string& what) {
+        expect_same_obj(scene, what, compared);
+    });
     EXPECT_GE(compared, 2u);
 }
 

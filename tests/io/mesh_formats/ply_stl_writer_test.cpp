@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/scene_graph.h"
+#include "corpus.h"
 #include "io/draco/draco_convert.h"
 #include "io_helpers.h"
 
@@ -43,27 +44,6 @@ std::vector<std::uint8_t> through_draco(const Scene& scene, Format format) {
     return std::vector<std::uint8_t>(out.data(), out.data() + out.size());
 }
 
-std::vector<fs::path> mesh_inputs() {
-    std::vector<fs::path> out;
-    const fs::path fixtures = MESHPOST_FIXTURES_DIR;
-    for (const char* dir : {"wrl", "x3d", "examples"})
-        for (const auto& e : fs::directory_iterator(fixtures / dir))
-            if (e.is_regular_file()) out.push_back(e.path());
-    for (const char* dir : {"common-3d-test-models", "libigl-tutorial-data", "draco-encoded",
-                            "draco-testdata", "glTF-Sample-Assets", "vrml-x3d-corpus"}) {
-        if (!fs::exists(kModels / dir)) continue;
-        for (const auto& e : fs::recursive_directory_iterator(kModels / dir)) {
-            const std::string ext = e.path().extension().string();
-            if (e.is_regular_file() && e.file_size() < (8u << 20) &&
-                (ext == ".obj" || ext == ".off" || ext == ".ply" || ext == ".stl" ||
-                 ext == ".drc" || ext == ".glb" || ext == ".gltf" || ext == ".wrl" ||
-                 ext == ".x3d" || ext == ".x3dv"))
-                out.push_back(e.path());
-        }
-    }
-    return out;
-}
-
 void expect_same(const Scene& scene, Format format, const std::string& what,
                  std::size_t& compared) {
     const std::vector<std::uint8_t> oracle = through_draco(scene, format);
@@ -83,7 +63,7 @@ void expect_same(const Scene& scene, Format format, const std::string& what,
 
 TEST(PlyStlWriter, SameBytesAsDracosEncodersOnEveryFixtureAndModel) {
     std::size_t compared = 0;
-    for (const fs::path& in : mesh_inputs()) {
+    for (const fs::path& in : writer_corpus()) {
         auto decoded = read_scene(in);
         if (!decoded) continue;  // inputs we reject on purpose
         expect_same(decoded->scene, Format::Ply, in.string() + " -> ply", compared);
@@ -94,23 +74,12 @@ TEST(PlyStlWriter, SameBytesAsDracosEncodersOnEveryFixtureAndModel) {
 
 TEST(PlyStlWriter, SameBytesAsDracosEncodersAfterRefinement) {
     std::size_t compared = 0;
-    const fs::path fixtures = MESHPOST_FIXTURES_DIR;
-    std::vector<fs::path> inputs = {fixtures / "examples" / "knot.obj",
-                                    fixtures / "wrl" / "all_fields.wrl",
-                                    kModels / "common-3d-test-models" / "spot.obj",
-                                    kModels / "libigl-tutorial-data" / "fandisk.off",
-                                    kModels / "libigl-tutorial-data" / "bunny.off"};
-    for (const fs::path& in : inputs) {
-        if (!fs::exists(in)) continue;
-        auto decoded = read_scene(in);
-        ASSERT_TRUE(decoded) << in;
-        RefineOptions ro;
-        ro.levels = 1;
-        auto refined = refine(decoded->scene, ro, 1);
-        ASSERT_TRUE(refined) << in;
-        expect_same(refined->scene, Format::Ply, in.string() + " refined -> ply", compared);
-        expect_same(refined->scene, Format::Stl, in.string() + " refined -> stl", compared);
-    }
+    for_each_refined(
+        [&](const Scene& scene, const std::string& what) {
+            expect_same(scene, Format::Ply, what + " -> ply", compared);
+            expect_same(scene, Format::Stl, what + " -> stl", compared);
+        },
+        {kModels / "libigl-tutorial-data" / "bunny.off"});
     EXPECT_GE(compared, 4u);
 }
 

@@ -12,6 +12,7 @@
 #include <cstring>
 
 #include "helpers.h"
+#include "mesh_equal.h"
 
 namespace meshpost::test {
 namespace {
@@ -51,19 +52,7 @@ Mesh sample_mesh() {
 }
 
 void expect_same(const Mesh& a, const Mesh& b) {
-    ASSERT_EQ(a.positions.size(), b.positions.size());
-    EXPECT_EQ(
-        0, std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * sizeof(Vec3f)));
-    EXPECT_EQ(a.indices, b.indices);
-    ASSERT_EQ(a.attributes.size(), b.attributes.size());
-    for (std::size_t i = 0; i < a.attributes.size(); ++i) {
-        EXPECT_EQ(a.attributes[i].name, b.attributes[i].name);
-        EXPECT_EQ(a.attributes[i].kind, b.attributes[i].kind);
-        EXPECT_EQ(a.attributes[i].binding, b.attributes[i].binding);
-        EXPECT_EQ(a.attributes[i].components, b.attributes[i].components);
-        EXPECT_EQ(a.attributes[i].values, b.attributes[i].values);
-        EXPECT_EQ(a.attributes[i].indices, b.attributes[i].indices);
-    }
+    expect_same_mesh(a, b);
     EXPECT_EQ(a.quantization.step, b.quantization.step);
     for (int k = 0; k < 3; ++k) EXPECT_EQ(a.quantization.origin[k], b.quantization.origin[k]);
     EXPECT_EQ(a.quantization.range, b.quantization.range);
