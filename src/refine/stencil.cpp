@@ -334,11 +334,67 @@ D3 StencilEvaluator::bounded_offset(std::uint32_t h, const D3& m, const D3& d, d
     return m + s * d;
 }
 
-// The one choice of rule (SPEC §2 by the endpoints' classes, SPEC §4's tension where
-// it acts) for the manifold edge of half-edge h; plan() stores it for the attribute
-// stencils, rule_point() evaluates it on the hot path (inlined there).
-[[gnu::always_inline]] inline StencilEvaluator::RuleChoice StencilEvaluator::select_rule(
-    std::uint32_t h, std::uint32_t t, std::uint32_t a, std::uint32_t b) const {
+// The choice of rule for a manifold edge is made here only, in two parts that
+// select_rule() (plan(), attribute stencils) and rule_point() (positions, the hot
+// path) both call: tension_rule() where tension is on, then plain_rule().
+
+// SPEC §4: whether the tension factor acts on the edge of h (twin t, from a to b;
+// ca, cb: the endpoints can use rule 2), and then its rule and parameters in `r`.
+[[gnu::always_inline]] inline bool StencilEvaluator::tension_rule(std::uint32_t h, std::uint32_t t,
+                                                                  std::uint32_t a, std::uint32_t b,
+                                                                  bool ca, bool cb,
+                                                                  RuleChoice& r) const {
+    // Faces ACB (n1) and ADC (n2) with A = a, C = b; B, D the opposite vertices.
+    const std::uint32_t* idx = mesh_.indices.data();
+    const D3 n1 = face_normals_[h / 3], n2 = face_normals_[t / 3];
+    D3 ne = n1 + n2;
+    const double len = norm(ne);
+    if (!(len > 1e-300)) return false;
+    ne = (1.0 / len) * ne;
+    const D3 pb = p(idx[prev_corner(h)]), pd = p(idx[prev_corner(t)]);
+    const double la1 = norm(pb - p(a)), la2 = norm(pd - p(a));
+    const double lb1 = norm(pb - p(b)), lb2 = norm(pd - p(b));
+    const bool ta = ca && tension_needed(h, ne, la1, la2);
+    const bool tb = cb && tension_needed(t, ne, lb1, lb2);
+    if (!ta && !tb) return false;
+    r.tension = true;
+    r.ne[0] = ne.x;
+    r.ne[1] = ne.y;
+    r.ne[2] = ne.z;
+    r.la1 = la1;
+    r.la2 = la2;
+    r.lb1 = lb1;
+    r.lb2 = lb2;
+    if (ca && cb) {
+        r.rule = StencilRule::Average;
+        r.eval = Eval::Average;
+    } else {
+        r.rule = StencilRule::OneExtraordinary;
+        r.eval = ca ? Eval::ValenceH : Eval::ValenceT;
+    }
+    return true;
+}
+
+// SPEC §2 by the endpoints' classes (ca, cb: can use rule 2; ra, rb: regular, i.e.
+// interior of valence 6 within max_stencil_valence), at least one capable.
+[[gnu::always_inline]] inline StencilEvaluator::Eval StencilEvaluator::plain_rule(
+    bool ca, bool cb, bool ra, bool rb, StencilRule& rule) noexcept {
+    if (ra && rb) {
+        rule = StencilRule::TenPoint;
+        return Eval::EightPoint;
+    }
+    if (ca && cb) {
+        rule = ra || rb ? StencilRule::OneExtraordinary : StencilRule::Average;
+        return ra ? Eval::ValenceT : rb ? Eval::ValenceH : Eval::Average;
+    }
+    // One endpoint on a boundary (or not capable): the interior endpoint's rule,
+    // K = 6 included (SPEC §2.4).
+    rule = StencilRule::OneExtraordinary;
+    return ca ? Eval::ValenceH : Eval::ValenceT;
+}
+
+StencilEvaluator::RuleChoice StencilEvaluator::select_rule(std::uint32_t h, std::uint32_t t,
+                                                           std::uint32_t a, std::uint32_t b) const {
     RuleChoice r;
     const bool ca = stencil_capable(a), cb = stencil_capable(b);
     if (!ca && !cb) {
@@ -346,53 +402,8 @@ D3 StencilEvaluator::bounded_offset(std::uint32_t h, const D3& m, const D3& d, d
         r.eval = Eval::EightPoint;
         return r;
     }
-    // kRegular: interior, valence 6, within max_stencil_valence (so capable).
-    const bool ra = class_[a] == kRegular, rb = class_[b] == kRegular;
-    if (options_.tension.enabled) {
-        // Faces ACB (n1) and ADC (n2) with A = a, C = b; B, D the opposite vertices.
-        const std::uint32_t* idx = mesh_.indices.data();
-        const D3 n1 = face_normals_[h / 3], n2 = face_normals_[t / 3];
-        D3 ne = n1 + n2;
-        const double len = norm(ne);
-        if (len > 1e-300) {
-            ne = (1.0 / len) * ne;
-            const D3 pb = p(idx[prev_corner(h)]), pd = p(idx[prev_corner(t)]);
-            const double la1 = norm(pb - p(a)), la2 = norm(pd - p(a));
-            const double lb1 = norm(pb - p(b)), lb2 = norm(pd - p(b));
-            const bool ta = ca && tension_needed(h, ne, la1, la2);
-            const bool tb = cb && tension_needed(t, ne, lb1, lb2);
-            if (ta || tb) {
-                r.tension = true;
-                r.ne[0] = ne.x;
-                r.ne[1] = ne.y;
-                r.ne[2] = ne.z;
-                r.la1 = la1;
-                r.la2 = la2;
-                r.lb1 = lb1;
-                r.lb2 = lb2;
-                if (ca && cb) {
-                    r.rule = StencilRule::Average;
-                    r.eval = Eval::Average;
-                } else {
-                    r.rule = StencilRule::OneExtraordinary;
-                    r.eval = ca ? Eval::ValenceH : Eval::ValenceT;
-                }
-                return r;
-            }
-        }
-    }
-    if (ra && rb) {
-        r.rule = StencilRule::TenPoint;
-        r.eval = Eval::EightPoint;
-    } else if (ca && cb) {
-        r.rule = ra || rb ? StencilRule::OneExtraordinary : StencilRule::Average;
-        r.eval = ra ? Eval::ValenceT : rb ? Eval::ValenceH : Eval::Average;
-    } else {
-        // One endpoint on a boundary (or not capable): the interior endpoint's rule,
-        // K = 6 included (SPEC §2.4).
-        r.rule = StencilRule::OneExtraordinary;
-        r.eval = ca ? Eval::ValenceH : Eval::ValenceT;
-    }
+    if (options_.tension.enabled && tension_rule(h, t, a, b, ca, cb, r)) return r;
+    r.eval = plain_rule(ca, cb, class_[a] == kRegular, class_[b] == kRegular, r.rule);
     return r;
 }
 
@@ -417,33 +428,61 @@ StencilEvaluator::Plan StencilEvaluator::plan(std::uint32_t e) const {
     return pl;
 }
 
-// The hot path: plan()'s decision (select_rule), evaluated at once so that nothing
-// is stored per edge (EdgeStencil.TermsReproduceTheEdgePoint keeps the two equal).
+// The hot path: plan()'s decision (tension_rule, plain_rule), evaluated at once so
+// that nothing is stored per edge (EdgeStencil.TermsReproduceTheEdgePoint keeps the
+// two equal).
 D3 StencilEvaluator::rule_point(std::uint32_t h, StencilRule& rule, bool& tension_acted) const {
+    tension_acted = false;
     const std::uint32_t* idx = mesh_.indices.data();
     const std::uint32_t a = idx[h], b = idx[next_corner(h)];
     const std::uint32_t t = conn_.twin[h];
     // Only a manifold edge that is not a crease has a twin (edge_flags[e] == 0).
     if (t == kInvalidIndex) {
-        tension_acted = false;
         rule = StencilRule::Boundary;
         if (a == b) return p(a);
         return boundary_point(a, b);
     }
-    const RuleChoice r = select_rule(h, t, a, b);
-    rule = r.rule;
-    tension_acted = r.tension;
-    const double* ne = r.tension ? r.ne : nullptr;
-    switch (r.eval) {
-        case Plan::Eval::ValenceH:
-            return valence_rule(h, ne, r.la1, r.la2);
-        case Plan::Eval::ValenceT:
-            return valence_rule(t, ne, r.lb1, r.lb2);
-        case Plan::Eval::Average:
-            return 0.5 * (valence_rule(h, ne, r.la1, r.la2) + valence_rule(t, ne, r.lb1, r.lb2));
-        default:  // EightPoint: rule 1 (ten points) or the fallback
-            return eight_point(h);
+    const bool ca = stencil_capable(a), cb = stencil_capable(b);
+    if (!ca && !cb) {
+        rule = StencilRule::Fallback;
+        return eight_point(h);
     }
+    if (options_.tension.enabled) {
+        RuleChoice r;
+        if (tension_rule(h, t, a, b, ca, cb, r)) {
+            tension_acted = true;
+            rule = r.rule;
+            if (r.eval == Eval::Average)
+                return 0.5 *
+                       (valence_rule(h, r.ne, r.la1, r.la2) + valence_rule(t, r.ne, r.lb1, r.lb2));
+            return r.eval == Eval::ValenceH ? valence_rule(h, r.ne, r.la1, r.la2)
+                                            : valence_rule(t, r.ne, r.lb1, r.lb2);
+        }
+    }
+    // plain_rule(), written out: through its enum this function ran 6% more
+    // instructions (callgrind, meshpost_bench --profile-small 2: 59.3M against
+    // 55.7M). EdgeStencil.TermsReproduceTheEdgePoint checks that the two agree.
+    const bool ra = class_[a] == kRegular, rb = class_[b] == kRegular;
+    if (ra && rb) {
+        rule = StencilRule::TenPoint;
+        return eight_point(h);
+    }
+    if (ca && cb) {
+        if (ra) {
+            rule = StencilRule::OneExtraordinary;
+            return valence_rule(t, nullptr, 0, 0);
+        }
+        if (rb) {
+            rule = StencilRule::OneExtraordinary;
+            return valence_rule(h, nullptr, 0, 0);
+        }
+        rule = StencilRule::Average;
+        return 0.5 * (valence_rule(h, nullptr, 0, 0) + valence_rule(t, nullptr, 0, 0));
+    }
+    // One endpoint on a boundary (or not capable): the interior endpoint's rule,
+    // K = 6 included (SPEC §2.4).
+    rule = StencilRule::OneExtraordinary;
+    return ca ? valence_rule(h, nullptr, 0, 0) : valence_rule(t, nullptr, 0, 0);
 }
 
 void StencilEvaluator::valence_terms(std::uint32_t h, const double* n_e, double l1, double l2,

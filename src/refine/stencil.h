@@ -92,10 +92,14 @@ private:
         double ne[3] = {0, 0, 0};  ///< with tension: the edge normal n_e
         double la1 = 0, la2 = 0, lb1 = 0, lb2 = 0;
     };
-    /// The rule of the manifold edge of half-edge h (twin t, from a to b): used by
-    /// plan() (attribute stencils) and rule_point() (positions), so they never disagree.
+    /// The rule of the manifold edge of half-edge h (twin t, from a to b), for plan()
+    /// (attribute stencils). rule_point() (positions) makes the same choice from the
+    /// same two parts without storing it, so the two never disagree.
     RuleChoice select_rule(std::uint32_t h, std::uint32_t t, std::uint32_t a,
                            std::uint32_t b) const;
+    bool tension_rule(std::uint32_t h, std::uint32_t t, std::uint32_t a, std::uint32_t b, bool ca,
+                      bool cb, RuleChoice& r) const;
+    static Eval plain_rule(bool ca, bool cb, bool ra, bool rb, StencilRule& rule) noexcept;
     /// Which rule an edge uses (edge_stencil).
     struct Plan {
         using Eval = StencilEvaluator::Eval;

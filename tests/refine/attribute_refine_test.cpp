@@ -80,7 +80,11 @@ TEST(EdgeStencil, TermsReproduceTheEdgePoint) {
     settings.back().second.feature_angle = 0.5f;
     std::size_t checked = 0, tension_edges = 0;
     for (const auto& [name, m] : shapes)
-        for (const auto& [sname, o] : settings) {
+        for (const auto& setting : settings) {
+            // Not a structured binding: the crease lambda captures the options
+            // (clang 14, which clang-tidy runs on, rejects capturing a binding).
+            const auto& sname = setting.first;
+            const RefineOptions& o = setting.second;
             SCOPED_TRACE(std::string(name) + " / " + sname);
             std::vector<detail::D3> fn(m.face_count());
             for (std::size_t f = 0; f < m.face_count(); ++f) {
