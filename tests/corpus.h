@@ -34,6 +34,24 @@ inline std::vector<fs::path> writer_corpus() {
     return out;
 }
 
+/// Encodes `scene` as `format` and expects exactly the bytes of `oracle` (the old
+/// Draco encoder path), or a refusal where the oracle is empty (it refused too).
+inline void expect_oracle_bytes(const std::vector<std::uint8_t>& oracle, const Scene& scene,
+                                Format format, const std::string& what, std::size_t& compared) {
+    WriteOptions wo;
+    wo.format = format;
+    Diagnostics diags;
+    auto ours = encode_scene(scene, wo, diags);
+    if (oracle.empty()) {  // the old path refused it: so must the new one
+        EXPECT_FALSE(ours && !ours->empty()) << what;
+        return;
+    }
+    ASSERT_TRUE(ours) << what << ": " << ours.error().to_string();
+    EXPECT_TRUE(*ours == oracle) << what << ": " << ours->size() << " bytes against "
+                                 << oracle.size();
+    ++compared;
+}
+
 /// Writer tests after refinement: each input that exists, read and refined one level
 /// with the default options, given to check(refined scene, name). The inputs: knot.obj,
 /// all_fields.wrl, then spot.obj, fandisk.off and `more` from the shared models.

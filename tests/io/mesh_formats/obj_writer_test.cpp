@@ -42,19 +42,7 @@ std::vector<std::uint8_t> obj_through_draco(const Scene& scene) {
 }
 
 void expect_same_obj(const Scene& scene, const std::string& what, std::size_t& compared) {
-    const std::vector<std::uint8_t> oracle = obj_through_draco(scene);
-    WriteOptions wo;
-    wo.format = Format::Obj;
-    Diagnostics diags;
-    auto ours = encode_scene(scene, wo, diags);
-    if (oracle.empty()) {  // the old path refused it: so must the new one
-        EXPECT_FALSE(ours && !ours->empty()) << what;
-        return;
-    }
-    ASSERT_TRUE(ours) << what << ": " << ours.error().to_string();
-    EXPECT_TRUE(*ours == oracle) << what << ": " << ours->size() << " bytes against "
-                                 << oracle.size();
-    ++compared;
+    expect_oracle_bytes(obj_through_draco(scene), scene, Format::Obj, what, compared);
 }
 
 TEST(ObjWriter, SameBytesAsDracosObjEncoderOnEveryFixtureAndModel) {

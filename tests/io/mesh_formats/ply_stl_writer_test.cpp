@@ -46,19 +46,7 @@ std::vector<std::uint8_t> through_draco(const Scene& scene, Format format) {
 
 void expect_same(const Scene& scene, Format format, const std::string& what,
                  std::size_t& compared) {
-    const std::vector<std::uint8_t> oracle = through_draco(scene, format);
-    WriteOptions wo;
-    wo.format = format;
-    Diagnostics diags;
-    auto ours = encode_scene(scene, wo, diags);
-    if (oracle.empty()) {  // the old path refused it: so must the new one
-        EXPECT_FALSE(ours && !ours->empty()) << what;
-        return;
-    }
-    ASSERT_TRUE(ours) << what << ": " << ours.error().to_string();
-    EXPECT_TRUE(*ours == oracle) << what << ": " << ours->size() << " bytes against "
-                                 << oracle.size();
-    ++compared;
+    expect_oracle_bytes(through_draco(scene, format), scene, format, what, compared);
 }
 
 TEST(PlyStlWriter, SameBytesAsDracosEncodersOnEveryFixtureAndModel) {
