@@ -19,21 +19,19 @@
 #include <limits>
 
 #include "core/atomic_file.h"
+#include "core/math.h"
 
 namespace meshpost {
 namespace {
 
-struct V3 {
-    double x, y, z;
-};
-V3 sub(V3 a, V3 b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-double dot(V3 a, V3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-V3 cross(V3 a, V3 b) {
-    return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-double norm(V3 a) { return std::sqrt(dot(a, a)); }
-V3 scale(V3 a, double s) { return {a.x * s, a.y * s, a.z * s}; }
-V3 add(V3 a, V3 b) { return {a.x + b.x, a.y + b.y, a.z + b.z}; }
+// core/math.h's vector; dot, cross and norm are its own.
+using V3 = detail::Vec3d;
+using detail::cross;
+using detail::dot;
+using detail::norm;
+V3 sub(V3 a, V3 b) { return a - b; }
+V3 scale(V3 a, double s) { return a * s; }
+V3 add(V3 a, V3 b) { return a + b; }
 constexpr double kPi = 3.14159265358979323846;
 
 void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
