@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 
+#include "corner_values.h"
 #include "helpers.h"
 #include "io_helpers.h"
 #include "meshpost/refine.h"
@@ -50,18 +51,6 @@ RefineOptions uniform_levels(int levels, AttributeInterpolation interp) {
     return o;
 }
 
-std::span<const float> corner_value(const Mesh& m, const AttributeChannel& ch, std::size_t c) {
-    switch (ch.binding) {
-        case Binding::PerVertex:
-            return ch.value(m.indices[c]);
-        case Binding::PerFace:
-            return ch.value(ch.indices[c / 3]);
-        case Binding::PerCorner:
-            break;
-    }
-    return ch.value(ch.indices[c]);
-}
-
 }  // namespace
 
 // The stencil terms are the position rule itself: on every edge of every shape,
@@ -91,7 +80,11 @@ TEST(EdgeStencil, TermsReproduceTheEdgePoint) {
     settings.back().second.feature_angle = 0.5f;
     std::size_t checked = 0, tension_edges = 0;
     for (const auto& [name, m] : shapes)
-        for (const auto& [sname, o] : settings) {
+        for (const auto& setting : settings) {
+            // Not a structured binding: the crease lambda captures the options
+            // (clang 14, which clang-tidy runs on, rejects capturing a binding).
+            const auto& sname = setting.first;
+            const RefineOptions& o = setting.second;
             SCOPED_TRACE(std::string(name) + " / " + sname);
             std::vector<detail::D3> fn(m.face_count());
             for (std::size_t f = 0; f < m.face_count(); ++f) {
