@@ -13,10 +13,10 @@ target_compile_features(meshpost_lib PUBLIC cxx_std_20)
 target_include_directories(meshpost_lib
   PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-# OpenMeshCore only for OFF (io/mesh_formats/off_openmesh.cpp); OpenMeshTools is the
-# experiment target's.
+# No OpenMesh here (the OFF and STL readers are our own); OpenMesh is the experiment
+# target's, the tests' and the bench's.
 target_link_libraries(meshpost_lib
-  PRIVATE draco::draco OpenMeshCore ZLIB::ZLIB Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE draco::draco ZLIB::ZLIB Eigen3::Eigen nlohmann_json::nlohmann_json
           pugixml::pugixml meshoptimizer::meshoptimizer Threads::Threads)
 target_compile_definitions(meshpost_lib PRIVATE _USE_MATH_DEFINES)
 meshpost_set_warnings(meshpost_lib)
@@ -37,8 +37,7 @@ target_compile_definitions(meshpost_experiment PRIVATE _USE_MATH_DEFINES)
 meshpost_set_warnings(meshpost_experiment)
 
 file(GLOB MESHPOST_OPENMESH_TUS CONFIGURE_DEPENDS
-  ${CMAKE_CURRENT_SOURCE_DIR}/experiment/*openmesh*.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/io/mesh_formats/*openmesh*.cpp)
+  ${CMAKE_CURRENT_SOURCE_DIR}/experiment/*openmesh*.cpp)
 meshpost_openmesh_sources(${MESHPOST_OPENMESH_TUS})
 
 # The command-line tool's core as a library (callable from tests: cli::run), and a

@@ -72,7 +72,7 @@ class OutputSink;
 Status write_vrml_to(const Scene& scene, Format format, const WriteOptions& options,
                      Diagnostics& diagnostics, OutputSink& out);
 
-/// OBJ, PLY or STL into a sink: the bytes write_simple_mesh gives for the format.
+/// OBJ, PLY, STL or OFF into a sink: the bytes write_simple_mesh gives for the format.
 /// The caller flushes the sink and checks it.
 Status write_simple_mesh_to(const Scene& scene, Format format, const std::string& main_name,
                             Diagnostics& diagnostics, OutputSink& out);

@@ -367,9 +367,10 @@ Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path&
     Diagnostics diagnostics;
     const bool gzip_name = detail::gzip_file_name(file.filename().string());
     if ((o.format == Format::Vrml || o.format == Format::X3d || o.format == Format::X3dv ||
-         o.format == Format::Obj || o.format == Format::Ply || o.format == Format::Stl) &&
+         o.format == Format::Obj || o.format == Format::Ply || o.format == Format::Stl ||
+         o.format == Format::Off) &&
         !gzip_name) {
-        // Text, OBJ, PLY and STL stream into the file through a 1 MiB buffer, never
+        // Text, OBJ, PLY, STL and OFF stream into the file through a 1 MiB buffer, never
         // whole in memory.
         if (Status graph = detail::check_graph(scene); !graph) {
             Error e = std::move(graph).error();
@@ -378,8 +379,8 @@ Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path&
         }
         MESHPOST_ASSIGN_OR_RETURN(auto out, detail::AtomicOutput::open(file));
         detail::FdSink sink(out.fd());
-        const bool mesh_format =
-            o.format == Format::Obj || o.format == Format::Ply || o.format == Format::Stl;
+        const bool mesh_format = o.format == Format::Obj || o.format == Format::Ply ||
+                                 o.format == Format::Stl || o.format == Format::Off;
         MESHPOST_TRY(mesh_format ? detail::write_simple_mesh_to(
                                        scene, o.format, file.filename().string(), diagnostics, sink)
                                  : detail::write_vrml_to(scene, o.format, o, diagnostics, sink));

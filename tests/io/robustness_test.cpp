@@ -360,7 +360,8 @@ TEST(DecodeGuard, WorksFromManyThreadsAtOnce) {
     for (int t = 0; t < 8; ++t) EXPECT_EQ(ok[t], 5) << "thread " << t;
 }
 
-// Draco's ObjDecoder maps face indices unchecked; ours are checked first.
+// The OBJ reader checks every face index, naming line and column (Draco's ObjDecoder,
+// the former reader, used them unchecked).
 TEST(ObjIndices, BadFaceIndicesAreParseErrorsWithLineAndColumn) {
     const std::string tri = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
     struct Case {
@@ -375,7 +376,7 @@ TEST(ObjIndices, BadFaceIndicesAreParseErrorsWithLineAndColumn) {
         {"f -1 -2 -3\n" + tri, 1, 3, "reaches before the first of the 0"},
         {tri + "vt 0 0\nf 1/2 2/1 3/1\n", 5, 5, "texture coordinate index 2 is past the 1"},
         {tri + "vn 0 0 1\nf 1//1 2//1 3//-2\n", 5, 16, "normal index -2"},
-        {tri + "f 1 2 3 x\n", 4, 2, "4 entries but only the first 3"},
+        {tri + "f 1 2 3 x\n", 4, 9, "face entry: an index expected"},
     };
     for (const Case& c : cases) {
         SCOPED_TRACE(c.text);

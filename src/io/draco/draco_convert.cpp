@@ -491,34 +491,12 @@ void add_attributes(draco::Mesh& out, const Mesh& mesh,
 
 }  // namespace
 
-Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
-                                                   const ToDracoOptions& options) {
-    MESHPOST_TRY(validate(mesh));
-    std::vector<const AttributeChannel*> channels;
-    for (const AttributeChannel& ch : mesh.attributes)
-        if (ch.value_count() > 0) channels.push_back(&ch);
+PointSplit split_points(const Mesh& mesh, std::span<const AttributeChannel* const> channels,
+                        bool keep_unreferenced_vertices,
+                        std::span<const std::vector<std::uint32_t>> canon) {
     const std::size_t nch = channels.size();
     const std::size_t corners = mesh.indices.size();
     const std::size_t nverts = mesh.positions.size();
-
-    // Every channel per vertex, and every vertex a point (kept, or used by a face):
-    // then the points are the vertices in order, and every attribute maps to them
-    // identically. The search below and the point maps would give the same, with
-    // some 60 bytes a vertex of temporaries (130 MB for a 4.4M-face mesh).
-    bool identity = std::all_of(channels.begin(), channels.end(), [](const AttributeChannel* ch) {
-        return ch->binding == Binding::PerVertex;
-    });
-    if (identity && !options.keep_unreferenced_vertices) {
-        std::vector<bool> used(nverts);
-        for (const std::uint32_t v : mesh.indices) used[v] = true;
-        identity = std::find(used.begin(), used.end(), false) == used.end();
-    }
-    if (identity) {
-        auto out = mesh_with_faces(nverts, mesh.indices);
-        add_attributes(*out, mesh, channels, options, nullptr, {});
-        return out;
-    }
-
     // Points: unique (vertex, channel indices...) per corner. Chains of points per
     // vertex keep the search local and the numbering in corner order.
     std::vector<std::uint32_t> point_vertex;
@@ -526,16 +504,11 @@ Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
     std::vector<std::uint32_t> corner_point(corners);
     std::vector<std::uint32_t> head(nverts, kInvalidIndex), next;
     std::vector<std::uint32_t> key(nch);
-    std::vector<std::vector<std::uint32_t>> canon(nch);
-    if (options.weld_equal_values)
-        for (std::size_t i = 0; i < nch; ++i)
-            if (channels[i]->binding != Binding::PerVertex)
-                canon[i] = canonical_values(*channels[i]);
     for (std::size_t c = 0; c < corners; ++c) {
         const std::uint32_t v = mesh.indices[c];
         for (std::size_t i = 0; i < nch; ++i) {
             key[i] = detail::value_index(mesh, *channels[i], c);
-            if (!canon[i].empty()) key[i] = canon[i][key[i]];
+            if (i < canon.size() && !canon[i].empty()) key[i] = canon[i][key[i]];
         }
         std::uint32_t found = kInvalidIndex;
         for (std::uint32_t p = head[v]; p != kInvalidIndex; p = next[p]) {
@@ -556,36 +529,75 @@ Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
     }
     // Renumber: points of vertex 0 first (in corner order), then vertex 1, ...;
     // unreferenced vertices get a point in their place when kept.
-    {
-        const std::size_t created = point_vertex.size();
-        std::vector<std::uint32_t> start(nverts + 1, 0);
-        for (std::size_t p = 0; p < created; ++p) ++start[point_vertex[p] + 1];
-        if (options.keep_unreferenced_vertices)
-            for (std::size_t v = 0; v < nverts; ++v)
-                if (head[v] == kInvalidIndex) ++start[v + 1];
-        for (std::size_t v = 0; v < nverts; ++v) start[v + 1] += start[v];
-        const std::size_t total = start[nverts];
-        std::vector<std::uint32_t> new_id(created);
-        std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-        for (std::size_t p = 0; p < created; ++p) new_id[p] = fill[point_vertex[p]]++;
-        std::vector<std::uint32_t> pv(total), pi(total * nch);
-        for (std::size_t p = 0; p < created; ++p) {
-            pv[new_id[p]] = point_vertex[p];
-            for (std::size_t i = 0; i < nch; ++i) pi[new_id[p] * nch + i] = point_idx[p * nch + i];
+    const std::size_t created = point_vertex.size();
+    std::vector<std::uint32_t> start(nverts + 1, 0);
+    for (std::size_t p = 0; p < created; ++p) ++start[point_vertex[p] + 1];
+    if (keep_unreferenced_vertices)
+        for (std::size_t v = 0; v < nverts; ++v)
+            if (head[v] == kInvalidIndex) ++start[v + 1];
+    for (std::size_t v = 0; v < nverts; ++v) start[v + 1] += start[v];
+    const std::size_t total = start[nverts];
+    std::vector<std::uint32_t> new_id(created);
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t p = 0; p < created; ++p) new_id[p] = fill[point_vertex[p]]++;
+    PointSplit out;
+    out.point_vertex.resize(total);
+    out.point_idx.resize(total * nch);
+    for (std::size_t p = 0; p < created; ++p) {
+        out.point_vertex[new_id[p]] = point_vertex[p];
+        for (std::size_t i = 0; i < nch; ++i)
+            out.point_idx[new_id[p] * nch + i] = point_idx[p * nch + i];
+    }
+    if (keep_unreferenced_vertices)
+        for (std::uint32_t v = 0; v < nverts; ++v) {
+            if (head[v] != kInvalidIndex) continue;
+            const std::uint32_t p = fill[v]++;
+            out.point_vertex[p] = v;
+            for (std::size_t i = 0; i < nch; ++i)
+                out.point_idx[p * nch + i] = channels[i]->binding == Binding::PerVertex ? v : 0;
         }
-        if (options.keep_unreferenced_vertices)
-            for (std::uint32_t v = 0; v < nverts; ++v) {
-                if (head[v] != kInvalidIndex) continue;
-                const std::uint32_t p = fill[v]++;
-                pv[p] = v;
-                for (std::size_t i = 0; i < nch; ++i)
-                    pi[p * nch + i] = channels[i]->binding == Binding::PerVertex ? v : 0;
-            }
-        for (std::uint32_t& cp : corner_point) cp = new_id[cp];
-        point_vertex = std::move(pv);
-        point_idx = std::move(pi);
+    for (std::uint32_t& cp : corner_point) cp = new_id[cp];
+    out.corner_point = std::move(corner_point);
+    return out;
+}
+
+Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
+                                                   const ToDracoOptions& options) {
+    MESHPOST_TRY(validate(mesh));
+    std::vector<const AttributeChannel*> channels;
+    for (const AttributeChannel& ch : mesh.attributes)
+        if (ch.value_count() > 0) channels.push_back(&ch);
+    const std::size_t nch = channels.size();
+    const std::size_t nverts = mesh.positions.size();
+
+    // Every channel per vertex, and every vertex a point (kept, or used by a face):
+    // then the points are the vertices in order, and every attribute maps to them
+    // identically. The search below and the point maps would give the same, with
+    // some 60 bytes a vertex of temporaries (130 MB for a 4.4M-face mesh).
+    bool identity = std::all_of(channels.begin(), channels.end(), [](const AttributeChannel* ch) {
+        return ch->binding == Binding::PerVertex;
+    });
+    if (identity && !options.keep_unreferenced_vertices) {
+        std::vector<bool> used(nverts);
+        for (const std::uint32_t v : mesh.indices) used[v] = true;
+        identity = std::find(used.begin(), used.end(), false) == used.end();
+    }
+    if (identity) {
+        auto out = mesh_with_faces(nverts, mesh.indices);
+        add_attributes(*out, mesh, channels, options, nullptr, {});
+        return out;
     }
 
+    std::vector<std::vector<std::uint32_t>> canon(nch);
+    if (options.weld_equal_values)
+        for (std::size_t i = 0; i < nch; ++i)
+            if (channels[i]->binding != Binding::PerVertex)
+                canon[i] = canonical_values(*channels[i]);
+    const PointSplit split =
+        split_points(mesh, channels, options.keep_unreferenced_vertices, canon);
+    const std::vector<std::uint32_t>& point_vertex = split.point_vertex;
+    const std::vector<std::uint32_t>& point_idx = split.point_idx;
+    const std::vector<std::uint32_t>& corner_point = split.corner_point;
     auto out = mesh_with_faces(point_vertex.size(), corner_point);
     add_attributes(*out, mesh, channels, options, &point_vertex, point_idx);
     return out;

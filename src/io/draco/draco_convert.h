@@ -11,7 +11,9 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "io/formats.h"
 #include "meshpost/mesh.h"
@@ -62,6 +64,21 @@ struct ToDracoOptions {
 /// \return InvalidMesh if validate(mesh) fails.
 Result<std::unique_ptr<draco::Mesh>> mesh_to_draco(const Mesh& mesh,
                                                    const ToDracoOptions& options = {});
+
+/// The points Draco's encoders see for `mesh` (mesh_to_draco's split, also used by
+/// the PLY writer): each corner's point is its unique (vertex, value index of each
+/// of `channels`) tuple, numbered vertex by vertex (the points of vertex 0 first,
+/// in corner order); with `keep_unreferenced_vertices`, a vertex no face uses gets
+/// one point (value index v for a per-vertex channel, else 0). `canon[i]`, when
+/// given and not empty, renumbers channel i's value indices first.
+struct PointSplit {
+    std::vector<std::uint32_t> point_vertex;  ///< point -> vertex
+    std::vector<std::uint32_t> point_idx;     ///< channels.size() value indices per point
+    std::vector<std::uint32_t> corner_point;  ///< corner -> point
+};
+PointSplit split_points(const Mesh& mesh, std::span<const AttributeChannel* const> channels,
+                        bool keep_unreferenced_vertices,
+                        std::span<const std::vector<std::uint32_t>> canon = {});
 
 /// For a mesh decoded with Decoder::SetSkipAttributeTransform(POSITION): replaces a
 /// quantized POSITION attribute by its float values, computed by Draco's own inverse

@@ -1,146 +1,221 @@
 // SPDX-License-Identifier: Apache-2.0
-// The plain binary PLY reader against the path it short-cuts (Draco's PlyDecoder
-// + mesh_from_draco, run here in-process): the same mesh -- positions bit for bit,
-// faces, channels, diagnostics -- on every PLY fixture and shared model, and on
-// binary PLYs written from every OBJ/OFF model; files outside its subset are left
-// to Draco (nullopt).
-#include <draco/core/decoder_buffer.h>
-#include <draco/io/ply_decoder.h>
-#include <draco/mesh/mesh.h>
+// Our PLY reader against the path it replaced (Draco's PlyDecoder + mesh_from_draco,
+// run here in-process): the same mesh -- positions, faces, NORMAL and COLOR_0 with
+// their bindings, the merge of repeated positions -- and the same diagnostics on
+// every PLY fixture and shared model, and on PLYs written from every model in
+// binary and ASCII, with normals and colours, and with repeated positions; a
+// big-endian file (which Draco did not read) gives the little-endian file's mesh. Then what it
+// rejects, naming where.
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <charconv>
 #include <cstring>
 #include <string>
 #include <vector>
 
-#include "io/draco/draco_convert.h"
-#include "io/mesh_formats/ply_plain.h"
-#include "io_helpers.h"
+#include "io/mesh_formats/readers.h"
+#include "reader_oracle.h"
 
 namespace meshpost::test {
 namespace {
 
-std::vector<std::uint8_t> bytes_of(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return std::vector<std::uint8_t>((std::istreambuf_iterator<char>(in)),
-                                     std::istreambuf_iterator<char>());
-}
-
-// The old path's mesh: Draco's PLY decoder and our conversion, as decode_with_draco.
-std::optional<Mesh> through_draco(const std::vector<std::uint8_t>& bytes,
-                                  const detail::ReadContext& ctx) {
-    draco::DecoderBuffer buffer;
-    buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-    draco::Mesh dm;
-    draco::PlyDecoder dec;
-    if (!dec.DecodeFromBuffer(&buffer, &dm).ok()) return std::nullopt;
-    detail::FromDracoOptions opt;
-    opt.what = "PLY";
-    opt.report_weld = false;
-    auto m = detail::mesh_from_draco(dm, ctx, opt);
-    if (!m) return std::nullopt;
-    return std::move(*m);
-}
-
-// Returns true if the fast path took the file (and then checks it against Draco).
-bool check(const std::vector<std::uint8_t>& bytes, const std::string& what) {
-    ReadOptions ro;
-    Diagnostics fast_diags, draco_diags;
-    const detail::ReadContext fast_ctx{what, {}, &ro, &fast_diags};
-    const detail::ReadContext draco_ctx{what, {}, &ro, &draco_diags};
-    std::optional<Mesh> fast = detail::read_plain_binary_ply(bytes, fast_ctx);
-    if (!fast) return false;
-    std::optional<Mesh> oracle = through_draco(bytes, draco_ctx);
-    EXPECT_TRUE(oracle.has_value()) << what << ": Draco rejects a file the fast path reads";
-    if (!oracle) return true;
-    EXPECT_EQ(fast->positions.size(), oracle->positions.size()) << what;
-    if (fast->positions.size() == oracle->positions.size()) {
-        EXPECT_EQ(0, std::memcmp(fast->positions.data(), oracle->positions.data(),
-                                 fast->positions.size() * sizeof(Vec3f)))
-            << what;
+// A PLY of `m` (positions, optional per-vertex normal and colour channels) in the
+// given encoding, written here so that every layout can be made.
+std::vector<std::uint8_t> ply_of(const Mesh& m, const std::string& format, bool normals,
+                                 bool colors, bool quads = false) {
+    std::string h = "ply\nformat " + format + " 1.0\ncomment made by the test\nelement vertex " +
+                    std::to_string(m.positions.size()) +
+                    "\nproperty float x\nproperty float y\nproperty float z\n";
+    if (normals) h += "property float nx\nproperty float ny\nproperty float nz\n";
+    if (colors) h += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+    const std::size_t faces = quads ? m.face_count() / 2 : m.face_count();
+    h += "element face " + std::to_string(faces) +
+         "\nproperty list uchar int vertex_indices\nend_header\n";
+    std::vector<std::uint8_t> out(h.begin(), h.end());
+    const bool ascii = format == "ascii", big = format == "binary_big_endian";
+    auto put = [&](const void* p, std::size_t n) {
+        const auto* b = static_cast<const std::uint8_t*>(p);
+        if (big)
+            for (std::size_t i = n; i-- > 0;) out.push_back(b[i]);
+        else
+            out.insert(out.end(), b, b + n);
+    };
+    auto text = [&](const std::string& s) { out.insert(out.end(), s.begin(), s.end()); };
+    auto fnum = [&](float f) {
+        if (ascii) {
+            char buf[32];
+            text(std::string(buf, std::to_chars(buf, buf + 32, f).ptr) + " ");
+        } else {
+            put(&f, 4);
+        }
+    };
+    for (std::size_t v = 0; v < m.positions.size(); ++v) {
+        const Vec3f& p = m.positions[v];
+        fnum(p.x), fnum(p.y), fnum(p.z);
+        if (normals) fnum(0.25f * float(v % 7)), fnum(-1.0f), fnum(1.0f / float(v + 1));
+        if (colors)
+            for (int c = 0; c < 3; ++c) {
+                const auto u = static_cast<std::uint8_t>((v * 37 + 11 * c) % 256);
+                if (ascii)
+                    text(std::to_string(u) + " ");
+                else
+                    out.push_back(u);
+            }
+        if (ascii) text("\n");
     }
-    EXPECT_EQ(fast->indices, oracle->indices) << what;
-    EXPECT_EQ(fast->attributes.size(), oracle->attributes.size()) << what;
-    EXPECT_EQ(fast_diags.size(), draco_diags.size()) << what;
-    return true;
+    for (std::size_t f = 0; f < faces; ++f) {
+        const std::size_t n = quads ? 4 : 3;
+        std::uint32_t idx[4];
+        for (std::size_t k = 0; k < 3; ++k) idx[k] = m.indices[(quads ? 6 : 3) * f + k];
+        if (quads) idx[3] = m.indices[6 * f + 5];
+        if (ascii) {
+            text(std::to_string(n));
+            for (std::size_t k = 0; k < n; ++k) text(" " + std::to_string(idx[k]));
+            text("\n");
+        } else {
+            out.push_back(static_cast<std::uint8_t>(n));
+            for (std::size_t k = 0; k < n; ++k) put(&idx[k], 4);
+        }
+    }
+    return out;
+}
+
+void expect_same(const std::vector<std::uint8_t>& bytes, const std::string& what, Tally& t) {
+    ReadOptions ro;
+    Diagnostics ours_d, draco_d;
+    const detail::ReadContext ours_ctx{what, {}, &ro, &ours_d};
+    const detail::ReadContext draco_ctx{what, {}, &ro, &draco_d};
+    auto ours = detail::read_ply(bytes, ours_ctx);
+    const std::optional<Mesh> oracle = through_draco(bytes, Format::Ply, draco_ctx);
+    ASSERT_TRUE(oracle.has_value()) << what << ": Draco's path does not read it";
+    ASSERT_TRUE(ours) << what << ": " << ours.error().to_string();
+    expect_same_mesh(*ours, *oracle, what, t);
 }
 
 TEST(PlyReader, SameMeshAsDracosPathOnEveryPlyAndOnPlysWrittenFromEveryModel) {
-    std::size_t fast = 0, files = 0;
-    std::vector<fs::path> sources;
-    const fs::path fixtures = MESHPOST_FIXTURES_DIR;
-    for (const char* dir : {"wrl", "x3d", "examples"})
-        for (const auto& e : fs::directory_iterator(fixtures / dir))
-            if (e.is_regular_file()) sources.push_back(e.path());
-    if (fs::exists(kModels))
-        for (const auto& e : fs::recursive_directory_iterator(kModels)) {
-            const std::string ext = e.path().extension().string();
-            if (e.is_regular_file() && e.file_size() < (8u << 20) &&
-                (ext == ".ply" || ext == ".obj" || ext == ".off"))
-                sources.push_back(e.path());
-        }
-    for (const fs::path& in : sources) {
-        if (in.extension() == ".ply") {
-            ++files;
-            fast += check(bytes_of(in), in.string()) ? 1 : 0;
-        }
-        // Our own binary PLY of the model, positions only (the fast path's subset).
+    Tally t;
+    std::size_t written = 0;
+    for (const fs::path& in : sample_files({".ply", ".obj", ".off", ".wrl", ".x3d", ".drc"})) {
+        if (in.extension() == ".ply") expect_same(file_bytes(in), in.string(), t);
+        if (written >= 40 || in.string().find("golden") != std::string::npos) continue;
         auto decoded = read_scene(in);
         if (!decoded) continue;
-        for (Shape& s : decoded->scene.shapes) s.mesh.attributes.clear();
+        const Mesh& m = decoded->scene.shapes.empty() ? Mesh{} : decoded->scene.shapes[0].mesh;
+        if (m.face_count() < 2) continue;
+        ++written;
+        const std::string name = in.filename().string();
+        expect_same(ply_of(m, "binary_little_endian", false, false), name + " binary", t);
+        expect_same(ply_of(m, "binary_little_endian", true, true), name + " +normals", t);
+        {
+            // Draco reads no big-endian PLY: the same mesh as the little-endian file.
+            ReadOptions ro;
+            Diagnostics d1, d2;
+            auto be =
+                detail::read_ply(ply_of(m, "binary_big_endian", true, false), {name, {}, &ro, &d1});
+            auto le = detail::read_ply(ply_of(m, "binary_little_endian", true, false),
+                                       {name, {}, &ro, &d2});
+            ASSERT_TRUE(be && le) << name;
+            expect_same_mesh(*be, *le, name + " big-endian", t);
+        }
+        expect_same(ply_of(m, "ascii", true, true), name + " ascii", t);
+        expect_same(ply_of(m, "ascii", false, false, true), name + " ascii quads", t);
+        // Our own writer's bytes (binary, normals where the mesh has them).
         WriteOptions wo;
         wo.format = Format::Ply;
         Diagnostics diags;
         auto ply = encode_scene(decoded->scene, wo, diags);
-        if (!ply) continue;
-        ++files;
-        fast += check(*ply, in.string() + " as PLY") ? 1 : 0;
+        if (ply) expect_same(*ply, name + " written", t);
+        // Repeated positions: every vertex twice, faces on either copy.
+        Mesh twice = m;
+        const auto n = static_cast<std::uint32_t>(m.positions.size());
+        twice.positions.insert(twice.positions.end(), m.positions.begin(), m.positions.end());
+        for (std::size_t c = 0; c < twice.indices.size(); c += 2) twice.indices[c] += n;
+        expect_same(ply_of(twice, "binary_little_endian", true, true), name + " repeated", t);
+        expect_same(ply_of(twice, "binary_little_endian", false, true), name + " rep. colour", t);
     }
-    EXPECT_GT(fast, 20u) << "of " << files << " PLY files";
+    EXPECT_GT(t.files, 100u);
+    std::cout << "[ PlyReader ] " << t.files << " files, " << t.floats << " floats, " << t.ulps
+              << " one ulp apart from Draco's parse\n";
 }
 
-TEST(PlyReader, LeavesEverythingElseToDraco) {
+TEST(PlyReader, SameDiagnosticsAsDracosPathForUnreadProperties) {
+    const std::string text =
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+        "property float z\nproperty float u\nelement face 1\nproperty list uchar int "
+        "vertex_indices\nproperty uchar flags\nelement edge 0\nproperty int vertex1\nend_header\n"
+        "0 0 0 1\n1 0 0 1\n0 1 0 1\n3 0 1 2 7\n";
     ReadOptions ro;
-    Diagnostics diags;
-    const detail::ReadContext ctx{"t.ply", {}, &ro, &diags};
-    auto make = [](const std::string& header, std::size_t vertices, bool duplicate,
-                   std::uint8_t corners = 3) {
-        std::vector<std::uint8_t> b(header.begin(), header.end());
-        for (std::size_t v = 0; v < vertices; ++v) {
-            const float p[3] = {duplicate ? 0.0f : float(v), 1.0f, 2.0f};
-            const auto* q = reinterpret_cast<const std::uint8_t*>(p);
-            b.insert(b.end(), q, q + 12);
-        }
-        b.push_back(corners);
-        for (std::uint32_t i = 0; i < corners; ++i) {
-            const auto* q = reinterpret_cast<const std::uint8_t*>(&i);
-            b.insert(b.end(), q, q + 4);
-        }
-        return b;
-    };
-    const std::string good =
-        "ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\nproperty "
-        "float y\nproperty float z\nelement face 1\nproperty list uchar int "
-        "vertex_indices\nend_header\n";
-    EXPECT_TRUE(detail::read_plain_binary_ply(make(good, 4, false), ctx).has_value());
-    EXPECT_FALSE(detail::read_plain_binary_ply(make(good, 4, true), ctx))
-        << "repeated positions: Draco merges them";
-    EXPECT_FALSE(detail::read_plain_binary_ply(make(good, 3, false), ctx)) << "short";
-    auto longer = make(good, 4, false);
-    longer.push_back(0);
-    EXPECT_FALSE(detail::read_plain_binary_ply(longer, ctx)) << "trailing byte";
-    std::string ascii = good;
-    ascii.replace(ascii.find("binary_little_endian"), 20, "ascii");
-    EXPECT_FALSE(detail::read_plain_binary_ply(make(ascii, 4, false), ctx));
-    std::string normals = good;
-    normals.insert(normals.find("element face"), "property float nx\n");
-    EXPECT_FALSE(detail::read_plain_binary_ply(make(normals, 4, false), ctx));
-    auto quad = make(good, 4, false, 4);
-    EXPECT_FALSE(detail::read_plain_binary_ply(quad, ctx)) << "polygon";
-    ReadOptions tight;
-    tight.limits.max_vertices = 3;
-    const detail::ReadContext tight_ctx{"t.ply", {}, &tight, &diags};
-    EXPECT_FALSE(detail::read_plain_binary_ply(make(good, 4, false), tight_ctx)) << "limit";
+    Diagnostics d;
+    const detail::ReadContext ctx{"t.ply", {}, &ro, &d};
+    auto m = detail::read_ply(text_bytes(text), ctx);
+    ASSERT_TRUE(m) << m.error().to_string();
+    EXPECT_EQ(m->face_count(), 1u);
+    ASSERT_EQ(d.size(), 1u);
+    EXPECT_EQ(d[0].message, "PLY properties not read: vertex.u, face.flags, 1 other element(s)");
+}
+
+void expect_error(const std::vector<std::uint8_t>& bytes, ErrorCode code, const std::string& words,
+                  std::uint32_t line, std::uint64_t byte, const ReadOptions& ro = {}) {
+    Diagnostics d;
+    const detail::ReadContext ctx{"bad.ply", {}, &ro, &d};
+    auto r = detail::read_ply(bytes, ctx);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, code) << r.error().to_string();
+    EXPECT_EQ(r.error().where.file, "bad.ply");
+    EXPECT_NE(r.error().message.find(words), std::string::npos) << r.error().to_string();
+    if (line > 0) {
+        EXPECT_EQ(r.error().where.line, line) << r.error().to_string();
+    }
+    if (byte > 0) {
+        EXPECT_EQ(r.error().where.byte_offset, byte) << r.error().to_string();
+    }
+}
+
+TEST(PlyReader, RejectsIndexPastTheVerticesNamingTheByteOrLine) {
+    Mesh m;
+    m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    m.indices = {0, 1, 2};
+    auto bin = ply_of(m, "binary_little_endian", false, false);
+    bin[bin.size() - 4] = 9;  // the last index
+    expect_error(bin, ErrorCode::Parse, "index 9 is past the 3 vertices", 0, bin.size() - 4);
+    const std::string text =
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+        "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+        "0 0 0\n1 0 0\n0 1 0\n3 0 1 -1\n";
+    expect_error(text_bytes(text), ErrorCode::Parse, "index -1", 13, 0);
+}
+
+TEST(PlyReader, RejectsTruncationsHugeCountsAndBadNumbers) {
+    Mesh m;
+    m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    m.indices = {0, 1, 2};
+    auto bin = ply_of(m, "binary_little_endian", false, false);
+    bin.resize(bin.size() - 2);
+    expect_error(bin, ErrorCode::Parse, "truncated", 0, 0);
+    std::string huge =
+        "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
+        "property float y\nproperty float z\nend_header\n";
+    ReadOptions big;
+    big.limits.max_vertices = 4000000000u;
+    expect_error(text_bytes(huge), ErrorCode::Parse, "more than the rest of the file", 0, 0, big);
+    expect_error(text_bytes(huge), ErrorCode::LimitExceeded, "--max-vertices", 3, 0);
+    const std::string nan =
+        "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+        "property float z\nend_header\n0 nan 0\n";
+    expect_error(text_bytes(nan), ErrorCode::Parse, "not a finite number", 8, 0);
+    expect_error(text_bytes("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"),
+                 ErrorCode::Parse, "end_header", 0, 0);
+    expect_error(text_bytes("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                            "property float y\nend_header\n0 0\n"),
+                 ErrorCode::Parse, "no x, y or z", 3, 0);
+    ReadOptions poly;
+    poly.limits.max_polygon_size = 3;
+    Mesh sq;
+    sq.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}};
+    sq.indices = {0, 1, 2, 0, 2, 3};
+    auto quad = ply_of(sq, "ascii", false, false, true);
+    expect_error(quad, ErrorCode::LimitExceeded, "over the limit of 3", 0, 0, poly);
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
-// Internal: OFF (and ASCII STL, which Draco cannot read) through OpenMesh's
-// readers and writer (the only io TU with OpenMesh).
+// Test oracle: the former OFF and ASCII STL paths through OpenMesh's readers and
+// writer (they were src/io/mesh_formats/off_openmesh.cpp).
 #pragma once
 
 #include <cstdint>

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-// OFF via OpenMesh::IO (read into a PolyMesh, fan-triangulate; write from a PolyMesh).
-#include "io/mesh_formats/off_openmesh.h"
+// The former OFF and ASCII STL paths through OpenMesh::IO (read into a PolyMesh,
+// fan-triangulate; write from a PolyMesh), kept as the oracle of the readers and
+// the OFF writer that replaced them (tests/io/mesh_formats/off_stl_test.cpp).
+#include "off_openmesh_oracle.h"
 
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/Mesh/PolyMesh_ArrayKernelT.hh>

@@ -1,0 +1,537 @@
+// SPDX-License-Identifier: Apache-2.0
+// PLY reader, ASCII and binary (both byte orders), without Draco (ROBUSTNESS.md
+// limits, N1; counts checked against the bytes before anything is reserved). It
+// gives the Mesh that Draco's PlyDecoder (1.5.5) + mesh_from_draco gave: vertex
+// x y z; NORMAL from nx ny nz; COLOR_0 from red green blue alpha (the ones present,
+// uint8 read as value / 255); faces from the vertex_indices (or vertex_index) list,
+// fan-triangulated (v0, vi, vi+1), lists under 3 skipped; vertices whose positions
+// are bit-identical merged into one, as Draco's deduplication did (reported), with
+// the other channels per corner where the merged vertices disagree. Everything
+// else is reported as not read. Deliberate differences, on files the old path
+// refused: any numeric type for x y z and nx ny nz (Draco: float32/int32, float32),
+// an index past the vertices is an error naming its byte or line (Draco read it).
+#include <bit>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "io/mesh_formats/readers.h"
+
+namespace meshpost::detail {
+namespace {
+
+enum class PlyType : std::uint8_t { I8, U8, I16, U16, I32, U32, F32, F64 };
+
+std::size_t size_of(PlyType t) {
+    switch (t) {
+        case PlyType::I8:
+        case PlyType::U8:
+            return 1;
+        case PlyType::I16:
+        case PlyType::U16:
+            return 2;
+        case PlyType::I32:
+        case PlyType::U32:
+        case PlyType::F32:
+            return 4;
+        case PlyType::F64:
+            return 8;
+    }
+    return 1;
+}
+
+bool type_of(std::string_view s, PlyType& t) {
+    struct Name {
+        const char* name;
+        PlyType type;
+    };
+    static constexpr Name kNames[] = {
+        {"char", PlyType::I8},    {"int8", PlyType::I8},     {"uchar", PlyType::U8},
+        {"uint8", PlyType::U8},   {"short", PlyType::I16},   {"int16", PlyType::I16},
+        {"ushort", PlyType::U16}, {"uint16", PlyType::U16},  {"int", PlyType::I32},
+        {"int32", PlyType::I32},  {"uint", PlyType::U32},    {"uint32", PlyType::U32},
+        {"float", PlyType::F32},  {"float32", PlyType::F32}, {"double", PlyType::F64},
+        {"float64", PlyType::F64}};
+    for (const Name& n : kNames)
+        if (s == n.name) {
+            t = n.type;
+            return true;
+        }
+    return false;
+}
+
+struct Prop {
+    std::string name;
+    PlyType type = PlyType::F32;
+    bool is_list = false;
+    PlyType count_type = PlyType::U8;
+};
+
+struct Element {
+    std::string name;
+    std::uint64_t count = 0;
+    std::vector<Prop> props;
+    std::uint32_t line = 0;
+};
+
+enum class Encoding : std::uint8_t { Ascii, Little, Big };
+
+// The body after end_header: scalar values one after another, as double.
+class Body {
+public:
+    Body(const char* p, const char* end, const char* begin, Encoding enc, std::uint32_t line,
+         const ReadContext& ctx)
+        : p_(p), end_(end), begin_(begin), line_start_(p), line_(line), enc_(enc), ctx_(ctx) {}
+
+    SourceLocation where() const {
+        if (enc_ != Encoding::Ascii) return ctx_.at_byte(static_cast<std::uint64_t>(p_ - begin_));
+        return ctx_.at(line_, static_cast<std::uint32_t>(p_ - line_start_ + 1));
+    }
+    std::size_t left() const { return static_cast<std::size_t>(end_ - p_); }
+    Encoding encoding() const { return enc_; }
+
+    Status read(PlyType t, double& out) {
+        if (enc_ == Encoding::Ascii) return read_ascii(t, out);
+        const std::size_t n = size_of(t);
+        if (left() < n)
+            return make_error(ErrorCode::Parse, "PLY: the data ends early (truncated file)",
+                              where());
+        unsigned char b[8];
+        std::memcpy(b, p_, n);
+        if ((enc_ == Encoding::Big) == (std::endian::native == std::endian::little))
+            for (std::size_t i = 0; i < n / 2; ++i) std::swap(b[i], b[n - 1 - i]);
+        p_ += n;
+        switch (t) {
+            case PlyType::I8:
+                out = static_cast<std::int8_t>(b[0]);
+                break;
+            case PlyType::U8:
+                out = b[0];
+                break;
+            case PlyType::I16:
+                out = load<std::int16_t>(b);
+                break;
+            case PlyType::U16:
+                out = load<std::uint16_t>(b);
+                break;
+            case PlyType::I32:
+                out = load<std::int32_t>(b);
+                break;
+            case PlyType::U32:
+                out = load<std::uint32_t>(b);
+                break;
+            case PlyType::F32:
+                out = load<float>(b);
+                break;
+            case PlyType::F64:
+                out = load<double>(b);
+                break;
+        }
+        return Ok{};
+    }
+
+    // Trailing bytes after the last element (binary) or tokens (ASCII).
+    bool at_end() {
+        if (enc_ == Encoding::Ascii) skip_space();
+        return p_ == end_;
+    }
+
+private:
+    template <class T>
+    static T load(const unsigned char* b) {
+        T v;
+        std::memcpy(&v, b, sizeof v);
+        return v;
+    }
+    void skip_space() {
+        while (p_ < end_ && (*p_ == ' ' || *p_ == '\t' || *p_ == '\r' || *p_ == '\n')) {
+            if (*p_ == '\n') {
+                ++line_;
+                line_start_ = p_ + 1;
+            }
+            ++p_;
+        }
+    }
+    Status read_ascii(PlyType t, double& out) {
+        skip_space();
+        if (p_ == end_)
+            return make_error(ErrorCode::Parse, "PLY: the data ends early (truncated file)",
+                              where());
+        const char* q = p_;
+        if (*q == '+') ++q;
+        if (t == PlyType::F32 || t == PlyType::F64) {
+            std::from_chars_result r{};
+            if (t == PlyType::F32) {
+                float f = 0;
+                r = std::from_chars(q, end_, f);
+                out = f;
+            } else {
+                r = std::from_chars(q, end_, out);
+            }
+            if (r.ec == std::errc::result_out_of_range) {
+                r = std::from_chars(q, end_, out);  // underflow: tiny as a double
+                if (t == PlyType::F32) out = static_cast<float>(out);
+            }
+            if (r.ec != std::errc() || !separator(r.ptr))
+                return make_error(ErrorCode::Parse, "PLY: a number expected", where());
+            if (!std::isfinite(out))
+                return make_error(ErrorCode::Parse, "PLY: not a finite number", where());
+            p_ = r.ptr;
+            return Ok{};
+        }
+        std::int64_t v = 0;
+        const auto r = std::from_chars(q, end_, v);
+        if (r.ec != std::errc() || !separator(r.ptr))
+            return make_error(ErrorCode::Parse, "PLY: an integer expected", where());
+        const std::int64_t lo = t == PlyType::I8    ? -128
+                                : t == PlyType::I16 ? -32768
+                                : t == PlyType::I32 ? -2147483648ll
+                                                    : 0;
+        const std::int64_t hi = t == PlyType::I8    ? 127
+                                : t == PlyType::U8  ? 255
+                                : t == PlyType::I16 ? 32767
+                                : t == PlyType::U16 ? 65535
+                                : t == PlyType::I32 ? 2147483647ll
+                                                    : 4294967295ll;
+        if (v < lo || v > hi)
+            return make_error(ErrorCode::Parse, "PLY: integer out of its type's range", where());
+        out = static_cast<double>(v);
+        p_ = r.ptr;
+        return Ok{};
+    }
+    bool separator(const char* r) const {
+        return r == end_ || *r == ' ' || *r == '\t' || *r == '\r' || *r == '\n';
+    }
+
+    const char* p_;
+    const char* end_;
+    const char* begin_;
+    const char* line_start_;
+    std::uint32_t line_;
+    Encoding enc_;
+    const ReadContext& ctx_;
+};
+
+Error header_error(const ReadContext& ctx, std::uint32_t line, const std::string& msg,
+                   ErrorCode code = ErrorCode::Parse) {
+    return make_error(code, "PLY header: " + msg, ctx.at(line, 1));
+}
+
+std::vector<std::string_view> words(std::string_view line) {
+    std::vector<std::string_view> out;
+    std::size_t i = 0;
+    while (i < line.size()) {
+        while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+        const std::size_t b = i;
+        while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+        if (i > b) out.push_back(line.substr(b, i - b));
+    }
+    return out;
+}
+
+}  // namespace
+
+Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
+    const char* const begin = reinterpret_cast<const char*>(bytes.data());
+    const char* const end = begin + bytes.size();
+    const Limits lim = ctx.options != nullptr ? ctx.options->limits : Limits{};
+    // Header: lines up to end_header (at most 64 KiB of them).
+    std::vector<Element> elements;
+    Encoding enc = Encoding::Ascii;
+    bool has_format = false;
+    const char* p = begin;
+    std::uint32_t line = 0;
+    bool ended = false;
+    while (p < end && !ended) {
+        const void* nl = std::memchr(p, '\n', static_cast<std::size_t>(end - p));
+        if (nl == nullptr || static_cast<const char*>(nl) - begin > 65536)
+            return header_error(ctx, line + 1, "no end_header line in the first 64 KiB");
+        std::string_view l(p, static_cast<std::size_t>(static_cast<const char*>(nl) - p));
+        p = static_cast<const char*>(nl) + 1;
+        ++line;
+        if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
+        const std::vector<std::string_view> w = words(l);
+        if (line == 1) {
+            if (w.size() != 1 || w[0] != "ply")
+                return header_error(ctx, 1, "the file does not start with 'ply'");
+            continue;
+        }
+        if (w.empty() || w[0] == "comment" || w[0] == "obj_info") continue;
+        if (w[0] == "format") {
+            if (w.size() < 2) return header_error(ctx, line, "format without a value");
+            if (w[1] == "ascii")
+                enc = Encoding::Ascii;
+            else if (w[1] == "binary_little_endian")
+                enc = Encoding::Little;
+            else if (w[1] == "binary_big_endian")
+                enc = Encoding::Big;
+            else
+                return header_error(ctx, line, "unknown format '" + std::string(w[1]) + "'");
+            has_format = true;
+        } else if (w[0] == "element") {
+            std::uint64_t n = 0;
+            if (w.size() != 3 || std::from_chars(w[2].data(), w[2].data() + w[2].size(), n).ptr !=
+                                     w[2].data() + w[2].size())
+                return header_error(ctx, line, "element needs a name and a count");
+            elements.push_back(Element{std::string(w[1]), n, {}, line});
+        } else if (w[0] == "property") {
+            if (elements.empty()) return header_error(ctx, line, "property before any element");
+            Prop prop;
+            if (w.size() == 5 && w[1] == "list") {
+                prop.is_list = true;
+                if (!type_of(w[2], prop.count_type) || !type_of(w[3], prop.type) ||
+                    prop.count_type == PlyType::F32 || prop.count_type == PlyType::F64)
+                    return header_error(ctx, line, "unknown list property types");
+                prop.name = std::string(w[4]);
+            } else if (w.size() == 3 && type_of(w[1], prop.type)) {
+                prop.name = std::string(w[2]);
+            } else {
+                return header_error(ctx, line, "property needs a known type and a name");
+            }
+            elements.back().props.push_back(std::move(prop));
+        } else if (w[0] == "end_header") {
+            ended = true;
+        } else {
+            return header_error(ctx, line,
+                                "unknown keyword '" + std::string(w[0].substr(0, 40)) + "'");
+        }
+    }
+    if (!ended) return header_error(ctx, line, "no end_header line");
+    if (!has_format) return header_error(ctx, line, "no format line");
+
+    const Element* vertex = nullptr;
+    const Element* face = nullptr;
+    for (const Element& e : elements) {
+        if (e.name == "vertex" && vertex == nullptr) vertex = &e;
+        if (e.name == "face" && face == nullptr) face = &e;
+    }
+    if (vertex == nullptr) return header_error(ctx, line, "no vertex element");
+    auto find = [](const Element* e, std::string_view name) -> int {
+        if (e == nullptr) return -1;
+        for (std::size_t i = 0; i < e->props.size(); ++i)
+            if (!e->props[i].is_list && e->props[i].name == name) return static_cast<int>(i);
+        return -1;
+    };
+    const int ix = find(vertex, "x"), iy = find(vertex, "y"), iz = find(vertex, "z");
+    if (ix < 0 || iy < 0 || iz < 0)
+        return header_error(ctx, vertex->line, "the vertex element has no x, y or z property");
+    const int inx = find(vertex, "nx"), iny = find(vertex, "ny"), inz = find(vertex, "nz");
+    const bool has_normals = inx >= 0 && iny >= 0 && inz >= 0;
+    int icol[4] = {find(vertex, "red"), find(vertex, "green"), find(vertex, "blue"),
+                   find(vertex, "alpha")};
+    int ncol = 0;
+    for (const int c : icol) ncol += c >= 0 ? 1 : 0;
+    int face_list = -1;
+    if (face != nullptr)
+        for (std::size_t i = 0; i < face->props.size(); ++i)
+            if (face->props[i].is_list && (face->props[i].name == "vertex_indices" ||
+                                           face->props[i].name == "vertex_index")) {
+                face_list = static_cast<int>(i);
+                break;
+            }
+    // What is not read, in Draco's words.
+    {
+        std::string unread;
+        int other = 0;
+        for (const Element& e : elements) {
+            if (&e != vertex && &e != face) {
+                ++other;
+                continue;
+            }
+            for (std::size_t i = 0; i < e.props.size(); ++i) {
+                const std::string& n = e.props[i].name;
+                const bool known = &e == vertex ? (n == "x" || n == "y" || n == "z" || n == "nx" ||
+                                                   n == "ny" || n == "nz" || n == "red" ||
+                                                   n == "green" || n == "blue" || n == "alpha")
+                                                : (n == "vertex_indices" || n == "vertex_index");
+                if (!known)
+                    unread += (unread.empty() ? "" : ", ") +
+                              std::string(&e == vertex ? "vertex." : "face.") + n;
+            }
+        }
+        if (other > 0)
+            unread += (unread.empty() ? "" : ", ") + std::to_string(other) + " other element(s)";
+        if (!unread.empty())
+            ctx.report(Diagnostic::Kind::Loss, "PLY properties not read: " + unread);
+    }
+    const std::uint64_t nv = vertex->count;
+    if (nv > lim.max_vertices)
+        return header_error(ctx, vertex->line,
+                            "declares " + std::to_string(nv) + " vertices, over the limit of " +
+                                std::to_string(lim.max_vertices) +
+                                " (raise it with --max-vertices)",
+                            ErrorCode::LimitExceeded);
+    if (face != nullptr && face->count > lim.max_faces)
+        return header_error(ctx, face->line,
+                            "declares " + std::to_string(face->count) +
+                                " faces, over the limit of " + std::to_string(lim.max_faces) +
+                                " (raise it with --max-faces)",
+                            ErrorCode::LimitExceeded);
+
+    Body body(p, end, begin, enc, line + 1, ctx);
+    // Every entry takes at least one byte (binary) or two (a value and a space):
+    // counts the bytes cannot hold are refused before anything is reserved.
+    auto fits = [&](const Element& e) {
+        std::uint64_t min = 0;
+        for (const Prop& pr : e.props)
+            min += pr.is_list ? size_of(pr.count_type) : size_of(pr.type);
+        if (enc == Encoding::Ascii) min = 2 * e.props.size();
+        return min == 0 || e.count <= body.left() / min;
+    };
+    std::vector<Vec3f> positions;
+    std::vector<float> normals, colors;
+    std::vector<std::uint32_t> file_index;  // corner -> file vertex
+    std::size_t short_faces = 0;
+    std::vector<double> row;
+    for (const Element& e : elements) {
+        if (!fits(e))
+            return make_error(ErrorCode::Parse,
+                              "PLY: element " + e.name + " declares " + std::to_string(e.count) +
+                                  " entries, more than the rest of the file can hold",
+                              body.where());
+        if (e.props.empty()) continue;  // entries of no bytes: nothing to read
+        const bool is_vertex = &e == vertex, is_face = &e == face;
+        if (is_vertex) {
+            positions.resize(static_cast<std::size_t>(nv));
+            if (has_normals) normals.resize(static_cast<std::size_t>(3 * nv));
+            if (ncol > 0) colors.resize(static_cast<std::size_t>(ncol * nv));
+        }
+        row.resize(e.props.size());
+        for (std::uint64_t i = 0; i < e.count; ++i) {
+            for (std::size_t k = 0; k < e.props.size(); ++k) {
+                const Prop& pr = e.props[k];
+                if (!pr.is_list) {
+                    MESHPOST_TRY(body.read(pr.type, row[k]));
+                    continue;
+                }
+                double count = 0;
+                const SourceLocation list_at = body.where();
+                MESHPOST_TRY(body.read(pr.count_type, count));
+                if (count < 0)
+                    return make_error(ErrorCode::Parse, "PLY: a negative list length", list_at);
+                const auto n = static_cast<std::uint64_t>(count);
+                const bool indices = is_face && static_cast<int>(k) == face_list;
+                if (indices && n > lim.max_polygon_size)
+                    return make_error(ErrorCode::LimitExceeded,
+                                      "PLY: face " + std::to_string(i) + " has " +
+                                          std::to_string(n) + " vertices, over the limit of " +
+                                          std::to_string(lim.max_polygon_size),
+                                      list_at);
+                if (n > body.left())
+                    return make_error(ErrorCode::Parse, "PLY: the data ends early (truncated file)",
+                                      list_at);
+                const std::size_t first = file_index.size();
+                for (std::uint64_t j = 0; j < n; ++j) {
+                    const SourceLocation at = body.where();
+                    double v = 0;
+                    MESHPOST_TRY(body.read(pr.type, v));
+                    if (!indices) continue;
+                    if (!(v >= 0 && v < static_cast<double>(nv)))
+                        return make_error(ErrorCode::Parse,
+                                          "PLY: face " + std::to_string(i) + " index " +
+                                              std::to_string(static_cast<std::int64_t>(v)) +
+                                              " is past the " + std::to_string(nv) + " vertices",
+                                          at);
+                    const auto vi = static_cast<std::uint32_t>(v);
+                    if (j < 3) {
+                        file_index.push_back(vi);
+                    } else {  // fan: v0, v(j-1), vj
+                        if (file_index.size() / 3 >= lim.max_faces)
+                            return make_error(ErrorCode::LimitExceeded,
+                                              "PLY: more than " + std::to_string(lim.max_faces) +
+                                                  " triangles (raise it with --max-faces)",
+                                              at);
+                        const std::uint32_t v0 = file_index[first];
+                        const std::uint32_t prev = file_index.back();
+                        file_index.insert(file_index.end(), {v0, prev, vi});
+                    }
+                }
+                if (indices && n < 3) {
+                    file_index.resize(first);
+                    ++short_faces;
+                }
+            }
+            if (!is_vertex) continue;
+            const auto v = static_cast<std::size_t>(i);
+            positions[v] = {static_cast<float>(row[static_cast<std::size_t>(ix)]),
+                            static_cast<float>(row[static_cast<std::size_t>(iy)]),
+                            static_cast<float>(row[static_cast<std::size_t>(iz)])};
+            if (!std::isfinite(positions[v].x) || !std::isfinite(positions[v].y) ||
+                !std::isfinite(positions[v].z))
+                return make_error(ErrorCode::Parse,
+                                  "PLY: vertex " + std::to_string(v) + " is not finite",
+                                  body.where());
+            if (has_normals)
+                for (int c = 0; c < 3; ++c)
+                    normals[3 * v + static_cast<std::size_t>(c)] =
+                        static_cast<float>(row[static_cast<std::size_t>(c == 0   ? inx
+                                                                        : c == 1 ? iny
+                                                                                 : inz)]);
+            int slot = 0;
+            for (const int c : icol) {
+                if (c < 0) continue;
+                const Prop& pr = vertex->props[static_cast<std::size_t>(c)];
+                const double x = row[static_cast<std::size_t>(c)];
+                const double scale = pr.type == PlyType::U8    ? 255.0
+                                     : pr.type == PlyType::U16 ? 65535.0
+                                                               : 1.0;
+                colors[ncol * v + static_cast<std::size_t>(slot++)] =
+                    pr.type == PlyType::U8 ? static_cast<float>(x) / 255.0f
+                                           : static_cast<float>(x / scale);
+            }
+        }
+    }
+    if (!body.at_end())
+        ctx.report(Diagnostic::Kind::Loss, "PLY: bytes after the last element are ignored",
+                   body.where());
+    if (short_faces > 0)
+        ctx.report(Diagnostic::Kind::Repair, "PLY: " + std::to_string(short_faces) +
+                                                 " faces with fewer than 3 vertices skipped");
+
+    // Bit-identical positions are one vertex (Draco's deduplication).
+    Mesh mesh;
+    std::vector<std::uint32_t> canon;
+    const std::uint32_t distinct = number_equal_floats(
+        reinterpret_cast<const float*>(positions.data()), positions.size(), 3, canon);
+    const bool merged = distinct < positions.size();
+    if (!merged) {
+        mesh.positions = std::move(positions);
+        mesh.indices = std::move(file_index);
+        if (has_normals)
+            mesh.attributes.push_back(AttributeChannel{
+                "NORMAL", AttributeKind::Normal, Binding::PerVertex, 3, std::move(normals), {}});
+        if (ncol > 0)
+            mesh.attributes.push_back(AttributeChannel{"COLOR_0",
+                                                       AttributeKind::Color,
+                                                       Binding::PerVertex,
+                                                       static_cast<std::uint8_t>(ncol),
+                                                       std::move(colors),
+                                                       {}});
+        return mesh;
+    }
+    ctx.report(Diagnostic::Kind::Repair,
+               "merged " + std::to_string(positions.size() - distinct) + " of " +
+                   std::to_string(positions.size()) +
+                   " PLY vertices whose position equals another's (as Draco's PLY decoder did)");
+    mesh.positions.resize(distinct);
+    for (std::size_t v = 0; v < positions.size(); ++v) mesh.positions[canon[v]] = positions[v];
+    mesh.indices.resize(file_index.size());
+    for (std::size_t c = 0; c < file_index.size(); ++c) mesh.indices[c] = canon[file_index[c]];
+    std::vector<std::uint32_t> iota(positions.size());
+    std::iota(iota.begin(), iota.end(), 0u);
+    if (has_normals)
+        mesh.attributes.push_back(channel_like_draco("NORMAL", AttributeKind::Normal, 3,
+                                                     std::move(normals), canon, iota, file_index,
+                                                     distinct));
+    if (ncol > 0)
+        mesh.attributes.push_back(channel_like_draco("COLOR_0", AttributeKind::Color, ncol,
+                                                     std::move(colors), canon, iota, file_index,
+                                                     distinct));
+    return mesh;
+}
+
+}  // namespace meshpost::detail
