@@ -13,26 +13,36 @@ std::uint32_t number_equal_floats(const float* values, std::size_t count, int co
                                   std::vector<std::uint32_t>& canon) {
     canon.resize(count);
     const auto row = static_cast<std::size_t>(comps);
-    auto word = [&](std::size_t i, std::size_t c) {
-        return std::bit_cast<std::uint32_t>(values[i * row + c]);
+    auto same = [&](std::size_t a, std::size_t b) {
+        for (std::size_t c = 0; c < row; ++c)
+            if (std::bit_cast<std::uint32_t>(values[a * row + c]) !=
+                std::bit_cast<std::uint32_t>(values[b * row + c]))
+                return false;
+        return true;
     };
     std::size_t capacity = 16;
     while (capacity < 2 * count) capacity *= 2;
-    constexpr std::uint32_t kEmpty = 0xffffffffu;
-    std::vector<std::uint32_t> first(capacity, kEmpty);
+    // A slot holds the upper 32 bits of the hash beside the index of a first copy,
+    // so that most probes are decided without touching the values.
+    constexpr std::uint64_t kEmpty = ~std::uint64_t{0};
+    std::vector<std::uint64_t> slots(capacity, kEmpty);
     std::uint32_t distinct = 0;
     for (std::size_t i = 0; i < count; ++i) {
         std::uint64_t h = 0x9e3779b97f4a7c15ull;
-        for (std::size_t c = 0; c < row; ++c) h = (h ^ word(i, c)) * 0xff51afd7ed558ccdull;
-        std::size_t slot = static_cast<std::size_t>(h ^ (h >> 32)) & (capacity - 1);
+        for (std::size_t c = 0; c < row; ++c)
+            h = (h ^ std::bit_cast<std::uint32_t>(values[i * row + c])) * 0xff51afd7ed558ccdull;
+        h ^= h >> 32;
+        const std::uint64_t tag = h & 0xffffffff00000000ull;
+        std::size_t slot = static_cast<std::size_t>(h) & (capacity - 1);
         for (;; slot = (slot + 1) & (capacity - 1)) {
-            const std::uint32_t f = first[slot];
-            if (f == kEmpty) {
-                first[slot] = static_cast<std::uint32_t>(i);
+            const std::uint64_t e = slots[slot];
+            if (e == kEmpty) {
+                slots[slot] = tag | i;
                 canon[i] = distinct++;
                 break;
             }
-            if (std::memcmp(values + f * row, values + i * row, row * sizeof(float)) == 0) {
+            const auto f = static_cast<std::uint32_t>(e);
+            if ((e & 0xffffffff00000000ull) == tag && same(f, i)) {
                 canon[i] = canon[f];
                 break;
             }

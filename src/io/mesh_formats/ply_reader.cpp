@@ -80,6 +80,41 @@ struct Element {
 
 enum class Encoding : std::uint8_t { Ascii, Little, Big };
 
+template <class T>
+T load_as(const unsigned char* b) {
+    T v;
+    std::memcpy(&v, b, sizeof v);
+    return v;
+}
+
+// One binary scalar at p, byte-swapped first when `swap`.
+double load_scalar(const char* p, PlyType t, bool swap) {
+    unsigned char b[8];
+    const std::size_t n = size_of(t);
+    std::memcpy(b, p, n);
+    if (swap)
+        for (std::size_t i = 0; i < n / 2; ++i) std::swap(b[i], b[n - 1 - i]);
+    switch (t) {
+        case PlyType::I8:
+            return static_cast<std::int8_t>(b[0]);
+        case PlyType::U8:
+            return b[0];
+        case PlyType::I16:
+            return load_as<std::int16_t>(b);
+        case PlyType::U16:
+            return load_as<std::uint16_t>(b);
+        case PlyType::I32:
+            return load_as<std::int32_t>(b);
+        case PlyType::U32:
+            return load_as<std::uint32_t>(b);
+        case PlyType::F32:
+            return load_as<float>(b);
+        case PlyType::F64:
+            return load_as<double>(b);
+    }
+    return 0;
+}
+
 // The body after end_header: scalar values one after another, as double.
 class Body {
 public:
@@ -87,9 +122,33 @@ public:
          const ReadContext& ctx)
         : p_(p), end_(end), begin_(begin), line_start_(p), line_(line), enc_(enc), ctx_(ctx) {}
 
-    SourceLocation where() const {
-        if (enc_ != Encoding::Ascii) return ctx_.at_byte(static_cast<std::uint64_t>(p_ - begin_));
-        return ctx_.at(line_, static_cast<std::uint32_t>(p_ - line_start_ + 1));
+    /// A place in the body, cheap to take; where() turns it into a location.
+    struct Mark {
+        const char* p;
+        const char* line_start;
+        std::uint32_t line;
+    };
+    Mark mark() {
+        if (enc_ == Encoding::Ascii) skip_space();
+        return Mark{p_, line_start_, line_};
+    }
+    SourceLocation where(const Mark& m) const {
+        if (enc_ != Encoding::Ascii) return ctx_.at_byte(static_cast<std::uint64_t>(m.p - begin_));
+        return ctx_.at(m.line, static_cast<std::uint32_t>(m.p - m.line_start + 1));
+    }
+    SourceLocation where() const { return where(Mark{p_, line_start_, line_}); }
+
+    /// Binary only: the next n bytes without taking them, or nullptr.
+    const char* peek(std::size_t n) const { return left() < n ? nullptr : p_; }
+    /// Binary only: the next n bytes, or nullptr when fewer are left.
+    const char* take(std::size_t n) {
+        if (left() < n) return nullptr;
+        const char* at = p_;
+        p_ += n;
+        return at;
+    }
+    bool swapped() const {
+        return (enc_ == Encoding::Big) == (std::endian::native == std::endian::little);
     }
     std::size_t left() const { return static_cast<std::size_t>(end_ - p_); }
     Encoding encoding() const { return enc_; }
@@ -100,37 +159,8 @@ public:
         if (left() < n)
             return make_error(ErrorCode::Parse, "PLY: the data ends early (truncated file)",
                               where());
-        unsigned char b[8];
-        std::memcpy(b, p_, n);
-        if ((enc_ == Encoding::Big) == (std::endian::native == std::endian::little))
-            for (std::size_t i = 0; i < n / 2; ++i) std::swap(b[i], b[n - 1 - i]);
+        out = load_scalar(p_, t, swapped());
         p_ += n;
-        switch (t) {
-            case PlyType::I8:
-                out = static_cast<std::int8_t>(b[0]);
-                break;
-            case PlyType::U8:
-                out = b[0];
-                break;
-            case PlyType::I16:
-                out = load<std::int16_t>(b);
-                break;
-            case PlyType::U16:
-                out = load<std::uint16_t>(b);
-                break;
-            case PlyType::I32:
-                out = load<std::int32_t>(b);
-                break;
-            case PlyType::U32:
-                out = load<std::uint32_t>(b);
-                break;
-            case PlyType::F32:
-                out = load<float>(b);
-                break;
-            case PlyType::F64:
-                out = load<double>(b);
-                break;
-        }
         return Ok{};
     }
 
@@ -141,12 +171,6 @@ public:
     }
 
 private:
-    template <class T>
-    static T load(const unsigned char* b) {
-        T v;
-        std::memcpy(&v, b, sizeof v);
-        return v;
-    }
     void skip_space() {
         while (p_ < end_ && (*p_ == ' ' || *p_ == '\t' || *p_ == '\r' || *p_ == '\n')) {
             if (*p_ == '\n') {
@@ -387,6 +411,35 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
     std::vector<std::uint32_t> file_index;  // corner -> file vertex
     std::size_t short_faces = 0;
     std::vector<double> row;
+    auto store_vertex = [&](std::uint64_t i) -> Status {
+        const auto v = static_cast<std::size_t>(i);
+        positions[v] = {static_cast<float>(row[static_cast<std::size_t>(ix)]),
+                        static_cast<float>(row[static_cast<std::size_t>(iy)]),
+                        static_cast<float>(row[static_cast<std::size_t>(iz)])};
+        if (!std::isfinite(positions[v].x) || !std::isfinite(positions[v].y) ||
+            !std::isfinite(positions[v].z))
+            return make_error(ErrorCode::Parse,
+                              "PLY: vertex " + std::to_string(v) + " is not finite", body.where());
+        if (has_normals)
+            for (int c = 0; c < 3; ++c)
+                normals[3 * v + static_cast<std::size_t>(c)] =
+                    static_cast<float>(row[static_cast<std::size_t>(c == 0   ? inx
+                                                                    : c == 1 ? iny
+                                                                             : inz)]);
+        int slot = 0;
+        for (const int c : icol) {
+            if (c < 0) continue;
+            const Prop& pr = vertex->props[static_cast<std::size_t>(c)];
+            const double x = row[static_cast<std::size_t>(c)];
+            const double scale = pr.type == PlyType::U8    ? 255.0
+                                 : pr.type == PlyType::U16 ? 65535.0
+                                                           : 1.0;
+            colors[ncol * v + static_cast<std::size_t>(slot++)] =
+                pr.type == PlyType::U8 ? static_cast<float>(x) / 255.0f
+                                       : static_cast<float>(x / scale);
+        }
+        return Ok{};
+    };
     for (const Element& e : elements) {
         if (!fits(e))
             return make_error(ErrorCode::Parse,
@@ -401,7 +454,50 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
             if (ncol > 0) colors.resize(static_cast<std::size_t>(ncol * nv));
         }
         row.resize(e.props.size());
-        for (std::uint64_t i = 0; i < e.count; ++i) {
+        std::uint64_t i = 0;
+        // Binary fast paths for the common layouts (the loop below gives the same).
+        const bool binary = body.encoding() != Encoding::Ascii;
+        if (binary && is_face && e.props.size() == 1 && face_list == 0 &&
+            e.props[0].count_type == PlyType::U8 &&
+            (e.props[0].type == PlyType::I32 || e.props[0].type == PlyType::U32)) {
+            const bool swap = body.swapped();
+            file_index.reserve(3 * static_cast<std::size_t>(e.count));
+            for (; i < e.count; ++i) {
+                const char* q = body.peek(13);
+                if (q == nullptr || q[0] != 3) break;  // the loop below: polygons, errors
+                for (int k = 0; k < 3; ++k) {
+                    std::uint32_t v = 0;
+                    std::memcpy(&v, q + 1 + 4 * k, 4);
+                    if (swap) v = __builtin_bswap32(v);
+                    if (v >= nv) break;  // the loop below reports it
+                    file_index.push_back(v);
+                    if (k == 2) body.take(13);
+                }
+                if (body.peek(0) != q + 13) {
+                    file_index.resize(3 * (file_index.size() / 3));
+                    break;
+                }
+            }
+        }
+        if (binary && is_vertex) {
+            std::size_t row_bytes = 0;
+            std::vector<std::size_t> offset;
+            bool fixed = true;
+            for (const Prop& pr : e.props) {
+                offset.push_back(row_bytes);
+                row_bytes += size_of(pr.type);
+                fixed = fixed && !pr.is_list;
+            }
+            const bool swap = body.swapped();
+            for (; fixed && i < e.count; ++i) {
+                const char* q = body.take(row_bytes);
+                if (q == nullptr) break;  // the loop below reports the truncation
+                for (std::size_t k = 0; k < e.props.size(); ++k)
+                    row[k] = load_scalar(q + offset[k], e.props[k].type, swap);
+                MESHPOST_TRY(store_vertex(i));
+            }
+        }
+        for (; i < e.count; ++i) {
             for (std::size_t k = 0; k < e.props.size(); ++k) {
                 const Prop& pr = e.props[k];
                 if (!pr.is_list) {
@@ -409,10 +505,11 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
                     continue;
                 }
                 double count = 0;
-                const SourceLocation list_at = body.where();
+                const Body::Mark list_at = body.mark();
                 MESHPOST_TRY(body.read(pr.count_type, count));
                 if (count < 0)
-                    return make_error(ErrorCode::Parse, "PLY: a negative list length", list_at);
+                    return make_error(ErrorCode::Parse, "PLY: a negative list length",
+                                      body.where(list_at));
                 const auto n = static_cast<std::uint64_t>(count);
                 const bool indices = is_face && static_cast<int>(k) == face_list;
                 if (indices && n > lim.max_polygon_size)
@@ -420,13 +517,13 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
                                       "PLY: face " + std::to_string(i) + " has " +
                                           std::to_string(n) + " vertices, over the limit of " +
                                           std::to_string(lim.max_polygon_size),
-                                      list_at);
+                                      body.where(list_at));
                 if (n > body.left())
                     return make_error(ErrorCode::Parse, "PLY: the data ends early (truncated file)",
-                                      list_at);
+                                      body.where(list_at));
                 const std::size_t first = file_index.size();
                 for (std::uint64_t j = 0; j < n; ++j) {
-                    const SourceLocation at = body.where();
+                    const Body::Mark at = body.mark();
                     double v = 0;
                     MESHPOST_TRY(body.read(pr.type, v));
                     if (!indices) continue;
@@ -435,7 +532,7 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
                                           "PLY: face " + std::to_string(i) + " index " +
                                               std::to_string(static_cast<std::int64_t>(v)) +
                                               " is past the " + std::to_string(nv) + " vertices",
-                                          at);
+                                          body.where(at));
                     const auto vi = static_cast<std::uint32_t>(v);
                     if (j < 3) {
                         file_index.push_back(vi);
@@ -444,7 +541,7 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
                             return make_error(ErrorCode::LimitExceeded,
                                               "PLY: more than " + std::to_string(lim.max_faces) +
                                                   " triangles (raise it with --max-faces)",
-                                              at);
+                                              body.where(at));
                         const std::uint32_t v0 = file_index[first];
                         const std::uint32_t prev = file_index.back();
                         file_index.insert(file_index.end(), {v0, prev, vi});
@@ -455,34 +552,7 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
                     ++short_faces;
                 }
             }
-            if (!is_vertex) continue;
-            const auto v = static_cast<std::size_t>(i);
-            positions[v] = {static_cast<float>(row[static_cast<std::size_t>(ix)]),
-                            static_cast<float>(row[static_cast<std::size_t>(iy)]),
-                            static_cast<float>(row[static_cast<std::size_t>(iz)])};
-            if (!std::isfinite(positions[v].x) || !std::isfinite(positions[v].y) ||
-                !std::isfinite(positions[v].z))
-                return make_error(ErrorCode::Parse,
-                                  "PLY: vertex " + std::to_string(v) + " is not finite",
-                                  body.where());
-            if (has_normals)
-                for (int c = 0; c < 3; ++c)
-                    normals[3 * v + static_cast<std::size_t>(c)] =
-                        static_cast<float>(row[static_cast<std::size_t>(c == 0   ? inx
-                                                                        : c == 1 ? iny
-                                                                                 : inz)]);
-            int slot = 0;
-            for (const int c : icol) {
-                if (c < 0) continue;
-                const Prop& pr = vertex->props[static_cast<std::size_t>(c)];
-                const double x = row[static_cast<std::size_t>(c)];
-                const double scale = pr.type == PlyType::U8    ? 255.0
-                                     : pr.type == PlyType::U16 ? 65535.0
-                                                               : 1.0;
-                colors[ncol * v + static_cast<std::size_t>(slot++)] =
-                    pr.type == PlyType::U8 ? static_cast<float>(x) / 255.0f
-                                           : static_cast<float>(x / scale);
-            }
+            if (is_vertex) MESHPOST_TRY(store_vertex(i));
         }
     }
     if (!body.at_end())
