@@ -353,7 +353,9 @@ TEST(DecodeGuard, WorksFromManyThreadsAtOnce) {
                         return std::vector<std::uint8_t>(1000 + t, static_cast<std::uint8_t>(k));
                     },
                     context(ro, diags), "Test");
-                if (r && r->size() == static_cast<std::size_t>(1000 + t) && (*r)[999] == k) ++ok[t];
+                if (r && r->size() == std::size_t{1000} + static_cast<std::size_t>(t) &&
+                    (*r)[999] == k)
+                    ++ok[t];
             }
         });
     for (auto& th : threads) th.join();
