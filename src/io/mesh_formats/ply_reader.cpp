@@ -489,6 +489,28 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
                 fixed = fixed && !pr.is_list;
             }
             const bool swap = body.swapped();
+            // float x y z (and nx ny nz) first in a little-endian row: straight copies.
+            const bool plain = fixed && !swap && e.props.size() >= 3 && ix == 0 && iy == 1 &&
+                               iz == 2 && e.props[0].type == PlyType::F32 &&
+                               e.props[1].type == PlyType::F32 && e.props[2].type == PlyType::F32;
+            const bool plain_normals = plain && has_normals && inx == 3 && iny == 4 && inz == 5 &&
+                                       e.props[3].type == PlyType::F32 &&
+                                       e.props[4].type == PlyType::F32 &&
+                                       e.props[5].type == PlyType::F32;
+            if (plain && ncol == 0 && (plain_normals || !has_normals) &&
+                e.count <= body.left() / row_bytes) {
+                const char* q = body.take(row_bytes * static_cast<std::size_t>(e.count));
+                for (; i < e.count; ++i, q += row_bytes) {
+                    Vec3f& pv = positions[static_cast<std::size_t>(i)];
+                    std::memcpy(&pv, q, 12);
+                    if (!std::isfinite(pv.x) || !std::isfinite(pv.y) || !std::isfinite(pv.z))
+                        return make_error(ErrorCode::Parse,
+                                          "PLY: vertex " + std::to_string(i) + " is not finite",
+                                          ctx.at_byte(static_cast<std::uint64_t>(q - begin)));
+                    if (plain_normals)
+                        std::memcpy(&normals[3 * static_cast<std::size_t>(i)], q + 12, 12);
+                }
+            }
             for (; fixed && i < e.count; ++i) {
                 const char* q = body.take(row_bytes);
                 if (q == nullptr) break;  // the loop below reports the truncation
