@@ -63,6 +63,10 @@ struct ReadOptions {
     /// stays, with an empty mesh), so a pipeline that handles each shape in the
     /// callback holds one mesh at a time. Ignored without on_shape.
     bool keep_shape_meshes = true;
+    /// true: a Draco point cloud (.drc without faces) is read as one Points shape
+    /// (positions and per-point attributes) instead of an Unsupported error
+    /// ("nothing to refine"); `meshpost info` describes point clouds this way.
+    bool point_clouds = false;
 };
 
 struct WriteOptions {

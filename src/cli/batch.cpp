@@ -123,7 +123,8 @@ bool decode_result(std::span<const std::uint8_t> bytes, FileResult& r) {
 
 volatile std::sig_atomic_t g_interrupted = 0;
 
-extern "C" void on_interrupt(int) { g_interrupted = 1; }
+// The signal that stopped the batch (SIGINT or SIGTERM), 0 while none did.
+extern "C" void on_interrupt(int sig) { g_interrupted = sig; }
 
 // While a batch runs, SIGINT and SIGTERM stop it between files instead of killing
 // the process: the files that finished are summarised and reported, exit 130.
@@ -369,12 +370,18 @@ int run_jobs(const JobOptions& o) {
             }
         }
     }
-    const bool interrupted = g_interrupted != 0;
+    const int signal_number = static_cast<int>(g_interrupted);
+    const bool interrupted = signal_number != 0;
+    std::vector<std::string> not_finished;
     if (interrupted) {
-        // Only what finished is summarised and reported.
+        // Only what finished is summarised and reported; the rest is named.
         std::vector<FileResult> done;
-        for (std::size_t i = 0; i < results.size(); ++i)
-            if (finished[i]) done.push_back(std::move(results[i]));
+        for (std::size_t i = 0; i < results.size(); ++i) {
+            if (finished[i])
+                done.push_back(std::move(results[i]));
+            else
+                not_finished.push_back(inputs[i].path);
+        }
         results = std::move(done);
     }
 
@@ -399,13 +406,25 @@ int run_jobs(const JobOptions& o) {
             print_stats_table(r, std::cerr);
         }
     }
-    if (interrupted)
-        std::cerr << "meshpost: interrupted after " << results.size() << " of " << inputs.size()
-                  << " files\n";
+    const char* signal_name = signal_number == SIGTERM ? "SIGTERM" : "SIGINT";
+    if (interrupted) {
+        std::cerr << "meshpost: interrupted (" << signal_name << ") after " << results.size()
+                  << " of " << inputs.size() << " files; not finished:";
+        const std::size_t shown = std::min<std::size_t>(not_finished.size(), 10);
+        for (std::size_t k = 0; k < shown; ++k) std::cerr << " " << not_finished[k];
+        if (shown < not_finished.size())
+            std::cerr << " and " << not_finished.size() - shown << " more"
+                      << (o.report.empty() ? "" : " (all in the report)");
+        std::cerr << "\n";
+    }
     if (!o.report.empty()) {
         auto doc = report_json(o, results);
-        if (interrupted)
-            doc["summary"]["interrupted"] = true, doc["summary"]["inputs"] = inputs.size();
+        if (interrupted) {
+            doc["summary"]["interrupted"] = true;
+            doc["summary"]["signal"] = signal_name;
+            doc["summary"]["inputs"] = inputs.size();
+            doc["summary"]["not_finished"] = not_finished;
+        }
         const std::string text = doc.dump(2) + "\n";
         if (o.report == "-") {
             std::fwrite(text.data(), 1, text.size(), stdout);
@@ -420,7 +439,7 @@ int run_jobs(const JobOptions& o) {
             }
         }
     }
-    return interrupted ? 130 : code;
+    return interrupted ? 128 + signal_number : code;
 }
 
 }  // namespace meshpost::cli

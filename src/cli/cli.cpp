@@ -321,7 +321,8 @@ void print_formats(std::ostream& os) {
         os << line;
     }
     os << "Aliases: vrml, vrml97 (wrl); wrl.gz, x3d.gz, x3dv.gz, obj.gz, ply.gz, off.gz, "
-          "stl.gz (gzip).\nPoint clouds (meshes without faces) are not read.\n";
+          "stl.gz (gzip).\nPoint clouds (meshes without faces) are described by 'meshpost "
+          "info' and not read by the other commands.\n";
 }
 
 }  // namespace
@@ -330,7 +331,8 @@ int run(int argc, char** argv) {
     CLI::App app{
         "meshpost: decode a compressed mesh, refine it with adaptive modified butterfly "
         "subdivision, and re-emit it.\nExit codes: 0 done, 1 input unreadable, 2 usage, "
-        "3 unsupported content, 4 output not written, 5 limit hit, 130 interrupted.",
+        "3 unsupported content, 4 output not written, 5 limit hit, 130/143 interrupted "
+        "(SIGINT/SIGTERM).",
         "meshpost"};
     app.set_version_flag("-V,--version", version_text());
     app.require_subcommand(1);

@@ -30,8 +30,15 @@ json directed_json(const DirectedDistance& d, double diag) {
 
 }  // namespace
 
-Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read) {
-    MESHPOST_ASSIGN_OR_RETURN(const Decoded d, read_scene(std::filesystem::path(file), read));
+Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read,
+                            const std::string& command) {
+    Result<Decoded> decoded = read_scene(std::filesystem::path(file), read);
+    if (!decoded) {
+        Error e = std::move(decoded).error();
+        reword_for_command(e, command);
+        return e;
+    }
+    const Decoded& d = *decoded;
     auto flat = flatten(d.scene, {.keep_attributes = false});
     if (!flat) {
         Error e = std::move(flat).error();
@@ -40,7 +47,8 @@ Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read) {
     }
     Mesh m = std::move(flat).value();
     if (m.face_count() == 0)
-        return make_error(ErrorCode::InvalidMesh, "no triangles in the file",
+        return make_error(ErrorCode::Unsupported,
+                          "no triangles in the file (" + command + " needs a surface)",
                           SourceLocation{.file = file});
     return m;
 }
@@ -49,7 +57,7 @@ int run_compare(const CompareArgs& args) {
     Mesh mesh[2];
     const std::string* names[2] = {&args.a, &args.b};
     for (int i = 0; i < 2; ++i) {
-        auto m = read_flat_mesh(*names[i], args.read);
+        auto m = read_flat_mesh(*names[i], args.read, "compare");
         if (!m) {
             std::cerr << "meshpost: " << m.error().to_string() << "\n";
             return exit_code_for(m.error(), false);

@@ -18,11 +18,12 @@ using json = nlohmann::ordered_json;
 namespace meshpost::cli {
 
 int run_info(const std::string& input, const ReadOptions& read, bool as_json, double threshold) {
-    Result<Decoded> d = [&]() -> Result<Decoded> { return read_scene(fs::path(input), read); }();
+    ReadOptions with_points = read;
+    with_points.point_clouds = true;  // described, not refused (review L8)
+    Result<Decoded> d = read_scene(fs::path(input), with_points);
     if (!d) {
         Error e = std::move(d).error();
-        if (e.message.ends_with(": nothing to refine"))  // the Draco reader's words
-            e.message.replace(e.message.size() - 17, 17, "meshpost reads meshes with faces only");
+        reword_for_command(e, "info");
         std::cerr << "meshpost: " << e.to_string() << "\n";
         return exit_code_for(e, false);
     }
@@ -112,9 +113,16 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
               << count(d->scene.materials.size(), "material", "materials") << ", "
               << count(d->scene.textures.size(), "texture", "textures") << "\n";
     for (const auto& sj : j["shapes"]) {
+        const std::string mode = sj["mode"].get<std::string>();
         std::cout << "shape " << sj["index"].get<int>() << " \"" << sj["name"].get<std::string>()
-                  << "\" (" << sj["mode"].get<std::string>() << "): " << sj["vertices"]
-                  << " vertices, " << sj["faces"] << " faces\n";
+                  << "\" (" << mode << ")";
+        if (mode == "points" && !sj["source_node"].get<std::string>().empty())
+            std::cout << " from " << sj["source_node"].get<std::string>();
+        if (mode == "points")
+            std::cout << ": " << count(sj["vertices"].get<std::size_t>(), "point", "points")
+                      << "\n";
+        else
+            std::cout << ": " << sj["vertices"] << " vertices, " << sj["faces"] << " faces\n";
         for (const auto& a : sj["attributes"])
             std::cout << "  attribute " << a["name"].get<std::string>() << ": " << a["components"]
                       << " x " << a["values"] << " " << a["binding"].get<std::string>() << "\n";

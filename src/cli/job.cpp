@@ -48,6 +48,23 @@ std::uint64_t gltf_resource_bytes(const std::string& input) {
 
 }  // namespace
 
+void reword_for_command(Error& e, const std::string& command) {
+    static constexpr std::string_view kRefine = ": nothing to refine";
+    if (command == "refine" || !e.message.ends_with(kRefine)) return;
+    std::string why;
+    if (command == "convert")
+        why = "convert writes meshes with faces; point clouds are not converted";
+    else if (command == "render")
+        why = "render draws triangles and there are none";
+    else if (command == "compare")
+        why = "compare measures distances between surfaces and there are none";
+    else if (command == "info")
+        why = "meshpost reads meshes with faces only";
+    else
+        why = command + " needs triangles and there are none";
+    e.message.replace(e.message.size() - kRefine.size(), kRefine.size(), ": " + why);
+}
+
 int exit_code_for(const Error& e, bool writing) {
     switch (e.code) {
         case ErrorCode::Io:
@@ -96,9 +113,7 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         r.input_bytes += gltf_resource_bytes(input);
     if (!decoded) {
         Error e = std::move(decoded).error();
-        // The Draco reader speaks of refining; convert and info read the same way.
-        if (!o.refine && e.message.ends_with(": nothing to refine"))
-            e.message.replace(e.message.size() - 17, 17, "meshpost reads meshes with faces only");
+        reword_for_command(e, o.refine ? "refine" : "convert");
         return fail(std::move(e), false);
     }
     const auto t1 = clock::now();
@@ -118,9 +133,13 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         }
     };
     name_file(r.diagnostics);
-    if (input == "-")
+    if (input == "-") {
+        // Not a name: the stream had none (readers name a file's shape and node by it).
         for (Shape& s : scene.shapes)
-            if (s.name == "-") s.name.clear();  // not a name: the stream had none
+            if (s.name == "-") s.name.clear();
+        for (Node& n : scene.nodes)
+            if (n.name == "-") n.name.clear();
+    }
     r.shapes = scene.shapes.size();
     for (const Shape& s : scene.shapes) {
         r.shape_names.push_back(s.name);
@@ -249,8 +268,10 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         }
     }
     // Relative URLs of a VRML/X3D output resolve from its own directory (issue 20).
-    if (out_format == Format::Vrml || out_format == Format::X3dv || out_format == Format::X3d)
+    if (out_format == Format::Vrml || out_format == Format::X3dv || out_format == Format::X3d) {
         detail::rebase_urls(scene, input, output, r.diagnostics);
+        name_file(r.diagnostics);  // its warnings speak of the input's URLs
+    }
     if (level_progress) level_progress->phase("writing " + output, 0);
     if (output == "-") {
         Diagnostics wd;

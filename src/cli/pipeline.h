@@ -46,6 +46,11 @@ int run_jobs(const JobOptions& options);
 /// `meshpost info`: what is in a file.
 int run_info(const std::string& input, const ReadOptions& read, bool json, double threshold);
 
+/// The Draco reader refuses a point cloud (or a mesh without faces) with "...:
+/// nothing to refine"; this says instead what `command` ("convert", "render",
+/// "compare", ...) cannot do with it. Other errors are left as they are.
+void reword_for_command(Error& e, const std::string& command);
+
 /// Maps an error to its exit code (reading vs writing decides Io's code).
 int exit_code_for(const Error& e, bool writing);
 

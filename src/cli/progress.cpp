@@ -4,11 +4,35 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 
 namespace meshpost::cli {
 
-Progress::Progress(std::size_t total, bool enabled, const char* unit)
-    : total_(total), enabled_(enabled), unit_(unit) {}
+Progress::Progress(std::size_t total, bool enabled, const char* unit, std::FILE* out)
+    : total_(total), enabled_(enabled), unit_(unit), out_(out) {}
+
+std::optional<std::uint64_t> Progress::bytes_written() {
+    // "wchar: N" counts the bytes passed to write(2) and friends, page cache or not.
+    std::FILE* f = std::fopen("/proc/self/io", "r");
+    if (f == nullptr) return std::nullopt;
+    char line[128];
+    std::optional<std::uint64_t> n;
+    while (std::fgets(line, sizeof line, f) != nullptr) {
+        unsigned long long v = 0;
+        if (std::sscanf(line, "wchar: %llu", &v) == 1) {
+            n = v;
+            break;
+        }
+    }
+    std::fclose(f);
+    return n;
+}
+
+void Progress::print(const std::string& text) {
+    std::fprintf(out_, "\r\033[K%s", text.c_str());
+    std::fflush(out_);
+    shown_ = true;
+}
 
 Progress::~Progress() {
     {
@@ -17,7 +41,10 @@ Progress::~Progress() {
     }
     cv_.notify_all();
     if (thread_.joinable()) thread_.join();
-    if (shown_) std::fputs("\r\033[K", stderr);
+    if (shown_) {
+        std::fputs("\r\033[K", out_);
+        std::fflush(out_);
+    }
 }
 
 void Progress::start() {
@@ -44,15 +71,18 @@ void Progress::phase(const std::string& label, std::uint64_t bytes) {
     if (reading) {
         // The thread may not run while the decoders fork: print it from here.
         if (bytes < (4u << 20)) return;
-        std::fprintf(stderr, "\r\033[K%s (%.1f MB)", label.c_str(), bytes / 1e6);
-        std::fflush(stderr);
+        char size[32];
+        std::snprintf(size, sizeof size, " (%.1f MB)", double(bytes) / 1e6);
         std::lock_guard<std::mutex> lock(m_);
-        shown_ = true;
+        print(label + size);
         return;
     }
+    const bool writing = label.rfind("writing ", 0) == 0;
+    const std::optional<std::uint64_t> at = writing ? bytes_written() : std::nullopt;
     {
         std::lock_guard<std::mutex> lock(m_);
         label_ = label;
+        written_at_phase_ = at;
     }
     if (!label.empty()) start();
 }
@@ -66,14 +96,23 @@ void Progress::loop() {
         const std::size_t d = done_, t = total_;
         const int width = 30;
         const int fill = t ? int(width * std::min(d, t) / t) : 0;
-        if (!label_.empty())
-            std::fprintf(stderr, "\r\033[K%s", label_.c_str());
-        else
-            std::fprintf(stderr, "\r\033[K[%.*s%*s] %s %zu/%zu", fill,
-                         "##############################", width - fill, "",
-                         unit_[0] == 'l' ? "level" : "files", d, t);
-        std::fflush(stderr);
-        shown_ = true;
+        const bool levels = unit_[0] == 'l';
+        char text[96];
+        if (!label_.empty()) {
+            std::string line = label_;
+            if (written_at_phase_)
+                if (const auto now = bytes_written(); now && *now >= *written_at_phase_) {
+                    std::snprintf(text, sizeof text, ": %.1f MB written",
+                                  double(*now - *written_at_phase_) / 1e6);
+                    line += text;
+                }
+            print(line);
+        } else {
+            std::snprintf(text, sizeof text, "%s[%.*s%*s] %s %zu/%zu", levels ? "refining " : "",
+                          fill, "##############################", width - fill, "",
+                          levels ? "level" : "files", d, t);
+            print(text);
+        }
         cv_.wait_for(lock, std::chrono::milliseconds(200), [this] { return stop_; });
     }
 }

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // A progress line on stderr (only when it is a terminal and the work lasts over a
 // second): files in batch mode; for a single file its phases: reading, each
-// refinement level, writing. Its thread starts with start(), or with the first
-// count or the write phase, so that it is not running while the file is decoded
-// (decoders fork, see io/decode_guard.h); the read phase is printed at once, from
+// refinement level, writing (with the bytes written so far); cleared at the end. Its thread starts
+// with start(), or with the first count or the write phase, so that it is not running while the
+// file is decoded (decoders fork, see io/decode_guard.h); the read phase is printed at once, from
 // the calling thread, for inputs large enough to take a while.
 #pragma once
 
@@ -11,7 +11,9 @@
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -19,7 +21,9 @@ namespace meshpost::cli {
 
 class Progress {
 public:
-    Progress(std::size_t total, bool enabled, const char* unit);
+    /// `unit` is "levels" (one file: its phases) or "files" (a batch); the line goes
+    /// to `out` (stderr; tests give a file).
+    Progress(std::size_t total, bool enabled, const char* unit, std::FILE* out = stderr);
     ~Progress();
     Progress(const Progress&) = delete;
     Progress& operator=(const Progress&) = delete;
@@ -29,13 +33,21 @@ public:
     void add_total(std::size_t n);
     /// Shows `label` instead of the count ("" goes back to the count). "reading
     /// ..." is printed at once when `bytes` is large; other phases start the thread.
+    /// "writing ..." shows the bytes this process has written since (Linux's
+    /// /proc/self/io), so that a long write is seen to advance.
     void phase(const std::string& label, std::uint64_t bytes);
+
+    /// Bytes this process has written so far (write(2) calls), if the system says.
+    static std::optional<std::uint64_t> bytes_written();
 
 private:
     void loop();
+    void print(const std::string& text);
     std::atomic<std::size_t> total_;
     bool enabled_;
     const char* unit_;
+    std::FILE* out_;
+    std::optional<std::uint64_t> written_at_phase_;
     std::atomic<std::size_t> done_{0};
     bool stop_ = false, shown_ = false, running_ = false;
     std::mutex m_;

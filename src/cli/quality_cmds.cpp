@@ -49,10 +49,12 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
     RenderArgs& r = q->render_args;
     q->render = app.add_subcommand(
         "render",
-        "PNG picture of meshes (software rasterizer): one panel per input, side by side, all "
-        "with the first input's camera");
+        "Picture of meshes (software rasterizer, PNG or JPEG): one panel per input, side by "
+        "side, all with the camera that makes the first input fill its panel; base colour "
+        "textures are drawn");
     q->render->add_option("inputs", r.inputs, "Input files")->required();
-    q->render->add_option("-o,--output", r.output, "Output PNG")->required();
+    q->render->add_option("-o,--output", r.output, "Output picture: .png, .jpg or .jpeg")
+        ->required();
     q->render->add_option("--label", r.labels, "Label above a panel (repeat, one per input)");
     q->render->add_option("--title", r.title, "A line above the panels");
     q->render->add_flag("--wireframe", r.render.wireframe, "Draw the triangle edges");

@@ -18,7 +18,7 @@
 #include "meshpost/quality.h"
 #include "meshpost/result.h"
 
-namespace CLI {
+namespace CLI {  // NOLINT(readability-identifier-naming): CLI11's namespace
 class App;
 }
 
@@ -90,6 +90,8 @@ int run_roundtrip(const RoundtripArgs& args);
 int run_quality_check(const CheckArgs& args);
 
 /// Reads a file and flattens its triangle shapes (node transforms applied).
-Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read);
+/// `command` names the subcommand in the messages about files without triangles.
+Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read,
+                            const std::string& command);
 
 }  // namespace meshpost::cli

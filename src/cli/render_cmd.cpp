@@ -1,12 +1,21 @@
 // SPDX-License-Identifier: Apache-2.0
-// `meshpost render IN... -o out.png`: one shaded panel per input, side by side,
-// all framed by the first input's bounding sphere (the same camera), each with an
-// optional label, optionally with wireframe.
+// `meshpost render IN... -o out.png|out.jpg`: one shaded panel per input, side by
+// side, all with the camera that makes the first input fill its panel, each with
+// an optional label, optionally with wireframe. Base colour textures (PNG, JPEG;
+// embedded or beside the input) are sampled with the shapes' texture coordinates.
+#include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <map>
+#include <memory>
 
 #include "cli/cli.h"
 #include "cli/pipeline.h"
 #include "cli/quality_cmds.h"
+#include "core/math.h"
+#include "core/scene_graph.h"
+
+namespace fs = std::filesystem;
 
 namespace meshpost::cli {
 namespace {
@@ -18,6 +27,127 @@ std::string unescape_lines(std::string s) {
     return s;
 }
 
+/// One input as the renderer gets it: each triangle shape instance with its world
+/// transform applied, and the decoded textures they use.
+struct Picture {
+    std::vector<std::unique_ptr<Mesh>> meshes;
+    std::map<std::int32_t, std::unique_ptr<Image>> textures;  ///< by Scene texture index
+    std::vector<RenderPart> parts;
+};
+
+// The texture's bytes: embedded, or a file beside the input (no URLs, no data:
+// URIs left at this point: the readers decode those into `data`).
+Result<std::vector<std::uint8_t>> texture_bytes(const Texture& t, const std::string& input,
+                                                const Limits& limits) {
+    if (!t.data.empty()) return t.data;
+    if (t.uri.empty() || t.uri.find("://") != std::string::npos || input == "-")
+        return make_error(ErrorCode::Unsupported, "texture has no data beside the input");
+    const fs::path file = fs::path(input).parent_path() / t.uri;
+    std::error_code ec;
+    const auto size = fs::file_size(file, ec);
+    if (ec) return make_error(ErrorCode::Io, file.string() + ": " + ec.message());
+    if (size > limits.max_input_bytes)
+        return make_error(ErrorCode::LimitExceeded, file.string() + " is over --max-input-bytes (" +
+                                                        std::to_string(limits.max_input_bytes) +
+                                                        ")");
+    std::ifstream in(file, std::ios::binary);
+    std::vector<std::uint8_t> bytes(size);
+    if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size)))
+        return make_error(ErrorCode::Io, file.string() + ": cannot read");
+    return bytes;
+}
+
+const AttributeChannel* texcoords_of(const Mesh& m, std::uint32_t set) {
+    const std::string name = "TEXCOORD_" + std::to_string(set);
+    const AttributeChannel* first = nullptr;
+    for (const AttributeChannel& a : m.attributes) {
+        if (a.kind != AttributeKind::TexCoord || a.components < 2) continue;
+        if (a.name == name) return &a;
+        if (!first) first = &a;
+    }
+    return set == 0 ? first : nullptr;
+}
+
+Result<Picture> read_picture(const std::string& input, const ReadOptions& read) {
+    Result<Decoded> decoded = read_scene(fs::path(input), read);
+    if (!decoded) {
+        Error e = std::move(decoded).error();
+        reword_for_command(e, "render");
+        return e;
+    }
+    const Scene& scene = decoded->scene;
+    if (auto st = detail::check_graph(scene); !st) {
+        Error e = std::move(st).error();
+        e.where.file = input;
+        return e;
+    }
+    const detail::InstanceCount count = detail::count_instances(scene);
+    if (count.faces > detail::kMaxFlattenedFaces)
+        return make_error(ErrorCode::LimitExceeded,
+                          "the scene's instances have " + std::to_string(count.faces) +
+                              " faces, over render's limit of " +
+                              std::to_string(detail::kMaxFlattenedFaces),
+                          SourceLocation{.file = input});
+    Picture pic;
+    // Decoded textures: at most 8192 x 8192 each and 64M pixels together (192 MB).
+    constexpr std::uint64_t kTexturePixels = 64ull << 20;
+    std::uint64_t texture_pixels = 0;
+    detail::for_each_instance(scene, [&](std::uint32_t s, const detail::Mat4& w) {
+        const Shape& shape = scene.shapes[s];
+        if (shape.mode != PrimitiveMode::Triangles || shape.mesh.face_count() == 0) return;
+        auto m = std::make_unique<Mesh>(shape.mesh);
+        for (Vec3f& p : m->positions) {
+            const double x = p.x, y = p.y, z = p.z;
+            p = {static_cast<float>(w[0] * x + w[4] * y + w[8] * z + w[12]),
+                 static_cast<float>(w[1] * x + w[5] * y + w[9] * z + w[13]),
+                 static_cast<float>(w[2] * x + w[6] * y + w[10] * z + w[14])};
+        }
+        RenderPart part;
+        part.mesh = m.get();
+        if (shape.material >= 0 && std::size_t(shape.material) < scene.materials.size()) {
+            const Material& mat = scene.materials[std::size_t(shape.material)];
+            const std::int32_t t = mat.base_color_texture;
+            if (t >= 0 && std::size_t(t) < scene.textures.size()) {
+                if (!pic.textures.count(t)) {
+                    const Texture& tex = scene.textures[std::size_t(t)];
+                    auto bytes = texture_bytes(tex, input, read.limits);
+                    auto image = bytes ? decode_image(*bytes) : Result<Image>(bytes.error());
+                    if (image) {
+                        texture_pixels += std::uint64_t{image->width} * image->height;
+                        if (texture_pixels > kTexturePixels)
+                            image =
+                                make_error(ErrorCode::LimitExceeded,
+                                           "the textures have over " +
+                                               std::to_string(kTexturePixels) + " pixels together");
+                    }
+                    if (image) {
+                        pic.textures[t] = std::make_unique<Image>(std::move(image).value());
+                    } else {
+                        std::cerr << input << ": warning: texture "
+                                  << (tex.uri.empty() ? "#" + std::to_string(t) : tex.uri)
+                                  << " not drawn: " << image.error().message << "\n";
+                        pic.textures[t] = nullptr;
+                    }
+                }
+                const AttributeChannel* uv = texcoords_of(*m, mat.base_color_texcoord);
+                if (pic.textures[t] && uv) {
+                    part.texture = pic.textures[t].get();
+                    part.texcoords = uv;
+                    part.repeat_s = scene.textures[std::size_t(t)].repeat_s;
+                    part.repeat_t = scene.textures[std::size_t(t)].repeat_t;
+                }
+            }
+        }
+        pic.parts.push_back(part);
+        pic.meshes.push_back(std::move(m));
+    });
+    if (pic.parts.empty())
+        return make_error(ErrorCode::Unsupported,
+                          "no triangles in the file (render draws triangles and there are none)",
+                          SourceLocation{.file = input});
+    return pic;
+}
+
 }  // namespace
 
 int run_render(const RenderArgs& args) {
@@ -26,16 +156,32 @@ int run_render(const RenderArgs& args) {
                   << args.inputs.size() << " inputs (give one per input, or none)\n";
         return kExitUsage;
     }
+    {
+        // Before any work: the picture format from the output's name.
+        std::string ext = fs::path(args.output).extension().string();
+        for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        if (ext != ".png" && ext != ".jpg" && ext != ".jpeg") {
+            std::cerr << "meshpost: error: " << args.output
+                      << ": cannot tell the picture format from the extension (known: .png, "
+                         ".jpg, .jpeg)\n";
+            return kExitUsage;
+        }
+        if (ext != ".png" && !image_format_supported("jpeg")) {
+            std::cerr << "meshpost: error: " << args.output
+                      << ": this build writes no JPEG (no libjpeg): give a .png name\n";
+            return kExitUsage;
+        }
+    }
     RenderOptions ro = args.render;
     std::vector<Image> panels;
     for (std::size_t i = 0; i < args.inputs.size(); ++i) {
-        auto mesh = read_flat_mesh(args.inputs[i], args.read);
-        if (!mesh) {
-            std::cerr << "meshpost: " << mesh.error().to_string() << "\n";
-            return exit_code_for(mesh.error(), false);
+        auto pic = read_picture(args.inputs[i], args.read);
+        if (!pic) {
+            std::cerr << "meshpost: " << pic.error().to_string() << "\n";
+            return exit_code_for(pic.error(), false);
         }
-        if (i == 0 && !ro.frame) ro.frame = frame_of(*mesh);
-        auto image = render(*mesh, ro);
+        if (i == 0 && !ro.frame) ro.frame = fit_frame(pic->parts, ro);
+        auto image = render(pic->parts, ro);
         if (!image) {
             Error e = std::move(image).error();
             e.where.file = args.inputs[i];
@@ -50,7 +196,7 @@ int run_render(const RenderArgs& args) {
     Image out = panels.size() == 1 ? std::move(panels[0]) : side_by_side(panels);
     if (!args.title.empty())
         out = with_caption(out, unescape_lines(args.title), ro.width >= 500 ? 3 : 2);
-    const Status s = write_png(out, args.output);
+    const Status s = write_image(out, args.output);
     if (!s) {
         std::cerr << "meshpost: " << s.error().to_string() << "\n";
         return exit_code_for(s.error(), true);

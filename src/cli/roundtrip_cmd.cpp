@@ -163,8 +163,8 @@ std::string svg_plot(const std::vector<SweepPoint>& pts, const std::string& titl
     }
     xmax *= 1.05;
     ymax *= 1.1;
-    auto X = [&](double v) { return l + (w - l - r) * v / xmax; };
-    auto Y = [&](double v) { return h - b - (h - t - b) * v / ymax; };
+    auto px = [&](double v) { return l + (w - l - r) * v / xmax; };
+    auto py = [&](double v) { return h - b - (h - t - b) * v / ymax; };
     std::ostringstream s;
     s << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h
       << "\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" "
@@ -176,11 +176,11 @@ std::string svg_plot(const std::vector<SweepPoint>& pts, const std::string& titl
       << "\" y2=\"" << h - b << "\" stroke=\"black\"/>\n";
     for (int i = 0; i <= 5; ++i) {
         const double xv = xmax * i / 5, yv = ymax * i / 5;
-        s << "<text x=\"" << X(xv) << "\" y=\"" << h - b + 18 << "\" text-anchor=\"middle\">"
+        s << "<text x=\"" << px(xv) << "\" y=\"" << h - b + 18 << "\" text-anchor=\"middle\">"
           << static_cast<long long>(xv) << "</text>\n";
-        s << "<text x=\"" << l - 6 << "\" y=\"" << Y(yv) + 4 << "\" text-anchor=\"end\">"
-          << fmt("%.3g", yv) << "</text>\n<line x1=\"" << l << "\" y1=\"" << Y(yv) << "\" x2=\""
-          << w - r << "\" y2=\"" << Y(yv) << "\" stroke=\"#ddd\"/>\n";
+        s << "<text x=\"" << l - 6 << "\" y=\"" << py(yv) + 4 << "\" text-anchor=\"end\">"
+          << fmt("%.3g", yv) << "</text>\n<line x1=\"" << l << "\" y1=\"" << py(yv) << "\" x2=\""
+          << w - r << "\" y2=\"" << py(yv) << "\" stroke=\"#ddd\"/>\n";
     }
     s << "<text x=\"" << (l + w - r) / 2 << "\" y=\"" << h - 15
       << "\" text-anchor=\"middle\">faces</text>\n";
@@ -207,15 +207,15 @@ std::string svg_plot(const std::vector<SweepPoint>& pts, const std::string& titl
         s << "<polyline fill=\"none\" stroke=\"" << se.colour << "\" stroke-width=\"2\""
           << (se.hausdorff ? " stroke-dasharray=\"6,4\"" : "") << " points=\"";
         for (const auto& q : p)
-            s << X(double(q.faces)) << "," << Y(100 * (se.hausdorff ? q.hausdorff_rel : q.rms_rel))
-              << " ";
+            s << px(double(q.faces)) << ","
+              << py(100 * (se.hausdorff ? q.hausdorff_rel : q.rms_rel)) << " ";
         s << "\"/>\n";
         for (const auto& q : p) {
-            const double y = Y(100 * (se.hausdorff ? q.hausdorff_rel : q.rms_rel));
-            s << "<circle cx=\"" << X(double(q.faces)) << "\" cy=\"" << y << "\" r=\"3\" fill=\""
+            const double y = py(100 * (se.hausdorff ? q.hausdorff_rel : q.rms_rel));
+            s << "<circle cx=\"" << px(double(q.faces)) << "\" cy=\"" << y << "\" r=\"3\" fill=\""
               << se.colour << "\"/>\n";
             if (!se.uniform && !se.hausdorff)
-                s << "<text x=\"" << X(double(q.faces)) + 4 << "\" y=\"" << y + 14
+                s << "<text x=\"" << px(double(q.faces)) + 4 << "\" y=\"" << y + 14
                   << "\" font-size=\"10\" fill=\"" << se.colour << "\">" << fmt("%g", q.threshold)
                   << "</text>\n";
         }
@@ -245,7 +245,7 @@ int fail(const Error& e, bool writing) {
 
 int run_roundtrip(const RoundtripArgs& a) {
     const auto t_read = Clock::now();
-    auto original_r = read_flat_mesh(a.original, a.read);
+    auto original_r = read_flat_mesh(a.original, a.read, "roundtrip");
     if (!original_r) return fail(original_r.error(), false);
     const Mesh original = std::move(original_r).value();
     const double read_seconds = since(t_read);
@@ -447,7 +447,11 @@ int run_roundtrip(const RoundtripArgs& a) {
         ro.width = ro.height = 600;
         ro.view = a.view;
         if (std::abs(a.view[0]) < 1e-9 && std::abs(a.view[2]) < 1e-9) ro.up = {0, 0, -1};
-        ro.frame = frame_of(original);  // the same camera for every panel
+        {
+            // The same camera for every panel: the original fills its panel.
+            const RenderPart part{&original, ro.surface, nullptr, nullptr, true, true};
+            ro.frame = fit_frame(std::span<const RenderPart>(&part, 1), ro);
+        }
         std::vector<Image> pics;
         const char* labels[] = {"original", "decoded", "uniform MBS", "adaptive (tension)"};
         int panel = 0;

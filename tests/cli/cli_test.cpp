@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The real meshpost binary: exit codes, messages, pipes, atomic output, batch,
 // shards, determinism across -j, and the --report schema.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -368,38 +369,98 @@ TEST(Cli, StdinIsCalledStdinAndItsShapesAreNotNamedDash) {
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_EQ(r.err.rfind("stdin (1 shape, 1536 faces)", 0), 0u) << r.err;
     EXPECT_EQ(slurp(d / "k.gltf").find("\"name\":\"-\""), std::string::npos);
+    // Draco from a pipe: the reader names the shape and its node after the stream.
+    const std::string drc = d / "k.drc";
+    ASSERT_EQ(sh("meshpost convert " + kKnot + " -o " + drc + " -q").code, 0);
+    CliRun g = sh("cat " + drc + " | meshpost convert - -o " + (d / "kd.gltf"));
+    ASSERT_EQ(g.code, 0) << g.err;
+    EXPECT_EQ(slurp(d / "kd.gltf").find("\"name\":\"-\""), std::string::npos);
 }
 
-// SIGINT stops a batch between files: what finished is summarised and reported.
+// SIGINT or SIGTERM stops a batch between files: what finished is summarised and
+// reported, the inputs that did not finish are named, and the exit code is
+// 128 + the signal (130, 143). The signal is sent to meshpost itself (not to a
+// shell around it), after the first output exists.
 TEST(Cli, InterruptedBatchStillWritesItsReport) {
-    TempDir d;
-    fs::create_directories(d / "in");
-    for (int i = 0; i < 8; ++i) fs::copy_file(kKnot, d / ("in/k" + std::to_string(i) + ".obj"));
-    const auto t0 = std::chrono::steady_clock::now();
-    CliRun r = sh("timeout -s INT 1.5 meshpost refine " + (d / "in") + " --out-dir " + (d / "o") +
-                  " --to ply -j 2 --uniform --no-tension -l 6 --report " + (d / "r.json") +
-                  "; echo rc=$?");
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    EXPECT_NE(r.out.find("rc=124"), std::string::npos) << r.out << r.err;  // timeout's code
-    EXPECT_LT(s, 10.0) << "stopped soon after the signal";
-    EXPECT_NE(r.err.find("interrupted after"), std::string::npos) << r.err;
-    ASSERT_TRUE(fs::exists(d / "r.json")) << r.err;
-    const auto j = nlohmann::json::parse(slurp(d / "r.json"));
-    EXPECT_EQ(j["summary"]["interrupted"], true);
-    EXPECT_EQ(j["summary"]["inputs"], 8);
-    EXPECT_LT(j["files"].size(), 8u);
-    for (const auto& f : j["files"]) EXPECT_TRUE(fs::exists(f["output"].get<std::string>()));
+    for (const int sig : {SIGINT, SIGTERM}) {
+        SCOPED_TRACE(sig == SIGINT ? "SIGINT" : "SIGTERM");
+        TempDir d;
+        fs::create_directories(d / "in");
+        for (int i = 0; i < 8; ++i) fs::copy_file(kKnot, d / ("in/k" + std::to_string(i) + ".obj"));
+        const std::string report = d / "r.json", in = d / "in", out = d / "o";
+        const pid_t child = ::fork();  // only async-signal-safe calls in the child
+        ASSERT_GE(child, 0);
+        if (child == 0) {
+            const int null = ::open("/dev/null", O_WRONLY);
+            ::dup2(null, 1);
+            ::dup2(null, 2);
+            ::execl(MESHPOST_CLI, "meshpost", "refine", in.c_str(), "--out-dir", out.c_str(),
+                    "--to", "ply", "-j", "2", "--uniform", "--no-tension", "-l", "6", "--report",
+                    report.c_str(), static_cast<char*>(nullptr));
+            ::_exit(127);
+        }
+        // Wait for the first finished output (or 60 s), then signal.
+        const auto t0 = std::chrono::steady_clock::now();
+        auto seconds = [&] {
+            return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        };
+        while (seconds() < 60 && (!fs::exists(d / "o") || files_in(d.path / "o") == 0))
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        ::kill(child, sig);
+        int st = 0;
+        ASSERT_EQ(::waitpid(child, &st, 0), child);
+        EXPECT_LT(seconds(), 90.0) << "stopped soon after the signal";
+        ASSERT_TRUE(WIFEXITED(st)) << "exited, not killed by the signal";
+        EXPECT_EQ(WEXITSTATUS(st), 128 + sig);
+        ASSERT_TRUE(fs::exists(report));
+        const auto j = nlohmann::json::parse(slurp(report));
+        EXPECT_EQ(j["summary"]["interrupted"], true);
+        EXPECT_EQ(j["summary"]["signal"], sig == SIGINT ? "SIGINT" : "SIGTERM");
+        EXPECT_EQ(j["summary"]["inputs"], 8);
+        ASSERT_LT(j["files"].size(), 8u);
+        EXPECT_GE(j["files"].size(), 1u);
+        // Every input once: finished (with its output) or named as not finished.
+        std::set<std::string> seen;
+        for (const auto& f : j["files"]) {
+            EXPECT_TRUE(fs::exists(f["output"].get<std::string>()));
+            EXPECT_TRUE(seen.insert(f["input"].get<std::string>()).second);
+        }
+        for (const auto& n : j["summary"]["not_finished"])
+            EXPECT_TRUE(seen.insert(n.get<std::string>()).second) << n;
+        EXPECT_EQ(seen.size(), 8u);
+        // What did not finish left no file behind (atomic writes).
+        EXPECT_EQ(files_in(d.path / "o"), j["files"].size());
+    }
 }
 
-// On a terminal the progress line names the phases: reading (inputs of 4 MB and
-// more), the levels (when refining lasts over a second), writing. Here refining
-// the knot is quicker than that; writing 6.3M faces is not.
+// On a terminal (a pty through script(1)) the progress line names the phases:
+// reading (inputs of 4 MB and more), the levels (when refining lasts over a
+// second), writing with the bytes written so far; the line is cleared at the end.
+// Without a terminal nothing but the summary is printed. The input is made here:
+// the knot refined to 1.6M faces (a 50 MB OBJ), so that reading and writing it
+// take a while on an idle machine too.
 TEST(Cli, ProgressShowsThePhasesOnATerminal) {
     TempDir d;
-    // The line first shows after 1 s: OBJ (the slowest writer, seconds for 6.3M faces)
-    // keeps the write phase on screen past that on an idle machine too.
-    CliRun r = sh("script -qec \" meshpost refine " + kKnot + " -o " + (d / "k.obj") +
-                  " --uniform --no-tension -l 6\" /dev/null");
+    ASSERT_EQ(sh("meshpost refine " + kKnot + " -o " + (d / "big.obj") +
+                 " --uniform --no-tension -l 5 -q")
+                  .code,
+              0);
+    ASSERT_GT(fs::file_size(d / "big.obj"), 4u << 20);
+    CliRun r = sh("script -qec \" meshpost refine " + (d / "big.obj") + " -o " + (d / "k.obj") +
+                  " --uniform --no-tension -l 1\" /dev/null");
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_NE(r.out.find("writing " + (d / "k.obj")), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("reading " + (d / "big.obj") + " ("), std::string::npos) << r.out;
+    const auto w = r.out.find("writing " + (d / "k.obj"));
+    ASSERT_NE(w, std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(" MB written", w), std::string::npos) << r.out;
+    // Cleared before the summary line.
+    const auto summary = r.out.find("big.obj (");
+    ASSERT_NE(summary, std::string::npos) << r.out;
+    EXPECT_NE(r.out.rfind("\r\033[K", summary), std::string::npos);
+    // Not a terminal: no progress text at all.
+    CliRun plain = sh("meshpost refine " + (d / "big.obj") + " -o " + (d / "k2.obj") +
+                      " --uniform --no-tension -l 1");
+    ASSERT_EQ(plain.code, 0) << plain.err;
+    EXPECT_EQ(plain.err.find("writing"), std::string::npos) << plain.err;
+    EXPECT_EQ(plain.err.find('\r'), std::string::npos) << plain.err;
 }

@@ -12,6 +12,7 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 
 #include "cli/in_process.h"
 #include "cli/inputs.h"
@@ -440,17 +441,66 @@ TEST(CliSummary, GltfInputSizeCountsItsBuffers) {
     EXPECT_TRUE(contains(r.err, expected)) << r.err << " expected " << expected;
 }
 
-TEST(CliStdin, PointCloudMessageFitsTheCommand) {
+// Review M9: every warning line names its file, also those about the input's
+// relative URLs that are added after reading.
+TEST(CliWarnings, UrlWarningsNameTheInput) {
+    TempDir d;
+    const fs::path in = d.path / "tex.wrl";
+    std::ofstream(in) << "#VRML V2.0 utf8\n"
+                         "Shape { appearance Appearance { texture ImageTexture { url "
+                         "\"missing.png\" } }\n"
+                         "  geometry IndexedFaceSet { coord Coordinate { point [0 0 0, 1 0 0, "
+                         "0 1 0] } coordIndex [0 1 2 -1] } }\n";
+    fs::create_directories(d.path / "out");
+    const CliResult r = run_cli({"convert", str(in), "-o", str(d.path / "out" / "t.x3d")});
+    ASSERT_EQ(r.code, 0) << r.err;
+    ASSERT_TRUE(contains(r.err, "missing.png")) << r.err;
+    std::istringstream lines(r.err);
+    for (std::string line; std::getline(lines, line);)
+        if (contains(line, "warning")) {
+            EXPECT_EQ(line.rfind(str(in), 0), 0u) << line;
+        }
+}
+
+// Review L8: info describes a Draco point cloud; the commands that need faces
+// say so in their own words (exit 3), none speaks of refining but refine.
+TEST(CliPointCloud, InfoDescribesItAndEachCommandRefusesInItsOwnWords) {
     const fs::path pc = kModels / "draco-testdata" / "pc_color.drc";
     MESHPOST_SKIP_WITHOUT(pc);
     TempDir d;
-    const CliResult c = run_cli({"convert", pc.string(), "-o", str(d.path / "pc.ply")});
-    EXPECT_EQ(c.code, 3);
-    EXPECT_FALSE(contains(c.err, "nothing to refine")) << c.err;
-    EXPECT_TRUE(contains(c.err, "meshes with faces only")) << c.err;
     const CliResult i = run_cli({"info", pc.string()});
-    EXPECT_EQ(i.code, 3);
-    EXPECT_FALSE(contains(i.err, "nothing to refine")) << i.err;
+    ASSERT_EQ(i.code, 0) << i.err;
+    EXPECT_TRUE(contains(i.out, "(points) from Draco")) << i.out;
+    EXPECT_TRUE(contains(i.out, "7733 points")) << i.out;
+    EXPECT_TRUE(contains(i.out, "attribute COLOR")) << i.out;
+    EXPECT_TRUE(contains(i.out, "bbox")) << i.out;
+    const CliResult j = run_cli({"info", pc.string(), "--json"});
+    ASSERT_EQ(j.code, 0) << j.err;
+    const auto doc = nlohmann::json::parse(j.out);
+    ASSERT_EQ(doc["shapes"].size(), 1u);
+    EXPECT_EQ(doc["shapes"][0]["mode"], "points");
+    EXPECT_EQ(doc["shapes"][0]["vertices"], 7733);
+    EXPECT_EQ(doc["shapes"][0]["faces"], 0);
+    ASSERT_GE(doc["shapes"][0]["attributes"].size(), 1u);
+    for (const auto& a : doc["shapes"][0]["attributes"])
+        EXPECT_EQ(a["binding"], "per-vertex") << a.dump();
+
+    const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+        {{"convert", pc.string(), "-o", str(d.path / "pc.ply")}, "point clouds are not converted"},
+        {{"render", pc.string(), "-o", str(d.path / "pc.png")}, "render draws triangles"},
+        {{"compare", pc.string(), kKnot}, "compare measures distances between surfaces"},
+        {{"refine", pc.string(), "-o", str(d.path / "pc.glb")}, "nothing to refine"},
+    };
+    for (const auto& [args, words] : cases) {
+        const CliResult r = run_cli(args);
+        EXPECT_EQ(r.code, 3) << args[0] << ": " << r.err;
+        EXPECT_TRUE(contains(r.err, "Draco point cloud (7733 points")) << r.err;
+        EXPECT_TRUE(contains(r.err, words)) << args[0] << ": " << r.err;
+        if (args[0] != "refine") {
+            EXPECT_FALSE(contains(r.err, "refine")) << r.err;
+        }
+    }
+    EXPECT_TRUE(fs::is_empty(d.path)) << "no output for a refused input";
 }
 
 }  // namespace

@@ -142,6 +142,17 @@ Result<Mesh> decode_drc(std::span<const std::uint8_t> bytes, const DracoHeader& 
     if (h.geometry == 0) {
         auto pc = decoder.DecodePointCloudFromBuffer(&buffer);
         if (!pc.ok()) return wrap(pc.status());
+        if (ctx.options != nullptr && ctx.options->point_clouds) {
+            // As a mesh without faces: every point its own vertex (no welding).
+            draco::Mesh points;
+            static_cast<draco::PointCloud&>(points).Copy(*pc.value());
+            MESHPOST_ASSIGN_OR_RETURN(const Quantization q, dequantize_positions(points, ctx));
+            FromDracoOptions opt;
+            opt.what = "Draco point cloud";
+            MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, mesh_from_draco(points, ctx, opt));
+            mesh.quantization = q;
+            return mesh;
+        }
         return make_error(ErrorCode::Unsupported,
                           "Draco point cloud (" + num(pc.value()->num_points()) +
                               " points, no faces): nothing to refine",
@@ -185,6 +196,10 @@ Result<Scene> read_drc(std::span<const std::uint8_t> bytes, const ReadContext& c
         Scene scene = Scene::from_mesh(std::move(mesh), stem);
         scene.shapes[0].source_node =
             "Draco " + version + (h.method == 1 ? " edgebreaker" : " sequential");
+        if (h.geometry == 0) {  // ReadOptions::point_clouds
+            scene.shapes[0].mode = PrimitiveMode::Points;
+            scene.shapes[0].source_node = "Draco " + version + " point cloud";
+        }
         return scene;
     } catch (const std::bad_alloc&) {
         return make_error(ErrorCode::LimitExceeded, "out of memory while decoding Draco", ctx.at());

@@ -1,0 +1,169 @@
+// SPDX-License-Identifier: Apache-2.0
+// `meshpost render` as the review (L9) asked: a key light offset from the view
+// (three faces of a cube, three shades), the model filling the frame, base colour
+// textures sampled with the texture coordinates, and .jpg written as JPEG (other
+// extensions refused). The pictures are read back with libpng/libjpeg
+// (decode_image), not with our own encoder's inverse.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fstream>
+#include <map>
+#include <string>
+
+#include "cli/in_process.h"
+#include "io_helpers.h"
+#include "meshpost/experiment/render.h"
+
+namespace meshpost::test {
+namespace {
+
+std::vector<std::uint8_t> bytes_of(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+Image picture(const fs::path& p) {
+    auto im = decode_image(bytes_of(p));
+    EXPECT_TRUE(im) << (im ? "" : im.error().to_string());
+    return im ? std::move(im).value() : Image{};
+}
+
+bool background(const std::array<std::uint8_t, 3>& c) {
+    return c[0] == 255 && c[1] == 255 && c[2] == 255;
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+    std::ofstream(p, std::ios::binary) << text;
+}
+
+const char* kCube =
+    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+    "f 1 4 3\nf 1 3 2\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
+    "f 4 8 7\nf 4 7 3\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6\n";
+
+TEST(RenderCli, CubeSeenFromACornerShowsThreeShadesAndFillsTheFrame) {
+    if (!image_format_supported("png")) GTEST_SKIP() << "built without libpng";
+    TempDir d;
+    write_text(d.path / "cube.obj", kCube);
+    const CliResult r = run_cli({"render", (d.path / "cube.obj").string(), "-o",
+                                 (d.path / "c.png").string(), "--view", "1,1,1", "--flat"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const Image im = picture(d.path / "c.png");
+    ASSERT_EQ(im.width, 800u);
+    std::map<std::array<std::uint8_t, 3>, std::size_t> shades;
+    std::uint32_t x0 = im.width, x1 = 0, y0 = im.height, y1 = 0;
+    std::size_t model = 0;
+    for (std::uint32_t y = 0; y < im.height; ++y)
+        for (std::uint32_t x = 0; x < im.width; ++x) {
+            const auto c = im.pixel(x, y);
+            if (background(c)) continue;
+            ++shades[c];
+            ++model;
+            x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+        }
+    std::vector<std::size_t> big;
+    for (const auto& [c, n] : shades)
+        if (n > model / 10) big.push_back(n);
+    EXPECT_EQ(big.size(), 3u) << "three faces, three shades (headlight: one)";
+    // The hexagon is as high as the picture allows (5% margin each side).
+    EXPECT_GE(y1 - y0 + 1, 0.88 * im.height) << y0 << ".." << y1;
+    EXPECT_LT(y1 - y0 + 1, im.height);
+}
+
+TEST(RenderCli, BaseColourTextureIsSampledWithTheTextureCoordinates) {
+    if (!image_format_supported("png")) GTEST_SKIP() << "built without libpng";
+    TempDir d;
+    // 2x2 texture: top row red, green; bottom row blue, yellow.
+    Image tex;
+    tex.width = tex.height = 2;
+    tex.rgb = {255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 0};
+    ASSERT_TRUE(write_png(tex, d.path / "checker.png"));
+    write_text(d.path / "quad.wrl",
+               "#VRML V2.0 utf8\n"
+               "Shape {\n"
+               "  appearance Appearance { texture ImageTexture { url \"checker.png\" } }\n"
+               "  geometry IndexedFaceSet {\n"
+               "    coord Coordinate { point [0 0 0, 1 0 0, 1 1 0, 0 1 0] }\n"
+               "    texCoord TextureCoordinate { point [0 0, 1 0, 1 1, 0 1] }\n"
+               "    coordIndex [0 1 2 3 -1]\n"
+               "  }\n"
+               "}\n");
+    const CliResult r = run_cli({"render", (d.path / "quad.wrl").string(), "-o",
+                                 (d.path / "q.png").string(), "--size", "400x400", "--flat"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const Image im = picture(d.path / "q.png");
+    ASSERT_EQ(im.width, 400u);
+    auto dominant = [&](std::uint32_t x, std::uint32_t y) {
+        const auto c = im.pixel(x, y);
+        std::string s;
+        if (c[0] > 150 && c[1] < 80 && c[2] < 80) s = "red";
+        if (c[1] > 150 && c[0] < 80 && c[2] < 80) s = "green";
+        if (c[2] > 150 && c[0] < 80 && c[1] < 80) s = "blue";
+        if (c[0] > 150 && c[1] > 150 && c[2] < 80) s = "yellow";
+        return s + " (" + std::to_string(c[0]) + "," + std::to_string(c[1]) + "," +
+               std::to_string(c[2]) + ")";
+    };
+    // The quad fills the frame: quarter points of the picture are the four texels.
+    EXPECT_EQ(dominant(100, 100).rfind("red", 0), 0u) << dominant(100, 100);
+    EXPECT_EQ(dominant(300, 100).rfind("green", 0), 0u) << dominant(300, 100);
+    EXPECT_EQ(dominant(100, 300).rfind("blue", 0), 0u) << dominant(100, 300);
+    EXPECT_EQ(dominant(300, 300).rfind("yellow", 0), 0u) << dominant(300, 300);
+
+    // A texture that is not there: drawn in the plain colour, with a warning.
+    fs::remove(d.path / "checker.png");
+    const CliResult missing = run_cli({"render", (d.path / "quad.wrl").string(), "-o",
+                                       (d.path / "m.png").string(), "--size", "400x400"});
+    EXPECT_EQ(missing.code, 0) << missing.err;
+    EXPECT_TRUE(contains(missing.err, "checker.png not drawn")) << missing.err;
+}
+
+TEST(RenderCli, TexturedDuckIsDrawnInItsTextureColours) {
+    const fs::path duck = kModels / "glTF-Sample-Assets/Duck/glTF-Draco/Duck.gltf";
+    MESHPOST_SKIP_WITHOUT(duck);
+    if (!image_format_supported("png")) GTEST_SKIP() << "built without libpng";
+    TempDir d;
+    const CliResult r = run_cli(
+        {"render", duck.string(), "-o", (d.path / "duck.png").string(), "--size", "300x300"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const Image im = picture(d.path / "duck.png");
+    double sum[3] = {0, 0, 0};
+    std::size_t n = 0;
+    for (std::uint32_t y = 0; y < im.height; ++y)
+        for (std::uint32_t x = 0; x < im.width; ++x)
+            if (const auto c = im.pixel(x, y); !background(c)) {
+                for (int k = 0; k < 3; ++k) sum[k] += c[k];
+                ++n;
+            }
+    ASSERT_GT(n, 1000u);
+    // DuckCM.png is yellow: red and green well above blue (the plain surface is bluish).
+    EXPECT_GT(sum[0] / n, 1.5 * sum[2] / n);
+    EXPECT_GT(sum[1] / n, 1.2 * sum[2] / n);
+}
+
+TEST(RenderCli, JpgIsWrittenAsJpegAndOtherExtensionsAreRefused) {
+    TempDir d;
+    write_text(d.path / "cube.obj", kCube);
+    const std::string cube = (d.path / "cube.obj").string();
+    const CliResult jpg = run_cli({"render", cube, "-o", (d.path / "c.jpg").string()});
+    if (image_format_supported("jpeg")) {
+        ASSERT_EQ(jpg.code, 0) << jpg.err;
+        const auto b = bytes_of(d.path / "c.jpg");
+        ASSERT_GE(b.size(), 3u);
+        EXPECT_EQ(b[0], 0xff);
+        EXPECT_EQ(b[1], 0xd8);
+        const Image im = picture(d.path / "c.jpg");
+        EXPECT_EQ(im.width, 800u);
+        EXPECT_EQ(im.height, 600u);
+    } else {
+        EXPECT_EQ(jpg.code, 2);
+        EXPECT_TRUE(contains(jpg.err, "no JPEG")) << jpg.err;
+    }
+    const CliResult bmp = run_cli({"render", cube, "-o", (d.path / "c.bmp").string()});
+    EXPECT_EQ(bmp.code, 2);
+    EXPECT_TRUE(contains(bmp.err, "known: .png, .jpg, .jpeg")) << bmp.err;
+    EXPECT_FALSE(fs::exists(d.path / "c.bmp"));
+}
+
+}  // namespace
+}  // namespace meshpost::test
