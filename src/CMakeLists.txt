@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The library: one algorithm or format per file; the file list is the architecture
 # (docs/architecture.md).
 file(GLOB_RECURSE MESHPOST_LIB_SOURCES CONFIGURE_DEPENDS
@@ -34,6 +35,22 @@ target_include_directories(meshpost_experiment PRIVATE ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(meshpost_experiment PUBLIC meshpost_lib OpenMeshCore
                                           PRIVATE OpenMeshTools ZLIB::ZLIB)
 target_compile_definitions(meshpost_experiment PRIVATE _USE_MATH_DEFINES)
+# render: PNG and JPEG textures, JPEG pictures (optional: without them render
+# says so, see image_format_supported()).
+find_package(PNG QUIET)
+find_package(JPEG QUIET)
+if(PNG_FOUND)
+  target_link_libraries(meshpost_experiment PRIVATE PNG::PNG)
+  target_compile_definitions(meshpost_experiment PRIVATE MESHPOST_HAVE_PNG=1)
+else()
+  target_compile_definitions(meshpost_experiment PRIVATE MESHPOST_HAVE_PNG=0)
+endif()
+if(JPEG_FOUND)
+  target_link_libraries(meshpost_experiment PRIVATE JPEG::JPEG)
+  target_compile_definitions(meshpost_experiment PRIVATE MESHPOST_HAVE_JPEG=1)
+else()
+  target_compile_definitions(meshpost_experiment PRIVATE MESHPOST_HAVE_JPEG=0)
+endif()
 meshpost_set_warnings(meshpost_experiment)
 
 file(GLOB MESHPOST_OPENMESH_TUS CONFIGURE_DEPENDS

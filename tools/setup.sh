@@ -11,11 +11,13 @@ export DEBIAN_FRONTEND=noninteractive
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO=sudo; fi
 # Building the library and the tool (the binary then needs at run time only
-# libdraco7, libopenmesh1, libpugixml1v5, libmeshoptimizer2d, zlib1g and libstdc++6).
+# libdraco7, libopenmesh1, libpugixml1v5, libmeshoptimizer2d, zlib1g, libpng16-16,
+# libjpeg62-turbo and libstdc++6).
 build_packages=(
   build-essential cmake pkg-config git
   libdraco-dev libeigen3-dev libopenmesh-dev
   zlib1g-dev libpugixml-dev nlohmann-json3-dev libcli11-dev libmeshoptimizer-dev
+  libpng-dev libjpeg62-turbo-dev
 )
 # The tests, benchmark, fuzzers and external checkers.
 test_packages=(

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <optional>
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -75,6 +76,40 @@ struct RenderOptions {
 ///         16384 pixels per side; InvalidMesh if validate(mesh) fails.
 Result<Image> render(const Mesh& mesh, const RenderOptions& options = {});
 
+/// One mesh of a picture: its colour and, optionally, its base colour texture
+/// sampled with one of its channels (u right, v up as meshpost stores texture
+/// coordinates; repeated or clamped per axis). The texel replaces the colour.
+struct RenderPart {
+    const Mesh* mesh = nullptr;
+    std::array<std::uint8_t, 3> surface{186, 196, 222};
+    const Image* texture = nullptr;
+    const AttributeChannel* texcoords = nullptr;  ///< a channel of *mesh, 2+ components
+    bool repeat_s = true, repeat_t = true;
+};
+
+/// The parts drawn into one image with one depth buffer (render(mesh) is one part
+/// with options.surface). Without options.frame the frame is frame_of() of all
+/// parts' positions.
+/// \return as render(mesh); InvalidMesh also for a texcoords channel that is not
+///         the mesh's or has fewer than 2 components.
+Result<Image> render(std::span<const RenderPart> parts, const RenderOptions& options = {});
+
+/// The frame that makes the parts fill the picture as seen from options.view and
+/// options.up: centred on their projected bounding rectangle, sized so that the
+/// rectangle fits width x height less the margin (frame_of() is the bounding
+/// sphere, which leaves most of the picture empty).
+RenderFrame fit_frame(std::span<const RenderPart> parts, const RenderOptions& options);
+
+/// Decodes a PNG or JPEG image (by its signature) to RGB, at most max_side pixels
+/// per side (checked before the pixels are allocated).
+/// \return Unsupported for another format or one this build cannot decode
+///         (image_formats_supported()), Parse for a corrupt image, LimitExceeded
+///         for a larger one.
+Result<Image> decode_image(std::span<const std::uint8_t> bytes, std::uint32_t max_side = 8192);
+
+/// What this build reads and writes besides PNG output: "png" (decoding), "jpeg".
+bool image_format_supported(std::string_view name) noexcept;
+
 /// The images left to right, `gap` background pixels apart, top-aligned.
 Image side_by_side(std::span<const Image> images, std::uint32_t gap = 8,
                    std::array<std::uint8_t, 3> background = {255, 255, 255});
@@ -97,5 +132,14 @@ Result<std::vector<std::uint8_t>> encode_png(const Image& image);
 
 /// Writes encode_png(image) atomically to `file`.
 Status write_png(const Image& image, const std::filesystem::path& file);
+
+/// A baseline JPEG file (libjpeg), quality 1..100.
+/// \return Unsupported if this build has no JPEG library.
+Result<std::vector<std::uint8_t>> encode_jpeg(const Image& image, int quality = 92);
+
+/// Writes the image atomically as its extension says: .png, or .jpg/.jpeg.
+/// \return Usage for another extension (naming the ones known); Unsupported for
+///         JPEG in a build without a JPEG library.
+Status write_image(const Image& image, const std::filesystem::path& file);
 
 }  // namespace meshpost
