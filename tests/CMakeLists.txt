@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # One test executable; every tests/**/*_test.cpp is a suite (the folders mirror src/).
 # ctest discovers each test. tests/fuzz, tests/regressions and tests/install are not part of it.
 file(GLOB_RECURSE MESHPOST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # libFuzzer targets (clang only): every decoder entry point, the refiner on
 # arbitrary topology, and the whole pipeline. Each checks invariants after a
 # successful parse, not just "no crash". Seeds: fixtures/ (tools/fuzz.sh).

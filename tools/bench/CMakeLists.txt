@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # meshpost vs OpenMesh ModifiedButterflyT, same inputs, same run.
 add_executable(meshpost_bench bench_refine.cpp bench_end_to_end.cpp)
 target_include_directories(meshpost_bench PRIVATE ${PROJECT_SOURCE_DIR}/src)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # tools/quality/suite.sh: suite.json -> suite.md.
 def f(x; n): if x == null then "–" else (x * pow(10; n) | round / pow(10; n) | tostring) end;
 def pct(x): if x == null then "–" else f(x * 100; 4) end;
