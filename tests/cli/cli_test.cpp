@@ -406,6 +406,8 @@ TEST(Cli, InterruptedBatchStillWritesItsReport) {
         };
         while (seconds() < 60 && (!fs::exists(d / "o") || files_in(d.path / "o") == 0))
             std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        // Its worker reports it just after the rename; each file takes seconds.
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
         ::kill(child, sig);
         int st = 0;
         ASSERT_EQ(::waitpid(child, &st, 0), child);
@@ -418,18 +420,27 @@ TEST(Cli, InterruptedBatchStillWritesItsReport) {
         EXPECT_EQ(j["summary"]["signal"], sig == SIGINT ? "SIGINT" : "SIGTERM");
         EXPECT_EQ(j["summary"]["inputs"], 8);
         ASSERT_LT(j["files"].size(), 8u);
-        EXPECT_GE(j["files"].size(), 1u);
+        ASSERT_GE(j["files"].size(), 1u);
         // Every input once: finished (with its output) or named as not finished.
-        std::set<std::string> seen;
+        std::set<std::string> seen, reported;
         for (const auto& f : j["files"]) {
             EXPECT_TRUE(fs::exists(f["output"].get<std::string>()));
             EXPECT_TRUE(seen.insert(f["input"].get<std::string>()).second);
+            reported.insert(fs::path(f["output"].get<std::string>()).filename().string());
         }
         for (const auto& n : j["summary"]["not_finished"])
             EXPECT_TRUE(seen.insert(n.get<std::string>()).second) << n;
         EXPECT_EQ(seen.size(), 8u);
-        // What did not finish left no file behind (atomic writes).
-        EXPECT_EQ(files_in(d.path / "o"), j["files"].size());
+        // No partial file: any output is whole. The inputs are copies, so every
+        // whole output has the size of a reported one; a worker stopped between
+        // its rename and its report leaves a whole file that is not reported.
+        const auto whole = fs::file_size(j["files"][0]["output"].get<std::string>());
+        std::size_t unreported = 0;
+        for (const auto& e : fs::directory_iterator(d.path / "o")) {
+            EXPECT_EQ(e.file_size(), whole) << e.path();
+            unreported += reported.count(e.path().filename().string()) == 0;
+        }
+        EXPECT_LE(unreported, 2u) << "at most one per worker (-j 2)";
     }
 }
 
