@@ -12,6 +12,7 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <utility>
 
 #include "cli/formats.h"
 #include "cli/inputs.h"
@@ -302,6 +303,16 @@ std::string tidy_message(std::string m) {
     }
     if (m == "inputs is required")
         m = "no input given (a file, a directory, an @list file, or - for standard input)";
+    // The other positional arguments, by what they are rather than their names.
+    static const std::pair<const char*, const char*> kPositional[] = {
+        {"a is required", "no meshes given: compare takes A (the reference) and B"},
+        {"b is required", "one mesh given: compare takes A (the reference) and B"},
+        {"input is required", "no input given (a file, or - for standard input)"},
+        {"original is required", "no original mesh given"},
+        {"refined is required", "no refined file given: quality-check takes INPUT and REFINED"},
+    };
+    for (const auto& [cli11, ours] : kPositional)
+        if (m == cli11) m = ours;
     return m;
 }
 

@@ -103,6 +103,10 @@ TEST(CliCommands, UnexpectedArgumentsInTheOrderGiven) {
     const CliResult m = run_cli({"refine"});
     EXPECT_EQ(m.code, 2);
     EXPECT_TRUE(contains(m.err, "meshpost: error: no input given")) << m.err;
+    const CliResult b = run_cli({"compare", kKnot});
+    EXPECT_EQ(b.code, 2);
+    EXPECT_TRUE(contains(b.err, "meshpost: error: one mesh given: compare takes A")) << b.err;
+    EXPECT_FALSE(contains(b.err, "b is required")) << b.err;
 }
 
 TEST(CliCommands, FormatsListsWhatIsReadAndWritten) {
