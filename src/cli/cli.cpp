@@ -12,6 +12,7 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <utility>
 
 #include "cli/formats.h"
 #include "cli/inputs.h"
@@ -302,6 +303,16 @@ std::string tidy_message(std::string m) {
     }
     if (m == "inputs is required")
         m = "no input given (a file, a directory, an @list file, or - for standard input)";
+    // The other positional arguments, by what they are rather than their names.
+    static const std::pair<const char*, const char*> kPositional[] = {
+        {"a is required", "no meshes given: compare takes A (the reference) and B"},
+        {"b is required", "one mesh given: compare takes A (the reference) and B"},
+        {"input is required", "no input given (a file, or - for standard input)"},
+        {"original is required", "no original mesh given"},
+        {"refined is required", "no refined file given: quality-check takes INPUT and REFINED"},
+    };
+    for (const auto& [cli11, ours] : kPositional)
+        if (m == cli11) m = ours;
     return m;
 }
 
@@ -321,7 +332,8 @@ void print_formats(std::ostream& os) {
         os << line;
     }
     os << "Aliases: vrml, vrml97 (wrl); wrl.gz, x3d.gz, x3dv.gz, obj.gz, ply.gz, off.gz, "
-          "stl.gz (gzip).\nPoint clouds (meshes without faces) are not read.\n";
+          "stl.gz (gzip).\nPoint clouds (meshes without faces) are described by 'meshpost "
+          "info' and not read by the other commands.\n";
 }
 
 }  // namespace
@@ -330,7 +342,8 @@ int run(int argc, char** argv) {
     CLI::App app{
         "meshpost: decode a compressed mesh, refine it with adaptive modified butterfly "
         "subdivision, and re-emit it.\nExit codes: 0 done, 1 input unreadable, 2 usage, "
-        "3 unsupported content, 4 output not written, 5 limit hit, 130 interrupted.",
+        "3 unsupported content, 4 output not written, 5 limit hit, 130/143 interrupted "
+        "(SIGINT/SIGTERM).",
         "meshpost"};
     app.set_version_flag("-V,--version", version_text());
     app.require_subcommand(1);
