@@ -589,6 +589,70 @@ private:
         return add_node(std::move(node));
     }
 
+    // The IndexedFaceSets written literally in the kept text of node `node` (a PROTO
+    // declaration, or a PROTO instance): each one whose text holds no IS, DEF or USE is
+    // read as a shape of that node, so it is refined where its data lives (in the PROTO
+    // body once for every instance, or in the instance's field values); the writers put
+    // it back at its place in the text (Node::extras_json "x3d_ifs_spans", the byte range
+    // of each, in the order of Node::shapes). One that does not read stays as written.
+    // Returns how many were taken.
+    [[gnu::noinline]] Result<std::size_t> take_literal_face_sets(std::uint32_t node) {
+        const std::string text = scene_.nodes[node].verbatim->text;
+        Diagnostics local;
+        const ReadContext quiet{ctx_.name, {}, nullptr, &local};
+        Tokenizer look(text, quiet);
+        std::string spans;
+        std::size_t taken = 0;
+        std::string previous;
+        if (!look.advance()) return taken;
+        while (look.current().kind != TokenKind::End) {
+            const Token t = look.current();
+            if (!look.advance()) return taken;
+            if (!t.is("IndexedFaceSet") || previous == "USE" ||
+                look.current().kind != TokenKind::LBrace) {
+                previous = t.text;
+                continue;
+            }
+            previous.clear();
+            std::size_t depth = 0;
+            bool literal = true;
+            std::size_t end = 0;
+            do {
+                const Token& u = look.current();
+                if (u.kind == TokenKind::End) return taken;
+                if (u.kind == TokenKind::LBrace || u.kind == TokenKind::LBracket) ++depth;
+                if (u.kind == TokenKind::RBrace || u.kind == TokenKind::RBracket) --depth;
+                if (u.is("IS") || u.is("DEF") || u.is("USE") || u.is("PROTO") || u.is("ROUTE"))
+                    literal = false;
+                end = u.end();
+                if (!look.advance()) return taken;
+            } while (depth > 0);
+            if (!literal) continue;
+            const std::string_view ifs = std::string_view(text).substr(t.offset, end - t.offset);
+            std::string doc = format_ == Format::X3dv ? "#X3D V3.0 utf8\n" : "#VRML V2.0 utf8\n";
+            doc.append("Shape { geometry ").append(ifs).append(" }\n");
+            Result<Scene> one = parse_vrml(doc, format_, quiet);
+            if (!one || one->shapes.size() != 1 ||
+                one->shapes[0].mode != PrimitiveMode::Triangles ||
+                one->shapes[0].mesh.indices.empty())
+                continue;
+            Shape shape = std::move(one->shapes[0]);
+            shape.name.clear();
+            shape.coord_name.clear();
+            shape.extras_json.clear();
+            shape.material = -1;
+            const auto index = static_cast<std::uint32_t>(scene_.shapes.size());
+            scene_.shapes.push_back(std::move(shape));
+            scene_.nodes[node].shapes.push_back(index);
+            spans += (spans.empty() ? "" : ",") + std::string("[") + std::to_string(t.offset) +
+                     "," + std::to_string(end - t.offset) + "]";
+            ++taken;
+            MESHPOST_TRY(shape_done(index));
+        }
+        if (taken > 0) scene_.nodes[node].extras_json = "{\"x3d_ifs_spans\":[" + spans + "]}";
+        return taken;
+    }
+
     // Ends a capture begun at a statement's first token, up to the last token read.
     [[gnu::noinline]] std::string captured(std::uint32_t id) {
         std::string text;
@@ -600,6 +664,7 @@ private:
         const Token start = cur();
         const std::uint32_t cap = tok_.begin_capture();
         const bool external = start.is("EXTERNPROTO");
+        std::size_t geometry = 0;
         MESHPOST_TRY(tok_.advance());
         MESHPOST_ASSIGN_OR_RETURN(const std::string name, expect_identifier("a PROTO name"));
         if (cur().kind != TokenKind::LBracket)
@@ -612,10 +677,14 @@ private:
                 return error_here("expected '{' of the PROTO body, got " + describe(cur()));
             const std::size_t seen = geometry_seen_;
             MESHPOST_TRY(skip_balanced(false, "PROTO " + name));
-            count_unrefined("PROTO " + name, geometry_seen_ - seen, where(start));
+            geometry = geometry_seen_ - seen;
         }
         protos_.insert(name);
         into.push_back(add_verbatim(start.text, name, captured(cap)));
+        if (!external) {
+            MESHPOST_ASSIGN_OR_RETURN(const std::size_t taken, take_literal_face_sets(into.back()));
+            count_unrefined("PROTO " + name, geometry - std::min(geometry, taken), where(start));
+        }
         note_passthrough(std::string(start.text), Diagnostic::Kind::Note,
                          external ? "passed through verbatim (url not fetched)"
                                   : "passed through verbatim (not expanded)",
@@ -847,10 +916,10 @@ private:
         (void)open;
         const std::size_t seen = geometry_seen_;
         MESHPOST_TRY(skip_balanced(true, type));
-        count_unrefined(protos_.count(type) ? "PROTO instance " + type : type,
-                        geometry_seen_ - seen, where(start));
+        std::size_t geometry = geometry_seen_ - seen;
         std::string text;
         if (wants_text(type, as_child)) tok_.end_capture(cap, tok_.previous_end(), text);
+        const bool instance = protos_.count(type) != 0;
         if (type == "WorldInfo" && scene_.header_comment.empty()) {
             // Its title also becomes the scene's header comment.
             Tokenizer look(text, ctx_);
@@ -867,6 +936,13 @@ private:
         p.kind = DefKind::Verbatim;
         p.type = type;
         if (as_child) p.index = add_verbatim(type, def_name, std::move(text));
+        if (as_child && instance && geometry > 0) {
+            // Face sets given literally in the instance's field values (an SFNode field
+            // holding an IndexedFaceSet) are refined there.
+            MESHPOST_ASSIGN_OR_RETURN(const std::size_t taken, take_literal_face_sets(p.index));
+            geometry -= std::min(geometry, taken);
+        }
+        count_unrefined(instance ? "PROTO instance " + type : type, geometry, where(start));
         if (type == "Inline")
             note_passthrough(type, Diagnostic::Kind::Note,
                              "passed through verbatim (url not followed)", where(start));

@@ -694,6 +694,12 @@ private:
                     name.pop_back();
                 if (!defined_in_output_.count(name)) text_of = &*n.extra_fields;
             }
+            Verbatim spliced;
+            if (!n.shapes.empty() && text_of == &*n.verbatim &&
+                is_classic_verbatim(text_of->syntax)) {
+                spliced = Verbatim{text_of->syntax, splice_face_sets(n, text_of->text)};
+                text_of = &spliced;
+            }
             const Verbatim& v = *text_of;
             const std::string kind(type_name(n));
             const bool same = xml_ ? v.syntax == Format::X3d : is_classic_verbatim(v.syntax);
@@ -1250,6 +1256,70 @@ private:
             close_node("TextureCoordinate", depth + 1, false);
         }
         close_node("IndexedFaceSet", depth, true);
+    }
+
+    // The kept classic text of a PROTO declaration or instance with its literal face sets
+    // (the reader's Node::extras_json "x3d_ifs_spans", one [offset, length] per entry of
+    // Node::shapes) replaced by the shapes as they are now, written in that classic syntax.
+    std::string splice_face_sets(const Node& n, const std::string& text) {
+        std::vector<std::pair<std::size_t, std::size_t>> spans;
+        std::string_view j = n.extras_json;
+        const std::size_t key = j.find("\"x3d_ifs_spans\"");
+        if (key == std::string_view::npos) return text;
+        j.remove_prefix(key);
+        std::size_t numbers[2] = {0, 0};
+        int k = -1;
+        for (const char c : j.substr(j.find('[') + 1)) {
+            if (c == '[') {
+                k = 0;
+                numbers[0] = numbers[1] = 0;
+            } else if (c >= '0' && c <= '9' && k >= 0) {
+                numbers[k] = numbers[k] * 10 + static_cast<std::size_t>(c - '0');
+            } else if (c == ',' && k == 0) {
+                k = 1;
+            } else if (c == ']') {
+                if (k < 0) break;
+                spans.emplace_back(numbers[0], numbers[1]);
+                k = -1;
+            }
+        }
+        if (spans.size() != n.shapes.size()) return text;
+        std::string out;
+        std::size_t at = 0;
+        for (std::size_t i = 0; i < spans.size(); ++i) {
+            const auto [offset, length] = spans[i];
+            if (offset < at || offset + length > text.size() || n.shapes[i] >= scene_.shapes.size())
+                return text;
+            out.append(text, at, offset - at);
+            std::vector<std::uint8_t> bytes;
+            {
+                VectorSink sink(bytes);
+                Writer classic(scene_, text_syntax(n), options_, diagnostics_, sink);
+                classic.geometry(scene_.shapes[n.shapes[i]], 0);
+                sink.flush();
+            }
+            std::string g(bytes.begin(), bytes.end());
+            while (!g.empty() && (g.back() == '\n' || g.back() == ' ')) g.pop_back();
+            // The writer names the node's container first ("geometry IndexedFaceSet"): the
+            // kept text already has its field name.
+            if (const std::size_t ifs = g.find("IndexedFaceSet"); ifs != std::string::npos)
+                g.erase(0, ifs);
+            // Indented as the line the face set starts on.
+            const std::size_t line = text.rfind('\n', offset);
+            const std::size_t from = line == std::string::npos ? 0 : line + 1;
+            const std::string lead = text.substr(from, text.find_first_not_of(" \t", from) - from);
+            for (const char c : g) {
+                out += c;
+                if (c == '\n') out += lead;
+            }
+            at = offset + length;
+        }
+        out.append(text, at, std::string::npos);
+        return out;
+    }
+
+    static Format text_syntax(const Node& n) {
+        return n.verbatim && n.verbatim->syntax == Format::X3dv ? Format::X3dv : Format::Vrml;
     }
 
     const Scene& scene_;

@@ -274,7 +274,18 @@ TEST(X3dGeometry, GeometryLeftInKeptTextIsNamedInAWarning) {
     const auto proto =
         read_text(vrml("PROTO Tri [ ] { Shape { geometry " + ifs + " } }\nTri { }"), "proto.wrl");
     ASSERT_TRUE(proto) << proto.error().to_string();
-    EXPECT_TRUE(has_warning(proto->diagnostics, "inside 1x PROTO Tri are kept as written"));
+    // A face set literal in a classic PROTO body is refined there (proto_refine_test.cpp);
+    // one the reader cannot take (IS inside) is named.
+    EXPECT_EQ(proto->scene.shapes.size(), 1u);
+    EXPECT_FALSE(has_warning(proto->diagnostics, "PROTO Tri"));
+    std::string is_ifs = ifs;
+    is_ifs.replace(is_ifs.find("[ 0 1 2 -1 ]"), 12, "IS i");
+    const auto kept =
+        read_text(vrml("PROTO Tri [ field MFInt32 i [ 0 1 2 -1 ] ] { Shape { geometry " + is_ifs +
+                       " } }\nTri { }"),
+                  "proto.wrl");
+    ASSERT_TRUE(kept) << kept.error().to_string();
+    EXPECT_TRUE(has_warning(kept->diagnostics, "inside 1x PROTO Tri are kept as written"));
     const auto xml = read_text(
         "<X3D profile='Immersive' version='3.3'><Scene><ProtoDeclare name='P'><ProtoBody>"
         "<Shape><IndexedTriangleSet index='0 1 2'><Coordinate point='0 0 0 1 0 0 0 1 0'/>"
@@ -422,8 +433,10 @@ TEST(X3dHAnim, AProtoNamedLikeAnHAnimNodeStaysAProtoInstance) {
                                   std::string(kTriangle) + " ] }"),
                              "diamond.wrl");
     ASSERT_TRUE(r) << r.error().to_string();
-    EXPECT_EQ(r->scene.shapes.size(), 0u);
-    EXPECT_TRUE(has_warning(r->diagnostics, "PROTO instance HAnimJoint"));
+    // The face set given in the instance's children is refined there, in the instance.
+    EXPECT_EQ(r->scene.shapes.size(), 1u);
+    EXPECT_FALSE(has_warning(r->diagnostics, "PROTO instance HAnimJoint"));
+    EXPECT_TRUE(r->scene.nodes[r->scene.roots.back()].verbatim.has_value());
     const auto text = encode(r->scene, Format::Vrml);
     ASSERT_TRUE(text);
     EXPECT_NE(text->find("HAnimJoint { children ["), std::string::npos) << *text;
