@@ -440,7 +440,9 @@ std::string unrefined_message(const std::string& container, const UnrefinedGeome
                     "sets) inside " + std::to_string(u.containers) + "x " + container +
                     " are kept as written, not refined";
     if (proto)
-        m += " (PROTO bodies and their instances are not expanded)";
+        m += " (PROTO bodies and instances are not expanded: in classic text only face sets "
+             "with no IS, DEF or USE inside are refined, in place; X3D XML ProtoDeclare and "
+             "ProtoInstance are kept whole)";
     else if (hanim)
         m += " (H-Anim nodes are kept whole; their skin binding would not follow new vertices)";
     else

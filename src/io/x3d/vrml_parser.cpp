@@ -589,13 +589,14 @@ private:
         return add_node(std::move(node));
     }
 
-    // The IndexedFaceSets written literally in the kept text of node `node` (a PROTO
-    // declaration, or a PROTO instance): each one whose text holds no IS, DEF or USE is
-    // read as a shape of that node, so it is refined where its data lives (in the PROTO
-    // body once for every instance, or in the instance's field values); the writers put
-    // it back at its place in the text (Node::extras_json "x3d_ifs_spans", the byte range
-    // of each, in the order of Node::shapes). One that does not read stays as written.
-    // Returns how many were taken.
+    // The face sets (IndexedFaceSet, the X3D triangle and quad sets) written literally in
+    // the kept text of node `node` (a PROTO declaration, or a PROTO instance): each one
+    // whose text holds no IS, DEF or USE is read as a shape of that node, so it is refined
+    // where its data lives (in the PROTO body once for every instance, or in the
+    // instance's field values). The writers put it back at its place in the text, as an
+    // IndexedFaceSet (Node::extras_json "x3d_ifs_spans": the byte range of each, in the
+    // order of Node::shapes). One that does not read stays as written. Returns how many
+    // were taken.
     [[gnu::noinline]] Result<std::size_t> take_literal_face_sets(std::uint32_t node) {
         const std::string text = scene_.nodes[node].verbatim->text;
         Diagnostics local;
@@ -608,7 +609,7 @@ private:
         while (look.current().kind != TokenKind::End) {
             const Token t = look.current();
             if (!look.advance()) return taken;
-            if (!t.is("IndexedFaceSet") || previous == "USE" ||
+            if (t.kind != TokenKind::Identifier || !is_mesh_geometry(t.text) || previous == "USE" ||
                 look.current().kind != TokenKind::LBrace) {
                 previous = t.text;
                 continue;

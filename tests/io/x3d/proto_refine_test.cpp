@@ -141,6 +141,26 @@ TEST(X3dProtoRefine, FaceSetsWithIsOrDefInsideStayAsWrittenWithAWarning) {
     EXPECT_NE(out->find("coord DEF P Coordinate"), std::string::npos) << *out;
 }
 
+TEST(X3dProtoRefine, AnX3dTriangleSetInABodyIsWrittenBackAsAnIndexedFaceSet) {
+    const char* text =
+        "#X3D V3.3 utf8\nPROFILE Immersive\n"
+        "PROTO Tri [ ] { Shape { geometry IndexedTriangleSet { index [ 0 1 2 ]\n"
+        "  coord Coordinate { point [ 0 0 0, 1 0 0, 1 1 0 ] } } } }\n"
+        "Tri { }\n";
+    const auto r = read_text(text, "tri.x3dv");
+    ASSERT_TRUE(r) << r.error().to_string();
+    ASSERT_EQ(r->scene.shapes.size(), 1u);
+    const auto refined = refine_once(r->scene);
+    ASSERT_TRUE(refined) << refined.error().to_string();
+    EXPECT_EQ(refined->scene.face_count(), 4u);
+    const auto out = encode(refined->scene, Format::X3dv);
+    ASSERT_TRUE(out);
+    EXPECT_EQ(out->find("IndexedTriangleSet"), std::string::npos) << *out;
+    const auto again = read_text(*out, "again.x3dv");
+    ASSERT_TRUE(again) << again.error().to_string() << *out;
+    EXPECT_EQ(again->scene.face_count(), 4u) << *out;
+}
+
 TEST(X3dProtoRefine, ExternProtoIsNotFetched) {
     const char* text =
         "#VRML V2.0 utf8\n"
