@@ -54,9 +54,12 @@ Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options, Diagnost
                               " faces (limits " + num(detail::kMaxUnsharedNodes) + " and " +
                               num(detail::kMaxFlattenedFaces) + ")");
     std::vector<Instance> tris;
-    std::size_t skipped = 0;
+    std::size_t skipped = 0, in_source_text = 0;
+    const std::vector<bool> source_text = detail::shapes_in_source_text(scene);
     detail::for_each_instance(scene, [&](std::uint32_t s, const Mat4& world) {
-        if (scene.shapes[s].mode == PrimitiveMode::Triangles)
+        if (source_text[s])
+            ++in_source_text;
+        else if (scene.shapes[s].mode == PrimitiveMode::Triangles)
             tris.push_back({s, world});
         else
             ++skipped;
@@ -69,6 +72,11 @@ Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options, Diagnost
     if (skipped > 0)
         note(Diagnostic::Kind::Loss,
              num(skipped) + " point/line shape instance(s) are not written (only triangles)");
+    if (in_source_text > 0)
+        note(Diagnostic::Kind::Loss,
+             num(in_source_text) +
+                 " shape instance(s) inside PROTO text (bodies and instance fields, refined in "
+                 "VRML/X3D output) are not written: PROTO instances are not expanded");
     if (!scene.materials.empty() || !scene.textures.empty())
         note(Diagnostic::Kind::Loss, "materials (" + num(scene.materials.size()) +
                                          ") and textures (" + num(scene.textures.size()) +

@@ -130,6 +130,15 @@ InstanceCount count_instances(const Scene& scene) {
     return total;
 }
 
+std::vector<bool> shapes_in_source_text(const Scene& scene) {
+    std::vector<bool> held(scene.shapes.size(), false);
+    for (const Node& n : scene.nodes)
+        if (n.verbatim && n.extras_json.find("\"x3d_ifs_spans\"") != std::string::npos)
+            for (const std::uint32_t s : n.shapes)
+                if (s < held.size()) held[s] = true;
+    return held;
+}
+
 std::vector<std::uint32_t> unplaced_shapes(const Scene& scene) {
     const std::vector<bool> reached = reachable_nodes(scene);
     std::vector<bool> placed(scene.shapes.size(), false);

@@ -40,6 +40,12 @@ inline constexpr std::uint64_t kMaxFlattenedFaces = 20'000'000;
 /// Shapes that no node reachable from the roots references, in index order.
 std::vector<std::uint32_t> unplaced_shapes(const Scene& scene);
 
+/// Per shape: true when it is held by a node kept as source text whose face sets the
+/// X3D reader took out to refine (PROTO bodies and instance fields: Node::extras_json
+/// "x3d_ifs_spans"). Only VRML/X3D writers can put them back; the single-mesh and glTF
+/// writers leave them out (PROTO instances are not expanded), with a loss.
+std::vector<bool> shapes_in_source_text(const Scene& scene);
+
 /// Calls visit(shape, world) for every shape instance: depth first from each root
 /// in order, a node's shapes before its children, world = parents' matrices times
 /// the node's; then each of unplaced_shapes() once at the identity (the Scene

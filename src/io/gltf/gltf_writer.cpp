@@ -259,8 +259,14 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
     std::size_t non_triangle = 0, empty = 0, normals_added = 0;
     GltfFit fit;
     std::vector<std::uint32_t> mesh_of(in.shapes.size(), kInvalidIndex);  // shape -> Draco mesh
+    const std::vector<bool> source_text = shapes_in_source_text(in);
+    std::size_t in_source_text = 0;
     for (std::size_t i = 0; i < in.shapes.size(); ++i) {
         const Shape& s = in.shapes[i];
+        if (source_text[i]) {  // inside PROTO text: only VRML/X3D writers put it back
+            ++in_source_text;
+            continue;
+        }
         if (s.mesh.vertex_count() == 0) {  // a glTF accessor needs count >= 1
             ++empty;
             continue;
@@ -479,6 +485,11 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
         loss(
             diags, main_name,
             num(verbatim) + " nodes carried only as source text of another format are not written");
+    if (in_source_text > 0)
+        loss(diags, main_name,
+             num(in_source_text) +
+                 " shape(s) inside PROTO text (bodies and instance fields, refined in VRML/X3D "
+                 "output) are not written: PROTO instances are not expanded");
     return b;
 }
 

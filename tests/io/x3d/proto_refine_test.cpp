@@ -182,3 +182,28 @@ TEST(X3dProtoRefine, ExternProtoIsNotFetched) {
 }
 
 }  // namespace
+
+TEST(X3dProtoRefine, OtherFormatsLeaveProtoShapesOutWithALoss) {
+    // PROTO instances are not expanded, so a body's face set has no place in a glTF or
+    // single-mesh output: it is left out (not written once at the declaration), and a
+    // loss says so.
+    const auto r = read_text(kProtos, "protos.wrl");
+    ASSERT_TRUE(r) << r.error().to_string();
+    Diagnostics losses;
+    const auto flat = flatten(r->scene, {}, &losses);
+    ASSERT_TRUE(flat) << flat.error().to_string();
+    EXPECT_EQ(flat->face_count(), 0u);
+    EXPECT_TRUE(warns_about(losses, "inside PROTO text"));
+
+    WriteOptions o;
+    o.format = Format::Glb;
+    Diagnostics d;
+    const auto glb = encode_scene(r->scene, o, d);
+    ASSERT_TRUE(glb) << glb.error().to_string();
+    EXPECT_TRUE(warns_about(d, "2 shape(s) inside PROTO text"));
+    ReadOptions ro;
+    const auto back =
+        read_scene(std::span<const std::uint8_t>(glb->data(), glb->size()), "p.glb", ro);
+    ASSERT_TRUE(back) << back.error().to_string();
+    EXPECT_EQ(back->scene.face_count(), 0u);
+}
