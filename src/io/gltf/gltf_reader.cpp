@@ -25,11 +25,14 @@
 #include <draco/texture/texture_map.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -167,7 +170,34 @@ struct Prescanned {
     json doc;
     DirectGeometry direct;  ///< plain primitives, read without Draco
     std::string carried;    ///< skins and animations for the glTF writer (carry_skins_...)
+    /// Position grids of the KHR_draco_mesh_compression payloads, by position_fingerprint.
+    std::multimap<std::uint64_t, Quantization> grids;
 };
+
+// FNV-1a over a decoded Draco mesh's face count and the set of its POSITION values
+// (sorted, distinct; Draco's scene decoder may merge and reorder points): how a mesh
+// of Draco's scene decode is matched to the payload the probe decoded (both decodes
+// give the same bits).
+std::uint64_t position_fingerprint(const draco::Mesh& dm) {
+    std::uint64_t h = 1469598103934665603ull;
+    auto mix = [&](const void* p, std::size_t n) {
+        const auto* b = static_cast<const std::uint8_t*>(p);
+        for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+    };
+    const std::uint64_t faces = dm.num_faces();
+    mix(&faces, sizeof faces);
+    const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+    if (pos == nullptr || pos->data_type() != draco::DT_FLOAT32 || pos->num_components() != 3)
+        return h;
+    std::vector<std::array<std::uint32_t, 3>> points(dm.num_points());
+    for (draco::PointIndex p(0); p < dm.num_points(); ++p)
+        std::memcpy(points[p.value()].data(), pos->GetAddress(pos->mapped_index(p)),
+                    sizeof(points[0]));
+    std::sort(points.begin(), points.end());
+    points.erase(std::unique(points.begin(), points.end()), points.end());
+    mix(points.data(), points.size() * sizeof(points[0]));
+    return h;
+}
 
 // Skins and animations, carried to glTF output through Scene::extras_json as
 // {"meshpost_gltf_carry": {skins, animations, accessors, bufferViews, data, node_skins,
@@ -313,12 +343,24 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                            " are kept in glTF/GLB output only (other formats drop them)");
     }
     if (j.contains("extensionsUsed") && j["extensionsUsed"].is_array()) {
-        std::string lost;
-        for (const auto& e : j["extensionsUsed"])
-            if (e.is_string() && !carried_extensions().count(e.get<std::string>()))
-                lost += (lost.empty() ? "" : ", ") + e.get<std::string>();
+        std::string lost, material_only;
+        for (const auto& e : j["extensionsUsed"]) {
+            if (!e.is_string() || carried_extensions().count(e.get<std::string>())) continue;
+            const std::string name = e.get<std::string>();
+            // Material extensions ride with the material (carry_material) to glTF output.
+            std::string& list =
+                name.starts_with("KHR_materials_") && name != "KHR_materials_variants"
+                    ? material_only
+                    : lost;
+            list += (list.empty() ? "" : ", ") + name;
+        }
         if (!lost.empty())
             ctx.report(Diagnostic::Kind::Loss, "glTF extensions not carried: " + lost);
+        if (!material_only.empty())
+            ctx.report(Diagnostic::Kind::Loss,
+                       "glTF material extensions kept in glTF/GLB output only (other formats "
+                       "drop them): " +
+                           material_only);
     }
     if (j.contains("extensionsRequired") && j["extensionsRequired"].is_array()) {
         for (const auto& e : j["extensionsRequired"])
@@ -715,6 +757,7 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
     // them again only once they are known to fit.
     auto probe = [&](const ReadContext& child) -> Result<std::vector<std::uint8_t>> {
         std::uint64_t count_mismatches = 0;
+        std::vector<std::pair<std::uint64_t, Quantization>> grids;
         if (j.contains("meshes") && j["meshes"].is_array()) {
             const auto& meshes = j["meshes"];
             for (std::size_t m = 0; m < meshes.size(); ++m)
@@ -738,11 +781,17 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                     draco::DecoderBuffer db;
                     db.Init(reinterpret_cast<const char*>(payload.data()), payload.size());
                     draco::Decoder decoder;
+                    // POSITION decoded as integers and dequantized by dequantize_positions
+                    // (bit-identical to a plain decode) so that its grid is known.
+                    decoder.SetSkipAttributeTransform(draco::GeometryAttribute::POSITION);
                     auto decoded = decoder.DecodeMeshFromBuffer(&db);
                     if (!decoded.ok())
                         return perr(ptr,
                                     "Draco decode failed: " + decoded.status().error_msg_string());
-                    const draco::Mesh& dm = *decoded.value();
+                    draco::Mesh& dm = *decoded.value();
+                    MESHPOST_ASSIGN_OR_RETURN(const Quantization q,
+                                              dequantize_positions(dm, child));
+                    if (q.is_set()) grids.push_back({position_fingerprint(dm), q});
                     // D4: Draco's sequential decoder does not check face indices.
                     for (std::uint32_t f = 0; f < dm.num_faces(); ++f)
                         for (int c = 0; c < 3; ++c)
@@ -788,6 +837,14 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
         }
         ByteWriter w;
         w.u64(count_mismatches);
+        w.u64(grids.size());
+        for (const auto& [fingerprint, q] : grids) {
+            w.u64(fingerprint);
+            w.f64(q.step);
+            for (const double o : q.origin) w.f64(o);
+            w.f64(q.range);
+            w.u8(q.bits);
+        }
         return std::move(w.bytes());
     };
     bool has_draco_payload = false;
@@ -804,7 +861,17 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
         MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> probed,
                                   run_guarded(probe, ctx, "Draco"));
         ByteReader r(probed);
-        if (!r.u64(count_mismatches) || !r.at_end())
+        std::uint64_t n_grids = 0;
+        bool ok = r.u64(count_mismatches) && r.u64(n_grids) && n_grids <= probed.size();
+        for (std::uint64_t g = 0; ok && g < n_grids; ++g) {
+            std::uint64_t fingerprint = 0;
+            Quantization q;
+            ok = r.u64(fingerprint) && r.f64(q.step) && r.f64(q.origin[0]) && r.f64(q.origin[1]) &&
+                 r.f64(q.origin[2]) && r.f64(q.range) && r.u8(q.bits);
+            q.has_grid = true;
+            out.grids.emplace(fingerprint, q);
+        }
+        if (!ok || !r.at_end())
             return make_error(ErrorCode::Internal, "malformed result from the Draco probe",
                               ctx.at());
     }
@@ -913,6 +980,77 @@ std::string extras_of(const json& obj) {
     for (const char* key : {"extras", "extensions"})
         if (obj.contains(key)) e[key] = obj[key];
     return e.empty() ? std::string() : e.dump();
+}
+
+// glTF names every textureInfo "...Texture" (normalTexture, clearcoatTexture, ...).
+bool is_texture_slot(const std::string& key, const json& v) {
+    return key.size() > 7 && key.ends_with("Texture") && v.is_object() && v.contains("index");
+}
+
+// What the glTF writer needs to write a material of the document again as it was
+// (issue #21): {"material": the material verbatim, "textures": {"<input texture index>":
+// {"texture": the texture, its "source" (and any extension's "source") the Scene
+// texture of that image, "sampler": the sampler object if it has one}}}. Texture slots
+// that cannot be kept (index out of range, image without bytes) are removed from the
+// carried material and named in `lost`.
+json carry_material(const json& doc, const json& material,
+                    const std::vector<std::int64_t>& texture_of_image,
+                    std::set<std::string>& lost) {
+    const json none = json::array();
+    const json& textures =
+        doc.contains("textures") && doc["textures"].is_array() ? doc["textures"] : none;
+    const json& samplers =
+        doc.contains("samplers") && doc["samplers"].is_array() ? doc["samplers"] : none;
+    json carried = {{"material", material}, {"textures", json::object()}};
+    json& slots_used = carried["textures"];
+    auto map_source = [&](json& holder) -> bool {  // false: the image has no bytes here
+        if (!holder.is_object() || !holder.contains("source")) return true;
+        const json& s = holder["source"];
+        if (!s.is_number_unsigned() || s.get<std::uint64_t>() >= texture_of_image.size() ||
+            texture_of_image[s.get<std::size_t>()] < 0)
+            return false;
+        holder["source"] = texture_of_image[s.get<std::size_t>()];
+        return true;
+    };
+    std::function<void(json&, const std::string&)> walk = [&](json& obj, const std::string& at) {
+        if (!obj.is_object()) return;
+        for (auto it = obj.begin(); it != obj.end();) {
+            const std::string key = it.key();
+            if (!is_texture_slot(key, *it)) {
+                if (it->is_object()) walk(*it, at + "/" + key);
+                ++it;
+                continue;
+            }
+            const json& index = (*it)["index"];
+            const std::string where = at + "/" + key;
+            if (!index.is_number_unsigned() || index.get<std::uint64_t>() >= textures.size()) {
+                lost.insert(where + " (texture index " + index.dump() + " out of range)");
+                it = obj.erase(it);
+                continue;
+            }
+            const std::string t = num(index.get<std::uint64_t>());
+            if (!slots_used.contains(t)) {
+                json tex = textures[index.get<std::size_t>()];
+                bool ok = tex.is_object() && map_source(tex);
+                if (ok && tex.contains("extensions") && tex["extensions"].is_object())
+                    for (auto& [name, ext] : tex["extensions"].items()) ok = ok && map_source(ext);
+                if (!ok) {
+                    lost.insert(where + " (texture " + t + ": its image has no bytes here)");
+                    it = obj.erase(it);
+                    continue;
+                }
+                json entry = {{"texture", tex}};
+                if (tex.contains("sampler") && tex["sampler"].is_number_unsigned() &&
+                    tex["sampler"].get<std::uint64_t>() < samplers.size())
+                    entry["sampler"] = samplers[tex["sampler"].get<std::size_t>()];
+                entry["texture"].erase("sampler");
+                slots_used[t] = std::move(entry);
+            }
+            ++it;
+        }
+    };
+    walk(carried["material"], "");
+    return carried;
 }
 
 // A node's extras_json: its extras and extensions, and its camera object (the
@@ -1073,11 +1211,42 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
         tex_index[t] = static_cast<std::int32_t>(out.textures.size());
         out.textures.push_back(std::move(mt));
     }
+    // Every image of the document as a Scene texture (Draco keeps only those its
+    // materials use), for the glTF writer's texture slots.
+    std::vector<std::int64_t> texture_of_image(pre.image_data.size(), -1);
+    {
+        std::vector<bool> claimed(out.textures.size(), false);
+        for (std::size_t i = 0; i < pre.image_data.size(); ++i) {
+            if (pre.image_data[i].empty()) continue;
+            for (std::size_t t = 0; t < out.textures.size() && texture_of_image[i] < 0; ++t)
+                if (!claimed[t] && out.textures[t].data == pre.image_data[i]) {
+                    claimed[t] = true;
+                    texture_of_image[i] = static_cast<std::int64_t>(t);
+                }
+            const std::string image_name = j.contains("images") && j["images"][i].is_object()
+                                               ? j["images"][i].value("name", std::string())
+                                               : std::string();
+            if (texture_of_image[i] >= 0) {
+                if (!image_name.empty())
+                    out.textures[static_cast<std::size_t>(texture_of_image[i])].name = image_name;
+                continue;
+            }
+            Texture mt;
+            mt.uri = pre.image_uris[i];
+            mt.data = pre.image_data[i];
+            mt.mime_type = pre.image_mime[i];
+            mt.name = image_name;
+            texture_of_image[i] = static_cast<std::int64_t>(out.textures.size());
+            out.textures.push_back(std::move(mt));
+            claimed.push_back(true);
+        }
+    }
     // Materials.
     const draco::MaterialLibrary& ml = ds.GetMaterialLibrary();
     const json* jmats =
         (j.contains("materials") && j["materials"].is_array()) ? &j["materials"] : nullptr;
-    std::set<std::string> lost_maps;
+    std::set<std::string> lost_maps, lost_slots;
+    const bool carried_materials = jmats && ml.NumMaterials() == jmats->size();
     for (std::size_t i = 0; i < ml.NumMaterials(); ++i) {
         const draco::Material* m = ml.GetMaterial(static_cast<int>(i));
         Material mm;
@@ -1127,7 +1296,14 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
                 filters = json::array(
                     {static_cast<int>(tm->min_filter()), static_cast<int>(tm->mag_filter())});
         }
-        if (jmats && ml.NumMaterials() == jmats->size()) mm.extras_json = extras_of((*jmats)[i]);
+        if (jmats && ml.NumMaterials() == jmats->size()) {
+            mm.extras_json = extras_of((*jmats)[i]);
+            // The whole material with its textures and samplers, for glTF output.
+            json ex = mm.extras_json.empty() ? json::object() : json::parse(mm.extras_json);
+            ex["meshpost_gltf_material"] =
+                carry_material(j, (*jmats)[i], texture_of_image, lost_slots);
+            mm.extras_json = ex.dump();
+        }
         // The base colour texture's sampler filters, for the glTF writer (Texture keeps
         // only the wrap modes, and a texture may be sampled differently per material).
         if (!filters.is_null()) {
@@ -1141,7 +1317,18 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
         std::string names;
         for (const auto& n : lost_maps) names += (names.empty() ? "" : ", ") + n;
         ctx.report(Diagnostic::Kind::Loss,
-                   "glTF material textures other than base colour are not carried: " + names);
+                   carried_materials
+                       ? "glTF material textures other than base colour are kept in glTF/GLB "
+                         "output only (other formats drop them): " +
+                             names
+                       : "glTF material textures other than base colour are not carried (the "
+                         "decoded materials do not match the document's): " +
+                             names);
+    }
+    if (!lost_slots.empty()) {
+        std::string names;
+        for (const auto& n : lost_slots) names += (names.empty() ? "" : ", ") + n;
+        ctx.report(Diagnostic::Kind::Loss, "glTF material texture slots dropped: " + names);
     }
     // Shapes: one per (Draco mesh = glTF primitive, material).
     std::map<std::pair<std::uint32_t, int>, std::uint32_t> shape_of;
@@ -1190,6 +1377,17 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
             opt.weld_duplicate_positions = true;
             opt.report_weld = false;
             MESHPOST_ASSIGN_OR_RETURN(converted[mesh_index], mesh_from_draco(dm, ctx, opt));
+            // The payload's position grid (KHR_draco_mesh_compression), in the mesh's own
+            // coordinates (node transforms apply on top); ambiguous matches give none.
+            const std::uint64_t fingerprint = position_fingerprint(dm);
+            if (pre.grids.count(fingerprint) >= 1) {
+                const auto [lo, hi] = pre.grids.equal_range(fingerprint);
+                bool same = true;
+                for (auto it = lo; it != hi; ++it)
+                    same = same && it->second.step == lo->second.step &&
+                           it->second.bits == lo->second.bits;
+                if (same) converted[mesh_index].quantization = lo->second;
+            }
             const draco::PointAttribute* pos =
                 dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
             const std::size_t w = pos->size() - converted[mesh_index].vertex_count();

@@ -15,16 +15,18 @@
 #include <draco/mesh/mesh.h>
 #include <draco/metadata/geometry_metadata.h>
 #include <draco/scene/scene.h>
-#include <draco/texture/texture.h>
-#include <draco/texture/texture_map.h>
-#include <draco/texture/texture_transform.h>
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 
@@ -46,10 +48,6 @@ std::string num(std::uint64_t v) { return std::to_string(v); }
 void loss(Diagnostics& d, const std::string& main_name, std::string msg) {
     d.push_back(Diagnostic{Diagnostic::Kind::Loss, "glTF output: " + std::move(msg),
                            SourceLocation{main_name}});
-}
-
-draco::TextureMap::AxisWrappingMode wrap(bool repeat) {
-    return repeat ? draco::TextureMap::REPEAT : draco::TextureMap::CLAMP_TO_EDGE;
 }
 
 bool is_default_trs(const Transform& t) {
@@ -154,33 +152,14 @@ void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
 struct Built {
     draco::Scene scene;
     std::size_t triangle_meshes = 0;
-    std::vector<std::string> group_names;    ///< glTF mesh names, in mesh group order
-    std::vector<std::size_t> texture_sizes;  ///< embedded image sizes, in texture order
-    DirectOutput direct;                     ///< meshes whose accessors are written by us
+    std::vector<std::string> group_names;  ///< glTF mesh names, in mesh group order
+    DirectOutput direct;                   ///< meshes whose accessors are written by us
 };
 
-Status build_materials(const Scene& in, draco::Scene& ds, std::vector<std::size_t>& sizes,
-                       const std::string& main_name, Diagnostics& diags) {
+// Materials without their textures: write_material_textures adds the texture slots,
+// textures, samplers and images to the JSON afterwards.
+void build_materials(const Scene& in, draco::Scene& ds) {
     draco::MaterialLibrary& lib = ds.GetMaterialLibrary();
-    std::vector<draco::Texture*> textures(in.textures.size(), nullptr);
-    for (std::size_t i = 0; i < in.textures.size(); ++i) {
-        const Texture& t = in.textures[i];
-        if (t.data.empty()) {
-            loss(diags, main_name,
-                 "texture " + num(i) + " ('" + (t.uri.empty() ? t.name : t.uri) +
-                     "') has no image bytes to embed; materials using it are written without it");
-            continue;
-        }
-        auto dt = std::make_unique<draco::Texture>();
-        dt->source_image().MutableEncodedData() = t.data;
-        dt->source_image().set_mime_type(t.mime_type.empty() ? std::string("image/png")
-                                                             : t.mime_type);
-        const std::string fname = !t.uri.empty() ? t.uri : t.name;
-        if (!fname.empty()) dt->source_image().set_filename(fname);
-        textures[i] = dt.get();
-        sizes.push_back(t.data.size());
-        lib.MutableTextureLibrary().PushTexture(std::move(dt));
-    }
     for (std::size_t i = 0; i < in.materials.size(); ++i) {
         const Material& m = in.materials[i];
         draco::Material* dm = lib.MutableMaterial(static_cast<int>(i));
@@ -195,64 +174,14 @@ Status build_materials(const Scene& in, draco::Scene& ds, std::vector<std::size_
         dm->SetTransparencyMode(m.alpha_mode == "BLEND"  ? draco::Material::TRANSPARENCY_BLEND
                                 : m.alpha_mode == "MASK" ? draco::Material::TRANSPARENCY_MASK
                                                          : draco::Material::TRANSPARENCY_OPAQUE);
-        if (m.base_color_texture >= 0 &&
-            static_cast<std::size_t>(m.base_color_texture) < textures.size() &&
-            textures[static_cast<std::size_t>(m.base_color_texture)] != nullptr) {
-            const Texture& t = in.textures[static_cast<std::size_t>(m.base_color_texture)];
-            // Sampler filters of a glTF input (the reader's meshpost_base_color_filters).
-            auto min_filter = draco::TextureMap::UNSPECIFIED;
-            auto mag_filter = draco::TextureMap::UNSPECIFIED;
-            if (m.extras_json.find("meshpost_base_color_filters") != std::string::npos) {
-                const json ex = json::parse(m.extras_json, nullptr, false);
-                const auto f = ex.is_object() ? ex.find("meshpost_base_color_filters") : ex.end();
-                auto filter = [](const json& v) {
-                    const int k = v.is_number_integer() ? v.get<int>() : 0;
-                    return k >= 0 && k <= draco::TextureMap::LINEAR_MIPMAP_LINEAR
-                               ? static_cast<draco::TextureMap::FilterType>(k)
-                               : draco::TextureMap::UNSPECIFIED;
-                };
-                if (f != ex.end() && f->is_array() && f->size() == 2) {
-                    min_filter = filter((*f)[0]);
-                    mag_filter = filter((*f)[1]);
-                }
-            }
-            const draco::Status st = dm->SetTextureMap(
-                textures[static_cast<std::size_t>(m.base_color_texture)], draco::TextureMap::COLOR,
-                draco::TextureMap::WrappingMode(wrap(t.repeat_s), wrap(t.repeat_t)), min_filter,
-                mag_filter, static_cast<int>(m.base_color_texcoord));
-            if (!st.ok())
-                return make_error(ErrorCode::Internal,
-                                  "Draco material texture: " + st.error_msg_string(),
-                                  SourceLocation{main_name});
-        }
-        if (m.texture_transform) {
-            // Column-major T * R * S of KHR_texture_transform (see uv_matrix in gltf_reader.cpp),
-            // R = mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1); a shear cannot be expressed.
-            const auto& t = *m.texture_transform;
-            const double sx = std::hypot(t[0], t[1]), sy = std::hypot(t[3], t[4]);
-            const double shear = sx > 0 && sy > 0 ? (t[0] * t[3] + t[1] * t[4]) / (sx * sy) : 1.0;
-            draco::TextureMap* tm = dm->GetTextureMapByType(draco::TextureMap::COLOR);
-            if (tm == nullptr || sx == 0 || sy == 0 || std::abs(shear) > 1e-6) {
-                loss(diags, main_name,
-                     "material '" + m.name +
-                         "' texture transform is not written (no texture, or shear)");
-            } else {
-                draco::TextureTransform tt;
-                tt.set_offset({t[6], t[7]});
-                tt.set_rotation(std::atan2(t[1] / sx, t[0] / sx));
-                tt.set_scale({sx, sy});
-                tm->SetTransform(tt);
-            }
-        }
     }
-    return Ok{};
 }
 
 Result<Built> build_scene(const Scene& in, const WriteOptions& options,
                           const std::string& main_name, Diagnostics& diags) {
     Built b;
     draco::Scene& ds = b.scene;
-    MESHPOST_TRY(build_materials(in, ds, b.texture_sizes, main_name, diags));
+    build_materials(in, ds);
     const int default_material = static_cast<int>(in.materials.size());
     bool need_default = false;
     // Meshes: one per shape.
@@ -566,6 +495,232 @@ std::vector<std::uint8_t> carry_skins_and_animations(json& j, const Scene& scene
     return from_base64(c["data"].get<std::string>());
 }
 
+// glTF names every textureInfo "...Texture" (normalTexture, clearcoatTexture, ...).
+bool is_texture_slot(const std::string& key, const json& v) {
+    return key.size() > 7 && key.ends_with("Texture") && v.is_object() && v.contains("index");
+}
+
+void collect_extensions(const json& obj, std::set<std::string>& used) {
+    if (!obj.is_object()) return;
+    for (const auto& [key, v] : obj.items()) {
+        if (key == "extensions" && v.is_object())
+            for (const auto& [name, e] : v.items()) used.insert(name);
+        collect_extensions(v, used);
+    }
+}
+
+// A file name for an image written beside a .gltf: the input's own file name when it
+// is a plain one, else "<base>_<n>.<ext>"; never one of `taken`.
+std::string image_file_name(const Texture& t, std::size_t n, const std::string& base,
+                            std::set<std::string>& taken) {
+    std::string name = std::filesystem::path(t.uri).filename().string();
+    const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
+    }) && name.front() != '.';
+    if (!plain || taken.count(name)) {
+        const std::string ext = t.mime_type == "image/jpeg"                         ? ".jpg"
+                                : t.mime_type == "image/png" || t.mime_type.empty() ? ".png"
+                                : t.mime_type == "image/webp"                       ? ".webp"
+                                                                                    : ".bin";
+        for (std::size_t k = n;; ++k) {
+            name = base + "_image" + num(k) + ext;
+            if (!taken.count(name)) break;
+        }
+    }
+    taken.insert(name);
+    return name;
+}
+
+// Material texture slots, textures, samplers and images (issue #21). Draco's encoder
+// got the materials without textures (build_materials). A material read from glTF
+// (the reader's "meshpost_gltf_material") is written as it was, every texture slot
+// (base colour, normal, occlusion, emissive, metallicRoughness, KHR_materials_*) with
+// its texCoord, scale/strength, KHR_texture_transform, texture and sampler; other
+// materials get their base colour texture, wrap modes and UV transform. GLB images
+// go into the BIN after everything else (their bufferViews are marked
+// "meshpost_carried", offsets from the start of `carried`); a .gltf's images become
+// files beside it (`image_files`, named by image_file_name).
+void write_material_textures(json& j, const Scene& scene, bool embed, const std::string& base,
+                             std::set<std::string> taken, std::vector<std::uint8_t>& carried,
+                             std::vector<EncodedFile>& image_files, const std::string& main_name,
+                             Diagnostics& diagnostics) {
+    json textures = json::array(), samplers = json::array(), images = json::array();
+    std::map<std::string, std::size_t> texture_of, sampler_of;
+    std::map<std::size_t, std::optional<std::size_t>> image_of;  // Scene texture -> image
+    std::set<std::string> used;
+    std::set<std::string> lost;
+    auto image = [&](const json& source) -> std::optional<std::size_t> {
+        if (!source.is_number_unsigned() || source.get<std::uint64_t>() >= scene.textures.size())
+            return std::nullopt;
+        const std::size_t t = source.get<std::size_t>();
+        if (const auto it = image_of.find(t); it != image_of.end()) return it->second;
+        const Texture& tex = scene.textures[t];
+        if (tex.data.empty()) {
+            lost.insert("texture " + num(t) + " ('" + (tex.uri.empty() ? tex.name : tex.uri) +
+                        "') has no image bytes");
+            return image_of[t] = std::nullopt;
+        }
+        const std::string mime = tex.mime_type.empty() ? std::string("image/png") : tex.mime_type;
+        json im = json::object();
+        if (!tex.name.empty() && tex.name != tex.uri) im["name"] = tex.name;
+        if (embed) {
+            while (carried.size() % 4 != 0) carried.push_back(0);
+            if (!j.contains("bufferViews")) j["bufferViews"] = json::array();
+            im["bufferView"] = j["bufferViews"].size();
+            j["bufferViews"].push_back({{"buffer", 0},
+                                        {"byteOffset", carried.size()},
+                                        {"byteLength", tex.data.size()},
+                                        {"meshpost_carried", true}});
+            carried.insert(carried.end(), tex.data.begin(), tex.data.end());
+            im["mimeType"] = mime;
+        } else {
+            const std::string file = image_file_name(tex, images.size(), base, taken);
+            im["uri"] = file;
+            image_files.push_back({file, tex.data});
+        }
+        images.push_back(std::move(im));
+        return image_of[t] = images.size() - 1;
+    };
+    auto sampler = [&](const json& s) -> std::size_t {
+        const std::string key = s.dump();
+        if (const auto it = sampler_of.find(key); it != sampler_of.end()) return it->second;
+        samplers.push_back(s);
+        return sampler_of[key] = samplers.size() - 1;
+    };
+    // A texture: `entry` is {"texture": ..., "sampler": ...} with Scene texture sources.
+    auto texture = [&](const std::string& key, const json& entry) -> std::optional<std::size_t> {
+        if (const auto it = texture_of.find(key); it != texture_of.end()) return it->second;
+        json tex = entry.contains("texture") ? entry["texture"] : json::object();
+        if (!tex.is_object()) return std::nullopt;
+        bool ok = true;
+        auto map = [&](json& holder) {
+            if (!holder.is_object() || !holder.contains("source")) return;
+            const auto im = image(holder["source"]);
+            if (im) holder["source"] = *im;
+            ok = ok && im.has_value();
+        };
+        map(tex);
+        if (tex.contains("extensions") && tex["extensions"].is_object())
+            for (auto& [name, ext] : tex["extensions"].items()) map(ext);
+        if (!ok) return std::nullopt;
+        if (entry.contains("sampler") && entry["sampler"].is_object())
+            tex["sampler"] = sampler(entry["sampler"]);
+        textures.push_back(std::move(tex));
+        return texture_of[key] = textures.size() - 1;
+    };
+    const bool have_materials = j.contains("materials") && j["materials"].is_array();
+    for (std::size_t i = 0; i < scene.materials.size(); ++i) {
+        const Material& m = scene.materials[i];
+        if (!have_materials || j["materials"].size() <= i) break;
+        json carried_material;
+        if (m.extras_json.find("meshpost_gltf_material") != std::string::npos) {
+            const json ex = json::parse(m.extras_json, nullptr, false);
+            if (ex.is_object() && ex.contains("meshpost_gltf_material") &&
+                ex["meshpost_gltf_material"].is_object())
+                carried_material = ex["meshpost_gltf_material"];
+        }
+        if (carried_material.contains("material") && carried_material["material"].is_object() &&
+            carried_material["material"].value("name", std::string()) == m.name) {
+            json mat = carried_material["material"];
+            const json& entries =
+                carried_material.contains("textures") && carried_material["textures"].is_object()
+                    ? carried_material["textures"]
+                    : json::object();
+            std::function<void(json&, const std::string&)> walk = [&](json& obj,
+                                                                      const std::string& at) {
+                for (auto it = obj.begin(); it != obj.end();) {
+                    const std::string key = it.key();
+                    if (!is_texture_slot(key, *it)) {
+                        if (it->is_object()) walk(*it, at + "/" + key);
+                        ++it;
+                        continue;
+                    }
+                    const std::string index = (*it)["index"].dump();
+                    std::optional<std::size_t> t;
+                    if (entries.contains(index))
+                        t = texture(main_name + "#" + index + entries[index].dump(),
+                                    entries[index]);
+                    if (!t) {
+                        lost.insert("material '" + m.name + "' " + at + "/" + key);
+                        it = obj.erase(it);
+                        continue;
+                    }
+                    (*it)["index"] = *t;
+                    ++it;
+                }
+            };
+            walk(mat, "");
+            collect_extensions(mat, used);
+            j["materials"][i] = std::move(mat);
+            continue;
+        }
+        if (m.base_color_texture < 0) continue;
+        // Not from glTF (or not matched): the base colour texture of the Material.
+        const auto t = static_cast<std::size_t>(m.base_color_texture);
+        json s = json::object();
+        if (t < scene.textures.size()) {
+            if (!scene.textures[t].repeat_s) s["wrapS"] = 33071;
+            if (!scene.textures[t].repeat_t) s["wrapT"] = 33071;
+        }
+        if (m.extras_json.find("meshpost_base_color_filters") != std::string::npos) {
+            const json ex = json::parse(m.extras_json, nullptr, false);
+            const auto f = ex.is_object() ? ex.find("meshpost_base_color_filters") : ex.end();
+            if (f != ex.end() && f->is_array() && f->size() == 2) {
+                // Draco's TextureMap filter numbering: NEAREST, LINEAR, then the mipmaps.
+                static const int kGl[] = {9728, 9729, 9984, 9985, 9986, 9987};
+                auto gl = [&](const json& v) {
+                    const int k = v.is_number_integer() ? v.get<int>() - 1 : -1;
+                    return k >= 0 && k < 6 ? kGl[k] : 0;
+                };
+                if (gl((*f)[0]) != 0) s["minFilter"] = gl((*f)[0]);
+                if (gl((*f)[1]) != 0 && gl((*f)[1]) < 9984) s["magFilter"] = gl((*f)[1]);
+            }
+        }
+        json entry = {{"texture", {{"source", t}}}};
+        if (!s.empty()) entry["sampler"] = s;
+        const auto ti = texture("scene#" + num(t) + entry.dump(), entry);
+        if (!ti) {
+            lost.insert("material '" + m.name + "' base colour texture");
+            continue;
+        }
+        json slot = {{"index", *ti}};
+        if (m.base_color_texcoord != 0) slot["texCoord"] = m.base_color_texcoord;
+        if (m.texture_transform) {
+            // Column-major T * R * S of KHR_texture_transform (see uv_matrix in
+            // gltf_reader.cpp), R = mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1); a shear
+            // cannot be expressed.
+            const auto& x = *m.texture_transform;
+            const double sx = std::hypot(x[0], x[1]), sy = std::hypot(x[3], x[4]);
+            const double shear = sx > 0 && sy > 0 ? (x[0] * x[3] + x[1] * x[4]) / (sx * sy) : 1.0;
+            if (sx == 0 || sy == 0 || std::abs(shear) > 1e-6) {
+                lost.insert("material '" + m.name + "' texture transform (a shear)");
+            } else {
+                slot["extensions"]["KHR_texture_transform"] = {
+                    {"offset", {x[6], x[7]}},
+                    {"rotation", std::atan2(x[1] / sx, x[0] / sx)},
+                    {"scale", {sx, sy}}};
+                used.insert("KHR_texture_transform");
+            }
+        }
+        j["materials"][i]["pbrMetallicRoughness"]["baseColorTexture"] = std::move(slot);
+    }
+    if (!textures.empty()) j["textures"] = std::move(textures);
+    if (!samplers.empty()) j["samplers"] = std::move(samplers);
+    if (!images.empty()) j["images"] = std::move(images);
+    if (!used.empty()) {
+        if (!j.contains("extensionsUsed")) j["extensionsUsed"] = json::array();
+        for (const std::string& e : used)
+            if (std::find(j["extensionsUsed"].begin(), j["extensionsUsed"].end(), e) ==
+                j["extensionsUsed"].end())
+                j["extensionsUsed"].push_back(e);
+    }
+    if (!lost.empty()) {
+        std::string names;
+        for (const auto& n : lost) names += (names.empty() ? "" : "; ") + n;
+        loss(diagnostics, main_name, "material textures not written: " + names);
+    }
+}
+
 }  // namespace
 
 Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
@@ -593,9 +748,16 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
         json j = json::parse(parts.json);
         MESHPOST_ASSIGN_OR_RETURN(DirectBin bin,
                                   fill_placeholders(j, parts.bin, built.direct, main_name));
-        // Skins and animations: their bytes go after everything else in the BIN.
-        const std::vector<std::uint8_t> carried =
+        // Skins and animations, then (GLB) images: their bytes go after everything else
+        // in the BIN. A .gltf's images are files beside it.
+        std::vector<std::uint8_t> carried =
             carry_skins_and_animations(j, scene, main_name, diagnostics);
+        const std::string stem = std::filesystem::path(main_name).stem().string();
+        const std::string base = stem.empty() || stem == "-" ? std::string("scene") : stem;
+        const std::string bin_name = base + ".bin";
+        std::vector<EncodedFile> image_files;
+        write_material_textures(j, scene, format == Format::Glb, base, {main_name, bin_name},
+                                carried, image_files, main_name, diagnostics);
         const std::uint64_t carried_at = (bin.size + 3) / 4 * 4;
         if (!carried.empty()) {
             bin.size = carried_at + carried.size();
@@ -618,20 +780,10 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
         if (!scene.name.empty() && j.contains("scenes") && j["scenes"].is_array() &&
             !j["scenes"].empty())
             j["scenes"][0]["name"] = scene.name;
-        // Mesh names (Draco keeps them on the mesh group only) and exact image sizes
-        // (Draco pads an image's bufferView to 4 bytes).
+        // Mesh names (Draco keeps them on the mesh group only).
         if (j.contains("meshes") && j["meshes"].size() == built.group_names.size())
             for (std::size_t i = 0; i < built.group_names.size(); ++i)
                 if (!built.group_names[i].empty()) j["meshes"][i]["name"] = built.group_names[i];
-        if (j.contains("images") && j["images"].size() == built.texture_sizes.size())
-            for (std::size_t i = 0; i < built.texture_sizes.size(); ++i) {
-                const json& im = j["images"][i];
-                if (!im.contains("bufferView")) continue;
-                json& bv = j["bufferViews"][im["bufferView"].get<std::size_t>()];
-                const std::size_t len = bv.value("byteLength", std::size_t{0});
-                if (len >= built.texture_sizes[i] && len - built.texture_sizes[i] < 4)
-                    bv["byteLength"] = built.texture_sizes[i];
-            }
         // "extras" of nodes and materials, matched by index and name (extensions are
         // not carried: they may reference objects that are not written).
         auto carry_extras = [&](const char* key, std::size_t count, auto&& name_of,
@@ -738,9 +890,6 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
             write_direct_bin(bin, parts.bin, built.direct, files.back().bytes.data() + at);
             write_carried(files.back().bytes.data() + at);
         } else {
-            const std::string stem = std::filesystem::path(main_name).stem().string();
-            const std::string bin_name =
-                (stem.empty() || stem == "-" ? std::string("scene") : stem) + ".bin";
             if (has_bin && j.contains("buffers") && j["buffers"].is_array() &&
                 !j["buffers"].empty()) {
                 j["buffers"][0]["uri"] = bin_name;
@@ -751,6 +900,7 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
             const std::string out = dump(1);
             files.insert(files.begin(),
                          EncodedFile{"", std::vector<std::uint8_t>(out.begin(), out.end())});
+            for (EncodedFile& f : image_files) files.push_back(std::move(f));
         }
         return files;
     } catch (const std::bad_alloc&) {

@@ -34,9 +34,6 @@ using json = nlohmann::json;
 const std::map<std::pair<std::string, std::string>, std::string>& known_losses() {
     static const std::map<std::pair<std::string, std::string>, std::string> k = {
         {{"MorphPrimitivesTest", "morphTargets"}, "morph targets"},
-        // Two identical textures (same image, no sampler) are written as one; both
-        // material slots use it (textureSlots stays 2): nothing is lost.
-        {{"CesiumMilkTruck", "textures"}, ""},
     };
     return k;
 }
@@ -122,3 +119,6 @@ TEST(GltfCensus, DefaultRulesKeepTheSamplesPartsAndValidate) { check_census("", 
 // The paper's rules round the samples' box corners off by up to 5 % of the diagonal at
 // rest (the refinement itself, not the skinning): no 1 % bound on the posed box there.
 TEST(GltfCensus, PaperRulesKeepTheSamplesPartsAndValidate) { check_census("--paper", false); }
+
+// KHR_draco_mesh_compression output (the census decodes it with draco3d; no three.js).
+TEST(GltfCensus, DracoOutputKeepsTheSamplesPartsAndValidates) { check_census("--draco", false); }
