@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // Scene -> one mesh: the one flattener, for the single-mesh writers and for compare
 // (issue 23: two flatteners with different rules made a mirrored copy inside out).
+#include <algorithm>
+#include <cmath>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -37,6 +40,37 @@ void append_normals(AttributeChannel& dst, const AttributeChannel& src, const Ma
             dst.values.insert(dst.values.end(), src.values.begin() + static_cast<std::ptrdiff_t>(v),
                               src.values.begin() + static_cast<std::ptrdiff_t>(v + 3));
     }
+}
+
+// The position quantization that still holds for the merged mesh (issue #21): the
+// shapes' own when there is one instance at the identity or all instances are at the
+// identity with the same grid; only the cell size when every instance's transform is a
+// uniform axis scale (a translation included) giving the same step; none otherwise
+// (a rotated grid has no axis-aligned cells).
+Quantization merged_quantization(const Scene& scene, const std::vector<Instance>& tris) {
+    if (tris.empty()) return {};
+    const Quantization& q0 = scene.shapes[tris[0].shape].mesh.quantization;
+    bool same_grid = true;
+    double step = -1;
+    for (const Instance& inst : tris) {
+        const Quantization& q = scene.shapes[inst.shape].mesh.quantization;
+        if (!q.is_set()) return {};
+        const Mat4& m = inst.matrix;
+        same_grid = same_grid && m == detail::kIdentity4 && q.step == q0.step &&
+                    q.bits == q0.bits && q.has_grid == q0.has_grid && q.range == q0.range &&
+                    std::equal(std::begin(q.origin), std::end(q.origin), std::begin(q0.origin));
+        const double s = std::abs(m[0]);
+        const bool axis_scale = m[1] == 0 && m[2] == 0 && m[4] == 0 && m[6] == 0 && m[8] == 0 &&
+                                m[9] == 0 && std::abs(m[5]) == s && std::abs(m[10]) == s && s > 0;
+        if (!axis_scale) return {};
+        const double si = q.step * s;
+        if (step >= 0 && std::abs(si - step) > 1e-12 * std::max(si, step)) return {};
+        step = si;
+    }
+    if (same_grid) return q0;
+    Quantization out;
+    out.step = step;
+    return out;
 }
 
 }  // namespace
@@ -80,6 +114,7 @@ Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options, Diagnost
         Mesh out;
         out.positions = only.positions;
         out.indices = only.indices;
+        out.quantization = only.quantization;
         return out;
     }
     if (tris.size() > 1)
@@ -104,6 +139,7 @@ Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options, Diagnost
                      "attribute " + ch.name + " is not in every merged shape and is dropped");
         }
     Mesh out;
+    out.quantization = merged_quantization(scene, tris);
     for (const AttributeChannel* ch : keep) {
         AttributeChannel c;
         c.name = ch->name;
