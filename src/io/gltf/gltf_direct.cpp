@@ -125,7 +125,7 @@ std::optional<Elements> elements(const json& doc, const json& index,
     return e;
 }
 
-enum class Conversion { Position, Normal, TexCoord, Raw };
+enum class Conversion { Position, Normal, TexCoord, Raw, Dequantize };
 
 struct Target {
     draco::GeometryAttribute::Type type;
@@ -136,9 +136,57 @@ struct Target {
 // How Draco's glTF decoder reads attribute `name`: nullopt if this path does not
 // do it the same way (tangents, joints, weights, feature ids, integer positions
 // or texture coordinates...), INVALID if Draco skips the name.
-std::optional<Target> target_of(const std::string& name, const Elements& e) {
+constexpr std::uint64_t kByte = 5120, kShort = 5122;
+
+// KHR_mesh_quantization (issue #21): the integer forms the extension allows for
+// POSITION (any of the four, normalized or not), NORMAL (normalized signed) and
+// TEXCOORD_n (normalized, or unsigned/signed integers), read as floats (the node
+// transforms dequantize). Draco's decoder refuses the extension, so these are read
+// here or not at all.
+std::optional<Target> quantized_target_of(const std::string& name, const Elements& e) {
+    using GA = draco::GeometryAttribute;
+    const bool small_int =
+        e.ctype == kByte || e.ctype == kUByte || e.ctype == kShort || e.ctype == kUShort;
+    if (!small_int) return std::nullopt;
+    if (name == "POSITION" && e.components == 3)
+        return Target{GA::POSITION, Conversion::Dequantize, draco::DT_FLOAT32};
+    if (name == "NORMAL" && e.components == 3 && e.normalized &&
+        (e.ctype == kByte || e.ctype == kShort))
+        return Target{GA::NORMAL, Conversion::Dequantize, draco::DT_FLOAT32};
+    if ((name == "TEXCOORD_0" || name == "TEXCOORD_1") && e.components == 2)
+        return Target{GA::TEX_COORD, Conversion::Dequantize, draco::DT_FLOAT32};
+    return std::nullopt;
+}
+
+// One component of an integer accessor as a float: normalized per glTF 2.0 §3.11
+// (signed: max(c / (2^(b-1) - 1), -1); unsigned: c / (2^b - 1)), else the integer.
+double dequantized(const std::uint8_t* at, std::uint64_t ctype, bool normalized) {
+    switch (ctype) {
+        case kByte: {
+            const auto v = static_cast<std::int8_t>(at[0]);
+            return normalized ? std::max(v / 127.0, -1.0) : v;
+        }
+        case kUByte:
+            return normalized ? at[0] / 255.0 : at[0];
+        case kShort: {
+            std::int16_t v;
+            std::memcpy(&v, at, 2);
+            return normalized ? std::max(v / 32767.0, -1.0) : v;
+        }
+        default: {
+            std::uint16_t v;
+            std::memcpy(&v, at, 2);
+            return normalized ? v / 65535.0 : v;
+        }
+    }
+}
+
+std::optional<Target> target_of(const std::string& name, const Elements& e,
+                                bool mesh_quantization) {
     using GA = draco::GeometryAttribute;
     const bool is_float = e.ctype == kFloat && !e.normalized;
+    if (mesh_quantization && !is_float)
+        if (auto t = quantized_target_of(name, e)) return t;
     if (name == "POSITION" || name == "NORMAL") {
         if (!is_float || e.components != 3) return std::nullopt;
         return Target{name == "POSITION" ? GA::POSITION : GA::NORMAL,
@@ -171,9 +219,25 @@ double identity_row(const std::array<double, 3>& v, int r) {
     return sum + 0.0 * 1.0;
 }
 
-void convert(Conversion conversion, const std::uint8_t* src, std::uint64_t bytes,
-             std::uint8_t* dst) {
+void convert(Conversion conversion, const Elements& e, const std::uint8_t* src, std::uint64_t bytes,
+             std::uint8_t* dst, draco::GeometryAttribute::Type type) {
     switch (conversion) {
+        case Conversion::Dequantize: {
+            const std::uint64_t csize = component_size(e.ctype);
+            std::array<double, 3> d{};
+            for (std::uint64_t c = 0; c < e.components && c < 3; ++c)
+                d[c] = dequantized(src + c * csize, e.ctype, e.normalized);
+            if (type == draco::GeometryAttribute::NORMAL) {
+                const double n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+                if (n > 0.0)
+                    for (double& x : d) x /= n;
+            }
+            if (type == draco::GeometryAttribute::TEX_COORD) d[1] = 1.0 - d[1];
+            std::array<float, 3> f{static_cast<float>(d[0]), static_cast<float>(d[1]),
+                                   static_cast<float>(d[2])};
+            std::memcpy(dst, f.data(), sizeof(float) * e.components);
+            return;
+        }
         case Conversion::Raw:
             std::memcpy(dst, src, bytes);
             return;
@@ -207,8 +271,11 @@ void convert(Conversion conversion, const std::uint8_t* src, std::uint64_t bytes
 }
 
 // The primitive as Draco would decode it, or null to leave it to Draco.
+// `position_step`: the grid step of an integer POSITION (KHR_mesh_quantization), else 0.
 std::unique_ptr<draco::Mesh> read_primitive(const json& doc, const json& prim,
-                                            std::span<const std::vector<std::uint8_t>> buffers) {
+                                            std::span<const std::vector<std::uint8_t>> buffers,
+                                            bool mesh_quantization, double& position_step) {
+    position_step = 0;
     if (!prim.is_object() || !prim.contains("attributes") || !prim["attributes"].is_object())
         return nullptr;
     if (prim.contains("mode") &&
@@ -233,8 +300,15 @@ std::unique_ptr<draco::Mesh> read_primitive(const json& doc, const json& prim,
     for (const auto& [name, index] : attributes.items()) {
         const std::optional<Elements> e = elements(doc, index, buffers);
         if (!e || e->count != n) return nullptr;
-        const std::optional<Target> t = target_of(name, *e);
+        const std::optional<Target> t = target_of(name, *e, mesh_quantization);
         if (!t) return nullptr;
+        if (name == "POSITION" && t->conversion == Conversion::Dequantize) {
+            const double full = e->ctype == kByte    ? 127.0
+                                : e->ctype == kUByte ? 255.0
+                                : e->ctype == kShort ? 32767.0
+                                                     : 65535.0;
+            position_step = e->normalized ? 1.0 / full : 1.0;
+        }
         if (t->type != draco::GeometryAttribute::INVALID) channels.emplace_back(*t, *e);
     }
 
@@ -289,14 +363,16 @@ std::unique_ptr<draco::Mesh> read_primitive(const json& doc, const json& prim,
     for (const auto& [t, e] : channels) {
         const auto comps = static_cast<std::uint8_t>(e.components);
         const auto bytes = static_cast<std::uint64_t>(draco::DataTypeLength(t.data_type)) * comps;
+        const std::uint64_t in_bytes =
+            t.conversion == Conversion::Dequantize ? component_size(e.ctype) * comps : bytes;
         draco::GeometryAttribute ga;
         ga.Init(t.type, nullptr, comps, t.data_type, e.normalized, static_cast<std::int64_t>(bytes),
                 0);
         const int id = dm->AddAttribute(ga, true, points);
         draco::PointAttribute* pa = dm->attribute(id);
         for (std::uint32_t p = 0; p < points; ++p)
-            convert(t.conversion, e.base + std::uint64_t{vertex_of_point[p]} * e.stride, bytes,
-                    pa->GetAddress(draco::AttributeValueIndex(p)));
+            convert(t.conversion, e, e.base + std::uint64_t{vertex_of_point[p]} * e.stride,
+                    in_bytes, pa->GetAddress(draco::AttributeValueIndex(p)), t.type);
     }
     return dm;
 }
@@ -309,6 +385,13 @@ Result<DirectGeometry> take_plain_primitives(json& doc,
     DirectGeometry g;
     if (!doc.contains("meshes") || !doc["meshes"].is_array()) return g;
     std::tie(g.mark_y, g.mark_z) = draw_mark();
+    auto uses = [&](const char* list, const char* ext) {
+        if (!doc.contains(list) || !doc[list].is_array()) return false;
+        return std::find(doc[list].begin(), doc[list].end(), json(ext)) != doc[list].end();
+    };
+    const bool mesh_quantization = uses("extensionsUsed", "KHR_mesh_quantization") ||
+                                   uses("extensionsRequired", "KHR_mesh_quantization");
+    bool all_taken = true;  // every primitive Draco would decode is read here
     std::map<std::string, std::uint64_t> accessor_of;  // primitive signature -> placeholder
     std::vector<json> new_accessors;
     const std::uint64_t first_accessor = doc.contains("accessors") ? doc["accessors"].size() : 0;
@@ -353,14 +436,25 @@ Result<DirectGeometry> take_plain_primitives(json& doc,
                 signature += "|" + prim["extensions"].dump();
             auto it = accessor_of.find(signature);
             if (it == accessor_of.end()) {
-                if (g.meshes.size() >= kMaxDirect) continue;  // ids must stay exact floats
-                std::unique_ptr<draco::Mesh> dm = read_primitive(doc, prim, buffers);
-                if (!dm) continue;
+                if (g.meshes.size() >= kMaxDirect) {  // ids must stay exact floats
+                    all_taken = false;
+                    continue;
+                }
+                double step = 0;
+                std::unique_ptr<draco::Mesh> dm =
+                    read_primitive(doc, prim, buffers, mesh_quantization, step);
+                if (!dm) {
+                    all_taken = false;
+                    continue;
+                }
                 FromDracoOptions opt;
                 opt.what = "glTF primitive";
                 opt.weld_duplicate_positions = true;
                 opt.report_weld = false;
                 MESHPOST_ASSIGN_OR_RETURN(Mesh m, mesh_from_draco(*dm, ctx, opt));
+                // Integer positions: a grid of this step in the mesh's own coordinates
+                // (the cells of the original values; no range, so no Draco-style grid).
+                if (step > 0) m.quantization.step = step;
                 const std::array<float, 9> tri = placeholder_triangle(
                     static_cast<std::uint32_t>(g.meshes.size()), g.mark_y, g.mark_z);
                 g.meshes.push_back(std::move(m));
@@ -379,6 +473,19 @@ Result<DirectGeometry> take_plain_primitives(json& doc,
             prim.erase("indices");
         }
     }
+    // Draco's decoder refuses KHR_mesh_quantization: when every primitive it would
+    // decode is read here (as floats), the document it sees no longer uses it.
+    if (mesh_quantization && all_taken && !g.meshes.empty())
+        for (const char* list : {"extensionsUsed", "extensionsRequired"})
+            if (doc.contains(list) && doc[list].is_array()) {
+                json kept = json::array();
+                for (const json& e : doc[list])
+                    if (e != json("KHR_mesh_quantization")) kept.push_back(e);
+                if (kept.empty())
+                    doc.erase(list);
+                else
+                    doc[list] = std::move(kept);
+            }
     if (g.meshes.empty()) return g;
     if (!doc.contains("accessors")) doc["accessors"] = json::array();
     for (json& a : new_accessors) doc["accessors"].push_back(std::move(a));

@@ -6,6 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "helpers.h"
 #include "io_helpers.h"
@@ -120,4 +124,152 @@ TEST(GltfQuantization, FlattenKeepsTheGridOnlyWhereItHolds) {
     f = flatten(s);
     ASSERT_TRUE(f) << f.error().to_string();
     EXPECT_FALSE(f->quantization.is_set());
+}
+
+namespace {
+
+const char* kB64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+std::string base64(const std::vector<std::uint8_t>& in) {
+    std::string out;
+    for (std::size_t i = 0; i < in.size(); i += 3) {
+        const std::uint32_t n = (std::uint32_t{in[i]} << 16) |
+                                (i + 1 < in.size() ? std::uint32_t{in[i + 1]} << 8 : 0) |
+                                (i + 2 < in.size() ? std::uint32_t{in[i + 2]} : 0);
+        out += kB64[(n >> 18) & 63];
+        out += kB64[(n >> 12) & 63];
+        out += i + 1 < in.size() ? kB64[(n >> 6) & 63] : '=';
+        out += i + 2 < in.size() ? kB64[n & 63] : '=';
+    }
+    return out;
+}
+
+// A quad of 4 vertices: positions as SHORT (normalized or not), normals as normalized
+// BYTE, texture coordinates as normalized USHORT (KHR_mesh_quantization), or the same
+// values dequantized as floats (`as_float`), under a node scale that undoes the
+// quantization.
+nlohmann::json quantized_quad(bool normalized, bool as_float) {
+    const std::int16_t p[12] = {0, 0, 0, 1000, 0, 0, 1000, 1000, 10, 0, 1000, 10};
+    const std::int8_t n[12] = {0, 0, 127, 0, 0, 127, 0, -20, 120, 0, -20, 120};
+    const std::uint16_t t[8] = {0, 0, 65535, 0, 65535, 65535, 0, 40000};
+    std::vector<std::uint8_t> b;
+    std::size_t views[4];
+    auto add = [&](auto&& fill) {
+        while (b.size() % 4 != 0) b.push_back(0);
+        const std::size_t at = b.size();
+        fill();
+        return at;
+    };
+    auto raw = [&](const void* data, std::size_t size) {
+        const auto* c = static_cast<const std::uint8_t*>(data);
+        b.insert(b.end(), c, c + size);
+    };
+    std::vector<float> fp, fn, ft;
+    for (const std::int16_t x : p)
+        fp.push_back(static_cast<float>(normalized ? std::max(x / 32767.0, -1.0) : x));
+    for (const std::int8_t x : n) fn.push_back(static_cast<float>(std::max(x / 127.0, -1.0)));
+    for (int v = 0; v < 4; ++v) {  // unit normals in float, as the validator wants them
+        const double l =
+            std::sqrt(double{fn[3 * v]} * fn[3 * v] + double{fn[3 * v + 1]} * fn[3 * v + 1] +
+                      double{fn[3 * v + 2]} * fn[3 * v + 2]);
+        for (int c = 0; c < 3; ++c) fn[3 * v + c] = static_cast<float>(fn[3 * v + c] / l);
+    }
+    for (const std::uint16_t x : t) ft.push_back(static_cast<float>(x / 65535.0));
+    views[0] = add([&] { as_float ? raw(fp.data(), 48) : raw(p, 24); });
+    views[1] = add([&] { as_float ? raw(fn.data(), 48) : raw(n, 12); });
+    views[2] = add([&] { as_float ? raw(ft.data(), 32) : raw(t, 16); });
+    const std::uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+    views[3] = add([&] { raw(idx, 12); });
+    while (b.size() % 4 != 0) b.push_back(0);
+    const std::size_t lens[4] = {as_float ? 48u : 24u, as_float ? 48u : 12u, as_float ? 32u : 16u,
+                                 12u};
+    nlohmann::json bv = nlohmann::json::array();
+    for (int i = 0; i < 4; ++i)
+        bv.push_back({{"buffer", 0}, {"byteOffset", views[i]}, {"byteLength", lens[i]}});
+    const double s = normalized ? 32767.0 / 1000 : 1.0 / 1000;
+    nlohmann::json pos = {{"bufferView", 0}, {"count", 4}, {"type", "VEC3"}};
+    nlohmann::json nor = {{"bufferView", 1}, {"count", 4}, {"type", "VEC3"}};
+    nlohmann::json tex = {{"bufferView", 2}, {"count", 4}, {"type", "VEC2"}};
+    if (as_float) {
+        pos["componentType"] = nor["componentType"] = tex["componentType"] = 5126;
+        pos["min"] = {fp[0], fp[1], fp[2]};
+        pos["max"] = {fp[3], fp[7], fp[8]};
+    } else {
+        pos["componentType"] = 5122;
+        pos["normalized"] = normalized;
+        pos["min"] = {0, 0, 0};
+        pos["max"] = {1000, 1000, 10};
+        nor["componentType"] = 5120;
+        nor["normalized"] = true;
+        tex["componentType"] = 5123;
+        tex["normalized"] = true;
+    }
+    nlohmann::json j = {
+        {"asset", {{"version", "2.0"}}},
+        {"scene", 0},
+        {"scenes", {{{"nodes", {0}}}}},
+        {"nodes", {{{"mesh", 0}, {"scale", {s, s, s}}}}},
+        {"meshes",
+         {{{"primitives",
+            {{{"attributes", {{"POSITION", 0}, {"NORMAL", 1}, {"TEXCOORD_0", 2}}},
+              {"indices", 3}}}}}}},
+        {"buffers",
+         {{{"byteLength", b.size()},
+           {"uri", "data:application/octet-stream;base64," + base64(b)}}}},
+        {"bufferViews", bv},
+        {"accessors",
+         {pos,
+          nor,
+          tex,
+          {{"bufferView", 3}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}}}}};
+    if (!as_float) {
+        j["extensionsUsed"] = {"KHR_mesh_quantization"};
+        j["extensionsRequired"] = {"KHR_mesh_quantization"};
+    }
+    return j;
+}
+
+}  // namespace
+
+TEST(GltfQuantization, MeshQuantizationIntegerAccessorsReadAsTheirFloatValues) {
+    TempDir tmp;
+    for (const bool normalized : {false, true}) {
+        SCOPED_TRACE(normalized ? "normalized SHORT positions" : "SHORT positions");
+        Scene got[2];
+        for (const bool as_float : {false, true}) {
+            const fs::path in = tmp.path / (std::string(as_float ? "float" : "quantized") +
+                                            (normalized ? "_n" : "") + ".gltf");
+            const std::string text = quantized_quad(normalized, as_float).dump();
+            write_bytes(in, as_bytes(text));
+            auto d = read_scene(in);
+            ASSERT_TRUE(d) << d.error().to_string();
+            got[as_float] = std::move(d->scene);
+        }
+        // The integer accessors read as exactly the mesh of their dequantized floats.
+        ASSERT_EQ(got[0].shapes.size(), 1u);
+        ASSERT_EQ(got[1].shapes.size(), 1u);
+        const Mesh& q = got[0].shapes[0].mesh;
+        const Mesh& f = got[1].shapes[0].mesh;
+        EXPECT_EQ(q.positions, f.positions);
+        EXPECT_EQ(q.indices, f.indices);
+        ASSERT_EQ(q.attributes.size(), f.attributes.size());
+        for (std::size_t a = 0; a < q.attributes.size(); ++a) {
+            EXPECT_EQ(q.attributes[a].name, f.attributes[a].name);
+            for (std::size_t k = 0; k < q.attributes[a].values.size(); ++k)
+                EXPECT_NEAR(q.attributes[a].values[k], f.attributes[a].values[k], 1e-6)
+                    << q.attributes[a].name << " " << k;
+        }
+        EXPECT_EQ(got[0].nodes[0].transform.scale, got[1].nodes[0].transform.scale);
+        // The grid: one integer step in the mesh's own coordinates.
+        EXPECT_DOUBLE_EQ(q.quantization.step, normalized ? 1.0 / 32767 : 1.0);
+        EXPECT_FALSE(f.quantization.is_set());
+        // And the output (floats) validates.
+        const fs::path out = tmp.path / "out.glb";
+        ASSERT_TRUE(write_scene(got[0], out));
+        if (node_tools_missing("gltf-validator").empty()) {
+            const auto r = run_node("validate-gltf.mjs", quote(out));
+            const auto v = nlohmann::json::parse(r.out);
+            EXPECT_EQ(v["errors"], 0) << r.out;
+        }
+    }
 }
