@@ -33,7 +33,10 @@ enum class AttributeKind : std::uint8_t {
     Tangent,   ///< xyzw; regenerated or interpolated+renormalised
     Joints,    ///< skin joint indices (carried from the nearer endpoint)
     Weights,   ///< skin weights, interpolated and renormalised to sum 1
-    Generic,   ///< anything else: interpolated linearly
+    /// Integer identifiers (glTF _FEATURE_ID_n of EXT_mesh_features, integer custom
+    /// attributes): never blended; a new vertex takes its edge's first endpoint's value.
+    Id,
+    Generic,  ///< anything else: interpolated linearly
 };
 
 /// How the values of a channel are attached to the mesh.

@@ -180,6 +180,7 @@ void average_into(const AttributeChannel& ch, std::uint32_t i, std::uint32_t j, 
     switch (ch.kind) {
         case AttributeKind::Joints:
         case AttributeKind::Weights:
+        case AttributeKind::Id:
             // Joint sets cannot be blended index-wise: the pair is carried from the
             // first endpoint, so JOINTS_n and WEIGHTS_n stay consistent.
             for (int k = 0; k < n; ++k) out[k] = a[k];

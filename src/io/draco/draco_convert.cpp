@@ -66,6 +66,8 @@ Semantic semantic_of(const draco::Mesh& in, int att_id, std::array<int, 16>& see
     if (name == "TANGENT" || name.starts_with("TANGENT_")) return {AttributeKind::Tangent, name};
     if (name.starts_with("JOINTS_")) return {AttributeKind::Joints, name};
     if (name.starts_with("WEIGHTS_")) return {AttributeKind::Weights, name};
+    // Integer ids (EXT_mesh_features), as the glTF writer names them.
+    if (name.starts_with("_FEATURE_ID_")) return {AttributeKind::Id, name};
     return {AttributeKind::Generic, name};
 }
 
@@ -389,6 +391,7 @@ GeometryAttribute::Type draco_type(AttributeKind kind) {
             return GeometryAttribute::JOINTS;
         case AttributeKind::Weights:
             return GeometryAttribute::WEIGHTS;
+        case AttributeKind::Id:
         case AttributeKind::Generic:
             return GeometryAttribute::GENERIC;
     }
@@ -479,7 +482,8 @@ void add_attributes(draco::Mesh& out, const Mesh& mesh,
                 [&](std::size_t p) { return point_idx[p * nch + i]; });
         const bool extended = ch.kind == AttributeKind::Tangent ||
                               ch.kind == AttributeKind::Joints || ch.kind == AttributeKind::Weights;
-        if ((ch.kind == AttributeKind::Generic || (extended && options.name_extended_types)) &&
+        if ((ch.kind == AttributeKind::Generic || ch.kind == AttributeKind::Id ||
+             (extended && options.name_extended_types)) &&
             !ch.name.empty()) {
             auto md = std::make_unique<draco::AttributeMetadata>();
             md->AddEntryString("name", ch.name);

@@ -42,6 +42,7 @@ int draco_bits_for(const WriteOptions& o, AttributeKind kind) {
         case AttributeKind::Color:
             return o.draco_color_bits;
         case AttributeKind::Joints:
+        case AttributeKind::Id:
             return 0;  // integer data: never quantize
         case AttributeKind::Weights:
         case AttributeKind::Generic:

@@ -495,6 +495,65 @@ Result<DirectGeometry> take_plain_primitives(json& doc,
     return g;
 }
 
+std::uint64_t position_set_fingerprint(std::vector<std::array<std::uint32_t, 3>> points,
+                                       std::uint64_t faces) {
+    for (auto& p : points)
+        for (std::uint32_t& c : p)
+            if (c == 0x80000000u) c = 0;  // -0.0 as +0.0 (Draco's identity transform)
+    std::sort(points.begin(), points.end());
+    points.erase(std::unique(points.begin(), points.end()), points.end());
+    std::uint64_t h = 1469598103934665603ull;
+    auto mix = [&](const void* data, std::size_t n) {
+        const auto* b = static_cast<const std::uint8_t*>(data);
+        for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+    };
+    mix(&faces, sizeof faces);
+    mix(points.data(), points.size() * sizeof(points[0]));
+    return h;
+}
+
+std::optional<std::uint64_t> plain_position_fingerprint(
+    const json& doc, const json& prim, std::span<const std::vector<std::uint8_t>> buffers) {
+    if (!prim.is_object() || !prim.contains("attributes") || !prim["attributes"].is_object() ||
+        !prim["attributes"].contains("POSITION"))
+        return std::nullopt;
+    const std::optional<Elements> pos = elements(doc, prim["attributes"]["POSITION"], buffers);
+    if (!pos || pos->ctype != kFloat || pos->normalized || pos->components != 3)
+        return std::nullopt;
+    std::optional<Elements> idx;
+    std::uint64_t corners = pos->count;
+    if (prim.contains("indices")) {
+        idx = elements(doc, prim["indices"], buffers);
+        if (!idx || idx->components != 1 ||
+            (idx->ctype != kUByte && idx->ctype != kUShort && idx->ctype != kUInt))
+            return std::nullopt;
+        corners = idx->count;
+    }
+    const std::uint64_t faces = corners / 3;
+    std::vector<std::array<std::uint32_t, 3>> points;
+    points.reserve(static_cast<std::size_t>(3 * faces));
+    const std::uint64_t csize = idx ? component_size(idx->ctype) : 0;
+    for (std::uint64_t c = 0; c < 3 * faces; ++c) {
+        std::uint32_t v = static_cast<std::uint32_t>(c);
+        if (idx) {
+            const std::uint8_t* at = idx->base + c * idx->stride;
+            v = csize == 1 ? at[0] : 0;
+            if (csize == 2) {
+                std::uint16_t s;
+                std::memcpy(&s, at, 2);
+                v = s;
+            } else if (csize == 4) {
+                std::memcpy(&v, at, 4);
+            }
+        }
+        if (v >= pos->count) return std::nullopt;
+        std::array<std::uint32_t, 3> p;
+        std::memcpy(p.data(), pos->base + std::uint64_t{v} * pos->stride, sizeof p);
+        points.push_back(p);
+    }
+    return position_set_fingerprint(std::move(points), faces);
+}
+
 namespace {
 
 // The first of dm's first three positions that carries the mark (y, z).

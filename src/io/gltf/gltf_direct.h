@@ -11,6 +11,7 @@
 // placeholder that names it.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -47,6 +48,19 @@ struct DirectGeometry {
 Result<DirectGeometry> take_plain_primitives(nlohmann::json& doc,
                                              std::span<const std::vector<std::uint8_t>> buffers,
                                              std::uint64_t buffer_index, const ReadContext& ctx);
+
+/// FNV-1a over a face count and a set of positions (bit patterns, sorted, distinct,
+/// -0 as +0): how a mesh of Draco's scene decode is matched with the primitive or
+/// payload it came from (Draco may merge and reorder points, never move them).
+std::uint64_t position_set_fingerprint(std::vector<std::array<std::uint32_t, 3>> points,
+                                       std::uint64_t faces);
+
+/// position_set_fingerprint of the positions the faces of plain primitive `prim` use
+/// (float POSITION; unsigned indices or none), as Draco's decoder would give them;
+/// nullopt if this is not such a primitive.
+std::optional<std::uint64_t> plain_position_fingerprint(
+    const nlohmann::json& doc, const nlohmann::json& prim,
+    std::span<const std::vector<std::uint8_t>> buffers);
 
 /// Whether one of dm's first three positions carries g's mark (a placeholder,
 /// changed or not).

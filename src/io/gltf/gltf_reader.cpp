@@ -172,31 +172,26 @@ struct Prescanned {
     std::string carried;    ///< skins and animations for the glTF writer (carry_skins_...)
     /// Position grids of the KHR_draco_mesh_compression payloads, by position_fingerprint.
     std::multimap<std::uint64_t, Quantization> grids;
+    /// The custom ("_") attributes of plain primitives, in name order (as Draco's
+    /// decoder adds them, unnamed), by plain_position_fingerprint.
+    struct Custom {
+        std::string name;
+        bool integer = false;  ///< an integer id (never blended)
+    };
+    std::multimap<std::uint64_t, std::vector<Custom>> custom;
 };
 
-// FNV-1a over a decoded Draco mesh's face count and the set of its POSITION values
-// (sorted, distinct; Draco's scene decoder may merge and reorder points): how a mesh
-// of Draco's scene decode is matched to the payload the probe decoded (both decodes
-// give the same bits).
+// position_set_fingerprint (gltf_direct.h) of a decoded Draco mesh.
 std::uint64_t position_fingerprint(const draco::Mesh& dm) {
-    std::uint64_t h = 1469598103934665603ull;
-    auto mix = [&](const void* p, std::size_t n) {
-        const auto* b = static_cast<const std::uint8_t*>(p);
-        for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
-    };
-    const std::uint64_t faces = dm.num_faces();
-    mix(&faces, sizeof faces);
     const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
-    if (pos == nullptr || pos->data_type() != draco::DT_FLOAT32 || pos->num_components() != 3)
-        return h;
-    std::vector<std::array<std::uint32_t, 3>> points(dm.num_points());
-    for (draco::PointIndex p(0); p < dm.num_points(); ++p)
-        std::memcpy(points[p.value()].data(), pos->GetAddress(pos->mapped_index(p)),
-                    sizeof(points[0]));
-    std::sort(points.begin(), points.end());
-    points.erase(std::unique(points.begin(), points.end()), points.end());
-    mix(points.data(), points.size() * sizeof(points[0]));
-    return h;
+    std::vector<std::array<std::uint32_t, 3>> points;
+    if (pos != nullptr && pos->data_type() == draco::DT_FLOAT32 && pos->num_components() == 3) {
+        points.resize(dm.num_points());
+        for (draco::PointIndex p(0); p < dm.num_points(); ++p)
+            std::memcpy(points[p.value()].data(), pos->GetAddress(pos->mapped_index(p)),
+                        sizeof(points[0]));
+    }
+    return position_set_fingerprint(std::move(points), dm.num_faces());
 }
 
 // Skins and animations, carried to glTF output through Scene::extras_json as
@@ -936,6 +931,30 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                     return perr("/nodes/" + num(i), "NODE_LOOP: the node is its own ancestor");
         }
     }
+    // Names and integer types of plain primitives' custom attributes, which Draco's
+    // decoder drops (issue #21: _FEATURE_ID_n stays itself and an integer).
+    if (j.contains("meshes") && j["meshes"].is_array())
+        for (const json& m : j["meshes"]) {
+            if (!m.is_object() || !m.contains("primitives") || !m["primitives"].is_array())
+                continue;
+            for (const json& p : m["primitives"]) {
+                if (!p.is_object() || !p.contains("attributes") || p.contains("extensions") ||
+                    !p["attributes"].is_object())
+                    continue;
+                std::vector<Prescanned::Custom> names;
+                for (const auto& [name, index] : p["attributes"].items()) {
+                    if (!name.starts_with("_") || !index.is_number_unsigned()) continue;
+                    const json& a = j["accessors"][index.get<std::size_t>()];
+                    const std::uint64_t ct = get_u64(a, "componentType");
+                    const bool integer_type =
+                        ct != 5126 && !(a.contains("normalized") && a["normalized"] == true);
+                    names.push_back({name, name.starts_with("_FEATURE_ID_") || integer_type});
+                }
+                if (names.empty()) continue;
+                if (const auto fp = plain_position_fingerprint(j, p, buffer_data))
+                    out.custom.emplace(*fp, std::move(names));
+            }
+        }
     // Plain triangle primitives: read here, Draco sees placeholders (after the node
     // checks: take_plain_primitives walks the scenes' node trees).
     {
@@ -1016,8 +1035,8 @@ json carry_material(const json& doc, const json& material,
         if (!obj.is_object()) return;
         for (auto it = obj.begin(); it != obj.end();) {
             const std::string key = it.key();
-            if (!is_texture_slot(key, *it)) {
-                if (it->is_object()) walk(*it, at + "/" + key);
+            if (key == "extras" || !is_texture_slot(key, *it)) {
+                if (key != "extras" && it->is_object()) walk(*it, at + "/" + key);
                 ++it;
                 continue;
             }
@@ -1342,6 +1361,7 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
         }
     }
     std::size_t welded = 0, weld_prims = 0, points_only = 0;
+    std::set<std::string> lost_custom;  // custom attributes Draco's decoder dropped
     std::vector<Mesh> converted(static_cast<std::size_t>(ds.NumMeshes()));
     std::vector<std::uint32_t> taken_from(pre.direct.meshes.size(), kInvalidIndex);
     std::vector<bool> done(converted.size(), false);
@@ -1380,6 +1400,24 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
             // The payload's position grid (KHR_draco_mesh_compression), in the mesh's own
             // coordinates (node transforms apply on top); ambiguous matches give none.
             const std::uint64_t fingerprint = position_fingerprint(dm);
+            // Custom attributes by their document names (Draco calls them _GENERIC_n,
+            // and keeps only the first in name order), integer ids never blended; when
+            // the primitive is known without doubt.
+            if (pre.custom.count(fingerprint) == 1) {
+                const auto& names = pre.custom.find(fingerprint)->second;
+                std::vector<AttributeChannel*> generic;
+                for (AttributeChannel& ch : converted[mesh_index].attributes)
+                    if (ch.kind == AttributeKind::Generic && ch.name.starts_with("_GENERIC_"))
+                        generic.push_back(&ch);
+                if (generic.size() <= names.size()) {
+                    for (std::size_t k = 0; k < generic.size(); ++k) {
+                        generic[k]->name = names[k].name;
+                        if (names[k].integer) generic[k]->kind = AttributeKind::Id;
+                    }
+                    for (std::size_t k = generic.size(); k < names.size(); ++k)
+                        lost_custom.insert(names[k].name);
+                }
+            }
             if (pre.grids.count(fingerprint) >= 1) {
                 const auto [lo, hi] = pre.grids.equal_range(fingerprint);
                 bool same = true;
@@ -1487,6 +1525,14 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
                    "welded " + num(welded) + " duplicate positions in " + num(weld_prims) +
                        " primitives into one vertex each for connectivity; other attributes keep "
                        "their values per corner");
+    if (!lost_custom.empty()) {
+        std::string names;
+        for (const auto& n : lost_custom) names += (names.empty() ? "" : ", ") + n;
+        ctx.report(Diagnostic::Kind::Loss,
+                   "glTF custom attributes dropped (Draco's glTF decoder reads one custom "
+                   "attribute a primitive, the first by name): " +
+                       names);
+    }
     if (points_only > 0)
         ctx.report(Diagnostic::Kind::Note,
                    num(points_only) +

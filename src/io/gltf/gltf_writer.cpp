@@ -505,7 +505,7 @@ void collect_extensions(const json& obj, std::set<std::string>& used) {
     for (const auto& [key, v] : obj.items()) {
         if (key == "extensions" && v.is_object())
             for (const auto& [name, e] : v.items()) used.insert(name);
-        collect_extensions(v, used);
+        if (key != "extras") collect_extensions(v, used);
     }
 }
 
@@ -630,8 +630,8 @@ void write_material_textures(json& j, const Scene& scene, bool embed, const std:
                                                                       const std::string& at) {
                 for (auto it = obj.begin(); it != obj.end();) {
                     const std::string key = it.key();
-                    if (!is_texture_slot(key, *it)) {
-                        if (it->is_object()) walk(*it, at + "/" + key);
+                    if (key == "extras" || !is_texture_slot(key, *it)) {
+                        if (key != "extras" && it->is_object()) walk(*it, at + "/" + key);
                         ++it;
                         continue;
                     }
