@@ -36,6 +36,12 @@ enum class AttributeKind : std::uint8_t {
     /// Integer identifiers (glTF _FEATURE_ID_n of EXT_mesh_features, integer custom
     /// attributes): never blended; a new vertex takes its edge's first endpoint's value.
     Id,
+    /// A glTF morph target's per-vertex deltas, named "TARGET_<t>_POSITION",
+    /// "TARGET_<t>_NORMAL" or "TARGET_<t>_TANGENT" (t: the target's index), per
+    /// vertex: a new vertex gets the positions' butterfly stencil weights (same
+    /// connectivity, weights summing to 1) under every rule set, so a constant delta
+    /// stays itself and a linear one stays linear where the positions' stencil is.
+    MorphDelta,
     Generic,  ///< anything else: interpolated linearly
 };
 

@@ -293,8 +293,9 @@ void blend_skin_weights(const Mesh& in, const Connectivity& c,
 }
 
 bool butterfly_channel(const AttributeChannel& ch, const RefineOptions& options) {
-    return options.attribute_interpolation == AttributeInterpolation::Butterfly &&
-           (ch.kind == AttributeKind::TexCoord || ch.kind == AttributeKind::Color) &&
+    return ((options.attribute_interpolation == AttributeInterpolation::Butterfly &&
+             (ch.kind == AttributeKind::TexCoord || ch.kind == AttributeKind::Color)) ||
+            ch.kind == AttributeKind::MorphDelta) &&
            ch.binding != Binding::PerFace;
 }
 

@@ -44,8 +44,9 @@ PARTS = ["meshes", "primitives", "nodes", "skins", "animations", "channels", "mo
          "cameras", "images", "textures", "samplers", "materials", "textureSlots"]
 
 
-def node(script, path):
-    r = subprocess.run(["node", script, path], cwd=NODE_DIR, capture_output=True, text=True)
+def node(script, path, *args):
+    r = subprocess.run(["node", script, path, *args], cwd=NODE_DIR, capture_output=True,
+                       text=True)
     out = r.stdout.strip().splitlines()
     if not out:
         raise RuntimeError(f"{script} {path}: exit {r.returncode}: {r.stderr.strip()}")
@@ -86,6 +87,17 @@ def measure(meshpost, models, out_dir, sample, extra):
                 diag = sum((b["bboxMax"][k] - b["bboxMin"][k]) ** 2 for k in range(3)) ** 0.5
                 dev = max(abs(a[m][k] - b[m][k]) for m in ("bboxMin", "bboxMax") for k in range(3))
                 rec["pose_deviation"] = dev / diag if diag > 0 else 0.0
+            if a.get("morphTargets", 0) > 0 or b.get("morphTargets", 0) > 0:
+                # Morph targets in full (every influence 1), refined vs unrefined.
+                a1 = node("three-gltf-pose.mjs", dst, "1", "1")
+                b1 = node("three-gltf-pose.mjs", ref, "1", "1")
+                rec["three_morph1"], rec["three_reference_morph1"] = a1, b1
+                if "bboxMin" in a1 and "bboxMin" in b1:
+                    diag = sum((b1["bboxMax"][k] - b1["bboxMin"][k]) ** 2
+                               for k in range(3)) ** 0.5
+                    dev = max(abs(a1[m][k] - b1[m][k]) for m in ("bboxMin", "bboxMax")
+                              for k in range(3))
+                    rec["pose_deviation_morph1"] = dev / diag if diag > 0 else 0.0
     rec["bytes_in"] = sum(os.path.getsize(os.path.join(os.path.dirname(src), f))
                           for f in os.listdir(os.path.dirname(src))
                           if f.endswith((".gltf", ".glb", ".bin")))
@@ -115,7 +127,10 @@ def markdown(recs):
         cells.append("–" if o.get("acmr") is None else f"{o['acmr']:.2f}")
         cells.append(f"{i['triangles']}→{o['triangles']}")
         cells.append(f"{r['bytes_out']:,}")
-        cells.append("–" if "pose_deviation" not in r else f"{100 * r['pose_deviation']:.2f} %")
+        pose = "–" if "pose_deviation" not in r else f"{100 * r['pose_deviation']:.2f} %"
+        if "pose_deviation_morph1" in r:
+            pose += f" (targets at 1: {100 * r['pose_deviation_morph1']:.2f} %)"
+        cells.append(pose)
         cells.append(str(len(r["warnings"])))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)

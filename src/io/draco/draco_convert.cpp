@@ -68,6 +68,8 @@ Semantic semantic_of(const draco::Mesh& in, int att_id, std::array<int, 16>& see
     if (name.starts_with("WEIGHTS_")) return {AttributeKind::Weights, name};
     // Integer ids (EXT_mesh_features), as the glTF writer names them.
     if (name.starts_with("_FEATURE_ID_")) return {AttributeKind::Id, name};
+    // glTF morph target deltas (AttributeKind::MorphDelta), as the glTF reader names them.
+    if (name.starts_with("TARGET_")) return {AttributeKind::MorphDelta, name};
     return {AttributeKind::Generic, name};
 }
 
@@ -392,6 +394,7 @@ GeometryAttribute::Type draco_type(AttributeKind kind) {
         case AttributeKind::Weights:
             return GeometryAttribute::WEIGHTS;
         case AttributeKind::Id:
+        case AttributeKind::MorphDelta:
         case AttributeKind::Generic:
             return GeometryAttribute::GENERIC;
     }
@@ -483,7 +486,7 @@ void add_attributes(draco::Mesh& out, const Mesh& mesh,
         const bool extended = ch.kind == AttributeKind::Tangent ||
                               ch.kind == AttributeKind::Joints || ch.kind == AttributeKind::Weights;
         if ((ch.kind == AttributeKind::Generic || ch.kind == AttributeKind::Id ||
-             (extended && options.name_extended_types)) &&
+             ch.kind == AttributeKind::MorphDelta || (extended && options.name_extended_types)) &&
             !ch.name.empty()) {
             auto md = std::make_unique<draco::AttributeMetadata>();
             md->AddEntryString("name", ch.name);

@@ -45,6 +45,7 @@ int draco_bits_for(const WriteOptions& o, AttributeKind kind) {
         case AttributeKind::Id:
             return 0;  // integer data: never quantize
         case AttributeKind::Weights:
+        case AttributeKind::MorphDelta:
         case AttributeKind::Generic:
             return o.draco_generic_bits;
     }

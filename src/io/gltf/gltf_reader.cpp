@@ -38,6 +38,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <tuple>
 
 #include "core/atomic_file.h"
 #include "io/draco/draco_convert.h"
@@ -179,6 +180,17 @@ struct Prescanned {
         bool integer = false;  ///< an integer id (never blended)
     };
     std::multimap<std::uint64_t, std::vector<Custom>> custom;
+    /// Morph targets of a KHR_draco_mesh_compression primitive (issue #21): the
+    /// payload's decoded positions and each target attribute's deltas, point by point
+    /// (the target accessors follow the payload's point order), by position_fingerprint.
+    struct Morph {
+        std::vector<std::uint32_t> positions;  ///< float bit patterns, 3 per point, -0 as +0
+        std::vector<std::string> names;  ///< "TARGET_<t>_POSITION" ... (AttributeKind::MorphDelta)
+        std::vector<std::vector<float>> deltas;  ///< per name, 3 per point
+        std::string extras;  ///< the shape's extras_json: {"meshpost_gltf_morph": {weights}}
+        friend bool operator==(const Morph&, const Morph&) = default;
+    };
+    std::multimap<std::uint64_t, Morph> morphs;
 };
 
 // position_set_fingerprint (gltf_direct.h) of a decoded Draco mesh.
@@ -199,10 +211,12 @@ std::uint64_t position_fingerprint(const draco::Mesh& dm) {
 // nodes}}: the accessors they use (inverseBindMatrices, sampler input and output), each
 // copied tightly into `data` (base64), with indices renumbered. Node indices are the
 // input's here; convert_scene renumbers them to the scene's (renumber_carried_nodes).
-// Channels that animate morph weights go (the targets are dropped); `lost` counts them.
+// Channels that animate morph weights stay when the node's mesh keeps its targets
+// (`morph_nodes`), else they go; `lost` counts them.
 // Accessors are as the checking pass validated them (in range).
 json carry_skins_and_animations(const json& j,
                                 const std::vector<std::vector<std::uint8_t>>& buffers,
+                                const std::set<std::uint64_t>& morph_nodes,
                                 std::size_t& lost_channels, bool& sparse) {
     json carry = json::object();
     const bool has_skins = j.contains("skins") && j["skins"].is_array() && !j["skins"].empty();
@@ -263,7 +277,8 @@ json carry_skins_and_animations(const json& j,
             out["samplers"] = json::array();
             for (const json& ch : an["channels"]) {
                 if (ch.contains("target") &&
-                    ch["target"].value("path", std::string()) == "weights") {
+                    ch["target"].value("path", std::string()) == "weights" &&
+                    !morph_nodes.contains(get_u64(ch["target"], "node", ~0ull))) {
                     ++lost_channels;
                     continue;
                 }
@@ -296,6 +311,46 @@ json carry_skins_and_animations(const json& j,
     if (!anims.empty()) c["animations"] = std::move(anims);
     carry["meshpost_gltf_carry"] = std::move(c);
     return carry;
+}
+
+// Morph target deltas of a decoded primitive as MorphDelta channels of `mesh`: each
+// vertex takes the deltas of the payload points at its position. False (and `mesh`
+// unchanged) when a vertex has no such point or points at one position disagree.
+bool attach_morph_targets(Mesh& mesh, const Prescanned::Morph& morph) {
+    std::map<std::array<std::uint32_t, 3>, std::uint32_t> point_at;
+    const std::size_t points = morph.positions.size() / 3;
+    auto same_deltas = [&](std::size_t a, std::size_t b) {
+        for (const std::vector<float>& d : morph.deltas)
+            if (std::memcmp(d.data() + 3 * a, d.data() + 3 * b, 12) != 0) return false;
+        return true;
+    };
+    for (std::size_t i = 0; i < points; ++i) {
+        const std::array<std::uint32_t, 3> key = {
+            morph.positions[3 * i], morph.positions[3 * i + 1], morph.positions[3 * i + 2]};
+        const auto [it, fresh] = point_at.emplace(key, static_cast<std::uint32_t>(i));
+        if (!fresh && !same_deltas(it->second, i)) return false;
+    }
+    std::vector<AttributeChannel> channels(morph.names.size());
+    for (std::size_t c = 0; c < channels.size(); ++c) {
+        channels[c].name = morph.names[c];
+        channels[c].kind = AttributeKind::MorphDelta;
+        channels[c].binding = Binding::PerVertex;
+        channels[c].components = 3;
+        channels[c].values.resize(3 * mesh.vertex_count());
+    }
+    for (std::size_t v = 0; v < mesh.vertex_count(); ++v) {
+        std::array<std::uint32_t, 3> key{};
+        std::memcpy(key.data(), &mesh.positions[v], 12);
+        for (std::uint32_t& b : key)
+            if (b == 0x80000000u) b = 0;
+        const auto it = point_at.find(key);
+        if (it == point_at.end()) return false;
+        for (std::size_t c = 0; c < channels.size(); ++c)
+            std::memcpy(channels[c].values.data() + 3 * v,
+                        morph.deltas[c].data() + 3 * std::size_t(it->second), 12);
+    }
+    for (AttributeChannel& ch : channels) mesh.attributes.push_back(std::move(ch));
+    return true;
 }
 
 // The checking pass; see the file comment.
@@ -753,6 +808,11 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
     auto probe = [&](const ReadContext& child) -> Result<std::vector<std::uint8_t>> {
         std::uint64_t count_mismatches = 0;
         std::vector<std::pair<std::uint64_t, Quantization>> grids;
+        // Payloads of primitives with morph targets: mesh, primitive, fingerprint and
+        // the decoded positions (bit patterns), point by point.
+        std::vector<
+            std::tuple<std::uint64_t, std::uint64_t, std::uint64_t, std::vector<std::uint32_t>>>
+            morph_points;
         if (j.contains("meshes") && j["meshes"].is_array()) {
             const auto& meshes = j["meshes"];
             for (std::size_t m = 0; m < meshes.size(); ++m)
@@ -787,6 +847,19 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                     MESHPOST_ASSIGN_OR_RETURN(const Quantization q,
                                               dequantize_positions(dm, child));
                     if (q.is_set()) grids.push_back({position_fingerprint(dm), q});
+                    const draco::PointAttribute* pa =
+                        dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+                    if (p.contains("targets") && p["targets"].is_array() && !p["targets"].empty() &&
+                        pa != nullptr && pa->data_type() == draco::DT_FLOAT32 &&
+                        pa->num_components() == 3) {
+                        std::vector<std::uint32_t> bits(3ull * dm.num_points());
+                        for (draco::PointIndex pi(0); pi < dm.num_points(); ++pi)
+                            std::memcpy(bits.data() + 3ull * pi.value(),
+                                        pa->GetAddress(pa->mapped_index(pi)), 12);
+                        for (std::uint32_t& b : bits)
+                            if (b == 0x80000000u) b = 0;  // -0 as +0
+                        morph_points.emplace_back(m, k, position_fingerprint(dm), std::move(bits));
+                    }
                     // D4: Draco's sequential decoder does not check face indices.
                     for (std::uint32_t f = 0; f < dm.num_faces(); ++f)
                         for (int c = 0; c < 3; ++c)
@@ -840,6 +913,13 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
             w.f64(q.range);
             w.u8(q.bits);
         }
+        w.u64(morph_points.size());
+        for (const auto& [m, k, fingerprint, bits] : morph_points) {
+            w.u64(m);
+            w.u64(k);
+            w.u64(fingerprint);
+            w.vec(bits);
+        }
         return std::move(w.bytes());
     };
     bool has_draco_payload = false;
@@ -852,6 +932,11 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                         (p.is_object() && p.contains("extensions") && p["extensions"].is_object() &&
                          p["extensions"].contains("KHR_draco_mesh_compression"));
     std::uint64_t count_mismatches = 0;
+    struct MorphPoints {
+        std::uint64_t mesh = 0, primitive = 0, fingerprint = 0;
+        std::vector<std::uint32_t> bits;
+    };
+    std::vector<MorphPoints> morph_points;
     if (has_draco_payload) {
         MESHPOST_ASSIGN_OR_RETURN(const std::vector<std::uint8_t> probed,
                                   run_guarded(probe, ctx, "Draco"));
@@ -866,6 +951,13 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
             q.has_grid = true;
             out.grids.emplace(fingerprint, q);
         }
+        std::uint64_t n_morph = 0;
+        ok = ok && r.u64(n_morph) && n_morph <= probed.size();
+        for (std::uint64_t g = 0; ok && g < n_morph; ++g) {
+            MorphPoints mp;
+            ok = r.u64(mp.mesh) && r.u64(mp.primitive) && r.u64(mp.fingerprint) && r.vec(mp.bits);
+            morph_points.push_back(std::move(mp));
+        }
         if (!ok || !r.at_end())
             return make_error(ErrorCode::Internal, "malformed result from the Draco probe",
                               ctx.at());
@@ -875,28 +967,162 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
                    num(count_mismatches) +
                        " KHR_draco_mesh_compression accessor counts differ from the decoded "
                        "Draco data (spec: must match); the decoded data is used");
-    // Morph targets: Draco refuses them; drop and say so.
+    // Morph targets (issue #21): Draco refuses them, so they leave the document Draco
+    // sees. Those of meshes whose primitives are all Draco payloads with dense float
+    // POSITION/NORMAL/TANGENT target accessors are kept (Prescanned::morphs, matched
+    // to the decoded meshes by position); the others are dropped, and said so.
+    std::set<std::uint64_t> morph_nodes;  // nodes whose mesh keeps its targets
     if (j.contains("meshes") && j["meshes"].is_array()) {
-        std::size_t targets = 0;
-        for (auto& m : j["meshes"]) {
+        std::size_t targets = 0, kept = 0;
+        std::set<std::string> why;
+        std::map<std::pair<std::uint64_t, std::uint64_t>, const MorphPoints*> points_of;
+        for (const MorphPoints& mp : morph_points) points_of[{mp.mesh, mp.primitive}] = &mp;
+        for (std::size_t mi = 0; mi < j["meshes"].size(); ++mi) {
+            json& m = j["meshes"][mi];
             if (!m.is_object() || !m.contains("primitives") || !m["primitives"].is_array())
                 continue;
+            std::vector<std::pair<std::uint64_t, Prescanned::Morph>> found;
+            std::size_t mesh_targets = 0;
+            bool keep = true;
+            std::optional<std::size_t> count;
+            for (std::size_t k = 0; k < m["primitives"].size(); ++k) {
+                const json& p = m["primitives"][k];
+                const std::size_t n =
+                    p.is_object() && p.contains("targets") && p["targets"].is_array()
+                        ? p["targets"].size()
+                        : 0;
+                mesh_targets = std::max(mesh_targets, n);
+                if (count && *count != n) {
+                    why.insert("primitives of one mesh with different target counts");
+                    keep = false;
+                }
+                count = n;
+                if (n == 0) continue;
+                const auto it = points_of.find({mi, k});
+                MorphPoints plain;  // a plain primitive's own POSITION accessor
+                if (it == points_of.end()) {
+                    const std::optional<std::uint64_t> fp =
+                        p.contains("extensions") ? std::nullopt
+                                                 : plain_position_fingerprint(j, p, buffer_data);
+                    const json* pa = nullptr;
+                    if (fp && p["attributes"].contains("POSITION"))
+                        pa = &j["accessors"][p["attributes"]["POSITION"].get<std::size_t>()];
+                    if (pa != nullptr && pa->contains("bufferView") && !pa->contains("sparse") &&
+                        get_u64(*pa, "componentType") == 5126 &&
+                        pa->value("type", std::string()) == "VEC3") {
+                        const json& bv = j["bufferViews"][(*pa)["bufferView"].get<std::size_t>()];
+                        const std::uint64_t stride =
+                            std::max<std::uint64_t>(get_u64(bv, "byteStride"), 12);
+                        const std::uint64_t base =
+                            get_u64(bv, "byteOffset") + get_u64(*pa, "byteOffset");
+                        const std::uint64_t b = get_u64(bv, "buffer");
+                        const std::uint64_t cnt = get_u64(*pa, "count");
+                        if (b < buffer_data.size() && cnt > 0 &&
+                            base + (cnt - 1) * stride + 12 <= buffer_data[b].size()) {
+                            plain.fingerprint = *fp;
+                            plain.bits.resize(3 * cnt);
+                            for (std::size_t i = 0; i < cnt; ++i)
+                                std::memcpy(plain.bits.data() + 3 * i,
+                                            buffer_data[b].data() + base + i * stride, 12);
+                            for (std::uint32_t& x : plain.bits)
+                                if (x == 0x80000000u) x = 0;  // -0 as +0
+                        }
+                    }
+                    if (plain.bits.empty()) {
+                        why.insert("targets of primitives whose positions cannot be read");
+                        keep = false;
+                        continue;
+                    }
+                }
+                const MorphPoints& mp = it == points_of.end() ? plain : *it->second;
+                const std::size_t points = mp.bits.size() / 3;
+                Prescanned::Morph morph;
+                morph.positions = mp.bits;
+                for (std::size_t t = 0; t < n && keep; ++t) {
+                    if (!p["targets"][t].is_object()) continue;
+                    for (const auto& [name, index] : p["targets"][t].items()) {
+                        if (name != "POSITION" && name != "NORMAL" && name != "TANGENT") {
+                            why.insert("target attribute " + name);
+                            keep = false;
+                            break;
+                        }
+                        const json* a = index.is_number_unsigned() && j.contains("accessors") &&
+                                                index.get<std::uint64_t>() < j["accessors"].size()
+                                            ? &j["accessors"][index.get<std::size_t>()]
+                                            : nullptr;
+                        if (a == nullptr || get_u64(*a, "componentType") != 5126 ||
+                            a->value("type", std::string()) != "VEC3" || a->contains("sparse") ||
+                            get_u64(*a, "count") != points) {
+                            why.insert(
+                                "target accessors that are not dense FLOAT VEC3 of the "
+                                "payload's point count");
+                            keep = false;
+                            break;
+                        }
+                        std::vector<float> d(3 * points, 0.0f);  // no bufferView: zeros
+                        if (a->contains("bufferView")) {
+                            const json& bv =
+                                j["bufferViews"][(*a)["bufferView"].get<std::size_t>()];
+                            const std::uint64_t stride =
+                                std::max<std::uint64_t>(get_u64(bv, "byteStride"), 12);
+                            const std::uint64_t base =
+                                get_u64(bv, "byteOffset") + get_u64(*a, "byteOffset");
+                            const std::uint64_t b = get_u64(bv, "buffer");
+                            if (b >= buffer_data.size() ||
+                                (points > 0 &&
+                                 base + (points - 1) * stride + 12 > buffer_data[b].size()))
+                                return perr("/accessors/" + index.dump(),
+                                            "morph target data is outside its buffer");
+                            for (std::size_t i = 0; i < points; ++i)
+                                std::memcpy(d.data() + 3 * i,
+                                            buffer_data[b].data() + base + i * stride, 12);
+                        }
+                        morph.names.push_back("TARGET_" + num(t) + "_" + name);
+                        morph.deltas.push_back(std::move(d));
+                    }
+                }
+                found.emplace_back(mp.fingerprint, std::move(morph));
+            }
+            targets += mesh_targets;
+            if (keep && mesh_targets > 0) {
+                json extra = json::object();
+                if (m.contains("weights") && m["weights"].is_array() &&
+                    m["weights"].size() == mesh_targets)
+                    extra["weights"] = m["weights"];
+                extra["targets"] = mesh_targets;
+                if (m.contains("extras") && m["extras"].is_object() &&
+                    m["extras"].contains("targetNames"))
+                    extra["targetNames"] = m["extras"]["targetNames"];
+                const std::string extras = json{{"meshpost_gltf_morph", extra}}.dump();
+                for (auto& [fingerprint, morph] : found) {
+                    morph.extras = extras;
+                    out.morphs.emplace(fingerprint, std::move(morph));
+                }
+                kept += mesh_targets;
+                if (j.contains("nodes") && j["nodes"].is_array())
+                    for (std::size_t n = 0; n < j["nodes"].size(); ++n)
+                        if (get_u64(j["nodes"][n], "mesh", ~0ull) == mi) morph_nodes.insert(n);
+            }
             for (auto& p : m["primitives"])
                 if (p.is_object() && p.contains("targets")) {
-                    targets += p["targets"].size();
                     p.erase("targets");
                     rewritten = true;
                 }
             if (m.contains("weights")) m.erase("weights");
         }
-        if (targets > 0)
+        if (targets > kept) {
+            std::string reasons;
+            for (const std::string& w : why) reasons += (reasons.empty() ? "" : "; ") + w;
             ctx.report(Diagnostic::Kind::Loss,
-                       num(targets) + " glTF morph targets are not carried (dropped)");
+                       num(targets - kept) + " glTF morph targets are not carried (dropped)" +
+                           (reasons.empty() ? std::string() : ": " + reasons));
+        }
     }
     {
         std::size_t lost_channels = 0;
         bool sparse = false;
-        const json carry = carry_skins_and_animations(j, buffer_data, lost_channels, sparse);
+        const json carry =
+            carry_skins_and_animations(j, buffer_data, morph_nodes, lost_channels, sparse);
         if (!carry.empty()) out.carried = carry.dump();
         if (lost_channels > 0)
             ctx.report(Diagnostic::Kind::Loss,
@@ -1365,6 +1591,18 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
     std::vector<Mesh> converted(static_cast<std::size_t>(ds.NumMeshes()));
     std::vector<std::uint32_t> taken_from(pre.direct.meshes.size(), kInvalidIndex);
     std::vector<bool> done(converted.size(), false);
+    std::vector<std::string> morph_extras(converted.size());  // by Draco mesh
+    std::size_t morph_lost = 0;  // primitives whose targets could not be matched
+    auto attach_morph = [&](std::uint32_t mesh_index, std::uint64_t fingerprint) {
+        if (pre.morphs.count(fingerprint) == 0) return;
+        const auto [lo, hi] = pre.morphs.equal_range(fingerprint);
+        bool same = true;
+        for (auto it = lo; it != hi; ++it) same = same && it->second == lo->second;
+        if (same && attach_morph_targets(converted[mesh_index], lo->second))
+            morph_extras[mesh_index] = lo->second.extras;
+        else
+            ++morph_lost;
+    };
     auto shape_for = [&](std::uint32_t mesh_index, int material) -> Result<std::uint32_t> {
         if (mesh_index >= converted.size())
             return make_error(
@@ -1382,8 +1620,15 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
                 if (taken_from[*id] == kInvalidIndex) {
                     converted[mesh_index] = std::move(pre.direct.meshes[*id]);
                     taken_from[*id] = mesh_index;
+                    const Mesh& cm = converted[mesh_index];
+                    std::vector<std::array<std::uint32_t, 3>> points(cm.vertex_count());
+                    for (std::size_t v = 0; v < cm.vertex_count(); ++v)
+                        std::memcpy(points[v].data(), &cm.positions[v], 12);
+                    attach_morph(mesh_index,
+                                 position_set_fingerprint(std::move(points), cm.face_count()));
                 } else {
                     converted[mesh_index] = converted[taken_from[*id]];
+                    morph_extras[mesh_index] = morph_extras[taken_from[*id]];
                 }
                 done[mesh_index] = true;
             } else if (looks_like_placeholder(dm, pre.direct)) {
@@ -1418,6 +1663,7 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
                         lost_custom.insert(names[k].name);
                 }
             }
+            attach_morph(mesh_index, fingerprint);
             if (pre.grids.count(fingerprint) >= 1) {
                 const auto [lo, hi] = pre.grids.equal_range(fingerprint);
                 bool same = true;
@@ -1437,6 +1683,7 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
         s.mesh = converted[mesh_index];
         s.material = material;
         s.source_node = "glTF primitive";
+        s.extras_json = morph_extras[mesh_index];
         if (dm.num_faces() == 0) {
             s.mode = PrimitiveMode::Points;
             ++points_only;
@@ -1537,6 +1784,11 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
         ctx.report(Diagnostic::Kind::Note,
                    num(points_only) +
                        " glTF primitives have no triangles (points); they pass through unrefined");
+    if (morph_lost > 0)
+        ctx.report(Diagnostic::Kind::Loss,
+                   "the morph targets of " + num(morph_lost) +
+                       " glTF primitives are dropped: their decoded vertices do not match the "
+                       "payload's points one to one by position");
     return out;
 }
 

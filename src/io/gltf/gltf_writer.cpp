@@ -152,8 +152,9 @@ void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
 struct Built {
     draco::Scene scene;
     std::size_t triangle_meshes = 0;
-    std::vector<std::string> group_names;  ///< glTF mesh names, in mesh group order
-    DirectOutput direct;                   ///< meshes whose accessors are written by us
+    std::vector<std::string> group_names;                  ///< glTF mesh names, in mesh group order
+    std::vector<std::vector<std::uint32_t>> group_shapes;  ///< shapes of each mesh group
+    DirectOutput direct;  ///< meshes whose accessors are written by us
 };
 
 // Materials without their textures: write_material_textures adds the texture slots,
@@ -185,7 +186,7 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
     const int default_material = static_cast<int>(in.materials.size());
     bool need_default = false;
     // Meshes: one per shape.
-    std::size_t non_triangle = 0, empty = 0, normals_added = 0;
+    std::size_t non_triangle = 0, empty = 0, normals_added = 0, morph_draco = 0;
     GltfFit fit;
     std::vector<std::uint32_t> mesh_of(in.shapes.size(), kInvalidIndex);  // shape -> Draco mesh
     for (std::size_t i = 0; i < in.shapes.size(); ++i) {
@@ -204,7 +205,22 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
             prepared = prepare_for_gpu(s.mesh, gpu, st);
             if (st.normals_added) ++normals_added;
         }
-        const Mesh& mesh = needs_gpu_preparation(s.mesh, gpu) ? prepared : s.mesh;
+        const Mesh* mesh_ptr = needs_gpu_preparation(s.mesh, gpu) ? &prepared : &s.mesh;
+        // Morph target deltas go into the Draco payload as generic attributes, which
+        // glTF targets cannot be: not written with --draco (yet).
+        Mesh without_targets;
+        if (options.draco && s.mode == PrimitiveMode::Triangles && s.mesh.face_count() > 0 &&
+            std::any_of(
+                mesh_ptr->attributes.begin(), mesh_ptr->attributes.end(),
+                [](const AttributeChannel& a) { return a.kind == AttributeKind::MorphDelta; })) {
+            without_targets = *mesh_ptr;
+            std::erase_if(without_targets.attributes, [](const AttributeChannel& a) {
+                return a.kind == AttributeKind::MorphDelta;
+            });
+            mesh_ptr = &without_targets;
+            ++morph_draco;
+        }
+        const Mesh& mesh = *mesh_ptr;
         ToDracoOptions to;
         to.weld_equal_values = true;  // indexed output: equal corners share a vertex
         MESHPOST_ASSIGN_OR_RETURN(std::unique_ptr<draco::Mesh> dm, mesh_to_draco(mesh, to));
@@ -281,6 +297,11 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
              num(fit.weights_without_joints) +
                  " WEIGHTS channels have no JOINTS channel to go with and are not written "
                  "(glTF needs JOINTS_n beside WEIGHTS_n)");
+    if (morph_draco > 0)
+        loss(diags, main_name,
+             "the morph targets of " + num(morph_draco) +
+                 " primitives are not written with --draco (KHR_draco_mesh_compression output "
+                 "does not carry morph targets yet)");
     if (non_triangle > 0)
         loss(diags, main_name,
              num(non_triangle) + " line shapes are written as points (their vertices only)");
@@ -297,6 +318,7 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
         draco::MeshGroup* g = ds.GetMeshGroup(gi);
         g->SetName(name);
         b.group_names.push_back(name);
+        b.group_shapes.push_back(shapes);
         for (const std::uint32_t s : shapes) {
             if (s >= in.shapes.size())
                 return make_error(ErrorCode::InvalidMesh,
@@ -409,6 +431,137 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
             diags, main_name,
             num(verbatim) + " nodes carried only as source text of another format are not written");
     return b;
+}
+
+// Morph targets (issue #21): GltfEncoder wrote each MorphDelta channel as a custom
+// attribute "_TARGET_<t>_<ATTR>" (float VEC3, its data in `bin`); here they move into
+// the primitive's targets, POSITION targets with min/max, and each mesh gets the
+// default weights its shapes carried (the reader's "meshpost_gltf_morph"). A mesh whose
+// primitives do not all have the same targets gets none (the count is returned).
+std::size_t write_morph_targets(json& j, std::span<const std::uint8_t> bin, const Scene& scene,
+                                const Built& built) {
+    std::size_t lost = 0;
+    if (!j.contains("meshes") || !j["meshes"].is_array()) return 0;
+    for (std::size_t mi = 0; mi < j["meshes"].size(); ++mi) {
+        json& m = j["meshes"][mi];
+        if (!m.contains("primitives")) continue;
+        std::size_t n = 0;
+        std::vector<json> targets;
+        for (json& p : m["primitives"]) {
+            json t = json::array();
+            if (p.contains("attributes") && p["attributes"].is_object()) {
+                json& attrs = p["attributes"];
+                std::vector<std::string> names;
+                for (const auto& [name, index] : attrs.items())
+                    if (name.starts_with("_TARGET_")) names.push_back(name);
+                for (const std::string& name : names) {
+                    const std::size_t us = name.find('_', 8);
+                    if (us == std::string::npos || us == 8) continue;
+                    std::size_t target = 0;
+                    for (std::size_t i = 8; i < us; ++i)
+                        target = std::isdigit(static_cast<unsigned char>(name[i]))
+                                     ? target * 10 + std::size_t(name[i] - '0')
+                                     : std::size_t(1) << 20;
+                    if (target >= (std::size_t(1) << 16)) continue;
+                    const std::string attr = name.substr(us + 1);
+                    while (t.size() <= target) t.push_back(json::object());
+                    t[target][attr] = attrs[name];
+                    attrs.erase(name);
+                }
+            }
+            n = std::max<std::size_t>(n, t.size());
+            targets.push_back(std::move(t));
+        }
+        if (n == 0) continue;
+        bool consistent = true;
+        for (const json& t : targets) {
+            consistent = consistent && t.size() == n;
+            for (const json& one : t) consistent = consistent && !one.empty();
+        }
+        if (!consistent) {
+            lost += n;
+            continue;  // the accessors stay, unused
+        }
+        for (std::size_t k = 0; k < targets.size(); ++k) {
+            json& p = m["primitives"][k];
+            for (json& one : targets[k])
+                if (one.contains("POSITION")) {
+                    // min/max of a POSITION target (required), from GltfEncoder's data.
+                    json& a = j["accessors"][one["POSITION"].get<std::size_t>()];
+                    if (!a.contains("bufferView")) continue;
+                    const json& bv = j["bufferViews"][a["bufferView"].get<std::size_t>()];
+                    const std::uint64_t stride =
+                        std::max<std::uint64_t>(bv.value("byteStride", std::uint64_t{0}), 12);
+                    const std::uint64_t base = bv.value("byteOffset", std::uint64_t{0}) +
+                                               a.value("byteOffset", std::uint64_t{0});
+                    const std::uint64_t count = a.value("count", std::uint64_t{0});
+                    if (count == 0 || base + (count - 1) * stride + 12 > bin.size()) continue;
+                    std::array<float, 3> lo{}, hi{};
+                    for (std::uint64_t i = 0; i < count; ++i) {
+                        std::array<float, 3> v{};
+                        std::memcpy(v.data(), bin.data() + base + i * stride, 12);
+                        for (int c = 0; c < 3; ++c) {
+                            lo[c] = i == 0 ? v[c] : std::min(lo[c], v[c]);
+                            hi[c] = i == 0 ? v[c] : std::max(hi[c], v[c]);
+                        }
+                    }
+                    a["min"] = lo;
+                    a["max"] = hi;
+                }
+            p["targets"] = std::move(targets[k]);
+        }
+        // Default weights and target names from the shapes of this mesh.
+        if (mi < built.group_shapes.size())
+            for (const std::uint32_t s : built.group_shapes[mi]) {
+                const std::string& e = scene.shapes[s].extras_json;
+                if (e.find("meshpost_gltf_morph") == std::string::npos) continue;
+                const json ex = json::parse(e, nullptr, false);
+                if (!ex.is_object() || !ex.contains("meshpost_gltf_morph")) continue;
+                const json& mo = ex["meshpost_gltf_morph"];
+                if (mo.contains("weights") && mo["weights"].is_array() && mo["weights"].size() == n)
+                    m["weights"] = mo["weights"];
+                if (mo.contains("targetNames") && mo["targetNames"].is_array() &&
+                    mo["targetNames"].size() == n)
+                    m["extras"]["targetNames"] = mo["targetNames"];
+                break;
+            }
+    }
+    return lost;
+}
+
+// Animation channels of morph weights whose node's mesh has no targets (or another
+// count of them) go, and animations left without channels; the count gone is returned.
+std::size_t drop_orphan_weight_channels(json& j) {
+    if (!j.contains("animations") || !j["animations"].is_array()) return 0;
+    std::size_t lost = 0;
+    auto targets_of_node = [&](std::uint64_t n) -> std::size_t {
+        if (!j.contains("nodes") || n >= j["nodes"].size()) return 0;
+        const std::uint64_t mi = j["nodes"][n].value("mesh", ~std::uint64_t{0});
+        if (!j.contains("meshes") || mi >= j["meshes"].size()) return 0;
+        const json& m = j["meshes"][mi];
+        if (!m.contains("primitives") || m["primitives"].empty()) return 0;
+        const json& p = m["primitives"][0];
+        return p.contains("targets") ? p["targets"].size() : 0;
+    };
+    json kept = json::array();
+    for (json& an : j["animations"]) {
+        json channels = json::array();
+        for (json& ch : an["channels"]) {
+            const bool weights =
+                ch.contains("target") && ch["target"].value("path", std::string()) == "weights";
+            if (weights && targets_of_node(ch["target"].value("node", ~std::uint64_t{0})) == 0) {
+                ++lost;
+                continue;
+            }
+            channels.push_back(std::move(ch));
+        }
+        if (channels.empty()) continue;
+        an["channels"] = std::move(channels);
+        kept.push_back(std::move(an));
+    }
+    j["animations"] = std::move(kept);
+    if (j["animations"].empty()) j.erase("animations");
+    return lost;
 }
 
 // Bytes of a base64 text (the reader's own encoding: no white space, '=' padding).
@@ -750,8 +903,16 @@ Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
                                   fill_placeholders(j, parts.bin, built.direct, main_name));
         // Skins and animations, then (GLB) images: their bytes go after everything else
         // in the BIN. A .gltf's images are files beside it.
+        const std::size_t morph_lost = write_morph_targets(j, parts.bin, scene, built);
+        if (morph_lost > 0)
+            loss(diagnostics, main_name,
+                 num(morph_lost) +
+                     " morph targets dropped: the primitives of their mesh do not all have them");
         std::vector<std::uint8_t> carried =
             carry_skins_and_animations(j, scene, main_name, diagnostics);
+        if (const std::size_t gone = drop_orphan_weight_channels(j); gone > 0)
+            loss(diagnostics, main_name,
+                 num(gone) + " animation channels of morph weights dropped with their targets");
         const std::string stem = std::filesystem::path(main_name).stem().string();
         const std::string base = stem.empty() || stem == "-" ? std::string("scene") : stem;
         const std::string bin_name = base + ".bin";

@@ -31,11 +31,14 @@ using json = nlohmann::json;
 
 // (sample stem, part) -> the word that the reader's warning uses for it ("" when the
 // loss is silent today, which the test reports as a failure of its own).
-const std::map<std::pair<std::string, std::string>, std::string>& known_losses() {
-    static const std::map<std::pair<std::string, std::string>, std::string> k = {
+// By the refine options: morph targets are not written with --draco yet.
+const std::map<std::pair<std::string, std::string>, std::string>& known_losses(
+    const std::string& options) {
+    static const std::map<std::pair<std::string, std::string>, std::string> none;
+    static const std::map<std::pair<std::string, std::string>, std::string> draco = {
         {{"MorphPrimitivesTest", "morphTargets"}, "morph targets"},
     };
-    return k;
+    return options.find("--draco") != std::string::npos ? draco : none;
 }
 
 const char* const kParts[] = {"meshes",   "primitives",   "nodes",       "skins",  "animations",
@@ -87,17 +90,25 @@ void check_census(const std::string& options, bool check_pose) {
             ASSERT_FALSE(t.contains("error")) << t.dump();
             for (const char* k : {"meshes", "skinnedMeshes", "animations", "cameras"})
                 EXPECT_EQ(t[k], ref[k]) << "three.js " << k;
+            EXPECT_EQ(t["morphTargets"], ref["morphTargets"]) << "three.js morph targets";
             if (check_pose) {
                 EXPECT_LE(rec["pose_deviation"].get<double>(), 0.01) << t.dump() << "\n"
                                                                      << ref.dump();
+                // Morph targets in full (influence 1): refined vs unrefined, same bound.
+                if (ref["morphTargets"].get<int>() > 0) {
+                    ASSERT_TRUE(rec.contains("pose_deviation_morph1")) << rec.dump();
+                    EXPECT_LE(rec["pose_deviation_morph1"].get<double>(), 0.01)
+                        << rec["three_morph1"].dump() << "\n"
+                        << rec["three_reference_morph1"].dump();
+                }
             }
         }
         std::string warnings;
         for (const json& w : rec["warnings"]) warnings += w.get<std::string>() + "\n";
         for (const char* part : kParts) {
-            const auto k = known_losses().find({stem, part});
+            const auto k = known_losses(options).find({stem, part});
             const bool equal = in[part] == out[part];
-            if (k == known_losses().end()) {
+            if (k == known_losses(options).end()) {
                 EXPECT_TRUE(equal) << part << ": " << in[part] << " in, " << out[part] << " out";
             } else {
                 EXPECT_FALSE(equal) << part << " is kept now: remove it from known_losses()";

@@ -187,6 +187,8 @@ TEST(GltfRead, TwoCylinderEngineDraco2017) {
     EXPECT_EQ(r->scene.nodes.size(), 82u);
 }
 
+// Skins are reported (kept for glTF output only); morph targets are kept as
+// MorphDelta channels (issue #21 item 2), with no loss reported.
 TEST(GltfRead, MorphTargetsAndSkinsAreReportedNotFatal) {
     for (const char* f : {"MorphPrimitivesTest/glTF-Draco/MorphPrimitivesTest.gltf",
                           "RiggedSimple/glTF-Draco/RiggedSimple.gltf"}) {
@@ -195,7 +197,13 @@ TEST(GltfRead, MorphTargetsAndSkinsAreReportedNotFatal) {
         auto r = read_scene(p);
         ASSERT_TRUE(r) << r.error().to_string();
         EXPECT_GT(r->scene.face_count(), 0u);
-        EXPECT_GE(count_kind(r->diagnostics, Diagnostic::Kind::Loss), 1u) << f;
+        if (std::string(f).starts_with("Morph")) {
+            EXPECT_EQ(count_kind(r->diagnostics, Diagnostic::Kind::Loss), 0u) << f;
+            for (const Shape& s : r->scene.shapes)
+                EXPECT_NE(s.mesh.find(std::string_view("TARGET_0_POSITION")), nullptr);
+        } else {
+            EXPECT_GE(count_kind(r->diagnostics, Diagnostic::Kind::Loss), 1u) << f;
+        }
     }
 }
 

@@ -7,7 +7,9 @@
 // targets applied, then the world matrix). Textures are not decoded (no DOM): the loader
 // reports them and goes on.
 // Run from tools/checks/node (modules resolve from the working directory):
-//   node three-gltf-pose.mjs FILE.glb [T=1]     exit 0 loaded, 1 load error, 2 usage
+//   node three-gltf-pose.mjs FILE.glb [T=1] [W]     exit 0 loaded, 1 load error, 2 usage
+// W: every morph target influence set to W after the animations (e.g. 1: the targets
+// in full), instead of the mesh's weights.
 import fs from "node:fs";
 import path from "node:path";
 import { pathToFileURL } from "node:url";
@@ -19,8 +21,9 @@ const THREE = await import(pathToFileURL(path.join(threeDir, "build/three.module
 const { GLTFLoader } = await import(pathToFileURL(path.join(threeDir, "examples/jsm/loaders/GLTFLoader.js")));
 const file = process.argv[2];
 const t = process.argv[3] === undefined ? 1 : Number(process.argv[3]);
-if (!file || !Number.isFinite(t)) {
-  console.error("usage: three-gltf-pose.mjs FILE.glb [T]");
+const w = process.argv[4] === undefined ? undefined : Number(process.argv[4]);
+if (!file || !Number.isFinite(t) || (w !== undefined && !Number.isFinite(w))) {
+  console.error("usage: three-gltf-pose.mjs FILE.glb [T] [W]");
   process.exit(2);
 }
 globalThis.self ??= globalThis;  // GLTFLoader's image path looks for a browser global
@@ -35,6 +38,8 @@ try {
   const mixer = new THREE.AnimationMixer(scene);
   for (const clip of gltf.animations) mixer.clipAction(clip).play();
   mixer.update(t);
+  if (w !== undefined)
+    scene.traverse((o) => { if (o.morphTargetInfluences) o.morphTargetInfluences.fill(w); });
   scene.updateMatrixWorld(true);
   let meshes = 0, skinned = 0, morphTargets = 0;
   const box = new THREE.Box3();
