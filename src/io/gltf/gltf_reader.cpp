@@ -27,6 +27,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -321,7 +322,10 @@ bool attach_morph_targets(Mesh& mesh, const Prescanned::Morph& morph) {
     const std::size_t points = morph.positions.size() / 3;
     auto same_deltas = [&](std::size_t a, std::size_t b) {
         for (const std::vector<float>& d : morph.deltas)
-            if (std::memcmp(d.data() + 3 * a, d.data() + 3 * b, 12) != 0) return false;
+            for (std::size_t k = 0; k < 3; ++k)  // bit patterns: -0 and NaN as they are
+                if (std::bit_cast<std::uint32_t>(d[3 * a + k]) !=
+                    std::bit_cast<std::uint32_t>(d[3 * b + k]))
+                    return false;
         return true;
     };
     for (std::size_t i = 0; i < points; ++i) {
