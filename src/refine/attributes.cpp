@@ -31,6 +31,7 @@ void average_into(const AttributeChannel& ch, std::uint32_t i, std::uint32_t j, 
     switch (ch.kind) {
         case AttributeKind::Joints:
         case AttributeKind::Weights:
+        case AttributeKind::Id:
             // Joint sets cannot be blended index-wise: the pair is carried from the
             // first endpoint, so JOINTS_n and WEIGHTS_n stay consistent.
             for (int k = 0; k < n; ++k) out[k] = a[k];
@@ -109,8 +110,9 @@ void blend_skin_weights(const Mesh& in, const Connectivity& c,
 }
 
 bool butterfly_channel(const AttributeChannel& ch, const RefineOptions& options) {
-    return options.attribute_interpolation == AttributeInterpolation::Butterfly &&
-           (ch.kind == AttributeKind::TexCoord || ch.kind == AttributeKind::Color) &&
+    return ((options.attribute_interpolation == AttributeInterpolation::Butterfly &&
+             (ch.kind == AttributeKind::TexCoord || ch.kind == AttributeKind::Color)) ||
+            ch.kind == AttributeKind::MorphDelta) &&
            ch.binding != Binding::PerFace;
 }
 

@@ -42,8 +42,10 @@ int draco_bits_for(const WriteOptions& o, AttributeKind kind) {
         case AttributeKind::Color:
             return o.draco_color_bits;
         case AttributeKind::Joints:
+        case AttributeKind::Id:
             return 0;  // integer data: never quantize
         case AttributeKind::Weights:
+        case AttributeKind::MorphDelta:
         case AttributeKind::Generic:
             return o.draco_generic_bits;
     }
