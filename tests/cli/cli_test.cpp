@@ -448,8 +448,10 @@ TEST(Cli, InterruptedBatchStillWritesItsReport) {
 // reading (inputs of 4 MB and more), the levels (when refining lasts over a
 // second), writing with the bytes written so far; the line is cleared at the end.
 // Without a terminal nothing but the summary is printed. The input is made here:
-// the knot refined to 1.6M faces (a 50 MB OBJ), so that reading and writing it
-// take a while on an idle machine too.
+// the knot refined to 1.6M faces (a 50 MB OBJ). The output goes through a pipe
+// whose reader starts after 3 s, so the writing phase outlasts the progress
+// line's first second however fast the machine is (on an idle CI machine the
+// whole run took 0.98 s and no writing phase was shown).
 TEST(Cli, ProgressShowsThePhasesOnATerminal) {
     TempDir d;
     ASSERT_EQ(sh("meshpost refine " + kKnot + " -o " + (d / "big.obj") +
@@ -457,11 +459,13 @@ TEST(Cli, ProgressShowsThePhasesOnATerminal) {
                   .code,
               0);
     ASSERT_GT(fs::file_size(d / "big.obj"), 4u << 20);
-    CliRun r = sh("script -qec \" meshpost refine " + (d / "big.obj") + " -o " + (d / "k.obj") +
-                  " --uniform --no-tension -l 1\" /dev/null");
+    CliRun r = sh("script -qec \" meshpost refine " + (d / "big.obj") +
+                  " -o - --format obj --uniform --no-tension -l 1 | (sleep 3; cat > " +
+                  (d / "k.obj") + ")\" /dev/null");
     ASSERT_EQ(r.code, 0) << r.err;
+    ASSERT_GT(fs::file_size(d / "k.obj"), fs::file_size(d / "big.obj"));
     EXPECT_NE(r.out.find("reading " + (d / "big.obj") + " ("), std::string::npos) << r.out;
-    const auto w = r.out.find("writing " + (d / "k.obj"));
+    const auto w = r.out.find("writing ");
     ASSERT_NE(w, std::string::npos) << r.out;
     EXPECT_NE(r.out.find(" MB written", w), std::string::npos) << r.out;
     // Cleared before the summary line.
