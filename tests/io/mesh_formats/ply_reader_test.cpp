@@ -191,7 +191,11 @@ TEST(PlyReader, RejectsTruncationsHugeCountsAndBadNumbers) {
     m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
     m.indices = {0, 1, 2};
     auto bin = ply_of(m, "binary_little_endian", false, false);
-    bin.resize(bin.size() - 2);
+    ASSERT_GT(bin.size(), 2u);
+    // Two bytes off the end (pop_back, not resize(size - 2): GCC 12 under ASan sees a
+    // possible wrap there and stops the -Werror build with -Wstringop-overflow).
+    bin.pop_back();
+    bin.pop_back();
     expect_error(bin, ErrorCode::Parse, "truncated", 0, 0);
     std::string huge =
         "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
