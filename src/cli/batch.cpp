@@ -243,6 +243,19 @@ void print_diagnostics(const JobOptions& o, const FileResult& r) {
 
 }  // namespace
 
+/// Writes `bytes` to standard output in 1 MiB pieces, telling `progress` (if any)
+/// how far it has got; false when a write fails.
+bool write_stdout(const std::vector<std::uint8_t>& bytes, Progress* progress) {
+    constexpr std::size_t kPiece = std::size_t(1) << 20;
+    if (progress) progress->wrote(0);
+    for (std::size_t at = 0; at < bytes.size(); at += kPiece) {
+        const std::size_t n = std::min(kPiece, bytes.size() - at);
+        if (std::fwrite(bytes.data() + at, 1, n, stdout) != n) return false;
+        if (progress) progress->wrote(at + n);
+    }
+    return std::fflush(stdout) == 0;
+}
+
 int run_jobs(const JobOptions& o) {
     auto expanded = expand_inputs(o.inputs);
     if (!expanded) {
@@ -315,6 +328,7 @@ int run_jobs(const JobOptions& o) {
     std::vector<FileResult> results(inputs.size());
     std::vector<bool> finished(inputs.size(), false);
     const InterruptGuard interrupts(batch);
+    bool stdout_failed = false;
     {
         const bool per_level = inputs.size() == 1;
         Progress progress(per_level ? 0 : inputs.size(), ::isatty(2) && o.verbosity >= 0,
@@ -344,6 +358,14 @@ int run_jobs(const JobOptions& o) {
                 results[i] = run_one(i);
                 finished[i] = true;
                 if (!per_level) progress.tick();
+                // One file to standard output: written while its progress line,
+                // still in the writing phase, counts the bytes (a slow reader of
+                // the pipe is seen to advance).
+                if (per_level && results[i].ok && !results[i].stdout_bytes.empty()) {
+                    stdout_failed = !write_stdout(results[i].stdout_bytes, &progress);
+                    results[i].stdout_bytes.clear();
+                    results[i].stdout_bytes.shrink_to_fit();
+                }
             }
         } else {
             // Worker processes, not threads: see core/worker_processes.h.
@@ -387,12 +409,12 @@ int run_jobs(const JobOptions& o) {
 
     int code = kExitOk;
     for (const FileResult& r : results) {
-        if (r.ok && !r.stdout_bytes.empty()) {
-            std::fwrite(r.stdout_bytes.data(), 1, r.stdout_bytes.size(), stdout);
-            if (std::fflush(stdout) != 0) {
-                std::cerr << "meshpost: -: error[IO]: cannot write standard output\n";
-                code = kExitOutput;
-            }
+        if (r.ok && !r.stdout_bytes.empty())
+            stdout_failed |= !write_stdout(r.stdout_bytes, nullptr);
+        if (r.ok && r.output == "-" && stdout_failed) {
+            std::cerr << "meshpost: -: error[IO]: cannot write standard output\n";
+            code = kExitOutput;
+            stdout_failed = false;
         }
         print_diagnostics(o, r);
         if (!r.ok) {

@@ -83,6 +83,7 @@ void Progress::phase(const std::string& label, std::uint64_t bytes) {
         std::lock_guard<std::mutex> lock(m_);
         label_ = label;
         written_at_phase_ = at;
+        counting_ = false;
     }
     if (!label.empty()) start();
 }
@@ -100,7 +101,10 @@ void Progress::loop() {
         char text[96];
         if (!label_.empty()) {
             std::string line = label_;
-            if (written_at_phase_)
+            if (counting_) {
+                std::snprintf(text, sizeof text, ": %.1f MB written", double(counted_) / 1e6);
+                line += text;
+            } else if (written_at_phase_)
                 if (const auto now = bytes_written(); now && *now >= *written_at_phase_) {
                     std::snprintf(text, sizeof text, ": %.1f MB written",
                                   double(*now - *written_at_phase_) / 1e6);

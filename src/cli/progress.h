@@ -37,6 +37,13 @@ public:
     /// /proc/self/io), so that a long write is seen to advance.
     void phase(const std::string& label, std::uint64_t bytes);
 
+    /// The bytes written in this "writing ..." phase when the caller counts them
+    /// itself (standard output); otherwise /proc/self/io is read.
+    void wrote(std::uint64_t bytes) {
+        counted_ = bytes;
+        counting_ = true;
+    }
+
     /// Bytes this process has written so far (write(2) calls), if the system says.
     static std::optional<std::uint64_t> bytes_written();
 
@@ -49,6 +56,8 @@ private:
     std::FILE* out_;
     std::optional<std::uint64_t> written_at_phase_;
     std::atomic<std::size_t> done_{0};
+    std::atomic<std::uint64_t> counted_{0};
+    std::atomic<bool> counting_{false};
     bool stop_ = false, shown_ = false, running_ = false;
     std::mutex m_;
     std::condition_variable cv_;

@@ -448,10 +448,12 @@ TEST(Cli, InterruptedBatchStillWritesItsReport) {
 // reading (inputs of 4 MB and more), the levels (when refining lasts over a
 // second), writing with the bytes written so far; the line is cleared at the end.
 // Without a terminal nothing but the summary is printed. The input is made here:
-// the knot refined to 1.6M faces (a 50 MB OBJ). The output goes through a pipe
-// whose reader starts after 3 s, so the writing phase outlasts the progress
-// line's first second however fast the machine is (on an idle CI machine the
-// whole run took 0.98 s and no writing phase was shown).
+// the knot refined to 1.6M faces (a 50 MB OBJ). The output goes to standard
+// output, a pipe whose reader starts after 3 s: the write blocks, and the
+// progress line, alive until the bytes are written, shows the writing phase
+// however fast the machine is. (Before, standard output was written after the
+// progress line had gone; on a fast CI machine the whole run took under a
+// second and no writing phase was shown.)
 TEST(Cli, ProgressShowsThePhasesOnATerminal) {
     TempDir d;
     ASSERT_EQ(sh("meshpost refine " + kKnot + " -o " + (d / "big.obj") +
