@@ -282,12 +282,16 @@ int run_jobs(const JobOptions& o) {
     }
     std::vector<std::string> outputs;
     if (batch) {
-        auto names = batch_outputs(o, inputs);
+        // Named over the whole list, not the shard's part of it: the shards of one
+        // batch into one --out-dir then pick the same names as one unsharded run
+        // (cube.drc.glb beside cube.obj.glb even when they fall in different shards).
+        auto names = batch_outputs(o, all);
         if (!names) {
             std::cerr << "meshpost: error: " << names.error().message << "\n";
             return kExitUsage;
         }
-        outputs = std::move(names).value();
+        for (std::size_t i = o.shard_index; i < names->size(); i += o.shard_count)
+            outputs.push_back((*names)[i]);
         std::set<fs::path> dirs{fs::path(o.out_dir)};
         for (const std::string& out : outputs) dirs.insert(fs::path(out).parent_path());
         for (const fs::path& dir : dirs) {

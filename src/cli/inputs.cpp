@@ -55,8 +55,7 @@ Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& arg
 
 std::vector<InputFile> shard(const std::vector<InputFile>& all, unsigned index, unsigned count) {
     std::vector<InputFile> inputs;
-    for (std::size_t i = 0; i < all.size(); ++i)
-        if (i % count == index) inputs.push_back(all[i]);
+    for (std::size_t i = index; i < all.size(); i += count) inputs.push_back(all[i]);
     return inputs;
 }
 

@@ -258,6 +258,33 @@ TEST(Cli, ShardsCoverEveryInputExactlyOnce) {
     for (int i = 0; i < 7; ++i) EXPECT_EQ(seen.count("m" + std::to_string(i) + ".ply"), 1u);
 }
 
+// Shards of one batch into one --out-dir write what one unsharded run writes:
+// the names are chosen over the whole input list, so a.obj and a.off, which
+// fall in different shards, still become a.obj.ply and a.off.ply (before, each
+// shard named only its own inputs, both wrote a.ply and one was lost).
+TEST(Cli, ShardsIntoOneOutDirWriteWhatOneRunWrites) {
+    TempDir d;
+    fs::create_directories(d / "in");
+    for (const char* n : {"a.obj", "b.obj", "c.obj"}) fs::copy_file(kKnot, d.path / "in" / n);
+    ASSERT_EQ(sh("meshpost convert " + kKnot + " -o " + (d / "in/a.off") + " -q").code, 0);
+    auto names = [](const std::string& dir) {
+        std::set<std::string> out;
+        for (const auto& e : fs::directory_iterator(dir)) out.insert(e.path().filename().string());
+        return out;
+    };
+    ASSERT_EQ(sh("meshpost convert " + (d / "in") + " --out-dir " + (d / "one") + " --to ply -q")
+                  .code,
+              0);
+    for (int s = 0; s < 3; ++s)
+        ASSERT_EQ(sh("meshpost convert " + (d / "in") + " --out-dir " + (d / "sharded") +
+                     " --to ply -q --shard " + std::to_string(s) + "/3")
+                      .code,
+                  0);
+    const std::set<std::string> one = names(d / "one");
+    EXPECT_EQ(one, (std::set<std::string>{"a.obj.ply", "a.off.ply", "b.ply", "c.ply"}));
+    EXPECT_EQ(names(d / "sharded"), one);
+}
+
 TEST(Cli, ReportValidatesAgainstItsSchema) {
     TempDir d;
     std::ofstream(d / "bad.wrl")
