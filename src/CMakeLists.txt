@@ -67,20 +67,19 @@ target_link_libraries(meshpost_cli
   PUBLIC meshpost_lib meshpost_experiment
   PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads)
 meshpost_set_warnings(meshpost_cli)
-# --version names the commit the tool was configured at, and the libraries' versions
-# (OpenMesh's and Draco's from their headers: version_info.cpp includes only those).
-find_package(Git QUIET)
-set(MESHPOST_GIT_COMMIT "unknown")
-if(GIT_FOUND)
-  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --short=12 HEAD
-                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} OUTPUT_VARIABLE _commit
-                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
-  if(_rc EQUAL 0 AND _commit)
-    set(MESHPOST_GIT_COMMIT "${_commit}")
-  endif()
-endif()
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/cli/version_info.cpp PROPERTIES
-  COMPILE_DEFINITIONS "MESHPOST_GIT_COMMIT=\"${MESHPOST_GIT_COMMIT}\"")
+# --version names the commit the tool was built from (cmake/git_commit.cmake, run at
+# every build, rewrites the header only when the commit changes) and the libraries'
+# versions (OpenMesh's and Draco's from their headers: version_info.cpp includes only
+# those).
+set(MESHPOST_GENERATED_DIR ${CMAKE_CURRENT_BINARY_DIR}/generated)
+add_custom_target(meshpost_git_commit
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}
+          -DOUT=${MESHPOST_GENERATED_DIR}/meshpost_git_commit.h
+          -P ${PROJECT_SOURCE_DIR}/cmake/git_commit.cmake
+  BYPRODUCTS ${MESHPOST_GENERATED_DIR}/meshpost_git_commit.h
+  COMMENT "" VERBATIM)
+add_dependencies(meshpost_cli meshpost_git_commit)
+target_include_directories(meshpost_cli PRIVATE ${MESHPOST_GENERATED_DIR})
 target_link_libraries(meshpost_cli PRIVATE OpenMeshCore draco::draco ZLIB::ZLIB)
 
 add_executable(meshpost ${CMAKE_CURRENT_SOURCE_DIR}/cli/main.cpp)

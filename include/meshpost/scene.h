@@ -102,6 +102,9 @@ enum class NodeKind : std::uint8_t {
 struct Verbatim {
     Format syntax = Format::Vrml;
     std::string text;
+    /// Where the text starts in the input (1-based; 0 when unknown): warnings of
+    /// writers that cannot carry it name the place.
+    std::uint32_t line = 0, column = 0;
 };
 
 /// A node of the scene graph. A node may reference several shapes (a glTF mesh

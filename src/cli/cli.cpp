@@ -258,6 +258,18 @@ constexpr Conflict kRefineConflicts[] = {
     {"--tension", "--sharp", "both set the tension parameters"},
     {"--uniform", "--thresholds", "--uniform splits every edge, so no threshold applies"},
     {"--uniform", "--no-dilate", "--uniform splits every edge, so there is nothing to dilate"},
+    {"--paper", "--uniform",
+     "--paper refines adaptively by the paper's schedule, --uniform splits every edge with the "
+     "plain modified butterfly"},
+    {"--uniform", "--feature-angle", "the feature rules never apply with --uniform"},
+    {"--uniform", "--offset-slack", "the feature rules never apply with --uniform"},
+    {"--uniform", "--error-slack", "the feature rules never apply with --uniform"},
+    {"--paper", "--feature-angle", "--paper has no feature rules"},
+    {"--paper", "--offset-slack", "--paper has no feature rules"},
+    {"--paper", "--error-slack", "--paper has no feature rules"},
+    {"--restore", "--no-restore", "one turns restoring on, the other off"},
+    {"--no-restore", "--quantization", "--quantization implies --restore"},
+    {"--no-restore", "--cell", "--cell implies --restore"},
 };
 
 std::optional<std::string> find_conflict(const CLI::App& cmd) {
@@ -461,8 +473,11 @@ int run(int argc, char** argv) {
             if ((ro.rules == RefineRules::Paper || ro.uniform) &&
                 refine_cmd->count("--attr-interp") == 0)
                 ro.attribute_interpolation = AttributeInterpolation::Linear;
-            if (!thresholds.empty())
+            if (!thresholds.empty()) {
                 o.refine_options.thresholds = parse_number_list(thresholds, ',', "--thresholds");
+                if (const auto bad = check_thresholds(o.refine_options.thresholds, o.verbosity))
+                    return usage_error(*bad, command);
+            }
             if (!tension.empty()) {
                 const auto t = parse_number_list(tension, ',', "--tension");
                 if (t.size() != 3 || !(t[2] > 0))

@@ -4,6 +4,9 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <charconv>
+#include <cmath>
+#include <iostream>
+#include <sstream>
 #include <string>
 
 namespace meshpost::cli {
@@ -28,6 +31,22 @@ std::vector<double> parse_number_list(std::string_view text, char sep, const cha
         text.remove_prefix(end + 1);
     }
     return out;
+}
+
+std::optional<std::string> check_thresholds(const std::vector<double>& t, int verbosity) {
+    for (const double v : t) {
+        if (!std::isfinite(v) || v < -1.0) {
+            std::ostringstream os;
+            os << "--thresholds " << v << " is not in [-1, 1] (n1.n2 of an edge's faces is never "
+               << "below -1, so no edge would be split)";
+            return os.str();
+        }
+        if (v > 1.0 && verbosity >= 0)
+            std::cerr << "meshpost: warning: --thresholds " << v
+                      << " is above 1: every edge of that level is split (as with --uniform, "
+                         "but by the rules chosen)\n";
+    }
+    return std::nullopt;
 }
 
 }  // namespace meshpost::cli

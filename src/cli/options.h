@@ -5,6 +5,8 @@
 // locale-dependent std::stod).
 #pragma once
 
+#include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -24,5 +26,11 @@ void add_limit_options(CLI::App& cmd, Limits& limits);
 /// accepted) as numbers, read with std::from_chars: locale-free, exact round trip.
 /// \throw CLI::ValidationError naming `option` and the item that is not a number.
 std::vector<double> parse_number_list(std::string_view text, char sep, const char* option);
+
+/// Flatness thresholds compare with n1.n2, which lies in [-1, 1]: a value below -1
+/// (no edge would ever be split) or not finite is an error, returned as its message;
+/// above 1 every edge of that level is split (SPEC: t > 1 is uniform): allowed, with
+/// a warning on stderr saying so (unless `verbosity` < 0).
+std::optional<std::string> check_thresholds(const std::vector<double>& t, int verbosity);
 
 }  // namespace meshpost::cli

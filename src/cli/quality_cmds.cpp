@@ -107,12 +107,18 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
             "-t,--thresholds",
             [&t](const std::string& s) {
                 t.thresholds = parse_number_list(s, ',', "--thresholds");
+                if (const auto bad = check_thresholds(t.thresholds, 0))
+                    throw CLI::ValidationError(*bad);
             },
             "Adaptive flatness thresholds per level")
         ->default_str("0.75,0.85,0.90");
     q->roundtrip->add_option("-l,--levels", t.levels, "Subdivision levels")
         ->default_val(t.levels)
         ->check(CLI::Range(1, 6));
+    q->roundtrip
+        ->add_option("--max-output-faces", t.max_output_faces,
+                     "Limit on faces a refinement level may produce")
+        ->default_val(t.max_output_faces);
     q->roundtrip->add_option("--markdown", t.markdown, "Write the table as Markdown");
     q->roundtrip->add_option("--json", t.json, "Write the table as JSON");
     q->roundtrip->add_flag("--sweep", t.sweep,

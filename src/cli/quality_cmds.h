@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -16,6 +17,7 @@
 #include "meshpost/experiment/render.h"
 #include "meshpost/io.h"
 #include "meshpost/quality.h"
+#include "meshpost/refine.h"
 #include "meshpost/result.h"
 
 namespace CLI {  // NOLINT(readability-identifier-naming): CLI11's namespace
@@ -50,6 +52,8 @@ struct RoundtripArgs {
     int qp = 11;            ///< --qp: Draco position bits (0 = skip Draco)
     std::vector<double> thresholds{0.75, 0.85, 0.90};
     int levels = 2;
+    /// --max-output-faces: the refiners' limit on faces a level may produce.
+    std::uint64_t max_output_faces = RefineOptions{}.max_output_faces;
     std::string markdown, json;  ///< output files ("" = none)
     bool sweep = false;
     std::string plot;                      ///< --plot FILE.svg

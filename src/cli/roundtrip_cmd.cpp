@@ -351,6 +351,7 @@ int run_roundtrip(const RoundtripArgs& a) {
     for (int l = 1; l <= a.levels; ++l) {
         RefineOptions uo;
         uo.levels = l;
+        uo.max_output_faces = a.max_output_faces;
         uo.uniform = true;
         uo.tension = Tension::off();
         auto t0 = Clock::now();
@@ -367,6 +368,7 @@ int run_roundtrip(const RoundtripArgs& a) {
         for (const bool tension : {true, false}) {
             RefineOptions ao;
             ao.levels = l;
+            ao.max_output_faces = a.max_output_faces;
             ao.thresholds = a.thresholds;
             ao.tension = tension ? Tension{} : Tension::off();
             t0 = Clock::now();
@@ -384,6 +386,7 @@ int run_roundtrip(const RoundtripArgs& a) {
         for (const double t : {0.0, 0.5, 0.7, 0.8, 0.85, 0.9, 0.95, 0.98, 0.995}) {
             RefineOptions ao;
             ao.levels = a.levels;
+            ao.max_output_faces = a.max_output_faces;
             ao.thresholds = {t};
             auto ad = refine(base, ao);
             if (!ad) return fail(ad.error(), false);

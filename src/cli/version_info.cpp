@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// What --version prints: meshpost's version and commit (from the configure step),
+// What --version prints: meshpost's version and the commit it was built from,
 // and the versions of the libraries it links (Draco, OpenMesh, zlib).
 #include "cli/version_info.h"
 
@@ -8,10 +8,7 @@
 #include <zlib.h>
 
 #include "meshpost/version.h"
-
-#ifndef MESHPOST_GIT_COMMIT
-#define MESHPOST_GIT_COMMIT "unknown"
-#endif
+#include "meshpost_git_commit.h"  // generated at build time (cmake/git_commit.cmake)
 
 namespace meshpost::cli {
 

@@ -100,6 +100,21 @@ std::size_t files_in(const fs::path& dir) {
 
 }  // namespace
 
+// --version names the commit that was built (not the one the build tree was
+// configured at): the same as git's HEAD of the source tree, "-dirty" when its
+// tracked files differ. Skips outside a git checkout.
+TEST(Cli, VersionNamesTheCommitBuilt) {
+    const std::string src = MESHPOST_SOURCE_DIR;
+    CliRun head = sh("git -C " + src + " rev-parse --short=12 HEAD 2>/dev/null");
+    if (head.code != 0 || head.out.size() < 12) GTEST_SKIP() << src << " is not a git checkout";
+    head.out.resize(12);
+    const bool dirty = sh("git -C " + src + " diff --quiet HEAD --").code != 0;
+    CliRun v = sh("meshpost --version");
+    ASSERT_EQ(v.code, 0);
+    EXPECT_NE(v.out.find("(commit " + head.out + (dirty ? "-dirty)" : ")")), std::string::npos)
+        << v.out;
+}
+
 TEST(Cli, VersionAndHelpExitZero) {
     CliRun v = sh("meshpost --version");
     EXPECT_EQ(v.code, 0);
@@ -272,9 +287,9 @@ TEST(Cli, ShardsIntoOneOutDirWriteWhatOneRunWrites) {
         for (const auto& e : fs::directory_iterator(dir)) out.insert(e.path().filename().string());
         return out;
     };
-    ASSERT_EQ(sh("meshpost convert " + (d / "in") + " --out-dir " + (d / "one") + " --to ply -q")
-                  .code,
-              0);
+    ASSERT_EQ(
+        sh("meshpost convert " + (d / "in") + " --out-dir " + (d / "one") + " --to ply -q").code,
+        0);
     for (int s = 0; s < 3; ++s)
         ASSERT_EQ(sh("meshpost convert " + (d / "in") + " --out-dir " + (d / "sharded") +
                      " --to ply -q --shard " + std::to_string(s) + "/3")

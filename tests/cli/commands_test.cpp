@@ -280,6 +280,24 @@ TEST(CliWarnings, WriterWarningsNameTheWholeOutputPath) {
     EXPECT_TRUE(contains(r.err, str(d.path / "o" / "x" / "k.obj") + ": warning")) << r.err;
 }
 
+// A writer that cannot carry source text it was given (a PROTO and a Shape of its
+// instance, VRML97 text, into X3D XML) names the file, line and column it came from.
+TEST(CliWarnings, DroppedSourceTextNamesItsLineAndColumn) {
+    TempDir d;
+    const fs::path in = d.path / "p.wrl";
+    std::ofstream(in) << "#VRML V2.0 utf8\n"
+                         "PROTO Foo [ field SFFloat r 1 ] { Sphere { radius IS r } }\n"
+                         "Transform { children [\n"
+                         "    Shape { geometry Foo { r 2 } }\n"
+                         "] }\n";
+    const CliResult r = run_cli({"convert", str(in), "-o", str(d.path / "p.x3d")});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(contains(r.err, str(in) + ":2:1: warning: PROTO Foo (vrml source) cannot be "
+                                          "written as x3d; dropped"))
+        << r.err;
+    EXPECT_TRUE(contains(r.err, str(in) + ":4:5: warning: Shape (vrml source)")) << r.err;
+}
+
 TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
     TempDir d;
     const std::string out = str(d.path / "k.ply");
@@ -289,6 +307,14 @@ TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
         {"--tension", "0.2,0.8,5", "--no-tension"},
         {"--tension", "0.1,0.5,3", "--sharp"},
         {"--uniform", "-t", "0.5"},
+        {"--paper", "--uniform"},
+        {"--uniform", "--feature-angle", "30"},
+        {"--uniform", "--error-slack", "1"},
+        {"--uniform", "--offset-slack", "1"},
+        {"--paper", "--error-slack", "1"},
+        {"--paper", "--feature-angle", "30"},
+        {"--restore", "--no-restore"},
+        {"--no-restore", "--quantization", "11"},
     };
     for (const auto& extra : cases) {
         std::vector<std::string> args{"refine", kKnot, "-o", out};
@@ -298,6 +324,34 @@ TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
         EXPECT_TRUE(contains(r.err, "contradict each other")) << r.err;
         EXPECT_FALSE(fs::exists(out));
     }
+}
+
+// Thresholds are compared with n1.n2 in [-1, 1]: below -1 (or not a finite number)
+// is an error naming the value; above 1 splits every edge (SPEC), with a warning.
+TEST(CliConflicts, ThresholdsOutsideTheCosineRangeAreNamed) {
+    TempDir d;
+    const std::string out = str(d.path / "k.ply");
+    for (const char* bad : {"-2", "0.75,nan", "inf"}) {
+        const CliResult r = run_cli({"refine", kKnot, "-o", out, "-t", bad});
+        EXPECT_EQ(r.code, 2) << bad;
+        EXPECT_TRUE(contains(r.err, "is not in [-1, 1]")) << r.err;
+        EXPECT_FALSE(fs::exists(out));
+    }
+    const CliResult above = run_cli({"refine", kKnot, "-o", out, "-t", "2", "-l", "1"});
+    ASSERT_EQ(above.code, 0) << above.err;
+    EXPECT_TRUE(contains(above.err, "warning: --thresholds 2 is above 1")) << above.err;
+    const CliResult rt = run_cli({"roundtrip", kKnot, "-t", "-3"});
+    EXPECT_EQ(rt.code, 2);
+    EXPECT_TRUE(contains(rt.err, "is not in [-1, 1]")) << rt.err;
+}
+
+// roundtrip refines, so it takes the refiner's limit that its messages name.
+TEST(CliLimits, RoundtripTakesTheFaceLimitItsMessageNames) {
+    const CliResult r = run_cli(
+        {"roundtrip", kKnot, "--ratio", "2", "--qp", "0", "-l", "2", "--max-output-faces", "1000"});
+    EXPECT_EQ(r.code, 5) << r.err;
+    EXPECT_TRUE(contains(r.err, "over the limit of 1000 (raise it with --max-output-faces)"))
+        << r.err;
 }
 
 TEST(CliLimits, InfoTakesTheLimitOptionsItsMessagesName) {

@@ -38,6 +38,10 @@ TEST(Manual, ManPageRenders) {
         shell_out("MANWIDTH=80 man -l " + source("docs/man/meshpost.1") + " 2>&1");
     EXPECT_NE(text.find("EXIT STATUS"), std::string::npos) << text.substr(0, 400);
     EXPECT_NE(text.find("--max-output-faces"), std::string::npos);
+    // Every warning on: a prose line that starts with '.' or '\'' is read as a
+    // macro call and its text vanishes (".gz, .wrz, ..." did).
+    if (shell("command -v groff >/dev/null 2>&1") != 0) GTEST_SKIP() << "no groff";
+    EXPECT_EQ(shell_out("groff -man -ww -z " + source("docs/man/meshpost.1") + " 2>&1"), "");
 }
 
 TEST(Manual, BashCompletionCompletesCommandsAndFormats) {

@@ -580,12 +580,13 @@ private:
     }
 
     [[gnu::noinline]] std::uint32_t add_verbatim(const std::string& type, const std::string& name,
-                                                 std::string text) {
+                                                 std::string text, const Token& at) {
         Node node;
         set_type(node, type);
         node.name = name;
         if (format_ == Format::X3dv) strip_block_comments(text);
-        node.verbatim = Verbatim{verbatim_syntax(), std::move(text)};
+        const SourceLocation l = where(at);
+        node.verbatim = Verbatim{verbatim_syntax(), std::move(text), l.line, l.column};
         return add_node(std::move(node));
     }
 
@@ -681,7 +682,7 @@ private:
             geometry = geometry_seen_ - seen;
         }
         protos_.insert(name);
-        into.push_back(add_verbatim(start.text, name, captured(cap)));
+        into.push_back(add_verbatim(start.text, name, captured(cap), start));
         if (!external) {
             MESHPOST_ASSIGN_OR_RETURN(const std::size_t taken, take_literal_face_sets(into.back()));
             count_unrefined("PROTO " + name, geometry - std::min(geometry, taken), where(start));
@@ -707,7 +708,7 @@ private:
                 MESHPOST_TRY(tok_.advance());
             }
         }
-        into.push_back(add_verbatim("ROUTE", "", captured(cap)));
+        into.push_back(add_verbatim("ROUTE", "", captured(cap), start));
         note_passthrough("ROUTE", Diagnostic::Kind::Note, "passed through verbatim", where(start));
         return Ok{};
     }
@@ -726,7 +727,7 @@ private:
             MESHPOST_TRY(tok_.advance());
             MESHPOST_TRY(discard(expect_identifier("a name after AS")));
         }
-        into.push_back(add_verbatim(start.text, "", captured(cap)));
+        into.push_back(add_verbatim(start.text, "", captured(cap), start));
         note_passthrough(std::string(start.text), Diagnostic::Kind::Note, "passed through verbatim",
                          where(start));
         return Ok{};
@@ -752,7 +753,7 @@ private:
             MESHPOST_TRY(discard(expect_identifier("a unit name")));
             MESHPOST_TRY(discard(parse_double()));
         }
-        into.push_back(add_verbatim(start.text, "", captured(cap)));
+        into.push_back(add_verbatim(start.text, "", captured(cap), start));
         return Ok{};
     }
 
@@ -786,12 +787,13 @@ private:
     // USE name: the same node (grouping), a new Node for the same shape, or passthrough text.
     [[gnu::noinline]] Result<Parsed> parse_use(bool as_child) {
         const std::uint32_t cap = tok_.begin_capture();
+        const Token use_token = cur();
         MESHPOST_TRY(tok_.advance());
         const Token name_token = cur();
         MESHPOST_ASSIGN_OR_RETURN(const std::string name, expect_identifier("a name after USE"));
         MESHPOST_ASSIGN_OR_RETURN(Parsed p, resolve_use(name, where(name_token), false));
         if (p.kind == DefKind::Verbatim && as_child) {
-            p.index = add_verbatim(p.type.empty() ? "USE" : p.type, "", captured(cap));
+            p.index = add_verbatim(p.type.empty() ? "USE" : p.type, "", captured(cap), use_token);
             // The DEF'd node's own text rides along: the writer puts it in place of this
             // USE when the text that held the DEF was not written (a dropped metadata
             // field, a node the output encoding has no form for).
@@ -936,7 +938,7 @@ private:
         Parsed p;
         p.kind = DefKind::Verbatim;
         p.type = type;
-        if (as_child) p.index = add_verbatim(type, def_name, std::move(text));
+        if (as_child) p.index = add_verbatim(type, def_name, std::move(text), start);
         if (as_child && instance && geometry > 0) {
             // Face sets given literally in the instance's field values (an SFNode field
             // holding an IndexedFaceSet) are refined there.
@@ -1218,7 +1220,7 @@ private:
                                           " cannot be passed through: its text was released when "
                                           "an earlier geometry field had coordinates",
                                       where(start));
-                p.index = add_verbatim("Shape", def_name, std::move(text));
+                p.index = add_verbatim("Shape", def_name, std::move(text), start);
             }
             note_passthrough("Shape " + why, Diagnostic::Kind::Note,
                              "passed through verbatim (not refined)", where(start));

@@ -235,8 +235,15 @@ private:
     void put_double(double v) { out_.number(v); }
     void put_int(std::int64_t v) { out_.number(v); }
     void indent(std::uint32_t depth) { out_.append(2 * std::min<std::uint32_t>(depth, 64), ' '); }
-    void loss(std::string message) {
-        diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Loss, std::move(message), {}});
+    void loss(std::string message, const Verbatim* from = nullptr) {
+        // The place in the input where the text that is lost came from (the file
+        // is named by the caller, which knows the input).
+        SourceLocation at;
+        if (from) {
+            at.line = from->line;
+            at.column = from->column;
+        }
+        diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Loss, std::move(message), at});
     }
     void put_bool(bool b) { put(xml_ ? (b ? "true" : "false") : (b ? "TRUE" : "FALSE")); }
 
@@ -549,7 +556,8 @@ private:
                 text = xml_to_classic(v.text, false);
             if (!text) {
                 loss(kind + " '" + v.text.substr(0, 60) + "' cannot be written as " +
-                     to_string(format_) + "; dropped");
+                         to_string(format_) + "; dropped",
+                     &v);
                 continue;
             }
             put(*text);
@@ -712,7 +720,8 @@ private:
             }
             if ((!same && !converted) || (x3d_statement && !x3d_)) {
                 loss(kind + (n.name.empty() ? "" : " " + n.name) + " (" + to_string(v.syntax) +
-                     " source) cannot be written as " + to_string(format_) + "; dropped");
+                         " source) cannot be written as " + to_string(format_) + "; dropped",
+                     &*n.verbatim);
                 return Ok{};
             }
             indent(depth);

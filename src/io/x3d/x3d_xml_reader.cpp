@@ -284,7 +284,8 @@ private:
         Node node;
         set_type(node, type);
         node.name = name;
-        node.verbatim = Verbatim{Format::X3d, s.str()};
+        const SourceLocation l = where(n);
+        node.verbatim = Verbatim{Format::X3d, s.str(), l.line, l.column};
         return add_node(std::move(node));
     }
 
