@@ -178,6 +178,28 @@ Mesh bumpy_sphere(int levels, unsigned seed) {
     return m;
 }
 
+std::array<double, 3> face_normal(const Mesh& m, std::size_t f) {
+    const auto t = m.face(f);
+    const Vec3f &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
+    const double ux = b.x - a.x, uy = b.y - a.y, uz = b.z - a.z;
+    const double vx = c.x - a.x, vy = c.y - a.y, vz = c.z - a.z;
+    return {uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx};
+}
+
+std::array<double, 3> unit_face_normal(const Mesh& m, std::size_t f) {
+    std::array<double, 3> n = face_normal(m, f);
+    const double l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (double& x : n) x /= l;
+    return n;
+}
+
+RefineOptions refine_options(int levels, bool uniform) {
+    RefineOptions o;
+    o.levels = levels;
+    o.uniform = uniform;
+    return o;
+}
+
 double signed_volume(const Mesh& m) {
     double v = 0;
     for (std::size_t f = 0; f < m.face_count(); ++f) {

@@ -2,11 +2,14 @@
 // Test shapes with exact counts, and helpers shared by the suites.
 #pragma once
 
+#include <array>
+#include <cstddef>
 #include <filesystem>
 #include <string>
 #include <vector>
 
 #include "meshpost/mesh.h"
+#include "meshpost/refine.h"
 
 namespace meshpost::test {
 
@@ -29,6 +32,14 @@ Mesh folded_grid(int n);
 Mesh bipyramid(int k);
 /// A random closed mesh: an icosphere with jittered radii.
 Mesh bumpy_sphere(int levels, unsigned seed);
+
+/// (b - a) x (c - a) of face f = (a, b, c): twice its area, along its normal.
+std::array<double, 3> face_normal(const Mesh& m, std::size_t f);
+/// face_normal() scaled to length 1 (a degenerate face gives NaNs).
+std::array<double, 3> unit_face_normal(const Mesh& m, std::size_t f);
+
+/// The defaults with `levels` levels, uniform (every edge split) or adaptive.
+RefineOptions refine_options(int levels, bool uniform);
 
 /// Signed volume (positive for outward-oriented closed meshes).
 double signed_volume(const Mesh& m);

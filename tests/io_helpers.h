@@ -5,6 +5,7 @@
 #pragma once
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <array>
 #include <cmath>
@@ -15,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "helpers.h"
 #include "meshpost/meshpost.h"
 
 namespace meshpost::test {
@@ -58,8 +60,10 @@ inline std::string quote(const fs::path& p) {
 }
 
 struct CommandResult {
-    int status = -1;
+    int status = -1;  ///< as pclose() returns it
     std::string out;
+    /// The command's exit code; -1 if it did not exit normally (a signal) or did not run.
+    int exit_code() const { return WIFEXITED(status) ? WEXITSTATUS(status) : -1; }
 };
 
 /// Runs a shell command, capturing stdout (stderr goes to the test log).
@@ -87,6 +91,16 @@ inline std::string node_tools_missing(const char* module) {
 /// `node tools/checks/node/<script> args...` with cwd = tools/checks/node.
 inline CommandResult run_node(const std::string& script, const std::string& args) {
     return run("cd " + quote(kNodeTools) + " && node " + quote(kNodeTools / script) + " " + args);
+}
+
+/// `scene` encoded in memory with `options` and read back under the file name `name`
+/// (its extension names the format to the reader's messages).
+inline Result<Decoded> encode_and_read(const Scene& scene, const WriteOptions& options,
+                                       const std::string& name) {
+    Diagnostics diagnostics;
+    auto bytes = encode_scene(scene, options, diagnostics);
+    if (!bytes) return std::move(bytes).error();
+    return read_scene(std::span<const std::uint8_t>(*bytes), name);
 }
 
 inline std::vector<std::uint8_t> read_bytes(const fs::path& p) {
@@ -142,14 +156,6 @@ inline Mesh uv_sphere(int rings = 12, int segments = 16, float radius = 2.0f) {
     m.attributes.push_back(std::move(n));
     m.attributes.push_back(std::move(uv));
     return m;
-}
-
-inline std::array<double, 3> face_normal(const Mesh& m, std::size_t f) {
-    const auto t = m.face(f);
-    const Vec3f &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
-    const double ux = b.x - a.x, uy = b.y - a.y, uz = b.z - a.z;
-    const double vx = c.x - a.x, vy = c.y - a.y, vz = c.z - a.z;
-    return {uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx};
 }
 
 inline std::array<double, 3> face_centroid(const Mesh& m, std::size_t f) {

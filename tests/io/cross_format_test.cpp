@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "io/x3d/vrml_test_helpers.h"
+#include "io_helpers.h"
 #include "meshpost/io.h"
 #include "meshpost/refine.h"
 
@@ -16,17 +18,6 @@ namespace fs = std::filesystem;
 using namespace meshpost;
 
 namespace {
-
-std::string capture(const std::string& cmd, int& code) {
-    std::string out;
-    FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
-    if (!p) return out;
-    char buf[4096];
-    while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-    const int st = ::pclose(p);
-    code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    return out;
-}
 
 fs::path scratch() {
     const fs::path d = fs::temp_directory_path() / ("meshpost_cross_" + std::to_string(::getpid()));
@@ -63,11 +54,9 @@ TEST(CrossFormat, VrmlAndX3dScenesBecomeValidGltf) {
                     dir / (e.path().stem().string() + (draco ? "-draco" : "") + ".glb");
                 auto wr = write_scene(s, out, w);
                 ASSERT_TRUE(wr) << wr.error().to_string();
-                int code = -1;
-                const std::string text = capture(
-                    "cd " + node_dir.string() + " && node validate-gltf.mjs " + out.string(), code);
-                EXPECT_EQ(code, 0) << text;
-                EXPECT_NE(text.find("\"errors\":0"), std::string::npos) << text;
+                const auto r = test::run_node("validate-gltf.mjs", test::quote(out) + " 2>&1");
+                EXPECT_EQ(r.exit_code(), 0) << r.out;
+                EXPECT_NE(r.out.find("\"errors\":0"), std::string::npos) << r.out;
                 ++n;
             }
         }
@@ -93,8 +82,7 @@ TEST(CrossFormat, GltfScenesBecomeVrmlAndX3dThatTovrmlx3dReads) {
             const fs::path out = dir / (fs::path(rel).stem().string() + ext);
             auto wr = write_scene(s, out);
             ASSERT_TRUE(wr) << wr.error().to_string();
-            int code = -1;
-            const std::string text = capture("tovrmlx3d " + out.string() + " >/dev/null", code);
+            const std::string text = vrmltest::tovrmlx3d_stderr(out);
             EXPECT_EQ(text.find("Warning"), std::string::npos) << out << ":\n" << text;
             // And we read back what we wrote, with the same face count.
             auto back = read_scene(out);

@@ -358,10 +358,7 @@ TEST(Tangents, RegeneratedTangentsAreUnitOrthogonalAndValid) {
     m.attributes.push_back(tan);
     for (const bool uniform : {true, false}) {
         SCOPED_TRACE(uniform ? "uniform" : "adaptive");
-        RefineOptions o;
-        o.levels = 2;
-        o.uniform = uniform;
-        auto r = refine(m, o);
+        auto r = refine(m, refine_options(2, uniform));
         ASSERT_TRUE(r) << r.error().to_string();
         const Mesh& out = r->mesh;
         ASSERT_GT(out.vertex_count(), m.vertex_count());

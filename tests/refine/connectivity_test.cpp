@@ -283,17 +283,7 @@ TEST(Connectivity, CutCreasesEqualsBuildingWithThem) {
         for (const double angle : {0.2, 0.6, 1.2}) {
             SCOPED_TRACE(std::string(name) + " " + std::to_string(angle));
             std::vector<std::array<double, 3>> fn(m.face_count());
-            for (std::size_t f = 0; f < m.face_count(); ++f) {
-                const Vec3f& a = m.positions[m.indices[3 * f]];
-                const Vec3f& b = m.positions[m.indices[3 * f + 1]];
-                const Vec3f& c = m.positions[m.indices[3 * f + 2]];
-                const double ux = b.x - a.x, uy = b.y - a.y, uz = b.z - a.z;
-                const double vx = c.x - a.x, vy = c.y - a.y, vz = c.z - a.z;
-                std::array<double, 3> n{uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx};
-                const double l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-                for (double& x : n) x /= l;
-                fn[f] = n;
-            }
+            for (std::size_t f = 0; f < m.face_count(); ++f) fn[f] = test::unit_face_normal(m, f);
             const detail::CreaseTest crease = [&](std::uint32_t h, std::uint32_t t) {
                 const auto &p = fn[h / 3], &q = fn[t / 3];
                 return p[0] * q[0] + p[1] * q[1] + p[2] * q[2] < std::cos(angle);

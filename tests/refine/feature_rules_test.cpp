@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "helpers.h"
@@ -184,15 +185,9 @@ Mesh cube_with_split_normals() {
     Mesh m = cube();
     AttributeChannel n{"NORMAL", AttributeKind::Normal, Binding::PerCorner, 3, {}, {}};
     for (std::size_t f = 0; f < m.face_count(); ++f) {
-        const Vec3f& a = m.positions[m.indices[3 * f]];
-        const Vec3f& b = m.positions[m.indices[3 * f + 1]];
-        const Vec3f& c = m.positions[m.indices[3 * f + 2]];
-        const float ux = b.x - a.x, uy = b.y - a.y, uz = b.z - a.z;
-        const float vx = c.x - a.x, vy = c.y - a.y, vz = c.z - a.z;
-        const float nx = uy * vz - uz * vy, ny = uz * vx - ux * vz, nz = ux * vy - uy * vx;
-        const float l = std::sqrt(nx * nx + ny * ny + nz * nz);
+        const std::array<double, 3> u = test::unit_face_normal(m, f);
         const auto value = std::uint32_t(n.values.size() / 3);
-        n.values.insert(n.values.end(), {nx / l, ny / l, nz / l});
+        n.values.insert(n.values.end(), {float(u[0]), float(u[1]), float(u[2])});
         for (int k = 0; k < 3; ++k) n.indices.push_back(value);
     }
     m.attributes.push_back(n);

@@ -43,12 +43,8 @@ Mesh draco(const Mesh& m, int qp) {
     WriteOptions wo;
     wo.format = Format::Drc;
     wo.draco_position_bits = qp;
-    Diagnostics diags;
-    auto bytes = encode_scene(Scene::from_mesh(m), wo, diags);
-    EXPECT_TRUE(bytes);
-    if (!bytes) return {};
-    auto d = read_scene(std::span<const std::uint8_t>(*bytes), "decoded.drc");
-    EXPECT_TRUE(d);
+    auto d = test::encode_and_read(Scene::from_mesh(m), wo, "decoded.drc");
+    EXPECT_TRUE(d) << d.error().to_string();
     if (!d || d->scene.shapes.size() != 1) return {};
     Mesh out = d->scene.shapes[0].mesh;  // with its quantization step
     EXPECT_TRUE(out.quantization.is_set());

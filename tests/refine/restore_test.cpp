@@ -30,11 +30,7 @@ Mesh draco_round_trip(const Mesh& mesh, int bits) {
     WriteOptions wo;
     wo.format = Format::Drc;
     wo.draco_position_bits = bits;
-    Diagnostics d;
-    auto bytes = encode_scene(Scene::from_mesh(mesh, "m"), wo, d);
-    EXPECT_TRUE(bytes) << bytes.error().to_string();
-    if (!bytes) return {};
-    auto back = read_scene(std::span<const std::uint8_t>(*bytes), "m.drc");
+    auto back = encode_and_read(Scene::from_mesh(mesh, "m"), wo, "m.drc");
     EXPECT_TRUE(back) << back.error().to_string();
     if (!back) return {};
     return back->scene.shapes.at(0).mesh;

@@ -329,10 +329,7 @@ TEST(DracoPipeline, DecodeRefineAndEmitValidGlb) {
     ASSERT_TRUE(decoded) << decoded.error().to_string();
     const Mesh& d = decoded->scene.shapes.at(0).mesh;
     ASSERT_EQ(d.face_count(), in.face_count());
-    RefineOptions ro;
-    ro.levels = 1;
-    ro.uniform = true;
-    auto refined = refine(d, ro);
+    auto refined = refine(d, refine_options(1, true));
     ASSERT_TRUE(refined) << refined.error().to_string();
     const Mesh& r = refined->mesh;
     EXPECT_EQ(r.face_count(), 4 * in.face_count());

@@ -12,24 +12,12 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "io_helpers.h"
 #include "meshpost/io.h"
 #include "meshpost/refine.h"
 
 namespace fs = std::filesystem;
 using namespace meshpost;
-
-namespace {
-std::string run(const std::string& cmd, int& code) {
-    std::string out;
-    FILE* p = ::popen(cmd.c_str(), "r");
-    if (!p) return out;
-    char buf[4096];
-    while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) out.append(buf, n);
-    const int st = ::pclose(p);
-    code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-    return out;
-}
-}  // namespace
 
 TEST(ExternalThree, VrmlLoaderReadsOurOutputWithTheSameTriangleCounts) {
     const fs::path node_dir = MESHPOST_NODE_TOOLS_DIR;
@@ -55,10 +43,9 @@ TEST(ExternalThree, VrmlLoaderReadsOurOutputWithTheSameTriangleCounts) {
         // Expected: triangles summed over shape instances (three.js expands USE).
         auto back = read_scene(out);
         ASSERT_TRUE(back);
-        int code = -1;
-        const std::string text =
-            run("cd " + node_dir.string() + " && node three-parse.mjs " + out.string(), code);
-        ASSERT_EQ(code, 0) << text;
+        const auto parsed = test::run_node("three-parse.mjs", test::quote(out));
+        const std::string& text = parsed.out;
+        ASSERT_EQ(parsed.exit_code(), 0) << text;
         const auto j = nlohmann::json::parse(text);
         // Count each shape once per path from a root (three.js expands USE).
         const Scene& sc = back->scene;

@@ -83,7 +83,7 @@ struct Grid {
     std::vector<std::uint32_t> idx;
     std::size_t count = 0;
 };
-Grid grid(int n, int extra = 0) {
+Grid seamed_grid(int n, int extra = 0) {
     Grid g;
     auto vertex = [&](int i, int j, float u) {
         const float x = static_cast<float>(i) / n, y = static_cast<float>(j) / n;
@@ -175,7 +175,7 @@ Scene check_against_draco(const Doc& d, std::size_t expect_taken) {
 }  // namespace
 
 TEST(GltfDirect, FloatAttributesWithSeamsMatchDraco) {
-    const Grid g = grid(8);
+    const Grid g = seamed_grid(8);
     Doc d;
     json attrs = {{"POSITION", d.array(g.pos, 5126, g.count, "VEC3")},
                   {"NORMAL", d.array(g.nor, 5126, g.count, "VEC3")},
@@ -204,7 +204,7 @@ TEST(GltfDirect, FloatAttributesWithSeamsMatchDraco) {
 }
 
 TEST(GltfDirect, InterleavedShortIndicesAndSecondTexCoordMatchDraco) {
-    const Grid g = grid(6);
+    const Grid g = seamed_grid(6);
     Doc d;
     std::vector<float> inter;
     for (std::size_t v = 0; v < g.count; ++v) {
@@ -222,7 +222,7 @@ TEST(GltfDirect, InterleavedShortIndicesAndSecondTexCoordMatchDraco) {
 }
 
 TEST(GltfDirect, ByteIndicesImplicitIndicesAndUnusedVerticesMatchDraco) {
-    const Grid g = grid(4, 3);  // 3 vertices no face uses
+    const Grid g = seamed_grid(4, 3);  // 3 vertices no face uses
     Doc d;
     std::vector<std::uint8_t> idx(g.idx.begin(), g.idx.end());
     const std::size_t pos = d.array(g.pos, 5126, g.count, "VEC3");
@@ -249,7 +249,7 @@ TEST(GltfDirect, ByteIndicesImplicitIndicesAndUnusedVerticesMatchDraco) {
 }
 
 TEST(GltfDirect, IntegerColoursSharedAccessorsAndFallbacksMatchDraco) {
-    const Grid g = grid(6);
+    const Grid g = seamed_grid(6);
     // Draco 1.5.5 refuses a file whose primitives give COLOR_0 different
     // component types, so each colour type gets a file of its own.
     for (const int ctype : {5121, 5123}) {
@@ -308,7 +308,7 @@ TEST(GltfDirect, PlaceholdersAreNotTakenForRealOneTriangleMeshes) {
     d.primitive({{"attributes",
                   {{"POSITION", d.array(pos, 5126, 3, "VEC3")},
                    {"TANGENT", d.array(tan, 5126, 3, "VEC4")}}}});
-    const Grid g = grid(2);
+    const Grid g = seamed_grid(2);
     d.primitive({{"attributes", {{"POSITION", d.array(g.pos, 5126, g.count, "VEC3")}}},
                  {"indices", d.array(g.idx, 5125, g.idx.size(), "SCALAR")}});
     const Scene s = check_against_draco(d, 1);
@@ -318,7 +318,7 @@ TEST(GltfDirect, PlaceholdersAreNotTakenForRealOneTriangleMeshes) {
 }
 
 TEST(GltfDirect, WhatDracoWouldNotReadIsNotReadEither) {
-    const Grid g = grid(4);
+    const Grid g = seamed_grid(4);
     Doc d;
     const std::size_t pos = d.array(g.pos, 5126, g.count, "VEC3");
     const std::size_t idx = d.array(g.idx, 5125, g.idx.size(), "SCALAR");
@@ -339,7 +339,7 @@ TEST(GltfDirect, WhatDracoWouldNotReadIsNotReadEither) {
 
 TEST(GltfDirect, VertexLimitCountsWeldedVerticesAsDracosPathDoes) {
     // Unindexed, flat: 3 glTF vertices a face, a quarter as many distinct positions.
-    const Grid g = grid(8);
+    const Grid g = seamed_grid(8);
     Grid soup;
     for (std::uint32_t v : g.idx)
         soup.pos.insert(soup.pos.end(), g.pos.begin() + 3 * v, g.pos.begin() + 3 * v + 3);

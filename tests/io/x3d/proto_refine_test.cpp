@@ -9,6 +9,7 @@
 #include <fstream>
 #include <string>
 
+#include "helpers.h"
 #include "io_helpers.h"
 #include "meshpost/refine.h"
 #include "vrml_test_helpers.h"
@@ -45,10 +46,7 @@ std::size_t count(const std::string& s, const std::string& what) {
 }
 
 Result<SceneRefined> refine_once(const Scene& scene) {
-    RefineOptions options;
-    options.levels = 1;
-    options.uniform = true;
-    return refine(scene, options);
+    return refine(scene, meshpost::test::refine_options(1, true));
 }
 
 bool warns_about(const Diagnostics& d, const std::string& what) {
