@@ -15,25 +15,6 @@ using namespace vrmltest;
 
 namespace {
 
-// Serves a string a few bytes at a time and never offers it whole (the window is used).
-class Trickle final : public detail::ByteSource {
-public:
-    Trickle(std::string_view text, std::size_t chunk) : text_(text), chunk_(chunk) {}
-    Result<std::size_t> read(std::span<char> dst) override {
-        const std::size_t n = std::min({dst.size(), chunk_, text_.size() - pos_});
-        std::memcpy(dst.data(), text_.data() + pos_, n);
-        pos_ += n;
-        return n;
-    }
-    std::unique_ptr<detail::ByteSource> reopen() const override {
-        return std::make_unique<Trickle>(text_, chunk_);
-    }
-
-private:
-    std::string_view text_;
-    std::size_t chunk_, pos_ = 0;
-};
-
 const char* kTriangle =
     "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] } "
     "coordIndex [ 0 1 2 -1 ] } }";
@@ -203,7 +184,7 @@ TEST(X3dGrammar, BlockCommentAcrossTheStreamingWindow) {
     std::string body = x3dv("#/*" + std::string(50, 'x') + "*/#\n" + kTriangle);
     for (std::size_t w = 1; w < 12; ++w)
         for (const std::size_t chunk : {std::size_t{1}, std::size_t{3}, std::size_t{7}}) {
-            Trickle source(body, chunk);
+            ChunkedSource source(body, chunk);
             Diagnostics d;
             const ReadOptions o;
             const detail::ReadContext ctx{"w.x3dv", {}, &o, &d};

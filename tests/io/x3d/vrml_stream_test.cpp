@@ -20,30 +20,6 @@ using namespace vrmltest;
 
 namespace {
 
-// Serves a string in chunks of at most `chunk` bytes and counts what it served;
-// never offers the whole buffer, so the tokenizer must use its window.
-class ChunkedSource final : public detail::ByteSource {
-public:
-    ChunkedSource(std::string_view text, std::size_t chunk, bool reopenable = true)
-        : text_(text), chunk_(chunk), reopenable_(reopenable) {}
-    Result<std::size_t> read(std::span<char> dst) override {
-        const std::size_t n = std::min({dst.size(), chunk_, text_.size() - pos_});
-        std::memcpy(dst.data(), text_.data() + pos_, n);
-        pos_ += n;
-        return n;
-    }
-    std::unique_ptr<detail::ByteSource> reopen() const override {
-        if (!reopenable_) return nullptr;
-        return std::make_unique<ChunkedSource>(text_, chunk_, true);
-    }
-    std::size_t served() const { return pos_; }
-
-private:
-    std::string_view text_;
-    std::size_t chunk_, pos_ = 0;
-    bool reopenable_;
-};
-
 // Header, one small Shape, then `comment_bytes` of comment lines, made on the fly:
 // the test never holds the whole input.
 class CommentFloodSource final : public detail::ByteSource {

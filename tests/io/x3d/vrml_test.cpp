@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // VRML97 / X3D classic: tokenizer, parser, writer, round trips, external check.
 #include <gtest/gtest.h>
-#include <pthread.h>
 #include <unistd.h>
 
 #include <clocale>
@@ -495,8 +494,7 @@ TEST(VrmlParser, RejectsMissingHeader) {
 
 TEST(VrmlParser, RejectsDeepNesting) {
     std::string text = kHeader;
-    for (int i = 0; i < 300; ++i) text += "Group { children [\n";
-    for (int i = 0; i < 300; ++i) text += "] }\n";
+    text += nested("Group { children [\n", "", "] }\n", 300);
     const auto r = read_text(text, "deep.wrl");
     // The 257th Group (line 258) is one deeper than the default limit of 256.
     expect_error_at(r, ErrorCode::LimitExceeded, 258, 1);
@@ -952,41 +950,9 @@ TEST(VrmlRobustness, MaximumNestingFitsInASmallThreadStack) {
     // ROBUSTNESS.md V7: the deepest accepted input (256 levels: 250 Transforms, the
     // Shape, its geometry and Coordinate) must not need a big stack.
     std::string text = kHeader;
-    for (int i = 0; i < 250; ++i) text += "Transform { children [\n";
-    text +=
-        "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] } "
-        "coordIndex [ 0 1 2 ] } }\n";
-    for (int i = 0; i < 250; ++i) text += "] }\n";
-    struct Job {
-        std::string* text;
-        bool ok = false;
-        std::string why;
-    } job{&text, false, {}};
-    pthread_attr_t attr;
-    pthread_attr_init(&attr);
-    // About 2 KiB per nesting level in a release build (0.55 MiB for 256 levels),
-    // well inside glibc's 8 MiB default; ASan frames are several times larger.
-#if defined(__SANITIZE_ADDRESS__)
-    const std::size_t stack = 8u << 20;
-#else
-    const std::size_t stack = 1u << 20;
-#endif
-    pthread_attr_setstacksize(&attr, stack);
-    pthread_t thread;
-    auto run = [](void* p) -> void* {
-        Job* j = static_cast<Job*>(p);
-        const auto r = read_text(*j->text, "deep_ok.wrl");
-        j->ok = r.has_value() && r->scene.shapes.size() == 1;
-        if (r) {
-            const auto out = encode(r->scene, Format::Vrml);
-            j->ok = j->ok && out.has_value();
-        } else {
-            j->why = r.error().to_string();
-        }
-        return nullptr;
-    };
-    ASSERT_EQ(pthread_create(&thread, &attr, run, &job), 0);
-    pthread_join(thread, nullptr);
-    pthread_attr_destroy(&attr);
-    EXPECT_TRUE(job.ok) << job.why;
+    text += nested("Transform { children [\n",
+                   "Shape { geometry IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, "
+                   "0 1 0 ] } coordIndex [ 0 1 2 ] } }\n",
+                   "] }\n", 250);
+    EXPECT_EQ(read_and_write_on_a_small_stack(text, "deep_ok.wrl", Format::Vrml), "");
 }

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
-// Helpers shared by vrml_test.cpp, x3d_test.cpp, gzip_test.cpp and vrml_stream_test.cpp.
+// Helpers shared by the VRML/X3D suites (vrml_test.cpp, x3d_test.cpp, grammar_test.cpp,
+// vrml_stream_test.cpp, ...), gzip_test.cpp and cross_format_test.cpp.
 #pragma once
 
 #include <gtest/gtest.h>
+#include <pthread.h>
 #include <zlib.h>
 
 #include <algorithm>
@@ -13,16 +15,44 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
+#include <span>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "io/bytes/byte_source.h"
 #include "meshpost/io.h"
 
 namespace vrmltest {
 
 namespace fs = std::filesystem;
 using namespace meshpost;
+
+// Serves a string in chunks of at most `chunk` bytes and counts what it served;
+// never offers the whole buffer, so the tokenizer must use its window.
+class ChunkedSource final : public detail::ByteSource {
+public:
+    ChunkedSource(std::string_view text, std::size_t chunk, bool reopenable = true)
+        : text_(text), chunk_(chunk), reopenable_(reopenable) {}
+    Result<std::size_t> read(std::span<char> dst) override {
+        const std::size_t n = std::min({dst.size(), chunk_, text_.size() - pos_});
+        std::memcpy(dst.data(), text_.data() + pos_, n);
+        pos_ += n;
+        return n;
+    }
+    std::unique_ptr<detail::ByteSource> reopen() const override {
+        if (!reopenable_) return nullptr;
+        return std::make_unique<ChunkedSource>(text_, chunk_, true);
+    }
+    std::size_t served() const { return pos_; }
+
+private:
+    std::string_view text_;
+    std::size_t chunk_, pos_ = 0;
+    bool reopenable_;
+};
 
 /// The text of a node's verbatim source or extra fields ("" when there is none).
 inline std::string text_of(const std::optional<Verbatim>& v) { return v ? v->text : std::string(); }
@@ -91,6 +121,57 @@ inline Result<Decoded> round_trip(const Scene& scene, Format format) {
     auto text = encode(scene, format);
     if (!text) return std::move(text).error();
     return read_text(*text, "roundtrip" + extension(format));
+}
+
+/// `inner` inside `depth` levels of `open` ... `close`: the deep-nesting inputs.
+inline std::string nested(std::string_view open, std::string_view inner, std::string_view close,
+                          int depth) {
+    std::string out;
+    for (int i = 0; i < depth; ++i) out += open;
+    out += inner;
+    for (int i = 0; i < depth; ++i) out += close;
+    return out;
+}
+
+/// Reads `text` as `name` and writes it back in `format` on a thread with a small stack
+/// (ROBUSTNESS.md V7): 1 MiB, 8 MiB under ASan, whose frames are several times larger.
+/// About 2 KiB per nesting level in a release build (0.55 MiB for 256 levels), well
+/// inside glibc's 8 MiB default. "" if the read, one shape and the write all succeed,
+/// else what failed.
+inline std::string read_and_write_on_a_small_stack(const std::string& text, const std::string& name,
+                                                   Format format) {
+    struct Job {
+        const std::string* text;
+        const std::string* name;
+        Format format;
+        std::string why;
+    } job{&text, &name, format, "did not run"};
+    pthread_attr_t attr;
+    pthread_attr_init(&attr);
+#if defined(__SANITIZE_ADDRESS__)
+    pthread_attr_setstacksize(&attr, 8u << 20);
+#else
+    pthread_attr_setstacksize(&attr, 1u << 20);
+#endif
+    auto run = [](void* p) -> void* {
+        Job* j = static_cast<Job*>(p);
+        const auto r = read_text(*j->text, *j->name);
+        if (!r)
+            j->why = r.error().to_string();
+        else if (r->scene.shapes.size() != 1)
+            j->why = std::to_string(r->scene.shapes.size()) + " shapes, not 1";
+        else if (const auto out = encode(r->scene, j->format); !out)
+            j->why = out.error().to_string();
+        else
+            j->why.clear();
+        return nullptr;
+    };
+    pthread_t thread;
+    const int created = pthread_create(&thread, &attr, run, &job);
+    if (created == 0) pthread_join(thread, nullptr);
+    pthread_attr_destroy(&attr);
+    if (created != 0) return "pthread_create failed: " + std::to_string(created);
+    return job.why;
 }
 
 inline bool bits_equal(float a, float b) {

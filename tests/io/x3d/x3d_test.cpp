@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // X3D XML reader (pugixml) and the XML writer.
 #include <gtest/gtest.h>
-#include <pthread.h>
 
 #include <cmath>
 
@@ -169,8 +168,7 @@ TEST(X3dXml, RejectsDefUseCycle) {
 
 TEST(X3dXml, RejectsDeepNesting) {
     std::string text = kOpen;
-    for (int i = 0; i < 300; ++i) text += "<Group>\n";
-    for (int i = 0; i < 300; ++i) text += "</Group>\n";
+    text += nested("<Group>\n", "", "</Group>\n", 300);
     text += kClose;
     const auto r = read_text(text, "deep.x3d");
     // <Scene> is depth 0, the 256th Group depth 256; the 257th (line 260) is over.
@@ -180,8 +178,7 @@ TEST(X3dXml, RejectsDeepNesting) {
 TEST(X3dXml, RejectsDeepNestingInsidePassthroughNodes) {
     std::string text = kOpen;
     text += "<Unknown>\n";
-    for (int i = 0; i < 2000; ++i) text += "<a>";
-    for (int i = 0; i < 2000; ++i) text += "</a>";
+    text += nested("<a>", "", "</a>", 2000);
     text += "\n</Unknown>\n";
     text += kClose;
     const auto r = read_text(text, "deep2.x3d");
@@ -213,35 +210,10 @@ TEST(X3dXml, AcceptsCommasAndBareUrl) {
 
 TEST(X3dXml, MaximumNestingFitsInASmallThreadStack) {
     std::string text = kOpen;
-    for (int i = 0; i < 250; ++i) text += "<Transform>\n";
-    text +=
-        "<Shape><IndexedFaceSet coordIndex='0 1 2'><Coordinate point='0 0 0 1 0 0 0 1 "
-        "0'/></IndexedFaceSet></Shape>\n";
-    for (int i = 0; i < 250; ++i) text += "</Transform>\n";
+    text += nested("<Transform>\n",
+                   "<Shape><IndexedFaceSet coordIndex='0 1 2'><Coordinate point='0 0 0 1 0 0 0 "
+                   "1 0'/></IndexedFaceSet></Shape>\n",
+                   "</Transform>\n", 250);
     text += kClose;
-    struct Job {
-        std::string* text;
-        bool ok;
-        std::string why;
-    } job{&text, false, {}};
-    pthread_attr_t attr;
-    pthread_attr_init(&attr);
-#if defined(__SANITIZE_ADDRESS__)
-    pthread_attr_setstacksize(&attr, 8u << 20);
-#else
-    pthread_attr_setstacksize(&attr, 1u << 20);
-#endif
-    pthread_t thread;
-    auto run = [](void* p) -> void* {
-        Job* j = static_cast<Job*>(p);
-        const auto r = read_text(*j->text, "deep_ok.x3d");
-        j->ok = r.has_value() && r->scene.shapes.size() == 1 &&
-                encode(r->scene, Format::X3d).has_value();
-        if (!r) j->why = r.error().to_string();
-        return nullptr;
-    };
-    ASSERT_EQ(pthread_create(&thread, &attr, run, &job), 0);
-    pthread_join(thread, nullptr);
-    pthread_attr_destroy(&attr);
-    EXPECT_TRUE(job.ok) << job.why;
+    EXPECT_EQ(read_and_write_on_a_small_stack(text, "deep_ok.x3d", Format::X3d), "");
 }
