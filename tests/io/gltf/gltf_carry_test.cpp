@@ -4,53 +4,31 @@
 // (Draco's scene decoder numbers them in preorder from the scene roots).
 #include <gtest/gtest.h>
 
-#include <cstring>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "io/gltf/gltf_test_helpers.h"
 #include "io_helpers.h"
 
 using namespace meshpost;
 using namespace meshpost::test;
+using namespace meshpost::test::gltf;
 using json = nlohmann::json;
 
 namespace {
-
-std::string base64(const std::vector<std::uint8_t>& in) {
-    static const char* k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    for (std::size_t i = 0; i < in.size(); i += 3) {
-        const std::uint32_t n = (std::uint32_t{in[i]} << 16) |
-                                (i + 1 < in.size() ? std::uint32_t{in[i + 1]} << 8 : 0) |
-                                (i + 2 < in.size() ? std::uint32_t{in[i + 2]} : 0);
-        out += k[(n >> 18) & 63];
-        out += k[(n >> 12) & 63];
-        out += i + 1 < in.size() ? k[(n >> 6) & 63] : '=';
-        out += i + 2 < in.size() ? k[n & 63] : '=';
-    }
-    return out;
-}
-
-void put(std::vector<std::uint8_t>& b, std::initializer_list<float> v) {
-    for (const float f : v) {
-        std::uint8_t x[4];
-        std::memcpy(x, &f, 4);
-        b.insert(b.end(), x, x + 4);
-    }
-}
 
 // Node 0 "root" has children [2, 1] (document order), so the decoded scene numbers
 // them root, joint, mesh. Node 1 "mesh" is skinned with joint node 2 "joint", which an
 // animation moves and which carries a camera.
 json skinned_document() {
     std::vector<std::uint8_t> b;
-    put(b, {0, 0, 0, 1, 0, 0, 0, 1, 0});                          // 0: positions, 36 bytes
-    for (int v = 0; v < 3; ++v) b.insert(b.end(), {0, 0, 0, 0});  // 36: joints, 12 bytes
-    for (int v = 0; v < 3; ++v) put(b, {1, 0, 0, 0});             // 48: weights, 48 bytes
-    put(b, {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1});     // 96: IBM, 64 bytes
-    put(b, {0, 1});                                               // 160: times, 8 bytes
-    put(b, {0, 0, 0, 0, 2, 0});                                   // 168: translations, 24
+    put_floats(b, {0, 0, 0, 1, 0, 0, 0, 1, 0});                       // 0: positions, 36 bytes
+    for (int v = 0; v < 3; ++v) b.insert(b.end(), {0, 0, 0, 0});      // 36: joints, 12 bytes
+    for (int v = 0; v < 3; ++v) put_floats(b, {1, 0, 0, 0});          // 48: weights, 48 bytes
+    put_floats(b, {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1});  // 96: IBM, 64 bytes
+    put_floats(b, {0, 1});                                            // 160: times, 8 bytes
+    put_floats(b, {0, 0, 0, 0, 2, 0});                                // 168: translations, 24
     json j = {
         {"asset", {{"version", "2.0"}}},
         {"scene", 0},
@@ -67,33 +45,17 @@ json skinned_document() {
         {"animations",
          {{{"channels", {{{"sampler", 0}, {"target", {{"node", 2}, {"path", "translation"}}}}}},
            {"samplers", {{{"input", 4}, {"output", 5}}}}}}},
-        {"buffers",
-         {{{"byteLength", b.size()},
-           {"uri", "data:application/octet-stream;base64," + base64(b)}}}},
+        {"buffers", {embedded_buffer(b)}},
         {"bufferViews",
-         {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
-          {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 12}},
-          {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 48}},
-          {{"buffer", 0}, {"byteOffset", 96}, {"byteLength", 64}},
-          {{"buffer", 0}, {"byteOffset", 160}, {"byteLength", 8}},
-          {{"buffer", 0}, {"byteOffset", 168}, {"byteLength", 24}}}},
+         {buffer_view(0, 36), buffer_view(36, 12), buffer_view(48, 48), buffer_view(96, 64),
+          buffer_view(160, 8), buffer_view(168, 24)}},
         {"accessors",
-         {{{"bufferView", 0},
-           {"componentType", 5126},
-           {"count", 3},
-           {"type", "VEC3"},
-           {"min", {0, 0, 0}},
-           {"max", {1, 1, 0}}},
-          {{"bufferView", 1}, {"componentType", 5121}, {"count", 3}, {"type", "VEC4"}},
-          {{"bufferView", 2}, {"componentType", 5126}, {"count", 3}, {"type", "VEC4"}},
-          {{"bufferView", 3}, {"componentType", 5126}, {"count", 1}, {"type", "MAT4"}},
-          {{"bufferView", 4},
-           {"componentType", 5126},
-           {"count", 2},
-           {"type", "SCALAR"},
-           {"min", {0}},
-           {"max", {1}}},
-          {{"bufferView", 5}, {"componentType", 5126}, {"count", 2}, {"type", "VEC3"}}}}};
+         {position_accessor(0, 3, {0, 0, 0}, {1, 1, 0}), accessor(1, 5121, 3, "VEC4"),
+          accessor(2, 5126, 3, "VEC4"), accessor(3, 5126, 1, "MAT4"),
+          accessor(4, 5126, 2, "SCALAR"), accessor(5, 5126, 2, "VEC3")}}};
+    // Keyframe times: an animation sampler's input needs its min and max.
+    j["accessors"][4]["min"] = json::array({0});
+    j["accessors"][4]["max"] = json::array({1});
     return j;
 }
 
@@ -119,14 +81,7 @@ TEST(GltfCarry, SkinAnimationAndCameraStayOnTheirNodesWhenTheDecoderRenumbersThe
         auto w = write_scene(d->scene, out);
         ASSERT_TRUE(w) << w.error().to_string();
         for (const Diagnostic& g : *w) EXPECT_EQ(g.message.find("dropped"), std::string::npos);
-        const auto bytes = read_bytes(out);
-        std::string json_text(bytes.begin(), bytes.end());
-        if (std::string(ext) == "out.glb") {
-            std::uint32_t len = 0;
-            std::memcpy(&len, bytes.data() + 12, 4);
-            json_text.assign(bytes.begin() + 20, bytes.begin() + 20 + len);
-        }
-        const json j = json::parse(json_text);
+        const json j = document_json(read_bytes(out));
         const std::size_t mesh = node_named(j, "mesh"), joint = node_named(j, "joint");
         // The decoder's (and so the output's) order is preorder: the test is only a
         // test of the node map if it differs from the document's.

@@ -7,42 +7,22 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "helpers.h"
+#include "io/gltf/gltf_test_helpers.h"
 #include "io_helpers.h"
 #include "meshpost/refine.h"
 
 using namespace meshpost;
 using namespace meshpost::test;
+using namespace meshpost::test::gltf;
 using json = nlohmann::json;
 
 namespace {
-
-const char* kB64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
-std::string base64(const std::vector<std::uint8_t>& in) {
-    std::string out;
-    for (std::size_t i = 0; i < in.size(); i += 3) {
-        const std::uint32_t n = (std::uint32_t{in[i]} << 16) |
-                                (i + 1 < in.size() ? std::uint32_t{in[i + 1]} << 8 : 0) |
-                                (i + 2 < in.size() ? std::uint32_t{in[i + 2]} : 0);
-        out += kB64[(n >> 18) & 63];
-        out += kB64[(n >> 12) & 63];
-        out += i + 1 < in.size() ? kB64[(n >> 6) & 63] : '=';
-        out += i + 2 < in.size() ? kB64[n & 63] : '=';
-    }
-    return out;
-}
-
-void raw(std::vector<std::uint8_t>& b, const void* data, std::size_t size) {
-    const auto* c = static_cast<const std::uint8_t*>(data);
-    b.insert(b.end(), c, c + size);
-    while (b.size() % 4 != 0) b.push_back(0);
-}
 
 // A 3 x 3 grid of vertices (8 triangles, bent so that adaptive refinement splits edges
 // too) whose left and right halves are features 3 and 7 (_FEATURE_ID_0, UNSIGNED_SHORT),
@@ -65,13 +45,13 @@ json feature_document() {
                                    std::uint16_t(v + 4), std::uint16_t(v + 3)});
         }
     std::vector<std::uint8_t> b;
-    raw(b, pos.data(), 4 * pos.size());
+    put_padded(b, pos.data(), 4 * pos.size());
     const std::size_t fid_at = b.size();
-    raw(b, fid.data(), 2 * fid.size());
+    put_padded(b, fid.data(), 2 * fid.size());
     const std::size_t temp_at = b.size();
-    raw(b, temp.data(), 4 * temp.size());
+    put_padded(b, temp.data(), 4 * temp.size());
     const std::size_t idx_at = b.size();
-    raw(b, idx.data(), 2 * idx.size());
+    put_padded(b, idx.data(), 2 * idx.size());
     return {{"asset", {{"version", "2.0"}}},
             {"scene", 0},
             {"scenes", {{{"nodes", {0}}}}},
@@ -80,30 +60,13 @@ json feature_document() {
              {{{"primitives",
                 {{{"attributes", {{"POSITION", 0}, {"_FEATURE_ID_0", 1}, {"_TEMPERATURE", 2}}},
                   {"indices", 3}}}}}}},
-            {"buffers",
-             {{{"byteLength", b.size()},
-               {"uri", "data:application/octet-stream;base64," + base64(b)}}}},
+            {"buffers", {embedded_buffer(b)}},
             {"bufferViews",
-             {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 4 * pos.size()}},
-              {{"buffer", 0}, {"byteOffset", fid_at}, {"byteLength", 2 * fid.size()}},
-              {{"buffer", 0}, {"byteOffset", temp_at}, {"byteLength", 4 * temp.size()}},
-              {{"buffer", 0}, {"byteOffset", idx_at}, {"byteLength", 2 * idx.size()}}}},
+             {buffer_view(0, 4 * pos.size()), buffer_view(fid_at, 2 * fid.size()),
+              buffer_view(temp_at, 4 * temp.size()), buffer_view(idx_at, 2 * idx.size())}},
             {"accessors",
-             {{{"bufferView", 0},
-               {"componentType", 5126},
-               {"count", 9},
-               {"type", "VEC3"},
-               {"min", {0, 0, 0}},
-               {"max", {2, 2, 0.8}}},
-              {{"bufferView", 1}, {"componentType", 5123}, {"count", 9}, {"type", "SCALAR"}},
-              {{"bufferView", 2}, {"componentType", 5126}, {"count", 9}, {"type", "SCALAR"}},
-              {{"bufferView", 3}, {"componentType", 5123}, {"count", 24}, {"type", "SCALAR"}}}}};
-}
-
-json glb_json(const std::vector<std::uint8_t>& bytes) {
-    std::uint32_t len = 0;
-    std::memcpy(&len, bytes.data() + 12, 4);
-    return json::parse(bytes.begin() + 20, bytes.begin() + 20 + len);
+             {position_accessor(0, 9, {0, 0, 0}, {2, 2, 0.8}), accessor(1, 5123, 9, "SCALAR"),
+              accessor(2, 5126, 9, "SCALAR"), accessor(3, 5123, 24, "SCALAR")}}};
 }
 
 }  // namespace
@@ -127,10 +90,7 @@ TEST(GltfFeatureId, IdsKeepTheirNameAreNeverBlendedAndAreWrittenAsWholeNumbers) 
 
     for (const bool uniform : {true, false}) {
         SCOPED_TRACE(uniform ? "uniform" : "adaptive");
-        RefineOptions ro;
-        ro.uniform = uniform;
-        ro.levels = 2;
-        auto r = refine(m, ro);
+        auto r = refine(m, refine_options(2, uniform));
         ASSERT_TRUE(r) << r.error().to_string();
         ASSERT_GT(r->mesh.vertex_count(), m.vertex_count());
         const AttributeChannel* rid = r->mesh.find(std::string_view("_FEATURE_ID_0"));
@@ -148,7 +108,7 @@ TEST(GltfFeatureId, IdsKeepTheirNameAreNeverBlendedAndAreWrittenAsWholeNumbers) 
             wo.draco = draco;
             auto w = write_scene(out, glb, wo);
             ASSERT_TRUE(w) << w.error().to_string();
-            const json j = glb_json(read_bytes(glb));
+            const json j = document_json(read_bytes(glb));
             const json& attrs = j["meshes"][0]["primitives"][0]["attributes"];
             ASSERT_TRUE(attrs.contains("_FEATURE_ID_0")) << attrs.dump();
             // Written as FLOAT (which EXT_mesh_features allows for feature ids), whole

@@ -7,17 +7,18 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstring>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "io/gltf/gltf_test_helpers.h"
 #include "io_helpers.h"
 
 using namespace meshpost;
 using namespace meshpost::test;
+using namespace meshpost::test::gltf;
 using json = nlohmann::json;
 
 namespace {
@@ -36,55 +37,14 @@ const std::vector<std::uint8_t> kBlue = {
     0x9c, 0x63, 0x60, 0x60, 0xf8, 0x0f, 0x00, 0x01, 0x03, 0x01, 0x00, 0x08, 0x89, 0xc2,
     0xec, 0x00, 0x00, 0x00, 0x00, 0x49, 0x45, 0x4e, 0x44, 0xae, 0x42, 0x60, 0x82};
 
-const char* kB64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
-std::string base64(const std::vector<std::uint8_t>& in) {
-    std::string out;
-    for (std::size_t i = 0; i < in.size(); i += 3) {
-        const std::uint32_t n = (std::uint32_t{in[i]} << 16) |
-                                (i + 1 < in.size() ? std::uint32_t{in[i + 1]} << 8 : 0) |
-                                (i + 2 < in.size() ? std::uint32_t{in[i + 2]} : 0);
-        out += kB64[(n >> 18) & 63];
-        out += kB64[(n >> 12) & 63];
-        out += i + 1 < in.size() ? kB64[(n >> 6) & 63] : '=';
-        out += i + 2 < in.size() ? kB64[n & 63] : '=';
-    }
-    return out;
-}
-
-std::vector<std::uint8_t> unbase64(const std::string& s) {
-    std::vector<std::uint8_t> out;
-    std::uint32_t acc = 0;
-    int bits = 0;
-    for (const char c : s) {
-        const char* p = std::strchr(kB64, c);
-        if (c == '=' || p == nullptr || c == 0) break;
-        acc = (acc << 6) | static_cast<std::uint32_t>(p - kB64);
-        bits += 6;
-        if (bits >= 8) {
-            bits -= 8;
-            out.push_back(static_cast<std::uint8_t>((acc >> bits) & 0xffu));
-        }
-    }
-    return out;
-}
-
-void put(std::vector<std::uint8_t>& b, std::initializer_list<float> v) {
-    for (const float f : v) {
-        std::uint8_t x[4];
-        std::memcpy(x, &f, 4);
-        b.insert(b.end(), x, x + 4);
-    }
-}
-
 // A quad (two triangles) with normals and two UV sets, and one material that uses
 // every kind of texture slot.
 json textured_document() {
     std::vector<std::uint8_t> b;
-    put(b, {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0});             // 0: positions, 48
-    put(b, {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1});             // 48: normals, 48
-    put(b, {0, 0, 1, 0, 1, 1, 0, 1});                         // 96: uv0, 32
-    put(b, {0, 0, 0.5f, 0, 0.5f, 0.5f, 0, 0.5f});             // 128: uv1, 32
+    put_floats(b, {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0});      // 0: positions, 48
+    put_floats(b, {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1});      // 48: normals, 48
+    put_floats(b, {0, 0, 1, 0, 1, 1, 0, 1});                  // 96: uv0, 32
+    put_floats(b, {0, 0, 0.5f, 0, 0.5f, 0.5f, 0, 0.5f});      // 128: uv1, 32
     for (const std::uint16_t i : {0, 1, 2, 0, 2, 3, 0, 0}) {  // 160: indices, 12 (+4 pad)
         b.push_back(static_cast<std::uint8_t>(i & 0xff));
         b.push_back(static_cast<std::uint8_t>(i >> 8));
@@ -131,55 +91,14 @@ json textured_document() {
         {"images",
          {{{"uri", "data:image/png;base64," + base64(kRed)}, {"name", "red"}},
           {{"uri", "data:image/png;base64," + base64(kBlue)}}}},
-        {"buffers",
-         {{{"byteLength", b.size()},
-           {"uri", "data:application/octet-stream;base64," + base64(b)}}}},
+        {"buffers", {embedded_buffer(b)}},
         {"bufferViews",
-         {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 48}},
-          {{"buffer", 0}, {"byteOffset", 48}, {"byteLength", 48}},
-          {{"buffer", 0}, {"byteOffset", 96}, {"byteLength", 32}},
-          {{"buffer", 0}, {"byteOffset", 128}, {"byteLength", 32}},
-          {{"buffer", 0}, {"byteOffset", 160}, {"byteLength", 12}}}},
+         {buffer_view(0, 48), buffer_view(48, 48), buffer_view(96, 32), buffer_view(128, 32),
+          buffer_view(160, 12)}},
         {"accessors",
-         {{{"bufferView", 0},
-           {"componentType", 5126},
-           {"count", 4},
-           {"type", "VEC3"},
-           {"min", {0, 0, 0}},
-           {"max", {1, 1, 0}}},
-          {{"bufferView", 1}, {"componentType", 5126}, {"count", 4}, {"type", "VEC3"}},
-          {{"bufferView", 2}, {"componentType", 5126}, {"count", 4}, {"type", "VEC2"}},
-          {{"bufferView", 3}, {"componentType", 5126}, {"count", 4}, {"type", "VEC2"}},
-          {{"bufferView", 4}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}}}}};
-}
-
-// A document as read back: its JSON, the GLB BIN chunk (if any) and the folder of
-// its side files.
-struct Doc {
-    json j;
-    std::vector<std::uint8_t> bin;
-    fs::path dir;
-};
-
-Doc load(const fs::path& file) {
-    Doc d;
-    d.dir = file.parent_path();
-    const auto bytes = read_bytes(file);
-    if (bytes.size() >= 20 && std::memcmp(bytes.data(), "glTF", 4) == 0) {
-        std::uint32_t len = 0;
-        std::memcpy(&len, bytes.data() + 12, 4);
-        d.j = json::parse(bytes.begin() + 20, bytes.begin() + 20 + len);
-        const std::size_t at = 20 + len;
-        if (at + 8 <= bytes.size()) {
-            std::uint32_t bin_len = 0;
-            std::memcpy(&bin_len, bytes.data() + at, 4);
-            d.bin.assign(bytes.begin() + static_cast<std::ptrdiff_t>(at + 8),
-                         bytes.begin() + static_cast<std::ptrdiff_t>(at + 8 + bin_len));
-        }
-    } else {
-        d.j = json::parse(bytes.begin(), bytes.end());
-    }
-    return d;
+         {position_accessor(0, 4, {0, 0, 0}, {1, 1, 0}), accessor(1, 5126, 4, "VEC3"),
+          accessor(2, 5126, 4, "VEC2"), accessor(3, 5126, 4, "VEC2"),
+          accessor(4, 5123, 6, "SCALAR")}}};
 }
 
 std::vector<std::uint8_t> image_bytes(const Doc& d, const json& im) {

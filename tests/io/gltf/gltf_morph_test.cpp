@@ -5,17 +5,18 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <vector>
 
+#include "io/gltf/gltf_test_helpers.h"
 #include "io_helpers.h"
 #include "meshpost/refine.h"
 
 using namespace meshpost;
 using namespace meshpost::test;
+using namespace meshpost::test::gltf;
 using json = nlohmann::json;
 
 namespace {
@@ -42,12 +43,6 @@ const AttributeChannel* find(const Mesh& m, const std::string& name) {
     for (const AttributeChannel& a : m.attributes)
         if (a.name == name) return &a;
     return nullptr;
-}
-
-json glb_json(const std::vector<std::uint8_t>& bytes) {
-    std::uint32_t len = 0;
-    std::memcpy(&len, bytes.data() + 12, 4);
-    return json::parse(bytes.begin() + 20, bytes.begin() + 20 + len);
 }
 
 std::vector<RefineOptions> rule_sets() {
@@ -152,7 +147,7 @@ TEST(GltfMorph, MorphPrimitivesTestKeepsItsTargetsThroughRefinement) {
     auto w = write_scene(r->scene, glb, WriteOptions{});
     ASSERT_TRUE(w) << w.error().to_string();
     EXPECT_FALSE(has_diagnostic(*w, Diagnostic::Kind::Loss, "morph"));
-    const json j = glb_json(read_bytes(glb));
+    const json j = document_json(read_bytes(glb));
     ASSERT_EQ(j["meshes"].size(), 1u);
     EXPECT_EQ(j["meshes"][0]["weights"], json::array({0.5}));
     std::size_t refined_vertices = 0;

@@ -6,17 +6,18 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "helpers.h"
+#include "io/gltf/gltf_test_helpers.h"
 #include "io_helpers.h"
 #include "meshpost/scene.h"
 
 using namespace meshpost;
 using namespace meshpost::test;
+using namespace meshpost::test::gltf;
 
 namespace {
 
@@ -128,22 +129,6 @@ TEST(GltfQuantization, FlattenKeepsTheGridOnlyWhereItHolds) {
 
 namespace {
 
-const char* kB64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-
-std::string base64(const std::vector<std::uint8_t>& in) {
-    std::string out;
-    for (std::size_t i = 0; i < in.size(); i += 3) {
-        const std::uint32_t n = (std::uint32_t{in[i]} << 16) |
-                                (i + 1 < in.size() ? std::uint32_t{in[i + 1]} << 8 : 0) |
-                                (i + 2 < in.size() ? std::uint32_t{in[i + 2]} : 0);
-        out += kB64[(n >> 18) & 63];
-        out += kB64[(n >> 12) & 63];
-        out += i + 1 < in.size() ? kB64[(n >> 6) & 63] : '=';
-        out += i + 2 < in.size() ? kB64[n & 63] : '=';
-    }
-    return out;
-}
-
 // A quad of 4 vertices: positions as SHORT (normalized or not), normals as normalized
 // BYTE, texture coordinates as normalized USHORT (KHR_mesh_quantization), or the same
 // values dequantized as floats (`as_float`), under a node scale that undoes the
@@ -184,8 +169,7 @@ nlohmann::json quantized_quad(bool normalized, bool as_float) {
     const std::size_t lens[4] = {as_float ? 48u : 24u, as_float ? 48u : 12u, as_float ? 32u : 16u,
                                  12u};
     nlohmann::json bv = nlohmann::json::array();
-    for (int i = 0; i < 4; ++i)
-        bv.push_back({{"buffer", 0}, {"byteOffset", views[i]}, {"byteLength", lens[i]}});
+    for (int i = 0; i < 4; ++i) bv.push_back(buffer_view(views[i], lens[i]));
     const double s = normalized ? 32767.0 / 1000 : 1.0 / 1000;
     nlohmann::json pos = {{"bufferView", 0}, {"count", 4}, {"type", "VEC3"}};
     nlohmann::json nor = {{"bufferView", 1}, {"count", 4}, {"type", "VEC3"}};
@@ -204,24 +188,17 @@ nlohmann::json quantized_quad(bool normalized, bool as_float) {
         tex["componentType"] = 5123;
         tex["normalized"] = true;
     }
-    nlohmann::json j = {
-        {"asset", {{"version", "2.0"}}},
-        {"scene", 0},
-        {"scenes", {{{"nodes", {0}}}}},
-        {"nodes", {{{"mesh", 0}, {"scale", {s, s, s}}}}},
-        {"meshes",
-         {{{"primitives",
-            {{{"attributes", {{"POSITION", 0}, {"NORMAL", 1}, {"TEXCOORD_0", 2}}},
-              {"indices", 3}}}}}}},
-        {"buffers",
-         {{{"byteLength", b.size()},
-           {"uri", "data:application/octet-stream;base64," + base64(b)}}}},
-        {"bufferViews", bv},
-        {"accessors",
-         {pos,
-          nor,
-          tex,
-          {{"bufferView", 3}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}}}}};
+    nlohmann::json j = {{"asset", {{"version", "2.0"}}},
+                        {"scene", 0},
+                        {"scenes", {{{"nodes", {0}}}}},
+                        {"nodes", {{{"mesh", 0}, {"scale", {s, s, s}}}}},
+                        {"meshes",
+                         {{{"primitives",
+                            {{{"attributes", {{"POSITION", 0}, {"NORMAL", 1}, {"TEXCOORD_0", 2}}},
+                              {"indices", 3}}}}}}},
+                        {"buffers", {embedded_buffer(b)}},
+                        {"bufferViews", bv},
+                        {"accessors", {pos, nor, tex, accessor(3, 5123, 6, "SCALAR")}}};
     if (!as_float) {
         j["extensionsUsed"] = {"KHR_mesh_quantization"};
         j["extensionsRequired"] = {"KHR_mesh_quantization"};

@@ -12,10 +12,12 @@
 
 #include "io/draco/draco_convert.h"
 #include "io/gltf/glb.h"
+#include "io/gltf/gltf_test_helpers.h"
 #include "io_helpers.h"
 
 using namespace meshpost;
 using namespace meshpost::test;
+using namespace meshpost::test::gltf;
 using json = nlohmann::json;
 
 namespace {
@@ -26,6 +28,29 @@ std::size_t count_kind(const Diagnostics& d, Diagnostic::Kind k) {
     std::size_t n = 0;
     for (const auto& x : d) n += x.kind == k ? 1 : 0;
     return n;
+}
+
+// The BIN chunk of one triangle: 3 float positions (36 bytes), then the indices
+// 0, 1, `last` as UNSIGNED_SHORT (6 bytes, 2 of padding).
+std::vector<std::uint8_t> one_triangle_bin(std::uint16_t last) {
+    std::vector<std::uint8_t> bin;
+    put_floats(bin, {0, 0, 0, 1, 0, 0, 0, 1, 0});
+    const std::uint16_t idx[3] = {0, 1, last};
+    put_padded(bin, idx, sizeof idx);
+    return bin;
+}
+
+// A GLB document over one_triangle_bin() whose POSITION accessor claims `count` vertices.
+json one_triangle_document(const std::vector<std::uint8_t>& bin, std::size_t count) {
+    return {{"asset", {{"version", "2.0"}}},
+            {"buffers", {{{"byteLength", bin.size()}}}},
+            {"bufferViews", {buffer_view(0, 36), buffer_view(36, 6)}},
+            {"accessors",
+             {position_accessor(0, count, {0, 0, 0}, {1, 1, 0}), accessor(1, 5123, 3, "SCALAR")}},
+            {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}}}}}}},
+            {"nodes", {{{"mesh", 0}}}},
+            {"scenes", {{{"nodes", {0}}}}},
+            {"scene", 0}};
 }
 
 // A scene with two nodes instancing one textured sphere, a second material-less
@@ -267,28 +292,8 @@ TEST(GltfRejects, TruncatedGlb) {
 
 TEST(GltfRejects, AccessorOutOfRange) {
     // One triangle, but the POSITION accessor claims 30 vertices in a 36-byte view.
-    std::vector<std::uint8_t> bin(36 + 6 + 2, 0);
-    const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
-    std::memcpy(bin.data(), pos, sizeof pos);
-    const std::uint16_t idx[3] = {0, 1, 2};
-    std::memcpy(bin.data() + 36, idx, sizeof idx);
-    json j = {{"asset", {{"version", "2.0"}}},
-              {"buffers", {{{"byteLength", bin.size()}}}},
-              {"bufferViews",
-               {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
-                {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 6}}}},
-              {"accessors",
-               {{{"bufferView", 0},
-                 {"componentType", 5126},
-                 {"count", 30},
-                 {"type", "VEC3"},
-                 {"min", {0, 0, 0}},
-                 {"max", {1, 1, 0}}},
-                {{"bufferView", 1}, {"componentType", 5123}, {"count", 3}, {"type", "SCALAR"}}}},
-              {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}}}}}}},
-              {"nodes", {{{"mesh", 0}}}},
-              {"scenes", {{{"nodes", {0}}}}},
-              {"scene", 0}};
+    const std::vector<std::uint8_t> bin = one_triangle_bin(2);
+    json j = one_triangle_document(bin, 30);
     const auto glb = detail::build_glb(j.dump(), bin);
     auto r = read_scene(glb, "oob.glb");
     ASSERT_FALSE(r);
@@ -302,28 +307,8 @@ TEST(GltfRejects, AccessorOutOfRange) {
 }
 
 TEST(GltfRejects, IndexPastVertexCount) {
-    std::vector<std::uint8_t> bin(36 + 6 + 2, 0);
-    const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
-    std::memcpy(bin.data(), pos, sizeof pos);
-    const std::uint16_t idx[3] = {0, 1, 7};
-    std::memcpy(bin.data() + 36, idx, sizeof idx);
-    json j = {{"asset", {{"version", "2.0"}}},
-              {"buffers", {{{"byteLength", bin.size()}}}},
-              {"bufferViews",
-               {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}},
-                {{"buffer", 0}, {"byteOffset", 36}, {"byteLength", 6}}}},
-              {"accessors",
-               {{{"bufferView", 0},
-                 {"componentType", 5126},
-                 {"count", 3},
-                 {"type", "VEC3"},
-                 {"min", {0, 0, 0}},
-                 {"max", {1, 1, 0}}},
-                {{"bufferView", 1}, {"componentType", 5123}, {"count", 3}, {"type", "SCALAR"}}}},
-              {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"indices", 1}}}}}}},
-              {"nodes", {{{"mesh", 0}}}},
-              {"scenes", {{{"nodes", {0}}}}},
-              {"scene", 0}};
+    const std::vector<std::uint8_t> bin = one_triangle_bin(7);
+    const json j = one_triangle_document(bin, 3);
     auto r = read_scene(detail::build_glb(j.dump(), bin), "badindex.glb");
     ASSERT_FALSE(r);
     EXPECT_EQ(r.error().where.file, "badindex.glb");
@@ -529,19 +514,12 @@ TEST(GltfWrite, FailedWriteLeavesNoFile) {
 }
 
 TEST(GltfRead, PointPrimitivePassesThroughWithANote) {
-    std::vector<std::uint8_t> bin(36, 0);
-    const float pos[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
-    std::memcpy(bin.data(), pos, sizeof pos);
+    std::vector<std::uint8_t> bin;
+    put_floats(bin, {0, 0, 0, 1, 0, 0, 0, 1, 0});
     json j = {{"asset", {{"version", "2.0"}}},
               {"buffers", {{{"byteLength", bin.size()}}}},
-              {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 36}}}},
-              {"accessors",
-               {{{"bufferView", 0},
-                 {"componentType", 5126},
-                 {"count", 3},
-                 {"type", "VEC3"},
-                 {"min", {0, 0, 0}},
-                 {"max", {1, 1, 0}}}}},
+              {"bufferViews", json::array({buffer_view(0, 36)})},
+              {"accessors", json::array({position_accessor(0, 3, {0, 0, 0}, {1, 1, 0})})},
               {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"mode", 0}}}}}}},
               {"nodes", {{{"mesh", 0}}}},
               {"scenes", {{{"nodes", {0}}}}},
