@@ -90,6 +90,25 @@ struct FanWalk {
     bool reached_end;
 };
 
+// The walk counter-clockwise (rotate = twin(prev(h))) from half-edge `start` around
+// its vertex, until it comes back to `start` or runs into an open end, bounded by
+// d + 1 faces (d outgoing half-edges): the general path's and cut_creases' walk.
+FanWalk walk_fan(const Connectivity& c, std::uint32_t start, std::uint32_t open_starts,
+                 std::uint32_t d) {
+    FanWalk w{start, open_starts, 0, false};
+    for (std::uint32_t h = start; w.faces <= d;) {
+        ++w.faces;
+        const std::uint32_t r = c.rotate(h);
+        if (r == kInvalidIndex) {
+            w.reached_end = true;
+            break;
+        }
+        if (r == start) break;
+        h = r;
+    }
+    return w;
+}
+
 // The vertex's kind, valence and fan start, by the same rule on both paths: d
 // outgoing half-edges, open_edges incident boundary or cut edges.
 void set_vertex_fan(Connectivity& c, std::uint32_t v, std::uint32_t d, std::uint32_t open_edges,
@@ -558,16 +577,9 @@ Connectivity build(const Mesh& mesh, const CreaseTest& crease, bool allow_fast, 
             if (bd != 0)
                 for (std::uint32_t k = offset[v]; k < offset[v + 1]; ++k)
                     if (c.twin[out[k].h] == kInvalidIndex && open_starts++ == 0) start = out[k].h;
-            for (std::uint32_t h = start; faces <= d;) {
-                ++faces;
-                const std::uint32_t r = c.rotate(h);
-                if (r == kInvalidIndex) {
-                    reached_end = true;
-                    break;
-                }
-                if (r == start) break;
-                h = r;
-            }
+            const FanWalk w = walk_fan(c, start, open_starts, d);
+            faces = w.faces;
+            reached_end = w.reached_end;
         }
         set_vertex_fan(c, v, d, bd, {start, open_starts, faces, reached_end});
     }
@@ -786,24 +798,13 @@ bool cut_creases(const Mesh& mesh, Connectivity& c, const CreaseTest& crease) {
         while (j < outgoing.size() && outgoing[j].first == v) ++j;
         const std::uint32_t d = static_cast<std::uint32_t>(j - i);
         const std::uint8_t bd = c.boundary_degree[v];
-        std::uint32_t start = outgoing[i].second, open_starts = 0, faces = 0;
-        bool reached_end = false;
+        std::uint32_t start = outgoing[i].second, open_starts = 0;
         if (bd != 0)
             for (std::size_t k = i; k < j; ++k)
                 if (c.twin[outgoing[k].second] == kInvalidIndex && open_starts++ == 0)
                     start = outgoing[k].second;
-        for (std::uint32_t h = start; faces <= d;) {
-            ++faces;
-            const std::uint32_t r = c.rotate(h);
-            if (r == kInvalidIndex) {
-                reached_end = true;
-                break;
-            }
-            if (r == start) break;
-            h = r;
-        }
         if (c.vertex_kind[v] == VertexKind::NonManifold) --c.nonmanifold_vertices;
-        set_vertex_fan(c, v, d, bd, {start, open_starts, faces, reached_end});
+        set_vertex_fan(c, v, d, bd, walk_fan(c, start, open_starts, d));
         i = j;
     }
     return true;
