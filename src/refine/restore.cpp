@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "core/math.h"
+#include "refine/connectivity.h"
 
 namespace meshpost {
 namespace {
@@ -29,37 +30,29 @@ using detail::Vec3d;
 constexpr std::uint32_t kNone = ~std::uint32_t{0};
 
 // For each half-edge 3f+k (from corner k to k+1), the half-edge of the one other
-// face on that edge, or kNone (boundary, non-manifold or degenerate). Pairs are
-// found per lower endpoint, in a CSR of the half-edges starting there: linear time.
+// face on that edge, or kNone (boundary, non-manifold or degenerate): the refiner's
+// edges (refine/connectivity.h: one id per unordered vertex pair) that hold exactly
+// two half-edges, in either orientation. Unlike Connectivity::twin, two faces of
+// opposite orientation are paired: smoothing needs only the shared edge.
 std::vector<std::uint32_t> pair_half_edges(const Mesh& mesh) {
-    const std::size_t n = mesh.vertex_count(), h = mesh.indices.size();
-    std::vector<std::uint32_t> offset(n + 1, 0);
-    for (std::size_t e = 0; e < h; ++e) {
-        const std::uint32_t a = mesh.indices[e], b = mesh.indices[e - e % 3 + (e % 3 + 1) % 3];
-        if (a != b) ++offset[std::min(a, b) + 1];
-    }
-    for (std::size_t v = 0; v < n; ++v) offset[v + 1] += offset[v];
-    std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1), list(offset[n]);
-    for (std::size_t e = 0; e < h; ++e) {
-        const std::uint32_t a = mesh.indices[e], b = mesh.indices[e - e % 3 + (e % 3 + 1) % 3];
-        if (a != b) list[fill[std::min(a, b)]++] = static_cast<std::uint32_t>(e);
+    const detail::Connectivity c = detail::build_connectivity(mesh);
+    const std::uint32_t h = static_cast<std::uint32_t>(mesh.indices.size());
+    std::vector<std::uint8_t> count(c.edge_count, 0);       // half-edges, up to 3
+    std::vector<std::uint32_t> other(c.edge_count, kNone);  // one not edge_half
+    auto degenerate = [&](std::uint32_t e) {
+        return mesh.indices[e] == mesh.indices[detail::next_corner(e)];
+    };
+    for (std::uint32_t e = 0; e < h; ++e) {
+        if (degenerate(e)) continue;
+        const std::uint32_t edge = c.edge_of[e];
+        if (count[edge] < 3) ++count[edge];
+        if (e != c.edge_half[edge]) other[edge] = e;
     }
     std::vector<std::uint32_t> twin(h, kNone);
-    auto other = [&](std::uint32_t e) {
-        const std::uint32_t a = mesh.indices[e], b = mesh.indices[e - e % 3 + (e % 3 + 1) % 3];
-        return std::max(a, b);
-    };
-    for (std::size_t v = 0; v < n; ++v) {
-        for (std::uint32_t i = offset[v]; i < offset[v + 1]; ++i) {
-            const std::uint32_t e = list[i], w = other(e);
-            std::uint32_t match = kNone, count = 0;
-            for (std::uint32_t j = offset[v]; j < offset[v + 1]; ++j)
-                if (j != i && other(list[j]) == w) {
-                    match = list[j];
-                    ++count;
-                }
-            if (count == 1) twin[e] = match;  // exactly two faces on the edge
-        }
+    for (std::uint32_t e = 0; e < h; ++e) {
+        if (degenerate(e)) continue;
+        const std::uint32_t edge = c.edge_of[e];
+        if (count[edge] == 2) twin[e] = e == c.edge_half[edge] ? other[edge] : c.edge_half[edge];
     }
     return twin;
 }
