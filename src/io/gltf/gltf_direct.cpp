@@ -125,6 +125,23 @@ std::optional<Elements> elements(const json& doc, const json& index,
     return e;
 }
 
+// The vertex of corner c: element c of the indices accessor (UNSIGNED_BYTE, _SHORT
+// or _INT, csize bytes), or c itself for a primitive without one.
+std::uint32_t corner_index(const std::optional<Elements>& idx, std::uint64_t csize,
+                           std::uint64_t c) {
+    if (!idx) return static_cast<std::uint32_t>(c);
+    const std::uint8_t* at = idx->base + c * idx->stride;
+    if (csize == 1) return at[0];
+    if (csize == 2) {
+        std::uint16_t s;
+        std::memcpy(&s, at, 2);
+        return s;
+    }
+    std::uint32_t v = 0;
+    if (csize == 4) std::memcpy(&v, at, 4);
+    return v;
+}
+
 enum class Conversion { Position, Normal, TexCoord, Raw, Dequantize };
 
 struct Target {
@@ -334,19 +351,7 @@ std::unique_ptr<draco::Mesh> read_primitive(const json& doc, const json& prim,
     for (std::uint64_t f = 0; f < faces; ++f) {
         draco::Mesh::Face face;
         for (std::uint64_t k = 0; k < 3; ++k) {
-            const std::uint64_t c = 3 * f + k;
-            std::uint32_t v = static_cast<std::uint32_t>(c);
-            if (idx) {
-                const std::uint8_t* at = idx->base + c * idx->stride;
-                v = csize == 1 ? at[0] : 0;
-                if (csize == 2) {
-                    std::uint16_t s;
-                    std::memcpy(&s, at, 2);
-                    v = s;
-                } else if (csize == 4) {
-                    std::memcpy(&v, at, 4);
-                }
-            }
+            const std::uint32_t v = corner_index(idx, csize, 3 * f + k);
             if (v >= n) return nullptr;  // the checking pass reports it
             std::uint32_t& p = point_of[v];
             if (p == kNone) {
@@ -534,18 +539,7 @@ std::optional<std::uint64_t> plain_position_fingerprint(
     points.reserve(static_cast<std::size_t>(3 * faces));
     const std::uint64_t csize = idx ? component_size(idx->ctype) : 0;
     for (std::uint64_t c = 0; c < 3 * faces; ++c) {
-        std::uint32_t v = static_cast<std::uint32_t>(c);
-        if (idx) {
-            const std::uint8_t* at = idx->base + c * idx->stride;
-            v = csize == 1 ? at[0] : 0;
-            if (csize == 2) {
-                std::uint16_t s;
-                std::memcpy(&s, at, 2);
-                v = s;
-            } else if (csize == 4) {
-                std::memcpy(&v, at, 4);
-            }
-        }
+        const std::uint32_t v = corner_index(idx, csize, c);
         if (v >= pos->count) return std::nullopt;
         std::array<std::uint32_t, 3> p;
         std::memcpy(p.data(), pos->base + std::uint64_t{v} * pos->stride, sizeof p);
