@@ -57,20 +57,18 @@ bool warns_about(const Diagnostics& d, const std::string& what) {
 }
 
 TEST(X3dProtoRefine, BodyAndInstanceFaceSetsAreReadAsShapes) {
-    const auto r = read_text(kProtos, "protos.wrl");
-    ASSERT_TRUE(r) << r.error().to_string();
-    ASSERT_EQ(r->scene.shapes.size(), 2u);
-    EXPECT_EQ(r->scene.face_count(), 4u);
+    const Decoded r = parsed(kProtos, "protos.wrl");
+    ASSERT_EQ(r.scene.shapes.size(), 2u);
+    EXPECT_EQ(r.scene.face_count(), 4u);
     // Nothing is reported as kept unrefined any more.
-    EXPECT_FALSE(warns_about(r->diagnostics, "not refined")) << r->diagnostics.size();
-    for (const Diagnostic& d : r->diagnostics)
+    EXPECT_FALSE(warns_about(r.diagnostics, "not refined")) << r.diagnostics.size();
+    for (const Diagnostic& d : r.diagnostics)
         EXPECT_EQ(d.message.find("geometry"), std::string::npos) << d.message;
 }
 
 TEST(X3dProtoRefine, RefinedInPlaceAndKeptInEveryClassicEncoding) {
-    const auto r = read_text(kProtos, "protos.wrl");
-    ASSERT_TRUE(r) << r.error().to_string();
-    const auto refined = refine_once(r->scene);
+    const Decoded r = parsed(kProtos, "protos.wrl");
+    const auto refined = refine_once(r.scene);
     ASSERT_TRUE(refined) << refined.error().to_string();
     EXPECT_EQ(refined->scene.face_count(), 16u);  // 4 triangles, each split in 4
     for (const Format f : {Format::Vrml, Format::X3dv}) {
@@ -104,13 +102,11 @@ TEST(X3dProtoRefine, RefinedInPlaceAndKeptInEveryClassicEncoding) {
 TEST(X3dProtoRefine, UnrefinedOutputIsTheSameGraph) {
     // Written without refinement and read again, the same shapes come back (the face sets
     // are put back where they were).
-    const auto r = read_text(kProtos, "protos.wrl");
-    ASSERT_TRUE(r) << r.error().to_string();
-    const auto text = encode(r->scene, Format::Vrml);
+    const Decoded r = parsed(kProtos, "protos.wrl");
+    const auto text = encode(r.scene, Format::Vrml);
     ASSERT_TRUE(text);
-    const auto again = read_text(*text, "again.wrl");
-    ASSERT_TRUE(again) << again.error().to_string();
-    expect_same_shapes(r->scene, again->scene, "protos");
+    const Decoded again = parsed(*text, "again.wrl");
+    expect_same_shapes(r.scene, again.scene, "protos");
 }
 
 TEST(X3dProtoRefine, FaceSetsWithIsOrDefInsideStayAsWrittenWithAWarning) {
@@ -128,12 +124,11 @@ TEST(X3dProtoRefine, FaceSetsWithIsOrDefInsideStayAsWrittenWithAWarning) {
         "}\n"
         "Mesh { }\n"
         "Named { }\n";
-    const auto r = read_text(text, "kept.wrl");
-    ASSERT_TRUE(r) << r.error().to_string();
-    EXPECT_EQ(r->scene.shapes.size(), 0u);
-    EXPECT_TRUE(warns_about(r->diagnostics, "PROTO Mesh")) << r->diagnostics.size();
-    EXPECT_TRUE(warns_about(r->diagnostics, "PROTO Named")) << r->diagnostics.size();
-    const auto out = encode(r->scene, Format::Vrml);
+    const Decoded r = parsed(text, "kept.wrl");
+    EXPECT_EQ(r.scene.shapes.size(), 0u);
+    EXPECT_TRUE(warns_about(r.diagnostics, "PROTO Mesh")) << r.diagnostics.size();
+    EXPECT_TRUE(warns_about(r.diagnostics, "PROTO Named")) << r.diagnostics.size();
+    const auto out = encode(r.scene, Format::Vrml);
     ASSERT_TRUE(out);
     EXPECT_NE(out->find("coordIndex IS idx"), std::string::npos) << *out;
     EXPECT_NE(out->find("coord DEF P Coordinate"), std::string::npos) << *out;
@@ -145,10 +140,9 @@ TEST(X3dProtoRefine, AnX3dTriangleSetInABodyIsWrittenBackAsAnIndexedFaceSet) {
         "PROTO Tri [ ] { Shape { geometry IndexedTriangleSet { index [ 0 1 2 ]\n"
         "  coord Coordinate { point [ 0 0 0, 1 0 0, 1 1 0 ] } } } }\n"
         "Tri { }\n";
-    const auto r = read_text(text, "tri.x3dv");
-    ASSERT_TRUE(r) << r.error().to_string();
-    ASSERT_EQ(r->scene.shapes.size(), 1u);
-    const auto refined = refine_once(r->scene);
+    const Decoded r = parsed(text, "tri.x3dv");
+    ASSERT_EQ(r.scene.shapes.size(), 1u);
+    const auto refined = refine_once(r.scene);
     ASSERT_TRUE(refined) << refined.error().to_string();
     EXPECT_EQ(refined->scene.face_count(), 4u);
     const auto out = encode(refined->scene, Format::X3dv);
@@ -165,15 +159,14 @@ TEST(X3dProtoRefine, ExternProtoIsNotFetched) {
         "EXTERNPROTO Far [ field SFNode g ] \"far.wrl#Far\"\n"
         "Far { g IndexedFaceSet { coord Coordinate { point [ 0 0 0, 1 0 0, 1 1 0 ] }\n"
         "  coordIndex [ 0 1 2 -1 ] } }\n";
-    const auto r = read_text(text, "extern.wrl");
-    ASSERT_TRUE(r) << r.error().to_string();
+    const Decoded r = parsed(text, "extern.wrl");
     // The instance's own face set is refined; the declaration is kept with a note.
-    EXPECT_EQ(r->scene.shapes.size(), 1u);
+    EXPECT_EQ(r.scene.shapes.size(), 1u);
     bool noted = false;
-    for (const Diagnostic& d : r->diagnostics)
+    for (const Diagnostic& d : r.diagnostics)
         noted = noted || d.message.find("url not fetched") != std::string::npos;
     EXPECT_TRUE(noted);
-    const auto out = encode(r->scene, Format::Vrml);
+    const auto out = encode(r.scene, Format::Vrml);
     ASSERT_TRUE(out);
     EXPECT_NE(out->find("EXTERNPROTO Far"), std::string::npos) << *out;
     EXPECT_NE(out->find("\"far.wrl#Far\""), std::string::npos) << *out;
@@ -185,10 +178,9 @@ TEST(X3dProtoRefine, OtherFormatsLeaveProtoShapesOutWithALoss) {
     // PROTO instances are not expanded, so a body's face set has no place in a glTF or
     // single-mesh output: it is left out (not written once at the declaration), and a
     // loss says so.
-    const auto r = read_text(kProtos, "protos.wrl");
-    ASSERT_TRUE(r) << r.error().to_string();
+    const Decoded r = parsed(kProtos, "protos.wrl");
     Diagnostics losses;
-    const auto flat = flatten(r->scene, {}, &losses);
+    const auto flat = flatten(r.scene, {}, &losses);
     ASSERT_TRUE(flat) << flat.error().to_string();
     EXPECT_EQ(flat->face_count(), 0u);
     EXPECT_TRUE(warns_about(losses, "inside PROTO text"));
@@ -196,7 +188,7 @@ TEST(X3dProtoRefine, OtherFormatsLeaveProtoShapesOutWithALoss) {
     WriteOptions o;
     o.format = Format::Glb;
     Diagnostics d;
-    const auto glb = encode_scene(r->scene, o, d);
+    const auto glb = encode_scene(r.scene, o, d);
     ASSERT_TRUE(glb) << glb.error().to_string();
     EXPECT_TRUE(warns_about(d, "2 shape(s) inside PROTO text"));
     ReadOptions ro;

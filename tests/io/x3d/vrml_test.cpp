@@ -17,14 +17,6 @@ namespace {
 
 const char* kHeader = "#VRML V2.0 utf8\n";
 
-void expect_error_at(const Result<Decoded>& r, ErrorCode code, std::uint32_t line,
-                     std::uint32_t column) {
-    ASSERT_FALSE(r.has_value()) << "expected an error";
-    EXPECT_EQ(r.error().code, code) << r.error().to_string();
-    EXPECT_EQ(r.error().where.line, line) << r.error().to_string();
-    EXPECT_EQ(r.error().where.column, column) << r.error().to_string();
-}
-
 struct Tok {
     detail::ReadContext ctx{"t.wrl", {}, nullptr, nullptr};
 };

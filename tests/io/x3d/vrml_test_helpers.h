@@ -95,10 +95,27 @@ inline Result<Decoded> read_text(std::string_view text, const std::string& name,
     return read_scene(std::span<const std::uint8_t>(b), name, options);
 }
 
+/// `text` read as `name`; if it does not parse, a test failure naming the reader's
+/// error and an empty scene (the caller's own expectations then fail).
+inline Decoded parsed(std::string_view text, const std::string& name) {
+    auto r = read_text(text, name);
+    EXPECT_TRUE(r) << r.error().to_string();
+    return r ? std::move(r).value() : Decoded{};
+}
+
 /// Reads a fixture by bytes, named by its file name (so messages say "x.wrl:l:c").
 inline Result<Decoded> read_fixture(const std::string& rel, const ReadOptions& options = {}) {
     const std::string text = read_file(fixture(rel));
     return read_text(text, fs::path(rel).filename().string(), options);
+}
+
+/// `r` is an error with this code at this line and column.
+inline void expect_error_at(const Result<Decoded>& r, ErrorCode code, std::uint32_t line,
+                            std::uint32_t column) {
+    ASSERT_FALSE(r.has_value()) << "expected an error";
+    EXPECT_EQ(r.error().code, code) << r.error().to_string();
+    EXPECT_EQ(r.error().where.line, line) << r.error().to_string();
+    EXPECT_EQ(r.error().where.column, column) << r.error().to_string();
 }
 
 inline std::string extension(Format f) {

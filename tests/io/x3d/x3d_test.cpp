@@ -11,14 +11,6 @@ using namespace vrmltest;
 
 namespace {
 
-void expect_error_at(const Result<Decoded>& r, ErrorCode code, std::uint32_t line,
-                     std::uint32_t column) {
-    ASSERT_FALSE(r.has_value()) << "expected an error";
-    EXPECT_EQ(r.error().code, code) << r.error().to_string();
-    EXPECT_EQ(r.error().where.line, line) << r.error().to_string();
-    EXPECT_EQ(r.error().where.column, column) << r.error().to_string();
-}
-
 const char* kOpen =
     "<?xml version=\"1.0\"?>\n<X3D profile=\"Interchange\" version=\"3.3\">\n<Scene>\n";
 const char* kClose = "</Scene>\n</X3D>\n";
