@@ -283,6 +283,59 @@ std::optional<std::string> find_conflict(const CLI::App& cmd) {
     return std::nullopt;
 }
 
+// The first argument left over that looks like an option ("--hlep"), as an error
+// with the command's closest option name; negative numbers are values, not options.
+std::optional<std::string> unknown_option(const CLI::App& cmd) {
+    for (const std::string& arg : cmd.remaining()) {
+        if (arg.size() < 2 || arg[0] != '-') continue;
+        const char c = arg[1];
+        if ((c >= '0' && c <= '9') || c == '.') continue;
+        const std::string name = arg.substr(0, arg.find('='));
+        std::vector<std::string> names;
+        for (const CLI::Option* opt : cmd.get_options()) {
+            for (const std::string& l : opt->get_lnames()) names.push_back("--" + l);
+            for (const std::string& sn : opt->get_snames()) names.push_back("-" + sn);
+        }
+        std::string m = "unknown option '" + name + "' for meshpost " + cmd.get_name();
+        if (const std::string near = did_you_mean(name, names); !near.empty())
+            m += " (did you mean '" + near + "'?)";
+        return m;
+    }
+    return std::nullopt;
+}
+
+// CLI11 shows a range check as "INT:INT in [1 - 30]" and a sign check as
+// "FLOAT:NONNEGATIVE": the help shows the type alone and says the range in words
+// at the end of the description ("(1 to 30)", "(>= 0)").
+void tidy_checks(CLI::App& cmd) {
+    for (CLI::Option* opt : cmd.get_options()) {
+        CLI::Validator* v = nullptr;
+        try {
+            v = opt->get_validator(0);
+        } catch (const CLI::OptionNotFound&) {
+            continue;
+        }
+        if (v == nullptr) continue;
+        const std::string d = v->get_description();
+        std::string words;
+        if (const auto in = d.find(" in ["); in != std::string::npos && d.back() == ']') {
+            std::string range = d.substr(in + 5, d.size() - in - 6);
+            if (const auto dash = range.find(" - "); dash != std::string::npos)
+                words = "(" + range.substr(0, dash) + " to " + range.substr(dash + 3) + ")";
+        } else if (d == "NONNEGATIVE") {
+            words = "(>= 0)";
+        } else if (d == "POSITIVE") {
+            words = "(> 0)";
+        }
+        if (words.empty()) continue;
+        v->description("");
+        const std::string text = opt->get_description();
+        opt->description(text.empty() ? words : text + " " + words);
+    }
+    for (CLI::App* sub : cmd.get_subcommands([](const CLI::App*) { return true; }))
+        tidy_checks(*sub);
+}
+
 // CLI11's help shows a CheckedTransformer as "ENUM:value in {a->,b->} OR {,}"; the
 // options keep their checks, the help shows {a,b}.
 void tidy_help(CLI::App& cmd) {
@@ -406,6 +459,7 @@ int run(int argc, char** argv) {
         for (const std::string& c : commands) list += (list.empty() ? "" : ", ") + c;
         return usage_error(m + "; commands: " + list, "");
     };
+    tidy_checks(app);
     // Before parsing: afterwards CLI11's help() describes the command parsed.
     const std::string usage = app.help();
     if (argc < 2) {
@@ -429,6 +483,10 @@ int run(int argc, char** argv) {
         std::string command;
         for (const CLI::App* sub : app.get_subcommands()) command = sub->get_name();
         std::string message = e.what();
+        // An option the command does not know, whatever else is wrong: named first,
+        // with the closest option it has (CLI11 reports a missing input before it).
+        for (CLI::App* sub : app.get_subcommands())
+            if (const auto u = unknown_option(*sub)) return usage_error(*u, command);
         if (dynamic_cast<const CLI::ExtrasError*>(&e)) {
             // CLI11 lists them in reverse; name them in the order given.
             std::vector<std::string> rest;

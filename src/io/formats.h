@@ -55,6 +55,10 @@ Result<std::vector<EncodedFile>> write_drc(const Scene& scene, const WriteOption
 
 // glTF 2.0 and GLB, with KHR_draco_mesh_compression (src/io/gltf_reader.cpp, gltf_writer.cpp).
 Result<Scene> read_gltf(std::span<const std::uint8_t> bytes, const ReadContext& ctx);
+/// What a glTF input carried that only glTF/GLB output keeps (skins, animations and
+/// cameras, in Scene::extras_json and Node::extras_json), as one loss message for
+/// a writer of another format; "" when there is none.
+std::string gltf_only_content(const Scene& scene);
 Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
                                             const WriteOptions& options,
                                             const std::string& main_name, Diagnostics& diagnostics);

@@ -270,6 +270,12 @@ void strip_empty_bin_chunk(std::vector<detail::EncodedFile>& files) {
     }
 }
 
+// A glTF input's skins, animations and cameras, which other formats drop: one loss.
+void report_gltf_only(const Scene& scene, Diagnostics& diagnostics) {
+    if (std::string what = detail::gltf_only_content(scene); !what.empty())
+        diagnostics.push_back({Diagnostic::Kind::Loss, std::move(what), {}});
+}
+
 Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene,
                                                       const WriteOptions& options,
                                                       const std::string& main_name,
@@ -300,6 +306,7 @@ Result<std::vector<detail::EncodedFile>> encode_files(const Scene& scene,
         if (files) strip_empty_bin_chunk(*files);
         return files;
     }
+    if (f != Format::Gltf && f != Format::Glb) report_gltf_only(scene, diagnostics);
     if (is_simple(f)) return detail::write_simple_mesh(scene, f, options, main_name, diagnostics);
     switch (f) {
         case Format::Drc:
@@ -377,6 +384,7 @@ Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path&
             e.where = SourceLocation{file.filename().string()};
             return e;
         }
+        report_gltf_only(scene, diagnostics);
         MESHPOST_ASSIGN_OR_RETURN(auto out, detail::AtomicOutput::open(file));
         detail::FdSink sink(out.fd());
         const bool mesh_format = o.format == Format::Obj || o.format == Format::Ply ||

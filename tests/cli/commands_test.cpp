@@ -97,9 +97,30 @@ TEST(CliCommands, HelpShowsNoCli11Glitches) {
 }
 
 TEST(CliCommands, UnexpectedArgumentsInTheOrderGiven) {
-    const CliResult r = run_cli({"info", kKnot, "--bogus", "3"});
+    const CliResult r = run_cli({"info", kKnot, "b", "3"});
     EXPECT_EQ(r.code, 2);
-    EXPECT_TRUE(contains(r.err, "meshpost: error: unexpected arguments: --bogus 3")) << r.err;
+    EXPECT_TRUE(contains(r.err, "meshpost: error: unexpected arguments: b 3")) << r.err;
+    // An unknown option is named as one, with the command's closest option, even
+    // when something else is missing too (before, "refine --hlep" said "no input").
+    const CliResult o = run_cli({"info", kKnot, "--bogus", "3"});
+    EXPECT_EQ(o.code, 2);
+    EXPECT_TRUE(contains(o.err, "meshpost: error: unknown option '--bogus' for meshpost info"))
+        << o.err;
+    const CliResult h = run_cli({"refine", "--hlep"});
+    EXPECT_EQ(h.code, 2);
+    EXPECT_TRUE(contains(h.err,
+                         "unknown option '--hlep' for meshpost refine (did you mean "
+                         "'--help'?)"))
+        << h.err;
+    const CliResult l = run_cli({"refine", kKnot, "-o", "x.obj", "--levles=2"});
+    EXPECT_TRUE(contains(l.err,
+                         "unknown option '--levles' for meshpost refine (did you mean "
+                         "'--levels'?)"))
+        << l.err;
+    // Negative numbers are values, not options.
+    EXPECT_EQ(run_cli({"render", kKnot, "-o", "/nonexistent/x.png", "--view", "-1,0,0"})
+                  .err.find("unknown option"),
+              std::string::npos);
     const CliResult m = run_cli({"refine"});
     EXPECT_EQ(m.code, 2);
     EXPECT_TRUE(contains(m.err, "meshpost: error: no input given")) << m.err;

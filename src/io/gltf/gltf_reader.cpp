@@ -389,13 +389,7 @@ Result<Prescanned> prescan(std::span<const std::uint8_t> bytes, const ReadContex
     // What cannot be carried.
     // Cameras ride on their nodes' extras_json (node_extras), skins and animations on
     // the scene's (carry_skins_and_animations), to glTF output.
-    for (const char* key : {"animations", "skins", "cameras"}) {
-        const auto it = j.find(key);
-        if (it != j.end() && it->is_array() && !it->empty())
-            ctx.report(Diagnostic::Kind::Loss,
-                       num(it->size()) + " glTF " + key +
-                           " are kept in glTF/GLB output only (other formats drop them)");
-    }
+    // Writers of other formats report them as lost (gltf_only_content).
     if (j.contains("extensionsUsed") && j["extensionsUsed"].is_array()) {
         std::string lost, material_only;
         for (const auto& e : j["extensionsUsed"]) {
@@ -1834,6 +1828,35 @@ struct TempGlb {
 };
 
 }  // namespace
+
+std::string gltf_only_content(const Scene& scene) {
+    std::string what;
+    auto add = [&what](std::size_t n, const char* one, const char* many) {
+        if (n == 0) return;
+        what += (what.empty() ? "" : ", ") + std::to_string(n) + " " + (n == 1 ? one : many);
+    };
+    if (!scene.extras_json.empty()) {
+        const json all = json::parse(scene.extras_json, nullptr, false);
+        if (all.is_object() && all.contains("meshpost_gltf_carry")) {
+            const json& c = all["meshpost_gltf_carry"];
+            auto size = [&c](const char* key) -> std::size_t {
+                return c.is_object() && c.contains(key) && c[key].is_array() ? c[key].size() : 0;
+            };
+            add(size("animations"), "glTF animation", "glTF animations");
+            add(size("skins"), "glTF skin", "glTF skins");
+        }
+    }
+    std::size_t cameras = 0;
+    for (const Node& n : scene.nodes) {
+        if (n.extras_json.empty() || n.extras_json.find("\"camera\"") == std::string::npos)
+            continue;
+        const json e = json::parse(n.extras_json, nullptr, false);
+        cameras += e.is_object() && e.contains("camera");
+    }
+    add(cameras, "node with a glTF camera", "nodes with glTF cameras");
+    if (what.empty()) return what;
+    return what + " dropped (only glTF/GLB output keeps them)";
+}
 
 Result<Scene> read_gltf(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
     try {

@@ -108,3 +108,32 @@ TEST(GltfCarry, SkinAnimationAndCameraStayOnTheirNodesWhenTheDecoderRenumbersThe
         }
     }
 }
+
+// Reading them is no loss; writing another format is one, named by the writer: a
+// glTF-to-GLB run has no loss (so --strict passes), a glTF-to-VRML one says what
+// is dropped, with the counts.
+TEST(GltfCarry, OnlyWritersOfOtherFormatsReportThemLost) {
+    const std::string text = skinned_document().dump();
+    TempDir tmp;
+    const fs::path in = tmp.path / "skinned.gltf";
+    write_bytes(in, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+    auto d = read_scene(in);
+    ASSERT_TRUE(d) << d.error().to_string();
+    for (const Diagnostic& g : d->diagnostics)
+        EXPECT_NE(g.kind, Diagnostic::Kind::Loss) << g.to_string();
+    auto glb = write_scene(d->scene, tmp.path / "out.glb");
+    ASSERT_TRUE(glb) << glb.error().to_string();
+    for (const Diagnostic& g : *glb) EXPECT_NE(g.kind, Diagnostic::Kind::Loss) << g.to_string();
+    for (const char* ext : {"out.wrl", "out.x3d", "out.ply", "out.drc"}) {
+        SCOPED_TRACE(ext);
+        auto w = write_scene(d->scene, tmp.path / ext);
+        ASSERT_TRUE(w) << w.error().to_string();
+        std::size_t found = 0;
+        for (const Diagnostic& g : *w)
+            found += g.kind == Diagnostic::Kind::Loss &&
+                     g.message ==
+                         "1 glTF animation, 1 glTF skin, 1 node with a glTF camera dropped (only "
+                         "glTF/GLB output keeps them)";
+        EXPECT_EQ(found, 1u);
+    }
+}

@@ -22,6 +22,17 @@ using json = nlohmann::json;
 
 namespace {
 
+// What writing `scene` as VRML97 reports: where a glTF input's skins, animations
+// and cameras are said to be lost (reading them is no loss; glTF output keeps them).
+Diagnostics vrml_diagnostics(const Scene& scene) {
+    Diagnostics d;
+    WriteOptions o;
+    o.format = Format::Vrml;
+    auto bytes = encode_scene(scene, o, d);
+    EXPECT_TRUE(bytes) << bytes.error().to_string();
+    return d;
+}
+
 const fs::path kSamples = kModels / "glTF-Sample-Assets";
 
 std::size_t count_kind(const Diagnostics& d, Diagnostic::Kind k) {
@@ -160,7 +171,8 @@ TEST(GltfRead, DuckKeepsTextureMaterialAndReportsCamera) {
     ASSERT_EQ(s.materials.size(), 1u);
     EXPECT_EQ(s.materials[0].base_color_texture, 0);
     EXPECT_NE(s.shapes[0].mesh.find(AttributeKind::TexCoord), nullptr);
-    EXPECT_TRUE(has_diagnostic(r->diagnostics, Diagnostic::Kind::Loss, "cameras"));
+    EXPECT_FALSE(has_diagnostic(r->diagnostics, Diagnostic::Kind::Loss, "camera"));
+    EXPECT_TRUE(has_diagnostic(vrml_diagnostics(s), Diagnostic::Kind::Loss, "camera"));
 }
 
 TEST(GltfRead, CesiumMilkTruckKeepsHierarchyMaterialsTexture) {
@@ -182,7 +194,8 @@ TEST(GltfRead, CesiumMilkTruckKeepsHierarchyMaterialsTexture) {
         for (const auto sh : n.shapes) ++uses[sh];
     for (const int u : uses) instanced += u > 1 ? 1 : 0;
     EXPECT_GE(instanced, 1u);
-    EXPECT_TRUE(has_diagnostic(r->diagnostics, Diagnostic::Kind::Loss, "animations"));
+    EXPECT_FALSE(has_diagnostic(r->diagnostics, Diagnostic::Kind::Loss, "animation"));
+    EXPECT_TRUE(has_diagnostic(vrml_diagnostics(s), Diagnostic::Kind::Loss, "animation"));
     std::size_t named = 0;
     for (const Node& n : s.nodes) named += n.name.empty() ? 0 : 1;
     EXPECT_GT(named, 0u);
@@ -212,8 +225,8 @@ TEST(GltfRead, TwoCylinderEngineDraco2017) {
     EXPECT_EQ(r->scene.nodes.size(), 82u);
 }
 
-// Skins are reported (kept for glTF output only); morph targets are kept as
-// MorphDelta channels (issue #21 item 2), with no loss reported.
+// Skins are kept for glTF output (a loss only when another format is written);
+// morph targets are kept as MorphDelta channels (issue #21 item 2), no loss either.
 TEST(GltfRead, MorphTargetsAndSkinsAreReportedNotFatal) {
     for (const char* f : {"MorphPrimitivesTest/glTF-Draco/MorphPrimitivesTest.gltf",
                           "RiggedSimple/glTF-Draco/RiggedSimple.gltf"}) {
@@ -222,12 +235,13 @@ TEST(GltfRead, MorphTargetsAndSkinsAreReportedNotFatal) {
         auto r = read_scene(p);
         ASSERT_TRUE(r) << r.error().to_string();
         EXPECT_GT(r->scene.face_count(), 0u);
+        EXPECT_EQ(count_kind(r->diagnostics, Diagnostic::Kind::Loss), 0u) << f;
         if (std::string(f).starts_with("Morph")) {
-            EXPECT_EQ(count_kind(r->diagnostics, Diagnostic::Kind::Loss), 0u) << f;
             for (const Shape& s : r->scene.shapes)
                 EXPECT_NE(s.mesh.find(std::string_view("TARGET_0_POSITION")), nullptr);
         } else {
-            EXPECT_GE(count_kind(r->diagnostics, Diagnostic::Kind::Loss), 1u) << f;
+            EXPECT_TRUE(has_diagnostic(vrml_diagnostics(r->scene), Diagnostic::Kind::Loss, "skin"))
+                << f;
         }
     }
 }
