@@ -112,9 +112,11 @@ void Progress::loop() {
                 }
             print(line);
         } else {
+            // Levels: the one in progress (the bar shows those done); files: those done.
+            const std::size_t shown = levels && d < t ? d + 1 : d;
             std::snprintf(text, sizeof text, "%s[%.*s%*s] %s %zu/%zu", levels ? "refining " : "",
                           fill, "##############################", width - fill, "",
-                          levels ? "level" : "files", d, t);
+                          levels ? "level" : "files", shown, t);
             print(text);
         }
         cv_.wait_for(lock, std::chrono::milliseconds(200), [this] { return stop_; });

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // `meshpost render IN... -o out.png|out.jpg`: one shaded panel per input, side by
-// side, all with the camera that makes the first input fill its panel, each with
+// side, all with the camera that makes the first input fill its panel (an input
+// outside that frame, or far smaller, gets its own, with a note), each with
 // an optional label, optionally with wireframe. Base colour textures (PNG, JPEG;
 // embedded or beside the input) are sampled with the shapes' texture coordinates.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -180,8 +182,29 @@ int run_render(const RenderArgs& args) {
             std::cerr << "meshpost: " << pic.error().to_string() << "\n";
             return exit_code_for(pic.error(), false);
         }
-        if (i == 0 && !ro.frame) ro.frame = fit_frame(pic->parts, ro);
-        auto image = render(pic->parts, ro);
+        // One camera for all panels (the first input's frame), so that versions of
+        // one model compare at one scale; an input that would fall (mostly) outside
+        // that frame, or be under a quarter of its size, is framed on its own, with
+        // a note (before, it gave a blank or tiny panel and no word).
+        RenderOptions panel = ro;
+        if (i == 0 && !ro.frame) {
+            ro.frame = fit_frame(pic->parts, ro);
+            panel = ro;
+        } else if (i > 0 && !args.render.frame) {
+            const RenderFrame own = fit_frame(pic->parts, args.render);
+            const RenderFrame& shared = *ro.frame;
+            double d2 = 0;
+            for (int k = 0; k < 3; ++k)
+                d2 += (own.centre[k] - shared.centre[k]) * (own.centre[k] - shared.centre[k]);
+            const bool inside = std::sqrt(d2) + own.radius <= 1.25 * shared.radius;
+            if (!inside || own.radius < 0.25 * shared.radius) {
+                panel.frame = own;
+                std::cerr << "meshpost: " << args.inputs[i] << ": note: framed on its own ("
+                          << (inside ? "under a quarter of the size of " : "outside the frame of ")
+                          << args.inputs[0] << "): this panel is not at the others' scale\n";
+            }
+        }
+        auto image = render(pic->parts, panel);
         if (!image) {
             Error e = std::move(image).error();
             e.where.file = args.inputs[i];

@@ -52,9 +52,12 @@ TEST(Progress, ShowsEachPhaseAndClearsTheLineAtTheEnd) {
     }
     const std::string s = contents(f);
     std::fclose(f);
-    EXPECT_NE(s.find("refining [##########"), std::string::npos) << s;
-    EXPECT_NE(s.find("level 1/3"), std::string::npos) << s;
-    EXPECT_NE(s.find("level 2/3"), std::string::npos) << s;
+    // The level in progress, after the bar of those done (one, then two of three).
+    EXPECT_NE(s.find("refining [##########                    ] level 2/3"), std::string::npos)
+        << s;
+    EXPECT_NE(s.find("refining [####################          ] level 3/3"), std::string::npos)
+        << s;
+    EXPECT_EQ(s.find("level 1/3"), std::string::npos) << "level 1 was done before the line showed";
     const auto w = s.find("writing out.glb: ");
     ASSERT_NE(w, std::string::npos) << s;
     if (Progress::bytes_written()) {

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -76,6 +77,37 @@ TEST(Readme, ExampleCommandsRunOnTheBundledExample) {
     for (const char* f : {"knot.glb", "knot.obj", "knot.wrz", "refined/sub/knot.glb", "report.json",
                           "knot-draco.glb", "knot-sharp.x3d"})
         EXPECT_TRUE(fs::exists(d.path / f)) << f;
+}
+
+// The summary line the README quotes is the one `refine knot.obj -o knot.glb`
+// prints (but for the seconds).
+TEST(Readme, QuotedSummaryLineIsTheToolsOwn) {
+    std::ifstream in(std::string(MESHPOST_SOURCE_DIR) + "/README.md");
+    std::stringstream text;
+    text << in.rdbuf();
+    const std::string readme = text.str();
+    const std::string start = "`fixtures/examples/knot.obj (";
+    const auto a = readme.find(start);
+    ASSERT_NE(a, std::string::npos) << "the README quotes a summary line";
+    const auto b = readme.find('`', a + 1);
+    ASSERT_NE(b, std::string::npos);
+    const std::string quoted = readme.substr(a + 1, b - a - 1);
+    TempDir d;
+    fs::create_directories(d.path / "fixtures" / "examples");
+    fs::copy_file(fs::path(MESHPOST_FIXTURES_DIR) / "examples" / "knot.obj",
+                  d.path / "fixtures" / "examples" / "knot.obj");
+    const std::string cmd = "cd '" + d.path.string() +
+                            "' && LC_ALL=C.UTF-8 " MESHPOST_CLI
+                            " refine fixtures/examples/knot.obj -o knot.glb 2>&1";
+    FILE* p = ::popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    std::string out;
+    char buf[512];
+    for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+    ASSERT_EQ(::pclose(p), 0) << out;
+    // Up to " in <seconds> s".
+    auto upto_time = [](const std::string& s) { return s.substr(0, s.rfind(" in ")); };
+    EXPECT_EQ(upto_time(out.substr(0, out.find('\n'))), upto_time(quoted)) << out;
 }
 
 }  // namespace

@@ -62,13 +62,45 @@ TEST(RenderCli, CubeSeenFromACornerShowsThreeShadesAndFillsTheFrame) {
             ++model;
             x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
         }
-    std::vector<std::size_t> big;
+    std::vector<int> big;  // the faces' shades, as the sum of the channels
     for (const auto& [c, n] : shades)
-        if (n > model / 10) big.push_back(n);
-    EXPECT_EQ(big.size(), 3u) << "three faces, three shades (headlight: one)";
+        if (n > model / 10) big.push_back(c[0] + c[1] + c[2]);
+    ASSERT_EQ(big.size(), 3u) << "three faces, three shades (headlight: one)";
+    // Told apart at a glance: each pair differs by over a tenth of the brightest
+    // (the top and the left face once differed by 4 %).
+    std::sort(big.begin(), big.end());
+    EXPECT_GT(big[1] - big[0], big[2] / 10) << big[0] << " " << big[1] << " " << big[2];
+    EXPECT_GT(big[2] - big[1], big[2] / 10) << big[0] << " " << big[1] << " " << big[2];
     // The hexagon is as high as the picture allows (5% margin each side).
     EXPECT_GE(y1 - y0 + 1, 0.88 * im.height) << y0 << ".." << y1;
     EXPECT_LT(y1 - y0 + 1, im.height);
+}
+
+// Panels share the first input's camera; an input far outside its frame is
+// framed on its own, with a note, instead of giving a blank panel.
+TEST(RenderCli, AnInputOutsideTheFirstsFrameGetsItsOwnAndANote) {
+    if (!image_format_supported("png")) GTEST_SKIP() << "built without libpng";
+    TempDir d;
+    write_text(d.path / "cube.obj", kCube);
+    write_text(d.path / "far.obj", "v 100 0 0\nv 101 0 0\nv 100 1 0\nf 1 2 3\n");
+    const CliResult r = run_cli({"render", (d.path / "cube.obj").string(),
+                                 (d.path / "far.obj").string(), (d.path / "cube.obj").string(),
+                                 "-o", (d.path / "p.png").string(), "--size", "200x200", "--flat"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_NE(r.err.find((d.path / "far.obj").string() + ": note: framed on its own (outside"),
+              std::string::npos)
+        << r.err;
+    EXPECT_EQ(r.err.find("cube.obj: note"), std::string::npos) << r.err;
+    const Image im = picture(d.path / "p.png");
+    ASSERT_GE(im.width, 600u);
+    const std::uint32_t gap = (im.width - 600) / 2;  // between the panels
+    for (std::uint32_t panel = 0; panel < 3; ++panel) {
+        std::size_t model = 0;
+        const std::uint32_t x0 = panel * (200 + gap);
+        for (std::uint32_t y = 0; y < im.height; ++y)
+            for (std::uint32_t x = x0; x < x0 + 200; ++x) model += !background(im.pixel(x, y));
+        EXPECT_GT(model, 200u * 200u / 4) << "panel " << panel;
+    }
 }
 
 TEST(RenderCli, BaseColourTextureIsSampledWithTheTextureCoordinates) {

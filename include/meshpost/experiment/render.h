@@ -57,7 +57,7 @@ struct RenderOptions {
     /// Key light direction in camera space (x right, y up, z towards the camera):
     /// above left of the view, so that the faces of a box get different shades.
     /// A weaker fill light comes from the camera; a white highlight from the key.
-    std::array<double, 3> light{-0.7, 0.45, 0.55};
+    std::array<double, 3> light{-0.59, 0.58, 0.56};
     /// Draw every triangle edge over the shading (as the paper's Figures 8 and 9).
     bool wireframe = false;
     /// Wire width in pixels.
