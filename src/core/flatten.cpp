@@ -111,6 +111,15 @@ Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options, Diagnost
              num(in_source_text) +
                  " shape instance(s) inside PROTO text (bodies and instance fields, refined in "
                  "VRML/X3D output) are not written: PROTO instances are not expanded");
+    // Shapes meshpost keeps as VRML/X3D source text (geometry it does not read:
+    // Box, Text, PointSet, ...) have no mesh to flatten.
+    std::size_t text_shapes = 0;
+    for (const Node& n : scene.nodes) text_shapes += n.verbatim && type_name(n) == "Shape";
+    if (text_shapes > 0)
+        note(Diagnostic::Kind::Loss,
+             num(text_shapes) +
+                 " Shape node(s) of geometry meshpost does not read (Box, Text, PointSet, ...; "
+                 "kept in VRML/X3D output) are not written");
     if (!scene.materials.empty() || !scene.textures.empty())
         note(Diagnostic::Kind::Loss, "materials (" + num(scene.materials.size()) +
                                          ") and textures (" + num(scene.textures.size()) +
@@ -202,6 +211,17 @@ Result<Mesh> flatten_scene(const Scene& scene, const std::string& format_name,
                               "); write VRML or X3D, which keep the sharing");
     Diagnostics own;
     Result<Mesh> mesh = flatten(scene, {}, &own);
+    if (mesh && mesh->face_count() == 0) {
+        // An empty file is no output: an error that says what the scene had instead.
+        std::string why;
+        for (const Diagnostic& d : own)
+            if (d.kind == Diagnostic::Kind::Loss &&
+                d.message.find(" are not written") != std::string::npos &&
+                d.message.rfind("materials", 0) != 0)
+                why += "; " + d.message;
+        return make_error(ErrorCode::Unsupported,
+                          "nothing to write as " + format_name + ": no triangles" + why);
+    }
     for (Diagnostic& d : own) {
         d.message = format_name + " output: " + d.message;
         diagnostics.push_back(std::move(d));

@@ -319,6 +319,31 @@ TEST(CliWarnings, DroppedSourceTextNamesItsLineAndColumn) {
     EXPECT_TRUE(contains(r.err, str(in) + ":4:5: warning: Shape (vrml source)")) << r.err;
 }
 
+// A single-mesh output of a scene with no triangles is an error that says what the
+// scene had (before, PLY, STL and OFF wrote an empty file with exit 0, OBJ failed
+// with an internal error); VRML output keeps the shape.
+TEST(CliWarnings, NothingToWriteIsAnErrorThatSaysWhy) {
+    TempDir d;
+    const fs::path in = d.path / "ps.wrl";
+    std::ofstream(in) << "#VRML V2.0 utf8\n"
+                         "Shape { geometry PointSet { coord Coordinate { point [0 0 0, 1 0 0] } } "
+                         "}\n";
+    for (const char* ext : {"ply", "obj", "stl", "off", "drc"}) {
+        const fs::path out = d.path / (std::string("ps.") + ext);
+        const CliResult r = run_cli({"convert", str(in), "-o", str(out)});
+        EXPECT_EQ(r.code, 3) << ext << ": " << r.err;
+        EXPECT_TRUE(contains(r.err,
+                             "no triangles; 1 Shape node(s) of geometry meshpost does not "
+                             "read"))
+            << r.err;
+        EXPECT_FALSE(fs::exists(out)) << ext;
+    }
+    const CliResult w = run_cli({"convert", str(in), "-o", str(d.path / "ps.x3d")});
+    EXPECT_EQ(w.code, 0) << w.err;
+    const auto x3d = read_bytes(d.path / "ps.x3d");
+    EXPECT_TRUE(contains(std::string(x3d.begin(), x3d.end()), "<PointSet")) << w.err;
+}
+
 TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
     TempDir d;
     const std::string out = str(d.path / "k.ply");
