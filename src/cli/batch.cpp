@@ -268,9 +268,22 @@ int run_jobs(const JobOptions& o) {
         return kExitUsage;
     }
     const std::vector<InputFile> inputs = shard(all, o.shard_index, o.shard_count);
+    if (o.shard_count > 1 && o.out_dir.empty()) {
+        std::cerr << "meshpost: error: --shard splits a batch: give --out-dir DIR (with -o "
+                     "there is one output, which a shard might not write)\n";
+        return kExitUsage;
+    }
+    if (inputs.empty()) {
+        // A shard past the end of a short list: nothing to do, said so.
+        if (o.verbosity >= 0)
+            std::cerr << "meshpost: note: shard " << o.shard_index << "/" << o.shard_count
+                      << " has no inputs (" << all.size() << " input"
+                      << (all.size() == 1 ? "" : "s") << " in all)\n";
+        return kExitOk;
+    }
 
     const bool batch = !o.out_dir.empty();
-    if (!batch && inputs.size() != 1 && o.shard_count == 1) {
+    if (!batch && inputs.size() != 1) {
         std::cerr << "meshpost: error: " << inputs.size()
                   << " inputs need --out-dir DIR (with -o there must be exactly one input)\n";
         return kExitUsage;
@@ -310,6 +323,24 @@ int run_jobs(const JobOptions& o) {
             return kExitUsage;
         }
         outputs.assign(inputs.size(), o.output);
+    }
+    if (!o.overwrite && !o.report.empty() && o.report != "-") {
+        // The report is an output too: never over an input or a mesh output.
+        for (const InputFile& in : all)
+            if (in.path != "-" && same_file(in.path, o.report)) {
+                std::cerr << "meshpost: error: --report " << o.report
+                          << " is an input; writing it would replace it: give another --report "
+                             "(or --overwrite)\n";
+                return kExitUsage;
+            }
+        for (const std::string& out : outputs)
+            if (out != "-" &&
+                (out == o.report || same_file(out, o.report) ||
+                 fs::path(out).lexically_normal() == fs::path(o.report).lexically_normal())) {
+                std::cerr << "meshpost: error: --report " << o.report
+                          << " is also a mesh output; give another --report\n";
+                return kExitUsage;
+            }
     }
     if (!o.overwrite) {
         for (const std::string& out : outputs) {

@@ -163,7 +163,8 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
             r.rules = RefineRules::Paper;
             r.thresholds = RefineOptions::paper().thresholds;
         },
-        "The paper's rules exactly as SPEC.md gives them (Cheang et al. 2000: no feature "
+        "The paper's rules exactly as the specification gives them (docs/algorithm.md, "
+        "appendix; Cheang et al. 2000: no feature "
         "rules, linear texture coordinates unless --attr-interp is given)");
     cmd.add_option_function<double>(
            "--feature-angle", [&r](double deg) { r.feature_angle = float(deg * M_PI / 180.0); },

@@ -12,7 +12,7 @@
 
 #include "meshpost/io.h"
 
-namespace CLI {
+namespace CLI {  // NOLINT(readability-identifier-naming): CLI11's namespace
 class App;
 }
 

@@ -244,6 +244,30 @@ int fail(const Error& e, bool writing) {
 }  // namespace
 
 int run_roundtrip(const RoundtripArgs& a) {
+    // Its output files never replace the original (or each other).
+    {
+        std::error_code ec;
+        std::vector<std::pair<const char*, const std::string*>> outs = {{"--markdown", &a.markdown},
+                                                                        {"--json", &a.json},
+                                                                        {"--plot", &a.plot},
+                                                                        {"--decoded", &a.decoded},
+                                                                        {"--images", &a.images}};
+        for (std::size_t i = 0; i < outs.size(); ++i) {
+            const std::string& p = *outs[i].second;
+            if (p.empty()) continue;
+            if (std::filesystem::exists(p, ec) && std::filesystem::equivalent(p, a.original, ec))
+                return fail(make_error(ErrorCode::Usage,
+                                       std::string(outs[i].first) + " " + p +
+                                           " is the original; writing it would replace it"),
+                            false);
+            for (std::size_t j = 0; j < i; ++j)
+                if (*outs[j].second == p)
+                    return fail(
+                        make_error(ErrorCode::Usage, std::string(outs[j].first) + " and " +
+                                                         outs[i].first + " both write " + p),
+                        false);
+        }
+    }
     const auto t_read = Clock::now();
     auto original_r = read_flat_mesh(a.original, a.read, "roundtrip");
     if (!original_r) return fail(original_r.error(), false);

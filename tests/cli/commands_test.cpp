@@ -344,6 +344,40 @@ TEST(CliWarnings, NothingToWriteIsAnErrorThatSaysWhy) {
     EXPECT_TRUE(contains(std::string(x3d.begin(), x3d.end()), "<PointSet")) << w.err;
 }
 
+// The report and roundtrip's tables are outputs too: never over an input, the
+// original or a mesh output (before, --report IN replaced the input with JSON).
+TEST(CliOverwrite, ReportAndTablesNeverReplaceAnInputOrAnOutput) {
+    TempDir d;
+    const fs::path in = d.path / "k.obj";
+    fs::copy_file(kKnot, in);
+    const auto before = read_bytes(in);
+    const std::string out = str(d.path / "k.glb");
+    const CliResult r = run_cli({"refine", str(in), "-o", out, "--report", str(in)});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_TRUE(contains(r.err, "--report " + str(in) + " is an input")) << r.err;
+    const CliResult o = run_cli({"refine", str(in), "-o", out, "--report", out});
+    EXPECT_EQ(o.code, 2);
+    EXPECT_TRUE(contains(o.err, "is also a mesh output")) << o.err;
+    EXPECT_FALSE(fs::exists(out));
+    const CliResult t = run_cli({"roundtrip", str(in), "--json", str(in)});
+    EXPECT_EQ(t.code, 2);
+    EXPECT_TRUE(contains(t.err, "--json " + str(in) + " is the original")) << t.err;
+    EXPECT_EQ(read_bytes(in), before);
+}
+
+// --shard is for batches: with -o it is an error (a shard may have nothing to
+// write there); a shard past the end of the list says it has no inputs.
+TEST(CliShard, ShardWithOneOutputIsAnErrorAndAnEmptyShardSaysSo) {
+    TempDir d;
+    const CliResult r = run_cli({"refine", kKnot, "-o", str(d.path / "k.glb"), "--shard", "1/2"});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_TRUE(contains(r.err, "--shard splits a batch: give --out-dir")) << r.err;
+    const CliResult e =
+        run_cli({"convert", kKnot, "--out-dir", str(d.path / "o"), "--shard", "3/4"});
+    EXPECT_EQ(e.code, 0) << e.err;
+    EXPECT_TRUE(contains(e.err, "note: shard 3/4 has no inputs (1 input in all)")) << e.err;
+}
+
 TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
     TempDir d;
     const std::string out = str(d.path / "k.ply");
