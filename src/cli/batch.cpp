@@ -124,7 +124,26 @@ bool decode_result(std::span<const std::uint8_t> bytes, FileResult& r) {
 volatile std::sig_atomic_t g_interrupted = 0;
 
 // The signal that stopped the batch (SIGINT or SIGTERM), 0 while none did.
-extern "C" void on_interrupt(int sig) { g_interrupted = sig; }
+// 1 while files are processed in this process (-j 1), whose file in progress
+// cannot be cut short: the first signal says so, a second one stops at once.
+volatile std::sig_atomic_t g_finishing_in_process = 0;
+
+extern "C" void on_interrupt(int sig) {
+    if (g_interrupted != 0) {
+        // A second signal: stop now, as without a batch (outputs are unnamed
+        // temporary files until finished, so nothing partial is left).
+        std::signal(sig, SIG_DFL);
+        std::raise(sig);
+        return;
+    }
+    g_interrupted = sig;
+    if (g_finishing_in_process) {
+        static const char kMessage[] =
+            "\nmeshpost: stopping after the file in progress (send the signal again, e.g. "
+            "Ctrl-C, to stop at once, without the report)\n";
+        [[maybe_unused]] const auto n = ::write(2, kMessage, sizeof kMessage - 1);
+    }
+}
 
 // While a batch runs, SIGINT and SIGTERM stop it between files instead of killing
 // the process: the files that finished are summarised and reported, exit 130.
@@ -389,6 +408,7 @@ int run_jobs(const JobOptions& o) {
         };
         if (file_threads <= 1) {
             if (!per_level) progress.start();
+            g_finishing_in_process = batch ? 1 : 0;
             for (std::size_t i = 0; i < inputs.size() && !g_interrupted; ++i) {
                 results[i] = run_one(i);
                 finished[i] = true;
@@ -402,6 +422,7 @@ int run_jobs(const JobOptions& o) {
                     results[i].stdout_bytes.shrink_to_fit();
                 }
             }
+            g_finishing_in_process = 0;
         } else {
             // Worker processes, not threads: see core/worker_processes.h.
             std::vector<detail::TaskOutcome> outcomes = detail::run_in_worker_processes(
