@@ -8,6 +8,7 @@
 #include <cstring>
 #include <string>
 
+#include "core/result_guard.h"
 #include "io/draco/draco_convert.h"
 #include "io/draco/drc_header.h"
 #include "io/formats.h"
@@ -183,30 +184,27 @@ Result<Mesh> decode_drc(std::span<const std::uint8_t> bytes, const DracoHeader& 
 }  // namespace
 
 Result<Scene> read_drc(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
-    try {
-        MESHPOST_ASSIGN_OR_RETURN(const DracoHeader h, check_draco_header(bytes, ctx));
-        const std::string version = num(h.major) + "." + num(h.minor);
-        // D3: Draco 1.5.5 allocates from counts deep in the bitstream that the
-        // header check cannot see; decode under a memory and CPU budget.
-        MESHPOST_ASSIGN_OR_RETURN(
-            Mesh mesh,
-            run_guarded_mesh([&](const ReadContext& c) { return decode_drc(bytes, h, c); }, ctx,
-                             "Draco"));
-        std::string stem = std::filesystem::path(ctx.name).stem().string();
-        Scene scene = Scene::from_mesh(std::move(mesh), stem);
-        scene.shapes[0].source_node =
-            "Draco " + version + (h.method == 1 ? " edgebreaker" : " sequential");
-        if (h.geometry == 0) {  // ReadOptions::point_clouds
-            scene.shapes[0].mode = PrimitiveMode::Points;
-            scene.shapes[0].source_node = "Draco " + version + " point cloud";
-        }
-        return scene;
-    } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while decoding Draco", ctx.at());
-    } catch (const std::exception& e) {
-        return make_error(ErrorCode::Internal, std::string("Draco decoder threw: ") + e.what(),
-                          ctx.at());
-    }
+    return guard_exceptions(
+        {.out_of_memory = "out of memory while decoding Draco", .threw = "Draco decoder threw: "},
+        ctx.at(), [&]() -> Result<Scene> {
+            MESHPOST_ASSIGN_OR_RETURN(const DracoHeader h, check_draco_header(bytes, ctx));
+            const std::string version = num(h.major) + "." + num(h.minor);
+            // D3: Draco 1.5.5 allocates from counts deep in the bitstream that the
+            // header check cannot see; decode under a memory and CPU budget.
+            MESHPOST_ASSIGN_OR_RETURN(
+                Mesh mesh,
+                run_guarded_mesh([&](const ReadContext& c) { return decode_drc(bytes, h, c); }, ctx,
+                                 "Draco"));
+            std::string stem = std::filesystem::path(ctx.name).stem().string();
+            Scene scene = Scene::from_mesh(std::move(mesh), stem);
+            scene.shapes[0].source_node =
+                "Draco " + version + (h.method == 1 ? " edgebreaker" : " sequential");
+            if (h.geometry == 0) {  // ReadOptions::point_clouds
+                scene.shapes[0].mode = PrimitiveMode::Points;
+                scene.shapes[0].source_node = "Draco " + version + " point cloud";
+            }
+            return scene;
+        });
 }
 
 }  // namespace meshpost::detail

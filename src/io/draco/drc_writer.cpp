@@ -7,6 +7,7 @@
 
 #include <string>
 
+#include "core/result_guard.h"
 #include "core/scene_graph.h"
 #include "io/draco/draco_convert.h"
 #include "io/draco/draco_options.h"
@@ -52,47 +53,49 @@ int draco_bits_for(const WriteOptions& o, AttributeKind kind) {
     return o.draco_generic_bits;
 }
 
+namespace {
+
+Result<std::vector<EncodedFile>> encode_drc(const Scene& scene, const WriteOptions& options,
+                                            const std::string& main_name,
+                                            Diagnostics& diagnostics) {
+    MESHPOST_TRY(check_draco_options(options));
+    MESHPOST_ASSIGN_OR_RETURN(const Mesh mesh, flatten_scene(scene, "Draco", diagnostics));
+    if (mesh.face_count() == 0)
+        return make_error(ErrorCode::Unsupported, "nothing to write as a Draco mesh: no triangles",
+                          SourceLocation{main_name});
+    std::size_t degenerate = 0;
+    for (std::size_t f = 0; f < mesh.face_count(); ++f) {
+        const auto t = mesh.face(f);
+        degenerate += (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) ? 1 : 0;
+    }
+    const bool edgebreaker = options.draco_compression_level > 0;
+    if (degenerate > 0)
+        diagnostics.push_back({Diagnostic::Kind::Loss,
+                               "Draco output: " + std::to_string(degenerate) +
+                                   " faces with a repeated vertex are dropped by Draco's encoder",
+                               {main_name}});
+    const std::size_t unreferenced = count_unreferenced_vertices(mesh);
+    if (unreferenced > 0 && edgebreaker)
+        diagnostics.push_back({Diagnostic::Kind::Loss,
+                               "Draco output: " + std::to_string(unreferenced) +
+                                   " vertices used by no face are dropped by Draco's mesh coder",
+                               {main_name}});
+    ToDracoOptions to;
+    to.name_extended_types = true;
+    MESHPOST_ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> dm, mesh_to_draco(mesh, to));
+    MESHPOST_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes,
+                              encode_draco_mesh(*dm, mesh, options));
+    return std::vector<EncodedFile>{EncodedFile{"", std::move(bytes)}};
+}
+
+}  // namespace
+
 Result<std::vector<EncodedFile>> write_drc(const Scene& scene, const WriteOptions& options,
                                            const std::string& main_name, Diagnostics& diagnostics) {
-    try {
-        MESHPOST_TRY(check_draco_options(options));
-        MESHPOST_ASSIGN_OR_RETURN(const Mesh mesh, flatten_scene(scene, "Draco", diagnostics));
-        if (mesh.face_count() == 0)
-            return make_error(ErrorCode::Unsupported,
-                              "nothing to write as a Draco mesh: no triangles",
-                              SourceLocation{main_name});
-        std::size_t degenerate = 0;
-        for (std::size_t f = 0; f < mesh.face_count(); ++f) {
-            const auto t = mesh.face(f);
-            degenerate += (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) ? 1 : 0;
-        }
-        const bool edgebreaker = options.draco_compression_level > 0;
-        if (degenerate > 0)
-            diagnostics.push_back(
-                {Diagnostic::Kind::Loss,
-                 "Draco output: " + std::to_string(degenerate) +
-                     " faces with a repeated vertex are dropped by Draco's encoder",
-                 {main_name}});
-        const std::size_t unreferenced = count_unreferenced_vertices(mesh);
-        if (unreferenced > 0 && edgebreaker)
-            diagnostics.push_back(
-                {Diagnostic::Kind::Loss,
-                 "Draco output: " + std::to_string(unreferenced) +
-                     " vertices used by no face are dropped by Draco's mesh coder",
-                 {main_name}});
-        ToDracoOptions to;
-        to.name_extended_types = true;
-        MESHPOST_ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> dm, mesh_to_draco(mesh, to));
-        MESHPOST_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes,
-                                  encode_draco_mesh(*dm, mesh, options));
-        return std::vector<EncodedFile>{EncodedFile{"", std::move(bytes)}};
-    } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while encoding Draco",
-                          SourceLocation{main_name});
-    } catch (const std::exception& e) {
-        return make_error(ErrorCode::Internal, std::string("Draco encoder threw: ") + e.what(),
-                          SourceLocation{main_name});
-    }
+    return guard_exceptions(
+        {.out_of_memory = "out of memory while encoding Draco", .threw = "Draco encoder threw: "},
+        SourceLocation{main_name},
+        [&] { return encode_drc(scene, options, main_name, diagnostics); });
 }
 
 Result<std::vector<std::uint8_t>> encode_draco_mesh(const draco::Mesh& dm, const Mesh& mesh,

@@ -42,6 +42,7 @@
 #include <tuple>
 
 #include "core/atomic_file.h"
+#include "core/result_guard.h"
 #include "io/draco/draco_convert.h"
 #include "io/draco/drc_header.h"
 #include "io/formats.h"
@@ -1859,22 +1860,21 @@ std::string gltf_only_content(const Scene& scene) {
 }
 
 Result<Scene> read_gltf(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
-    try {
-        MESHPOST_ASSIGN_OR_RETURN(Prescanned pre, prescan(bytes, ctx));
-        MESHPOST_ASSIGN_OR_RETURN(TempGlb tmp, TempGlb::create(pre.bytes, ctx));
-        auto decoded = draco::ReadSceneFromFile(tmp.path);
-        if (!decoded.ok())
-            return make_error(
-                ErrorCode::Parse,
-                "glTF decode (Draco/tinygltf) failed: " + decoded.status().error_msg_string(),
-                ctx.at());
-        return convert_scene(*decoded.value(), pre, ctx);
-    } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while decoding glTF", ctx.at());
-    } catch (const std::exception& e) {
-        return make_error(ErrorCode::Parse, std::string("glTF decoder failed: ") + e.what(),
-                          ctx.at());
-    }
+    return guard_exceptions(
+        {.out_of_memory = "out of memory while decoding glTF",
+         .threw = "glTF decoder failed: ",
+         .threw_code = ErrorCode::Parse},
+        ctx.at(), [&]() -> Result<Scene> {
+            MESHPOST_ASSIGN_OR_RETURN(Prescanned pre, prescan(bytes, ctx));
+            MESHPOST_ASSIGN_OR_RETURN(TempGlb tmp, TempGlb::create(pre.bytes, ctx));
+            auto decoded = draco::ReadSceneFromFile(tmp.path);
+            if (!decoded.ok())
+                return make_error(
+                    ErrorCode::Parse,
+                    "glTF decode (Draco/tinygltf) failed: " + decoded.status().error_msg_string(),
+                    ctx.at());
+            return convert_scene(*decoded.value(), pre, ctx);
+        });
 }
 
 }  // namespace meshpost::detail

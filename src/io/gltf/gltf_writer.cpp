@@ -30,6 +30,7 @@
 #include <string>
 #include <string_view>
 
+#include "core/result_guard.h"
 #include "core/scene_graph.h"
 #include "io/draco/draco_convert.h"
 #include "io/draco/draco_options.h"
@@ -885,203 +886,203 @@ void write_material_textures(json& j, const Scene& scene, bool embed, const std:
     }
 }
 
+Result<std::vector<EncodedFile>> encode_gltf(const Scene& scene, Format format,
+                                             const WriteOptions& options,
+                                             const std::string& main_name,
+                                             Diagnostics& diagnostics) {
+    if (options.draco) MESHPOST_TRY(check_draco_options(options));
+    if (options.draco && options.draco_position_bits == 0)
+        return make_error(ErrorCode::Usage,
+                          "KHR_draco_mesh_compression needs position quantization bits 1..30",
+                          SourceLocation{main_name});
+    MESHPOST_ASSIGN_OR_RETURN(Built built, build_scene(scene, options, main_name, diagnostics));
+    draco::GltfEncoder encoder;
+    draco::EncoderBuffer buffer;
+    const draco::Status st = encoder.EncodeToBuffer(built.scene, &buffer);
+    if (!st.ok())
+        return make_error(ErrorCode::Internal,
+                          "Draco glTF encoder failed: " + st.error_msg_string(),
+                          SourceLocation{main_name});
+    const std::span<const std::uint8_t> glb(reinterpret_cast<const std::uint8_t*>(buffer.data()),
+                                            buffer.size());
+    const ReadContext ctx{main_name, {}, nullptr, nullptr};
+    MESHPOST_ASSIGN_OR_RETURN(const GlbParts parts, parse_glb(glb, ctx));
+    json j = json::parse(parts.json);
+    MESHPOST_ASSIGN_OR_RETURN(DirectBin bin,
+                              fill_placeholders(j, parts.bin, built.direct, main_name));
+    // Skins and animations, then (GLB) images: their bytes go after everything else
+    // in the BIN. A .gltf's images are files beside it.
+    const std::size_t morph_lost = write_morph_targets(j, parts.bin, scene, built);
+    if (morph_lost > 0)
+        loss(diagnostics, main_name,
+             num(morph_lost) +
+                 " morph targets dropped: the primitives of their mesh do not all have them");
+    std::vector<std::uint8_t> carried =
+        carry_skins_and_animations(j, scene, main_name, diagnostics);
+    if (const std::size_t gone = drop_orphan_weight_channels(j); gone > 0)
+        loss(diagnostics, main_name,
+             num(gone) + " animation channels of morph weights dropped with their targets");
+    const std::string stem = std::filesystem::path(main_name).stem().string();
+    const std::string base = stem.empty() || stem == "-" ? std::string("scene") : stem;
+    const std::string bin_name = base + ".bin";
+    std::vector<EncodedFile> image_files;
+    write_material_textures(j, scene, format == Format::Glb, base, {main_name, bin_name}, carried,
+                            image_files, main_name, diagnostics);
+    const std::uint64_t carried_at = (bin.size + 3) / 4 * 4;
+    if (!carried.empty()) {
+        bin.size = carried_at + carried.size();
+        if (!j.contains("buffers") || j["buffers"].empty())
+            j["buffers"] = json::array({json::object()});
+        j["buffers"][0]["byteLength"] = bin.size;
+        for (json& v : j["bufferViews"])
+            if (v.value("meshpost_carried", false)) {
+                v.erase("meshpost_carried");
+                v["byteOffset"] = v["byteOffset"].get<std::uint64_t>() + carried_at;
+            }
+    }
+    auto write_carried = [&](std::uint8_t* dst) {
+        if (!carried.empty()) std::memcpy(dst + carried_at, carried.data(), carried.size());
+    };
+    const bool has_bin = parts.has_bin || bin.size > 0;
+    j["asset"]["generator"] = options.generator;
+    j["asset"]["version"] = "2.0";
+    if (!scene.header_comment.empty()) j["asset"]["copyright"] = scene.header_comment;
+    if (!scene.name.empty() && j.contains("scenes") && j["scenes"].is_array() &&
+        !j["scenes"].empty())
+        j["scenes"][0]["name"] = scene.name;
+    // Mesh names (Draco keeps them on the mesh group only).
+    if (j.contains("meshes") && j["meshes"].size() == built.group_names.size())
+        for (std::size_t i = 0; i < built.group_names.size(); ++i)
+            if (!built.group_names[i].empty()) j["meshes"][i]["name"] = built.group_names[i];
+    // "extras" of nodes and materials, matched by index and name (extensions are
+    // not carried: they may reference objects that are not written).
+    auto carry_extras = [&](const char* key, std::size_t count, auto&& name_of, auto&& extras_of) {
+        if (!j.contains(key) || !j[key].is_array() || j[key].size() < count) return;
+        for (std::size_t i = 0; i < count; ++i) {
+            const std::string& e = extras_of(i);
+            if (e.empty() || j[key][i].value("name", std::string()) != name_of(i)) continue;
+            const json src = json::parse(e, nullptr, false);
+            if (src.is_object() && src.contains("extras")) j[key][i]["extras"] = src["extras"];
+        }
+    };
+    carry_extras(
+        "nodes", scene.nodes.size(),
+        [&](std::size_t i) -> const std::string& { return scene.nodes[i].name; },
+        [&](std::size_t i) -> const std::string& { return scene.nodes[i].extras_json; });
+    // Cameras (from a glTF input, in their node's extras_json), on the node written
+    // at the same index with the same name.
+    std::size_t cameras_lost = 0;
+    for (std::size_t i = 0; i < scene.nodes.size(); ++i) {
+        const std::string& e = scene.nodes[i].extras_json;
+        if (e.find("\"camera\"") == std::string::npos) continue;
+        const json src = json::parse(e, nullptr, false);
+        if (!src.is_object() || !src.contains("camera") || !src["camera"].is_object()) continue;
+        if (!j.contains("nodes") || j["nodes"].size() <= i ||
+            j["nodes"][i].value("name", std::string()) != scene.nodes[i].name) {
+            ++cameras_lost;
+            continue;
+        }
+        if (!j.contains("cameras")) j["cameras"] = json::array();
+        json& cams = j["cameras"];
+        const auto same = std::find(cams.begin(), cams.end(), src["camera"]);
+        j["nodes"][i]["camera"] = static_cast<std::size_t>(same - cams.begin());
+        if (same == cams.end()) cams.push_back(src["camera"]);
+    }
+    if (cameras_lost > 0)
+        loss(diagnostics, main_name,
+             num(cameras_lost) + " cameras dropped: their nodes were written elsewhere");
+    carry_extras(
+        "materials", scene.materials.size(),
+        [&](std::size_t i) -> const std::string& { return scene.materials[i].name; },
+        [&](std::size_t i) -> const std::string& { return scene.materials[i].extras_json; });
+    // bufferView targets: vertex attributes 34962, indices 34963 (not for images or Draco
+    // data).
+    if (j.contains("meshes") && j.contains("accessors") && j.contains("bufferViews")) {
+        auto target = [&](const json& acc_index, int value) {
+            if (!acc_index.is_number_unsigned()) return;
+            const auto& acc = j["accessors"][acc_index.get<std::size_t>()];
+            if (!acc.contains("bufferView")) return;
+            auto& bv = j["bufferViews"][acc["bufferView"].get<std::size_t>()];
+            if (!bv.contains("target")) bv["target"] = value;
+        };
+        for (const auto& m : j["meshes"])
+            for (const auto& p : m["primitives"]) {
+                if (p.contains("extensions") &&
+                    p["extensions"].contains("KHR_draco_mesh_compression"))
+                    continue;
+                if (p.contains("indices")) target(p["indices"], 34963);
+                if (p.contains("attributes"))
+                    for (const auto& [name, a] : p["attributes"].items()) target(a, 34962);
+            }
+    }
+    // glTF arrays, when present, must not be empty (validator EMPTY_ENTITY): an
+    // empty scene gets no "meshes": [] or "accessors": [] (fuzz finding).
+    auto drop_empty_arrays = [](json& object) {
+        for (auto it = object.begin(); it != object.end();)
+            it = it->is_array() && it->empty() ? object.erase(it) : std::next(it);
+    };
+    drop_empty_arrays(j);
+    for (const char* key : {"scenes", "nodes"})
+        if (j.contains(key) && j[key].is_array())
+            for (json& e : j[key])
+                if (e.is_object()) drop_empty_arrays(e);
+    // glTF JSON is UTF-8; names and strings from old VRML files may be Latin-1
+    // (V5). Invalid sequences become U+FFFD, and the loss is reported.
+    auto dump = [&](int indent) {
+        try {
+            return j.dump(indent, ' ');
+        } catch (const json::type_error&) {
+            return j.dump(indent, ' ', false, json::error_handler_t::replace);
+        }
+    };
+    bool bad_utf8 = false;
+    try {
+        (void)j.dump();
+    } catch (const json::type_error&) {
+        bad_utf8 = true;
+    }
+    if (bad_utf8)
+        diagnostics.push_back(Diagnostic{Diagnostic::Kind::Loss,
+                                         "glTF output: names or strings that are not valid "
+                                         "UTF-8 have their bad bytes replaced by U+FFFD",
+                                         {main_name}});
+    const std::string text = dump(-1);
+    std::vector<EncodedFile> files;
+    if (format == Format::Glb) {
+        const std::uint64_t total = 28 + text.size() + bin.size + 6;
+        if (total > 0xffffffffull)
+            return make_error(ErrorCode::LimitExceeded,
+                              "GLB output would be over 4 GiB (its length field is 32-bit)",
+                              SourceLocation{main_name});
+        std::size_t at = 0;
+        files.push_back({"", glb_frame(text, bin.size, has_bin, &at)});
+        write_direct_bin(bin, parts.bin, built.direct, files.back().bytes.data() + at);
+        write_carried(files.back().bytes.data() + at);
+    } else {
+        if (has_bin && j.contains("buffers") && j["buffers"].is_array() && !j["buffers"].empty()) {
+            j["buffers"][0]["uri"] = bin_name;
+            files.push_back({bin_name, std::vector<std::uint8_t>(bin.size)});
+            write_direct_bin(bin, parts.bin, built.direct, files.back().bytes.data());
+            write_carried(files.back().bytes.data());
+        }
+        const std::string out = dump(1);
+        files.insert(files.begin(),
+                     EncodedFile{"", std::vector<std::uint8_t>(out.begin(), out.end())});
+        for (EncodedFile& f : image_files) files.push_back(std::move(f));
+    }
+    return files;
+}
+
 }  // namespace
 
 Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
                                             const WriteOptions& options,
                                             const std::string& main_name,
                                             Diagnostics& diagnostics) {
-    try {
-        if (options.draco) MESHPOST_TRY(check_draco_options(options));
-        if (options.draco && options.draco_position_bits == 0)
-            return make_error(ErrorCode::Usage,
-                              "KHR_draco_mesh_compression needs position quantization bits 1..30",
-                              SourceLocation{main_name});
-        MESHPOST_ASSIGN_OR_RETURN(Built built, build_scene(scene, options, main_name, diagnostics));
-        draco::GltfEncoder encoder;
-        draco::EncoderBuffer buffer;
-        const draco::Status st = encoder.EncodeToBuffer(built.scene, &buffer);
-        if (!st.ok())
-            return make_error(ErrorCode::Internal,
-                              "Draco glTF encoder failed: " + st.error_msg_string(),
-                              SourceLocation{main_name});
-        const std::span<const std::uint8_t> glb(
-            reinterpret_cast<const std::uint8_t*>(buffer.data()), buffer.size());
-        const ReadContext ctx{main_name, {}, nullptr, nullptr};
-        MESHPOST_ASSIGN_OR_RETURN(const GlbParts parts, parse_glb(glb, ctx));
-        json j = json::parse(parts.json);
-        MESHPOST_ASSIGN_OR_RETURN(DirectBin bin,
-                                  fill_placeholders(j, parts.bin, built.direct, main_name));
-        // Skins and animations, then (GLB) images: their bytes go after everything else
-        // in the BIN. A .gltf's images are files beside it.
-        const std::size_t morph_lost = write_morph_targets(j, parts.bin, scene, built);
-        if (morph_lost > 0)
-            loss(diagnostics, main_name,
-                 num(morph_lost) +
-                     " morph targets dropped: the primitives of their mesh do not all have them");
-        std::vector<std::uint8_t> carried =
-            carry_skins_and_animations(j, scene, main_name, diagnostics);
-        if (const std::size_t gone = drop_orphan_weight_channels(j); gone > 0)
-            loss(diagnostics, main_name,
-                 num(gone) + " animation channels of morph weights dropped with their targets");
-        const std::string stem = std::filesystem::path(main_name).stem().string();
-        const std::string base = stem.empty() || stem == "-" ? std::string("scene") : stem;
-        const std::string bin_name = base + ".bin";
-        std::vector<EncodedFile> image_files;
-        write_material_textures(j, scene, format == Format::Glb, base, {main_name, bin_name},
-                                carried, image_files, main_name, diagnostics);
-        const std::uint64_t carried_at = (bin.size + 3) / 4 * 4;
-        if (!carried.empty()) {
-            bin.size = carried_at + carried.size();
-            if (!j.contains("buffers") || j["buffers"].empty())
-                j["buffers"] = json::array({json::object()});
-            j["buffers"][0]["byteLength"] = bin.size;
-            for (json& v : j["bufferViews"])
-                if (v.value("meshpost_carried", false)) {
-                    v.erase("meshpost_carried");
-                    v["byteOffset"] = v["byteOffset"].get<std::uint64_t>() + carried_at;
-                }
-        }
-        auto write_carried = [&](std::uint8_t* dst) {
-            if (!carried.empty()) std::memcpy(dst + carried_at, carried.data(), carried.size());
-        };
-        const bool has_bin = parts.has_bin || bin.size > 0;
-        j["asset"]["generator"] = options.generator;
-        j["asset"]["version"] = "2.0";
-        if (!scene.header_comment.empty()) j["asset"]["copyright"] = scene.header_comment;
-        if (!scene.name.empty() && j.contains("scenes") && j["scenes"].is_array() &&
-            !j["scenes"].empty())
-            j["scenes"][0]["name"] = scene.name;
-        // Mesh names (Draco keeps them on the mesh group only).
-        if (j.contains("meshes") && j["meshes"].size() == built.group_names.size())
-            for (std::size_t i = 0; i < built.group_names.size(); ++i)
-                if (!built.group_names[i].empty()) j["meshes"][i]["name"] = built.group_names[i];
-        // "extras" of nodes and materials, matched by index and name (extensions are
-        // not carried: they may reference objects that are not written).
-        auto carry_extras = [&](const char* key, std::size_t count, auto&& name_of,
-                                auto&& extras_of) {
-            if (!j.contains(key) || !j[key].is_array() || j[key].size() < count) return;
-            for (std::size_t i = 0; i < count; ++i) {
-                const std::string& e = extras_of(i);
-                if (e.empty() || j[key][i].value("name", std::string()) != name_of(i)) continue;
-                const json src = json::parse(e, nullptr, false);
-                if (src.is_object() && src.contains("extras")) j[key][i]["extras"] = src["extras"];
-            }
-        };
-        carry_extras(
-            "nodes", scene.nodes.size(),
-            [&](std::size_t i) -> const std::string& { return scene.nodes[i].name; },
-            [&](std::size_t i) -> const std::string& { return scene.nodes[i].extras_json; });
-        // Cameras (from a glTF input, in their node's extras_json), on the node written
-        // at the same index with the same name.
-        std::size_t cameras_lost = 0;
-        for (std::size_t i = 0; i < scene.nodes.size(); ++i) {
-            const std::string& e = scene.nodes[i].extras_json;
-            if (e.find("\"camera\"") == std::string::npos) continue;
-            const json src = json::parse(e, nullptr, false);
-            if (!src.is_object() || !src.contains("camera") || !src["camera"].is_object()) continue;
-            if (!j.contains("nodes") || j["nodes"].size() <= i ||
-                j["nodes"][i].value("name", std::string()) != scene.nodes[i].name) {
-                ++cameras_lost;
-                continue;
-            }
-            if (!j.contains("cameras")) j["cameras"] = json::array();
-            json& cams = j["cameras"];
-            const auto same = std::find(cams.begin(), cams.end(), src["camera"]);
-            j["nodes"][i]["camera"] = static_cast<std::size_t>(same - cams.begin());
-            if (same == cams.end()) cams.push_back(src["camera"]);
-        }
-        if (cameras_lost > 0)
-            loss(diagnostics, main_name,
-                 num(cameras_lost) + " cameras dropped: their nodes were written elsewhere");
-        carry_extras(
-            "materials", scene.materials.size(),
-            [&](std::size_t i) -> const std::string& { return scene.materials[i].name; },
-            [&](std::size_t i) -> const std::string& { return scene.materials[i].extras_json; });
-        // bufferView targets: vertex attributes 34962, indices 34963 (not for images or Draco
-        // data).
-        if (j.contains("meshes") && j.contains("accessors") && j.contains("bufferViews")) {
-            auto target = [&](const json& acc_index, int value) {
-                if (!acc_index.is_number_unsigned()) return;
-                const auto& acc = j["accessors"][acc_index.get<std::size_t>()];
-                if (!acc.contains("bufferView")) return;
-                auto& bv = j["bufferViews"][acc["bufferView"].get<std::size_t>()];
-                if (!bv.contains("target")) bv["target"] = value;
-            };
-            for (const auto& m : j["meshes"])
-                for (const auto& p : m["primitives"]) {
-                    if (p.contains("extensions") &&
-                        p["extensions"].contains("KHR_draco_mesh_compression"))
-                        continue;
-                    if (p.contains("indices")) target(p["indices"], 34963);
-                    if (p.contains("attributes"))
-                        for (const auto& [name, a] : p["attributes"].items()) target(a, 34962);
-                }
-        }
-        // glTF arrays, when present, must not be empty (validator EMPTY_ENTITY): an
-        // empty scene gets no "meshes": [] or "accessors": [] (fuzz finding).
-        auto drop_empty_arrays = [](json& object) {
-            for (auto it = object.begin(); it != object.end();)
-                it = it->is_array() && it->empty() ? object.erase(it) : std::next(it);
-        };
-        drop_empty_arrays(j);
-        for (const char* key : {"scenes", "nodes"})
-            if (j.contains(key) && j[key].is_array())
-                for (json& e : j[key])
-                    if (e.is_object()) drop_empty_arrays(e);
-        // glTF JSON is UTF-8; names and strings from old VRML files may be Latin-1
-        // (V5). Invalid sequences become U+FFFD, and the loss is reported.
-        auto dump = [&](int indent) {
-            try {
-                return j.dump(indent, ' ');
-            } catch (const json::type_error&) {
-                return j.dump(indent, ' ', false, json::error_handler_t::replace);
-            }
-        };
-        bool bad_utf8 = false;
-        try {
-            (void)j.dump();
-        } catch (const json::type_error&) {
-            bad_utf8 = true;
-        }
-        if (bad_utf8)
-            diagnostics.push_back(Diagnostic{Diagnostic::Kind::Loss,
-                                             "glTF output: names or strings that are not valid "
-                                             "UTF-8 have their bad bytes replaced by U+FFFD",
-                                             {main_name}});
-        const std::string text = dump(-1);
-        std::vector<EncodedFile> files;
-        if (format == Format::Glb) {
-            const std::uint64_t total = 28 + text.size() + bin.size + 6;
-            if (total > 0xffffffffull)
-                return make_error(ErrorCode::LimitExceeded,
-                                  "GLB output would be over 4 GiB (its length field is 32-bit)",
-                                  SourceLocation{main_name});
-            std::size_t at = 0;
-            files.push_back({"", glb_frame(text, bin.size, has_bin, &at)});
-            write_direct_bin(bin, parts.bin, built.direct, files.back().bytes.data() + at);
-            write_carried(files.back().bytes.data() + at);
-        } else {
-            if (has_bin && j.contains("buffers") && j["buffers"].is_array() &&
-                !j["buffers"].empty()) {
-                j["buffers"][0]["uri"] = bin_name;
-                files.push_back({bin_name, std::vector<std::uint8_t>(bin.size)});
-                write_direct_bin(bin, parts.bin, built.direct, files.back().bytes.data());
-                write_carried(files.back().bytes.data());
-            }
-            const std::string out = dump(1);
-            files.insert(files.begin(),
-                         EncodedFile{"", std::vector<std::uint8_t>(out.begin(), out.end())});
-            for (EncodedFile& f : image_files) files.push_back(std::move(f));
-        }
-        return files;
-    } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while encoding glTF",
-                          SourceLocation{main_name});
-    } catch (const std::exception& e) {
-        return make_error(ErrorCode::Internal, std::string("glTF writer failed: ") + e.what(),
-                          SourceLocation{main_name});
-    }
+    return guard_exceptions(
+        {.out_of_memory = "out of memory while encoding glTF", .threw = "glTF writer failed: "},
+        SourceLocation{main_name},
+        [&] { return encode_gltf(scene, format, options, main_name, diagnostics); });
 }
 
 }  // namespace meshpost::detail

@@ -17,6 +17,7 @@
 #include <string>
 
 #include "core/channel.h"
+#include "core/result_guard.h"
 #include "core/scene_graph.h"
 #include "io/bytes/output_sink.h"
 #include "io/draco/draco_convert.h"
@@ -297,58 +298,54 @@ Mesh trim_for(Mesh mesh, Format format, const std::string& main_name, Diagnostic
 
 Status write_simple_mesh_to(const Scene& scene, Format format, const std::string& main_name,
                             Diagnostics& diagnostics, OutputSink& out) {
-    try {
-        MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, flatten_scene(scene, upper_name(format), diagnostics));
-        if (format == Format::Off) return write_off(mesh, diagnostics, out);
-        const Mesh trimmed = trim_for(std::move(mesh), format, main_name, diagnostics);
-        if (format == Format::Ply) return write_ply(trimmed, out);
-        if (format == Format::Stl) return write_stl(trimmed, out);
-        report_obj_rounding(trimmed, main_name, diagnostics);
-        return write_obj(trimmed, main_name, out);
-    } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while encoding",
-                          SourceLocation{main_name});
-    }
+    // std::bad_alloc only: any other exception goes on to the caller (write_simple_mesh
+    // names it).
+    return guard_exceptions(
+        {.out_of_memory = "out of memory while encoding"}, SourceLocation{main_name},
+        [&]() -> Status {
+            MESHPOST_ASSIGN_OR_RETURN(Mesh mesh,
+                                      flatten_scene(scene, upper_name(format), diagnostics));
+            if (format == Format::Off) return write_off(mesh, diagnostics, out);
+            const Mesh trimmed = trim_for(std::move(mesh), format, main_name, diagnostics);
+            if (format == Format::Ply) return write_ply(trimmed, out);
+            if (format == Format::Stl) return write_stl(trimmed, out);
+            report_obj_rounding(trimmed, main_name, diagnostics);
+            return write_obj(trimmed, main_name, out);
+        });
 }
 
 Result<Scene> read_simple_mesh(std::span<const std::uint8_t> bytes, Format format,
                                const ReadContext& ctx) {
-    try {
-        Result<Mesh> mesh = format == Format::Ply   ? read_ply(bytes, ctx)
-                            : format == Format::Obj ? read_obj(bytes, ctx)
-                            : format == Format::Off ? read_off(bytes, ctx)
-                                                    : read_stl(bytes, ctx);
-        if (!mesh) return std::move(mesh).error();
-        std::string stem = std::filesystem::path(ctx.name).stem().string();
-        Scene scene = Scene::from_mesh(std::move(mesh).value(), stem);
-        scene.shapes[0].source_node = upper_name(format);
-        return scene;
-    } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while decoding", ctx.at());
-    } catch (const std::exception& e) {
-        return make_error(ErrorCode::Internal, std::string("decoder threw: ") + e.what(), ctx.at());
-    }
+    return guard_exceptions(
+        {.out_of_memory = "out of memory while decoding", .threw = "decoder threw: "}, ctx.at(),
+        [&]() -> Result<Scene> {
+            Result<Mesh> mesh = format == Format::Ply   ? read_ply(bytes, ctx)
+                                : format == Format::Obj ? read_obj(bytes, ctx)
+                                : format == Format::Off ? read_off(bytes, ctx)
+                                                        : read_stl(bytes, ctx);
+            if (!mesh) return std::move(mesh).error();
+            std::string stem = std::filesystem::path(ctx.name).stem().string();
+            Scene scene = Scene::from_mesh(std::move(mesh).value(), stem);
+            scene.shapes[0].source_node = upper_name(format);
+            return scene;
+        });
 }
 
 Result<std::vector<EncodedFile>> write_simple_mesh(const Scene& scene, Format format,
                                                    const WriteOptions& /*options*/,
                                                    const std::string& main_name,
                                                    Diagnostics& diagnostics) {
-    try {
-        // Straight from the mesh arrays (OBJ, PLY, STL: the same bytes as Draco's
-        // encoders, OFF as OpenMesh's writer; tests/io/mesh_formats/*_writer_test.cpp).
-        std::vector<EncodedFile> files(1);
-        VectorSink sink(files[0].bytes, OutputSink::kDefaultBuffer);
-        MESHPOST_TRY(write_simple_mesh_to(scene, format, main_name, diagnostics, sink));
-        sink.flush();
-        return files;
-    } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while encoding",
-                          SourceLocation{main_name});
-    } catch (const std::exception& e) {
-        return make_error(ErrorCode::Internal, std::string("encoder threw: ") + e.what(),
-                          SourceLocation{main_name});
-    }
+    return guard_exceptions(
+        {.out_of_memory = "out of memory while encoding", .threw = "encoder threw: "},
+        SourceLocation{main_name}, [&]() -> Result<std::vector<EncodedFile>> {
+            // Straight from the mesh arrays (OBJ, PLY, STL: the same bytes as Draco's
+            // encoders, OFF as OpenMesh's writer; tests/io/mesh_formats/*_writer_test.cpp).
+            std::vector<EncodedFile> files(1);
+            VectorSink sink(files[0].bytes, OutputSink::kDefaultBuffer);
+            MESHPOST_TRY(write_simple_mesh_to(scene, format, main_name, diagnostics, sink));
+            sink.flush();
+            return files;
+        });
 }
 
 }  // namespace meshpost::detail

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/math.h"
+#include "core/result_guard.h"
 #include "io/x3d/ifs_builder.h"
 #include "io/x3d/scene_builder.h"
 #include "io/x3d/vrml_tokenizer.h"
@@ -1604,35 +1605,34 @@ Result<Format> check_header(std::string_view text, Format format, const ReadCont
 
 Result<Scene> parse_vrml_stream(ByteSource& source, Format format, const ReadContext& ctx,
                                 std::size_t window_bytes, VrmlStreamStats* stats) {
-    try {
-        // The header line decides the grammar; it is read ahead and replayed.
-        std::unique_ptr<ByteSource> replay;
-        std::string head;
-        ByteSource* input = &source;
-        if (const auto whole = source.whole()) {
-            head = std::string(whole->substr(0, 64));
-        } else {
-            MESHPOST_ASSIGN_OR_RETURN(head, read_up_to(source, 64));
-            replay = prefixed_source(head, source);
-            input = replay.get();
-        }
-        std::size_t start = 0;
-        if (std::string_view(head).starts_with("\xEF\xBB\xBF")) start = 3;
-        MESHPOST_ASSIGN_OR_RETURN(const Format actual,
-                                  check_header(std::string_view(head).substr(start), format, ctx));
-        Parser parser(*input, actual, ctx, window_bytes, start);
-        Result<Scene> r = parser.run();
-        if (stats) {
-            stats->bytes_read = parser.tokenizer().bytes_read();
-            stats->max_window_bytes = parser.tokenizer().max_window_bytes();
-            stats->max_captured_bytes = parser.tokenizer().max_captured_bytes();
-        }
-        return r;
-    } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while reading", ctx.at());
-    } catch (const std::exception& e) {
-        return make_error(ErrorCode::Internal, std::string("reader failed: ") + e.what(), ctx.at());
-    }
+    return guard_exceptions(
+        {.out_of_memory = "out of memory while reading", .threw = "reader failed: "}, ctx.at(),
+        [&]() -> Result<Scene> {
+            // The header line decides the grammar; it is read ahead and replayed.
+            std::unique_ptr<ByteSource> replay;
+            std::string head;
+            ByteSource* input = &source;
+            if (const auto whole = source.whole()) {
+                head = std::string(whole->substr(0, 64));
+            } else {
+                MESHPOST_ASSIGN_OR_RETURN(head, read_up_to(source, 64));
+                replay = prefixed_source(head, source);
+                input = replay.get();
+            }
+            std::size_t start = 0;
+            if (std::string_view(head).starts_with("\xEF\xBB\xBF")) start = 3;
+            MESHPOST_ASSIGN_OR_RETURN(
+                const Format actual,
+                check_header(std::string_view(head).substr(start), format, ctx));
+            Parser parser(*input, actual, ctx, window_bytes, start);
+            Result<Scene> r = parser.run();
+            if (stats) {
+                stats->bytes_read = parser.tokenizer().bytes_read();
+                stats->max_window_bytes = parser.tokenizer().max_window_bytes();
+                stats->max_captured_bytes = parser.tokenizer().max_captured_bytes();
+            }
+            return r;
+        });
 }
 
 Result<Scene> parse_vrml(std::string_view text, Format format, const ReadContext& ctx) {

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/math.h"
+#include "core/result_guard.h"
 #include "core/scene_graph.h"
 #include "io/bytes/output_sink.h"
 #include "io/formats.h"
@@ -1357,12 +1358,11 @@ Status write_vrml_to(const Scene& scene, Format format, const WriteOptions& opti
                      Diagnostics& diagnostics, OutputSink& out) {
     if (format != Format::Vrml && format != Format::X3d && format != Format::X3dv)
         return make_error(ErrorCode::Usage, "write_vrml needs a VRML or X3D format");
-    try {
-        Writer writer(scene, format, options, diagnostics, out);
-        return writer.run();
-    } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while writing");
-    }
+    return guard_exceptions({.out_of_memory = "out of memory while writing"}, SourceLocation{},
+                            [&]() -> Status {
+                                Writer writer(scene, format, options, diagnostics, out);
+                                return writer.run();
+                            });
 }
 
 Result<std::vector<EncodedFile>> write_vrml(const Scene& scene, Format format,

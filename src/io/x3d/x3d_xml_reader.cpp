@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/math.h"
+#include "core/result_guard.h"
 #include "io/formats.h"
 #include "io/x3d/ifs_builder.h"
 #include "io/x3d/scene_builder.h"
@@ -896,16 +897,12 @@ private:
 }  // namespace
 
 Result<Scene> read_x3d_xml(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
-    try {
-        XmlReader reader(bytes, ctx);
-        return reader.run();
-    } catch (const std::bad_alloc&) {
-        return make_error(ErrorCode::LimitExceeded, "out of memory while reading X3D XML",
-                          ctx.at());
-    } catch (const std::exception& e) {
-        return make_error(ErrorCode::Internal, std::string("X3D XML reader failed: ") + e.what(),
-                          ctx.at());
-    }
+    return guard_exceptions({.out_of_memory = "out of memory while reading X3D XML",
+                             .threw = "X3D XML reader failed: "},
+                            ctx.at(), [&]() -> Result<Scene> {
+                                XmlReader reader(bytes, ctx);
+                                return reader.run();
+                            });
 }
 
 }  // namespace meshpost::detail
