@@ -1,11 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 // Internal: small readers of glTF JSON fields, shared by the glTF reader
-// (gltf_reader.cpp) and its direct accessor path (gltf_direct.cpp).
+// (gltf_reader.cpp), its direct accessor path (gltf_direct.cpp) and the glTF writer
+// (gltf_writer.cpp).
 #pragma once
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <type_traits>
 
 namespace meshpost::detail::gltf {
 
@@ -43,6 +45,38 @@ inline std::uint64_t type_components(const std::string& t) {
     if (t == "MAT3") return 9;
     if (t == "MAT4") return 16;
     return 0;
+}
+
+/// Whether `key: v` is a texture slot: glTF names every textureInfo "...Texture"
+/// (baseColorTexture, normalTexture, KHR_materials_clearcoat's clearcoatTexture, ...),
+/// an object with an "index".
+inline bool is_texture_slot(const std::string& key, const nlohmann::json& v) {
+    return key.size() > 7 && key.ends_with("Texture") && v.is_object() && v.contains("index");
+}
+
+/// Calls `visit(slot, path)` for every texture slot (is_texture_slot) of a glTF
+/// material, at any depth (pbrMetallicRoughness, the KHR_materials_* extensions), in
+/// document order, but not inside "extras". `path` is the slot's JSON pointer below the
+/// material ("/pbrMetallicRoughness/baseColorTexture"), `at` that of `material`
+/// itself. A slot for which `visit` returns false is erased from its object.
+/// Nothing happens when `material` is not an object.
+template <class Visit>
+void for_each_texture_slot(nlohmann::json& material, Visit&& visit, const std::string& at = {}) {
+    static_assert(std::is_invocable_r_v<bool, Visit&, nlohmann::json&, const std::string&>);
+    if (!material.is_object()) return;
+    for (auto it = material.begin(); it != material.end();) {
+        const std::string key = it.key();
+        const std::string path = at + "/" + key;
+        if (key != "extras" && is_texture_slot(key, *it)) {
+            if (!visit(*it, path)) {
+                it = material.erase(it);
+                continue;
+            }
+        } else if (key != "extras") {
+            for_each_texture_slot(*it, visit, path);
+        }
+        ++it;
+    }
 }
 
 }  // namespace meshpost::detail::gltf

@@ -33,7 +33,6 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -1226,11 +1225,6 @@ std::string extras_of(const json& obj) {
     return e.empty() ? std::string() : e.dump();
 }
 
-// glTF names every textureInfo "...Texture" (normalTexture, clearcoatTexture, ...).
-bool is_texture_slot(const std::string& key, const json& v) {
-    return key.size() > 7 && key.ends_with("Texture") && v.is_object() && v.contains("index");
-}
-
 // What the glTF writer needs to write a material of the document again as it was
 // (issue #21): {"material": the material verbatim, "textures": {"<input texture index>":
 // {"texture": the texture, its "source" (and any extension's "source") the Scene
@@ -1256,44 +1250,31 @@ json carry_material(const json& doc, const json& material,
         holder["source"] = texture_of_image[s.get<std::size_t>()];
         return true;
     };
-    std::function<void(json&, const std::string&)> walk = [&](json& obj, const std::string& at) {
-        if (!obj.is_object()) return;
-        for (auto it = obj.begin(); it != obj.end();) {
-            const std::string key = it.key();
-            if (key == "extras" || !is_texture_slot(key, *it)) {
-                if (key != "extras" && it->is_object()) walk(*it, at + "/" + key);
-                ++it;
-                continue;
-            }
-            const json& index = (*it)["index"];
-            const std::string where = at + "/" + key;
-            if (!index.is_number_unsigned() || index.get<std::uint64_t>() >= textures.size()) {
-                lost.insert(where + " (texture index " + index.dump() + " out of range)");
-                it = obj.erase(it);
-                continue;
-            }
-            const std::string t = num(index.get<std::uint64_t>());
-            if (!slots_used.contains(t)) {
-                json tex = textures[index.get<std::size_t>()];
-                bool ok = tex.is_object() && map_source(tex);
-                if (ok && tex.contains("extensions") && tex["extensions"].is_object())
-                    for (auto& [name, ext] : tex["extensions"].items()) ok = ok && map_source(ext);
-                if (!ok) {
-                    lost.insert(where + " (texture " + t + ": its image has no bytes here)");
-                    it = obj.erase(it);
-                    continue;
-                }
-                json entry = {{"texture", tex}};
-                if (tex.contains("sampler") && tex["sampler"].is_number_unsigned() &&
-                    tex["sampler"].get<std::uint64_t>() < samplers.size())
-                    entry["sampler"] = samplers[tex["sampler"].get<std::size_t>()];
-                entry["texture"].erase("sampler");
-                slots_used[t] = std::move(entry);
-            }
-            ++it;
+    gltf::for_each_texture_slot(carried["material"], [&](json& slot, const std::string& where) {
+        const json& index = slot["index"];
+        if (!index.is_number_unsigned() || index.get<std::uint64_t>() >= textures.size()) {
+            lost.insert(where + " (texture index " + index.dump() + " out of range)");
+            return false;
         }
-    };
-    walk(carried["material"], "");
+        const std::string t = num(index.get<std::uint64_t>());
+        if (!slots_used.contains(t)) {
+            json tex = textures[index.get<std::size_t>()];
+            bool ok = tex.is_object() && map_source(tex);
+            if (ok && tex.contains("extensions") && tex["extensions"].is_object())
+                for (auto& [name, ext] : tex["extensions"].items()) ok = ok && map_source(ext);
+            if (!ok) {
+                lost.insert(where + " (texture " + t + ": its image has no bytes here)");
+                return false;
+            }
+            json entry = {{"texture", tex}};
+            if (tex.contains("sampler") && tex["sampler"].is_number_unsigned() &&
+                tex["sampler"].get<std::uint64_t>() < samplers.size())
+                entry["sampler"] = samplers[tex["sampler"].get<std::size_t>()];
+            entry["texture"].erase("sampler");
+            slots_used[t] = std::move(entry);
+        }
+        return true;
+    });
     return carried;
 }
 

@@ -22,7 +22,6 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-#include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -37,6 +36,7 @@
 #include "io/formats.h"
 #include "io/gltf/glb.h"
 #include "io/gltf/gltf_direct.h"
+#include "io/gltf/gltf_json.h"
 #include "io/gltf/gpu_mesh.h"
 
 namespace meshpost::detail {
@@ -660,11 +660,6 @@ std::vector<std::uint8_t> carry_skins_and_animations(json& j, const Scene& scene
     return from_base64(c["data"].get<std::string>());
 }
 
-// glTF names every textureInfo "...Texture" (normalTexture, clearcoatTexture, ...).
-bool is_texture_slot(const std::string& key, const json& v) {
-    return key.size() > 7 && key.ends_with("Texture") && v.is_object() && v.contains("index");
-}
-
 void collect_extensions(const json& obj, std::set<std::string>& used) {
     if (!obj.is_object()) return;
     for (const auto& [key, v] : obj.items()) {
@@ -791,30 +786,18 @@ void write_material_textures(json& j, const Scene& scene, bool embed, const std:
                 carried_material.contains("textures") && carried_material["textures"].is_object()
                     ? carried_material["textures"]
                     : json::object();
-            std::function<void(json&, const std::string&)> walk = [&](json& obj,
-                                                                      const std::string& at) {
-                for (auto it = obj.begin(); it != obj.end();) {
-                    const std::string key = it.key();
-                    if (key == "extras" || !is_texture_slot(key, *it)) {
-                        if (key != "extras" && it->is_object()) walk(*it, at + "/" + key);
-                        ++it;
-                        continue;
-                    }
-                    const std::string index = (*it)["index"].dump();
-                    std::optional<std::size_t> t;
-                    if (entries.contains(index))
-                        t = texture(main_name + "#" + index + entries[index].dump(),
-                                    entries[index]);
-                    if (!t) {
-                        lost.insert("material '" + m.name + "' " + at + "/" + key);
-                        it = obj.erase(it);
-                        continue;
-                    }
-                    (*it)["index"] = *t;
-                    ++it;
+            gltf::for_each_texture_slot(mat, [&](json& slot, const std::string& path) {
+                const std::string index = slot["index"].dump();
+                std::optional<std::size_t> t;
+                if (entries.contains(index))
+                    t = texture(main_name + "#" + index + entries[index].dump(), entries[index]);
+                if (!t) {
+                    lost.insert("material '" + m.name + "' " + path);
+                    return false;
                 }
-            };
-            walk(mat, "");
+                slot["index"] = *t;
+                return true;
+            });
             collect_extensions(mat, used);
             j["materials"][i] = std::move(mat);
             continue;
