@@ -8,28 +8,9 @@
 #include "cli/cli.h"
 #include "cli/pipeline.h"
 #include "cli/quality_cmds.h"
+#include "cli/report.h"
 
 namespace meshpost::cli {
-namespace {
-
-using json = nlohmann::ordered_json;
-
-json directed_json(const DirectedDistance& d, double diag) {
-    return {{"max", d.max},
-            {"mean", d.mean},
-            {"rms", d.rms},
-            {"max_rel", diag > 0 ? d.max / diag : 0},
-            {"mean_rel", diag > 0 ? d.mean / diag : 0},
-            {"rms_rel", diag > 0 ? d.rms / diag : 0},
-            {"normal_mean_deg", d.normal_mean_deg},
-            {"normal_max_deg", d.normal_max_deg},
-            {"area_samples", d.area_samples},
-            {"vertex_samples", d.vertex_samples},
-            {"edge_samples", d.edge_samples}};
-}
-
-}  // namespace
-
 Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read,
                             const std::string& command) {
     Result<Decoded> decoded = read_scene(std::filesystem::path(file), read);
@@ -58,37 +39,16 @@ int run_compare(const CompareArgs& args) {
     const std::string* names[2] = {&args.a, &args.b};
     for (int i = 0; i < 2; ++i) {
         auto m = read_flat_mesh(*names[i], args.read, "compare");
-        if (!m) {
-            std::cerr << "meshpost: " << m.error().to_string() << "\n";
-            return exit_code_for(m.error(), false);
-        }
+        if (!m) return report_error(std::move(m).error());
         mesh[i] = std::move(m).value();
     }
     auto r = compare(mesh[0], mesh[1], args.quality);
-    if (!r) {
-        Error e = std::move(r).error();
-        e.message += " (comparing " + args.a + " with " + args.b + ")";
-        std::cerr << "meshpost: " << e.to_string() << "\n";
-        return exit_code_for(e, false);
-    }
+    if (!r)
+        return report_error(std::move(r).error(),
+                            " (comparing " + args.a + " with " + args.b + ")");
     const QualityReport& q = *r;
     if (args.json) {
-        json j;
-        j["a"] = {{"file", args.a}, {"vertices", q.vertices_a}, {"faces", q.faces_a}};
-        j["b"] = {{"file", args.b}, {"vertices", q.vertices_b}, {"faces", q.faces_b}};
-        j["bbox_diagonal_a"] = q.diagonal;
-        j["hausdorff"] = q.hausdorff;
-        j["hausdorff_rel"] = q.rel(q.hausdorff);
-        j["mean"] = q.mean;
-        j["mean_rel"] = q.rel(q.mean);
-        j["rms"] = q.rms;
-        j["rms_rel"] = q.rel(q.rms);
-        j["normal_mean_deg"] = q.normal_mean_deg;
-        j["normal_max_deg"] = q.normal_max_deg;
-        j["a_to_b"] = directed_json(q.a_to_b, q.diagonal);
-        j["b_to_a"] = directed_json(q.b_to_a, q.diagonal);
-        j["seconds"] = q.seconds;
-        std::cout << j.dump(2) << "\n";
+        std::cout << quality_json(q, args.a, args.b, QualityJson::Compare).dump(2) << "\n";
         return kExitOk;
     }
     std::printf("A: %s  %zu vertices, %zu faces\n", args.a.c_str(), q.vertices_a, q.faces_a);

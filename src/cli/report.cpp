@@ -5,6 +5,7 @@
 #include <cctype>
 #include <cstdio>
 #include <cstdlib>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -225,6 +226,84 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
     for (const FileResult& r : results) failed += !r.ok;
     j["summary"] = {{"files", results.size()}, {"failed", failed}};
     return j;
+}
+
+namespace {
+
+json directed_json(const DirectedDistance& d, double diag) {
+    return {{"max", d.max},
+            {"mean", d.mean},
+            {"rms", d.rms},
+            {"max_rel", diag > 0 ? d.max / diag : 0},
+            {"mean_rel", diag > 0 ? d.mean / diag : 0},
+            {"rms_rel", diag > 0 ? d.rms / diag : 0},
+            {"normal_mean_deg", d.normal_mean_deg},
+            {"normal_max_deg", d.normal_max_deg},
+            {"area_samples", d.area_samples},
+            {"vertex_samples", d.vertex_samples},
+            {"edge_samples", d.edge_samples}};
+}
+
+}  // namespace
+
+json quality_json(const QualityReport& q, const std::string& file_a, const std::string& file_b,
+                  QualityJson fields) {
+    const bool all = fields == QualityJson::Compare;
+    auto mesh = [&](const std::string& file, std::size_t vertices, std::size_t faces) {
+        return all ? json{{"file", file}, {"vertices", vertices}, {"faces", faces}}
+                   : json{{"file", file}, {"faces", faces}, {"vertices", vertices}};
+    };
+    json j;
+    j[all ? "a" : "input"] = mesh(file_a, q.vertices_a, q.faces_a);
+    j[all ? "b" : "refined"] = mesh(file_b, q.vertices_b, q.faces_b);
+    j[all ? "bbox_diagonal_a" : "bbox_diagonal"] = q.diagonal;
+    if (all) j["hausdorff"] = q.hausdorff;
+    j["hausdorff_rel"] = q.rel(q.hausdorff);
+    if (all) {
+        j["mean"] = q.mean;
+        j["mean_rel"] = q.rel(q.mean);
+        j["rms"] = q.rms;
+    } else {
+        j["refined_to_input_max_rel"] = q.rel(q.b_to_a.max);
+    }
+    j["rms_rel"] = q.rel(q.rms);
+    j["normal_mean_deg"] = q.normal_mean_deg;
+    if (all) {
+        j["normal_max_deg"] = q.normal_max_deg;
+        j["a_to_b"] = directed_json(q.a_to_b, q.diagonal);
+        j["b_to_a"] = directed_json(q.b_to_a, q.diagonal);
+        j["seconds"] = q.seconds;
+    }
+    return j;
+}
+
+json hard_surface_json(const HardSurfaceReport& h, const std::string& input,
+                       const std::string& refined) {
+    json j = quality_json(h.distance, input, refined, QualityJson::Check);
+    const double kept = h.input_hard_length > 0 ? h.kept_hard_length / h.input_hard_length : 1;
+    j["parts"] = h.parts;
+    j["max_part_growth"] = h.max_part_growth;
+    j["worst_part"] = h.worst_part;
+    j["input_hard_edges"] = h.input_hard_edges;
+    j["output_hard_edges"] = h.output_hard_edges;
+    j["input_hard_length"] = h.input_hard_length;
+    j["hard_length_kept"] = kept;
+    j["uv_samples"] = h.uv_samples_used;
+    if (h.uv_samples_used) {
+        j["uv_mean"] = h.uv_mean;
+        j["uv_p95"] = h.uv_p95;
+        j["uv_max"] = h.uv_max;
+    }
+    j["flat_vertices"] = h.flat_vertices;
+    j["flat_max_rel"] = h.flat_max_rel;
+    j["flat_above_1e-6"] = h.flat_above_1e6;
+    return j;
+}
+
+int report_error(Error e, const std::string& context) {
+    e.message += context;
+    std::cerr << "meshpost: " << e.to_string() << "\n";
+    return exit_code_for(e, false);
 }
 
 }  // namespace meshpost::cli
