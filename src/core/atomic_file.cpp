@@ -182,9 +182,8 @@ Status AtomicOutput::commit() {
     return Ok{};
 }
 
-Result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path,
-                                            std::uint64_t max_bytes) {
-    const int fd = ::open(path.c_str(), O_RDONLY);
+Result<InputFile> open_input_file(const std::filesystem::path& path, std::uint64_t max_bytes) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (fd < 0) return io_error(path, "cannot open");
     struct stat st {};
     if (::fstat(fd, &st) != 0) {
@@ -203,8 +202,15 @@ Result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path,
                               std::to_string(max_bytes) + " (raise it with --max-input-bytes)",
                           SourceLocation{path.string()});
     }
+    return InputFile{fd, S_ISREG(st.st_mode), static_cast<std::uint64_t>(st.st_size)};
+}
+
+Result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path,
+                                            std::uint64_t max_bytes) {
+    MESHPOST_ASSIGN_OR_RETURN(const InputFile in, open_input_file(path, max_bytes));
+    const int fd = in.fd;
     std::vector<std::uint8_t> data;
-    if (S_ISREG(st.st_mode)) data.reserve(static_cast<std::size_t>(st.st_size));
+    if (in.regular) data.reserve(static_cast<std::size_t>(in.size));
     std::uint8_t buf[1 << 16];
     for (;;) {
         const ssize_t n = ::read(fd, buf, sizeof buf);

@@ -51,6 +51,18 @@ private:
     TempFile temp_;
 };
 
+/// An input file opened for reading.
+struct InputFile {
+    int fd = -1;           ///< the caller closes it
+    bool regular = false;  ///< a regular file: seekable, `size` known
+    std::uint64_t size = 0;
+};
+
+/// Opens `path` for reading (O_CLOEXEC) with the checks every input gets: it opens
+/// and stats (Io), it is not a directory (Io), and a regular file has at most
+/// `max_bytes` bytes (LimitExceeded, naming --max-input-bytes). On error no fd is open.
+Result<InputFile> open_input_file(const std::filesystem::path& path, std::uint64_t max_bytes);
+
 /// Reads a whole file, refusing more than max_bytes.
 Result<std::vector<std::uint8_t>> read_file(const std::filesystem::path& path,
                                             std::uint64_t max_bytes);

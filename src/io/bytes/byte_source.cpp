@@ -4,8 +4,6 @@
 // trailing garbage are errors with the byte offset in the compressed input).
 #include "io/bytes/byte_source.h"
 
-#include <fcntl.h>
-#include <sys/stat.h>
 #include <unistd.h>
 #include <zlib.h>
 
@@ -13,6 +11,8 @@
 #include <cerrno>
 #include <cstring>
 #include <vector>
+
+#include "core/atomic_file.h"
 
 namespace meshpost::detail {
 namespace {
@@ -235,29 +235,9 @@ std::unique_ptr<ByteSource> memory_source(std::string_view bytes) {
 Result<std::unique_ptr<ByteSource>> file_source(const std::filesystem::path& path,
                                                 std::uint64_t max_input_bytes) {
     const std::string name = path.string();
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) return io_error(name, "cannot open");
-    struct stat st {};
-    if (::fstat(fd, &st) != 0) {
-        const Error e = io_error(name, "cannot stat");
-        ::close(fd);
-        return e;
-    }
-    if (S_ISDIR(st.st_mode)) {
-        ::close(fd);
-        return make_error(ErrorCode::Io, "is a directory", SourceLocation{name});
-    }
-    if (S_ISREG(st.st_mode) && static_cast<std::uint64_t>(st.st_size) > max_input_bytes) {
-        ::close(fd);
-        return make_error(ErrorCode::LimitExceeded,
-                          "input is " + std::to_string(st.st_size) + " bytes, over the limit of " +
-                              std::to_string(max_input_bytes) +
-                              " (raise it with --max-input-bytes)",
-                          SourceLocation{name});
-    }
-    const bool seekable = S_ISREG(st.st_mode);
+    MESHPOST_ASSIGN_OR_RETURN(const InputFile in, open_input_file(path, max_input_bytes));
     return std::unique_ptr<ByteSource>(std::make_unique<FdSource>(
-        fd, true, max_input_bytes, name, seekable ? std::optional(path) : std::nullopt));
+        in.fd, true, max_input_bytes, name, in.regular ? std::optional(path) : std::nullopt));
 }
 
 std::unique_ptr<ByteSource> fd_source(int fd, std::uint64_t max_input_bytes, std::string name) {
