@@ -13,9 +13,11 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <span>
 #include <string>
 #include <thread>
 #include <utility>
+#include <vector>
 
 #include "refine/attributes.h"
 #include "refine/connectivity.h"
@@ -33,19 +35,36 @@ namespace {
 using detail::Connectivity;
 
 // What the input holds that the refiner treats specially (reported once).
-void report_input(const Connectivity& c, Diagnostics& diagnostics) {
+void report_input(const Connectivity& c, std::span<const std::uint32_t> indices,
+                  Diagnostics& diagnostics) {
     auto note = [&](Diagnostic::Kind kind, std::string text) {
         diagnostics.push_back({kind, std::move(text), {}});
     };
+    // Vertices where the refiner cuts a crease have several fans by design: they
+    // are not the input's non-manifold vertices (the bundled knot has none, and
+    // 234 were reported).
+    std::size_t nonmanifold = c.nonmanifold_vertices;
+    if (nonmanifold != 0) {
+        std::vector<std::uint8_t> on_crease(c.vertex_count, 0);
+        for (std::size_t h = 0; h < indices.size(); ++h)
+            if (c.edge_flags[c.edge_of[h]] & detail::kEdgeCrease) {
+                const std::size_t next = h % 3 == 2 ? h - 2 : h + 1;
+                on_crease[indices[h]] = on_crease[indices[next]] = 1;
+            }
+        nonmanifold = 0;
+        for (std::uint32_t v = 0; v < c.vertex_count; ++v)
+            nonmanifold += c.vertex_kind[v] == detail::VertexKind::NonManifold && !on_crease[v];
+    }
     if (c.nonmanifold_edges)
         note(Diagnostic::Kind::Repair,
              std::to_string(c.nonmanifold_edges) +
                  " non-manifold or inconsistently oriented edges are refined as "
                  "boundaries (the mesh is cut there)");
-    if (c.nonmanifold_vertices)
+    if (nonmanifold)
         note(Diagnostic::Kind::Note,
-             std::to_string(c.nonmanifold_vertices) +
-                 " non-manifold vertices use the boundary or fallback rules");
+             std::to_string(nonmanifold) +
+                 (nonmanifold == 1 ? " non-manifold vertex uses" : " non-manifold vertices use") +
+                 " the boundary or fallback rules");
     std::size_t isolated = 0;
     for (auto k : c.vertex_kind) isolated += k == detail::VertexKind::Isolated;
     if (isolated)
@@ -104,7 +123,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
     st.nonmanifold_edges = c.nonmanifold_edges;
     for (std::uint32_t e = 0; e < c.edge_count; ++e)
         st.crease_edges += (c.edge_flags[e] & detail::kEdgeCrease) != 0;
-    if (level == 1) report_input(c, diagnostics);
+    if (level == 1) report_input(c, in.indices, diagnostics);
 
     // Marks and dilation.
     ws.marked.assign(c.edge_count, 1);

@@ -378,6 +378,21 @@ TEST(CliShard, ShardWithOneOutputIsAnErrorAndAnEmptyShardSaysSo) {
     EXPECT_TRUE(contains(e.err, "note: shard 3/4 has no inputs (1 input in all)")) << e.err;
 }
 
+// The non-manifold-vertex note counts the input's own (a bow tie's shared vertex),
+// not the vertices where creases are cut (the bundled knot has none; 234 were said).
+TEST(CliWarnings, NonManifoldVertexNoteCountsTheInputsOwn) {
+    TempDir d;
+    const CliResult knot = run_cli({"refine", kKnot, "-o", str(d.path / "k.ply"), "-v"});
+    ASSERT_EQ(knot.code, 0) << knot.err;
+    EXPECT_FALSE(contains(knot.err, "non-manifold vert")) << knot.err;
+    const fs::path bow = d.path / "bow.obj";
+    std::ofstream(bow) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv -1 0 0\nv 0 -1 0\nf 1 2 3\nf 1 4 5\n";
+    const CliResult b = run_cli({"refine", str(bow), "-o", str(d.path / "b.ply"), "-v"});
+    ASSERT_EQ(b.code, 0) << b.err;
+    EXPECT_TRUE(contains(b.err, "1 non-manifold vertex uses the boundary or fallback rules"))
+        << b.err;
+}
+
 TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
     TempDir d;
     const std::string out = str(d.path / "k.ply");
