@@ -284,6 +284,21 @@ std::optional<std::string> find_conflict(const CLI::App& cmd) {
     return std::nullopt;
 }
 
+// The option of `cmd` that `name` is a typo of: names compared without their
+// dashes, at most a quarter of the letters wrong (so "-q" suggests nothing and
+// "--version" not "--tension"); "" when none is that close.
+std::string nearest_option(const std::string& name, const CLI::App& cmd) {
+    const std::string bare = name.substr(name.find_first_not_of('-'));
+    if (bare.size() < 2) return {};
+    std::string best;
+    std::size_t best_d = ~std::size_t{0};
+    for (const CLI::Option* opt : cmd.get_options())
+        for (const std::string& l : opt->get_lnames())
+            if (const std::size_t d = edit_distance(bare, l); d < best_d)
+                best_d = d, best = "--" + l;
+    return best_d <= std::max<std::size_t>(1, bare.size() / 4) ? best : std::string{};
+}
+
 // The first argument left over that looks like an option ("--hlep"), as an error
 // with the command's closest option name; negative numbers are values, not options.
 std::optional<std::string> unknown_option(const CLI::App& cmd) {
@@ -292,13 +307,10 @@ std::optional<std::string> unknown_option(const CLI::App& cmd) {
         const char c = arg[1];
         if ((c >= '0' && c <= '9') || c == '.') continue;
         const std::string name = arg.substr(0, arg.find('='));
-        std::vector<std::string> names;
-        for (const CLI::Option* opt : cmd.get_options()) {
-            for (const std::string& l : opt->get_lnames()) names.push_back("--" + l);
-            for (const std::string& sn : opt->get_snames()) names.push_back("-" + sn);
-        }
         std::string m = "unknown option '" + name + "' for meshpost " + cmd.get_name();
-        if (const std::string near = did_you_mean(name, names); !near.empty())
+        if (name == "--version" || name == "-V")
+            return m + " (--version is meshpost's own: meshpost --version)";
+        if (const std::string near = nearest_option(name, cmd); !near.empty())
             m += " (did you mean '" + near + "'?)";
         return m;
     }
@@ -366,6 +378,33 @@ std::string tidy_message(std::string m) {
             ++p;
         }
         m = m.substr(0, check) + "'" + value + "' is not one of " + names;
+    }
+    // "--jobs: At Most 1 required but received 2" -> "--jobs is given 2 times ...".
+    if (const auto at = m.find(": At Most 1 required but received "); at != std::string::npos)
+        m = m.substr(0, at) + " is given " + m.substr(at + 34) + " times; give it once";
+    // "--levels: Value two not in range 0 to 8" -> "--levels: 'two' is not a number
+    // from 0 to 8"; "0.000000" -> "0".
+    if (const auto at = m.find(": Value "); at != std::string::npos) {
+        const auto range = m.find(" not in range ", at);
+        const auto to = range == std::string::npos ? range : m.find(" to ", range + 14);
+        if (to != std::string::npos) {
+            auto trim = [](std::string n) {
+                if (n.find('.') != std::string::npos) {
+                    while (!n.empty() && n.back() == '0') n.pop_back();
+                    if (!n.empty() && n.back() == '.') n.pop_back();
+                }
+                return n;
+            };
+            m = m.substr(0, at) + ": '" + m.substr(at + 8, range - at - 8) +
+                "' is not a number from " + trim(m.substr(range + 14, to - range - 14)) + " to " +
+                trim(m.substr(to + 4));
+        }
+    }
+    // "Could not convert: --jobs = -1" -> "--jobs: '-1' is not a valid value".
+    if (m.rfind("Could not convert: ", 0) == 0) {
+        const auto eq = m.find(" = ");
+        if (eq != std::string::npos)
+            m = m.substr(19, eq - 19) + ": '" + m.substr(eq + 3) + "' is not a valid value";
     }
     if (m == "inputs is required")
         m = "no input given (a file, a directory, an @list file, or - for standard input)";
@@ -472,6 +511,14 @@ int run(int argc, char** argv) {
         !first.empty() && first[0] != '-' &&
         std::find(commands.begin(), commands.end(), first) == commands.end())
         return unknown_command(first);
+    if (const std::string first = argv[1];
+        first.size() > 1 && first[0] == '-' && app.get_option_no_throw(first) == nullptr) {
+        // "meshpost --versoin": not "a subcommand is required".
+        std::string m = "unknown option '" + first + "'";
+        if (const std::string near = nearest_option(first, app); !near.empty())
+            m += " (did you mean '" + near + "'?)";
+        return usage_error(m + "; a command comes first: meshpost COMMAND [options]", "");
+    }
 
     try {
         app.parse(argc, argv);

@@ -39,8 +39,8 @@ std::string lower(std::string s) {
     return s;
 }
 
-// Optimal string alignment distance: insertions, deletions, substitutions and
-// swaps of neighbours ("gbl" is one step from "glb").
+}  // namespace
+
 std::size_t edit_distance(const std::string& a, const std::string& b) {
     std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
     for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
@@ -54,6 +54,8 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
         }
     return d[a.size()][b.size()];
 }
+
+namespace {
 
 const FormatName* find(const std::string& s) {
     const std::string l = lower(s);

@@ -32,6 +32,10 @@ bool is_gzip_name(const std::string& name);
 /// The file extension written in batch mode for a --to name ("wrz" stays "wrz").
 std::string extension_for(const std::string& to_name, Format f);
 
+/// Optimal string alignment distance: insertions, deletions, substitutions and
+/// swaps of neighbours ("gbl" is one step from "glb").
+std::size_t edit_distance(const std::string& a, const std::string& b);
+
 /// The candidate closest to `s` by edit distance, if close enough to be a typo.
 std::string did_you_mean(const std::string& s, const std::vector<std::string>& candidates);
 

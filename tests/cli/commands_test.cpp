@@ -393,6 +393,32 @@ TEST(CliWarnings, NonManifoldVertexNoteCountsTheInputsOwn) {
         << b.err;
 }
 
+// CLI11's own wordings are put in the tool's words; suggestions are only made for
+// near misses ("-q" suggests nothing, "refine --version" says where it belongs).
+TEST(CliCommands, ValueErrorsAndTyposAreSaidPlainly) {
+    TempDir d;
+    const std::string out = str(d.path / "k.ply");
+    const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+        {{"refine", kKnot, "-o", out, "-j", "0", "-j", "2"},
+         "--jobs is given 2 times; give it once"},
+        {{"refine", kKnot, "-o", out, "-l", "two"}, "--levels: 'two' is not a number from 0 to 8"},
+        {{"refine", kKnot, "-o", out, "--feature-angle", "200"},
+         "--feature-angle: '200' is not a number from 0 to 180"},
+        {{"refine", kKnot, "-o", out, "-j", "-1"}, "--jobs: '-1' is not a valid value"},
+        {{"--versoin"}, "unknown option '--versoin' (did you mean '--version'?)"},
+        {{"refine", kKnot, "-o", out, "--version"}, "--version is meshpost's own"},
+    };
+    for (const auto& [args, said] : cases) {
+        const CliResult r = run_cli(args);
+        EXPECT_EQ(r.code, 2) << said;
+        EXPECT_TRUE(contains(r.err, said)) << r.err;
+    }
+    const CliResult q = run_cli({"render", kKnot, "-o", str(d.path / "k.png"), "-q"});
+    EXPECT_EQ(q.code, 2);
+    EXPECT_FALSE(contains(q.err, "did you mean")) << q.err;
+    EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
     TempDir d;
     const std::string out = str(d.path / "k.ply");
