@@ -669,14 +669,18 @@ void collect_extensions(const json& obj, std::set<std::string>& used) {
     }
 }
 
-// A file name for an image written beside a .gltf: the input's own file name when it
-// is a plain one, else "<base>_<n>.<ext>"; never one of `taken`.
+// A file name for an image written beside a .gltf: "<base>_<the input's own file
+// name>" when that is a plain one, else "<base>_image<n>.<ext>"; never one of
+// `taken`. The output's stem comes first, as in "<base>.bin", so that outputs
+// written into one folder (a batch, or two models' DuckCM.png) never replace each
+// other's images.
 std::string image_file_name(const Texture& t, std::size_t n, const std::string& base,
                             std::set<std::string>& taken) {
     std::string name = std::filesystem::path(t.uri).filename().string();
     const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
         return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
     }) && name.front() != '.';
+    if (plain) name = base + "_" + name;
     if (!plain || taken.count(name)) {
         const std::string ext = t.mime_type == "image/jpeg"                         ? ".jpg"
                                 : t.mime_type == "image/png" || t.mime_type.empty() ? ".png"

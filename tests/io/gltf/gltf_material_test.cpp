@@ -186,6 +186,19 @@ TEST(GltfMaterial, EveryTextureSlotWithItsSamplerAndImageIsKept) {
                 for (const auto& png : {kRed, kBlue})
                     EXPECT_EQ(std::search(bin.begin(), bin.end(), png.begin(), png.end()),
                               bin.end());
+                // Another output in the same folder names its images after itself, as
+                // its .bin: it never replaces out.gltf's (two models' DuckCM.png did).
+                auto w2 = write_scene(d->scene, dir / "other.gltf", wo);
+                ASSERT_TRUE(w2) << w2.error().to_string();
+                const Doc other = load(dir / "other.gltf");
+                ASSERT_EQ(other.j["images"].size(), output.j["images"].size());
+                for (std::size_t i = 0; i < other.j["images"].size(); ++i) {
+                    const std::string a = output.j["images"][i]["uri"],
+                                      b = other.j["images"][i]["uri"];
+                    EXPECT_TRUE(a.starts_with("out_")) << a;
+                    EXPECT_TRUE(b.starts_with("other_")) << b;
+                    EXPECT_EQ(read_bytes(dir / a), read_bytes(dir / b));
+                }
             }
             if (node_tools_missing("gltf-validator").empty()) {
                 // No error, and no warning the input does not have (it has
