@@ -230,6 +230,12 @@ Result<std::vector<std::string>> batch_outputs(const JobOptions& o,
 std::optional<std::string> check_single_output(const JobOptions& o) {
     if (o.output == "-") {
         if (o.format.empty()) return "-o - needs --format (one of " + known_format_list() + ")";
+        // Binary bytes would garble a terminal (as gzip refuses to write them there).
+        const Format f = parse_format(o.format);
+        if (::isatty(1) && (is_gzip_name(o.format) || f == Format::Glb || f == Format::Drc ||
+                            f == Format::Ply || f == Format::Stl))
+            return "standard output is a terminal, and " + o.format +
+                   " is binary: redirect it (> file, | command) or give -o FILE";
         return std::nullopt;
     }
     std::error_code ec;
@@ -483,6 +489,15 @@ int run_jobs(const JobOptions& o) {
             print_restore_stats(r.restore, std::cerr);
             print_stats_table(r, std::cerr);
         }
+    }
+    if (batch && !interrupted && inputs.size() > 1 && o.verbosity >= 0) {
+        // The tally a long batch's scrolled-away lines add up to.
+        std::size_t failed = 0;
+        for (const FileResult& r : results) failed += !r.ok;
+        std::cerr << "meshpost: " << results.size() - failed << " of " << results.size()
+                  << " files done";
+        if (failed) std::cerr << ", " << failed << " failed";
+        std::cerr << "\n";
     }
     const char* signal_name = signal_number == SIGTERM ? "SIGTERM" : "SIGINT";
     if (interrupted) {

@@ -52,7 +52,7 @@ RestoreSummary restore_scene(Scene& scene, const RestoreJob& job, const std::str
     }
     sum.mean_move = sum.moved ? moved_total / double(sum.moved) : 0;
     if (!sum.applied && job.mode == RestoreJob::Mode::On)
-        diagnostics.push_back({Diagnostic::Kind::Note,
+        diagnostics.push_back({Diagnostic::Kind::Warning,
                                "--restore: the input does not say how its positions were "
                                "quantized (give --quantization BITS or --cell SIZE); nothing "
                                "restored",

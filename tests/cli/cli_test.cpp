@@ -115,6 +115,17 @@ TEST(Cli, VersionNamesTheCommitBuilt) {
         << v.out;
 }
 
+// Binary output to a terminal is refused (it would garble it); text is written.
+TEST(Cli, BinaryToATerminalIsRefused) {
+    CliRun r = sh("script -qec \" meshpost refine " + kKnot + " -o - --format glb\" /dev/null");
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find("standard output is a terminal, and glb is binary"), std::string::npos)
+        << r.out;
+    CliRun t = sh("script -qec \" meshpost convert " + kKnot + " -o - --format wrl\" /dev/null");
+    EXPECT_EQ(t.code, 0) << t.out;
+    EXPECT_NE(t.out.find("#VRML V2.0 utf8"), std::string::npos);
+}
+
 TEST(Cli, VersionAndHelpExitZero) {
     CliRun v = sh("meshpost --version");
     EXPECT_EQ(v.code, 0);

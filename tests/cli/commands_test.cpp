@@ -419,6 +419,18 @@ TEST(CliCommands, ValueErrorsAndTyposAreSaidPlainly) {
     EXPECT_FALSE(fs::exists(out));
 }
 
+// A batch ends with its tally on stderr (the lines before may have scrolled away).
+TEST(CliCommands, BatchEndsWithItsTally) {
+    TempDir d;
+    fs::create_directories(d.path / "in");
+    fs::copy_file(kKnot, d.path / "in" / "a.obj");
+    std::ofstream(d.path / "in" / "b.wrl") << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet {";
+    const CliResult r =
+        run_cli({"convert", str(d.path / "in"), "--out-dir", str(d.path / "o"), "--to", "ply"});
+    EXPECT_NE(r.code, 0);
+    EXPECT_TRUE(contains(r.err, "meshpost: 1 of 2 files done, 1 failed\n")) << r.err;
+}
+
 TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
     TempDir d;
     const std::string out = str(d.path / "k.ply");

@@ -233,7 +233,8 @@ TEST(RestoreCli, NoRestoreGivesTheOutputOfRefiningTheDecodedMesh) {
     EXPECT_TRUE(slurp(b) != slurp(c));
 }
 
-TEST(RestoreCli, RestoreWithoutQuantizationIsANoOpWithANote) {
+// An option that does nothing is a warning (it was a note, seen only with -v).
+TEST(RestoreCli, RestoreWithoutQuantizationIsANoOpWithAWarning) {
     TempDir dir;
     const std::string knot = std::string(MESHPOST_FIXTURES_DIR) + "/examples/knot.obj";
     const fs::path a = dir.path / "a.ply", b = dir.path / "b.ply", report = dir.path / "r.json";
@@ -246,7 +247,7 @@ TEST(RestoreCli, RestoreWithoutQuantizationIsANoOpWithANote) {
     EXPECT_FALSE(j["files"][0]["restore"]["applied"].get<bool>());
     bool noted = false;
     for (const auto& d : j["files"][0]["diagnostics"])
-        noted = noted || (d["kind"] == "note" &&
+        noted = noted || (d["kind"] == "warning" &&
                           d["message"].get<std::string>().find("--restore") != std::string::npos);
     EXPECT_TRUE(noted);
 }
