@@ -155,7 +155,8 @@ Result<Picture> read_picture(const std::string& input, const ReadOptions& read) 
 int run_render(const RenderArgs& args) {
     if (!args.labels.empty() && args.labels.size() != args.inputs.size()) {
         std::cerr << "meshpost: error: " << args.labels.size() << " --label for "
-                  << args.inputs.size() << " inputs (give one per input, or none)\n";
+                  << args.inputs.size() << (args.inputs.size() == 1 ? " input" : " inputs")
+                  << " (give one per input, or none)\n";
         return kExitUsage;
     }
     {

@@ -280,7 +280,9 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
     if (normals_added > 0)
         diags.push_back({Diagnostic::Kind::Note,
                          "glTF output: NORMAL computed for " + num(normals_added) +
-                             " triangle meshes that had none (split at edges sharper than 50 "
+                             (normals_added == 1 ? " triangle mesh that had none"
+                                                 : " triangle meshes that had none") +
+                             " (split at edges sharper than 50 "
                              "degrees; --no-normals leaves them out)",
                          SourceLocation{main_name}});
     if (fit.normalized > 0)
@@ -434,9 +436,10 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
         dm->SetRoughnessFactor(1.0f);
     }
     if (verbatim > 0)
-        loss(
-            diags, main_name,
-            num(verbatim) + " nodes carried only as source text of another format are not written");
+        loss(diags, main_name,
+             num(verbatim) + (verbatim == 1 ? " node" : " nodes") +
+                 " carried only as source text of another format " +
+                 (verbatim == 1 ? "is" : "are") + " not written");
     if (in_source_text > 0)
         loss(diags, main_name,
              num(in_source_text) +
