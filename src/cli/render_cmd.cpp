@@ -14,6 +14,7 @@
 #include "cli/cli.h"
 #include "cli/pipeline.h"
 #include "cli/quality_cmds.h"
+#include "core/atomic_file.h"
 #include "core/math.h"
 #include "core/scene_graph.h"
 
@@ -44,19 +45,8 @@ Result<std::vector<std::uint8_t>> texture_bytes(const Texture& t, const std::str
     if (!t.data.empty()) return t.data;
     if (t.uri.empty() || t.uri.find("://") != std::string::npos || input == "-")
         return make_error(ErrorCode::Unsupported, "texture has no data beside the input");
-    const fs::path file = fs::path(input).parent_path() / t.uri;
-    std::error_code ec;
-    const auto size = fs::file_size(file, ec);
-    if (ec) return make_error(ErrorCode::Io, file.string() + ": " + ec.message());
-    if (size > limits.max_input_bytes)
-        return make_error(ErrorCode::LimitExceeded, file.string() + " is over --max-input-bytes (" +
-                                                        std::to_string(limits.max_input_bytes) +
-                                                        ")");
-    std::ifstream in(file, std::ios::binary);
-    std::vector<std::uint8_t> bytes(size);
-    if (!in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size)))
-        return make_error(ErrorCode::Io, file.string() + ": cannot read");
-    return bytes;
+    // The input files' own checks and limit (core/atomic_file.h).
+    return detail::read_file(fs::path(input).parent_path() / t.uri, limits.max_input_bytes);
 }
 
 const AttributeChannel* texcoords_of(const Mesh& m, std::uint32_t set) {
