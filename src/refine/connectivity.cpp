@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
-// Linear-time connectivity: CSR lists of half-edges per vertex pair each
-// half-edge with its opposite and give each vertex its fan.
+// Linear-time connectivity (the refiner's first stage): per-vertex CSR lists of
+// half-edges pair each half-edge with its opposite, and give each vertex its kind,
+// valence and fan. Implements SPEC §2 ("regular" = interior valence 6; boundary and
+// the rules' fallbacks need each vertex's fan) and §2.5: edges of 3+ faces, or of
+// two inconsistently oriented faces, are cut as boundaries (kEdgeNonManifold), and
+// creases are cut the same way on purpose (kEdgeCrease, docs/algorithm.md §1).
 #include "refine/connectivity.h"
 
 #include <algorithm>

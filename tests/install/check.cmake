@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # ctest Install.ConsumerBuildsAgainstThePackage: `cmake --install` this build into a
-# fresh prefix, check that the CLI landed in bin/, then configure and build
+# fresh prefix, check that the CLI landed in bin/ and the man page and completions
+# under share/, then configure and build
 # tests/install against find_package(meshpost) there and run it on a fixture.
 # Inputs (-D): BUILD_DIR, SOURCE_DIR, WORK_DIR, FIXTURE, CXX_COMPILER.
 foreach(var BUILD_DIR SOURCE_DIR WORK_DIR FIXTURE CXX_COMPILER)
@@ -23,6 +24,14 @@ run("cmake --install" ${CMAKE_COMMAND} --install "${BUILD_DIR}" --prefix "${pref
 if(NOT EXISTS "${prefix}/bin/meshpost")
   message(FATAL_ERROR "cmake --install did not put the CLI in ${prefix}/bin")
 endif()
+# The man page and the completions land where man and the shells look (GNUInstallDirs
+# defaults under the prefix); the README says `man meshpost` works once installed.
+foreach(doc share/man/man1/meshpost.1 share/bash-completion/completions/meshpost
+            share/zsh/site-functions/_meshpost)
+  if(NOT EXISTS "${prefix}/${doc}")
+    message(FATAL_ERROR "cmake --install did not put ${doc} in ${prefix}")
+  endif()
+endforeach()
 run("meshpost --version" "${prefix}/bin/meshpost" --version)
 run("configure the consumer" ${CMAKE_COMMAND} -S "${SOURCE_DIR}/tests/install"
     -B "${WORK_DIR}/consumer" -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_BUILD_TYPE=Release
