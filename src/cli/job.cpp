@@ -22,6 +22,32 @@ namespace fs = std::filesystem;
 namespace meshpost::cli {
 namespace {
 
+// A .gltf's size is that of its files: the JSON (`json_bytes`) and the .bin and
+// images it names beside it (the summary said 8.3 kB for 466 kB written).
+std::uint64_t gltf_files_size(const std::string& gltf, std::uint64_t json_bytes) {
+    std::ifstream in(gltf, std::ios::binary);
+    const auto j = nlohmann::json::parse(in, nullptr, false);
+    if (!j.is_object()) return json_bytes;
+    std::uint64_t total = json_bytes;
+    std::set<std::string> counted;
+    for (const char* key : {"buffers", "images"}) {
+        const auto list = j.find(key);
+        if (list == j.end() || !list->is_array()) continue;
+        for (const auto& item : *list) {
+            const auto uri = item.is_object() ? item.find("uri") : item.end();
+            if (uri == item.end() || !uri->is_string()) continue;
+            const std::string name = uri->get<std::string>();
+            if (name.find(':') != std::string::npos || name.find('/') != std::string::npos ||
+                !counted.insert(name).second)
+                continue;  // data: URIs are in the JSON; only plain names beside it
+            std::error_code ec;
+            const auto n = fs::file_size(fs::path(gltf).parent_path() / name, ec);
+            if (!ec) total += n;
+        }
+    }
+    return total;
+}
+
 // A .gltf's size is its JSON and the files its buffers and images name (data:
 // URIs are inside the JSON already); the review found only the JSON counted.
 std::uint64_t gltf_resource_bytes(const std::string& input) {
@@ -290,6 +316,8 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         std::error_code ec;
         const auto size = fs::file_size(output, ec);
         if (!ec) r.output_bytes = size;
+        if (!ec && out_format == Format::Gltf && !is_gzip_name(output))
+            r.output_bytes = gltf_files_size(output, size);
     }
     if (o.strict) {
         for (const Diagnostic& d : r.diagnostics)

@@ -431,6 +431,19 @@ TEST(CliCommands, BatchEndsWithItsTally) {
     EXPECT_TRUE(contains(r.err, "meshpost: 1 of 2 files done, 1 failed\n")) << r.err;
 }
 
+// A .gltf output's size (summary and report) is that of its files: the JSON and
+// the .bin beside it (it was the JSON's alone).
+TEST(CliCommands, GltfOutputSizeCountsTheFilesBesideIt) {
+    TempDir d;
+    const fs::path out = d.path / "k.gltf", report = d.path / "r.json";
+    const CliResult r = run_cli({"refine", kKnot, "-o", str(out), "--report", str(report)});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const auto bytes = read_bytes(report);
+    const auto j = nlohmann::json::parse(std::string(bytes.begin(), bytes.end()));
+    EXPECT_EQ(j["files"][0]["output_bytes"].get<std::uint64_t>(),
+              fs::file_size(out) + fs::file_size(d.path / "k.bin"));
+}
+
 TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
     TempDir d;
     const std::string out = str(d.path / "k.ply");
