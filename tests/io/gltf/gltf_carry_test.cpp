@@ -66,14 +66,19 @@ std::size_t node_named(const json& j, const std::string& name) {
     return 0;
 }
 
+// skinned_document() written as skinned.gltf in `tmp`, read back.
+Result<Decoded> read_skinned(const TempDir& tmp) {
+    const std::string text = skinned_document().dump();
+    const fs::path in = tmp.path / "skinned.gltf";
+    write_bytes(in, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+    return read_scene(in);
+}
+
 }  // namespace
 
 TEST(GltfCarry, SkinAnimationAndCameraStayOnTheirNodesWhenTheDecoderRenumbersThem) {
-    const std::string text = skinned_document().dump();
     TempDir tmp;
-    const fs::path in = tmp.path / "skinned.gltf";
-    write_bytes(in, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
-    auto d = read_scene(in);
+    auto d = read_skinned(tmp);
     ASSERT_TRUE(d) << d.error().to_string();
     for (const char* ext : {"out.glb", "out.gltf"}) {
         SCOPED_TRACE(ext);
@@ -113,11 +118,8 @@ TEST(GltfCarry, SkinAnimationAndCameraStayOnTheirNodesWhenTheDecoderRenumbersThe
 // glTF-to-GLB run has no loss (so --strict passes), a glTF-to-VRML one says what
 // is dropped, with the counts.
 TEST(GltfCarry, OnlyWritersOfOtherFormatsReportThemLost) {
-    const std::string text = skinned_document().dump();
     TempDir tmp;
-    const fs::path in = tmp.path / "skinned.gltf";
-    write_bytes(in, std::span(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
-    auto d = read_scene(in);
+    auto d = read_skinned(tmp);
     ASSERT_TRUE(d) << d.error().to_string();
     for (const Diagnostic& g : d->diagnostics)
         EXPECT_NE(g.kind, Diagnostic::Kind::Loss) << g.to_string();
