@@ -5,7 +5,7 @@ file(GLOB_RECURSE MESHPOST_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE
 list(FILTER MESHPOST_TEST_SOURCES EXCLUDE REGEX "/tests/(fuzz|regressions|install)/")
 add_executable(meshpost_tests ${MESHPOST_TEST_SOURCES})
 target_include_directories(meshpost_tests PRIVATE ${PROJECT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(meshpost_tests PRIVATE meshpost_cli meshpost_lib meshpost_experiment GTest::gtest_main OpenMeshCore OpenMeshTools
+target_link_libraries(meshpost_tests PRIVATE meshpost_cli meshpost_lib meshpost_experiment GTest::gtest OpenMeshCore OpenMeshTools
                       draco::draco Eigen3::Eigen nlohmann_json::nlohmann_json pugixml::pugixml ZLIB::ZLIB)
 target_compile_definitions(meshpost_tests PRIVATE
   MESHPOST_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

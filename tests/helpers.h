@@ -49,6 +49,10 @@ long euler_characteristic(const Mesh& m);
 std::size_t count_boundary_edges(const Mesh& m);
 std::size_t count_bad_edges(const Mesh& m);
 
+/// True when the run was started with --update-golden (or MESHPOST_UPDATE_GOLDEN set):
+/// Golden.* rewrites fixtures/golden/ instead of comparing with it (test_main.cpp).
+bool update_golden_requested();
+
 /// ../shared/models/<rel>, or "" if the shared models are absent.
 std::filesystem::path shared_model(const std::string& rel);
 
