@@ -10,7 +10,8 @@ endif()
 option(MESHPOST_BUILD_TESTS "Build the test suite" ${is_top_level})
 option(MESHPOST_BUILD_BENCH "Build tools/bench (needs Google Benchmark)" ${is_top_level})
 option(MESHPOST_BUILD_FUZZERS "Build libFuzzer targets (clang only)" OFF)
-option(MESHPOST_WERROR "Treat warnings as errors" OFF)
+# -Werror in our own builds (the presets, CI), not when another project adds us.
+option(MESHPOST_WERROR "Treat warnings as errors" ${is_top_level})
 option(MESHPOST_INSTALL "Install rules and the meshpost CMake package" ${is_top_level})
 set(MESHPOST_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined")
 
