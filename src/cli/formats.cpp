@@ -7,32 +7,6 @@
 namespace meshpost::cli {
 namespace {
 
-constexpr FormatName kNames[] = {
-    {"glb", Format::Glb, false, "glTF 2.0 binary (meshes, materials, textures, node tree)"},
-    {"gltf", Format::Gltf, false, "glTF 2.0 JSON with a .bin beside it"},
-    {"drc", Format::Drc, false, "Draco (one mesh; nodes are flattened)"},
-    {"wrl", Format::Vrml, false, "VRML97 (IndexedFaceSet, Appearance, Transform, DEF/USE)"},
-    {"wrz", Format::Vrml, true, "VRML97, gzip-compressed"},
-    {"x3d", Format::X3d, false, "X3D XML encoding"},
-    {"x3dz", Format::X3d, true, "X3D XML, gzip-compressed"},
-    {"x3dv", Format::X3dv, false, "X3D classic VRML encoding"},
-    {"x3dvz", Format::X3dv, true, "X3D classic, gzip-compressed"},
-    {"obj", Format::Obj, false, "Wavefront OBJ (positions, normals, UVs; 6 decimals)"},
-    {"ply", Format::Ply, false, "PLY binary (positions, normals, colours, UVs)"},
-    {"off", Format::Off, false, "OFF (positions only)"},
-    {"stl", Format::Stl, false, "binary STL (positions only, unindexed)"},
-    // Aliases.
-    {"vrml", Format::Vrml, false, nullptr},
-    {"vrml97", Format::Vrml, false, nullptr},
-    {"wrl.gz", Format::Vrml, true, nullptr},
-    {"x3d.gz", Format::X3d, true, nullptr},
-    {"x3dv.gz", Format::X3dv, true, nullptr},
-    {"obj.gz", Format::Obj, true, nullptr},
-    {"ply.gz", Format::Ply, true, nullptr},
-    {"off.gz", Format::Off, true, nullptr},
-    {"stl.gz", Format::Stl, true, nullptr},
-};
-
 std::string lower(std::string s) {
     std::transform(s.begin(), s.end(), s.begin(),
                    [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -59,18 +33,16 @@ namespace {
 
 const FormatName* find(const std::string& s) {
     const std::string l = lower(s);
-    for (const FormatName& n : kNames)
+    for (const FormatName& n : format_names())
         if (l == n.name) return &n;
     return nullptr;
 }
 
 }  // namespace
 
-std::span<const FormatName> format_names() { return kNames; }
-
 std::string known_format_list() {
     std::string out;
-    for (const FormatName& n : kNames) {
+    for (const FormatName& n : format_names()) {
         if (!n.what) break;
         if (!out.empty()) out += ", ";
         out += n.name;
@@ -95,7 +67,7 @@ Result<Format> parse_format_option(const std::string& name, const char* option) 
     if (name.empty()) return Format::Auto;
     if (const FormatName* n = find(name)) return n->format;
     std::vector<std::string> all;
-    for (const FormatName& n : kNames) all.push_back(n.name);
+    for (const FormatName& n : format_names()) all.push_back(n.name);
     std::string msg = std::string(option) + ": unknown format '" + name + "'";
     if (const std::string near = did_you_mean(name, all); !near.empty())
         msg += " (did you mean '" + near + "'?)";

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Format names as the command line spells them (--to, --format, --input-format),
-// with the list `meshpost formats` prints and a did-you-mean for typos.
+// over the library's one table (meshpost/format.h format_names()), with a
+// did-you-mean for typos.
 #pragma once
 
 #include <span>
@@ -11,16 +12,6 @@
 #include "meshpost/result.h"
 
 namespace meshpost::cli {
-
-struct FormatName {
-    const char* name;  ///< as given on the command line and as the extension written
-    Format format;
-    bool gzip;         ///< written as a gzip stream
-    const char* what;  ///< for `meshpost formats`
-};
-
-/// Every name --to/--format/--input-format accept, canonical ones first.
-std::span<const FormatName> format_names();
 
 /// A format name (case-insensitive; "" -> Format::Auto). Unknown names are a
 /// usage error naming the option, the known names and the closest one.

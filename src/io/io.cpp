@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// read_scene / write_scene: format detection (content first, extension second),
-// the gzip layer, dispatch to the per-format readers and writers, atomic output.
+// read_scene / write_scene: the gzip layer, the choice of format (format_sniff.cpp's
+// content test first, the extension second), dispatch to the per-format readers and
+// writers, atomic output.
 #include "meshpost/io.h"
 
 #include <algorithm>
@@ -19,118 +20,6 @@
 #include "io/x3d/vrml_parser.h"
 
 namespace meshpost {
-
-const char* to_string(Format format) noexcept {
-    switch (format) {
-        case Format::Auto:
-            return "auto";
-        case Format::Obj:
-            return "obj";
-        case Format::Ply:
-            return "ply";
-        case Format::Off:
-            return "off";
-        case Format::Stl:
-            return "stl";
-        case Format::Drc:
-            return "drc";
-        case Format::Gltf:
-            return "gltf";
-        case Format::Glb:
-            return "glb";
-        case Format::Vrml:
-            return "vrml";
-        case Format::X3d:
-            return "x3d";
-        case Format::X3dv:
-            return "x3dv";
-    }
-    return "auto";
-}
-
-Format format_from_extension(std::string_view path) noexcept {
-    std::string s(path);
-    std::transform(s.begin(), s.end(), s.begin(),
-                   [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-    auto ends = [&](std::string_view suffix) {
-        return s.size() >= suffix.size() &&
-               s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-    };
-    if (ends(".gz")) s.resize(s.size() - 3);
-    struct Entry {
-        const char* ext;
-        Format format;
-    };
-    static constexpr Entry kTable[] = {
-        {"obj", Format::Obj},   {"ply", Format::Ply},    {"off", Format::Off},
-        {"stl", Format::Stl},   {"drc", Format::Drc},    {"gltf", Format::Gltf},
-        {"glb", Format::Glb},   {"wrl", Format::Vrml},   {"wrz", Format::Vrml},
-        {"vrml", Format::Vrml}, {"x3d", Format::X3d},    {"x3dz", Format::X3d},
-        {"x3dv", Format::X3dv}, {"x3dvz", Format::X3dv},
-    };
-    const auto dot = s.rfind('.');
-    const std::string ext = dot == std::string::npos ? s : s.substr(dot + 1);
-    for (const Entry& e : kTable)
-        if (ext == e.ext) return e.format;
-    return Format::Auto;
-}
-
-Format sniff_format(std::span<const std::uint8_t> head) noexcept {
-    auto starts = [&](const char* magic) {
-        const std::size_t n = std::strlen(magic);
-        return head.size() >= n && std::memcmp(head.data(), magic, n) == 0;
-    };
-    std::size_t skip = 0;
-    if (starts("\xEF\xBB\xBF")) skip = 3;  // UTF-8 BOM
-    const std::span<const std::uint8_t> h = head.subspan(std::min(skip, head.size()));
-    auto hstarts = [&](const char* magic) {
-        const std::size_t n = std::strlen(magic);
-        return h.size() >= n && std::memcmp(h.data(), magic, n) == 0;
-    };
-    if (starts("DRACO")) return Format::Drc;
-    if (starts("glTF")) return Format::Glb;
-    if (hstarts("#VRML")) return Format::Vrml;
-    if (hstarts("#X3D")) return Format::X3dv;
-    if (hstarts("ply\n") || hstarts("ply\r")) return Format::Ply;
-    if (hstarts("solid ") && head.size() > 84) {
-        // ASCII STL starts "solid name"; a binary STL may too, so look for "facet".
-        const std::string_view text(reinterpret_cast<const char*>(h.data()),
-                                    std::min<std::size_t>(h.size(), 512));
-        if (text.find("facet") != std::string_view::npos) return Format::Stl;
-    }
-    // Skip white space for the text formats that may start with it.
-    std::size_t i = 0;
-    while (i < h.size() && std::isspace(h[i])) ++i;
-    const std::string_view rest(reinterpret_cast<const char*>(h.data()) + i,
-                                std::min<std::size_t>(h.size() - i, 4096));
-    if (rest.starts_with("<?xml") || rest.starts_with("<X3D") || rest.starts_with("<!DOCTYPE X3D"))
-        return Format::X3d;
-    if (rest.starts_with("{")) {
-        if (rest.find("\"asset\"") != std::string_view::npos ||
-            rest.find("\"scene") != std::string_view::npos ||
-            rest.find("\"meshes\"") != std::string_view::npos ||
-            rest.find("\"buffers\"") != std::string_view::npos)
-            return Format::Gltf;
-    }
-    if (rest.starts_with("OFF") || rest.starts_with("COFF") || rest.starts_with("NOFF") ||
-        rest.starts_with("STOFF"))
-        return Format::Off;
-    // OBJ has no magic: the first statement that is not a comment must be an OBJ keyword.
-    std::size_t pos = 0;
-    while (pos < rest.size()) {
-        const std::size_t eol = std::min(rest.find('\n', pos), rest.size());
-        std::string_view line = rest.substr(pos, eol - pos);
-        while (!line.empty() && std::isspace(static_cast<unsigned char>(line.front())))
-            line.remove_prefix(1);
-        pos = eol + 1;
-        if (line.empty() || line.front() == '#') continue;
-        for (const char* kw :
-             {"v ", "vn ", "vt ", "f ", "o ", "g ", "s ", "mtllib ", "usemtl ", "v\t", "f\t"})
-            if (line.starts_with(kw)) return Format::Obj;
-        break;
-    }
-    return Format::Auto;
-}
 
 namespace {
 

@@ -27,21 +27,6 @@
 namespace meshpost::detail {
 namespace {
 
-const char* upper_name(Format f) {
-    switch (f) {
-        case Format::Obj:
-            return "OBJ";
-        case Format::Ply:
-            return "PLY";
-        case Format::Stl:
-            return "STL";
-        case Format::Off:
-            return "OFF";
-        default:
-            return "mesh";
-    }
-}
-
 // printf("%f", v) for a float, into buf (at least 64 bytes); returns the end. A
 // float times 10^6 is exact in a double (24 + 20 bits), so rounding that product
 // to the nearest integer, ties to even, is printf's own rounding of the exact
@@ -268,7 +253,7 @@ Status write_stl(const Mesh& mesh, OutputSink& out) {
 // What write_simple_mesh writes of a flattened mesh: the diagnostics for the
 // channels the format drops, and the mesh without them.
 Mesh trim_for(Mesh mesh, Format format, const std::string& main_name, Diagnostics& diagnostics) {
-    const char* what = upper_name(format);
+    const char* what = display_name(format);
     // Which channels each Draco encoder writes.
     for (const AttributeChannel& ch : mesh.attributes) {
         bool kept = false;
@@ -303,8 +288,8 @@ Status write_simple_mesh_to(const Scene& scene, Format format, const std::string
     return guard_exceptions(
         {.out_of_memory = "out of memory while encoding"}, SourceLocation{main_name},
         [&]() -> Status {
-            MESHPOST_ASSIGN_OR_RETURN(Mesh mesh,
-                                      flatten_scene(scene, upper_name(format), diagnostics));
+            MESHPOST_ASSIGN_OR_RETURN(
+                Mesh mesh, flatten_scene(scene, display_name(format), main_name, diagnostics));
             if (format == Format::Off) return write_off(mesh, diagnostics, out);
             const Mesh trimmed = trim_for(std::move(mesh), format, main_name, diagnostics);
             if (format == Format::Ply) return write_ply(trimmed, out);
@@ -326,7 +311,7 @@ Result<Scene> read_simple_mesh(std::span<const std::uint8_t> bytes, Format forma
             if (!mesh) return std::move(mesh).error();
             std::string stem = std::filesystem::path(ctx.name).stem().string();
             Scene scene = Scene::from_mesh(std::move(mesh).value(), stem);
-            scene.shapes[0].source_node = upper_name(format);
+            scene.shapes[0].source_node = display_name(format);
             return scene;
         });
 }
