@@ -200,7 +200,7 @@ Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options, Diagnost
 namespace detail {
 
 Result<Mesh> flatten_scene(const Scene& scene, const std::string& format_name,
-                           Diagnostics& diagnostics) {
+                           const std::string& output_name, Diagnostics& diagnostics) {
     const InstanceCount count = count_instances(scene);
     if (count.nodes > kMaxUnsharedNodes || count.faces > kMaxFlattenedFaces)
         return make_error(ErrorCode::LimitExceeded,
@@ -208,7 +208,8 @@ Result<Mesh> flatten_scene(const Scene& scene, const std::string& format_name,
                               "shared (DEF/USE) nodes would make " + num(count.nodes) +
                               " node instances and " + num(count.faces) + " faces (limits " +
                               num(kMaxUnsharedNodes) + " and " + num(kMaxFlattenedFaces) +
-                              "); write VRML or X3D, which keep the sharing");
+                              "); write VRML or X3D, which keep the sharing",
+                          SourceLocation{output_name});
     Diagnostics own;
     Result<Mesh> mesh = flatten(scene, {}, &own);
     if (mesh && mesh->face_count() == 0) {
@@ -220,7 +221,8 @@ Result<Mesh> flatten_scene(const Scene& scene, const std::string& format_name,
                 d.message.rfind("materials", 0) != 0)
                 why += "; " + d.message;
         return make_error(ErrorCode::Unsupported,
-                          "nothing to write as " + format_name + ": no triangles" + why);
+                          "nothing to write as " + format_name + ": no triangles" + why,
+                          SourceLocation{output_name});
     }
     for (Diagnostic& d : own) {
         d.message = format_name + " output: " + d.message;

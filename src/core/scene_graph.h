@@ -63,8 +63,10 @@ bool is_forest(const Scene& scene);
 Scene to_forest(const Scene& scene);
 
 /// flatten() for a single-mesh writer: LimitExceeded names `format_name` and
-/// suggests VRML or X3D; every diagnostic is prefixed "<format_name> output: ".
+/// suggests VRML or X3D; a scene with no triangles is an Unsupported error that says
+/// what it had instead (an empty file is no output); errors name `output_name`. Every
+/// diagnostic is prefixed "<format_name> output: ".
 Result<Mesh> flatten_scene(const Scene& scene, const std::string& format_name,
-                           Diagnostics& diagnostics);
+                           const std::string& output_name, Diagnostics& diagnostics);
 
 }  // namespace meshpost::detail

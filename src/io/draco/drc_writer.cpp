@@ -59,10 +59,8 @@ Result<std::vector<EncodedFile>> encode_drc(const Scene& scene, const WriteOptio
                                             const std::string& main_name,
                                             Diagnostics& diagnostics) {
     MESHPOST_TRY(check_draco_options(options));
-    MESHPOST_ASSIGN_OR_RETURN(const Mesh mesh, flatten_scene(scene, "Draco", diagnostics));
-    if (mesh.face_count() == 0)
-        return make_error(ErrorCode::Unsupported, "nothing to write as a Draco mesh: no triangles",
-                          SourceLocation{main_name});
+    MESHPOST_ASSIGN_OR_RETURN(const Mesh mesh,
+                              flatten_scene(scene, "Draco", main_name, diagnostics));
     std::size_t degenerate = 0;
     for (std::size_t f = 0; f < mesh.face_count(); ++f) {
         const auto t = mesh.face(f);

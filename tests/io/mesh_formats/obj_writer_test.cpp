@@ -26,7 +26,7 @@ namespace {
 // The old write_simple_mesh OBJ path, kept here as the oracle.
 std::vector<std::uint8_t> obj_through_draco(const Scene& scene) {
     Diagnostics diags;
-    auto flat = detail::flatten_scene(scene, "OBJ", diags);
+    auto flat = detail::flatten_scene(scene, "OBJ", "out.obj", diags);
     if (!flat) return {};
     Mesh trimmed = *flat;
     std::erase_if(trimmed.attributes, [](const AttributeChannel& ch) {

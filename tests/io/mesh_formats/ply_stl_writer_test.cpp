@@ -25,7 +25,7 @@ namespace {
 // refused the mesh.
 std::vector<std::uint8_t> through_draco(const Scene& scene, Format format) {
     Diagnostics diags;
-    auto flat = detail::flatten_scene(scene, format == Format::Ply ? "PLY" : "STL", diags);
+    auto flat = detail::flatten_scene(scene, format == Format::Ply ? "PLY" : "STL", "out", diags);
     if (!flat) return {};
     Mesh trimmed = *flat;
     std::erase_if(trimmed.attributes, [&](const AttributeChannel& ch) {
