@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 # The man page and the shell completions, installed beside the tool by
-# `cmake --install`. Generated from the tool's help by tools/man/generate.py.
+# `cmake --install`. Generated from the tool's help by tools/generate/man.py.
 # Self-contained (its own GNUInstallDirs include and guard), so that it does not
 # depend on where the other install() rules live.
 include_guard(GLOBAL)

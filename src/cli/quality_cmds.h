@@ -67,7 +67,7 @@ struct RoundtripArgs {
     /// file is exactly what a user of the compressed mesh does.
     std::string decoded;
     /// --decode-only: stop after the Draco step, with no refinement and no
-    /// comparison (the first step of tools/quality/suite.sh).
+    /// comparison (the first step of tools/bench/quality_suite.sh).
     bool decode_only = false;
     ReadOptions read;
 };

@@ -26,7 +26,7 @@ void print_stats_table(const FileResult& r, std::ostream& os);
 /// The --report document (schema: docs/report-schema.json).
 nlohmann::ordered_json report_json(const JobOptions& o, const std::vector<FileResult>& results);
 
-/// Which command's fields quality_json() writes (tools/quality/*.jq read both).
+/// Which command's fields quality_json() writes (tools/bench/quality_*.jq read both).
 enum class QualityJson {
     /// `compare --json`: "a" and "b" ({"file", "vertices", "faces"}), "bbox_diagonal_a",
     /// the symmetric "hausdorff", "mean", "rms" (and each `_rel`), "normal_mean_deg",

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The man page and the completions are generated from the tool's help
-// (tools/man/generate.py); this fails when the committed ones are stale.
+// (tools/generate/man.py); this fails when the committed ones are stale.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -28,8 +28,8 @@ std::string shell_out(const std::string& cmd) {
 }
 
 TEST(Manual, ManPageAndCompletionsMatchTheHelp) {
-    EXPECT_EQ(shell("python3 " + source("tools/man/generate.py") + " " MESHPOST_CLI " --check"), 0)
-        << "run tools/man/generate.py " MESHPOST_CLI;
+    EXPECT_EQ(shell("python3 " + source("tools/generate/man.py") + " " MESHPOST_CLI " --check"), 0)
+        << "run tools/generate/man.py " MESHPOST_CLI;
 }
 
 TEST(Manual, ManPageRenders) {

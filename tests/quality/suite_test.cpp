@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The measuring instrument of issue 19: check_hard_surface() on generated shapes,
-// `meshpost quality-check`, and the quick part of tools/quality/suite.sh with its
+// `meshpost quality-check`, and the quick part of tools/bench/quality_suite.sh with its
 // "no harm" criterion (criterion 1) for the default `meshpost refine`.
 #include <gtest/gtest.h>
 
@@ -102,11 +102,11 @@ TEST(QualityCheckCli, ReportsThePillowOfARefinedCube) {
     EXPECT_EQ(j["input_hard_edges"], 12);
 }
 
-/// Runs tools/quality/suite.sh --quick into `dir` and returns its suite.json.
+/// Runs tools/bench/quality_suite.sh --quick into `dir` and returns its suite.json.
 json run_quick_suite(const test::TempDir& dir) {
     const std::string cmd =
         "MESHPOST=" + test::quote(MESHPOST_CLI) + " " +
-        test::quote(std::string(MESHPOST_SOURCE_DIR) + "/tools/quality/suite.sh") +
+        test::quote(std::string(MESHPOST_SOURCE_DIR) + "/tools/bench/quality_suite.sh") +
         " --quick --no-images -j 2 --models " + test::quote(MESHPOST_SHARED_MODELS_DIR) + " " +
         test::quote(dir.path / "suite") + " >/dev/null";
     const auto r = test::run(cmd);
@@ -117,7 +117,7 @@ json run_quick_suite(const test::TempDir& dir) {
 #define MESHPOST_SKIP_WITHOUT_SUITE_TOOLS()                                                      \
     MESHPOST_SKIP_WITHOUT(test::shared_model("common-3d-test-models/fandisk.obj"));              \
     if (test::run("command -v jq >/dev/null 2>&1 && command -v bc >/dev/null 2>&1").status != 0) \
-    GTEST_SKIP() << "tools/quality/suite.sh needs jq and bc"
+    GTEST_SKIP() << "tools/bench/quality_suite.sh needs jq and bc"
 
 TEST(QualitySuite, QuickRunMeasuresEveryCase) {
     MESHPOST_SKIP_WITHOUT_SUITE_TOOLS();

@@ -3,7 +3,7 @@
 // assimp WRL), one test each: `meshpost refine` with its defaults exits 0 on every
 // well-formed file, fails with a located error and no output on a broken one, and
 // tovrmlx3d (Debian view3dscene) re-reads the output with no warning that the input itself
-// does not raise. tools/x3d/corpus.py prints the same as a table (docs/vrml.md).
+// does not raise. tools/checks/x3d_corpus.py prints the same as a table (docs/vrml.md).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 

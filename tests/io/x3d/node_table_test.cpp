@@ -24,7 +24,7 @@ TEST(X3dNodeTable, RegeneratingFromTheX3duomGivesTheCommittedBytes) {
         fs::path(MESHPOST_SOURCE_DIR) / ".." / "shared" / "x3d" / "X3dUnifiedObjectModel-4.0.xml";
     if (!fs::exists(uom)) GTEST_SKIP() << "no " << uom << " (the X3DUOM beside the repository)";
     if (run("command -v python3 >/dev/null 2>&1").status != 0) GTEST_SKIP() << "no python3";
-    const fs::path gen = fs::path(MESHPOST_SOURCE_DIR) / "tools" / "x3d" / "gen_node_table.py";
+    const fs::path gen = fs::path(MESHPOST_SOURCE_DIR) / "tools" / "generate" / "node_table.py";
     const auto r = run("python3 " + quote(gen) + " --check 2>&1");
     EXPECT_EQ(r.status, 0) << r.out;
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
-# The quality suite of issue 19: every model of tools/quality/suite.txt simplified
+# The quality suite of issue 19: every model of tools/bench/quality_suite.txt simplified
 # by `meshpost roundtrip` at its ratios and Draco-coded at its qps (plus the Draco
 # files as they are), each decoded mesh refined by `meshpost refine` three ways
 # (uniform MBS, the paper's adaptive rules, and the defaults with no flags),
@@ -12,7 +12,7 @@
 # `meshpost refine IN -o OUT` as a user types it, with whatever defaults the CLI
 # gives, so every refinement goes through the binary under test.
 #
-# usage: tools/quality/suite.sh [options] OUTDIR
+# usage: tools/bench/quality_suite.sh [options] OUTDIR
 #   -j N            cases in parallel (default: number of cores)
 #   --quick         a few small cases (a few seconds; the ctest test runs this)
 #   --only REGEX    only the cases whose id matches (grep -E)
@@ -224,7 +224,7 @@ echo "$images" >"$out/images"
 echo "$PAPER_FLAGS" >"$out/paper_flags"
 echo "$reuse" >"$out/reuse"
 
-# Expand suite.txt into cases.tsv: id|kind|name|class|original|source|ratio|qp|view.
+# Expand quality_suite.txt into cases.tsv: id|kind|name|class|original|source|ratio|qp|view.
 missing=()
 : >"$out/cases.tsv"
 while read -r first rest; do
@@ -252,7 +252,7 @@ while read -r first rest; do
                 "$models/$original" "$r" "$q" "$view" >>"$out/cases.tsv"
         done
     done
-done <"$here/suite.txt"
+done <"$here/quality_suite.txt"
 if [[ $quick == 1 ]]; then
     only='^(cube-r1-qp11|fandisk-r10-qp11|spot-r10-qp8|decimated-knight-r1-qp11|fandisk_qp14\.drc|Box_Draco\.glb|hard-Box_Draco\.glb|hard-cube_att\.drc)$'
 fi
@@ -276,9 +276,9 @@ cut -d"|" -f1 "$out/cases.tsv" | while read -r id; do
 done | jq -s --arg wall "$wall" --arg binary "$MESHPOST" --arg tools "$TOOLS" --arg paper "$PAPER_FLAGS" \
     --arg uniform "$UNIFORM_FLAGS" --arg date "$(date -u +%Y-%m-%dT%H:%M:%SZ)" \
     --arg version "$("$MESHPOST" --version 2>/dev/null || echo unknown)" \
-    --arg missing "${missing[*]:-}" --argjson jobs "$jobs" --argjson samples "$samples" -f "$here/criteria.jq" >"$out/suite.json"
+    --arg missing "${missing[*]:-}" --argjson jobs "$jobs" --argjson samples "$samples" -f "$here/quality_criteria.jq" >"$out/suite.json"
 
-jq -r -f "$here/table.jq" "$out/suite.json" >"$out/suite.md"
+jq -r -f "$here/quality_table.jq" "$out/suite.json" >"$out/suite.md"
 rm -f "$out/samples" "$out/images" "$out/paper_flags" "$out/reuse"
 cat "$out/suite.md"
 echo "meshpost quality suite: wall time ${wall%.*} s; $out/suite.md, $out/suite.json" >&2

@@ -5,7 +5,7 @@ prints one row per file: the exit code, the surface geometry nodes written in th
 the shapes meshpost read and refined, and whether tovrmlx3d (Debian view3dscene) re-reads
 the output with no warning that the input itself does not raise.
 
-    tools/x3d/corpus.py [--meshpost build/release/src/meshpost] [--out DIR] [--markdown]
+    tools/checks/x3d_corpus.py [--meshpost build/release/src/meshpost] [--out DIR] [--markdown]
                         [--to wrl|x3dv|x3d] [--summary]
 
 `--to` writes every output in that encoding instead of the input's own (VRML97 output

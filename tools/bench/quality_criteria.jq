@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-# tools/quality/suite.sh: the issue-19 criteria per case, and the summary.
+# tools/bench/quality_suite.sh: the issue-19 criteria per case, and the summary.
 # Input: the case.json files, slurped. A distance that is 0 for the decoded mesh
 # (a file refined against itself) is compared with an absolute slack of 1e-7 of
 # the diagonal (sampling noise); its ratio is 1 when both are below that, else

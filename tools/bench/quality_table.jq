@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-# tools/quality/suite.sh: suite.json -> suite.md.
+# tools/bench/quality_suite.sh: suite.json -> suite.md.
 def f(x; n): if x == null then "–" else (x * pow(10; n) | round / pow(10; n) | tostring) end;
 def pct(x): if x == null then "–" else f(x * 100; 4) end;
 def four(c; k; g): [c.decoded, c.uniform, c.paper, c.default] | map(if . == null then "–" else (.[k] | g) end) | join(" / ");
