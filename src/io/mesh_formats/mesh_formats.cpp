@@ -63,13 +63,12 @@ void report_obj_rounding(const Mesh& mesh, const std::string& main_name, Diagnos
             if (r.ec != std::errc() || back != v) ++changed;
         }
     if (changed > 0)
-        diagnostics.push_back(
-            Diagnostic{Diagnostic::Kind::Loss,
-                       "OBJ output: 6 decimal places (as Draco's OBJ encoder wrote them); " +
-                           std::to_string(changed) +
-                           " position coordinates are rounded (PLY, STL, OFF and glTF keep "
-                           "them exactly)",
-                       {main_name}});
+        diagnostics.push_back(Diagnostic{
+            Diagnostic::Kind::Loss,
+            "OBJ output: positions are written with 6 decimal places; " + std::to_string(changed) +
+                " position coordinate" + (changed == 1 ? " is" : "s are") +
+                " rounded (PLY, STL, OFF and glTF keep them exactly)",
+            {main_name}});
 }
 
 // The first channel of a kind that Draco's encoders would take (GetNamedAttribute:

@@ -111,6 +111,32 @@ TEST(ObjWriter, WritesLargeCoordinatesInFullWhereDracoCutThemOff) {
     EXPECT_EQ(back->scene.shapes.at(0).mesh.positions.at(0).x, 1e20f);
 }
 
+TEST(ObjWriter, RoundedCoordinatesAreReportedAndCounted) {
+    // 0.25 and 1 have 6 exact decimals; 0.1234567 and 1e-7 do not.
+    Mesh m;
+    m.positions = {{0.25f, 0, 0}, {1, 0.1234567f, 0}, {0, 1, 1e-7f}};
+    m.indices = {0, 1, 2};
+    WriteOptions wo;
+    wo.format = Format::Obj;
+    Diagnostics diags;
+    ASSERT_TRUE(encode_scene(Scene::from_mesh(m, "tri"), wo, diags));
+    std::string loss;
+    for (const Diagnostic& d : diags)
+        if (d.kind == Diagnostic::Kind::Loss) loss += d.message;
+    EXPECT_NE(loss.find("6 decimal places; 2 position coordinates are rounded"), std::string::npos)
+        << loss;
+    // The warning is about our output, whatever the input was: no word of Draco.
+    EXPECT_EQ(loss.find("Draco"), std::string::npos) << loss;
+
+    m.positions[1].y = 0.5f;
+    diags.clear();
+    ASSERT_TRUE(encode_scene(Scene::from_mesh(m, "tri"), wo, diags));
+    loss.clear();
+    for (const Diagnostic& d : diags)
+        if (d.kind == Diagnostic::Kind::Loss) loss += d.message;
+    EXPECT_NE(loss.find("1 position coordinate is rounded"), std::string::npos) << loss;
+}
+
 TEST(ObjWriter, StreamedFileEqualsTheInMemoryBytes) {
     const fs::path knot = fs::path(MESHPOST_FIXTURES_DIR) / "examples" / "knot.obj";
     auto decoded = read_scene(knot);
