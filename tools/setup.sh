@@ -21,7 +21,7 @@ build_packages=(
 )
 # The tests, benchmark, fuzzers and external checkers.
 test_packages=(
-  ninja-build clang clang-format libclang-rt-14-dev draco
+  ninja-build clang clang-format clang-tidy-16 libclang-rt-14-dev draco
   libgtest-dev libgmock-dev libbenchmark-dev
   view3dscene meshlab xvfb xauth
 )
