@@ -2,6 +2,7 @@
 // Scene -> one mesh: the one flattener, for the single-mesh writers and for compare
 // (issue 23: two flatteners with different rules made a mirrored copy inside out).
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <iterator>
 #include <string>
@@ -169,18 +170,8 @@ Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options, Diagnost
         const Mesh& m = scene.shapes[inst.shape].mesh;
         MESHPOST_TRY(validate(m));
         const bool identity = inst.matrix == detail::kIdentity4;
-        // Corner order within a face: a mirroring transform reverses the winding.
-        const std::array<std::size_t, 3> order = detail::det3(inst.matrix) < 0
-                                                     ? std::array<std::size_t, 3>{0, 2, 1}
-                                                     : std::array<std::size_t, 3>{0, 1, 2};
-        const auto base = static_cast<std::uint32_t>(out.positions.size());
-        out.positions.reserve(out.positions.size() + m.positions.size());
-        for (const Vec3f& p : m.positions)
-            out.positions.push_back(
-                detail::to_f(detail::apply_point(inst.matrix, detail::to_d(p))));
-        out.indices.reserve(out.indices.size() + m.indices.size());
-        for (std::size_t f = 0; f < m.face_count(); ++f)
-            for (const std::size_t k : order) out.indices.push_back(base + m.indices[3 * f + k]);
+        const bool mirrored = detail::det3(inst.matrix) < 0;
+        detail::append_instance(out, m, inst.matrix);
         for (std::size_t k = 0; k < keep.size(); ++k) {
             const AttributeChannel& src = *m.find(std::string_view(keep[k]->name));
             AttributeChannel& dst = out.attributes[k];
@@ -189,15 +180,29 @@ Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options, Diagnost
                 append_normals(dst, src, inst.matrix);
             else
                 dst.values.insert(dst.values.end(), src.values.begin(), src.values.end());
-            for (std::size_t f = 0; f < m.face_count(); ++f)
-                for (const std::size_t c : order)
-                    dst.indices.push_back(vbase + detail::value_index(m, src, 3 * f + c));
+            for (std::size_t c = 0; c < m.indices.size(); ++c)
+                dst.indices.push_back(
+                    vbase +
+                    detail::value_index(m, src, detail::instance_source_corner(c, mirrored)));
         }
     }
     return out;
 }
 
 namespace detail {
+
+void append_instance(Mesh& out, const Mesh& mesh, const Mat4& world) {
+    // Corner order within a face: a mirroring transform reverses the winding.
+    const std::array<std::size_t, 3> order =
+        det3(world) < 0 ? std::array<std::size_t, 3>{0, 2, 1} : std::array<std::size_t, 3>{0, 1, 2};
+    const auto base = static_cast<std::uint32_t>(out.positions.size());
+    out.positions.reserve(out.positions.size() + mesh.positions.size());
+    for (const Vec3f& p : mesh.positions)
+        out.positions.push_back(to_f(apply_point(world, to_d(p))));
+    out.indices.reserve(out.indices.size() + mesh.indices.size());
+    for (std::size_t f = 0; f < mesh.face_count(); ++f)
+        for (const std::size_t k : order) out.indices.push_back(base + mesh.indices[3 * f + k]);
+}
 
 Result<Mesh> flatten_scene(const Scene& scene, const std::string& format_name,
                            Diagnostics& diagnostics) {

@@ -47,6 +47,11 @@ inline constexpr Vec3d to_d(Vec3f p) noexcept { return {p.x, p.y, p.z}; }
 inline constexpr Vec3f to_f(Vec3d p) noexcept {
     return {static_cast<float>(p.x), static_cast<float>(p.y), static_cast<float>(p.z)};
 }
+/// a - b of two stored points, in double (each float widened first: exact inputs,
+/// one rounding per component). Equal to to_d(a) - to_d(b).
+inline constexpr Vec3d sub(Vec3f a, Vec3f b) noexcept {
+    return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z};
+}
 
 // ---- Mat4 (column-major: element (row r, column c) is m[c * 4 + r]) ------------
 

@@ -6,6 +6,7 @@
 // The policy for shapes no node reaches is documented beside Scene (scene.h).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -61,6 +62,23 @@ bool is_forest(const Scene& scene);
 /// that it is a forest (glTF); shapes stay shared. Unreachable nodes are dropped.
 /// Check count_instances(scene).nodes against kMaxUnsharedNodes first.
 Scene to_forest(const Scene& scene);
+
+/// One shape instance in world space, appended to `out`: the positions of `mesh` by
+/// apply_point(world, .) (also at the identity), its faces with the vertex indices
+/// offset by out's vertex count and, under a mirroring `world` (det3 < 0), each face's
+/// corners 1 and 2 swapped so that it stays outward. Attributes are not touched. The
+/// step of flatten() that every instance goes through, and quality's per-instance
+/// parts (check_hard_surface). See instance_source_corner for the corner order.
+void append_instance(Mesh& out, const Mesh& mesh, const Mat4& world);
+
+/// The corner of the source mesh behind corner `c` of its append_instance copy (counted
+/// from the copy's first corner): c itself, or with a mirroring transform the face's
+/// corners 1 and 2 exchanged.
+inline constexpr std::size_t instance_source_corner(std::size_t c, bool mirrored) noexcept {
+    if (!mirrored) return c;
+    const std::size_t k = c % 3;
+    return c - k + (k == 0 ? 0 : 3 - k);
+}
 
 /// flatten() for a single-mesh writer: LimitExceeded names `format_name` and
 /// suggests VRML or X3D; every diagnostic is prefixed "<format_name> output: ".

@@ -30,12 +30,6 @@ using detail::Vec3d;
 
 constexpr double kDegToRad = 0.017453292519943295;
 
-double length(Vec3d a) { return std::sqrt(dot(a, a)); }
-Vec3d unit(Vec3d a) {
-    const double l = length(a);
-    return l > 0 ? a * (1 / l) : Vec3d{};
-}
-
 struct Part {
     std::string name;
     Mesh mesh;                              // world positions, triangles
@@ -48,40 +42,19 @@ Part make_part(const Shape& shape, const Mat4& t, std::string name) {
     Part p;
     p.name = std::move(name);
     const Mesh& m = shape.mesh;
-    p.mesh.indices = m.indices;
-    p.mesh.positions.reserve(m.positions.size());
-    for (const Vec3f& v : m.positions) {
-        const double x = v.x, y = v.y, z = v.z;
-        p.mesh.positions.push_back({float(t[0] * x + t[4] * y + t[8] * z + t[12]),
-                                    float(t[1] * x + t[5] * y + t[9] * z + t[13]),
-                                    float(t[2] * x + t[6] * y + t[10] * z + t[14])});
-    }
+    detail::append_instance(p.mesh, m, t);  // the instance step of flatten()
     const double det = detail::det3(t);
-    if (det < 0)
-        for (std::size_t f = 0; f < p.mesh.face_count(); ++f)
-            std::swap(p.mesh.indices[3 * f + 1], p.mesh.indices[3 * f + 2]);
     const std::size_t corners = m.indices.size();
-    auto source_corner = [&](std::size_t c) {
-        // The corner of the source mesh at corner c of the (maybe flipped) part.
-        if (det >= 0) return c;
-        const std::size_t k = c % 3;
-        return c - k + (k == 0 ? 0 : 3 - k);
-    };
+    auto source_corner = [&](std::size_t c) { return detail::instance_source_corner(c, det < 0); };
     if (const AttributeChannel* n = m.find(AttributeKind::Normal); n && n->components >= 3) {
-        // Normals by the inverse transpose of the linear part (its cofactor matrix
-        // is proportional to it, which is enough before normalising).
-        const double a = t[0], b = t[4], c = t[8], d = t[1], e = t[5], f = t[9], g = t[2], h = t[6],
-                     i = t[10];
-        const double cof[9] = {e * i - f * h,    -(d * i - f * g), d * h - e * g,
-                               -(b * i - c * h), a * i - c * g,    -(a * h - b * g),
-                               b * f - c * e,    -(a * f - c * d), a * e - b * d};
+        // Normals by the cofactor matrix (det x the inverse transpose), its sign
+        // undone, as flatten() transforms them; kept in double here.
+        const detail::Mat3 cof = detail::normal_matrix(t);
         p.normal.resize(corners);
         for (std::size_t k = 0; k < corners; ++k) {
             const auto v = n->value(detail::value_index(m, *n, source_corner(k)));
-            const Vec3d w{cof[0] * v[0] + cof[1] * v[1] + cof[2] * v[2],
-                          cof[3] * v[0] + cof[4] * v[1] + cof[5] * v[2],
-                          cof[6] * v[0] + cof[7] * v[1] + cof[8] * v[2]};
-            p.normal[k] = unit(det < 0 ? w * -1.0 : w);  // cofactors = det x inverse transpose
+            const Vec3d w = detail::apply_normal(cof, {v[0], v[1], v[2]});
+            p.normal[k] = normalized(det < 0 ? -w : w);
         }
     }
     if (const AttributeChannel* uv = m.find(AttributeKind::TexCoord); uv && uv->components >= 2) {
@@ -122,7 +95,7 @@ Vec3d pos(const Mesh& m, std::uint32_t v) { return detail::to_d(m.positions[v]);
 
 Vec3d face_normal(const Mesh& m, std::size_t f) {
     const auto [a, b, c] = m.face(f);
-    return unit(cross(pos(m, b) - pos(m, a), pos(m, c) - pos(m, a)));
+    return normalized(cross(pos(m, b) - pos(m, a), pos(m, c) - pos(m, a)));
 }
 
 /// Welded edges with exactly two faces: (face, corner of the edge's first end,
@@ -218,7 +191,7 @@ void check_uv(const Part& in, const Part& out, std::size_t samples, UvStats& st)
     for (std::size_t f = 0; f < m.face_count(); ++f) {
         const auto [a, b, c] = m.face(f);
         running[f + 1] =
-            running[f] + 0.5 * length(cross(pos(m, b) - pos(m, a), pos(m, c) - pos(m, a)));
+            running[f] + 0.5 * norm(cross(pos(m, b) - pos(m, a), pos(m, c) - pos(m, a)));
     }
     if (!(running.back() > 0)) return;
     Rng rng{0x5eedull};
@@ -279,7 +252,7 @@ Result<HardSurfaceReport> check_hard_surface(const Scene& input, const Scene& re
         const Mesh& m = out[i].mesh;
         for (std::size_t f = 0; f < m.face_count(); ++f) {
             const auto [a, b, c] = m.face(f);
-            part_area[i] += 0.5 * length(cross(pos(m, b) - pos(m, a), pos(m, c) - pos(m, a)));
+            part_area[i] += 0.5 * norm(cross(pos(m, b) - pos(m, a), pos(m, c) - pos(m, a)));
         }
         area_total += part_area[i];
     }
@@ -321,7 +294,7 @@ Result<HardSurfaceReport> check_hard_surface(const Scene& input, const Scene& re
             ++r.input_hard_edges;
             const Vec3d a = pos(pi.mesh, pi.mesh.indices[e.c0[0]]),
                         b = pos(pi.mesh, pi.mesh.indices[e.c1[0]]);
-            const double len = length(b - a);
+            const double len = norm(b - a);
             r.input_hard_length += len;
             if (!out_tree) continue;
             constexpr int kPerEdge = 8;
@@ -348,7 +321,7 @@ Result<HardSurfaceReport> check_hard_surface(const Scene& input, const Scene& re
         };
         for (const EdgeFaces& e : edges_in) {
             const Vec3d n0 = face_normal(mi, e.f[0]), n1 = face_normal(mi, e.f[1]);
-            if (dot(n0, n1) < 1 - 1e-9 || length(n0) == 0) continue;
+            if (dot(n0, n1) < 1 - 1e-9 || norm(n0) == 0) continue;
             // The far vertex of the second face on the first face's plane.
             bool coplanar = true;
             for (int k = 0; k < 3; ++k) {

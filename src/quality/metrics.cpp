@@ -85,7 +85,7 @@ Surface make_surface(const Mesh& m) {
         const auto [i0, i1, i2] = m.face(f);
         const Vec3d a = detail::to_d(m.positions[i0]);
         const Vec3d c = cross(detail::to_d(m.positions[i1]) - a, detail::to_d(m.positions[i2]) - a);
-        const double len = std::sqrt(dot(c, c));
+        const double len = norm(c);
         s.running_area[f] = total;
         total += 0.5 * len;
         s.normal[f] = len > 0 ? c * (1.0 / len) : Vec3d{};
@@ -99,7 +99,7 @@ Surface make_surface(const Mesh& m) {
             const Vec3d d =
                 detail::to_d(m.positions[idx[(k + 1) % 3]]) - detail::to_d(m.positions[idx[k]]);
             s.running_length[3 * f + k] = length;
-            length += std::sqrt(dot(d, d));
+            length += norm(d);
         }
     }
     s.running_length[3 * n] = length;

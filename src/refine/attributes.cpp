@@ -20,10 +20,6 @@
 namespace meshpost::detail {
 namespace {
 
-D3 sub(const Vec3f& a, const Vec3f& b) {
-    return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z};
-}
-
 void average_into(const AttributeChannel& ch, std::uint32_t i, std::uint32_t j, float* out) {
     const std::uint8_t n = ch.components;
     const float* a = ch.values.data() + std::size_t(i) * n;
@@ -347,17 +343,12 @@ AttributeChannel grouped_normals(const Mesh& m, const AttributeChannel& a) {
         const std::uint32_t* v = m.indices.data() + 3 * f;
         const D3 u = sub(m.positions[v[1]], m.positions[v[0]]);
         const D3 w = sub(m.positions[v[2]], m.positions[v[0]]);
-        const D3 c{u.y * w.z - u.z * w.y, u.z * w.x - u.x * w.z, u.x * w.y - u.y * w.x};
-        for (int k = 0; k < 3; ++k) {
-            D3& s = sum[a.indices[3 * f + k]];
-            s.x += c.x;
-            s.y += c.y;
-            s.z += c.z;
-        }
+        const D3 c = cross(u, w);
+        for (int k = 0; k < 3; ++k) sum[a.indices[3 * f + k]] += c;
     }
     o.values.resize(3 * values);
     for (std::size_t k = 0; k < values; ++k) {
-        const double l = std::sqrt(dot(sum[k], sum[k]));
+        const double l = norm(sum[k]);
         // A value no face uses keeps the input's (interpolated) direction.
         for (int j = 0; j < 3; ++j) {
             const double x = j == 0 ? sum[k].x : j == 1 ? sum[k].y : sum[k].z;

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Selective subdivision's flatness test (SPEC §3: tau = n1·n2 for interior edges, the
 // boundary turning angle for boundary and cut edges), the crease test of SPEC §4, and
-// summarize_flatness(): the level-1 marks as `meshpost info` reports them.
+// summarize_flatness(): the level-1 marks as summarize() (`meshpost info`) reports them.
 #include "refine/flatness.h"
 
 #include <algorithm>
@@ -9,22 +9,14 @@
 
 namespace meshpost {
 namespace detail {
-namespace {
-
-D3 sub(const Vec3f& a, const Vec3f& b) {
-    return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z};
-}
-
-}  // namespace
-
 std::vector<D3> unit_face_normals(const Mesh& m) {
     const std::size_t nf = m.face_count();
     std::vector<D3> n(nf);
     for (std::size_t f = 0; f < nf; ++f) {
         const D3 u = sub(m.positions[m.indices[3 * f + 1]], m.positions[m.indices[3 * f]]);
         const D3 v = sub(m.positions[m.indices[3 * f + 2]], m.positions[m.indices[3 * f]]);
-        D3 c{u.y * v.z - u.z * v.y, u.z * v.x - u.x * v.z, u.x * v.y - u.y * v.x};
-        const double l = std::sqrt(dot(c, c));
+        const D3 c = cross(u, v);
+        const double l = norm(c);
         n[f] = l > 0 && std::isfinite(l) ? D3{c.x / l, c.y / l, c.z / l} : D3{0, 0, 0};
     }
     return n;
@@ -34,8 +26,8 @@ void mark_rough_edges(const Mesh& m, const Connectivity& c, std::span<const D3> 
                       double threshold, bool curve_creases, std::vector<std::uint8_t>& marked) {
     const std::uint32_t* idx = m.indices.data();
     auto dir = [&](std::uint32_t from, std::uint32_t to) {
-        D3 d = sub(m.positions[to], m.positions[from]);
-        const double l = std::sqrt(dot(d, d));
+        const D3 d = sub(m.positions[to], m.positions[from]);
+        const double l = norm(d);
         return l > 0 ? D3{d.x / l, d.y / l, d.z / l} : D3{0, 0, 0};
     };
     for (std::uint32_t e = 0; e < c.edge_count; ++e) {
@@ -90,33 +82,37 @@ Connectivity build_with_creases(const Mesh& in, const CreaseTest& crease, unsign
     return c;
 }
 
-}  // namespace detail
-
-FlatnessSummary summarize_flatness(const Mesh& mesh, double threshold,
-                                   const RefineOptions& options) {
-    using detail::Connectivity;
+FlatnessSummary summarize_flatness(const Mesh& mesh, double threshold, const RefineOptions& options,
+                                   const Connectivity& plain) {
     FlatnessSummary s;
     s.threshold = threshold;
-    const std::vector<detail::D3> fn = detail::unit_face_normals(mesh);
-    const detail::CreaseTest crease = detail::crease_test(mesh, options, fn);
-    const Connectivity c = detail::build_with_creases(mesh, crease);
+    const std::vector<D3> fn = unit_face_normals(mesh);
+    const CreaseTest crease = crease_test(mesh, options, fn);
+    // Without a crease test, refine_level's connectivity is the plain one.
+    const Connectivity cut = crease ? build_with_creases(mesh, crease) : Connectivity();
+    const Connectivity& c = crease ? cut : plain;
     std::vector<std::uint8_t> marked(c.edge_count, 1);
     const bool features = options.rules == RefineRules::Features && !options.uniform;
-    detail::mark_rough_edges(mesh, c, fn, threshold, features, marked);
+    mark_rough_edges(mesh, c, fn, threshold, features, marked);
     s.edges = c.edge_count;
     for (std::uint32_t e = 0; e < c.edge_count; ++e) s.rough_edges += marked[e];
-    // The histogram covers every manifold edge, creases included: on a connectivity
+    // The histogram covers every manifold edge, creases included: on the connectivity
     // without crease cuts.
-    const Connectivity plain = crease ? detail::build_connectivity(mesh) : Connectivity();
-    const Connectivity& hc = crease ? plain : c;
-    for (std::uint32_t e = 0; e < hc.edge_count; ++e) {
-        if (hc.edge_flags[e]) continue;
-        const std::uint32_t h = hc.edge_half[e];
-        const double tau = detail::dot(fn[h / 3], fn[hc.twin[h] / 3]);
+    for (std::uint32_t e = 0; e < plain.edge_count; ++e) {
+        if (plain.edge_flags[e]) continue;
+        const std::uint32_t h = plain.edge_half[e];
+        const double tau = dot(fn[h / 3], fn[plain.twin[h] / 3]);
         ++s.interior_edges;
         s.histogram[std::min<std::size_t>(9, std::size_t(std::max(0.0, (tau + 1) * 5)))]++;
     }
     return s;
+}
+
+}  // namespace detail
+
+FlatnessSummary summarize_flatness(const Mesh& mesh, double threshold,
+                                   const RefineOptions& options) {
+    return detail::summarize_flatness(mesh, threshold, options, detail::build_connectivity(mesh));
 }
 
 }  // namespace meshpost

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Internal: the flatness test of selective subdivision (SPEC §3) and the crease test
 // of the sharp-feature rules (SPEC §4), shared by refine_level and summarize_flatness
-// (meshpost info), so that info reports what refine marks.
+// (summarize(), meshpost info), so that info reports what refine marks.
 #pragma once
 
 #include <cstdint>
@@ -36,5 +36,11 @@ Connectivity build_with_creases(const Mesh& in, const CreaseTest& crease, unsign
 /// it is always refined. `marked` has one entry per edge.
 void mark_rough_edges(const Mesh& m, const Connectivity& c, std::span<const D3> fn,
                       double threshold, bool curve_creases, std::vector<std::uint8_t>& marked);
+
+/// summarize_flatness() on `plain`, build_connectivity(m) without crease cuts (the
+/// histogram's, and level 1's when `options` give no crease test), built once by the
+/// caller; summarize() shares it with its counts.
+FlatnessSummary summarize_flatness(const Mesh& m, double threshold, const RefineOptions& options,
+                                   const Connectivity& plain);
 
 }  // namespace meshpost::detail

@@ -160,7 +160,7 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
         const Vec3d& b = x[mesh.indices[3 * f + 1]];
         const Vec3d& c = x[mesh.indices[3 * f + 2]];
         const Vec3d nrm = cross(b - a, c - a);
-        const double len = std::sqrt(dot(nrm, nrm));
+        const double len = norm(nrm);
         normal[f] = len > 0 ? Vec3d{nrm.x / len, nrm.y / len, nrm.z / len} : Vec3d{};
         const double longest =
             std::sqrt(std::max({dot(b - a, b - a), dot(c - b, c - b), dot(a - c, a - c)}));
@@ -266,7 +266,7 @@ Restored restore(const Mesh& mesh, const RestoreOptions& options) {
             const Vec3d lap{sum.x / k - x[v].x, sum.y / k - x[v].y, sum.z / k - x[v].z};
             // A vertex on a crease line moves across it in two directions: the whole
             // umbrella vector counts there.
-            const double len = std::sqrt(dot(vn[v], vn[v]));
+            const double len = norm(vn[v]);
             const bool on_crease = list[v] != ring.data();
             const double d = len > 0 && !on_crease ? dot(lap, vn[v]) / len : 0;
             rough[v] = on_crease || len == 0 ? dot(lap, lap) : d * d;

@@ -6,14 +6,6 @@
 #include "refine/split.h"
 
 namespace meshpost::detail {
-namespace {
-
-D3 sub(const Vec3f& a, const Vec3f& b) {
-    return {double(a.x) - b.x, double(a.y) - b.y, double(a.z) - b.z};
-}
-
-}  // namespace
-
 Result<SplitSize> plan_split(const Mesh& in, const Connectivity& c,
                              const std::vector<std::uint8_t>& marked, const RefineOptions& options,
                              int level) {

@@ -20,7 +20,7 @@ Vec3d value3(const AttributeChannel& ch, std::uint32_t i) {
 Vec3d orthogonal(Vec3d n) {
     const Vec3d axis = std::fabs(n.x) < 0.9 ? Vec3d{1, 0, 0} : Vec3d{0, 1, 0};
     const Vec3d t = axis - dot(axis, n) * n;
-    return (1.0 / std::sqrt(dot(t, t))) * t;
+    return (1.0 / norm(t)) * t;
 }
 
 }  // namespace
@@ -60,8 +60,8 @@ bool regenerate_tangents(Mesh& mesh) {
         const Vec3d t = r * (d2.y * e1 - d1.y * e2);  // dP/du
         const Vec3d b = r * (d1.x * e2 - d2.x * e1);  // dP/dv
         // Weight by the triangle's 3D area so that large faces dominate.
-        const double area = 0.5 * std::sqrt(dot(cross(e1, e2), cross(e1, e2)));
-        const double lt = std::sqrt(dot(t, t)), lb = std::sqrt(dot(b, b));
+        const double area = 0.5 * norm(cross(e1, e2));
+        const double lt = norm(t), lb = norm(b);
         if (lt > 0) face_t[f] = (area / lt) * t;
         if (lb > 0) face_b[f] = (area / lb) * b;
     }
@@ -77,15 +77,15 @@ bool regenerate_tangents(Mesh& mesh) {
         }
         for (std::size_t i = 0; i < n; ++i) {
             float* out = ch.values.data() + i * ch.components;
-            const double ln = std::sqrt(dot(sum_n[i], sum_n[i]));
+            const double ln = norm(sum_n[i]);
             const Vec3d nrm = ln > 0 && std::isfinite(ln) ? (1.0 / ln) * sum_n[i] : Vec3d{0, 0, 1};
             Vec3d t = sum_t[i] - dot(sum_t[i], nrm) * nrm;
-            double lt = std::sqrt(dot(t, t));
-            if (!(lt > 1e-12 * (1 + std::sqrt(dot(sum_t[i], sum_t[i]))))) {
+            double lt = norm(t);
+            if (!(lt > 1e-12 * (1 + norm(sum_t[i])))) {
                 // No usable triangle: keep the interpolated direction if it has one.
                 const Vec3d old{out[0], out[1], out[2]};
                 t = old - dot(old, nrm) * nrm;
-                lt = std::sqrt(dot(t, t));
+                lt = norm(t);
                 if (!(lt > 1e-6)) t = orthogonal(nrm), lt = 1;
             }
             t = (1.0 / lt) * t;
