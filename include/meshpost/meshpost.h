@@ -4,6 +4,7 @@
 // meshpost/experiment/ and the meshpost::experiment target, not included here.
 #pragma once
 
+#include "meshpost/inspect.h"
 #include "meshpost/io.h"
 #include "meshpost/mesh.h"
 #include "meshpost/quality.h"

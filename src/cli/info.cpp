@@ -5,12 +5,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <map>
 #include <nlohmann/json.hpp>
 
 #include "cli/cli.h"
 #include "cli/pipeline.h"
-#include "refine/connectivity.h"
+#include "meshpost/inspect.h"
 
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
@@ -60,39 +59,27 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
         sj["bbox"] = {{"min", {b.min.x, b.min.y, b.min.z}},
                       {"max", {b.max.x, b.max.y, b.max.z}},
                       {"diagonal", b.diagonal()}};
-        if (m.face_count() > 0 && validate(m)) {
-            const auto c = detail::build_connectivity(m);
-            sj["edges"] = c.edge_count;
-            sj["boundary_edges"] = c.boundary_edges;
-            sj["nonmanifold_edges"] = c.nonmanifold_edges;
-            sj["nonmanifold_vertices"] = c.nonmanifold_vertices;
-            std::map<std::uint32_t, std::size_t> hist;
-            std::size_t isolated = 0;
-            for (std::uint32_t v = 0; v < c.vertex_count; ++v) {
-                if (c.vertex_kind[v] == detail::VertexKind::Isolated) {
-                    ++isolated;
-                    continue;
-                }
-                ++hist[c.valence[v]];
-            }
+        // The refiner's own connectivity and flatness test (level 1 before dilation,
+        // default rules, the shape's creaseAngle as refine uses it), and n1·n2 of the
+        // manifold edges in 10 bins over [-1, 1].
+        RefineOptions ro;
+        if (s.crease_angle) ro.crease_angle = ro.feature_angle = *s.crease_angle;
+        if (const MeshSummary sum = summarize(m, threshold, ro); sum.has_connectivity) {
+            sj["edges"] = sum.edges;
+            sj["boundary_edges"] = sum.boundary_edges;
+            sj["nonmanifold_edges"] = sum.nonmanifold_edges;
+            sj["nonmanifold_vertices"] = sum.nonmanifold_vertices;
             json vh = json::object();
-            for (const auto& [k, n] : hist) vh[std::to_string(k)] = n;
+            for (const auto& [k, n] : sum.valence_histogram) vh[std::to_string(k)] = n;
             sj["valence_histogram"] = vh;
-            sj["isolated_vertices"] = isolated;
-            // The refiner's own flatness test (level 1 before dilation, default rules,
-            // the shape's creaseAngle as refine uses it), and n1·n2 of the manifold
-            // edges in 10 bins over [-1, 1].
-            RefineOptions ro;
-            if (s.crease_angle) ro.crease_angle = ro.feature_angle = *s.crease_angle;
-            const FlatnessSummary fs = summarize_flatness(m, threshold, ro);
-            const std::size_t rough = fs.rough_edges, interior = fs.interior_edges;
-            const std::vector<std::size_t>& bins = fs.histogram;
+            sj["isolated_vertices"] = sum.isolated_vertices;
+            const FlatnessSummary& fs = sum.flatness;
             sj["flatness"] = {{"threshold", threshold},
                               {"edges", fs.edges},
-                              {"interior_edges", interior},
-                              {"rough_edges", rough},
+                              {"interior_edges", fs.interior_edges},
+                              {"rough_edges", fs.rough_edges},
                               {"histogram_bins", "10 bins of n1.n2 over [-1, 1]"},
-                              {"histogram", bins}};
+                              {"histogram", fs.histogram}};
         }
         shapes.push_back(sj);
     }
