@@ -643,7 +643,6 @@ private:
         material_names_.assign(scene_.materials.size(), {});
         texture_names_.assign(scene_.textures.size(), {});
         node_emitted_.assign(scene_.nodes.size(), false);
-        node_open_.assign(scene_.nodes.size(), false);
         shape_emitted_.assign(scene_.shapes.size(), false);
         material_emitted_.assign(scene_.materials.size(), false);
         texture_emitted_.assign(scene_.textures.size(), false);
@@ -681,6 +680,9 @@ private:
         return n;
     }
 
+    // The graph is check_graph's (write_scene runs it before any writer): no cycles,
+    // indices in range. The index test and the depth cap only keep a call on an
+    // unchecked scene safe: a cycle there ends at kMaxWriteDepth, not in a loop.
     Status node(std::uint32_t index, std::uint32_t depth) {
         if (index >= scene_.nodes.size())
             return make_error(ErrorCode::Internal,
@@ -689,9 +691,6 @@ private:
             return make_error(ErrorCode::LimitExceeded,
                               "scene nesting deeper than " + std::to_string(kMaxWriteDepth));
         const Node& n = scene_.nodes[index];
-        if (node_open_[index])
-            return make_error(ErrorCode::InvalidMesh,
-                              "node " + n.name + " contains itself (a cycle)");
         if (n.verbatim) {
             pending_container_.clear();
             const Verbatim* text_of = &*n.verbatim;
@@ -817,7 +816,6 @@ private:
         }
         // Counted in the one VRML97 loss: nodes of H-Anim fields other than the skeleton.
         if (dropped) vrml97_.dropped[std::string(type_name(n)) + "." + dropped_field] += dropped;
-        node_open_[index] = true;
         for (const auto& [f, members] : groups) {
             if (!xml_) {
                 indent(depth + 1);
@@ -830,17 +828,13 @@ private:
                 if (xml_ && type == "HAnimHumanoid") pending_container_ = "skeleton";
                 const Status st = node(c, depth + 2);
                 pending_container_.clear();
-                if (!st) {
-                    node_open_[index] = false;
-                    return st;
-                }
+                if (!st) return st;
             }
             if (!xml_) {
                 indent(depth + 1);
                 put("]\n");
             }
         }
-        node_open_[index] = false;
         if (n.extra_fields && hanim && !xml_) MESHPOST_TRY(extra_fields(n, type, depth));
         (void)content;
         close_node(type, depth, true);
@@ -1341,8 +1335,7 @@ private:
     std::vector<std::uint32_t> loose_shapes_;
     std::vector<std::uint32_t> node_refs_, shape_refs_, material_refs_;
     std::vector<std::string> node_names_, shape_names_, material_names_, texture_names_;
-    std::vector<bool> node_emitted_, node_open_, shape_emitted_, material_emitted_,
-        texture_emitted_;
+    std::vector<bool> node_emitted_, shape_emitted_, material_emitted_, texture_emitted_;
     std::set<std::string> used_names_;
     std::string pending_container_;            // see put_pending_container
     std::set<std::string> defined_in_output_;  // DEF names of kept text written so far
