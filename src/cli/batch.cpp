@@ -410,6 +410,11 @@ int run_jobs(const JobOptions& o) {
             }
             r.input = inputs[i].path;
             r.output = outputs[i];
+            // A file named in an @list: its error says where (a missing file's
+            // name alone does not tell which list line to fix).
+            if (r.error && !inputs[i].listed_at.empty() &&
+                (r.error->where.file == inputs[i].path || r.error->where.file.empty()))
+                r.error->message += " (named in " + inputs[i].listed_at + ")";
             return r;
         };
         if (file_threads <= 1) {

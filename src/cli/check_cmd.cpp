@@ -17,7 +17,11 @@ int run_quality_check(const CheckArgs& args) {
     const std::string* names[2] = {&args.input, &args.refined};
     for (int i = 0; i < 2; ++i) {
         auto d = read_scene(std::filesystem::path(*names[i]), args.read);
-        if (!d) return report_error(std::move(d).error());
+        if (!d) {
+            Error e = std::move(d).error();
+            reword_for_command(e, "quality-check");
+            return report_error(std::move(e));
+        }
         scene[i] = std::move(d->scene);
     }
     auto r = check_hard_surface(scene[0], scene[1], args.options);

@@ -584,6 +584,20 @@ int run(int argc, char** argv) {
                 o.refine_options.thresholds = parse_number_list(thresholds, ',', "--thresholds");
                 if (const auto bad = check_thresholds(o.refine_options.thresholds, o.verbosity))
                     return usage_error(*bad, command);
+                const auto& t = o.refine_options.thresholds;
+                const auto levels = static_cast<std::size_t>(std::max(0, ro.levels));
+                if (t.size() > levels && o.verbosity >= 0) {
+                    // Level k uses the k-th value: the rest would be dropped silently.
+                    std::ostringstream unused;
+                    for (std::size_t i = levels; i < t.size(); ++i)
+                        unused << (i == levels ? "" : ",") << t[i];
+                    const std::size_t n = t.size() - levels;
+                    std::cerr << "meshpost: warning: --thresholds has " << t.size()
+                              << " values for " << levels << (levels == 1 ? " level" : " levels")
+                              << " (--levels " << levels << "): the last " << n
+                              << (n == 1 ? " value (" : " values (") << unused.str() << ") "
+                              << (n == 1 ? "is" : "are") << " not used\n";
+                }
             }
             if (!tension.empty()) {
                 const auto t = parse_number_list(tension, ',', "--tension");

@@ -16,7 +16,7 @@ namespace meshpost::cli {
 Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& args) {
     std::vector<InputFile> out;
     auto file = [&](const std::string& a) {
-        out.push_back({a, a == "-" ? a : fs::path(a).filename().string()});
+        out.push_back({a, a == "-" ? a : fs::path(a).filename().string(), {}});
     };
     for (const std::string& a : args) {
         if (a == "-") {
@@ -27,11 +27,12 @@ Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& arg
                 return make_error(ErrorCode::Io, "cannot read the list file",
                                   SourceLocation{a.substr(1)});
             std::string line;
-            while (std::getline(in, line)) {
+            for (std::size_t number = 1; std::getline(in, line); ++number) {
                 while (!line.empty() && (line.back() == '\r' || line.back() == ' '))
                     line.pop_back();
                 if (line.empty() || line[0] == '#') continue;
                 file(line);
+                out.back().listed_at = a.substr(1) + ":" + std::to_string(number);
             }
         } else if (fs::is_directory(a)) {
             std::vector<InputFile> found;
@@ -41,7 +42,7 @@ Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& arg
                 if (it->is_regular_file() &&
                     format_from_extension(it->path().string()) != Format::Auto)
                     found.push_back(
-                        {it->path().string(), it->path().lexically_relative(a).string()});
+                        {it->path().string(), it->path().lexically_relative(a).string(), {}});
             }
             std::sort(found.begin(), found.end(),
                       [](const InputFile& x, const InputFile& y) { return x.path < y.path; });

@@ -17,6 +17,9 @@ struct InputFile {
     /// change): the path below the directory argument it was found in, or the
     /// file name for a file named on the command line or in an @list.
     std::string relative;
+    /// For a file named in an @list: "list.txt:LINE", so that an error about it
+    /// says where it was named.
+    std::string listed_at;
 };
 
 /// Files, directories (recursively, known extensions, sorted), @list files, "-".

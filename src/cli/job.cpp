@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 
 #include "cli/cli.h"
@@ -72,6 +73,34 @@ std::uint64_t gltf_resource_bytes(const std::string& input) {
     return total;
 }
 
+// --keep-creases with --uniform or --paper cuts creases at the crease angle (the
+// option's, else the shape's creaseAngle, else 180 degrees) and at the seams of
+// per-corner normals. At 180 degrees no dihedral angle is above it, so without such
+// seams in any shape it does nothing: a warning that says so (the review found it
+// silent). The default rules cut creases at --feature-angle anyway.
+std::optional<Diagnostic> keep_creases_does_nothing(const RefineOptions& ro, const Scene& scene) {
+    if (!ro.keep_creases || !(ro.uniform || ro.rules == RefineRules::Paper)) return std::nullopt;
+    constexpr float kStraight = 3.14159f;  // 180 degrees, give or take float rounding
+    std::size_t triangle_shapes = 0;
+    for (const Shape& s : scene.shapes) {
+        if (s.mode != PrimitiveMode::Triangles || s.mesh.face_count() == 0) continue;
+        ++triangle_shapes;
+        if (s.crease_angle.value_or(ro.crease_angle) < kStraight) return std::nullopt;
+        for (const AttributeChannel& a : s.mesh.attributes)
+            if (a.kind == AttributeKind::Normal && a.binding == Binding::PerCorner)
+                return std::nullopt;
+    }
+    if (triangle_shapes == 0) return std::nullopt;
+    const std::string rules = ro.uniform ? "--uniform" : "--paper";
+    return Diagnostic{Diagnostic::Kind::Warning,
+                      "--keep-creases does nothing here: with " + rules +
+                          " it cuts creases where faces meet at more than the crease angle, "
+                          "which is 180 degrees (no --crease-angle, and the input gives no "
+                          "creaseAngle), and at seams of per-corner normals, which the input "
+                          "has none of; give --crease-angle DEG (e.g. 40)",
+                      {}};
+}
+
 }  // namespace
 
 void reword_for_command(Error& e, const std::string& command) {
@@ -86,6 +115,10 @@ void reword_for_command(Error& e, const std::string& command) {
         why = "compare measures distances between surfaces and there are none";
     else if (command == "info")
         why = "meshpost reads meshes with faces only";
+    else if (command == "quality-check")
+        why =
+            "quality-check compares a refined mesh's surface with its input's, so both "
+            "need triangles (faces), and a point cloud has none";
     else
         why = command + " needs triangles and there are none";
     e.message.replace(e.message.size() - kRefine.size(), kRefine.size(), ": " + why);
@@ -224,6 +257,11 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
             }
         }
     }
+    if (o.refine)
+        if (auto w = keep_creases_does_nothing(o.refine_options, scene)) {
+            w->where.file = input == "-" ? "stdin" : input;
+            r.diagnostics.push_back(std::move(*w));
+        }
     if (o.refine) {
         r.restore = restore_scene(scene, o.restore, input, r.diagnostics);
         RefineOptions ro_levels = o.refine_options;
@@ -283,15 +321,28 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
                  "--draco has no effect on " + fmt + " output (it compresses glb and gltf)",
                  SourceLocation{out_name}});
         if (!o.quantization_given.empty() && !(out_format == Format::Drc || (gltf && wo.draco))) {
+            // --qp ... quantize; --cl is Draco's compression level: both need a Draco encoder.
             std::string names;
-            for (const std::string& n : o.quantization_given)
+            bool level = false;
+            for (const std::string& n : o.quantization_given) {
                 names += (names.empty() ? "" : ", ") + n;
+                level = level || n == "--cl";
+            }
+            const bool several = o.quantization_given.size() > 1;
             r.diagnostics.push_back(
                 {Diagnostic::Kind::Warning,
-                 names + " has no effect on " + fmt +
-                     " output (only drc, and glb/gltf with --draco, are quantized)",
+                 names + (several ? " have" : " has") + " no effect on " + fmt +
+                     " output (only drc, and glb/gltf with --draco, are Draco-encoded" +
+                     (level ? "; --cl is the Draco encoder's compression level" : "") + ")",
                  SourceLocation{out_name}});
         }
+        if (!wo.add_normals && !gltf)
+            r.diagnostics.push_back(
+                {Diagnostic::Kind::Warning,
+                 "--no-normals has no effect on " + fmt +
+                     " output (only the glb/gltf writer computes normals a mesh lacks; the " + fmt +
+                     " writer never adds them)",
+                 SourceLocation{out_name}});
     }
     // Relative URLs of a VRML/X3D output resolve from its own directory (issue 20).
     if (out_format == Format::Vrml || out_format == Format::X3dv || out_format == Format::X3d) {

@@ -64,10 +64,10 @@ void print_restore_stats(const RestoreSummary& s, std::ostream& os) {
     if (!s.applied) return;
     char line[200];
     std::snprintf(line, sizeof line,
-                  "restore: %zu of %zu vertices moved in %zu shape(s) (%zu too finely "
+                  "restore: %zu of %zu vertices moved in %zu %s (%zu too finely "
                   "quantized to restore), mean %.3f max %.3f of the cell, %.1f ms\n",
-                  s.moved, s.vertices, s.shapes, s.too_fine, s.mean_move, s.max_move,
-                  s.seconds * 1e3);
+                  s.moved, s.vertices, s.shapes, s.shapes == 1 ? "shape" : "shapes", s.too_fine,
+                  s.mean_move, s.max_move, s.seconds * 1e3);
     os << line;
 }
 

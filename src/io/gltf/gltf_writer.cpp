@@ -442,9 +442,10 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
                  (verbatim == 1 ? "is" : "are") + " not written");
     if (in_source_text > 0)
         loss(diags, main_name,
-             num(in_source_text) +
-                 " shape(s) inside PROTO text (bodies and instance fields, refined in VRML/X3D "
-                 "output) are not written: PROTO instances are not expanded");
+             num(in_source_text) + (in_source_text == 1 ? " shape" : " shapes") +
+                 " inside PROTO text (bodies and instance fields, refined in VRML/X3D output) " +
+                 (in_source_text == 1 ? "is" : "are") +
+                 " not written: PROTO instances are not expanded");
     return b;
 }
 
@@ -876,6 +877,116 @@ void write_material_textures(json& j, const Scene& scene, bool embed, const std:
     }
 }
 
+// The geometry node type of a Shape meshpost keeps only as source text ("Box",
+// "Text", ...; "" when the text does not say): VRML/X3D classic `geometry [DEF n] T`,
+// or X3D XML's first child element of <Shape> other than Appearance and metadata.
+std::string verbatim_geometry(const Verbatim& v) {
+    const std::string& t = v.text;
+    auto word_at = [&t](std::size_t p) {
+        const std::size_t end = t.find_first_of(" \t\r\n{}[]#\"',/>", p);
+        return t.substr(p, (end == std::string::npos ? t.size() : end) - p);
+    };
+    if (v.syntax == Format::X3d) {
+        int depth = 0;
+        for (std::size_t p = t.find('<'); p != std::string::npos; p = t.find('<', p + 1)) {
+            if (t.compare(p, 4, "<!--") == 0 || t.compare(p, 2, "<?") == 0) continue;
+            if (t.compare(p, 2, "</") == 0) {
+                --depth;
+                continue;
+            }
+            const std::string name = word_at(p + 1);
+            const std::size_t close = t.find('>', p);
+            const bool self_closing =
+                close != std::string::npos && close > 0 && t[close - 1] == '/';
+            if (depth == 1 && name != "Appearance" && name.rfind("Metadata", 0) != 0 &&
+                name != "IS")
+                return name;
+            if (!self_closing) ++depth;
+        }
+        return "";
+    }
+    const auto skip = [&t](std::size_t p) {
+        while (p < t.size()) {
+            if (t[p] == '#') {
+                p = t.find('\n', p);
+                if (p == std::string::npos) return t.size();
+            } else if (std::isspace(static_cast<unsigned char>(t[p])) == 0 && t[p] != ',') {
+                return p;
+            }
+            ++p;
+        }
+        return p;
+    };
+    for (std::size_t p = t.find("geometry"); p != std::string::npos;
+         p = t.find("geometry", p + 8)) {
+        const bool alone_before =
+            p == 0 || std::isspace(static_cast<unsigned char>(t[p - 1])) != 0 || t[p - 1] == '{';
+        std::size_t q = skip(p + 8);
+        if (!alone_before || q == p + 8) continue;
+        std::string name = word_at(q);
+        if (name == "DEF") {
+            q = skip(q + 3);
+            q = skip(q + word_at(q).size());
+            name = word_at(q);
+        }
+        return name == "USE" ? std::string() : name;
+    }
+    return "";
+}
+
+// No mesh to write although the scene had surfaces: Shapes of geometry meshpost
+// keeps only as source text (Box, Sphere, Text, ElevationGrid, ...) or shapes inside
+// PROTO text. A glTF without them is no output, so an error that says what the scene
+// had, by geometry type, as the single-mesh writers do ("nothing to write as ...").
+// A scene of lines and points only, of empty shapes, or of nothing at all still
+// writes its (empty, valid) glTF with exit 0: ROBUSTNESS T12 and V19.
+std::optional<Error> nothing_to_write(const Scene& in, Format format,
+                                      const std::string& main_name) {
+    const std::string what = format == Format::Glb ? "GLB" : "glTF";
+    std::map<std::string, std::size_t> text_shapes;
+    std::size_t text_total = 0, surfaces = 0;
+    for (const Node& n : in.nodes)
+        if (n.verbatim && type_name(n) == "Shape") {
+            ++text_total;
+            const std::string type = verbatim_geometry(*n.verbatim);
+            ++text_shapes[type];
+            surfaces += !type.empty() && type != "PointSet" && type != "IndexedLineSet" &&
+                        type != "LineSet" && type != "Polyline2D" && type != "Polypoint2D";
+        }
+    std::vector<std::string> had;
+    if (text_total > 0) {
+        std::string kinds;
+        for (const auto& [type, count] : text_shapes) {
+            kinds += kinds.empty() ? "" : ", ";
+            if (type.empty())
+                kinds += num(count) + (count == 1 ? " Shape" : " Shapes") + " of other geometry";
+            else
+                kinds += num(count) + " " + type + (count == 1 ? " node" : " nodes");
+        }
+        had.push_back(kinds + (text_total == 1 ? ", a geometry" : ", geometry") +
+                      " meshpost does not read and keeps only as source text (written again "
+                      "by VRML/X3D output), not written to " +
+                      what);
+    }
+    const std::vector<bool> source_text = shapes_in_source_text(in);
+    const auto proto =
+        static_cast<std::size_t>(std::count(source_text.begin(), source_text.end(), true));
+    if (proto > 0)
+        had.push_back(num(proto) + (proto == 1 ? " shape" : " shapes") +
+                      " inside PROTO text (PROTO instances are not expanded)");
+    std::size_t empty = 0;
+    for (std::size_t i = 0; i < in.shapes.size(); ++i)
+        empty += !source_text[i] && in.shapes[i].mesh.vertex_count() == 0;
+    if (empty > 0)
+        had.push_back(num(empty) + (empty == 1 ? " empty shape" : " empty shapes") +
+                      " (no vertices)");
+    if (surfaces + proto == 0) return std::nullopt;
+    std::string m = "nothing to write as " + what + ": no meshes; the scene has ";
+    for (std::size_t i = 0; i < had.size(); ++i)
+        m += (i == 0 ? "" : i + 1 == had.size() ? " and " : ", ") + had[i];
+    return Error{ErrorCode::Unsupported, m, SourceLocation{main_name}};
+}
+
 Result<std::vector<EncodedFile>> encode_gltf(const Scene& scene, Format format,
                                              const WriteOptions& options,
                                              const std::string& main_name,
@@ -886,6 +997,8 @@ Result<std::vector<EncodedFile>> encode_gltf(const Scene& scene, Format format,
                           "KHR_draco_mesh_compression needs position quantization bits 1..30",
                           SourceLocation{main_name});
     MESHPOST_ASSIGN_OR_RETURN(Built built, build_scene(scene, options, main_name, diagnostics));
+    if (built.scene.NumMeshes() == 0)
+        if (auto nothing = nothing_to_write(scene, format, main_name)) return std::move(*nothing);
     draco::GltfEncoder encoder;
     draco::EncoderBuffer buffer;
     const draco::Status st = encoder.EncodeToBuffer(built.scene, &buffer);

@@ -432,13 +432,17 @@ std::string unrefined_message(const std::string& container, const UnrefinedGeome
     const bool proto = container.starts_with("PROTO ") || container == "ProtoDeclare";
     const bool hanim = container.starts_with("HAnim");
     if (container.ends_with(".skin"))
-        return std::to_string(u.geometry) + " geometry node(s) in the skin of " +
+        return std::to_string(u.geometry) +
+               (u.geometry == 1 ? " geometry node in the skin of "
+                                : " geometry nodes in the skin of ") +
                std::to_string(u.containers) + "x " + container.substr(0, container.size() - 5) +
-               " are kept as written, not refined (skinCoordIndex/skinCoordWeight bind its "
+               (u.geometry == 1 ? " is" : " are") +
+               " kept as written, not refined (skinCoordIndex/skinCoordWeight bind its "
                "vertices to joints; new vertices would have no binding)";
-    std::string m = std::to_string(u.geometry) + " geometry node(s) (IndexedFaceSet or triangle " +
-                    "sets) inside " + std::to_string(u.containers) + "x " + container +
-                    " are kept as written, not refined";
+    std::string m =
+        std::to_string(u.geometry) + (u.geometry == 1 ? " geometry node" : " geometry nodes") +
+        " (IndexedFaceSet or triangle sets) inside " + std::to_string(u.containers) + "x " +
+        container + (u.geometry == 1 ? " is" : " are") + " kept as written, not refined";
     if (proto)
         m += " (PROTO bodies and instances are not expanded: in classic text only face sets "
              "with no IS, DEF or USE inside are refined, in place; X3D XML ProtoDeclare and "

@@ -206,12 +206,11 @@ std::size_t rebase_urls(Scene& scene, const fs::path& input, const fs::path& out
         }
     }
     if (changed)
-        diagnostics.push_back({Diagnostic::Kind::Note,
-                               std::to_string(changed) +
-                                   " relative URL(s) rewritten to resolve from the output's "
-                                   "directory " +
-                                   to.string(),
-                               {}});
+        diagnostics.push_back(
+            {Diagnostic::Kind::Note,
+             std::to_string(changed) + (changed == 1 ? " relative URL" : " relative URLs") +
+                 " rewritten to resolve from the output's directory " + to.string(),
+             {}});
     if (!missing.empty()) {
         std::string names;
         for (std::size_t i = 0; i < missing.size() && i < 5; ++i)
@@ -220,8 +219,11 @@ std::size_t rebase_urls(Scene& scene, const fs::path& input, const fs::path& out
         diagnostics.push_back(
             {Diagnostic::Kind::Warning,
              std::to_string(missing.size()) +
-                 " relative URL(s) name no file beside the input and are kept as written, so "
-                 "they resolve from the output's directory instead: " +
+                 (missing.size() == 1
+                      ? " relative URL names no file beside the input and is kept as written, "
+                        "so it resolves from the output's directory instead: "
+                      : " relative URLs name no file beside the input and are kept as written, "
+                        "so they resolve from the output's directory instead: ") +
                  names,
              {}});
     }

@@ -266,14 +266,18 @@ TEST(X3dGeometry, GeometryLeftInKeptTextIsNamedInAWarning) {
                        " } }\nTri { }"),
                   "proto.wrl");
     ASSERT_TRUE(kept) << kept.error().to_string();
-    EXPECT_TRUE(has_warning(kept->diagnostics, "inside 1x PROTO Tri are kept as written"));
+    EXPECT_TRUE(has_warning(kept->diagnostics,
+                            "1 geometry node (IndexedFaceSet or triangle sets) inside 1x PROTO Tri "
+                            "is kept as written"));
     const auto xml = read_text(
         "<X3D profile='Immersive' version='3.3'><Scene><ProtoDeclare name='P'><ProtoBody>"
         "<Shape><IndexedTriangleSet index='0 1 2'><Coordinate point='0 0 0 1 0 0 0 1 0'/>"
         "</IndexedTriangleSet></Shape></ProtoBody></ProtoDeclare></Scene></X3D>",
         "proto.x3d");
     ASSERT_TRUE(xml) << xml.error().to_string();
-    EXPECT_TRUE(has_warning(xml->diagnostics, "inside 1x PROTO P are kept as written"));
+    EXPECT_TRUE(has_warning(
+        xml->diagnostics,
+        "1 geometry node (IndexedFaceSet or triangle sets) inside 1x PROTO P is kept as written"));
 }
 
 }  // namespace

@@ -185,15 +185,16 @@ TEST(X3dProtoRefine, OtherFormatsLeaveProtoShapesOutWithALoss) {
     EXPECT_EQ(flat->face_count(), 0u);
     EXPECT_TRUE(warns_about(losses, "inside PROTO text"));
 
+    // glTF output of these shapes alone has nothing to write: an error naming them
+    // (issue 25: it wrote an empty GLB with exit 0), as the single-mesh writers give.
     WriteOptions o;
     o.format = Format::Glb;
     Diagnostics d;
     const auto glb = encode_scene(r.scene, o, d);
-    ASSERT_TRUE(glb) << glb.error().to_string();
-    EXPECT_TRUE(warns_about(d, "2 shape(s) inside PROTO text"));
-    ReadOptions ro;
-    const auto back =
-        read_scene(std::span<const std::uint8_t>(glb->data(), glb->size()), "p.glb", ro);
-    ASSERT_TRUE(back) << back.error().to_string();
-    EXPECT_EQ(back->scene.face_count(), 0u);
+    ASSERT_FALSE(glb);
+    EXPECT_EQ(glb.error().code, ErrorCode::Unsupported);
+    EXPECT_NE(glb.error().message.find("nothing to write as GLB: no meshes; the scene has 2 "
+                                       "shapes inside PROTO text"),
+              std::string::npos)
+        << glb.error().message;
 }
