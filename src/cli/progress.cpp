@@ -32,6 +32,7 @@ void Progress::print(const std::string& text) {
     std::fprintf(out_, "\r\033[K%s", text.c_str());
     std::fflush(out_);
     shown_ = true;
+    printed_ += text.size() + 4;  // also counted by /proc/self/io: not the output's bytes
 }
 
 Progress::~Progress() {
@@ -83,7 +84,10 @@ void Progress::phase(const std::string& label, std::uint64_t bytes) {
         std::lock_guard<std::mutex> lock(m_);
         label_ = label;
         written_at_phase_ = at;
+        printed_at_phase_ = printed_;
+        phase_start_ = std::chrono::steady_clock::now();
         counting_ = false;
+        counted_ = 0;
     }
     if (!label.empty()) start();
 }
@@ -101,15 +105,29 @@ void Progress::loop() {
         char text[96];
         if (!label_.empty()) {
             std::string line = label_;
+            std::optional<std::uint64_t> written;
+            bool encoded = counting_;  // the caller counts once the encoded bytes go out
             if (counting_) {
-                std::snprintf(text, sizeof text, ": %.1f MB written", double(counted_) / 1e6);
+                written = counted_.load();
+            } else if (written_at_phase_) {
+                // Less this line's own bytes, which go through write(2) as well.
+                const std::uint64_t ours = printed_ - printed_at_phase_;
+                if (const auto now = bytes_written(); now && *now >= *written_at_phase_ + ours)
+                    written = *now - *written_at_phase_ - ours;
+                encoded = written && *written >= kEncodingBelow;
+            }
+            if (written && encoded) {
+                std::snprintf(text, sizeof text, ": %.1f MB written", double(*written) / 1e6);
                 line += text;
-            } else if (written_at_phase_)
-                if (const auto now = bytes_written(); now && *now >= *written_at_phase_) {
-                    std::snprintf(text, sizeof text, ": %.1f MB written",
-                                  double(*now - *written_at_phase_) / 1e6);
-                    line += text;
-                }
+            } else if (written) {
+                // Writers encode the whole file in memory first (GLB, Draco) and write it
+                // at the end: a counter at 0.0 MB would look frozen, so say what happens.
+                const auto s = std::chrono::duration_cast<std::chrono::seconds>(
+                                   std::chrono::steady_clock::now() - phase_start_)
+                                   .count();
+                std::snprintf(text, sizeof text, ": encoding (%llds)", static_cast<long long>(s));
+                line += text;
+            }
             print(line);
         } else {
             // Levels: the one in progress (the bar shows those done); files: those done.

@@ -1,13 +1,14 @@
 // SPDX-License-Identifier: Apache-2.0
 // A progress line on stderr (only when it is a terminal and the work lasts over a
 // second): files in batch mode; for a single file its phases: reading, each
-// refinement level, writing (with the bytes written so far); cleared at the end. Its thread starts
-// with start(), or with the first count or the write phase, so that it is not running while the
-// file is decoded (decoders fork, see io/decode_guard.h); the read phase is printed at once, from
-// the calling thread, for inputs large enough to take a while.
+// refinement level, writing ("encoding" until the bytes flow, then the bytes written so far);
+// cleared at the end. Its thread starts with start(), or with the first count or the write phase,
+// so that it is not running while the file is decoded (decoders fork, see io/decode_guard.h); the
+// read phase is printed at once, from the calling thread, for inputs large enough to take a while.
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
@@ -34,7 +35,9 @@ public:
     /// Shows `label` instead of the count ("" goes back to the count). "reading
     /// ..." is printed at once when `bytes` is large; other phases start the thread.
     /// "writing ..." shows the bytes this process has written since (Linux's
-    /// /proc/self/io), so that a long write is seen to advance.
+    /// /proc/self/io), so that a long write is seen to advance; until the first
+    /// kEncodingBelow bytes it shows "encoding (Ns)", since most writers encode the
+    /// whole file in memory before they write it.
     void phase(const std::string& label, std::uint64_t bytes);
 
     /// The bytes written in this "writing ..." phase when the caller counts them
@@ -47,6 +50,9 @@ public:
     /// Bytes this process has written so far (write(2) calls), if the system says.
     static std::optional<std::uint64_t> bytes_written();
 
+    /// Fewer bytes than this written in the write phase: still encoding.
+    static constexpr std::uint64_t kEncodingBelow = 4096;
+
 private:
     void loop();
     void print(const std::string& text);
@@ -55,6 +61,8 @@ private:
     const char* unit_;
     std::FILE* out_;
     std::optional<std::uint64_t> written_at_phase_;
+    std::uint64_t printed_ = 0, printed_at_phase_ = 0;  ///< bytes of this line printed
+    std::chrono::steady_clock::time_point phase_start_;
     std::atomic<std::size_t> done_{0};
     std::atomic<std::uint64_t> counted_{0};
     std::atomic<bool> counting_{false};

@@ -70,6 +70,56 @@ TEST(Progress, ShowsEachPhaseAndClearsTheLineAtTheEnd) {
     EXPECT_EQ(s.substr(s.size() - 4), "\r\033[K") << "cleared at the end";
 }
 
+// GLB and Draco are encoded in memory and written at the end: until bytes flow the
+// write phase says "encoding" and how long it has taken, not a frozen "0.0 MB
+// written" (review of issue 25).
+TEST(Progress, WritePhaseSaysEncodingUntilTheBytesFlow) {
+    if (!Progress::bytes_written()) GTEST_SKIP() << "no /proc/self/io here";
+    std::FILE* f = std::tmpfile();
+    ASSERT_NE(f, nullptr);
+    {
+        Progress p(0, /*enabled=*/true, "levels", f);
+        p.phase("writing out.glb", 0);
+        wait_ms(2300);  // shown after a second, then every 200 ms: nothing written yet
+        const std::string s = contents(f);
+        std::fseek(f, 0, SEEK_END);
+        EXPECT_NE(s.find("writing out.glb: encoding (1s)"), std::string::npos) << s;
+        EXPECT_EQ(s.find("MB written"), std::string::npos) << s;
+        std::FILE* sink = std::fopen("/dev/null", "w");
+        ASSERT_NE(sink, nullptr);
+        std::setvbuf(sink, nullptr, _IONBF, 0);
+        const std::vector<char> block(1 << 20, 'x');
+        std::fwrite(block.data(), 1, block.size(), sink);
+        std::fclose(sink);
+        wait_ms(500);
+    }
+    const std::string s = contents(f);
+    std::fclose(f);
+    double mb = 0;
+    const auto at = s.rfind("writing out.glb: ");
+    ASSERT_NE(at, std::string::npos) << s;
+    ASSERT_EQ(std::sscanf(s.c_str() + at + 17, "%lf MB written", &mb), 1) << s;
+    EXPECT_GE(mb, 1.0) << s;
+    EXPECT_LT(mb, 1.1) << "the line's own bytes are not counted: " << s;
+}
+
+// Standard output is counted by the caller: once it starts, the bytes show (a
+// slow reader of the pipe keeps them at 0.0 MB, which is then true).
+TEST(Progress, CountedWritesShowTheirBytesAtOnce) {
+    std::FILE* f = std::tmpfile();
+    ASSERT_NE(f, nullptr);
+    {
+        Progress p(0, /*enabled=*/true, "levels", f);
+        p.phase("writing -", 0);
+        p.wrote(0);
+        wait_ms(1400);
+    }
+    const std::string s = contents(f);
+    std::fclose(f);
+    EXPECT_NE(s.find("writing -: 0.0 MB written"), std::string::npos) << s;
+    EXPECT_EQ(s.find("encoding"), std::string::npos) << s;
+}
+
 TEST(Progress, DisabledPrintsNothing) {
     std::FILE* f = std::tmpfile();
     ASSERT_NE(f, nullptr);
