@@ -50,12 +50,16 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
     q->render = app.add_subcommand(
         "render",
         "Picture of meshes (software rasterizer, PNG or JPEG): one panel per input, side by "
-        "side, all with the camera that makes the first input fill its panel; base colour "
-        "textures are drawn");
+        "side, all with the camera that makes the first input fill its panel. Of the "
+        "materials only the base colour and its texture are drawn (with glTF "
+        "KHR_texture_transform or VRML/X3D TextureTransform); normal, metallic-roughness, "
+        "occlusion and emissive maps are not");
     q->render->add_option("inputs", r.inputs, "Input files")->required();
     q->render->add_option("-o,--output", r.output, "Output picture: .png, .jpg or .jpeg")
         ->required();
-    q->render->add_option("--label", r.labels, "Label above a panel (repeat, one per input)");
+    q->render->add_option("--label", r.labels,
+                          "Label above a panel (repeat, one per input; \\n breaks a line; "
+                          "printable ASCII, other characters are drawn as '?')");
     q->render->add_option("--title", r.title, "A line above the panels");
     q->render->add_flag("--wireframe", r.render.wireframe, "Draw the triangle edges");
     q->render->add_flag_callback(
@@ -86,7 +90,8 @@ std::shared_ptr<QualityCommands> add_quality_commands(CLI::App& app) {
                 r.render.width = static_cast<std::uint32_t>(v[0]);
                 r.render.height = static_cast<std::uint32_t>(v[1]);
             },
-            "Image size")
+            "Size of each panel, one per input side by side (N inputs make a picture N x W "
+            "wide, plus the gaps; labels and --title add rows above)")
         ->type_name("WxH")
         ->default_str("800x600");
 

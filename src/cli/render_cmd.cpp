@@ -3,13 +3,19 @@
 // side, all with the camera that makes the first input fill its panel (an input
 // outside that frame, or far smaller, gets its own, with a note), each with
 // an optional label, optionally with wireframe. Base colour textures (PNG, JPEG;
-// embedded or beside the input) are sampled with the shapes' texture coordinates.
+// embedded or beside the input) are sampled with the shapes' texture coordinates,
+// through the material's texture transform (glTF KHR_texture_transform, VRML/X3D
+// TextureTransform). Only the base colour is drawn: normal, metallic-roughness,
+// occlusion and emissive maps are not (render's help says so).
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
 
 #include "cli/cli.h"
 #include "cli/pipeline.h"
@@ -58,6 +64,46 @@ const AttributeChannel* texcoords_of(const Mesh& m, std::uint32_t set) {
         if (!first) first = &a;
     }
     return set == 0 ? first : nullptr;
+}
+
+// A material's texture transform as the renderer applies it. A glTF
+// KHR_texture_transform (T * R * S on offset, rotation, scale) works on glTF's
+// coordinates, v down from the image's top, while meshes hold v up (the readers flip
+// it): F * M * F with F: (u, v) -> (u, 1 - v). A VRML/X3D TextureTransform already
+// works on v up.
+std::array<float, 9> uv_transform_of(const std::array<float, 9>& m, Format source) {
+    if (source != Format::Gltf && source != Format::Glb) return m;
+    // Column-major: element (row r, column c) at [3 * c + r].
+    constexpr std::array<double, 9> kFlip = {1, 0, 0, 0, -1, 0, 0, 1, 1};
+    auto mul = [](const std::array<double, 9>& a, const std::array<double, 9>& b) {
+        std::array<double, 9> p{};
+        for (int c = 0; c < 3; ++c)
+            for (int r = 0; r < 3; ++r)
+                for (int k = 0; k < 3; ++k) p[3 * c + r] += a[3 * k + r] * b[3 * c + k];
+        return p;
+    };
+    std::array<double, 9> md{};
+    for (int i = 0; i < 9; ++i) md[i] = m[i];
+    const std::array<double, 9> f = mul(mul(kFlip, md), kFlip);
+    std::array<float, 9> out{};
+    for (int i = 0; i < 9; ++i) out[i] = static_cast<float>(f[i]);
+    return out;
+}
+
+// KHR_texture_transform's texCoord overrides the texture slot's (the extension's
+// text: "Overrides the textureInfo texCoord value if supplied"). The decoded
+// Material keeps the slot's; the glTF reader carries the document's material JSON
+// in extras_json ("meshpost_gltf_material"), which has the extension's.
+std::optional<std::uint32_t> transform_texcoord(const Material& m) {
+    if (m.extras_json.empty()) return std::nullopt;
+    const auto j = nlohmann::json::parse(m.extras_json, nullptr, /*allow_exceptions=*/false);
+    const nlohmann::json::json_pointer at(
+        "/meshpost_gltf_material/material/pbrMetallicRoughness/baseColorTexture/extensions/"
+        "KHR_texture_transform/texCoord");
+    if (!j.is_object() || !j.contains(at) || !j[at].is_number_unsigned()) return std::nullopt;
+    const auto set = j[at].get<std::uint64_t>();
+    if (set > 0xffff) return std::nullopt;
+    return static_cast<std::uint32_t>(set);
 }
 
 Result<Picture> read_picture(const std::string& input, const ReadOptions& read) {
@@ -121,10 +167,14 @@ Result<Picture> read_picture(const std::string& input, const ReadOptions& read) 
                         pic.textures[t] = nullptr;
                     }
                 }
-                const AttributeChannel* uv = texcoords_of(*m, mat.base_color_texcoord);
+                const AttributeChannel* uv =
+                    texcoords_of(*m, transform_texcoord(mat).value_or(mat.base_color_texcoord));
                 if (pic.textures[t] && uv) {
                     part.texture = pic.textures[t].get();
                     part.texcoords = uv;
+                    if (mat.texture_transform)
+                        part.uv_transform =
+                            uv_transform_of(*mat.texture_transform, scene.source_format);
                     part.repeat_s = scene.textures[std::size_t(t)].repeat_s;
                     part.repeat_t = scene.textures[std::size_t(t)].repeat_t;
                 }

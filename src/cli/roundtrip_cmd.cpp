@@ -476,7 +476,8 @@ int run_roundtrip(const RoundtripArgs& a) {
         if (std::abs(a.view[0]) < 1e-9 && std::abs(a.view[2]) < 1e-9) ro.up = {0, 0, -1};
         {
             // The same camera for every panel: the original fills its panel.
-            const RenderPart part{&original, ro.surface, nullptr, nullptr, true, true};
+            const RenderPart part{&original, ro.surface, nullptr,     nullptr,
+                                  true,      true,       std::nullopt};
             ro.frame = fit_frame(std::span<const RenderPart>(&part, 1), ro);
         }
         std::vector<Image> pics;

@@ -131,7 +131,7 @@ RenderFrame fit_frame(std::span<const RenderPart> parts, const RenderOptions& o)
 }
 
 Result<Image> render(const Mesh& mesh, const RenderOptions& o) {
-    const RenderPart part{&mesh, o.surface, nullptr, nullptr, true, true};
+    const RenderPart part{&mesh, o.surface, nullptr, nullptr, true, true, std::nullopt};
     return render(std::span<const RenderPart>(&part, 1), o);
 }
 
@@ -253,6 +253,11 @@ Result<Image> render(std::span<const RenderPart> parts, const RenderOptions& o) 
                     const float* t = &part.texcoords->values[vi * part.texcoords->components];
                     uv[k][0] = t[0];
                     uv[k][1] = t[1];
+                    if (part.uv_transform) {  // affine: per corner, then interpolated
+                        const auto& m = *part.uv_transform;
+                        uv[k][0] = double(m[0]) * t[0] + double(m[3]) * t[1] + m[6];
+                        uv[k][1] = double(m[1]) * t[0] + double(m[4]) * t[1] + m[7];
+                    }
                 }
             const std::array<std::uint8_t, 3> flat =
                 texture ? std::array<std::uint8_t, 3>{} : shade_of(face_normal, part.surface);

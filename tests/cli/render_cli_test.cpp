@@ -150,6 +150,93 @@ TEST(RenderCli, BaseColourTextureIsSampledWithTheTextureCoordinates) {
     EXPECT_TRUE(contains(missing.err, "checker.png not drawn")) << missing.err;
 }
 
+// A textured glTF quad, the 2x2 texture of the test above, with `transform` as the
+// KHR_texture_transform of its base colour texture ("" for none). glTF's texture
+// coordinates have v down from the image's top: the quad's top-left corner is (0, 0).
+void write_gltf_quad(const fs::path& dir, const std::string& transform) {
+    Image tex;
+    tex.width = tex.height = 2;
+    tex.rgb = {255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 0};
+    ASSERT_TRUE(write_png(tex, dir / "checker.png"));
+    const float pos[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+    const float uv[] = {0, 1, 1, 1, 1, 0, 0, 0};
+    const float uv1[] = {0.5f, 1, 1, 1, 1, 0, 0.5f, 0};  // TEXCOORD_1: the right column
+    const std::uint16_t idx[] = {0, 1, 2, 0, 2, 3};
+    {
+        std::ofstream bin(dir / "quad.bin", std::ios::binary);
+        bin.write(reinterpret_cast<const char*>(pos), sizeof pos);
+        bin.write(reinterpret_cast<const char*>(uv), sizeof uv);
+        bin.write(reinterpret_cast<const char*>(uv1), sizeof uv1);
+        bin.write(reinterpret_cast<const char*>(idx), sizeof idx);
+    }
+    const std::string ext = transform.empty()
+                                ? std::string()
+                                : R"(, "extensions": {"KHR_texture_transform": )" + transform + "}";
+    write_text(dir / "quad.gltf",
+               R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+ "nodes": [{"mesh": 0}],
+ "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1, "TEXCOORD_1": 2}, "indices": 3,
+   "material": 0}]}],
+ "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0)" +
+                   ext + R"(}}}],
+ "textures": [{"source": 0, "sampler": 0}], "samplers": [{"magFilter": 9728}],
+ "images": [{"uri": "checker.png"}],
+ "buffers": [{"uri": "quad.bin", "byteLength": 124}],
+ "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48},
+                 {"buffer": 0, "byteOffset": 48, "byteLength": 32},
+                 {"buffer": 0, "byteOffset": 80, "byteLength": 32},
+                 {"buffer": 0, "byteOffset": 112, "byteLength": 12}],
+ "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3",
+                "min": [0, 0, 0], "max": [1, 1, 0]},
+               {"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"},
+               {"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"},
+               {"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}]
+ )" + (transform.empty() ? std::string() : R"(, "extensionsUsed": ["KHR_texture_transform"])") +
+                   "}\n");
+}
+
+// The colours at the quarter points of a 400x400 picture of the quad: top-left,
+// top-right, bottom-left, bottom-right.
+std::string quarters(const Image& im) {
+    auto name = [&](std::uint32_t x, std::uint32_t y) {
+        const auto c = im.pixel(x, y);
+        if (c[0] > 150 && c[1] < 80 && c[2] < 80) return "red";
+        if (c[1] > 150 && c[0] < 80 && c[2] < 80) return "green";
+        if (c[2] > 150 && c[0] < 80 && c[1] < 80) return "blue";
+        if (c[0] > 150 && c[1] > 150 && c[2] < 80) return "yellow";
+        return "other";
+    };
+    return std::string(name(100, 100)) + " " + name(300, 100) + " " + name(100, 300) + " " +
+           name(300, 300);
+}
+
+// KHR_texture_transform on the base colour texture: uv' = T * R * S * uv (the
+// extension's GLSL: R = mat3(cos, sin, 0, -sin, cos, 0, 0, 0, 1)), in glTF's own
+// coordinates. Before, render drew the texture untransformed.
+TEST(RenderCli, KhrTextureTransformIsApplied) {
+    if (!image_format_supported("png")) GTEST_SKIP() << "built without libpng";
+    const std::pair<std::string, std::string> cases[] = {
+        {"", "red green blue yellow"},
+        // u' = u / 2 + 1/2: the right column only.
+        {R"({"offset": [0.5, 0], "scale": [0.5, 1]})", "green green yellow yellow"},
+        // v' = v / 2 + 1/2: the bottom row only.
+        {R"({"offset": [0, 0.5], "scale": [1, 0.5]})", "blue yellow blue yellow"},
+        // A quarter turn, then offset: u' = 1 - v, v' = u. Top-left (u, v) = (1/4,
+        // 1/4) samples (3/4, 1/4): green; top-right (3/4, 1/4) -> (3/4, 3/4): yellow.
+        {R"({"rotation": 1.5707963, "offset": [1, 0]})", "green yellow red blue"},
+        // The extension's texCoord overrides the slot's: TEXCOORD_1, the right column.
+        {R"({"texCoord": 1})", "green green yellow yellow"},
+    };
+    for (const auto& [transform, expected] : cases) {
+        TempDir d;
+        write_gltf_quad(d.path, transform);
+        const CliResult r = run_cli({"render", (d.path / "quad.gltf").string(), "-o",
+                                     (d.path / "q.png").string(), "--size", "400x400", "--flat"});
+        ASSERT_EQ(r.code, 0) << r.err;
+        EXPECT_EQ(quarters(picture(d.path / "q.png")), expected) << transform;
+    }
+}
+
 TEST(RenderCli, TexturedDuckIsDrawnInItsTextureColours) {
     const fs::path duck = kModels / "glTF-Sample-Assets/Duck/glTF-Draco/Duck.gltf";
     MESHPOST_SKIP_WITHOUT(duck);

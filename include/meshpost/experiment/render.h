@@ -85,6 +85,10 @@ struct RenderPart {
     const Image* texture = nullptr;
     const AttributeChannel* texcoords = nullptr;  ///< a channel of *mesh, 2+ components
     bool repeat_s = true, repeat_t = true;
+    /// Applied to the texture coordinates before sampling: (u', v', 1) = M (u, v, 1),
+    /// M a 3x3 column-major matrix in meshpost's convention (v up from the image's
+    /// bottom row; render_cmd converts a glTF KHR_texture_transform to it).
+    std::optional<std::array<float, 9>> uv_transform;
 };
 
 /// The parts drawn into one image with one depth buffer (render(mesh) is one part
