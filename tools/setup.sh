@@ -24,6 +24,7 @@ test_packages=(
   ninja-build clang clang-format libclang-rt-14-dev draco
   libgtest-dev libgmock-dev libbenchmark-dev
   view3dscene meshlab xvfb xauth
+  zsh
 )
 packages=("${build_packages[@]}")
 if [ "${1:-}" != "--build-only" ]; then packages+=("${test_packages[@]}"); fi

@@ -60,4 +60,27 @@ TEST(Manual, BashCompletionCompletesCommandsAndFormats) {
               "--max-input-bytes\n");
 }
 
+// The zsh completion loads the way zsh loads it: from $fpath by compinit, which
+// reads its "#compdef meshpost" line and binds it to the command; autoloaded, it
+// defines the function _meshpost. zsh -n checks its syntax first.
+TEST(Manual, ZshCompletionLoadsAndDefinesMeshpost) {
+    if (shell("command -v zsh >/dev/null 2>&1") != 0)
+        GTEST_SKIP() << "no zsh (tools/setup.sh installs it)";
+    const std::string dir = source("share/completions");
+    EXPECT_EQ(shell_out("zsh -n " + dir + "/_meshpost 2>&1; echo rc=$?"), "rc=0\n");
+    const std::string out =
+        shell_out("t=$(mktemp -d) && HOME=$t zsh -f -c 'fpath=(" + dir +
+                  " $fpath); autoload -U compinit; compinit -u -d $HOME/zcompdump; "
+                  "print -r -- comp=${_comps[meshpost]}; autoload +X _meshpost && "
+                  "print -r -- $(whence -w _meshpost)' 2>&1; rm -rf \"$t\"");
+    EXPECT_NE(out.find("comp=_meshpost\n"), std::string::npos) << out;
+    EXPECT_NE(out.find("_meshpost: function\n"), std::string::npos) << out;
+    // Its body: the commands and the formats offered, as in the bash completion.
+    const std::string body = shell_out("zsh -f -c 'fpath=(" + dir +
+                                       " $fpath); autoload +X _meshpost; "
+                                       "functions _meshpost' 2>&1");
+    EXPECT_NE(body.find("'refine:Decode, refine, encode'"), std::string::npos) << body;
+    EXPECT_NE(body.find("glb gltf drc"), std::string::npos) << body;
+}
+
 }  // namespace

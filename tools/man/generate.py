@@ -57,6 +57,10 @@ def options(help_text):
             if not desc and i + 1 < len(lines) and lines[i + 1].startswith(" " * 30):
                 desc = lines[i + 1].strip()
                 i += 1
+            elif not desc and len(line) > 30 and line[29] == " " and line[30] != " ":
+                # A head of 27 characters: CLI11 starts the description at column 30
+                # after one space ("--qc,--quantize-color INT=8 Draco colour ...").
+                head, desc = line[2:29].strip(), line[30:].strip()
             parts = head.split(" ", 1)
             names = parts[0].split(",")
             arg = parts[1] if len(parts) > 1 else ""
