@@ -303,13 +303,15 @@ Result<Mesh> build_ifs_mesh(const IfsInput& in, const ReadContext& ctx) {
     }
     if (dropped)
         ctx.report(Diagnostic::Kind::Repair,
-                   std::to_string(dropped) + " face(s) of " + in.node_type +
-                       " with fewer than 3 vertices dropped",
+                   std::to_string(dropped) + (dropped == 1 ? " face of " : " faces of ") +
+                       in.node_type + " with fewer than 3 vertices dropped",
                    in.where);
     if (unclean)
         ctx.report(Diagnostic::Kind::Note,
-                   std::to_string(unclean) + " non-convex face(s) of " + in.node_type +
-                       " are self-intersecting or degenerate; fan-triangulated",
+                   std::to_string(unclean) +
+                       (unclean == 1 ? " non-convex face of " : " non-convex faces of ") +
+                       in.node_type + (unclean == 1 ? " is" : " are") +
+                       " self-intersecting or degenerate; fan-triangulated",
                    in.where);
 
     Mesh mesh;
@@ -486,14 +488,16 @@ Status convert_triangle_set(const std::string& type, IfsInput& in,
         if (n % 4)
             ctx.report(Diagnostic::Kind::Repair,
                        type + (indexed ? " index has " : " has ") + std::to_string(n % 4) +
-                           (indexed ? " trailing value(s)" : " trailing point(s)") + "; ignored",
+                           (indexed ? " trailing value" : " trailing point") +
+                           (n % 4 == 1 ? "" : "s") + "; ignored",
                        at);
     } else if (type == "IndexedTriangleSet") {
         for (std::size_t k = 0; k + 2 < index.size(); k += 3) tri(k, k + 1, k + 2, &index);
         if (index.size() % 3)
             ctx.report(Diagnostic::Kind::Repair,
                        "IndexedTriangleSet index has " + std::to_string(index.size() % 3) +
-                           " trailing value(s); ignored",
+                           (index.size() % 3 == 1 ? " trailing value" : " trailing values") +
+                           "; ignored",
                        at);
     } else if (type == "TriangleSet") {
         for (std::size_t k = 0; k + 2 < n_points; k += 3) tri(k, k + 1, k + 2, nullptr);

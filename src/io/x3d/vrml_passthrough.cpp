@@ -936,7 +936,9 @@ std::string Vrml97Filter::summary() const {
         names += (i ? ", " : "") + list[i].first + " (" + std::to_string(list[i].second) + ")";
     if (list.size() > kNamed) names += ", and " + std::to_string(list.size() - kNamed) + " more";
     return std::to_string(total) +
-           " X3D node(s), field(s) and ROUTE(s) have no VRML97 form; dropped: " + names;
+           (total == 1 ? " X3D node, field or ROUTE has no VRML97 form; dropped: "
+                       : " X3D nodes, fields and ROUTEs have no VRML97 form; dropped: ") +
+           names;
 }
 
 void note_protos(std::string_view text, Vrml97Filter& filter) {

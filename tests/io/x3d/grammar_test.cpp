@@ -446,7 +446,7 @@ TEST(X3dDefUse, Vrml97OutputDropsX3dMetadataWithOneLoss) {
     std::size_t losses = 0;
     for (const Diagnostic& x : d)
         losses += x.kind == Diagnostic::Kind::Loss &&
-                  x.message.find("3 X3D node(s)") != std::string::npos &&
+                  x.message.find("3 X3D nodes") != std::string::npos &&
                   x.message.find("Viewpoint.metadata (1)") != std::string::npos &&
                   x.message.find("MetadataString (1)") != std::string::npos;
     EXPECT_EQ(losses, 1u);

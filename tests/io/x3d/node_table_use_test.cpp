@@ -123,7 +123,7 @@ TEST(X3dVrml97, X3dOnlyNodesAndFieldsAreDroppedWithOneLossNamingThem) {
     EXPECT_EQ(losses_with(d, "Viewpoint.retainUserOffsets (1)"), 1u);
     EXPECT_EQ(losses_with(d, "OrthoViewpoint (1)"), 1u);
     EXPECT_EQ(losses_with(d, "ROUTE OrthoViewpoint.set_bind (1)"), 1u);
-    EXPECT_EQ(losses_with(d, "4 X3D node(s)"), 1u);
+    EXPECT_EQ(losses_with(d, "4 X3D nodes, fields and ROUTEs"), 1u);
     EXPECT_EQ(losses(d), 1u);
     expect_tovrmlx3d_reads(*text, "x3donly.wrl");
     // The X3D outputs keep it all.
@@ -173,7 +173,7 @@ TEST(X3dVrml97, ProtoInstancesAndScriptInterfacesAreNotJudgedByTheTable) {
     EXPECT_EQ(lod, "LOD { range [ 10 ] level [ Group { } Group { } ]  }");
     EXPECT_EQ(g.renamed, 1u);
     EXPECT_EQ(g.summary(),
-              "1 X3D node(s), field(s) and ROUTE(s) have no VRML97 form; dropped: "
+              "1 X3D node, field or ROUTE has no VRML97 form; dropped: "
               "LOD.metadata (1)");
     // Text that does not parse is kept as it is, and counts nothing.
     detail::Vrml97Filter h;
