@@ -266,14 +266,18 @@ TEST(X3dGeometry, GeometryLeftInKeptTextIsNamedInAWarning) {
                        " } }\nTri { }"),
                   "proto.wrl");
     ASSERT_TRUE(kept) << kept.error().to_string();
-    EXPECT_TRUE(has_warning(kept->diagnostics, "inside 1x PROTO Tri are kept as written"));
+    EXPECT_TRUE(has_warning(kept->diagnostics,
+                            "1 geometry node (IndexedFaceSet or triangle sets) inside 1x PROTO Tri "
+                            "is kept as written"));
     const auto xml = read_text(
         "<X3D profile='Immersive' version='3.3'><Scene><ProtoDeclare name='P'><ProtoBody>"
         "<Shape><IndexedTriangleSet index='0 1 2'><Coordinate point='0 0 0 1 0 0 0 1 0'/>"
         "</IndexedTriangleSet></Shape></ProtoBody></ProtoDeclare></Scene></X3D>",
         "proto.x3d");
     ASSERT_TRUE(xml) << xml.error().to_string();
-    EXPECT_TRUE(has_warning(xml->diagnostics, "inside 1x PROTO P are kept as written"));
+    EXPECT_TRUE(has_warning(
+        xml->diagnostics,
+        "1 geometry node (IndexedFaceSet or triangle sets) inside 1x PROTO P is kept as written"));
 }
 
 }  // namespace
@@ -442,7 +446,7 @@ TEST(X3dDefUse, Vrml97OutputDropsX3dMetadataWithOneLoss) {
     std::size_t losses = 0;
     for (const Diagnostic& x : d)
         losses += x.kind == Diagnostic::Kind::Loss &&
-                  x.message.find("3 X3D node(s)") != std::string::npos &&
+                  x.message.find("3 X3D nodes") != std::string::npos &&
                   x.message.find("Viewpoint.metadata (1)") != std::string::npos &&
                   x.message.find("MetadataString (1)") != std::string::npos;
     EXPECT_EQ(losses, 1u);
