@@ -101,26 +101,31 @@ Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options, Diagnost
     });
     if (!scene.nodes.empty())
         if (const auto unplaced = detail::unplaced_shapes(scene); !unplaced.empty())
-            note(Diagnostic::Kind::Note, num(unplaced.size()) +
-                                             " shape(s) no node reaches are placed once at the "
-                                             "identity");
+            note(Diagnostic::Kind::Note,
+                 num(unplaced.size()) + (unplaced.size() == 1 ? " shape" : " shapes") +
+                     " no node reaches " + (unplaced.size() == 1 ? "is" : "are") +
+                     " placed once at the identity");
     if (skipped > 0)
-        note(Diagnostic::Kind::Loss,
-             num(skipped) + " point/line shape instance(s) are not written (only triangles)");
+        note(Diagnostic::Kind::Loss, num(skipped) +
+                                         (skipped == 1 ? " point/line shape instance is"
+                                                       : " point/line shape instances are") +
+                                         " not written (only triangles)");
     if (in_source_text > 0)
         note(Diagnostic::Kind::Loss,
-             num(in_source_text) +
-                 " shape instance(s) inside PROTO text (bodies and instance fields, refined in "
-                 "VRML/X3D output) are not written: PROTO instances are not expanded");
+             num(in_source_text) + (in_source_text == 1 ? " shape instance" : " shape instances") +
+                 " inside PROTO text (bodies and instance fields, refined in VRML/X3D output) " +
+                 (in_source_text == 1 ? "is" : "are") +
+                 " not written: PROTO instances are not expanded");
     // Shapes meshpost keeps as VRML/X3D source text (geometry it does not read:
     // Box, Text, PointSet, ...) have no mesh to flatten.
     std::size_t text_shapes = 0;
     for (const Node& n : scene.nodes) text_shapes += n.verbatim && type_name(n) == "Shape";
     if (text_shapes > 0)
         note(Diagnostic::Kind::Loss,
-             num(text_shapes) +
-                 " Shape node(s) of geometry meshpost does not read (Box, Text, PointSet, ...; "
-                 "kept in VRML/X3D output) are not written");
+             num(text_shapes) + (text_shapes == 1 ? " Shape node" : " Shape nodes") +
+                 " of geometry meshpost does not read (Box, Text, PointSet, ...; kept in "
+                 "VRML/X3D output) " +
+                 (text_shapes == 1 ? "is" : "are") + " not written");
     if (!scene.materials.empty() || !scene.textures.empty())
         note(Diagnostic::Kind::Loss, "materials (" + num(scene.materials.size()) +
                                          ") and textures (" + num(scene.textures.size()) +
@@ -222,7 +227,8 @@ Result<Mesh> flatten_scene(const Scene& scene, const std::string& format_name,
         std::string why;
         for (const Diagnostic& d : own)
             if (d.kind == Diagnostic::Kind::Loss &&
-                d.message.find(" are not written") != std::string::npos &&
+                (d.message.find(" are not written") != std::string::npos ||
+                 d.message.find(" is not written") != std::string::npos) &&
                 d.message.rfind("materials", 0) != 0)
                 why += "; " + d.message;
         return make_error(ErrorCode::Unsupported,

@@ -333,7 +333,7 @@ TEST(CliWarnings, NothingToWriteIsAnErrorThatSaysWhy) {
         const CliResult r = run_cli({"convert", str(in), "-o", str(out)});
         EXPECT_EQ(r.code, 3) << ext << ": " << r.err;
         EXPECT_TRUE(contains(r.err,
-                             "no triangles; 1 Shape node(s) of geometry meshpost does not "
+                             "no triangles; 1 Shape node of geometry meshpost does not "
                              "read"))
             << r.err;
         EXPECT_FALSE(fs::exists(out)) << ext;

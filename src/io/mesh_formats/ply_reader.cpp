@@ -378,7 +378,8 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
             }
         }
         if (other > 0)
-            unread += (unread.empty() ? "" : ", ") + std::to_string(other) + " other element(s)";
+            unread += (unread.empty() ? "" : ", ") + std::to_string(other) +
+                      (other == 1 ? " other element" : " other elements");
         if (!unread.empty())
             ctx.report(Diagnostic::Kind::Loss, "PLY properties not read: " + unread);
     }

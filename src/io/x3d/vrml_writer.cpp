@@ -218,10 +218,13 @@ public:
         if (roots.empty() && !loose_shapes_.empty())
             loss("the scene has shapes but no nodes; each shape is written at the top level");
         else if (!loose_shapes_.empty())
-            diagnostics_.push_back({Diagnostic::Kind::Note,
-                                    std::to_string(loose_shapes_.size()) +
-                                        " shape(s) no node reaches are written at the top level",
-                                    {}});
+            diagnostics_.push_back(
+                {Diagnostic::Kind::Note,
+                 std::to_string(loose_shapes_.size()) +
+                     (loose_shapes_.size() == 1 ? " shape no node reaches is"
+                                                : " shapes no node reaches are") +
+                     " written at the top level",
+                 {}});
         for (const std::uint32_t r : roots) MESHPOST_TRY(node(r, 0));
         for (const std::uint32_t s : loose_shapes_) shape(s, 0);
         footer();

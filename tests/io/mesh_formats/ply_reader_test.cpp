@@ -152,7 +152,7 @@ TEST(PlyReader, SameDiagnosticsAsDracosPathForUnreadProperties) {
     ASSERT_TRUE(m) << m.error().to_string();
     EXPECT_EQ(m->face_count(), 1u);
     ASSERT_EQ(d.size(), 1u);
-    EXPECT_EQ(d[0].message, "PLY properties not read: vertex.u, face.flags, 1 other element(s)");
+    EXPECT_EQ(d[0].message, "PLY properties not read: vertex.u, face.flags, 1 other element");
 }
 
 void expect_error(const std::vector<std::uint8_t>& bytes, ErrorCode code, const std::string& words,
