@@ -237,6 +237,21 @@ TEST(RenderCli, KhrTextureTransformIsApplied) {
     }
 }
 
+// The reader itself takes the extension's texCoord as the material's UV set (render
+// and the VRML writer read Material::base_color_texcoord).
+TEST(RenderCli, TheReaderTakesKhrTextureTransformsTexCoord) {
+    for (const auto& [transform, set] : {std::pair<std::string, std::uint32_t>{"", 0},
+                                         {R"({"texCoord": 1})", 1},
+                                         {R"({"offset": [0.5, 0]})", 0}}) {
+        TempDir d;
+        write_gltf_quad(d.path, transform);
+        auto decoded = read_scene(d.path / "quad.gltf");
+        ASSERT_TRUE(decoded) << decoded.error().to_string();
+        ASSERT_EQ(decoded->scene.materials.size(), 1u);
+        EXPECT_EQ(decoded->scene.materials[0].base_color_texcoord, set) << transform;
+    }
+}
+
 TEST(RenderCli, TexturedDuckIsDrawnInItsTextureColours) {
     const fs::path duck = kModels / "glTF-Sample-Assets/Duck/glTF-Draco/Duck.gltf";
     MESHPOST_SKIP_WITHOUT(duck);

@@ -1511,6 +1511,10 @@ Result<Scene> convert_scene(const draco::Scene& ds, Prescanned& pre, const ReadC
             if (it == tex_index.end()) continue;
             mm.base_color_texture = it->second;
             mm.base_color_texcoord = static_cast<std::uint32_t>(std::max(0, tm->tex_coord_index()));
+            // KHR_texture_transform's texCoord, when given, overrides the slot's.
+            if (tm->texture_transform().IsTexCoordSet())
+                mm.base_color_texcoord =
+                    static_cast<std::uint32_t>(std::max(0, tm->texture_transform().tex_coord()));
             Texture& tex = out.textures[static_cast<std::size_t>(it->second)];
             tex.repeat_s = tm->wrapping_mode().s != draco::TextureMap::CLAMP_TO_EDGE;
             tex.repeat_t = tm->wrapping_mode().t != draco::TextureMap::CLAMP_TO_EDGE;
