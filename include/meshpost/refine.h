@@ -70,8 +70,12 @@ struct RefineOptions {
     RefineRules rules = RefineRules::Features;
     /// Features: the dihedral angle (radians) above which an interior edge is a crease,
     /// and the turning angle above which a crease or boundary vertex is a corner. A
-    /// shape's own creaseAngle (VRML/X3D) overrides it.
+    /// shape's own creaseAngle (VRML/X3D) replaces it unless feature_angle_from_shape
+    /// is false.
     float feature_angle = 0.87266463f;  // 50 degrees
+    /// Take a shape's creaseAngle as feature_angle (true), or keep the value set here
+    /// (false: the CLI clears it when --feature-angle is given). options_for_shape().
+    bool feature_angle_from_shape = true;
     /// Features: a new point lies within offset_slack * (L/2) * tan(phi/4) of its edge's
     /// midpoint (L the edge length, phi the angle between the endpoints' normals, or the
     /// curve's turning angle on a crease or boundary): the sagitta of the circular arc
@@ -101,8 +105,12 @@ struct RefineOptions {
     /// renormalise the input's normals).
     bool recompute_normals = true;
     /// Crease angle (radians) used when normals are recomputed per corner, and by
-    /// keep_creases. A shape's own creaseAngle (VRML/X3D) overrides it.
+    /// keep_creases. A shape's own creaseAngle (VRML/X3D) replaces it unless
+    /// crease_angle_from_shape is false.
     float crease_angle = 3.14159265f;
+    /// Take a shape's creaseAngle as crease_angle (true), or keep the value set here
+    /// (false: the CLI clears it when --crease-angle is given). options_for_shape().
+    bool crease_angle_from_shape = true;
     /// Refine crease edges like boundaries, with the 4-point rule on each side, so
     /// that a crease stays a crease. Crease edges: dihedral angle above crease_angle,
     /// or a seam of a per-corner Normal channel. They are always split.
@@ -203,6 +211,11 @@ struct SceneRefined {
     Scene scene;
     std::vector<ShapeRefineReport> shapes;
 };
+
+/// `options` as refine(scene) applies them to shape `s`: the shape's creaseAngle
+/// (VRML/X3D) as feature_angle and crease_angle, each unless its *_from_shape flag is
+/// false. `meshpost info` uses it too, so that it predicts what refine marks.
+RefineOptions options_for_shape(const RefineOptions& options, const Shape& s);
 
 /// Refines every triangle shape of a scene (each once, however often it is
 /// referenced); other shapes pass through unchanged with a note. Shapes run on up

@@ -485,7 +485,9 @@ int run_jobs(const JobOptions& o) {
         }
         print_diagnostics(o, r);
         if (!r.ok) {
-            std::cerr << "meshpost: " << r.error->to_string() << "\n";
+            // A failed job always carries its error; a missing one still names the file.
+            std::cerr << "meshpost: "
+                      << (r.error ? r.error->to_string() : r.input + ": error: failed") << "\n";
             if (code == kExitOk || r.exit_code < code) code = r.exit_code;
             continue;
         }

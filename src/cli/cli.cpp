@@ -167,10 +167,14 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
         "appendix; Cheang et al. 2000: no feature "
         "rules, linear texture coordinates unless --attr-interp is given)");
     cmd.add_option_function<double>(
-           "--feature-angle", [&r](double deg) { r.feature_angle = float(deg * M_PI / 180.0); },
+           "--feature-angle",
+           [&r](double deg) {
+               r.feature_angle = float(deg * M_PI / 180.0);
+               r.feature_angle_from_shape = false;
+           },
            "Default rules: dihedral angle in degrees above which an edge is a crease, and "
-           "turning angle above which a crease or boundary vertex is a corner (default: the "
-           "input's creaseAngle, else 50)")
+           "turning angle above which a crease or boundary vertex is a corner (default: each "
+           "shape's creaseAngle, else 50; given, it applies to every shape)")
         ->check(CLI::Range(0.0, 180.0));
     cmd.add_option("--offset-slack", r.offset_slack,
                    "Default rules: a new point stays within this many times the sagitta of the "
@@ -200,9 +204,13 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
                  "always split them, with the boundary rule (the default rules already cut "
                  "creases at --feature-angle; this is for --paper and --uniform)");
     cmd.add_option_function<double>(
-        "--crease-angle", [&r](double deg) { r.crease_angle = float(deg * M_PI / 180.0); },
-        "Crease angle in degrees for generated normals and --keep-creases (default: the input's, "
-        "else 180)");
+        "--crease-angle",
+        [&r](double deg) {
+            r.crease_angle = float(deg * M_PI / 180.0);
+            r.crease_angle_from_shape = false;
+        },
+        "Crease angle in degrees for generated normals and --keep-creases (default: each "
+        "shape's creaseAngle, else 180; given, it applies to every shape)");
     cmd.add_option("--attr-interp", r.attribute_interpolation,
                    "Texture coordinate and colour interpolation: linear, or butterfly (the "
                    "position's stencil inside a UV/colour chart, linear at seams)")
@@ -332,7 +340,7 @@ void tidy_checks(CLI::App& cmd) {
         const std::string d = v->get_description();
         std::string words;
         if (const auto in = d.find(" in ["); in != std::string::npos && d.back() == ']') {
-            std::string range = d.substr(in + 5, d.size() - in - 6);
+            const std::string range = d.substr(in + 5, d.size() - in - 6);
             if (const auto dash = range.find(" - "); dash != std::string::npos)
                 words = "(" + range.substr(0, dash) + " to " + range.substr(dash + 3) + ")";
         } else if (d == "NONNEGATIVE") {

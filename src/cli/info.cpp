@@ -62,8 +62,7 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
         // The refiner's own connectivity and flatness test (level 1 before dilation,
         // default rules, the shape's creaseAngle as refine uses it), and n1·n2 of the
         // manifold edges in 10 bins over [-1, 1].
-        RefineOptions ro;
-        if (s.crease_angle) ro.crease_angle = ro.feature_angle = *s.crease_angle;
+        const RefineOptions ro = options_for_shape(RefineOptions{}, s);
         if (const MeshSummary sum = summarize(m, threshold, ro); sum.has_connectivity) {
             sj["edges"] = sum.edges;
             sj["boundary_edges"] = sum.boundary_edges;

@@ -85,7 +85,7 @@ std::optional<Diagnostic> keep_creases_does_nothing(const RefineOptions& ro, con
     for (const Shape& s : scene.shapes) {
         if (s.mode != PrimitiveMode::Triangles || s.mesh.face_count() == 0) continue;
         ++triangle_shapes;
-        if (s.crease_angle.value_or(ro.crease_angle) < kStraight) return std::nullopt;
+        if (options_for_shape(ro, s).crease_angle < kStraight) return std::nullopt;
         for (const AttributeChannel& a : s.mesh.attributes)
             if (a.kind == AttributeKind::Normal && a.binding == Binding::PerCorner)
                 return std::nullopt;

@@ -37,7 +37,7 @@ void Progress::print(const std::string& text) {
 
 Progress::~Progress() {
     {
-        std::lock_guard<std::mutex> lock(m_);
+        const std::lock_guard<std::mutex> lock(m_);
         stop_ = true;
     }
     cv_.notify_all();
@@ -74,14 +74,14 @@ void Progress::phase(const std::string& label, std::uint64_t bytes) {
         if (bytes < (4u << 20)) return;
         char size[32];
         std::snprintf(size, sizeof size, " (%.1f MB)", double(bytes) / 1e6);
-        std::lock_guard<std::mutex> lock(m_);
+        const std::lock_guard<std::mutex> lock(m_);
         print(label + size);
         return;
     }
     const bool writing = label.rfind("writing ", 0) == 0;
     const std::optional<std::uint64_t> at = writing ? bytes_written() : std::nullopt;
     {
-        std::lock_guard<std::mutex> lock(m_);
+        const std::lock_guard<std::mutex> lock(m_);
         label_ = label;
         written_at_phase_ = at;
         printed_at_phase_ = printed_;

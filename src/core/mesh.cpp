@@ -358,7 +358,7 @@ void recompute_normals(Mesh& mesh, float crease_angle) {
             }
             const std::size_t nv = mesh.positions.size();
             std::vector<std::uint32_t> offset(nv + 1, 0), ring(3 * faces);
-            for (std::uint32_t v : mesh.indices) ++offset[v + 1];
+            for (const std::uint32_t v : mesh.indices) ++offset[v + 1];
             for (std::size_t v = 0; v < nv; ++v) offset[v + 1] += offset[v];
             std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
             for (std::size_t c = 0; c < 3 * faces; ++c)

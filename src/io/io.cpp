@@ -132,7 +132,7 @@ Result<Decoded> decode_stream(std::unique_ptr<detail::ByteSource> raw, const std
                       name, base_dir, options);
     }
     Decoded out;
-    detail::ReadContext ctx{name, base_dir, &options, &out.diagnostics};
+    const detail::ReadContext ctx{name, base_dir, &options, &out.diagnostics};
     MESHPOST_ASSIGN_OR_RETURN(out.scene, detail::parse_vrml_stream(*source, format, ctx));
     out.scene.source_format = format;
     MESHPOST_TRY(check_read_graph(out.scene, name));

@@ -288,7 +288,7 @@ Result<HardSurfaceReport> check_hard_surface(const Scene& input, const Scene& re
             }
         std::optional<detail::TriangleBvh> out_tree;
         if (hard_out.mesh.face_count() > 0) out_tree.emplace(hard_out.mesh);
-        std::vector<EdgeFaces> edges_in = manifold_edges(pi);
+        const std::vector<EdgeFaces> edges_in = manifold_edges(pi);
         for (const EdgeFaces& e : edges_in) {
             if (!is_hard(pi, e, cos_seam, cos_crease)) continue;
             ++r.input_hard_edges;

@@ -74,7 +74,7 @@ void blend_skin_weights(const Mesh& in, const Connectivity& c,
                 const std::uint32_t v[2] = {in.indices[h], in.indices[next_corner(h)]};
                 std::pair<float, float> cand[8];  // (joint, weight)
                 int m = 0;
-                for (std::uint32_t vv : v)
+                for (const std::uint32_t vv : v)
                     for (int k = 0; k < n; ++k) {
                         const float joint = jin.values[std::size_t(vv) * n + k];
                         const float weight = 0.5f * win.values[std::size_t(vv) * n + k];

@@ -101,11 +101,14 @@ Status compute_edge_points(const Mesh& in, const SplitSize& size, const RefineOp
             for (std::uint32_t f = static_cast<std::uint32_t>(f0); f < f1; ++f) {
                 // The stencil's reads are scattered and the loop is bound by them: ask
                 // for the twin faces' wings two steps ahead, then the positions.
-                if (f + 2 * kAheadFaces < nf)
-                    for (std::uint32_t g = 3 * (f + 2 * kAheadFaces), k = 0; k < 3; ++k)
+                if (f + 2 * kAheadFaces < nf) {
+                    const std::uint32_t g = 3 * (f + 2 * kAheadFaces);
+                    for (std::uint32_t k = 0; k < 3; ++k)
                         if (twin[g + k] != kInvalidIndex) __builtin_prefetch(across + twin[g + k]);
-                if (f + kAheadFaces < nf)
-                    for (std::uint32_t g = 3 * (f + kAheadFaces), k = 0; k < 3; ++k) {
+                }
+                if (f + kAheadFaces < nf) {
+                    const std::uint32_t g = 3 * (f + kAheadFaces);
+                    for (std::uint32_t k = 0; k < 3; ++k) {
                         __builtin_prefetch(pos + idx[g + k]);
                         __builtin_prefetch(np + c.edge_of[g + k], 1);
                         if (across[g + k] != kInvalidIndex) __builtin_prefetch(pos + across[g + k]);
@@ -116,6 +119,7 @@ Status compute_edge_points(const Mesh& in, const SplitSize& size, const RefineOp
                         if (tn != kInvalidIndex) __builtin_prefetch(pos + tn);
                         if (tp != kInvalidIndex) __builtin_prefetch(pos + tp);
                     }
+                }
                 for (std::uint32_t k = 0; k < 3; ++k) {
                     const std::uint32_t h = 3 * f + k, e = c.edge_of[h];
                     if (first_half(h, e)) finite &= edge_point(h, np[e], n);

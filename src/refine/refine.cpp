@@ -134,7 +134,7 @@ Result<LevelResult> refine_level(const Mesh& in, Mesh* owned,
         const std::size_t ti = std::min<std::size_t>(level - 1, options.thresholds.size() - 1);
         st.threshold = options.thresholds[ti];
         detail::mark_rough_edges(in, c, ws.face_normals, st.threshold, features, ws.marked);
-        for (std::uint8_t m : ws.marked) st.edges_marked += m;
+        for (const std::uint8_t m : ws.marked) st.edges_marked += m;
         if (options.dilate && st.threshold <= 1.0)
             st.edges_dilated = detail::dilate_marks(in, c, ws.marked);
     }

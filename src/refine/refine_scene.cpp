@@ -10,6 +10,15 @@
 
 namespace meshpost {
 
+RefineOptions options_for_shape(const RefineOptions& options, const Shape& s) {
+    RefineOptions o = options;
+    if (s.crease_angle) {
+        if (o.feature_angle_from_shape) o.feature_angle = *s.crease_angle;
+        if (o.crease_angle_from_shape) o.crease_angle = *s.crease_angle;
+    }
+    return o;
+}
+
 Result<SceneRefined> refine(const Scene& scene, const RefineOptions& options, unsigned threads) {
     SceneRefined out;
     out.scene = scene;
@@ -42,9 +51,8 @@ Result<SceneRefined> refine(const Scene& scene, const RefineOptions& options, un
                      {}});
                 continue;
             }
-            RefineOptions o = options;
+            RefineOptions o = options_for_shape(options, s);
             if (o.threads == 1) o.threads = inner_threads;  // else the caller's own count
-            if (s.crease_angle) o.crease_angle = o.feature_angle = *s.crease_angle;
             auto r = refine(s.mesh, o);
             if (!r) {
                 Error e = std::move(r).error();

@@ -20,7 +20,7 @@ Result<SplitSize> plan_split(const Mesh& in, const Connectivity& c,
                           marked[c.edge_of[3 * f + 2]];
             s.out_faces += std::uint64_t(k) + 1;
         }
-        for (std::uint8_t m : marked) s.new_vertices += m;
+        for (const std::uint8_t m : marked) s.new_vertices += m;
     }
     s.all_marked = s.new_vertices == c.edge_count;
     if (s.out_faces > options.max_output_faces)

@@ -50,7 +50,7 @@ CliRun sh(const std::string& cmdline) {
     const int st = std::system(full.c_str());
     CliRun r;
     r.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    std::ifstream o(out), e(err);
+    const std::ifstream o(out), e(err);
     std::stringstream so, se;
     so << o.rdbuf();
     se << e.rdbuf();
@@ -86,7 +86,7 @@ std::size_t faces_of(const std::string& path) {
 }
 
 std::string slurp(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
+    const std::ifstream in(path, std::ios::binary);
     std::stringstream s;
     s << in.rdbuf();
     return s.str();
@@ -109,7 +109,7 @@ TEST(Cli, VersionNamesTheCommitBuilt) {
     if (head.code != 0 || head.out.size() < 12) GTEST_SKIP() << src << " is not a git checkout";
     head.out.resize(12);
     const bool dirty = sh("git -C " + src + " diff --quiet HEAD --").code != 0;
-    CliRun v = sh("meshpost --version");
+    const CliRun v = sh("meshpost --version");
     ASSERT_EQ(v.code, 0);
     EXPECT_NE(v.out.find("(commit " + head.out + (dirty ? "-dirty)" : ")")), std::string::npos)
         << v.out;
@@ -117,17 +117,19 @@ TEST(Cli, VersionNamesTheCommitBuilt) {
 
 // Binary output to a terminal is refused (it would garble it); text is written.
 TEST(Cli, BinaryToATerminalIsRefused) {
-    CliRun r = sh("script -qec \" meshpost refine " + kKnot + " -o - --format glb\" /dev/null");
+    const CliRun r =
+        sh("script -qec \" meshpost refine " + kKnot + " -o - --format glb\" /dev/null");
     EXPECT_EQ(r.code, 2) << r.out;
     EXPECT_NE(r.out.find("standard output is a terminal, and glb is binary"), std::string::npos)
         << r.out;
-    CliRun t = sh("script -qec \" meshpost convert " + kKnot + " -o - --format wrl\" /dev/null");
+    const CliRun t =
+        sh("script -qec \" meshpost convert " + kKnot + " -o - --format wrl\" /dev/null");
     EXPECT_EQ(t.code, 0) << t.out;
     EXPECT_NE(t.out.find("#VRML V2.0 utf8"), std::string::npos);
 }
 
 TEST(Cli, VersionAndHelpExitZero) {
-    CliRun v = sh("meshpost --version");
+    const CliRun v = sh("meshpost --version");
     EXPECT_EQ(v.code, 0);
     EXPECT_NE(v.out.find("meshpost 0."), std::string::npos);
     EXPECT_EQ(sh("meshpost refine --help").code, 0);
@@ -144,28 +146,28 @@ TEST(Cli, UsageErrorsExitTwo) {
 }
 
 TEST(Cli, MissingInputExitsOneNamingTheFile) {
-    TempDir d;
-    CliRun r = sh("meshpost refine no/such/file.obj -o " + (d / "out.obj"));
+    const TempDir d;
+    const CliRun r = sh("meshpost refine no/such/file.obj -o " + (d / "out.obj"));
     EXPECT_EQ(r.code, 1);
     EXPECT_NE(r.err.find("no/such/file.obj"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(d / "out.obj"));
 }
 
 TEST(Cli, UnsupportedContentExitsThree) {
-    TempDir d;
+    const TempDir d;
     std::ofstream(d / "junk.bin") << "this is not a mesh\n";
-    CliRun r = sh("meshpost refine " + (d / "junk.bin") + " -o " + (d / "out.obj"));
+    const CliRun r = sh("meshpost refine " + (d / "junk.bin") + " -o " + (d / "out.obj"));
     EXPECT_EQ(r.code, 3) << r.err;
     EXPECT_FALSE(fs::exists(d / "out.obj"));
 }
 
 TEST(Cli, ParseErrorExitsOneWithLocationAndKeepsExistingOutput) {
-    TempDir d;
+    const TempDir d;
     std::ofstream(d / "bad.wrl") << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet {\n"
                                     "  coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
                                     "  coordIndex [ 0 1 7 -1 ] } }\n";
     std::ofstream(d / "out.obj") << "previous content\n";
-    CliRun r = sh("meshpost refine " + (d / "bad.wrl") + " -o " + (d / "out.obj"));
+    const CliRun r = sh("meshpost refine " + (d / "bad.wrl") + " -o " + (d / "out.obj"));
     EXPECT_EQ(r.code, 1) << r.err;
     EXPECT_NE(r.err.find("bad.wrl:"), std::string::npos) << r.err;
     EXPECT_EQ(slurp(d / "out.obj"), "previous content\n");
@@ -173,22 +175,22 @@ TEST(Cli, ParseErrorExitsOneWithLocationAndKeepsExistingOutput) {
 }
 
 TEST(Cli, LimitExitsFiveNamingTheOption) {
-    TempDir d;
-    CliRun r = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") + " --max-faces 100");
+    const TempDir d;
+    const CliRun r = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") + " --max-faces 100");
     EXPECT_EQ(r.code, 5);
     EXPECT_NE(r.err.find("--max-faces"), std::string::npos) << r.err;
-    CliRun r2 = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") +
-                   " --uniform -l 6 --max-output-faces 100000");
+    const CliRun r2 = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") +
+                         " --uniform -l 6 --max-output-faces 100000");
     EXPECT_EQ(r2.code, 5);
     EXPECT_NE(r2.err.find("--max-output-faces"), std::string::npos) << r2.err;
     EXPECT_FALSE(fs::exists(d / "o.obj"));
 }
 
 TEST(Cli, WriteFailureExitsFourWithoutPartialFile) {
-    TempDir d;
-    CliRun r = sh("meshpost refine " + kKnot + " -o " + (d / "missing-dir/out.obj"));
+    const TempDir d;
+    const CliRun r = sh("meshpost refine " + kKnot + " -o " + (d / "missing-dir/out.obj"));
     EXPECT_EQ(r.code, 4) << r.err;
-    CliRun f =
+    const CliRun f =
         sh("MESHPOST_FAIL_WRITE_AFTER=4096 meshpost refine " + kKnot + " -o " + (d / "out.ply"));
     EXPECT_EQ(f.code, 4) << f.err;
     EXPECT_FALSE(fs::exists(d / "out.ply"));
@@ -196,45 +198,47 @@ TEST(Cli, WriteFailureExitsFourWithoutPartialFile) {
 }
 
 TEST(Cli, SummaryLineOnStderrAndQuietMode) {
-    TempDir d;
-    CliRun r = sh("LC_ALL=C.UTF-8 meshpost refine " + kKnot + " -o " + (d / "o.obj"));
+    const TempDir d;
+    const CliRun r = sh("LC_ALL=C.UTF-8 meshpost refine " + kKnot + " -o " + (d / "o.obj"));
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_TRUE(r.out.empty());
     EXPECT_NE(r.err.find("1536 faces"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("\u2192"), std::string::npos);
-    CliRun q = sh("meshpost refine " + kKnot + " -o " + (d / "o.ply") + " -q");
+    const CliRun q = sh("meshpost refine " + kKnot + " -o " + (d / "o.ply") + " -q");
     EXPECT_EQ(q.code, 0);
     EXPECT_TRUE(q.err.empty()) << q.err;
-    CliRun s = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") + " --stats");
+    const CliRun s = sh("meshpost refine " + kKnot + " -o " + (d / "o.obj") + " --stats");
     EXPECT_NE(s.err.find("1->4"), std::string::npos);
 }
 
 TEST(Cli, StdinToStdoutForEachTextAndBinaryFormat) {
-    TempDir d;
+    const TempDir d;
     const std::size_t expected = faces_of(kKnot);
     for (const char* fmt : {"obj", "ply", "off", "stl", "wrl", "x3d", "x3dv", "glb", "drc"}) {
         SCOPED_TRACE(fmt);
         const std::string out = d / (std::string("piped.") + fmt);
-        CliRun r = sh("cat " + kKnot + " | meshpost convert - -o - --format " + fmt + " > " + out);
+        const CliRun r =
+            sh("cat " + kKnot + " | meshpost convert - -o - --format " + fmt + " > " + out);
         ASSERT_EQ(r.code, 0) << r.err;
         EXPECT_EQ(faces_of(out), expected);
         // And back in through stdin, detected from content.
-        CliRun back = sh("cat " + out + " | meshpost refine - -o - --format obj -l 1 --uniform > " +
-                         (d / "back.obj"));
+        const CliRun back =
+            sh("cat " + out + " | meshpost refine - -o - --format obj -l 1 --uniform > " +
+               (d / "back.obj"));
         ASSERT_EQ(back.code, 0) << back.err;
         EXPECT_EQ(faces_of(d / "back.obj"), 4 * expected);
     }
 }
 
 TEST(Cli, SameBytesOnEveryRunAndForAnyJobCount) {
-    TempDir d;
+    const TempDir d;
     ASSERT_EQ(sh("meshpost refine " + kKnot + " -o " + (d / "a.wrl") + " -j 1").code, 0);
     ASSERT_EQ(sh("meshpost refine " + kKnot + " -o " + (d / "b.wrl") + " -j 2").code, 0);
     ASSERT_EQ(sh("meshpost refine " + kKnot + " -o " + (d / "c.wrl") + " -j 2").code, 0);
     EXPECT_EQ(slurp(d / "a.wrl"), slurp(d / "b.wrl"));
     EXPECT_EQ(slurp(d / "b.wrl"), slurp(d / "c.wrl"));
     // Batch: the same files whatever -j is.
-    TempDir in;
+    const TempDir in;
     for (int i = 0; i < 4; ++i) fs::copy_file(kKnot, in / ("k" + std::to_string(i) + ".obj"));
     ASSERT_EQ(
         sh("meshpost refine " + in.path.string() + " --out-dir " + (d / "j1") + " --to ply -j 1")
@@ -251,13 +255,13 @@ TEST(Cli, SameBytesOnEveryRunAndForAnyJobCount) {
 }
 
 TEST(Cli, BatchReportsABadFileAndFinishesTheOthers) {
-    TempDir in, out;
+    const TempDir in, out;
     fs::copy_file(kKnot, in / "a.obj");
     std::ofstream(in / "b.wrl")
         << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coordIndex [ 0 1 2 ";
     fs::copy_file(kKnot, in / "c.obj");
-    CliRun r = sh("meshpost refine " + (in / "a.obj") + " " + (in / "b.wrl") + " " +
-                  (in / "c.obj") + " --out-dir " + out.path.string() + " --to glb");
+    const CliRun r = sh("meshpost refine " + (in / "a.obj") + " " + (in / "b.wrl") + " " +
+                        (in / "c.obj") + " --out-dir " + out.path.string() + " --to glb");
     EXPECT_EQ(r.code, 1) << r.err;
     EXPECT_NE(r.err.find("b.wrl"), std::string::npos);
     EXPECT_TRUE(fs::exists(out / "a.glb"));
@@ -266,7 +270,7 @@ TEST(Cli, BatchReportsABadFileAndFinishesTheOthers) {
 }
 
 TEST(Cli, ShardsCoverEveryInputExactlyOnce) {
-    TempDir in, out;
+    const TempDir in, out;
     for (int i = 0; i < 7; ++i) fs::copy_file(kKnot, in / ("m" + std::to_string(i) + ".obj"));
     {
         std::ofstream list(in / "list.txt");
@@ -275,8 +279,8 @@ TEST(Cli, ShardsCoverEveryInputExactlyOnce) {
     std::multiset<std::string> seen;
     for (int s = 0; s < 3; ++s) {
         const std::string dir = out / ("s" + std::to_string(s));
-        CliRun r = sh("meshpost convert @" + (in / "list.txt") + " --out-dir " + dir +
-                      " --to ply --shard " + std::to_string(s) + "/3 -q");
+        const CliRun r = sh("meshpost convert @" + (in / "list.txt") + " --out-dir " + dir +
+                            " --to ply --shard " + std::to_string(s) + "/3 -q");
         ASSERT_EQ(r.code, 0) << r.err;
         for (const auto& e : fs::directory_iterator(dir)) seen.insert(e.path().filename().string());
     }
@@ -289,7 +293,7 @@ TEST(Cli, ShardsCoverEveryInputExactlyOnce) {
 // fall in different shards, still become a.obj.ply and a.off.ply (before, each
 // shard named only its own inputs, both wrote a.ply and one was lost).
 TEST(Cli, ShardsIntoOneOutDirWriteWhatOneRunWrites) {
-    TempDir d;
+    const TempDir d;
     fs::create_directories(d / "in");
     for (const char* n : {"a.obj", "b.obj", "c.obj"}) fs::copy_file(kKnot, d.path / "in" / n);
     ASSERT_EQ(sh("meshpost convert " + kKnot + " -o " + (d / "in/a.off") + " -q").code, 0);
@@ -312,11 +316,11 @@ TEST(Cli, ShardsIntoOneOutDirWriteWhatOneRunWrites) {
 }
 
 TEST(Cli, ReportValidatesAgainstItsSchema) {
-    TempDir d;
+    const TempDir d;
     std::ofstream(d / "bad.wrl")
         << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coordIndex [ 0 1 2 ";
-    CliRun r = sh("meshpost refine " + kKnot + " " + (d / "bad.wrl") + " --out-dir " + (d / "o") +
-                  " --report " + (d / "report.json") + " -q");
+    const CliRun r = sh("meshpost refine " + kKnot + " " + (d / "bad.wrl") + " --out-dir " +
+                        (d / "o") + " --report " + (d / "report.json") + " -q");
     EXPECT_NE(r.code, 0);
     const auto j = nlohmann::json::parse(slurp(d / "report.json"));
     EXPECT_EQ(j["schema"], "meshpost-report");
@@ -327,30 +331,31 @@ TEST(Cli, ReportValidatesAgainstItsSchema) {
     const fs::path node_dir = MESHPOST_NODE_TOOLS_DIR;
     ASSERT_TRUE(fs::exists(node_dir / "node_modules/ajv"))
         << "npm checkers missing: run tools/setup.sh (installs ajv into tools/checks/node)";
-    CliRun v = sh("cd " + node_dir.string() +
-                  " && node validate-json-schema.mjs ../../../docs/report-schema.json " +
-                  (d / "report.json"));
+    const CliRun v = sh("cd " + node_dir.string() +
+                        " && node validate-json-schema.mjs ../../../docs/report-schema.json " +
+                        (d / "report.json"));
     EXPECT_EQ(v.code, 0) << v.err;
 }
 
 TEST(Cli, StrictTurnsRepairsIntoErrors) {
-    TempDir d;
+    const TempDir d;
     // Two triangles sharing an edge with opposite orientation: a cut edge, a repair.
     std::ofstream(d / "flip.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 3 4\n";
-    CliRun ok = sh("meshpost refine " + (d / "flip.obj") + " -o " + (d / "o.obj"));
+    const CliRun ok = sh("meshpost refine " + (d / "flip.obj") + " -o " + (d / "o.obj"));
     EXPECT_EQ(ok.code, 0) << ok.err;
     EXPECT_NE(ok.err.find("repair"), std::string::npos) << ok.err;
-    CliRun s = sh("meshpost refine " + (d / "flip.obj") + " -o " + (d / "o2.obj") + " --strict");
+    const CliRun s =
+        sh("meshpost refine " + (d / "flip.obj") + " -o " + (d / "o2.obj") + " --strict");
     EXPECT_EQ(s.code, 1);
     EXPECT_NE(s.err.find("--strict"), std::string::npos) << s.err;
     EXPECT_FALSE(fs::exists(d / "o2.obj"));
 }
 
 TEST(Cli, KilledRunLeavesNoPartialFile) {
-    TempDir d;
+    const TempDir d;
     // A large job (6 uniform levels: 6.3M faces) killed with SIGKILL at several moments,
     // some of them during the write: the target never exists partially.
-    for (int delay_ms : {200, 600, 1200}) {
+    for (const int delay_ms : {200, 600, 1200}) {
         const std::string target = d / "big.ply";
         const pid_t pid = fork();
         if (pid == 0) {
@@ -379,37 +384,37 @@ TEST(Cli, KilledRunLeavesNoPartialFile) {
 }
 
 TEST(Cli, InfoDescribesTheMesh) {
-    CliRun r = sh("meshpost info " + kKnot + " --json");
+    const CliRun r = sh("meshpost info " + kKnot + " --json");
     ASSERT_EQ(r.code, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
     ASSERT_EQ(j["shapes"].size(), 1u);
     EXPECT_EQ(j["shapes"][0]["faces"], 1536);
     EXPECT_EQ(j["shapes"][0]["boundary_edges"], 0);
     EXPECT_EQ(j["shapes"][0]["valence_histogram"]["6"], 768);
-    CliRun t = sh("meshpost info " + kKnot);
+    const CliRun t = sh("meshpost info " + kKnot);
     EXPECT_NE(t.out.find("valence 6:768"), std::string::npos) << t.out;
 }
 
 // T8: repeated positions are welded only on request, and the weld is reported.
 TEST(Cli, WeldIsOnRequestAndReported) {
-    TempDir d;
+    const TempDir d;
     const std::string in = "fixtures/bad/t8_duplicate_vertices.off";
-    CliRun plain =
+    const CliRun plain =
         sh("meshpost refine " + in + " --levels 1 -o " + (d.path / "a.off").string() + " -v");
     ASSERT_EQ(plain.code, 0) << plain.err;
     EXPECT_EQ(plain.err.find("weld"), std::string::npos) << plain.err;
     EXPECT_NE(plain.err.find("6 -> "), std::string::npos) << plain.err;  // 6 vertices in
-    CliRun welded =
+    const CliRun welded =
         sh("meshpost refine " + in + " --weld 0 --levels 1 -v -o " + (d.path / "b.off").string());
     ASSERT_EQ(welded.code, 0) << welded.err;
     EXPECT_NE(welded.err.find("repair: --weld 0: shape \"t8_duplicate_vertices\": 6 -> 4 vertices"),
               std::string::npos)
         << welded.err;
-    CliRun strict =
+    const CliRun strict =
         sh("meshpost refine " + in + " --weld 0 --strict -o " + (d.path / "c.off").string());
     EXPECT_EQ(strict.code, 1) << strict.err;
     EXPECT_FALSE(fs::exists(d.path / "c.off"));
-    CliRun bad = sh("meshpost refine " + in + " --weld -1 -o " + (d.path / "e.off").string());
+    const CliRun bad = sh("meshpost refine " + in + " --weld -1 -o " + (d.path / "e.off").string());
     EXPECT_EQ(bad.code, 2) << bad.err;
     EXPECT_NE(bad.err.find("expects a distance >= 0"), std::string::npos) << bad.err;
     EXPECT_FALSE(fs::exists(d.path / "e.off"));
@@ -417,15 +422,15 @@ TEST(Cli, WeldIsOnRequestAndReported) {
 
 // Standard input has no name and no size to show; the shapes it had are not named "-".
 TEST(Cli, StdinIsCalledStdinAndItsShapesAreNotNamedDash) {
-    TempDir d;
-    CliRun r = sh("cat " + kKnot + " | meshpost convert - -o " + (d / "k.gltf"));
+    const TempDir d;
+    const CliRun r = sh("cat " + kKnot + " | meshpost convert - -o " + (d / "k.gltf"));
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_EQ(r.err.rfind("stdin (1 shape, 1536 faces)", 0), 0u) << r.err;
     EXPECT_EQ(slurp(d / "k.gltf").find("\"name\":\"-\""), std::string::npos);
     // Draco from a pipe: the reader names the shape and its node after the stream.
     const std::string drc = d / "k.drc";
     ASSERT_EQ(sh("meshpost convert " + kKnot + " -o " + drc + " -q").code, 0);
-    CliRun g = sh("cat " + drc + " | meshpost convert - -o " + (d / "kd.gltf"));
+    const CliRun g = sh("cat " + drc + " | meshpost convert - -o " + (d / "kd.gltf"));
     ASSERT_EQ(g.code, 0) << g.err;
     EXPECT_EQ(slurp(d / "kd.gltf").find("\"name\":\"-\""), std::string::npos);
 }
@@ -437,7 +442,7 @@ TEST(Cli, StdinIsCalledStdinAndItsShapesAreNotNamedDash) {
 TEST(Cli, InterruptedBatchStillWritesItsReport) {
     for (const int sig : {SIGINT, SIGTERM}) {
         SCOPED_TRACE(sig == SIGINT ? "SIGINT" : "SIGTERM");
-        TempDir d;
+        const TempDir d;
         fs::create_directories(d / "in");
         for (int i = 0; i < 8; ++i) fs::copy_file(kKnot, d / ("in/k" + std::to_string(i) + ".obj"));
         const std::string report = d / "r.json", in = d / "in", out = d / "o";
@@ -508,15 +513,15 @@ TEST(Cli, InterruptedBatchStillWritesItsReport) {
 // progress line had gone; on a fast CI machine the whole run took under a
 // second and no writing phase was shown.)
 TEST(Cli, ProgressShowsThePhasesOnATerminal) {
-    TempDir d;
+    const TempDir d;
     ASSERT_EQ(sh("meshpost refine " + kKnot + " -o " + (d / "big.obj") +
                  " --uniform --no-tension -l 5 -q")
                   .code,
               0);
     ASSERT_GT(fs::file_size(d / "big.obj"), 4u << 20);
-    CliRun r = sh("script -qec \" meshpost refine " + (d / "big.obj") +
-                  " -o - --format obj --uniform --no-tension -l 1 | (sleep 3; cat > " +
-                  (d / "k.obj") + ")\" /dev/null");
+    const CliRun r = sh("script -qec \" meshpost refine " + (d / "big.obj") +
+                        " -o - --format obj --uniform --no-tension -l 1 | (sleep 3; cat > " +
+                        (d / "k.obj") + ")\" /dev/null");
     ASSERT_EQ(r.code, 0) << r.err;
     ASSERT_GT(fs::file_size(d / "k.obj"), fs::file_size(d / "big.obj"));
     EXPECT_NE(r.out.find("reading " + (d / "big.obj") + " ("), std::string::npos) << r.out;
@@ -528,8 +533,8 @@ TEST(Cli, ProgressShowsThePhasesOnATerminal) {
     ASSERT_NE(summary, std::string::npos) << r.out;
     EXPECT_NE(r.out.rfind("\r\033[K", summary), std::string::npos);
     // Not a terminal: no progress text at all.
-    CliRun plain = sh("meshpost refine " + (d / "big.obj") + " -o " + (d / "k2.obj") +
-                      " --uniform --no-tension -l 1");
+    const CliRun plain = sh("meshpost refine " + (d / "big.obj") + " -o " + (d / "k2.obj") +
+                            " --uniform --no-tension -l 1");
     ASSERT_EQ(plain.code, 0) << plain.err;
     EXPECT_EQ(plain.err.find("writing"), std::string::npos) << plain.err;
     EXPECT_EQ(plain.err.find('\r'), std::string::npos) << plain.err;

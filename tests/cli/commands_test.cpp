@@ -88,7 +88,7 @@ TEST(CliCommands, HelpShowsNoCli11Glitches) {
     EXPECT_TRUE(contains(r.out, "--attr-interp {linear,butterfly}")) << r.out;
     EXPECT_FALSE(contains(r.out, "->,")) << r.out;
     EXPECT_FALSE(contains(r.out, "EPS:EPS")) << r.out;
-    TempDir d;
+    const TempDir d;
     const CliResult bad =
         run_cli({"refine", kKnot, "-o", str(d.path / "k.ply"), "--attr-interp", "foo"});
     EXPECT_EQ(bad.code, 2);
@@ -151,7 +151,7 @@ TEST(CliCommands, VersionNamesTheLibrariesAndTheCommit) {
 }
 
 TEST(CliFormats, UnknownFormatNamesAreUsageErrorsWithASuggestion) {
-    TempDir d;
+    const TempDir d;
     for (const char* opt : {"--to", "--format", "--input-format"}) {
         std::vector<std::string> args{"convert", kKnot, opt, "gbl"};
         if (std::string(opt) == "--to")
@@ -178,7 +178,7 @@ TEST(CliFormats, StdoutNeedsFormat) {
 }
 
 TEST(CliOutput, DirectoryOrUnknownExtensionAsOutputSaysSo) {
-    TempDir d;
+    const TempDir d;
     const CliResult dir = run_cli({"convert", kKnot, "-o", str(d.path)});
     EXPECT_EQ(dir.code, 2);
     EXPECT_TRUE(contains(dir.err, "is a directory")) << dir.err;
@@ -190,7 +190,7 @@ TEST(CliOutput, DirectoryOrUnknownExtensionAsOutputSaysSo) {
 }
 
 TEST(CliOutput, NeverOverwritesAnInputUnlessAsked) {
-    TempDir d;
+    const TempDir d;
     const fs::path in = d.path / "k.obj";
     fs::copy_file(kKnot, in);
     const auto before = fs::file_size(in);
@@ -208,7 +208,7 @@ TEST(CliOutput, NeverOverwritesAnInputUnlessAsked) {
 }
 
 TEST(CliOutput, GzipNamesWriteGzip) {
-    TempDir d;
+    const TempDir d;
     for (const char* name : {"k.wrz", "k.wrl.gz", "k.x3dz", "k.x3dvz", "k.x3dv.gz", "k.ply.gz"}) {
         const fs::path out = d.path / name;
         const CliResult r = run_cli({"convert", kKnot, "-o", str(out)});
@@ -235,7 +235,7 @@ TEST(CliOutput, GzipNamesWriteGzip) {
 }
 
 TEST(CliBatch, OutputMirrorsTheInputsRelativePaths) {
-    TempDir d;
+    const TempDir d;
     fs::create_directories(d.path / "in" / "sub" / "deeper");
     fs::copy_file(kKnot, d.path / "in" / "a.obj");
     fs::copy_file(kKnot, d.path / "in" / "sub" / "deeper" / "b.obj");
@@ -254,7 +254,7 @@ TEST(CliBatch, OutputMirrorsTheInputsRelativePaths) {
 }
 
 TEST(CliBatch, ReportDashIsStandardOutput) {
-    TempDir d;
+    const TempDir d;
     const CliResult r =
         run_cli({"convert", kKnot, "--out-dir", str(d.path / "b"), "--to", "ply", "--report", "-"});
     ASSERT_EQ(r.code, 0) << r.err;
@@ -268,7 +268,7 @@ TEST(CliBatch, ReportDashIsStandardOutput) {
 }
 
 TEST(CliWarnings, IneffectiveOptionsAreWarnedNamingTheFileAndTheOption) {
-    TempDir d;
+    const TempDir d;
     fs::copy_file(kKnot, d.path / "a.obj");
     fs::copy_file(kKnot, d.path / "b.obj");
     const CliResult r =
@@ -289,7 +289,7 @@ TEST(CliWarnings, IneffectiveOptionsAreWarnedNamingTheFileAndTheOption) {
 }
 
 TEST(CliWarnings, WriterWarningsNameTheWholeOutputPath) {
-    TempDir d;
+    const TempDir d;
     fs::create_directories(d.path / "in" / "x");
     fs::copy_file(kKnot, d.path / "in" / "k.obj");
     fs::copy_file(kKnot, d.path / "in" / "x" / "k.obj");
@@ -304,7 +304,7 @@ TEST(CliWarnings, WriterWarningsNameTheWholeOutputPath) {
 // A writer that cannot carry source text it was given (a PROTO and a Shape of its
 // instance, VRML97 text, into X3D XML) names the file, line and column it came from.
 TEST(CliWarnings, DroppedSourceTextNamesItsLineAndColumn) {
-    TempDir d;
+    const TempDir d;
     const fs::path in = d.path / "p.wrl";
     std::ofstream(in) << "#VRML V2.0 utf8\n"
                          "PROTO Foo [ field SFFloat r 1 ] { Sphere { radius IS r } }\n"
@@ -323,7 +323,7 @@ TEST(CliWarnings, DroppedSourceTextNamesItsLineAndColumn) {
 // scene had (before, PLY, STL and OFF wrote an empty file with exit 0, OBJ failed
 // with an internal error); VRML output keeps the shape.
 TEST(CliWarnings, NothingToWriteIsAnErrorThatSaysWhy) {
-    TempDir d;
+    const TempDir d;
     const fs::path in = d.path / "ps.wrl";
     std::ofstream(in) << "#VRML V2.0 utf8\n"
                          "Shape { geometry PointSet { coord Coordinate { point [0 0 0, 1 0 0] } } "
@@ -347,7 +347,7 @@ TEST(CliWarnings, NothingToWriteIsAnErrorThatSaysWhy) {
 // The report and roundtrip's tables are outputs too: never over an input, the
 // original or a mesh output (before, --report IN replaced the input with JSON).
 TEST(CliOverwrite, ReportAndTablesNeverReplaceAnInputOrAnOutput) {
-    TempDir d;
+    const TempDir d;
     const fs::path in = d.path / "k.obj";
     fs::copy_file(kKnot, in);
     const auto before = read_bytes(in);
@@ -368,7 +368,7 @@ TEST(CliOverwrite, ReportAndTablesNeverReplaceAnInputOrAnOutput) {
 // --shard is for batches: with -o it is an error (a shard may have nothing to
 // write there); a shard past the end of the list says it has no inputs.
 TEST(CliShard, ShardWithOneOutputIsAnErrorAndAnEmptyShardSaysSo) {
-    TempDir d;
+    const TempDir d;
     const CliResult r = run_cli({"refine", kKnot, "-o", str(d.path / "k.glb"), "--shard", "1/2"});
     EXPECT_EQ(r.code, 2);
     EXPECT_TRUE(contains(r.err, "--shard splits a batch: give --out-dir")) << r.err;
@@ -381,7 +381,7 @@ TEST(CliShard, ShardWithOneOutputIsAnErrorAndAnEmptyShardSaysSo) {
 // The non-manifold-vertex note counts the input's own (a bow tie's shared vertex),
 // not the vertices where creases are cut (the bundled knot has none; 234 were said).
 TEST(CliWarnings, NonManifoldVertexNoteCountsTheInputsOwn) {
-    TempDir d;
+    const TempDir d;
     const CliResult knot = run_cli({"refine", kKnot, "-o", str(d.path / "k.ply"), "-v"});
     ASSERT_EQ(knot.code, 0) << knot.err;
     EXPECT_FALSE(contains(knot.err, "non-manifold vert")) << knot.err;
@@ -396,7 +396,7 @@ TEST(CliWarnings, NonManifoldVertexNoteCountsTheInputsOwn) {
 // CLI11's own wordings are put in the tool's words; suggestions are only made for
 // near misses ("-q" suggests nothing, "refine --version" says where it belongs).
 TEST(CliCommands, ValueErrorsAndTyposAreSaidPlainly) {
-    TempDir d;
+    const TempDir d;
     const std::string out = str(d.path / "k.ply");
     const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
         {{"refine", kKnot, "-o", out, "-j", "0", "-j", "2"},
@@ -421,7 +421,7 @@ TEST(CliCommands, ValueErrorsAndTyposAreSaidPlainly) {
 
 // A batch ends with its tally on stderr (the lines before may have scrolled away).
 TEST(CliCommands, BatchEndsWithItsTally) {
-    TempDir d;
+    const TempDir d;
     fs::create_directories(d.path / "in");
     fs::copy_file(kKnot, d.path / "in" / "a.obj");
     std::ofstream(d.path / "in" / "b.wrl") << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet {";
@@ -434,7 +434,7 @@ TEST(CliCommands, BatchEndsWithItsTally) {
 // A .gltf output's size (summary and report) is that of its files: the JSON and
 // the .bin beside it (it was the JSON's alone).
 TEST(CliCommands, GltfOutputSizeCountsTheFilesBesideIt) {
-    TempDir d;
+    const TempDir d;
     const fs::path out = d.path / "k.gltf", report = d.path / "r.json";
     const CliResult r = run_cli({"refine", kKnot, "-o", str(out), "--report", str(report)});
     ASSERT_EQ(r.code, 0) << r.err;
@@ -445,7 +445,7 @@ TEST(CliCommands, GltfOutputSizeCountsTheFilesBesideIt) {
 }
 
 TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
-    TempDir d;
+    const TempDir d;
     const std::string out = str(d.path / "k.ply");
     const std::vector<std::vector<std::string>> cases = {
         {"--sharp", "--no-tension"},
@@ -475,7 +475,7 @@ TEST(CliConflicts, ContradictoryRefineOptionsNameBoth) {
 // Thresholds are compared with n1.n2 in [-1, 1]: below -1 (or not a finite number)
 // is an error naming the value; above 1 splits every edge (SPEC), with a warning.
 TEST(CliConflicts, ThresholdsOutsideTheCosineRangeAreNamed) {
-    TempDir d;
+    const TempDir d;
     const std::string out = str(d.path / "k.ply");
     for (const char* bad : {"-2", "0.75,nan", "inf"}) {
         const CliResult r = run_cli({"refine", kKnot, "-o", out, "-t", bad});
@@ -509,7 +509,7 @@ TEST(CliLimits, InfoTakesTheLimitOptionsItsMessagesName) {
 }
 
 TEST(CliLimits, UniformFaceLimitIsKnownBeforeRefining) {
-    TempDir d;
+    const TempDir d;
     const auto t0 = std::chrono::steady_clock::now();
     const CliResult r = run_cli({"refine", kKnot, "-o", str(d.path / "k.ply"), "--uniform",
                                  "--no-tension", "-l", "8", "--max-output-faces", "100000"});
@@ -529,7 +529,7 @@ TEST(CliInfo, PluralsAndLabelledBins) {
 }
 
 TEST(CliSummary, AsciiArrowWithoutUtf8Locale) {
-    TempDir d;
+    const TempDir d;
     Env env;
     env.set("LC_ALL", "C");
     const CliResult c = run_cli({"convert", kKnot, "-o", str(d.path / "a.ply")});
@@ -574,7 +574,7 @@ TEST(CliShard, FromEnvironmentReadsEachJobArray) {
 
 // Every shard of each job array's run covers the directory exactly once.
 TEST(CliShard, AutoShardsCoverADirectoryExactlyOnce) {
-    TempDir d;
+    const TempDir d;
     fs::create_directories(d.path / "in" / "s");
     for (int i = 0; i < 7; ++i)
         fs::copy_file(kKnot,
@@ -630,7 +630,7 @@ TEST(CliShard, AutoShardsCoverADirectoryExactlyOnce) {
 }
 
 TEST(CliSummary, GltfInputSizeCountsItsBuffers) {
-    TempDir d;
+    const TempDir d;
     const fs::path gltf = d.path / "k.gltf";
     ASSERT_EQ(run_cli({"convert", kKnot, "-o", str(gltf)}).code, 0);
     std::uint64_t total = fs::file_size(gltf);
@@ -648,7 +648,7 @@ TEST(CliSummary, GltfInputSizeCountsItsBuffers) {
 // Review M9: every warning line names its file, also those about the input's
 // relative URLs that are added after reading.
 TEST(CliWarnings, UrlWarningsNameTheInput) {
-    TempDir d;
+    const TempDir d;
     const fs::path in = d.path / "tex.wrl";
     std::ofstream(in) << "#VRML V2.0 utf8\n"
                          "Shape { appearance Appearance { texture ImageTexture { url "
@@ -671,7 +671,7 @@ TEST(CliWarnings, UrlWarningsNameTheInput) {
 TEST(CliPointCloud, InfoDescribesItAndEachCommandRefusesInItsOwnWords) {
     const fs::path pc = kModels / "draco-testdata" / "pc_color.drc";
     MESHPOST_SKIP_WITHOUT(pc);
-    TempDir d;
+    const TempDir d;
     const CliResult i = run_cli({"info", pc.string()});
     ASSERT_EQ(i.code, 0) << i.err;
     EXPECT_TRUE(contains(i.out, "(points) from Draco")) << i.out;

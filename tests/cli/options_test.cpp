@@ -20,7 +20,7 @@ TEST(CliOptions, VersionNamesTheTool) {
 }
 
 TEST(CliOptions, UnknownOptionIsAUsageError) {
-    TempDir d;
+    const TempDir d;
     const CliResult r =
         run_cli({"refine", kKnot, "-o", (d.path / "k.obj").string(), "--no-such-option"});
     EXPECT_EQ(r.code, 2);
@@ -29,14 +29,14 @@ TEST(CliOptions, UnknownOptionIsAUsageError) {
 }
 
 TEST(CliOptions, OutOfRangeLevelsNameTheOption) {
-    TempDir d;
+    const TempDir d;
     const CliResult r = run_cli({"refine", kKnot, "-o", (d.path / "k.obj").string(), "-l", "9"});
     EXPECT_EQ(r.code, 2);
     EXPECT_TRUE(contains(r.err, "--levels")) << r.err;
 }
 
 TEST(CliOptions, OutputAndOutDirTogetherAreRefused) {
-    TempDir d;
+    const TempDir d;
     const CliResult r = run_cli({"convert", kKnot, "-o", (d.path / "k.obj").string(), "--out-dir",
                                  (d.path / "b").string()});
     EXPECT_EQ(r.code, 2);
@@ -44,7 +44,7 @@ TEST(CliOptions, OutputAndOutDirTogetherAreRefused) {
 }
 
 TEST(CliOptions, ConvertWritesTheFileAndASummary) {
-    TempDir d;
+    const TempDir d;
     const std::string out = (d.path / "k.ply").string();
     const CliResult r = run_cli({"convert", kKnot, "-o", out});
     ASSERT_EQ(r.code, 0) << r.err;

@@ -50,7 +50,7 @@ std::vector<std::string> readme_blocks() {
 TEST(Readme, ExampleCommandsRunOnTheBundledExample) {
     const std::vector<std::string> blocks = readme_blocks();
     ASSERT_GE(blocks.size(), 3u) << "the README's marked example blocks";
-    TempDir d;
+    const TempDir d;
     fs::create_directories(d.path / "fixtures" / "examples");
     fs::create_directories(d.path / "bin");
     fs::copy_file(fs::path(MESHPOST_FIXTURES_DIR) / "examples" / "knot.obj",
@@ -60,12 +60,12 @@ TEST(Readme, ExampleCommandsRunOnTheBundledExample) {
     for (std::size_t b = 0; b < blocks.size(); ++b) {
         const fs::path script = d.path / ("block" + std::to_string(b) + ".sh");
         std::ofstream(script) << "set -e\n" << blocks[b];
-        for (char c : blocks[b]) commands += c == '\n';
+        for (const char c : blocks[b]) commands += c == '\n';
         const std::string cmd = "cd '" + d.path.string() + "' && PATH='" +
                                 (d.path / "bin").string() + ":'\"$PATH\" sh '" + script.string() +
                                 "' >'" + (d.path / "out.txt").string() + "' 2>&1";
         const int st = std::system(cmd.c_str());
-        std::ifstream o(d.path / "out.txt");
+        const std::ifstream o(d.path / "out.txt");
         std::stringstream out;
         out << o.rdbuf();
         EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0) << "README block " << b << ":\n"
@@ -82,7 +82,7 @@ TEST(Readme, ExampleCommandsRunOnTheBundledExample) {
 // The summary line the README quotes is the one `refine knot.obj -o knot.glb`
 // prints (but for the seconds).
 TEST(Readme, QuotedSummaryLineIsTheToolsOwn) {
-    std::ifstream in(std::string(MESHPOST_SOURCE_DIR) + "/README.md");
+    const std::ifstream in(std::string(MESHPOST_SOURCE_DIR) + "/README.md");
     std::stringstream text;
     text << in.rdbuf();
     const std::string readme = text.str();
@@ -92,7 +92,7 @@ TEST(Readme, QuotedSummaryLineIsTheToolsOwn) {
     const auto b = readme.find('`', a + 1);
     ASSERT_NE(b, std::string::npos);
     const std::string quoted = readme.substr(a + 1, b - a - 1);
-    TempDir d;
+    const TempDir d;
     fs::create_directories(d.path / "fixtures" / "examples");
     fs::copy_file(fs::path(MESHPOST_FIXTURES_DIR) / "examples" / "knot.obj",
                   d.path / "fixtures" / "examples" / "knot.obj");

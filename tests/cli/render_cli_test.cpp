@@ -44,7 +44,7 @@ const char* kCube =
 
 TEST(RenderCli, CubeSeenFromACornerShowsThreeShadesAndFillsTheFrame) {
     if (!image_format_supported("png")) GTEST_SKIP() << "built without libpng";
-    TempDir d;
+    const TempDir d;
     write_text(d.path / "cube.obj", kCube);
     const CliResult r = run_cli({"render", (d.path / "cube.obj").string(), "-o",
                                  (d.path / "c.png").string(), "--view", "1,1,1", "--flat"});
@@ -80,7 +80,7 @@ TEST(RenderCli, CubeSeenFromACornerShowsThreeShadesAndFillsTheFrame) {
 // framed on its own, with a note, instead of giving a blank panel.
 TEST(RenderCli, AnInputOutsideTheFirstsFrameGetsItsOwnAndANote) {
     if (!image_format_supported("png")) GTEST_SKIP() << "built without libpng";
-    TempDir d;
+    const TempDir d;
     write_text(d.path / "cube.obj", kCube);
     write_text(d.path / "far.obj", "v 100 0 0\nv 101 0 0\nv 100 1 0\nf 1 2 3\n");
     const CliResult r = run_cli({"render", (d.path / "cube.obj").string(),
@@ -105,7 +105,7 @@ TEST(RenderCli, AnInputOutsideTheFirstsFrameGetsItsOwnAndANote) {
 
 TEST(RenderCli, BaseColourTextureIsSampledWithTheTextureCoordinates) {
     if (!image_format_supported("png")) GTEST_SKIP() << "built without libpng";
-    TempDir d;
+    const TempDir d;
     // 2x2 texture: top row red, green; bottom row blue, yellow.
     Image tex;
     tex.width = tex.height = 2;
@@ -228,7 +228,7 @@ TEST(RenderCli, KhrTextureTransformIsApplied) {
         {R"({"texCoord": 1})", "green green yellow yellow"},
     };
     for (const auto& [transform, expected] : cases) {
-        TempDir d;
+        const TempDir d;
         write_gltf_quad(d.path, transform);
         const CliResult r = run_cli({"render", (d.path / "quad.gltf").string(), "-o",
                                      (d.path / "q.png").string(), "--size", "400x400", "--flat"});
@@ -243,7 +243,7 @@ TEST(RenderCli, TheReaderTakesKhrTextureTransformsTexCoord) {
     for (const auto& [transform, set] : {std::pair<std::string, std::uint32_t>{"", 0},
                                          {R"({"texCoord": 1})", 1},
                                          {R"({"offset": [0.5, 0]})", 0}}) {
-        TempDir d;
+        const TempDir d;
         write_gltf_quad(d.path, transform);
         auto decoded = read_scene(d.path / "quad.gltf");
         ASSERT_TRUE(decoded) << decoded.error().to_string();
@@ -256,7 +256,7 @@ TEST(RenderCli, TexturedDuckIsDrawnInItsTextureColours) {
     const fs::path duck = kModels / "glTF-Sample-Assets/Duck/glTF-Draco/Duck.gltf";
     MESHPOST_SKIP_WITHOUT(duck);
     if (!image_format_supported("png")) GTEST_SKIP() << "built without libpng";
-    TempDir d;
+    const TempDir d;
     const CliResult r = run_cli(
         {"render", duck.string(), "-o", (d.path / "duck.png").string(), "--size", "300x300"});
     ASSERT_EQ(r.code, 0) << r.err;
@@ -276,7 +276,7 @@ TEST(RenderCli, TexturedDuckIsDrawnInItsTextureColours) {
 }
 
 TEST(RenderCli, JpgIsWrittenAsJpegAndOtherExtensionsAreRefused) {
-    TempDir d;
+    const TempDir d;
     write_text(d.path / "cube.obj", kCube);
     const std::string cube = (d.path / "cube.obj").string();
     const CliResult jpg = run_cli({"render", cube, "-o", (d.path / "c.jpg").string()});

@@ -29,7 +29,7 @@ const char* kCube =
     "f 4 8 7\nf 4 7 3\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6\n";
 
 TEST(CliSilentOptions, KeepCreasesAtTheDefaultCreaseAngleSaysItDoesNothing) {
-    TempDir d;
+    const TempDir d;
     write_text(d.path / "cube.obj", kCube);
     const std::string cube = str(d.path / "cube.obj");
     for (const char* rules : {"--uniform", "--paper"}) {
@@ -63,13 +63,12 @@ TEST(CliSilentOptions, KeepCreasesAtTheDefaultCreaseAngleSaysItDoesNothing) {
 }
 
 TEST(CliSilentOptions, NoNormalsWarnsForOutputsThatNeverAddNormals) {
-    TempDir d;
+    const TempDir d;
     for (const char* ext : {"ply", "obj", "wrl", "x3d", "drc", "stl", "off"}) {
         const std::string out = str(d.path / (std::string("k.") + ext));
         const CliResult r = run_cli({"convert", kKnot, "-o", out, "--no-normals"});
         ASSERT_EQ(r.code, 0) << ext << ": " << r.err;
-        EXPECT_TRUE(contains(r.err, out + ": warning: --no-normals has no effect on "))
-            << r.err;
+        EXPECT_TRUE(contains(r.err, out + ": warning: --no-normals has no effect on ")) << r.err;
     }
     for (const char* ext : {"glb", "gltf"}) {
         const CliResult r = run_cli(
@@ -80,7 +79,7 @@ TEST(CliSilentOptions, NoNormalsWarnsForOutputsThatNeverAddNormals) {
 }
 
 TEST(CliSilentOptions, MoreThresholdsThanLevelsWarnsOfTheUnusedOnes) {
-    TempDir d;
+    const TempDir d;
     const CliResult r =
         run_cli({"refine", kKnot, "-o", str(d.path / "k.obj"), "-l", "1", "-t", "0.5,0.8,0.9"});
     ASSERT_EQ(r.code, 0) << r.err;
@@ -106,7 +105,7 @@ TEST(CliSilentOptions, MoreThresholdsThanLevelsWarnsOfTheUnusedOnes) {
 
 // --cl is a compression level, not a quantization; several options "have".
 TEST(CliSilentOptions, DracoOptionWarningsSayWhatTheOptionIs) {
-    TempDir d;
+    const TempDir d;
     const CliResult cl = run_cli({"convert", kKnot, "-o", str(d.path / "k.ply"), "--cl", "3"});
     ASSERT_EQ(cl.code, 0) << cl.err;
     EXPECT_TRUE(contains(cl.err,
@@ -139,7 +138,7 @@ TEST(CliSilentOptions, QualityCheckOnAPointCloudSaysWhatItIsAndWhatItNeeds) {
 }
 
 TEST(CliSilentOptions, AMissingFileInAnAtListNamesTheListAndLine) {
-    TempDir d;
+    const TempDir d;
     fs::copy_file(kKnot, d.path / "k.obj");
     const fs::path list = d.path / "list.txt";
     write_text(list,
@@ -157,7 +156,7 @@ TEST(CliSilentOptions, AMissingFileInAnAtListNamesTheListAndLine) {
 // A VRML scene whose only Shape is a Box (no IndexedFaceSet): glTF output has
 // nothing to write. Before, it wrote an empty GLB with exit 0.
 TEST(CliSilentOptions, GltfOutputOfABoxOnlyScenesIsAnErrorThatSaysWhy) {
-    TempDir d;
+    const TempDir d;
     const fs::path in = d.path / "box.wrl";
     write_text(in, "#VRML V2.0 utf8\nShape { geometry Box { size 1 2 3 } }\n");
     for (const char* ext : {"glb", "gltf"}) {
@@ -212,7 +211,7 @@ TEST(CliSilentOptions, GltfOutputOfABoxOnlyScenesIsAnErrorThatSaysWhy) {
 
 // Counts say "1 relative URL", not "1 relative URL(s)".
 TEST(CliSilentOptions, UrlCountsArePlural) {
-    TempDir d;
+    const TempDir d;
     fs::create_directories(d.path / "in");
     fs::create_directories(d.path / "out");
     write_text(d.path / "in" / "t.png", "not really a png");

@@ -114,25 +114,26 @@ TEST(Weld, GreedyInVertexOrderIsNotTransitive) {
 // merge into the first).
 TEST(Weld, CrowdedCellKeepsDistinctColoursAndMergesEqualOnes) {
     Mesh m;
-    constexpr std::uint32_t n = 60000;
+    constexpr std::uint32_t kCount = 60000;
     AttributeChannel color{"COLOR_0", AttributeKind::Color, Binding::PerVertex, 1, {}, {}};
-    for (std::uint32_t i = 0; i < n; ++i) {
-        m.positions.push_back({float(i % 300) * 1e-3f, float(i / 300) * 1e-3f, 0});
+    for (std::uint32_t i = 0; i < kCount; ++i) {
+        const std::uint32_t row = i / 300;  // 300 points to a row
+        m.positions.push_back({float(i % 300) * 1e-3f, float(row) * 1e-3f, 0});
         color.values.push_back(float(i));
     }
-    for (std::uint32_t i = 0; i + 2 < n; i += 3)
+    for (std::uint32_t i = 0; i + 2 < kCount; i += 3)
         m.indices.insert(m.indices.end(), {i, i + 1, i + 2});
     m.attributes.push_back(color);
     Mesh same = m;
     std::fill(same.attributes[0].values.begin(), same.attributes[0].values.end(), 0.5f);
     auto apart = weld_vertices(m, 1e6);
     ASSERT_TRUE(apart);
-    EXPECT_EQ(apart->vertices_after, n);
+    EXPECT_EQ(apart->vertices_after, kCount);
     auto together = weld_vertices(same, 1e6);
     ASSERT_TRUE(together);
     EXPECT_EQ(together->vertices_after, 1u);
     EXPECT_EQ(same.face_count(), 0u);
-    EXPECT_EQ(together->faces_dropped, std::size_t{n / 3});
+    EXPECT_EQ(together->faces_dropped, std::size_t{kCount / 3});
 }
 
 TEST(Weld, BadDistancesAreUsageErrors) {

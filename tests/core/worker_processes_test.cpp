@@ -144,13 +144,13 @@ TEST(WorkerProcesses, GuardedDecodesInParallelWorkersFinish) {
         24, 4,
         [&](std::size_t i) {
             Diagnostics diags;
-            detail::ReadContext ctx{"guarded.bin", {}, &ro, &diags};
+            const detail::ReadContext ctx{"guarded.bin", {}, &ro, &diags};
             std::vector<std::uint8_t> result;
             for (int k = 0; k < 3; ++k) {
                 auto r = detail::run_guarded(
                     [i, k](const detail::ReadContext&) -> Result<std::vector<std::uint8_t>> {
                         // Allocate in the child the way a decoder does.
-                        std::vector<std::vector<int>> junk(200, std::vector<int>(100, k));
+                        const std::vector<std::vector<int>> junk(200, std::vector<int>(100, k));
                         return std::vector<std::uint8_t>(100 + i, static_cast<std::uint8_t>(k));
                     },
                     ctx, "Test");

@@ -153,7 +153,7 @@ void check_roundtrip(const FormatCase& fc, ColorBinding colors, bool tangents = 
                  (tangents ? " + tangents" : ""));
     const Mesh in = attributed_grid(colors, tangents);
     ASSERT_TRUE(validate(in));
-    TempDir tmp;
+    const TempDir tmp;
     const fs::path file = tmp.path / (std::string("grid.") + fc.extension);
     auto written = write_scene(Scene::from_mesh(in, "grid"), file);
     ASSERT_TRUE(written) << written.error().to_string();

@@ -31,7 +31,8 @@ struct Row {
     int line = 0;  // in CATALOGUE.tsv
 };
 
-void PrintTo(const Row& r, std::ostream* os) {
+// GoogleTest finds the printer by this name.
+void PrintTo(const Row& r, std::ostream* os) {  // NOLINT(readability-identifier-naming)
     *os << "CATALOGUE.tsv:" << r.line << " " << r.klass << " " << r.file;
 }
 
@@ -115,7 +116,7 @@ CliRun run_cli(const std::vector<std::string>& args) {
     ::waitpid(pid, &st, 0);
     CliRun r;
     r.code = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    std::ifstream e(err);
+    const std::ifstream e(err);
     std::stringstream s;
     s << e.rdbuf();
     r.err = s.str();
@@ -165,7 +166,7 @@ TEST_P(Catalogue, RowHolds) {
         if (row.stage == "refine") {
             RefineOptions ro;
             ro.levels = 1;
-            for (bool uniform : {true, false}) {
+            for (const bool uniform : {true, false}) {
                 ro.uniform = uniform;
                 auto refined = refine(read->scene, ro);
                 if (is_error) {
@@ -378,7 +379,7 @@ TEST(CatalogueX11, LaterDefShadowsTheEarlierOne) {
     ASSERT_TRUE(wrl.has_value()) << wrl.error().to_string();
     bool found = false;
     for (const Node& n : wrl->scene.nodes)
-        for (std::uint32_t c : n.children)
+        for (const std::uint32_t c : n.children)
             if (wrl->scene.nodes[c].name == "A") {
                 EXPECT_EQ(wrl->scene.nodes[c].transform.translation[1], 2.0);
                 found = true;

@@ -97,7 +97,7 @@ std::size_t check_mode(const Mode& mode) {
             // Each output in its own folder, so the .gltf's .bin has a fixed name.
             const std::string name = case_name(in) + "." + ext;
             const fs::path golden = kGolden / mode.name / name;
-            TempDir dir;
+            const TempDir dir;
             const fs::path out = dir.path / ("out." + std::string(ext));
             const auto r = run(std::string(MESHPOST_CLI) + " " + mode.command + " " + quote(in) +
                                " -o " + quote(out) + " -q 2>&1");

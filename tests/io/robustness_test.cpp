@@ -140,10 +140,10 @@ TEST(DecodeBudget, HugeDracoAllocationIsALimitErrorNotAnOutOfMemory) {
 
 TEST(DecodeBudget, CliExitsWithTheLimitCodeAndWritesNothing) {
     // ROBUSTNESS.md: under prlimit, the exit is the documented limit code, never 134/137/139.
-    TempDir tmp;
+    const TempDir tmp;
     const fs::path out = tmp.path / "out.glb";
     // A sanitizer build reserves terabytes of address space, so no --as cap then.
-    std::string cap = "prlimit --as=8589934592 --cpu=120 ";
+    const std::string cap = "prlimit --as=8589934592 --cpu=120 ";
 #if defined(__SANITIZE_ADDRESS__)
     cap = "prlimit --cpu=120 ";
 #elif defined(__has_feature)
@@ -163,7 +163,7 @@ TEST(DecodeBudget, CliExitsWithTheLimitCodeAndWritesNothing) {
 
 TEST(DecodeBudget, GoodDracoFilesDecodeTheSameIsolatedOrNot) {
     // A real mesh written by us as .drc: isolation changes nothing in the result.
-    Scene s = Scene::from_mesh(uv_sphere(20, 30), "sphere");
+    const Scene s = Scene::from_mesh(uv_sphere(20, 30), "sphere");
     WriteOptions wo;
     wo.format = Format::Drc;
     Diagnostics diags;
@@ -208,7 +208,7 @@ TEST(DecodeBudget, GlbWithDracoPayloadIsProbedInTheChild) {
         << d.error().message;
     // A good Draco GLB reads the same through the child as in this process, and
     // the payload is decoded in a child only when isolation is on.
-    Scene s = Scene::from_mesh(uv_sphere(), "sphere");
+    const Scene s = Scene::from_mesh(uv_sphere(), "sphere");
     WriteOptions wo;
     wo.format = Format::Glb;
     wo.draco = true;
@@ -239,7 +239,7 @@ detail::ReadContext context(const ReadOptions& ro, Diagnostics& diags) {
 }
 
 TEST(DecodeGuard, ChildResultAndDiagnosticsComeBack) {
-    ReadOptions ro;
+    const ReadOptions ro;
     Diagnostics diags;
     const auto ctx = context(ro, diags);
     auto r = detail::run_guarded(
@@ -262,7 +262,7 @@ TEST(DecodeGuard, ChildResultAndDiagnosticsComeBack) {
 }
 
 TEST(DecodeGuard, ChildErrorComesBackAsIs) {
-    ReadOptions ro;
+    const ReadOptions ro;
     Diagnostics diags;
     auto r = detail::run_guarded(
         [](const detail::ReadContext& c) -> Result<std::vector<std::uint8_t>> {
@@ -277,7 +277,7 @@ TEST(DecodeGuard, ChildErrorComesBackAsIs) {
 }
 
 TEST(DecodeGuard, CrashInTheChildIsAnErrorInTheParent) {
-    ReadOptions ro;
+    const ReadOptions ro;
     Diagnostics diags;
     auto r = detail::run_guarded(
         [](const detail::ReadContext&) -> Result<std::vector<std::uint8_t>> {
@@ -408,7 +408,7 @@ TEST(EmptyScene, GltfOutputPassesTheKhronosValidator) {
                           "empty.wrl");
     ASSERT_TRUE(d) << d.error().to_string();
     EXPECT_EQ(d->scene.face_count(), 0u);
-    TempDir tmp;
+    const TempDir tmp;
     for (const char* name : {"empty.glb", "empty.gltf"}) {
         SCOPED_TRACE(name);
         auto w = write_scene(d->scene, tmp.path / name);
@@ -446,7 +446,7 @@ TEST(Catalogue, V10DefUseDoublingKeepsSharingAndLimitsUnsharing) {
     auto d = read_text_as(doubling_chain(30), Format::Vrml, "dag.wrl");
     ASSERT_TRUE(d) << d.error().to_string();
     EXPECT_EQ(d->scene.shapes.size(), 1u) << "sharing kept: one shape";
-    TempDir tmp;
+    const TempDir tmp;
     const auto t0 = std::chrono::steady_clock::now();
     // Formats that keep DEF/USE write it as is.
     for (const char* ok : {"dag.wrl", "dag.x3d", "dag.x3dv"}) {
@@ -629,7 +629,7 @@ TEST(Catalogue, V18IndexedFaceSetWithoutCoordIsPassedThroughAndReported) {
     ASSERT_TRUE(d) << d.error().to_string();
     EXPECT_EQ(d->scene.shapes.size(), 0u);
     EXPECT_TRUE(mentions(d->diagnostics, "no coord"));
-    TempDir tmp;
+    const TempDir tmp;
     ASSERT_TRUE(write_scene(d->scene, tmp.path / "out.wrl"));
     auto back = read_scene(tmp.path / "out.wrl");
     ASSERT_TRUE(back) << back.error().to_string();

@@ -98,8 +98,10 @@ void check_texture_kept(const fs::path& file, std::size_t expect_textured_shapes
                 for (const std::uint32_t w : old_near[mo.indices[3 * g + j]])
                     candidates.insert(faces_at[w].begin(), faces_at[w].end());
             bool found = false;
-            for (const std::uint32_t f : candidates)
-                if ((found = uv_child_of(mi, *ui, f, mo, *uo, g))) break;
+            for (const std::uint32_t f : candidates) {
+                found = uv_child_of(mi, *ui, f, mo, *uo, g);
+                if (found) break;
+            }
             if (!found && orphans++ < 3)
                 ADD_FAILURE() << "shape " << s << " face " << g
                               << ": its UVs are no interpolation within one input face";
@@ -111,7 +113,7 @@ void check_texture_kept(const fs::path& file, std::size_t expect_textured_shapes
 
     if (const std::string missing = node_tools_missing("gltf-validator"); !missing.empty())
         GTEST_SKIP() << missing;
-    TempDir tmp;
+    const TempDir tmp;
     const fs::path glb = tmp.path / "refined.glb";
     auto w = write_scene(out, glb);
     ASSERT_TRUE(w) << w.error().to_string();

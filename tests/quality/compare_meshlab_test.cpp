@@ -64,7 +64,7 @@ nlohmann::json meshlab(const test::TempDir& dir, const char* mode, int samples) 
 // mean and RMS are; MeshLab's vertex and edge samples bias its mean (by 2-13 % on
 // these pairs: the vertices of a simplified mesh lie on the original).
 void check_pair(const std::string& name, const Mesh& a, const Mesh& b) {
-    test::TempDir dir;
+    const test::TempDir dir;
     write_ascii_ply(a, dir.path / "a.ply");
     write_ascii_ply(b, dir.path / "b.ply");
     const auto all = meshlab(dir, "all", 1'000'000);

@@ -124,7 +124,7 @@ TEST(Quality, ParallelPlanesAtDistanceD) {
 }
 
 TEST(Quality, FlippedFacesShowAsNormalDeviation) {
-    Mesh a = test::icosphere(2);
+    const Mesh a = test::icosphere(2);
     Mesh b = a;
     for (std::size_t f = 0; f < b.face_count(); ++f)
         std::swap(b.indices[3 * f + 1], b.indices[3 * f + 2]);
@@ -160,7 +160,7 @@ TEST(Quality, RejectsEmptyAndInvalidMeshes) {
 
 TEST(Quality, SceneAppliesNodeTransforms) {
     const Mesh m = test::icosphere(2);
-    Scene a = Scene::from_mesh(m);
+    const Scene a = Scene::from_mesh(m);
     Scene b = Scene::from_mesh(m);
     b.nodes[b.roots[0]].transform.translation = {0, 0, 0.5};
     const QualityReport r = compare(a, b).value();

@@ -130,14 +130,14 @@ TEST(Render, SideBySideAndWritePng) {
     const Image both = side_by_side(std::vector<Image>{a, b}, 4);
     EXPECT_EQ(both.width, 64u);
     EXPECT_EQ(both.height, 20u);
-    test::TempDir dir;
+    const test::TempDir dir;
     ASSERT_TRUE(write_png(both, dir.path / "x.png").has_value());
     const Image back = decode_own_png(test::read_bytes(dir.path / "x.png"));
     EXPECT_EQ(back.rgb, both.rgb);
 }
 
 TEST(RenderCli, WritesThePng) {
-    test::TempDir dir;
+    const test::TempDir dir;
     ASSERT_TRUE(write_scene(Scene::from_mesh(test::torus(16, 8)), dir.path / "t.off").has_value());
     const auto r = test::run(
         std::string(MESHPOST_CLI) + " render " + test::quote(dir.path / "t.off") + " -o " +

@@ -43,7 +43,7 @@ TEST(RoundtripSimplify, WeldsSplitVerticesAndDropsUnreferencedOnes) {
 }
 
 TEST(Roundtrip, RunsEndToEndOnASmallGeneratedMesh) {
-    test::TempDir dir;
+    const test::TempDir dir;
     const auto in = dir.path / "bumpy.off";
     ASSERT_TRUE(write_scene(Scene::from_mesh(test::bumpy_sphere(4, 2)), in).has_value());
     const std::string cmd =
@@ -86,7 +86,7 @@ TEST(Roundtrip, RunsEndToEndOnASmallGeneratedMesh) {
 }
 
 TEST(CompareCli, JsonAgreesWithTheLibrary) {
-    test::TempDir dir;
+    const test::TempDir dir;
     const Mesh a = test::icosphere(3);
     Mesh b = a;
     for (auto& p : b.positions) p = {p.x * 1.02f, p.y * 1.02f, p.z * 1.02f};

@@ -85,7 +85,7 @@ TEST(HardSurface, RejectsScenesWithDifferentParts) {
 }
 
 TEST(QualityCheckCli, ReportsThePillowOfARefinedCube) {
-    test::TempDir dir;
+    const test::TempDir dir;
     ASSERT_TRUE(write_scene(Scene::from_mesh(test::cube()), dir.path / "cube.off").has_value());
     const auto refined = test::run(
         std::string(MESHPOST_CLI) + " refine " + test::quote(dir.path / "cube.off") + " -o " +
@@ -121,7 +121,7 @@ json run_quick_suite(const test::TempDir& dir) {
 
 TEST(QualitySuite, QuickRunMeasuresEveryCase) {
     MESHPOST_SKIP_WITHOUT_SUITE_TOOLS();
-    test::TempDir dir;
+    const test::TempDir dir;
     const json s = run_quick_suite(dir);
     ASSERT_EQ(s["summary"]["cases"], 6);
     EXPECT_EQ(s["summary"]["hard_cases"], 2);
@@ -157,7 +157,7 @@ TEST(QualitySuite, QuickRunMeasuresEveryCase) {
 // (the cube and Box become pillows, fandisk spikes); the feature rules pass it.
 TEST(QualitySuite, DefaultRefineDoesNoHarm) {
     MESHPOST_SKIP_WITHOUT_SUITE_TOOLS();
-    test::TempDir dir;
+    const test::TempDir dir;
     const json s = run_quick_suite(dir);
     ASSERT_GT(s["summary"]["cases"].get<int>(), 0);
     for (const auto& c : s["cases"]) {

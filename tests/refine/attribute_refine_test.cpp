@@ -56,7 +56,7 @@ RefineOptions uniform_levels(int levels, AttributeInterpolation interp) {
 // The stencil terms are the position rule itself: on every edge of every shape,
 // with and without tension, w != 0 and crease cuts, sum(w_i p_i) = edge_point.
 TEST(EdgeStencil, TermsReproduceTheEdgePoint) {
-    std::vector<std::pair<const char*, Mesh>> shapes = {
+    const std::vector<std::pair<const char*, Mesh>> shapes = {
         {"tetrahedron", tetrahedron()}, {"icosphere2", icosphere(2)},
         {"torus", torus(12, 8)},        {"cube", cube()},
         {"bipyramid7", bipyramid(7)},   {"bipyramid4", bipyramid(4)},
@@ -145,7 +145,7 @@ TEST(AttributeButterfly, SeamFreeUvFollowsThePositionStencil) {
         {"planar grid", jittered_grid(8), uniform_levels(2, AttributeInterpolation::Butterfly)});
     cases.push_back({"bumpy sphere, adaptive with tension", bumpy_sphere(2, 11), RefineOptions{}});
     cases.back().options.attribute_interpolation = AttributeInterpolation::Butterfly;
-    for (Case& k : cases)
+    for (const Case& k : cases)
         for (const bool corner : {false, true}) {
             SCOPED_TRACE(std::string(k.name) + (corner ? ", per corner" : ", per vertex"));
             Mesh m = k.mesh;
@@ -283,7 +283,7 @@ TEST(AttributeButterfly, ColoursAreClampedToTheUnitRange) {
     std::size_t overshoots = 0;
     for (const char* name : {"COLOR_0", "COLOR_1"}) {
         const AttributeChannel& c = *out.find(name);
-        for (float x : c.values) {
+        for (const float x : c.values) {
             EXPECT_GE(x, 0.0f) << name;
             EXPECT_LE(x, 1.0f) << name;
         }
@@ -374,7 +374,7 @@ TEST(Tangents, RegeneratedTangentsAreUnitOrthogonalAndValid) {
             ASSERT_TRUE(tv[3] == 1.0f || tv[3] == -1.0f) << "corner " << c;
         }
         if (!node_tools_missing("gltf-validator").empty()) continue;
-        TempDir tmp;
+        const TempDir tmp;
         const fs::path file = tmp.path / "tangents.glb";
         auto w = write_scene(Scene::from_mesh(out, "sphere"), file);
         ASSERT_TRUE(w) << w.error().to_string();
@@ -389,7 +389,7 @@ TEST(Tangents, RegeneratedTangentsAreUnitOrthogonalAndValid) {
 // The CLI flag reaches the refiner: butterfly UVs follow the refined positions on a
 // seam-free jittered grid, linear ones do not; an unknown mode is a usage error.
 TEST(AttributeButterfly, CliFlagSelectsTheInterpolation) {
-    TempDir tmp;
+    const TempDir tmp;
     Mesh m = jittered_grid(6, 21);
     AttributeChannel uv = per_vertex("TEXCOORD_0", AttributeKind::TexCoord, 2);
     for (const Vec3f& p : m.positions) uv.values.insert(uv.values.end(), {p.x, p.y});

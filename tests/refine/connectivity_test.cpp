@@ -89,7 +89,7 @@ bool expect_derived(const Mesh& m, const std::string& what, int levels = 2) {
 Mesh from(std::vector<std::uint32_t> indices) {
     Mesh m;
     std::uint32_t n = 0;
-    for (std::uint32_t i : indices) n = std::max(n, i + 1);
+    for (const std::uint32_t i : indices) n = std::max(n, i + 1);
     for (std::uint32_t i = 0; i < n; ++i) m.positions.push_back({float(i), float(i * i % 7), 0});
     m.indices = std::move(indices);
     return m;
@@ -104,7 +104,7 @@ TEST(Connectivity, PerVertexPathEqualsGeneralOnTestShapes) {
     expect_same(test::open_cylinder(10, 4), "open cylinder");
     expect_same(test::grid(7), "grid");
     expect_same(test::folded_grid(6), "folded grid");
-    for (int k : {3, 4, 5, 7, 8, 12, 40}) expect_same(test::bipyramid(k), "bipyramid");
+    for (const int k : {3, 4, 5, 7, 8, 12, 40}) expect_same(test::bipyramid(k), "bipyramid");
 }
 
 TEST(Connectivity, PerVertexPathEqualsGeneralOnNonManifoldMeshes) {
@@ -196,7 +196,7 @@ TEST(DerivedConnectivity, EqualsBuiltOnTestShapes) {
     EXPECT_TRUE(expect_derived(from({0, 1, 2, 2, 1, 3, 3, 4, 2}), "strip and isolated vertex", 3));
     // Vertex numbers that do not follow the faces: edges that only go downwards.
     EXPECT_TRUE(expect_derived(from({3, 2, 1, 3, 1, 0}), "downward edges", 3));
-    for (int k : {3, 4, 5, 7, 8, 12, 40, 70}) {
+    for (const int k : {3, 4, 5, 7, 8, 12, 40, 70}) {
         // 70: a vertex of degree over 64, whose child is built on the general path.
         EXPECT_TRUE(expect_derived(test::bipyramid(k), "bipyramid " + std::to_string(k)));
     }

@@ -209,7 +209,7 @@ TEST(FeatureRules, SplitNormalsStaySplit) {
             const Vec3f& c = r->mesh.positions[r->mesh.indices[3 * f + 2]];
             const double ux = b.x - a.x, uy = b.y - a.y, uz = b.z - a.z;
             const double vx = c.x - a.x, vy = c.y - a.y, vz = c.z - a.z;
-            double fn[3] = {uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx};
+            const double fn[3] = {uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx};
             const double l = std::sqrt(fn[0] * fn[0] + fn[1] * fn[1] + fn[2] * fn[2]);
             ASSERT_GT(l, 0);
             for (int k = 0; k < 3; ++k) {
@@ -301,6 +301,44 @@ TEST(FeatureRules, SmoothShapesAreStillSmoothed) {
     ASSERT_TRUE(r && paper && midpoints);
     EXPECT_LT(mean_radial_error(r->mesh), 0.9 * mean_radial_error(midpoints->mesh));
     EXPECT_NEAR(mean_radial_error(r->mesh), mean_radial_error(paper->mesh), 1e-3);
+}
+
+// A shape's creaseAngle (VRML/X3D) is each angle's default; an angle the caller sets
+// (the CLI's --feature-angle / --crease-angle) applies to every shape instead.
+TEST(FeatureRules, AGivenAngleIsNotReplacedByTheShapesCreaseAngle) {
+    Scene scene;
+    scene.shapes.push_back({});
+    scene.shapes[0].mesh = cube();
+    scene.shapes[0].crease_angle = 0.5f;  // about 29 degrees: every cube edge is a crease
+    scene.nodes.push_back({});
+    scene.nodes[0].shapes = {0};
+    scene.roots = {0};
+    RefineOptions o;
+    o.levels = 1;
+    o.dilate = false;
+    o.feature_angle = o.crease_angle = 2.1f;  // about 120 degrees: no cube edge is
+    const RefineOptions from_shape = options_for_shape(o, scene.shapes[0]);
+    EXPECT_EQ(from_shape.feature_angle, 0.5f);
+    EXPECT_EQ(from_shape.crease_angle, 0.5f);
+    RefineOptions given = o;
+    given.feature_angle_from_shape = false;
+    given.crease_angle_from_shape = false;
+    EXPECT_EQ(options_for_shape(given, scene.shapes[0]).feature_angle, 2.1f);
+    EXPECT_EQ(options_for_shape(given, scene.shapes[0]).crease_angle, 2.1f);
+    // refine(scene) gives each shape exactly those options: the same mesh as refining the
+    // shape's mesh alone with them, and the two differ on the cube.
+    for (const RefineOptions& opt : {o, given}) {
+        auto whole = refine(scene, opt);
+        ASSERT_TRUE(whole) << whole.error().to_string();
+        auto alone = refine(scene.shapes[0].mesh, options_for_shape(opt, scene.shapes[0]));
+        ASSERT_TRUE(alone) << alone.error().to_string();
+        EXPECT_EQ(whole->scene.shapes[0].mesh.positions, alone->mesh.positions);
+        EXPECT_EQ(whole->scene.shapes[0].mesh.indices, alone->mesh.indices);
+    }
+    auto a = refine(scene.shapes[0].mesh, from_shape);
+    auto b = refine(scene.shapes[0].mesh, options_for_shape(given, scene.shapes[0]));
+    ASSERT_TRUE(a && b);
+    EXPECT_NE(a->stats.levels.at(0).edges_marked, b->stats.levels.at(0).edges_marked);
 }
 
 }  // namespace

@@ -94,7 +94,7 @@ TEST(NoHarm, AFacetedModelCodedAsItIs) {
     const auto file = test::shared_model("libigl-tutorial-data/decimated-knight.off");
     MESHPOST_SKIP_WITHOUT(file);
     const Mesh original = read_flat(file);
-    for (int qp : {8, 11})
+    for (const int qp : {8, 11})
         expect_no_harm(original, draco(original, qp), "qp " + std::to_string(qp));
 }
 

@@ -9,6 +9,7 @@
 #include <functional>
 #include <limits>
 #include <random>
+#include <utility>
 
 #include "helpers.h"
 #include "refine/connectivity.h"
@@ -100,7 +101,11 @@ TEST(Refine, OldVerticesAreBitIdentical) {
             auto r = refine(m, o);
             ASSERT_TRUE(r);
             for (std::size_t i = 0; i < m.vertex_count(); ++i) {
-                EXPECT_EQ(std::memcmp(&m.positions[i], &r->mesh.positions[i], sizeof(Vec3f)), 0);
+                // Bit for bit (0.0 and -0.0 differ): each coordinate's bytes.
+                const Vec3f& p = m.positions[i];
+                const Vec3f& q = r->mesh.positions[i];
+                for (const auto& [x, y] : {std::pair{p.x, q.x}, {p.y, q.y}, {p.z, q.z}})
+                    EXPECT_EQ(std::memcmp(&x, &y, sizeof x), 0);
             }
         }
     }
@@ -186,21 +191,21 @@ TEST(Refine, FlatMeshIsRefinedOnlyAtItsBoundaryCorners) {
 TEST(Refine, AffineInvarianceWithoutTension) {
     std::mt19937 rng(3);
     std::uniform_real_distribution<float> d(-1, 1);
-    float A[9], t[3];
-    for (float& x : A) x = d(rng);
-    A[0] += 2, A[4] += 2, A[8] += 2;
+    float lin[9], t[3];
+    for (float& x : lin) x = d(rng);
+    lin[0] += 2, lin[4] += 2, lin[8] += 2;
     for (float& x : t) x = d(rng);
     auto apply = [&](Vec3f p) {
-        return Vec3f{A[0] * p.x + A[1] * p.y + A[2] * p.z + t[0],
-                     A[3] * p.x + A[4] * p.y + A[5] * p.z + t[1],
-                     A[6] * p.x + A[7] * p.y + A[8] * p.z + t[2]};
+        return Vec3f{lin[0] * p.x + lin[1] * p.y + lin[2] * p.z + t[0],
+                     lin[3] * p.x + lin[4] * p.y + lin[5] * p.z + t[1],
+                     lin[6] * p.x + lin[7] * p.y + lin[8] * p.z + t[2]};
     };
     for (const auto& s : catalogue()) {
         SCOPED_TRACE(s.name);
         const Mesh m = s.make();
         Mesh mt = m;
         for (auto& p : mt.positions) p = apply(p);
-        RefineOptions o = uniform_plain(2);
+        const RefineOptions o = uniform_plain(2);
         auto a = refine(mt, o);
         auto b = refine(m, o);
         ASSERT_TRUE(a && b);
@@ -348,7 +353,7 @@ TEST(Refine, LevelsInOneCallEqualLevelsOneCallEach) {
             p.x += 3;
             m.positions.push_back(p);
         }
-        for (std::uint32_t i : t.indices) m.indices.push_back(i == 0 ? 0 : 4 + i - 1);
+        for (const std::uint32_t i : t.indices) m.indices.push_back(i == 0 ? 0 : 4 + i - 1);
         return m;
     };
     RefineOptions uniform = uniform_plain(2);
@@ -517,7 +522,7 @@ TEST(Stencil, ValenceWeightsSumToOneQuarter) {
         std::vector<double> s(k);
         detail::valence_weights(k, s);
         double sum = 0;
-        for (double x : s) sum += x;
+        for (const double x : s) sum += x;
         EXPECT_NEAR(sum, 0.25, 1e-12) << "K = " << k;
     }
 }
@@ -576,7 +581,8 @@ TEST(RefineAttributes, PerCornerUVsStayInTheirChartAcrossSeams) {
     Mesh m = cube();
     AttributeChannel uv{"TEXCOORD_0", AttributeKind::TexCoord, Binding::PerCorner, 2, {}, {}};
     for (std::size_t f = 0; f < m.face_count(); ++f) {
-        const float u0 = float(f / 2);  // chart offset per quad
+        const std::size_t quad = f / 2;  // two triangles to a quad
+        const float u0 = float(quad);    // chart offset per quad
         const float tri_uv[2][6] = {{0, 0, 1, 0, 1, 1}, {0, 0, 1, 1, 0, 1}};
         for (int k = 0; k < 3; ++k) {
             uv.indices.push_back(static_cast<std::uint32_t>(uv.values.size() / 2));
@@ -592,7 +598,8 @@ TEST(RefineAttributes, PerCornerUVsStayInTheirChartAcrossSeams) {
     ASSERT_NE(out, nullptr);
     // Children of quad q (faces 2q, 2q+1) come out in order: 16 children per face.
     for (std::size_t f = 0; f < r->mesh.face_count(); ++f) {
-        const float u0 = float(f / 32);
+        const std::size_t chart = f / 32;  // each input face's 32 children
+        const float u0 = float(chart);
         for (int k = 0; k < 3; ++k) {
             const auto v = out->value(out->indices[3 * f + k]);
             EXPECT_GE(v[0], u0 + 0.1f - 1e-6f) << "face " << f;
@@ -750,7 +757,8 @@ TEST(Refine, AMillionDisconnectedTrianglesRefineAsBoundaries) {
     m.positions.reserve(3 * n);
     m.indices.reserve(3 * n);
     for (std::uint32_t i = 0; i < n; ++i) {
-        const float x = float(i % 1000), y = float(i / 1000);
+        const std::uint32_t row = i / 1000;
+        const float x = float(i % 1000), y = float(row);
         m.positions.push_back({x, y, 0});
         m.positions.push_back({x + 0.5f, y, 0.25f});
         m.positions.push_back({x, y + 0.5f, 0.5f});

@@ -212,7 +212,7 @@ std::string slurp(const fs::path& p) {
 }  // namespace
 
 TEST(RestoreCli, NoRestoreGivesTheOutputOfRefiningTheDecodedMesh) {
-    TempDir dir;
+    const TempDir dir;
     const fs::path drc = dir.path / "knot.drc", ply = dir.path / "knot.ply";
     const std::string knot = std::string(MESHPOST_FIXTURES_DIR) + "/examples/knot.obj";
     ASSERT_EQ(run_cli("convert " + knot + " -o " + drc.string() + " --qp 6 -q"), 0);
@@ -235,7 +235,7 @@ TEST(RestoreCli, NoRestoreGivesTheOutputOfRefiningTheDecodedMesh) {
 
 // An option that does nothing is a warning (it was a note, seen only with -v).
 TEST(RestoreCli, RestoreWithoutQuantizationIsANoOpWithAWarning) {
-    TempDir dir;
+    const TempDir dir;
     const std::string knot = std::string(MESHPOST_FIXTURES_DIR) + "/examples/knot.obj";
     const fs::path a = dir.path / "a.ply", b = dir.path / "b.ply", report = dir.path / "r.json";
     ASSERT_EQ(run_cli("refine " + knot + " -o " + a.string() + " --restore -q --report " +
@@ -253,7 +253,7 @@ TEST(RestoreCli, RestoreWithoutQuantizationIsANoOpWithAWarning) {
 }
 
 TEST(RestoreCli, QuantizationAndCellFlagsRestoreAndReport) {
-    TempDir dir;
+    const TempDir dir;
     const fs::path drc = dir.path / "knot.drc", ply = dir.path / "knot.ply";
     const std::string knot = std::string(MESHPOST_FIXTURES_DIR) + "/examples/knot.obj";
     ASSERT_EQ(run_cli("convert " + knot + " -o " + drc.string() + " --qp 6 -q"), 0);

@@ -76,7 +76,7 @@ void expect_thread_independent(const Mesh& m, RefineOptions o) {
     o.threads = 1;
     auto one = refine(m, o);
     ASSERT_TRUE(one) << one.error().message;
-    for (unsigned t : {2u, 3u, 7u}) {
+    for (const unsigned t : {2u, 3u, 7u}) {
         o.threads = t;
         auto many = refine(m, o);
         ASSERT_TRUE(many) << many.error().message;
@@ -102,7 +102,7 @@ TEST(RefineThreads, ConnectivityIsIdenticalForAnyThreadCount) {
     grid.indices.erase(grid.indices.begin() + 90'000, grid.indices.begin() + 90'006);
     std::swap(grid.indices[200'001], grid.indices[200'002]);
     const detail::Connectivity one = detail::build_connectivity(grid, {}, 1);
-    for (unsigned t : {2u, 3u, 7u}) {
+    for (const unsigned t : {2u, 3u, 7u}) {
         SCOPED_TRACE("threads " + std::to_string(t));
         const detail::Connectivity c = detail::build_connectivity(grid, {}, t);
         EXPECT_EQ(c.edge_count, one.edge_count);
@@ -157,7 +157,7 @@ TEST(RefineThreads, SceneWithOneShapeIsIdenticalForAnyThreadCount) {
     const RefineOptions o = uniform(2, true);
     auto one = refine(s, o, 1);
     ASSERT_TRUE(one);
-    for (unsigned t : {2u, 7u}) {
+    for (const unsigned t : {2u, 7u}) {
         auto many = refine(s, o, t);
         ASSERT_TRUE(many);
         EXPECT_TRUE(

@@ -183,7 +183,7 @@ bool meshpost_job(const Job& j, Timing& t) {
         t.s[kNormals] = since(t0);
     }
     t0 = Clock::now();
-    WriteOptions wo;
+    const WriteOptions wo;
     auto w = write_scene(scene, j.output, wo);
     t.s[kWrite] = since(t0);
     if (!w) std::fprintf(stderr, "%s\n", w.error().to_string().c_str());
@@ -265,7 +265,7 @@ int end_to_end_main(int argc, char** argv) {
                          horse_ply.string().c_str());
             return 1;
         }
-        WriteOptions wo;
+        const WriteOptions wo;
         if (!write_scene(horse->scene, dir / "horse.drc", wo)) return 1;
         auto h = read_scene(dir / "horse.drc");
         if (!h) return 1;

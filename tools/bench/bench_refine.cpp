@@ -143,6 +143,9 @@ RefineOptions options(int levels, bool uniform) {
 
 int end_to_end_main(int argc, char** argv);  // bench_end_to_end.cpp
 
+// clang-tidy 16 reports every variable of this main as const-able, loop counters and
+// option flags it assigns included (false positives; the same check is right elsewhere).
+// NOLINTBEGIN(misc-const-correctness)
 int main(int argc, char** argv) {
     for (int i = 1; i < argc; ++i)
         if (std::strcmp(argv[i], "--end-to-end") == 0) return end_to_end_main(argc, argv);
@@ -394,3 +397,4 @@ int main(int argc, char** argv) {
     }
     return 0;
 }
+// NOLINTEND(misc-const-correctness)

@@ -57,8 +57,12 @@ fi
 # compiler warnings are not this check's business (-Werror builds catch them).
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
-printf '%s\n' "${files[@]}" | xargs -P 2 -n 1 "$tidy" -p "$build" --quiet \
-  --extra-arg=-Wno-unknown-warning-option --extra-arg=-Wno-error >"$log" 2>/dev/null || true
+# Each file gets at most 5 minutes (about 10 s is usual): a file clang-tidy does not
+# finish is named as a finding, never passed over.
+printf '%s\n' "${files[@]}" | xargs -P 2 -I{} sh -c 'timeout 300 "$0" -p "$1" --quiet \
+  --extra-arg=-Wno-unknown-warning-option --extra-arg=-Wno-error "$2" 2>/dev/null
+  [ $? -eq 124 ] && echo "$2: error: clang-tidy did not finish in 300 s"; exit 0' \
+  "$tidy" "$build" {} >"$log" || true
 cat "$log"
 if grep -Eq '(^|: )error: ' "$log"; then
   echo "clang-tidy-changed: findings above (.clang-tidy says which checks are errors)" >&2

@@ -160,7 +160,7 @@ private:
         // A member needs its two magic bytes; they may straddle two reads.
         while (zs_.avail_in < 2) {
             const std::size_t have = zs_.avail_in;
-            char keep = have ? static_cast<char>(*zs_.next_in) : 0;
+            const char keep = have ? static_cast<char>(*zs_.next_in) : 0;
             MESHPOST_ASSIGN_OR_RETURN(const std::size_t n,
                                       raw_->read(std::span<char>(in_).subspan(have)));
             if (have) in_[0] = keep;

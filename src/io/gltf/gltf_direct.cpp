@@ -446,7 +446,7 @@ Result<DirectGeometry> take_plain_primitives(json& doc,
                     continue;
                 }
                 double step = 0;
-                std::unique_ptr<draco::Mesh> dm =
+                const std::unique_ptr<draco::Mesh> dm =
                     read_primitive(doc, prim, buffers, mesh_quantization, step);
                 if (!dm) {
                     all_taken = false;

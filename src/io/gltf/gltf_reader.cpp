@@ -63,7 +63,7 @@ constexpr std::size_t kMaxJsonDepth = 128;
 
 Result<json> parse_json(std::string_view text, std::uint64_t offset, const ReadContext& ctx) {
     try {
-        json::parser_callback_t cb = [](int depth, json::parse_event_t, json&) {
+        const json::parser_callback_t cb = [](int depth, json::parse_event_t, json&) {
             if (static_cast<std::size_t>(depth) > kMaxJsonDepth) throw DepthExceeded{};
             return true;
         };
@@ -1851,7 +1851,7 @@ Result<Scene> read_gltf(std::span<const std::uint8_t> bytes, const ReadContext& 
          .threw_code = ErrorCode::Parse},
         ctx.at(), [&]() -> Result<Scene> {
             MESHPOST_ASSIGN_OR_RETURN(Prescanned pre, prescan(bytes, ctx));
-            MESHPOST_ASSIGN_OR_RETURN(TempGlb tmp, TempGlb::create(pre.bytes, ctx));
+            MESHPOST_ASSIGN_OR_RETURN(const TempGlb tmp, TempGlb::create(pre.bytes, ctx));
             auto decoded = draco::ReadSceneFromFile(tmp.path);
             if (!decoded.ok())
                 return make_error(

@@ -283,7 +283,7 @@ Result<Mesh> ObjParser::run() {
         } else if (static_cast<std::size_t>(end_ - p_) > 6 && std::memcmp(p_, "usemtl", 6) == 0 &&
                    is_blank(p_[6])) {
             p_ += 6;
-            std::string name = name_to_eol();
+            const std::string name = name_to_eol();
             if (name.empty()) continue;
             if (materials_.empty()) face_material_.assign(indices_.size() / 3, 0);
             const auto it = materials_.try_emplace(name, materials_.size()).first;
@@ -293,7 +293,7 @@ Result<Mesh> ObjParser::run() {
             while (p_ < end_ && is_blank(*p_)) ++p_;
             const char* b = p_;
             while (p_ < end_ && !is_space(*p_)) ++p_;
-            std::string name(b, p_);
+            const std::string name(b, p_);
             skip_line();
             if (name.empty()) continue;
             if (objects_.empty()) face_object_.assign(indices_.size() / 3, 0);

@@ -157,7 +157,7 @@ Result<Mesh> OffParser::run() {
             normals.insert(normals.end(), {n[0], n[1], n[2]});
         }
         if (has_color) {
-            std::string_view t[3] = {token(l), token(l), token(l)};
+            const std::string_view t[3] = {token(l), token(l), token(l)};
             for (const std::string_view s : t) {
                 float f = 0;
                 if (!real(s, f) || !std::isfinite(f))

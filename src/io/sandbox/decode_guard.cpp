@@ -317,7 +317,7 @@ Status run_child(const Produce& produce, const ReadContext& ctx, const std::stri
         child_main(fd, done_pipe[1], budget, produce, ctx);
     }
     ::close(done_pipe[1]);
-    struct Closer {
+    const struct Closer {
         int fd, pipe;
         ~Closer() {
             ::close(fd);

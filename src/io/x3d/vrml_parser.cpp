@@ -1203,7 +1203,7 @@ private:
             geometry && geometry->kind == DefKind::Geometry && geometries_[geometry->index].ok;
         if (!ok) {
             // Not a mesh we refine (Box, Text, IndexedLineSet, no geometry...): keep it whole.
-            std::string why =
+            const std::string why =
                 !geometry || geometry->kind == DefKind::Null ? std::string("without geometry")
                 : geometry->kind == DefKind::Geometry
                     ? geometries_[geometry->index].why

@@ -212,7 +212,7 @@ public:
     Status run() {
         count_references();
         header();
-        std::vector<std::uint32_t> roots = scene_.roots;
+        const std::vector<std::uint32_t> roots = scene_.roots;
         // Shapes no node reaches are written once at the top level (the Scene policy).
         loose_shapes_ = detail::unplaced_shapes(scene_);
         if (roots.empty() && !loose_shapes_.empty())
@@ -676,7 +676,7 @@ private:
         std::string n = vrml_name(name);
         if (shared) {
             if (n.empty()) n = std::string("meshpost_") + prefix + std::to_string(index);
-            std::string base = n;
+            const std::string base = n;
             for (int k = 1; used_names_.count(n); ++k) n = base + "_" + std::to_string(k);
         }
         if (!n.empty()) used_names_.insert(n);

@@ -160,7 +160,7 @@ private:
 
     Error bad_number(pugi::xml_attribute a, std::string_view text, const char* at,
                      NumberError e) const {
-        std::string t(text.substr(0, 40));
+        const std::string t(text.substr(0, 40));
         return make_error(ErrorCode::Parse,
                           std::string("attribute ") + a.name() + ": '" + t + "' " + describe(e),
                           location_of(at));

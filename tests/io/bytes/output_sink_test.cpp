@@ -83,7 +83,7 @@ TEST(OutputSink, SameBytesAsOneStringForAnyBufferSize) {
 }
 
 TEST(OutputSink, FdSinkWritesEverythingToTheFile) {
-    TempDir d;
+    const TempDir d;
     const fs::path p = d.path / "out.txt";
     const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ASSERT_GE(fd, 0);
@@ -100,7 +100,7 @@ TEST(OutputSink, FdSinkWritesEverythingToTheFile) {
 }
 
 TEST(OutputSink, RejectsAFailedWriteAndKeepsTheError) {
-    TempDir d;
+    const TempDir d;
     const fs::path p = d.path / "out.txt";
     const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ASSERT_GE(fd, 0);
@@ -156,7 +156,7 @@ TEST(OutputSink, VrmlWritersGiveTheSameBytesStreamedAndInMemory) {
                 ASSERT_TRUE(sink.flush());
             }
             EXPECT_EQ(tiny, *memory) << in << " format " << int(f);
-            TempDir d;
+            const TempDir d;
             const fs::path out = d.path / (std::string("out.") + (f == Format::Vrml   ? "wrl"
                                                                   : f == Format::X3dv ? "x3dv"
                                                                                       : "x3d"));

@@ -80,7 +80,7 @@ TEST(DracoDecode, HeaderCountsAgreeWithTheDecoder) {
     for (const fs::path& p : files) {
         SCOPED_TRACE(p.string());
         const auto bytes = read_bytes(p);
-        detail::ReadContext ctx{p.string(), {}, nullptr, nullptr};
+        const detail::ReadContext ctx{p.string(), {}, nullptr, nullptr};
         auto h = detail::parse_draco_header(bytes, ctx);
         ASSERT_TRUE(h) << h.error().to_string();
         if (!h->declared_faces) continue;
@@ -113,7 +113,7 @@ TEST(DracoDecode, MatchesDebianDracoDecoderVertexForVertex) {
           "draco-testdata/test_nm.obj.edgebreaker.0.9.1.drc",
           "draco-testdata/cube_att.obj.sequential.cl3.2.2.drc", "draco-encoded/fandisk_qp8.drc"})
         if (fs::exists(kModels / f)) files.push_back(kModels / f);
-    TempDir tmp;
+    const TempDir tmp;
     if (files.empty()) {
         // No shared models: check our own encoding instead.
         auto bytes = encode(uv_sphere(), {});
@@ -286,7 +286,7 @@ TEST(DracoRejects, HugeDeclaredFaceCountBeforeDecoding) {
 TEST(DracoDraco3d, DecodesOurOutputToTheCountsWeMeant) {
     const std::string missing = node_tools_missing("draco3d");
     if (!missing.empty()) FAIL() << missing;
-    TempDir tmp;
+    const TempDir tmp;
     const Mesh in = uv_sphere(10, 14);
     for (const int level : {0, 7}) {
         SCOPED_TRACE(level);
@@ -320,7 +320,7 @@ TEST(DracoDraco3d, DecodesOurOutputToTheCountsWeMeant) {
 TEST(DracoPipeline, DecodeRefineAndEmitValidGlb) {
     const std::string missing = node_tools_missing("gltf-validator");
     if (!missing.empty()) FAIL() << missing;
-    TempDir tmp;
+    const TempDir tmp;
     const Mesh in = uv_sphere(10, 16);
     WriteOptions wo;
     wo.draco_position_bits = 11;
@@ -337,7 +337,7 @@ TEST(DracoPipeline, DecodeRefineAndEmitValidGlb) {
     const Bounds a = bounds(in.positions), b = bounds(r.positions);
     EXPECT_NEAR(a.min.x, b.min.x, 0.05);
     EXPECT_NEAR(a.max.z, b.max.z, 0.05);
-    WriteOptions go;
+    const WriteOptions go;
     auto w = write_scene(Scene::from_mesh(r, "refined"), tmp.path / "refined.glb", go);
     ASSERT_TRUE(w) << w.error().to_string();
     const auto res = run_node("validate-gltf.mjs", quote(tmp.path / "refined.glb"));
@@ -364,7 +364,7 @@ TEST(DracoRejects, TruncationsAndByteFlipsFailCleanly) {
         inputs.emplace_back("gen" + std::to_string(level) + ".drc", *b);
     }
     {
-        Scene sc = Scene::from_mesh(uv_sphere(3, 4), "s");
+        const Scene sc = Scene::from_mesh(uv_sphere(3, 4), "s");
         Diagnostics d;
         WriteOptions g;
         g.format = Format::Glb;

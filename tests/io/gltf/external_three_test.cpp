@@ -53,14 +53,14 @@ TEST(ExternalThree, VrmlLoaderReadsOurOutputWithTheSameTriangleCounts) {
                                                                    int depth) -> std::size_t {
             if (depth > 64) return 0;
             std::size_t t = 0;
-            for (std::uint32_t s : sc.nodes[n].shapes)
+            for (const std::uint32_t s : sc.nodes[n].shapes)
                 if (sc.shapes[s].mode == PrimitiveMode::Triangles)
                     t += sc.shapes[s].mesh.face_count();
-            for (std::uint32_t c : sc.nodes[n].children) t += count(c, depth + 1);
+            for (const std::uint32_t c : sc.nodes[n].children) t += count(c, depth + 1);
             return t;
         };
         std::size_t instanced = 0;
-        for (std::uint32_t root : sc.roots) instanced += count(root, 0);
+        for (const std::uint32_t root : sc.roots) instanced += count(root, 0);
         EXPECT_EQ(j["triangles"].get<std::size_t>(), instanced) << text;
     }
     fs::remove_all(dir);

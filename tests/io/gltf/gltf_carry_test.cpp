@@ -77,7 +77,7 @@ Result<Decoded> read_skinned(const TempDir& tmp) {
 }  // namespace
 
 TEST(GltfCarry, SkinAnimationAndCameraStayOnTheirNodesWhenTheDecoderRenumbersThem) {
-    TempDir tmp;
+    const TempDir tmp;
     auto d = read_skinned(tmp);
     ASSERT_TRUE(d) << d.error().to_string();
     for (const char* ext : {"out.glb", "out.gltf"}) {
@@ -118,7 +118,7 @@ TEST(GltfCarry, SkinAnimationAndCameraStayOnTheirNodesWhenTheDecoderRenumbersThe
 // glTF-to-GLB run has no loss (so --strict passes), a glTF-to-VRML one says what
 // is dropped, with the counts.
 TEST(GltfCarry, OnlyWritersOfOtherFormatsReportThemLost) {
-    TempDir tmp;
+    const TempDir tmp;
     auto d = read_skinned(tmp);
     ASSERT_TRUE(d) << d.error().to_string();
     for (const Diagnostic& g : d->diagnostics)

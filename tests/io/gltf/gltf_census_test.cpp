@@ -51,7 +51,7 @@ void check_census(const std::string& options, bool check_pose) {
         GTEST_FAIL() << missing;
     if (const std::string missing = node_tools_missing("draco3d"); !missing.empty())
         GTEST_FAIL() << missing;
-    TempDir tmp;
+    const TempDir tmp;
     const CommandResult r =
         run("python3 " + quote(kToolsDir / "checks/gltf_census.py") + " " + quote(MESHPOST_CLI) +
             " --models " + quote(kModels) + " --out " + quote(tmp.path) + " --json -- " + options);

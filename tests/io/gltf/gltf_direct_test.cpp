@@ -69,7 +69,7 @@ struct Doc {
         if (through_draco)
             for (json& p : out["meshes"][0]["primitives"])
                 p["extensions"]["EXT_meshpost_test_draco_path"] = json::object();
-        json buffers = {{{"byteLength", bin.size() + (4 - bin.size() % 4) % 4}}};
+        const json buffers = {{{"byteLength", bin.size() + (4 - bin.size() % 4) % 4}}};
         out["buffers"] = buffers;
         return detail::build_glb(out.dump(), bin, true);
     }
@@ -213,7 +213,7 @@ TEST(GltfDirect, InterleavedShortIndicesAndSecondTexCoordMatchDraco) {
         inter.insert(inter.end(), g.uv.begin() + 2 * v, g.uv.begin() + 2 * v + 2);
     }
     const std::size_t view = d.view(inter.data(), inter.size() * 4, 32);
-    std::vector<std::uint16_t> idx(g.idx.begin(), g.idx.end());
+    const std::vector<std::uint16_t> idx(g.idx.begin(), g.idx.end());
     json attrs = {{"POSITION", d.accessor(view, 0, 5126, g.count, "VEC3")},
                   {"NORMAL", d.accessor(view, 12, 5126, g.count, "VEC3")},
                   {"TEXCOORD_1", d.accessor(view, 24, 5126, g.count, "VEC2")}};
@@ -224,13 +224,13 @@ TEST(GltfDirect, InterleavedShortIndicesAndSecondTexCoordMatchDraco) {
 TEST(GltfDirect, ByteIndicesImplicitIndicesAndUnusedVerticesMatchDraco) {
     const Grid g = seamed_grid(4, 3);  // 3 vertices no face uses
     Doc d;
-    std::vector<std::uint8_t> idx(g.idx.begin(), g.idx.end());
+    const std::vector<std::uint8_t> idx(g.idx.begin(), g.idx.end());
     const std::size_t pos = d.array(g.pos, 5126, g.count, "VEC3");
     d.primitive({{"attributes", {{"POSITION", pos}}},
                  {"indices", d.array(idx, 5121, idx.size(), "SCALAR")}});
     // Without indices: corners are the vertices in order, 3k+1 of them (one left over).
     Grid soup;
-    for (std::uint32_t v : g.idx) {
+    for (const std::uint32_t v : g.idx) {
         soup.pos.insert(soup.pos.end(), g.pos.begin() + 3 * v, g.pos.begin() + 3 * v + 3);
         soup.uv.insert(soup.uv.end(), g.uv.begin() + 2 * v, g.uv.begin() + 2 * v + 2);
     }
@@ -327,7 +327,7 @@ TEST(GltfDirect, WhatDracoWouldNotReadIsNotReadEither) {
     d.primitive(
         {{"attributes", {{"POSITION", pos}}}, {"indices", idx}, {"mode", 4}, {"material", 1}});
     // A MAT2 colour (column-padded, refused by Draco's decoder too) is left to Draco.
-    std::vector<std::uint8_t> mat2(8 * g.count, 200);
+    const std::vector<std::uint8_t> mat2(8 * g.count, 200);
     d.primitive({{"attributes",
                   {{"POSITION", pos}, {"COLOR_0", d.array(mat2, 5121, g.count, "MAT2", true)}}},
                  {"indices", idx}});
@@ -341,7 +341,7 @@ TEST(GltfDirect, VertexLimitCountsWeldedVerticesAsDracosPathDoes) {
     // Unindexed, flat: 3 glTF vertices a face, a quarter as many distinct positions.
     const Grid g = seamed_grid(8);
     Grid soup;
-    for (std::uint32_t v : g.idx)
+    for (const std::uint32_t v : g.idx)
         soup.pos.insert(soup.pos.end(), g.pos.begin() + 3 * v, g.pos.begin() + 3 * v + 3);
     Doc d;
     const std::size_t n = soup.pos.size() / 3;
@@ -449,7 +449,7 @@ TEST(GltfDirectWrite, AccessorsMatchGltfEncodersAndPassTheValidator) {
         SCOPED_TRACE(format == Format::Glb ? "glb" : "gltf");
         WriteOptions wo;
         wo.format = format;
-        TempDir dir;
+        const TempDir dir;
         const fs::path direct_file = dir.path / (format == Format::Glb ? "d.glb" : "d.gltf");
         const fs::path draco_file = dir.path / (format == Format::Glb ? "e.glb" : "e.gltf");
         ASSERT_TRUE(write_scene(scene_of(meshes, false), direct_file, wo));
@@ -469,7 +469,7 @@ TEST(GltfDirectWrite, AccessorsMatchGltfEncodersAndPassTheValidator) {
         json j;
         std::vector<std::uint8_t> bin;
         if (format == Format::Glb) {
-            detail::ReadContext ctx;
+            const detail::ReadContext ctx;
             auto parts = detail::parse_glb(bytes, ctx);
             ASSERT_TRUE(parts);
             j = json::parse(parts->json);

@@ -72,7 +72,7 @@ json feature_document() {
 }  // namespace
 
 TEST(GltfFeatureId, IdsKeepTheirNameAreNeverBlendedAndAreWrittenAsWholeNumbers) {
-    TempDir tmp;
+    const TempDir tmp;
     const fs::path in = tmp.path / "features.gltf";
     const std::string text = feature_document().dump();
     write_bytes(in, as_bytes(text));
@@ -96,7 +96,7 @@ TEST(GltfFeatureId, IdsKeepTheirNameAreNeverBlendedAndAreWrittenAsWholeNumbers) 
         const AttributeChannel* rid = r->mesh.find(std::string_view("_FEATURE_ID_0"));
         ASSERT_NE(rid, nullptr);
         // Ids: only the input's values, never a blend (5 would be the midpoint of 3 and 7).
-        std::set<float> ids(rid->values.begin(), rid->values.end());
+        const std::set<float> ids(rid->values.begin(), rid->values.end());
         EXPECT_EQ(ids, (std::set<float>{3.0f, 7.0f}));
 
         Scene out = d->scene;
@@ -129,7 +129,7 @@ TEST(GltfFeatureId, IdsKeepTheirNameAreNeverBlendedAndAreWrittenAsWholeNumbers) 
                 back->scene.shapes[0].mesh.find(std::string_view("_FEATURE_ID_0"));
             ASSERT_NE(bid, nullptr);
             EXPECT_EQ(bid->kind, AttributeKind::Id);
-            std::set<float> back_ids(bid->values.begin(), bid->values.end());
+            const std::set<float> back_ids(bid->values.begin(), bid->values.end());
             EXPECT_EQ(back_ids, (std::set<float>{3.0f, 7.0f}));
         }
     }

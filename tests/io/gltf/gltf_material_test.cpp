@@ -143,7 +143,7 @@ json resolved_material(const Doc& d, std::size_t m) {
 }  // namespace
 
 TEST(GltfMaterial, EveryTextureSlotWithItsSamplerAndImageIsKept) {
-    TempDir tmp;
+    const TempDir tmp;
     const fs::path in = tmp.path / "textured.gltf";
     const std::string text = textured_document().dump();
     write_bytes(in, as_bytes(text));

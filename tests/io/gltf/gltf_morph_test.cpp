@@ -142,7 +142,7 @@ TEST(GltfMorph, MorphPrimitivesTestKeepsItsTargetsThroughRefinement) {
     ro.levels = 2;
     auto r = refine(d->scene, ro);
     ASSERT_TRUE(r) << r.error().to_string();
-    TempDir tmp;
+    const TempDir tmp;
     const fs::path glb = tmp.path / "morph.glb";
     auto w = write_scene(r->scene, glb, WriteOptions{});
     ASSERT_TRUE(w) << w.error().to_string();

@@ -55,7 +55,7 @@ Scene one_shape(Mesh m) {
 }  // namespace
 
 TEST(GltfQuantization, DracoPrimitivesOfAGltfCarryTheirPositionGrid) {
-    TempDir tmp;
+    const TempDir tmp;
     for (const int bits : {8, 11, 14}) {
         SCOPED_TRACE(bits);
         const fs::path out = tmp.path / ("torus" + std::to_string(bits) + ".glb");
@@ -209,7 +209,7 @@ nlohmann::json quantized_quad(bool normalized, bool as_float) {
 }  // namespace
 
 TEST(GltfQuantization, MeshQuantizationIntegerAccessorsReadAsTheirFloatValues) {
-    TempDir tmp;
+    const TempDir tmp;
     for (const bool normalized : {false, true}) {
         SCOPED_TRACE(normalized ? "normalized SHORT positions" : "SHORT positions");
         Scene got[2];

@@ -249,7 +249,7 @@ TEST(GltfRead, MorphTargetsAndSkinsAreReportedNotFatal) {
 TEST(GltfRejects, MissingBinNamingTheFile) {
     const fs::path p = kSamples / "Box/glTF-Draco/Box.gltf";
     MESHPOST_SKIP_WITHOUT(p);
-    TempDir tmp;
+    const TempDir tmp;
     fs::copy_file(p, tmp.path / "Box.gltf");
     auto r = read_scene(tmp.path / "Box.gltf");
     ASSERT_FALSE(r);
@@ -262,7 +262,7 @@ TEST(GltfRejects, MissingBinNamingTheFile) {
 TEST(GltfRejects, UriEscapingTheInputDirectory) {
     const std::string doc =
         R"({"asset":{"version":"2.0"},"buffers":[{"uri":"../../etc/passwd","byteLength":4}]})";
-    TempDir tmp;
+    const TempDir tmp;
     write_bytes(tmp.path / "evil.gltf", as_bytes(doc));
     auto r = read_scene(tmp.path / "evil.gltf");
     ASSERT_FALSE(r);
@@ -349,7 +349,7 @@ TEST(GltfRejects, DeepJson) {
 TEST(GltfWrite, GlbAndGltfPassTheValidator) {
     const std::string missing = node_tools_missing("gltf-validator");
     if (!missing.empty()) FAIL() << missing;
-    TempDir tmp;
+    const TempDir tmp;
     const Scene s = sample_scene();
     for (const char* name : {"out.glb", "out.gltf"}) {
         SCOPED_TRACE(name);
@@ -375,7 +375,7 @@ TEST(GltfWrite, GlbAndGltfPassTheValidator) {
 }
 
 TEST(GltfWrite, RoundTripKeepsStructure) {
-    TempDir tmp;
+    const TempDir tmp;
     const Scene s = sample_scene();
     for (const char* name : {"rt.glb", "rt.gltf"}) {
         SCOPED_TRACE(name);
@@ -426,7 +426,7 @@ TEST(GltfWrite, DracoCompressedPassesValidatorAndDecodesToOurCounts) {
     std::string missing = node_tools_missing("gltf-validator");
     if (missing.empty()) missing = node_tools_missing("draco3d");
     if (!missing.empty()) FAIL() << missing;
-    TempDir tmp;
+    const TempDir tmp;
     const Scene s = sample_scene();
     WriteOptions wo;
     wo.draco = true;
@@ -438,7 +438,7 @@ TEST(GltfWrite, DracoCompressedPassesValidatorAndDecodesToOurCounts) {
     EXPECT_EQ(v.value("warnings", -1), 0) << v.dump(1);
     // extensionsUsed and extensionsRequired both name KHR_draco_mesh_compression.
     const auto bytes = read_bytes(tmp.path / "d.glb");
-    detail::ReadContext ctx{"d.glb", {}, nullptr, nullptr};
+    const detail::ReadContext ctx{"d.glb", {}, nullptr, nullptr};
     auto parts = detail::parse_glb(bytes, ctx);
     ASSERT_TRUE(parts);
     const json j = json::parse(parts->json);
@@ -492,7 +492,7 @@ TEST(GltfWrite, ConvertsSharedSamplesToValidOutput) {
           "glTF-Sample-Assets/BrainStem/glTF-Draco/BrainStem.gltf", "draco-testdata/Box_Draco.glb"})
         if (fs::exists(kModels / f)) inputs.push_back(kModels / f);
     if (inputs.empty()) GTEST_SKIP() << "shared glTF models absent";
-    TempDir tmp;
+    const TempDir tmp;
     for (const fs::path& in : inputs) {
         SCOPED_TRACE(in.string());
         auto r = read_scene(in);
@@ -518,7 +518,7 @@ TEST(GltfWrite, ConvertsSharedSamplesToValidOutput) {
 }
 
 TEST(GltfWrite, FailedWriteLeavesNoFile) {
-    TempDir tmp;
+    const TempDir tmp;
     WriteOptions wo;
     wo.draco = true;
     wo.draco_position_bits = 0;
@@ -530,14 +530,15 @@ TEST(GltfWrite, FailedWriteLeavesNoFile) {
 TEST(GltfRead, PointPrimitivePassesThroughWithANote) {
     std::vector<std::uint8_t> bin;
     put_floats(bin, {0, 0, 0, 1, 0, 0, 0, 1, 0});
-    json j = {{"asset", {{"version", "2.0"}}},
-              {"buffers", {{{"byteLength", bin.size()}}}},
-              {"bufferViews", json::array({buffer_view(0, 36)})},
-              {"accessors", json::array({position_accessor(0, 3, {0, 0, 0}, {1, 1, 0})})},
-              {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"mode", 0}}}}}}},
-              {"nodes", {{{"mesh", 0}}}},
-              {"scenes", {{{"nodes", {0}}}}},
-              {"scene", 0}};
+    const json j = {
+        {"asset", {{"version", "2.0"}}},
+        {"buffers", {{{"byteLength", bin.size()}}}},
+        {"bufferViews", json::array({buffer_view(0, 36)})},
+        {"accessors", json::array({position_accessor(0, 3, {0, 0, 0}, {1, 1, 0})})},
+        {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}, {"mode", 0}}}}}}},
+        {"nodes", {{{"mesh", 0}}}},
+        {"scenes", {{{"nodes", {0}}}}},
+        {"scene", 0}};
     auto r = read_scene(detail::build_glb(j.dump(), bin), "points.glb");
     if (!r) {
         // Draco's glTF decoder may refuse point primitives; it must then say so clearly.
@@ -609,7 +610,7 @@ TEST(GltfWrite, EmptyShapeIsSkippedWithANoteAndOutputStaysValid) {
     Scene s = sample_scene();
     s.shapes.push_back(Shape{});
     s.nodes[3].shapes.push_back(static_cast<std::uint32_t>(s.shapes.size() - 1));
-    TempDir tmp;
+    const TempDir tmp;
     auto w = write_scene(s, tmp.path / "e.glb");
     ASSERT_TRUE(w) << w.error().to_string();
     EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Note, "empty shapes"));
@@ -645,7 +646,7 @@ TEST(GltfWrite, WeightsWithoutWrittenJointsAreDroppedAndReported) {
         }
         s.shapes.push_back(sh);
     }
-    TempDir tmp;
+    const TempDir tmp;
     const fs::path out = tmp.path / "weights.glb";
     auto w = write_scene(s, out);
     ASSERT_TRUE(w) << w.error().to_string();
@@ -684,7 +685,7 @@ TEST(GltfWrite, NonUnitNormalsAreNormalizedAndReported) {
     for (float& x : n->values) x *= 3.0f;               // length 3
     n->values[0] = n->values[1] = n->values[2] = 0.0f;  // and one zero normal
     s.shapes.push_back(sh);
-    TempDir tmp;
+    const TempDir tmp;
     const fs::path out = tmp.path / "normals.glb";
     auto w = write_scene(s, out);
     ASSERT_TRUE(w) << w.error().to_string();

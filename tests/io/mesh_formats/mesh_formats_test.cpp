@@ -11,6 +11,7 @@
 #include <string>
 
 #include "io/draco/draco_convert.h"
+#include "io_helpers.h"
 #include "meshpost/meshpost.h"
 
 namespace fs = std::filesystem;
@@ -81,10 +82,6 @@ void expect_same_positions(const Mesh& a, const Mesh& b, float tol) {
     }
 }
 
-#define SKIP_WITHOUT(path) \
-    if (!fs::exists(path)) \
-    GTEST_SKIP() << "shared model " << (path) << " is absent (../shared/models)"
-
 }  // namespace
 
 TEST(MeshFormats, ObjRoundTripKeepsCountsAndPositions) {
@@ -152,7 +149,7 @@ TEST(MeshFormats, DracoConversionSplitsOnlyAtSeams) {
     EXPECT_EQ((*dm)->num_points(), 16u + 4u);  // 4 seam vertices get a second point
     EXPECT_EQ((*dm)->num_faces(), 18u);
     Diagnostics diags;
-    detail::ReadContext ctx{"x", {}, nullptr, &diags};
+    const detail::ReadContext ctx{"x", {}, nullptr, &diags};
     auto back = detail::mesh_from_draco(**dm, ctx);
     ASSERT_TRUE(back) << back.error().to_string();
     EXPECT_EQ(back->positions, m.positions);
@@ -169,7 +166,7 @@ TEST(MeshFormats, DracoConversionKeepsPerVertexChannels) {
     auto dm = detail::mesh_to_draco(m);
     ASSERT_TRUE(dm);
     EXPECT_EQ((*dm)->num_points(), 6u);
-    detail::ReadContext ctx{"x", {}, nullptr, nullptr};
+    const detail::ReadContext ctx{"x", {}, nullptr, nullptr};
     auto back = detail::mesh_from_draco(**dm, ctx);
     ASSERT_TRUE(back);
     ASSERT_EQ(back->attributes.size(), 1u);
@@ -180,7 +177,7 @@ TEST(MeshFormats, DracoConversionKeepsPerVertexChannels) {
 
 TEST(MeshFormats, ReadsStanfordBunnyObjWithUnreferencedVertices) {
     const fs::path p = kModels / "common-3d-test-models/stanford-bunny.obj";
-    SKIP_WITHOUT(p);
+    MESHPOST_SKIP_WITHOUT(p);
     auto r = read_scene(p);
     ASSERT_TRUE(r) << r.error().to_string();
     ASSERT_EQ(r->scene.shapes.size(), 1u);
@@ -193,7 +190,7 @@ TEST(MeshFormats, ReadsStanfordBunnyObjWithUnreferencedVertices) {
 
 TEST(MeshFormats, ReadsDecimatedKnightOff) {
     const fs::path p = kModels / "libigl-tutorial-data/decimated-knight.off";
-    SKIP_WITHOUT(p);
+    MESHPOST_SKIP_WITHOUT(p);
     auto r = read_scene(p);
     ASSERT_TRUE(r) << r.error().to_string();
     const Mesh& m = r->scene.shapes.at(0).mesh;
@@ -203,7 +200,7 @@ TEST(MeshFormats, ReadsDecimatedKnightOff) {
 
 TEST(MeshFormats, FanTriangulatesQuadOff) {
     const fs::path p = kModels / "libigl-tutorial-data/halftunnel.off";
-    SKIP_WITHOUT(p);
+    MESHPOST_SKIP_WITHOUT(p);
     auto r = read_scene(p);
     ASSERT_TRUE(r) << r.error().to_string();
     const Mesh& m = r->scene.shapes.at(0).mesh;
@@ -213,7 +210,7 @@ TEST(MeshFormats, FanTriangulatesQuadOff) {
 
 TEST(MeshFormats, ReadsBunnyPly) {
     const fs::path p = kModels / "draco-testdata/bun_zipper.ply";
-    SKIP_WITHOUT(p);
+    MESHPOST_SKIP_WITHOUT(p);
     auto r = read_scene(p);
     ASSERT_TRUE(r) << r.error().to_string();
     const Mesh& m = r->scene.shapes.at(0).mesh;
@@ -223,7 +220,7 @@ TEST(MeshFormats, ReadsBunnyPly) {
 
 TEST(MeshFormats, ReadsHorseBinaryPly) {
     const fs::path p = kModels / "common-3d-test-models/horse.ply";
-    SKIP_WITHOUT(p);
+    MESHPOST_SKIP_WITHOUT(p);
     auto r = read_scene(p);
     ASSERT_TRUE(r) << r.error().to_string();
     const Mesh& m = r->scene.shapes.at(0).mesh;

@@ -23,7 +23,7 @@ std::vector<std::uint8_t> bytes_of(const fs::path& p) { return file_bytes(p); }
 std::vector<std::uint8_t> bytes_of(const std::string& s) { return text_bytes(s); }
 
 void expect_same(const std::vector<std::uint8_t>& bytes, const std::string& what, Tally& t) {
-    ReadOptions ro;
+    const ReadOptions ro;
     Diagnostics ours_d, draco_d;
     const detail::ReadContext ours_ctx{what, {}, &ro, &ours_d};
     const detail::ReadContext draco_ctx{what, {}, &ro, &draco_d};

@@ -146,7 +146,7 @@ TEST(ObjWriter, StreamedFileEqualsTheInMemoryBytes) {
     Diagnostics diags;
     auto memory = encode_scene(decoded->scene, wo, diags);
     ASSERT_TRUE(memory);
-    TempDir d;
+    const TempDir d;
     ASSERT_TRUE(write_scene(decoded->scene, d.path / "out.obj", wo));
     std::ifstream file(d.path / "out.obj", std::ios::binary);
     const std::vector<std::uint8_t> streamed((std::istreambuf_iterator<char>(file)),

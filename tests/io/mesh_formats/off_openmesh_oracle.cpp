@@ -211,7 +211,7 @@ static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadCont
             return err("'" + std::string(key.substr(0, 40)) + "' is not an OFF header keyword");
     }
     const bool plain = key == "OFF";
-    std::string_view counts =
+    const std::string_view counts =
         key_end == std::string_view::npos ? std::string_view() : l.substr(key_end);
     std::vector<std::int64_t> v;
     if (!ints(counts, v, 3) || v.empty()) {
@@ -268,7 +268,7 @@ static Status lint_ascii_off(std::span<const std::uint8_t> bytes, const ReadCont
                        " vertices (3.." + std::to_string(lim.max_polygon_size) + " allowed)");
         std::vector<std::int64_t> all;
         // Only the count and its indices must be integers; colours may follow.
-        std::string_view rest = l;
+        const std::string_view rest = l;
         if (!ints(rest, all, static_cast<std::size_t>(n) + 1) ||
             all.size() < static_cast<std::size_t>(n) + 1)
             return err("face " + std::to_string(f) + " lists fewer than " + std::to_string(n) +

@@ -46,7 +46,7 @@ TEST(OffStlReaders, SameMeshesAsOpenMeshAndDracoOnEveryModel) {
     Tally t;
     std::size_t off_bytes_same = 0, off_written = 0;
     for (const fs::path& in : sample_files({".off", ".obj", ".ply", ".wrl", ".x3d", ".drc"})) {
-        ReadOptions ro;
+        const ReadOptions ro;
         Diagnostics a, b;
         const detail::ReadContext ours_ctx{in.string(), {}, &ro, &a};
         const detail::ReadContext oracle_ctx{in.string(), {}, &ro, &b};
@@ -123,7 +123,7 @@ TEST(OffStlReaders, ReadsNormalsAndColoursOfNoffAndCoffThatOpenMeshLost) {
         "COFF\n# colours as bytes\n4 2 0\n0 0 0 255 0 0 255\n1 0 0 0 255 0 255\n0 1 0 0 0 255 "
         "255\n1 1 0 10 20 30 255\n3 0 1 2\n4 0 1 3 2\n";
     for (const std::string& s : {noff, coff}) {
-        ReadOptions ro;
+        const ReadOptions ro;
         Diagnostics a, b;
         auto ours = detail::read_off(text_bytes(s), {"c.off", {}, &ro, &a});
         auto oracle = detail::read_off_openmesh(text_bytes(s), {"c.off", {}, &ro, &b});
@@ -153,7 +153,7 @@ TEST(OffStlReaders, ReadsNormalsAndColoursOfNoffAndCoffThatOpenMeshLost) {
 
 void expect_error(const std::string& text, bool stl, ErrorCode code, std::uint32_t line,
                   const std::string& words) {
-    ReadOptions ro;
+    const ReadOptions ro;
     Diagnostics d;
     const detail::ReadContext ctx{"bad", {}, &ro, &d};
     auto r =
@@ -181,7 +181,7 @@ TEST(OffStlReaders, RejectsBinaryStlWhoseCountOverrunsTheFile) {
     std::vector<std::uint8_t> b(84 + 50, 0);
     const std::uint32_t n = 1000;
     std::memcpy(b.data() + 80, &n, 4);
-    ReadOptions ro;
+    const ReadOptions ro;
     Diagnostics d;
     auto r = detail::read_stl(b, {"t.stl", {}, &ro, &d});
     ASSERT_FALSE(r);

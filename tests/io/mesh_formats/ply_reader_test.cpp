@@ -82,7 +82,7 @@ std::vector<std::uint8_t> ply_of(const Mesh& m, const std::string& format, bool 
 }
 
 void expect_same(const std::vector<std::uint8_t>& bytes, const std::string& what, Tally& t) {
-    ReadOptions ro;
+    const ReadOptions ro;
     Diagnostics ours_d, draco_d;
     const detail::ReadContext ours_ctx{what, {}, &ro, &ours_d};
     const detail::ReadContext draco_ctx{what, {}, &ro, &draco_d};
@@ -109,7 +109,7 @@ TEST(PlyReader, SameMeshAsDracosPathOnEveryPlyAndOnPlysWrittenFromEveryModel) {
         expect_same(ply_of(m, "binary_little_endian", true, true), name + " +normals", t);
         {
             // Draco reads no big-endian PLY: the same mesh as the little-endian file.
-            ReadOptions ro;
+            const ReadOptions ro;
             Diagnostics d1, d2;
             auto be =
                 detail::read_ply(ply_of(m, "binary_big_endian", true, false), {name, {}, &ro, &d1});
@@ -145,7 +145,7 @@ TEST(PlyReader, SameDiagnosticsAsDracosPathForUnreadProperties) {
         "property float z\nproperty float u\nelement face 1\nproperty list uchar int "
         "vertex_indices\nproperty uchar flags\nelement edge 0\nproperty int vertex1\nend_header\n"
         "0 0 0 1\n1 0 0 1\n0 1 0 1\n3 0 1 2 7\n";
-    ReadOptions ro;
+    const ReadOptions ro;
     Diagnostics d;
     const detail::ReadContext ctx{"t.ply", {}, &ro, &d};
     auto m = detail::read_ply(text_bytes(text), ctx);
@@ -197,7 +197,7 @@ TEST(PlyReader, RejectsTruncationsHugeCountsAndBadNumbers) {
     bin.pop_back();
     bin.pop_back();
     expect_error(bin, ErrorCode::Parse, "truncated", 0, 0);
-    std::string huge =
+    const std::string huge =
         "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
         "property float y\nproperty float z\nend_header\n";
     ReadOptions big;

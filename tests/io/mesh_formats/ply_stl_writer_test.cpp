@@ -99,7 +99,7 @@ TEST(PlyStlWriter, SameBytesWithSplitNormalsUnreferencedAndDegenerateFaces) {
         m.attributes.push_back(second);
         expect_same(Scene::from_mesh(m, "two"), Format::Ply, "ply two normals", compared);
     }
-    Mesh empty;
+    const Mesh empty;
     expect_same(Scene::from_mesh(empty, "empty"), Format::Ply, "ply empty", compared);
     expect_same(Scene::from_mesh(empty, "empty"), Format::Stl, "stl empty", compared);
     EXPECT_GE(compared, 9u);
@@ -115,7 +115,7 @@ TEST(PlyStlWriter, StreamedFileEqualsTheInMemoryBytes) {
         Diagnostics diags;
         auto memory = encode_scene(decoded->scene, wo, diags);
         ASSERT_TRUE(memory);
-        TempDir d;
+        const TempDir d;
         const fs::path file = d.path / (format == Format::Ply ? "out.ply" : "out.stl");
         ASSERT_TRUE(write_scene(decoded->scene, file, wo));
         std::ifstream in(file, std::ios::binary);

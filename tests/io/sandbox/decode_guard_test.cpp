@@ -61,7 +61,7 @@ void expect_same(const Mesh& a, const Mesh& b) {
 }
 
 TEST(DecodeGuardMesh, MeshComesBackBitForBitWithItsDiagnostics) {
-    ReadOptions ro;
+    const ReadOptions ro;
     Diagnostics diags;
     const Mesh expected = sample_mesh();
     auto r = detail::run_guarded_mesh(
@@ -78,7 +78,7 @@ TEST(DecodeGuardMesh, MeshComesBackBitForBitWithItsDiagnostics) {
 }
 
 TEST(DecodeGuardMesh, EmptyMeshAndErrorsComeBack) {
-    ReadOptions ro;
+    const ReadOptions ro;
     Diagnostics diags;
     auto empty =
         detail::run_guarded_mesh([](const detail::ReadContext&) -> Result<Mesh> { return Mesh{}; },
@@ -96,7 +96,7 @@ TEST(DecodeGuardMesh, EmptyMeshAndErrorsComeBack) {
 }
 
 TEST(DecodeGuardMesh, CrashWhileDecodingAMeshIsAParseError) {
-    ReadOptions ro;
+    const ReadOptions ro;
     Diagnostics diags;
     auto r = detail::run_guarded_mesh(
         [](const detail::ReadContext&) -> Result<Mesh> {

@@ -50,7 +50,7 @@ TEST(X3dChannelDefs, NormalColorAndTexCoordKeepTheirDefNamesInEveryEncoding) {
             EXPECT_EQ(count(*text, def + (xml ? "" : " ")), 1u) << n << "\n" << *text;
         }
         if (have_program("tovrmlx3d")) {
-            meshpost::test::TempDir tmp;
+            const meshpost::test::TempDir tmp;
             const fs::path file = tmp.path / ("normal." + extension(f));
             std::ofstream(file, std::ios::binary) << *text;
             EXPECT_EQ(tovrmlx3d_stderr(file), "") << *text;

@@ -104,7 +104,7 @@ std::vector<std::string> corpus_files() {
 
 /// The output name: the input's encoding, without gzip (.x3db has no writer: .x3d).
 std::string output_name(const fs::path& in) {
-    std::string n = in.filename().string();
+    const std::string n = in.filename().string();
     for (const auto& [ext, out] :
          std::vector<std::pair<std::string, std::string>>{{".x3d.gz", ".x3d"},
                                                           {".x3dz", ".x3d"},
@@ -215,12 +215,12 @@ TEST_P(X3dCorpus, RefinesWellFormedFilesAndTovrmlx3dReadsTheOutput) {
         GTEST_SKIP() << "no VRML/X3D files under " << kCorpusRoot
                      << " (../shared/models not installed)";
     const fs::path in = kCorpusRoot / rel;
-    TempDir tmp;
+    const TempDir tmp;
     const fs::path out = tmp.path / output_name(in);
     const fs::path report = tmp.path / "report.json";
     const auto r = run(std::string(MESHPOST_CLI) + " refine " + quote(in) + " -o " + quote(out) +
                        " --report " + quote(report) + " 2> " + quote(tmp.path / "stderr"));
-    std::ifstream err_in(tmp.path / "stderr");
+    const std::ifstream err_in(tmp.path / "stderr");
     std::stringstream err;
     err << err_in.rdbuf();
     const int code = WIFEXITED(r.status) ? WEXITSTATUS(r.status) : -1;

@@ -181,7 +181,7 @@ TEST(X3dGrammar, BlockCommentsInX3dClassicOnly) {
 
 TEST(X3dGrammar, BlockCommentAcrossTheStreamingWindow) {
     // The closing "*/#" straddles windows of every small size.
-    std::string body = x3dv("#/*" + std::string(50, 'x') + "*/#\n" + kTriangle);
+    const std::string body = x3dv("#/*" + std::string(50, 'x') + "*/#\n" + kTriangle);
     for (std::size_t w = 1; w < 12; ++w)
         for (const std::size_t chunk : {std::size_t{1}, std::size_t{3}, std::size_t{7}}) {
             ChunkedSource source(body, chunk);
@@ -334,7 +334,7 @@ TEST(X3dHAnim, SegmentShapesAreRefinedAndTheSkinIsKeptWithAWarning) {
         ASSERT_TRUE(again) << again.error().to_string() << "\n" << *out;
         EXPECT_EQ(again->scene.shapes.size(), 1u);
         if (have_program("tovrmlx3d")) {
-            meshpost::test::TempDir tmp;
+            const meshpost::test::TempDir tmp;
             const fs::path file = tmp.path / ("h" + extension(f));
             std::ofstream(file, std::ios::binary) << *out;
             EXPECT_EQ(tovrmlx3d_stderr(file), "") << *out;
@@ -390,7 +390,7 @@ TEST(X3dDefUse, AUseWhoseDefIsNotWrittenBecomesTheDef) {
     EXPECT_LT(def, use) << *text;
     EXPECT_EQ(text->find("DEF VP", def + 1), std::string::npos) << *text;  // once
     if (have_program("tovrmlx3d")) {
-        meshpost::test::TempDir tmp;
+        const meshpost::test::TempDir tmp;
         const fs::path file = tmp.path / "t.x3dv";
         std::ofstream(file, std::ios::binary) << *text;
         EXPECT_EQ(tovrmlx3d_stderr(file), "") << *text;

@@ -40,7 +40,7 @@ std::size_t losses(const Diagnostics& d) {
 
 void expect_tovrmlx3d_reads(const std::string& text, const char* name) {
     if (!have_program("tovrmlx3d")) return;
-    meshpost::test::TempDir tmp;
+    const meshpost::test::TempDir tmp;
     const fs::path file = tmp.path / name;
     std::ofstream(file, std::ios::binary) << text;
     EXPECT_EQ(tovrmlx3d_stderr(file), "") << text;

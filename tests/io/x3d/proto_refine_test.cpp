@@ -91,7 +91,7 @@ TEST(X3dProtoRefine, RefinedInPlaceAndKeptInEveryClassicEncoding) {
                       refined->scene.shapes[s].mesh.positions)
                 << s;
         if (have_program("tovrmlx3d")) {
-            meshpost::test::TempDir tmp;
+            const meshpost::test::TempDir tmp;
             const fs::path file = tmp.path / ("protos" + extension(f));
             std::ofstream(file, std::ios::binary) << *text;
             EXPECT_EQ(tovrmlx3d_stderr(file), "") << *text;

@@ -15,7 +15,7 @@ using namespace vrmltest;
 namespace {
 
 TEST(X3dUrls, RebasesExistingTargetsAndKeepsTheRestWithAWarning) {
-    meshpost::test::TempDir tmp;
+    const meshpost::test::TempDir tmp;
     const fs::path in_dir = tmp.path / "in" / "models", out_dir = tmp.path / "out";
     fs::create_directories(in_dir / "tex");
     fs::create_directories(out_dir);
@@ -56,7 +56,7 @@ TEST(X3dUrls, RebasesExistingTargetsAndKeepsTheRestWithAWarning) {
 }
 
 TEST(X3dUrls, RebasesXmlAttributesInEveryQuotingForm) {
-    meshpost::test::TempDir tmp;
+    const meshpost::test::TempDir tmp;
     fs::create_directories(tmp.path / "a");
     fs::create_directories(tmp.path / "b");
     for (const char* f : {"i.x3d", "j.x3d", "k.png"}) std::ofstream(tmp.path / "a" / f) << "x";

@@ -435,7 +435,7 @@ TEST(VrmlStream, ErrorsDeepInTheStreamKeepLineColumnAndByteOffset) {
 
 TEST(VrmlStream, FiftyMegabytesOfCommentsNeedOnlyTheWindow) {
     CommentFloodSource source(50ull << 20);
-    ReadOptions o;
+    const ReadOptions o;
     Diagnostics d;
     const detail::ReadContext ctx{"flood.wrl", {}, &o, &d};
     detail::VrmlStreamStats stats;

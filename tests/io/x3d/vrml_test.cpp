@@ -22,7 +22,7 @@ struct Tok {
 };
 
 std::vector<detail::Token> tokens(std::string_view text, Status* status = nullptr) {
-    static Tok t;
+    const static Tok t;
     detail::Tokenizer tok(text, t.ctx);
     std::vector<detail::Token> out;
     for (;;) {
@@ -684,20 +684,20 @@ Scene built_scene() {
     Mesh quad;
     quad.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
     quad.indices = {0, 1, 2, 0, 2, 3};
-    AttributeChannel uv{"TEXCOORD_0", AttributeKind::TexCoord, Binding::PerFace, 2, {0, 0, 1, 1},
-                        {0, 1}};
-    AttributeChannel rgba{"COLOR_0",
-                          AttributeKind::Color,
-                          Binding::PerVertex,
-                          4,
-                          {1, 0, 0, 1, 0, 1, 0, 0.5f, 0, 0, 1, 1, 1, 1, 1, 1},
-                          {}};
-    AttributeChannel nrm{"NORMAL",
-                         AttributeKind::Normal,
-                         Binding::PerVertex,
-                         3,
-                         {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1},
-                         {}};
+    const AttributeChannel uv{
+        "TEXCOORD_0", AttributeKind::TexCoord, Binding::PerFace, 2, {0, 0, 1, 1}, {0, 1}};
+    const AttributeChannel rgba{"COLOR_0",
+                                AttributeKind::Color,
+                                Binding::PerVertex,
+                                4,
+                                {1, 0, 0, 1, 0, 1, 0, 0.5f, 0, 0, 1, 1, 1, 1, 1, 1},
+                                {}};
+    const AttributeChannel nrm{"NORMAL",
+                               AttributeKind::Normal,
+                               Binding::PerVertex,
+                               3,
+                               {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1},
+                               {}};
     quad.attributes = {nrm, rgba, uv};
     Shape a;
     a.name = "quad";

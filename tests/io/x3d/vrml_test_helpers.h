@@ -80,7 +80,7 @@ inline std::vector<std::uint8_t> gzip(std::string_view text) {
 }
 
 inline std::string read_file(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
+    const std::ifstream in(p, std::ios::binary);
     std::ostringstream s;
     s << in.rdbuf();
     return s.str();
