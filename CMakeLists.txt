@@ -55,5 +55,8 @@ if(MESHPOST_BUILD_BENCH)
   add_subdirectory(tools/bench)
 endif()
 
-# Man page and shell completions (cmake/install_docs.cmake).
-include(cmake/install_docs.cmake)
+# Man page and shell completions (cmake/install_docs.cmake), with the tool's own
+# install rules: a parent project that turns MESHPOST_INSTALL off installs neither.
+if(MESHPOST_INSTALL)
+  include(cmake/install_docs.cmake)
+endif()

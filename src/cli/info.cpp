@@ -108,7 +108,8 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
             std::cout << ": " << count(sj["vertices"].get<std::size_t>(), "point", "points")
                       << "\n";
         else
-            std::cout << ": " << sj["vertices"] << " vertices, " << sj["faces"] << " faces\n";
+            std::cout << ": " << count(sj["vertices"].get<std::size_t>(), "vertex", "vertices")
+                      << ", " << count(sj["faces"].get<std::size_t>(), "face", "faces") << "\n";
         for (const auto& a : sj["attributes"])
             std::cout << "  attribute " << a["name"].get<std::string>() << ": " << a["components"]
                       << " x " << a["values"] << " " << a["binding"].get<std::string>() << "\n";

@@ -134,12 +134,7 @@ Result<Picture> read_picture(const std::string& input, const ReadOptions& read) 
         const Shape& shape = scene.shapes[s];
         if (shape.mode != PrimitiveMode::Triangles || shape.mesh.face_count() == 0) return;
         auto m = std::make_unique<Mesh>(shape.mesh);
-        for (Vec3f& p : m->positions) {
-            const double x = p.x, y = p.y, z = p.z;
-            p = {static_cast<float>(w[0] * x + w[4] * y + w[8] * z + w[12]),
-                 static_cast<float>(w[1] * x + w[5] * y + w[9] * z + w[13]),
-                 static_cast<float>(w[2] * x + w[6] * y + w[10] * z + w[14])};
-        }
+        for (Vec3f& p : m->positions) p = detail::to_f(detail::apply_point(w, detail::to_d(p)));
         RenderPart part;
         part.mesh = m.get();
         if (shape.material >= 0 && std::size_t(shape.material) < scene.materials.size()) {

@@ -26,6 +26,58 @@ long long fail_after() {
     return v ? std::atoll(v) : -1;
 }
 
+// Where the bytes for `target` go. `path` is the file to replace atomically: the
+// target itself, or, through symbolic links, the file they name (so the link stays
+// a link, as with a shell redirection). `in_place`: a FIFO or character device,
+// written directly (renaming over /dev/null would replace the device).
+struct Destination {
+    std::filesystem::path path;
+    bool in_place = false;
+};
+
+Result<Destination> destination_of(const std::filesystem::path& target, int depth = 0) {
+    struct stat st {};
+    if (::lstat(target.c_str(), &st) != 0) {
+        if (errno == ENOENT) return Destination{target, false};  // a new file
+        return io_error(target, "cannot stat");
+    }
+    if (S_ISREG(st.st_mode)) return Destination{target, false};
+    struct stat fst {};
+    if (::stat(target.c_str(), &fst) != 0) {
+        // A link to nothing: the file it names is made, as `> link` would.
+        if (errno != ENOENT || !S_ISLNK(st.st_mode) || depth > 40)
+            return io_error(target, "cannot follow the symbolic link");
+        std::error_code ec;
+        const std::filesystem::path to = std::filesystem::read_symlink(target, ec);
+        if (ec) return io_error(target, "cannot read the symbolic link");
+        return destination_of(to.is_absolute() ? to : target.parent_path() / to, depth + 1);
+    }
+    if (S_ISREG(fst.st_mode)) {
+        // Through the links (also /proc/self/fd/N) to the regular file they name.
+        char* real = ::realpath(target.c_str(), nullptr);
+        if (!real) return io_error(target, "cannot resolve the symbolic link");
+        Destination d{real, false};
+        std::free(real);
+        return d;
+    }
+    if (S_ISFIFO(fst.st_mode) || S_ISCHR(fst.st_mode)) return Destination{target, true};
+    const char* what = S_ISDIR(fst.st_mode)   ? "is a directory"
+                       : S_ISBLK(fst.st_mode) ? "is a block device"
+                                              : "is not a file (a socket?)";
+    return make_error(ErrorCode::Io, std::string(what) + "; nothing was written",
+                      SourceLocation{target.string(), 0, 0, 0, false});
+}
+
+// A FIFO or character device, opened for writing (a FIFO waits for its reader).
+Result<TempFile> open_in_place(const std::filesystem::path& target) {
+    TempFile t;
+    t.path = target.string();
+    t.in_place = true;
+    t.fd = ::open(target.c_str(), O_WRONLY | O_CLOEXEC);
+    if (t.fd < 0) return io_error(target, "cannot open for writing");
+    return t;
+}
+
 // The bytes go to an unnamed O_TMPFILE in the target's directory, which is given
 // a (hidden, temporary) name only once complete: a run killed while writing leaves
 // nothing behind. Where O_TMPFILE is unsupported, a mkstemp file is used instead.
@@ -49,7 +101,7 @@ Result<TempFile> open_temp(const std::filesystem::path& target) {
 void discard_temp(TempFile& t) {
     if (t.fd >= 0) ::close(t.fd);
     t.fd = -1;
-    if (!t.unnamed && !t.path.empty()) ::unlink(t.path.c_str());
+    if (!t.unnamed && !t.in_place && !t.path.empty()) ::unlink(t.path.c_str());
     t.path.clear();
 }
 
@@ -60,6 +112,12 @@ Status finish_temp(TempFile& t, const std::filesystem::path& target) {
         discard_temp(t);
         return e;
     };
+    if (t.in_place) {  // a device or FIFO: nothing to flush or name
+        const int fd = t.fd;
+        t = TempFile{};
+        if (::close(fd) != 0) return io_error(target, "close failed");
+        return Ok{};
+    }
     if (::fchmod(t.fd, 0644) != 0 || ::fsync(t.fd) != 0) return fail("cannot flush");
     if (t.unnamed) {
         // Name the finished file: a fresh temporary name, then rename over the target.
@@ -93,8 +151,8 @@ Status finish_temp(TempFile& t, const std::filesystem::path& target) {
     return Ok{};
 }
 
-Result<TempFile> write_temp(const PendingFile& f) {
-    MESHPOST_ASSIGN_OR_RETURN(TempFile t, open_temp(f.target));
+// Writes f's bytes to t (a temporary, or the device itself) and finishes it.
+Status write_all(TempFile& t, const PendingFile& f) {
     auto fail = [&](const std::string& what) {
         const Error e = io_error(f.target, what);
         discard_temp(t);
@@ -118,8 +176,7 @@ Result<TempFile> write_temp(const PendingFile& f) {
         }
         done += static_cast<std::size_t>(n);
     }
-    MESHPOST_TRY(finish_temp(t, f.target));
-    return t;
+    return finish_temp(t, f.target);
 }
 
 void fsync_dir(const std::filesystem::path& target) {
@@ -135,31 +192,59 @@ void fsync_dir(const std::filesystem::path& target) {
 }  // namespace
 
 Status write_files_atomically(std::span<const PendingFile> files) {
-    std::vector<TempFile> temps;
+    // Every regular file's temporary first; devices are written only once all of
+    // those are complete, in order with the renames.
+    std::vector<Destination> dest;
     for (const PendingFile& f : files) {
-        auto t = write_temp(f);
-        if (!t) {
-            for (const TempFile& done : temps) ::unlink(done.path.c_str());
-            return std::move(t).error();
-        }
-        temps.push_back(std::move(t).value());
+        MESHPOST_ASSIGN_OR_RETURN(Destination d, destination_of(f.target));
+        dest.push_back(std::move(d));
     }
+    std::vector<TempFile> temps(files.size());
+    auto drop_temps = [&](std::size_t from) {
+        for (std::size_t j = from; j < temps.size(); ++j)
+            if (!temps[j].in_place && !temps[j].path.empty()) ::unlink(temps[j].path.c_str());
+    };
     for (std::size_t i = 0; i < files.size(); ++i) {
-        if (::rename(temps[i].path.c_str(), files[i].target.c_str()) != 0) {
+        if (dest[i].in_place) continue;
+        auto t = open_temp(dest[i].path);
+        Status st = t ? write_all(*t, files[i]) : Status(std::move(t).error());
+        if (!st) {
+            drop_temps(0);
+            return st;
+        }
+        temps[i] = std::move(t).value();
+    }
+    const std::filesystem::path* renamed = nullptr;
+    for (std::size_t i = 0; i < files.size(); ++i) {
+        if (dest[i].in_place) {
+            auto t = open_in_place(dest[i].path);
+            Status st = t ? write_all(*t, files[i]) : Status(std::move(t).error());
+            if (!st) {
+                drop_temps(i + 1);
+                return st;
+            }
+            continue;
+        }
+        if (::rename(temps[i].path.c_str(), dest[i].path.c_str()) != 0) {
             const Error e = io_error(files[i].target, "cannot rename the temporary file");
-            for (std::size_t j = i; j < temps.size(); ++j) ::unlink(temps[j].path.c_str());
+            drop_temps(i);
             return e;
         }
+        renamed = &dest[i].path;
     }
-    if (!files.empty()) fsync_dir(files.back().target);
+    if (renamed) fsync_dir(*renamed);
     return Ok{};
 }
 
 Result<AtomicOutput> AtomicOutput::open(const std::filesystem::path& target) {
-    MESHPOST_ASSIGN_OR_RETURN(TempFile t, open_temp(target));
+    MESHPOST_ASSIGN_OR_RETURN(const Destination d, destination_of(target));
     AtomicOutput out;
-    out.target_ = target;
-    out.temp_ = std::move(t);
+    out.target_ = d.path;
+    if (d.in_place) {
+        MESHPOST_ASSIGN_OR_RETURN(out.temp_, open_in_place(d.path));
+    } else {
+        MESHPOST_ASSIGN_OR_RETURN(out.temp_, open_temp(d.path));
+    }
     return out;
 }
 
@@ -171,7 +256,9 @@ AtomicOutput::AtomicOutput(AtomicOutput&& o) noexcept
 AtomicOutput::~AtomicOutput() { discard_temp(temp_); }
 
 Status AtomicOutput::commit() {
+    const bool in_place = temp_.in_place;
     MESHPOST_TRY(finish_temp(temp_, target_));
+    if (in_place) return Ok{};
     if (::rename(temp_.path.c_str(), target_.c_str()) != 0) {
         const Error e = io_error(target_, "cannot rename the temporary file");
         discard_temp(temp_);

@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // Atomic output: write to a temporary file in the target's directory, fsync,
 // rename over the target. On any failure the temporary is removed and an
-// existing target is left untouched.
+// existing target is left untouched. A target that is a symbolic link is followed
+// (the file it names is replaced, the link stays); a FIFO or character device
+// (/dev/null, a terminal, /dev/stdout on a pipe) is written in place, as a shell
+// redirection would; a block device, socket or directory is refused.
 #pragma once
 
 #include <cstdint>
@@ -28,6 +31,7 @@ struct TempFile {
     std::string path;
     int fd = -1;
     bool unnamed = false;
+    bool in_place = false;  ///< fd is the target itself (a FIFO or character device)
 };
 
 /// One file written as a stream, atomically: the bytes go to a temporary in the

@@ -3,8 +3,9 @@
 // tables is given back. refine.cpp's refine_level runs the stages in this order:
 //   flatness.cpp    face normals, crease test, connectivity with crease cuts, marks (SPEC §3)
 //   dilation.cpp    the marks grown to the neighbouring edges (paper §4.1)
-//   split.cpp       predicted size, then the face patterns (paper Fig. 2)
+//   split.cpp       the predicted size, checked before the level is allocated
 //   edge_points.cpp the new point of every marked edge (SPEC §2, §4; stencil.cpp)
+//   split.cpp       the face patterns (paper Fig. 2)
 //   attributes.cpp  the channels, each on its own connectivity (SPEC §5)
 //   faces.cpp       the child faces, after release_for_faces()
 #pragma once
