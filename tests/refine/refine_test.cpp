@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <functional>
@@ -105,7 +106,7 @@ TEST(Refine, OldVerticesAreBitIdentical) {
                 const Vec3f& p = m.positions[i];
                 const Vec3f& q = r->mesh.positions[i];
                 for (const auto& [x, y] : {std::pair{p.x, q.x}, {p.y, q.y}, {p.z, q.z}})
-                    EXPECT_EQ(std::memcmp(&x, &y, sizeof x), 0);
+                    EXPECT_EQ(std::bit_cast<std::uint32_t>(x), std::bit_cast<std::uint32_t>(y));
             }
         }
     }

@@ -57,11 +57,12 @@ fi
 # compiler warnings are not this check's business (-Werror builds catch them).
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
-# Each file gets at most 5 minutes (about 10 s is usual): a file clang-tidy does not
-# finish is named as a finding, never passed over.
-printf '%s\n' "${files[@]}" | xargs -P 2 -I{} sh -c 'timeout 300 "$0" -p "$1" --quiet \
+# Each file gets at most 15 minutes (10-60 s is usual; the glTF reader took over 5
+# minutes on a loaded machine): a file clang-tidy does not finish is named as a
+# finding, never passed over.
+printf '%s\n' "${files[@]}" | xargs -P 2 -I{} sh -c 'timeout 900 "$0" -p "$1" --quiet \
   --extra-arg=-Wno-unknown-warning-option --extra-arg=-Wno-error "$2" 2>/dev/null
-  [ $? -eq 124 ] && echo "$2: error: clang-tidy did not finish in 300 s"; exit 0' \
+  [ $? -eq 124 ] && echo "$2: error: clang-tidy did not finish in 900 s"; exit 0' \
   "$tidy" "$build" {} >"$log" || true
 cat "$log"
 if grep -Eq '(^|: )error: ' "$log"; then
