@@ -139,8 +139,13 @@ TEST(SceneGraph, UnplacedShapesArePlacedOnceAtTheIdentity) {
     for (const char* ext : {"wrl", "glb", "obj"}) {
         const fs::path out = dir.path / (std::string("u.") + ext);
         ASSERT_TRUE(write_scene(s, out).has_value()) << ext;
-        const Mesh back = flatten(read_scene(out).value().scene).value();
+        const Scene read = read_scene(out).value().scene;
+        const Mesh back = flatten(read).value();
         EXPECT_EQ(back.face_count(), flat.face_count()) << ext;
+        // And compare (scene against scene) places it the same way: a lossless trip.
+        const QualityReport r = compare(s, read).value();
+        EXPECT_NEAR(r.hausdorff, 0, 1e-6) << ext;
+        EXPECT_NEAR(r.normal_max_deg, 0, 1e-6) << ext;
     }
 }
 
