@@ -207,8 +207,11 @@ Status write_files_atomically(std::span<const PendingFile> files) {
     for (std::size_t i = 0; i < files.size(); ++i) {
         if (dest[i].in_place) continue;
         auto t = open_temp(dest[i].path);
-        Status st = t ? write_all(*t, files[i]) : Status(std::move(t).error());
-        if (!st) {
+        if (!t) {
+            drop_temps(0);
+            return std::move(t).error();
+        }
+        if (Status st = write_all(*t, files[i]); !st) {
             drop_temps(0);
             return st;
         }
@@ -218,8 +221,11 @@ Status write_files_atomically(std::span<const PendingFile> files) {
     for (std::size_t i = 0; i < files.size(); ++i) {
         if (dest[i].in_place) {
             auto t = open_in_place(dest[i].path);
-            Status st = t ? write_all(*t, files[i]) : Status(std::move(t).error());
-            if (!st) {
+            if (!t) {
+                drop_temps(i + 1);
+                return std::move(t).error();
+            }
+            if (Status st = write_all(*t, files[i]); !st) {
                 drop_temps(i + 1);
                 return st;
             }
