@@ -27,7 +27,7 @@ constexpr FormatName kNames[] = {
     {"x3dv", Format::X3dv, false, "X3D classic VRML encoding"},
     {"x3dvz", Format::X3dv, true, "X3D classic, gzip-compressed"},
     {"obj", Format::Obj, false, "Wavefront OBJ (positions, normals, UVs; 6 decimals)"},
-    {"ply", Format::Ply, false, "PLY binary (positions, normals; colours are read, not written)"},
+    {"ply", Format::Ply, false, "PLY binary (positions, normals, 8-bit colours, per-corner UVs)"},
     {"off", Format::Off, false, "OFF (positions only)"},
     {"stl", Format::Stl, false, "binary STL (positions only, unindexed)"},
     // Aliases.

@@ -119,7 +119,8 @@ std::vector<FormatCase> formats() {
         // Default quantisation: 14 bits positions, 10 normals, 12 texcoords, 8 colours.
         {"drc", true, true, true, true, false, false, 2e-4f, 1e-2f, 1e-3f, 1.0f / 255},
         {"obj", true, true, false, false, false, false, 1e-6f, 1e-6f, 1e-6f, 0},
-        {"ply", true, false, false, false, false, false, kExact, kExact, 0, 0},
+        // Texture coordinates as the face's texcoord list; colours 8-bit.
+        {"ply", true, true, true, false, false, false, kExact, kExact, kExact, 0.5f / 255 + 1e-6f},
         {"off", false, false, false, false, false, false, kExact, 0, 0, 0},
         {"stl", false, false, false, false, false, true, kExact, 0, 0, 0},
     };

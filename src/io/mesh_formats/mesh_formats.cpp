@@ -5,6 +5,7 @@
 // arrays, byte for byte what Draco's encoders wrote; OFF read and written by our
 // own code too (off_reader.cpp, off_writer.cpp: OpenMesh's former results).
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <charconv>
@@ -143,49 +144,65 @@ Status write_obj(const Mesh& mesh, const std::string& main_name, OutputSink& out
 }
 
 // The points mesh_to_draco (default options: unreferenced vertices kept) gives a
-// mesh whose channels are not all per vertex -- split_points, the one split
-// (io/draco/draco_convert.h) -- with the value index of `channel` per point.
+// mesh whose point channels are not all per vertex -- split_points, the one split
+// (io/draco/draco_convert.h) -- with the value index of each of `channels` per point.
 // Draco's encoders wrote these points.
 struct DracoPoints {
     std::vector<std::uint32_t> vertex;  // point -> vertex
-    std::vector<std::uint32_t> value;   // point -> value index of `channel`
+    std::vector<std::uint32_t> value;   // point -> channels.size() value indices
     std::vector<std::uint32_t> corner;  // corner -> point
 };
 
-DracoPoints draco_points(const Mesh& mesh, const AttributeChannel* channel) {
-    std::vector<const AttributeChannel*> channels;
-    for (const AttributeChannel& ch : mesh.attributes)
-        if (ch.value_count() > 0) channels.push_back(&ch);
-    const std::size_t nch = channels.size();
-    std::size_t which = 0;
-    for (std::size_t i = 0; i < nch; ++i)
-        if (channels[i] == channel) which = i;
+DracoPoints draco_points(const Mesh& mesh, std::span<const AttributeChannel* const> channels) {
     PointSplit split = split_points(mesh, channels, /*keep_unreferenced_vertices=*/true);
-    DracoPoints pts;
-    pts.vertex = std::move(split.point_vertex);
-    pts.corner = std::move(split.corner_point);
-    if (channel != nullptr) {
-        pts.value.resize(pts.vertex.size());
-        for (std::size_t p = 0; p < pts.vertex.size(); ++p)
-            pts.value[p] = split.point_idx[p * nch + which];
-    }
-    return pts;
+    return {std::move(split.point_vertex), std::move(split.point_idx),
+            std::move(split.corner_point)};
 }
 
-// PLY, byte for byte what mesh_to_draco + draco::PlyEncoder (1.5.5) wrote:
-// binary little-endian, float x y z (and nx ny nz for the first 3-component
-// normal channel) per Draco point, then "3" and three int point indices per
-// face. When every channel is per vertex (the usual case, and every refined
-// mesh without seams) the points are the vertices and nothing is copied.
+// The first colour channel of 3 or 4 components, or null.
+const AttributeChannel* ply_color(const Mesh& mesh) {
+    for (const AttributeChannel& ch : mesh.attributes)
+        if (ch.kind == AttributeKind::Color && (ch.components == 3 || ch.components == 4) &&
+            ch.value_count() > 0)
+            return &ch;
+    return nullptr;
+}
+
+std::uint8_t to_u8(float v) {
+    return static_cast<std::uint8_t>(std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f);
+}
+
+// How many colour components the PLY writer's 8 bits change (value * 255 not whole).
+std::size_t colors_rounded_by_ply(const Mesh& mesh) {
+    const AttributeChannel* col = ply_color(mesh);
+    if (col == nullptr) return 0;
+    std::size_t n = 0;
+    for (const float v : col->values) n += static_cast<float>(to_u8(v)) / 255.0f != v ? 1 : 0;
+    return n;
+}
+
+// PLY, binary little-endian, as draco::PlyEncoder writes it: per point float x y z,
+// nx ny nz for the first 3-component normal channel, uchar red green blue (alpha) for
+// the first colour channel (8 bits, what readers expect: Draco's PLY decoder refuses the
+// float colours its own encoder writes; other values are rounded, with a warning); per face "3" and
+// three int point indices, then the first 2-component texture coordinates as a per-corner list "6
+// u0 v0 u1 v1 u2 v2" (the face property MeshLab and Draco's encoder call texcoord, so seams need no
+// split points). When the normal and colour channels are per vertex (the usual case, and every
+// refined mesh without seams) the points are the vertices and nothing is copied.
 Status write_ply(const Mesh& mesh, OutputSink& out) {
     MESHPOST_TRY(validate(mesh));
     const AttributeChannel* nrm = first_channel(mesh, AttributeKind::Normal, 3);
+    const AttributeChannel* col = ply_color(mesh);
+    const AttributeChannel* tex = first_channel(mesh, AttributeKind::TexCoord, 2);
+    std::vector<const AttributeChannel*> point_channels;
+    for (const AttributeChannel* ch : {nrm, col})
+        if (ch != nullptr) point_channels.push_back(ch);
     const bool identity =
-        std::all_of(mesh.attributes.begin(), mesh.attributes.end(), [](const AttributeChannel& ch) {
-            return ch.value_count() == 0 || ch.binding == Binding::PerVertex;
-        });
+        std::all_of(point_channels.begin(), point_channels.end(),
+                    [](const AttributeChannel* ch) { return ch->binding == Binding::PerVertex; });
     DracoPoints pts;
-    if (!identity) pts = draco_points(mesh, nrm);
+    if (!identity) pts = draco_points(mesh, point_channels);
+    const std::size_t nch = point_channels.size();
     const std::size_t npoints = identity ? mesh.positions.size() : pts.vertex.size();
     const std::span<const std::uint32_t> corners =
         identity ? std::span<const std::uint32_t>(mesh.indices) : pts.corner;
@@ -194,17 +211,31 @@ Status write_ply(const Mesh& mesh, OutputSink& out) {
     out.number(npoints);
     out.append("\nproperty float x\nproperty float y\nproperty float z\n");
     if (nrm != nullptr) out.append("property float nx\nproperty float ny\nproperty float nz\n");
+    if (col != nullptr) {
+        out.append("property uchar red\nproperty uchar green\nproperty uchar blue\n");
+        if (col->components == 4) out.append("property uchar alpha\n");
+    }
     out.append("element face ");
     out.number(faces);
-    out.append("\nproperty list uchar int vertex_indices\nend_header\n");
+    out.append("\nproperty list uchar int vertex_indices\n");
+    if (tex != nullptr) out.append("property list uchar float texcoord\n");
+    out.append("end_header\n");
     static_assert(sizeof(Vec3f) == 12);
     for (std::size_t p = 0; p < npoints; ++p) {
         const std::uint32_t v = identity ? static_cast<std::uint32_t>(p) : pts.vertex[p];
         out.append(reinterpret_cast<const char*>(&mesh.positions[v]), sizeof(Vec3f));
+        std::size_t k = 0;
         if (nrm != nullptr) {
-            const std::uint32_t n = identity ? v : pts.value[p];
+            const std::uint32_t n = identity ? v : pts.value[p * nch + k++];
             out.append(reinterpret_cast<const char*>(&nrm->values[3 * std::size_t{n}]),
                        3 * sizeof(float));
+        }
+        if (col != nullptr) {
+            const std::uint32_t c = identity ? v : pts.value[p * nch + k++];
+            char rgba[4];
+            for (std::size_t j = 0; j < col->components; ++j)
+                rgba[j] = static_cast<char>(to_u8(col->values[col->components * c + j]));
+            out.append(rgba, col->components);
         }
     }
     for (std::size_t f = 0; f < faces; ++f) {
@@ -212,6 +243,16 @@ Status write_ply(const Mesh& mesh, OutputSink& out) {
         rec[0] = 3;
         std::memcpy(rec + 1, &corners[3 * f], 12);
         out.append(rec, sizeof rec);
+        if (tex != nullptr) {
+            float uv[6];
+            for (std::size_t k = 0; k < 3; ++k) {
+                const std::uint32_t t = detail::value_index(mesh, *tex, 3 * f + k);
+                uv[2 * k] = tex->values[2 * std::size_t{t}];
+                uv[2 * k + 1] = tex->values[2 * std::size_t{t} + 1];
+            }
+            out.push_back(char(6));
+            out.append(reinterpret_cast<const char*>(uv), sizeof uv);
+        }
     }
     return Ok{};
 }
@@ -260,7 +301,8 @@ Mesh trim_for(Mesh mesh, Format format, const std::string& main_name, Diagnostic
             kept = (ch.kind == AttributeKind::Normal && ch.components == 3) ||
                    (ch.kind == AttributeKind::TexCoord && ch.components == 2);
         else if (format == Format::Ply)
-            kept = ch.kind == AttributeKind::Normal && ch.components == 3;
+            kept = &ch == first_channel(mesh, AttributeKind::Normal, 3) || &ch == ply_color(mesh) ||
+                   &ch == first_channel(mesh, AttributeKind::TexCoord, 2);
         if (!kept)
             diagnostics.push_back(
                 Diagnostic{Diagnostic::Kind::Loss,
@@ -268,13 +310,27 @@ Mesh trim_for(Mesh mesh, Format format, const std::string& main_name, Diagnostic
                            {main_name}});
     }
     Mesh trimmed = std::move(mesh);
-    std::erase_if(trimmed.attributes, [&](const AttributeChannel& ch) {
+    std::vector<bool> keep(trimmed.attributes.size());
+    for (std::size_t i = 0; i < keep.size(); ++i) {
+        const AttributeChannel& ch = trimmed.attributes[i];
         if (format == Format::Obj)
-            return !((ch.kind == AttributeKind::Normal && ch.components == 3) ||
-                     (ch.kind == AttributeKind::TexCoord && ch.components == 2));
-        if (format == Format::Ply) return !(ch.kind == AttributeKind::Normal && ch.components == 3);
-        return true;
-    });
+            keep[i] = (ch.kind == AttributeKind::Normal && ch.components == 3) ||
+                      (ch.kind == AttributeKind::TexCoord && ch.components == 2);
+        else if (format == Format::Ply)
+            keep[i] = &ch == first_channel(trimmed, AttributeKind::Normal, 3) ||
+                      &ch == ply_color(trimmed) ||
+                      &ch == first_channel(trimmed, AttributeKind::TexCoord, 2);
+    }
+    std::size_t i = 0;
+    std::erase_if(trimmed.attributes, [&](const AttributeChannel&) { return !keep[i++]; });
+    if (format == Format::Ply)
+        if (const std::size_t n = colors_rounded_by_ply(trimmed); n > 0)
+            diagnostics.push_back(
+                Diagnostic{Diagnostic::Kind::Loss,
+                           std::string(what) + " output: colours are written with 8 bits; " +
+                               std::to_string(n) + (n == 1 ? " component is" : " components are") +
+                               " rounded (glTF keeps them exactly)",
+                           {main_name}});
     return trimmed;
 }
 

@@ -4,6 +4,8 @@
 // gives the Mesh that Draco's PlyDecoder (1.5.5) + mesh_from_draco gave: vertex
 // x y z; NORMAL from nx ny nz; COLOR_0 from red green blue alpha (the ones present,
 // uint8 read as value / 255); faces from the vertex_indices (or vertex_index) list,
+// TEXCOORD_0 from the face's texcoord list (u v per corner, as MeshLab and Draco's
+// encoder write it) or from the vertex's s t / u v / texture_u texture_v,
 // fan-triangulated (v0, vi, vi+1), lists under 3 skipped; vertices whose positions
 // are bit-identical merged into one, as Draco's deduplication did (reported), with
 // the other channels per corner where the merged vertices disagree. Everything
@@ -17,6 +19,7 @@
 #include <numeric>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "io/mesh_formats/readers.h"
@@ -259,6 +262,16 @@ std::vector<std::string_view> words(std::string_view line) {
 
 }  // namespace
 
+// The face lists' texture coordinates, one u v per corner of `mesh` (whose indices
+// are final): one value per distinct (vertex, u v), per vertex where every corner of
+// a vertex agrees (channel_like_draco, each corner its own point).
+AttributeChannel corner_uvs(std::vector<float> uvs, const Mesh& mesh) {
+    std::vector<std::uint32_t> iota(mesh.indices.size());
+    std::iota(iota.begin(), iota.end(), 0u);
+    return channel_like_draco("TEXCOORD_0", AttributeKind::TexCoord, 2, std::move(uvs),
+                              mesh.indices, iota, iota, mesh.positions.size());
+}
+
 Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ctx) {
     const char* const begin = reinterpret_cast<const char*>(bytes.data());
     const char* const end = begin + bytes.size();
@@ -349,14 +362,21 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
                    find(vertex, "alpha")};
     int ncol = 0;
     for (const int c : icol) ncol += c >= 0 ? 1 : 0;
-    int face_list = -1;
+    // Per-vertex texture coordinates, under the names PLY writers use.
+    int ius = -1, ivt = -1;
+    for (const auto& [u, v] : {std::pair{"s", "t"}, {"u", "v"}, {"texture_u", "texture_v"}})
+        if (ius < 0 && find(vertex, u) >= 0 && find(vertex, v) >= 0)
+            ius = find(vertex, u), ivt = find(vertex, v);
+    int face_list = -1, uv_list = -1;
     if (face != nullptr)
-        for (std::size_t i = 0; i < face->props.size(); ++i)
-            if (face->props[i].is_list && (face->props[i].name == "vertex_indices" ||
-                                           face->props[i].name == "vertex_index")) {
+        for (std::size_t i = 0; i < face->props.size(); ++i) {
+            if (face_list < 0 && face->props[i].is_list &&
+                (face->props[i].name == "vertex_indices" || face->props[i].name == "vertex_index"))
                 face_list = static_cast<int>(i);
-                break;
-            }
+            if (uv_list < 0 && face->props[i].is_list && face->props[i].name == "texcoord")
+                uv_list = static_cast<int>(i);
+        }
+    if (ius >= 0 && uv_list >= 0) ius = ivt = -1;  // the per-corner ones win
     // What is not read, in Draco's words.
     {
         std::string unread;
@@ -368,10 +388,12 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
             }
             for (std::size_t i = 0; i < e.props.size(); ++i) {
                 const std::string& n = e.props[i].name;
-                const bool known = &e == vertex ? (n == "x" || n == "y" || n == "z" || n == "nx" ||
-                                                   n == "ny" || n == "nz" || n == "red" ||
-                                                   n == "green" || n == "blue" || n == "alpha")
-                                                : (n == "vertex_indices" || n == "vertex_index");
+                const int k = static_cast<int>(i);
+                const bool known = &e == vertex
+                                       ? (n == "x" || n == "y" || n == "z" || n == "nx" ||
+                                          n == "ny" || n == "nz" || n == "red" || n == "green" ||
+                                          n == "blue" || n == "alpha" || k == ius || k == ivt)
+                                       : (k == face_list || k == uv_list);
                 if (!known)
                     unread += (unread.empty() ? "" : ", ") +
                               std::string(&e == vertex ? "vertex." : "face.") + n;
@@ -408,7 +430,9 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
         return min == 0 || e.count <= body.left() / min;
     };
     std::vector<Vec3f> positions;
-    std::vector<float> normals, colors;
+    std::vector<float> normals, colors, uvs;  // uvs: per vertex, or per triangle corner
+    std::vector<float> face_uv;               // the current face's texcoord list
+    std::size_t bad_uv_faces = 0;
     std::vector<std::uint32_t> file_index;  // corner -> file vertex
     std::size_t short_faces = 0;
     std::vector<double> row;
@@ -421,6 +445,10 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
             !std::isfinite(positions[v].z))
             return make_error(ErrorCode::Parse,
                               "PLY: vertex " + std::to_string(v) + " is not finite", body.where());
+        if (ius >= 0) {
+            uvs[2 * v] = static_cast<float>(row[static_cast<std::size_t>(ius)]);
+            uvs[2 * v + 1] = static_cast<float>(row[static_cast<std::size_t>(ivt)]);
+        }
         if (has_normals)
             for (int c = 0; c < 3; ++c)
                 normals[3 * v + static_cast<std::size_t>(c)] =
@@ -453,6 +481,7 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
             positions.resize(static_cast<std::size_t>(nv));
             if (has_normals) normals.resize(static_cast<std::size_t>(3 * nv));
             if (ncol > 0) colors.resize(static_cast<std::size_t>(ncol * nv));
+            if (ius >= 0) uvs.resize(static_cast<std::size_t>(2 * nv));
         }
         row.resize(e.props.size());
         std::uint64_t i = 0;
@@ -521,6 +550,8 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
             }
         }
         for (; i < e.count; ++i) {
+            const std::size_t corners_before = file_index.size();
+            face_uv.clear();
             for (std::size_t k = 0; k < e.props.size(); ++k) {
                 const Prop& pr = e.props[k];
                 if (!pr.is_list) {
@@ -544,11 +575,14 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
                 if (n > body.left())
                     return make_error(ErrorCode::Parse, "PLY: the data ends early (truncated file)",
                                       body.where(list_at));
+                const bool uv = is_face && static_cast<int>(k) == uv_list;
                 const std::size_t first = file_index.size();
                 for (std::uint64_t j = 0; j < n; ++j) {
                     const Body::Mark at = body.mark();
                     double v = 0;
                     MESHPOST_TRY(body.read(pr.type, v));
+                    if (uv && j < 2 * lim.max_polygon_size)
+                        face_uv.push_back(static_cast<float>(v));
                     if (!indices) continue;
                     if (!(v >= 0 && v < static_cast<double>(nv)))
                         return make_error(ErrorCode::Parse,
@@ -576,7 +610,27 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
                 }
             }
             if (is_vertex) MESHPOST_TRY(store_vertex(i));
+            if (is_face && uv_list >= 0) {
+                // The fan's corners: (0, t + 1, t + 2) of the face's own corners.
+                const std::size_t made = (file_index.size() - corners_before) / 3;
+                if (made > 0 && face_uv.size() != 2 * (made + 2)) {
+                    ++bad_uv_faces;
+                    face_uv.assign(2 * (made + 2), 0.0f);
+                }
+                for (std::size_t t = 0; t < made; ++t)
+                    for (const std::size_t c : {std::size_t{0}, t + 1, t + 2})
+                        uvs.insert(uvs.end(), {face_uv[2 * c], face_uv[2 * c + 1]});
+            }
         }
+    }
+    if (bad_uv_faces > 0) {
+        ctx.report(
+            Diagnostic::Kind::Loss,
+            "PLY: " + std::to_string(bad_uv_faces) +
+                (bad_uv_faces == 1 ? " face's texcoord list does" : " faces' texcoord lists do") +
+                " not give u v for each corner; texture coordinates not read");
+        uvs.clear();
+        uv_list = -1;
     }
     if (!body.at_end())
         ctx.report(Diagnostic::Kind::Loss, "PLY: bytes after the last element are ignored",
@@ -604,6 +658,10 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
                                                        static_cast<std::uint8_t>(ncol),
                                                        std::move(colors),
                                                        {}});
+        if (ius >= 0)
+            mesh.attributes.push_back(AttributeChannel{
+                "TEXCOORD_0", AttributeKind::TexCoord, Binding::PerVertex, 2, std::move(uvs), {}});
+        if (uv_list >= 0) mesh.attributes.push_back(corner_uvs(std::move(uvs), mesh));
         return mesh;
     }
     ctx.report(Diagnostic::Kind::Repair,
@@ -624,6 +682,11 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
         mesh.attributes.push_back(channel_like_draco("COLOR_0", AttributeKind::Color, ncol,
                                                      std::move(colors), canon, iota, file_index,
                                                      distinct));
+    if (ius >= 0)
+        mesh.attributes.push_back(channel_like_draco("TEXCOORD_0", AttributeKind::TexCoord, 2,
+                                                     std::move(uvs), canon, iota, file_index,
+                                                     distinct));
+    if (uv_list >= 0) mesh.attributes.push_back(corner_uvs(std::move(uvs), mesh));
     return mesh;
 }
 

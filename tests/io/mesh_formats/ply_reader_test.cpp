@@ -90,7 +90,12 @@ void expect_same(const std::vector<std::uint8_t>& bytes, const std::string& what
     const std::optional<Mesh> oracle = through_draco(bytes, Format::Ply, draco_ctx);
     ASSERT_TRUE(oracle.has_value()) << what << ": Draco's path does not read it";
     ASSERT_TRUE(ours) << what << ": " << ours.error().to_string();
-    expect_same_mesh(*ours, *oracle, what, t);
+    // Draco's decoder reads no texture coordinates (ours reads the face's texcoord list
+    // and a vertex's s t: PlyReader.ReadsTextureCoordinates), so without them.
+    Mesh m = std::move(ours).value();
+    std::erase_if(m.attributes,
+                  [](const AttributeChannel& ch) { return ch.kind == AttributeKind::TexCoord; });
+    expect_same_mesh(m, *oracle, what, t);
 }
 
 TEST(PlyReader, SameMeshAsDracosPathOnEveryPlyAndOnPlysWrittenFromEveryModel) {
@@ -220,6 +225,66 @@ TEST(PlyReader, RejectsTruncationsHugeCountsAndBadNumbers) {
     sq.indices = {0, 1, 2, 0, 2, 3};
     auto quad = ply_of(sq, "ascii", false, false, true);
     expect_error(quad, ErrorCode::LimitExceeded, "over the limit of 3", 0, 0, poly);
+}
+
+// Texture coordinates: per corner from the face's texcoord list (MeshLab's and Draco's
+// encoder's layout; a quad's list follows its fan), per vertex from s t, u v or
+// texture_u texture_v; a list of the wrong length is reported and not read.
+TEST(PlyReader, ReadsTextureCoordinates) {
+    const std::string lists =
+        "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+        "property float z\nelement face 1\nproperty list uchar int vertex_indices\n"
+        "property list uchar float texcoord\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n"
+        "4 0 1 2 3 8 0 0 0.5 0 0.5 0.5 0 0.5\n";
+    const ReadOptions ro;
+    Diagnostics d;
+    const detail::ReadContext ctx{"q.ply", {}, &ro, &d};
+    auto m = detail::read_ply(as_bytes(lists), ctx);
+    ASSERT_TRUE(m) << m.error().to_string();
+    ASSERT_EQ(m->indices, (std::vector<std::uint32_t>{0, 1, 2, 0, 2, 3}));
+    ASSERT_EQ(m->attributes.size(), 1u);
+    const AttributeChannel& uv = m->attributes[0];
+    EXPECT_EQ(uv.name, "TEXCOORD_0");
+    EXPECT_EQ(uv.kind, AttributeKind::TexCoord);
+    // Every vertex has one u v here: per vertex.
+    EXPECT_EQ(uv.binding, Binding::PerVertex);
+    EXPECT_EQ(uv.values, (std::vector<float>{0, 0, 0.5f, 0, 0.5f, 0.5f, 0, 0.5f}));
+    EXPECT_TRUE(d.empty()) << d[0].message;
+
+    for (const char* names_c : {"s t", "u v", "texture_u texture_v"}) {
+        const std::string names = names_c;
+        const std::string u = names.substr(0, names.find(' ')),
+                          v = names.substr(names.find(' ') + 1);
+        const std::string text =
+            "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+            "property float y\nproperty float z\nproperty float " +
+            u + "\nproperty float " + v +
+            "\nelement face 1\nproperty list uchar int vertex_indices\n"
+            "end_header\n0 0 0 0.1 0.2\n1 0 0 0.3 0.4\n0 1 0 0.5 0.6\n3 0 1 2\n";
+        Diagnostics dv;
+        const detail::ReadContext cv{"v.ply", {}, &ro, &dv};
+        auto mv = detail::read_ply(as_bytes(text), cv);
+        ASSERT_TRUE(mv) << names << ": " << mv.error().to_string();
+        ASSERT_EQ(mv->attributes.size(), 1u) << names;
+        EXPECT_EQ(mv->attributes[0].binding, Binding::PerVertex);
+        EXPECT_EQ(mv->attributes[0].values,
+                  (std::vector<float>{0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f}))
+            << names;
+        EXPECT_TRUE(dv.empty()) << names << ": " << dv[0].message;
+    }
+
+    std::string bad = lists;
+    bad.replace(bad.find(" 8 0 0 0.5"), 10, " 6 0 0 0.5");  // 6 values for 4 corners
+    bad.replace(bad.rfind(" 0 0.5\n"), 7, "\n");
+    Diagnostics db;
+    const detail::ReadContext cb{"bad.ply", {}, &ro, &db};
+    auto mb = detail::read_ply(as_bytes(bad), cb);
+    ASSERT_TRUE(mb) << mb.error().to_string();
+    EXPECT_TRUE(mb->attributes.empty());
+    ASSERT_EQ(db.size(), 1u);
+    EXPECT_NE(db[0].message.find("texcoord list does not give u v for each corner"),
+              std::string::npos)
+        << db[0].message;
 }
 
 }  // namespace

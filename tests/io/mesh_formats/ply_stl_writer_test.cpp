@@ -10,27 +10,51 @@
 #include <draco/mesh/mesh.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
+#include "core/channel.h"
 #include "core/scene_graph.h"
 #include "corpus.h"
 #include "io/draco/draco_convert.h"
 #include "io_helpers.h"
+#include "meshpost/refine.h"
 
 namespace meshpost::test {
 namespace {
 
-// The old write_simple_mesh PLY/STL path, kept here as the oracle. Empty when it
-// refused the mesh.
-std::vector<std::uint8_t> through_draco(const Scene& scene, Format format) {
+// The first channel of a kind (and component count) that has values, or null.
+const AttributeChannel* first_of(const Mesh& m, AttributeKind kind, int comps_min, int comps_max) {
+    for (const AttributeChannel& ch : m.attributes)
+        if (ch.kind == kind && ch.components >= comps_min && ch.components <= comps_max &&
+            ch.value_count() > 0)
+            return &ch;
+    return nullptr;
+}
+
+// Draco's PLY/STL encoders on the channels our writer keeps (PLY: the first normal
+// channel), the oracle. Empty when Draco refused the mesh. Not for meshes with
+// texture coordinates or colours (`skip`): Draco's encoder splits points at UV seams
+// to write them per face, ours writes the per-corner list without splitting; it
+// writes float colours, which its own decoder refuses, ours 8-bit ones. Those are
+// checked by reading back (PlyStlWriter.UvsAndColoursReadBack; PlyReader's oracle
+// reads our colours with Draco's decoder).
+std::vector<std::uint8_t> through_draco(const Scene& scene, Format format, bool& skip) {
     Diagnostics diags;
     auto flat = detail::flatten_scene(scene, format == Format::Ply ? "PLY" : "STL", "out", diags);
+    skip = false;
     if (!flat) return {};
     Mesh trimmed = *flat;
-    std::erase_if(trimmed.attributes, [&](const AttributeChannel& ch) {
-        return format != Format::Ply || !(ch.kind == AttributeKind::Normal && ch.components == 3);
-    });
+    const AttributeChannel* nrm = first_of(trimmed, AttributeKind::Normal, 3, 3);
+    skip = format == Format::Ply && (first_of(trimmed, AttributeKind::TexCoord, 2, 2) ||
+                                     first_of(trimmed, AttributeKind::Color, 3, 4));
+    if (skip) return {};
+    std::vector<AttributeChannel> kept;
+    if (format == Format::Ply)
+        for (const AttributeChannel& ch : trimmed.attributes)
+            if (&ch == nrm) kept.push_back(ch);
+    trimmed.attributes = std::move(kept);
     auto dm = detail::mesh_to_draco(trimmed);
     if (!dm) return {};
     draco::EncoderBuffer out;
@@ -46,7 +70,10 @@ std::vector<std::uint8_t> through_draco(const Scene& scene, Format format) {
 
 void expect_same(const Scene& scene, Format format, const std::string& what,
                  std::size_t& compared) {
-    expect_oracle_bytes(through_draco(scene, format), scene, format, what, compared);
+    bool skip = false;
+    const std::vector<std::uint8_t> oracle = through_draco(scene, format, skip);
+    if (skip) return;  // PlyStlWriter.UvsAndColoursReadBack
+    expect_oracle_bytes(oracle, scene, format, what, compared);
 }
 
 TEST(PlyStlWriter, SameBytesAsDracosEncodersOnEveryFixtureAndModel) {
@@ -122,6 +149,77 @@ TEST(PlyStlWriter, StreamedFileEqualsTheInMemoryBytes) {
         const std::vector<std::uint8_t> streamed((std::istreambuf_iterator<char>(in)),
                                                  std::istreambuf_iterator<char>());
         EXPECT_EQ(streamed, *memory);
+    }
+}
+
+// Texture coordinates (per corner, with a seam) and colours (8-bit) written to PLY
+// read back as they were: the UV of every corner exactly, no vertex split at the
+// seam, the colours to the nearest 1/255 (and a warning when that rounds), and
+// MeshLab-style headers. Before, PLY output dropped both ("is not written").
+TEST(PlyStlWriter, UvsAndColoursReadBack) {
+    Mesh m;
+    m.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+    m.indices = {0, 1, 2, 0, 2, 3};
+    AttributeChannel uv{"TEXCOORD_0", AttributeKind::TexCoord, Binding::PerCorner, 2, {}, {}};
+    uv.values = {0, 0, 0.25f, 0, 0.25f, 0.25f, 0.5f, 0.5f, 0.75f, 0.75f, 0.5f, 0.75f};
+    uv.indices = {0, 1, 2, 3, 4, 5};  // the second triangle has its own chart: a seam
+    AttributeChannel col{"COLOR_0", AttributeKind::Color, Binding::PerVertex, 4, {}, {}};
+    col.values = {1, 0, 0, 1, 0, 1, 0, 1, 0, 0, 1, 0.5f, 0.2f, 0.2f, 0.2f, 1};
+    m.attributes = {uv, col};
+    for (const bool refine_first : {false, true}) {
+        SCOPED_TRACE(refine_first ? "refined" : "as given");
+        Mesh in = m;
+        if (refine_first) {
+            RefineOptions o;
+            o.uniform = true;
+            o.levels = 1;
+            in = refine(m, o).value().mesh;
+        }
+        WriteOptions wo;
+        wo.format = Format::Ply;
+        Diagnostics d;
+        const auto bytes = encode_scene(Scene::from_mesh(in, "quad"), wo, d);
+        ASSERT_TRUE(bytes) << bytes.error().to_string();
+        const std::string text(bytes->begin(), bytes->end());
+        EXPECT_NE(text.find("property uchar red\nproperty uchar green\nproperty uchar blue\n"
+                            "property uchar alpha\n"),
+                  std::string::npos);
+        EXPECT_NE(text.find("property list uchar float texcoord\n"), std::string::npos);
+        bool rounded = false;
+        for (const Diagnostic& x : d) {
+            EXPECT_EQ(x.message.find("is not written"), std::string::npos) << x.message;
+            rounded =
+                rounded || x.message.find("colours are written with 8 bits") != std::string::npos;
+        }
+        EXPECT_TRUE(rounded);  // 0.2 and 0.5 are not whole 255ths
+        const TempDir dir;
+        const fs::path out = dir.path / "q.ply";
+        write_bytes(out, *bytes);
+        auto back = read_scene(out);
+        ASSERT_TRUE(back) << back.error().to_string();
+        const Mesh& b = back->scene.shapes.at(0).mesh;
+        ASSERT_EQ(b.positions, in.positions);  // nothing split at the seam
+        ASSERT_EQ(b.indices, in.indices);
+        const AttributeChannel* buv = nullptr;
+        const AttributeChannel* bcol = nullptr;
+        for (const AttributeChannel& ch : b.attributes) {
+            if (ch.kind == AttributeKind::TexCoord) buv = &ch;
+            if (ch.kind == AttributeKind::Color) bcol = &ch;
+        }
+        ASSERT_TRUE(buv && bcol);
+        const AttributeChannel& iuv = in.attributes[0];
+        const AttributeChannel& icol = in.attributes[1];
+        for (std::size_t c = 0; c < in.indices.size(); ++c)
+            for (std::size_t k = 0; k < 2; ++k)
+                EXPECT_EQ(buv->values[2 * detail::value_index(b, *buv, c) + k],
+                          iuv.values[2 * detail::value_index(in, iuv, c) + k])
+                    << "corner " << c;
+        for (std::size_t c = 0; c < in.indices.size(); ++c)
+            for (std::size_t k = 0; k < 4; ++k)
+                EXPECT_NEAR(bcol->values[4 * detail::value_index(b, *bcol, c) + k],
+                            icol.values[4 * detail::value_index(in, icol, c) + k],
+                            0.5f / 255 + 1e-6f)
+                    << "corner " << c;
     }
 }
 
