@@ -527,7 +527,7 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
                                        e.props[3].type == PlyType::F32 &&
                                        e.props[4].type == PlyType::F32 &&
                                        e.props[5].type == PlyType::F32;
-            if (plain && ncol == 0 && (plain_normals || !has_normals) &&
+            if (plain && ncol == 0 && ius < 0 && (plain_normals || !has_normals) &&
                 e.count <= body.left() / row_bytes) {
                 const char* q = body.take(row_bytes * static_cast<std::size_t>(e.count));
                 for (; i < e.count; ++i, q += row_bytes) {

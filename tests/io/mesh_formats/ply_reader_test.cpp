@@ -273,6 +273,26 @@ TEST(PlyReader, ReadsTextureCoordinates) {
         EXPECT_TRUE(dv.empty()) << names << ": " << dv[0].message;
     }
 
+    // Binary float x y z s t rows (the reader's straight-copy path takes x y z only).
+    {
+        std::string bin =
+            "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n"
+            "property float y\nproperty float z\nproperty float s\nproperty float t\n"
+            "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+        const float rows[15] = {0, 0, 0, 0.1f, 0.2f, 1, 0, 0, 0.3f, 0.4f, 0, 1, 0, 0.5f, 0.6f};
+        bin.append(reinterpret_cast<const char*>(rows), sizeof rows);
+        const std::int32_t tri[3] = {0, 1, 2};
+        bin.push_back(3);
+        bin.append(reinterpret_cast<const char*>(tri), sizeof tri);
+        Diagnostics db;
+        const detail::ReadContext cb{"b.ply", {}, &ro, &db};
+        auto mb = detail::read_ply(as_bytes(bin), cb);
+        ASSERT_TRUE(mb) << mb.error().to_string();
+        ASSERT_EQ(mb->attributes.size(), 1u);
+        EXPECT_EQ(mb->attributes[0].values,
+                  (std::vector<float>{0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f}));
+    }
+
     std::string bad = lists;
     bad.replace(bad.find(" 8 0 0 0.5"), 10, " 6 0 0 0.5");  // 6 values for 4 corners
     bad.replace(bad.rfind(" 0 0.5\n"), 7, "\n");
