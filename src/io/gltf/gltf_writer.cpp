@@ -60,9 +60,36 @@ bool is_default_trs(const Transform& t) {
 // every channel, and GltfEncoder writes float JOINTS not at all (leaving WEIGHTS
 // without JOINTS, which the validator rejects).
 struct GltfFit {
-    std::size_t normalized = 0, zero_normals = 0, joint_channels_lost = 0,
+    // zero_normals: set to (0, 0, 1), no face with area uses them; zero_normals_fixed:
+    // set to their faces' normal.
+    std::size_t normalized = 0, zero_normals = 0, zero_normals_fixed = 0, joint_channels_lost = 0,
                 weights_without_joints = 0;
 };
+
+// The area-weighted normal of the faces around each value of `att` (a NORMAL), for
+// the values that are zero or not finite: glTF requires unit normals, and the
+// faces' own are the best stand-in. Zero where no face with area uses the value.
+std::vector<std::array<double, 3>> face_normals_of_values(const draco::Mesh& dm,
+                                                          const draco::PointAttribute& att) {
+    std::vector<std::array<double, 3>> sum(att.size(), {0, 0, 0});
+    const draco::PointAttribute* pos = dm.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+    if (pos == nullptr || pos->data_type() != draco::DT_FLOAT32 || pos->num_components() != 3)
+        return sum;
+    for (draco::FaceIndex f(0); f < dm.num_faces(); ++f) {
+        const auto& face = dm.face(f);
+        std::array<std::array<float, 3>, 3> p;
+        for (int k = 0; k < 3; ++k) pos->GetMappedValue(face[k], p[std::size_t(k)].data());
+        const double u[3] = {p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]};
+        const double w[3] = {p[2][0] - p[0][0], p[2][1] - p[0][1], p[2][2] - p[0][2]};
+        const double n[3] = {u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2],
+                             u[0] * w[1] - u[1] * w[0]};
+        for (int k = 0; k < 3; ++k) {
+            auto& acc = sum[att.mapped_index(face[k]).value()];
+            for (int c = 0; c < 3; ++c) acc[std::size_t(c)] += n[c];
+        }
+    }
+    return sum;
+}
 
 void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
     using GA = draco::GeometryAttribute;
@@ -71,6 +98,7 @@ void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
         if (att == nullptr || att->data_type() != draco::DT_FLOAT32) continue;
         const int comps = att->num_components();
         if (att->attribute_type() == GA::NORMAL && comps == 3) {
+            std::vector<std::array<double, 3>> around;  // made on the first zero normal
             for (draco::AttributeValueIndex i(0); i < static_cast<std::uint32_t>(att->size());
                  ++i) {
                 std::array<float, 3> v;
@@ -81,7 +109,21 @@ void fit_for_gltf(draco::Mesh& dm, GltfFit& fit) {
                 const double len =
                     std::sqrt(double{v[0]} * v[0] + double{v[1]} * v[1] + double{v[2]} * v[2]);
                 if (!(len > 0.0) || !std::isfinite(len)) {
-                    ++fit.zero_normals;
+                    if (around.empty()) around = face_normals_of_values(dm, *att);
+                    const auto& fa = around[i.value()];
+                    const double alen = std::sqrt(fa[0] * fa[0] + fa[1] * fa[1] + fa[2] * fa[2]);
+                    if (!(alen > 0.0) || !std::isfinite(alen)) {
+                        // No face with area uses it (an unreferenced vertex's, mostly):
+                        // any unit vector draws the same.
+                        v = {0, 0, 1};
+                        att->SetAttributeValue(i, v.data());
+                        ++fit.zero_normals;
+                        continue;
+                    }
+                    for (int c = 0; c < 3; ++c)
+                        v[std::size_t(c)] = static_cast<float>(fa[std::size_t(c)] / alen);
+                    att->SetAttributeValue(i, v.data());
+                    ++fit.zero_normals_fixed;
                     continue;
                 }
                 for (float& x : v) x = static_cast<float>(x / len);
@@ -291,11 +333,18 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
                              " normals were not of unit length and are written normalized "
                              "(glTF requires unit normals)",
                          SourceLocation{main_name}});
+    if (fit.zero_normals_fixed > 0)
+        diags.push_back({Diagnostic::Kind::Repair,
+                         "glTF output: " + num(fit.zero_normals_fixed) +
+                             " normals were zero or not finite and are written as the normal of "
+                             "the faces around them (glTF requires unit normals)",
+                         SourceLocation{main_name}});
     if (fit.zero_normals > 0)
-        loss(diags, main_name,
-             num(fit.zero_normals) +
-                 " normals are zero or not finite; glTF requires unit normals, and validators "
-                 "will reject the file");
+        diags.push_back({Diagnostic::Kind::Repair,
+                         "glTF output: " + num(fit.zero_normals) +
+                             " normals were zero or not finite where no face with area uses "
+                             "them and are written as (0, 0, 1) (glTF requires unit normals)",
+                         SourceLocation{main_name}});
     if (fit.joint_channels_lost > 0)
         loss(diags, main_name,
              num(fit.joint_channels_lost) +

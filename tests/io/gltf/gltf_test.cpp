@@ -10,6 +10,7 @@
 #include <set>
 #include <string>
 
+#include "core/channel.h"
 #include "io/draco/draco_convert.h"
 #include "io/gltf/glb.h"
 #include "io/gltf/gltf_test_helpers.h"
@@ -674,7 +675,7 @@ TEST(GltfWrite, WeightsWithoutWrittenJointsAreDroppedAndReported) {
     }
 }
 
-TEST(GltfWrite, NonUnitNormalsAreNormalizedAndReported) {
+TEST(GltfWrite, NonUnitNormalsAreNormalizedAndZeroOnesRepaired) {
     const std::string missing = node_tools_missing("gltf-validator");
     if (!missing.empty()) FAIL() << missing;
     Scene s;
@@ -682,30 +683,46 @@ TEST(GltfWrite, NonUnitNormalsAreNormalizedAndReported) {
     sh.mesh = uv_sphere(6, 8);
     AttributeChannel* n = sh.mesh.find(AttributeKind::Normal);
     ASSERT_NE(n, nullptr);
+    ASSERT_EQ(n->binding, Binding::PerVertex);
     for (float& x : n->values) x *= 3.0f;               // length 3
-    n->values[0] = n->values[1] = n->values[2] = 0.0f;  // and one zero normal
+    n->values[0] = n->values[1] = n->values[2] = 0.0f;  // one zero normal on the sphere
+    // and one on a vertex no face uses
+    sh.mesh.positions.push_back({5, 5, 5});
+    n->values.insert(n->values.end(), {0.0f, 0.0f, 0.0f});
     s.shapes.push_back(sh);
     const TempDir tmp;
     const fs::path out = tmp.path / "normals.glb";
     auto w = write_scene(s, out);
     ASSERT_TRUE(w) << w.error().to_string();
     EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Note, "normalized"));
-    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Loss, "zero"));
-    const auto r = run_node("validate-gltf.mjs", quote(out));  // exits 1: the zero normal
+    EXPECT_TRUE(
+        has_diagnostic(*w, Diagnostic::Kind::Repair, "the normal of the faces around them"));
+    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Repair, "(0, 0, 1)"));
+    EXPECT_FALSE(has_diagnostic(*w, Diagnostic::Kind::Loss, "zero"));
+    const auto r = run_node("validate-gltf.mjs", quote(out));
     const json v = json::parse(r.out);
-    EXPECT_GT(v.value("errors", 0), 0);
-    // Only the zero normal (split at the pole into several glTF vertices) is left
-    // for the validator to reject.
-    for (const auto& m : v["messages"])
-        EXPECT_EQ(m.value("code", std::string()), "ACCESSOR_VECTOR3_NON_UNIT") << v.dump(1);
+    EXPECT_EQ(v.value("errors", -1), 0) << v.dump(1);
     auto back = read_scene(out);
     ASSERT_TRUE(back) << back.error().to_string();
-    const AttributeChannel* bn = back->scene.shapes[0].mesh.find(AttributeKind::Normal);
+    const Mesh& bm = back->scene.shapes[0].mesh;
+    const AttributeChannel* bn = bm.find(AttributeKind::Normal);
     ASSERT_NE(bn, nullptr);
-    std::size_t unit = 0;
     for (std::size_t i = 0; i < bn->value_count(); ++i) {
         const auto x = bn->value(i);
-        unit += std::fabs(x[0] * x[0] + x[1] * x[1] + x[2] * x[2] - 1.0f) < 1e-6f ? 1 : 0;
+        EXPECT_NEAR(x[0] * x[0] + x[1] * x[1] + x[2] * x[2], 1.0f, 1e-6f) << i;
     }
-    EXPECT_EQ(unit, bn->value_count() - 1);
+    // The repaired one is its faces' normal: on the unit sphere, about its position.
+    const Vec3f p0 = sh.mesh.positions[0];
+    bool found = false;
+    for (std::size_t vi = 0; vi < bm.vertex_count(); ++vi) {
+        if (!(bm.positions[vi] == p0)) continue;
+        found = true;
+        for (std::size_t c = 0; c < bm.indices.size(); ++c)
+            if (bm.indices[c] == vi) {
+                const auto nv = bn->value(detail::value_index(bm, *bn, c));
+                const double dot = nv[0] * p0.x + nv[1] * p0.y + nv[2] * p0.z;
+                EXPECT_GT(dot, 0.9) << "the repaired normal points away from the sphere";
+            }
+    }
+    EXPECT_TRUE(found);
 }
