@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cstring>
+#include <filesystem>
 #include <string>
 
 #include "meshpost/format.h"
@@ -171,4 +172,20 @@ Format sniff_format(std::span<const std::uint8_t> head) noexcept {
     return Format::Auto;
 }
 
+namespace detail {
+
+std::string name_stem(const std::string& file) {
+    std::string name = std::filesystem::path(file).filename().string();
+    auto ends_with_ci = [&](const char* suffix) {
+        const std::size_t n = std::strlen(suffix);
+        return name.size() > n &&
+               std::equal(
+                   name.end() - static_cast<std::ptrdiff_t>(n), name.end(), suffix,
+                   [](char a, char b) { return std::tolower(static_cast<unsigned char>(a)) == b; });
+    };
+    if (ends_with_ci(".gz")) name.resize(name.size() - 3);
+    return std::filesystem::path(name).stem().string();
+}
+
+}  // namespace detail
 }  // namespace meshpost

@@ -81,6 +81,10 @@ Status write_vrml_to(const Scene& scene, Format format, const WriteOptions& opti
 Status write_simple_mesh_to(const Scene& scene, Format format, const std::string& main_name,
                             Diagnostics& diagnostics, OutputSink& out);
 
+/// A shape's name from its input file: the file name without its extension, and
+/// without a ".gz" before that ("k.ply.gz" -> "k"; src/io/format_sniff.cpp).
+std::string name_stem(const std::string& file);
+
 /// Inflates a gzip stream (all members) with a cap on the output (src/io/gzip.cpp).
 Result<std::vector<std::uint8_t>> gunzip(std::span<const std::uint8_t> bytes,
                                          std::uint64_t max_output, const ReadContext& ctx);

@@ -6,6 +6,7 @@
 #include <set>
 #include <string>
 
+#include "io/formats.h"
 #include "meshpost/format.h"
 #include "meshpost/io.h"
 
@@ -44,6 +45,23 @@ TEST(FormatNames, CanonicalNamesComeFirstAndCoverEveryFormat) {
         EXPECT_TRUE(canonical.count(f)) << to_string(f) << " has no canonical name";
         EXPECT_STRNE(display_name(f), "unknown format") << to_string(f);
     }
+}
+
+// A shape read from a file is named after it, without the extension and a ".gz".
+TEST(FormatNames, ShapeNamesDropTheExtensionAndGzip) {
+    EXPECT_EQ(detail::name_stem("dir/k.ply.gz"), "k");
+    EXPECT_EQ(detail::name_stem("k.PLY.GZ"), "k");
+    EXPECT_EQ(detail::name_stem("/a/b/bunny.drc"), "bunny");
+    EXPECT_EQ(detail::name_stem("knot.obj"), "knot");
+    EXPECT_EQ(detail::name_stem("a.b.off"), "a.b");
+    EXPECT_EQ(detail::name_stem("noext"), "noext");
+    // Through a reader: the gzip layer is not part of the name.
+    const std::string obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    ReadOptions ro;
+    auto plain = read_scene(
+        std::span(reinterpret_cast<const std::uint8_t*>(obj.data()), obj.size()), "tri.obj", ro);
+    ASSERT_TRUE(plain) << plain.error().to_string();
+    EXPECT_EQ(plain->scene.shapes.at(0).name, "tri");
 }
 
 }  // namespace

@@ -195,7 +195,7 @@ Result<Scene> read_drc(std::span<const std::uint8_t> bytes, const ReadContext& c
                 Mesh mesh,
                 run_guarded_mesh([&](const ReadContext& c) { return decode_drc(bytes, h, c); }, ctx,
                                  "Draco"));
-            const std::string stem = std::filesystem::path(ctx.name).stem().string();
+            const std::string stem = name_stem(ctx.name);
             Scene scene = Scene::from_mesh(std::move(mesh), stem);
             scene.shapes[0].source_node =
                 "Draco " + version + (h.method == 1 ? " edgebreaker" : " sequential");

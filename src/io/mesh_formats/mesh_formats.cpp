@@ -364,7 +364,7 @@ Result<Scene> read_simple_mesh(std::span<const std::uint8_t> bytes, Format forma
                                 : format == Format::Off ? read_off(bytes, ctx)
                                                         : read_stl(bytes, ctx);
             if (!mesh) return std::move(mesh).error();
-            const std::string stem = std::filesystem::path(ctx.name).stem().string();
+            const std::string stem = name_stem(ctx.name);
             Scene scene = Scene::from_mesh(std::move(mesh).value(), stem);
             scene.shapes[0].source_node = display_name(format);
             return scene;
