@@ -946,9 +946,7 @@ private:
         for (int c = 0; c < 3; ++c)
             s[c] = std::sqrt(m[4 * c] * m[4 * c] + m[4 * c + 1] * m[4 * c + 1] +
                              m[4 * c + 2] * m[4 * c + 2]);
-        const double det = m[0] * (m[5] * m[10] - m[9] * m[6]) -
-                           m[4] * (m[1] * m[10] - m[9] * m[2]) + m[8] * (m[1] * m[6] - m[5] * m[2]);
-        if (det < 0) s[0] = -s[0];
+        if (det3(m) < 0) s[0] = -s[0];
         t.scale = {s[0], s[1], s[2]};
         if (s[0] == 0 || s[1] == 0 || s[2] == 0) {
             loss("a singular transform matrix is written as translation and scale only");
