@@ -651,6 +651,14 @@ private:
         texture_emitted_.assign(scene_.textures.size(), false);
     }
 
+    // Kept text is written: its DEFs keep their names.
+    void note_kept(std::string_view text) {
+        std::set<std::string> defs;
+        note_kept_defs(text, defs);
+        for (const std::string& d : defs) current_def_[d] = d;
+        defined_in_output_.insert(defs.begin(), defs.end());
+    }
+
     // `DEF name` (classic) and `DEF='name'` / `DEF="name"` (XML) in kept text.
     static void note_kept_defs(std::string_view text, std::set<std::string>& into) {
         for (std::size_t i = text.find("DEF"); i != std::string_view::npos;
@@ -670,17 +678,66 @@ private:
         }
     }
 
-    // A DEF name; shared things get one that is unique in this file.
+    // A DEF name, unique in this file (DEF is an XML ID in X3D; a VRML reader warns of a
+    // name defined again). An unnamed thing gets one only when shared (it is USE'd). The
+    // input's name is kept when nothing before took it; a collision (an OBJ object names
+    // both the Transform and its Shape) becomes `name_<kind>`, then `name_<kind>_2`, ...
     std::string def_name(const std::string& name, bool shared, const char* prefix,
                          std::size_t index) {
-        std::string n = vrml_name(name);
-        if (shared) {
-            if (n.empty()) n = std::string("meshpost_") + prefix + std::to_string(index);
-            const std::string base = n;
-            for (int k = 1; used_names_.count(n); ++k) n = base + "_" + std::to_string(k);
+        const std::string input = vrml_name(name);
+        std::string n = input;
+        if (n.empty() && shared) n = std::string("meshpost_") + prefix + std::to_string(index);
+        if (n.empty()) return n;
+        if (used_names_.count(n)) {
+            const std::string base = (input.empty() ? n : input) + "_" + prefix;
+            n = base;
+            for (int k = 2; used_names_.count(n); ++k) n = base + "_" + std::to_string(k);
         }
-        if (!n.empty()) used_names_.insert(n);
+        used_names_.insert(n);
+        note_written(name, n);
         return n;
+    }
+
+    // The input's ROUTEs after this point mean this node by its input name (the readers
+    // bind a DEF when its node ends, so a Transform's DEF outlasts its Shape's).
+    void note_written(const std::string& name, const std::string& written) {
+        const std::string input = vrml_name(name);
+        if (!input.empty() && !written.empty()) current_def_[input] = written;
+    }
+
+    // A kept ROUTE names the nodes as the input did: the names this output gave them.
+    std::string rename_route(std::string text) const {
+        auto renamed = [&](const std::string& name) -> const std::string* {
+            const auto it = current_def_.find(name);
+            return it != current_def_.end() && it->second != name ? &it->second : nullptr;
+        };
+        if (xml_) {
+            for (const char* attribute : {"fromNode", "toNode"}) {
+                const std::size_t k = text.find(attribute);
+                if (k == std::string::npos) continue;
+                std::size_t p = text.find_first_of("'\"", k);
+                if (p == std::string::npos) continue;
+                const std::size_t e = text.find(text[p], p + 1);
+                if (e == std::string::npos) continue;
+                ++p;
+                if (const std::string* to = renamed(text.substr(p, e - p)))
+                    text.replace(p, e - p, *to);
+            }
+            return text;
+        }
+        // ROUTE a.f TO b.g: the words before a '.'.
+        for (std::size_t dot = text.find('.'); dot != std::string::npos;
+             dot = text.find('.', dot + 1)) {
+            std::size_t b = dot;
+            while (b > 0 && !std::isspace(static_cast<unsigned char>(text[b - 1])) &&
+                   text[b - 1] != ',')
+                --b;
+            if (const std::string* to = renamed(text.substr(b, dot - b))) {
+                text.replace(b, dot - b, *to);
+                dot = b + to->size();
+            }
+        }
+        return text;
     }
 
     // The graph is check_graph's (write_scene runs it before any writer): no cycles,
@@ -729,8 +786,10 @@ private:
             }
             indent(depth);
             if (xml_) {
-                note_kept_defs(converted ? *converted : v.text, defined_in_output_);
-                put(converted ? *converted : v.text);
+                note_kept(converted ? *converted : v.text);
+                put(kind == "ROUTE" ? rename_route(converted ? *converted : v.text)
+                    : converted     ? *converted
+                                    : v.text);
             } else {
                 std::string text = converted ? *converted
                                    : v.syntax != (x3d_ ? Format::X3dv : Format::Vrml)
@@ -742,7 +801,8 @@ private:
                     text = vrml97_filter(text, vrml97_);
                     if (text.find_first_not_of(" \t\r\n") == std::string::npos) return Ok{};
                 }
-                note_kept_defs(text, defined_in_output_);
+                note_kept(text);
+                if (kind == "ROUTE") text = rename_route(std::move(text));
                 bool changed = false;
                 if (kind == "Background" || kind == "TextureBackground") {
                     text = fix_background(text, changed);
@@ -841,6 +901,7 @@ private:
         if (n.extra_fields && hanim && !xml_) MESHPOST_TRY(extra_fields(n, type, depth));
         (void)content;
         close_node(type, depth, true);
+        note_written(n.name, node_names_[index]);
         return Ok{};
     }
 
@@ -996,6 +1057,7 @@ private:
         appearance(s, depth + 1);
         geometry(s, depth + 1);
         close_node("Shape", depth, true);
+        note_written(s.name, shape_names_[index]);
     }
 
     bool same_vrml_material(const Material& a, const Material& b) const {
@@ -1127,6 +1189,7 @@ private:
         if (def) {
             coord_by_name_[name] = &s.mesh.positions;
             used_names_.insert(name);
+            current_def_[name] = name;
         }
         open_node("Coordinate", def ? name : std::string(), depth, "coord");
         const auto& p = s.mesh.positions;
@@ -1157,6 +1220,7 @@ private:
         if (used_names_.count(name)) return false;
         channel_by_name_[name] = &values;
         used_names_.insert(name);
+        current_def_[name] = name;
         def = name;
         return false;
     }
@@ -1338,8 +1402,9 @@ private:
     std::vector<std::string> node_names_, shape_names_, material_names_, texture_names_;
     std::vector<bool> node_emitted_, shape_emitted_, material_emitted_, texture_emitted_;
     std::set<std::string> used_names_;
-    std::string pending_container_;            // see put_pending_container
-    std::set<std::string> defined_in_output_;  // DEF names of kept text written so far
+    std::string pending_container_;                   // see put_pending_container
+    std::set<std::string> defined_in_output_;         // DEF names of kept text written so far
+    std::map<std::string, std::string> current_def_;  // input DEF name -> the name written
     Vrml97Filter vrml97_;  // what VRML97 output drops of kept text (vrml97_filter)
     std::map<std::string, std::size_t> material_by_name_;
     std::map<std::string, const std::vector<Vec3f>*> coord_by_name_;
