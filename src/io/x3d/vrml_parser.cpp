@@ -1043,6 +1043,7 @@ private:
         std::array<double, 4> rotation{0, 0, 1, 0}, scale_orientation{0, 0, 1, 0};
         bool has_rotation = false, has_so = false;
         std::string extra;
+        std::uint32_t extra_line = 0, extra_column = 0;  // where the first kept field starts
     };
 
     [[gnu::noinline]] std::uint32_t new_group_node(const std::string& type,
@@ -1082,8 +1083,14 @@ private:
                 MESHPOST_TRY(parse_children(g.index, f));
                 continue;
             }
+            const bool first_extra = g.extra.empty();
             MESHPOST_TRY(grouping_field(type, f, g, cap));
             tok_.cancel_capture(cap);
+            if (first_extra && !g.extra.empty()) {
+                const SourceLocation at = where(f);
+                g.extra_line = at.line;
+                g.extra_column = at.column;
+            }
         }
         MESHPOST_TRY(tok_.advance());
         Node& n = scene_.nodes[g.index];
@@ -1091,7 +1098,8 @@ private:
         if (g.has_so) n.transform.scale_orientation = axis_angle_to_quaternion(g.scale_orientation);
         if (!g.extra.empty()) {
             if (format_ == Format::X3dv) strip_block_comments(g.extra);
-            n.extra_fields = Verbatim{verbatim_syntax(), std::move(g.extra)};
+            n.extra_fields =
+                Verbatim{verbatim_syntax(), std::move(g.extra), g.extra_line, g.extra_column};
         }
         return Parsed{DefKind::SceneNode, g.index, type, def_name};
     }

@@ -5,6 +5,7 @@
 // Material is drawn unlit, as a flat silhouette), `ccw TRUE`, the input's solid
 // and creaseAngle, and the attribute bindings as index fields and per-vertex
 // flags. Numbers are printed with std::to_chars shortest round trip.
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -197,6 +198,59 @@ std::string add_default_material(const std::string& text, bool& changed) {
     return text;
 }
 
+// The field names of kept extra fields, in order, each once: classic `name value ...`
+// (the identifiers outside brackets, braces and strings that are no value: not TRUE,
+// FALSE, NULL, not a DEF/USE/IS operand, not a node type before its `{`) or XML
+// `name='value'`. A warning names these, never the raw text.
+std::vector<std::string> field_names(std::string_view text, Format syntax) {
+    std::vector<std::string> names;
+    const bool xml = syntax == Format::X3d;
+    int depth = 0;
+    std::string_view prev;
+    for (std::size_t i = 0; i < text.size();) {
+        const char c = text[i];
+        if (c == '"' || (xml && c == '\'')) {
+            for (++i; i < text.size() && text[i] != c; ++i)
+                if (!xml && text[i] == '\\') ++i;
+            ++i;
+            prev = {};
+            continue;
+        }
+        if (!xml && c == '#') {
+            i = std::min(text.size(), text.find('\n', i));
+            continue;
+        }
+        if (c == '[' || c == '{' || (xml && c == '<')) ++depth;
+        if (c == ']' || c == '}' || (xml && c == '>')) --depth;
+        const unsigned char u = static_cast<unsigned char>(c);
+        if (!std::isalpha(u) && c != '_') {
+            ++i;
+            continue;
+        }
+        std::size_t e = i;
+        while (e < text.size() &&
+               (std::isalnum(static_cast<unsigned char>(text[e])) || text[e] == '_' ||
+                text[e] == '-' || text[e] == ':' || (!xml && text[e] == '.')))
+            ++e;
+        const std::string_view word = text.substr(i, e - i);
+        std::size_t next = e;
+        while (next < text.size() && std::isspace(static_cast<unsigned char>(text[next]))) ++next;
+        const char after = next < text.size() ? text[next] : '\0';
+        bool field = depth == 0;
+        if (xml)
+            field = field && after == '=';
+        else
+            field = field && word != "TRUE" && word != "FALSE" && word != "NULL" && word != "USE" &&
+                    word != "DEF" && word != "IS" && prev != "USE" && prev != "DEF" &&
+                    prev != "IS" && after != '{';
+        if (field && std::find(names.begin(), names.end(), word) == names.end())
+            names.emplace_back(word);
+        if (depth == 0) prev = word;
+        i = e;
+    }
+    return names;
+}
+
 class Writer {
 public:
     Writer(const Scene& scene, Format format, const WriteOptions& options, Diagnostics& diagnostics,
@@ -229,6 +283,18 @@ public:
         for (const std::uint32_t s : loose_shapes_) shape(s, 0);
         footer();
         if (const std::string dropped = vrml97_.summary(); !dropped.empty()) loss(dropped);
+        for (const auto& [type, lost] : lost_fields_) {
+            const bool one = lost.fields.size() == 1;
+            std::string names;
+            for (const std::string& f : lost.fields) names += (names.empty() ? "" : ", ") + f;
+            std::string m = lost.count == 1
+                                ? type + (lost.first_name.empty() ? "" : " " + lost.first_name)
+                                : std::to_string(lost.count) + " " + type + " nodes";
+            m += std::string(one ? ": field " : ": fields ") + names + " cannot be written as " +
+                 to_string(format_) + "; dropped";
+            if (lost.count > 1 && lost.first.line != 0) m += " (the first here)";
+            diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Loss, std::move(m), lost.first});
+        }
         return Ok{};
     }
 
@@ -939,12 +1005,25 @@ private:
                 put(x3d_ ? *moved : vrml97_filter_fields(type, *moved, vrml97_));
                 if (!xml_) put("\n");
             } else {
-                loss(std::string(type_name(n)) + (n.name.empty() ? "" : " " + n.name) +
-                     " fields '" + x.text.substr(0, 60) + "' cannot be written as " +
-                     to_string(format_));
+                lost_fields(n, x);
             }
         }
         return Ok{};
+    }
+
+    // Extra fields the output cannot carry: one loss per node type at the end of the
+    // run (an H-Anim body has a hundred joints), naming the fields, counting the nodes
+    // and placing the first.
+    void lost_fields(const Node& n, const Verbatim& x) {
+        LostFields& lost = lost_fields_[std::string(type_name(n))];
+        if (lost.count++ == 0) {
+            lost.first.line = x.line;
+            lost.first.column = x.column;
+            lost.first_name = n.name;
+        }
+        for (std::string& f : field_names(x.text, x.syntax))
+            if (std::find(lost.fields.begin(), lost.fields.end(), f) == lost.fields.end())
+                lost.fields.push_back(std::move(f));
     }
 
     // Extra fields in the other encoding, converted through a one-node document.
@@ -1405,6 +1484,13 @@ private:
     std::string pending_container_;                   // see put_pending_container
     std::set<std::string> defined_in_output_;         // DEF names of kept text written so far
     std::map<std::string, std::string> current_def_;  // input DEF name -> the name written
+    struct LostFields {
+        std::size_t count = 0;            // nodes of the type that lost fields
+        std::vector<std::string> fields;  // their names, in the order first met
+        SourceLocation first;             // the first node's fields in the input
+        std::string first_name;           // its DEF name
+    };
+    std::map<std::string, LostFields> lost_fields_;  // node type -> see lost_fields
     Vrml97Filter vrml97_;  // what VRML97 output drops of kept text (vrml97_filter)
     std::map<std::string, std::size_t> material_by_name_;
     std::map<std::string, const std::vector<Vec3f>*> coord_by_name_;

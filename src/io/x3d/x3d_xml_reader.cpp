@@ -611,7 +611,8 @@ private:
             unknown_attribute(a, type);
         }
         if (!extra.empty()) {
-            node.extra_fields = Verbatim{Format::X3d, std::move(extra)};
+            const SourceLocation at = where(n);
+            node.extra_fields = Verbatim{Format::X3d, std::move(extra), at.line, at.column};
         }
         return add_node(std::move(node));
     }
