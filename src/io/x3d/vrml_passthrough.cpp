@@ -115,7 +115,8 @@ std::string_view default_container(std::string_view type) {
 
 class ClassicToXml {
 public:
-    explicit ClassicToXml(std::string_view text) : tok_(text, ctx_) {}
+    ClassicToXml(std::string_view text, const DefTypes* defined)
+        : tok_(text, ctx_), defined_(defined) {}
 
     std::optional<std::string> run() {
         if (!tok_.advance()) return std::nullopt;
@@ -254,12 +255,18 @@ private:
         std::string def;
         if (cur().is("USE")) {
             if (!next() || cur().kind != TokenKind::Identifier) return false;
-            const auto it = types_.find(std::string(cur().text));
-            if (it == types_.end()) return false;  // defined outside this text: type unknown
-            out += "<" + it->second + " USE='";
+            std::string type;
+            if (const auto it = types_.find(std::string(cur().text)); it != types_.end()) {
+                type = it->second;
+            } else if (defined_) {  // defined outside this text, earlier in the output
+                const auto d = defined_->find(cur().text);
+                if (d != defined_->end()) type = d->second;
+            }
+            if (type.empty()) return false;  // type unknown
+            out += "<" + type + " USE='";
             xml_escape(out, cur().text);
             out += "'";
-            container_attribute(out, container, it->second);
+            container_attribute(out, container, type);
             out += "/>";
             return next();
         }
@@ -372,6 +379,7 @@ private:
     ReadContext ctx_{"passthrough", {}, nullptr, nullptr};
     Tokenizer tok_;
     std::unordered_map<std::string, std::string> types_;  // DEF name -> node type (lookup only)
+    const DefTypes* defined_;                             // see classic_to_xml
 };
 
 // ---- XML -> classic --------------------------------------------------------------
@@ -608,9 +616,9 @@ bool element_to_classic(pugi::xml_node e, bool vrml97, std::string& out, int dep
 
 }  // namespace
 
-std::optional<std::string> classic_to_xml(std::string_view text) {
+std::optional<std::string> classic_to_xml(std::string_view text, const DefTypes* defined) {
     try {
-        return ClassicToXml(text).run();
+        return ClassicToXml(text, defined).run();
     } catch (const std::exception&) {
         return std::nullopt;
     }

@@ -7,14 +7,20 @@
 // refused, and the writer reports that node as lost.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
 
 namespace meshpost::detail {
 
+/// DEF name -> node type of the nodes an output has written so far.
+using DefTypes = std::map<std::string, std::string, std::less<>>;
+
 /// Classic node or ROUTE text -> one X3D XML element; nullopt if not convertible.
-std::optional<std::string> classic_to_xml(std::string_view text);
+/// A USE of a name the text does not DEF takes its element name from `defined` (nodes
+/// written before it, elsewhere in the file); without it, or not there, not convertible.
+std::optional<std::string> classic_to_xml(std::string_view text, const DefTypes* defined = nullptr);
 
 /// One X3D XML element -> classic text (`vrml97`: VRML97 field names such as
 /// Switch.choice and LOD.level); nullopt if not convertible.
@@ -23,7 +29,6 @@ std::optional<std::string> xml_to_classic(std::string_view text, bool vrml97);
 }  // namespace meshpost::detail
 
 #include <cstddef>
-#include <map>
 #include <set>
 
 namespace meshpost::detail {

@@ -352,6 +352,7 @@ private:
     void open_node(std::string_view type, const std::string& def, std::uint32_t depth,
                    std::string_view field = {}) {
         indent(depth);
+        if (!def.empty()) written_types_[def] = std::string(type);
         if (xml_) {
             put("<");
             put(type);
@@ -723,6 +724,40 @@ private:
         note_kept_defs(text, defs);
         for (const std::string& d : defs) current_def_[d] = d;
         defined_in_output_.insert(defs.begin(), defs.end());
+        note_def_types(text);
+    }
+
+    // The node types kept text DEFs (classic `DEF n Type`, XML `<Type ... DEF='n'`): a
+    // later kept node's USE of one converts to XML with that element name.
+    void note_def_types(std::string_view text) {
+        auto word_at = [&](std::size_t p) {
+            while (p < text.size() && std::isspace(static_cast<unsigned char>(text[p]))) ++p;
+            std::size_t e = p;
+            while (e < text.size() && !std::isspace(static_cast<unsigned char>(text[e])) &&
+                   text[e] != '{' && text[e] != '}' && text[e] != '[' && text[e] != ']' &&
+                   text[e] != '\'' && text[e] != '"' && text[e] != '/' && text[e] != '>')
+                ++e;
+            return std::pair{std::string(text.substr(p, e - p)), e};
+        };
+        for (std::size_t i = text.find("DEF"); i != std::string_view::npos;
+             i = text.find("DEF", i + 3)) {
+            if (i > 0 && !std::isspace(static_cast<unsigned char>(text[i - 1]))) continue;
+            if (xml_) {
+                std::size_t p = i + 3;
+                while (p < text.size() && (text[p] == ' ' || text[p] == '=')) ++p;
+                if (p >= text.size() || (text[p] != '\'' && text[p] != '"')) continue;
+                const std::size_t e = text.find(text[p], p + 1);
+                const std::size_t lt = text.rfind('<', i);
+                if (e == std::string_view::npos || lt == std::string_view::npos) continue;
+                const std::string type = word_at(lt + 1).first;
+                if (!type.empty())
+                    written_types_[std::string(text.substr(p + 1, e - p - 1))] = type;
+            } else {
+                const auto [name, end] = word_at(i + 3);
+                const std::string type = word_at(end).first;
+                if (!name.empty() && !type.empty()) written_types_[name] = type;
+            }
+        }
     }
 
     // `DEF name` (classic) and `DEF='name'` / `DEF="name"` (XML) in kept text.
@@ -841,7 +876,8 @@ private:
             const bool x3d_statement = kind == "IMPORT" || kind == "EXPORT";
             std::optional<std::string> converted;
             if (!same) {
-                if (xml_ && is_classic_verbatim(v.syntax)) converted = classic_to_xml(v.text);
+                if (xml_ && is_classic_verbatim(v.syntax))
+                    converted = classic_to_xml(v.text, &written_types_);
                 if (!xml_ && v.syntax == Format::X3d) converted = xml_to_classic(v.text, !x3d_);
             }
             if ((!same && !converted) || (x3d_statement && !x3d_)) {
@@ -1031,7 +1067,7 @@ private:
         if (!n.extra_fields) return std::nullopt;
         const Verbatim& fields = *n.extra_fields;
         if (xml_ && is_classic_verbatim(fields.syntax)) {
-            const auto x = classic_to_xml(type + " { " + fields.text + " }");
+            const auto x = classic_to_xml(type + " { " + fields.text + " }", &written_types_);
             if (!x || !x->ends_with("/>") || x->size() < type.size() + 3) return std::nullopt;
             return x->substr(type.size() + 1, x->size() - type.size() - 3);  // " a='v' ..."
         }
@@ -1484,6 +1520,7 @@ private:
     std::string pending_container_;                   // see put_pending_container
     std::set<std::string> defined_in_output_;         // DEF names of kept text written so far
     std::map<std::string, std::string> current_def_;  // input DEF name -> the name written
+    DefTypes written_types_;  // DEF name -> node type, of everything written so far
     struct LostFields {
         std::size_t count = 0;            // nodes of the type that lost fields
         std::vector<std::string> fields;  // their names, in the order first met

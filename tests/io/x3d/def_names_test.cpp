@@ -160,3 +160,29 @@ TEST(VrmlWriterDefNames, DefUseInstancingStaysUnique) {
     for (const char* kept : {"DEF Part Transform", "DEF Tri Shape", "DEF Blue Material"})
         EXPECT_NE(text->find(kept), std::string::npos) << kept << "\n" << *text;
 }
+
+// x3dv -> x3d: a kept Shape whose geometry USEs a line set DEF'd in another kept Shape
+// (JoeHAnimKick1a's orbit paths) was dropped ("cannot be written as x3d"): the converter
+// did not know the USE'd node's type. PointSet and IndexedLineSet are written as their
+// XML elements with their coord, color and index fields.
+TEST(VrmlWriterDefNames, KeptUseOfNodeDefinedInEarlierKeptTextConvertsToXml) {
+    constexpr std::string_view kLines = R"(#X3D V3.3 utf8
+PROFILE Immersive
+Shape { geometry PointSet { coord Coordinate { point [ 0 0 0, 1 0 0 ] } color Color { color [ 1 0 0, 0 1 0 ] } } }
+Shape { geometry DEF L IndexedLineSet { coord Coordinate { point [ 0 0 0, 1 0 0, 0 1 0 ] } coordIndex [ 0 1 2 -1 ] } }
+Transform { translation 0 0 1 children Shape { geometry USE L } }
+)";
+    const Decoded d = parsed(kLines, "lines.x3dv");
+    Diagnostics diagnostics;
+    const auto text = encode(d.scene, Format::X3d, &diagnostics);
+    ASSERT_TRUE(text) << text.error().to_string();
+    for (const Diagnostic& x : diagnostics)
+        EXPECT_EQ(x.message.find("cannot be written"), std::string::npos) << x.to_string();
+    EXPECT_NE(text->find("<PointSet><Coordinate point='0 0 0 1 0 0'/><Color color='1 0 0 0 1 0'/>"),
+              std::string::npos)
+        << *text;
+    EXPECT_NE(text->find("<IndexedLineSet DEF='L' coordIndex='0 1 2 -1'>"), std::string::npos)
+        << *text;
+    EXPECT_NE(text->find("<Shape><IndexedLineSet USE='L'/></Shape>"), std::string::npos) << *text;
+    expect_unique_defs(d.scene, "lines.x3dv");
+}
