@@ -5,6 +5,7 @@
 // Material is drawn unlit, as a flat silhouette), `ccw TRUE`, the input's solid
 // and creaseAngle, and the attribute bindings as index fields and per-vertex
 // flags. Numbers are printed with std::to_chars shortest round trip.
+#include <algorithm>
 #include <cctype>
 #include <charconv>
 #include <cmath>
@@ -197,6 +198,59 @@ std::string add_default_material(const std::string& text, bool& changed) {
     return text;
 }
 
+// The field names of kept extra fields, in order, each once: classic `name value ...`
+// (the identifiers outside brackets, braces and strings that are no value: not TRUE,
+// FALSE, NULL, not a DEF/USE/IS operand, not a node type before its `{`) or XML
+// `name='value'`. A warning names these, never the raw text.
+std::vector<std::string> field_names(std::string_view text, Format syntax) {
+    std::vector<std::string> names;
+    const bool xml = syntax == Format::X3d;
+    int depth = 0;
+    std::string_view prev;
+    for (std::size_t i = 0; i < text.size();) {
+        const char c = text[i];
+        if (c == '"' || (xml && c == '\'')) {
+            for (++i; i < text.size() && text[i] != c; ++i)
+                if (!xml && text[i] == '\\') ++i;
+            ++i;
+            prev = {};
+            continue;
+        }
+        if (!xml && c == '#') {
+            i = std::min(text.size(), text.find('\n', i));
+            continue;
+        }
+        if (c == '[' || c == '{' || (xml && c == '<')) ++depth;
+        if (c == ']' || c == '}' || (xml && c == '>')) --depth;
+        const unsigned char u = static_cast<unsigned char>(c);
+        if (!std::isalpha(u) && c != '_') {
+            ++i;
+            continue;
+        }
+        std::size_t e = i;
+        while (e < text.size() &&
+               (std::isalnum(static_cast<unsigned char>(text[e])) || text[e] == '_' ||
+                text[e] == '-' || text[e] == ':' || (!xml && text[e] == '.')))
+            ++e;
+        const std::string_view word = text.substr(i, e - i);
+        std::size_t next = e;
+        while (next < text.size() && std::isspace(static_cast<unsigned char>(text[next]))) ++next;
+        const char after = next < text.size() ? text[next] : '\0';
+        bool field = depth == 0;
+        if (xml)
+            field = field && after == '=';
+        else
+            field = field && word != "TRUE" && word != "FALSE" && word != "NULL" && word != "USE" &&
+                    word != "DEF" && word != "IS" && prev != "USE" && prev != "DEF" &&
+                    prev != "IS" && after != '{';
+        if (field && std::find(names.begin(), names.end(), word) == names.end())
+            names.emplace_back(word);
+        if (depth == 0) prev = word;
+        i = e;
+    }
+    return names;
+}
+
 class Writer {
 public:
     Writer(const Scene& scene, Format format, const WriteOptions& options, Diagnostics& diagnostics,
@@ -229,6 +283,18 @@ public:
         for (const std::uint32_t s : loose_shapes_) shape(s, 0);
         footer();
         if (const std::string dropped = vrml97_.summary(); !dropped.empty()) loss(dropped);
+        for (const auto& [type, lost] : lost_fields_) {
+            const bool one = lost.fields.size() == 1;
+            std::string names;
+            for (const std::string& f : lost.fields) names += (names.empty() ? "" : ", ") + f;
+            std::string m = lost.count == 1
+                                ? type + (lost.first_name.empty() ? "" : " " + lost.first_name)
+                                : std::to_string(lost.count) + " " + type + " nodes";
+            m += std::string(one ? ": field " : ": fields ") + names + " cannot be written as " +
+                 to_string(format_) + "; dropped";
+            if (lost.count > 1 && lost.first.line != 0) m += " (the first here)";
+            diagnostics_.push_back(Diagnostic{Diagnostic::Kind::Loss, std::move(m), lost.first});
+        }
         return Ok{};
     }
 
@@ -286,6 +352,7 @@ private:
     void open_node(std::string_view type, const std::string& def, std::uint32_t depth,
                    std::string_view field = {}) {
         indent(depth);
+        if (!def.empty()) written_types_[def] = std::string(type);
         if (xml_) {
             put("<");
             put(type);
@@ -651,6 +718,48 @@ private:
         texture_emitted_.assign(scene_.textures.size(), false);
     }
 
+    // Kept text is written: its DEFs keep their names.
+    void note_kept(std::string_view text) {
+        std::set<std::string> defs;
+        note_kept_defs(text, defs);
+        for (const std::string& d : defs) current_def_[d] = d;
+        defined_in_output_.insert(defs.begin(), defs.end());
+        note_def_types(text);
+    }
+
+    // The node types kept text DEFs (classic `DEF n Type`, XML `<Type ... DEF='n'`): a
+    // later kept node's USE of one converts to XML with that element name.
+    void note_def_types(std::string_view text) {
+        auto word_at = [&](std::size_t p) {
+            while (p < text.size() && std::isspace(static_cast<unsigned char>(text[p]))) ++p;
+            std::size_t e = p;
+            while (e < text.size() && !std::isspace(static_cast<unsigned char>(text[e])) &&
+                   text[e] != '{' && text[e] != '}' && text[e] != '[' && text[e] != ']' &&
+                   text[e] != '\'' && text[e] != '"' && text[e] != '/' && text[e] != '>')
+                ++e;
+            return std::pair{std::string(text.substr(p, e - p)), e};
+        };
+        for (std::size_t i = text.find("DEF"); i != std::string_view::npos;
+             i = text.find("DEF", i + 3)) {
+            if (i > 0 && !std::isspace(static_cast<unsigned char>(text[i - 1]))) continue;
+            if (xml_) {
+                std::size_t p = i + 3;
+                while (p < text.size() && (text[p] == ' ' || text[p] == '=')) ++p;
+                if (p >= text.size() || (text[p] != '\'' && text[p] != '"')) continue;
+                const std::size_t e = text.find(text[p], p + 1);
+                const std::size_t lt = text.rfind('<', i);
+                if (e == std::string_view::npos || lt == std::string_view::npos) continue;
+                const std::string type = word_at(lt + 1).first;
+                if (!type.empty())
+                    written_types_[std::string(text.substr(p + 1, e - p - 1))] = type;
+            } else {
+                const auto [name, end] = word_at(i + 3);
+                const std::string type = word_at(end).first;
+                if (!name.empty() && !type.empty()) written_types_[name] = type;
+            }
+        }
+    }
+
     // `DEF name` (classic) and `DEF='name'` / `DEF="name"` (XML) in kept text.
     static void note_kept_defs(std::string_view text, std::set<std::string>& into) {
         for (std::size_t i = text.find("DEF"); i != std::string_view::npos;
@@ -670,17 +779,66 @@ private:
         }
     }
 
-    // A DEF name; shared things get one that is unique in this file.
+    // A DEF name, unique in this file (DEF is an XML ID in X3D; a VRML reader warns of a
+    // name defined again). An unnamed thing gets one only when shared (it is USE'd). The
+    // input's name is kept when nothing before took it; a collision (an OBJ object names
+    // both the Transform and its Shape) becomes `name_<kind>`, then `name_<kind>_2`, ...
     std::string def_name(const std::string& name, bool shared, const char* prefix,
                          std::size_t index) {
-        std::string n = vrml_name(name);
-        if (shared) {
-            if (n.empty()) n = std::string("meshpost_") + prefix + std::to_string(index);
-            const std::string base = n;
-            for (int k = 1; used_names_.count(n); ++k) n = base + "_" + std::to_string(k);
+        const std::string input = vrml_name(name);
+        std::string n = input;
+        if (n.empty() && shared) n = std::string("meshpost_") + prefix + std::to_string(index);
+        if (n.empty()) return n;
+        if (used_names_.count(n)) {
+            const std::string base = (input.empty() ? n : input) + "_" + prefix;
+            n = base;
+            for (int k = 2; used_names_.count(n); ++k) n = base + "_" + std::to_string(k);
         }
-        if (!n.empty()) used_names_.insert(n);
+        used_names_.insert(n);
+        note_written(name, n);
         return n;
+    }
+
+    // The input's ROUTEs after this point mean this node by its input name (the readers
+    // bind a DEF when its node ends, so a Transform's DEF outlasts its Shape's).
+    void note_written(const std::string& name, const std::string& written) {
+        const std::string input = vrml_name(name);
+        if (!input.empty() && !written.empty()) current_def_[input] = written;
+    }
+
+    // A kept ROUTE names the nodes as the input did: the names this output gave them.
+    std::string rename_route(std::string text) const {
+        auto renamed = [&](const std::string& name) -> const std::string* {
+            const auto it = current_def_.find(name);
+            return it != current_def_.end() && it->second != name ? &it->second : nullptr;
+        };
+        if (xml_) {
+            for (const char* attribute : {"fromNode", "toNode"}) {
+                const std::size_t k = text.find(attribute);
+                if (k == std::string::npos) continue;
+                std::size_t p = text.find_first_of("'\"", k);
+                if (p == std::string::npos) continue;
+                const std::size_t e = text.find(text[p], p + 1);
+                if (e == std::string::npos) continue;
+                ++p;
+                if (const std::string* to = renamed(text.substr(p, e - p)))
+                    text.replace(p, e - p, *to);
+            }
+            return text;
+        }
+        // ROUTE a.f TO b.g: the words before a '.'.
+        for (std::size_t dot = text.find('.'); dot != std::string::npos;
+             dot = text.find('.', dot + 1)) {
+            std::size_t b = dot;
+            while (b > 0 && !std::isspace(static_cast<unsigned char>(text[b - 1])) &&
+                   text[b - 1] != ',')
+                --b;
+            if (const std::string* to = renamed(text.substr(b, dot - b))) {
+                text.replace(b, dot - b, *to);
+                dot = b + to->size();
+            }
+        }
+        return text;
     }
 
     // The graph is check_graph's (write_scene runs it before any writer): no cycles,
@@ -718,7 +876,8 @@ private:
             const bool x3d_statement = kind == "IMPORT" || kind == "EXPORT";
             std::optional<std::string> converted;
             if (!same) {
-                if (xml_ && is_classic_verbatim(v.syntax)) converted = classic_to_xml(v.text);
+                if (xml_ && is_classic_verbatim(v.syntax))
+                    converted = classic_to_xml(v.text, &written_types_);
                 if (!xml_ && v.syntax == Format::X3d) converted = xml_to_classic(v.text, !x3d_);
             }
             if ((!same && !converted) || (x3d_statement && !x3d_)) {
@@ -729,8 +888,10 @@ private:
             }
             indent(depth);
             if (xml_) {
-                note_kept_defs(converted ? *converted : v.text, defined_in_output_);
-                put(converted ? *converted : v.text);
+                note_kept(converted ? *converted : v.text);
+                put(kind == "ROUTE" ? rename_route(converted ? *converted : v.text)
+                    : converted     ? *converted
+                                    : v.text);
             } else {
                 std::string text = converted ? *converted
                                    : v.syntax != (x3d_ ? Format::X3dv : Format::Vrml)
@@ -742,7 +903,8 @@ private:
                     text = vrml97_filter(text, vrml97_);
                     if (text.find_first_not_of(" \t\r\n") == std::string::npos) return Ok{};
                 }
-                note_kept_defs(text, defined_in_output_);
+                note_kept(text);
+                if (kind == "ROUTE") text = rename_route(std::move(text));
                 bool changed = false;
                 if (kind == "Background" || kind == "TextureBackground") {
                     text = fix_background(text, changed);
@@ -841,6 +1003,7 @@ private:
         if (n.extra_fields && hanim && !xml_) MESHPOST_TRY(extra_fields(n, type, depth));
         (void)content;
         close_node(type, depth, true);
+        note_written(n.name, node_names_[index]);
         return Ok{};
     }
 
@@ -878,12 +1041,25 @@ private:
                 put(x3d_ ? *moved : vrml97_filter_fields(type, *moved, vrml97_));
                 if (!xml_) put("\n");
             } else {
-                loss(std::string(type_name(n)) + (n.name.empty() ? "" : " " + n.name) +
-                     " fields '" + x.text.substr(0, 60) + "' cannot be written as " +
-                     to_string(format_));
+                lost_fields(n, x);
             }
         }
         return Ok{};
+    }
+
+    // Extra fields the output cannot carry: one loss per node type at the end of the
+    // run (an H-Anim body has a hundred joints), naming the fields, counting the nodes
+    // and placing the first.
+    void lost_fields(const Node& n, const Verbatim& x) {
+        LostFields& lost = lost_fields_[std::string(type_name(n))];
+        if (lost.count++ == 0) {
+            lost.first.line = x.line;
+            lost.first.column = x.column;
+            lost.first_name = n.name;
+        }
+        for (std::string& f : field_names(x.text, x.syntax))
+            if (std::find(lost.fields.begin(), lost.fields.end(), f) == lost.fields.end())
+                lost.fields.push_back(std::move(f));
     }
 
     // Extra fields in the other encoding, converted through a one-node document.
@@ -891,7 +1067,7 @@ private:
         if (!n.extra_fields) return std::nullopt;
         const Verbatim& fields = *n.extra_fields;
         if (xml_ && is_classic_verbatim(fields.syntax)) {
-            const auto x = classic_to_xml(type + " { " + fields.text + " }");
+            const auto x = classic_to_xml(type + " { " + fields.text + " }", &written_types_);
             if (!x || !x->ends_with("/>") || x->size() < type.size() + 3) return std::nullopt;
             return x->substr(type.size() + 1, x->size() - type.size() - 3);  // " a='v' ..."
         }
@@ -946,9 +1122,7 @@ private:
         for (int c = 0; c < 3; ++c)
             s[c] = std::sqrt(m[4 * c] * m[4 * c] + m[4 * c + 1] * m[4 * c + 1] +
                              m[4 * c + 2] * m[4 * c + 2]);
-        const double det = m[0] * (m[5] * m[10] - m[9] * m[6]) -
-                           m[4] * (m[1] * m[10] - m[9] * m[2]) + m[8] * (m[1] * m[6] - m[5] * m[2]);
-        if (det < 0) s[0] = -s[0];
+        if (det3(m) < 0) s[0] = -s[0];
         t.scale = {s[0], s[1], s[2]};
         if (s[0] == 0 || s[1] == 0 || s[2] == 0) {
             loss("a singular transform matrix is written as translation and scale only");
@@ -998,6 +1172,7 @@ private:
         appearance(s, depth + 1);
         geometry(s, depth + 1);
         close_node("Shape", depth, true);
+        note_written(s.name, shape_names_[index]);
     }
 
     bool same_vrml_material(const Material& a, const Material& b) const {
@@ -1129,6 +1304,7 @@ private:
         if (def) {
             coord_by_name_[name] = &s.mesh.positions;
             used_names_.insert(name);
+            current_def_[name] = name;
         }
         open_node("Coordinate", def ? name : std::string(), depth, "coord");
         const auto& p = s.mesh.positions;
@@ -1159,6 +1335,7 @@ private:
         if (used_names_.count(name)) return false;
         channel_by_name_[name] = &values;
         used_names_.insert(name);
+        current_def_[name] = name;
         def = name;
         return false;
     }
@@ -1340,8 +1517,17 @@ private:
     std::vector<std::string> node_names_, shape_names_, material_names_, texture_names_;
     std::vector<bool> node_emitted_, shape_emitted_, material_emitted_, texture_emitted_;
     std::set<std::string> used_names_;
-    std::string pending_container_;            // see put_pending_container
-    std::set<std::string> defined_in_output_;  // DEF names of kept text written so far
+    std::string pending_container_;                   // see put_pending_container
+    std::set<std::string> defined_in_output_;         // DEF names of kept text written so far
+    std::map<std::string, std::string> current_def_;  // input DEF name -> the name written
+    DefTypes written_types_;  // DEF name -> node type, of everything written so far
+    struct LostFields {
+        std::size_t count = 0;            // nodes of the type that lost fields
+        std::vector<std::string> fields;  // their names, in the order first met
+        SourceLocation first;             // the first node's fields in the input
+        std::string first_name;           // its DEF name
+    };
+    std::map<std::string, LostFields> lost_fields_;  // node type -> see lost_fields
     Vrml97Filter vrml97_;  // what VRML97 output drops of kept text (vrml97_filter)
     std::map<std::string, std::size_t> material_by_name_;
     std::map<std::string, const std::vector<Vec3f>*> coord_by_name_;
