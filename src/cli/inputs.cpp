@@ -85,20 +85,50 @@ Result<ShardSpec> shard_from_environment(std::optional<unsigned> count,
     if (const char* id = getenv("SLURM_ARRAY_TASK_ID")) {
         const auto i = number(id);
         if (!i) return bad("SLURM_ARRAY_TASK_ID", id);
-        unsigned min = 0;
+        // --array=MIN-MAX:STEP runs the IDs MIN, MIN+STEP, ..., COUNT of them.
+        unsigned min = 0, step = 1;
         if (const char* m = getenv("SLURM_ARRAY_TASK_MIN")) {
             const auto v = number(m);
             if (!v || *v > *i) return bad("SLURM_ARRAY_TASK_MIN", m);
             min = *v;
         }
-        s.index = *i - min;
-        if (count) {
-            s.count = *count;
-        } else {
-            const char* n = getenv("SLURM_ARRAY_TASK_COUNT");
-            const auto c = number(n);
-            if (!c || *c == 0) return bad("SLURM_ARRAY_TASK_COUNT", n);
-            s.count = *c;
+        if (const char* st = getenv("SLURM_ARRAY_TASK_STEP")) {
+            const auto v = number(st);
+            if (!v || *v == 0) return bad("SLURM_ARRAY_TASK_STEP", st);
+            step = *v;
+        }
+        if ((*i - min) % step != 0)
+            return make_error(ErrorCode::Usage,
+                              "--shard auto: SLURM_ARRAY_TASK_ID=" + std::string(id) +
+                                  " is not SLURM_ARRAY_TASK_MIN=" + std::to_string(min) +
+                                  " plus a multiple of SLURM_ARRAY_TASK_STEP=" +
+                                  std::to_string(step) + "; give --shard I/N");
+        s.index = (*i - min) / step;
+        const char* n = getenv("SLURM_ARRAY_TASK_COUNT");
+        const auto c = number(n);
+        if (n && (!c || *c == 0)) return bad("SLURM_ARRAY_TASK_COUNT", n);
+        if (!count && !c) return bad("SLURM_ARRAY_TASK_COUNT", n);
+        if (count && c && *count != *c)
+            // A count other than the array's: some files no task takes, or taken twice.
+            return make_error(ErrorCode::Usage,
+                              "--shard auto/" + std::to_string(*count) +
+                                  ": the job array has SLURM_ARRAY_TASK_COUNT=" +
+                                  std::to_string(*c) + " tasks, not " + std::to_string(*count) +
+                                  " (with N other than the task count some files are never "
+                                  "processed); give --shard auto, or auto/" +
+                                  std::to_string(*c));
+        s.count = count ? *count : *c;
+        if (const char* mx = getenv("SLURM_ARRAY_TASK_MAX"); mx && c) {
+            // MIN-MAX:STEP with COUNT tasks; a list (--array=1,3,7) is not evenly spaced.
+            const auto v = number(mx);
+            if (!v || *v < min) return bad("SLURM_ARRAY_TASK_MAX", mx);
+            if ((*v - min) / step + 1 != *c)
+                return make_error(ErrorCode::Usage,
+                                  "--shard auto: the job array's IDs are not evenly spaced (MIN=" +
+                                      std::to_string(min) + ", MAX=" + std::to_string(*v) +
+                                      ", STEP=" + std::to_string(step) +
+                                      " but COUNT=" + std::to_string(*c) +
+                                      "); give --array=A-B[:S], or --shard I/N");
         }
         source = "SLURM_ARRAY_TASK_ID";
     } else {

@@ -33,8 +33,9 @@ struct ShardSpec {
 };
 
 /// `--shard auto[/N]`: the index (and count) from the job array that runs this
-/// process: Slurm (SLURM_ARRAY_TASK_ID, minus SLURM_ARRAY_TASK_MIN, and
-/// SLURM_ARRAY_TASK_COUNT), Kubernetes Indexed Jobs (JOB_COMPLETION_INDEX) or AWS
+/// process: Slurm (SLURM_ARRAY_TASK_ID minus SLURM_ARRAY_TASK_MIN, divided by
+/// SLURM_ARRAY_TASK_STEP, and SLURM_ARRAY_TASK_COUNT, which an N given must
+/// equal), Kubernetes Indexed Jobs (JOB_COMPLETION_INDEX) or AWS
 /// Batch array jobs (AWS_BATCH_JOB_ARRAY_INDEX); the last two need the count as N.
 Result<ShardSpec> shard_from_environment(std::optional<unsigned> count,
                                          const std::function<const char*(const char*)>& getenv);

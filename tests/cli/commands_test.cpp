@@ -570,6 +570,37 @@ TEST(CliShard, FromEnvironmentReadsEachJobArray) {
     EXPECT_FALSE(from({{"AWS_BATCH_JOB_ARRAY_INDEX", "3"}}, 3u)) << "index below count";
     EXPECT_FALSE(from({{"AWS_BATCH_JOB_ARRAY_INDEX", "x"}}, 3u));
     EXPECT_FALSE(from({}, 3u)) << "no job array";
+    // --array=0-4:2: IDs 0, 2, 4 are shards 0, 1, 2 of 3.
+    const std::map<std::string, std::string> stepped = {{"SLURM_ARRAY_TASK_MIN", "0"},
+                                                        {"SLURM_ARRAY_TASK_MAX", "4"},
+                                                        {"SLURM_ARRAY_TASK_STEP", "2"},
+                                                        {"SLURM_ARRAY_TASK_COUNT", "3"}};
+    for (unsigned id : {0u, 2u, 4u}) {
+        auto env = stepped;
+        env["SLURM_ARRAY_TASK_ID"] = std::to_string(id);
+        s = from(env, std::nullopt);
+        ASSERT_TRUE(s) << id << ": " << s.error().message;
+        EXPECT_EQ(s->index, id / 2);
+        EXPECT_EQ(s->count, 3u);
+    }
+    auto odd = stepped;
+    odd["SLURM_ARRAY_TASK_ID"] = "3";
+    EXPECT_FALSE(from(odd, std::nullopt)) << "not MIN plus a multiple of STEP";
+    // A count that is not the array's would leave files to no task.
+    s = from({{"SLURM_ARRAY_TASK_ID", "0"}, {"SLURM_ARRAY_TASK_COUNT", "3"}}, 4u);
+    ASSERT_FALSE(s);
+    EXPECT_NE(s.error().message.find("SLURM_ARRAY_TASK_COUNT=3 tasks, not 4"), std::string::npos)
+        << s.error().message;
+    s = from({{"SLURM_ARRAY_TASK_ID", "0"}, {"SLURM_ARRAY_TASK_COUNT", "3"}}, 3u);
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->count, 3u);
+    // --array=1,3,7 is not evenly spaced: refused, not shards with gaps.
+    s = from({{"SLURM_ARRAY_TASK_ID", "3"},
+              {"SLURM_ARRAY_TASK_MIN", "1"},
+              {"SLURM_ARRAY_TASK_MAX", "7"},
+              {"SLURM_ARRAY_TASK_COUNT", "3"}},
+             std::nullopt);
+    EXPECT_FALSE(s);
 }
 
 // Every shard of each job array's run covers the directory exactly once.
@@ -593,6 +624,22 @@ TEST(CliShard, AutoShardsCoverADirectoryExactlyOnce) {
              e.set("SLURM_ARRAY_TASK_COUNT", "3");
          },
          "auto"},
+        // --array=0-4:2 (IDs 0, 2, 4).
+        {"slurm-step",
+         [](Env& e, unsigned i) {
+             e.set("SLURM_ARRAY_TASK_ID", std::to_string(2 * i));
+             e.set("SLURM_ARRAY_TASK_MIN", "0");
+             e.set("SLURM_ARRAY_TASK_MAX", "4");
+             e.set("SLURM_ARRAY_TASK_STEP", "2");
+             e.set("SLURM_ARRAY_TASK_COUNT", "3");
+         },
+         "auto"},
+        {"slurm-n",
+         [](Env& e, unsigned i) {
+             e.set("SLURM_ARRAY_TASK_ID", std::to_string(i));
+             e.set("SLURM_ARRAY_TASK_COUNT", "3");
+         },
+         "auto/3"},
         {"kubernetes", [](Env& e, unsigned i) { e.set("JOB_COMPLETION_INDEX", std::to_string(i)); },
          "auto/3"},
         {"aws", [](Env& e, unsigned i) { e.set("AWS_BATCH_JOB_ARRAY_INDEX", std::to_string(i)); },
@@ -603,8 +650,9 @@ TEST(CliShard, AutoShardsCoverADirectoryExactlyOnce) {
         for (unsigned i = 0; i < n; ++i) {
             Env env;
             for (const char* v :
-                 {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_COUNT",
-                  "JOB_COMPLETION_INDEX", "AWS_BATCH_JOB_ARRAY_INDEX"})
+                 {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_MAX",
+                  "SLURM_ARRAY_TASK_STEP", "SLURM_ARRAY_TASK_COUNT", "JOB_COMPLETION_INDEX",
+                  "AWS_BATCH_JOB_ARRAY_INDEX"})
                 env.unset(v);
             a.set(env, i);
             const fs::path out = d.path / a.name / std::to_string(i);
@@ -627,6 +675,14 @@ TEST(CliShard, AutoShardsCoverADirectoryExactlyOnce) {
         {"convert", str(d.path / "in"), "--out-dir", str(d.path / "none"), "--shard", "auto/3"});
     EXPECT_EQ(none.code, 2);
     EXPECT_TRUE(contains(none.err, "no job-array index")) << none.err;
+    // The review's run: 3 tasks with auto/4 left files unprocessed; now an error.
+    env.set("SLURM_ARRAY_TASK_ID", "0");
+    env.set("SLURM_ARRAY_TASK_COUNT", "3");
+    const CliResult four = run_cli(
+        {"convert", str(d.path / "in"), "--out-dir", str(d.path / "four"), "--shard", "auto/4"});
+    EXPECT_EQ(four.code, 2);
+    EXPECT_TRUE(contains(four.err, "SLURM_ARRAY_TASK_COUNT=3 tasks, not 4")) << four.err;
+    EXPECT_FALSE(fs::exists(d.path / "four"));
 }
 
 TEST(CliSummary, GltfInputSizeCountsItsBuffers) {
