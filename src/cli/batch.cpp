@@ -22,6 +22,7 @@
 #include "cli/job.h"
 #include "cli/pipeline.h"
 #include "cli/progress.h"
+#include "cli/read_files.h"
 #include "cli/report.h"
 #include "core/atomic_file.h"
 #include "core/wire.h"
@@ -226,6 +227,35 @@ Result<std::vector<std::string>> batch_outputs(const JobOptions& o,
     return out;
 }
 
+// Why a run found no input files: the directories and @lists that gave none.
+std::string no_input_files_why(const std::vector<std::string>& args) {
+    std::vector<std::string> dirs, lists;
+    for (const std::string& a : args) {
+        std::error_code ec;
+        if (a.size() > 1 && a[0] == '@')
+            lists.push_back(a.substr(1));
+        else if (fs::is_directory(a, ec))
+            dirs.push_back(a);
+    }
+    auto join = [](const std::vector<std::string>& v) {
+        std::string out;
+        for (std::size_t i = 0; i < v.size(); ++i)
+            out += (i == 0 ? "" : i + 1 == v.size() ? " and " : ", ") + v[i];
+        return out;
+    };
+    std::string why;
+    if (!dirs.empty())
+        why = ": the director" + std::string(dirs.size() == 1 ? "y " : "ies ") + join(dirs) +
+              (dirs.size() == 1 ? " has" : " have") +
+              " no file with a mesh extension in it or below it (known: " + known_format_list() +
+              ")";
+    if (!lists.empty())
+        why += (why.empty() ? ": " : "; ") + std::string("the list file") +
+               (lists.size() == 1 ? " " : "s ") + join(lists) + " name" +
+               (lists.size() == 1 ? "s" : "") + " no file";
+    return why;
+}
+
 // The single output's checks, before anything is read.
 std::optional<std::string> check_single_output(const JobOptions& o) {
     if (o.output == "-") {
@@ -282,14 +312,17 @@ bool write_stdout(const std::vector<std::uint8_t>& bytes, Progress* progress) {
 }
 
 int run_jobs(const JobOptions& o) {
-    auto expanded = expand_inputs(o.inputs);
+    std::vector<std::string> walk_notes;
+    auto expanded = expand_inputs(o.inputs, o.out_dir, &walk_notes);
     if (!expanded) {
         std::cerr << "meshpost: " << expanded.error().to_string() << "\n";
         return kExitInput;
     }
     const std::vector<InputFile> all = std::move(expanded).value();
+    if (o.verbosity >= 1 || (all.empty() && o.verbosity >= 0))
+        for (const std::string& n : walk_notes) std::cerr << "meshpost: note: " << n << "\n";
     if (all.empty()) {
-        std::cerr << "meshpost: error: no input files\n";
+        std::cerr << "meshpost: error: no input files" << no_input_files_why(o.inputs) << "\n";
         return kExitUsage;
     }
     const std::vector<InputFile> inputs = shard(all, o.shard_index, o.shard_count);
@@ -349,35 +382,55 @@ int run_jobs(const JobOptions& o) {
         }
         outputs.assign(inputs.size(), o.output);
     }
+    // Every file this run reads (the inputs, and the buffers and images of glTF
+    // inputs): no output, nor a file an output writes beside it (a .gltf's .bin),
+    // may replace one. The images a .gltf output writes are checked once the scene
+    // is read (process), since their names come from it.
+    const ReadFiles read =
+        o.overwrite
+            ? ReadFiles{}
+            : ReadFiles::of(all, o.input_format, batch ? "an input of this batch" : "an input");
+    const Format given_format = parse_format(o.format);
+    auto format_of = [&](const std::string& out) {
+        return given_format != Format::Auto ? given_format : format_from_extension(out);
+    };
     if (!o.overwrite && !o.report.empty() && o.report != "-") {
         // The report is an output too: never over an input or a mesh output.
-        for (const InputFile& in : all)
-            if (in.path != "-" && same_file(in.path, o.report)) {
-                std::cerr << "meshpost: error: --report " << o.report
-                          << " is an input; writing it would replace it: give another --report "
-                             "(or --overwrite)\n";
-                return kExitUsage;
-            }
-        for (const std::string& out : outputs)
-            if (out != "-" &&
-                (out == o.report || same_file(out, o.report) ||
-                 fs::path(out).lexically_normal() == fs::path(o.report).lexically_normal())) {
-                std::cerr << "meshpost: error: --report " << o.report
-                          << " is also a mesh output; give another --report\n";
-                return kExitUsage;
-            }
-    }
-    if (!o.overwrite) {
+        if (const std::string* what = read.find(o.report)) {
+            std::cerr << "meshpost: error: --report " << o.report << " is " << *what
+                      << "; writing it would replace it: give another --report (or --overwrite)\n";
+            return kExitUsage;
+        }
+        const fs::path report = fs::path(o.report).lexically_normal();
         for (const std::string& out : outputs) {
             if (out == "-") continue;
-            for (const InputFile& in : all) {
-                if (in.path == "-" || !same_file(in.path, out)) continue;
-                std::cerr << "meshpost: error: " << out << " is an input"
-                          << (batch ? " of this batch" : "")
-                          << "; writing it would replace it: give --overwrite to do so, or "
-                          << (batch ? "another --out-dir" : "another -o") << "\n";
-                return kExitUsage;
-            }
+            std::vector<std::string> written = side_files(out, format_of(out));
+            written.insert(written.begin(), out);
+            for (const std::string& w : written)
+                if (w == o.report || same_file(w, o.report) ||
+                    fs::path(w).lexically_normal() == report) {
+                    std::cerr << "meshpost: error: --report " << o.report << " is also "
+                              << (w == out ? "a mesh output"
+                                           : "a file the output " + out + " writes")
+                              << "; give another --report\n";
+                    return kExitUsage;
+                }
+        }
+    }
+    if (!o.overwrite) {
+        const std::string another = batch ? "another --out-dir" : "another -o";
+        for (const std::string& out : outputs) {
+            if (out == "-") continue;
+            std::string clash;
+            if (const std::string* what = read.find(out))
+                clash = out + " is " + *what;
+            else
+                clash = side_file_clash(side_files(out, format_of(out)), out, read);
+            if (clash.empty()) continue;
+            std::cerr << "meshpost: error: " << clash
+                      << "; writing it would replace it: give --overwrite to do so, or " << another
+                      << "\n";
+            return kExitUsage;
         }
     }
 
@@ -397,7 +450,7 @@ int run_jobs(const JobOptions& o) {
             FileResult r;
             try {
                 r = process(o, inputs[i].path, outputs[i], shape_threads,
-                            per_level ? &progress : nullptr);
+                            per_level ? &progress : nullptr, &read);
             } catch (const std::bad_alloc&) {
                 r = FileResult{};
                 r.error = make_error(ErrorCode::LimitExceeded, "out of memory",

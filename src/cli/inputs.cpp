@@ -13,7 +13,9 @@ namespace fs = std::filesystem;
 
 namespace meshpost::cli {
 
-Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& args) {
+Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& args,
+                                             const std::string& skip_dir,
+                                             std::vector<std::string>* notes) {
     std::vector<InputFile> out;
     auto file = [&](const std::string& a) {
         out.push_back({a, a == "-" ? a : fs::path(a).filename().string(), {}});
@@ -39,6 +41,15 @@ Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& arg
             std::error_code ec;
             for (auto it = fs::recursive_directory_iterator(a, ec);
                  !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+                std::error_code same;
+                if (!skip_dir.empty() && it->is_directory() &&
+                    fs::equivalent(it->path(), skip_dir, same) && !same) {
+                    // A second run into the same --out-dir would refine its outputs.
+                    it.disable_recursion_pending();
+                    if (notes)
+                        notes->push_back(it->path().string() + " is not read: it is the --out-dir");
+                    continue;
+                }
                 if (it->is_regular_file() &&
                     format_from_extension(it->path().string()) != Format::Auto)
                     found.push_back(

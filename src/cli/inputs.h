@@ -23,7 +23,12 @@ struct InputFile {
 };
 
 /// Files, directories (recursively, known extensions, sorted), @list files, "-".
-Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& args);
+/// A directory walk skips `skip_dir` (the --out-dir) and all below it when it lies
+/// inside the directory (the outputs of a previous run are not inputs), and adds a
+/// note to `notes` saying so.
+Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& args,
+                                             const std::string& skip_dir = {},
+                                             std::vector<std::string>* notes = nullptr);
 
 /// The inputs at positions k with k % count == index.
 std::vector<InputFile> shard(const std::vector<InputFile>& all, unsigned index, unsigned count);

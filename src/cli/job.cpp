@@ -13,6 +13,7 @@
 #include "cli/cli.h"
 #include "cli/formats.h"
 #include "cli/progress.h"
+#include "cli/read_files.h"
 #include "cli/report.h"
 #include "io/bytes/gzip.h"
 #include "io/x3d/routes.h"
@@ -52,23 +53,11 @@ std::uint64_t gltf_files_size(const std::string& gltf, std::uint64_t json_bytes)
 // A .gltf's size is its JSON and the files its buffers and images name (data:
 // URIs are inside the JSON already); the review found only the JSON counted.
 std::uint64_t gltf_resource_bytes(const std::string& input) {
-    std::ifstream in(input, std::ios::binary);
-    const auto j = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
-    if (j.is_discarded() || !j.is_object()) return 0;
     std::uint64_t total = 0;
-    std::set<fs::path> seen;
-    for (const char* key : {"buffers", "images"}) {
-        const auto it = j.find(key);
-        if (it == j.end() || !it->is_array()) continue;
-        for (const auto& e : *it) {
-            if (!e.is_object() || !e.contains("uri") || !e["uri"].is_string()) continue;
-            const std::string uri = e["uri"].get<std::string>();
-            if (uri.rfind("data:", 0) == 0 || uri.find("://") != std::string::npos) continue;
-            const fs::path file = fs::path(input).parent_path() / uri;
-            std::error_code ec;
-            const auto size = fs::file_size(file, ec);
-            if (!ec && seen.insert(file.lexically_normal()).second) total += size;
-        }
+    for (const ExternalFile& e : gltf_external_files(input)) {
+        std::error_code ec;
+        const auto size = fs::file_size(e.path, ec);
+        if (!ec) total += size;
     }
     return total;
 }
@@ -144,7 +133,7 @@ int exit_code_for(const Error& e, bool writing) {
 }
 
 FileResult process(const JobOptions& o, const std::string& input, const std::string& output,
-                   unsigned shape_threads, Progress* level_progress) {
+                   unsigned shape_threads, Progress* level_progress, const ReadFiles* read_files) {
     using clock = std::chrono::steady_clock;
     const auto t0 = clock::now();
     FileResult r;
@@ -348,6 +337,18 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
     if (out_format == Format::Vrml || out_format == Format::X3dv || out_format == Format::X3d) {
         detail::rebase_urls(scene, input, output, r.diagnostics);
         name_file(r.diagnostics);  // its warnings speak of the input's URLs
+    }
+    if (read_files && !read_files->empty()) {
+        // The images a .gltf writes beside it are named after the scene's textures.
+        const std::string clash =
+            side_file_clash(side_files(output, out_format, &scene), output, *read_files);
+        if (!clash.empty())
+            return fail(make_error(ErrorCode::Usage,
+                                   clash +
+                                       "; writing it would replace it: give --overwrite to "
+                                       "do so, or " +
+                                       (o.out_dir.empty() ? "another -o" : "another --out-dir")),
+                        true);
     }
     if (level_progress) level_progress->phase("writing " + output, 0);
     if (output == "-") {

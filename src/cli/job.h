@@ -13,6 +13,7 @@
 namespace meshpost::cli {
 
 class Progress;
+class ReadFiles;
 
 struct FileResult {
     std::string input, output;
@@ -29,8 +30,11 @@ struct FileResult {
     std::vector<std::uint8_t> stdout_bytes;  ///< for "-o -": written by the main thread
 };
 
-/// Runs one file's job; errors are returned in the result, not thrown.
+/// Runs one file's job; errors are returned in the result, not thrown. With
+/// `read_files`, an output that would write one of them beside it (a .gltf's
+/// image) is refused before anything is written.
 FileResult process(const JobOptions& o, const std::string& input, const std::string& output,
-                   unsigned shape_threads, Progress* level_progress);
+                   unsigned shape_threads, Progress* level_progress,
+                   const ReadFiles* read_files = nullptr);
 
 }  // namespace meshpost::cli

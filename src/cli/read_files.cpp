@@ -1,0 +1,175 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "cli/read_files.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "cli/formats.h"
+#include "meshpost/io.h"
+
+namespace fs = std::filesystem;
+
+namespace meshpost::cli {
+namespace {
+
+// As the glTF reader (gltf_reader.cpp percent_decode, is_safe_relative) resolves a URI.
+std::string percent_decode(const std::string& s) {
+    std::string out;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        if (s[i] == '%' && i + 2 < s.size() &&
+            std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
+            std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
+            out += static_cast<char>(std::stoi(s.substr(i + 1, 2), nullptr, 16));
+            i += 2;
+        } else {
+            out += s[i];
+        }
+    }
+    return out;
+}
+
+bool safe_relative(const std::string& path) {
+    if (path.empty() || path[0] == '/' || path.find('\\') != std::string::npos ||
+        path.find(':') != std::string::npos)
+        return false;
+    const fs::path p(path);
+    return std::none_of(p.begin(), p.end(), [](const fs::path& part) { return part == ".."; });
+}
+
+// The JSON of a .gltf, or of a .glb's JSON chunk; "" when it is neither.
+std::string gltf_json(const std::string& path) {
+    constexpr std::uint64_t kMaxJson = std::uint64_t{1} << 30;
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return {};
+    char head[20] = {};
+    in.read(head, sizeof head);
+    const auto got = static_cast<std::size_t>(in.gcount());
+    if (got == sizeof head && std::memcmp(head, "glTF", 4) == 0) {
+        std::uint32_t length = 0;
+        std::memcpy(&length, head + 12, 4);
+        if (std::memcmp(head + 16, "JSON", 4) != 0 || length > kMaxJson) return {};
+        std::string json(length, '\0');
+        in.read(json.data(), length);
+        return static_cast<std::uint32_t>(in.gcount()) == length ? json : std::string();
+    }
+    std::error_code ec;
+    const auto size = fs::file_size(path, ec);
+    if (ec || size > kMaxJson) return {};
+    std::string json(head, got);
+    json.resize(size);
+    if (size > got) in.read(json.data() + got, static_cast<std::streamsize>(size - got));
+    return json;
+}
+
+std::string image_extension(const std::string& mime) {
+    return mime == "image/jpeg"                  ? ".jpg"
+           : mime == "image/png" || mime.empty() ? ".png"
+           : mime == "image/webp"                ? ".webp"
+                                                 : ".bin";
+}
+
+}  // namespace
+
+std::vector<ExternalFile> gltf_external_files(const std::string& path) {
+    std::vector<ExternalFile> out;
+    const std::string text = gltf_json(path);
+    if (text.empty()) return out;
+    const auto j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
+    if (!j.is_object()) return out;
+    std::set<std::string> seen;
+    for (const char* key : {"buffers", "images"}) {
+        const auto list = j.find(key);
+        if (list == j.end() || !list->is_array()) continue;
+        for (const auto& item : *list) {
+            if (!item.is_object()) continue;
+            const auto uri = item.find("uri");
+            if (uri == item.end() || !uri->is_string()) continue;
+            const std::string name = uri->get<std::string>();
+            if (name.starts_with("data:")) continue;
+            const std::string rel = percent_decode(name);
+            if (!safe_relative(rel)) continue;
+            const std::string file = (fs::path(path).parent_path() / rel).string();
+            if (seen.insert(fs::path(file).lexically_normal().string()).second)
+                out.push_back({file, name, std::strcmp(key, "images") == 0});
+        }
+    }
+    return out;
+}
+
+ReadFiles ReadFiles::of(const std::vector<InputFile>& inputs, const std::string& input_format,
+                        const std::string& an_input) {
+    ReadFiles read;
+    const Format given = parse_format(input_format);
+    for (const InputFile& in : inputs) {
+        if (in.path == "-") continue;
+        read.add(in.path, an_input);
+        const Format f = given != Format::Auto ? given : format_from_extension(in.path);
+        if (f != Format::Gltf && f != Format::Glb && f != Format::Auto) continue;
+        for (const ExternalFile& e : gltf_external_files(in.path))
+            read.add(e.path, std::string(e.image ? "the image '" : "the buffer '") + e.uri +
+                                 "' of the input " + in.path);
+    }
+    return read;
+}
+
+void ReadFiles::add(const std::string& path, std::string what) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) return;
+    files_.emplace(std::make_pair(st.st_dev, st.st_ino), std::move(what));
+}
+
+const std::string* ReadFiles::find(const std::string& path) const {
+    struct stat st {};
+    if (files_.empty() || ::stat(path.c_str(), &st) != 0) return nullptr;
+    const auto it = files_.find({st.st_dev, st.st_ino});
+    return it == files_.end() ? nullptr : &it->second;
+}
+
+std::vector<std::string> side_files(const std::string& output, Format format, const Scene* scene) {
+    if (format != Format::Gltf || output == "-") return {};
+    const fs::path out(output);
+    const std::string stem = fs::path(out.filename()).stem().string();
+    const std::string base = stem.empty() || stem == "-" ? std::string("scene") : stem;
+    std::vector<std::string> names{base + ".bin"};
+    if (scene) {
+        std::set<std::string> extensions;
+        std::size_t images = 0;
+        for (const Texture& t : scene->textures) {
+            if (t.data.empty()) continue;  // not written
+            ++images;
+            extensions.insert(image_extension(t.mime_type));
+            const std::string name = fs::path(t.uri).filename().string();
+            const bool plain = !name.empty() && name.front() != '.' &&
+                               std::all_of(name.begin(), name.end(), [](char c) {
+                                   return std::isalnum(static_cast<unsigned char>(c)) || c == '.' ||
+                                          c == '_' || c == '-';
+                               });
+            if (plain) names.push_back(base + "_" + name);
+        }
+        // A name taken already moves an image on to the next free number: with n
+        // images, below 2n + 2 (the main file, the .bin and the n - 1 others).
+        for (std::size_t k = 0; images > 0 && k < 2 * images + 2; ++k)
+            for (const std::string& ext : extensions)
+                names.push_back(base + "_image" + std::to_string(k) + ext);
+    }
+    for (std::string& n : names) n = (out.parent_path() / n).string();
+    return names;
+}
+
+std::string side_file_clash(const std::vector<std::string>& files, const std::string& output,
+                            const ReadFiles& read) {
+    for (const std::string& f : files)
+        if (const std::string* what = read.find(f))
+            return f + ", which the output " + output + " writes beside it, is " + *what;
+    return {};
+}
+
+}  // namespace meshpost::cli
