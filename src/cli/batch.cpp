@@ -280,16 +280,33 @@ std::optional<std::string> check_single_output(const JobOptions& o) {
     return std::nullopt;
 }
 
-void print_diagnostics(const JobOptions& o, const FileResult& r) {
+// A warning about an option ("--qp has no effect on ply output") is the same for
+// every file of a batch that it is about: said once per run (`said`), without a
+// file name (the review's batch repeated it once per file).
+bool option_warning(const Diagnostic& d) {
+    return d.kind == Diagnostic::Kind::Warning && d.message.starts_with("--") &&
+           (d.message.find(" has no effect on ") != std::string::npos ||
+            d.message.find(" have no effect on ") != std::string::npos);
+}
+
+void print_diagnostic(const Diagnostic& d, std::set<std::string>* said) {
+    if (said && option_warning(d)) {
+        if (said->insert(d.message).second) std::cerr << "meshpost: warning: " << d.message << "\n";
+        return;
+    }
+    std::cerr << d.to_string() << "\n";
+}
+
+void print_diagnostics(const JobOptions& o, const FileResult& r, std::set<std::string>* said) {
     if (o.verbosity >= 1 || !r.ok) {
-        for (const Diagnostic& d : r.diagnostics) std::cerr << d.to_string() << "\n";
+        for (const Diagnostic& d : r.diagnostics) print_diagnostic(d, said);
         return;
     }
     std::size_t repairs = 0;
     for (const Diagnostic& d : r.diagnostics) {
         repairs += d.kind == Diagnostic::Kind::Repair;
         if (d.kind == Diagnostic::Kind::Loss || d.kind == Diagnostic::Kind::Warning)
-            std::cerr << d.to_string() << "\n";
+            print_diagnostic(d, said);
     }
     if (repairs && o.verbosity >= 0)
         std::cerr << r.input << ": " << repairs << " repair" << (repairs == 1 ? "" : "s")
@@ -528,6 +545,7 @@ int run_jobs(const JobOptions& o) {
     }
 
     int code = kExitOk;
+    std::set<std::string> said;  // option warnings of a batch, said once
     for (const FileResult& r : results) {
         if (r.ok && !r.stdout_bytes.empty())
             stdout_failed |= !write_stdout(r.stdout_bytes, nullptr);
@@ -536,7 +554,7 @@ int run_jobs(const JobOptions& o) {
             code = kExitOutput;
             stdout_failed = false;
         }
-        print_diagnostics(o, r);
+        print_diagnostics(o, r, inputs.size() > 1 ? &said : nullptr);
         if (!r.ok) {
             // A failed job always carries its error; a missing one still names the file.
             std::cerr << "meshpost: "

@@ -281,9 +281,14 @@ int run_roundtrip(const RoundtripArgs& a) {
         target = static_cast<std::size_t>(std::llround(double(original.face_count()) / a.ratio));
     }
     if (target < 4)
-        return fail(
-            make_error(ErrorCode::Usage, "the simplified mesh would have fewer than 4 faces"),
-            false);
+        // Name the file and its count: the review's 3-face input got the bare sentence.
+        return fail(make_error(ErrorCode::Usage,
+                               "the simplified mesh would have fewer than 4 faces (" +
+                                   std::to_string(target) + " of the input's " +
+                                   std::to_string(original.face_count()) +
+                                   (a.faces == 0 ? "; lower --ratio" : "; raise --faces") + ")",
+                               SourceLocation{a.original}),
+                    false);
 
     QualityOptions qo;
     qo.samples = a.samples;

@@ -275,12 +275,16 @@ TEST(CliWarnings, IneffectiveOptionsAreWarnedNamingTheFileAndTheOption) {
         run_cli({"convert", str(d.path / "a.obj"), str(d.path / "b.obj"), "--out-dir",
                  str(d.path / "o"), "--to", "ply", "--qp", "8", "--draco", "-j", "2"});
     ASSERT_EQ(r.code, 0) << r.err;
-    for (const char* f : {"a.ply", "b.ply"}) {
-        const std::string out = str(d.path / "o" / f);
-        EXPECT_TRUE(contains(r.err, out + ": warning: --draco has no effect on ply output"))
-            << r.err;
-        EXPECT_TRUE(contains(r.err, out + ": warning: --qp has no effect on ply output")) << r.err;
+    // The same for every file of the batch: said once each, naming the option.
+    for (const std::string w :
+         {"--draco has no effect on ply output", "--qp has no effect on ply output"}) {
+        EXPECT_TRUE(contains(r.err, "meshpost: warning: " + w)) << r.err;
+        EXPECT_EQ(r.err.find(w), r.err.rfind(w)) << r.err;
     }
+    const CliResult one =
+        run_cli({"convert", str(d.path / "a.obj"), "-o", str(d.path / "a.ply"), "--qp", "8"});
+    EXPECT_TRUE(contains(one.err, str(d.path / "a.ply") + ": warning: --qp has no effect on ply"))
+        << "a single file's warning names it: " << one.err;
     const CliResult glb = run_cli({"convert", kKnot, "-o", str(d.path / "k.glb"), "--qp", "8"});
     EXPECT_TRUE(contains(glb.err, "--qp has no effect on glb output")) << glb.err;
     const CliResult draco =
@@ -761,6 +765,34 @@ TEST(CliPointCloud, InfoDescribesItAndEachCommandRefusesInItsOwnWords) {
         }
     }
     EXPECT_TRUE(fs::is_empty(d.path)) << "no output for a refused input";
+}
+
+// A batch says an option's "no effect" warning once, not once per file.
+TEST(CliWarnings, OptionWarningOncePerBatch) {
+    const TempDir d;
+    fs::create_directories(d.path / "in");
+    for (const char* n : {"a.obj", "b.obj", "c.obj"}) fs::copy_file(kKnot, d.path / "in" / n);
+    const CliResult r = run_cli({"convert", str(d.path / "in"), "--out-dir", str(d.path / "out"),
+                                 "--to", "ply", "--qp", "12", "-j", "1"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::size_t n = 0;
+    for (std::size_t at = r.err.find("--qp has no effect on ply output"); at != std::string::npos;
+         at = r.err.find("--qp has no effect on ply output", at + 1))
+        ++n;
+    EXPECT_EQ(n, 1u) << r.err;
+    EXPECT_TRUE(contains(r.err, "meshpost: warning: --qp has no effect on ply output")) << r.err;
+}
+
+// roundtrip's "fewer than 4 faces" names the file and the counts.
+TEST(CliRoundtrip, TooFewFacesNamesTheFile) {
+    const TempDir d;
+    const fs::path tri = d.path / "tri.obj";
+    std::ofstream(tri) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\n";
+    const CliResult r = run_cli({"roundtrip", str(tri)});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_TRUE(contains(r.err, str(tri) + ": error[USAGE]: the simplified mesh would have fewer "
+                                           "than 4 faces (0 of the input's 3; lower --ratio)"))
+        << r.err;
 }
 
 }  // namespace
