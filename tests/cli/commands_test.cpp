@@ -579,7 +579,7 @@ TEST(CliShard, FromEnvironmentReadsEachJobArray) {
                                                         {"SLURM_ARRAY_TASK_MAX", "4"},
                                                         {"SLURM_ARRAY_TASK_STEP", "2"},
                                                         {"SLURM_ARRAY_TASK_COUNT", "3"}};
-    for (unsigned id : {0u, 2u, 4u}) {
+    for (const unsigned id : {0u, 2u, 4u}) {
         auto env = stepped;
         env["SLURM_ARRAY_TASK_ID"] = std::to_string(id);
         s = from(env, std::nullopt);
