@@ -141,7 +141,9 @@ std::vector<std::string> side_files(const std::string& output, Format format, co
     std::vector<std::string> names{base + ".bin"};
     if (scene) {
         std::set<std::string> extensions;
+        std::set<std::string> plain_names{out.filename().string(), base + ".bin"};
         std::size_t images = 0;
+        bool numbered = false;  // an image not named after its own file
         for (const Texture& t : scene->textures) {
             if (t.data.empty()) continue;  // not written
             ++images;
@@ -152,11 +154,15 @@ std::vector<std::string> side_files(const std::string& output, Format format, co
                                    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' ||
                                           c == '_' || c == '-';
                                });
-            if (plain) names.push_back(base + "_" + name);
+            if (plain && plain_names.insert(base + "_" + name).second)
+                names.push_back(base + "_" + name);
+            else
+                numbered = true;
         }
-        // A name taken already moves an image on to the next free number: with n
-        // images, below 2n + 2 (the main file, the .bin and the n - 1 others).
-        for (std::size_t k = 0; images > 0 && k < 2 * images + 2; ++k)
+        // Numbered names only when one is needed (a name not plain, or taken); one
+        // taken already moves an image on to the next free number: with n images,
+        // below 2n + 2 (the main file, the .bin and the n - 1 others).
+        for (std::size_t k = 0; numbered && k < 2 * images + 2; ++k)
             for (const std::string& ext : extensions)
                 names.push_back(base + "_image" + std::to_string(k) + ext);
     }

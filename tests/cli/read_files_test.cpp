@@ -142,6 +142,18 @@ TEST(CliReadFiles, GltfOutputsImagesAreNotTheInputsImages) {
     EXPECT_TRUE(fs::exists(d.path / "y_tex.png"));
 }
 
+// Numbered image names ("x_image0.png") only count when the writer needs one: an
+// input that reads x_image0.png is no clash for an output whose images are plain.
+TEST(CliReadFiles, NumberedImageNamesOnlyWhenNeeded) {
+    const TempDir d;
+    write_bytes(d.path / "in.gltf", triangle_json(d.path, "in.bin", {"tex.png", "x_image0.png"}));
+    const std::string before = read_bytes(d.path / "x_image0.png");
+    const CliResult r = run_cli({"convert", str(d.path / "in.gltf"), "-o", str(d.path / "x.gltf")});
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_TRUE(fs::exists(d.path / "x_tex.png"));
+    EXPECT_EQ(read_bytes(d.path / "x_image0.png"), before);
+}
+
 // Batch: one input's .gltf output writes the .bin another input (a GLB with an
 // external buffer) reads.
 TEST(CliReadFiles, BatchOutputsSideFilesAreNotAnotherInputsBuffer) {
