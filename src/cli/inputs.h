@@ -23,7 +23,12 @@ struct InputFile {
 };
 
 /// Files, directories (recursively, known extensions, sorted), @list files, "-".
-Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& args);
+/// A directory walk skips `skip_dir` (the --out-dir) and all below it when it lies
+/// inside the directory (the outputs of a previous run are not inputs), and adds a
+/// note to `notes` saying so.
+Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& args,
+                                             const std::string& skip_dir = {},
+                                             std::vector<std::string>* notes = nullptr);
 
 /// The inputs at positions k with k % count == index.
 std::vector<InputFile> shard(const std::vector<InputFile>& all, unsigned index, unsigned count);
@@ -33,8 +38,9 @@ struct ShardSpec {
 };
 
 /// `--shard auto[/N]`: the index (and count) from the job array that runs this
-/// process: Slurm (SLURM_ARRAY_TASK_ID, minus SLURM_ARRAY_TASK_MIN, and
-/// SLURM_ARRAY_TASK_COUNT), Kubernetes Indexed Jobs (JOB_COMPLETION_INDEX) or AWS
+/// process: Slurm (SLURM_ARRAY_TASK_ID minus SLURM_ARRAY_TASK_MIN, divided by
+/// SLURM_ARRAY_TASK_STEP, and SLURM_ARRAY_TASK_COUNT, which an N given must
+/// equal), Kubernetes Indexed Jobs (JOB_COMPLETION_INDEX) or AWS
 /// Batch array jobs (AWS_BATCH_JOB_ARRAY_INDEX); the last two need the count as N.
 Result<ShardSpec> shard_from_environment(std::optional<unsigned> count,
                                          const std::function<const char*(const char*)>& getenv);

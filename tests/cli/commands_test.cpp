@@ -275,12 +275,16 @@ TEST(CliWarnings, IneffectiveOptionsAreWarnedNamingTheFileAndTheOption) {
         run_cli({"convert", str(d.path / "a.obj"), str(d.path / "b.obj"), "--out-dir",
                  str(d.path / "o"), "--to", "ply", "--qp", "8", "--draco", "-j", "2"});
     ASSERT_EQ(r.code, 0) << r.err;
-    for (const char* f : {"a.ply", "b.ply"}) {
-        const std::string out = str(d.path / "o" / f);
-        EXPECT_TRUE(contains(r.err, out + ": warning: --draco has no effect on ply output"))
-            << r.err;
-        EXPECT_TRUE(contains(r.err, out + ": warning: --qp has no effect on ply output")) << r.err;
+    // The same for every file of the batch: said once each, naming the option.
+    for (const std::string w :
+         {"--draco has no effect on ply output", "--qp has no effect on ply output"}) {
+        EXPECT_TRUE(contains(r.err, "meshpost: warning: " + w)) << r.err;
+        EXPECT_EQ(r.err.find(w), r.err.rfind(w)) << r.err;
     }
+    const CliResult one =
+        run_cli({"convert", str(d.path / "a.obj"), "-o", str(d.path / "a.ply"), "--qp", "8"});
+    EXPECT_TRUE(contains(one.err, str(d.path / "a.ply") + ": warning: --qp has no effect on ply"))
+        << "a single file's warning names it: " << one.err;
     const CliResult glb = run_cli({"convert", kKnot, "-o", str(d.path / "k.glb"), "--qp", "8"});
     EXPECT_TRUE(contains(glb.err, "--qp has no effect on glb output")) << glb.err;
     const CliResult draco =
@@ -570,6 +574,37 @@ TEST(CliShard, FromEnvironmentReadsEachJobArray) {
     EXPECT_FALSE(from({{"AWS_BATCH_JOB_ARRAY_INDEX", "3"}}, 3u)) << "index below count";
     EXPECT_FALSE(from({{"AWS_BATCH_JOB_ARRAY_INDEX", "x"}}, 3u));
     EXPECT_FALSE(from({}, 3u)) << "no job array";
+    // --array=0-4:2: IDs 0, 2, 4 are shards 0, 1, 2 of 3.
+    const std::map<std::string, std::string> stepped = {{"SLURM_ARRAY_TASK_MIN", "0"},
+                                                        {"SLURM_ARRAY_TASK_MAX", "4"},
+                                                        {"SLURM_ARRAY_TASK_STEP", "2"},
+                                                        {"SLURM_ARRAY_TASK_COUNT", "3"}};
+    for (const unsigned id : {0u, 2u, 4u}) {
+        auto env = stepped;
+        env["SLURM_ARRAY_TASK_ID"] = std::to_string(id);
+        s = from(env, std::nullopt);
+        ASSERT_TRUE(s) << id << ": " << s.error().message;
+        EXPECT_EQ(s->index, id / 2);
+        EXPECT_EQ(s->count, 3u);
+    }
+    auto odd = stepped;
+    odd["SLURM_ARRAY_TASK_ID"] = "3";
+    EXPECT_FALSE(from(odd, std::nullopt)) << "not MIN plus a multiple of STEP";
+    // A count that is not the array's would leave files to no task.
+    s = from({{"SLURM_ARRAY_TASK_ID", "0"}, {"SLURM_ARRAY_TASK_COUNT", "3"}}, 4u);
+    ASSERT_FALSE(s);
+    EXPECT_NE(s.error().message.find("SLURM_ARRAY_TASK_COUNT=3 tasks, not 4"), std::string::npos)
+        << s.error().message;
+    s = from({{"SLURM_ARRAY_TASK_ID", "0"}, {"SLURM_ARRAY_TASK_COUNT", "3"}}, 3u);
+    ASSERT_TRUE(s);
+    EXPECT_EQ(s->count, 3u);
+    // --array=1,3,7 is not evenly spaced: refused, not shards with gaps.
+    s = from({{"SLURM_ARRAY_TASK_ID", "3"},
+              {"SLURM_ARRAY_TASK_MIN", "1"},
+              {"SLURM_ARRAY_TASK_MAX", "7"},
+              {"SLURM_ARRAY_TASK_COUNT", "3"}},
+             std::nullopt);
+    EXPECT_FALSE(s);
 }
 
 // Every shard of each job array's run covers the directory exactly once.
@@ -593,6 +628,22 @@ TEST(CliShard, AutoShardsCoverADirectoryExactlyOnce) {
              e.set("SLURM_ARRAY_TASK_COUNT", "3");
          },
          "auto"},
+        // --array=0-4:2 (IDs 0, 2, 4).
+        {"slurm-step",
+         [](Env& e, unsigned i) {
+             e.set("SLURM_ARRAY_TASK_ID", std::to_string(2 * i));
+             e.set("SLURM_ARRAY_TASK_MIN", "0");
+             e.set("SLURM_ARRAY_TASK_MAX", "4");
+             e.set("SLURM_ARRAY_TASK_STEP", "2");
+             e.set("SLURM_ARRAY_TASK_COUNT", "3");
+         },
+         "auto"},
+        {"slurm-n",
+         [](Env& e, unsigned i) {
+             e.set("SLURM_ARRAY_TASK_ID", std::to_string(i));
+             e.set("SLURM_ARRAY_TASK_COUNT", "3");
+         },
+         "auto/3"},
         {"kubernetes", [](Env& e, unsigned i) { e.set("JOB_COMPLETION_INDEX", std::to_string(i)); },
          "auto/3"},
         {"aws", [](Env& e, unsigned i) { e.set("AWS_BATCH_JOB_ARRAY_INDEX", std::to_string(i)); },
@@ -603,8 +654,9 @@ TEST(CliShard, AutoShardsCoverADirectoryExactlyOnce) {
         for (unsigned i = 0; i < n; ++i) {
             Env env;
             for (const char* v :
-                 {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_COUNT",
-                  "JOB_COMPLETION_INDEX", "AWS_BATCH_JOB_ARRAY_INDEX"})
+                 {"SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_MIN", "SLURM_ARRAY_TASK_MAX",
+                  "SLURM_ARRAY_TASK_STEP", "SLURM_ARRAY_TASK_COUNT", "JOB_COMPLETION_INDEX",
+                  "AWS_BATCH_JOB_ARRAY_INDEX"})
                 env.unset(v);
             a.set(env, i);
             const fs::path out = d.path / a.name / std::to_string(i);
@@ -627,6 +679,14 @@ TEST(CliShard, AutoShardsCoverADirectoryExactlyOnce) {
         {"convert", str(d.path / "in"), "--out-dir", str(d.path / "none"), "--shard", "auto/3"});
     EXPECT_EQ(none.code, 2);
     EXPECT_TRUE(contains(none.err, "no job-array index")) << none.err;
+    // The review's run: 3 tasks with auto/4 left files unprocessed; now an error.
+    env.set("SLURM_ARRAY_TASK_ID", "0");
+    env.set("SLURM_ARRAY_TASK_COUNT", "3");
+    const CliResult four = run_cli(
+        {"convert", str(d.path / "in"), "--out-dir", str(d.path / "four"), "--shard", "auto/4"});
+    EXPECT_EQ(four.code, 2);
+    EXPECT_TRUE(contains(four.err, "SLURM_ARRAY_TASK_COUNT=3 tasks, not 4")) << four.err;
+    EXPECT_FALSE(fs::exists(d.path / "four"));
 }
 
 TEST(CliSummary, GltfInputSizeCountsItsBuffers) {
@@ -705,6 +765,34 @@ TEST(CliPointCloud, InfoDescribesItAndEachCommandRefusesInItsOwnWords) {
         }
     }
     EXPECT_TRUE(fs::is_empty(d.path)) << "no output for a refused input";
+}
+
+// A batch says an option's "no effect" warning once, not once per file.
+TEST(CliWarnings, OptionWarningOncePerBatch) {
+    const TempDir d;
+    fs::create_directories(d.path / "in");
+    for (const char* n : {"a.obj", "b.obj", "c.obj"}) fs::copy_file(kKnot, d.path / "in" / n);
+    const CliResult r = run_cli({"convert", str(d.path / "in"), "--out-dir", str(d.path / "out"),
+                                 "--to", "ply", "--qp", "12", "-j", "1"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    std::size_t n = 0;
+    for (std::size_t at = r.err.find("--qp has no effect on ply output"); at != std::string::npos;
+         at = r.err.find("--qp has no effect on ply output", at + 1))
+        ++n;
+    EXPECT_EQ(n, 1u) << r.err;
+    EXPECT_TRUE(contains(r.err, "meshpost: warning: --qp has no effect on ply output")) << r.err;
+}
+
+// roundtrip's "fewer than 4 faces" names the file and the counts.
+TEST(CliRoundtrip, TooFewFacesNamesTheFile) {
+    const TempDir d;
+    const fs::path tri = d.path / "tri.obj";
+    std::ofstream(tri) << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\n";
+    const CliResult r = run_cli({"roundtrip", str(tri)});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_TRUE(contains(r.err, str(tri) + ": error[USAGE]: the simplified mesh would have fewer "
+                                           "than 4 faces (0 of the input's 3; lower --ratio)"))
+        << r.err;
 }
 
 }  // namespace
