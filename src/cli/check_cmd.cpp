@@ -35,8 +35,9 @@ int run_quality_check(const CheckArgs& args) {
         std::cout << hard_surface_json(h, args.input, args.refined).dump(2) << "\n";
         return kExitOk;
     }
-    std::printf("input:   %s  %zu faces, %zu parts\nrefined: %s  %zu faces\n", args.input.c_str(),
-                q.faces_a, h.parts, args.refined.c_str(), q.faces_b);
+    std::printf("input:   %s  %zu %s, %zu %s\nrefined: %s  %zu %s\n", args.input.c_str(), q.faces_a,
+                q.faces_a == 1 ? "face" : "faces", h.parts, h.parts == 1 ? "part" : "parts",
+                args.refined.c_str(), q.faces_b, q.faces_b == 1 ? "face" : "faces");
     std::printf("distance, refined to input, max:  %.5f %% of the diagonal (Hausdorff %.5f %%)\n",
                 100 * q.rel(q.b_to_a.max), 100 * q.rel(q.hausdorff));
     std::printf("mean normal deviation:            %.3f deg\n", q.normal_mean_deg);

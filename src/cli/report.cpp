@@ -92,7 +92,7 @@ std::string summary_line(const FileResult& r) {
             t += shapes == 1 ? " shape, " : " shapes, ";
         }
         t += human_count(faces);
-        t += " faces)";
+        t += faces == 1 ? " face)" : " faces)";
         return t;
     };
     char secs[32];

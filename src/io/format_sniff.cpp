@@ -175,6 +175,7 @@ Format sniff_format(std::span<const std::uint8_t> head) noexcept {
 namespace detail {
 
 std::string name_stem(const std::string& file) {
+    if (file == "-") return "";  // standard input has no name
     std::string name = std::filesystem::path(file).filename().string();
     auto ends_with_ci = [&](const char* suffix) {
         const std::size_t n = std::strlen(suffix);

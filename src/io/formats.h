@@ -82,7 +82,8 @@ Status write_simple_mesh_to(const Scene& scene, Format format, const std::string
                             Diagnostics& diagnostics, OutputSink& out);
 
 /// A shape's name from its input file: the file name without its extension, and
-/// without a ".gz" before that ("k.ply.gz" -> "k"; src/io/format_sniff.cpp).
+/// without a ".gz" before that ("k.ply.gz" -> "k"; src/io/format_sniff.cpp); "" for
+/// standard input ("-").
 std::string name_stem(const std::string& file);
 
 /// Inflates a gzip stream (all members) with a cap on the output (src/io/gzip.cpp).

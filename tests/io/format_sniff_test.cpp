@@ -55,6 +55,7 @@ TEST(FormatNames, ShapeNamesDropTheExtensionAndGzip) {
     EXPECT_EQ(detail::name_stem("knot.obj"), "knot");
     EXPECT_EQ(detail::name_stem("a.b.off"), "a.b");
     EXPECT_EQ(detail::name_stem("noext"), "noext");
+    EXPECT_EQ(detail::name_stem("-"), "");
     // Through a reader: the gzip layer is not part of the name.
     const std::string obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
     ReadOptions ro;

@@ -141,7 +141,12 @@ void limit_memory(std::uint64_t budget) {
 }
 #endif
 
-std::string mib(std::uint64_t bytes) { return std::to_string(bytes >> 20) + " MiB"; }
+// A memory size as the user gave it: MiB when whole (the usual case), else bytes
+// ("--max-decode-memory 1000000" is not "0 MiB").
+std::string mib(std::uint64_t bytes) {
+    if (bytes % (1u << 20) == 0) return std::to_string(bytes >> 20) + " MiB";
+    return std::to_string(bytes) + " bytes";
+}
 
 // The child's result in the memfd, written in place (no serialised copy in either
 // process): [u8 tag][u64 payload size][payload][error if tag 1][diagnostics].
