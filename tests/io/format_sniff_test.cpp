@@ -58,7 +58,7 @@ TEST(FormatNames, ShapeNamesDropTheExtensionAndGzip) {
     EXPECT_EQ(detail::name_stem("-"), "");
     // Through a reader: the gzip layer is not part of the name.
     const std::string obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
-    ReadOptions ro;
+    const ReadOptions ro;
     auto plain = read_scene(
         std::span(reinterpret_cast<const std::uint8_t*>(obj.data()), obj.size()), "tri.obj", ro);
     ASSERT_TRUE(plain) << plain.error().to_string();

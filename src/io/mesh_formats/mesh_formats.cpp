@@ -169,7 +169,7 @@ const AttributeChannel* ply_color(const Mesh& mesh) {
 }
 
 std::uint8_t to_u8(float v) {
-    return static_cast<std::uint8_t>(std::clamp(v, 0.0f, 1.0f) * 255.0f + 0.5f);
+    return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
 }
 
 // How many colour components the PLY writer's 8 bits change (value * 255 not whole).

@@ -661,7 +661,8 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
         if (ius >= 0)
             mesh.attributes.push_back(AttributeChannel{
                 "TEXCOORD_0", AttributeKind::TexCoord, Binding::PerVertex, 2, std::move(uvs), {}});
-        if (uv_list >= 0) mesh.attributes.push_back(corner_uvs(std::move(uvs), mesh));
+        else if (uv_list >= 0)
+            mesh.attributes.push_back(corner_uvs(std::move(uvs), mesh));
         return mesh;
     }
     ctx.report(Diagnostic::Kind::Repair,
@@ -686,7 +687,8 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
         mesh.attributes.push_back(channel_like_draco("TEXCOORD_0", AttributeKind::TexCoord, 2,
                                                      std::move(uvs), canon, iota, file_index,
                                                      distinct));
-    if (uv_list >= 0) mesh.attributes.push_back(corner_uvs(std::move(uvs), mesh));
+    else if (uv_list >= 0)
+        mesh.attributes.push_back(corner_uvs(std::move(uvs), mesh));
     return mesh;
 }
 
