@@ -418,14 +418,15 @@ int run_jobs(const JobOptions& o) {
                       << "; writing it would replace it: give another --report (or --overwrite)\n";
             return kExitUsage;
         }
-        const fs::path report = fs::path(o.report).lexically_normal();
+        // Through symbolic links (also to files not there yet): where the bytes land.
+        const fs::path report = fs::absolute(detail::followed_links(o.report)).lexically_normal();
         for (const std::string& out : outputs) {
             if (out == "-") continue;
             std::vector<std::string> written = side_files(out, format_of(out));
             written.insert(written.begin(), out);
             for (const std::string& w : written)
                 if (w == o.report || same_file(w, o.report) ||
-                    fs::path(w).lexically_normal() == report) {
+                    fs::absolute(detail::followed_links(w)).lexically_normal() == report) {
                     std::cerr << "meshpost: error: --report " << o.report << " is also "
                               << (w == out ? "a mesh output"
                                            : "a file the output " + out + " writes")

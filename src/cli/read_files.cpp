@@ -11,8 +11,11 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <vector>
 
 #include "cli/formats.h"
+#include "core/atomic_file.h"
+#include "io/formats.h"
 #include "meshpost/io.h"
 
 namespace fs = std::filesystem;
@@ -45,6 +48,17 @@ bool safe_relative(const std::string& path) {
 }
 
 // The JSON of a .gltf, or of a .glb's JSON chunk; "" when it is neither.
+// The JSON of a GLB or .gltf held in memory (an inflated .gltf.gz / .glb.gz).
+std::string gltf_json_of(const std::vector<std::uint8_t>& b) {
+    if (b.size() >= 20 && std::memcmp(b.data(), "glTF", 4) == 0) {
+        std::uint32_t length = 0;
+        std::memcpy(&length, b.data() + 12, 4);
+        if (std::memcmp(b.data() + 16, "JSON", 4) != 0 || length > b.size() - 20) return {};
+        return std::string(reinterpret_cast<const char*>(b.data()) + 20, length);
+    }
+    return std::string(b.begin(), b.end());
+}
+
 std::string gltf_json(const std::string& path) {
     constexpr std::uint64_t kMaxJson = std::uint64_t{1} << 30;
     std::ifstream in(path, std::ios::binary);
@@ -52,6 +66,17 @@ std::string gltf_json(const std::string& path) {
     char head[20] = {};
     in.read(head, sizeof head);
     const auto got = static_cast<std::size_t>(in.gcount());
+    if (got >= 2 && static_cast<unsigned char>(head[0]) == 0x1f &&
+        static_cast<unsigned char>(head[1]) == 0x8b) {
+        // Gzip (a.gltf.gz): its buffers and images are files the run reads too.
+        auto packed = detail::read_file(path, kMaxJson);
+        if (!packed) return {};
+        const ReadOptions ro;
+        Diagnostics ignored;
+        const detail::ReadContext ctx{path, {}, &ro, &ignored};
+        auto raw = detail::gunzip(*packed, kMaxJson, ctx);
+        return raw ? gltf_json_of(*raw) : std::string();
+    }
     if (got == sizeof head && std::memcmp(head, "glTF", 4) == 0) {
         std::uint32_t length = 0;
         std::memcpy(&length, head + 12, 4);
@@ -135,7 +160,7 @@ const std::string* ReadFiles::find(const std::string& path) const {
 
 std::vector<std::string> side_files(const std::string& output, Format format, const Scene* scene) {
     if (format != Format::Gltf || output == "-") return {};
-    const fs::path out(output);
+    const fs::path out = detail::followed_links(output);  // where write_scene puts them
     const std::string stem = fs::path(out.filename()).stem().string();
     const std::string base = stem.empty() || stem == "-" ? std::string("scene") : stem;
     std::vector<std::string> names{base + ".bin"};

@@ -20,6 +20,7 @@
 #include "cli/cli.h"
 #include "cli/pipeline.h"
 #include "cli/quality_cmds.h"
+#include "cli/read_files.h"
 #include "core/atomic_file.h"
 #include "core/math.h"
 #include "core/scene_graph.h"
@@ -207,6 +208,17 @@ int run_render(const RenderArgs& args) {
         if (ext != ".png" && !image_format_supported("jpeg")) {
             std::cerr << "meshpost: error: " << args.output
                       << ": this build writes no JPEG (no libjpeg): give a .png name\n";
+            return kExitUsage;
+        }
+    }
+    {
+        // The picture must not replace an input, nor a texture or buffer one reads.
+        std::vector<InputFile> in;
+        for (const std::string& p : args.inputs) in.push_back(InputFile{p, p, {}});
+        const ReadFiles read = ReadFiles::of(in, "", "an input");
+        if (const std::string* what = read.find(args.output)) {
+            std::cerr << "meshpost: error: " << args.output << " is " << *what
+                      << "; writing the picture would replace it: give another -o\n";
             return kExitUsage;
         }
     }

@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
@@ -68,6 +69,25 @@ Result<Destination> destination_of(const std::filesystem::path& target, int dept
                       SourceLocation{target.string(), 0, 0, 0, false});
 }
 
+// The permission bits a finished output gets: those of the file it replaces, else
+// 0666 less the process's umask (read from /proc, since umask() cannot be read
+// without being set).
+mode_t output_mode(const std::filesystem::path& target) {
+    struct stat st {};
+    if (::stat(target.c_str(), &st) == 0 && S_ISREG(st.st_mode)) return st.st_mode & 07777;
+    mode_t mask = 022;
+    if (FILE* f = std::fopen("/proc/self/status", "r")) {
+        char line[128];
+        while (std::fgets(line, sizeof line, f))
+            if (std::strncmp(line, "Umask:", 6) == 0) {
+                mask = static_cast<mode_t>(std::strtoul(line + 6, nullptr, 8));
+                break;
+            }
+        std::fclose(f);
+    }
+    return 0666 & ~mask;
+}
+
 // A FIFO or character device, opened for writing (a FIFO waits for its reader).
 Result<TempFile> open_in_place(const std::filesystem::path& target) {
     TempFile t;
@@ -85,7 +105,10 @@ Result<TempFile> open_temp(const std::filesystem::path& target) {
     const std::filesystem::path dir =
         target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
     TempFile t;
-    t.path = (dir / ("." + target.filename().string() + ".tmp.XXXXXX")).string();
+    // "." + name + ".tmp.XXXXXX" must fit in a file name (255 bytes) too.
+    std::string base = target.filename().string();
+    if (base.size() > 200) base.resize(200);
+    t.path = (dir / ("." + base + ".tmp.XXXXXX")).string();
     t.unnamed = true;
     t.fd = ::open(dir.c_str(), O_TMPFILE | O_WRONLY | O_CLOEXEC, 0644);
     if (t.fd < 0) {
@@ -118,7 +141,7 @@ Status finish_temp(TempFile& t, const std::filesystem::path& target) {
         if (::close(fd) != 0) return io_error(target, "close failed");
         return Ok{};
     }
-    if (::fchmod(t.fd, 0644) != 0 || ::fsync(t.fd) != 0) return fail("cannot flush");
+    if (::fchmod(t.fd, output_mode(target)) != 0 || ::fsync(t.fd) != 0) return fail("cannot flush");
     if (t.unnamed) {
         // Name the finished file: a fresh temporary name, then rename over the target.
         const std::string proc = "/proc/self/fd/" + std::to_string(t.fd);
@@ -190,6 +213,11 @@ void fsync_dir(const std::filesystem::path& target) {
 }
 
 }  // namespace
+
+std::filesystem::path followed_links(const std::filesystem::path& target) {
+    auto d = destination_of(target);
+    return d && !d->in_place ? d->path : target;
+}
 
 Status write_files_atomically(std::span<const PendingFile> files) {
     // Every regular file's temporary first; devices are written only once all of

@@ -22,8 +22,14 @@ struct PendingFile {
     std::span<const std::uint8_t> bytes;
 };
 
+/// The file a write to `target` replaces: through its symbolic links to the file
+/// they name (or would make), else `target` itself. A .gltf's side files belong
+/// beside that file, named after it.
+std::filesystem::path followed_links(const std::filesystem::path& target);
+
 /// Writes all files: every temporary first, then renames them in order (side
-/// files before the main file, which the caller puts last).
+/// files before the main file, which the caller puts last). A replaced file keeps
+/// its permission bits; a new one gets 0666 less the umask, as `>` would.
 Status write_files_atomically(std::span<const PendingFile> files);
 
 /// A temporary beside its target (internal to AtomicOutput and write_files_atomically).

@@ -253,10 +253,14 @@ Result<std::vector<std::uint8_t>> encode_scene(const Scene& scene, const WriteOp
     return make_error(ErrorCode::Internal, "writer produced no main file");
 }
 
-Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path& file,
+Result<Diagnostics> write_scene(const Scene& scene, const std::filesystem::path& given,
                                 const WriteOptions& options) {
     WriteOptions o = options;
-    if (o.format == Format::Auto) o.format = format_from_extension(file.string());
+    if (o.format == Format::Auto) o.format = format_from_extension(given.string());
+    // A .gltf through a symbolic link: its .bin and images go beside the file the
+    // link names, under that file's name, so that its URIs resolve.
+    const std::filesystem::path file =
+        o.format == Format::Gltf ? detail::followed_links(given) : given;
     if (o.format == Format::Auto)
         return make_error(ErrorCode::Usage, "cannot tell the output format from the extension",
                           SourceLocation{file.string()});

@@ -12,6 +12,7 @@
 #include <set>
 
 #include "cli/in_process.h"
+#include "io/bytes/gzip.h"
 #include "io_helpers.h"
 #include "meshpost/io.h"
 
@@ -233,6 +234,49 @@ TEST(CliReadFiles, EmptyDirectoryIsNamed) {
     EXPECT_TRUE(contains(r.err, "no input files: the directory " + str(d.path / "empty") +
                                     " has no file with a mesh extension"))
         << r.err;
+}
+
+// A gzipped .gltf's buffer is read too (its JSON inflated), and render's picture
+// may not replace an input's image; a .gltf output through a symbolic link keeps its
+// .bin beside the file the link names, so the URIs resolve.
+TEST(CliReadFiles, GzippedGltfBuffersRenderAndLinkedGltfOutputs) {
+    const TempDir d;
+    const std::string json = triangle_json(d.path, "a.bin", {"tex.png"});
+    const std::vector<std::uint8_t> packed = detail::gzip_bytes(
+        std::span(reinterpret_cast<const std::uint8_t*>(json.data()), json.size()));
+    write_bytes(d.path / "a.gltf.gz", std::string(packed.begin(), packed.end()));
+    const std::string bin = read_bytes(d.path / "a.bin"), png = read_bytes(d.path / "tex.png");
+    const CliResult r =
+        run_cli({"refine", str(d.path / "a.gltf.gz"), "-o", str(d.path / "a.gltf")});
+    EXPECT_EQ(r.code, 2) << r.err;
+    EXPECT_TRUE(contains(r.err, "is the buffer 'a.bin' of the input")) << r.err;
+    EXPECT_EQ(read_bytes(d.path / "a.bin"), bin);
+
+    const CliResult pic =
+        run_cli({"render", str(d.path / "a.gltf.gz"), "-o", str(d.path / "tex.png")});
+    EXPECT_EQ(pic.code, 2) << pic.err;
+    EXPECT_TRUE(contains(pic.err, "is the image 'tex.png' of the input")) << pic.err;
+    EXPECT_EQ(read_bytes(d.path / "tex.png"), png);
+
+    fs::create_directories(d.path / "a");
+    fs::create_directories(d.path / "b");
+    fs::create_symlink("../b/real.gltf", d.path / "a" / "link.gltf");
+    const CliResult l = run_cli({"convert", kKnot, "-o", str(d.path / "a" / "link.gltf")});
+    ASSERT_EQ(l.code, 0) << l.err;
+    EXPECT_TRUE(fs::is_symlink(d.path / "a" / "link.gltf"));
+    EXPECT_TRUE(fs::exists(d.path / "b" / "real.bin"));
+    EXPECT_FALSE(fs::exists(d.path / "a" / "link.bin"));
+    auto back = read_scene(d.path / "b" / "real.gltf");
+    ASSERT_TRUE(back) << back.error().to_string();
+    EXPECT_EQ(back->scene.shapes.size(), 1u);
+
+    // A --report that is a link to the mesh output (not there yet) is refused.
+    fs::create_symlink("out2.obj", d.path / "r2.json");
+    const CliResult rl = run_cli(
+        {"convert", kKnot, "-o", str(d.path / "out2.obj"), "--report", str(d.path / "r2.json")});
+    EXPECT_EQ(rl.code, 2) << rl.err;
+    EXPECT_TRUE(contains(rl.err, "is also a mesh output")) << rl.err;
+    EXPECT_FALSE(fs::exists(d.path / "out2.obj"));
 }
 
 }  // namespace

@@ -129,6 +129,29 @@ TEST_P(AtomicOutputTarget, ASocketIsRefusedNamingIt) {
     EXPECT_TRUE(S_ISSOCK(s.st_mode));
 }
 
+// A replaced file keeps its permission bits (a private file stays private), a new
+// one gets 0666 less the umask, and a name of up to 255 bytes can be written (the
+// temporary's name is cut to fit).
+TEST_P(AtomicOutputTarget, ModesAndLongNames) {
+    const TempDir dir;
+    const fs::path priv = dir.path / "priv.obj";
+    std::ofstream(priv) << "old";
+    fs::permissions(priv, fs::perms::owner_read | fs::perms::owner_write);
+    ASSERT_TRUE(GetParam()(priv));
+    EXPECT_EQ(fs::status(priv).permissions() & fs::perms::all,
+              fs::perms::owner_read | fs::perms::owner_write);
+    const mode_t old_mask = ::umask(077);
+    const Status st = GetParam()(dir.path / "new.obj");
+    ::umask(old_mask);
+    ASSERT_TRUE(st);
+    EXPECT_EQ(fs::status(dir.path / "new.obj").permissions() & fs::perms::all,
+              fs::perms::owner_read | fs::perms::owner_write);
+    const fs::path long_name = dir.path / (std::string(251, 'a') + ".obj");
+    const Status lst = GetParam()(long_name);
+    ASSERT_TRUE(lst) << lst.error().to_string();
+    EXPECT_EQ(slurp(long_name), "mesh\n");
+}
+
 INSTANTIATE_TEST_SUITE_P(Writers, AtomicOutputTarget,
                          ::testing::Values(&write_buffer, &write_stream),
                          [](const auto& param) { return param.index == 0 ? "Buffer" : "Stream"; });
