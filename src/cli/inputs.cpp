@@ -100,12 +100,20 @@ Result<ShardSpec> shard_from_environment(std::optional<unsigned> count,
         unsigned min = 0, step = 1;
         if (const char* m = getenv("SLURM_ARRAY_TASK_MIN")) {
             const auto v = number(m);
-            if (!v || *v > *i) return bad("SLURM_ARRAY_TASK_MIN", m);
+            if (!v) return bad("SLURM_ARRAY_TASK_MIN", m);
+            if (*v > *i)
+                return make_error(ErrorCode::Usage,
+                                  "--shard auto: SLURM_ARRAY_TASK_ID=" + std::string(id) +
+                                      " is below SLURM_ARRAY_TASK_MIN=" + std::string(m));
             min = *v;
         }
         if (const char* st = getenv("SLURM_ARRAY_TASK_STEP")) {
             const auto v = number(st);
-            if (!v || *v == 0) return bad("SLURM_ARRAY_TASK_STEP", st);
+            if (!v) return bad("SLURM_ARRAY_TASK_STEP", st);
+            if (*v == 0)
+                return make_error(ErrorCode::Usage,
+                                  "--shard auto: SLURM_ARRAY_TASK_STEP=0 (a job array's step "
+                                  "is at least 1)");
             step = *v;
         }
         if ((*i - min) % step != 0)

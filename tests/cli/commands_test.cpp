@@ -605,6 +605,23 @@ TEST(CliShard, FromEnvironmentReadsEachJobArray) {
               {"SLURM_ARRAY_TASK_COUNT", "3"}},
              std::nullopt);
     EXPECT_FALSE(s);
+    // The messages say what is wrong, not that a number is not a number.
+    s = from({{"SLURM_ARRAY_TASK_ID", "2"},
+              {"SLURM_ARRAY_TASK_STEP", "0"},
+              {"SLURM_ARRAY_TASK_COUNT", "3"}},
+             std::nullopt);
+    ASSERT_FALSE(s);
+    EXPECT_NE(s.error().message.find("SLURM_ARRAY_TASK_STEP=0 (a job array's step is at least 1)"),
+              std::string::npos)
+        << s.error().message;
+    s = from({{"SLURM_ARRAY_TASK_ID", "1"},
+              {"SLURM_ARRAY_TASK_MIN", "3"},
+              {"SLURM_ARRAY_TASK_COUNT", "3"}},
+             std::nullopt);
+    ASSERT_FALSE(s);
+    EXPECT_NE(s.error().message.find("SLURM_ARRAY_TASK_ID=1 is below SLURM_ARRAY_TASK_MIN=3"),
+              std::string::npos)
+        << s.error().message;
 }
 
 // Every shard of each job array's run covers the directory exactly once.
