@@ -143,14 +143,19 @@ TEST(DecodeBudget, CliExitsWithTheLimitCodeAndWritesNothing) {
     const TempDir tmp;
     const fs::path out = tmp.path / "out.glb";
     // A sanitizer build reserves terabytes of address space, so no --as cap then.
-    const std::string cap = "prlimit --as=8589934592 --cpu=120 ";
 #if defined(__SANITIZE_ADDRESS__)
-    cap = "prlimit --cpu=120 ";
+    constexpr bool kSanitizer = true;
 #elif defined(__has_feature)
 #if __has_feature(address_sanitizer)
-    cap = "prlimit --cpu=120 ";
+    constexpr bool kSanitizer = true;
+#else
+    constexpr bool kSanitizer = false;
 #endif
+#else
+    constexpr bool kSanitizer = false;
 #endif
+    const std::string cap =
+        kSanitizer ? "prlimit --cpu=120 " : "prlimit --as=8589934592 --cpu=120 ";
     const auto r =
         run(cap + quote(MESHPOST_CLI) + " refine " +
             quote(kRegressions / "drc" / "oom-10ee3fecae7ab8c6ad1b77c40ae93674e8b02237") + " -o " +
