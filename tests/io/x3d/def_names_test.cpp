@@ -4,8 +4,8 @@
 // were unique, and its USEs and ROUTEs pointing at the node they meant.
 #include <unistd.h>
 
+#include <cctype>
 #include <map>
-#include <regex>
 #include <set>
 
 #include "io/x3d/vrml_test_helpers.h"
@@ -50,18 +50,48 @@ struct Names {
     std::map<std::string, std::size_t> def_at;              // name -> offset of its DEF
 };
 
+// (A scan rather than std::regex: g++ 12's -Wmaybe-uninitialized fires inside
+// <regex> in the sanitizer build, which builds with -Werror.)
 Names names_in(const std::string& text, Format f) {
-    const std::regex def(f == Format::X3d ? R"(\bDEF=['"]([^'"]*)['"])" : R"(\bDEF\s+([^\s{]+))");
-    const std::regex use(f == Format::X3d ? R"(\bUSE=['"]([^'"]*)['"])" : R"(\bUSE\s+([^\s}\]]+))");
     Names n;
-    for (auto it = std::sregex_iterator(text.begin(), text.end(), def);
-         it != std::sregex_iterator(); ++it) {
-        n.defs.push_back((*it)[1]);
-        n.def_at.emplace((*it)[1], static_cast<std::size_t>(it->position()));
+    auto word_start = [&](std::size_t at) {
+        return at == 0 ||
+               !(std::isalnum(static_cast<unsigned char>(text[at - 1])) || text[at - 1] == '_');
+    };
+    for (const char* key : {"DEF", "USE"}) {
+        const bool is_def = key[0] == 'D';
+        for (std::size_t at = text.find(key); at != std::string::npos;
+             at = text.find(key, at + 3)) {
+            if (!word_start(at)) continue;
+            std::size_t p = at + 3;
+            std::string name;
+            if (f == Format::X3d) {
+                if (p + 1 >= text.size() || text[p] != '=' ||
+                    (text[p + 1] != '\'' && text[p + 1] != '"'))
+                    continue;
+                const char quote = text[p + 1];
+                const std::size_t end = text.find(quote, p + 2);
+                if (end == std::string::npos) continue;
+                name = text.substr(p + 2, end - p - 2);
+            } else {
+                if (p >= text.size() || !std::isspace(static_cast<unsigned char>(text[p])))
+                    continue;
+                while (p < text.size() && std::isspace(static_cast<unsigned char>(text[p]))) ++p;
+                const std::size_t b = p;
+                while (p < text.size() && !std::isspace(static_cast<unsigned char>(text[p])) &&
+                       text[p] != '{' && (is_def || (text[p] != '}' && text[p] != ']')))
+                    ++p;
+                name = text.substr(b, p - b);
+                if (name.empty()) continue;
+            }
+            if (is_def) {
+                n.defs.push_back(name);
+                n.def_at.emplace(name, at);
+            } else {
+                n.uses.emplace_back(name, at);
+            }
+        }
     }
-    for (auto it = std::sregex_iterator(text.begin(), text.end(), use);
-         it != std::sregex_iterator(); ++it)
-        n.uses.emplace_back((*it)[1], static_cast<std::size_t>(it->position()));
     return n;
 }
 
