@@ -96,6 +96,11 @@ struct Mesh {
     std::vector<AttributeChannel> attributes;
     /// Position quantization, when known (see Quantization); used by restore().
     Quantization quantization;
+    /// How far this surface lies from the surface it was made from, when its producer
+    /// says so: the RMS distance (mesh units) between the original and the simplified
+    /// mesh, recorded by `meshpost roundtrip` in the Draco file's metadata
+    /// (`meshpost_source_error`); 0 = unknown. Refinement uses it (docs/algorithm.md §3c).
+    double source_error = 0;
 
     std::size_t vertex_count() const noexcept { return positions.size(); }
     std::size_t face_count() const noexcept { return indices.size() / 3; }

@@ -91,6 +91,25 @@ struct RefineOptions {
     /// Features: see position_error; < 0 = no such bound. 0.1 by measurement on the
     /// quality suite (docs/algorithm.md §3): 0.25 left the knight at 1.06x RMS.
     double error_slack = 0.1;
+    /// Features: how far (mesh units, RMS) the input lies from the surface it was made
+    /// from, when known: 0 = the mesh's own Mesh::source_error (`meshpost roundtrip`
+    /// records its simplification's error in the Draco file); negative = ignore it.
+    /// A source error of at least source_min_steps quantization steps (any, when the
+    /// step is unknown) means the input was simplified, and the decimated schedule
+    /// applies (docs/algorithm.md §3c): level 1 splits every edge, no tension, the
+    /// feature angle is decimated_feature_angle unless the caller or the shape sets
+    /// one, and a new point lies within max(error_slack * position_error,
+    /// source_slack * source_error) of its edge's midpoint. Values by measurement on
+    /// the quality suite (docs/quality.md).
+    double source_error = 0;
+    double source_min_steps = 0.25;
+    double source_slack = 3.0;
+    float decimated_feature_angle = 1.22173048f;  // 70 degrees
+    /// The decimated schedule may replace the thresholds (level 1: every edge) and
+    /// turn tension off; the CLI clears these when --thresholds, or --tension, --sharp
+    /// or --no-tension, are given.
+    bool thresholds_from_source = true;
+    bool tension_from_source = true;
     /// Mark every edge of the faces next to a marked edge (paper §4.1). One pass.
     bool dilate = true;
     /// The 10-point stencil parameter w (0 = classic 8-point butterfly).

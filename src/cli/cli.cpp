@@ -186,13 +186,29 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
                    "point also stays within this many steps of its edge midpoint (negative: "
                    "no such bound)")
         ->default_val(r.error_slack);
+    cmd.add_option("--source-error", r.source_error,
+                   "Default rules: how far (RMS, mesh units) the input lies from the surface it "
+                   "was simplified from; more than a quarter of its quantization step selects "
+                   "the decimated schedule (docs/algorithm.md 3c). Default: what the file says "
+                   "(meshpost roundtrip records it in its Draco output), else unknown; negative: "
+                   "ignore what the file says")
+        ->default_str("from the file");
     cmd.add_flag_callback(
         "--no-dilate", [&r] { r.dilate = false; }, "Do not mark the neighbours of rough edges");
     cmd.add_flag_callback(
-        "--no-tension", [&r] { r.tension.enabled = false; }, "Turn the tension factor off");
+        "--no-tension",
+        [&r] {
+            r.tension.enabled = false;
+            r.tension_from_source = false;
+        },
+        "Turn the tension factor off");
     cmd.add_option("--tension", tension, "Tension parameters a,C,alpha")->default_str("0.2,0.8,5");
     cmd.add_flag_callback(
-        "--sharp", [&r] { r.tension = Tension::sharp(); },
+        "--sharp",
+        [&r] {
+            r.tension = Tension::sharp();
+            r.tension_from_source = false;
+        },
         "Sharp-feature preset (a=0.05, C=0.8, alpha=20)");
     cmd.add_option("-w,--butterfly-w", r.w, "10-point stencil parameter w")->default_val(0.0);
     cmd.add_flag("--stats", o.stats, "Print the per-level statistics table");
@@ -590,6 +606,7 @@ int run(int argc, char** argv) {
                 ro.attribute_interpolation = AttributeInterpolation::Linear;
             if (!thresholds.empty()) {
                 o.refine_options.thresholds = parse_number_list(thresholds, ',', "--thresholds");
+                o.refine_options.thresholds_from_source = false;
                 if (const auto bad = check_thresholds(o.refine_options.thresholds, o.verbosity))
                     return usage_error(*bad, command);
                 const auto& t = o.refine_options.thresholds;
@@ -612,6 +629,7 @@ int run(int argc, char** argv) {
                 if (t.size() != 3 || !(t[2] > 0))
                     throw CLI::ValidationError("--tension", "expects a,C,alpha with alpha > 0");
                 o.refine_options.tension = Tension{true, t[0], t[1], t[2]};
+                o.refine_options.tension_from_source = false;
             }
         }
         CLI::App& cmd = *refine_cmd ? *refine_cmd : *convert_cmd;

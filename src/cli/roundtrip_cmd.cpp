@@ -319,7 +319,16 @@ int run_roundtrip(const RoundtripArgs& a) {
         e.where.file = a.original;
         return fail(e, false);
     }
-    const Simplified simplified = std::move(simplified_r).value();
+    Simplified simplified = std::move(simplified_r).value();
+    if (simplified.mesh.face_count() < original.face_count()) {
+        // The simplification's error goes into the Draco file (Mesh::source_error):
+        // refine bounds its new points by it (docs/algorithm.md §3c).
+        QualityOptions eo;
+        eo.samples = 100'000;
+        auto e = compare(original, simplified.mesh, eo);
+        if (!e) return fail(e.error(), false);
+        simplified.mesh.source_error = e->rms;
+    }
     if (simplified.refused_faces > 0)
         std::cerr << "meshpost: note: OpenMesh refused " << simplified.refused_faces
                   << " non-manifold faces of " << a.original

@@ -138,6 +138,7 @@ Result<Mesh> flatten(const Scene& scene, const FlattenOptions& options, Diagnost
         out.positions = only.positions;
         out.indices = only.indices;
         out.quantization = only.quantization;
+        out.source_error = only.source_error;
         return out;
     }
     if (tris.size() > 1)

@@ -238,15 +238,38 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
     if (!std::isfinite(options.position_error) || !std::isfinite(options.error_slack))
         return make_error(ErrorCode::Usage, "the position error and its slack must be finite");
     MESHPOST_TRY(validate(mesh));
+    if (!std::isfinite(options.source_error) || !std::isfinite(options.source_slack) ||
+        !std::isfinite(options.source_min_steps) || !(options.decimated_feature_angle >= 0))
+        return make_error(ErrorCode::Usage,
+                          "the source error, its slack and its step threshold must be finite");
     // The decoded mesh's own error, when the caller does not give it: its
     // quantization step (levels 2+ refine a mesh that no longer carries it).
     RefineOptions resolved;
     const RefineOptions* opts = &options;
+    auto edit = [&]() -> RefineOptions& {
+        if (opts != &resolved) {
+            resolved = options;
+            opts = &resolved;
+        }
+        return resolved;
+    };
     if (options.position_error == 0 && mesh.quantization.is_set() &&
-        std::isfinite(mesh.quantization.step)) {
-        resolved = options;
-        resolved.position_error = mesh.quantization.step;
-        opts = &resolved;
+        std::isfinite(mesh.quantization.step))
+        edit().position_error = mesh.quantization.step;
+    // The decimated schedule (docs/algorithm.md §3c), where the input says how far it
+    // is from its original and that is more than its quantization explains.
+    const double source = options.source_error == 0 ? mesh.source_error : options.source_error;
+    const bool features = options.rules == RefineRules::Features && !options.uniform;
+    const double step = opts->position_error > 0 ? opts->position_error : 0;
+    if (features && source > 0 && std::isfinite(source) &&
+        source >= options.source_min_steps * step && options.source_slack >= 0) {
+        RefineOptions& o = edit();
+        o.source_error = source;
+        if (o.thresholds_from_source) o.thresholds.insert(o.thresholds.begin(), 2.0);
+        if (o.tension_from_source) o.tension.enabled = false;
+        if (o.feature_angle_from_shape) o.feature_angle = o.decimated_feature_angle;
+    } else if (options.source_error != -1) {
+        edit().source_error = -1;  // the stencils' offset cap ignores it
     }
     return refine_levels(mesh, *opts);
 }

@@ -15,6 +15,8 @@ RefineOptions options_for_shape(const RefineOptions& options, const Shape& s) {
     if (s.crease_angle) {
         if (o.feature_angle_from_shape) o.feature_angle = *s.crease_angle;
         if (o.crease_angle_from_shape) o.crease_angle = *s.crease_angle;
+        // Set now: the decimated schedule keeps it (refine(), docs/algorithm.md §3c).
+        o.feature_angle_from_shape = false;
     }
     return o;
 }

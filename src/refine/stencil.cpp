@@ -31,6 +31,20 @@ void valence_weights(std::uint32_t k, std::span<double> s) noexcept {
     }
 }
 
+namespace {
+
+// error_slack * position_error, infinite when unknown; with a source error
+// (refine() keeps it positive only for the decimated schedule, docs/algorithm.md §3c)
+// at least source_slack * source_error.
+double offset_cap(const RefineOptions& o) {
+    const bool quantized = o.position_error > 0 && o.error_slack >= 0;
+    const double q = quantized ? o.error_slack * o.position_error : 0;
+    if (o.source_error > 0) return std::max(q, o.source_slack * o.source_error);
+    return quantized ? q : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
 StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
                                    const RefineOptions& options, std::span<const D3> face_normals,
                                    bool features)
@@ -40,9 +54,7 @@ StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
       face_normals_(face_normals),
       features_(features),
       cos_corner_(std::cos(double(options.feature_angle))),
-      offset_cap_(options.position_error > 0 && options.error_slack >= 0
-                      ? options.error_slack * options.position_error
-                      : std::numeric_limits<double>::infinity()) {
+      offset_cap_(offset_cap(options)) {
     if (features) {
         // Cut edges (creases, boundaries, non-manifold edges): the face on the other
         // side of a crease or of a cut between two faces, found by the endpoints (the

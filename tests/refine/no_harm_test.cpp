@@ -51,6 +51,22 @@ Mesh draco(const Mesh& m, int qp) {
     return out;
 }
 
+// Simplified at ratio:1 with its error recorded, as meshpost roundtrip does
+// (Mesh::source_error: the RMS distance to the original).
+Mesh simplified(const Mesh& original, double ratio) {
+    SimplifyOptions so;
+    so.target_faces = std::size_t(std::llround(double(original.face_count()) / ratio));
+    auto s = simplify(original, so);
+    EXPECT_TRUE(s);
+    if (!s) return {};
+    QualityOptions qo;
+    qo.samples = 100'000;
+    auto e = compare(original, s->mesh, qo);
+    EXPECT_TRUE(e);
+    if (e) s->mesh.source_error = e->rms;
+    return std::move(s->mesh);
+}
+
 void expect_no_harm(const Mesh& original, const Mesh& decoded, const std::string& what) {
     SCOPED_TRACE(what);
     QualityOptions qo;
@@ -153,14 +169,114 @@ TEST(NoHarm, SimplifiedAndDracoCodedSmoothAndSharpModels) {
         const auto file = test::shared_model(k.model);
         MESHPOST_SKIP_WITHOUT(file);
         const Mesh original = read_flat(file);
-        SimplifyOptions so;
-        so.target_faces = std::size_t(std::llround(double(original.face_count()) / k.ratio));
-        auto s = simplify(original, so);
-        ASSERT_TRUE(s);
+        const Mesh decoded = draco(simplified(original, k.ratio), k.qp);
+        EXPECT_GT(decoded.source_error, 0);  // through the Draco file's metadata
         expect_no_harm(
-            original, draco(s->mesh, k.qp),
+            original, decoded,
             std::string(k.model) + " " + std::to_string(k.ratio) + ":1 qp " + std::to_string(k.qp));
     }
+}
+
+// Issue 19's criteria 2 and 3 on simplified smooth models, which the decimated
+// schedule (docs/algorithm.md §3c) is for: the default's mean normal deviation from
+// the original is below the decoded mesh's, and its RMS gain over the decoded mesh is
+// at least 90 % of uniform MBS's with at most 60 % of its faces. Before the schedule
+// the default kept 0.2-3 % of uniform's gain on these (the decoded-error bound).
+TEST(NoHarm, SimplifiedSmoothModelsGetUniformsGainWithFewerFaces) {
+    struct Case {
+        const char* model;
+        double ratio;
+        int qp;
+    };
+    for (const Case& k : {Case{"common-3d-test-models/spot.obj", 10, 8},
+                          Case{"libigl-tutorial-data/camelhead.off", 20, 11}}) {
+        const auto file = test::shared_model(k.model);
+        MESHPOST_SKIP_WITHOUT(file);
+        SCOPED_TRACE(std::string(k.model) + " " + std::to_string(k.ratio) + ":1 qp " +
+                     std::to_string(k.qp));
+        const Mesh original = read_flat(file);
+        const Mesh decoded = draco(simplified(original, k.ratio), k.qp);
+        RefineOptions uniform_options;
+        uniform_options.uniform = true;
+        uniform_options.tension = Tension::off();
+        auto uniform = refine(decoded, uniform_options);
+        auto standard = refine(decoded, RefineOptions{});
+        ASSERT_TRUE(uniform && standard);
+        QualityOptions qo;
+        qo.samples = 50000;
+        auto q_dec = compare(original, decoded, qo);
+        auto q_uni = compare(original, uniform->mesh, qo);
+        auto q_def = compare(original, standard->mesh, qo);
+        ASSERT_TRUE(q_dec && q_uni && q_def);
+        ASSERT_LT(q_uni->rms, q_dec->rms);  // uniform MBS improves on these
+        EXPECT_LT(q_def->normal_mean_deg, q_dec->normal_mean_deg);
+        EXPECT_GE(q_dec->rms - q_def->rms, 0.9 * (q_dec->rms - q_uni->rms))
+            << "RMS decoded " << q_dec->rel(q_dec->rms) * 100 << " %, uniform "
+            << q_uni->rel(q_uni->rms) * 100 << " %, default " << q_def->rel(q_def->rms) * 100
+            << " %";
+        EXPECT_LE(double(standard->mesh.face_count()), 0.6 * double(uniform->mesh.face_count()));
+    }
+}
+
+// The decimated schedule's mechanics on a closed smooth mesh: a source error turns it
+// on (level 1 splits every edge, which the flatness test leaves whole otherwise), caps
+// every new point at source_slack source errors from its edge (here from the input
+// surface, on which the midpoint lies), and does nothing when the quantization step
+// explains it (under source_min_steps steps) or the caller sets the thresholds.
+TEST(NoHarm, TheDecimatedScheduleSplitsEveryEdgeWithinItsCap) {
+    Mesh m = test::icosphere(2);
+    RefineOptions o;
+    o.levels = 1;
+    auto plain = refine(m, o);
+    ASSERT_TRUE(plain);
+    ASSERT_LT(plain->mesh.face_count(), 4 * m.face_count());  // flat edges left whole
+
+    auto surface_distance = [&](const Vec3f& p) {
+        double best = 1e300;
+        for (std::size_t f = 0; f < m.face_count(); ++f) {
+            const auto t = m.face(f);
+            auto d3 = [](const Vec3f& q) { return detail::Vec3d{q.x, q.y, q.z}; };
+            const detail::Vec3d c = detail::closest_point_on_triangle(
+                d3(p), d3(m.positions[t[0]]), d3(m.positions[t[1]]), d3(m.positions[t[2]]));
+            const double dx = c.x - p.x, dy = c.y - p.y, dz = c.z - p.z;
+            best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz));
+        }
+        return best;
+    };
+    auto worst_offset = [&](const Mesh& refined) {
+        double worst = 0;
+        for (std::size_t v = m.vertex_count(); v < refined.positions.size(); ++v)
+            worst = std::max(worst, surface_distance(refined.positions[v]));
+        return worst;
+    };
+    const double small = 1e-3;  // the unit sphere's new points move about 0.02 freely
+    m.source_error = 1.0;
+    auto free = refine(m, o);
+    m.source_error = small;
+    auto capped = refine(m, o);
+    ASSERT_TRUE(free && capped);
+    EXPECT_EQ(free->mesh.face_count(), 4 * m.face_count());
+    EXPECT_EQ(capped->mesh.face_count(), 4 * m.face_count());
+    EXPECT_GT(worst_offset(free->mesh), 5 * small);
+    EXPECT_LE(worst_offset(capped->mesh), o.source_slack * small * (1 + 1e-5));
+
+    // Explained by the quantization step: the ordinary rules, point for point.
+    m.quantization.step = small / (0.5 * o.source_min_steps);
+    auto explained = refine(m, o);
+    m.source_error = 0;
+    auto unknown = refine(m, o);
+    ASSERT_TRUE(explained && unknown);
+    EXPECT_EQ(explained->mesh.positions, unknown->mesh.positions);
+    EXPECT_EQ(explained->mesh.indices, unknown->mesh.indices);
+
+    // Thresholds the caller sets are kept.
+    m.quantization = {};
+    m.source_error = small;
+    RefineOptions fixed = o;
+    fixed.thresholds_from_source = false;
+    auto kept = refine(m, fixed);
+    ASSERT_TRUE(kept);
+    EXPECT_EQ(kept->mesh.face_count(), plain->mesh.face_count());
 }
 
 TEST(NoHarm, HardSurfaceContentIsRefinedAsItIs) {

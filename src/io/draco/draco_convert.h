@@ -13,6 +13,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "io/formats.h"
@@ -23,6 +24,9 @@ class Mesh;
 }
 
 namespace meshpost::detail {
+
+/// The Draco geometry metadata entry (a double) that holds Mesh::source_error.
+inline constexpr std::string_view kSourceErrorKey = "meshpost_source_error";
 
 struct FromDracoOptions {
     /// Merge position values that are bit-identical (Draco seam points in a .drc,

@@ -4,7 +4,9 @@
 #include <draco/compression/decode.h>
 #include <draco/core/decoder_buffer.h>
 #include <draco/mesh/mesh.h>
+#include <draco/metadata/geometry_metadata.h>
 
+#include <cmath>
 #include <cstring>
 #include <string>
 
@@ -178,6 +180,16 @@ Result<Mesh> decode_drc(std::span<const std::uint8_t> bytes, const DracoHeader& 
     opt.what = "Draco";
     MESHPOST_ASSIGN_OR_RETURN(Mesh mesh, mesh_from_draco(dm, ctx, opt));
     mesh.quantization = quantization;
+    // The simplification error `meshpost roundtrip` records (Mesh::source_error).
+    double source_error = 0;
+    if (const draco::GeometryMetadata* md = dm.GetMetadata();
+        md != nullptr && md->GetEntryDouble(std::string(kSourceErrorKey), &source_error)) {
+        if (std::isfinite(source_error) && source_error >= 0)
+            mesh.source_error = source_error;
+        else
+            ctx.report(Diagnostic::Kind::Warning, "Draco metadata " + std::string(kSourceErrorKey) +
+                                                      " is not a finite distance >= 0; ignored");
+    }
     return mesh;
 }
 

@@ -4,7 +4,9 @@
 #include <draco/compression/encode.h>
 #include <draco/core/encoder_buffer.h>
 #include <draco/mesh/mesh.h>
+#include <draco/metadata/geometry_metadata.h>
 
+#include <memory>
 #include <string>
 
 #include "core/result_guard.h"
@@ -81,6 +83,11 @@ Result<std::vector<EncodedFile>> encode_drc(const Scene& scene, const WriteOptio
     ToDracoOptions to;
     to.name_extended_types = true;
     MESHPOST_ASSIGN_OR_RETURN(const std::unique_ptr<draco::Mesh> dm, mesh_to_draco(mesh, to));
+    if (mesh.source_error > 0) {
+        // After the attributes: AddMetadata would replace their metadata.
+        if (dm->metadata() == nullptr) dm->AddMetadata(std::make_unique<draco::GeometryMetadata>());
+        dm->metadata()->AddEntryDouble(std::string(kSourceErrorKey), mesh.source_error);
+    }
     MESHPOST_ASSIGN_OR_RETURN(std::vector<std::uint8_t> bytes,
                               encode_draco_mesh(*dm, mesh, options));
     return std::vector<EncodedFile>{EncodedFile{"", std::move(bytes)}};

@@ -63,6 +63,7 @@ void write_mesh(ByteWriter& w, const Mesh& mesh) {
     w.f64(q.range);
     w.u8(q.bits);
     w.u8(q.has_grid ? 1 : 0);
+    w.f64(mesh.source_error);
 }
 
 bool read_mesh(ByteReader& r, Mesh& mesh) {
@@ -83,7 +84,8 @@ bool read_mesh(ByteReader& r, Mesh& mesh) {
     Quantization& q = mesh.quantization;
     std::uint8_t has_grid = 0;
     if (!r.f64(q.step) || !r.f64(q.origin[0]) || !r.f64(q.origin[1]) || !r.f64(q.origin[2]) ||
-        !r.f64(q.range) || !r.u8(q.bits) || !r.u8(has_grid) || !(q.step >= 0))
+        !r.f64(q.range) || !r.u8(q.bits) || !r.u8(has_grid) || !(q.step >= 0) ||
+        !r.f64(mesh.source_error) || !(mesh.source_error >= 0))
         return false;
     q.has_grid = has_grid != 0;
     return true;
@@ -429,7 +431,7 @@ bool emit_mesh(int fd, const Mesh& mesh) {
     const Quantization& q = mesh.quantization;
     ok = ok && f64(q.step);
     for (const double o : q.origin) ok = ok && f64(o);
-    return ok && f64(q.range) && u8(q.bits) && u8(q.has_grid ? 1 : 0);
+    return ok && f64(q.range) && u8(q.bits) && u8(q.has_grid ? 1 : 0) && f64(mesh.source_error);
 }
 
 }  // namespace

@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // Raw Draco (.drc) input and output, checked against Debian's draco_decoder and
 // npm draco3d as independent decoders.
+#include <draco/compression/decode.h>
+#include <draco/core/decoder_buffer.h>
 #include <draco/mesh/mesh.h>
+#include <draco/metadata/geometry_metadata.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -403,4 +406,39 @@ TEST(DracoRejects, TruncationsAndByteFlipsFailCleanly) {
             }
         }
     }
+}
+
+// Mesh::source_error (the simplification's error meshpost roundtrip records) goes into
+// the file as standard Draco geometry metadata, which Draco's own decoder reads, and
+// comes back; a mesh without one writes no entry.
+TEST(DracoRoundTrip, SourceErrorTravelsAsGeometryMetadata) {
+    Mesh m = icosphere(2);
+    m.source_error = 0.0125;
+    WriteOptions wo;
+    wo.draco_position_bits = 11;
+    auto bytes = encode(m, wo);
+    ASSERT_TRUE(bytes) << bytes.error().to_string();
+    draco::DecoderBuffer buffer;
+    buffer.Init(reinterpret_cast<const char*>(bytes->data()), bytes->size());
+    draco::Decoder decoder;
+    auto dm = decoder.DecodeMeshFromBuffer(&buffer);
+    ASSERT_TRUE(dm.ok());
+    ASSERT_NE(dm.value()->GetMetadata(), nullptr);
+    double e = 0;
+    EXPECT_TRUE(
+        dm.value()->GetMetadata()->GetEntryDouble(std::string(detail::kSourceErrorKey), &e));
+    EXPECT_EQ(e, 0.0125);
+    auto back = read_scene(std::span<const std::uint8_t>(*bytes), "m.drc");
+    ASSERT_TRUE(back) << back.error().to_string();
+    ASSERT_EQ(back->scene.shapes.size(), 1u);
+    EXPECT_EQ(back->scene.shapes[0].mesh.source_error, 0.0125);
+    EXPECT_TRUE(back->scene.shapes[0].mesh.quantization.is_set());
+
+    m.source_error = 0;
+    auto plain = encode(m, wo);
+    ASSERT_TRUE(plain);
+    auto plain_back = read_scene(std::span<const std::uint8_t>(*plain), "m.drc");
+    ASSERT_TRUE(plain_back);
+    EXPECT_EQ(plain_back->scene.shapes[0].mesh.source_error, 0.0);
+    EXPECT_LT(plain->size(), bytes->size());
 }
