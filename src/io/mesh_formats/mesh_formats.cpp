@@ -153,8 +153,9 @@ struct DracoPoints {
     std::vector<std::uint32_t> corner;  // corner -> point
 };
 
-DracoPoints draco_points(const Mesh& mesh, std::span<const AttributeChannel* const> channels) {
-    PointSplit split = split_points(mesh, channels, /*keep_unreferenced_vertices=*/true);
+DracoPoints draco_points(const Mesh& mesh, std::span<const AttributeChannel* const> channels,
+                         std::span<const std::vector<std::uint32_t>> canon = {}) {
+    PointSplit split = split_points(mesh, channels, /*keep_unreferenced_vertices=*/true, canon);
     return {std::move(split.point_vertex), std::move(split.point_idx),
             std::move(split.corner_point)};
 }
@@ -170,6 +171,32 @@ const AttributeChannel* ply_color(const Mesh& mesh) {
 
 std::uint8_t to_u8(float v) {
     return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f));
+}
+
+// The value numbering of a point channel of the PLY writer by the bytes it writes
+// (normals: the float bits; colours: the 8-bit components), or empty for a per-vertex
+// channel (its points are the vertices'). Two corners of a vertex whose values are
+// written alike share one point: two identical points would read back as a duplicate
+// vertex, which the PLY reader reports as a repair, where a seam's points differ.
+// Each value's first copy (canon[i] <= i, a value index that the writer writes).
+std::vector<std::uint32_t> written_value_numbers(const AttributeChannel& ch, bool as_u8) {
+    std::vector<std::uint32_t> canon;
+    if (ch.binding == Binding::PerVertex) return canon;
+    std::uint32_t distinct = 0;
+    if (!as_u8) {
+        distinct = number_equal_floats(ch.values.data(), ch.value_count(), ch.components, canon);
+    } else {
+        std::vector<float> bytes(ch.values.size());
+        for (std::size_t i = 0; i < bytes.size(); ++i)
+            bytes[i] = static_cast<float>(to_u8(ch.values[i]));
+        distinct = number_equal_floats(bytes.data(), ch.value_count(), ch.components, canon);
+    }
+    std::vector<std::uint32_t> first(distinct, kInvalidIndex);
+    for (std::uint32_t i = 0; i < canon.size(); ++i) {
+        if (first[canon[i]] == kInvalidIndex) first[canon[i]] = i;
+        canon[i] = first[canon[i]];
+    }
+    return canon;
 }
 
 // How many colour components the PLY writer's 8 bits change (value * 255 not whole).
@@ -188,8 +215,38 @@ std::size_t colors_rounded_by_ply(const Mesh& mesh) {
 // three int point indices, then the first 2-component texture coordinates as a per-corner list "6
 // u0 v0 u1 v1 u2 v2" (the face property MeshLab and Draco's encoder call texcoord, so seams need no
 // split points). When the normal and colour channels are per vertex (the usual case, and every
-// refined mesh without seams) the points are the vertices and nothing is copied.
-Status write_ply(const Mesh& mesh, OutputSink& out) {
+// refined mesh without seams) the points are the vertices and nothing is copied. Otherwise a
+// vertex gets one point per distinct (normal, colour) it writes: where the per-corner values
+// repeat under other indices (or round to the same 8-bit colour) Draco's encoder wrote identical
+// points, which read back as a duplicate vertex (a repair); ours reads back with none.
+// How many of the points write_ply writes (point p: vertex point_vertex(p), normal
+// value normal(p), colour value colour(p)) equal an earlier one in every byte: points
+// of distinct vertices that coincide (flattened instances that overlap, a mesh with a
+// crack). A PLY reader merges them (ours reports it), so PLY cannot keep them apart.
+template <class Vertex, class Normal, class Colour>
+std::size_t coincident_points(const Mesh& mesh, std::size_t npoints, const AttributeChannel* nrm,
+                              const AttributeChannel* col, Vertex vertex, Normal normal,
+                              Colour colour) {
+    std::vector<std::uint32_t> canon;
+    const std::uint32_t distinct = number_equal_floats(
+        reinterpret_cast<const float*>(mesh.positions.data()), mesh.positions.size(), 3, canon);
+    if (distinct == mesh.positions.size()) return 0;  // no two vertices coincide
+    const std::size_t nn = nrm != nullptr ? 3 : 0;
+    const std::size_t nc = col != nullptr ? col->components : 0;
+    const std::size_t row = 3 + nn + nc;
+    std::vector<float> rows(npoints * row);
+    for (std::size_t p = 0; p < npoints; ++p) {
+        float* r = rows.data() + p * row;
+        std::memcpy(r, &mesh.positions[vertex(p)], sizeof(Vec3f));
+        if (nn > 0) std::memcpy(r + 3, &nrm->values[3 * std::size_t{normal(p)}], 3 * sizeof(float));
+        for (std::size_t j = 0; j < nc; ++j)
+            r[3 + nn + j] = static_cast<float>(to_u8(col->values[nc * colour(p) + j]));
+    }
+    return npoints - number_equal_floats(rows.data(), npoints, static_cast<int>(row), canon);
+}
+
+Status write_ply(const Mesh& mesh, const std::string& main_name, Diagnostics& diagnostics,
+                 OutputSink& out) {
     MESHPOST_TRY(validate(mesh));
     const AttributeChannel* nrm = first_channel(mesh, AttributeKind::Normal, 3);
     const AttributeChannel* col = ply_color(mesh);
@@ -201,12 +258,33 @@ Status write_ply(const Mesh& mesh, OutputSink& out) {
         std::all_of(point_channels.begin(), point_channels.end(),
                     [](const AttributeChannel* ch) { return ch->binding == Binding::PerVertex; });
     DracoPoints pts;
-    if (!identity) pts = draco_points(mesh, point_channels);
+    if (!identity) {
+        std::vector<std::vector<std::uint32_t>> canon;
+        for (const AttributeChannel* ch : point_channels)
+            canon.push_back(written_value_numbers(*ch, ch == col));
+        pts = draco_points(mesh, point_channels, canon);
+    }
     const std::size_t nch = point_channels.size();
     const std::size_t npoints = identity ? mesh.positions.size() : pts.vertex.size();
     const std::span<const std::uint32_t> corners =
         identity ? std::span<const std::uint32_t>(mesh.indices) : pts.corner;
     const std::size_t faces = mesh.indices.size() / 3;
+    auto vertex_of = [&](std::size_t p) {
+        return identity ? static_cast<std::uint32_t>(p) : pts.vertex[p];
+    };
+    auto normal_of = [&](std::size_t p) { return identity ? vertex_of(p) : pts.value[p * nch]; };
+    auto colour_of = [&](std::size_t p) {
+        return identity ? vertex_of(p) : pts.value[p * nch + (nrm != nullptr ? 1 : 0)];
+    };
+    if (const std::size_t n =
+            coincident_points(mesh, npoints, nrm, col, vertex_of, normal_of, colour_of);
+        n > 0)
+        diagnostics.push_back(Diagnostic{
+            Diagnostic::Kind::Loss,
+            "PLY output: " + std::to_string(n) + (n == 1 ? " vertex equals" : " vertices equal") +
+                " another in position and every property written; reading the file merges "
+                "them (PLY cannot keep coincident vertices apart)",
+            {main_name}});
     out.append("ply\nformat binary_little_endian 1.0\nelement vertex ");
     out.number(npoints);
     out.append("\nproperty float x\nproperty float y\nproperty float z\n");
@@ -222,16 +300,14 @@ Status write_ply(const Mesh& mesh, OutputSink& out) {
     out.append("end_header\n");
     static_assert(sizeof(Vec3f) == 12);
     for (std::size_t p = 0; p < npoints; ++p) {
-        const std::uint32_t v = identity ? static_cast<std::uint32_t>(p) : pts.vertex[p];
-        out.append(reinterpret_cast<const char*>(&mesh.positions[v]), sizeof(Vec3f));
-        std::size_t k = 0;
+        out.append(reinterpret_cast<const char*>(&mesh.positions[vertex_of(p)]), sizeof(Vec3f));
         if (nrm != nullptr) {
-            const std::uint32_t n = identity ? v : pts.value[p * nch + k++];
+            const std::uint32_t n = normal_of(p);
             out.append(reinterpret_cast<const char*>(&nrm->values[3 * std::size_t{n}]),
                        3 * sizeof(float));
         }
         if (col != nullptr) {
-            const std::uint32_t c = identity ? v : pts.value[p * nch + k++];
+            const std::uint32_t c = colour_of(p);
             char rgba[4];
             for (std::size_t j = 0; j < col->components; ++j)
                 rgba[j] = static_cast<char>(to_u8(col->values[col->components * c + j]));
@@ -347,7 +423,7 @@ Status write_simple_mesh_to(const Scene& scene, Format format, const std::string
                 Mesh mesh, flatten_scene(scene, display_name(format), main_name, diagnostics));
             if (format == Format::Off) return write_off(mesh, diagnostics, out);
             const Mesh trimmed = trim_for(std::move(mesh), format, main_name, diagnostics);
-            if (format == Format::Ply) return write_ply(trimmed, out);
+            if (format == Format::Ply) return write_ply(trimmed, main_name, diagnostics, out);
             if (format == Format::Stl) return write_stl(trimmed, out);
             report_obj_rounding(trimmed, main_name, diagnostics);
             return write_obj(trimmed, main_name, out);

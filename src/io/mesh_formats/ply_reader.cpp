@@ -7,8 +7,9 @@
 // TEXCOORD_0 from the face's texcoord list (u v per corner, as MeshLab and Draco's
 // encoder write it) or from the vertex's s t / u v / texture_u texture_v,
 // fan-triangulated (v0, vi, vi+1), lists under 3 skipped; vertices whose positions
-// are bit-identical merged into one, as Draco's deduplication did (reported), with
-// the other channels per corner where the merged vertices disagree. Everything
+// are bit-identical merged into one, as Draco's deduplication did, with the other
+// channels per corner where the merged vertices disagree (a seam, not reported; a
+// vertex equal to another in every property read is a duplicate: reported). Everything
 // else is reported as not read. Deliberate differences, on files the old path
 // refused: any numeric type for x y z and nx ny nz (Draco: float32/int32, float32),
 // an index past the vertices is an error naming its byte or line (Draco read it).
@@ -265,6 +266,29 @@ std::vector<std::string_view> words(std::string_view line) {
 // The face lists' texture coordinates, one u v per corner of `mesh` (whose indices
 // are final): one value per distinct (vertex, u v), per vertex where every corner of
 // a vertex agrees (channel_like_draco, each corner its own point).
+// How many of the points are equal, bit for bit, to an earlier one in position and in
+// each per-point property present (normals: 3, colours: ncol, uvs: 2 floats a point,
+// empty when absent).
+std::size_t duplicate_points(const std::vector<Vec3f>& positions, const std::vector<float>& normals,
+                             const std::vector<float>& colors, int ncol,
+                             const std::vector<float>& uvs) {
+    const std::size_t n = positions.size();
+    const std::size_t nn = normals.empty() ? 0 : 3;
+    const auto nc = static_cast<std::size_t>(ncol);
+    const std::size_t nu = uvs.empty() ? 0 : 2;
+    const std::size_t row = 3 + nn + nc + nu;
+    std::vector<float> rows(n * row);
+    for (std::size_t p = 0; p < n; ++p) {
+        float* r = rows.data() + p * row;
+        std::memcpy(r, &positions[p], sizeof(Vec3f));
+        if (nn > 0) std::memcpy(r + 3, normals.data() + p * nn, nn * sizeof(float));
+        if (nc > 0) std::memcpy(r + 3 + nn, colors.data() + p * nc, nc * sizeof(float));
+        if (nu > 0) std::memcpy(r + 3 + nn + nc, uvs.data() + p * nu, nu * sizeof(float));
+    }
+    std::vector<std::uint32_t> canon;
+    return n - number_equal_floats(rows.data(), n, static_cast<int>(row), canon);
+}
+
 AttributeChannel corner_uvs(std::vector<float> uvs, const Mesh& mesh) {
     std::vector<std::uint32_t> iota(mesh.indices.size());
     std::iota(iota.begin(), iota.end(), 0u);
@@ -665,10 +689,19 @@ Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ct
             mesh.attributes.push_back(corner_uvs(std::move(uvs), mesh));
         return mesh;
     }
-    ctx.report(Diagnostic::Kind::Repair,
-               "merged " + std::to_string(positions.size() - distinct) + " of " +
-                   std::to_string(positions.size()) +
-                   " PLY vertices whose position equals another's (as Draco's PLY decoder did)");
+    // A point whose position another has but whose normal, colour or texture
+    // coordinates differ is one corner of a seam: the only way PLY (and our writer,
+    // and Draco's PlyEncoder) can give a vertex more than one normal, colour or uv.
+    // Merged without a report, as the glTF reader merges split points. A point equal
+    // to another in every property read is a duplicate vertex, not a seam: merging
+    // it changes the connectivity the file gave, a repair.
+    if (const std::size_t dups = duplicate_points(positions, normals, colors, ncol,
+                                                  ius >= 0 ? uvs : std::vector<float>{});
+        dups > 0)
+        ctx.report(Diagnostic::Kind::Repair,
+                   "merged " + std::to_string(dups) + " of " + std::to_string(positions.size()) +
+                       " PLY vertices equal to another in position and every property read "
+                       "(duplicates, not seams; as Draco's PLY decoder did)");
     mesh.positions.resize(distinct);
     for (std::size_t v = 0; v < positions.size(); ++v) mesh.positions[canon[v]] = positions[v];
     mesh.indices.resize(file_index.size());

@@ -24,8 +24,9 @@ namespace meshpost::detail {
 Result<Mesh> read_obj(std::span<const std::uint8_t> bytes, const ReadContext& ctx);
 
 /// PLY, ASCII or binary: x y z, nx ny nz, red green blue alpha and the face
-/// vertex_indices list (fan-triangulated); bit-identical positions merged (reported),
-/// other properties reported as not read.
+/// vertex_indices list (fan-triangulated); bit-identical positions merged (seams:
+/// the other properties kept per corner; vertices equal in every property read
+/// reported as a Repair), other properties reported as not read.
 Result<Mesh> read_ply(std::span<const std::uint8_t> bytes, const ReadContext& ctx);
 
 /// STL: binary (NORMAL from the facet normals) or ASCII ("solid" and a "facet"

@@ -307,5 +307,42 @@ TEST(PlyReader, ReadsTextureCoordinates) {
         << db[0].message;
 }
 
+// Points at one position with different normals or colours are a seam's corners (the
+// way PLY, our writer and Draco's encoder give a vertex several normals): merged into
+// one vertex, the normals per corner, and no repair, so that --strict reads them.
+// Points equal in every property are duplicate vertices: still merged, reported.
+TEST(PlyReader, SeamPointsMergeWithoutARepairDuplicatesAreOne) {
+    const std::string head =
+        "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+        "property float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+        "element face 2\nproperty list uchar int vertex_indices\nend_header\n"
+        "0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n";
+    const ReadOptions ro;
+    for (const bool seam : {true, false}) {
+        SCOPED_TRACE(seam ? "seam" : "duplicate");
+        // Point 3 sits on point 0, with another normal (a seam) or the same (a duplicate).
+        const std::string text =
+            head + (seam ? "0 0 0 1 0 0\n" : "0 0 0 0 0 1\n") + "3 0 1 2\n3 3 2 1\n";
+        Diagnostics d;
+        const detail::ReadContext ctx{"s.ply", {}, &ro, &d};
+        auto m = detail::read_ply(as_bytes(text), ctx);
+        ASSERT_TRUE(m) << m.error().to_string();
+        EXPECT_EQ(m->positions.size(), 3u);
+        EXPECT_EQ(m->indices, (std::vector<std::uint32_t>{0, 1, 2, 0, 2, 1}));
+        ASSERT_EQ(m->attributes.size(), 1u);
+        EXPECT_EQ(m->attributes[0].binding, seam ? Binding::PerCorner : Binding::PerVertex);
+        if (seam) {
+            EXPECT_TRUE(d.empty()) << d[0].message;
+        } else {
+            ASSERT_EQ(d.size(), 1u);
+            EXPECT_EQ(d[0].kind, Diagnostic::Kind::Repair);
+            EXPECT_NE(d[0].message.find("merged 1 of 4 PLY vertices equal to another in position "
+                                        "and every property read"),
+                      std::string::npos)
+                << d[0].message;
+        }
+    }
+}
+
 }  // namespace
 }  // namespace meshpost::test

@@ -34,12 +34,11 @@ const AttributeChannel* first_of(const Mesh& m, AttributeKind kind, int comps_mi
 }
 
 // Draco's PLY/STL encoders on the channels our writer keeps (PLY: the first normal
-// channel), the oracle. Empty when Draco refused the mesh. Not for meshes with
-// texture coordinates or colours (`skip`): Draco's encoder splits points at UV seams
-// to write them per face, ours writes the per-corner list without splitting; it
-// writes float colours, which its own decoder refuses, ours 8-bit ones. Those are
-// checked by reading back (PlyStlWriter.UvsAndColoursReadBack; PlyReader's oracle
-// reads our colours with Draco's decoder).
+// channel, points split by normal value, not value index), the oracle. Empty when Draco refused the
+// mesh. Not for meshes with texture coordinates or colours (`skip`): Draco's encoder splits points
+// at UV seams to write them per face, ours writes the per-corner list without splitting; it writes
+// float colours, which its own decoder refuses, ours 8-bit ones. Those are checked by reading back
+// (PlyStlWriter.UvsAndColoursReadBack; PlyReader's oracle reads our colours with Draco's decoder).
 std::vector<std::uint8_t> through_draco(const Scene& scene, Format format, bool& skip) {
     Diagnostics diags;
     auto flat = detail::flatten_scene(scene, format == Format::Ply ? "PLY" : "STL", "out", diags);
@@ -55,7 +54,12 @@ std::vector<std::uint8_t> through_draco(const Scene& scene, Format format, bool&
         for (const AttributeChannel& ch : trimmed.attributes)
             if (&ch == nrm) kept.push_back(ch);
     trimmed.attributes = std::move(kept);
-    auto dm = detail::mesh_to_draco(trimmed);
+    // PLY: a vertex's corners whose normals are bit-identical share one point (as in
+    // glTF output): Draco's own encoder split them by value index into identical
+    // points, which read back as a duplicate vertex (PlyStlWriter.OwnOutputReadsBackStrict).
+    detail::ToDracoOptions options;
+    options.weld_equal_values = format == Format::Ply;
+    auto dm = detail::mesh_to_draco(trimmed, options);
     if (!dm) return {};
     draco::EncoderBuffer out;
     if (format == Format::Ply) {
@@ -221,6 +225,105 @@ TEST(PlyStlWriter, UvsAndColoursReadBack) {
                             0.5f / 255 + 1e-6f)
                     << "corner " << c;
     }
+}
+
+// A PLY that meshpost wrote without a loss reads back under --strict: split normals
+// (the Box's cube corners), per-face colours and per-corner normals, refined meshes
+// (whose new corners repeat values under new indices) and colours that round to the same
+// 8 bits give seam points, never two identical points, and the reader takes seams as
+// they are. Before, every such file read back with "merged N of M PLY vertices" as a
+// repair, which --strict refused. The same corners come back, value for value.
+TEST(PlyStlWriter, OwnOutputReadsBackStrict) {
+    const fs::path fixtures = MESHPOST_FIXTURES_DIR;
+    std::vector<Scene> scenes;
+    std::vector<std::string> names;
+    for (const fs::path& in :
+         {kModels / "glTF-Sample-Assets" / "Box" / "glTF-Draco" / "Box.gltf",
+          fixtures / "wrl" / "ccw_false.wrl", fixtures / "x3d" / "all_fields.x3dv"}) {
+        if (!fs::exists(in)) continue;
+        auto decoded = read_scene(in);
+        ASSERT_TRUE(decoded) << in << ": " << decoded.error().to_string();
+        for (const bool uniform : {false, true}) {
+            scenes.push_back(decoded->scene);
+            names.push_back(in.filename().string() + (uniform ? " uniform" : " as read"));
+            if (!uniform) continue;
+            RefineOptions ro;
+            ro.uniform = true;
+            ro.levels = 1;
+            for (Shape& s : scenes.back().shapes) s.mesh = refine(s.mesh, ro).value().mesh;
+        }
+    }
+    // Two colours that are one 8-bit value, per corner on one vertex.
+    Mesh tri;
+    tri.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {1, 1, 0}};
+    tri.indices = {0, 1, 2, 2, 1, 3};
+    tri.attributes.push_back(AttributeChannel{"COLOR_0",
+                                              AttributeKind::Color,
+                                              Binding::PerCorner,
+                                              3,
+                                              {0.5f, 0.5f, 0.5f, 0.5001f, 0.5f, 0.5f},
+                                              {0, 0, 0, 1, 1, 1}});
+    scenes.push_back(Scene::from_mesh(tri, "rounded"));
+    names.push_back("rounded colours");
+    ASSERT_GE(scenes.size(), 5u);
+    for (std::size_t i = 0; i < scenes.size(); ++i) {
+        SCOPED_TRACE(names[i]);
+        Scene scene = scenes[i];
+        scene.materials.clear();  // PLY writes no materials (a loss of its own)
+        for (Shape& s : scene.shapes) s.material = -1;
+        WriteOptions wo;
+        wo.format = Format::Ply;
+        Diagnostics wd;
+        const auto bytes = encode_scene(scene, wo, wd);
+        ASSERT_TRUE(bytes) << bytes.error().to_string();
+        for (const Diagnostic& x : wd)
+            EXPECT_TRUE(x.kind != Diagnostic::Kind::Repair &&
+                        x.message.find("coincident") == std::string::npos)
+                << x.message;
+        auto back = read_scene(std::span<const std::uint8_t>(*bytes), "back.ply");
+        ASSERT_TRUE(back) << back.error().to_string();
+        // What --strict refuses: any diagnostic but a note.
+        for (const Diagnostic& x : back->diagnostics)
+            EXPECT_EQ(x.kind, Diagnostic::Kind::Note) << x.to_string();
+        Diagnostics fd;
+        const auto flat = detail::flatten_scene(scene, "PLY", "out", fd);
+        ASSERT_TRUE(flat);
+        const Mesh& b = back->scene.shapes.at(0).mesh;
+        ASSERT_EQ(b.indices.size(), flat->indices.size());
+        EXPECT_EQ(b.positions.size(), flat->positions.size());
+        for (const AttributeChannel& ch : flat->attributes) {
+            if (ch.kind != AttributeKind::Normal) continue;
+            const AttributeChannel* bn = nullptr;
+            for (const AttributeChannel& c : b.attributes)
+                if (c.kind == AttributeKind::Normal) bn = &c;
+            ASSERT_NE(bn, nullptr);
+            for (std::size_t c = 0; c < b.indices.size(); ++c)
+                for (std::size_t k = 0; k < 3; ++k)
+                    ASSERT_EQ(bn->values[3 * detail::value_index(b, *bn, c) + k],
+                              ch.values[3 * detail::value_index(*flat, ch, c) + k])
+                        << "corner " << c;
+            break;
+        }
+    }
+}
+
+// Vertices that coincide in every property written (two instances over each other,
+// flattened) cannot stay apart in PLY: the writer says so, as a loss, where it used to
+// write them silently and the read back merged them as a repair.
+TEST(PlyStlWriter, CoincidentVerticesAreALossWhenWritten) {
+    Mesh m;
+    m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+    m.indices = {0, 1, 2, 3, 4, 5};
+    WriteOptions wo;
+    wo.format = Format::Ply;
+    Diagnostics d;
+    ASSERT_TRUE(encode_scene(Scene::from_mesh(m, "twice"), wo, d));
+    ASSERT_EQ(d.size(), 1u);
+    EXPECT_EQ(d[0].kind, Diagnostic::Kind::Loss);
+    EXPECT_NE(d[0].message.find("PLY output: 3 vertices equal another in position and every "
+                                "property written"),
+              std::string::npos)
+        << d[0].message;
 }
 
 }  // namespace
