@@ -16,6 +16,7 @@
 #include "cli/formats.h"
 #include "core/atomic_file.h"
 #include "io/formats.h"
+#include "io/gltf/gltf_uri.h"
 #include "meshpost/io.h"
 
 namespace fs = std::filesystem;
@@ -23,29 +24,9 @@ namespace fs = std::filesystem;
 namespace meshpost::cli {
 namespace {
 
-// As the glTF reader (gltf_reader.cpp percent_decode, is_safe_relative) resolves a URI.
-std::string percent_decode(const std::string& s) {
-    std::string out;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-        if (s[i] == '%' && i + 2 < s.size() &&
-            std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
-            std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
-            out += static_cast<char>(std::stoi(s.substr(i + 1, 2), nullptr, 16));
-            i += 2;
-        } else {
-            out += s[i];
-        }
-    }
-    return out;
-}
-
-bool safe_relative(const std::string& path) {
-    if (path.empty() || path[0] == '/' || path.find('\\') != std::string::npos ||
-        path.find(':') != std::string::npos)
-        return false;
-    const fs::path p(path);
-    return std::none_of(p.begin(), p.end(), [](const fs::path& part) { return part == ".."; });
-}
+// URIs resolve as the glTF reader resolves them (io/gltf/gltf_uri.h).
+using detail::is_safe_relative;
+using detail::percent_decode;
 
 // The JSON of a .gltf, or of a .glb's JSON chunk; "" when it is neither.
 // The JSON of a GLB or .gltf held in memory (an inflated .gltf.gz / .glb.gz).
@@ -120,7 +101,7 @@ std::vector<ExternalFile> gltf_external_files(const std::string& path) {
             const std::string name = uri->get<std::string>();
             if (name.starts_with("data:")) continue;
             const std::string rel = percent_decode(name);
-            if (!safe_relative(rel)) continue;
+            if (!is_safe_relative(rel)) continue;
             const std::string file = (fs::path(path).parent_path() / rel).string();
             if (seen.insert(fs::path(file).lexically_normal().string()).second)
                 out.push_back({file, name, std::strcmp(key, "images") == 0});
@@ -173,14 +154,9 @@ std::vector<std::string> side_files(const std::string& output, Format format, co
             if (t.data.empty()) continue;  // not written
             ++images;
             extensions.insert(image_extension(t.mime_type));
-            const std::string name = fs::path(t.uri).filename().string();
-            const bool plain = !name.empty() && name.front() != '.' &&
-                               std::all_of(name.begin(), name.end(), [](char c) {
-                                   return std::isalnum(static_cast<unsigned char>(c)) || c == '.' ||
-                                          c == '_' || c == '-';
-                               });
-            if (plain && plain_names.insert(base + "_" + name).second)
-                names.push_back(base + "_" + name);
+            const std::string name = detail::prefixed_image_name(t.uri, base);
+            if (!name.empty() && plain_names.insert(name).second)
+                names.push_back(name);
             else
                 numbered = true;
         }

@@ -52,8 +52,8 @@ private:
 
 /// The files an output named `output` in format `format` writes beside it, by
 /// path: a .gltf's "<stem>.bin", and with `scene`, every name its writer may give
-/// the images (gltf_writer.cpp image_file_name: "<stem>_<image file name>", else
-/// "<stem>_image<n>.<ext>"), a superset of those it writes. Empty for other formats.
+/// the images (gltf_writer.cpp image_file_name: io/gltf/gltf_uri.h prefixed_image_name,
+/// else "<stem>_image<n>.<ext>"), a superset of those it writes. Empty for other formats.
 std::vector<std::string> side_files(const std::string& output, Format format,
                                     const Scene* scene = nullptr);
 

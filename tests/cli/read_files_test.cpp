@@ -144,10 +144,12 @@ TEST(CliReadFiles, GltfOutputsImagesAreNotTheInputsImages) {
 }
 
 // Numbered image names ("x_image0.png") only count when the writer needs one: an
-// input that reads x_image0.png is no clash for an output whose images are plain.
+// input that reads x_image0.png (its buffer, under that name) is no clash for an
+// output whose images are plain. (An image named x_image0.png would be: the writer
+// keeps a name that has the output's prefix already.)
 TEST(CliReadFiles, NumberedImageNamesOnlyWhenNeeded) {
     const TempDir d;
-    write_bytes(d.path / "in.gltf", triangle_json(d.path, "in.bin", {"tex.png", "x_image0.png"}));
+    write_bytes(d.path / "in.gltf", triangle_json(d.path, "x_image0.png", {"tex.png"}));
     const std::string before = read_bytes(d.path / "x_image0.png");
     const CliResult r = run_cli({"convert", str(d.path / "in.gltf"), "-o", str(d.path / "x.gltf")});
     EXPECT_EQ(r.code, 0) << r.err;
@@ -277,6 +279,36 @@ TEST(CliReadFiles, GzippedGltfBuffersRenderAndLinkedGltfOutputs) {
     EXPECT_EQ(rl.code, 2) << rl.err;
     EXPECT_TRUE(contains(rl.err, "is also a mesh output")) << rl.err;
     EXPECT_FALSE(fs::exists(d.path / "out2.obj"));
+}
+
+// A .gltf written over itself keeps its side files' names: "t_tex.png" stays
+// "t_tex.png" (it had become t_t_tex.png, then t_t_t_tex.png, one more file a
+// run), so the second run writes the files the first wrote and the folder does not grow.
+TEST(CliReadFiles, GltfWrittenOverItselfKeepsItsSideFileNames) {
+    const TempDir d;
+    write_bytes(d.path / "t.gltf", triangle_json(d.path, "in.bin", {"tex.png"}));
+    auto listing = [&] {
+        std::set<std::string> names;
+        for (const auto& e : fs::directory_iterator(d.path)) names.insert(e.path().filename());
+        return names;
+    };
+    const std::string t = str(d.path / "t.gltf");
+    std::set<std::string> first;
+    for (int run = 0; run < 3; ++run) {
+        SCOPED_TRACE("run " + std::to_string(run));
+        const CliResult r = run_cli({"refine", t, "-o", t, "--overwrite", "-l", "1", "-q"});
+        ASSERT_EQ(r.code, 0) << r.err;
+        const std::string j = read_bytes(d.path / "t.gltf");
+        EXPECT_TRUE(contains(j, "\"uri\": \"t_tex.png\"")) << j;
+        EXPECT_FALSE(contains(j, "t_t_")) << j;
+        if (run == 0) {
+            first = listing();
+            EXPECT_EQ(first,
+                      (std::set<std::string>{"in.bin", "t.bin", "t.gltf", "t_tex.png", "tex.png"}));
+        } else {
+            EXPECT_EQ(listing(), first);
+        }
+    }
 }
 
 }  // namespace

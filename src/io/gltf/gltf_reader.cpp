@@ -48,6 +48,7 @@
 #include "io/gltf/glb.h"
 #include "io/gltf/gltf_direct.h"
 #include "io/gltf/gltf_json.h"
+#include "io/gltf/gltf_uri.h"
 #include "io/sandbox/decode_guard.h"
 
 namespace meshpost::detail {
@@ -125,32 +126,6 @@ std::optional<std::vector<std::uint8_t>> decode_data_uri(const std::string& uri)
         }
     }
     return out;
-}
-
-std::string percent_decode(const std::string& s) {
-    std::string out;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-        if (s[i] == '%' && i + 2 < s.size() &&
-            std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
-            std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
-            out += static_cast<char>(std::stoi(s.substr(i + 1, 2), nullptr, 16));
-            i += 2;
-        } else {
-            out += s[i];
-        }
-    }
-    return out;
-}
-
-// G8: only plain relative paths below the input's directory.
-bool is_safe_relative(const std::string& path) {
-    if (path.empty() || path[0] == '/' || path[0] == '\\' || path.find('\\') != std::string::npos)
-        return false;
-    const auto colon = path.find(':');
-    if (colon != std::string::npos) return false;  // scheme or drive letter
-    for (const auto& part : std::filesystem::path(path))
-        if (part == "..") return false;
-    return true;
 }
 
 using gltf::component_size;
@@ -1814,6 +1789,32 @@ struct TempGlb {
 };
 
 }  // namespace
+
+std::string percent_decode(const std::string& s) {
+    std::string out;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        if (s[i] == '%' && i + 2 < s.size() &&
+            std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
+            std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
+            out += static_cast<char>(std::stoi(s.substr(i + 1, 2), nullptr, 16));
+            i += 2;
+        } else {
+            out += s[i];
+        }
+    }
+    return out;
+}
+
+// G8: only plain relative paths below the input's directory.
+bool is_safe_relative(const std::string& path) {
+    if (path.empty() || path[0] == '/' || path[0] == '\\' || path.find('\\') != std::string::npos)
+        return false;
+    const auto colon = path.find(':');
+    if (colon != std::string::npos) return false;  // scheme or drive letter
+    for (const auto& part : std::filesystem::path(path))
+        if (part == "..") return false;
+    return true;
+}
 
 std::string gltf_only_content(const Scene& scene) {
     std::string what;

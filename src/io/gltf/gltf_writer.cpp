@@ -37,6 +37,7 @@
 #include "io/gltf/glb.h"
 #include "io/gltf/gltf_direct.h"
 #include "io/gltf/gltf_json.h"
+#include "io/gltf/gltf_uri.h"
 #include "io/gltf/gpu_mesh.h"
 
 namespace meshpost::detail {
@@ -722,18 +723,15 @@ void collect_extensions(const json& obj, std::set<std::string>& used) {
     }
 }
 
-// A file name for an image written beside a .gltf: "<base>_<the input's own file
-// name>" when that is a plain one, else "<base>_image<n>.<ext>"; never one of
+// A file name for an image written beside a .gltf: prefixed_image_name (gltf_uri.h)
+// when the input's file name is plain, else "<base>_image<n>.<ext>"; never one of
 // `taken`. The output's stem comes first, as in "<base>.bin", so that outputs
 // written into one folder (a batch, or two models' DuckCM.png) never replace each
 // other's images.
 std::string image_file_name(const Texture& t, std::size_t n, const std::string& base,
                             std::set<std::string>& taken) {
-    std::string name = std::filesystem::path(t.uri).filename().string();
-    const bool plain = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-        return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
-    }) && name.front() != '.';
-    if (plain) name = base + "_" + name;
+    std::string name = prefixed_image_name(t.uri, base);
+    const bool plain = !name.empty();
     if (!plain || taken.count(name)) {
         const std::string ext = t.mime_type == "image/jpeg"                         ? ".jpg"
                                 : t.mime_type == "image/png" || t.mime_type.empty() ? ".png"
@@ -1226,6 +1224,16 @@ Result<std::vector<EncodedFile>> encode_gltf(const Scene& scene, Format format,
 }
 
 }  // namespace
+
+std::string prefixed_image_name(const std::string& uri, const std::string& base) {
+    const std::string name = std::filesystem::path(uri).filename().string();
+    const bool plain =
+        !name.empty() && name.front() != '.' && std::all_of(name.begin(), name.end(), [](char c) {
+            return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-';
+        });
+    if (!plain) return {};
+    return name.starts_with(base + "_") ? name : base + "_" + name;
+}
 
 Result<std::vector<EncodedFile>> write_gltf(const Scene& scene, Format format,
                                             const WriteOptions& options,
