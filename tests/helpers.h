@@ -5,6 +5,7 @@
 #include <array>
 #include <cstddef>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -55,5 +56,17 @@ bool update_golden_requested();
 
 /// ../shared/models/<rel>, or "" if the shared models are absent.
 std::filesystem::path shared_model(const std::string& rel);
+
+/// Writes `text` to `p` as it is (binary mode: no newline translation).
+inline void write_text(const std::filesystem::path& p, const std::string& text) {
+    std::ofstream(p, std::ios::binary) << text;
+}
+
+/// The unit cube as OBJ text, 8 vertices and 12 outward triangles, without normals
+/// (so no creaseAngle and no per-corner normal seams).
+inline constexpr const char* kCubeObj =
+    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
+    "f 1 4 3\nf 1 3 2\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
+    "f 4 8 7\nf 4 7 3\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6\n";
 
 }  // namespace meshpost::test

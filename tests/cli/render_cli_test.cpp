@@ -33,19 +33,10 @@ bool background(const std::array<std::uint8_t, 3>& c) {
     return c[0] == 255 && c[1] == 255 && c[2] == 255;
 }
 
-void write_text(const fs::path& p, const std::string& text) {
-    std::ofstream(p, std::ios::binary) << text;
-}
-
-const char* kCube =
-    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
-    "f 1 4 3\nf 1 3 2\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
-    "f 4 8 7\nf 4 7 3\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6\n";
-
 TEST(RenderCli, CubeSeenFromACornerShowsThreeShadesAndFillsTheFrame) {
     if (!image_format_supported("png")) GTEST_SKIP() << "built without libpng";
     const TempDir d;
-    write_text(d.path / "cube.obj", kCube);
+    write_text(d.path / "cube.obj", kCubeObj);
     const CliResult r = run_cli({"render", (d.path / "cube.obj").string(), "-o",
                                  (d.path / "c.png").string(), "--view", "1,1,1", "--flat"});
     ASSERT_EQ(r.code, 0) << r.err;
@@ -81,7 +72,7 @@ TEST(RenderCli, CubeSeenFromACornerShowsThreeShadesAndFillsTheFrame) {
 TEST(RenderCli, AnInputOutsideTheFirstsFrameGetsItsOwnAndANote) {
     if (!image_format_supported("png")) GTEST_SKIP() << "built without libpng";
     const TempDir d;
-    write_text(d.path / "cube.obj", kCube);
+    write_text(d.path / "cube.obj", kCubeObj);
     write_text(d.path / "far.obj", "v 100 0 0\nv 101 0 0\nv 100 1 0\nf 1 2 3\n");
     const CliResult r = run_cli({"render", (d.path / "cube.obj").string(),
                                  (d.path / "far.obj").string(), (d.path / "cube.obj").string(),
@@ -277,7 +268,7 @@ TEST(RenderCli, TexturedDuckIsDrawnInItsTextureColours) {
 
 TEST(RenderCli, JpgIsWrittenAsJpegAndOtherExtensionsAreRefused) {
     const TempDir d;
-    write_text(d.path / "cube.obj", kCube);
+    write_text(d.path / "cube.obj", kCubeObj);
     const std::string cube = (d.path / "cube.obj").string();
     const CliResult jpg = run_cli({"render", cube, "-o", (d.path / "c.jpg").string()});
     if (image_format_supported("jpeg")) {

@@ -18,19 +18,9 @@ const std::string kKnot = std::string(MESHPOST_FIXTURES_DIR) + "/examples/knot.o
 
 std::string str(const fs::path& p) { return p.string(); }
 
-void write_text(const fs::path& p, const std::string& text) {
-    std::ofstream(p, std::ios::binary) << text;
-}
-
-// A cube without normals: no creaseAngle, no per-corner normal seams.
-const char* kCube =
-    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n"
-    "f 1 4 3\nf 1 3 2\nf 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\n"
-    "f 4 8 7\nf 4 7 3\nf 1 5 8\nf 1 8 4\nf 2 3 7\nf 2 7 6\n";
-
 TEST(CliSilentOptions, KeepCreasesAtTheDefaultCreaseAngleSaysItDoesNothing) {
     const TempDir d;
-    write_text(d.path / "cube.obj", kCube);
+    write_text(d.path / "cube.obj", kCubeObj);
     const std::string cube = str(d.path / "cube.obj");
     for (const char* rules : {"--uniform", "--paper"}) {
         const CliResult r = run_cli(

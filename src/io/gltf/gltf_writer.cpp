@@ -334,18 +334,20 @@ Result<Built> build_scene(const Scene& in, const WriteOptions& options,
                              " normals were not of unit length and are written normalized "
                              "(glTF requires unit normals)",
                          SourceLocation{main_name}});
-    if (fit.zero_normals_fixed > 0)
+    if (const std::size_t zero = fit.zero_normals_fixed + fit.zero_normals; zero > 0) {
+        // One repair, two outcomes: the faces' normal where faces with area use the
+        // vertex, (0, 0, 1) where none does.
+        std::string how;
+        if (fit.zero_normals_fixed > 0)
+            how = num(fit.zero_normals_fixed) + " written as the normal of the faces around them";
+        if (fit.zero_normals > 0)
+            how += (how.empty() ? "" : ", ") + num(fit.zero_normals) +
+                   " where no face with area uses them as (0, 0, 1)";
         diags.push_back({Diagnostic::Kind::Repair,
-                         "glTF output: " + num(fit.zero_normals_fixed) +
-                             " normals were zero or not finite and are written as the normal of "
-                             "the faces around them (glTF requires unit normals)",
+                         "glTF output: " + num(zero) + " normals were zero or not finite: " + how +
+                             " (glTF requires unit normals)",
                          SourceLocation{main_name}});
-    if (fit.zero_normals > 0)
-        diags.push_back({Diagnostic::Kind::Repair,
-                         "glTF output: " + num(fit.zero_normals) +
-                             " normals were zero or not finite where no face with area uses "
-                             "them and are written as (0, 0, 1) (glTF requires unit normals)",
-                         SourceLocation{main_name}});
+    }
     if (fit.joint_channels_lost > 0)
         loss(diags, main_name,
              num(fit.joint_channels_lost) +

@@ -695,9 +695,16 @@ TEST(GltfWrite, NonUnitNormalsAreNormalizedAndZeroOnesRepaired) {
     auto w = write_scene(s, out);
     ASSERT_TRUE(w) << w.error().to_string();
     EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Note, "normalized"));
-    EXPECT_TRUE(
-        has_diagnostic(*w, Diagnostic::Kind::Repair, "the normal of the faces around them"));
-    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Repair, "(0, 0, 1)"));
+    // One repair line with both counts.
+    EXPECT_TRUE(has_diagnostic(*w, Diagnostic::Kind::Repair,
+                               "glTF output: 2 normals were zero or not finite: 1 written as the "
+                               "normal of the faces around them, 1 where no face with area uses "
+                               "them as (0, 0, 1) (glTF requires unit normals)"));
+    EXPECT_EQ(std::count_if(w->begin(), w->end(),
+                            [](const Diagnostic& x) {
+                                return x.message.find("zero or not finite") != std::string::npos;
+                            }),
+              1);
     EXPECT_FALSE(has_diagnostic(*w, Diagnostic::Kind::Loss, "zero"));
     const auto r = run_node("validate-gltf.mjs", quote(out));
     const json v = json::parse(r.out);
