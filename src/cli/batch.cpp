@@ -42,6 +42,7 @@ std::vector<std::uint8_t> encode_result(const FileResult& r) {
     w.u32(static_cast<std::uint32_t>(r.exit_code));
     w.u8(r.error ? 1 : 0);
     if (r.error) detail::write_error(w, *r.error);
+    w.u8(r.strict_refusal ? 1 : 0);
     for (const std::uint64_t n :
          {r.input_bytes, r.output_bytes, std::uint64_t{r.shapes}, std::uint64_t{r.faces_in},
           std::uint64_t{r.faces_out}, std::uint64_t{r.vertices_in}, std::uint64_t{r.vertices_out}})
@@ -80,6 +81,9 @@ bool decode_result(std::span<const std::uint8_t> bytes, FileResult& r) {
         if (!detail::read_error(rd, e)) return false;
         r.error = std::move(e);
     }
+    std::uint8_t strict_refusal = 0;
+    if (!rd.u8(strict_refusal)) return false;
+    r.strict_refusal = strict_refusal != 0;
     std::uint64_t n[7];
     for (std::uint64_t& v : n)
         if (!rd.u64(v)) return false;
@@ -558,8 +562,7 @@ int run_jobs(const JobOptions& o) {
         print_diagnostics(o, r, inputs.size() > 1 ? &said : nullptr);
         if (!r.ok) {
             // A failed job always carries its error; a missing one still names the file.
-            std::cerr << "meshpost: "
-                      << (r.error ? r.error->to_string() : r.input + ": error: failed") << "\n";
+            std::cerr << "meshpost: " << error_text(r) << "\n";
             if (code == kExitOk || r.exit_code < code) code = r.exit_code;
             continue;
         }

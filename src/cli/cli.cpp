@@ -455,7 +455,8 @@ int run(int argc, char** argv) {
     CLI::App app{
         "meshpost: decode a compressed mesh, refine it with adaptive modified butterfly "
         "subdivision, and re-emit it.\nExit codes: 0 done, 1 input unreadable, 2 usage, "
-        "3 unsupported content, 4 output not written, 5 limit hit, 70 internal error, 130/143 "
+        "3 unsupported content, 4 output not written, 5 limit hit, 6 refused by --strict, 70 "
+        "internal error, 130/143 "
         "interrupted "
         "(SIGINT/SIGTERM).",
         "meshpost"};

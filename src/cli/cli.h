@@ -5,9 +5,10 @@
 
 namespace meshpost::cli {
 
-/// Exit codes (documented in README): 0 done, 1 input could not be read or
-/// decoded, 2 usage, 3 unsupported content, 4 output could not be written,
-/// 5 a limit was hit, 70 internal error.
+/// Exit codes (documented in README and the man page): 0 done, 1 input could not be
+/// read or decoded, 2 usage, 3 unsupported content, 4 output could not be written,
+/// 5 a limit was hit, 6 --strict refused a repair, loss or warning (error[STRICT]),
+/// 70 internal error.
 enum ExitCode : int {
     kExitOk = 0,
     kExitInput = 1,
@@ -15,6 +16,7 @@ enum ExitCode : int {
     kExitUnsupported = 3,
     kExitOutput = 4,
     kExitLimit = 5,
+    kExitStrict = 6,
     kExitInternal = 70,
 };
 

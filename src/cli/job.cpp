@@ -132,6 +132,19 @@ int exit_code_for(const Error& e, bool writing) {
     return kExitInternal;
 }
 
+std::string error_label(const FileResult& r) {
+    if (r.strict_refusal) return "STRICT";
+    return r.error ? to_string(r.error->code) : "INTERNAL";
+}
+
+std::string error_text(const FileResult& r) {
+    if (!r.error) return r.input + ": error: failed";  // a failed job carries its error
+    if (!r.strict_refusal) return r.error->to_string();
+    const std::string where = r.error->where.to_string();
+    return (where.empty() ? "" : where + ": ") + "error[" + error_label(r) +
+           "]: " + r.error->message;
+}
+
 FileResult process(const JobOptions& o, const std::string& input, const std::string& output,
                    unsigned shape_threads, Progress* level_progress, const ReadFiles* read_files) {
     using clock = std::chrono::steady_clock;
@@ -144,6 +157,18 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         r.exit_code = exit_code_for(e, writing);
         r.error = std::move(e);
         r.seconds = std::chrono::duration<double>(clock::now() - t0).count();
+        return r;
+    };
+    // --strict refusing a diagnostic: not a read or write failure of its own, so its
+    // own label and exit code (the Error keeps the code of what the kind means).
+    auto strict_fail = [&](const Diagnostic& d, bool writing) {
+        fail(
+            make_error(d.kind == Diagnostic::Kind::Loss ? ErrorCode::Unsupported : ErrorCode::Parse,
+                       std::string("--strict refuses this ") + kind_name(d.kind) + ": " + d.message,
+                       d.where),
+            writing);
+        r.strict_refusal = true;
+        r.exit_code = kExitStrict;
         return r;
     };
     ReadOptions ro = o.read_options;
@@ -289,11 +314,7 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
     if (o.strict) {
         for (const Diagnostic& d : r.diagnostics) {
             if (d.kind == Diagnostic::Kind::Note) continue;
-            return fail(
-                make_error(
-                    d.kind == Diagnostic::Kind::Loss ? ErrorCode::Unsupported : ErrorCode::Parse,
-                    std::string("--strict: ") + kind_name(d.kind) + ": " + d.message, d.where),
-                false);
+            return strict_fail(d, false);
         }
     }
     WriteOptions wo = o.write_options;
@@ -375,9 +396,7 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
         for (const Diagnostic& d : r.diagnostics)
             if (d.kind == Diagnostic::Kind::Loss) {
                 if (output != "-") fs::remove(output);
-                return fail(
-                    make_error(ErrorCode::Unsupported, "--strict: loss: " + d.message, d.where),
-                    true);
+                return strict_fail(d, true);
             }
     }
     r.write_seconds = std::chrono::duration<double>(clock::now() - t2).count();

@@ -156,10 +156,10 @@ json report_json(const JobOptions& o, const std::vector<FileResult>& results) {
         f["ok"] = r.ok;
         f["exit_code"] = r.exit_code;
         if (r.error) {
-            f["error"] = {{"code", to_string(r.error->code)},
+            f["error"] = {{"code", error_label(r)},
                           {"message", r.error->message},
                           {"location", location_json(r.error->where)},
-                          {"text", r.error->to_string()}};
+                          {"text", error_text(r)}};
         }
         f["input_bytes"] = r.input_bytes;
         f["output_bytes"] = r.output_bytes;

@@ -346,9 +346,43 @@ TEST(Cli, StrictTurnsRepairsIntoErrors) {
     EXPECT_NE(ok.err.find("repair"), std::string::npos) << ok.err;
     const CliRun s =
         sh("meshpost refine " + (d / "flip.obj") + " -o " + (d / "o2.obj") + " --strict");
-    EXPECT_EQ(s.code, 1);
-    EXPECT_NE(s.err.find("--strict"), std::string::npos) << s.err;
+    // A refused repair has its own label and exit code, not a parse error's (it was
+    // "error[PARSE]: --strict: repair: ...", exit 1, as if the file were malformed).
+    EXPECT_EQ(s.code, 6) << s.err;
+    EXPECT_NE(s.err.find(d / "flip.obj" + ": error[STRICT]: --strict refuses this repair: "),
+              std::string::npos)
+        << s.err;
+    EXPECT_EQ(s.err.find("error[PARSE]"), std::string::npos) << s.err;
     EXPECT_FALSE(fs::exists(d / "o2.obj"));
+    // A refused loss (OBJ output drops the colours) likewise, and in the --report.
+    std::ofstream(d / "c.wrl") << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coord "
+                                  "Coordinate { point [0 0 0, 1 0 0, 0 1 0] } coordIndex [0 1 2] "
+                                  "color Color { color [1 0 0] } colorPerVertex FALSE } }\n";
+    const CliRun l = sh("meshpost convert " + (d / "c.wrl") + " -o " + (d / "c.obj") +
+                        " --strict --report " + (d / "r.json"));
+    EXPECT_EQ(l.code, 6) << l.err;
+    EXPECT_NE(l.err.find("error[STRICT]: --strict refuses this loss: "), std::string::npos)
+        << l.err;
+    EXPECT_FALSE(fs::exists(d / "c.obj"));
+    const auto report = nlohmann::json::parse(slurp(d / "r.json"));
+    EXPECT_EQ(report["files"][0]["exit_code"], 6) << report.dump(1);
+    EXPECT_EQ(report["files"][0]["error"]["code"], "STRICT") << report.dump(1);
+}
+
+// The review's repro: the Box's split normals written to PLY, then refined under
+// --strict. It failed on "merged 16 of 24 PLY vertices" (a repair); seams are not.
+TEST(Cli, OwnPlyOutputWithSplitNormalsReadsBackUnderStrict) {
+    const std::string box = std::string(MESHPOST_SOURCE_DIR) +
+                            "/../shared/models/glTF-Sample-Assets/Box/glTF-Draco/Box.gltf";
+    if (!fs::exists(box)) GTEST_SKIP() << box << " is absent (../shared/models not installed)";
+    const TempDir d;
+    const CliRun w = sh("meshpost convert " + box + " -o " + (d / "box.ply"));
+    ASSERT_EQ(w.code, 0) << w.err;
+    const CliRun r = sh("meshpost refine --strict " + (d / "box.ply") + " -o " + (d / "r.ply"));
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("repair"), std::string::npos) << r.err;
+    const CliRun again = sh("meshpost convert --strict " + (d / "r.ply") + " -o " + (d / "s.ply"));
+    EXPECT_EQ(again.code, 0) << again.err;
 }
 
 TEST(Cli, KilledRunLeavesNoPartialFile) {
@@ -412,7 +446,7 @@ TEST(Cli, WeldIsOnRequestAndReported) {
         << welded.err;
     const CliRun strict =
         sh("meshpost refine " + in + " --weld 0 --strict -o " + (d.path / "c.off").string());
-    EXPECT_EQ(strict.code, 1) << strict.err;
+    EXPECT_EQ(strict.code, 6) << strict.err;
     EXPECT_FALSE(fs::exists(d.path / "c.off"));
     const CliRun bad = sh("meshpost refine " + in + " --weld -1 -o " + (d.path / "e.off").string());
     EXPECT_EQ(bad.code, 2) << bad.err;
