@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/cli.h"
+#include "cli/inputs.h"
 #include "cli/pipeline.h"
 #include "cli/quality_cmds.h"
 #include "cli/report.h"
@@ -16,7 +17,7 @@ int run_quality_check(const CheckArgs& args) {
     Scene scene[2];
     const std::string* names[2] = {&args.input, &args.refined};
     for (int i = 0; i < 2; ++i) {
-        auto d = read_scene(std::filesystem::path(*names[i]), args.read);
+        auto d = read_input(*names[i], args.read);
         if (!d) {
             Error e = std::move(d).error();
             reword_for_command(e, "quality-check");

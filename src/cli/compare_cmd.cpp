@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/cli.h"
+#include "cli/inputs.h"
 #include "cli/pipeline.h"
 #include "cli/quality_cmds.h"
 #include "cli/report.h"
@@ -13,7 +14,7 @@
 namespace meshpost::cli {
 Result<Mesh> read_flat_mesh(const std::string& file, const ReadOptions& read,
                             const std::string& command) {
-    Result<Decoded> decoded = read_scene(std::filesystem::path(file), read);
+    Result<Decoded> decoded = read_input(file, read);
     if (!decoded) {
         Error e = std::move(decoded).error();
         reword_for_command(e, command);

@@ -8,7 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/cli.h"
+#include "cli/inputs.h"
 #include "cli/pipeline.h"
+#include "cli/report.h"
 #include "meshpost/inspect.h"
 
 namespace fs = std::filesystem;
@@ -19,7 +21,8 @@ namespace meshpost::cli {
 int run_info(const std::string& input, const ReadOptions& read, bool as_json, double threshold) {
     ReadOptions with_points = read;
     with_points.point_clouds = true;  // described, not refused (review L8)
-    Result<Decoded> d = read_scene(fs::path(input), with_points);
+    std::uint64_t bytes = 0;
+    Result<Decoded> d = read_input(input, with_points, &bytes);
     if (!d) {
         Error e = std::move(d).error();
         reword_for_command(e, "info");
@@ -28,6 +31,7 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
     }
     json j;
     j["file"] = input;
+    j["bytes"] = bytes;
     j["format"] = to_string(d->scene.source_format);
     j["nodes"] = d->scene.nodes.size();
     j["materials"] = d->scene.materials.size();
@@ -93,8 +97,9 @@ int run_info(const std::string& input, const ReadOptions& read, bool as_json, do
     auto count = [](std::size_t n, const char* one, const char* many) {
         return std::to_string(n) + " " + (n == 1 ? one : many);
     };
-    std::cout << (input == "-" ? "stdin" : input) << ": " << to_string(d->scene.source_format)
-              << ", " << count(d->scene.shapes.size(), "shape", "shapes") << ", "
+    std::cout << (input == "-" ? "stdin" : input) << " (" << human_bytes(bytes)
+              << "): " << to_string(d->scene.source_format) << ", "
+              << count(d->scene.shapes.size(), "shape", "shapes") << ", "
               << count(d->scene.nodes.size(), "node", "nodes") << ", "
               << count(d->scene.materials.size(), "material", "materials") << ", "
               << count(d->scene.textures.size(), "texture", "textures") << "\n";

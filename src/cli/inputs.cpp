@@ -1,17 +1,84 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "cli/inputs.h"
 
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "meshpost/io.h"
 
 namespace fs = std::filesystem;
 
 namespace meshpost::cli {
+
+Result<Decoded> read_input(const std::string& input, const ReadOptions& options,
+                           std::uint64_t* bytes) {
+    if (input != "-") {
+        if (bytes != nullptr) {
+            std::error_code ec;
+            const auto size = fs::file_size(input, ec);
+            *bytes = ec ? 0 : size;
+        }
+        return read_scene(fs::path(input), options);
+    }
+    if (::isatty(0))
+        return make_error(ErrorCode::Usage,
+                          "standard input is a terminal, and meshpost reads a mesh file from it: "
+                          "pipe or redirect one (cat mesh.drc | meshpost info -, or "
+                          "meshpost info - < mesh.drc), or name the file",
+                          SourceLocation{"stdin"});
+    struct stat st {};
+    if (bytes == nullptr || (::fstat(0, &st) == 0 && S_ISREG(st.st_mode))) {
+        if (bytes != nullptr) {
+            const off_t at = ::lseek(0, 0, SEEK_CUR);
+            *bytes = static_cast<std::uint64_t>(st.st_size - (at > 0 ? at : 0));
+        }
+        return read_scene(fs::path("-"), options);
+    }
+    // A pipe: the bytes go through a socket pair that counts them, so the reader
+    // still streams (VRML/X3D classic shape by shape). A socket, so that a reader that
+    // stops early gives the pump EPIPE (MSG_NOSIGNAL), not SIGPIPE.
+    int sv[2];
+    if (::socketpair(AF_UNIX, SOCK_STREAM, 0, sv) != 0) {
+        *bytes = 0;
+        return read_scene(fs::path("-"), options);
+    }
+    std::atomic<std::uint64_t> counted{0};
+    std::thread pump([&counted, out = sv[1]] {
+        char buf[1 << 16];
+        for (;;) {
+            const ssize_t n = ::read(0, buf, sizeof buf);
+            if (n < 0 && errno == EINTR) continue;
+            if (n <= 0) break;
+            counted += static_cast<std::uint64_t>(n);
+            for (ssize_t off = 0; off < n;) {
+                const ssize_t w =
+                    ::send(out, buf + off, static_cast<std::size_t>(n - off), MSG_NOSIGNAL);
+                if (w < 0 && errno == EINTR) continue;
+                if (w <= 0) {
+                    ::close(out);
+                    return;
+                }
+                off += w;
+            }
+        }
+        ::close(out);
+    });
+    Result<Decoded> decoded = read_scene_fd(sv[0], "-", options);
+    ::shutdown(sv[0], SHUT_RDWR);  // a pump still writing stops (the reader is done)
+    pump.join();
+    ::close(sv[0]);
+    *bytes = counted;
+    return decoded;
+}
 
 Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& args,
                                              const std::string& skip_dir,

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "meshpost/io.h"
 #include "meshpost/result.h"
 
 namespace meshpost::cli {
@@ -29,6 +30,14 @@ struct InputFile {
 Result<std::vector<InputFile>> expand_inputs(const std::vector<std::string>& args,
                                              const std::string& skip_dir = {},
                                              std::vector<std::string>* notes = nullptr);
+
+/// read_scene for a command's input, "-" being standard input, with the number of
+/// bytes read in `*bytes` when given (a file's size; for standard input what came
+/// through it, counted on the way: a pipe has no size). Standard input that is a
+/// terminal is refused (a Usage error with the hint to pipe or redirect a file):
+/// a mesh is not typed, and a command waiting on it would look hung.
+Result<Decoded> read_input(const std::string& input, const ReadOptions& options,
+                           std::uint64_t* bytes = nullptr);
 
 /// The inputs at positions k with k % count == index.
 std::vector<InputFile> shard(const std::vector<InputFile>& all, unsigned index, unsigned count);

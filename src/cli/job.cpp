@@ -12,6 +12,7 @@
 
 #include "cli/cli.h"
 #include "cli/formats.h"
+#include "cli/inputs.h"
 #include "cli/progress.h"
 #include "cli/read_files.h"
 #include "cli/report.h"
@@ -174,13 +175,13 @@ FileResult process(const JobOptions& o, const std::string& input, const std::str
     ReadOptions ro = o.read_options;
     ro.format = parse_format(o.input_format);
     Result<Decoded> decoded = [&]() -> Result<Decoded> {
-        // "-" is stdin, streamed by read_scene (VRML/X3D classic shape by shape).
-        if (input == "-") return read_scene(fs::path("-"), ro);
-        std::error_code ec;
-        const auto size = fs::file_size(input, ec);
-        if (!ec) r.input_bytes = size;
-        if (level_progress) level_progress->phase("reading " + input, r.input_bytes);
-        return read_scene(fs::path(input), ro);
+        // "-" is stdin, streamed (VRML/X3D classic shape by shape) and counted.
+        if (input != "-" && level_progress) {
+            std::error_code ec;
+            const auto size = fs::file_size(input, ec);
+            level_progress->phase("reading " + input, ec ? 0 : size);
+        }
+        return read_input(input, ro, &r.input_bytes);
     }();
     if (decoded && input != "-" && format_from_extension(input) == Format::Gltf)
         r.input_bytes += gltf_resource_bytes(input);

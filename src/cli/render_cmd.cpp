@@ -18,6 +18,7 @@
 #include <optional>
 
 #include "cli/cli.h"
+#include "cli/inputs.h"
 #include "cli/pipeline.h"
 #include "cli/quality_cmds.h"
 #include "cli/read_files.h"
@@ -108,7 +109,7 @@ std::optional<std::uint32_t> transform_texcoord(const Material& m) {
 }
 
 Result<Picture> read_picture(const std::string& input, const ReadOptions& read) {
-    Result<Decoded> decoded = read_scene(fs::path(input), read);
+    Result<Decoded> decoded = read_input(input, read);
     if (!decoded) {
         Error e = std::move(decoded).error();
         reword_for_command(e, "render");

@@ -82,7 +82,6 @@ bool utf8_locale() {
 
 std::string summary_line(const FileResult& r) {
     std::ostringstream s;
-    // Standard input has no size to show (it is streamed).
     auto part = [](std::optional<std::uint64_t> bytes, std::size_t shapes, std::size_t faces,
                    bool with_shapes) {
         std::string t(1, '(');
@@ -98,8 +97,7 @@ std::string summary_line(const FileResult& r) {
     char secs[32];
     std::snprintf(secs, sizeof secs, "%.2f", r.seconds);
     const bool in_stdin = r.input == "-", out_stdout = r.output == "-";
-    s << (in_stdin ? "stdin" : r.input) << " "
-      << part(in_stdin ? std::nullopt : std::optional(r.input_bytes), r.shapes, r.faces_in, true)
+    s << (in_stdin ? "stdin" : r.input) << " " << part(r.input_bytes, r.shapes, r.faces_in, true)
       << (utf8_locale() ? " \u2192 " : " -> ") << (out_stdout ? "stdout" : r.output) << " "
       << part(r.output_bytes, r.shapes, r.faces_out, false) << " in " << secs << " s";
     return s.str();

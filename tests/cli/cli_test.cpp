@@ -128,6 +128,21 @@ TEST(Cli, BinaryToATerminalIsRefused) {
     EXPECT_NE(t.out.find("#VRML V2.0 utf8"), std::string::npos);
 }
 
+// A terminal as standard input: refused at once with a hint (info, refine, compare),
+// where the command used to wait silently for a mesh to be typed.
+TEST(Cli, TerminalAsStdinIsRefusedWithAHint) {
+    for (const std::string& command :
+         {std::string("info -"), std::string("refine - -o /tmp/never.obj"), "compare - " + kKnot}) {
+        const CliRun r = sh("script -qec \" meshpost " + command + "\" /dev/null");
+        EXPECT_EQ(r.code, 2) << command << ": " << r.out;
+        EXPECT_NE(r.out.find("stdin: error[USAGE]: standard input is a terminal, and meshpost "
+                             "reads a mesh file from it: pipe or redirect one"),
+                  std::string::npos)
+            << command << ": " << r.out;
+    }
+    EXPECT_FALSE(fs::exists("/tmp/never.obj"));
+}
+
 TEST(Cli, VersionAndHelpExitZero) {
     const CliRun v = sh("meshpost --version");
     EXPECT_EQ(v.code, 0);
@@ -454,12 +469,21 @@ TEST(Cli, WeldIsOnRequestAndReported) {
     EXPECT_FALSE(fs::exists(d.path / "e.off"));
 }
 
-// Standard input has no name and no size to show; the shapes it had are not named "-".
+// Standard input has no name, but its size is shown as a file's (counted as it
+// comes through a pipe; it said "stdin (1 shape, ...)"); the shapes it had are not
+// named "-".
 TEST(Cli, StdinIsCalledStdinAndItsShapesAreNotNamedDash) {
     const TempDir d;
     const CliRun r = sh("cat " + kKnot + " | meshpost convert - -o " + (d / "k.gltf"));
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_EQ(r.err.rfind("stdin (1 shape, 1536 faces)", 0), 0u) << r.err;
+    EXPECT_EQ(r.err.rfind("stdin (44.3 kB, 1 shape, 1536 faces)", 0), 0u) << r.err;
+    const CliRun from_file = sh("meshpost convert - -o " + (d / "k2.gltf") + " < " + kKnot);
+    EXPECT_EQ(from_file.err.rfind("stdin (44.3 kB, 1 shape, 1536 faces)", 0), 0u) << from_file.err;
+    const CliRun info = sh("cat " + kKnot + " | meshpost info -");
+    ASSERT_EQ(info.code, 0) << info.err;
+    EXPECT_EQ(info.out.rfind("stdin (44.3 kB): obj, 1 shape", 0), 0u) << info.out;
+    const CliRun info_file = sh("meshpost info " + kKnot);
+    EXPECT_EQ(info_file.out.rfind(kKnot + " (44.3 kB): obj, 1 shape", 0), 0u) << info_file.out;
     EXPECT_EQ(slurp(d / "k.gltf").find("\"name\":\"-\""), std::string::npos);
     // Draco from a pipe: the reader names the shape and its node after the stream.
     const std::string drc = d / "k.drc";
