@@ -4,6 +4,7 @@
 // adaptively (with and without tension), compare every result with the original —
 // plus the error columns the paper lacks. --sweep adds a threshold sweep and an
 // SVG plot of error against face count.
+#include <OpenMesh/Core/System/omstream.hh>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -313,7 +314,12 @@ int run_roundtrip(const RoundtripArgs& a) {
     so.target_faces = target;
     so.max_normal_deviation_deg = a.max_normal_deviation_deg;
     so.min_aspect_ratio = a.min_aspect_ratio;
+    // OpenMesh prints "PolyMeshT::add_face: complex vertex" (its omerr stream) for
+    // every face it refuses: silenced here, the count is our own note below.
+    const bool omerr_was_on = omerr().is_enabled();
+    omerr().disable();
     auto simplified_r = simplify(original, so);
+    if (omerr_was_on) omerr().enable();
     if (!simplified_r) {
         Error e = std::move(simplified_r).error();
         e.where.file = a.original;

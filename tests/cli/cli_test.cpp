@@ -400,6 +400,24 @@ TEST(Cli, OwnPlyOutputWithSplitNormalsReadsBackUnderStrict) {
     EXPECT_EQ(again.code, 0) << again.err;
 }
 
+// roundtrip on a mesh with non-manifold faces: OpenMesh's own "PolyMeshT::add_face:
+// complex vertex" lines (one a refused face) no longer reach stderr; our one note
+// counts them.
+TEST(Cli, RoundtripCountsRefusedFacesInOneNoteWithoutOpenMeshLines) {
+    const TempDir d;
+    std::ofstream(d / "nm.obj") << slurp(kKnot) << "f 1 2 3\nf 1 2 4\nf 2 1 5\n";
+    const CliRun r = sh("meshpost roundtrip " + (d / "nm.obj") + " --qp 0 -l 1");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("PolyMeshT"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("meshpost: note: OpenMesh refused 3 non-manifold faces of " +
+                         (d / "nm.obj") + "; they are not in the simplified mesh\n"),
+              std::string::npos)
+        << r.err;
+    std::size_t lines = 0;
+    for (const char c : r.err) lines += c == '\n';
+    EXPECT_EQ(lines, 1u) << r.err;
+}
+
 TEST(Cli, KilledRunLeavesNoPartialFile) {
     const TempDir d;
     // A large job (6 uniform levels: 6.3M faces) killed with SIGKILL at several moments,
