@@ -128,6 +128,21 @@ TEST(Cli, BinaryToATerminalIsRefused) {
     EXPECT_NE(t.out.find("#VRML V2.0 utf8"), std::string::npos);
 }
 
+// A terminal as standard input: refused at once with a hint (info, refine, compare),
+// where the command used to wait silently for a mesh to be typed.
+TEST(Cli, TerminalAsStdinIsRefusedWithAHint) {
+    for (const std::string& command :
+         {std::string("info -"), std::string("refine - -o /tmp/never.obj"), "compare - " + kKnot}) {
+        const CliRun r = sh("script -qec \" meshpost " + command + "\" /dev/null");
+        EXPECT_EQ(r.code, 2) << command << ": " << r.out;
+        EXPECT_NE(r.out.find("stdin: error[USAGE]: standard input is a terminal, and meshpost "
+                             "reads a mesh file from it: pipe or redirect one"),
+                  std::string::npos)
+            << command << ": " << r.out;
+    }
+    EXPECT_FALSE(fs::exists("/tmp/never.obj"));
+}
+
 TEST(Cli, VersionAndHelpExitZero) {
     const CliRun v = sh("meshpost --version");
     EXPECT_EQ(v.code, 0);
@@ -346,9 +361,61 @@ TEST(Cli, StrictTurnsRepairsIntoErrors) {
     EXPECT_NE(ok.err.find("repair"), std::string::npos) << ok.err;
     const CliRun s =
         sh("meshpost refine " + (d / "flip.obj") + " -o " + (d / "o2.obj") + " --strict");
-    EXPECT_EQ(s.code, 1);
-    EXPECT_NE(s.err.find("--strict"), std::string::npos) << s.err;
+    // A refused repair has its own label and exit code, not a parse error's (it was
+    // "error[PARSE]: --strict: repair: ...", exit 1, as if the file were malformed).
+    EXPECT_EQ(s.code, 6) << s.err;
+    EXPECT_NE(s.err.find(d / "flip.obj" + ": error[STRICT]: --strict refuses this repair: "),
+              std::string::npos)
+        << s.err;
+    EXPECT_EQ(s.err.find("error[PARSE]"), std::string::npos) << s.err;
     EXPECT_FALSE(fs::exists(d / "o2.obj"));
+    // A refused loss (OBJ output drops the colours) likewise, and in the --report.
+    std::ofstream(d / "c.wrl") << "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coord "
+                                  "Coordinate { point [0 0 0, 1 0 0, 0 1 0] } coordIndex [0 1 2] "
+                                  "color Color { color [1 0 0] } colorPerVertex FALSE } }\n";
+    const CliRun l = sh("meshpost convert " + (d / "c.wrl") + " -o " + (d / "c.obj") +
+                        " --strict --report " + (d / "r.json"));
+    EXPECT_EQ(l.code, 6) << l.err;
+    EXPECT_NE(l.err.find("error[STRICT]: --strict refuses this loss: "), std::string::npos)
+        << l.err;
+    EXPECT_FALSE(fs::exists(d / "c.obj"));
+    const auto report = nlohmann::json::parse(slurp(d / "r.json"));
+    EXPECT_EQ(report["files"][0]["exit_code"], 6) << report.dump(1);
+    EXPECT_EQ(report["files"][0]["error"]["code"], "STRICT") << report.dump(1);
+}
+
+// The review's repro: the Box's split normals written to PLY, then refined under
+// --strict. It failed on "merged 16 of 24 PLY vertices" (a repair); seams are not.
+TEST(Cli, OwnPlyOutputWithSplitNormalsReadsBackUnderStrict) {
+    const std::string box = std::string(MESHPOST_SOURCE_DIR) +
+                            "/../shared/models/glTF-Sample-Assets/Box/glTF-Draco/Box.gltf";
+    if (!fs::exists(box)) GTEST_SKIP() << box << " is absent (../shared/models not installed)";
+    const TempDir d;
+    const CliRun w = sh("meshpost convert " + box + " -o " + (d / "box.ply"));
+    ASSERT_EQ(w.code, 0) << w.err;
+    const CliRun r = sh("meshpost refine --strict " + (d / "box.ply") + " -o " + (d / "r.ply"));
+    EXPECT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("repair"), std::string::npos) << r.err;
+    const CliRun again = sh("meshpost convert --strict " + (d / "r.ply") + " -o " + (d / "s.ply"));
+    EXPECT_EQ(again.code, 0) << again.err;
+}
+
+// roundtrip on a mesh with non-manifold faces: OpenMesh's own "PolyMeshT::add_face:
+// complex vertex" lines (one a refused face) no longer reach stderr; our one note
+// counts them.
+TEST(Cli, RoundtripCountsRefusedFacesInOneNoteWithoutOpenMeshLines) {
+    const TempDir d;
+    std::ofstream(d / "nm.obj") << slurp(kKnot) << "f 1 2 3\nf 1 2 4\nf 2 1 5\n";
+    const CliRun r = sh("meshpost roundtrip " + (d / "nm.obj") + " --qp 0 -l 1");
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.err.find("PolyMeshT"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("meshpost: note: OpenMesh refused 3 non-manifold faces of " +
+                         (d / "nm.obj") + "; they are not in the simplified mesh\n"),
+              std::string::npos)
+        << r.err;
+    std::size_t lines = 0;
+    for (const char c : r.err) lines += c == '\n';
+    EXPECT_EQ(lines, 1u) << r.err;
 }
 
 TEST(Cli, KilledRunLeavesNoPartialFile) {
@@ -412,7 +479,7 @@ TEST(Cli, WeldIsOnRequestAndReported) {
         << welded.err;
     const CliRun strict =
         sh("meshpost refine " + in + " --weld 0 --strict -o " + (d.path / "c.off").string());
-    EXPECT_EQ(strict.code, 1) << strict.err;
+    EXPECT_EQ(strict.code, 6) << strict.err;
     EXPECT_FALSE(fs::exists(d.path / "c.off"));
     const CliRun bad = sh("meshpost refine " + in + " --weld -1 -o " + (d.path / "e.off").string());
     EXPECT_EQ(bad.code, 2) << bad.err;
@@ -420,12 +487,21 @@ TEST(Cli, WeldIsOnRequestAndReported) {
     EXPECT_FALSE(fs::exists(d.path / "e.off"));
 }
 
-// Standard input has no name and no size to show; the shapes it had are not named "-".
+// Standard input has no name, but its size is shown as a file's (counted as it
+// comes through a pipe; it said "stdin (1 shape, ...)"); the shapes it had are not
+// named "-".
 TEST(Cli, StdinIsCalledStdinAndItsShapesAreNotNamedDash) {
     const TempDir d;
     const CliRun r = sh("cat " + kKnot + " | meshpost convert - -o " + (d / "k.gltf"));
     ASSERT_EQ(r.code, 0) << r.err;
-    EXPECT_EQ(r.err.rfind("stdin (1 shape, 1536 faces)", 0), 0u) << r.err;
+    EXPECT_EQ(r.err.rfind("stdin (44.3 kB, 1 shape, 1536 faces)", 0), 0u) << r.err;
+    const CliRun from_file = sh("meshpost convert - -o " + (d / "k2.gltf") + " < " + kKnot);
+    EXPECT_EQ(from_file.err.rfind("stdin (44.3 kB, 1 shape, 1536 faces)", 0), 0u) << from_file.err;
+    const CliRun info = sh("cat " + kKnot + " | meshpost info -");
+    ASSERT_EQ(info.code, 0) << info.err;
+    EXPECT_EQ(info.out.rfind("stdin (44.3 kB): obj, 1 shape", 0), 0u) << info.out;
+    const CliRun info_file = sh("meshpost info " + kKnot);
+    EXPECT_EQ(info_file.out.rfind(kKnot + " (44.3 kB): obj, 1 shape", 0), 0u) << info_file.out;
     EXPECT_EQ(slurp(d / "k.gltf").find("\"name\":\"-\""), std::string::npos);
     // Draco from a pipe: the reader names the shape and its node after the stream.
     const std::string drc = d / "k.drc";
