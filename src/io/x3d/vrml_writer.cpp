@@ -22,6 +22,7 @@
 #include "io/bytes/output_sink.h"
 #include "io/formats.h"
 #include "io/x3d/ifs_builder.h"
+#include "io/x3d/kept_names.h"
 #include "io/x3d/vrml_passthrough.h"
 #include "io/x3d/vrml_tokenizer.h"
 
@@ -281,6 +282,7 @@ public:
                  {}});
         for (const std::uint32_t r : roots) MESHPOST_TRY(node(r, 0));
         for (const std::uint32_t s : loose_shapes_) shape(s, 0);
+        write_deferred_routes();
         footer();
         if (const std::string dropped = vrml97_.summary(); !dropped.empty()) loss(dropped);
         for (const auto& [type, lost] : lost_fields_) {
@@ -352,7 +354,11 @@ private:
     void open_node(std::string_view type, const std::string& def, std::uint32_t depth,
                    std::string_view field = {}) {
         indent(depth);
-        if (!def.empty()) written_types_[def] = std::string(type);
+        if (!def.empty()) {
+            written_types_[def] = std::string(type);
+            names_.reserved.insert(def);
+            names_.defined.insert(def);
+        }
         if (xml_) {
             put("<");
             put(type);
@@ -705,8 +711,8 @@ private:
         for (const Node& n : scene_.nodes) {
             if (!x3d_ && n.verbatim && is_classic_verbatim(n.verbatim->syntax))
                 note_protos(n.verbatim->text, vrml97_);
-            if (n.verbatim) note_kept_defs(n.verbatim->text, used_names_);
-            if (n.extra_fields) note_kept_defs(n.extra_fields->text, used_names_);
+            if (n.verbatim) note_kept_defs(n.verbatim->text, names_.reserved);
+            if (n.extra_fields) note_kept_defs(n.extra_fields->text, names_.reserved);
         }
         node_names_.assign(scene_.nodes.size(), {});
         shape_names_.assign(scene_.shapes.size(), {});
@@ -718,13 +724,56 @@ private:
         texture_emitted_.assign(scene_.textures.size(), false);
     }
 
-    // Kept text is written: its DEFs keep their names.
-    void note_kept(std::string_view text) {
-        std::set<std::string> defs;
-        note_kept_defs(text, defs);
-        for (const std::string& d : defs) current_def_[d] = d;
-        defined_in_output_.insert(defs.begin(), defs.end());
+    // Kept text, in the output's syntax, as it is written: its DEFs unique (a name the output
+    // already defines is renamed), its USEs and ROUTEs naming the nodes as this output does,
+    // and its ROUTEs to nodes the output does not define (yet) cut: retried at the end.
+    std::string keep(std::string_view text, const Verbatim* from) {
         note_def_types(text);
+        KeptText k = rewrite_kept_names(text, xml_, names_);
+        for (std::string& r : k.unresolved) deferred_routes_.push_back({std::move(r), at(from)});
+        for (std::string& r : k.dropped) dropped_route(std::move(r), at(from));
+        if (k.text != text) note_def_types(k.text);
+        return std::move(k.text);
+    }
+    static SourceLocation at(const Verbatim* from) {
+        SourceLocation l;
+        if (from) {
+            l.line = from->line;
+            l.column = from->column;
+        }
+        return l;
+    }
+    void dropped_route(std::string route, const SourceLocation& where) {
+        if (dropped_routes_++ == 0) first_dropped_route_ = where;
+        if (dropped_route_names_.size() < 3) dropped_route_names_.push_back(std::move(route));
+    }
+
+    // The ROUTEs that named a node not yet written where they stood: written at the end of
+    // the scene if the output now defines both nodes, else dropped with one loss that
+    // counts them and places the first.
+    void write_deferred_routes() {
+        for (const auto& [text, where] : deferred_routes_) {
+            const KeptText k = rewrite_kept_names(text, xml_, names_);
+            if (!k.unresolved.empty()) {
+                dropped_route(describe_route(text, xml_), where);
+                continue;
+            }
+            put(k.text);
+            put("\n");
+        }
+        if (!dropped_routes_) return;
+        std::string m = dropped_routes_ == 1
+                            ? std::string("a ROUTE names a node")
+                            : std::to_string(dropped_routes_) + " ROUTEs name nodes";
+        m += std::string(" that this ") + to_string(format_) +
+             " output does not define (dropped, not convertible, or not in the input): ";
+        for (std::size_t i = 0; i < dropped_route_names_.size(); ++i)
+            m += (i ? ", " : "") + dropped_route_names_[i];
+        if (dropped_routes_ > dropped_route_names_.size()) m += ", ...";
+        m += "; dropped";
+        if (dropped_routes_ > 1 && first_dropped_route_.line != 0) m += " (the first here)";
+        diagnostics_.push_back(
+            Diagnostic{Diagnostic::Kind::Loss, std::move(m), first_dropped_route_});
     }
 
     // The node types kept text DEFs (classic `DEF n Type`, XML `<Type ... DEF='n'`): a
@@ -760,25 +809,6 @@ private:
         }
     }
 
-    // `DEF name` (classic) and `DEF='name'` / `DEF="name"` (XML) in kept text.
-    static void note_kept_defs(std::string_view text, std::set<std::string>& into) {
-        for (std::size_t i = text.find("DEF"); i != std::string_view::npos;
-             i = text.find("DEF", i + 3)) {
-            if (i > 0 && !std::isspace(static_cast<unsigned char>(text[i - 1]))) continue;
-            std::size_t p = i + 3;
-            while (p < text.size() && (text[p] == ' ' || text[p] == '\t' || text[p] == '\n' ||
-                                       text[p] == '\r' || text[p] == '=' || text[p] == ','))
-                ++p;
-            char quote = 0;
-            if (p < text.size() && (text[p] == '\'' || text[p] == '"')) quote = text[p++];
-            std::size_t e = p;
-            while (e < text.size() && !std::isspace(static_cast<unsigned char>(text[e])) &&
-                   text[e] != '{' && text[e] != quote && text[e] != '}')
-                ++e;
-            if (e > p) into.insert(std::string(text.substr(p, e - p)));
-        }
-    }
-
     // A DEF name, unique in this file (DEF is an XML ID in X3D; a VRML reader warns of a
     // name defined again). An unnamed thing gets one only when shared (it is USE'd). The
     // input's name is kept when nothing before took it; a collision (an OBJ object names
@@ -789,12 +819,12 @@ private:
         std::string n = input;
         if (n.empty() && shared) n = std::string("meshpost_") + prefix + std::to_string(index);
         if (n.empty()) return n;
-        if (used_names_.count(n)) {
+        if (names_.reserved.count(n)) {
             const std::string base = (input.empty() ? n : input) + "_" + prefix;
             n = base;
-            for (int k = 2; used_names_.count(n); ++k) n = base + "_" + std::to_string(k);
+            for (int k = 2; names_.reserved.count(n); ++k) n = base + "_" + std::to_string(k);
         }
-        used_names_.insert(n);
+        names_.reserved.insert(n);
         note_written(name, n);
         return n;
     }
@@ -803,42 +833,7 @@ private:
     // bind a DEF when its node ends, so a Transform's DEF outlasts its Shape's).
     void note_written(const std::string& name, const std::string& written) {
         const std::string input = vrml_name(name);
-        if (!input.empty() && !written.empty()) current_def_[input] = written;
-    }
-
-    // A kept ROUTE names the nodes as the input did: the names this output gave them.
-    std::string rename_route(std::string text) const {
-        auto renamed = [&](const std::string& name) -> const std::string* {
-            const auto it = current_def_.find(name);
-            return it != current_def_.end() && it->second != name ? &it->second : nullptr;
-        };
-        if (xml_) {
-            for (const char* attribute : {"fromNode", "toNode"}) {
-                const std::size_t k = text.find(attribute);
-                if (k == std::string::npos) continue;
-                std::size_t p = text.find_first_of("'\"", k);
-                if (p == std::string::npos) continue;
-                const std::size_t e = text.find(text[p], p + 1);
-                if (e == std::string::npos) continue;
-                ++p;
-                if (const std::string* to = renamed(text.substr(p, e - p)))
-                    text.replace(p, e - p, *to);
-            }
-            return text;
-        }
-        // ROUTE a.f TO b.g: the words before a '.'.
-        for (std::size_t dot = text.find('.'); dot != std::string::npos;
-             dot = text.find('.', dot + 1)) {
-            std::size_t b = dot;
-            while (b > 0 && !std::isspace(static_cast<unsigned char>(text[b - 1])) &&
-                   text[b - 1] != ',')
-                --b;
-            if (const std::string* to = renamed(text.substr(b, dot - b))) {
-                text.replace(b, dot - b, *to);
-                dot = b + to->size();
-            }
-        }
-        return text;
+        if (!input.empty() && !written.empty()) names_.current[input] = written;
     }
 
     // The graph is check_graph's (write_scene runs it before any writer): no cycles,
@@ -861,7 +856,7 @@ private:
                 std::string name = text_of->text.substr(4);
                 while (!name.empty() && std::isspace(static_cast<unsigned char>(name.back())))
                     name.pop_back();
-                if (!defined_in_output_.count(name)) text_of = &*n.extra_fields;
+                if (!names_.defined.count(names_.output_name(name))) text_of = &*n.extra_fields;
             }
             Verbatim spliced;
             if (!n.shapes.empty() && text_of == &*n.verbatim &&
@@ -886,12 +881,11 @@ private:
                      &*n.verbatim);
                 return Ok{};
             }
-            indent(depth);
             if (xml_) {
-                note_kept(converted ? *converted : v.text);
-                put(kind == "ROUTE" ? rename_route(converted ? *converted : v.text)
-                    : converted     ? *converted
-                                    : v.text);
+                const std::string text = keep(converted ? *converted : v.text, &*n.verbatim);
+                if (text.find_first_not_of(" \t\r\n") == std::string::npos) return Ok{};
+                indent(depth);
+                put(text);
             } else {
                 std::string text = converted ? *converted
                                    : v.syntax != (x3d_ ? Format::X3dv : Format::Vrml)
@@ -901,10 +895,10 @@ private:
                     // X3D nodes and fields VRML97 readers stop at (Metadata, X3D 3/4
                     // nodes, Viewpoint.centerOfRotation, ...): one loss names them.
                     text = vrml97_filter(text, vrml97_);
-                    if (text.find_first_not_of(" \t\r\n") == std::string::npos) return Ok{};
                 }
-                note_kept(text);
-                if (kind == "ROUTE") text = rename_route(std::move(text));
+                text = keep(text, &*n.verbatim);
+                if (text.find_first_not_of(" \t\r\n") == std::string::npos) return Ok{};
+                indent(depth);
                 bool changed = false;
                 if (kind == "Background" || kind == "TextureBackground") {
                     text = fix_background(text, changed);
@@ -1027,18 +1021,18 @@ private:
             const bool own_type = type == type_name(n);
             if (!xml_ && is_classic_verbatim(x.syntax) && own_type) {
                 const std::string text =
-                    x3d_ ? x.text : vrml97_filter_fields(type, x.text, vrml97_);
-                note_kept_defs(text, defined_in_output_);
+                    keep(x3d_ ? x.text : vrml97_filter_fields(type, x.text, vrml97_), &x);
                 indent(depth + 1);
                 put(text);
                 put("\n");
             } else if (xml_ && x.syntax == Format::X3d && own_type) {
-                note_kept_defs(x.text, defined_in_output_);
                 put(" ");
                 put(x.text);
             } else if (const auto moved = convert_extra_fields(n, type); moved && own_type) {
                 if (!xml_) indent(depth + 1);
-                put(x3d_ ? *moved : vrml97_filter_fields(type, *moved, vrml97_));
+                const std::string text =
+                    x3d_ ? *moved : vrml97_filter_fields(type, *moved, vrml97_);
+                put(xml_ ? text : keep(text, &x));
                 if (!xml_) put("\n");
             } else {
                 lost_fields(n, x);
@@ -1300,11 +1294,11 @@ private:
                 }
             }
         }
-        const bool def = !name.empty() && !coord_by_name_.count(name) && !used_names_.count(name);
+        const bool def =
+            !name.empty() && !coord_by_name_.count(name) && !names_.reserved.count(name);
         if (def) {
             coord_by_name_[name] = &s.mesh.positions;
-            used_names_.insert(name);
-            current_def_[name] = name;
+            names_.current[name] = name;
         }
         open_node("Coordinate", def ? name : std::string(), depth, "coord");
         const auto& p = s.mesh.positions;
@@ -1332,10 +1326,10 @@ private:
             use_node(type, name, depth, field);
             return true;
         }
-        if (used_names_.count(name)) return false;
+        if (names_.reserved.count(name)) return false;
         channel_by_name_[name] = &values;
-        used_names_.insert(name);
-        current_def_[name] = name;
+        names_.reserved.insert(name);
+        names_.current[name] = name;
         def = name;
         return false;
     }
@@ -1516,10 +1510,16 @@ private:
     std::vector<std::uint32_t> node_refs_, shape_refs_, material_refs_;
     std::vector<std::string> node_names_, shape_names_, material_names_, texture_names_;
     std::vector<bool> node_emitted_, shape_emitted_, material_emitted_, texture_emitted_;
-    std::set<std::string> used_names_;
-    std::string pending_container_;                   // see put_pending_container
-    std::set<std::string> defined_in_output_;         // DEF names of kept text written so far
-    std::map<std::string, std::string> current_def_;  // input DEF name -> the name written
+    std::string pending_container_;  // see put_pending_container
+    OutputNames names_;              // DEF names: reserved, written, input -> output
+    struct DeferredRoute {
+        std::string text;  // in the output's syntax, input names
+        SourceLocation where;
+    };
+    std::vector<DeferredRoute> deferred_routes_;  // see write_deferred_routes
+    std::size_t dropped_routes_ = 0;
+    std::vector<std::string> dropped_route_names_;  // the first few, "ROUTE a.f TO b.g"
+    SourceLocation first_dropped_route_;
     DefTypes written_types_;  // DEF name -> node type, of everything written so far
     struct LostFields {
         std::size_t count = 0;            // nodes of the type that lost fields

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "io/x3d/corpus_files.h"
 #include "io_helpers.h"
 
 namespace {
@@ -27,23 +28,12 @@ namespace fs = std::filesystem;
 using meshpost::test::quote;
 using meshpost::test::run;
 using meshpost::test::TempDir;
-
-const fs::path kCorpusRoot = fs::path(MESHPOST_SHARED_MODELS_DIR);
-
-/// Files that are not well-formed (see the corpus MANIFEST); they must fail cleanly.
-bool is_broken(const std::string& rel) {
-    // double_def.wrl is legal VRML97 (the later DEF wins), so it is read.
-    if (rel.find("double_def.wrl") != std::string::npos) return false;
-    return rel.find("/broken/") != std::string::npos ||
-           rel.find("ElevationGrid_Large.x3db") != std::string::npos;
-}
-
-/// Well-formed files meshpost still does not handle, each with the reason; the list
-/// only shrinks (a file that starts to pass is reported so that it is removed here).
-const std::vector<std::pair<std::string, std::string>> kKnownFailures = {
-    {"water_final_using_noise_from_shaders.x3dv",
-     "Castle's Appearance.effects extension field is unknown"},
-};
+using x3dcorpus::corpus_files;
+using x3dcorpus::has_suffix;
+using x3dcorpus::is_broken;
+using x3dcorpus::kCorpusRoot;
+using x3dcorpus::known_failure;
+using x3dcorpus::test_name;
 
 /// tovrmlx3d warnings on an output that are known and not meshpost's doing, each with the
 /// reason: {file name, part of the warning, why}. Like kKnownFailures, this only shrinks.
@@ -65,41 +55,6 @@ bool known_warning(const std::string& rel, const std::string& warning) {
     for (const KnownWarning& k : kKnownWarnings)
         if (rel.ends_with(k.file) && warning.find(k.text) != std::string::npos) return true;
     return false;
-}
-
-std::string known_failure(const std::string& rel) {
-    for (const auto& [name, why] : kKnownFailures)
-        if (rel.ends_with(name)) return why;
-    return {};
-}
-
-bool has_suffix(std::string n, const char* s) {
-    std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return std::tolower(c); });
-    const std::string t(s);
-    return n.size() >= t.size() && n.compare(n.size() - t.size(), t.size(), t) == 0;
-}
-
-std::vector<std::string> corpus_files() {
-    std::vector<std::string> out;
-    std::error_code ec;
-    for (const char* dir :
-         {"vrml-x3d-corpus", "castle-engine-demo-models", "assimp-testmodels/WRL"}) {
-        if (!fs::is_directory(kCorpusRoot / dir, ec)) continue;
-        for (auto it = fs::recursive_directory_iterator(kCorpusRoot / dir, ec);
-             it != fs::recursive_directory_iterator(); it.increment(ec)) {
-            if (!it->is_regular_file()) continue;
-            const std::string n = it->path().filename().string();
-            for (const char* e : {".wrl", ".wrz", ".wrl.gz", ".x3d", ".x3d.gz", ".x3dz", ".x3dv",
-                                  ".x3dv.gz", ".x3dvz", ".x3db"})
-                if (has_suffix(n, e)) {
-                    out.push_back(fs::relative(it->path(), kCorpusRoot).string());
-                    break;
-                }
-        }
-    }
-    std::sort(out.begin(), out.end());
-    if (out.empty()) out.push_back("");  // one test that skips
-    return out;
 }
 
 /// The output name: the input's encoding, without gzip (.x3db has no writer: .x3d).
@@ -251,13 +206,6 @@ TEST_P(X3dCorpus, RefinesWellFormedFilesAndTovrmlx3dReadsTheOutput) {
     for (const std::string& w : after)
         if (!before.count(w) && !known_warning(rel, w)) fresh += "  " + w + "\n";
     EXPECT_TRUE(fresh.empty()) << rel << ": tovrmlx3d warns on the output only:\n" << fresh;
-}
-
-std::string test_name(const ::testing::TestParamInfo<std::string>& info) {
-    std::string n = info.param.empty() ? std::string("absent") : info.param;
-    for (char& c : n)
-        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-    return n;
 }
 
 INSTANTIATE_TEST_SUITE_P(Files, X3dCorpus, ::testing::ValuesIn(corpus_files()), test_name);
