@@ -1274,9 +1274,11 @@ private:
                 MESHPOST_TRY(skip_value());
                 return true;
             }
+            // effects: Castle Game Engine's extension (Effect nodes, GLSL added to the
+            // shading), as in castle-model-viewer's water_final_using_noise_from_shaders.
             if (f.is("fillProperties") || f.is("lineProperties") || f.is("shaders") ||
                 f.is("pointProperties") || f.is("backMaterial") || f.is("alphaMode") ||
-                f.is("alphaCutoff")) {
+                f.is("alphaCutoff") || f.is("effects")) {
                 ctx_.report(Diagnostic::Kind::Loss,
                             "Appearance " + std::string(f.text) + " is not carried", where(f));
                 MESHPOST_TRY(skip_value());

@@ -30,10 +30,9 @@ inline bool is_broken(const std::string& rel) {
 
 /// Well-formed files meshpost still does not handle, each with the reason; the list
 /// only shrinks (a file that starts to pass is reported so that it is removed here).
-inline const std::vector<std::pair<std::string, std::string>> kKnownFailures = {
-    {"water_final_using_noise_from_shaders.x3dv",
-     "Castle's Appearance.effects extension field is unknown"},
-};
+/// (Empty since Castle's Appearance.effects, water_final_using_noise_from_shaders.x3dv, is
+/// skipped with a loss.)
+inline const std::vector<std::pair<std::string, std::string>> kKnownFailures = {};
 
 inline std::string known_failure(const std::string& rel) {
     for (const auto& [name, why] : kKnownFailures)

@@ -457,3 +457,30 @@ TEST(X3dDefUse, Vrml97OutputDropsX3dMetadataWithOneLoss) {
 }
 
 }  // namespace
+
+// Castle Game Engine's Appearance.effects (castle-model-viewer's water example) was an
+// error, "unknown field 'effects' in Appearance", so the file was not read at all. It is
+// skipped like Appearance.shaders, with a loss naming it, and the shape is refined.
+TEST(X3dGrammar, CastleAppearanceEffectsIsSkippedWithALoss) {
+    constexpr std::string_view kEffects = R"(#X3D V3.2 utf8
+PROFILE Interchange
+Shape {
+  appearance Appearance {
+    material Material { }
+    effects DEF E Effect { language "GLSL" parts [ EffectPart { type "VERTEX" url "a.vs" } ] }
+  }
+  geometry IndexedFaceSet {
+    coord Coordinate { point [ 0 0 0, 1 0 0, 1 1 0, 0 1 0 ] }
+    coordIndex [ 0 1 2 3 -1 ]
+  }
+}
+)";
+    const auto r = read_text(kEffects, "effects.x3dv");
+    ASSERT_TRUE(r) << r.error().to_string();
+    EXPECT_EQ(r->scene.shapes.size(), 1u);
+    bool named = false;
+    for (const Diagnostic& d : r->diagnostics)
+        named = named || (d.kind == Diagnostic::Kind::Loss &&
+                          d.message.find("Appearance effects is not carried") != std::string::npos);
+    EXPECT_TRUE(named);
+}
