@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <deque>
 #include <optional>
 
 #include "io/x3d/vrml_tokenizer.h"
@@ -27,78 +28,83 @@ struct Event {
 
 Name name_of(const Token& t) { return {t.offset, t.text.size(), t.text}; }
 
-// VRML97 / X3D classic. nullopt if the text does not tokenize.
+// VRML97 / X3D classic. nullopt if the text does not tokenize. Tokens are looked at
+// through a window of the next eight (the longest statement, a ROUTE), so memory follows
+// the events, not the text.
 std::optional<std::vector<Event>> classic_events(std::string_view text) {
     const ReadContext ctx{"kept", {}, nullptr, nullptr};
     Tokenizer tok(text, ctx);
-    std::vector<Token> t;
-    for (;;) {
-        if (!tok.advance()) return std::nullopt;
-        if (tok.current().kind == TokenKind::End) break;
-        t.push_back(tok.current());
-    }
+    std::deque<Token> t;  // t[0] is the current token
+    bool failed = false;
+    auto fill = [&](std::size_t n) {  // at least n tokens in t, unless the text ends
+        while (t.size() < n && !failed) {
+            if (!tok.advance()) {
+                failed = true;
+                break;
+            }
+            if (tok.current().kind == TokenKind::End) break;
+            t.push_back(tok.current());
+        }
+        return t.size() >= n;
+    };
+    auto drop = [&](std::size_t n) {
+        for (std::size_t k = 0; k < n && !t.empty(); ++k) t.pop_front();
+    };
     std::vector<Event> out;
     enum class Open : std::uint8_t { Plain, Interface, Body };
     std::vector<Open> open;
     bool body_next = false;  // a PROTO's interface closed: its body comes next
-    auto id = [&](std::size_t k) { return k < t.size() && t[k].kind == TokenKind::Identifier; };
-    auto kind_at = [&](std::size_t k, TokenKind kind) { return k < t.size() && t[k].kind == kind; };
-    for (std::size_t i = 0; i < t.size(); ++i) {
-        const Token& w = t[i];
+    auto id = [&](std::size_t k) { return fill(k + 1) && t[k].kind == TokenKind::Identifier; };
+    auto kind_at = [&](std::size_t k, TokenKind kind) { return fill(k + 1) && t[k].kind == kind; };
+    auto word = [&](std::size_t k, std::string_view w) { return fill(k + 1) && t[k].is(w); };
+    while (fill(1)) {
+        const Token w = t.front();
+        std::size_t used = 1;
         if (w.kind == TokenKind::LBracket || w.kind == TokenKind::LBrace) {
-            if (body_next && w.kind == TokenKind::LBrace) {
-                open.push_back(Open::Body);
-            } else {
-                open.push_back(Open::Plain);
-            }
+            open.push_back(body_next && w.kind == TokenKind::LBrace ? Open::Body : Open::Plain);
             body_next = false;
-            continue;
-        }
-        if (w.kind == TokenKind::RBracket || w.kind == TokenKind::RBrace) {
-            if (open.empty()) continue;
-            const Open o = open.back();
-            open.pop_back();
-            if (o == Open::Interface) body_next = true;
-            if (o == Open::Body) out.push_back({Event::Kind::Close, {}, {}, {}, {}, 0, 0, false});
-            continue;
-        }
-        if (w.kind != TokenKind::Identifier) continue;
-        if (w.is("PROTO") && id(i + 1) && kind_at(i + 2, TokenKind::LBracket)) {
+        } else if (w.kind == TokenKind::RBracket || w.kind == TokenKind::RBrace) {
+            if (!open.empty()) {
+                const Open o = open.back();
+                open.pop_back();
+                if (o == Open::Interface) body_next = true;
+                if (o == Open::Body)
+                    out.push_back({Event::Kind::Close, {}, {}, {}, {}, 0, 0, false});
+            }
+        } else if (w.kind != TokenKind::Identifier) {
+            // a value
+        } else if (w.is("PROTO") && id(1) && kind_at(2, TokenKind::LBracket)) {
             out.push_back({Event::Kind::Open, {}, {}, {}, {}, 0, 0, false});
             open.push_back(Open::Interface);
-            i += 2;
-        } else if ((w.is("DEF") || w.is("USE")) && id(i + 1)) {
+            used = 3;
+        } else if ((w.is("DEF") || w.is("USE")) && id(1)) {
             out.push_back({w.is("DEF") ? Event::Kind::Def : Event::Kind::Use,
-                           name_of(t[i + 1]),
+                           name_of(t[1]),
                            {},
                            {},
                            {},
                            0,
                            0,
                            false});
-            ++i;
-        } else if (w.is("ROUTE") && id(i + 1) && kind_at(i + 2, TokenKind::Period) && id(i + 3) &&
-                   t.size() > i + 7 && t[i + 4].is("TO") && id(i + 5) &&
-                   kind_at(i + 6, TokenKind::Period) && id(i + 7)) {
-            out.push_back({Event::Kind::Route, name_of(t[i + 1]), name_of(t[i + 5]), t[i + 3].text,
-                           t[i + 7].text, w.offset, t[i + 7].end(), false});
-            i += 7;
-        } else if (w.is("IMPORT") && id(i + 1) && kind_at(i + 2, TokenKind::Period) && id(i + 3)) {
-            const bool as = i + 5 < t.size() && t[i + 4].is("AS") && id(i + 5);
-            out.push_back({Event::Kind::Import,
-                           name_of(t[i + 1]),
-                           name_of(t[as ? i + 5 : i + 3]),
-                           {},
-                           {},
-                           w.offset,
-                           t[as ? i + 5 : i + 3].end(),
-                           as});
-            i += as ? 5 : 3;
-        } else if (w.is("EXPORT") && id(i + 1)) {
-            out.push_back({Event::Kind::Export, name_of(t[i + 1]), {}, {}, {}, 0, 0, false});
-            ++i;
+            used = 2;
+        } else if (w.is("ROUTE") && id(1) && kind_at(2, TokenKind::Period) && id(3) &&
+                   word(4, "TO") && id(5) && kind_at(6, TokenKind::Period) && id(7)) {
+            out.push_back({Event::Kind::Route, name_of(t[1]), name_of(t[5]), t[3].text, t[7].text,
+                           w.offset, t[7].end(), false});
+            used = 8;
+        } else if (w.is("IMPORT") && id(1) && kind_at(2, TokenKind::Period) && id(3)) {
+            const bool as = word(4, "AS") && id(5);
+            const Token& n = t[as ? 5 : 3];
+            out.push_back(
+                {Event::Kind::Import, name_of(t[1]), name_of(n), {}, {}, w.offset, n.end(), as});
+            used = as ? 6 : 4;
+        } else if (w.is("EXPORT") && id(1)) {
+            out.push_back({Event::Kind::Export, name_of(t[1]), {}, {}, {}, 0, 0, false});
+            used = 2;
         }
+        drop(used);
     }
+    if (failed) return std::nullopt;
     return out;
 }
 
