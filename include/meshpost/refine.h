@@ -94,17 +94,23 @@ struct RefineOptions {
     /// Features: how far (mesh units, RMS) the input lies from the surface it was made
     /// from, when known: 0 = the mesh's own Mesh::source_error (`meshpost roundtrip`
     /// records its simplification's error in the Draco file); negative = ignore it.
-    /// A source error of at least source_min_steps quantization steps (any, when the
-    /// step is unknown) means the input was simplified, and the decimated schedule
-    /// applies (docs/algorithm.md §3c): level 1 splits every edge, no tension, the
-    /// feature angle is decimated_feature_angle unless the caller or the shape sets
-    /// one, and a new point lies within max(error_slack * position_error,
-    /// source_slack * source_error) of its edge's midpoint. Values by measurement on
-    /// the quality suite (docs/quality.md).
+    /// A source error of at least source_min_steps quantization steps (without a known
+    /// step, those of a 14-bit grid over the bounding box) means the input was
+    /// simplified, and the decimated schedule applies (docs/algorithm.md §3c): level 1
+    /// splits every edge (unless thresholds_from_source is false), no tension (unless
+    /// tension_from_source is false), the feature angle becomes decimated_feature_angle
+    /// if feature_angle_from_shape is still true (the CLI clears it for --feature-angle,
+    /// options_for_shape() after a shape's creaseAngle), and a new point lies within
+    /// max(error_slack * position_error, source_slack * source_error) of its edge's
+    /// midpoint. Values by measurement on the quality suite (docs/quality.md).
     double source_error = 0;
     double source_min_steps = 0.25;
     double source_slack = 3.0;
     float decimated_feature_angle = 1.22173048f;  // 70 degrees
+    /// Set by the decimated schedule to the feature angle it replaces: an interior
+    /// edge whose dihedral angle is above it keeps its offset within error_slack *
+    /// position_error (§3a) where the step is known. 0 = no such edges.
+    float soft_feature_angle = 0;
     /// The decimated schedule may replace the thresholds (level 1: every edge) and
     /// turn tension off; the CLI clears these when --thresholds, or --tension, --sharp
     /// or --no-tension, are given.

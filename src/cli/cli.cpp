@@ -188,10 +188,11 @@ void add_refine_options(CLI::App& cmd, JobOptions& o, std::string& thresholds,
         ->default_val(r.error_slack);
     cmd.add_option("--source-error", r.source_error,
                    "Default rules: how far (RMS, mesh units) the input lies from the surface it "
-                   "was simplified from; more than a quarter of its quantization step selects "
-                   "the decimated schedule (docs/algorithm.md 3c). Default: what the file says "
-                   "(meshpost roundtrip records it in its Draco output), else unknown; negative: "
-                   "ignore what the file says")
+                   "was simplified from; at least a quarter of its quantization step (of a "
+                   "14-bit grid over its bounding box when the step is unknown) selects the "
+                   "decimated schedule (docs/algorithm.md 3c). 0 (the default): what the file "
+                   "says (meshpost roundtrip records it in its .drc output), else unknown; "
+                   "negative: ignore what the file says")
         ->default_str("from the file");
     cmd.add_flag_callback(
         "--no-dilate", [&r] { r.dilate = false; }, "Do not mark the neighbours of rough edges");

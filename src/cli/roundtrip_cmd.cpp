@@ -415,6 +415,7 @@ int run_roundtrip(const RoundtripArgs& a) {
             ao.max_output_faces = a.max_output_faces;
             ao.thresholds = a.thresholds;
             ao.tension = tension ? Tension{} : Tension::off();
+            ao.source_error = -1;  // the rows show these thresholds and this tension
             t0 = Clock::now();
             auto ad = refine(base, ao);
             if (!ad) return fail(ad.error(), false);
@@ -432,6 +433,7 @@ int run_roundtrip(const RoundtripArgs& a) {
             ao.levels = a.levels;
             ao.max_output_faces = a.max_output_faces;
             ao.thresholds = {t};
+            ao.source_error = -1;  // the sweep is over level 1's threshold
             auto ad = refine(base, ao);
             if (!ad) return fail(ad.error(), false);
             auto q = compare(original, ad->mesh, qo);

@@ -260,18 +260,38 @@ Result<Refined> refine(const Mesh& mesh, const RefineOptions& options) {
     // is from its original and that is more than its quantization explains.
     const double source = options.source_error == 0 ? mesh.source_error : options.source_error;
     const bool features = options.rules == RefineRules::Features && !options.uniform;
-    const double step = opts->position_error > 0 ? opts->position_error : 0;
+    // Without a known step, that of a 14-bit grid over the bounding box (meshpost's
+    // default --qp): a source error far below it says the mesh is its original.
+    double step = opts->position_error > 0 ? opts->position_error : 0;
+    if (step == 0 && source > 0) {
+        const Bounds b = bounds(mesh.positions);
+        const double dx = double(b.max.x) - b.min.x, dy = double(b.max.y) - b.min.y,
+                     dz = double(b.max.z) - b.min.z;
+        step = std::max({dx, dy, dz}) / 16383.0;
+    }
     if (features && source > 0 && std::isfinite(source) &&
         source >= options.source_min_steps * step && options.source_slack >= 0) {
         RefineOptions& o = edit();
         o.source_error = source;
         if (o.thresholds_from_source) o.thresholds.insert(o.thresholds.begin(), 2.0);
         if (o.tension_from_source) o.tension.enabled = false;
-        if (o.feature_angle_from_shape) o.feature_angle = o.decimated_feature_angle;
+        if (o.feature_angle_from_shape && o.decimated_feature_angle > o.feature_angle) {
+            o.soft_feature_angle = o.feature_angle;
+            o.feature_angle = o.decimated_feature_angle;
+        }
     } else if (options.source_error != -1) {
         edit().source_error = -1;  // the stencils' offset cap ignores it
     }
-    return refine_levels(mesh, *opts);
+    auto r = refine_levels(mesh, *opts);
+    if (r && opts->source_error > 0)
+        r->stats.diagnostics.push_back(
+            {Diagnostic::Kind::Note,
+             "decimated schedule (docs/algorithm.md 3c): the input is " +
+                 std::to_string(opts->source_error) + " (RMS) from its original, " +
+                 std::to_string(opts->source_error / step) +
+                 " quantization steps; level 1 splits every edge, tension off",
+             {}});
+    return r;
 }
 
 }  // namespace meshpost

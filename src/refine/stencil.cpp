@@ -55,6 +55,11 @@ StencilEvaluator::StencilEvaluator(const Mesh& mesh, const Connectivity& conn,
       features_(features),
       cos_corner_(std::cos(double(options.feature_angle))),
       offset_cap_(offset_cap(options)) {
+    if (options.source_error > 0 && options.soft_feature_angle > 0 && options.position_error > 0 &&
+        options.error_slack >= 0) {
+        cos_soft_ = std::cos(double(options.soft_feature_angle));
+        soft_cap_ = options.error_slack * options.position_error;
+    }
     if (features) {
         // Cut edges (creases, boundaries, non-manifold edges): the face on the other
         // side of a crease or of a cut between two faces, found by the endpoints (the
@@ -336,10 +341,16 @@ D3 StencilEvaluator::bounded_offset(std::uint32_t h, const D3& m, const D3& d, d
         c = dot(sector_normal(h), sector_normal(conn_.twin[h]));
     }
     c = std::clamp(c, -1.0, 1.0);
+    // The decimated schedule (docs/algorithm.md §3c): an edge the ordinary rules would
+    // cut as a crease keeps the ordinary offset bound.
+    double cap = offset_cap_;
+    if (conn_.twin[h] != kInvalidIndex && cos_soft_ > -1 &&
+        dot(face_normals_[h / 3], face_normals_[conn_.twin[h] / 3]) < cos_soft_)
+        cap = std::min(cap, soft_cap_);
     // tan(phi / 4) = sin(phi/2) / (1 + cos(phi/2)), from the half-angle formulas.
     const double ch = std::sqrt(0.5 * (1 + c)), sh = std::sqrt(0.5 * (1 - c));
     const double bound =
-        std::min(offset_cap_, options_.offset_slack * 0.5 * norm(pb - pa) * (sh / (1 + ch)));
+        std::min(cap, options_.offset_slack * 0.5 * norm(pb - pa) * (sh / (1 + ch)));
     if (dl <= bound) return m + d;
     const double s = bound / dl;
     if (scale) *scale *= s;

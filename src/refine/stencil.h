@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -152,6 +153,10 @@ private:
     D3 sector_normal(std::uint32_t h) const;
     double cos_corner_ = -1;  ///< cos(feature_angle)
     double offset_cap_ = 0;   ///< error_slack * position_error (infinite when unknown)
+    /// The decimated schedule's edges above soft_feature_angle (cos_soft_) keep
+    /// their offsets within soft_cap_ = error_slack * position_error.
+    double cos_soft_ = -1;
+    double soft_cap_ = std::numeric_limits<double>::infinity();
     std::vector<std::vector<double>> weights_;  ///< per valence, precomputed up to a bound
     std::vector<std::uint8_t> class_;           ///< per vertex: classify()
     std::vector<std::uint8_t> flat_face_;       ///< features: per face, has a coplanar neighbour

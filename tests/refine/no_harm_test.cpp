@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <string>
 
 #include "helpers.h"
@@ -269,14 +270,75 @@ TEST(NoHarm, TheDecimatedScheduleSplitsEveryEdgeWithinItsCap) {
     EXPECT_EQ(explained->mesh.positions, unknown->mesh.positions);
     EXPECT_EQ(explained->mesh.indices, unknown->mesh.indices);
 
-    // Thresholds the caller sets are kept.
+    // Without a step, a source error far below a 14-bit grid's step says the mesh is
+    // its original: the ordinary rules (a tiny cap made it worse, review of §3c).
     m.quantization = {};
+    m.source_error = 1e-9;
+    auto tiny = refine(m, o);
+    ASSERT_TRUE(tiny);
+    EXPECT_EQ(tiny->mesh.positions, plain->mesh.positions);
+
+    // Thresholds the caller sets are kept.
     m.source_error = small;
     RefineOptions fixed = o;
     fixed.thresholds_from_source = false;
     auto kept = refine(m, fixed);
     ASSERT_TRUE(kept);
     EXPECT_EQ(kept->mesh.face_count(), plain->mesh.face_count());
+}
+
+// The decimated schedule's soft creases: an interior edge whose dihedral angle lies
+// between the ordinary feature angle (50 degrees) and the schedule's (70) is smoothed
+// across, but its own new point stays within §3a's bound of its midpoint (spot 10:1
+// qp 11 had a Hausdorff distance 1.077x the decoded mesh's without it).
+TEST(NoHarm, TheDecimatedScheduleKeepsSoftCreasesWithinTheStepBound) {
+    Mesh m = test::bumpy_sphere(1, 7);
+    m.quantization.step = 1e-4;
+    m.source_error = 0.05;
+    RefineOptions o;
+    o.levels = 1;
+    auto r = refine(m, o);
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->mesh.face_count(), 4 * m.face_count());
+    auto unit_normal = [&](std::size_t f) {
+        const auto n = test::face_normal(m, f);
+        const double l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        return std::array<double, 3>{n[0] / l, n[1] / l, n[2] / l};
+    };
+    // Edge -> its two faces.
+    std::map<std::pair<std::uint32_t, std::uint32_t>, std::vector<std::size_t>> faces;
+    for (std::size_t f = 0; f < m.face_count(); ++f) {
+        const auto t = m.face(f);
+        for (int k = 0; k < 3; ++k) faces[std::minmax(t[k], t[(k + 1) % 3])].push_back(f);
+    }
+    const double cos50 = std::cos(50 * M_PI / 180), cos70 = std::cos(70 * M_PI / 180);
+    std::size_t soft = 0;
+    double worst_soft = 0, worst_smooth = 0;
+    for (const auto& [e, fs] : faces) {
+        ASSERT_EQ(fs.size(), 2u);
+        const auto n1 = unit_normal(fs[0]), n2 = unit_normal(fs[1]);
+        const double c = n1[0] * n2[0] + n1[1] * n2[1] + n1[2] * n2[2];
+        const Vec3f& pa = m.positions[e.first];
+        const Vec3f& pb = m.positions[e.second];
+        const double mx = 0.5 * (pa.x + pb.x), my = 0.5 * (pa.y + pb.y), mz = 0.5 * (pa.z + pb.z);
+        double nearest =
+            1e300;  // the new point of this edge is the new vertex nearest its midpoint
+        for (std::size_t v = m.vertex_count(); v < r->mesh.positions.size(); ++v) {
+            const Vec3f& q = r->mesh.positions[v];
+            nearest =
+                std::min(nearest, std::sqrt((q.x - mx) * (q.x - mx) + (q.y - my) * (q.y - my) +
+                                            (q.z - mz) * (q.z - mz)));
+        }
+        if (c < cos50 && c > cos70) {
+            ++soft;
+            worst_soft = std::max(worst_soft, nearest);
+        } else if (c > cos50) {
+            worst_smooth = std::max(worst_smooth, nearest);
+        }
+    }
+    ASSERT_GT(soft, 0u);
+    EXPECT_LE(worst_soft, o.error_slack * m.quantization.step * (1 + 1e-4) + 1e-7);
+    EXPECT_GT(worst_smooth, 100 * o.error_slack * m.quantization.step);
 }
 
 TEST(NoHarm, HardSurfaceContentIsRefinedAsItIs) {
