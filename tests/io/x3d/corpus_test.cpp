@@ -148,15 +148,24 @@ std::string strip_directories(const std::string& s) {
 /// temporary output directory is no new warning).
 std::set<std::string> tovrmlx3d_warnings(const fs::path& file, const fs::path& scratch) {
     const fs::path err = scratch / "tovrmlx3d.stderr";
-    const int rc =
-        std::system(("tovrmlx3d " + quote(file) + " > /dev/null 2> " + quote(err)).c_str());
-    std::ifstream in(err);
     std::set<std::string> out;
-    for (std::string line; std::getline(in, line);) {
-        line = strip_directories(strip_file_urls(mask_positions(line)));
-        if (!line.empty()) out.insert(line);
+    // An open that failed with EAGAIN ("Try again") is the loaded machine's, not the
+    // file's: tovrmlx3d once could not open an existing Inline under the ASan ctest
+    // (CI of e7c0510, fountain_final.x3dv). Such a run is repeated, up to three times.
+    for (int attempt = 0; attempt < 3; ++attempt) {
+        const int rc =
+            std::system(("tovrmlx3d " + quote(file) + " > /dev/null 2> " + quote(err)).c_str());
+        std::ifstream in(err);
+        out.clear();
+        bool transient = false;
+        for (std::string line; std::getline(in, line);) {
+            transient = transient || line.find("Try again") != std::string::npos;
+            line = strip_directories(strip_file_urls(mask_positions(line)));
+            if (!line.empty()) out.insert(line);
+        }
+        if (rc != 0) out.insert("(exit status " + std::to_string(rc) + ")");
+        if (!transient) break;
     }
-    if (rc != 0) out.insert("(exit status " + std::to_string(rc) + ")");
     return out;
 }
 
