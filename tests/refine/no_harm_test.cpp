@@ -52,6 +52,20 @@ Mesh draco(const Mesh& m, int qp) {
     return out;
 }
 
+// The distance from p to the closest point of m's surface (brute force over its faces).
+double surface_distance(const Mesh& m, const Vec3f& p) {
+    auto d3 = [](const Vec3f& q) { return detail::Vec3d{q.x, q.y, q.z}; };
+    double best = 1e300;
+    for (std::size_t f = 0; f < m.face_count(); ++f) {
+        const auto t = m.face(f);
+        const detail::Vec3d c = detail::closest_point_on_triangle(
+            d3(p), d3(m.positions[t[0]]), d3(m.positions[t[1]]), d3(m.positions[t[2]]));
+        const double dx = c.x - p.x, dy = c.y - p.y, dz = c.z - p.z;
+        best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz));
+    }
+    return best;
+}
+
 // Simplified at ratio:1 with its error recorded, as meshpost roundtrip does
 // (Mesh::source_error: the RMS distance to the original).
 Mesh simplified(const Mesh& original, double ratio) {
@@ -136,22 +150,10 @@ TEST(NoHarm, NewPointsStayWithinTheQuantizationStepOfTheDecodedSurface) {
     auto bound = refine(m, o);
     ASSERT_TRUE(bound);
     ASSERT_EQ(bound->mesh.positions.size(), free->mesh.positions.size());
-    auto surface_distance = [&](const Vec3f& p) {
-        double best = 1e300;
-        for (std::size_t f = 0; f < m.face_count(); ++f) {
-            const auto t = m.face(f);
-            auto d3 = [](const Vec3f& q) { return detail::Vec3d{q.x, q.y, q.z}; };
-            const detail::Vec3d c = detail::closest_point_on_triangle(
-                d3(p), d3(m.positions[t[0]]), d3(m.positions[t[1]]), d3(m.positions[t[2]]));
-            const double dx = c.x - p.x, dy = c.y - p.y, dz = c.z - p.z;
-            best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz));
-        }
-        return best;
-    };
     double worst_free = 0, worst_bound = 0;
     for (std::size_t v = m.vertex_count(); v < bound->mesh.positions.size(); ++v) {
-        worst_free = std::max(worst_free, surface_distance(free->mesh.positions[v]));
-        worst_bound = std::max(worst_bound, surface_distance(bound->mesh.positions[v]));
+        worst_free = std::max(worst_free, surface_distance(m, free->mesh.positions[v]));
+        worst_bound = std::max(worst_bound, surface_distance(m, bound->mesh.positions[v]));
     }
     EXPECT_GT(worst_free, 1e-4 * diag);
     EXPECT_LE(worst_bound, o.error_slack * m.quantization.step * (1 + 1e-5) + 1e-6 * diag);
@@ -232,22 +234,10 @@ TEST(NoHarm, TheDecimatedScheduleSplitsEveryEdgeWithinItsCap) {
     ASSERT_TRUE(plain);
     ASSERT_LT(plain->mesh.face_count(), 4 * m.face_count());  // flat edges left whole
 
-    auto surface_distance = [&](const Vec3f& p) {
-        double best = 1e300;
-        for (std::size_t f = 0; f < m.face_count(); ++f) {
-            const auto t = m.face(f);
-            auto d3 = [](const Vec3f& q) { return detail::Vec3d{q.x, q.y, q.z}; };
-            const detail::Vec3d c = detail::closest_point_on_triangle(
-                d3(p), d3(m.positions[t[0]]), d3(m.positions[t[1]]), d3(m.positions[t[2]]));
-            const double dx = c.x - p.x, dy = c.y - p.y, dz = c.z - p.z;
-            best = std::min(best, std::sqrt(dx * dx + dy * dy + dz * dz));
-        }
-        return best;
-    };
     auto worst_offset = [&](const Mesh& refined) {
         double worst = 0;
         for (std::size_t v = m.vertex_count(); v < refined.positions.size(); ++v)
-            worst = std::max(worst, surface_distance(refined.positions[v]));
+            worst = std::max(worst, surface_distance(m, refined.positions[v]));
         return worst;
     };
     const double small = 1e-3;  // the unit sphere's new points move about 0.02 freely
