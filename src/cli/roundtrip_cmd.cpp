@@ -326,15 +326,6 @@ int run_roundtrip(const RoundtripArgs& a) {
         return fail(e, false);
     }
     Simplified simplified = std::move(simplified_r).value();
-    if (simplified.mesh.face_count() < original.face_count()) {
-        // The simplification's error goes into the Draco file (Mesh::source_error):
-        // refine bounds its new points by it (docs/algorithm.md §3c).
-        QualityOptions eo;
-        eo.samples = 100'000;
-        auto e = compare(original, simplified.mesh, eo);
-        if (!e) return fail(e.error(), false);
-        simplified.mesh.source_error = e->rms;
-    }
     if (simplified.refused_faces > 0)
         std::cerr << "meshpost: note: OpenMesh refused " << simplified.refused_faces
                   << " non-manifold faces of " << a.original
@@ -345,6 +336,20 @@ int run_roundtrip(const RoundtripArgs& a) {
         Row r = make_row("Simplified");
         r.step_seconds = simplified.seconds;
         if (const Status s = add(r, &simplified.mesh); !s) return fail(s.error(), false);
+    }
+    if (simplified.mesh.face_count() < original.face_count()) {
+        // The simplification's error goes into the Draco file (Mesh::source_error):
+        // refine bounds its new points by it (docs/algorithm.md §3c). The table's
+        // Simplified row has measured it already, unless --decode-only left it out.
+        if (!a.decode_only) {
+            simplified.mesh.source_error = rows.back().q.rms;
+        } else {
+            QualityOptions eo;
+            eo.samples = 100'000;
+            auto e = compare(original, simplified.mesh, eo);
+            if (!e) return fail(e.error(), false);
+            simplified.mesh.source_error = e->rms;
+        }
     }
 
     Mesh base = simplified.mesh;
